@@ -824,6 +824,137 @@ enum {
 BIMPROJ_API bimproj_status bimproj_alignment_metrics(const bimproj_alignment* al, double* out, size_t cap,
                                                      size_t* count);
 
+/* ====================================================== re-localisation === */
+/*
+ * DESIGN.md §4.5, paper §3.2.2: T_bim_base at the stand from a static scan (several sweeps
+ * taken while the robot stood still, in the base frame), registered point-to-plane to the
+ * site map's surfaces — not to another cloud — from a prior T_bim_base (T_bim_map * T_map_base).
+ *
+ *   bimproj_relocalizer_new -> _set_param ... -> _set_site_map (builds the nearest-surface
+ *   voxel index once per site map) -> _run (any number of times) -> results of the last run.
+ *
+ * Each run: voxel downsampling per level (coarse to fine), correspondences from the voxel
+ * index (candidate surfaces within the level's gate; the nearest plane whose polygon is near
+ * wins), Gauss-Newton on a left perturbation in the bim frame with a Geman-McClure kernel whose
+ * scale shrinks per level, then the trust checks: inlier ratio, inlier RMS, degeneracy of the
+ * 6x6 Gauss-Newton Hessian (scaled so rotations weigh as displacements at the scan's radius),
+ * and per-surface residuals (which wall or ceiling disagrees with the BIM, by how much).
+ *
+ * Perturbation and covariance order (as ROS's PoseWithCovariance): (x, y, z, rx, ry, rz), a
+ * left increment in the bim frame: T = Exp(delta) * T_bim_base, rotation part about the bim
+ * axes through the bim origin shifted to the scan centre (see bimproj_relocalizer_covariance).
+ */
+
+typedef struct bimproj_relocalizer bimproj_relocalizer;
+
+/** Verdicts of a re-localisation run. Values pinned; equal to relocalization_t.OUTCOME_*. */
+typedef enum bimproj_reloc_outcome {
+    BIMPROJ_RELOC_OK = 0,          /**< every check passed: the pose may drive the projector */
+    BIMPROJ_RELOC_DEGENERATE = 1,  /**< some direction is not constrained (one wall, a corridor) */
+    BIMPROJ_RELOC_POOR_FIT = 2,    /**< inlier ratio, RMS, convergence or prior distance out of limits */
+    BIMPROJ_RELOC_NO_DATA = 3      /**< too few usable points, or none near a site-map surface */
+} bimproj_reloc_outcome;
+
+/** @return "ok", "degenerate", "poor_fit", "no_data", or NULL outside the enum. Static. */
+BIMPROJ_API const char* bimproj_reloc_outcome_str(int outcome);
+
+BIMPROJ_API bimproj_status bimproj_relocalizer_new(bimproj_relocalizer** out);
+BIMPROJ_API void bimproj_relocalizer_free(bimproj_relocalizer* rl);
+BIMPROJ_API const char* bimproj_relocalizer_last_error(const bimproj_relocalizer* rl);
+
+/**
+ * Settings by name (default, unit), set before bimproj_relocalizer_set_site_map for the
+ * index ones: cell (0.25 m, index voxel) · max_gate (0.6 m, the widest correspondence gate the
+ * index serves) · levels (3) · voxel_coarse (0.3 m) · voxel_fine (0.05 m) · gate_coarse (0.6 m) ·
+ * gate_fine (0.06 m) · kernel_coarse (0.15 m) · kernel_fine (0.015 m, Geman-McClure scale) ·
+ * iterations (12 per level) · convergence (1e-5 m / rad of the increment) ·
+ * min_range (0.5 m) · max_range (40 m) · max_points (60000 after the fine voxel filter) ·
+ * inlier_distance (0.045 m) · min_inlier_ratio (0.5) · max_rms (0.03 m) · min_points (200) ·
+ * min_constraint (0.02, smallest scaled Hessian eigenvalue per point) · max_prior_translation
+ * (1.0 m) · max_prior_rotation (0.35 rad) · surface_gate (0.15 m, per-surface report) ·
+ * deviation (0.02 m, a surface whose mean residual exceeds it is flagged) ·
+ * deviation_min_points (30) · threads (1).
+ * Unknown names ::BIMPROJ_E_NOT_FOUND, NaN/Inf ::BIMPROJ_E_NOT_FINITE, out of range
+ * ::BIMPROJ_E_OUT_OF_RANGE; nothing is changed then.
+ */
+BIMPROJ_API bimproj_status bimproj_relocalizer_set_param(bimproj_relocalizer* rl, const char* name, double value);
+BIMPROJ_API bimproj_status bimproj_relocalizer_get_param(const bimproj_relocalizer* rl, const char* name, double* value);
+
+/**
+ * Build the nearest-surface index over @p site's walls, floors, ceilings, slabs, columns and
+ * coverings (doors and windows are left out: leaves open and close). The site map is read,
+ * not kept: the relocalizer copies what it needs. A site map with none of those surfaces is
+ * ::BIMPROJ_E_STATE (and clears any previous index).
+ */
+BIMPROJ_API bimproj_status bimproj_relocalizer_set_site_map(bimproj_relocalizer* rl, const bimproj_site_map* site);
+
+/**
+ * Register @p n points (xyz floats, base frame [m]; non-finite points are skipped) starting
+ * from @p T_bim_base_prior. Returns ::BIMPROJ_OK when the run completed, whatever its verdict
+ * (written to @p outcome, may be NULL); ::BIMPROJ_E_STATE without a site map. Only
+ * ::BIMPROJ_RELOC_OK makes bimproj_relocalizer_transform succeed.
+ */
+BIMPROJ_API bimproj_status bimproj_relocalizer_run(bimproj_relocalizer* rl, const float* points_base, size_t n,
+                                                   const double T_bim_base_prior[16], int* outcome);
+
+/** Verdict of the last run and why (borrowed, "" when ok). ::BIMPROJ_E_STATE before any run. */
+BIMPROJ_API bimproj_status bimproj_relocalizer_verdict(const bimproj_relocalizer* rl, int* outcome, const char** reason);
+
+/** T_bim_base of the last run; ::BIMPROJ_E_STATE unless its outcome is ::BIMPROJ_RELOC_OK. */
+BIMPROJ_API bimproj_status bimproj_relocalizer_transform(const bimproj_relocalizer* rl, double T_bim_base[16]);
+
+/** T_bim_base the last run ended at, whatever the verdict (for reports; never for projection). */
+BIMPROJ_API bimproj_status bimproj_relocalizer_estimate(const bimproj_relocalizer* rl, double T_bim_base[16]);
+
+/**
+ * 6x6 row-major covariance of the last estimate, order (x, y, z, rx, ry, rz) [m^2, m rad,
+ * rad^2], from sigma^2 H^-1 with sigma^2 the weighted residual variance (optimistic: points
+ * are treated as independent), and the 6 eigenvalues of the scaled Hessian per inlier in
+ * ascending order (may be NULL). Infinite entries where the Hessian is singular.
+ */
+BIMPROJ_API bimproj_status bimproj_relocalizer_covariance(const bimproj_relocalizer* rl, double cov[36],
+                                                          double eigenvalues[6]);
+
+/**
+ * Unconstrained directions of the last run (eigenvalue below min_constraint): @p count of
+ * them; direction @p i as a unit bim vector and kind 0 = translation along it, 1 = rotation
+ * about it (any output may be NULL; i >= count is ::BIMPROJ_E_NOT_FOUND).
+ */
+BIMPROJ_API bimproj_status bimproj_relocalizer_degenerate_count(const bimproj_relocalizer* rl, size_t* count);
+BIMPROJ_API bimproj_status bimproj_relocalizer_degenerate_get(const bimproj_relocalizer* rl, size_t i,
+                                                              double direction[3], int* kind);
+
+/** Indices of bimproj_relocalizer_metrics' output (pinned; appended to). */
+enum {
+    BIMPROJ_RELOC_METRIC_POINTS_IN = 0,       /**< finite points given */
+    BIMPROJ_RELOC_METRIC_POINTS_USED = 1,     /**< after range and fine voxel filters */
+    BIMPROJ_RELOC_METRIC_INLIERS = 2,         /**< within inlier_distance of their surface at the end */
+    BIMPROJ_RELOC_METRIC_INLIER_RATIO = 3,    /**< inliers / points used */
+    BIMPROJ_RELOC_METRIC_RMS = 4,             /**< point-to-plane RMS of the inliers [m] */
+    BIMPROJ_RELOC_METRIC_ITERATIONS = 5,      /**< Gauss-Newton steps over all levels */
+    BIMPROJ_RELOC_METRIC_TIME = 6,            /**< compute time of the run [s] */
+    BIMPROJ_RELOC_METRIC_PRIOR_TRANSLATION = 7,  /**< |t| of estimate vs prior [m] */
+    BIMPROJ_RELOC_METRIC_PRIOR_ROTATION = 8,     /**< angle of estimate vs prior [rad] */
+    BIMPROJ_RELOC_METRIC_MIN_EIGENVALUE = 9,  /**< smallest scaled Hessian eigenvalue per inlier */
+    BIMPROJ_RELOC_METRIC_COUNT = 10
+};
+
+/** Copy up to @p cap metrics of the last run into @p out; @p count (may be NULL) gets BIMPROJ_RELOC_METRIC_COUNT. */
+BIMPROJ_API bimproj_status bimproj_relocalizer_metrics(const bimproj_relocalizer* rl, double* out, size_t cap,
+                                                       size_t* count);
+
+/**
+ * Per-surface residuals of the last run, for every site-map surface that at least
+ * deviation_min_points points fall within surface_gate of at the estimate: @p count of them;
+ * entry @p i: its index in the site map, points, mean signed residual along the surface
+ * normal [m] (positive: the as-built surface is on the normal's side of the BIM one), RMS
+ * about zero [m], and flagged = 1 when |mean| > deviation. Sorted by |mean|, largest first.
+ */
+BIMPROJ_API bimproj_status bimproj_relocalizer_surface_count(const bimproj_relocalizer* rl, size_t* count);
+BIMPROJ_API bimproj_status bimproj_relocalizer_surface_get(const bimproj_relocalizer* rl, size_t i,
+                                                           size_t* surface_index, size_t* points, double* mean,
+                                                           double* rms, int* flagged);
+
 /* ============================================================ simulation === */
 /*
  * Ray casting on a BVH over triangles (also for the planner's line-of-sight checks), the
