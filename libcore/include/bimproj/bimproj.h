@@ -840,9 +840,9 @@ BIMPROJ_API bimproj_status bimproj_alignment_metrics(const bimproj_alignment* al
  * 6x6 Gauss-Newton Hessian (scaled so rotations weigh as displacements at the scan's radius),
  * and per-surface residuals (which wall or ceiling disagrees with the BIM, by how much).
  *
- * Perturbation and covariance order (as ROS's PoseWithCovariance): (x, y, z, rx, ry, rz), a
- * left increment in the bim frame: T = Exp(delta) * T_bim_base, rotation part about the bim
- * axes through the bim origin shifted to the scan centre (see bimproj_relocalizer_covariance).
+ * Covariance order (as ROS's PoseWithCovariance): (x, y, z, rx, ry, rz), an increment in the
+ * bim frame applied at the base origin: p' = p + r x (p - t_bim_base) + (x, y, z).
+ * One thread: the daemon runs it off its poll loop.
  */
 
 typedef struct bimproj_relocalizer bimproj_relocalizer;
@@ -873,7 +873,7 @@ BIMPROJ_API const char* bimproj_relocalizer_last_error(const bimproj_relocalizer
  * min_constraint (0.02, smallest scaled Hessian eigenvalue per point) · max_prior_translation
  * (1.0 m) · max_prior_rotation (0.35 rad) · surface_gate (0.15 m, per-surface report) ·
  * deviation (0.02 m, a surface whose mean residual exceeds it is flagged) ·
- * deviation_min_points (30) · threads (1).
+ * deviation_min_points (30).
  * Unknown names ::BIMPROJ_E_NOT_FOUND, NaN/Inf ::BIMPROJ_E_NOT_FINITE, out of range
  * ::BIMPROJ_E_OUT_OF_RANGE; nothing is changed then.
  */

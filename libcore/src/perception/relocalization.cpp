@@ -1,0 +1,468 @@
+// Re-localisation on a static scan against the BIM surfaces: see relocalization.hpp.
+#include "perception/relocalization.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <limits>
+#include <utility>
+
+#include <Eigen/Eigenvalues>
+
+#include "geometry/polygon.hpp"
+
+namespace bimproj {
+
+std::vector<SettingEntry> RelocalizationSettings::table() {
+  return {
+      {"cell", &cell, 0.05, 5.0, false},
+      {"max_gate", &max_gate, 0.01, 5.0, false},
+      {"levels", &levels, 1, 8, true},
+      {"voxel_coarse", &voxel_coarse, 0.005, 5.0, false},
+      {"voxel_fine", &voxel_fine, 0.005, 5.0, false},
+      {"gate_coarse", &gate_coarse, 0.005, 5.0, false},
+      {"gate_fine", &gate_fine, 0.005, 5.0, false},
+      {"kernel_coarse", &kernel_coarse, 0.001, 5.0, false},
+      {"kernel_fine", &kernel_fine, 0.001, 5.0, false},
+      {"iterations", &iterations, 1, 200, true},
+      {"convergence", &convergence, 1e-9, 0.1, false},
+      {"min_range", &min_range, 0.0, 100.0, false},
+      {"sensor_x", &sensor_x, -100.0, 100.0, false},
+      {"sensor_y", &sensor_y, -100.0, 100.0, false},
+      {"sensor_z", &sensor_z, -100.0, 100.0, false},
+      {"visibility_margin", &visibility_margin, 0.0, 100.0, false},
+      {"max_range", &max_range, 0.1, 1000.0, false},
+      {"max_points", &max_points, 100, 1e7, true},
+      {"inlier_distance", &inlier_distance, 0.001, 1.0, false},
+      {"min_inlier_ratio", &min_inlier_ratio, 0.0, 1.0, false},
+      {"max_rms", &max_rms, 0.0001, 1.0, false},
+      {"min_points", &min_points, 6, 1e7, true},
+      {"min_constraint", &min_constraint, 0.0, 1.0, false},
+      {"max_prior_translation", &max_prior_translation, 0.0, 100.0, false},
+      {"max_prior_rotation", &max_prior_rotation, 0.0, 3.1416, false},
+      {"surface_gate", &surface_gate, 0.005, 5.0, false},
+      {"deviation", &deviation, 0.0, 1.0, false},
+      {"deviation_min_points", &deviation_min_points, 1, 1e7, true},
+  };
+}
+
+// ------------------------------------------------------------------ surface index ---
+
+namespace {
+
+// Labels the scan is registered to. Doors and windows are left out: leaves stand open or
+// closed whatever the BIM says, and glass returns little.
+bool registrable(int label) {
+  switch (label) {
+    case BIMPROJ_LABEL_WALL:
+    case BIMPROJ_LABEL_FLOOR:
+    case BIMPROJ_LABEL_CEILING:
+    case BIMPROJ_LABEL_SLAB:
+    case BIMPROJ_LABEL_COLUMN:
+    case BIMPROJ_LABEL_COVERING:
+      return true;
+    default:
+      return false;
+  }
+}
+
+// Pairs (cell key, surface) beyond this are refused rather than exhausting memory on a
+// huge model with a tiny cell.
+constexpr size_t kMaxIndexEntries = size_t(60) * 1000 * 1000;
+
+}  // namespace
+
+Error SurfaceIndex::build(const SiteMap& site, double cell, double max_gate) {
+  *this = SurfaceIndex();
+  std::vector<size_t> use;
+  for (size_t i = 0; i < site.surfaces().size(); ++i)
+    if (registrable(site.surfaces()[i].label)) use.push_back(i);
+  if (use.empty())
+    return make_error(BIMPROJ_E_STATE, "the site map has no wall, floor, ceiling, slab, column or covering surface");
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
+  for (size_t i : use)
+    for (const auto& v : site.surfaces()[i].polygon.vertices) lo = lo.cwiseMin(v);
+  origin_ = lo;
+  inv_cell_ = 1.0 / cell;
+  const double reach = max_gate + 0.5 * std::sqrt(3.0) * cell;  // any point of a cell within max_gate
+  std::vector<std::pair<uint64_t, uint32_t>> entries;
+  for (size_t li = 0; li < use.size(); ++li) {
+    const Surface& s = site.surfaces()[use[li]];
+    Polygon3 poly = s.polygon;
+    for (auto& v : poly.vertices) v -= origin_;
+    Plane pl = s.plane;
+    pl.offset = s.plane.offset - s.plane.normal.dot(origin_);
+    planes_.push_back({pl.normal, pl.offset});
+    surface_index_.push_back(use[li]);
+    Eigen::Vector3d bmin = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), bmax = -bmin;
+    for (const auto& v : poly.vertices) {
+      bmin = bmin.cwiseMin(v);
+      bmax = bmax.cwiseMax(v);
+    }
+    int64_t c0[3], c1[3];
+    for (int a = 0; a < 3; ++a) {
+      c0[a] = voxel_coord(bmin[a] - reach, inv_cell_);
+      c1[a] = voxel_coord(bmax[a] + reach, inv_cell_);
+      if (c0[a] < -kMaxVoxelCoord || c1[a] > kMaxVoxelCoord)
+        return make_error(BIMPROJ_E_OUT_OF_RANGE, "site map too large for the index cell (" + s.guid + ")");
+    }
+    for (int64_t x = c0[0]; x <= c1[0]; ++x)
+      for (int64_t y = c0[1]; y <= c1[1]; ++y)
+        for (int64_t z = c0[2]; z <= c1[2]; ++z) {
+          const Eigen::Vector3d c((x + 0.5) * cell, (y + 0.5) * cell, (z + 0.5) * cell);
+          if (std::abs(pl.signed_distance(c)) > reach) continue;  // cheap test first
+          if (distance_to_polygon(poly, pl, c) > reach) continue;
+          entries.emplace_back(voxel_key(x, y, z), static_cast<uint32_t>(li));
+          if (entries.size() > kMaxIndexEntries)
+            return make_error(BIMPROJ_E_OUT_OF_RANGE, "site map index would exceed " +
+                                                          std::to_string(kMaxIndexEntries) + " entries: raise cell");
+        }
+  }
+  std::sort(entries.begin(), entries.end());
+  hash_.reserve(entries.size() / 2 + 16);
+  for (size_t i = 0; i < entries.size();) {
+    const uint64_t key = entries[i].first;
+    hash_.insert(key, static_cast<uint32_t>(cell_begin_.size()));
+    cell_begin_.push_back(static_cast<uint32_t>(candidates_.size()));
+    for (; i < entries.size() && entries[i].first == key; ++i) candidates_.push_back(entries[i].second);
+  }
+  cell_begin_.push_back(static_cast<uint32_t>(candidates_.size()));
+  return Error::ok();
+}
+
+void SurfaceIndex::lookup(const Eigen::Vector3d& p, const uint32_t** begin, const uint32_t** end) const {
+  *begin = *end = nullptr;
+  const int64_t x = voxel_coord(p.x(), inv_cell_), y = voxel_coord(p.y(), inv_cell_), z = voxel_coord(p.z(), inv_cell_);
+  if (std::abs(x) > kMaxVoxelCoord || std::abs(y) > kMaxVoxelCoord || std::abs(z) > kMaxVoxelCoord) return;
+  const uint32_t c = hash_.find(voxel_key(x, y, z));
+  if (c == VoxelHash::kNone) return;
+  *begin = candidates_.data() + cell_begin_[c];
+  *end = candidates_.data() + cell_begin_[c + 1];
+}
+
+// ------------------------------------------------------------------ registration ---
+
+namespace {
+
+using Vec6 = Eigen::Matrix<double, 6, 1>;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+
+// Voxel centroids of `pts` (base frame), so that each level weighs surfaces by area, not by
+// how close the LiDAR stood to them.
+std::vector<Eigen::Vector3d> voxel_downsample(const std::vector<Eigen::Vector3d>& pts, double voxel) {
+  VoxelHash hash;
+  hash.reserve(pts.size() / 2 + 16);
+  std::vector<Eigen::Vector3d> sum;
+  std::vector<uint32_t> count;
+  const double inv = 1.0 / voxel;
+  for (const auto& p : pts) {
+    const int64_t x = voxel_coord(p.x(), inv), y = voxel_coord(p.y(), inv), z = voxel_coord(p.z(), inv);
+    if (std::abs(x) > kMaxVoxelCoord || std::abs(y) > kMaxVoxelCoord || std::abs(z) > kMaxVoxelCoord) continue;
+    const uint32_t i = hash.insert(voxel_key(x, y, z), static_cast<uint32_t>(sum.size()));
+    if (i == sum.size()) {
+      sum.push_back(p);
+      count.push_back(1);
+    } else {
+      sum[i] += p;
+      ++count[i];
+    }
+  }
+  for (size_t i = 0; i < sum.size(); ++i) sum[i] /= count[i];
+  return sum;
+}
+
+// Nearest candidate plane of q (relative bim) within `gate` that faces the sensor at `o`;
+// returns the local plane index or -1, and the signed residual.
+inline int correspond(const SurfaceIndex& index, const Eigen::Vector3d& q, const Eigen::Vector3d& o, double margin,
+                      double gate, double* r) {
+  const uint32_t *b, *e;
+  index.lookup(q, &b, &e);
+  int best = -1;
+  double best_abs = gate;
+  for (const uint32_t* it = b; it != e; ++it) {
+    const auto& pl = index.planes()[*it];
+    const double d = pl.normal.dot(q) - pl.offset;
+    if (std::abs(d) <= best_abs && pl.normal.dot(o - q) > -margin) {
+      best_abs = std::abs(d);
+      best = static_cast<int>(*it);
+      *r = d;
+    }
+  }
+  return best;
+}
+
+inline double geman_mcclure_weight(double r, double k) {
+  const double u = 1.0 + (r * r) / (k * k);
+  return 1.0 / (u * u);
+}
+
+struct Normal {
+  Mat6 H = Mat6::Zero();
+  Vec6 b = Vec6::Zero();
+  double weight = 0, weighted_sq = 0;
+  size_t used = 0;
+};
+
+// Normal equations of the left increment (t, w) about `c` at pose T: q' = R(w)(q - c) + c + t.
+Normal accumulate(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>& pts, const Eigen::Isometry3d& T,
+                  const Eigen::Vector3d& c, const Eigen::Vector3d& sensor, double margin, double gate, double kernel) {
+  Normal n;
+  const Eigen::Matrix3d R = T.linear();
+  const Eigen::Vector3d t = T.translation();
+  const Eigen::Vector3d o = T * sensor;
+  for (const auto& p : pts) {
+    const Eigen::Vector3d q = R * p + t;
+    double r = 0;
+    const int k = correspond(index, q, o, margin, gate, &r);
+    if (k < 0) continue;
+    const Eigen::Vector3d& nrm = index.planes()[k].normal;
+    Vec6 J;
+    J.head<3>() = nrm;
+    J.tail<3>() = (q - c).cross(nrm);
+    const double w = geman_mcclure_weight(r, kernel);
+    n.H.selfadjointView<Eigen::Upper>().rankUpdate(J, w);
+    n.b += w * r * J;
+    n.weight += w;
+    n.weighted_sq += w * r * r;
+    ++n.used;
+  }
+  n.H = n.H.selfadjointView<Eigen::Upper>();
+  return n;
+}
+
+Eigen::Isometry3d apply_increment(const Eigen::Isometry3d& T, const Vec6& d, const Eigen::Vector3d& c) {
+  const Eigen::Vector3d w = d.tail<3>();
+  const double a = w.norm();
+  Eigen::Matrix3d R = Eigen::Matrix3d::Identity();
+  if (a > 0) R = Eigen::AngleAxisd(a, w / a).toRotationMatrix();
+  Eigen::Isometry3d D = Eigen::Isometry3d::Identity();
+  D.linear() = R;
+  D.translation() = c - R * c + d.head<3>();
+  Eigen::Isometry3d out = D * T;
+  // Keep the rotation orthonormal over many small steps.
+  Eigen::Quaterniond q(out.linear());
+  out.linear() = q.normalized().toRotationMatrix();
+  return out;
+}
+
+Eigen::Vector3d centroid_at(const std::vector<Eigen::Vector3d>& pts, const Eigen::Isometry3d& T) {
+  Eigen::Vector3d c = Eigen::Vector3d::Zero();
+  for (const auto& p : pts) c += T * p;
+  return pts.empty() ? c : Eigen::Vector3d(c / static_cast<double>(pts.size()));
+}
+
+std::string fmt_vec(const Eigen::Vector3d& v) {
+  char buf[64];
+  std::snprintf(buf, sizeof buf, "(%.2f, %.2f, %.2f)", v.x(), v.y(), v.z());
+  return buf;
+}
+
+// Trust checks at the final pose: inliers, RMS, degeneracy, covariance, per-surface residuals.
+void check_registration(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>& pts, const Eigen::Isometry3d& T,
+                        const RelocalizationSettings& s, RelocalizationResult* out) {
+  const Eigen::Vector3d c = centroid_at(pts, T);
+  const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
+  const Normal n = accumulate(index, pts, T, c, sensor, s.visibility_margin, s.gate_fine, s.kernel_fine);
+  const Eigen::Matrix3d R = T.linear();
+  const Eigen::Vector3d t = T.translation();
+  const Eigen::Vector3d o = T * sensor;
+  size_t inliers = 0;
+  double sq = 0, radius_sq = 0, radius_w = 0;
+  std::vector<size_t> cnt(index.planes().size(), 0);
+  std::vector<double> sum(index.planes().size(), 0.0), sum_sq(index.planes().size(), 0.0);
+  for (const auto& p : pts) {
+    const Eigen::Vector3d q = R * p + t;
+    double r = 0;
+    const int k = correspond(index, q, o, s.visibility_margin, std::max(s.surface_gate, s.gate_fine), &r);
+    if (k < 0) continue;
+    if (std::abs(r) <= s.surface_gate) {
+      ++cnt[k];
+      sum[k] += r;
+      sum_sq[k] += r * r;
+    }
+    if (std::abs(r) <= s.inlier_distance) {
+      ++inliers;
+      sq += r * r;
+      radius_sq += (q - c).squaredNorm();
+      radius_w += 1;
+    }
+  }
+  out->inliers = inliers;
+  out->inlier_ratio = pts.empty() ? 0.0 : static_cast<double>(inliers) / static_cast<double>(pts.size());
+  out->rms = inliers ? std::sqrt(sq / static_cast<double>(inliers)) : 0.0;
+
+  // Degeneracy: the Hessian with rotations scaled to displacements at the scan's RMS radius,
+  // per unit weight, so one threshold serves small rooms and halls.
+  const double L = radius_w > 0 ? std::max(0.1, std::sqrt(radius_sq / radius_w)) : 1.0;
+  Vec6 scale;
+  scale << 1, 1, 1, 1 / L, 1 / L, 1 / L;
+  Mat6 Hs = scale.asDiagonal() * n.H * scale.asDiagonal();
+  if (n.weight > 0) Hs /= n.weight;
+  Eigen::SelfAdjointEigenSolver<Mat6> es(Hs);
+  out->eigenvalues = es.eigenvalues();
+  out->degenerate.clear();
+  for (int i = 0; i < 6; ++i) {
+    if (n.weight > 0 && es.eigenvalues()[i] >= s.min_constraint) continue;
+    const Vec6 v = es.eigenvectors().col(i);
+    DegenerateDirection d;
+    if (v.head<3>().norm() >= v.tail<3>().norm()) {
+      d.direction = v.head<3>().normalized();
+      d.kind = 0;
+    } else {
+      d.direction = v.tail<3>().normalized();
+      d.kind = 1;
+    }
+    // Report directions with a positive dominant component, so the same degeneracy reads
+    // the same way every run.
+    int m = 0;
+    d.direction.cwiseAbs().maxCoeff(&m);
+    if (d.direction[m] < 0) d.direction = -d.direction;
+    out->degenerate.push_back(d);
+  }
+
+  // Covariance sigma^2 H^-1 in (t about c, w), moved to increments about the base origin:
+  // q' = q + w x (q - p0) + t' with t' = t + w x (p0 - c) = t - [p0 - c]x w.
+  const double dof = n.weight - 6.0;
+  const double sigma2 = dof > 0 ? n.weighted_sq / dof : std::numeric_limits<double>::infinity();
+  Eigen::FullPivLU<Mat6> lu(n.H);
+  if (n.weight > 0 && lu.isInvertible() && std::isfinite(sigma2)) {
+    const Mat6 C = sigma2 * lu.inverse();
+    const Eigen::Vector3d a = t - c;  // p0 - c, p0 = base origin in relative bim
+    Eigen::Matrix3d ax;
+    ax << 0, -a.z(), a.y(), a.z(), 0, -a.x(), -a.y(), a.x(), 0;
+    Mat6 A = Mat6::Identity();
+    A.block<3, 3>(0, 3) = -ax;
+    out->covariance = A * C * A.transpose();
+  } else {
+    out->covariance.setConstant(std::numeric_limits<double>::infinity());
+  }
+
+  out->surfaces.clear();
+  for (size_t k = 0; k < cnt.size(); ++k) {
+    if (cnt[k] < static_cast<size_t>(s.deviation_min_points)) continue;
+    SurfaceResidual r;
+    r.surface_index = index.surface_of(k);
+    r.points = cnt[k];
+    r.mean = sum[k] / static_cast<double>(cnt[k]);
+    r.rms = std::sqrt(sum_sq[k] / static_cast<double>(cnt[k]));
+    r.flagged = std::abs(r.mean) > s.deviation;
+    out->surfaces.push_back(r);
+  }
+  std::sort(out->surfaces.begin(), out->surfaces.end(),
+            [](const SurfaceResidual& a, const SurfaceResidual& b) { return std::abs(a.mean) > std::abs(b.mean); });
+}
+
+std::string degeneracy_text(const std::vector<DegenerateDirection>& d) {
+  std::string t;
+  for (const auto& x : d) {
+    if (!t.empty()) t += ", ";
+    t += (x.kind == 0 ? "translation along " : "rotation about ") + fmt_vec(x.direction);
+  }
+  return t;
+}
+
+}  // namespace
+
+Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, const Eigen::Isometry3d& T_bim_base_prior,
+                 const RelocalizationSettings& s, RelocalizationResult* out) {
+  const auto t0 = std::chrono::steady_clock::now();
+  *out = RelocalizationResult();
+  if (index.empty()) return make_error(BIMPROJ_E_STATE, "no site map set");
+  if (s.voxel_fine > s.voxel_coarse || s.gate_fine > s.gate_coarse || s.kernel_fine > s.kernel_coarse)
+    return make_error(BIMPROJ_E_OUT_OF_RANGE, "fine voxel, gate and kernel must not exceed their coarse values");
+  if (s.gate_coarse > s.max_gate || s.surface_gate > s.max_gate)
+    return make_error(BIMPROJ_E_OUT_OF_RANGE, "gate_coarse and surface_gate must not exceed max_gate (the index's reach)");
+
+  std::vector<Eigen::Vector3d> pts;
+  pts.reserve(n);
+  for (size_t i = 0; i < n; ++i) {
+    const float* p = points_base + 3 * i;
+    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) continue;
+    ++out->points_in;
+    const Eigen::Vector3d v(p[0], p[1], p[2]);
+    const double range = v.norm();
+    if (range < s.min_range || range > s.max_range) continue;
+    pts.push_back(v);
+  }
+
+  // Work relative to the index origin (georeferenced models sit 1e5 m from zero).
+  Eigen::Isometry3d T = Eigen::Translation3d(-index.origin()) * T_bim_base_prior;
+  const Eigen::Isometry3d T_prior_rel = T;
+  const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
+  const int levels = static_cast<int>(s.levels);
+  std::vector<Eigen::Vector3d> fine;
+  for (int l = 0; l < levels; ++l) {
+    const double f = levels == 1 ? 1.0 : static_cast<double>(l) / (levels - 1);
+    auto interp = [f](double a, double b) { return a * std::pow(b / a, f); };
+    double voxel = interp(s.voxel_coarse, s.voxel_fine);
+    const double gate = interp(s.gate_coarse, s.gate_fine), kernel = interp(s.kernel_coarse, s.kernel_fine);
+    std::vector<Eigen::Vector3d> lp = voxel_downsample(pts, voxel);
+    while (lp.size() > static_cast<size_t>(s.max_points)) lp = voxel_downsample(pts, voxel *= 1.25);
+    if (l == levels - 1) fine = lp;
+    if (lp.size() < static_cast<size_t>(s.min_points)) continue;
+    const Eigen::Vector3d c = centroid_at(lp, T);
+    for (int it = 0; it < static_cast<int>(s.iterations); ++it) {
+      const Normal ne = accumulate(index, lp, T, c, sensor, s.visibility_margin, gate, kernel);
+      ++out->iterations;
+      if (ne.used < 6) break;
+      // A whisper of damping keeps the step finite in a degenerate scene; the checks below
+      // judge degeneracy on the undamped Hessian.
+      const Mat6 H = ne.H + Mat6::Identity() * (1e-9 * std::max(ne.H.trace(), 1e-12));
+      const Vec6 d = -H.ldlt().solve(ne.b);
+      if (!d.allFinite()) break;
+      T = apply_increment(T, d, c);
+      const bool small = d.head<3>().norm() < s.convergence && d.tail<3>().norm() < s.convergence;
+      if (l == levels - 1) out->converged = small;
+      if (small) break;
+    }
+  }
+  out->points_used = fine.size();
+  out->T_bim_base = Eigen::Translation3d(index.origin()) * T;
+  out->has_estimate = true;
+  const Eigen::Isometry3d D = T_prior_rel.inverse() * T;
+  out->prior_translation = D.translation().norm();
+  out->prior_rotation = Eigen::AngleAxisd(D.linear()).angle();
+  check_registration(index, fine, T, s, out);
+  out->time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+
+  const size_t min_points = static_cast<size_t>(s.min_points);
+  char buf[256];
+  if (out->points_used < min_points) {
+    out->outcome = kRelocNoData;
+    std::snprintf(buf, sizeof buf, "only %zu usable points in the static scan (%zu finite, range %.1f-%.0f m; need %zu)",
+                  out->points_used, out->points_in, s.min_range, s.max_range, min_points);
+    out->reason = buf;
+    out->has_estimate = false;
+  } else if (out->inliers < min_points) {
+    out->outcome = kRelocNoData;
+    std::snprintf(buf, sizeof buf, "only %zu of %zu points lie on a site-map surface (need %zu): wrong site, or no surface in range",
+                  out->inliers, out->points_used, min_points);
+    out->reason = buf;
+  } else if (!out->degenerate.empty()) {
+    out->outcome = kRelocDegenerate;
+    out->reason = "the scan does not constrain " + degeneracy_text(out->degenerate) + " (one wall or a corridor in view)";
+  } else if (out->inlier_ratio < s.min_inlier_ratio) {
+    out->outcome = kRelocPoorFit;
+    std::snprintf(buf, sizeof buf, "inlier ratio %.2f below %.2f", out->inlier_ratio, s.min_inlier_ratio);
+    out->reason = buf;
+  } else if (out->rms > s.max_rms) {
+    out->outcome = kRelocPoorFit;
+    std::snprintf(buf, sizeof buf, "inlier RMS %.1f mm above %.1f mm", out->rms * 1e3, s.max_rms * 1e3);
+    out->reason = buf;
+  } else if (!out->converged) {
+    out->outcome = kRelocPoorFit;
+    out->reason = "registration did not converge in " + std::to_string(static_cast<int>(s.iterations)) + " iterations";
+  } else if (out->prior_translation > s.max_prior_translation || out->prior_rotation > s.max_prior_rotation) {
+    out->outcome = kRelocPoorFit;
+    std::snprintf(buf, sizeof buf, "estimate %.3f m / %.2f deg from the aligned pose (limits %.2f m / %.1f deg)",
+                  out->prior_translation, out->prior_rotation * 180 / M_PI, s.max_prior_translation,
+                  s.max_prior_rotation * 180 / M_PI);
+    out->reason = buf;
+  } else {
+    out->outcome = kRelocOk;
+  }
+  return Error::ok();
+}
+
+}  // namespace bimproj
