@@ -867,7 +867,7 @@ BIMPROJ_API const char* bimproj_relocalizer_last_error(const bimproj_relocalizer
  * index ones: cell (0.25 m, index voxel) · max_gate (0.6 m, the widest correspondence gate the
  * index serves) · levels (3) · voxel_coarse (0.3 m) · voxel_fine (0.05 m) · gate_coarse (0.6 m) ·
  * gate_fine (0.06 m) · kernel_coarse (0.15 m) · kernel_fine (0.015 m, Geman-McClure scale) ·
- * iterations (12 per level) · convergence (1e-5 m / rad of the increment) ·
+ * iterations (12 per level) · convergence (5e-5 m / rad of the increment) ·
  * min_range (0.5 m) · max_range (40 m) · max_points (60000 after the fine voxel filter) ·
  * inlier_distance (0.045 m) · min_inlier_ratio (0.5) · max_rms (0.03 m) · min_points (200) ·
  * min_constraint (0.02, smallest scaled Hessian eigenvalue per point) · max_prior_translation

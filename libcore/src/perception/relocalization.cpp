@@ -25,6 +25,7 @@ std::vector<SettingEntry> RelocalizationSettings::table() {
       {"gate_fine", &gate_fine, 0.005, 5.0, false},
       {"kernel_coarse", &kernel_coarse, 0.001, 5.0, false},
       {"kernel_fine", &kernel_fine, 0.001, 5.0, false},
+      {"polish_min_scale", &polish_min_scale, 0.001, 1.0, false},
       {"iterations", &iterations, 1, 200, true},
       {"convergence", &convergence, 1e-9, 0.1, false},
       {"min_range", &min_range, 0.0, 100.0, false},
@@ -192,11 +193,6 @@ inline int correspond(const SurfaceIndex& index, const Eigen::Vector3d& q, const
   return best;
 }
 
-inline double geman_mcclure_weight(double r, double k) {
-  const double u = 1.0 + (r * r) / (k * k);
-  return 1.0 / (u * u);
-}
-
 struct Normal {
   Mat6 H = Mat6::Zero();
   Vec6 b = Vec6::Zero();
@@ -205,29 +201,69 @@ struct Normal {
 };
 
 // Normal equations of the left increment (t, w) about `c` at pose T: q' = R(w)(q - c) + c + t.
+// The 21 upper entries are summed by hand: Eigen's rankUpdate on a 6x6 costs twice as much here.
 Normal accumulate(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>& pts, const Eigen::Isometry3d& T,
-                  const Eigen::Vector3d& c, const Eigen::Vector3d& sensor, double margin, double gate, double kernel) {
-  Normal n;
+                  const Eigen::Vector3d& c, const Eigen::Vector3d& sensor, double margin, double gate, double kernel,
+                  bool tukey = false, std::vector<int32_t>* assoc = nullptr, bool refresh = true) {
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d t = T.translation();
   const Eigen::Vector3d o = T * sensor;
-  for (const auto& p : pts) {
-    const Eigen::Vector3d q = R * p + t;
+  double h[21] = {0}, g[6] = {0};
+  double wsum = 0, wsq = 0;
+  size_t used = 0;
+  const double inv_k2 = 1.0 / (kernel * kernel);
+  if (assoc && assoc->size() != pts.size()) {
+    assoc->assign(pts.size(), -1);
+    refresh = true;
+  }
+  for (size_t i = 0; i < pts.size(); ++i) {
+    const Eigen::Vector3d q = R * pts[i] + t;
     double r = 0;
-    const int k = correspond(index, q, o, margin, gate, &r);
+    int k;
+    if (refresh || !assoc) {
+      // The voxel look-up is most of a step's cost; small steps reuse the last pairing.
+      k = correspond(index, q, o, margin, gate, &r);
+      if (assoc) (*assoc)[i] = k;
+    } else {
+      k = (*assoc)[i];
+      if (k >= 0) {
+        const auto& pl = index.planes()[k];
+        r = pl.normal.dot(q) - pl.offset;
+        if (std::abs(r) > gate) k = -1;
+      }
+    }
     if (k < 0) continue;
     const Eigen::Vector3d& nrm = index.planes()[k].normal;
-    Vec6 J;
-    J.head<3>() = nrm;
-    J.tail<3>() = (q - c).cross(nrm);
-    const double w = geman_mcclure_weight(r, kernel);
-    n.H.selfadjointView<Eigen::Upper>().rankUpdate(J, w);
-    n.b += w * r * J;
-    n.weight += w;
-    n.weighted_sq += w * r * r;
-    ++n.used;
+    const Eigen::Vector3d m = (q - c).cross(nrm);
+    const double J[6] = {nrm.x(), nrm.y(), nrm.z(), m.x(), m.y(), m.z()};
+    double w;
+    if (tukey) {  // biweight: exactly zero beyond the scale, so a moved wall pulls nothing
+      const double v = 1.0 - r * r * inv_k2;
+      if (v <= 0) continue;
+      w = v * v;
+    } else {  // Geman-McClure: never zero, so coarse levels still see far surfaces
+      const double u = 1.0 + r * r * inv_k2;
+      w = 1.0 / (u * u);
+    }
+    int e = 0;
+    for (int i = 0; i < 6; ++i) {
+      const double wi = w * J[i];
+      g[i] += wi * r;
+      for (int j = i; j < 6; ++j) h[e++] += wi * J[j];
+    }
+    wsum += w;
+    wsq += w * r * r;
+    ++used;
   }
-  n.H = n.H.selfadjointView<Eigen::Upper>();
+  Normal n;
+  int e = 0;
+  for (int i = 0; i < 6; ++i) {
+    n.b[i] = g[i];
+    for (int j = i; j < 6; ++j, ++e) n.H(i, j) = n.H(j, i) = h[e];
+  }
+  n.weight = wsum;
+  n.weighted_sq = wsq;
+  n.used = used;
   return n;
 }
 
@@ -256,6 +292,44 @@ std::string fmt_vec(const Eigen::Vector3d& v) {
   char buf[64];
   std::snprintf(buf, sizeof buf, "(%.2f, %.2f, %.2f)", v.x(), v.y(), v.z());
   return buf;
+}
+
+// Gauss-Newton (IRLS under the kernel) at one level until the step is below convergence.
+// Returns whether it converged; `used` gets the points with a correspondence at the last step.
+bool gauss_newton(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>& pts, Eigen::Isometry3d* T,
+                  const Eigen::Vector3d& sensor, const RelocalizationSettings& s, double gate, double kernel,
+                  size_t max_iter, size_t* used, size_t* iterations, bool tukey = false, double min_used = 0,
+                  double max_move = std::numeric_limits<double>::infinity()) {
+  const Eigen::Vector3d c = centroid_at(pts, *T);
+  const Eigen::Isometry3d T0 = *T;
+  std::vector<int32_t> assoc;
+  bool refresh = true;
+  for (size_t it = 0; it < max_iter; ++it) {
+    const Normal ne = accumulate(index, pts, *T, c, sensor, s.visibility_margin, gate, kernel, tukey, &assoc, refresh);
+    ++*iterations;
+    *used = ne.used;
+    if (ne.used < 6) return false;
+    // Too few points in the gate at the start: this level cannot settle from here.
+    if (it == 0 && static_cast<double>(ne.used) < min_used * static_cast<double>(pts.size())) return false;
+    // A whisper of damping keeps the step finite in a degenerate scene; the checks judge
+    // degeneracy on the undamped Hessian.
+    const Mat6 H = ne.H + Mat6::Identity() * (1e-9 * std::max(ne.H.trace(), 1e-12));
+    const Vec6 d = -H.ldlt().solve(ne.b);
+    if (!d.allFinite()) return false;
+    *T = apply_increment(*T, d, c);
+    const bool small = d.head<3>().norm() < s.convergence && d.tail<3>().norm() < s.convergence;
+    if (small && !refresh) {
+      refresh = true;  // converged on reused pairs: confirm with a fresh look-up
+      continue;
+    }
+    if (small) return true;
+    // Wandering farther than the caller accepts: stop paying for it.
+    const Eigen::Isometry3d D = T0.inverse() * *T;
+    if (D.translation().norm() + 3.0 * Eigen::AngleAxisd(D.linear()).angle() > max_move) return false;
+    // Pairs are looked up again once the scan has moved by a tenth of the gate.
+    refresh = d.head<3>().norm() + 3.0 * d.tail<3>().norm() > 0.1 * gate;
+  }
+  return false;
 }
 
 // Trust checks at the final pose: inliers, RMS, degeneracy, covariance, per-surface residuals.
@@ -343,6 +417,7 @@ void check_registration(const SurfaceIndex& index, const std::vector<Eigen::Vect
     if (cnt[k] < static_cast<size_t>(s.deviation_min_points)) continue;
     SurfaceResidual r;
     r.surface_index = index.surface_of(k);
+    r.local = k;
     r.points = cnt[k];
     r.mean = sum[k] / static_cast<double>(cnt[k]);
     r.rms = std::sqrt(sum_sq[k] / static_cast<double>(cnt[k]));
@@ -360,6 +435,93 @@ std::string degeneracy_text(const std::vector<DegenerateDirection>& d) {
     t += (x.kind == 0 ? "translation along " : "rotation about ") + fmt_vec(x.direction);
   }
   return t;
+}
+
+// Final polish: Tukey's biweight at a scale from the residuals themselves (3 x the MAD sigma
+// of the points in the fine gate, within [polish_min_scale, gate_fine]). Geman-McClure never
+// lets go of a surface a few sigma off — a wall moved 5 cm still pulled the pose by 3-4 mm
+// in the lab — while the biweight gives it exactly zero weight.
+void polish(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& sensor,
+            const RelocalizationSettings& s, Eigen::Isometry3d* T, size_t* iterations) {
+  const Eigen::Vector3d o = *T * sensor;
+  std::vector<double> res;
+  res.reserve(pts.size());
+  for (const auto& p : pts) {
+    double r = 0;
+    if (correspond(index, *T * p, o, s.visibility_margin, s.gate_fine, &r) >= 0) res.push_back(std::abs(r));
+  }
+  if (res.size() < 6) return;
+  auto mid = res.begin() + static_cast<long>(res.size() / 2);
+  std::nth_element(res.begin(), mid, res.end());
+  const double sigma = 1.4826 * *mid;
+  const double scale = std::min(s.gate_fine, std::max(s.polish_min_scale, 3.0 * sigma));
+  size_t used = 0;
+  Eigen::Isometry3d P = *T;
+  if (gauss_newton(index, pts, &P, sensor, s, s.gate_fine, scale, 2 * static_cast<size_t>(s.iterations), &used,
+                   iterations, true) &&
+      static_cast<double>(used) >= s.min_inlier_ratio * static_cast<double>(pts.size()))
+    *T = P;
+}
+
+// How far apart two poses put the scan: displacement at the scan plus rotation at 3 m [m].
+double pose_gap(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, const Eigen::Vector3d& at_base) {
+  const Eigen::Isometry3d D = A.inverse() * B;
+  return (A * at_base - B * at_base).norm() + Eigen::AngleAxisd(D.linear()).angle() * 3.0;
+}
+
+// A surface that disagrees with the BIM may be the one that moved — or the pose may have
+// followed a moved surface and left the one facing it "off" (a rectangular room constrains each
+// axis by two opposite walls only). For each flagged surface, try the pose that makes it fit:
+// if that is also a converged, well-supported solution, the scan has two explanations. The
+// prior (the aligned pose, good to a centimetre or two) decides when it is clearly nearer one;
+// otherwise the run is marked ambiguous, never claimed.
+void resolve_deviations(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>& pts,
+                        const Eigen::Isometry3d& T_prior, const Eigen::Vector3d& sensor,
+                        const RelocalizationSettings& s, Eigen::Isometry3d* T, RelocalizationResult* out) {
+  const Eigen::Vector3d at = pts.empty() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(centroid_at(pts, Eigen::Isometry3d::Identity()));
+  struct Candidate {
+    Eigen::Isometry3d T;
+    std::string what;
+  };
+  std::vector<Candidate> cands{{*T, ""}};
+  const size_t min_share = std::max(static_cast<size_t>(s.deviation_min_points), pts.size() / 20);
+  int tried = 0;
+  for (const SurfaceResidual& f : out->surfaces) {
+    if (!f.flagged || f.points < min_share) continue;
+    if (++tried > 3) break;
+    const Eigen::Vector3d& n = index.planes()[f.local].normal;
+    Eigen::Isometry3d A = Eigen::Translation3d(-f.mean * n) * *T;
+    size_t used = 0, iters = 0;
+    if (!gauss_newton(index, pts, &A, sensor, s, s.gate_fine, s.kernel_fine, 2 * static_cast<size_t>(s.iterations), &used,
+                      &iters))
+      continue;
+    polish(index, pts, sensor, s, &A, &iters);
+    if (static_cast<double>(used) < s.min_inlier_ratio * static_cast<double>(pts.size())) continue;
+    bool distinct = true;
+    for (const auto& c : cands) distinct = distinct && pose_gap(c.T, A, at) > 0.5 * s.deviation;
+    if (!distinct) continue;
+    char buf[160];
+    std::snprintf(buf, sizeof buf, "surface %zu %+.0f mm", f.surface_index, f.mean * 1e3);
+    cands.push_back({A, buf});
+  }
+  if (cands.size() == 1) return;
+  std::vector<std::pair<double, size_t>> by_prior;
+  for (size_t i = 0; i < cands.size(); ++i) by_prior.emplace_back(pose_gap(T_prior, cands[i].T, at), i);
+  std::sort(by_prior.begin(), by_prior.end());
+  const Candidate& best = cands[by_prior[0].second];
+  if (best.T.matrix() != T->matrix()) {
+    *T = best.T;
+    check_registration(index, pts, *T, s, out);
+  }
+  if (by_prior[0].first >= 0.5 * by_prior[1].first) {
+    out->ambiguous = true;
+    char buf[200];
+    std::snprintf(buf, sizeof buf, "%zu poses %.0f mm apart explain the scan, each with other surfaces off the BIM, "
+                  "and the prior (%.0f / %.0f mm away) cannot tell them apart",
+                  cands.size(), pose_gap(cands[by_prior[0].second].T, cands[by_prior[1].second].T, at) * 1e3,
+                  by_prior[0].first * 1e3, by_prior[1].first * 1e3);
+    out->ambiguity = buf;
+  }
 }
 
 }  // namespace
@@ -391,39 +553,51 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   const Eigen::Isometry3d T_prior_rel = T;
   const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
   const int levels = static_cast<int>(s.levels);
-  std::vector<Eigen::Vector3d> fine;
-  for (int l = 0; l < levels; ++l) {
-    const double f = levels == 1 ? 1.0 : static_cast<double>(l) / (levels - 1);
-    auto interp = [f](double a, double b) { return a * std::pow(b / a, f); };
-    double voxel = interp(s.voxel_coarse, s.voxel_fine);
-    const double gate = interp(s.gate_coarse, s.gate_fine), kernel = interp(s.kernel_coarse, s.kernel_fine);
-    std::vector<Eigen::Vector3d> lp = voxel_downsample(pts, voxel);
-    while (lp.size() > static_cast<size_t>(s.max_points)) lp = voxel_downsample(pts, voxel *= 1.25);
-    if (l == levels - 1) fine = lp;
-    if (lp.size() < static_cast<size_t>(s.min_points)) continue;
-    const Eigen::Vector3d c = centroid_at(lp, T);
-    for (int it = 0; it < static_cast<int>(s.iterations); ++it) {
-      const Normal ne = accumulate(index, lp, T, c, sensor, s.visibility_margin, gate, kernel);
-      ++out->iterations;
-      if (ne.used < 6) break;
-      // A whisper of damping keeps the step finite in a degenerate scene; the checks below
-      // judge degeneracy on the undamped Hessian.
-      const Mat6 H = ne.H + Mat6::Identity() * (1e-9 * std::max(ne.H.trace(), 1e-12));
-      const Vec6 d = -H.ldlt().solve(ne.b);
-      if (!d.allFinite()) break;
-      T = apply_increment(T, d, c);
-      const bool small = d.head<3>().norm() < s.convergence && d.tail<3>().norm() < s.convergence;
-      if (l == levels - 1) out->converged = small;
-      if (small) break;
+  double fine_voxel = s.voxel_fine;
+  std::vector<Eigen::Vector3d> fine = voxel_downsample(pts, fine_voxel);
+  while (fine.size() > static_cast<size_t>(s.max_points)) fine = voxel_downsample(pts, fine_voxel *= 1.25);
+  pts = std::vector<Eigen::Vector3d>();
+  // Fine first: the aligned pose is usually within a centimetre or two, and then the nearest
+  // minimum is the right one. Coarse levels average every surface in their wide gates, which
+  // can carry the pose to the wrong side of a bimodal problem (a wall moved 5 cm and the wall
+  // facing it: both explain the scan), so they run only when the fine level alone does not
+  // settle near the prior with most points in its gate.
+  const size_t max_iter = static_cast<size_t>(s.iterations);
+  {
+    Eigen::Isometry3d Tf = T;
+    size_t used = 0;
+    const bool conv = gauss_newton(index, fine, &Tf, sensor, s, s.gate_fine, s.kernel_fine, 2 * max_iter, &used,
+                                   &out->iterations, false, s.min_inlier_ratio, 0.5 * s.gate_fine);
+    const Eigen::Isometry3d D = T.inverse() * Tf;
+    const double moved = D.translation().norm() + Eigen::AngleAxisd(D.linear()).angle() * 3.0;
+    if (conv && moved < 0.5 * s.gate_fine &&
+        static_cast<double>(used) >= s.min_inlier_ratio * static_cast<double>(fine.size())) {
+      T = Tf;
+      out->converged = true;
     }
   }
+  for (int l = 0; l < levels && !out->converged; ++l) {
+    const double f = levels == 1 ? 1.0 : static_cast<double>(l) / (levels - 1);
+    auto interp = [f](double a, double b) { return a * std::pow(b / a, f); };
+    const double voxel = interp(s.voxel_coarse, s.voxel_fine);
+    const double gate = interp(s.gate_coarse, s.gate_fine), kernel = interp(s.kernel_coarse, s.kernel_fine);
+    // Coarser levels are drawn from the fine centroids: one pass over the raw points only.
+    const std::vector<Eigen::Vector3d> lp = l == levels - 1 ? fine : voxel_downsample(fine, voxel);
+    if (lp.size() < static_cast<size_t>(s.min_points)) continue;
+    size_t used = 0;
+    const bool conv = gauss_newton(index, lp, &T, sensor, s, gate, kernel, l == levels - 1 ? 2 * max_iter : max_iter,
+                                   &used, &out->iterations);
+    if (l == levels - 1) out->converged = conv;
+  }
   out->points_used = fine.size();
+  if (out->converged) polish(index, fine, sensor, s, &T, &out->iterations);
+  check_registration(index, fine, T, s, out);
+  resolve_deviations(index, fine, T_prior_rel, sensor, s, &T, out);
   out->T_bim_base = Eigen::Translation3d(index.origin()) * T;
   out->has_estimate = true;
   const Eigen::Isometry3d D = T_prior_rel.inverse() * T;
   out->prior_translation = D.translation().norm();
   out->prior_rotation = Eigen::AngleAxisd(D.linear()).angle();
-  check_registration(index, fine, T, s, out);
   out->time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 
   const size_t min_points = static_cast<size_t>(s.min_points);
@@ -440,6 +614,12 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
                   out->inliers, out->points_used, min_points);
     out->reason = buf;
   } else if (!out->degenerate.empty()) {
+    out->outcome = kRelocDegenerate;
+    out->reason = "the scan does not constrain " + degeneracy_text(out->degenerate) + " (one wall or a corridor in view)";
+  } else if (out->ambiguous) {
+    out->outcome = kRelocPoorFit;
+    out->reason = "as-built ambiguous: " + out->ambiguity;
+  } else if (false) {
     out->outcome = kRelocDegenerate;
     out->reason = "the scan does not constrain " + degeneracy_text(out->degenerate) + " (one wall or a corridor in view)";
   } else if (out->inlier_ratio < s.min_inlier_ratio) {

@@ -33,8 +33,9 @@ struct RelocalizationSettings {
   double voxel_coarse = 0.3, voxel_fine = 0.05;      ///< downsampling voxel [m]
   double gate_coarse = 0.6, gate_fine = 0.06;        ///< |point-to-plane| correspondence gate [m]
   double kernel_coarse = 0.15, kernel_fine = 0.015;  ///< Geman-McClure scale [m]
+  double polish_min_scale = 0.02;  ///< smallest Tukey scale of the final polish [m]
   double iterations = 12;          ///< Gauss-Newton steps per level at most
-  double convergence = 1e-5;       ///< step below this (m and rad) ends a level
+  double convergence = 5e-5;       ///< step below this (m and rad) ends a level
   double min_range = 0.5, max_range = 40.0;  ///< points outside are skipped [m]
   // The LiDAR's origin in the base frame: a surface is seen only from its normal side (site-map
   // normals point out of the element, into free space), so a point on a wall's room face never
@@ -90,6 +91,7 @@ enum RelocOutcome { kRelocOk = 0, kRelocDegenerate = 1, kRelocPoorFit = 2, kRelo
 
 struct SurfaceResidual {
   size_t surface_index = 0;  ///< into the site map
+  size_t local = 0;          ///< into SurfaceIndex::planes()
   size_t points = 0;
   double mean = 0, rms = 0;  ///< [m]
   bool flagged = false;
@@ -113,6 +115,8 @@ struct RelocalizationResult {
   double inlier_ratio = 0, rms = 0, time_s = 0;
   double prior_translation = 0, prior_rotation = 0;
   bool converged = false;
+  bool ambiguous = false;    ///< two poses explain the scan with different surfaces off; the prior cannot tell
+  std::string ambiguity;     ///< which surfaces, by how much
 };
 
 /// Registers `n` base-frame points (xyz floats; non-finite skipped) from `T_bim_base_prior`.
