@@ -23,7 +23,18 @@ struct Config {
   double nav_position_tolerance_m = 0.10;  ///< [m]
   double nav_yaw_tolerance_rad = 0.05;     ///< [rad]
   double nav_arrival_hold_s = 1.0;         ///< [s] of message time
+  // Re-localisation at the stand (DESIGN.md §4.5): static scan, registration, trust checks.
   int64_t reloc_sweeps = 3;                ///< static-scan sweeps collected before re-localising
+  int64_t reloc_max_attempts = 2;          ///< static scans tried per stand before FAULT
+  double reloc_max_motion_m = 0.01;        ///< odometry motion during collection that restarts it [m]
+  double reloc_voxel_m = 0.05;             ///< finest registration voxel [m]
+  double reloc_inlier_distance_m = 0.045;  ///< |point-to-plane| of an inlier [m]
+  double reloc_min_inlier_ratio = 0.5;     ///< fewer inliers: poor fit
+  double reloc_max_rms_m = 0.03;           ///< inlier RMS above this: poor fit [m]
+  double reloc_min_constraint = 0.02;      ///< scaled Hessian eigenvalue per inlier below this: degenerate
+  double reloc_max_prior_translation_m = 0.5;  ///< estimate farther from the aligned pose: poor fit [m]
+  double reloc_max_prior_rotation_rad = 0.1;   ///< [rad]
+  double reloc_deviation_m = 0.02;         ///< surfaces off the BIM by more are flagged [m]
 
   // Robot geometry: x y z [m] roll pitch yaw [rad].
   std::array<double, 6> T_base_lidar_xyzrpy{0, 0, 0.3, 0, 0, 0};

@@ -14,6 +14,7 @@
 #include <bimproj/lidar_scan_t.hpp>
 #include <bimproj/nav_goal_t.hpp>
 #include <bimproj/odometry_t.hpp>
+#include <bimproj/relocalization_t.hpp>
 #include <bimproj/site_map_t.hpp>
 #include <bimproj/status_t.hpp>
 #include <algorithm>
@@ -71,6 +72,9 @@ void drain(int fd) {
 
 double yaw_of(const double T[16]) { return std::atan2(T[4], T[0]); }
 double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
+
+std::vector<bimproj::map_plane_t> wire_planes(const std::vector<MapPlane>& planes);
+std::vector<bimproj::plane_match_t> wire_matches(const std::vector<PlaneMatch>& matches);
 
 void to_pose(const double T[16], bimproj::pose3d_t* p) {
   if (bimproj_transform_to_quaternion(T, p->position, p->orientation) != BIMPROJ_OK) {
@@ -287,13 +291,7 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
   now_us_ = std::max(now_us_, m.utime);
   local_map_problem(loc_->add_scan(m.utime, pts.data(), pts.size() / 3, toff.empty() ? nullptr : toff.data()));
   maybe_auto_align();
-  if (state_ == State::kRelocalizing && have_odom_ && stationary()) {
-    static_scan_.sweep_start.push_back(static_scan_.points_lidar.size() / 3);
-    static_scan_.sweep_utime.push_back(m.utime);
-    static_scan_.points_lidar.insert(static_scan_.points_lidar.end(), pts.begin(), pts.end());
-    std::copy(T_map_base_, T_map_base_ + 16, static_scan_.T_map_base);
-    if (++static_sweeps_ >= cfg_.reloc_sweeps) try_relocalize();
-  }
+  if (state_ == State::kRelocalizing && have_odom_ && stationary()) collect_static_sweep(m.utime, pts);
 }
 
 void Daemon::on_odometry(const lcm::ReceiveBuffer* rb, const std::string& channel) {
@@ -526,6 +524,7 @@ void Daemon::set_state(State s, const std::string& why) {
   logf(SD_INFO, "state %s -> %s (%s)", state_name(state_), state_name(s), why.c_str());
   // A passed re-localisation belongs to the projecting stand only.
   if (s != State::kProjecting) reloc_ok_ = false;
+  if (s == State::kRelocalizing) stand_attempts_ = 0;  // a new stand: fresh attempts
   state_ = s;
   status_dirty_ = true;
   update_gate();
@@ -569,21 +568,135 @@ void Daemon::step_motion() {
   }
 }
 
+// One sweep of the static scan. The loop only calls this while the odometry says stationary;
+// a creep that the velocity thresholds miss still moves the pose, so the collection restarts
+// when the body has drifted more than reloc.max_motion_m (or the same at 1 m of rotation)
+// since its first sweep — the sweeps must all come from one stand.
+void Daemon::collect_static_sweep(int64_t utime, const std::vector<float>& pts) {
+  if (static_sweeps_ > 0) {
+    double T_first_inv[16], D[16];
+    bimproj_transform_inverse(static_scan_.sweep_T_map_base.data(), T_first_inv);
+    bimproj_transform_compose(T_first_inv, T_map_base_, D);
+    double angle = 0, dist = 0;
+    const double I[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+    bimproj_transform_distance(I, D, &angle, &dist);
+    if (dist + angle > cfg_.reloc_max_motion_m) {
+      ++static_restarts_;
+      logf(SD_NOTICE, "static scan restarted after %d sweeps: the robot moved %.1f mm / %.3f deg while collecting",
+           static_sweeps_, dist * 1e3, angle * 180 / M_PI);
+      set_error("static scan restarted: robot moved while collecting");
+      static_scan_ = StaticScan{};
+      static_sweeps_ = 0;
+    }
+  }
+  if (static_sweeps_ == 0) collect_since_us_ = utime;
+  static_scan_.sweep_start.push_back(static_scan_.points_lidar.size() / 3);
+  static_scan_.sweep_utime.push_back(utime);
+  static_scan_.points_lidar.insert(static_scan_.points_lidar.end(), pts.begin(), pts.end());
+  static_scan_.sweep_T_map_base.insert(static_scan_.sweep_T_map_base.end(), T_map_base_, T_map_base_ + 16);
+  std::copy(T_map_base_, T_map_base_ + 16, static_scan_.T_map_base);
+  if (++static_sweeps_ >= cfg_.reloc_sweeps) try_relocalize();
+}
+
 void Daemon::try_relocalize() {
-  const RelocResult r = loc_->relocalize(static_scan_, T_bim_map_);
+  ++reloc_attempts_;
+  ++stand_attempts_;
+  RelocResult r = loc_->relocalize(static_scan_, T_bim_map_);
+  const double collect_s = static_scan_.sweep_utime.empty() ? 0.0 : double(now_us_ - (arrival_since_us_ >= 0 ? arrival_since_us_ : collect_since_us_)) * 1e-6;
   static_scan_ = StaticScan{};
   static_sweeps_ = 0;
   reloc_rmse_ = r.rmse;
   reloc_inlier_ratio_ = r.inlier_ratio;
-  if (!r.ok || bimproj_transform_validate(r.T_bim_map, 1e-6) != BIMPROJ_OK) {
+  if (r.ok && bimproj_transform_validate(r.T_bim_map, 1e-6) != BIMPROJ_OK) {
+    r.ok = false;
+    r.outcome = kRelocFailed;
+    r.message = "re-localised T_bim_map is not a rigid transform";
+  }
+  publish_relocalization(r, collect_s, r.ok);
+  if (!r.ok) {
     reloc_ok_ = false;
-    set_error("re-localisation failed: " + r.message);
-    set_state(State::kFault, "re-localisation failed");
+    logf(SD_NOTICE, "re-localisation #%lld at %s: %s: %s", (long long)reloc_attempts_, goal_id_.c_str(),
+         reloc_outcome_name(r.outcome), r.message.c_str());
+    set_error("re-localisation " + std::string(reloc_outcome_name(r.outcome)) + ": " + r.message);
+    // A person walking through the scan spoils one attempt, not the stand: collect again.
+    if (stand_attempts_ < cfg_.reloc_max_attempts) return;
+    set_state(State::kFault, "re-localisation failed " + std::to_string(stand_attempts_) + " times at " + goal_id_);
     return;
   }
+  logf(SD_INFO, "re-localised #%lld at %s: %d/%d points inliers, RMS %.1f mm, %.1f ms", (long long)reloc_attempts_,
+       goal_id_.c_str(), r.inliers, r.points_used, r.rmse * 1e3, r.register_s * 1e3);
+  for (const auto& x : r.surfaces)
+    if (x.flagged)
+      logf(SD_NOTICE, "as-built: surface %s is %+.1f mm off the BIM (%lld points)", x.surface_guid.c_str(), x.mean * 1e3,
+           (long long)x.points);
   accept_alignment(r.T_bim_map, align_score_, align_runner_up_, planes_detected_, planes_matched_, "re-localised");
   reloc_ok_ = true;
   set_state(State::kProjecting, "re-localised at " + goal_id_);
+}
+
+void Daemon::publish_relocalization(const RelocResult& r, double collect_s, bool accepted) {
+  bimproj::relocalization_t m{};
+  m.utime = now_us_;
+  m.attempt = reloc_attempts_;
+  m.site_id = site_id_;
+  m.goal_id = goal_id_;
+  m.outcome = static_cast<int8_t>(r.outcome);
+  m.reason = r.message.substr(0, 1000);
+  m.accepted = accepted ? 1 : 0;
+  m.has_estimate = r.has_estimate ? 1 : 0;
+  to_pose(r.T_bim_base_prior, &m.T_bim_base_prior);
+  double I[16];
+  identity(I);
+  to_pose(r.has_estimate ? r.T_bim_base : I, &m.T_bim_base);
+  double T_bp[16];
+  bimproj_transform_compose(r.has_estimate ? r.T_bim_base : I, T_base_projector_, T_bp);
+  to_pose(T_bp, &m.T_bim_projector);
+  to_pose(r.has_estimate ? r.T_bim_map : I, &m.T_bim_map);
+  // LCM doubles travel as IEEE 754: infinities (a singular Hessian) arrive as such.
+  std::copy(r.covariance, r.covariance + 36, m.covariance);
+  std::copy(r.eigenvalues, r.eigenvalues + 6, m.eigenvalues);
+  for (size_t i = 0; i < r.degenerate_directions.size(); ++i) {
+    m.degenerate_directions.push_back({r.degenerate_directions[i][0], r.degenerate_directions[i][1],
+                                       r.degenerate_directions[i][2]});
+    m.degenerate_kinds.push_back(r.degenerate_kinds[i]);
+  }
+  m.num_degenerate = static_cast<int32_t>(m.degenerate_kinds.size());
+  m.sweeps = r.sweeps;
+  m.points_in = r.points_in;
+  m.points_used = r.points_used;
+  m.inliers = r.inliers;
+  m.inlier_ratio = r.inlier_ratio;
+  m.rms = r.rmse;
+  m.iterations = r.iterations;
+  m.collect_time = collect_s;
+  m.register_time = r.register_s;
+  m.planes_time = r.planes_s;
+  for (const auto& x : r.surfaces) {
+    bimproj::surface_residual_t q{};
+    q.surface_index = static_cast<int32_t>(x.surface_index);
+    q.surface_guid = x.surface_guid;
+    q.surface_label = static_cast<int8_t>(x.surface_label);
+    q.num_points = static_cast<int32_t>(std::min<int64_t>(x.points, INT32_MAX));
+    q.mean = x.mean;
+    q.rms = x.rms;
+    q.flagged = x.flagged ? 1 : 0;
+    m.surfaces.push_back(std::move(q));
+  }
+  m.num_surfaces = static_cast<int32_t>(m.surfaces.size());
+  m.planes = wire_planes(r.planes);
+  m.num_planes = static_cast<int32_t>(m.planes.size());
+  m.matches = wire_matches(r.matches);
+  m.num_matches = static_cast<int32_t>(m.matches.size());
+  m.planes_detected = r.planes_detected;
+  m.planes_matched = r.planes_matched;
+  m.matched_ratio = r.matched_ratio;
+  m.distance_mean = r.distance_mean;
+  m.distance_rmse = r.distance_rmse;
+  m.distance_max = r.distance_max;
+  m.normal_error_mean = r.normal_mean;
+  m.normal_error_rmse = r.normal_rmse;
+  m.normal_error_max = r.normal_max;
+  lcm_->publish(bimproj::channels::RELOCALIZATION, &m);
 }
 
 void Daemon::accept_alignment(const double T[16], double score, double runner_up, int detected, int matched, const char* how) {
@@ -687,6 +800,57 @@ void Daemon::publish_nav_goal(bool cancel) {
        goal_map_yaw_);
 }
 
+namespace {
+
+std::vector<bimproj::map_plane_t> wire_planes(const std::vector<MapPlane>& planes) {
+  std::vector<bimproj::map_plane_t> out;
+  out.reserve(planes.size());
+  for (const MapPlane& p : planes) {
+    bimproj::map_plane_t q{};
+    std::copy(p.centroid, p.centroid + 3, q.centroid);
+    std::copy(p.normal, p.normal + 3, q.normal);
+    q.offset = p.offset;
+    q.orientation = static_cast<int8_t>(p.orientation);
+    q.label = static_cast<int8_t>(p.label);
+    q.num_inliers = static_cast<int32_t>(std::min<uint64_t>(p.num_inliers, INT32_MAX));
+    q.rms = p.rms;
+    q.area = p.area;
+    for (size_t k = 0; k + 2 < p.hull.size(); k += 3) q.hull.push_back({p.hull[k], p.hull[k + 1], p.hull[k + 2]});
+    q.num_hull = static_cast<int32_t>(q.hull.size());
+    for (const auto& o : p.openings) {
+      bimproj::plane_opening_t w{};
+      w.type = static_cast<int8_t>(o.type);
+      std::copy(o.corner_min, o.corner_min + 3, w.corner_min);
+      std::copy(o.corner_max, o.corner_max + 3, w.corner_max);
+      w.width = o.width;
+      w.height = o.height;
+      w.sill = o.sill;
+      q.openings.push_back(w);
+    }
+    q.num_openings = static_cast<int32_t>(q.openings.size());
+    out.push_back(std::move(q));
+  }
+  return out;
+}
+
+std::vector<bimproj::plane_match_t> wire_matches(const std::vector<PlaneMatch>& matches) {
+  std::vector<bimproj::plane_match_t> out;
+  for (const PlaneMatch& x : matches) {
+    bimproj::plane_match_t q{};
+    q.plane_index = static_cast<int32_t>(x.plane_index);
+    q.surface_index = static_cast<int32_t>(x.surface_index);
+    q.surface_guid = x.surface_guid;
+    q.surface_label = static_cast<int8_t>(x.surface_label);
+    q.distance = x.distance;
+    q.angle = x.angle;
+    q.semantic = x.semantic ? 1 : 0;
+    out.push_back(std::move(q));
+  }
+  return out;
+}
+
+}  // namespace
+
 void Daemon::publish_alignment(const AlignmentResult& r, int8_t trigger, bool accepted) {
   bimproj::alignment_t m{};
   m.utime = now_us_;
@@ -710,44 +874,9 @@ void Daemon::publish_alignment(const AlignmentResult& r, int8_t trigger, bool ac
   m.map_points = r.map_points;
   m.segment_time = r.segment_s;
   m.align_time = r.align_s;
-  m.planes.reserve(r.planes.size());
-  for (const MapPlane& p : r.planes) {
-    bimproj::map_plane_t q{};
-    std::copy(p.centroid, p.centroid + 3, q.centroid);
-    std::copy(p.normal, p.normal + 3, q.normal);
-    q.offset = p.offset;
-    q.orientation = static_cast<int8_t>(p.orientation);
-    q.label = static_cast<int8_t>(p.label);
-    q.num_inliers = static_cast<int32_t>(std::min<uint64_t>(p.num_inliers, INT32_MAX));
-    q.rms = p.rms;
-    q.area = p.area;
-    for (size_t k = 0; k + 2 < p.hull.size(); k += 3) q.hull.push_back({p.hull[k], p.hull[k + 1], p.hull[k + 2]});
-    q.num_hull = static_cast<int32_t>(q.hull.size());
-    for (const auto& o : p.openings) {
-      bimproj::plane_opening_t w{};
-      w.type = static_cast<int8_t>(o.type);
-      std::copy(o.corner_min, o.corner_min + 3, w.corner_min);
-      std::copy(o.corner_max, o.corner_max + 3, w.corner_max);
-      w.width = o.width;
-      w.height = o.height;
-      w.sill = o.sill;
-      q.openings.push_back(w);
-    }
-    q.num_openings = static_cast<int32_t>(q.openings.size());
-    m.planes.push_back(std::move(q));
-  }
+  m.planes = wire_planes(r.planes);
   m.num_planes = static_cast<int32_t>(m.planes.size());
-  for (const PlaneMatch& x : r.matches) {
-    bimproj::plane_match_t q{};
-    q.plane_index = static_cast<int32_t>(x.plane_index);
-    q.surface_index = static_cast<int32_t>(x.surface_index);
-    q.surface_guid = x.surface_guid;
-    q.surface_label = static_cast<int8_t>(x.surface_label);
-    q.distance = x.distance;
-    q.angle = x.angle;
-    q.semantic = x.semantic ? 1 : 0;
-    m.matches.push_back(std::move(q));
-  }
+  m.matches = wire_matches(r.matches);
   m.num_matches = static_cast<int32_t>(m.matches.size());
   m.planes_detected = r.planes_detected;
   m.planes_matched = r.planes_matched;

@@ -60,7 +60,9 @@ class Daemon {
   void cmd_stop();
 
   void step_motion();            // arrival, motion while projecting
+  void collect_static_sweep(int64_t utime, const std::vector<float>& pts);
   void try_relocalize();
+  void publish_relocalization(const RelocResult& r, double collect_s, bool accepted);
   void set_state(State s, const std::string& why);
   void set_error(const std::string& e);
   void reject(const std::string& channel, const std::string& why);
@@ -125,6 +127,10 @@ class Daemon {
 
   StaticScan static_scan_;
   int static_sweeps_ = 0;
+  int64_t collect_since_us_ = 0;  // message time of the static scan's first sweep
+  int64_t static_restarts_ = 0;   // collections restarted by motion
+  int64_t reloc_attempts_ = 0;    // since start (RELOCALIZATION.attempt)
+  int64_t stand_attempts_ = 0;    // at this stand
   bool reloc_ok_ = false;
   double reloc_rmse_ = 0, reloc_inlier_ratio_ = 0;
 

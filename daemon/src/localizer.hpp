@@ -9,6 +9,7 @@
 // libbimproj's local map, plane segmentation and alignment through the C API.
 #pragma once
 
+#include <array>
 #include <cstddef>
 #include <cstdint>
 #include <memory>
@@ -106,15 +107,54 @@ struct StaticScan {
   std::vector<float> points_lidar;   ///< xyz-interleaved, all sweeps, lidar frame [m]
   std::vector<size_t> sweep_start;   ///< index (in points) of each sweep's first point
   std::vector<int64_t> sweep_utime;  ///< [us]
-  double T_map_base[16];             ///< odometry pose while standing (stationary)
+  std::vector<double> sweep_T_map_base;  ///< 16 per sweep: the odometry pose when it arrived
+  double T_map_base[16];             ///< odometry pose of the stand (the last sweep's)
+};
+
+/// Verdict of one re-localisation; values equal relocalization_t.OUTCOME_* (and, for 0-3,
+/// ::bimproj_reloc_outcome).
+enum RelocOutcome : int8_t {
+  kRelocOk = 0,
+  kRelocDegenerate = 1,
+  kRelocPoorFit = 2,
+  kRelocNoData = 3,
+  kRelocFailed = 4,  ///< could not run (no site map, a library error)
+};
+const char* reloc_outcome_name(int outcome);
+
+struct SurfaceResidual {
+  uint32_t surface_index = 0;
+  std::string surface_guid;
+  int surface_label = 0;
+  int64_t points = 0;
+  double mean = 0, rms = 0;  ///< [m]
+  bool flagged = false;
 };
 
 struct RelocResult {
-  bool ok = false;                 ///< passed residual, inlier and degeneracy checks
-  double T_bim_map[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  ///< refined
+  bool ok = false;                 ///< passed residual, inlier, degeneracy and ambiguity checks
+  int outcome = kRelocFailed;      ///< RelocOutcome
+  std::string message;             ///< why not ok
+  bool has_estimate = false;
+  double T_bim_base_prior[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  double T_bim_base[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  ///< estimate
+  double T_bim_map[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};   ///< T_bim_base * T_map_base^-1
+  double covariance[36] = {0};     ///< x y z rx ry rz, bim
+  double eigenvalues[6] = {0};
+  std::vector<std::array<double, 3>> degenerate_directions;
+  std::vector<int8_t> degenerate_kinds;  ///< 0 translation along, 1 rotation about
+  std::vector<SurfaceResidual> surfaces;
+  int32_t sweeps = 0, points_in = 0, points_used = 0, inliers = 0, iterations = 0;
   double rmse = 0;                 ///< point-to-plane RMS of inliers [m]
   double inlier_ratio = 0;         ///< [0, 1]
-  std::string message;
+  double register_s = 0, planes_s = 0;  ///< compute time [s]
+  // The static scan's planes (base frame) and their site-map surfaces under T_bim_base.
+  std::vector<MapPlane> planes;
+  std::vector<PlaneMatch> matches;
+  int32_t planes_detected = 0, planes_matched = 0;
+  double matched_ratio = 0;
+  double distance_mean = 0, distance_rmse = 0, distance_max = 0;
+  double normal_mean = 0, normal_rmse = 0, normal_max = 0;
 };
 
 class Localizer {
@@ -132,6 +172,7 @@ class Localizer {
   /// Segments the map (cached until the map changes) and checks the coverage criterion.
   virtual Coverage coverage() = 0;
   virtual AlignmentResult align() = 0;
+  /// Registers the static scan to the site map from T_bim_map_prior * scan.T_map_base.
   virtual RelocResult relocalize(const StaticScan& scan, const double T_bim_map_prior[16]) = 0;
   /// Forget the local map (site changed, odometry reset).
   virtual void reset() = 0;

@@ -27,6 +27,17 @@ constexpr double kMinPairAngle = 0.5236;
 
 }  // namespace
 
+const char* reloc_outcome_name(int outcome) {
+  switch (outcome) {
+    case kRelocOk: return "ok";
+    case kRelocDegenerate: return "degenerate";
+    case kRelocPoorFit: return "poor_fit";
+    case kRelocNoData: return "no_data";
+    case kRelocFailed: return "failed";
+  }
+  return "?";
+}
+
 const char* align_outcome_name(int outcome) {
   switch (outcome) {
     case kAlignOk: return "aligned";
@@ -39,17 +50,22 @@ const char* align_outcome_name(int outcome) {
 }
 
 PerceptionLocalizer::PerceptionLocalizer(const Config& config) : cfg_(config) {
-  if (bimproj_local_map_new(&map_) != BIMPROJ_OK || bimproj_plane_set_new(&planes_) != BIMPROJ_OK ||
-      bimproj_alignment_new(&aligner_) != BIMPROJ_OK) {
+  auto free_all = [&] {
     bimproj_local_map_free(map_);
     bimproj_plane_set_free(planes_);
+    bimproj_alignment_free(aligner_);
+    bimproj_relocalizer_free(reloc_);
+    bimproj_plane_set_free(scan_planes_);
+  };
+  if (bimproj_local_map_new(&map_) != BIMPROJ_OK || bimproj_plane_set_new(&planes_) != BIMPROJ_OK ||
+      bimproj_alignment_new(&aligner_) != BIMPROJ_OK || bimproj_relocalizer_new(&reloc_) != BIMPROJ_OK ||
+      bimproj_plane_set_new(&scan_planes_) != BIMPROJ_OK) {
+    free_all();
     throw std::runtime_error("perception: out of memory");
   }
   auto fail = [&](const char* what, const char* name, const char* msg) {
     const std::string e = std::string("perception: ") + what + " setting " + name + ": " + msg;
-    bimproj_local_map_free(map_);
-    bimproj_plane_set_free(planes_);
-    bimproj_alignment_free(aligner_);
+    free_all();
     throw std::runtime_error(e);
   };
   const std::pair<const char*, double> lm[] = {
@@ -79,6 +95,30 @@ PerceptionLocalizer::PerceptionLocalizer(const Config& config) : cfg_(config) {
   };
   for (const auto& [k, v] : al)
     if (bimproj_alignment_set_param(aligner_, k, v) != BIMPROJ_OK) fail("alignment", k, bimproj_alignment_last_error(aligner_));
+  const auto& lx = cfg_.T_base_lidar_xyzrpy;
+  const std::pair<const char*, double> rl[] = {
+      {"voxel_fine", cfg_.reloc_voxel_m},
+      {"inlier_distance", cfg_.reloc_inlier_distance_m},
+      {"min_inlier_ratio", cfg_.reloc_min_inlier_ratio},
+      {"max_rms", cfg_.reloc_max_rms_m},
+      {"min_constraint", cfg_.reloc_min_constraint},
+      {"max_prior_translation", cfg_.reloc_max_prior_translation_m},
+      {"max_prior_rotation", cfg_.reloc_max_prior_rotation_rad},
+      {"deviation", cfg_.reloc_deviation_m},
+      {"min_range", cfg_.map_min_range_m},
+      {"max_range", std::min(cfg_.map_max_range_m, 1000.0)},
+      // Surfaces are seen from the LiDAR: their normal side faces it (relocalization.hpp).
+      {"sensor_x", lx[0]}, {"sensor_y", lx[1]}, {"sensor_z", lx[2]},
+  };
+  for (const auto& [k, v] : rl)
+    if (bimproj_relocalizer_set_param(reloc_, k, v) != BIMPROJ_OK) fail("reloc", k, bimproj_relocalizer_last_error(reloc_));
+  const std::pair<const char*, double> sp[] = {
+      {"distance_threshold", cfg_.planes_distance_threshold_m},
+      {"min_inliers", double(cfg_.planes_min_inliers)},
+      {"min_area", cfg_.planes_min_area_m2},
+  };
+  for (const auto& [k, v] : sp)
+    if (bimproj_plane_set_set_param(scan_planes_, k, v) != BIMPROJ_OK) fail("planes", k, bimproj_plane_set_last_error(scan_planes_));
   const auto& x = cfg_.T_base_lidar_xyzrpy;
   const double xyz[3] = {x[0], x[1], x[2]}, rpy[3] = {x[3], x[4], x[5]};
   double T[16];
@@ -87,6 +127,8 @@ PerceptionLocalizer::PerceptionLocalizer(const Config& config) : cfg_(config) {
 }
 
 PerceptionLocalizer::~PerceptionLocalizer() {
+  bimproj_plane_set_free(scan_planes_);
+  bimproj_relocalizer_free(reloc_);
   bimproj_alignment_free(aligner_);
   bimproj_plane_set_free(planes_);
   bimproj_local_map_free(map_);
@@ -257,6 +299,30 @@ Coverage PerceptionLocalizer::coverage() {
   return c;
 }
 
+std::vector<MapPlane> PerceptionLocalizer::read_planes(const bimproj_plane_set* set) {
+  size_t count = 0;
+  bimproj_plane_set_count(set, &count);
+  std::vector<MapPlane> planes(count);
+  for (size_t i = 0; i < count; ++i) {
+    MapPlane& p = planes[i];
+    size_t inl = 0;
+    bimproj_plane_set_get(set, i, p.centroid, p.normal, &p.offset, &p.orientation, &p.label, &inl, &p.rms, &p.area,
+                          &p.opening_mask);
+    p.num_inliers = inl;
+    const double* hv = nullptr;
+    size_t nh = 0;
+    if (bimproj_plane_set_hull(set, i, &hv, &nh) == BIMPROJ_OK && hv) p.hull.assign(hv, hv + 3 * nh);
+    size_t no = 0;
+    bimproj_plane_set_opening_count(set, i, &no);
+    p.openings.resize(no);
+    for (size_t k = 0; k < no; ++k) {
+      auto& o = p.openings[k];
+      bimproj_plane_set_opening_get(set, i, k, &o.type, o.corner_min, o.corner_max, &o.width, &o.height, &o.sill);
+    }
+  }
+  return planes;
+}
+
 AlignmentResult PerceptionLocalizer::align() {
   AlignmentResult r;
   r.map_points = static_cast<int64_t>(map_points());
@@ -272,26 +338,7 @@ AlignmentResult PerceptionLocalizer::align() {
     return r;
   }
   r.segment_s = segment_s_;
-  size_t count = 0;
-  bimproj_plane_set_count(planes_, &count);
-  r.planes.resize(count);
-  for (size_t i = 0; i < count; ++i) {
-    MapPlane& p = r.planes[i];
-    size_t inl = 0;
-    bimproj_plane_set_get(planes_, i, p.centroid, p.normal, &p.offset, &p.orientation, &p.label, &inl, &p.rms, &p.area,
-                          &p.opening_mask);
-    p.num_inliers = inl;
-    const double* hv = nullptr;
-    size_t nh = 0;
-    if (bimproj_plane_set_hull(planes_, i, &hv, &nh) == BIMPROJ_OK && hv) p.hull.assign(hv, hv + 3 * nh);
-    size_t no = 0;
-    bimproj_plane_set_opening_count(planes_, i, &no);
-    p.openings.resize(no);
-    for (size_t k = 0; k < no; ++k) {
-      auto& o = p.openings[k];
-      bimproj_plane_set_opening_get(planes_, i, k, &o.type, o.corner_min, o.corner_max, &o.width, &o.height, &o.sill);
-    }
-  }
+  r.planes = read_planes(planes_);
   const double t0 = mono_s();
   int outcome = -1;
   const bimproj_status st = bimproj_alignment_run(aligner_, planes_, site_, &outcome);
@@ -357,9 +404,209 @@ AlignmentResult PerceptionLocalizer::align() {
   return r;
 }
 
-RelocResult PerceptionLocalizer::relocalize(const StaticScan&, const double*) {
+namespace {
+
+void apply(const double T[16], const double p[3], double out[3]) {
+  for (int r = 0; r < 3; ++r) out[r] = T[4 * r] * p[0] + T[4 * r + 1] * p[1] + T[4 * r + 2] * p[2] + T[4 * r + 3];
+}
+void rotate(const double T[16], const double v[3], double out[3]) {
+  for (int r = 0; r < 3; ++r) out[r] = T[4 * r] * v[0] + T[4 * r + 1] * v[1] + T[4 * r + 2] * v[2];
+}
+
+// Surfaces a static-scan plane of `label` may be: walls to walls and columns, floors to
+// anything walkable, ceilings to ceilings, slab soffits and coverings.
+uint32_t surface_mask(int label) {
+  switch (label) {
+    case BIMPROJ_LABEL_WALL: return (1u << BIMPROJ_LABEL_WALL) | (1u << BIMPROJ_LABEL_COLUMN);
+    case BIMPROJ_LABEL_FLOOR: return (1u << BIMPROJ_LABEL_FLOOR) | (1u << BIMPROJ_LABEL_SLAB) | (1u << BIMPROJ_LABEL_COVERING);
+    case BIMPROJ_LABEL_CEILING: return (1u << BIMPROJ_LABEL_CEILING) | (1u << BIMPROJ_LABEL_SLAB) | (1u << BIMPROJ_LABEL_COVERING);
+    default: return 0;
+  }
+}
+
+// The paper's gates for a plane-to-surface match (eq. 4): normals within acos(0.98), centroid
+// within 0.2 m of the BIM plane.
+constexpr double kMatchMinCos = 0.98, kMatchMaxDistance = 0.2;
+
+}  // namespace
+
+// Table-1 figures after re-localisation: the static scan segmented into planes (in bim, so
+// that labels follow gravity) and each wall, floor and ceiling matched to its nearest
+// compatible site-map surface. Planes go out in the base frame.
+void PerceptionLocalizer::static_scan_planes(const std::vector<float>& pts_base, RelocResult* r) {
+  const double t0 = mono_s();
+  const size_t n = pts_base.size() / 3;
+  std::vector<float> pts_bim(pts_base.size());
+  for (size_t i = 0; i < n; ++i) {
+    const double p[3] = {pts_base[3 * i], pts_base[3 * i + 1], pts_base[3 * i + 2]};
+    double q[3];
+    apply(r->T_bim_base, p, q);
+    for (int a = 0; a < 3; ++a) pts_bim[3 * i + a] = float(q[a]);
+  }
+  if (bimproj_plane_set_segment(scan_planes_, pts_bim.data(), nullptr, n) != BIMPROJ_OK) {
+    r->planes_s = mono_s() - t0;
+    return;
+  }
+  std::vector<MapPlane> planes = read_planes(scan_planes_);
+  double T_base_bim[16];
+  bimproj_transform_inverse(r->T_bim_base, T_base_bim);
+  double sum = 0, sum_sq = 0, nsum = 0, nsum_sq = 0;
+  for (uint32_t i = 0; i < planes.size(); ++i) {
+    MapPlane& p = planes[i];
+    const uint32_t mask = surface_mask(p.label);
+    if (mask) {
+      ++r->planes_detected;
+      size_t si = 0;
+      double dist = 0;
+      if (bimproj_site_map_nearest_surface(site_, p.centroid, mask, &si, &dist) == BIMPROJ_OK) {
+        const char* guid = nullptr;
+        double sn[3], off = 0;
+        int lab = 0;
+        bimproj_site_map_surface_get(site_, si, &guid, nullptr, &lab, sn, &off, nullptr);
+        const double c = std::fabs(sn[0] * p.normal[0] + sn[1] * p.normal[1] + sn[2] * p.normal[2]);
+        const double d = std::fabs(sn[0] * p.centroid[0] + sn[1] * p.centroid[1] + sn[2] * p.centroid[2] - off);
+        if (c >= kMatchMinCos && d <= kMatchMaxDistance) {
+          PlaneMatch m;
+          m.plane_index = i;
+          m.surface_index = uint32_t(si);
+          m.surface_guid = guid ? guid : "";
+          m.surface_label = lab;
+          m.distance = d;
+          m.angle = std::acos(std::min(1.0, c));
+          m.semantic = true;
+          sum += d, sum_sq += d * d, nsum += m.angle, nsum_sq += m.angle * m.angle;
+          r->distance_max = std::max(r->distance_max, d);
+          r->normal_max = std::max(r->normal_max, m.angle);
+          r->matches.push_back(std::move(m));
+        }
+      }
+    }
+    // Into the base frame for the wire.
+    double c[3], nrm[3];
+    apply(T_base_bim, p.centroid, c);
+    rotate(T_base_bim, p.normal, nrm);
+    std::copy(c, c + 3, p.centroid);
+    std::copy(nrm, nrm + 3, p.normal);
+    p.offset = nrm[0] * c[0] + nrm[1] * c[1] + nrm[2] * c[2];
+    for (size_t k = 0; k + 2 < p.hull.size(); k += 3) {
+      double h[3];
+      apply(T_base_bim, &p.hull[k], h);
+      std::copy(h, h + 3, &p.hull[k]);
+    }
+    for (auto& o : p.openings) {
+      double a[3], b[3];
+      apply(T_base_bim, o.corner_min, a);
+      apply(T_base_bim, o.corner_max, b);
+      for (int q = 0; q < 3; ++q) o.corner_min[q] = std::min(a[q], b[q]), o.corner_max[q] = std::max(a[q], b[q]);
+    }
+  }
+  const double m = double(r->matches.size());
+  r->planes_matched = int32_t(r->matches.size());
+  r->matched_ratio = r->planes_detected ? m / r->planes_detected : 0;
+  if (m > 0) {
+    r->distance_mean = sum / m, r->distance_rmse = std::sqrt(sum_sq / m);
+    r->normal_mean = nsum / m, r->normal_rmse = std::sqrt(nsum_sq / m);
+  }
+  r->planes = std::move(planes);
+  r->planes_s = mono_s() - t0;
+}
+
+RelocResult PerceptionLocalizer::relocalize(const StaticScan& scan, const double T_bim_map_prior[16]) {
   RelocResult r;
-  r.message = "re-localisation is not in this build (libcore has no static-scan registration yet)";
+  r.sweeps = int32_t(scan.sweep_start.size());
+  if (!site_) {
+    r.message = "no site map";
+    return r;
+  }
+  if (reloc_site_ != site_) {
+    if (bimproj_relocalizer_set_site_map(reloc_, site_) != BIMPROJ_OK) {
+      r.outcome = kRelocNoData;
+      r.message = std::string("site map has nothing to re-localise against: ") + bimproj_relocalizer_last_error(reloc_);
+      return r;
+    }
+    reloc_site_ = site_;
+  }
+  // Each sweep into the stand's base frame with the odometry of its arrival, so that a
+  // creeping body (below the stationary thresholds) does not smear the cloud.
+  double T_base_lidar[16], T_base_map[16];
+  {
+    const auto& x = cfg_.T_base_lidar_xyzrpy;
+    const double xyz[3] = {x[0], x[1], x[2]}, rpy[3] = {x[3], x[4], x[5]};
+    bimproj_transform_from_xyz_rpy(xyz, rpy, T_base_lidar);
+  }
+  bimproj_transform_inverse(scan.T_map_base, T_base_map);
+  const size_t n = scan.points_lidar.size() / 3;
+  std::vector<float> pts(scan.points_lidar.size());
+  for (size_t k = 0; k < scan.sweep_start.size(); ++k) {
+    double T_stand_lidar[16];
+    if (scan.sweep_T_map_base.size() >= 16 * (k + 1)) {
+      double T_map_lidar[16], T_stand_sweep[16];
+      bimproj_transform_compose(T_base_map, &scan.sweep_T_map_base[16 * k], T_stand_sweep);
+      bimproj_transform_compose(T_stand_sweep, T_base_lidar, T_map_lidar);
+      std::copy(T_map_lidar, T_map_lidar + 16, T_stand_lidar);
+    } else {
+      std::copy(T_base_lidar, T_base_lidar + 16, T_stand_lidar);
+    }
+    const size_t b = scan.sweep_start[k], e = k + 1 < scan.sweep_start.size() ? scan.sweep_start[k + 1] : n;
+    for (size_t i = b; i < e && i < n; ++i) {
+      const double p[3] = {scan.points_lidar[3 * i], scan.points_lidar[3 * i + 1], scan.points_lidar[3 * i + 2]};
+      double q[3];
+      apply(T_stand_lidar, p, q);
+      for (int a = 0; a < 3; ++a) pts[3 * i + a] = float(q[a]);
+    }
+  }
+  bimproj_transform_compose(T_bim_map_prior, scan.T_map_base, r.T_bim_base_prior);
+  int outcome = -1;
+  if (bimproj_relocalizer_run(reloc_, pts.data(), n, r.T_bim_base_prior, &outcome) != BIMPROJ_OK) {
+    r.message = std::string("re-localisation failed: ") + bimproj_relocalizer_last_error(reloc_);
+    return r;
+  }
+  const char* reason = "";
+  bimproj_relocalizer_verdict(reloc_, &outcome, &reason);
+  r.outcome = outcome;
+  r.message = reason ? reason : "";
+  r.has_estimate = bimproj_relocalizer_estimate(reloc_, r.T_bim_base) == BIMPROJ_OK;
+  bimproj_relocalizer_covariance(reloc_, r.covariance, r.eigenvalues);
+  size_t nd = 0;
+  bimproj_relocalizer_degenerate_count(reloc_, &nd);
+  for (size_t i = 0; i < nd; ++i) {
+    std::array<double, 3> d{};
+    int kind = 0;
+    if (bimproj_relocalizer_degenerate_get(reloc_, i, d.data(), &kind) != BIMPROJ_OK) continue;
+    r.degenerate_directions.push_back(d);
+    r.degenerate_kinds.push_back(int8_t(kind));
+  }
+  size_t ns = 0;
+  bimproj_relocalizer_surface_count(reloc_, &ns);
+  for (size_t i = 0; i < ns; ++i) {
+    SurfaceResidual x;
+    size_t si = 0, np = 0;
+    int fl = 0;
+    if (bimproj_relocalizer_surface_get(reloc_, i, &si, &np, &x.mean, &x.rms, &fl) != BIMPROJ_OK) continue;
+    x.surface_index = uint32_t(si);
+    x.points = int64_t(np);
+    x.flagged = fl != 0;
+    const char* guid = nullptr;
+    bimproj_site_map_surface_get(site_, si, &guid, nullptr, &x.surface_label, nullptr, nullptr, nullptr);
+    x.surface_guid = guid ? guid : "";
+    r.surfaces.push_back(std::move(x));
+  }
+  double m[BIMPROJ_RELOC_METRIC_COUNT] = {0};
+  bimproj_relocalizer_metrics(reloc_, m, BIMPROJ_RELOC_METRIC_COUNT, nullptr);
+  r.points_in = int32_t(m[BIMPROJ_RELOC_METRIC_POINTS_IN]);
+  r.points_used = int32_t(m[BIMPROJ_RELOC_METRIC_POINTS_USED]);
+  r.inliers = int32_t(m[BIMPROJ_RELOC_METRIC_INLIERS]);
+  r.inlier_ratio = m[BIMPROJ_RELOC_METRIC_INLIER_RATIO];
+  r.rmse = m[BIMPROJ_RELOC_METRIC_RMS];
+  r.iterations = int32_t(m[BIMPROJ_RELOC_METRIC_ITERATIONS]);
+  r.register_s = m[BIMPROJ_RELOC_METRIC_TIME];
+  if (r.has_estimate) {
+    double T_base_map2[16];
+    bimproj_transform_inverse(scan.T_map_base, T_base_map2);
+    bimproj_transform_compose(r.T_bim_base, T_base_map2, r.T_bim_map);
+    static_scan_planes(pts, &r);
+  }
+  r.ok = r.outcome == kRelocOk && bimproj_relocalizer_transform(reloc_, r.T_bim_base) == BIMPROJ_OK;
   return r;
 }
 

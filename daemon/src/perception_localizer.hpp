@@ -38,7 +38,10 @@ class PerceptionLocalizer final : public Localizer {
   PerceptionLocalizer& operator=(const PerceptionLocalizer&) = delete;
 
   const char* name() const override { return "libbimproj"; }
-  void set_site_map(const bimproj_site_map* site_map) override { site_ = site_map; }
+  void set_site_map(const bimproj_site_map* site_map) override {
+    site_ = site_map;
+    reloc_site_ = nullptr;  // the re-localisation index is rebuilt on first use
+  }
   std::string add_odometry(int64_t utime, const double T_map_base[16]) override;
   std::string add_scan(int64_t utime, const float* points_lidar, size_t n, const int32_t* time_offset_us) override;
   Coverage coverage() override;
@@ -62,12 +65,17 @@ class PerceptionLocalizer final : public Localizer {
   std::string place(Sweep* s);
   std::string flush();
   bool segment(std::string* why);  // refresh planes_ for the current map
+  static std::vector<MapPlane> read_planes(const bimproj_plane_set* set);
+  void static_scan_planes(const std::vector<float>& pts_base, RelocResult* r);
 
   Config cfg_;
   bimproj_local_map* map_ = nullptr;
   bimproj_plane_set* planes_ = nullptr;
   bimproj_alignment* aligner_ = nullptr;
+  bimproj_relocalizer* reloc_ = nullptr;
+  bimproj_plane_set* scan_planes_ = nullptr;   // planes of the static scan, for the Table-1 report
   const bimproj_site_map* site_ = nullptr;
+  const bimproj_site_map* reloc_site_ = nullptr;  // site map reloc_'s index was built from
   std::deque<Sweep> pending_;
   bool have_odom_ = false;
   int64_t odom_utime_ = 0;
