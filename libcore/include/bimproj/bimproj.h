@@ -881,10 +881,13 @@ BIMPROJ_API bimproj_status bimproj_relocalizer_set_param(bimproj_relocalizer* rl
 BIMPROJ_API bimproj_status bimproj_relocalizer_get_param(const bimproj_relocalizer* rl, const char* name, double* value);
 
 /**
- * Build the nearest-surface index over @p site's walls, floors, ceilings, slabs, columns and
- * coverings (doors and windows are left out: leaves open and close). The site map is read,
- * not kept: the relocalizer copies what it needs. A site map with none of those surfaces is
- * ::BIMPROJ_E_STATE (and clears any previous index).
+ * Build the nearest-surface index over @p site's walls, floors, ceilings, slabs, columns,
+ * coverings and doors (a closed leaf is what the LiDAR sees in its opening; an open one is
+ * clutter the kernel rejects); windows are left out (glass). Surfaces are seen from their
+ * normal side only (site-map normals point out of the element), so set sensor_x/y/z to the
+ * LiDAR's position in the base frame. The site map is read, not kept: the relocalizer copies
+ * what it needs. A site map with none of those surfaces is ::BIMPROJ_E_STATE (and clears
+ * any previous index).
  */
 BIMPROJ_API bimproj_status bimproj_relocalizer_set_site_map(bimproj_relocalizer* rl, const bimproj_site_map* site);
 

@@ -52,10 +52,13 @@ std::vector<SettingEntry> RelocalizationSettings::table() {
 
 namespace {
 
-// Labels the scan is registered to. Doors and windows are left out: leaves stand open or
-// closed whatever the BIM says, and glass returns little.
+// Labels the scan is registered to. Door leaves count: closed, as modelled, they are what the
+// LiDAR sees in the opening (left out, their points paired with the reveals and the wall
+// around them and pulled the lab's pose 2-17 mm); open, they are clutter the kernel rejects.
+// Windows are left out: glass returns little and what lies behind it is not in the model.
 bool registrable(int label) {
   switch (label) {
+    case BIMPROJ_LABEL_DOOR:
     case BIMPROJ_LABEL_WALL:
     case BIMPROJ_LABEL_FLOOR:
     case BIMPROJ_LABEL_CEILING:
@@ -72,7 +75,42 @@ bool registrable(int label) {
 // huge model with a tiny cell.
 constexpr size_t kMaxIndexEntries = size_t(60) * 1000 * 1000;
 
+double dist_segment_2d(const Eigen::Vector2d& q, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const Eigen::Vector2d ab = b - a;
+  const double l2 = ab.squaredNorm();
+  const double t = l2 > 0 ? std::clamp((q - a).dot(ab) / l2, 0.0, 1.0) : 0.0;
+  return (a + t * ab - q).norm();
+}
+
+// Even-odd containment over all rings (holes flip it back) and the distance to the nearest edge.
+void region_test(const std::vector<Eigen::Vector2d>& pts, const std::vector<uint32_t>& ring_start,
+                 const Eigen::Vector2d& q, bool* inside, double* edge) {
+  *inside = false;
+  *edge = std::numeric_limits<double>::infinity();
+  for (size_t k = 0; k < ring_start.size(); ++k) {
+    const size_t b = ring_start[k], e = k + 1 < ring_start.size() ? ring_start[k + 1] : pts.size();
+    for (size_t i = b; i < e; ++i) {
+      const Eigen::Vector2d& a2 = pts[i];
+      const Eigen::Vector2d& b2 = pts[i + 1 < e ? i + 1 : b];
+      if ((a2.y() > q.y()) != (b2.y() > q.y())) {
+        const double x = a2.x() + (q.y() - a2.y()) * (b2.x() - a2.x()) / (b2.y() - a2.y());
+        if (q.x() < x) *inside = !*inside;
+      }
+      *edge = std::min(*edge, dist_segment_2d(q, a2, b2));
+    }
+  }
+}
+
 }  // namespace
+
+bool SurfaceIndex::within_extent(size_t i, const Eigen::Vector3d& q, double slack) const {
+  const Region& r = regions_[i];
+  const Eigen::Vector3d d = q - r.o;
+  bool inside = false;
+  double edge = 0;
+  region_test(r.pts, r.ring_start, Eigen::Vector2d(d.dot(r.u), d.dot(r.v)), &inside, &edge);
+  return inside || edge <= slack;
+}
 
 Error SurfaceIndex::build(const SiteMap& site, double cell, double max_gate) {
   *this = SurfaceIndex();
@@ -80,7 +118,7 @@ Error SurfaceIndex::build(const SiteMap& site, double cell, double max_gate) {
   for (size_t i = 0; i < site.surfaces().size(); ++i)
     if (registrable(site.surfaces()[i].label)) use.push_back(i);
   if (use.empty())
-    return make_error(BIMPROJ_E_STATE, "the site map has no wall, floor, ceiling, slab, column or covering surface");
+    return make_error(BIMPROJ_E_STATE, "the site map has no wall, floor, ceiling, slab, column, covering or door surface");
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   for (size_t i : use)
     for (const auto& v : site.surfaces()[i].polygon.vertices) lo = lo.cwiseMin(v);
@@ -96,6 +134,12 @@ Error SurfaceIndex::build(const SiteMap& site, double cell, double max_gate) {
     pl.offset = s.plane.offset - s.plane.normal.dot(origin_);
     planes_.push_back({pl.normal, pl.offset});
     surface_index_.push_back(use[li]);
+    Region reg;
+    reg.o = poly.vertices[0];
+    plane_basis(pl.normal, &reg.u, &reg.v);
+    for (const auto& v : poly.vertices) reg.pts.emplace_back((v - reg.o).dot(reg.u), (v - reg.o).dot(reg.v));
+    reg.ring_start = poly.ring_start;
+    const double half_diag = 0.5 * std::sqrt(3.0) * cell;
     Eigen::Vector3d bmin = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), bmax = -bmin;
     for (const auto& v : poly.vertices) {
       bmin = bmin.cwiseMin(v);
@@ -113,12 +157,20 @@ Error SurfaceIndex::build(const SiteMap& site, double cell, double max_gate) {
         for (int64_t z = c0[2]; z <= c1[2]; ++z) {
           const Eigen::Vector3d c((x + 0.5) * cell, (y + 0.5) * cell, (z + 0.5) * cell);
           if (std::abs(pl.signed_distance(c)) > reach) continue;  // cheap test first
-          if (distance_to_polygon(poly, pl, c) > reach) continue;
-          entries.emplace_back(voxel_key(x, y, z), static_cast<uint32_t>(li));
+          const Eigen::Vector3d dc = c - reg.o;
+          bool inside = false;
+          double edge = 0;
+          region_test(reg.pts, reg.ring_start, Eigen::Vector2d(dc.dot(reg.u), dc.dot(reg.v)), &inside, &edge);
+          const double in_plane = inside ? 0.0 : edge;
+          if (std::hypot(in_plane, pl.signed_distance(c)) > reach) continue;
+          // Cells whose every point projects well inside need no extent test at query time.
+          const bool interior = inside && edge > half_diag;
+          entries.emplace_back(voxel_key(x, y, z), static_cast<uint32_t>(li) | (interior ? 0u : kEdge));
           if (entries.size() > kMaxIndexEntries)
             return make_error(BIMPROJ_E_OUT_OF_RANGE, "site map index would exceed " +
                                                           std::to_string(kMaxIndexEntries) + " entries: raise cell");
         }
+    regions_.push_back(std::move(reg));
   }
   std::sort(entries.begin(), entries.end());
   hash_.reserve(entries.size() / 2 + 16);
@@ -149,28 +201,42 @@ namespace {
 using Vec6 = Eigen::Matrix<double, 6, 1>;
 using Mat6 = Eigen::Matrix<double, 6, 6>;
 
+// A voxel centroid and how many raw points it stands for. Residuals are weighted by that
+// count: with equal weights the sparse voxels at the tails of a noisy wall's thickness pull
+// its fitted plane towards the nearer voxel boundary (13 mm at 3 cm range noise).
+struct WPoint {
+  Eigen::Vector3d p;
+  double w;
+};
+using Cloud = std::vector<WPoint>;
+
 // Voxel centroids of `pts` (base frame), so that each level weighs surfaces by area, not by
 // how close the LiDAR stood to them.
-std::vector<Eigen::Vector3d> voxel_downsample(const std::vector<Eigen::Vector3d>& pts, double voxel) {
+Cloud voxel_downsample(const Cloud& pts, double voxel) {
   VoxelHash hash;
   hash.reserve(pts.size() / 2 + 16);
-  std::vector<Eigen::Vector3d> sum;
-  std::vector<uint32_t> count;
+  Cloud out;
   const double inv = 1.0 / voxel;
-  for (const auto& p : pts) {
-    const int64_t x = voxel_coord(p.x(), inv), y = voxel_coord(p.y(), inv), z = voxel_coord(p.z(), inv);
-    if (std::abs(x) > kMaxVoxelCoord || std::abs(y) > kMaxVoxelCoord || std::abs(z) > kMaxVoxelCoord) continue;
-    const uint32_t i = hash.insert(voxel_key(x, y, z), static_cast<uint32_t>(sum.size()));
-    if (i == sum.size()) {
-      sum.push_back(p);
-      count.push_back(1);
+  for (const auto& x : pts) {
+    const Eigen::Vector3d& p = x.p;
+    const int64_t vx = voxel_coord(p.x(), inv), vy = voxel_coord(p.y(), inv), vz = voxel_coord(p.z(), inv);
+    if (std::abs(vx) > kMaxVoxelCoord || std::abs(vy) > kMaxVoxelCoord || std::abs(vz) > kMaxVoxelCoord) continue;
+    const uint32_t i = hash.insert(voxel_key(vx, vy, vz), static_cast<uint32_t>(out.size()));
+    if (i == out.size()) {
+      out.push_back({p * x.w, x.w});
     } else {
-      sum[i] += p;
-      ++count[i];
+      out[i].p += p * x.w;
+      out[i].w += x.w;
     }
   }
-  for (size_t i = 0; i < sum.size(); ++i) sum[i] /= count[i];
-  return sum;
+  for (auto& x : out) x.p /= x.w;
+  return out;
+}
+
+double total_weight(const Cloud& pts) {
+  double w = 0;
+  for (const auto& x : pts) w += x.w;
+  return w;
 }
 
 // Nearest candidate plane of q (relative bim) within `gate` that faces the sensor at `o`;
@@ -182,13 +248,16 @@ inline int correspond(const SurfaceIndex& index, const Eigen::Vector3d& q, const
   int best = -1;
   double best_abs = gate;
   for (const uint32_t* it = b; it != e; ++it) {
-    const auto& pl = index.planes()[*it];
+    const uint32_t k = *it & ~SurfaceIndex::kEdge;
+    const auto& pl = index.planes()[k];
     const double d = pl.normal.dot(q) - pl.offset;
-    if (std::abs(d) <= best_abs && pl.normal.dot(o - q) > -margin) {
-      best_abs = std::abs(d);
-      best = static_cast<int>(*it);
-      *r = d;
-    }
+    if (std::abs(d) > best_abs || pl.normal.dot(o - q) <= -margin) continue;
+    // Near an edge or a hole, the point must project onto the surface itself (half the gate
+    // of slack): a closed door leaf set into its opening is not the wall around it.
+    if ((*it & SurfaceIndex::kEdge) && !index.within_extent(k, q, 0.5 * gate)) continue;
+    best_abs = std::abs(d);
+    best = static_cast<int>(k);
+    *r = d;
   }
   return best;
 }
@@ -202,7 +271,7 @@ struct Normal {
 
 // Normal equations of the left increment (t, w) about `c` at pose T: q' = R(w)(q - c) + c + t.
 // The 21 upper entries are summed by hand: Eigen's rankUpdate on a 6x6 costs twice as much here.
-Normal accumulate(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>& pts, const Eigen::Isometry3d& T,
+Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T,
                   const Eigen::Vector3d& c, const Eigen::Vector3d& sensor, double margin, double gate, double kernel,
                   bool tukey = false, std::vector<int32_t>* assoc = nullptr, bool refresh = true) {
   const Eigen::Matrix3d R = T.linear();
@@ -217,7 +286,7 @@ Normal accumulate(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>&
     refresh = true;
   }
   for (size_t i = 0; i < pts.size(); ++i) {
-    const Eigen::Vector3d q = R * pts[i] + t;
+    const Eigen::Vector3d q = R * pts[i].p + t;
     double r = 0;
     int k;
     if (refresh || !assoc) {
@@ -245,6 +314,7 @@ Normal accumulate(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>&
       const double u = 1.0 + r * r * inv_k2;
       w = 1.0 / (u * u);
     }
+    w *= pts[i].w;
     int e = 0;
     for (int i = 0; i < 6; ++i) {
       const double wi = w * J[i];
@@ -282,10 +352,11 @@ Eigen::Isometry3d apply_increment(const Eigen::Isometry3d& T, const Vec6& d, con
   return out;
 }
 
-Eigen::Vector3d centroid_at(const std::vector<Eigen::Vector3d>& pts, const Eigen::Isometry3d& T) {
+Eigen::Vector3d centroid_at(const Cloud& pts, const Eigen::Isometry3d& T) {
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
-  for (const auto& p : pts) c += T * p;
-  return pts.empty() ? c : Eigen::Vector3d(c / static_cast<double>(pts.size()));
+  double w = 0;
+  for (const auto& x : pts) c += x.w * (T * x.p), w += x.w;
+  return w > 0 ? Eigen::Vector3d(c / w) : c;
 }
 
 std::string fmt_vec(const Eigen::Vector3d& v) {
@@ -296,7 +367,7 @@ std::string fmt_vec(const Eigen::Vector3d& v) {
 
 // Gauss-Newton (IRLS under the kernel) at one level until the step is below convergence.
 // Returns whether it converged; `used` gets the points with a correspondence at the last step.
-bool gauss_newton(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>& pts, Eigen::Isometry3d* T,
+bool gauss_newton(const SurfaceIndex& index, const Cloud& pts, Eigen::Isometry3d* T,
                   const Eigen::Vector3d& sensor, const RelocalizationSettings& s, double gate, double kernel,
                   size_t max_iter, size_t* used, size_t* iterations, bool tukey = false, double min_used = 0,
                   double max_move = std::numeric_limits<double>::infinity()) {
@@ -317,7 +388,17 @@ bool gauss_newton(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>&
     const Vec6 d = -H.ldlt().solve(ne.b);
     if (!d.allFinite()) return false;
     *T = apply_increment(*T, d, c);
-    const bool small = d.head<3>().norm() < s.convergence && d.tail<3>().norm() < s.convergence;
+    // Converged when the step is below `convergence` or a tenth of the pose's own standard
+    // deviation (sigma^2 H^-1): at 3 cm range noise the pairing flickers at 1e-5 m, far inside
+    // what the data can resolve, and chasing it only burns iterations.
+    double tol_t = s.convergence, tol_w = s.convergence;
+    if (ne.weight > 12) {
+      const double sigma2 = ne.weighted_sq / (ne.weight - 6);
+      const Mat6 C = H.ldlt().solve(Mat6::Identity()) * sigma2;
+      tol_t = std::max(tol_t, 0.1 * std::sqrt(std::max(0.0, C.block<3, 3>(0, 0).trace())));
+      tol_w = std::max(tol_w, 0.1 * std::sqrt(std::max(0.0, C.block<3, 3>(3, 3).trace())));
+    }
+    const bool small = d.head<3>().norm() < tol_t && d.tail<3>().norm() < tol_w;
     if (small && !refresh) {
       refresh = true;  // converged on reused pairs: confirm with a fresh look-up
       continue;
@@ -333,7 +414,7 @@ bool gauss_newton(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>&
 }
 
 // Trust checks at the final pose: inliers, RMS, degeneracy, covariance, per-surface residuals.
-void check_registration(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>& pts, const Eigen::Isometry3d& T,
+void check_registration(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T,
                         const RelocalizationSettings& s, RelocalizationResult* out) {
   const Eigen::Vector3d c = centroid_at(pts, T);
   const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
@@ -341,30 +422,32 @@ void check_registration(const SurfaceIndex& index, const std::vector<Eigen::Vect
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d t = T.translation();
   const Eigen::Vector3d o = T * sensor;
-  size_t inliers = 0;
+  double inliers = 0;
   double sq = 0, radius_sq = 0, radius_w = 0;
-  std::vector<size_t> cnt(index.planes().size(), 0);
+  std::vector<double> cnt(index.planes().size(), 0.0);
   std::vector<double> sum(index.planes().size(), 0.0), sum_sq(index.planes().size(), 0.0);
-  for (const auto& p : pts) {
-    const Eigen::Vector3d q = R * p + t;
+  for (const auto& x : pts) {
+    const Eigen::Vector3d q = R * x.p + t;
+    const double pw = x.w;
     double r = 0;
     const int k = correspond(index, q, o, s.visibility_margin, std::max(s.surface_gate, s.gate_fine), &r);
     if (k < 0) continue;
     if (std::abs(r) <= s.surface_gate) {
-      ++cnt[k];
-      sum[k] += r;
-      sum_sq[k] += r * r;
+      cnt[k] += pw;
+      sum[k] += pw * r;
+      sum_sq[k] += pw * r * r;
     }
     if (std::abs(r) <= s.inlier_distance) {
-      ++inliers;
-      sq += r * r;
-      radius_sq += (q - c).squaredNorm();
-      radius_w += 1;
+      inliers += pw;
+      sq += pw * r * r;
+      radius_sq += pw * (q - c).squaredNorm();
+      radius_w += pw;
     }
   }
-  out->inliers = inliers;
-  out->inlier_ratio = pts.empty() ? 0.0 : static_cast<double>(inliers) / static_cast<double>(pts.size());
-  out->rms = inliers ? std::sqrt(sq / static_cast<double>(inliers)) : 0.0;
+  const double total = total_weight(pts);
+  out->inliers = static_cast<size_t>(std::lround(inliers));
+  out->inlier_ratio = total > 0 ? inliers / total : 0.0;
+  out->rms = inliers > 0 ? std::sqrt(sq / inliers) : 0.0;
 
   // Degeneracy: the Hessian with rotations scaled to displacements at the scan's RMS radius,
   // per unit weight, so one threshold serves small rooms and halls.
@@ -414,13 +497,13 @@ void check_registration(const SurfaceIndex& index, const std::vector<Eigen::Vect
 
   out->surfaces.clear();
   for (size_t k = 0; k < cnt.size(); ++k) {
-    if (cnt[k] < static_cast<size_t>(s.deviation_min_points)) continue;
+    if (cnt[k] < s.deviation_min_points) continue;
     SurfaceResidual r;
     r.surface_index = index.surface_of(k);
     r.local = k;
-    r.points = cnt[k];
-    r.mean = sum[k] / static_cast<double>(cnt[k]);
-    r.rms = std::sqrt(sum_sq[k] / static_cast<double>(cnt[k]));
+    r.points = static_cast<size_t>(std::lround(cnt[k]));
+    r.mean = sum[k] / cnt[k];
+    r.rms = std::sqrt(sum_sq[k] / cnt[k]);
     r.flagged = std::abs(r.mean) > s.deviation;
     out->surfaces.push_back(r);
   }
@@ -441,26 +524,28 @@ std::string degeneracy_text(const std::vector<DegenerateDirection>& d) {
 // of the points in the fine gate, within [polish_min_scale, gate_fine]). Geman-McClure never
 // lets go of a surface a few sigma off — a wall moved 5 cm still pulled the pose by 3-4 mm
 // in the lab — while the biweight gives it exactly zero weight.
-void polish(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>& pts, const Eigen::Vector3d& sensor,
+bool polish(const SurfaceIndex& index, const Cloud& pts, const Eigen::Vector3d& sensor,
             const RelocalizationSettings& s, Eigen::Isometry3d* T, size_t* iterations) {
   const Eigen::Vector3d o = *T * sensor;
   std::vector<double> res;
   res.reserve(pts.size());
-  for (const auto& p : pts) {
+  for (const auto& x : pts) {
     double r = 0;
-    if (correspond(index, *T * p, o, s.visibility_margin, s.gate_fine, &r) >= 0) res.push_back(std::abs(r));
+    if (correspond(index, *T * x.p, o, s.visibility_margin, s.gate_fine, &r) >= 0) res.push_back(std::abs(r));
   }
-  if (res.size() < 6) return;
+  if (res.size() < 6) return false;
   auto mid = res.begin() + static_cast<long>(res.size() / 2);
   std::nth_element(res.begin(), mid, res.end());
   const double sigma = 1.4826 * *mid;
   const double scale = std::min(s.gate_fine, std::max(s.polish_min_scale, 3.0 * sigma));
   size_t used = 0;
   Eigen::Isometry3d P = *T;
-  if (gauss_newton(index, pts, &P, sensor, s, s.gate_fine, scale, 2 * static_cast<size_t>(s.iterations), &used,
-                   iterations, true) &&
-      static_cast<double>(used) >= s.min_inlier_ratio * static_cast<double>(pts.size()))
-    *T = P;
+  if (!gauss_newton(index, pts, &P, sensor, s, s.gate_fine, scale, 2 * static_cast<size_t>(s.iterations), &used,
+                    iterations, true) ||
+      static_cast<double>(used) < s.min_inlier_ratio * static_cast<double>(pts.size()))
+    return false;
+  *T = P;
+  return true;
 }
 
 // How far apart two poses put the scan: displacement at the scan plus rotation at 3 m [m].
@@ -475,7 +560,7 @@ double pose_gap(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, const Ei
 // if that is also a converged, well-supported solution, the scan has two explanations. The
 // prior (the aligned pose, good to a centimetre or two) decides when it is clearly nearer one;
 // otherwise the run is marked ambiguous, never claimed.
-void resolve_deviations(const SurfaceIndex& index, const std::vector<Eigen::Vector3d>& pts,
+void resolve_deviations(const SurfaceIndex& index, const Cloud& pts,
                         const Eigen::Isometry3d& T_prior, const Eigen::Vector3d& sensor,
                         const RelocalizationSettings& s, Eigen::Isometry3d* T, RelocalizationResult* out) {
   const Eigen::Vector3d at = pts.empty() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(centroid_at(pts, Eigen::Isometry3d::Identity()));
@@ -484,7 +569,8 @@ void resolve_deviations(const SurfaceIndex& index, const std::vector<Eigen::Vect
     std::string what;
   };
   std::vector<Candidate> cands{{*T, ""}};
-  const size_t min_share = std::max(static_cast<size_t>(s.deviation_min_points), pts.size() / 20);
+  const size_t min_share =
+      std::max(static_cast<size_t>(s.deviation_min_points), static_cast<size_t>(total_weight(pts) / 20));
   int tried = 0;
   for (const SurfaceResidual& f : out->surfaces) {
     if (!f.flagged || f.points < min_share) continue;
@@ -495,7 +581,7 @@ void resolve_deviations(const SurfaceIndex& index, const std::vector<Eigen::Vect
     if (!gauss_newton(index, pts, &A, sensor, s, s.gate_fine, s.kernel_fine, 2 * static_cast<size_t>(s.iterations), &used,
                       &iters))
       continue;
-    polish(index, pts, sensor, s, &A, &iters);
+    if (!polish(index, pts, sensor, s, &A, &iters)) continue;
     if (static_cast<double>(used) < s.min_inlier_ratio * static_cast<double>(pts.size())) continue;
     bool distinct = true;
     for (const auto& c : cands) distinct = distinct && pose_gap(c.T, A, at) > 0.5 * s.deviation;
@@ -505,21 +591,32 @@ void resolve_deviations(const SurfaceIndex& index, const std::vector<Eigen::Vect
     cands.push_back({A, buf});
   }
   if (cands.size() == 1) return;
-  std::vector<std::pair<double, size_t>> by_prior;
-  for (size_t i = 0; i < cands.size(); ++i) by_prior.emplace_back(pose_gap(T_prior, cands[i].T, at), i);
-  std::sort(by_prior.begin(), by_prior.end());
-  const Candidate& best = cands[by_prior[0].second];
-  if (best.T.matrix() != T->matrix()) {
-    *T = best.T;
+  // Compare where each candidate and the prior put the scan's centre, along the line between
+  // candidates: the prior's own rotation error moves it off that line for every candidate
+  // alike and must not count. The prior decides when it lies in the quarter of the way
+  // nearest one candidate, for every other.
+  const Eigen::Vector3d p = T_prior * at;
+  size_t best = 0;
+  for (size_t i = 1; i < cands.size(); ++i)
+    if ((cands[i].T * at - p).norm() < (cands[best].T * at - p).norm()) best = i;
+  double worst_t = 0;
+  size_t rival = best == 0 ? 1 : 0;
+  for (size_t j = 0; j < cands.size(); ++j) {
+    if (j == best) continue;
+    const Eigen::Vector3d a = cands[best].T * at, d = cands[j].T * at - a;
+    const double t = d.squaredNorm() > 0 ? (p - a).dot(d) / d.squaredNorm() : 1.0;
+    if (t >= worst_t) worst_t = t, rival = j;
+  }
+  if (cands[best].T.matrix() != T->matrix()) {
+    *T = cands[best].T;
     check_registration(index, pts, *T, s, out);
   }
-  if (by_prior[0].first >= 0.5 * by_prior[1].first) {
+  if (worst_t >= 0.25) {
     out->ambiguous = true;
-    char buf[200];
+    char buf[240];
     std::snprintf(buf, sizeof buf, "%zu poses %.0f mm apart explain the scan, each with other surfaces off the BIM, "
-                  "and the prior (%.0f / %.0f mm away) cannot tell them apart",
-                  cands.size(), pose_gap(cands[by_prior[0].second].T, cands[by_prior[1].second].T, at) * 1e3,
-                  by_prior[0].first * 1e3, by_prior[1].first * 1e3);
+                  "and the prior lies %.0f%% of the way between them",
+                  cands.size(), (cands[best].T * at - cands[rival].T * at).norm() * 1e3, 100 * worst_t);
     out->ambiguity = buf;
   }
 }
@@ -536,7 +633,7 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   if (s.gate_coarse > s.max_gate || s.surface_gate > s.max_gate)
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "gate_coarse and surface_gate must not exceed max_gate (the index's reach)");
 
-  std::vector<Eigen::Vector3d> pts;
+  Cloud pts;
   pts.reserve(n);
   for (size_t i = 0; i < n; ++i) {
     const float* p = points_base + 3 * i;
@@ -545,7 +642,7 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
     const Eigen::Vector3d v(p[0], p[1], p[2]);
     const double range = v.norm();
     if (range < s.min_range || range > s.max_range) continue;
-    pts.push_back(v);
+    pts.push_back({v, 1.0});
   }
 
   // Work relative to the index origin (georeferenced models sit 1e5 m from zero).
@@ -554,15 +651,16 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
   const int levels = static_cast<int>(s.levels);
   double fine_voxel = s.voxel_fine;
-  std::vector<Eigen::Vector3d> fine = voxel_downsample(pts, fine_voxel);
+  Cloud fine = voxel_downsample(pts, fine_voxel);
   while (fine.size() > static_cast<size_t>(s.max_points)) fine = voxel_downsample(pts, fine_voxel *= 1.25);
-  pts = std::vector<Eigen::Vector3d>();
+  pts = Cloud();
   // Fine first: the aligned pose is usually within a centimetre or two, and then the nearest
   // minimum is the right one. Coarse levels average every surface in their wide gates, which
   // can carry the pose to the wrong side of a bimodal problem (a wall moved 5 cm and the wall
   // facing it: both explain the scan), so they run only when the fine level alone does not
   // settle near the prior with most points in its gate.
   const size_t max_iter = static_cast<size_t>(s.iterations);
+  bool settled = false;
   {
     Eigen::Isometry3d Tf = T;
     size_t used = 0;
@@ -573,24 +671,23 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
     if (conv && moved < 0.5 * s.gate_fine &&
         static_cast<double>(used) >= s.min_inlier_ratio * static_cast<double>(fine.size())) {
       T = Tf;
-      out->converged = true;
+      settled = true;
     }
   }
-  for (int l = 0; l < levels && !out->converged; ++l) {
+  for (int l = 0; l < levels && !settled; ++l) {
     const double f = levels == 1 ? 1.0 : static_cast<double>(l) / (levels - 1);
     auto interp = [f](double a, double b) { return a * std::pow(b / a, f); };
     const double voxel = interp(s.voxel_coarse, s.voxel_fine);
     const double gate = interp(s.gate_coarse, s.gate_fine), kernel = interp(s.kernel_coarse, s.kernel_fine);
     // Coarser levels are drawn from the fine centroids: one pass over the raw points only.
-    const std::vector<Eigen::Vector3d> lp = l == levels - 1 ? fine : voxel_downsample(fine, voxel);
+    const Cloud lp = l == levels - 1 ? fine : voxel_downsample(fine, voxel);
     if (lp.size() < static_cast<size_t>(s.min_points)) continue;
     size_t used = 0;
-    const bool conv = gauss_newton(index, lp, &T, sensor, s, gate, kernel, l == levels - 1 ? 2 * max_iter : max_iter,
-                                   &used, &out->iterations);
-    if (l == levels - 1) out->converged = conv;
+    gauss_newton(index, lp, &T, sensor, s, gate, kernel, max_iter, &used, &out->iterations);
   }
   out->points_used = fine.size();
-  if (out->converged) polish(index, fine, sensor, s, &T, &out->iterations);
+  // The biweight polish decides convergence: the Geman-McClure levels only bring it into its basin.
+  out->converged = polish(index, fine, sensor, s, &T, &out->iterations);
   check_registration(index, fine, T, s, out);
   resolve_deviations(index, fine, T_prior_rel, sensor, s, &T, out);
   out->T_bim_base = Eigen::Translation3d(index.origin()) * T;

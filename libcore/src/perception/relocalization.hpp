@@ -73,6 +73,12 @@ class SurfaceIndex {
   /// Candidates of the cell holding `p` (relative to origin): [begin, end) into candidates().
   void lookup(const Eigen::Vector3d& p, const uint32_t** begin, const uint32_t** end) const;
   const std::vector<IndexPlane>& planes() const { return planes_; }
+  /// Candidate entries carry this bit when their cell touches the polygon's boundary (an
+  /// outer edge or a hole: a door, a window): only there is the exact extent tested.
+  static constexpr uint32_t kEdge = 0x80000000u;
+  /// Whether q (relative bim) projects into plane i's polygon, holes excluded, or within
+  /// `slack` of its boundary [m].
+  bool within_extent(size_t i, const Eigen::Vector3d& q, double slack) const;
   /// Index into the site map's surfaces of local plane i.
   size_t surface_of(size_t i) const { return surface_index_[i]; }
   size_t cells() const { return hash_.size(); }
@@ -84,6 +90,12 @@ class SurfaceIndex {
   std::vector<uint32_t> cell_begin_;  // CSR offsets per cell number (+1 at the end)
   std::vector<uint32_t> candidates_;
   std::vector<IndexPlane> planes_;
+  struct Region {  // the polygon in its plane's 2-D basis, for within_extent
+    Eigen::Vector3d o, u, v;
+    std::vector<Eigen::Vector2d> pts;
+    std::vector<uint32_t> ring_start;
+  };
+  std::vector<Region> regions_;
   std::vector<size_t> surface_index_;
 };
 
