@@ -260,7 +260,8 @@ def main() -> int:
         "starts": {"max_m": rc.START_MAX_M, "max_deg": rc.START_MAX_DEG, "per_stand": n_starts, "stands": n_stands},
         "static_scan": {"sweeps": rc.SWEEPS, "dropout": rc.DROPOUT, "T_base_lidar_xyz": rc.T_BASE_LIDAR_XYZ},
         "peer_target": {"sampling_m": SAMPLING_M, "points": target_points}, "params": params,
-        "wall_s": round(time.perf_counter() - t_start, 1), "entries": entries,
+        "wall_s": round(time.perf_counter() - t_start, 1), "loadavg_at_end": [round(x, 2) for x in os.getloadavg()],
+        "entries": entries,
     }
     print(json.dumps(summary))
     return 0

@@ -31,8 +31,9 @@ import numpy as np  # noqa: E402
 SMALL_GICP = {"source_downsampling_m": 0.1, "target_downsampling_m": 0.05, "num_neighbors": 10,
               "max_correspondence_m": 1.0, "max_iterations": 50, "num_threads": 1}
 #: KISS-ICP: its voxel map and its two-level source voxelisation (0.5 and 1.5 voxel), its
-#: threshold sigma fixed to the prior's uncertainty (gate 3 sigma, kernel sigma, as it does).
-KISS_ICP = {"voxel_size_m": 0.1, "max_points_per_voxel": 20, "sigma_m": 0.1, "max_num_iterations": 500,
+#: threshold sigma fixed to the prior's uncertainty (gate 3 sigma, kernel sigma, as it does);
+#: voxel 0.2 m = its default max_range / 100 for a 20 m indoor range.
+KISS_ICP = {"voxel_size_m": 0.2, "max_points_per_voxel": 20, "sigma_m": 0.1, "max_num_iterations": 500,
             "convergence_criterion": 1e-4, "max_num_threads": 1}
 
 

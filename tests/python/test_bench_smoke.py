@@ -8,6 +8,7 @@ import os
 import subprocess
 import sys
 
+import pytest
 from conftest import BUILD, ROOT, SLOWDOWN
 
 
@@ -20,3 +21,26 @@ def test_bench_sim_runs_and_prints_one_json_object() -> None:
     assert d["quick"] is True and d["lab_scan_points"] > 20000 and d["bvh_matches_bruteforce_on_sample"] is True
     assert d["fine_lab_triangles"] > d["lab_triangles"] and d["light_1280x720_ss3_ms_median"] > 0
 
+
+
+def test_bench_relocalization_quick_writes_one_entry_per_method_and_case(tmp_path) -> None:
+    """bimproj (or its skip reason while the library has no re-localisation) and small_gicp
+    (the one peer of --quick) on one case; every method has an entry, measured or skipped."""
+    out = tmp_path / "relocalization.json"
+    env = dict(os.environ, BIMPROJ_BUILD_DIR=str(BUILD))
+    r = subprocess.run([sys.executable, str(ROOT / "tests" / "bench" / "bench_relocalization.py"), "--quick", "--out",
+                        str(out)], capture_output=True, text=True, timeout=120 * SLOWDOWN, env=env)
+    assert r.returncode == 0, r.stderr
+    entries = json.loads(out.read_text())
+    assert json.loads(r.stdout)["entries"] == entries
+    by = {e["method"]: e for e in entries}
+    assert set(by) == {"bimproj", "small_gicp", "kiss_icp", "pcl_gicp", "pcl_icp_point_to_plane"}
+    assert {e["case"] for e in entries} == {"lab/os1-32x1024/sigma15mm"}
+    measured = ("median_ms", "p95_ms", "trans_err_mm_median", "rot_err_deg_median", "success_rate", "n_trials")
+    for e in entries:
+        assert "skipped" in e and e["skipped"] or all(k in e for k in measured), e
+    assert by["kiss_icp"]["skipped"] == "--quick: not run"
+    assert "skipped" in by["bimproj"] or by["bimproj"]["n_trials"] == 2
+    if "skipped" in by["small_gicp"]:
+        pytest.skip(f"small_gicp peer not measured: {by['small_gicp']['skipped']}")
+    assert by["small_gicp"]["n_trials"] == 2 and by["small_gicp"]["median_ms"] > 0
