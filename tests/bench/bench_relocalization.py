@@ -170,9 +170,8 @@ def main() -> int:
                                  "priors": rc.starts(T_true, n_starts, seed=100 + si)})
                 info[case] = {"room": rname, "columns": cols, "sigma_m": sigma,
                               "scan_points_median": int(np.median([len(j["scan"]) for j in jobs if j["case"] == case]))}
-                if rname == "cluttered":
-                    info[case]["clutter_fraction"] = round(float(np.mean(
-                        [rc.clutter_fraction(room, room.stands[si], cols, seed=1 + si) for si in range(n_stands)])), 3)
+                info[case]["off_bim_fraction"] = round(float(np.mean(
+                    [rc.off_bim_fraction(room, room.stands[si], cols, seed=1 + si) for si in range(n_stands)])), 3)
     runs: dict[str, dict[str, list[dict[str, Any]]]] = {m: {} for m in METHODS}
     skipped: dict[str, str] = {m: "--quick: not run" for m in METHODS if m not in methods}
     params: dict[str, Any] = {}

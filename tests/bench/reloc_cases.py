@@ -106,13 +106,14 @@ def static_scan(room: Room, T_bim_base: F, columns: int, sigma: float, seed: int
     return np.ascontiguousarray(np.concatenate(pts), dtype=np.float32)
 
 
-def clutter_fraction(room: Room, T_bim_base: F, columns: int, seed: int) -> float:
-    """Share of a noiseless sweep's returns that hit as-built geometry the site map lacks."""
+def off_bim_fraction(room: Room, T_bim_base: F, columns: int, seed: int) -> float:
+    """Share of a noiseless sweep's returns on as-built geometry that has no indexed site-map
+    surface (clutter, an open or closed door leaf, fixtures)."""
     lidar = simcore.Lidar("os1-32", columns=columns, rate_hz=10, range_noise_m=0.0, dropout=0.0)
     s = lidar.scan(room.caster, T_bim_base @ pose(*T_BASE_LIDAR_XYZ, 0.0), seed=seed)
-    cls = np.array([e.ifc_class for e in room.world.elements])
-    hit = cls[s.element]
-    return float(np.mean((hit == "clutter") | (hit == "IfcDoor")))
+    indexed = {srf.guid for srf in room.site_map if srf.label in INDEXED}
+    off = np.array([e.guid not in indexed for e in room.world.elements])
+    return float(np.mean(off[s.element]))
 
 
 def starts(T_true: F, n: int, seed: int) -> list[F]:
@@ -197,4 +198,4 @@ def write_case(path: Path, scan: F, priors: list[F]) -> None:
 
 
 __all__ = ["SUCCESS_MM", "SUCCESS_DEG", "Room", "build_rooms", "static_scan", "starts", "pose_error",
-           "sample_site_map", "write_target", "write_case", "clutter_fraction"]
+           "sample_site_map", "write_target", "write_case", "off_bim_fraction"]
