@@ -142,8 +142,9 @@ def run_peer(cmd: list[str], what: str) -> tuple[list[dict[str, Any]], dict[str,
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true")
-    ap.add_argument("--starts", type=int, default=6, help="starts per stand (default 6)")
+    ap.add_argument("--starts", type=int, default=8, help="starts per stand (default 8)")
     ap.add_argument("--out", type=Path, default=None)
+    ap.add_argument("--table", action="store_true", help="Markdown table on stderr")
     a = ap.parse_args()
     build = Path(os.environ.get("BIMPROJ_BUILD_DIR") or ROOT / "build")
     out_path = a.out or build / "bench" / "relocalization.json"
@@ -263,7 +264,22 @@ def main() -> int:
         "entries": entries,
     }
     print(json.dumps(summary))
+    if a.table:
+        print(markdown(entries), file=sys.stderr)
     return 0
+
+
+def markdown(entries: list[dict[str, Any]]) -> str:
+    lines = ["| case | method | median ms | p95 ms | trans err mm (med) | rot err deg (med) | success | n |",
+             "|---|---|---|---|---|---|---|---|"]
+    for e in entries:
+        if "skipped" in e:
+            lines.append(f"| {e['case']} | {e['method']} | skipped: {e['skipped']} | | | | | |")
+        else:
+            lines.append(f"| {e['case']} | {e['method']} | {e['median_ms']:.1f} | {e['p95_ms']:.1f} "
+                         f"| {e['trans_err_mm_median']:.2f} | {e['rot_err_deg_median']:.3f} | {e['success_rate']:.2f} "
+                         f"| {e['n_trials']} |")
+    return "\n".join(lines)
 
 
 if __name__ == "__main__":

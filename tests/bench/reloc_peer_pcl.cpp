@@ -87,8 +87,8 @@ void emit(size_t case_i, const char* method, size_t trial, double ms, bool conve
 }
 
 template <class P>
-typename pcl::PointCloud<P>::Ptr downsample(const std::vector<float>& xyz, double voxel) {
-  typename pcl::PointCloud<P>::Ptr raw(new pcl::PointCloud<P>), out(new pcl::PointCloud<P>);
+typename pcl::PointCloud<P>::Ptr to_cloud(const std::vector<float>& xyz) {
+  typename pcl::PointCloud<P>::Ptr raw(new pcl::PointCloud<P>);
   raw->resize(xyz.size() / 3);
   for (size_t i = 0; i < raw->size(); ++i) {
     P p{};
@@ -97,6 +97,12 @@ typename pcl::PointCloud<P>::Ptr downsample(const std::vector<float>& xyz, doubl
     p.z = xyz[3 * i + 2];
     (*raw)[i] = p;
   }
+  return raw;
+}
+
+template <class P>
+typename pcl::PointCloud<P>::Ptr downsample(const typename pcl::PointCloud<P>::Ptr& raw, double voxel) {
+  typename pcl::PointCloud<P>::Ptr out(new pcl::PointCloud<P>);
   pcl::VoxelGrid<P> vg;
   vg.setLeafSize(voxel, voxel, voxel);
   vg.setInputCloud(raw);
@@ -146,19 +152,21 @@ int main(int argc, char** argv) {
     for (int a = 2; a < argc; ++a) {
       const size_t ci = static_cast<size_t>(a - 2);
       const Case c = read_case(argv[a]);
+      const auto raw = to_cloud<pcl::PointXYZ>(c.xyz);  // input handling, untimed
+      const auto rawn = to_cloud<pcl::PointNormal>(c.xyz);
       if (!warm && !c.priors.empty()) {  // target kd-trees and GICP target covariances, untimed
         pcl::PointCloud<pcl::PointXYZ> o1;
-        gicp.setInputSource(downsample<pcl::PointXYZ>(c.xyz, prm.voxel));
+        gicp.setInputSource(downsample<pcl::PointXYZ>(raw, prm.voxel));
         gicp.align(o1, c.priors[0]);
         pcl::PointCloud<pcl::PointNormal> o2;
-        icp.setInputSource(downsample<pcl::PointNormal>(c.xyz, prm.voxel));
+        icp.setInputSource(downsample<pcl::PointNormal>(rawn, prm.voxel));
         icp.align(o2, c.priors[0]);
         warm = true;
       }
       for (size_t k = 0; k < c.priors.size(); ++k) {
         pcl::PointCloud<pcl::PointXYZ> out;
         auto t0 = std::chrono::steady_clock::now();
-        auto src = downsample<pcl::PointXYZ>(c.xyz, prm.voxel);
+        auto src = downsample<pcl::PointXYZ>(raw, prm.voxel);
         gicp.setInputSource(src);
         gicp.align(out, c.priors[k]);
         const double ms = ms_since(t0);
@@ -168,7 +176,7 @@ int main(int argc, char** argv) {
       for (size_t k = 0; k < c.priors.size(); ++k) {
         pcl::PointCloud<pcl::PointNormal> out;
         auto t0 = std::chrono::steady_clock::now();
-        auto src = downsample<pcl::PointNormal>(c.xyz, prm.voxel);
+        auto src = downsample<pcl::PointNormal>(rawn, prm.voxel);
         icp.setInputSource(src);
         icp.align(out, c.priors[k]);
         const double ms = ms_since(t0);
