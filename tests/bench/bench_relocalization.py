@@ -43,7 +43,7 @@ import reloc_cases as rc  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
-METHODS = ("bimproj", "small_gicp", "kiss_icp", "pcl_gicp", "pcl_icp_point_to_plane")
+METHODS = ("bimproj", "small_gicp", "kiss_icp", "kiss_icp_fine", "pcl_gicp", "pcl_icp_point_to_plane")
 SAMPLING_M = 0.03
 COLUMNS = (1024, 2048)
 SIGMAS = (0.015, 0.03)
@@ -134,7 +134,9 @@ def run_peer(cmd: list[str], what: str) -> tuple[list[dict[str, Any]], dict[str,
     for x in lines:
         if "skipped" in x:
             return [], str(x["skipped"])
-    params = next((x["params"] for x in lines if "params" in x), {})
+    params: dict[str, Any] = {}
+    for x in lines:
+        params.update(x.get("params", {}))
     print(f"bench_relocalization: {what}: {time.perf_counter() - t0:.1f} s", file=sys.stderr)
     return [x for x in lines if "trial" in x], params
 
@@ -204,7 +206,7 @@ def main() -> int:
         py, why = bench_venv_python()
         pcl = build / "bin" / "reloc_peer_pcl"
         groups: list[tuple[tuple[str, ...], Any]] = []
-        for m in ("small_gicp", "kiss_icp"):
+        for m in ("small_gicp", "kiss_icp", "kiss_icp_fine"):
             if m in peers:
                 groups.append(((m,), None if py is None else (lambda tp, cps, m=m: [str(py), str(HERE / "reloc_peer_py.py"), m,
                                                                                     str(tp), *map(str, cps)])))

@@ -4,7 +4,8 @@
 // each registering a static scan (base frame) to the dense point sampling of the BIM surfaces,
 // from the same priors as bimproj. Not a bench_* program: it needs the driver's files.
 //
-//   reloc_peer_pcl TARGET CASE... > lines
+//   reloc_peer_pcl [--gicp-voxel M] [--gicp-max-corr M] [--icp-voxel M] [--icp-max-corr M]
+//                  [--iterations N] TARGET CASE... > lines
 //
 // TARGET: "BPRLTGT1", uint64 N, float32 N x (xyz, normal). CASE: "BPRLCAS1", uint64 N,
 // uint64 K, float32 N x xyz, float64 K x 16 (row-major T_bim_base priors). Prints one JSON
@@ -28,9 +29,14 @@
 
 namespace {
 
+// Source voxel filter and correspondence gate per method [m]: the fastest setting that kept
+// every run converged (GICP), the most accurate (point-to-plane ICP), of voxel 0.1 / 0.2 x gate
+// 0.2 / 0.3 / 0.5 / 1.0 tried on the lab and the cluttered lab (1024 columns, 1.5 cm).
 struct Params {
-  double voxel = 0.1;             // source voxel filter [m]
-  double max_corr = 0.5;          // correspondence gate [m] (the starts are up to 0.3 m off)
+  double gicp_voxel = 0.2;
+  double gicp_max_corr = 0.3;
+  double icp_voxel = 0.1;
+  double icp_max_corr = 0.2;
   int iterations = 50;
   double transformation_eps = 1e-8;
 };
@@ -113,13 +119,23 @@ typename pcl::PointCloud<P>::Ptr downsample(const typename pcl::PointCloud<P>::P
 }  // namespace
 
 int main(int argc, char** argv) {
-  if (argc < 3) {
-    std::fprintf(stderr, "usage: %s TARGET CASE...\n", argv[0]);
+  Params prm;
+  int first = 1;
+  for (; first + 1 < argc && std::strncmp(argv[first], "--", 2) == 0; first += 2) {
+    const std::string opt = argv[first];
+    if (opt == "--gicp-voxel") prm.gicp_voxel = std::stod(argv[first + 1]);
+    else if (opt == "--gicp-max-corr") prm.gicp_max_corr = std::stod(argv[first + 1]);
+    else if (opt == "--icp-voxel") prm.icp_voxel = std::stod(argv[first + 1]);
+    else if (opt == "--icp-max-corr") prm.icp_max_corr = std::stod(argv[first + 1]);
+    else if (opt == "--iterations") prm.iterations = std::stoi(argv[first + 1]);
+    else break;
+  }
+  if (argc - first < 2 || std::strncmp(argv[first], "--", 2) == 0) {
+    std::fprintf(stderr, "usage: %s [--gicp-voxel M] [--gicp-max-corr M] [--icp-voxel M] [--icp-max-corr M] [--iterations N] TARGET CASE...\n", argv[0]);
     return 2;
   }
   try {
-    const Params prm;
-    auto tb = slurp(argv[1]);
+    auto tb = slurp(argv[first]);
     if (tb.size() < 16 || std::memcmp(tb.data(), "BPRLTGT1", 8) != 0) throw std::runtime_error("not a BPRLTGT1 file");
     const auto nt = at<uint64_t>(tb, 8);
     if (tb.size() != 16 + nt * 24) throw std::runtime_error("BPRLTGT1 size mismatch");
@@ -140,53 +156,56 @@ int main(int argc, char** argv) {
     }
     pcl::GeneralizedIterativeClosestPoint<pcl::PointXYZ, pcl::PointXYZ> gicp;
     gicp.setInputTarget(tgt);
-    gicp.setMaxCorrespondenceDistance(prm.max_corr);
+    gicp.setMaxCorrespondenceDistance(prm.gicp_max_corr);
     gicp.setMaximumIterations(prm.iterations);
     gicp.setTransformationEpsilon(prm.transformation_eps);
     pcl::IterativeClosestPointWithNormals<pcl::PointNormal, pcl::PointNormal> icp;
     icp.setInputTarget(tgtn);
-    icp.setMaxCorrespondenceDistance(prm.max_corr);
+    icp.setMaxCorrespondenceDistance(prm.icp_max_corr);
     icp.setMaximumIterations(prm.iterations);
     icp.setTransformationEpsilon(prm.transformation_eps);
     bool warm = false;
-    for (int a = 2; a < argc; ++a) {
-      const size_t ci = static_cast<size_t>(a - 2);
+    for (int a = first + 1; a < argc; ++a) {
+      const size_t ci = static_cast<size_t>(a - first - 1);
       const Case c = read_case(argv[a]);
       const auto raw = to_cloud<pcl::PointXYZ>(c.xyz);  // input handling, untimed
       const auto rawn = to_cloud<pcl::PointNormal>(c.xyz);
       if (!warm && !c.priors.empty()) {  // target kd-trees and GICP target covariances, untimed
         pcl::PointCloud<pcl::PointXYZ> o1;
-        gicp.setInputSource(downsample<pcl::PointXYZ>(raw, prm.voxel));
+        gicp.setInputSource(downsample<pcl::PointXYZ>(raw, prm.gicp_voxel));
         gicp.align(o1, c.priors[0]);
         pcl::PointCloud<pcl::PointNormal> o2;
-        icp.setInputSource(downsample<pcl::PointNormal>(rawn, prm.voxel));
+        icp.setInputSource(downsample<pcl::PointNormal>(rawn, prm.icp_voxel));
         icp.align(o2, c.priors[0]);
         warm = true;
       }
       for (size_t k = 0; k < c.priors.size(); ++k) {
         pcl::PointCloud<pcl::PointXYZ> out;
         auto t0 = std::chrono::steady_clock::now();
-        auto src = downsample<pcl::PointXYZ>(raw, prm.voxel);
+        auto src = downsample<pcl::PointXYZ>(raw, prm.gicp_voxel);
         gicp.setInputSource(src);
         gicp.align(out, c.priors[k]);
         const double ms = ms_since(t0);
-        emit(ci, "pcl_gicp", k, ms, gicp.hasConverged(), gicp.getFitnessScore(prm.max_corr), gicp.getFinalTransformation(),
+        emit(ci, "pcl_gicp", k, ms, gicp.hasConverged(), gicp.getFitnessScore(prm.gicp_max_corr), gicp.getFinalTransformation(),
              src->size());
       }
       for (size_t k = 0; k < c.priors.size(); ++k) {
         pcl::PointCloud<pcl::PointNormal> out;
         auto t0 = std::chrono::steady_clock::now();
-        auto src = downsample<pcl::PointNormal>(rawn, prm.voxel);
+        auto src = downsample<pcl::PointNormal>(rawn, prm.icp_voxel);
         icp.setInputSource(src);
         icp.align(out, c.priors[k]);
         const double ms = ms_since(t0);
-        emit(ci, "pcl_icp_point_to_plane", k, ms, icp.hasConverged(), icp.getFitnessScore(prm.max_corr),
+        emit(ci, "pcl_icp_point_to_plane", k, ms, icp.hasConverged(), icp.getFitnessScore(prm.icp_max_corr),
              icp.getFinalTransformation(), src->size());
       }
     }
-    std::printf("{\"params\": {\"voxel_m\": %g, \"max_correspondence_m\": %g, \"max_iterations\": %d, "
-                "\"transformation_epsilon\": %g, \"target_points\": %zu, \"pcl_version\": \"%s\"}}\n",
-                prm.voxel, prm.max_corr, prm.iterations, prm.transformation_eps, static_cast<size_t>(nt), PCL_VERSION_PRETTY);
+    for (int m = 0; m < 2; ++m)
+      std::printf("{\"params\": {\"%s\": {\"source_voxel_m\": %g, \"max_correspondence_m\": %g, \"max_iterations\": %d, "
+                  "\"transformation_epsilon\": %g, \"target_points\": %zu, \"version\": \"%s\"}}}\n",
+                  m ? "pcl_icp_point_to_plane" : "pcl_gicp", m ? prm.icp_voxel : prm.gicp_voxel,
+                  m ? prm.icp_max_corr : prm.gicp_max_corr, prm.iterations, prm.transformation_eps,
+                  static_cast<size_t>(nt), PCL_VERSION_PRETTY);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "reloc_peer_pcl: %s\n", e.what());
     return 1;

@@ -4,7 +4,7 @@ registration core (its voxel-hash map filled with the BIM sampling, ``Registrati
 align_points_to_map`` with its Geman-McClure kernel), each registering the static scan (base
 frame) to the dense point sampling of the BIM surfaces from the same priors as bimproj.
 
-    python reloc_peer_py.py METHOD TARGET CASE...      METHOD: small_gicp | kiss_icp
+    python reloc_peer_py.py METHOD TARGET CASE...      METHOD: small_gicp | kiss_icp | kiss_icp_fine
 
 Prints one JSON object per line per case and prior (the time of the registration: the source's
 downsampling/covariances and the alignment; the target's structures are built once, untimed,
@@ -27,14 +27,20 @@ from pathlib import Path  # noqa: E402
 
 import numpy as np  # noqa: E402
 
-#: small_gicp: source voxel filter, target voxel filter (the BIM sampling is denser), gate.
-SMALL_GICP = {"source_downsampling_m": 0.1, "target_downsampling_m": 0.05, "num_neighbors": 10,
-              "max_correspondence_m": 1.0, "max_iterations": 50, "num_threads": 1}
+#: small_gicp: source voxel filter (its default 0.25 m: as accurate as 0.1 / 0.2 here, and the
+#: fastest), target voxel filter (the BIM sampling is denser), gate (0.3 / 0.5 / 1.0 tried: equal
+#: on the lab, 0.5 the best on the cluttered lab without losing convergence).
+SMALL_GICP = {"source_downsampling_m": 0.25, "target_downsampling_m": 0.05, "num_neighbors": 10,
+              "max_correspondence_m": 0.5, "max_iterations": 50, "num_threads": 1}
 #: KISS-ICP: its voxel map and its two-level source voxelisation (0.5 and 1.5 voxel), its
-#: threshold sigma fixed to the prior's uncertainty (gate 3 sigma, kernel sigma, as it does);
-#: voxel 0.2 m = its default max_range / 100 for a 20 m indoor range.
+#: threshold sigma fixed (KISS adapts it to the motion; a static re-localisation has none):
+#: gate 3 sigma, Geman-McClure kernel sigma, as it does. Two settings, both measured: kiss_icp
+#: (voxel 0.2 m, sigma 0.1 m: the faster) and kiss_icp_fine (voxel 0.1 m, sigma 0.2 m: the more
+#: accurate and the more often converged on a grid of voxel 0.1/0.2 x sigma 0.05/0.1/0.2 tried
+#: on the lab and the cluttered lab at 1024 columns, 1.5 cm).
 KISS_ICP = {"voxel_size_m": 0.2, "max_points_per_voxel": 20, "sigma_m": 0.1, "max_num_iterations": 500,
             "convergence_criterion": 1e-4, "max_num_threads": 1}
+KISS_ICP_FINE = {**KISS_ICP, "voxel_size_m": 0.1, "sigma_m": 0.2}
 
 
 def read_target(path: Path) -> np.ndarray:
@@ -82,12 +88,12 @@ def run_small_gicp(target: np.ndarray, cases: list[Path]) -> dict[str, object]:
     return {"small_gicp": {**p, "target_points": tgt.size(), "version": metadata.version("small-gicp")}}
 
 
-def run_kiss_icp(target: np.ndarray, cases: list[Path]) -> dict[str, object]:
+def run_kiss_icp(target: np.ndarray, cases: list[Path], name: str = "kiss_icp") -> dict[str, object]:
     from kiss_icp.mapping import VoxelHashMap
     from kiss_icp.registration import Registration
     from kiss_icp.voxelization import voxel_down_sample
 
-    p = KISS_ICP
+    p = KISS_ICP_FINE if name == "kiss_icp_fine" else KISS_ICP
     vmap = VoxelHashMap(voxel_size=p["voxel_size_m"], max_distance=1e6, max_points_per_voxel=p["max_points_per_voxel"])
     vmap.add_points(target[:, :3].astype(np.float64))
     reg = Registration(max_num_iterations=p["max_num_iterations"], convergence_criterion=p["convergence_criterion"],
@@ -101,19 +107,20 @@ def run_kiss_icp(target: np.ndarray, cases: list[Path]) -> dict[str, object]:
             src = voxel_down_sample(voxel_down_sample(src64, v * 0.5), v * 1.5)
             T = reg.align_points_to_map(src, vmap, np.ascontiguousarray(T0), max_correspondance_distance=3 * s, kernel=s)
             ms = (time.perf_counter() - t0) * 1e3
-            emit(ci, "kiss_icp", k, ms, np.asarray(T), source_points=len(src))
-    return {"kiss_icp": {**p, "target_points": len(vmap.point_cloud()), "version": metadata.version("kiss-icp")}}
+            emit(ci, name, k, ms, np.asarray(T), source_points=len(src))
+    return {name: {**p, "target_points": len(vmap.point_cloud()), "version": metadata.version("kiss-icp")}}
 
 
 def main() -> int:
     method, target_path, *cases = sys.argv[1:]
-    runner = {"small_gicp": (run_small_gicp, "small_gicp"), "kiss_icp": (run_kiss_icp, "kiss_icp")}[method]
+    module = {"small_gicp": "small_gicp", "kiss_icp": "kiss_icp", "kiss_icp_fine": "kiss_icp"}[method]
     try:
-        __import__(runner[1])
+        __import__(module)
     except ImportError as e:
-        print(json.dumps({"skipped": f"{method} does not import: {e}"}))
+        print(json.dumps({"skipped": f"{module} does not import: {e}"}))
         return 0
-    params = runner[0](read_target(Path(target_path)), [Path(c) for c in cases])
+    target, paths = read_target(Path(target_path)), [Path(c) for c in cases]
+    params = run_small_gicp(target, paths) if method == "small_gicp" else run_kiss_icp(target, paths, method)
     print(json.dumps({"params": params}))
     return 0
 

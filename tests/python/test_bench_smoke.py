@@ -34,7 +34,7 @@ def test_bench_relocalization_quick_writes_one_entry_per_method_and_case(tmp_pat
     entries = json.loads(out.read_text())
     assert json.loads(r.stdout)["entries"] == entries
     by = {e["method"]: e for e in entries}
-    assert set(by) == {"bimproj", "small_gicp", "kiss_icp", "pcl_gicp", "pcl_icp_point_to_plane"}
+    assert set(by) == {"bimproj", "small_gicp", "kiss_icp", "kiss_icp_fine", "pcl_gicp", "pcl_icp_point_to_plane"}
     assert {e["case"] for e in entries} == {"lab/os1-32x1024/sigma15mm"}
     measured = ("median_ms", "p95_ms", "trans_err_mm_median", "rot_err_deg_median", "success_rate", "n_trials")
     for e in entries:
