@@ -80,38 +80,39 @@ def score(T_est: np.ndarray, T_true: np.ndarray, usable: bool) -> dict[str, Any]
 
 
 def run_bimproj(rooms: dict[str, rc.Room], jobs: list[dict[str, Any]]) -> tuple[dict[str, list[dict[str, Any]]], dict[str, Any] | str]:
-    """Times Relocalizer.run (one thread) per job and start; returns per case the runs, or a skip reason."""
+    """Times Relocalizer.run (the public call: the run and the read-out of its report; the
+    library runs on one thread) per job and start; returns per case the runs, or a skip reason."""
     try:
-        from bimproj.relocalization import Outcome, Relocalizer
-    except ImportError as e:
+        from bimproj.relocalization import Relocalizer, RelocOutcome
+    except (ImportError, AttributeError) as e:  # AttributeError: a library without its symbols
         return {}, f"bimproj.relocalization does not load: {e}"
     out: dict[str, list[dict[str, Any]]] = {}
     rls: dict[str, Any] = {}
     build_ms = {}
     for name, room in rooms.items():
-        rl = Relocalizer(threads=1)
+        rl = Relocalizer()
         t0 = time.perf_counter()
         rl.set_site_map(room.site_map)
         build_ms[name] = round((time.perf_counter() - t0) * 1e3, 2)
         rls[name] = rl
     warmed: set[str] = set()
-    outcomes: dict[str, int] = {}
     for j in jobs:
         rl = rls[j["room"]]
         if j["room"] not in warmed:  # first touch of the index and the allocator, untimed
-            rl.run_only(j["scan"], j["priors"][0])
+            rl.run(j["scan"], j["priors"][0])
             warmed.add(j["room"])
         for T0 in j["priors"]:
             t0 = time.perf_counter()
-            outcome = rl.run_only(j["scan"], T0)
+            r = rl.run(j["scan"], T0)
             ms = (time.perf_counter() - t0) * 1e3
-            r = rl.result()
-            outcomes[outcome.name] = outcomes.get(outcome.name, 0) + 1
-            run = {"ms": ms, "points": int(r.metrics["points_used"]), "outcome": outcome.name, "reason": r.reason,
-                   "lib_ms": 1e3 * r.metrics["time"], **score(r.estimate, j["T_true"], outcome == Outcome.OK)}
+            T = r.T_bim_base if r.T_bim_base is not None else np.asarray(T0)  # no estimate: scored at the start
+            run = {"ms": ms, "points": int(r.metrics["points_used"]), "outcome": r.outcome.name, "reason": r.reason,
+                   "lib_ms": 1e3 * r.metrics["time"], "iterations": r.metrics["iterations"],
+                   **score(T, j["T_true"], r.outcome == RelocOutcome.OK)}
             out.setdefault(j["case"], []).append(run)
-    return out, {"index_build_ms": build_ms, "outcomes": outcomes,
-                 "params": {p: rls[next(iter(rls))].get_param(p) for p in ("levels", "voxel_coarse", "voxel_fine", "threads")}}
+    names = ("levels", "voxel_coarse", "voxel_fine", "gate_coarse", "gate_fine", "kernel_coarse", "kernel_fine",
+             "iterations", "max_points")
+    return out, {"index_build_ms": build_ms, "params": {p: rls[next(iter(rls))].get_param(p) for p in names}}
 
 
 def bench_venv_python() -> tuple[Path | None, str]:
@@ -249,6 +250,7 @@ def main() -> int:
                     for r in runs[m][case]:
                         oc[r["outcome"]] = oc.get(r["outcome"], 0) + 1
                     extra = {"outcomes": oc, "lib_median_ms": round(pct([r["lib_ms"] for r in runs[m][case]], 50), 3),
+                             "iterations_median": pct([r["iterations"] for r in runs[m][case]], 50),
                              "reasons": sorted({r["reason"] for r in runs[m][case] if r["reason"]})}
                 entries.append(summarise(m, case, runs[m][case], {**info[case], **extra}))
             else:
