@@ -1,7 +1,8 @@
 """Re-localisation benchmark with peers (issue #8 part 6, DESIGN.md §4.5): bimproj's
 point-to-plane registration to the site map against small_gicp (GICP), KISS-ICP's registration
-core, PCL GICP and PCL point-to-plane ICP, on the same simulated static scans from the same
-perturbed starts, one thread each.
+core (two settings: kiss_icp, kiss_icp_fine), PCL GICP and PCL point-to-plane ICP, on the same
+simulated static scans from the same perturbed starts, one thread each. The peers' settings are
+in tests/bench/reloc_peer_py.py and reloc_peer_pcl.cpp, each with why it was chosen.
 
 Cases: room (the lab; the cluttered lab: twelve boxes and the open door of lab_cluttered.yaml
 in the as-built mesh only) x OS1-32 columns (1024, 2048) x range noise sigma (1.5 cm, 3 cm).
@@ -11,10 +12,13 @@ bimproj gets the site map; the peers a dense point sampling of the same surfaces
 with the surfaces' normals). Timed: the registration only (source downsampling and alignment;
 target structures are built once per site map, untimed, as bimproj's index). A run succeeds
 when its pose is within 10 mm and 0.1 deg of the truth (and, for bimproj, its verdict is ok:
-a refused pose cannot be used). Writes ``$BIMPROJ_BUILD_DIR/bench/relocalization.json`` (a list,
-one entry per method and case) and prints one JSON object with the same list.
+a refused pose cannot be used; a run without an estimate is scored at its start). The peers
+have no verdict: their pose is always taken. Writes ``$BIMPROJ_BUILD_DIR/bench/relocalization.json``
+(a list, one entry per method and case; a method that could not run is an entry with
+``skipped`` and the reason), every run in ``relocalization_trials.json`` beside it, and prints
+one JSON object with the same list.
 
-    python tests/bench/bench_relocalization.py [--quick] [--starts N] [--out FILE]
+    python tests/bench/bench_relocalization.py [--quick] [--starts N] [--out FILE] [--table]
 
 ``--quick``: one case (the lab, 1024 columns, 1.5 cm), one stand, two starts, bimproj and
 small_gicp only (the others are reported skipped); for the smoke test, its figures mean little.
@@ -101,12 +105,12 @@ def run_bimproj(rooms: dict[str, rc.Room], jobs: list[dict[str, Any]]) -> tuple[
         if j["room"] not in warmed:  # first touch of the index and the allocator, untimed
             rl.run(j["scan"], j["priors"][0])
             warmed.add(j["room"])
-        for T0 in j["priors"]:
+        for k, T0 in enumerate(j["priors"]):
             t0 = time.perf_counter()
             r = rl.run(j["scan"], T0)
             ms = (time.perf_counter() - t0) * 1e3
             T = r.T_bim_base if r.T_bim_base is not None else np.asarray(T0)  # no estimate: scored at the start
-            run = {"ms": ms, "points": int(r.metrics["points_used"]), "outcome": r.outcome.name, "reason": r.reason,
+            run = {"stand": j["stand"], "trial": k, "ms": ms, "points": int(r.metrics["points_used"]), "outcome": r.outcome.name, "reason": r.reason,
                    "lib_ms": 1e3 * r.metrics["time"], "iterations": r.metrics["iterations"],
                    **score(T, j["T_true"], r.outcome == RelocOutcome.OK)}
             out.setdefault(j["case"], []).append(run)
@@ -235,7 +239,7 @@ def main() -> int:
                     T = np.asarray(x["T"], float).reshape(4, 4)
                     usable = bool(x.get("converged", True)) and bool(np.all(np.isfinite(T)))
                     runs[x["method"]].setdefault(j["case"], []).append(
-                        {"ms": x["ms"], "points": x.get("source_points", 0),
+                        {"stand": j["stand"], "trial": x["trial"], "ms": x["ms"], "points": x.get("source_points", 0),
                          **score(T if usable else np.asarray(j["priors"][x["trial"]]), j["T_true"], usable)})
 
     entries: list[dict[str, Any]] = []
@@ -257,9 +261,12 @@ def main() -> int:
                 entries.append({"method": m, "case": case, "skipped": "no result lines from the peer program"})
     out_path.parent.mkdir(parents=True, exist_ok=True)
     out_path.write_text(json.dumps(entries, indent=1) + "\n")
+    trials = [{"method": m, "case": c, **r} for m in METHODS for c, rs in runs[m].items() for r in rs]
+    trials_path = out_path.with_name(out_path.stem + "_trials.json")
+    trials_path.write_text(json.dumps(trials) + "\n")
     summary = {
         "what": "re-localisation of a static OS1-32 scan to the BIM: bimproj vs peers on the same scans and starts",
-        "quick": a.quick, "file": str(out_path), "omp_num_threads": os.environ["OMP_NUM_THREADS"],
+        "quick": a.quick, "file": str(out_path), "trials_file": str(trials_path), "omp_num_threads": os.environ["OMP_NUM_THREADS"],
         "success_if": {"trans_err_mm_max": rc.SUCCESS_MM, "rot_err_deg_max": rc.SUCCESS_DEG},
         "starts": {"max_m": rc.START_MAX_M, "max_deg": rc.START_MAX_DEG, "per_stand": n_starts, "stands": n_stands},
         "static_scan": {"sweeps": rc.SWEEPS, "dropout": rc.DROPOUT, "T_base_lidar_xyz": rc.T_BASE_LIDAR_XYZ},
