@@ -237,10 +237,12 @@ def main() -> int:
                 for x in lines:
                     j = rj[x["case"]]
                     T = np.asarray(x["T"], float).reshape(4, 4)
-                    usable = bool(x.get("converged", True)) and bool(np.all(np.isfinite(T)))
+                    finite = bool(np.all(np.isfinite(T)))
+                    usable = finite and bool(x.get("converged", True))  # a peer's own failure flag
                     runs[x["method"]].setdefault(j["case"], []).append(
                         {"stand": j["stand"], "trial": x["trial"], "ms": x["ms"], "points": x.get("source_points", 0),
-                         **score(T if usable else np.asarray(j["priors"][x["trial"]]), j["T_true"], usable)})
+                         "converged": x.get("converged"),
+                         **score(T if finite else np.asarray(j["priors"][x["trial"]]), j["T_true"], usable)})
 
     entries: list[dict[str, Any]] = []
     for case in info:
@@ -271,6 +273,9 @@ def main() -> int:
         "starts": {"max_m": rc.START_MAX_M, "max_deg": rc.START_MAX_DEG, "per_stand": n_starts, "stands": n_stands},
         "static_scan": {"sweeps": rc.SWEEPS, "dropout": rc.DROPOUT, "T_base_lidar_xyz": rc.T_BASE_LIDAR_XYZ},
         "peer_target": {"sampling_m": SAMPLING_M, "points": target_points}, "params": params,
+        "points_median_is": "points the method registered, after its own downsampling (bimproj: after its fine voxel filter)",
+        "scored": "errors of the estimate (a run without a finite one at its start); success also needs bimproj's "
+                  "verdict ok, a peer's converged flag where it has one",
         "wall_s": round(time.perf_counter() - t_start, 1), "loadavg_at_end": [round(x, 2) for x in os.getloadavg()],
         "entries": entries,
     }
