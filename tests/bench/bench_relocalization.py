@@ -276,6 +276,7 @@ def main() -> int:
         "points_median_is": "points the method registered, after its own downsampling (bimproj: after its fine voxel filter)",
         "scored": "errors of the estimate (a run without a finite one at its start); success also needs bimproj's "
                   "verdict ok, a peer's converged flag where it has one",
+        "targets": targets(entries),
         "wall_s": round(time.perf_counter() - t_start, 1), "loadavg_at_end": [round(x, 2) for x in os.getloadavg()],
         "entries": entries,
     }
@@ -283,6 +284,36 @@ def main() -> int:
     if a.table:
         print(markdown(entries), file=sys.stderr)
     return 0
+
+
+#: Issue #8: one OS1-32 1024 scan in <= 10 ms median on one core; faster than, and at least as
+#: accurate as, every peer in every case of the same run.
+TARGET_MS_1024 = 10.0
+
+
+def targets(entries: list[dict[str, Any]]) -> dict[str, Any]:
+    """Per case, how bimproj's measured entry compares with every measured peer's."""
+    out: dict[str, Any] = {"target_ms_os1_32x1024": TARGET_MS_1024, "cases": {}}
+    for case in dict.fromkeys(e["case"] for e in entries):
+        ours = next((e for e in entries if e["case"] == case and e["method"] == "bimproj" and "skipped" not in e), None)
+        peers = [e for e in entries if e["case"] == case and e["method"] != "bimproj" and "skipped" not in e]
+        if ours is None:
+            continue
+        c: dict[str, Any] = {
+            "faster_than": sorted(p["method"] for p in peers if ours["median_ms"] < p["median_ms"]),
+            "slower_than": sorted(p["method"] for p in peers if ours["median_ms"] >= p["median_ms"]),
+            "higher_error_than": sorted(
+                p["method"] for p in peers
+                if ours["trans_err_mm_median"] > p["trans_err_mm_median"] or ours["rot_err_deg_median"] > p["rot_err_deg_median"]),
+            "lower_success_than": sorted(p["method"] for p in peers if ours["success_rate"] < p["success_rate"]),
+        }
+        if "x1024/" in case:
+            c["meets_target_ms"] = ours["median_ms"] <= TARGET_MS_1024
+        c["met"] = (not c["slower_than"] and not c["higher_error_than"] and not c["lower_success_than"]
+                    and c.get("meets_target_ms", True))
+        out["cases"][case] = c
+    out["all_met"] = bool(out["cases"]) and all(c["met"] for c in out["cases"].values())
+    return out
 
 
 def markdown(entries: list[dict[str, Any]]) -> str:
