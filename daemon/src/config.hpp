@@ -29,7 +29,7 @@ struct Config {
   double reloc_max_motion_m = 0.01;        ///< odometry motion during collection that restarts it [m]
   double reloc_voxel_m = 0.05;             ///< finest registration voxel [m]
   double reloc_inlier_distance_m = 0.045;  ///< |point-to-plane| of an inlier [m]
-  double reloc_min_inlier_ratio = 0.5;     ///< fewer inliers: poor fit
+  double reloc_min_inlier_ratio = 0.4;     ///< fewer inliers: poor fit
   double reloc_max_rms_m = 0.03;           ///< inlier RMS above this: poor fit [m]
   double reloc_min_constraint = 0.02;      ///< scaled Hessian eigenvalue per inlier below this: degenerate
   double reloc_max_prior_translation_m = 0.5;  ///< estimate farther from the aligned pose: poor fit [m]

@@ -869,11 +869,15 @@ BIMPROJ_API const char* bimproj_relocalizer_last_error(const bimproj_relocalizer
  * gate_fine (0.06 m) · kernel_coarse (0.15 m) · kernel_fine (0.015 m, Geman-McClure scale) ·
  * iterations (12 per level) · convergence (5e-5 m / rad of the increment) ·
  * min_range (0.5 m) · max_range (40 m) · max_points (60000 after the fine voxel filter) ·
- * inlier_distance (0.045 m) · min_inlier_ratio (0.5) · max_rms (0.03 m) · min_points (200) ·
+ * inlier_distance (0.045 m) · min_inlier_ratio (0.4) · max_rms (0.03 m) · min_points (200) ·
  * min_constraint (0.02, smallest scaled Hessian eigenvalue per point) · max_prior_translation
  * (1.0 m) · max_prior_rotation (0.35 rad) · surface_gate (0.15 m, per-surface report) ·
  * deviation (0.02 m, a surface whose mean residual exceeds it is flagged) ·
- * deviation_min_points (30).
+ * deviation_min_points (30) · prior_sigma (0.02 m, 1 sigma of the prior's position: when two
+ * poses explain the scan with different surfaces off the BIM and the same number of elements
+ * off, the prior decides only within 3 sigma and nearer one of them; otherwise POOR_FIT) ·
+ * visibility_margin (0.1 m) · sensor_x, sensor_y, sensor_z (0 m, the LiDAR in the base frame) ·
+ * polish_min_scale (0.02 m, smallest biweight scale of the final polish).
  * Unknown names ::BIMPROJ_E_NOT_FOUND, NaN/Inf ::BIMPROJ_E_NOT_FINITE, out of range
  * ::BIMPROJ_E_OUT_OF_RANGE; nothing is changed then.
  */

@@ -6,6 +6,8 @@
 #include <cmath>
 #include <cstdio>
 #include <limits>
+#include <map>
+#include <set>
 #include <utility>
 
 #include <Eigen/Eigenvalues>
@@ -45,6 +47,7 @@ std::vector<SettingEntry> RelocalizationSettings::table() {
       {"surface_gate", &surface_gate, 0.005, 5.0, false},
       {"deviation", &deviation, 0.0, 1.0, false},
       {"deviation_min_points", &deviation_min_points, 1, 1e7, true},
+      {"prior_sigma", &prior_sigma, 0.001, 1.0, false},
   };
 }
 
@@ -126,6 +129,7 @@ Error SurfaceIndex::build(const SiteMap& site, double cell, double max_gate) {
   inv_cell_ = 1.0 / cell;
   const double reach = max_gate + 0.5 * std::sqrt(3.0) * cell;  // any point of a cell within max_gate
   std::vector<std::pair<uint64_t, uint32_t>> entries;
+  std::map<std::string, uint32_t> elements;
   for (size_t li = 0; li < use.size(); ++li) {
     const Surface& s = site.surfaces()[use[li]];
     Polygon3 poly = s.polygon;
@@ -134,6 +138,7 @@ Error SurfaceIndex::build(const SiteMap& site, double cell, double max_gate) {
     pl.offset = s.plane.offset - s.plane.normal.dot(origin_);
     planes_.push_back({pl.normal, pl.offset});
     surface_index_.push_back(use[li]);
+    element_.push_back(elements.emplace(s.guid, static_cast<uint32_t>(elements.size())).first->second);
     Region reg;
     reg.o = poly.vertices[0];
     plane_basis(pl.normal, &reg.u, &reg.v);
@@ -591,6 +596,33 @@ void resolve_deviations(const SurfaceIndex& index, const Cloud& pts,
     cands.push_back({A, buf});
   }
   if (cands.size() == 1) return;
+  // The better explanation has fewer elements off the BIM: a wall moved 5 cm disagrees alone,
+  // while the pose that follows it puts the opposite wall and the door leaf set in it off
+  // together. Only candidates tied on that count go to the prior.
+  // Evidence counts from a smaller share than the candidates came from: a door leaf is a few
+  // per cent of a scan.
+  const size_t evidence = std::max(static_cast<size_t>(s.deviation_min_points), static_cast<size_t>(total_weight(pts) / 200));
+  std::vector<size_t> off(cands.size());
+  for (size_t i = 0; i < cands.size(); ++i) {
+    RelocalizationResult tmp;
+    check_registration(index, pts, cands[i].T, s, &tmp);
+    std::set<uint32_t> els;
+    for (const auto& r : tmp.surfaces)
+      if (r.flagged && r.points >= evidence) els.insert(index.element_of(r.local));
+    off[i] = els.size();
+  }
+  const size_t fewest = *std::min_element(off.begin(), off.end());
+  std::vector<Candidate> tied;
+  for (size_t i = 0; i < cands.size(); ++i)
+    if (off[i] == fewest) tied.push_back(cands[i]);
+  cands.swap(tied);
+  if (cands.size() == 1) {
+    if (cands[0].T.matrix() != T->matrix()) {
+      *T = cands[0].T;
+      check_registration(index, pts, *T, s, out);
+    }
+    return;
+  }
   // Compare where each candidate and the prior put the scan's centre, along the line between
   // candidates: the prior's own rotation error moves it off that line for every candidate
   // alike and must not count. The prior decides when it lies in the quarter of the way
@@ -611,12 +643,13 @@ void resolve_deviations(const SurfaceIndex& index, const Cloud& pts,
     *T = cands[best].T;
     check_registration(index, pts, *T, s, out);
   }
-  if (worst_t >= 0.25) {
+  // ... and only a prior near the candidates can: one 0.3 m off says nothing about 5 cm.
+  if (worst_t >= 0.25 || (cands[best].T * at - p).norm() > 3 * s.prior_sigma) {
     out->ambiguous = true;
     char buf[240];
     std::snprintf(buf, sizeof buf, "%zu poses %.0f mm apart explain the scan, each with other surfaces off the BIM, "
-                  "and the prior lies %.0f%% of the way between them",
-                  cands.size(), (cands[best].T * at - cands[rival].T * at).norm() * 1e3, 100 * worst_t);
+                  "and the prior (%.0f mm from the nearest) cannot tell them apart",
+                  cands.size(), (cands[best].T * at - cands[rival].T * at).norm() * 1e3, (cands[best].T * at - p).norm() * 1e3);
     out->ambiguity = buf;
   }
 }

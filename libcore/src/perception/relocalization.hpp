@@ -46,7 +46,7 @@ struct RelocalizationSettings {
   double max_points = 60000;       ///< at the fine level; beyond it the voxel grows
   // Checks
   double inlier_distance = 0.045;  ///< |residual| of an inlier at the end [m]
-  double min_inlier_ratio = 0.5;
+  double min_inlier_ratio = 0.4;
   double max_rms = 0.03;           ///< RMS of inliers [m]
   double min_points = 200;         ///< points used and inliers, at least
   double min_constraint = 0.02;    ///< smallest scaled Hessian eigenvalue per inlier
@@ -55,6 +55,7 @@ struct RelocalizationSettings {
   double surface_gate = 0.15;      ///< points within this of a surface count in its report [m]
   double deviation = 0.02;         ///< |mean residual| above this flags the surface [m]
   double deviation_min_points = 30;
+  double prior_sigma = 0.02;       ///< 1 sigma of the prior's position (the alignment's) [m]: decides between explanations within 3 sigma
 
   std::vector<SettingEntry> table();
 };
@@ -81,6 +82,8 @@ class SurfaceIndex {
   bool within_extent(size_t i, const Eigen::Vector3d& q, double slack) const;
   /// Index into the site map's surfaces of local plane i.
   size_t surface_of(size_t i) const { return surface_index_[i]; }
+  /// Element (distinct GUID) number of local plane i: a wall's faces share one.
+  uint32_t element_of(size_t i) const { return element_[i]; }
   size_t cells() const { return hash_.size(); }
 
  private:
@@ -97,6 +100,7 @@ class SurfaceIndex {
   };
   std::vector<Region> regions_;
   std::vector<size_t> surface_index_;
+  std::vector<uint32_t> element_;
 };
 
 enum RelocOutcome { kRelocOk = 0, kRelocDegenerate = 1, kRelocPoorFit = 2, kRelocNoData = 3 };
