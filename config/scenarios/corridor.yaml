@@ -7,3 +7,12 @@ lidar: {profile: os1-128, columns: 2048, rate_hz: 10}
 odometry: {scale_error: 0.02, yaw_drift_deg_per_m: 0.3}
 seed: 6
 time_limit_s: 900
+# Issue 8's whole-loop targets for now (the lead re-measures). If the stand sees no end wall or
+# door jamb, the re-localisation is degenerate along the axis and must be refused (projector dark):
+# then the goal never re-localises and this check FAILS, as it should; the scenario then needs a
+# goal that sees the end of the corridor, or an expectation of refusal, not looser numbers.
+thresholds:
+  relocalization:
+    dist_mean_m: {max: 0.002}
+    dist_max_m: {max: 0.005}
+    projector_err_mm_max: {max: 2.0}

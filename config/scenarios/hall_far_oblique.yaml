@@ -9,3 +9,11 @@ lidar: {profile: os1-32, range_noise_m: 0.015, dropout: 0.01}
 odometry: {scale_error: 0.015, yaw_drift_deg_per_m: 0.3}
 seed: 2
 time_limit_s: 900
+# Issue 8's whole-loop targets for now (the lead re-measures). Hard here: 2 mm at the 6+ m socket
+# needs the rotation within ~0.02 deg; if the hall cannot meet it, loosen it here with the measured
+# figure and the reason, never silently.
+thresholds:
+  relocalization:
+    dist_mean_m: {max: 0.002}
+    dist_max_m: {max: 0.005}
+    projector_err_mm_max: {max: 2.0}

@@ -18,3 +18,13 @@ odometry: {rate_hz: 50, scale_error: 0.01, yaw_drift_deg_per_m: 0.2}
 seed: 1
 time_limit_s: 600
 time_scale: 1.0
+# Pass/fail of the run (report.json `thresholds`, sim/README.md "Thresholds"): issue 8's whole-loop
+# targets (DESIGN.md §6, the paper had 0.48 / 1.49 cm). Every plan goal must re-localise and every
+# attempt the daemon accepts must meet them. The standing sway (0.3 deg) moves the items' true
+# projector points by ~1 cm within a second: the daemon must hold T_bim_base at the message's own
+# time (report: true_motion_mm_max is that floor for one scan).
+thresholds:
+  relocalization:
+    dist_mean_m: {max: 0.002}
+    dist_max_m: {max: 0.005}
+    projector_err_mm_max: {max: 2.0}

@@ -9,3 +9,10 @@ deviations:
   - {type: door, role: door, state: open}
 seed: 3
 time_limit_s: 900
+# Issue 8's whole-loop targets for now (the lead re-measures): clutter is not in the BIM, so its
+# planes must stay unmatched and out of the fit (known-truth target with 20 % clutter: 3 mm pose).
+thresholds:
+  relocalization:
+    dist_mean_m: {max: 0.002}
+    dist_max_m: {max: 0.005}
+    projector_err_mm_max: {max: 2.0}

@@ -7,3 +7,11 @@ deviations:
   - {type: wall_moved, role: wall-north, offset_m: 0.04}
 seed: 4
 time_limit_s: 600
+# Issue 8's whole-loop targets for now (the lead re-measures). Distances are against the AS-BUILT
+# surfaces, so the moved wall counts where it really stands; it must not pull the pose (the daemon
+# flags it in its surface residuals, shown in the report's re-localisation table).
+thresholds:
+  relocalization:
+    dist_mean_m: {max: 0.002}
+    dist_max_m: {max: 0.005}
+    projector_err_mm_max: {max: 2.0}

@@ -7,3 +7,10 @@ seed: 5
 # The robot stands still until the daemon aligns, so nothing changes after the first attempts:
 # 120 s is ~20 automatic attempts (align.auto_retry_s 5 s), every one of them must stay unclaimed.
 time_limit_s: 120
+# No re-localisation thresholds: this room must never align (every attempt ambiguous), so the robot
+# is never sent to a goal and no RELOCALIZATION can come; a relocalization threshold here could
+# only fail. What passes is that no alignment was accepted (a wrong claim would put the layout on
+# the wrong wall).
+thresholds:
+  alignment:
+    accepted: {max: 0}

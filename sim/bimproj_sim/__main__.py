@@ -63,7 +63,23 @@ def main(argv: list[str] | None = None) -> int:
     rc = runner.run(sc, a.out, w=w, daemon=a.daemon.resolve() if a.cmd == "run" and a.daemon else None)
     print(f"bimproj-sim: {sc.name}: {['ok', '', 'invalid', 'nothing answered', 'incomplete'][rc]} -> {a.out / 'report.json'}",
           file=sys.stderr)
+    _say_thresholds(a.out / "report.json", sc.name)
     return rc
+
+
+def _say_thresholds(report: Path, name: str) -> None:
+    """The scenario's threshold verdict on stderr too: a run whose figures miss them must not look fine
+    (the exit status stays the run's result, sim/README.md)."""
+    import json
+
+    try:
+        t = json.loads(report.read_text()).get("thresholds")
+    except (OSError, ValueError):
+        return
+    if t is not None:
+        print(f"bimproj-sim: {name}: thresholds {'PASS' if t['passed'] else 'FAIL'}", file=sys.stderr)
+        for f in t["failed"]:
+            print(f"  FAIL {f}", file=sys.stderr)
 
 
 if __name__ == "__main__":

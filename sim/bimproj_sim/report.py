@@ -58,15 +58,22 @@ def build_report(run: SimRun, result: str, wall_s: float) -> dict[str, Any]:
     attempts = [{"attempt": x["a"]["attempt"], "t_s": x["t_s"], "outcome": x["a"]["outcome"], "accepted": x["a"]["accepted"],
                  "reason": x["a"]["reason"], "detected": x["score"]["detected"], "matched": x["score"]["matched"],
                  "pose_err_m": x["score"]["pose_err_m"], "yaw_err_deg": x["score"]["yaw_err_deg"]} for x in run.alignments]
-    reloc = []
+    reloc = [reloc_entry(x) for x in run.relocs]
+    seen = {x["r"]["goal"] for x in run.relocs}
     for gid, r in sorted(run.reloc.items()):
-        e = {"goal": gid, **{k: r.get(k) for k in METRIC_KEYS}}
+        if gid in seen:  # the RELOCALIZATION messages say more than STATUS's summary
+            continue
+        # Fallback for a daemon without RELOCALIZATION: STATUS said reloc_ok for this goal.
+        e = {"goal": gid, "source": "STATUS", "accepted": True, **{k: r.get(k) for k in METRIC_KEYS}}
         e.update({k: r[k] for k in ("base_pose_err_m", "base_yaw_err_deg", "t_s") if k in r})
         reloc.append(e)
     scans = sorted(run.scan_ms)
+    goals = run.mission.goals if run.mission is not None else [g.id for g in run.plan.goals] if run.plan is not None else []
+    thresholds = check_thresholds(sc.thresholds, align, reloc, goals) if sc.thresholds else None
     return _clean({
         "scenario": sc.name, "seed": sc.seed, "result": result, "errors": run.errors,
         "alignment": align, "alignment_attempts": attempts, "relocalization": reloc,
+        "thresholds": thresholds,
         "projection": [run.projection[k] for k in sorted(run.projection)],
         "timing": {"sim_time_s": run.sim_s(), "wall_time_s": wall_s,
                    "first_state_s": run.status_first, "arrival_s": run.arrivals,
@@ -75,6 +82,72 @@ def build_report(run: SimRun, result: str, wall_s: float) -> dict[str, Any]:
         "messages": {"published": run.counters.published, "received": run.counters.received,
                      "rejected": run.counters.rejected, "daemon_last_status": run.daemon_counts},
     })
+
+
+RELOC_SCORE_KEYS = ("pose_err_m", "yaw_err_deg", "rot_err_deg", "map_centre_err_m", "matched_claimed", "matched_wrong",
+                    "matchable", "planes_total", "truth_dist_mean_m", "truth_dist_rmse_m", "truth_dist_max_m",
+                    "truth_normal_mean_deg", "truth_normal_rmse_deg", "truth_normal_max_deg", "est_dist_mean_m",
+                    "est_dist_rmse_m", "est_dist_max_m", "est_normal_mean_deg", "est_normal_rmse_deg",
+                    "est_normal_max_deg", "projector_err_mm_mean", "projector_err_mm_max",
+                    "projector_surface_err_mm_max", "true_motion_mm_max", "projector_items", "matches")
+
+
+def reloc_entry(x: dict[str, Any]) -> dict[str, Any]:
+    """One report.json relocalization entry from SimRun.score_relocalization's record."""
+    r, sc_ = x["r"], x["score"]
+    return {"goal": r["goal"], "attempt": r["attempt"], "t_s": x["t_s"], "utime": r["utime"], "source": "RELOCALIZATION",
+            "outcome": r["outcome"], "reason": r["reason"], "accepted": r["accepted"],
+            "has_estimate": r["T_bim_base"] is not None, "items": x["items"],
+            **{k: sc_.get(k) for k in scoring.TABLE1_KEYS}, **{k: sc_.get(k) for k in RELOC_SCORE_KEYS},
+            "daemon": r["daemon"], "planes_dropped": r["planes_dropped"]}
+
+
+def _bound_ok(v: Any, lim: dict[str, float]) -> bool:
+    if v is None or isinstance(v, str):
+        return False
+    x = float(v)
+    return math.isfinite(x) and ("min" not in lim or x >= lim["min"]) and ("max" not in lim or x <= lim["max"])
+
+
+def _bound_text(k: str, lim: dict[str, float]) -> str:
+    return " and ".join(f"{k} {'>=' if op == 'min' else '<='} {v:g}" for op, v in sorted(lim.items(), reverse=True))
+
+
+def check_thresholds(thresholds: dict[str, dict[str, dict[str, float]]], align: dict[str, Any] | None,
+                     reloc: list[dict[str, Any]], goals: list[str]) -> dict[str, Any]:
+    """The scenario's thresholds against the report's figures: a figure nothing measured fails.
+
+    ``alignment``: the alignment block. ``relocalization``: per plan goal, every attempt the daemon
+    accepted (it projects from each of them) must meet every bound, and a goal without an accepted
+    attempt fails: a goal that never re-localises, or a run with no goals at all, is never a pass."""
+    checks: list[dict[str, Any]] = []
+    failed: list[str] = []
+
+    def check(block: str, k: str, lim: dict[str, float], v: Any, **where: Any) -> None:
+        ok = _bound_ok(v, lim)
+        checks.append({"block": block, **where, "key": k, **lim, "value": v, "passed": ok})
+        if not ok:
+            at = "".join(f" {a} {b}" for a, b in where.items())
+            failed.append(f"{block}{at}: {k} = {'not measured' if v is None else v} (needs {_bound_text(k, lim)})")
+
+    for k, lim in thresholds.get("alignment", {}).items():
+        check("alignment", k, lim, None if align is None else align.get(k))
+    rl = thresholds.get("relocalization", {})
+    if rl:
+        if not goals:
+            failed.append("relocalization: no plan goals, so nothing re-localised")
+        for g in goals:
+            tried = [e for e in reloc if e["goal"] == g]
+            acc = [e for e in tried if e.get("accepted")]
+            if not acc:
+                outs = ", ".join(f"#{e.get('attempt')} {e.get('outcome')}: {e.get('reason') or '-'}" for e in tried)
+                failed.append(f"relocalization goal {g}: never re-localised ({len(tried)} attempts{': ' + outs if outs else ''})")
+                checks.append({"block": "relocalization", "goal": g, "key": "accepted", "min": 1, "value": 0, "passed": False})
+                continue
+            for e in acc:
+                for k, lim in rl.items():
+                    check("relocalization", k, lim, e.get(k), goal=g, attempt=e.get("attempt"))
+    return {"passed": not failed, "failed": failed, "checks": checks}
 
 
 def build_truth(run: SimRun) -> dict[str, Any]:
@@ -92,6 +165,9 @@ def build_truth(run: SimRun) -> dict[str, Any]:
         "odometry": {"scale_error": sc.scale_error, "yaw_drift_deg_per_m": sc.yaw_drift_deg_per_m,
                      "distance_m": run.odo.distance_m},
         "deviations": run.world.deviations,
+        "relocalization": [{"goal": x["r"]["goal"], "attempt": x["r"]["attempt"], "utime": x["r"]["utime"],
+                            "T_bim_base": x["T_bim_base_true"], "T_bim_projector": x["T_bim_projector_true"],
+                            "T_bim_base_daemon": x["r"]["T_bim_base"]} for x in run.relocs],
         "start_pose_bim": [run.path_true[0][0], run.path_true[0][1]] if run.path_true else None,
     })
 
@@ -116,7 +192,7 @@ def markdown(rep: dict[str, Any]) -> str:
     cols = ["metric", "BIM-SLAM (this run)", "BIM-SLAM (paper)"]
     rl = rep["relocalization"]
     for r in rl:
-        cols.append(f"re-loc {r['goal']}")
+        cols.append(f"re-loc {r['goal']}" + (f" #{r['attempt']}" if r.get("attempt") is not None else ""))
     cols.append("re-loc (paper)")
     L.append("| " + " | ".join(cols) + " |")
     L.append("|" + "---|" * len(cols))
@@ -141,6 +217,7 @@ def markdown(rep: dict[str, Any]) -> str:
     elif a:
         L += ["", f"No ALIGNMENT message arrived: figures from STATUS. Counts: {a.get('counts_source')}; "
               f"distances: {a.get('distances_source')}."]
+    L += reloc_markdown(rep)
     L += ["", "## Projection (paper Fig. 4: IoU 98.98 %, 66.23 %, 53.41 %)", "",
           "| object | goal | IoU | worst outline error | visible |", "|---|---|---|---|---|"]
     for p in rep["projection"]:
@@ -157,6 +234,41 @@ def markdown(rep: dict[str, Any]) -> str:
           f"- published {json.dumps(rep['messages']['published'])}",
           f"- received {json.dumps(rep['messages']['received'])}, rejected {json.dumps(rep['messages']['rejected'])}", ""]
     return "\n".join(L)
+
+
+def _mm(v: Any) -> str:
+    return "—" if v is None else f"{v:.2f} mm"
+
+
+def reloc_markdown(rep: dict[str, Any]) -> list[str]:
+    """The re-localisation attempts and the scenario's threshold checks."""
+    L = ["", "## Re-localisation attempts (RELOCALIZATION, scored against the sim's truth)", "",
+         "Planes placed with the ESTIMATED T_bim_base against the as-built surfaces; projector error at the "
+         "goal's items (outline vertices and centre) between the estimated and the true T_bim_projector.", "",
+         "| goal | # | outcome | accepted | dist mean / max | normal max | pose err | yaw / rot err | projector err mean / max"
+         " | sway floor | daemon: inliers, rms | flagged surfaces | degenerate | register |",
+         "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+    rows = [r for r in rep["relocalization"] if r.get("source") == "RELOCALIZATION"]
+    for r in rows:
+        d = r["daemon"]
+        flagged = ", ".join(f"{s['guid']} {1000 * s['mean_m']:+.1f} mm" for s in d["surfaces"] if s["flagged"]) or "—"
+        deg = ", ".join(f"{x['kind']} {np.round(x['direction'], 2).tolist()}" for x in d["degenerate"]) or "—"
+        pe = "—" if r["pose_err_m"] is None else f"{1000 * r['pose_err_m']:.2f} mm"
+        yr = "—" if r["yaw_err_deg"] is None else f"{r['yaw_err_deg']:.3f}° / {r['rot_err_deg']:.3f}°"
+        L.append(f"| {r['goal']} | {r['attempt']} | {r['outcome']}{': ' + r['reason'] if r['reason'] else ''} | "
+                 f"{'yes' if r['accepted'] else 'no'} | {_mm(None if r['dist_mean_m'] is None else 1000 * r['dist_mean_m'])} / "
+                 f"{_mm(None if r['dist_max_m'] is None else 1000 * r['dist_max_m'])} | {_fmt(r['normal_max_deg'], 'x_deg')} | "
+                 f"{pe} | {yr} | {_mm(r['projector_err_mm_mean'])} / {_mm(r['projector_err_mm_max'])} | "
+                 f"{_mm(r['true_motion_mm_max'])} | {100 * d['inlier_ratio']:.1f} %, {1000 * d['rms_m']:.2f} mm | {flagged} | "
+                 f"{deg} | {1000 * d['register_time_s']:.1f} ms |")
+    if not rows:
+        L.append("| — |" + " — |" * 13)
+    t = rep.get("thresholds")
+    if t is not None:
+        L += ["", f"## Thresholds of the scenario: **{'PASS' if t['passed'] else 'FAIL'}**", ""]
+        L += [f"- FAIL {f}" for f in t["failed"]]
+        L.append(f"- {sum(c['passed'] for c in t['checks'])} of {len(t['checks'])} checks passed")
+    return L
 
 
 def overlay(path: Path, cam8: np.ndarray, outlines: list[np.ndarray], T_world_camera: np.ndarray, K: np.ndarray) -> None:

@@ -162,7 +162,11 @@ class SimRun:
         self.alignment: dict[str, Any] | None = None  # STATUS-based fallback figures
         self.alignments: list[dict[str, Any]] = []  # every ALIGNMENT: {"a": message fields, "score": Table 1, "t_s"}
         self.truth_hist: list[tuple[int, np.ndarray]] = []  # (utime, effective true T_bim_map) at odometry rate
-        self.reloc: dict[str, dict[str, Any]] = {}
+        self.reloc: dict[str, dict[str, Any]] = {}  # STATUS-based fallback per goal (no RELOCALIZATION seen)
+        self.relocs: list[dict[str, Any]] = []  # every RELOCALIZATION: {"r": message fields, "score", "t_s", truth}
+        # The true T_bim_base at every sim step (utime -> pose): RELOCALIZATION is scored against the
+        # robot's pose at the message's utime, and the standing sway moves it within one odometry period.
+        self.base_hist: dict[int, np.ndarray] = {START_UTIME: T_bim_base0}
         self.projection: dict[tuple[str, str], dict[str, Any]] = {}
         self.goal_frames: dict[str, dict[str, Any]] = {}
         self.arrivals: dict[str, float] = {}
@@ -258,6 +262,58 @@ class SimRun:
         sm = self.mission.site_map if self.mission is not None and self.mission.site_map is not None else self.world.site_map
         score = scoring.score_alignment(a, sm, self.world.true_plane, self._truth_at(a["utime"]), skip)
         self.alignments.append({"a": a, "score": score, "t_s": self.sim_s()})
+
+    def on_relocalization(self, channel: str, data: bytes) -> None:
+        m = self._decode("relocalization_t", data)
+        if m is None:
+            return
+        self.relocs.append(self.score_relocalization(scoring.relocalization_from_msg(m)))
+
+    def score_relocalization(self, r: dict[str, Any]) -> dict[str, Any]:
+        """One re-localisation attempt against the truth at its utime (the robot stands): Table 1 of
+        its static-scan planes placed with the ESTIMATED T_bim_base against the as-built surfaces,
+        the pose error of T_bim_base and the error its T_bim_projector would put on the goal's items."""
+        T_true = self._base_truth_at(r["utime"])
+        skip = set(self.world.removed) | {s.guid for s in self.world.site_map if s.label == Label.WINDOW}
+        sm = self.mission.site_map if self.mission is not None and self.mission.site_map is not None else self.world.site_map
+        score = scoring.score_alignment({"T_bim_map": r["T_bim_base"], "planes": r["planes"], "matches": r["matches"]},
+                                        sm, self.world.true_plane, T_true, skip, placed_with="estimate")
+        items = [(g, n, o, nrm) for g, n, o, nrm, _src in self._items_for_goal(r["goal"])]
+        Tp_true = T_true @ self.sc.T_base_projector
+        if r["T_bim_projector"] is not None:
+            score.update(scoring.projector_error(r["T_bim_projector"], Tp_true, items))
+        else:
+            score.update({"projector_err_mm_mean": None, "projector_err_mm_max": None,
+                          "projector_surface_err_mm_max": None, "projector_items": []})
+        score["true_motion_mm_max"] = self._true_motion_mm(r, items, Tp_true)
+        return {"r": r, "score": score, "t_s": self.sim_s(), "T_bim_base_true": T_true, "T_bim_projector_true": Tp_true,
+                "items": len(items)}
+
+    def _true_motion_mm(self, r: dict[str, Any], items: list[Any], Tp_true: np.ndarray) -> float | None:
+        """How far the goal's item points moved with the TRUE projector while the static scan was taken
+        (its sweeps up to the message's utime): the standing sway sets a floor no registration of
+        that scan can beat, so a failed projector threshold can be told apart from a bad fit."""
+        n = r["daemon"]["sweeps"]
+        if not items or n <= 0:
+            return None
+        t0 = r["utime"] - int(n * 1e6 / self.sc.lidar_rate_hz)
+        poses = [T for u, T in self.base_hist.items() if t0 <= u <= r["utime"]]
+        if not poses:
+            return None
+        pts = np.concatenate([scoring.item_points(o) for _g, _n, o, _nrm in items])
+        worst = 0.0
+        for T in poses:
+            D = Tp_true @ np.linalg.inv(T @ self.sc.T_base_projector)
+            worst = max(worst, float(np.linalg.norm(pts @ D[:3, :3].T + D[:3, 3] - pts, axis=1).max()))
+        return worst * 1000.0
+
+    def _base_truth_at(self, utime: int) -> np.ndarray:
+        """The true T_bim_base at a message time: exact at a sim step, else the nearest step."""
+        if utime in self.base_hist:
+            return self.base_hist[utime]
+        if not self.base_hist:
+            return self.T_bim_base
+        return self.base_hist[min(self.base_hist, key=lambda u: abs(u - utime))]
 
     def _truth_at(self, utime: int) -> np.ndarray:
         """The effective true T_bim_map at a message time (odometry drift moves it as the robot walks)."""
@@ -493,14 +549,9 @@ class SimRun:
             return False
         return all(any(k[0] == g.id for k in self.projection) for g in self.plan.goals)
 
-    def run(self, lc: Any = None) -> int:
-        import lcm
-
-        sc = self.sc
-        self.lc = lc or lcm.LCM(sc.lcm_url)
+    def subscribe(self) -> None:
+        """The daemon's messages (held in lockstep mode, see _hold) and the planner's PLAN."""
         ch = msgs.channels
-        # Lockstep needs a daemon whose STATUS period the sim set: only with --daemon.
-        self.lockstep = self.mission is not None and sc.lockstep
         hold = self._hold if self.lockstep else (lambda h: h)
         for channel, handler, name in ((ch.NAV_GOAL, self.on_nav_goal, "nav_goal_t"), (ch.STATUS, self.on_status, "status_t"),
                                        (ch.PROJECTOR_FRAME, self.on_projector_frame, "projector_frame_t")):
@@ -508,6 +559,18 @@ class SimRun:
         self.lc.subscribe(ch.PLAN, self._guard(self.on_plan, "plan_t"))  # the planner's, not the daemon's
         if "alignment_t" in msgs.TYPES:
             self.lc.subscribe(getattr(ch, "ALIGNMENT", "ALIGNMENT"), hold(self._guard(self.on_alignment, "alignment_t")))
+        # Held like ALIGNMENT: scored at the step of its utime, in order with the daemon's other messages
+        # (a STATUS saying PROJECTING and the RELOCALIZATION it follows from reach the sim in that order).
+        self.lc.subscribe(ch.RELOCALIZATION, hold(self._guard(self.on_relocalization, "relocalization_t")))
+
+    def run(self, lc: Any = None) -> int:
+        import lcm
+
+        sc = self.sc
+        self.lc = lc or lcm.LCM(sc.lcm_url)
+        # Lockstep needs a daemon whose STATUS period the sim set: only with --daemon.
+        self.lockstep = self.mission is not None and sc.lockstep
+        self.subscribe()
         wall0 = time.monotonic()
         odom_every = int(round(1e6 / sc.odom_rate_hz))
         scan_period = int(round(1e6 / sc.lidar_rate_hz))
@@ -574,6 +637,7 @@ class SimRun:
             self.t_us += STEP_US
             self.T_bim_base = self.robot.T_bim_base(self.sim_s())
             self.T_map_base = self.odo.update(T_prev, self.T_bim_base)
+            self.base_hist[self.t_us] = self.T_bim_base
             if was_goal and self.robot.goal is not None and self.robot.goal.reached:
                 self.arrivals.setdefault(self.robot.goal.goal_id, self.sim_s())
             # The sweep before the odometry of the same step (lockstep relies on that order).

@@ -147,6 +147,8 @@ class Scenario:
     # Extra bimprojd.conf lines for `--daemon` runs (key, value), after the sim's own.
     daemon_config: list[tuple[str, str]] = field(default_factory=list)
     lockstep: bool = True  # --daemon runs: sim time waits for the daemon (deterministic for a seed)
+    # `thresholds`: report block -> key -> {"min": x} and/or {"max": x}; report.json says pass or fail.
+    thresholds: dict[str, dict[str, dict[str, float]]] = field(default_factory=dict)
 
 
 def _flag(d: dict[str, Any], key: str, default: bool, path: str) -> bool:
@@ -303,6 +305,25 @@ def _deviations(devs: Any) -> list[dict[str, Any]]:
     return list(devs)
 
 
+def _thresholds(raw: Any) -> dict[str, dict[str, dict[str, float]]]:
+    """``thresholds: {alignment|relocalization: {key: {min: x, max: y}}}`` (sim/README.md "Thresholds")."""
+    from .scoring import THRESHOLD_KEYS
+
+    d = _keys(raw, "thresholds", set(THRESHOLD_KEYS))
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    for block, keys in d.items():
+        for k, bound in _keys(keys, f"thresholds.{block}", set(THRESHOLD_KEYS[block])).items():
+            where = f"thresholds.{block}.{k}"
+            b = _keys(bound, where, {"min", "max"})
+            if not b:
+                raise ScenarioError(f"{where}: expected {{min: x}} and/or {{max: x}}")
+            lim = {op: _num(b, op, 0, where, lo=None) for op in b}
+            if "min" in lim and "max" in lim and lim["min"] > lim["max"]:
+                raise ScenarioError(f"{where}: min {lim['min']} is above max {lim['max']}")
+            out.setdefault(block, {})[k] = lim
+    return out
+
+
 def load(path: str | os.PathLike[str]) -> Scenario:
     p = Path(path)
     if not p.is_file():
@@ -315,7 +336,7 @@ def load(path: str | os.PathLike[str]) -> Scenario:
     if not isinstance(raw, dict):
         raise ScenarioError(f"{p}: expected a mapping at the top level")
     top = {"name", "model", "date", "guids", "robot", "lidar", "odometry", "projector", "camera", "deviations",
-           "seed", "time_limit_s", "time_scale", "lcm_url", "light", "answer_timeout_s", "daemon"}
+           "seed", "time_limit_s", "time_scale", "lcm_url", "light", "answer_timeout_s", "daemon", "thresholds"}
     unknown = set(raw) - top
     if unknown:
         raise ScenarioError(f"unknown top-level key(s): {', '.join(sorted(unknown))}")
@@ -392,4 +413,5 @@ def load(path: str | os.PathLike[str]) -> Scenario:
         supersample=ss,
         deviations=devs, raw=raw, daemon_config=_daemon_config(daemon.get("config")),
         lockstep=_flag(daemon, "lockstep", True, "daemon"),
+        thresholds=_thresholds(raw.get("thresholds")),
     )

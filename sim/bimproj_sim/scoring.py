@@ -25,6 +25,17 @@ PAPER_TABLE1 = {
 }
 PAPER_IOU = [0.9898, 0.6623, 0.5341]
 
+# The Table-1 keys of report.json's alignment block, mirrored by every relocalization entry.
+TABLE1_KEYS = ("detected", "matched", "ratio", "dist_mean_m", "dist_rmse_m", "dist_max_m", "normal_mean_deg",
+               "normal_rmse_deg", "normal_max_deg")
+# What a scenario's `thresholds:` may bound, per report block (scenario.py checks the names).
+THRESHOLD_KEYS = {
+    "alignment": (*TABLE1_KEYS, "pose_err_m", "yaw_err_deg", "rot_err_deg", "map_centre_err_m", "matched_wrong",
+                  "accepted"),
+    "relocalization": (*TABLE1_KEYS, "pose_err_m", "yaw_err_deg", "rot_err_deg", "map_centre_err_m", "matched_wrong",
+                       "projector_err_mm_mean", "projector_err_mm_max", "projector_surface_err_mm_max"),
+}
+
 
 @dataclass
 class Plane:
@@ -275,10 +286,11 @@ def _pose(p: Any) -> F:
     return transform.from_quaternion(list(p.position), list(p.orientation))
 
 
-def alignment_from_msg(m: Any) -> dict[str, Any]:
-    """The fields of an alignment_t the scorer uses, as plain values (``T_bim_map`` None without a best
-    hypothesis). Non-finite planes are dropped and counted: the message is untrusted input."""
-    planes, dropped = [], 0
+def _planes_from_msg(m: Any) -> tuple[list[dict[str, Any] | None], int]:
+    """The planes of an alignment_t or relocalization_t (the same map_plane_t fields), as plain values.
+    Non-finite planes become None and are counted: the message is untrusted input."""
+    planes: list[dict[str, Any] | None] = []
+    dropped = 0
     for p in m.planes:
         c, n = np.asarray(p.centroid, float), np.asarray(p.normal, float)
         hull = np.asarray(p.hull, float).reshape(-1, 3) if p.num_hull else np.zeros((0, 3))
@@ -289,25 +301,81 @@ def alignment_from_msg(m: Any) -> dict[str, Any]:
         planes.append({"centroid": c, "normal": n / np.linalg.norm(n), "label": int(p.label),
                        "orientation": int(p.orientation), "hull": hull, "area": float(p.area),
                        "num_inliers": int(p.num_inliers)})
-    T = None
-    if m.has_best:
-        q = np.asarray(list(m.T_bim_map.orientation), float)
-        if np.isfinite(q).all() and np.isfinite(np.asarray(list(m.T_bim_map.position), float)).all() and np.linalg.norm(q) > 0.5:
-            T = _pose(m.T_bim_map)
+    return planes, dropped
+
+
+def _matches_from_msg(m: Any) -> list[dict[str, Any]]:
+    return [{"plane_index": int(x.plane_index), "surface_index": int(x.surface_index),
+             "surface_guid": str(x.surface_guid), "surface_label": int(x.surface_label)} for x in m.matches]
+
+
+def _pose_or_none(p: Any) -> F | None:
+    """A pose3d_t as a 4x4, or None when it is not finite or has no rotation (an unset field)."""
+    q = np.asarray(list(p.orientation), float)
+    if np.isfinite(q).all() and np.isfinite(np.asarray(list(p.position), float)).all() and np.linalg.norm(q) > 0.5:
+        return _pose(p)
+    return None
+
+
+def _daemon_table1(m: Any) -> dict[str, Any]:
+    """The daemon's own Table 1 (the same fields on both messages), in the report's units."""
     deg = math.degrees
+    return {"detected": int(m.planes_detected), "matched": int(m.planes_matched), "ratio": float(m.matched_ratio),
+            "dist_mean_m": float(m.distance_mean), "dist_rmse_m": float(m.distance_rmse),
+            "dist_max_m": float(m.distance_max), "normal_mean_deg": deg(m.normal_error_mean),
+            "normal_rmse_deg": deg(m.normal_error_rmse), "normal_max_deg": deg(m.normal_error_max)}
+
+
+def alignment_from_msg(m: Any) -> dict[str, Any]:
+    """The fields of an alignment_t the scorer uses, as plain values (``T_bim_map`` None without a best
+    hypothesis). Non-finite planes are dropped and counted: the message is untrusted input."""
+    planes, dropped = _planes_from_msg(m)
+    T = _pose_or_none(m.T_bim_map) if m.has_best else None
     return {
         "utime": int(m.utime), "attempt": int(m.attempt), "outcome": OUTCOMES.get(int(m.outcome), str(m.outcome)),
         "accepted": bool(m.accepted), "reason": str(m.reason), "T_bim_map": T, "score": float(m.score),
         "runner_up_score": float(m.runner_up_score) if m.has_runner_up else None,
-        "planes": planes, "planes_dropped": dropped,
-        "matches": [{"plane_index": int(x.plane_index), "surface_index": int(x.surface_index),
-                     "surface_guid": str(x.surface_guid), "surface_label": int(x.surface_label)} for x in m.matches],
-        "daemon": {"detected": int(m.planes_detected), "matched": int(m.planes_matched), "ratio": float(m.matched_ratio),
-                   "dist_mean_m": float(m.distance_mean), "dist_rmse_m": float(m.distance_rmse),
-                   "dist_max_m": float(m.distance_max), "normal_mean_deg": deg(m.normal_error_mean),
-                   "normal_rmse_deg": deg(m.normal_error_rmse), "normal_max_deg": deg(m.normal_error_max),
-                   "segment_time_s": float(m.segment_time), "align_time_s": float(m.align_time),
+        "planes": planes, "planes_dropped": dropped, "matches": _matches_from_msg(m),
+        "daemon": {**_daemon_table1(m), "segment_time_s": float(m.segment_time), "align_time_s": float(m.align_time),
                    "map_points": int(m.map_points)},
+    }
+
+
+# relocalization_t.OUTCOME_*
+RELOC_OUTCOMES = {0: "ok", 1: "degenerate", 2: "poor_fit", 3: "no_data", 4: "failed"}
+
+
+def relocalization_from_msg(m: Any) -> dict[str, Any]:
+    """The fields of a relocalization_t the scorer uses, as plain values; ``T_bim_base`` and
+    ``T_bim_projector`` are None without an estimate. The daemon's own figures go to ``daemon``."""
+    planes, dropped = _planes_from_msg(m)
+    est = bool(m.has_estimate)
+    n_deg = max(0, min(int(m.num_degenerate), len(m.degenerate_directions), len(m.degenerate_kinds)))
+    return {
+        "utime": int(m.utime), "attempt": int(m.attempt), "goal": str(m.goal_id), "site_id": str(m.site_id),
+        "outcome": RELOC_OUTCOMES.get(int(m.outcome), str(m.outcome)), "reason": str(m.reason),
+        "accepted": bool(m.accepted),
+        "T_bim_base": _pose_or_none(m.T_bim_base) if est else None,
+        "T_bim_projector": _pose_or_none(m.T_bim_projector) if est else None,
+        "T_bim_base_prior": _pose_or_none(m.T_bim_base_prior),
+        "planes": planes, "planes_dropped": dropped, "matches": _matches_from_msg(m),
+        "daemon": {
+            **_daemon_table1(m),
+            "inlier_ratio": float(m.inlier_ratio), "rms_m": float(m.rms), "inliers": int(m.inliers),
+            "iterations": int(m.iterations), "sweeps": int(m.sweeps), "points_in": int(m.points_in),
+            "points_used": int(m.points_used), "collect_time_s": float(m.collect_time),
+            "register_time_s": float(m.register_time), "planes_time_s": float(m.planes_time),
+            "eigenvalues": [float(x) for x in m.eigenvalues],
+            # 1-sigma per axis from the covariance's diagonal (x y z [m], rx ry rz [deg]).
+            "sigma": [math.sqrt(max(0.0, float(m.covariance[7 * k]))) * (1.0 if k < 3 else 180.0 / math.pi)
+                      for k in range(6)] if len(m.covariance) == 36 else None,
+            "degenerate": [{"direction": [float(x) for x in m.degenerate_directions[k]],
+                            "kind": "translation" if int(m.degenerate_kinds[k]) == 0 else "rotation"}
+                           for k in range(n_deg)],
+            "surfaces": [{"guid": str(x.surface_guid), "surface_index": int(x.surface_index),
+                          "label": int(x.surface_label), "num_points": int(x.num_points), "mean_m": float(x.mean),
+                          "rms_m": float(x.rms), "flagged": bool(x.flagged)} for x in m.surfaces],
+        },
     }
 
 
@@ -325,7 +393,7 @@ def _inside_surface(s: Any, p: F) -> bool:
 
 
 def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map_true: F,
-                    skip: set[str] | frozenset[str] = frozenset()) -> dict[str, Any]:
+                    skip: set[str] | frozenset[str] = frozenset(), placed_with: str = "truth") -> dict[str, Any]:
     """Table-1 metrics of one daemon ALIGNMENT against the truth (sim/README.md "Scoring").
 
     ``a``: :func:`alignment_from_msg`. ``site_map``: the site map the daemon aligned against.
@@ -335,12 +403,23 @@ def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map
     angle between the normals. A match is correct when it passes the paper's gates (cos >= 0.98,
     <= 0.2 m). ``est_*``: the same residuals with the daemon's ESTIMATED T_bim_map against the
     designed surface (what the daemon itself reports).
+
+    ``placed_with="estimate"`` (re-localisation, whose figures must measure the ESTIMATE, like the
+    paper's post-re-localisation Table 1): the distances and normal errors of the Table-1 keys place
+    the planes with the estimate instead, still against the as-built surfaces; ``truth_*`` then
+    holds the true-placement figures (the plane fitting's own noise floor). Matches are judged by
+    the truth either way. Works for any pair of frames: ``a["T_bim_map"]`` may be a T_bim_base.
     """
+    if placed_with not in ("truth", "estimate"):
+        raise ValueError(f"placed_with: 'truth' or 'estimate', not {placed_with!r}")
+    by_est = placed_with == "estimate"
     R_t = T_bim_map_true[:3, :3]
     T_e = a.get("T_bim_map")
     surfaces = list(site_map)
     planes = a["planes"]
     dists, angs, est_d, est_a, rows = [], [], [], [], []
+    tru_d: list[float] = []
+    tru_a: list[float] = []
     correct = wrong = 0
     matched_planes: set[int] = set()
     for mt in a["matches"]:
@@ -371,9 +450,22 @@ def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map
         correct += ok
         wrong += not ok
         matched_planes.add(i)
-        dists.append(dist)
-        angs.append(ang)
         row = {**mt, "correct": bool(ok), "dist_m": dist, "normal_deg": ang}
+        if by_est:
+            # Table 1 of the estimate: placed with it, against where the surface really is.
+            tru_d.append(dist)
+            tru_a.append(ang)
+            row["truth_dist_m"], row["truth_normal_deg"] = dist, ang
+            if T_e is None:
+                dist = ang = None
+            else:
+                n_e, c_e = T_e[:3, :3] @ pl["normal"], _T_apply(T_e, pl["centroid"])
+                dist = abs(float(n_s @ c_e) - d_s)
+                ang = math.degrees(math.acos(min(1.0, abs(float(n_e @ n_s)))))
+            row["dist_m"], row["normal_deg"] = dist, ang
+        if dist is not None:
+            dists.append(dist)
+            angs.append(ang)
         if T_e is not None:
             n_e, c_e = T_e[:3, :3] @ pl["normal"], _T_apply(T_e, pl["centroid"])
             row["est_dist_m"] = abs(float(np.asarray(s.normal) @ c_e) - float(s.offset))
@@ -410,6 +502,11 @@ def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map
         "pose_err_m": None, "yaw_err_deg": None, "rot_err_deg": None, "map_centre_err_m": None,
         "planes_total": len(planes), "matches": rows,
     }
+    if by_est:
+        tm, tr, tx = _stats(tru_d)
+        um, ur, ux = _stats(tru_a)
+        out.update({"truth_dist_mean_m": tm, "truth_dist_rmse_m": tr, "truth_dist_max_m": tx,
+                    "truth_normal_mean_deg": um, "truth_normal_rmse_deg": ur, "truth_normal_max_deg": ux})
     if T_e is not None:
         out.update(pose_error(T_e, T_bim_map_true))
         # T_bim_map's translation error depends on where the odometry frame's origin happens to
@@ -420,3 +517,50 @@ def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map
             c = np.mean(np.asarray(cs, float), axis=0)
             out["map_centre_err_m"] = float(np.linalg.norm(_T_apply(T_e, c) - _T_apply(T_bim_map_true, c)))
     return out
+
+
+# ----------------------------------------------------------------------------- RELOCALIZATION message
+
+def item_points(outline: F) -> F:
+    """The points of one layout item the projector error is measured at: its outline's vertices and
+    their centre (the marks people align to: corners, edges and the centre cross)."""
+    o = np.asarray(outline, float).reshape(-1, 3)
+    return np.vstack([o, o.mean(0)[None]])
+
+
+def projector_error(T_bim_projector_est: F, T_bim_projector_true: F, items: Sequence[tuple[str, str, F, F]]
+                    ) -> dict[str, Any]:
+    """How far the projection of each item would land from where it belongs, from the projector pose
+    alone (the render and the optics are exact in this figure).
+
+    The daemon renders a point p from its estimate, i.e. at the projector-frame point
+    q = T_est^-1 p; the light leaves the TRUE projector along that ray. ``err_mm``: the rigid
+    displacement |T_true q - p| (the pose error at the item, independent of the surface);
+    ``surface_err_mm``: where that ray really meets the item's base plane, against p (what a person
+    measures on the wall; smaller than err_mm for an error along the surface normal, larger on
+    oblique surfaces). ``items``: (guid, name, outline (N, 3) in bim, base normal)."""
+    D = np.asarray(T_bim_projector_true, float) @ np.linalg.inv(np.asarray(T_bim_projector_est, float))
+    c_t = np.asarray(T_bim_projector_true, float)[:3, 3]
+    rows, all_e, all_s = [], [], []
+    for guid, name, outline, normal in items:
+        p = item_points(outline)
+        q = p @ D[:3, :3].T + D[:3, 3]  # T_true T_est^-1 p
+        e = np.linalg.norm(q - p, axis=1) * 1000.0
+        n = np.asarray(normal, float) / np.linalg.norm(normal)
+        d = q - c_t
+        den = d @ n
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = ((p[-1] - c_t) @ n) / den
+        hit = c_t + t[:, None] * d
+        ok = np.isfinite(t) & (t > 0)  # a ray parallel to the surface, or away from it, never lands on it
+        se = np.where(ok, np.linalg.norm(hit - p, axis=1) * 1000.0, np.inf)
+        rows.append({"guid": guid, "name": name, "points": len(p), "err_mm_mean": float(e.mean()),
+                     "err_mm_max": float(e.max()), "surface_err_mm_max": float(se.max())})
+        all_e.append(e)
+        all_s.append(se)
+    if not rows:
+        return {"projector_err_mm_mean": None, "projector_err_mm_max": None, "projector_surface_err_mm_max": None,
+                "projector_items": []}
+    e, se = np.concatenate(all_e), np.concatenate(all_s)
+    return {"projector_err_mm_mean": float(e.mean()), "projector_err_mm_max": float(e.max()),
+            "projector_surface_err_mm_max": float(se.max()), "projector_items": rows}

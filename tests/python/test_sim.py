@@ -21,7 +21,7 @@ ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "sim"))
 
 from bimproj.planning import labmodel  # noqa: E402
-from bimproj_sim import ifcworld, raster, runner, scenario, scoring, world  # noqa: E402
+from bimproj_sim import ifcworld, raster, report, runner, scenario, scoring, world  # noqa: E402
 from bimproj_sim.robot import OccupancyGrid, Robot  # noqa: E402
 
 LAB_DATE = labmodel.LabParams().task_date
@@ -918,3 +918,226 @@ def test_daemon_run_is_deterministic_and_meets_the_alignment_targets(tmp_path: P
                 "first_state_s": rep["timing"]["first_state_s"], "arrival_s": rep["timing"].get("arrival_s")}
 
     assert scored(reps[0]) == scored(reps[1])
+
+
+# ----------------------------------------------------------------------------- RELOCALIZATION scoring
+
+RELOC_UTIME = runner.START_UTIME + 42 * runner.STEP_US
+RELOC_STAND = transform.from_xyz_rpy([2.5, 2.5, 0.0], [0.0, 0.0, math.pi / 2])  # facing the north wall's sockets
+
+
+def _reloc_run(lab: world.World, lab_ifc, tmp_path: Path, thresholds: str = "") -> runner.SimRun:
+    """A SimRun of the lab without LCM or daemon: the robot's true pose at RELOC_UTIME is RELOC_STAND,
+    and the PLAN has one goal g1 with the north wall's items (the sim scores the items of the goal)."""
+    body = (f"model: {{ifc: {lab_ifc[0]}, cache_dir: {lab_ifc[1]}}}\ndate: {LAB_DATE.isoformat()}\n"
+            "robot: {start: {x: 1.0, y: 1.0, yaw_deg: 0.0}}\nodometry: {random_map_frame: false}\n" + thresholds)
+    r = runner.SimRun(scenario.load(_write(tmp_path, body)), tmp_path / "out", lab)
+    # The truth is looked up at the message's utime, not taken from "now" (the robot started elsewhere)
+    # nor from a neighbouring step (the sway moves the body between steps: here 1 cm and 0.1 deg).
+    r.base_hist[RELOC_UTIME] = RELOC_STAND
+    r.base_hist[RELOC_UTIME + runner.STEP_US] = RELOC_STAND @ transform.from_xyz_rpy([0.01, 0, 0], [0.0, math.radians(0.1), 0])
+    M = msgs.TYPES
+    items = [i for i in lab.items if i.base_guid == lab_ifc[2].walls["north"][0]]
+    assert len(items) == 2  # the two sockets
+    plan = M["plan_t"]()
+    g = M["goal_t"]()
+    g.id, g.num_items, g.item_guids = "g1", len(items), [i.guid for i in items]
+    plan.num_goals, plan.goals = 1, [g]
+    for it in items:
+        li = M["layout_item_t"]()
+        li.guid, li.name = it.guid, it.name
+        plan.items.append(li)
+    plan.num_items = len(plan.items)
+    r.plan = M["plan_t"].decode(plan.encode())
+    return r
+
+
+def _reloc_msg(lab: world.World, lab_ifc, T_bim_base_est: np.ndarray, T_base_projector: np.ndarray,
+               goal: str = "g1", outcome: int = 0, accepted: int = 1, attempt: int = 1):
+    """A relocalization_t as bimprojd would publish it (the generated class, encoded and decoded): the
+    static scan's planes are the lab's inner wall faces and floor exactly where they are, seen from
+    RELOC_STAND (base frame), matched to their site-map surfaces; the estimate is T_bim_base_est."""
+    M = msgs.TYPES
+    m = M["relocalization_t"]()
+    m.utime, m.attempt, m.goal_id, m.site_id = RELOC_UTIME, attempt, goal, lab.site_map.site_id
+    m.outcome, m.accepted, m.reason = outcome, accepted, "" if outcome == 0 else "inlier ratio 0.41 < 0.6"
+    m.has_estimate = 1
+    for f, T in (("T_bim_base_prior", RELOC_STAND), ("T_bim_base", T_bim_base_est),
+                 ("T_bim_projector", T_bim_base_est @ T_base_projector), ("T_bim_map", np.eye(4))):
+        t, q = transform.to_quaternion(T)
+        getattr(m, f).position, getattr(m, f).orientation = list(t), list(q)
+    m.covariance = [1e-6 if k % 7 == 0 else 0.0 for k in range(36)]
+    m.eigenvalues = [1.0] * 6
+    m.sweeps, m.inlier_ratio, m.rms, m.register_time = 5, 0.93, 0.0041, 0.006
+    truth = lab_ifc[2]
+    Tbb = np.linalg.inv(RELOC_STAND)
+    srf = [_inner(lab, truth.walls[k][0]) for k in ("north", "east", "south", "west")] + [_inner(lab, truth.floor[0])]
+    for k, s in enumerate(srf):
+        ring = scoring._outer(s)
+        pl = M["map_plane_t"]()
+        pl.centroid, pl.normal = list(Tbb[:3, :3] @ ring.mean(0) + Tbb[:3, 3]), list(Tbb[:3, :3] @ s.normal)
+        pl.label = s.label
+        m.planes.append(pl)
+        mt = M["plane_match_t"]()
+        mt.plane_index, mt.surface_guid, mt.surface_label = k, s.guid, s.label
+        mt.surface_index = next(i for i, x in enumerate(lab.site_map) if x.guid == s.guid and np.allclose(x.normal, s.normal))
+        m.matches.append(mt)
+    m.num_planes, m.num_matches = len(m.planes), len(m.matches)
+    sr = M["surface_residual_t"]()
+    sr.surface_guid, sr.mean, sr.rms, sr.flagged, sr.num_points = srf[0].guid, 0.031, 0.033, 1, 900
+    m.surfaces, m.num_surfaces = [sr], 1
+    m.degenerate_directions, m.degenerate_kinds, m.num_degenerate = [[1.0, 0.0, 0.0]], [0], 1
+    m.planes_detected, m.planes_matched = len(srf), len(srf)
+    return M["relocalization_t"].decode(m.encode())
+
+
+RELOC_THRESHOLDS = ("thresholds:\n  relocalization:\n    dist_mean_m: {max: 0.002}\n    dist_max_m: {max: 0.005}\n"
+                    "    projector_err_mm_max: {max: 2.0}\n")
+
+
+def test_relocalization_with_the_true_pose_scores_zero(lab: world.World, lab_ifc, tmp_path: Path) -> None:
+    """A perfect RELOCALIZATION, through the sim's own handler (decode, truth at its utime, the goal's
+    items from the PLAN): every error ~0, the daemon's figures copied, the thresholds pass."""
+    run = _reloc_run(lab, lab_ifc, tmp_path, RELOC_THRESHOLDS)
+    m = _reloc_msg(lab, lab_ifc, RELOC_STAND, run.sc.T_base_projector)
+    run.on_relocalization(msgs.channels.RELOCALIZATION, m.encode())
+    rep = report.build_report(run, "ok", 1.0)
+    (e,) = rep["relocalization"]
+    assert e["source"] == "RELOCALIZATION" and e["goal"] == "g1" and e["attempt"] == 1 and e["outcome"] == "ok"
+    assert e["accepted"] and e["items"] == 2
+    assert e["detected"] == 5 and e["matched"] == 5 and e["ratio"] == 1.0
+    assert e["dist_max_m"] < 1e-9 and e["normal_max_deg"] < 1e-5 and e["pose_err_m"] < 1e-9 and e["rot_err_deg"] < 1e-5
+    assert e["projector_err_mm_max"] < 1e-6 and e["projector_surface_err_mm_max"] < 1e-6
+    assert len(e["projector_items"]) == 2 and all(p["points"] == 5 for p in e["projector_items"])  # 4 corners + centre
+    d = e["daemon"]
+    assert d["inlier_ratio"] == pytest.approx(0.93) and d["rms_m"] == pytest.approx(0.0041)
+    assert d["register_time_s"] == pytest.approx(0.006) and d["sigma"][0] == pytest.approx(1e-3)
+    assert d["surfaces"] == [{"guid": lab_ifc[2].walls["north"][0], "surface_index": 0, "label": 0, "num_points": 900,
+                              "mean_m": 0.031, "rms_m": 0.033, "flagged": True}]
+    assert d["degenerate"] == [{"direction": [1.0, 0.0, 0.0], "kind": "translation"}]
+    assert rep["thresholds"]["passed"] and rep["thresholds"]["failed"] == [], rep["thresholds"]
+    assert len(rep["thresholds"]["checks"]) == 3
+    md = report.markdown(rep)
+    assert "## Re-localisation attempts" in md and "Thresholds of the scenario: **PASS**" in md
+
+
+def test_relocalization_pose_error_is_reported_as_injected(lab: world.World, lab_ifc, tmp_path: Path) -> None:
+    """T_bim_base off by 5 mm (base x) and 0.2 deg yaw: pose, yaw and rotation errors are those; the plane
+    distances are where the estimate puts each plane against its as-built surface; the projector error at
+    each item point is how far the estimated pose carries it; the 2 mm threshold then fails."""
+    run = _reloc_run(lab, lab_ifc, tmp_path, RELOC_THRESHOLDS)
+    delta = transform.from_xyz_rpy([0.005, 0.0, 0.0], [0.0, 0.0, math.radians(0.2)])
+    T_est = RELOC_STAND @ delta
+    run.on_relocalization(msgs.channels.RELOCALIZATION, _reloc_msg(lab, lab_ifc, T_est, run.sc.T_base_projector).encode())
+    rep = report.build_report(run, "ok", 1.0)
+    (e,) = rep["relocalization"]
+    assert e["pose_err_m"] == pytest.approx(0.005, abs=1e-9)
+    assert e["yaw_err_deg"] == pytest.approx(0.2, abs=1e-6) and e["rot_err_deg"] == pytest.approx(0.2, abs=1e-6)
+    # Plane by plane: the centroid moved by the error (T_est T_true^-1), measured along the surface's normal.
+    truth = lab_ifc[2]
+    E = T_est @ np.linalg.inv(RELOC_STAND)
+    want = []
+    for s in [_inner(lab, truth.walls[k][0]) for k in ("north", "east", "south", "west")] + [_inner(lab, truth.floor[0])]:
+        c = scoring._outer(s).mean(0)
+        want.append(abs(float(s.normal @ (E[:3, :3] @ c + E[:3, 3] - c))))
+    assert e["dist_max_m"] == pytest.approx(max(want), abs=1e-9) and e["dist_mean_m"] == pytest.approx(np.mean(want), abs=1e-9)
+    assert max(want) > 0.005  # the yaw about the stand moves far walls by more than the translation alone
+    assert e["normal_max_deg"] == pytest.approx(0.2, abs=1e-6)  # walls turn by the yaw error, the floor not at all
+    assert e["normal_mean_deg"] == pytest.approx(0.2 * 4 / 5, abs=1e-6)
+    assert e["truth_dist_max_m"] < 1e-9  # the planes themselves are exact: every error is the estimate's
+    # Projector error: an item point p is rendered at T_est^-1 p and lit at T_true of that.
+    errs = []
+    for it in (i for i in lab.items if i.base_guid == truth.walls["north"][0]):
+        pts = np.vstack([lab.true_outline(it), lab.true_outline(it).mean(0)])
+        b = (pts - RELOC_STAND[:3, 3]) @ RELOC_STAND[:3, :3]  # base frame
+        Di = np.linalg.inv(delta)
+        errs.append(np.linalg.norm(b @ Di[:3, :3].T + Di[:3, 3] - b, axis=1) * 1000)
+    errs = np.concatenate(errs)
+    assert e["projector_err_mm_max"] == pytest.approx(errs.max(), rel=1e-6)
+    assert e["projector_err_mm_mean"] == pytest.approx(errs.mean(), rel=1e-6)
+    assert 5.0 < e["projector_err_mm_max"] < 5.0 + 3.0 * math.radians(0.2) * 1000  # 5 mm plus the yaw at < 3 m
+    t = rep["thresholds"]
+    assert not t["passed"] and any("projector_err_mm_max" in f for f in t["failed"]), t
+    assert any("dist_max_m" in f for f in t["failed"]), t
+
+
+def test_relocalization_thresholds_fail_when_a_goal_never_relocalises(lab: world.World, lab_ifc, tmp_path: Path) -> None:
+    """No RELOCALIZATION at all, or only a refused one, or no goals: the thresholds fail, never pass
+    vacuously. A figure nothing measured (no items, so no projector error) fails too."""
+    run = _reloc_run(lab, lab_ifc, tmp_path, RELOC_THRESHOLDS)
+    t = report.build_report(run, "incomplete", 1.0)["thresholds"]
+    assert not t["passed"] and t["failed"] == ["relocalization goal g1: never re-localised (0 attempts)"]
+    refused = _reloc_msg(lab, lab_ifc, RELOC_STAND, run.sc.T_base_projector, outcome=2, accepted=0)
+    run.on_relocalization(msgs.channels.RELOCALIZATION, refused.encode())
+    rep = report.build_report(run, "incomplete", 1.0)
+    t = rep["thresholds"]
+    assert rep["relocalization"][0]["outcome"] == "poor_fit" and not rep["relocalization"][0]["accepted"]
+    assert not t["passed"] and "never re-localised (1 attempts: #1 poor_fit: inlier ratio 0.41 < 0.6)" in t["failed"][0]
+    assert "**FAIL**" in report.markdown(rep)
+    # A goal the plan does not have is not the plan's goal g1 either.
+    other = _reloc_msg(lab, lab_ifc, RELOC_STAND, run.sc.T_base_projector, goal="g7", attempt=2)
+    run.on_relocalization(msgs.channels.RELOCALIZATION, other.encode())
+    t = report.build_report(run, "incomplete", 1.0)["thresholds"]
+    assert not t["passed"] and "goal g1: never re-localised" in t["failed"][0]
+    g7 = next(x for x in report.build_report(run, "incomplete", 1.0)["relocalization"] if x["goal"] == "g7")
+    assert g7["projector_err_mm_max"] is None and g7["items"] == 0  # g7 has no items in the plan
+    checks = report.check_thresholds(run.sc.thresholds, None, [report.reloc_entry(run.relocs[-1])], ["g7"])
+    assert not checks["passed"] and checks["failed"] == [
+        "relocalization goal g7 attempt 2: projector_err_mm_max = not measured (needs projector_err_mm_max <= 2)"]
+    run.plan = None
+    t = report.build_report(run, "incomplete", 1.0)["thresholds"]
+    assert not t["passed"] and t["failed"] == ["relocalization: no plan goals, so nothing re-localised"]
+
+
+def test_relocalization_is_held_in_lockstep_and_scored_at_its_step(lab: world.World, lab_ifc, tmp_path: Path) -> None:
+    """In lockstep mode RELOCALIZATION waits with the daemon's other messages and is scored only once a
+    STATUS shows the daemon's time has reached its utime."""
+    run = _reloc_run(lab, lab_ifc, tmp_path)
+
+    class Bus:
+        def __init__(self) -> None:
+            self.subs: dict[str, object] = {}
+
+        def subscribe(self, channel: str, handler: object) -> None:
+            self.subs[channel] = handler
+
+        def fileno(self) -> int:
+            return -1
+
+    run.lc, run.lockstep = Bus(), True
+    run.subscribe()
+    m = _reloc_msg(lab, lab_ifc, RELOC_STAND, run.sc.T_base_projector)
+    run.lc.subs[msgs.channels.RELOCALIZATION](msgs.channels.RELOCALIZATION, m.encode())
+    assert run.relocs == [] and len(run.held) == 1 and run.held[0][0] == RELOC_UTIME
+    run.daemon_now = RELOC_UTIME - 1
+    assert run._lockstep_wait(None, 0.0) is None and run.relocs == []  # not yet: stamped after the daemon's now
+    run.daemon_now = RELOC_UTIME
+    assert run._lockstep_wait(None, 0.0) is None and len(run.relocs) == 1 and run.held == []
+
+
+@pytest.mark.parametrize("body,needle", [
+    ("thresholds: {relocalisation: {}}\n", "thresholds: unknown key(s) relocalisation"),
+    ("thresholds: {relocalization: {dist_mean_cm: {max: 0.2}}}\n", "thresholds.relocalization: unknown key(s) dist_mean_cm"),
+    ("thresholds: {relocalization: {dist_mean_m: 0.002}}\n", "thresholds.relocalization.dist_mean_m: expected a mapping"),
+    ("thresholds: {relocalization: {dist_mean_m: {below: 0.002}}}\n", "dist_mean_m: unknown key(s) below"),
+    ("thresholds: {relocalization: {dist_mean_m: {}}}\n", "dist_mean_m: expected {min: x} and/or {max: x}"),
+    ("thresholds: {alignment: {ratio: {min: 0.9, max: 0.5}}}\n", "thresholds.alignment.ratio: min 0.9 is above max 0.5"),
+    ("thresholds: {alignment: {ratio: {min: .nan}}}\n", "thresholds.alignment.ratio.min: expected a finite number"),
+])
+def test_invalid_thresholds_one_line(tmp_path: Path, body: str, needle: str) -> None:
+    with pytest.raises(scenario.ScenarioError) as e:
+        scenario.load(_write(tmp_path, "model: {generate: lab}\n" + body))
+    assert needle in str(e.value) and "\n" not in str(e.value)
+
+
+def test_shipped_scenarios_carry_relocalization_thresholds() -> None:
+    """Every shipped scenario the robot can re-localise in has issue 8's targets as thresholds; the lab's
+    are the issue's numbers exactly; the symmetric room instead requires that nothing was accepted."""
+    sc = {f.stem: scenario.load(f) for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
+    assert sc["lab"].thresholds["relocalization"] == {"dist_mean_m": {"max": 0.002}, "dist_max_m": {"max": 0.005},
+                                                      "projector_err_mm_max": {"max": 2.0}}
+    for name, s in sc.items():
+        if name == "symmetric_room":
+            assert "relocalization" not in s.thresholds and s.thresholds["alignment"] == {"accepted": {"max": 0}}
+        else:
+            assert set(s.thresholds["relocalization"]) >= {"dist_mean_m", "dist_max_m", "projector_err_mm_max"}, name
