@@ -128,7 +128,8 @@ def check_thresholds(thresholds: dict[str, dict[str, dict[str, float]]], align: 
         checks.append({"block": block, **where, "key": k, **lim, "value": v, "passed": ok})
         if not ok:
             at = "".join(f" {a} {b}" for a, b in where.items())
-            failed.append(f"{block}{at}: {k} = {'not measured' if v is None else v} (needs {_bound_text(k, lim)})")
+            shown = "not measured" if v is None else f"{v:.6g}" if isinstance(v, float) else v
+            failed.append(f"{block}{at}: {k} = {shown} (needs {_bound_text(k, lim)})")
 
     for k, lim in thresholds.get("alignment", {}).items():
         check("alignment", k, lim, None if align is None else align.get(k))
@@ -190,7 +191,8 @@ def markdown(rep: dict[str, Any]) -> str:
         L.append(f"- {e}")
     L += ["", "## Alignment and re-localisation (paper Table 1)", ""]
     cols = ["metric", "BIM-SLAM (this run)", "BIM-SLAM (paper)"]
-    rl = rep["relocalization"]
+    # Table 1 beside the paper's: the attempts the daemon projected from (every attempt is listed below).
+    rl = [r for r in rep["relocalization"] if r.get("accepted")]
     for r in rl:
         cols.append(f"re-loc {r['goal']}" + (f" #{r['attempt']}" if r.get("attempt") is not None else ""))
     cols.append("re-loc (paper)")
