@@ -1141,3 +1141,45 @@ def test_shipped_scenarios_carry_relocalization_thresholds() -> None:
             assert "relocalization" not in s.thresholds and s.thresholds["alignment"] == {"accepted": {"max": 0}}
         else:
             assert set(s.thresholds["relocalization"]) >= {"dist_mean_m", "dist_max_m", "projector_err_mm_max"}, name
+
+
+def test_projector_error_rigid_and_on_the_surface() -> None:
+    """A 10 cm item 3 m straight ahead on a wall (y = 3): an estimate 5 mm off along the wall's normal
+    moves every point by 5 mm, but its light lands almost where it should (only the ray's slope at the
+    corners shows); 5 mm along the wall lands 5 mm off. A ray parallel to the wall never lands."""
+    s = 0.05
+    outline = np.array([[-s, 3.0, 1 - s], [s, 3.0, 1 - s], [s, 3.0, 1 + s], [-s, 3.0, 1 + s]])
+    items = [("G", "item", outline, np.array([0.0, -1.0, 0.0]))]
+    T_true = transform.from_xyz_rpy([0.0, 0.0, 1.0], [-math.pi / 2, 0.0, 0.0])  # optical z along +y
+    assert np.allclose(T_true[:3, 2], [0, 1, 0])
+    e = scoring.projector_error(transform.from_xyz_rpy([0, 0.005, 0], [0, 0, 0]) @ T_true, T_true, items)
+    assert e["projector_err_mm_max"] == pytest.approx(5.0, abs=1e-9) and e["projector_err_mm_mean"] == pytest.approx(5.0)
+    # The estimate is 5 mm nearer the wall, so the light leaves 5 mm short of it: a corner's ray from the
+    # true centre through p - 5 mm y meets the wall at its radial offset r times 3 / 2.995.
+    r = math.hypot(s, s)
+    assert e["projector_surface_err_mm_max"] == pytest.approx(1000 * r * (3.0 / 2.995 - 1), rel=1e-6)
+    assert e["projector_items"][0]["points"] == 5
+    e = scoring.projector_error(transform.from_xyz_rpy([0.005, 0, 0], [0, 0, 0]) @ T_true, T_true, items)
+    assert e["projector_surface_err_mm_max"] == pytest.approx(5.0, abs=1e-9)
+    side = [("G", "item", outline, np.array([1.0, 0.0, 0.0]))]  # a base plane containing the projector's rays
+    assert scoring.projector_error(T_true, T_true, side)["projector_surface_err_mm_max"] == math.inf
+    assert scoring.projector_error(T_true, T_true, [])["projector_err_mm_max"] is None
+
+
+def test_relocalization_reports_the_sway_floor_of_its_scan(lab: world.World, lab_ifc, tmp_path: Path) -> None:
+    """true_motion_mm_max: how far the goal's item points moved with the true projector over the scan's
+    sweeps before the utime (here a 0.1 deg roll half a sweep period earlier; earlier steps not counted)."""
+    run = _reloc_run(lab, lab_ifc, tmp_path)
+    run.base_hist = {RELOC_UTIME: RELOC_STAND}
+    roll = RELOC_STAND @ transform.from_xyz_rpy([0, 0, 0], [math.radians(0.1), 0, 0])
+    period = int(1e6 / run.sc.lidar_rate_hz)
+    run.base_hist[RELOC_UTIME - period // 2] = roll
+    run.base_hist[RELOC_UTIME - 5 * period - runner.STEP_US] = RELOC_STAND @ transform.from_xyz_rpy([1, 0, 0], [0, 0, 0])
+    run.on_relocalization(msgs.channels.RELOCALIZATION, _reloc_msg(lab, lab_ifc, RELOC_STAND, run.sc.T_base_projector).encode())
+    (e,) = report.build_report(run, "ok", 1.0)["relocalization"]
+    Tp = RELOC_STAND @ run.sc.T_base_projector
+    want = scoring.projector_error(roll @ run.sc.T_base_projector, Tp,
+                                   [(i.guid, i.name, lab.true_outline(i), i.normal) for i in lab.items
+                                    if i.base_guid == lab_ifc[2].walls["north"][0]])["projector_err_mm_max"]
+    assert 1.0 < want < 10.0  # 0.1 deg at a few metres
+    assert e["true_motion_mm_max"] == pytest.approx(want, rel=1e-9) and e["projector_err_mm_max"] < 1e-6
