@@ -559,8 +559,8 @@ class SimRun:
         self.lc.subscribe(ch.PLAN, self._guard(self.on_plan, "plan_t"))  # the planner's, not the daemon's
         if "alignment_t" in msgs.TYPES:
             self.lc.subscribe(getattr(ch, "ALIGNMENT", "ALIGNMENT"), hold(self._guard(self.on_alignment, "alignment_t")))
-        # Held like ALIGNMENT: scored at the step of its utime, in order with the daemon's other messages
-        # (a STATUS saying PROJECTING and the RELOCALIZATION it follows from reach the sim in that order).
+        # Held like ALIGNMENT: scored at the step of its utime, in the daemon's order with its other
+        # messages (by utime, then arrival), so the truth it is scored against is that of its own step.
         self.lc.subscribe(ch.RELOCALIZATION, hold(self._guard(self.on_relocalization, "relocalization_t")))
 
     def run(self, lc: Any = None) -> int:
