@@ -763,8 +763,19 @@ STAND_IN = textwrap.dedent(
     pump(0.3)
     o = last["odo"]
     T_bim_base = transform.from_quaternion(list(o.pose.position), list(o.pose.orientation))
-    status(M["status_t"].STATE_PROJECTING, "g1", 1, T_bim_base)
     T_bp = T_bim_base @ sc.T_base_projector
+    # A truthful RELOCALIZATION at the stand: the inner faces seen exactly, in the base frame.
+    rl = M["relocalization_t"](); rl.utime, rl.attempt, rl.goal_id, rl.site_id = o.utime, 1, "g1", w.site_map.site_id
+    rl.outcome, rl.accepted, rl.has_estimate = rl.OUTCOME_OK, 1, 1
+    rl.T_bim_base_prior, rl.T_bim_base, rl.T_bim_projector, rl.T_bim_map = pose(T_bim_base), pose(T_bim_base), pose(T_bp), pose(np.eye(4))
+    Tb = np.linalg.inv(T_bim_base)
+    for pl, mt in zip(al.planes, al.matches):
+        q = M["map_plane_t"](); q.label = pl.label
+        q.centroid, q.normal = list(Tb[:3, :3] @ np.array(pl.centroid) + Tb[:3, 3]), list(Tb[:3, :3] @ np.array(pl.normal))
+        rl.planes.append(q); rl.matches.append(mt)
+    rl.num_planes, rl.num_matches = len(rl.planes), len(rl.matches)
+    lc.publish(ch.RELOCALIZATION, rl.encode())
+    status(M["status_t"].STATE_PROJECTING, "g1", 1, T_bim_base)
     img = raster.render_outlines([i.outline for i in items], T_bp, sc.projector.K, (sc.projector.width, sc.projector.height))
     buf = io.BytesIO(); Image.fromarray(img).save(buf, format="PNG")
     f = M["projector_frame_t"](); f.utime, f.seq, f.goal_id, f.lit = o.utime, 1, "g1", 1
@@ -789,6 +800,8 @@ seed: 12
 time_limit_s: 60
 time_scale: 4.0
 answer_timeout_s: 20
+thresholds:
+  relocalization: {dist_mean_m: {max: 0.002}, dist_max_m: {max: 0.005}, projector_err_mm_max: {max: 2.0}}
 """
 
 
@@ -810,7 +823,11 @@ def test_end_to_end_with_a_truthful_stand_in_daemon_scores_perfectly(tmp_path: P
     assert a["detected"] == 5 and a["matched"] == 5 and a["matchable"] == 5  # four walls and the floor
     assert a["pose_err_m"] < 1e-9 and a["dist_max_m"] < 1e-6 and a["normal_max_deg"] < 1e-4
     assert (tmp_path / "out" / "alignment.png").is_file()
-    assert rep["relocalization"][0]["goal"] == "g1" and rep["relocalization"][0]["base_pose_err_m"] < 1e-6
+    (rl,) = rep["relocalization"]  # from RELOCALIZATION over LCM; STATUS's summary is only a fallback
+    assert rl["goal"] == "g1" and rl["source"] == "RELOCALIZATION" and rl["accepted"] and rl["outcome"] == "ok"
+    assert rl["detected"] == 5 and rl["matched"] == 5 and rl["dist_max_m"] < 1e-6 and rl["pose_err_m"] < 1e-6
+    assert rl["items"] == 2 and rl["projector_err_mm_max"] < 1e-3
+    assert rep["thresholds"]["passed"], rep["thresholds"]  # E2E_SCENARIO carries the lab's thresholds
     proj = {p["name"]: p for p in rep["projection"]}
     assert set(proj) == {"Socket 1", "Socket 2"}
     assert all(p["outline_source"] == "model" for p in proj.values())  # scored against the sim's own truth
