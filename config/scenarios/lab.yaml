@@ -21,8 +21,8 @@ time_scale: 1.0
 # Pass/fail of the run (report.json `thresholds`, sim/README.md "Thresholds"): issue 8's whole-loop
 # targets (DESIGN.md §6, the paper had 0.48 / 1.49 cm). Every plan goal must re-localise and every
 # attempt the daemon accepts must meet them. The standing sway (0.3 deg) moves the items' true
-# projector points by ~1 cm within a second: the daemon must hold T_bim_base at the message's own
-# time (report: true_motion_mm_max is that floor for one scan).
+# projector points by centimetres within one scan (report: true_motion_mm_max): the daemon must
+# take it out with the per-sweep odometry and hold T_bim_base at the message's own time.
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}

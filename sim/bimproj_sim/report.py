@@ -248,7 +248,7 @@ def reloc_markdown(rep: dict[str, Any]) -> list[str]:
          "Planes placed with the ESTIMATED T_bim_base against the as-built surfaces; projector error at the "
          "goal's items (outline vertices and centre) between the estimated and the true T_bim_projector.", "",
          "| goal | # | outcome | accepted | dist mean / max | normal max | pose err | yaw / rot err | projector err mean / max"
-         " | sway floor | daemon: inliers, rms | flagged surfaces | degenerate | register |",
+         " | body motion in scan | daemon: inliers, rms | flagged surfaces | degenerate | register |",
          "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     rows = [r for r in rep["relocalization"] if r.get("source") == "RELOCALIZATION"]
     for r in rows:

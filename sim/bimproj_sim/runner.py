@@ -291,8 +291,9 @@ class SimRun:
 
     def _true_motion_mm(self, r: dict[str, Any], items: list[Any], Tp_true: np.ndarray) -> float | None:
         """How far the goal's item points moved with the TRUE projector while the static scan was taken
-        (its sweeps up to the message's utime): the standing sway sets a floor no registration of
-        that scan can beat, so a failed projector threshold can be told apart from a bad fit."""
+        (its sweeps up to the message's utime): the standing sway the daemon must take out (per-sweep
+        odometry) before its pose can hold at the utime; when the projector error comes near this
+        figure, the motion was not compensated, rather than the fit being bad."""
         n = r["daemon"]["sweeps"]
         if not items or n <= 0:
             return None

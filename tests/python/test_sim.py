@@ -1183,7 +1183,7 @@ def test_projector_error_rigid_and_on_the_surface() -> None:
     assert scoring.projector_error(T_true, T_true, [])["projector_err_mm_max"] is None
 
 
-def test_relocalization_reports_the_sway_floor_of_its_scan(lab: world.World, lab_ifc, tmp_path: Path) -> None:
+def test_relocalization_reports_the_body_motion_during_its_scan(lab: world.World, lab_ifc, tmp_path: Path) -> None:
     """true_motion_mm_max: how far the goal's item points moved with the true projector over the scan's
     sweeps before the utime (here a 0.1 deg roll half a sweep period earlier; earlier steps not counted)."""
     run = _reloc_run(lab, lab_ifc, tmp_path)
