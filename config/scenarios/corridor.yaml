@@ -11,6 +11,8 @@ time_limit_s: 900
 # door jamb, the re-localisation is degenerate along the axis and must be refused (projector dark):
 # then the goal never re-localises and this check FAILS, as it should; the scenario then needs a
 # goal that sees the end of the corridor, or an expectation of refusal, not looser numbers.
+# Measured with bimprojd b5f4354 (lockstep, seed as above): FAILS as expected: every attempt of both goals is
+# refused as degenerate (rotation about the corridor axis); the estimates were within 0.4 mm.
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}

@@ -11,6 +11,9 @@ seed: 3
 time_limit_s: 900
 # Issue 8's whole-loop targets for now (the lead re-measures): clutter is not in the BIM, so its
 # planes must stay unmatched and out of the fit (known-truth target with 20 % clutter: 3 mm pose).
+# Measured with bimprojd b5f4354 (lockstep, seed as above): FAILS before re-localisation: the sim finds no
+# collision-free path to g1 through the boxes ("nav goal g1: no collision-free path"), so g1 never
+# re-localises. The scenario's clutter or goal needs changing, not the thresholds.
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}

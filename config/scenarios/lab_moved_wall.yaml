@@ -10,6 +10,9 @@ time_limit_s: 600
 # Issue 8's whole-loop targets for now (the lead re-measures). Distances are against the AS-BUILT
 # surfaces, so the moved wall counts where it really stands; it must not pull the pose (the daemon
 # flags it in its surface residuals, shown in the report's re-localisation table).
+# Measured with bimprojd b5f4354 (lockstep, seed as above): FAILS: both attempts refused as poor_fit ("as-built
+# ambiguous: 2 poses 38 mm apart explain the scan"), with the north wall flagged +37 mm; the
+# estimate it refused was 2.2 mm / 3.3 mm at the items.
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}
