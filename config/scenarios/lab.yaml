@@ -18,3 +18,15 @@ odometry: {rate_hz: 50, scale_error: 0.01, yaw_drift_deg_per_m: 0.2}
 seed: 1
 time_limit_s: 600
 time_scale: 1.0
+# Pass/fail of the run (report.json `thresholds`, sim/README.md "Thresholds"): issue 8's whole-loop
+# targets (DESIGN.md §6, the paper had 0.48 / 1.49 cm). Every plan goal must re-localise and every
+# attempt the daemon accepts must meet them. The standing sway (0.3 deg) moves the items' true
+# projector points by centimetres within one scan (report: true_motion_mm_max): the daemon must
+# take it out with the per-sweep odometry and hold T_bim_base at the message's own time.
+# Measured with bimprojd b5f4354 (lockstep, seed as above): PASS: dist mean 0.32 mm, max 0.90 mm, projector
+# error max 1.40 mm (3 items), pose 1.4 mm / 0.014 deg, with 46 mm of body motion during the scan.
+thresholds:
+  relocalization:
+    dist_mean_m: {max: 0.002}
+    dist_max_m: {max: 0.005}
+    projector_err_mm_max: {max: 2.0}
