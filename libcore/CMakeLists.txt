@@ -12,6 +12,11 @@ target_compile_definitions(bimproj_core PRIVATE BIMPROJ_BUILDING_LIBRARY)
 # Clipper (libpolyclipping): exact integer polygon union for layout outlines (planning/planar.cpp).
 pkg_check_modules(POLYCLIPPING REQUIRED IMPORTED_TARGET polyclipping)
 target_link_libraries(bimproj_core PUBLIC Eigen3::Eigen ZLIB::ZLIB fcl PkgConfig::POLYCLIPPING)
+# EGL + OpenGL ES 3 for the layout renderer (render/): offscreen through Mesa's surfaceless
+# platform, or on a display the daemon hands in. Through glvnd (libegl-dev, libgles-dev).
+pkg_check_modules(BIMPROJ_EGL REQUIRED IMPORTED_TARGET egl)
+pkg_check_modules(BIMPROJ_GLES REQUIRED IMPORTED_TARGET glesv2)
+target_link_libraries(bimproj_core PUBLIC PkgConfig::BIMPROJ_EGL PkgConfig::BIMPROJ_GLES)
 set_target_properties(bimproj_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 # Internal headers for the unit tests only.
 add_library(bimproj_core_internal INTERFACE)

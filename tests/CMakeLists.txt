@@ -15,6 +15,14 @@ target_link_libraries(bimproj_capi_tests PRIVATE bimproj GTest::gtest GTest::gte
 target_compile_definitions(bimproj_capi_tests PRIVATE BIMPROJ_TEST_TMPDIR="${CMAKE_BINARY_DIR}/test-tmp")
 gtest_discover_tests(bimproj_capi_tests DISCOVERY_TIMEOUT 60)
 
+# Layout renderer (real EGL/GLES 3 offscreen), OpenCV as the reference projector model.
+find_package(OpenCV REQUIRED COMPONENTS core calib3d)
+file(GLOB BIMPROJ_RENDER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp)
+add_executable(bimproj_render_tests ${BIMPROJ_RENDER_TESTS})
+target_include_directories(bimproj_render_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(bimproj_render_tests PRIVATE bimproj ${OpenCV_LIBS} GTest::gtest GTest::gtest_main)
+gtest_discover_tests(bimproj_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS render)
+
 # Daemon unit tests.
 file(GLOB BIMPROJD_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/daemon/*.cpp)
 add_executable(bimprojd_tests ${BIMPROJD_TESTS})

@@ -1148,6 +1148,113 @@ BIMPROJ_API bimproj_status bimproj_light_render(bimproj_light* light, const bimp
                                                 const uint8_t* projector_image, size_t num_bytes, float* image,
                                                 double* hit_points, uint32_t* elements, double* projector_uv);
 
+/* ================================================================= renderer === */
+/*
+ * The layout renderer (DESIGN.md §4.6): draws the plan's outlines (with holes), centre
+ * crosses, labels and element ids, all given in the bim frame, as the projector sees them
+ * from T_bim_projector, into a gray8 image of exactly the projector's resolution.
+ *  - OpenGL ES 3 through EGL, offscreen: its own surfaceless Mesa display, or a display the
+ *    caller already initialised (the daemon's KMS/GBM one).
+ *  - Projector model: OpenCV pinhole K and distortion k1 k2 p1 p2 k3. Distortion is
+ *    pre-applied: image pixel (u, v) shows what lies along the ray of the distorted model,
+ *    i.e. a bim point X lands on the pixel cv::projectPoints(X, rvec, tvec, K, dist) gives,
+ *    so straight lines on the wall stay straight. (An ideal pinhole image with a margin is
+ *    rendered first, then remapped through a map computed once per profile.)
+ *  - Lines have a constant width ON THE SURFACE (default 3 mm): each segment is a quad in
+ *    its base plane; for the depth test it counts as 2 mm in front of its surface.
+ *  - The site mesh is a depth-only occluder: a mark hidden from the projector by another
+ *    wall (around a corner) is not drawn. Marks on surfaces facing away are not drawn.
+ *  - Rows are returned top row first, row-major (the OpenCV image convention).
+ * A renderer's EGL context is made current only inside its own calls; a context the caller
+ * had current on the thread is restored before returning.
+ */
+
+typedef struct bimproj_renderer bimproj_renderer;
+
+/** Mark kinds; values pinned, equal to lcmtypes mark_t.KIND_*. */
+typedef enum bimproj_mark_kind {
+    BIMPROJ_MARK_CROSS = 1,      /**< two strokes of length `size` through `position`, along direction and up */
+    BIMPROJ_MARK_LABEL = 2,      /**< `text` of height `size`, centred on `position`, standing on it (above) */
+    BIMPROJ_MARK_ELEMENT_ID = 3  /**< `text` of height `size`, centred on `position`, hanging from it (below) */
+} bimproj_mark_kind;
+
+/**
+ * A new, closed renderer (no EGL yet: this cannot fail for lack of a GPU).
+ * @param[out] out free with bimproj_renderer_free.
+ */
+BIMPROJ_API bimproj_status bimproj_renderer_new(bimproj_renderer** out);
+/**
+ * Open it on its own surfaceless EGL display (EGL_PLATFORM_SURFACELESS_MESA) for a projector.
+ * @param width, height projector image [px], each in [1, 8192]
+ * @param K row-major 3x3 [px]: fx, fy > 0, zero skew, last row 0 0 1
+ * @param dist OpenCV k1 k2 p1 p2 k3, or NULL for none
+ * EGL/GLES 3 not available: ::BIMPROJ_E_UNSUPPORTED (the message names the step that failed);
+ * already open: ::BIMPROJ_E_STATE. Every call below except _free/_last_error needs an open renderer.
+ */
+BIMPROJ_API bimproj_status bimproj_renderer_open(bimproj_renderer* r, int width, int height, const double K[9],
+                                                 const double dist[5]);
+/**
+ * The same on an EGLDisplay the caller initialised (passed as void*, e.g. a GBM display);
+ * the renderer makes its own context on it and never terminates the display.
+ */
+BIMPROJ_API bimproj_status bimproj_renderer_open_on_display(bimproj_renderer* r, void* egl_display, int width,
+                                                            int height, const double K[9], const double dist[5]);
+/** Free (GL objects, EGL context). NULL is a no-op. */
+BIMPROJ_API void bimproj_renderer_free(bimproj_renderer* r);
+/** @return the last error message (borrowed; "" if none). */
+BIMPROJ_API const char* bimproj_renderer_last_error(const bimproj_renderer* r);
+/**
+ * Image size, the ideal (undistorted) render target size [px] and the GL renderer string
+ * (borrowed, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"). Outputs may be NULL.
+ */
+BIMPROJ_API bimproj_status bimproj_renderer_info(const bimproj_renderer* r, int* width, int* height,
+                                                 int* render_width, int* render_height, const char** gl_renderer);
+/** Line width on the surface [mm], in (0, 1000]; outlines and crosses. Default 3 mm. */
+BIMPROJ_API bimproj_status bimproj_renderer_set_line_width_mm(bimproj_renderer* r, double mm);
+/** Gray levels of the background and of the layout, 0..255 (the profile's brightness limits). Default 0, 255. */
+BIMPROJ_API bimproj_status bimproj_renderer_set_brightness(bimproj_renderer* r, int background, int foreground);
+/**
+ * Occluder mesh (copied): vertices 3 * @p num_vertices doubles (bim [m]), triangles 3 * @p num_triangles
+ * indices. Depth only: never drawn itself. 0 triangles removes it.
+ */
+BIMPROJ_API bimproj_status bimproj_renderer_set_occluder(bimproj_renderer* r, const double* vertices,
+                                                         size_t num_vertices, const uint32_t* triangles,
+                                                         size_t num_triangles);
+/** The site map's triangle mesh as the occluder (an empty mesh is ::BIMPROJ_E_STATE). */
+BIMPROJ_API bimproj_status bimproj_renderer_set_site_mesh(bimproj_renderer* r, const bimproj_site_map* map);
+/** Remove every outline and mark. */
+BIMPROJ_API bimproj_status bimproj_renderer_clear_items(bimproj_renderer* r);
+/**
+ * Add one outline of item @p item (any caller id, e.g. the plan item index) on a base surface.
+ * @param normal base plane normal, bim, pointing into the room (normalised here)
+ * @param vertices 3 * @p num_vertices doubles, closed rings concatenated (last vertex not repeated), bim [m]
+ * @param ring_start @p num_rings first-vertex indices, strictly increasing, ring_start[0] = 0,
+ *        every ring >= 2 vertices; NULL with num_rings 0 means one ring of all vertices
+ */
+BIMPROJ_API bimproj_status bimproj_renderer_add_outline(bimproj_renderer* r, uint32_t item, const double normal[3],
+                                                        const double* vertices, size_t num_vertices,
+                                                        const uint32_t* ring_start, size_t num_rings);
+/**
+ * Add a mark (::bimproj_mark_kind) of item @p item: @p position on the surface, unit in-plane
+ * @p direction (text baseline / first stroke), surface @p normal; "up" is normal x direction.
+ * @p size stroke length or text height [m] (> 0). @p text: printable ASCII for labels and ids
+ * (letters, digits, _ $ - . : / + = ( ) ,; others draw as a box), ignored for crosses.
+ */
+BIMPROJ_API bimproj_status bimproj_renderer_add_mark(bimproj_renderer* r, uint32_t item, int kind,
+                                                     const double position[3], const double direction[3],
+                                                     const double normal[3], double size, const char* text);
+/** Show (1) or hide (0) every outline and mark of @p item (unknown item: ::BIMPROJ_E_NOT_FOUND). */
+BIMPROJ_API bimproj_status bimproj_renderer_set_item_visible(bimproj_renderer* r, uint32_t item, int visible);
+/** Number of items and of line quads currently held (outputs may be NULL). */
+BIMPROJ_API bimproj_status bimproj_renderer_stats(const bimproj_renderer* r, size_t* num_items, size_t* num_quads);
+/** Render one frame from the projector pose @p T_bim_projector (rigid, tolerance 1e-6). */
+BIMPROJ_API bimproj_status bimproj_renderer_render(bimproj_renderer* r, const double T_bim_projector[16]);
+/**
+ * Copy the last rendered frame, gray8, width*height bytes, top row first.
+ * @p cap smaller than width*height: ::BIMPROJ_E_BUFFER_TOO_SMALL; nothing rendered yet: ::BIMPROJ_E_STATE.
+ */
+BIMPROJ_API bimproj_status bimproj_renderer_read_gray8(bimproj_renderer* r, uint8_t* out, size_t cap);
+
 #ifdef __cplusplus
 } /* extern "C" */
 #endif

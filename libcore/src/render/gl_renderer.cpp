@@ -1,0 +1,557 @@
+#include "render/gl_renderer.hpp"
+
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
+#include <GLES3/gl3.h>
+
+#include <algorithm>
+#include <cstdio>
+#include <cstring>
+
+namespace bimproj::render {
+
+struct GlState {
+  EGLDisplay dpy = EGL_NO_DISPLAY;
+  EGLContext ctx = EGL_NO_CONTEXT;
+  GLuint prog_item = 0, prog_depth = 0, prog_remap = 0;
+  GLint u_item_mvp = -1, u_item_eye = -1, u_item_lift = -1, u_item_value = -1, u_depth_mvp = -1;
+  GLint u_remap_map = -1, u_remap_img = -1, u_remap_bg = -1;
+  GLuint vao_item = 0, vbo_item = 0, vao_mesh = 0, vbo_mesh = 0, ibo_mesh = 0, vao_empty = 0;
+  GLsizei mesh_indices = 0;
+  struct Range {
+    uint32_t item;
+    GLint first;
+    GLsizei count;
+  };
+  std::vector<Range> ranges;
+  size_t quads = 0;
+  GLuint fbo_ideal = 0, tex_ideal = 0, rb_depth = 0, fbo_out = 0, rb_out = 0, tex_map = 0;
+  bool distorted = false;
+  int rw = 0, rh = 0;                      // ideal image size [px]
+  double rfx = 0, rfy = 0, rcx = 0, rcy = 0;  // ideal camera
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();
+  std::vector<uint8_t> scratch;
+};
+
+namespace {
+
+std::string hex(unsigned v) {
+  char b[16];
+  std::snprintf(b, sizeof b, "0x%04X", v);
+  return b;
+}
+
+Error egl_fail(const std::string& what) {
+  return make_error(BIMPROJ_E_UNSUPPORTED, what + " failed (EGL error " + hex(eglGetError()) + ")");
+}
+
+Error gl_check(const char* what) {
+  const GLenum e = glGetError();
+  if (e == GL_NO_ERROR) return Error::ok();
+  GLenum more;
+  while ((more = glGetError()) != GL_NO_ERROR) (void)more;  // drain, so the next call starts clean
+  return make_error(BIMPROJ_E_INTERNAL, std::string(what) + ": GL error " + hex(e));
+}
+
+bool has_ext(const char* list, const char* name) {
+  if (!list) return false;
+  const size_t n = std::strlen(name);
+  for (const char* p = list; (p = std::strstr(p, name)); p += n)
+    if ((p == list || p[-1] == ' ') && (p[n] == ' ' || p[n] == '\0')) return true;
+  return false;
+}
+
+// Makes the renderer's context current for the duration of one call and puts back whatever
+// the caller had (the daemon may have its own context on the same thread).
+class Current {
+ public:
+  explicit Current(const GlState& s) : s_(s) {
+    prev_api_ = eglQueryAPI();
+    eglBindAPI(EGL_OPENGL_ES_API);
+    prev_dpy_ = eglGetCurrentDisplay();
+    prev_ctx_ = eglGetCurrentContext();
+    prev_draw_ = eglGetCurrentSurface(EGL_DRAW);
+    prev_read_ = eglGetCurrentSurface(EGL_READ);
+    ok_ = prev_ctx_ == s.ctx || eglMakeCurrent(s.dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, s.ctx) == EGL_TRUE;
+  }
+  ~Current() {
+    if (prev_ctx_ != EGL_NO_CONTEXT && prev_ctx_ != s_.ctx) eglMakeCurrent(prev_dpy_, prev_draw_, prev_read_, prev_ctx_);
+    if (prev_api_ != EGL_OPENGL_ES_API && prev_api_ != EGL_NONE) eglBindAPI(prev_api_);
+  }
+  bool ok() const { return ok_; }
+
+ private:
+  const GlState& s_;
+  EGLenum prev_api_;
+  EGLDisplay prev_dpy_;
+  EGLContext prev_ctx_;
+  EGLSurface prev_draw_, prev_read_;
+  bool ok_ = false;
+};
+
+Error compile(GLenum type, const char* src, GLuint* out) {
+  GLuint s = glCreateShader(type);
+  glShaderSource(s, 1, &src, nullptr);
+  glCompileShader(s);
+  GLint ok = 0;
+  glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
+  if (!ok) {
+    char log[1024] = {0};
+    glGetShaderInfoLog(s, sizeof log - 1, nullptr, log);
+    glDeleteShader(s);
+    return make_error(BIMPROJ_E_INTERNAL, std::string("shader compile: ") + log);
+  }
+  *out = s;
+  return Error::ok();
+}
+
+Error program(const char* vs, const char* fs, GLuint* out) {
+  GLuint v = 0, f = 0;
+  if (auto e = compile(GL_VERTEX_SHADER, vs, &v)) return e;
+  if (auto e = compile(GL_FRAGMENT_SHADER, fs, &f)) {
+    glDeleteShader(v);
+    return e;
+  }
+  GLuint p = glCreateProgram();
+  glAttachShader(p, v);
+  glAttachShader(p, f);
+  glLinkProgram(p);
+  glDeleteShader(v);
+  glDeleteShader(f);
+  GLint ok = 0;
+  glGetProgramiv(p, GL_LINK_STATUS, &ok);
+  if (!ok) {
+    char log[1024] = {0};
+    glGetProgramInfoLog(p, sizeof log - 1, nullptr, log);
+    glDeleteProgram(p);
+    return make_error(BIMPROJ_E_INTERNAL, std::string("shader link: ") + log);
+  }
+  *out = p;
+  return Error::ok();
+}
+
+const char* kItemVs = R"(#version 300 es
+layout(location = 0) in vec3 a_pos;
+layout(location = 1) in vec3 a_normal;
+uniform mat4 u_mvp;
+uniform vec3 u_eye;
+uniform float u_lift;
+out float v_facing;
+void main() {
+  vec3 to_eye = u_eye - a_pos;
+  v_facing = dot(a_normal, to_eye);
+  // Lift the mark off its surface so it wins the depth test against the occluder, but along
+  // the ray to the projector, not the normal: that moves its depth and not its pixel (a lift
+  // along the normal shifted off-axis corners by ~0.5 px). Scaled by 1/cos(incidence) so
+  // the distance from the surface is u_lift at every angle.
+  vec3 ray = normalize(to_eye);
+  float c = max(dot(ray, a_normal), 0.05);
+  gl_Position = u_mvp * vec4(a_pos + ray * (u_lift / c), 1.0);
+})";
+// A mark on a surface turned away from the projector cannot be lit: drop it (the occluder
+// would usually hide it, but the mesh may be missing or open).
+const char* kItemFs = R"(#version 300 es
+precision highp float;
+in float v_facing;
+uniform float u_value;
+out vec4 o;
+void main() {
+  if (v_facing <= 0.0) discard;
+  o = vec4(u_value, 0.0, 0.0, 1.0);
+})";
+const char* kDepthVs = R"(#version 300 es
+layout(location = 0) in vec3 a_pos;
+uniform mat4 u_mvp;
+void main() { gl_Position = u_mvp * vec4(a_pos, 1.0); })";
+const char* kDepthFs = R"(#version 300 es
+precision mediump float;
+out vec4 o;
+void main() { o = vec4(0.0); })";
+const char* kRemapVs = R"(#version 300 es
+void main() {
+  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
+  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+})";
+// Output pixel -> where its (distorted-lens) ray meets the ideal image; -1: no ray.
+const char* kRemapFs = R"(#version 300 es
+precision highp float;
+uniform highp sampler2D u_map;
+uniform highp sampler2D u_img;
+uniform float u_bg;
+out vec4 o;
+void main() {
+  vec2 uv = texelFetch(u_map, ivec2(gl_FragCoord.xy), 0).xy;
+  float g = uv.x < 0.0 ? u_bg : texture(u_img, uv).r;
+  o = vec4(g, 0.0, 0.0, 1.0);
+})";
+
+// OpenCV camera (x right, y down, z forward) to GL clip space. Not flipped vertically: GL row
+// j holds image row v = j, so glReadPixels returns the top row first with no copy.
+Eigen::Matrix4d projection(double fx, double fy, double cx, double cy, int W, int H) {
+  const double n = 0.05, f = 500.0;  // [m]: closer than any focus distance, farther than any room
+  Eigen::Matrix4d P = Eigen::Matrix4d::Zero();
+  P(0, 0) = 2.0 * fx / W;
+  P(0, 2) = 2.0 * (cx + 0.5) / W - 1.0;  // +0.5: OpenCV pixel centres are integers, GL's half-integers
+  P(1, 1) = 2.0 * fy / H;
+  P(1, 2) = 2.0 * (cy + 0.5) / H - 1.0;
+  P(2, 2) = (f + n) / (f - n);
+  P(2, 3) = -2.0 * f * n / (f - n);
+  P(3, 2) = 1.0;
+  return P;
+}
+
+}  // namespace
+
+namespace {
+
+// Deletes the GL objects and the context (shared by the destructor and a failed open).
+void release(std::unique_ptr<GlState>& st) {
+  if (!st) return;
+  GlState& s = *st;
+  {
+    Current cur(s);
+    if (cur.ok()) {
+      const GLuint progs[3] = {s.prog_item, s.prog_depth, s.prog_remap};
+      for (GLuint p : progs)
+        if (p) glDeleteProgram(p);
+      const GLuint bufs[3] = {s.vbo_item, s.vbo_mesh, s.ibo_mesh};
+      glDeleteBuffers(3, bufs);
+      const GLuint vaos[3] = {s.vao_item, s.vao_mesh, s.vao_empty};
+      glDeleteVertexArrays(3, vaos);
+      const GLuint fbos[2] = {s.fbo_ideal, s.fbo_out};
+      glDeleteFramebuffers(2, fbos);
+      const GLuint rbs[2] = {s.rb_depth, s.rb_out};
+      glDeleteRenderbuffers(2, rbs);
+      const GLuint texs[2] = {s.tex_ideal, s.tex_map};
+      glDeleteTextures(2, texs);
+    }
+  }
+  if (eglGetCurrentContext() == s.ctx) eglMakeCurrent(s.dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+  // The display is never terminated: EGL displays are per-process singletons, and terminating
+  // it would pull the context out from under every other renderer (or the daemon) using it.
+  if (s.ctx != EGL_NO_CONTEXT) eglDestroyContext(s.dpy, s.ctx);
+  st.reset();
+}
+
+}  // namespace
+
+GlRenderer::GlRenderer() = default;
+
+GlRenderer::~GlRenderer() { release(gl_); }
+
+bool GlRenderer::is_open() const { return gl_ != nullptr; }
+int GlRenderer::render_width() const { return gl_ ? gl_->rw : 0; }
+int GlRenderer::render_height() const { return gl_ ? gl_->rh : 0; }
+size_t GlRenderer::num_quads() const {
+  size_t n = 0;
+  for (const auto& kv : items) n += kv.second.strokes.size();
+  return n;
+}
+
+Error GlRenderer::open(void* display, const Lens& lens) {
+  auto st = std::make_unique<GlState>();
+  GlState& s = *st;
+  if (display) {
+    s.dpy = static_cast<EGLDisplay>(display);
+    if (!eglQueryString(s.dpy, EGL_VERSION))
+      return make_error(BIMPROJ_E_INVALID_ARGUMENT, "the EGL display passed in is not a valid, initialised display");
+  } else {
+    const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+    if (!has_ext(client, "EGL_MESA_platform_surfaceless") || !has_ext(client, "EGL_EXT_platform_base"))
+      return make_error(BIMPROJ_E_UNSUPPORTED, "EGL has no surfaceless platform (EGL_MESA_platform_surfaceless; install libegl-mesa0)");
+    auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+    if (!get_display) return make_error(BIMPROJ_E_UNSUPPORTED, "eglGetPlatformDisplayEXT not found");
+    s.dpy = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+    if (s.dpy == EGL_NO_DISPLAY) return egl_fail("eglGetPlatformDisplayEXT(surfaceless)");
+    EGLint major = 0, minor = 0;
+    if (!eglInitialize(s.dpy, &major, &minor)) return egl_fail("eglInitialize(surfaceless)");
+  }
+  const char* exts = eglQueryString(s.dpy, EGL_EXTENSIONS);
+  if (!has_ext(exts, "EGL_KHR_surfaceless_context"))
+    return make_error(BIMPROJ_E_UNSUPPORTED, "EGL display lacks EGL_KHR_surfaceless_context");
+  const EGLenum prev_api = eglQueryAPI();
+  if (!eglBindAPI(EGL_OPENGL_ES_API)) return egl_fail("eglBindAPI(GLES)");
+  EGLConfig cfg = nullptr;
+  if (!has_ext(exts, "EGL_KHR_no_config_context")) {
+    const EGLint want[] = {EGL_RENDERABLE_TYPE, EGL_OPENGL_ES3_BIT, EGL_SURFACE_TYPE, 0, EGL_NONE};
+    EGLint n = 0;
+    if (!eglChooseConfig(s.dpy, want, &cfg, 1, &n) || n < 1) {
+      if (prev_api != EGL_NONE) eglBindAPI(prev_api);
+      return egl_fail("eglChooseConfig(GLES 3)");
+    }
+  }
+  const EGLint ctx_attr[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_CONTEXT_MINOR_VERSION, 0, EGL_NONE};
+  s.ctx = eglCreateContext(s.dpy, cfg, EGL_NO_CONTEXT, ctx_attr);
+  if (prev_api != EGL_OPENGL_ES_API && prev_api != EGL_NONE) eglBindAPI(prev_api);
+  if (s.ctx == EGL_NO_CONTEXT) return egl_fail("eglCreateContext(GLES 3.0)");
+  lens_ = lens;
+  // From here gl_ owns the context; a failure below releases it.
+  gl_ = std::move(st);
+  Error err;
+  {
+    Current cur(s);
+    if (!cur.ok()) {
+      err = egl_fail("eglMakeCurrent(surfaceless)");
+    } else {
+      err = [&]() -> Error {
+        const char* ver = reinterpret_cast<const char*>(glGetString(GL_VERSION));
+        if (!ver || std::strncmp(ver, "OpenGL ES 3", 11) != 0)
+          return make_error(BIMPROJ_E_UNSUPPORTED, std::string("need OpenGL ES 3, got ") + (ver ? ver : "nothing"));
+        const char* rn = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+        gl_renderer_ = rn ? rn : "";
+        GLint max_tex = 0, max_rb = 0;
+        glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_tex);
+        glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
+        const int max_size = std::min(max_tex, max_rb);
+        if (lens.width > max_size || lens.height > max_size)
+          return make_error(BIMPROJ_E_UNSUPPORTED, "image larger than the GL limit " + std::to_string(max_size));
+        if (auto e = program(kItemVs, kItemFs, &s.prog_item)) return e;
+        if (auto e = program(kDepthVs, kDepthFs, &s.prog_depth)) return e;
+        if (auto e = program(kRemapVs, kRemapFs, &s.prog_remap)) return e;
+        s.u_item_mvp = glGetUniformLocation(s.prog_item, "u_mvp");
+        s.u_item_eye = glGetUniformLocation(s.prog_item, "u_eye");
+        s.u_item_lift = glGetUniformLocation(s.prog_item, "u_lift");
+        s.u_item_value = glGetUniformLocation(s.prog_item, "u_value");
+        s.u_depth_mvp = glGetUniformLocation(s.prog_depth, "u_mvp");
+        s.u_remap_map = glGetUniformLocation(s.prog_remap, "u_map");
+        s.u_remap_img = glGetUniformLocation(s.prog_remap, "u_img");
+        s.u_remap_bg = glGetUniformLocation(s.prog_remap, "u_bg");
+
+        s.distorted = lens.distorted();
+        Remap rm;
+        if (s.distorted) {
+          if (auto e = compute_remap(lens, std::min(max_size, 8192), &rm)) return e;
+        } else {
+          rm.width = lens.width;
+          rm.height = lens.height;
+          rm.fx = lens.fx;
+          rm.fy = lens.fy;
+          rm.cx = lens.cx;
+          rm.cy = lens.cy;
+        }
+        s.rw = rm.width;
+        s.rh = rm.height;
+        s.rfx = rm.fx;
+        s.rfy = rm.fy;
+        s.rcx = rm.cx;
+        s.rcy = rm.cy;
+
+        glGenTextures(1, &s.tex_ideal);
+        glBindTexture(GL_TEXTURE_2D, s.tex_ideal);
+        glTexStorage2D(GL_TEXTURE_2D, 1, GL_R8, s.rw, s.rh);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+        glGenRenderbuffers(1, &s.rb_depth);
+        glBindRenderbuffer(GL_RENDERBUFFER, s.rb_depth);
+        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, s.rw, s.rh);
+        glGenFramebuffers(1, &s.fbo_ideal);
+        glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_ideal);
+        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, s.tex_ideal, 0);
+        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, s.rb_depth);
+        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+          return make_error(BIMPROJ_E_UNSUPPORTED, "ideal-image framebuffer (R8 + depth24) incomplete");
+        if (s.distorted) {
+          glGenTextures(1, &s.tex_map);
+          glBindTexture(GL_TEXTURE_2D, s.tex_map);
+          glTexStorage2D(GL_TEXTURE_2D, 1, GL_RG32F, lens.width, lens.height);
+          glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
+          glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, lens.width, lens.height, GL_RG, GL_FLOAT, rm.uv.data());
+          glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
+          glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+          glGenRenderbuffers(1, &s.rb_out);
+          glBindRenderbuffer(GL_RENDERBUFFER, s.rb_out);
+          glRenderbufferStorage(GL_RENDERBUFFER, GL_R8, lens.width, lens.height);
+          glGenFramebuffers(1, &s.fbo_out);
+          glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_out);
+          glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, s.rb_out);
+          if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+            return make_error(BIMPROJ_E_UNSUPPORTED, "output framebuffer (R8) incomplete");
+        }
+        glGenVertexArrays(1, &s.vao_item);
+        glGenVertexArrays(1, &s.vao_mesh);
+        glGenVertexArrays(1, &s.vao_empty);
+        glGenBuffers(1, &s.vbo_item);
+        glGenBuffers(1, &s.vbo_mesh);
+        glGenBuffers(1, &s.ibo_mesh);
+        glBindFramebuffer(GL_FRAMEBUFFER, 0);
+        return gl_check("renderer setup");
+      }();
+    }
+  }
+  if (err) {
+    release(gl_);
+    return err;
+  }
+  geometry_dirty_ = true;
+  return Error::ok();
+}
+
+void GlRenderer::set_occluder(std::vector<double> vertices, std::vector<uint32_t> triangles) {
+  mesh_v_ = std::move(vertices);
+  mesh_t_ = std::move(triangles);
+  geometry_dirty_ = true;
+}
+
+Error GlRenderer::upload() {
+  GlState& s = *gl_;
+  // Local origin: the middle of everything, so float32 vertices keep sub-millimetre precision
+  // on georeferenced sites millions of metres from the bim origin.
+  Eigen::Vector3d lo = Eigen::Vector3d::Constant(1e300), hi = Eigen::Vector3d::Constant(-1e300);
+  for (size_t i = 0; i + 2 < mesh_v_.size(); i += 3) {
+    const Eigen::Vector3d p(mesh_v_[i], mesh_v_[i + 1], mesh_v_[i + 2]);
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  for (const auto& kv : items)
+    for (const Stroke& st : kv.second.strokes) {
+      lo = lo.cwiseMin(st.a).cwiseMin(st.b);
+      hi = hi.cwiseMax(st.a).cwiseMax(st.b);
+    }
+  s.origin = lo.x() <= hi.x() ? Eigen::Vector3d(0.5 * (lo + hi)) : Eigen::Vector3d::Zero();
+
+  std::vector<GpuVertex> verts;
+  s.ranges.clear();
+  s.quads = 0;
+  for (const auto& kv : items) {
+    const GLint first = static_cast<GLint>(verts.size());
+    for (const Stroke& st : kv.second.strokes) stroke_quads(st, line_width, 0.0, s.origin, &verts);  // lifted in the shader
+    s.quads += kv.second.strokes.size();
+    s.ranges.push_back({kv.first, first, static_cast<GLsizei>(verts.size() - first)});
+  }
+  glBindVertexArray(s.vao_item);
+  glBindBuffer(GL_ARRAY_BUFFER, s.vbo_item);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex)), verts.data(), GL_STATIC_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(0));
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(3 * sizeof(float)));
+
+  std::vector<float> mv(mesh_v_.size());
+  for (size_t i = 0; i < mesh_v_.size(); ++i) mv[i] = static_cast<float>(mesh_v_[i] - s.origin[i % 3]);
+  glBindVertexArray(s.vao_mesh);
+  glBindBuffer(GL_ARRAY_BUFFER, s.vbo_mesh);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(mv.size() * sizeof(float)), mv.data(), GL_STATIC_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), reinterpret_cast<void*>(0));
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, s.ibo_mesh);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(mesh_t_.size() * sizeof(uint32_t)), mesh_t_.data(),
+               GL_STATIC_DRAW);
+  s.mesh_indices = static_cast<GLsizei>(mesh_t_.size());
+  glBindVertexArray(0);
+  geometry_dirty_ = false;
+  return gl_check("uploading geometry");
+}
+
+Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
+  if (!gl_) return make_error(BIMPROJ_E_STATE, "renderer not open");
+  GlState& s = *gl_;
+  Current cur(s);
+  if (!cur.ok()) return egl_fail("eglMakeCurrent");
+  if (geometry_dirty_)
+    if (auto e = upload()) return e;
+  // In double up to the last step: pose and origin may both be ~1e6 m while their difference is metres.
+  Eigen::Isometry3d T_proj_local = T_bim_projector.inverse() * Eigen::Translation3d(s.origin);
+  const Eigen::Matrix4f mvp = (projection(s.rfx, s.rfy, s.rcx, s.rcy, s.rw, s.rh) * T_proj_local.matrix()).cast<float>();
+  const Eigen::Vector3f eye = (T_bim_projector.translation() - s.origin).cast<float>();
+
+  glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_ideal);
+  glViewport(0, 0, s.rw, s.rh);
+  glDisable(GL_BLEND);
+  glDisable(GL_CULL_FACE);
+  glDisable(GL_DITHER);  // exact gray levels for the tests and the camera check
+  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  glDepthMask(GL_TRUE);
+  // Outside the lens's valid area the remap shows the background, so clear with it.
+  glClearColor(background / 255.0f, 0, 0, 1);
+  glClearDepthf(1.0f);
+  glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
+  glEnable(GL_DEPTH_TEST);
+  if (s.mesh_indices > 0) {
+    // Occluder: depth only, pushed slightly back so marks lying on the very surface win.
+    glUseProgram(s.prog_depth);
+    glUniformMatrix4fv(s.u_depth_mvp, 1, GL_FALSE, mvp.data());
+    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+    glDepthFunc(GL_LESS);
+    glEnable(GL_POLYGON_OFFSET_FILL);
+    glPolygonOffset(1.0f, 4.0f);
+    glBindVertexArray(s.vao_mesh);
+    glDrawElements(GL_TRIANGLES, s.mesh_indices, GL_UNSIGNED_INT, nullptr);
+    glDisable(GL_POLYGON_OFFSET_FILL);
+    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+  }
+  glUseProgram(s.prog_item);
+  glUniformMatrix4fv(s.u_item_mvp, 1, GL_FALSE, mvp.data());
+  glUniform3f(s.u_item_eye, eye.x(), eye.y(), eye.z());
+  glUniform1f(s.u_item_lift, static_cast<float>(lift));
+  glUniform1f(s.u_item_value, foreground / 255.0f);
+  glDepthMask(GL_FALSE);  // marks do not hide each other
+  glDepthFunc(GL_LEQUAL);
+  glBindVertexArray(s.vao_item);
+  // Consecutive visible items are one draw call.
+  GLint first = 0;
+  GLsizei count = 0;
+  for (const auto& r : s.ranges) {
+    auto it = items.find(r.item);
+    const bool vis = it != items.end() && it->second.visible;
+    if (vis && count > 0 && first + count == r.first) {
+      count += r.count;
+      continue;
+    }
+    if (count > 0) glDrawArrays(GL_TRIANGLES, first, count);
+    first = r.first;
+    count = vis ? r.count : 0;
+  }
+  if (count > 0) glDrawArrays(GL_TRIANGLES, first, count);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_DEPTH_TEST);
+  glBindVertexArray(0);
+
+  if (s.distorted) {
+    glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_out);
+    glViewport(0, 0, lens_.width, lens_.height);
+    glUseProgram(s.prog_remap);
+    glActiveTexture(GL_TEXTURE0);
+    glBindTexture(GL_TEXTURE_2D, s.tex_map);
+    glActiveTexture(GL_TEXTURE1);
+    glBindTexture(GL_TEXTURE_2D, s.tex_ideal);
+    glUniform1i(s.u_remap_map, 0);
+    glUniform1i(s.u_remap_img, 1);
+    glUniform1f(s.u_remap_bg, background / 255.0f);
+    glBindVertexArray(s.vao_empty);
+    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glBindVertexArray(0);
+    glActiveTexture(GL_TEXTURE0);
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  if (auto e = gl_check("render")) return e;
+  has_frame_ = true;
+  return Error::ok();
+}
+
+Error GlRenderer::read_gray8(uint8_t* out) {
+  if (!gl_) return make_error(BIMPROJ_E_STATE, "renderer not open");
+  if (!has_frame_) return make_error(BIMPROJ_E_STATE, "nothing rendered yet");
+  GlState& s = *gl_;
+  Current cur(s);
+  if (!cur.ok()) return egl_fail("eglMakeCurrent");
+  const int W = lens_.width, H = lens_.height;
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, s.distorted ? s.fbo_out : s.fbo_ideal);
+  glPixelStorei(GL_PACK_ALIGNMENT, 1);
+  GLint fmt = 0, type = 0;
+  glGetIntegerv(GL_IMPLEMENTATION_COLOR_READ_FORMAT, &fmt);
+  glGetIntegerv(GL_IMPLEMENTATION_COLOR_READ_TYPE, &type);
+  if (fmt == GL_RED && type == GL_UNSIGNED_BYTE) {
+    glReadPixels(0, 0, W, H, GL_RED, GL_UNSIGNED_BYTE, out);  // one byte per pixel, straight into the caller's buffer
+  } else {
+    // RGBA8 is the one read format GLES guarantees.
+    s.scratch.resize(static_cast<size_t>(W) * H * 4);
+    glReadPixels(0, 0, W, H, GL_RGBA, GL_UNSIGNED_BYTE, s.scratch.data());
+    for (size_t i = 0, n = static_cast<size_t>(W) * H; i < n; ++i) out[i] = s.scratch[4 * i];
+  }
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, 0);
+  return gl_check("glReadPixels");
+}
+
+}  // namespace bimproj::render

@@ -1,0 +1,50 @@
+// Layout geometry as flat triangles for the GPU: every outline segment, cross stroke and
+// glyph stroke becomes a quad lying in its base plane, so its width is constant on the
+// surface whatever the projector's distance or incidence.
+#pragma once
+
+#include <cstdint>
+#include <map>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "core/error.hpp"
+
+namespace bimproj::render {
+
+/// One stroke: a segment on a plane with unit normal n, drawn `width` wide (square caps).
+struct Stroke {
+  Eigen::Vector3d a, b, n;
+  double width = 0;  ///< [m]; <= 0: the renderer's line width
+};
+
+struct Item {
+  std::vector<Stroke> strokes;
+  bool visible = true;
+};
+
+/// Items by caller id; std::map so the draw order (and so the frame) is deterministic.
+using Items = std::map<uint32_t, Item>;
+
+/// Strokes of closed rings (`ring_start` as in the C API; empty = one ring).
+Error outline_strokes(const double* normal, const double* vertices, size_t num_vertices, const uint32_t* ring_start,
+                      size_t num_rings, std::vector<Stroke>* out);
+
+/// Strokes of a cross (kind 1), label (2) or element id (3).
+Error mark_strokes(int kind, const double* position, const double* direction, const double* normal, double size,
+                   const char* text, std::vector<Stroke>* out);
+
+/// Vertex of the item triangles: position relative to `origin` (float precision near a
+/// georeferenced site far from 0) and the surface normal.
+struct GpuVertex {
+  float p[3];
+  float n[3];
+};
+
+/// Two triangles per stroke, `lift` [m] along the normal towards the room.
+void stroke_quads(const Stroke& s, double default_width, double lift, const Eigen::Vector3d& origin,
+                  std::vector<GpuVertex>* out);
+
+}  // namespace bimproj::render

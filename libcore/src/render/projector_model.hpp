@@ -1,0 +1,40 @@
+// The projector's lens model (OpenCV pinhole + k1 k2 p1 p2 k3) and the remap that pre-applies
+// its distortion: the renderer draws an ideal pinhole image, then every output pixel samples it
+// at the ideal image point whose ray the distorted lens sends through that pixel.
+#pragma once
+
+#include <vector>
+
+#include "core/error.hpp"
+
+namespace bimproj::render {
+
+struct Lens {
+  int width = 0, height = 0;            ///< [px]
+  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< [px], OpenCV: pixel centres at integer coordinates
+  double dist[5] = {0, 0, 0, 0, 0};     ///< k1, k2, p1, p2, k3
+  bool distorted() const { return dist[0] || dist[1] || dist[2] || dist[3] || dist[4]; }
+};
+
+/// Checks size, K layout (zero skew, last row 0 0 1) and finiteness; fills `out`.
+Error lens_from_arrays(int width, int height, const double* K, const double* dist, Lens* out);
+
+/// Normalised ideal (x, y) -> distorted normalised (xd, yd), exactly as cv::projectPoints.
+void distort(const Lens& l, double x, double y, double* xd, double* yd);
+
+/// Inverse of distort by Newton's method from (x, y) as the first guess. False when it does
+/// not converge or lands where the model folds over (Jacobian determinant <= 0).
+bool undistort(const Lens& l, double xd, double yd, double* x, double* y);
+
+/// The ideal pinhole camera the first pass renders with and, per output pixel, where to
+/// sample it (texture coordinates in [0, 1], or -1 where the lens sends no valid ray).
+struct Remap {
+  int width = 0, height = 0;               ///< ideal image size [px]
+  double fx = 0, fy = 0, cx = 0, cy = 0;   ///< ideal camera [px]
+  std::vector<float> uv;                   ///< lens.width * lens.height * 2, row-major, top row first
+};
+
+/// `max_size` caps the ideal image (a GL limit); beyond it the ideal focal length shrinks.
+Error compute_remap(const Lens& l, int max_size, Remap* out);
+
+}  // namespace bimproj::render
