@@ -21,7 +21,7 @@ file(GLOB BIMPROJ_RENDER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/ren
 add_executable(bimproj_render_tests ${BIMPROJ_RENDER_TESTS})
 target_include_directories(bimproj_render_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
 target_link_libraries(bimproj_render_tests PRIVATE bimproj ${OpenCV_LIBS} GTest::gtest GTest::gtest_main)
-gtest_discover_tests(bimproj_render_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS render)
+gtest_discover_tests(bimproj_render_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX render. PROPERTIES LABELS render)
 
 # Daemon unit tests.
 file(GLOB BIMPROJD_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/daemon/*.cpp)

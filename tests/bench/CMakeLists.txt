@@ -18,3 +18,6 @@ else()
 endif()
 add_executable(bench_alignment bench_alignment.cpp)
 target_link_libraries(bench_alignment PRIVATE bimproj_core_internal)
+# Layout renderer: 1920x1080, 50 items, offscreen EGL, read-back included (C API only).
+add_executable(bench_render bench_render.cpp)
+target_link_libraries(bench_render PRIVATE bimproj)

@@ -5,6 +5,7 @@
 #include <GLES3/gl3.h>
 
 #include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <cstring>
 
@@ -15,8 +16,14 @@ struct GlState {
   EGLContext ctx = EGL_NO_CONTEXT;
   GLuint prog_item = 0, prog_depth = 0, prog_remap = 0;
   GLint u_item_mvp = -1, u_item_eye = -1, u_item_lift = -1, u_item_value = -1, u_depth_mvp = -1;
-  GLint u_remap_map = -1, u_remap_img = -1, u_remap_bg = -1;
-  GLuint vao_item = 0, vbo_item = 0, vao_mesh = 0, vbo_mesh = 0, ibo_mesh = 0, vao_empty = 0;
+  GLint u_remap_img = -1;
+  GLuint vao_item = 0, vbo_item = 0, vao_mesh = 0, vbo_mesh = 0, ibo_mesh = 0;
+  GLuint vao_warp = 0, vbo_warp = 0, ibo_warp = 0;
+  GLsizei warp_indices = 0;
+  int cells_u = 0, cells_v = 0, step = 16;
+  std::vector<char> cell_valid, cell_used;
+  std::vector<uint32_t> cell_indices;
+  std::vector<Eigen::Vector3d> quad_corners;  // 4 per stroke quad, relative to origin (CPU cell culling)
   GLsizei mesh_indices = 0;
   struct Range {
     uint32_t item;
@@ -25,7 +32,7 @@ struct GlState {
   };
   std::vector<Range> ranges;
   size_t quads = 0;
-  GLuint fbo_ideal = 0, tex_ideal = 0, rb_depth = 0, fbo_out = 0, rb_out = 0, tex_map = 0;
+  GLuint fbo_ideal = 0, tex_ideal = 0, rb_depth = 0, fbo_out = 0, rb_out = 0;
   bool distorted = false;
   int rw = 0, rh = 0;                      // ideal image size [px]
   double rfx = 0, rfy = 0, rcx = 0, rcy = 0;  // ideal camera
@@ -168,22 +175,21 @@ precision mediump float;
 out vec4 o;
 void main() { o = vec4(0.0); })";
 const char* kRemapVs = R"(#version 300 es
+layout(location = 0) in vec2 a_ndc;
+layout(location = 1) in vec2 a_uv;
+out vec2 v_uv;
 void main() {
-  vec2 p = vec2(float((gl_VertexID << 1) & 2), float(gl_VertexID & 2));
-  gl_Position = vec4(p * 2.0 - 1.0, 0.0, 1.0);
+  v_uv = a_uv;
+  gl_Position = vec4(a_ndc, 0.0, 1.0);
 })";
-// Output pixel -> where its (distorted-lens) ray meets the ideal image; -1: no ray.
+// Output pixel -> where its (distorted-lens) ray meets the ideal image, interpolated in the
+// warp-mesh cell.
 const char* kRemapFs = R"(#version 300 es
 precision highp float;
-uniform highp sampler2D u_map;
-uniform highp sampler2D u_img;
-uniform float u_bg;
+in vec2 v_uv;
+uniform mediump sampler2D u_img;
 out vec4 o;
-void main() {
-  vec2 uv = texelFetch(u_map, ivec2(gl_FragCoord.xy), 0).xy;
-  float g = uv.x < 0.0 ? u_bg : texture(u_img, uv).r;
-  o = vec4(g, 0.0, 0.0, 1.0);
-})";
+void main() { o = vec4(texture(u_img, v_uv).r, 0.0, 0.0, 1.0); })";
 
 // OpenCV camera (x right, y down, z forward) to GL clip space. Not flipped vertically: GL row
 // j holds image row v = j, so glReadPixels returns the top row first with no copy.
@@ -214,16 +220,15 @@ void release(std::unique_ptr<GlState>& st) {
       const GLuint progs[3] = {s.prog_item, s.prog_depth, s.prog_remap};
       for (GLuint p : progs)
         if (p) glDeleteProgram(p);
-      const GLuint bufs[3] = {s.vbo_item, s.vbo_mesh, s.ibo_mesh};
-      glDeleteBuffers(3, bufs);
-      const GLuint vaos[3] = {s.vao_item, s.vao_mesh, s.vao_empty};
+      const GLuint bufs[5] = {s.vbo_item, s.vbo_mesh, s.ibo_mesh, s.vbo_warp, s.ibo_warp};
+      glDeleteBuffers(5, bufs);
+      const GLuint vaos[3] = {s.vao_item, s.vao_mesh, s.vao_warp};
       glDeleteVertexArrays(3, vaos);
       const GLuint fbos[2] = {s.fbo_ideal, s.fbo_out};
       glDeleteFramebuffers(2, fbos);
       const GLuint rbs[2] = {s.rb_depth, s.rb_out};
       glDeleteRenderbuffers(2, rbs);
-      const GLuint texs[2] = {s.tex_ideal, s.tex_map};
-      glDeleteTextures(2, texs);
+      glDeleteTextures(1, &s.tex_ideal);
     }
   }
   if (eglGetCurrentContext() == s.ctx) eglMakeCurrent(s.dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
@@ -231,6 +236,68 @@ void release(std::unique_ptr<GlState>& st) {
   // it would pull the context out from under every other renderer (or the daemon) using it.
   if (s.ctx != EGL_NO_CONTEXT) eglDestroyContext(s.dpy, s.ctx);
   st.reset();
+}
+
+}  // namespace
+
+namespace {
+
+// Output cells of the warp grid that may show layout: the warp pass then only resamples
+// those (a layout frame is mostly dark, and on a software rasteriser a full-screen bilinear
+// pass costs more than the rest of the frame). Each quad is sampled every <= 8 ideal pixels,
+// every cell within 7 px of a sample is kept (covers the pixels between samples and the
+// bilinear footprint). Anything near or behind the projector
+// plane keeps every cell: conservative, never wrong.
+void used_cells(const GlState& s, const Lens& lens, const Eigen::Isometry3d& T_proj_local, std::vector<uint32_t>* out) {
+  const int cu = s.cells_u, cv = s.cells_v, S = s.step;
+  std::vector<char> used(static_cast<size_t>(cu) * cv, 0);
+  bool all = false;
+  auto mark = [&](const Eigen::Vector3d& pc) {
+    if (pc.z() < 0.05) {
+      all = true;
+      return;
+    }
+    double xd, yd;
+    distort(lens, pc.x() / pc.z(), pc.y() / pc.z(), &xd, &yd);
+    const double u = lens.fx * xd + lens.cx, v = lens.fy * yd + lens.cy;
+    if (!(std::abs(u) < 1e6 && std::abs(v) < 1e6)) return;
+    // +-7 px: half the sample spacing along a diagonal (5.7) plus the bilinear footprint.
+    const int i0 = std::max(0, static_cast<int>(std::floor((u + 0.5 - 7.0) / S)));
+    const int i1 = std::min(cu - 1, static_cast<int>(std::floor((u + 0.5 + 7.0) / S)));
+    const int j0 = std::max(0, static_cast<int>(std::floor((v + 0.5 - 7.0) / S)));
+    const int j1 = std::min(cv - 1, static_cast<int>(std::floor((v + 0.5 + 7.0) / S)));
+    for (int b = j0; b <= j1; ++b)
+      for (int a = i0; a <= i1; ++a) used[static_cast<size_t>(b) * cu + a] = 1;
+  };
+  const double px = std::max(s.rfx, s.rfy);
+  for (size_t q = 0; q + 3 < s.quad_corners.size() && !all; q += 4) {
+    Eigen::Vector3d c[4];
+    for (int k = 0; k < 4; ++k) c[k] = T_proj_local * s.quad_corners[q + k];
+    const double zmin = std::min({c[0].z(), c[1].z(), c[2].z(), c[3].z()});
+    if (zmin < 0.05) {
+      all = true;
+      break;
+    }
+    // Corners 0,1 are one end, 3,2 the other (see stroke_quads); lengths in ideal pixels.
+    const double len = std::max((c[3] - c[0]).norm(), (c[2] - c[1]).norm()) * px / zmin;
+    const double wid = std::max((c[1] - c[0]).norm(), (c[2] - c[3]).norm()) * px / zmin;
+    const int na = std::min(4096, static_cast<int>(std::ceil(len / 8.0))), nb = std::min(4096, static_cast<int>(std::ceil(wid / 8.0)));
+    for (int a = 0; a <= na; ++a) {
+      const double ta = na ? static_cast<double>(a) / na : 0.0;
+      const Eigen::Vector3d e0 = c[0] + ta * (c[3] - c[0]), e1 = c[1] + ta * (c[2] - c[1]);
+      for (int b = 0; b <= nb; ++b) mark(e0 + (nb ? static_cast<double>(b) / nb : 0.0) * (e1 - e0));
+    }
+  }
+  out->clear();
+  const int nu = cu + 1;
+  for (int j = 0; j < cv; ++j)
+    for (int i = 0; i < cu; ++i) {
+      const size_t k = static_cast<size_t>(j) * cu + i;
+      if (!s.cell_valid[k] || !(all || used[k])) continue;
+      const uint32_t a = static_cast<uint32_t>(j * nu + i), b = a + 1, c = a + nu, d = c + 1;
+      const uint32_t t[6] = {a, b, d, a, d, c};
+      out->insert(out->end(), t, t + 6);
+    }
 }
 
 }  // namespace
@@ -313,9 +380,7 @@ Error GlRenderer::open(void* display, const Lens& lens) {
         s.u_item_lift = glGetUniformLocation(s.prog_item, "u_lift");
         s.u_item_value = glGetUniformLocation(s.prog_item, "u_value");
         s.u_depth_mvp = glGetUniformLocation(s.prog_depth, "u_mvp");
-        s.u_remap_map = glGetUniformLocation(s.prog_remap, "u_map");
         s.u_remap_img = glGetUniformLocation(s.prog_remap, "u_img");
-        s.u_remap_bg = glGetUniformLocation(s.prog_remap, "u_bg");
 
         s.distorted = lens.distorted();
         Remap rm;
@@ -353,13 +418,26 @@ Error GlRenderer::open(void* display, const Lens& lens) {
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
           return make_error(BIMPROJ_E_UNSUPPORTED, "ideal-image framebuffer (R8 + depth24) incomplete");
         if (s.distorted) {
-          glGenTextures(1, &s.tex_map);
-          glBindTexture(GL_TEXTURE_2D, s.tex_map);
-          glTexStorage2D(GL_TEXTURE_2D, 1, GL_RG32F, lens.width, lens.height);
-          glPixelStorei(GL_UNPACK_ALIGNMENT, 4);
-          glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, lens.width, lens.height, GL_RG, GL_FLOAT, rm.uv.data());
-          glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_NEAREST);
-          glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_NEAREST);
+          glGenVertexArrays(1, &s.vao_warp);
+          glGenBuffers(1, &s.vbo_warp);
+          glGenBuffers(1, &s.ibo_warp);
+          glBindVertexArray(s.vao_warp);
+          glBindBuffer(GL_ARRAY_BUFFER, s.vbo_warp);
+          glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(rm.nodes.size() * sizeof(float)), rm.nodes.data(),
+                       GL_STATIC_DRAW);
+          glEnableVertexAttribArray(0);
+          glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 4 * sizeof(float), reinterpret_cast<void*>(0));
+          glEnableVertexAttribArray(1);
+          glVertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, 4 * sizeof(float), reinterpret_cast<void*>(2 * sizeof(float)));
+          glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, s.ibo_warp);
+          glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(rm.triangles.size() * sizeof(uint32_t)),
+                       rm.triangles.data(), GL_STATIC_DRAW);
+          s.warp_indices = static_cast<GLsizei>(rm.triangles.size());
+          s.cells_u = rm.cells_u;
+          s.cells_v = rm.cells_v;
+          s.step = rm.step;
+          s.cell_valid = rm.cell_valid;
+          glBindVertexArray(0);
           glGenRenderbuffers(1, &s.rb_out);
           glBindRenderbuffer(GL_RENDERBUFFER, s.rb_out);
           glRenderbufferStorage(GL_RENDERBUFFER, GL_R8, lens.width, lens.height);
@@ -371,7 +449,6 @@ Error GlRenderer::open(void* display, const Lens& lens) {
         }
         glGenVertexArrays(1, &s.vao_item);
         glGenVertexArrays(1, &s.vao_mesh);
-        glGenVertexArrays(1, &s.vao_empty);
         glGenBuffers(1, &s.vbo_item);
         glGenBuffers(1, &s.vbo_mesh);
         glGenBuffers(1, &s.ibo_mesh);
@@ -420,6 +497,11 @@ Error GlRenderer::upload() {
     s.quads += kv.second.strokes.size();
     s.ranges.push_back({kv.first, first, static_cast<GLsizei>(verts.size() - first)});
   }
+  // Quad corners for the warp pass's cell culling (triangles 0,1,2 / 0,2,3 of each quad).
+  s.quad_corners.clear();
+  for (size_t q = 0; q + 5 < verts.size(); q += 6)
+    for (int k : {0, 1, 2, 5})
+      s.quad_corners.emplace_back(verts[q + k].p[0], verts[q + k].p[1], verts[q + k].p[2]);
   glBindVertexArray(s.vao_item);
   glBindBuffer(GL_ARRAY_BUFFER, s.vbo_item);
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex)), verts.data(), GL_STATIC_DRAW);
@@ -511,16 +593,19 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
   if (s.distorted) {
     glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_out);
     glViewport(0, 0, lens_.width, lens_.height);
+    // Cells without a valid ray are not drawn: they keep the background.
+    glClearColor(background / 255.0f, 0, 0, 1);
+    glClear(GL_COLOR_BUFFER_BIT);
     glUseProgram(s.prog_remap);
     glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, s.tex_map);
-    glActiveTexture(GL_TEXTURE1);
     glBindTexture(GL_TEXTURE_2D, s.tex_ideal);
-    glUniform1i(s.u_remap_map, 0);
-    glUniform1i(s.u_remap_img, 1);
-    glUniform1f(s.u_remap_bg, background / 255.0f);
-    glBindVertexArray(s.vao_empty);
-    glDrawArrays(GL_TRIANGLES, 0, 3);
+    glUniform1i(s.u_remap_img, 0);
+    used_cells(s, lens_, T_proj_local, &s.cell_indices);
+    glBindVertexArray(s.vao_warp);
+    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(s.cell_indices.size() * sizeof(uint32_t)),
+                 s.cell_indices.data(), GL_STREAM_DRAW);
+    if (!s.cell_indices.empty())
+      glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(s.cell_indices.size()), GL_UNSIGNED_INT, nullptr);
     glBindVertexArray(0);
     glActiveTexture(GL_TEXTURE0);
   }

@@ -72,63 +72,80 @@ bool undistort(const Lens& l, double xd, double yd, double* x, double* y) {
   return true;
 }
 
+bool remap_exact(const Lens& l, const Remap& r, double u, double v, double* s, double* t) {
+  const double xd = (u - l.cx) / l.fx, yd = (v - l.cy) / l.fy;
+  double x = xd, y = yd;
+  if (!undistort(l, xd, yd, &x, &y)) return false;
+  // Ideal pixel (OpenCV coordinates, centre at integer) -> texture coordinate (centre at +0.5).
+  *s = (x * r.fx + r.cx + 0.5) / r.width;
+  *t = (y * r.fy + r.cy + 0.5) / r.height;
+  return true;
+}
+
 Error compute_remap(const Lens& l, int max_size, Remap* out) {
-  const int W = l.width, H = l.height;
-  std::vector<double> ray(static_cast<size_t>(W) * H * 2);
-  std::vector<char> valid(static_cast<size_t>(W) * H, 0);
+  Remap r;
+  const int W = l.width, H = l.height, S = r.step;
+  // Nodes on pixel edges: -0.5 .. W - 0.5 in OpenCV pixel coordinates.
+  const int nu = (W + S - 1) / S + 1, nv = (H + S - 1) / S + 1;
+  auto node_u = [&](int i) { return std::min(-0.5 + i * S, W - 0.5); };
+  auto node_v = [&](int j) { return std::min(-0.5 + j * S, H - 0.5); };
+  std::vector<double> ray(static_cast<size_t>(nu) * nv * 2);
+  std::vector<char> valid(static_cast<size_t>(nu) * nv, 0);
   double xmin = 1e300, xmax = -1e300, ymin = 1e300, ymax = -1e300;
   size_t nvalid = 0;
-  for (int v = 0; v < H; ++v) {
-    // Warm start from the row's previous pixel: neighbours have nearly the same ray.
-    double gx = (0 - l.cx) / l.fx, gy = (v - l.cy) / l.fy;
-    for (int u = 0; u < W; ++u) {
-      const double xd = (u - l.cx) / l.fx, yd = (v - l.cy) / l.fy;
-      double x = gx, y = gy;
-      bool ok = undistort(l, xd, yd, &x, &y);
-      if (!ok) {  // retry from the distorted point itself
-        x = xd;
-        y = yd;
-        ok = undistort(l, xd, yd, &x, &y);
-      }
-      const size_t i = static_cast<size_t>(v) * W + u;
-      if (ok) {
-        ray[2 * i] = x;
-        ray[2 * i + 1] = y;
-        valid[i] = 1;
-        ++nvalid;
-        xmin = std::min(xmin, x);
-        xmax = std::max(xmax, x);
-        ymin = std::min(ymin, y);
-        ymax = std::max(ymax, y);
-        gx = x;
-        gy = y;
-      }
+  for (int j = 0; j < nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      const double xd = (node_u(i) - l.cx) / l.fx, yd = (node_v(j) - l.cy) / l.fy;
+      double x = xd, y = yd;
+      if (!undistort(l, xd, yd, &x, &y)) continue;
+      const size_t k = static_cast<size_t>(j) * nu + i;
+      ray[2 * k] = x;
+      ray[2 * k + 1] = y;
+      valid[k] = 1;
+      ++nvalid;
+      xmin = std::min(xmin, x);
+      xmax = std::max(xmax, x);
+      ymin = std::min(ymin, y);
+      ymax = std::max(ymax, y);
     }
-  }
   if (nvalid == 0) return make_error(BIMPROJ_E_GEOMETRY, "the distortion model sends no pixel a valid ray");
   // Ideal image at the output's focal length (same sampling density at the centre), covering
-  // every pixel's ray plus a 2 px margin so bilinear sampling never reads past the edge.
+  // every node's ray (the grid includes the image border) plus a 2 px margin so bilinear
+  // sampling never reads past the edge.
   const double pad = 2.0;
-  double s = 1.0;
+  double sc = 1.0;
   const double wx = (xmax - xmin) * l.fx + 2 * pad + 1, wy = (ymax - ymin) * l.fy + 2 * pad + 1;
-  if (wx > max_size || wy > max_size) s = std::min(max_size / wx, max_size / wy);
-  Remap r;
-  r.fx = l.fx * s;
-  r.fy = l.fy * s;
-  r.width = std::max(1, static_cast<int>(std::ceil((xmax - xmin) * r.fx + 2 * pad + 1)));
-  r.height = std::max(1, static_cast<int>(std::ceil((ymax - ymin) * r.fy + 2 * pad + 1)));
-  r.width = std::min(r.width, max_size);
-  r.height = std::min(r.height, max_size);
+  if (wx > max_size || wy > max_size) sc = std::min(max_size / wx, max_size / wy);
+  r.fx = l.fx * sc;
+  r.fy = l.fy * sc;
+  r.width = std::min(max_size, std::max(1, static_cast<int>(std::ceil((xmax - xmin) * r.fx + 2 * pad + 1))));
+  r.height = std::min(max_size, std::max(1, static_cast<int>(std::ceil((ymax - ymin) * r.fy + 2 * pad + 1))));
   r.cx = -xmin * r.fx + pad;
   r.cy = -ymin * r.fy + pad;
-  r.uv.assign(static_cast<size_t>(W) * H * 2, -1.0f);
-  for (size_t i = 0; i < valid.size(); ++i) {
-    if (!valid[i]) continue;
-    // Ideal pixel (OpenCV coordinates, centre at integer) -> texture coordinate (centre at +0.5).
-    const double ui = ray[2 * i] * r.fx + r.cx, vi = ray[2 * i + 1] * r.fy + r.cy;
-    r.uv[2 * i] = static_cast<float>((ui + 0.5) / r.width);
-    r.uv[2 * i + 1] = static_cast<float>((vi + 0.5) / r.height);
-  }
+  r.nodes.assign(static_cast<size_t>(nu) * nv * 4, -1.0f);
+  for (int j = 0; j < nv; ++j)
+    for (int i = 0; i < nu; ++i) {
+      const size_t k = static_cast<size_t>(j) * nu + i;
+      // Not flipped: output row v is GL row v (see the projection in gl_renderer.cpp).
+      r.nodes[4 * k] = static_cast<float>(2.0 * (node_u(i) + 0.5) / W - 1.0);
+      r.nodes[4 * k + 1] = static_cast<float>(2.0 * (node_v(j) + 0.5) / H - 1.0);
+      if (!valid[k]) continue;
+      r.nodes[4 * k + 2] = static_cast<float>((ray[2 * k] * r.fx + r.cx + 0.5) / r.width);
+      r.nodes[4 * k + 3] = static_cast<float>((ray[2 * k + 1] * r.fy + r.cy + 0.5) / r.height);
+    }
+  // Cells with a node the lens cannot serve stay background (a fold-over at the rim of an
+  // extreme model), rather than interpolating to a wrong place.
+  r.cells_u = nu - 1;
+  r.cells_v = nv - 1;
+  r.cell_valid.assign(static_cast<size_t>(r.cells_u) * r.cells_v, 0);
+  for (int j = 0; j + 1 < nv; ++j)
+    for (int i = 0; i + 1 < nu; ++i) {
+      const uint32_t a = static_cast<uint32_t>(j * nu + i), b = a + 1, c = a + nu, d = c + 1;
+      if (!(valid[a] && valid[b] && valid[c] && valid[d])) continue;
+      r.cell_valid[static_cast<size_t>(j) * r.cells_u + i] = 1;
+      const uint32_t t[6] = {a, b, d, a, d, c};
+      r.triangles.insert(r.triangles.end(), t, t + 6);
+    }
   *out = std::move(r);
   return Error::ok();
 }

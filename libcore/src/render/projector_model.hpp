@@ -26,15 +26,26 @@ void distort(const Lens& l, double x, double y, double* xd, double* yd);
 /// not converge or lands where the model folds over (Jacobian determinant <= 0).
 bool undistort(const Lens& l, double xd, double yd, double* x, double* y);
 
-/// The ideal pinhole camera the first pass renders with and, per output pixel, where to
-/// sample it (texture coordinates in [0, 1], or -1 where the lens sends no valid ray).
+/// The ideal pinhole camera the first pass renders with, and the warp mesh of the second:
+/// a grid over the output image (nodes on pixel edges every `step` px) whose nodes carry
+/// the ideal-image texture coordinate of their exact (distorted-lens) ray. Interpolating
+/// inside a 16 px cell is within ~0.05 px of the exact map for real lenses, and costs the
+/// GPU one texture fetch per pixel instead of a per-pixel map lookup plus a fetch.
 struct Remap {
   int width = 0, height = 0;               ///< ideal image size [px]
   double fx = 0, fy = 0, cx = 0, cy = 0;   ///< ideal camera [px]
-  std::vector<float> uv;                   ///< lens.width * lens.height * 2, row-major, top row first
+  int step = 16;                           ///< grid cell [px]
+  std::vector<float> nodes;                ///< per node: x_ndc, y_ndc, s, t (s = t = -1: no valid ray)
+  int cells_u = 0, cells_v = 0;            ///< grid cells across and down
+  std::vector<char> cell_valid;            ///< cells whose four nodes all have a ray
+  std::vector<uint32_t> triangles;         ///< the valid cells, 6 indices each, row-major
 };
 
 /// `max_size` caps the ideal image (a GL limit); beyond it the ideal focal length shrinks.
 Error compute_remap(const Lens& l, int max_size, Remap* out);
+
+/// Ideal-image texture coordinate of output pixel (u, v) by the exact per-pixel inverse
+/// (for tests of the grid's accuracy). False where the lens gives no ray.
+bool remap_exact(const Lens& l, const Remap& r, double u, double v, double* s, double* t);
 
 }  // namespace bimproj::render

@@ -1,0 +1,144 @@
+// Layout renderer: a 1920x1080 frame with 50 items (outline with a hole, centre cross, label,
+// element id) on the three visible walls and the ceiling of a room, offscreen on whatever EGL
+// gives (llvmpipe here), read-back included. Median over repetitions, for the ideal lens and
+// for a distorted one (the remap pass). Target (issue #9): <= 10 ms median.
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <string>
+#include <vector>
+
+#include "bimproj/bimproj.h"
+
+namespace {
+
+struct Result {
+  double median_ms = 0, p90_ms = 0, render_only_ms = 0;
+  int rw = 0, rh = 0;
+  std::string gl;
+  size_t quads = 0;
+  bool ok = false;
+  std::string error;
+};
+
+double median(std::vector<double> v) {
+  std::sort(v.begin(), v.end());
+  return v[v.size() / 2];
+}
+
+Result run(const double dist[5], int reps) {
+  Result res;
+  const int W = 1920, H = 1080;
+  const double K[9] = {960, 0, 959.5, 0, 960, 539.5, 0, 0, 1};  // config/projector/st-1080p.yaml
+  bimproj_renderer* r = nullptr;
+  bimproj_renderer_new(&r);
+  if (bimproj_renderer_open(r, W, H, K, dist) != BIMPROJ_OK) {
+    res.error = bimproj_renderer_last_error(r);
+    bimproj_renderer_free(r);
+    return res;
+  }
+  // Room 6 x 5 x 2.7 m as the occluder (two triangles per face).
+  const double X = 6, Y = 5, Z = 2.7;
+  std::vector<double> v;
+  for (int i = 0; i < 8; ++i) {
+    v.push_back(i & 1 ? X : 0);
+    v.push_back(i & 2 ? Y : 0);
+    v.push_back(i & 4 ? Z : 0);
+  }
+  const uint32_t t[36] = {0, 2, 1, 1, 2, 3, 4, 5, 6, 5, 7, 6, 0, 1, 4, 1, 5, 4,
+                          2, 6, 3, 3, 6, 7, 0, 4, 2, 2, 4, 6, 1, 3, 5, 3, 7, 5};
+  bimproj_renderer_set_occluder(r, v.data(), 8, t, 12);
+  // Items: 17 on the far wall y = Y, 17 on the right wall x = X, 16 on the ceiling.
+  for (uint32_t i = 0; i < 50; ++i) {
+    double n[3], c[3], u[3];
+    const int k = static_cast<int>(i % 17);
+    if (i < 17) {
+      n[0] = 0, n[1] = -1, n[2] = 0, u[0] = 1, u[1] = 0, u[2] = 0;
+      c[0] = 1.0 + 0.3 * k, c[1] = Y, c[2] = 0.6 + 0.1 * (k % 5);
+    } else if (i < 34) {
+      n[0] = -1, n[1] = 0, n[2] = 0, u[0] = 0, u[1] = -1, u[2] = 0;
+      c[0] = X, c[1] = 4.5 - 0.25 * k, c[2] = 1.0 + 0.1 * (k % 5);
+    } else {
+      n[0] = 0, n[1] = 0, n[2] = -1, u[0] = 1, u[1] = 0, u[2] = 0;
+      c[0] = 2.5 + 0.2 * (k % 8), c[1] = 2.0 + 0.6 * (k / 8), c[2] = Z;
+    }
+    const double up[3] = {n[1] * u[2] - n[2] * u[1], n[2] * u[0] - n[0] * u[2], n[0] * u[1] - n[1] * u[0]};
+    std::vector<double> ring;
+    auto pt = [&](double a, double b) {
+      for (int j = 0; j < 3; ++j) ring.push_back(c[j] + a * u[j] + b * up[j]);
+    };
+    pt(-0.08, -0.05), pt(0.08, -0.05), pt(0.08, 0.05), pt(-0.08, 0.05);      // outer
+    pt(-0.02, -0.02), pt(-0.02, 0.02), pt(0.02, 0.02), pt(0.02, -0.02);      // hole
+    const uint32_t rings[2] = {0, 4};
+    bimproj_renderer_add_outline(r, i, n, ring.data(), 8, rings, 2);
+    bimproj_renderer_add_mark(r, i, BIMPROJ_MARK_CROSS, c, u, n, 0.05, nullptr);
+    double la[3], ia[3];
+    for (int j = 0; j < 3; ++j) la[j] = c[j] + 0.07 * up[j], ia[j] = c[j] - 0.07 * up[j];
+    bimproj_renderer_add_mark(r, i, BIMPROJ_MARK_LABEL, la, u, n, 0.02, ("Socket " + std::to_string(i)).c_str());
+    bimproj_renderer_add_mark(r, i, BIMPROJ_MARK_ELEMENT_ID, ia, u, n, 0.015, "2O2Fr$t4X7Zf8NOew3FLOH");
+  }
+  size_t items = 0;
+  bimproj_renderer_stats(r, &items, &res.quads);
+  // Projector in the room looking at the corner, pitched up so the ceiling is in view.
+  const double e[3] = {1.8, 1.5, 1.0}, f0[3] = {1.0, 1.0, 0.55};
+  const double fn = std::sqrt(f0[0] * f0[0] + f0[1] * f0[1] + f0[2] * f0[2]);
+  const double z[3] = {f0[0] / fn, f0[1] / fn, f0[2] / fn};
+  double x[3] = {z[1], -z[0], 0};
+  const double xn = std::hypot(x[0], x[1]);
+  x[0] /= xn, x[1] /= xn;
+  const double y[3] = {z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]};
+  const double T[16] = {x[0], y[0], z[0], e[0], x[1], y[1], z[1], e[1], x[2], y[2], z[2], e[2], 0, 0, 0, 1};
+  std::vector<uint8_t> img(static_cast<size_t>(W) * H);
+  std::vector<double> full, only;
+  for (int i = 0; i < reps + 3; ++i) {
+    const auto t0 = std::chrono::steady_clock::now();
+    if (bimproj_renderer_render(r, T) != BIMPROJ_OK || bimproj_renderer_read_gray8(r, img.data(), img.size()) != BIMPROJ_OK) {
+      res.error = bimproj_renderer_last_error(r);
+      bimproj_renderer_free(r);
+      return res;
+    }
+    const auto t1 = std::chrono::steady_clock::now();
+    if (i >= 3) full.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());  // first frames upload
+  }
+  size_t lit = 0;
+  for (uint8_t g : img) lit += g > 0;
+  if (lit < 5000) res.error = "frame nearly empty (" + std::to_string(lit) + " lit pixels): the scene is out of view";
+  std::sort(full.begin(), full.end());
+  res.median_ms = median(full);
+  res.p90_ms = full[full.size() * 9 / 10];
+  const char* gl = nullptr;
+  bimproj_renderer_info(r, nullptr, nullptr, &res.rw, &res.rh, &gl);
+  res.gl = gl ? gl : "";
+  res.ok = res.error.empty();
+  bimproj_renderer_free(r);
+  return res;
+}
+
+void print(const char* name, const Result& r, bool last) {
+  if (!r.error.empty() && r.median_ms == 0) {
+    std::printf(" \"%s\": {\"error\": \"%s\"}%s\n", name, r.error.c_str(), last ? "" : ",");
+    return;
+  }
+  std::printf(" \"%s\": {\"median_ms\": %.3f, \"p90_ms\": %.3f, \"ideal_image\": [%d, %d], \"quads\": %zu, \"ok\": %s}%s\n",
+              name, r.median_ms, r.p90_ms, r.rw, r.rh, r.quads, r.ok ? "true" : "false", last ? "" : ",");
+}
+
+}  // namespace
+
+int main() {
+  const int reps = 30;
+  const double none[5] = {0, 0, 0, 0, 0};
+  const double barrel[5] = {-0.05, 0.01, 0.0005, -0.0005, 0.0};
+  const Result a = run(none, reps), b = run(barrel, reps);
+  std::printf("{\"width\": 1920, \"height\": 1080, \"items\": 50, \"repetitions\": %d, \"target_ms\": 10,\n", reps);
+  std::printf(" \"gl_renderer\": \"%s\", \"includes_readback\": true,\n", a.gl.c_str());
+  print("ideal_lens", a, false);
+  print("distorted_lens", b, true);
+  std::printf("}\n");
+  if (!a.ok || !b.ok) {
+    std::fprintf(stderr, "bench_render: %s\n", (a.ok ? b.error : a.error).c_str());
+    return 1;
+  }
+  return 0;
+}
