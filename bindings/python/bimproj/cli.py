@@ -6,7 +6,8 @@ tests call directly. Exit codes: 0 ok, 1 the request failed (e.g. bad input file
 directory) missing/unreadable, 4 not IFC / truncated / unsupported schema, 5 empty selection
 (no task on the date, unknown GUID or task name), 6 no selected object has a base, 7 the
 robot footprint fits nowhere, 8 no stand pose serves any object, 9 plan written but
-incomplete, 10 publish not acknowledged — see bimproj.planning.errors and docs/plan.md.
+incomplete, 10 publish not acknowledged — see bimproj.planning.errors and docs/plan.md;
+``render`` uses 3 plan directory / site map missing, 4 plan.json malformed (docs/render.md).
 """
 
 from __future__ import annotations
@@ -156,6 +157,79 @@ def _cmd_publish(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+EXIT_PLAN_MISSING = 3
+EXIT_PLAN_FORMAT = 4
+
+
+def _cmd_render(args: argparse.Namespace) -> int:
+    import os
+
+    from . import render as rd
+    from .transform import validate
+
+    def fail(code: int, msg: str) -> int:
+        print(f"bimproj: error: {msg}", file=sys.stderr)
+        return code
+
+    plan_dir = Path(args.plan)
+    pj = plan_dir / "plan.json"
+    if not pj.is_file():
+        return fail(EXIT_PLAN_MISSING, f"{plan_dir}: no plan.json (write one with `bimproj plan`)")
+    try:
+        plan = json.loads(pj.read_text())
+    except OSError as e:
+        return fail(EXIT_PLAN_MISSING, f"{pj}: cannot read: {e.strerror or e}")
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        return fail(EXIT_PLAN_FORMAT, f"{pj}: not valid JSON: {e}")
+    if not isinstance(plan, dict) or plan.get("format") != "bimproj-plan":
+        return fail(EXIT_PLAN_FORMAT, f"{pj}: not a bimproj plan (format is not 'bimproj-plan')")
+    site_path = plan_dir / "site.bpmap"
+    if not args.no_occluder and not site_path.is_file():
+        return fail(EXIT_PLAN_MISSING, f"{plan_dir}: no site.bpmap (or pass --no-occluder)")
+    try:
+        prof = rd.load_projector_profile(args.projector)
+        try:
+            pose_data = json.loads(Path(args.pose).read_text())
+        except OSError as e:
+            raise rd.ProfileError(f"{args.pose}: cannot read: {e.strerror or e}") from None
+        except (json.JSONDecodeError, UnicodeDecodeError) as e:
+            raise rd.ProfileError(f"{args.pose}: not valid JSON: {e}") from None
+        T = rd.pose_from_json(pose_data, args.pose)
+        try:
+            validate(T, 1e-6)
+        except bimproj.BimprojError as e:
+            raise rd.ProfileError(f"{args.pose}: T_bim_projector is not a rigid transform ({e})") from None
+        if args.line_width_mm is not None and not (0 < args.line_width_mm <= 1000):
+            raise rd.ProfileError(f"--line-width-mm must be in (0, 1000], got {args.line_width_mm}")
+    except rd.ProfileError as e:
+        return fail(EXIT_USAGE, str(e))
+    r = rd.Renderer.for_profile(prof)
+    if args.line_width_mm is not None:
+        r.set_line_width_mm(args.line_width_mm)
+    if not args.no_occluder:
+        r.set_site_mesh(bimproj.SiteMap.load(site_path))
+    try:
+        n_items = rd.add_plan_items(r, plan)
+    except (ValueError, bimproj.BimprojError) as e:
+        return fail(EXIT_PLAN_FORMAT, f"{pj}: {e}")
+    img = r.render(T)
+    from PIL import Image
+
+    out = Path(args.out)
+    tmp = out.with_name(f".{out.name}.tmp{os.getpid()}")
+    try:
+        Image.fromarray(img).save(tmp, format="PNG")  # 2-D uint8: 8-bit gray
+        os.replace(tmp, out)  # readers never see a half-written frame
+    except OSError as e:
+        tmp.unlink(missing_ok=True)
+        return fail(EXIT_FAILED, f"{out}: cannot write: {e.strerror or e}")
+    info = r.info()
+    print(json.dumps({"out": str(out), "width": prof.width, "height": prof.height, "items": n_items,
+                      "lit_pixels": int((img > prof.brightness[0]).sum()), "occluder": not args.no_occluder,
+                      "gl_renderer": info["gl_renderer"]}, indent=2))
+    return EXIT_OK
+
+
 DEFAULT_LCM_URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 
 
@@ -281,6 +355,15 @@ def build_parser() -> argparse.ArgumentParser:
     st.add_argument("--lcm-url", default=DEFAULT_LCM_URL)
     st.add_argument("--timeout", type=float, default=5.0, help="seconds to wait [s]")
     st.set_defaults(func=_cmd_status)
+    rd = sub.add_parser("render", help="render the projector frame of a plan from a pose -> PNG (docs/render.md)")
+    rd.add_argument("--plan", required=True, metavar="DIR", help="plan directory written by `bimproj plan`")
+    rd.add_argument("--projector", required=True, metavar="PROFILE", help="projector profile YAML "
+                    "(width, height, fx, fy, cx, cy, dist; or config/projector/*.yaml)")
+    rd.add_argument("--pose", required=True, metavar="POSE", help='JSON {"T_bim_projector": [[4 rows of 4]]}')
+    rd.add_argument("--out", required=True, metavar="PNG", help="gray8 PNG of exactly the projector's resolution")
+    rd.add_argument("--line-width-mm", type=float, help="line width on the surface (default: profile, else 3)")
+    rd.add_argument("--no-occluder", action="store_true", help="do not hide marks behind the site mesh")
+    rd.set_defaults(func=_cmd_render)
     return p
 
 
