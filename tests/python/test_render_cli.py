@@ -66,7 +66,7 @@ def outline_samples(data: dict[str, Any], item_status: str = "ok") -> np.ndarray
         for o in it["outlines"]:
             for ring in [o["polygon"], *o["holes"]]:
                 ring = np.asarray(ring)
-                for a, b in zip(ring, np.roll(ring, -1, axis=0)):
+                for a, b in zip(ring, np.roll(ring, -1, axis=0), strict=True):
                     for s in np.linspace(0.2, 0.8, 4):
                         pts.append(a * (1 - s) + b * s)
     return np.asarray(pts)
