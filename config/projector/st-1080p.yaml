@@ -9,3 +9,7 @@ K: [960.0, 960.0, 960.0, 540.0]
 distortion: [0.0, 0.0, 0.0, 0.0, 0.0]   # k1, k2, p1, p2, k3 (OpenCV)
 min_throw: 0.5               # closest focus [m]
 max_throw: 5.0               # farthest distance with a usable (bright, sharp) image [m]
+# Renderer (bimproj render, bimproj_renderer_*; docs/render.md). The flat keys width, height,
+# fx, fy, cx, cy, dist are accepted as well; these planner keys above are used when absent.
+line_width_mm: 3.0           # layout line width ON THE SURFACE [mm]; >= ~1 px at the working distance
+brightness: [0, 255]         # gray levels of the background (black level) and of the layout lines
