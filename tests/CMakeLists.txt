@@ -20,7 +20,9 @@ find_package(OpenCV REQUIRED COMPONENTS core calib3d)
 file(GLOB BIMPROJ_RENDER_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/render/*.cpp)
 add_executable(bimproj_render_tests ${BIMPROJ_RENDER_TESTS})
 target_include_directories(bimproj_render_tests PRIVATE ${OpenCV_INCLUDE_DIRS})
-target_link_libraries(bimproj_render_tests PRIVATE bimproj ${OpenCV_LIBS} GTest::gtest GTest::gtest_main)
+# EGL directly too: one test plays the daemon, handing in its own display and context.
+pkg_check_modules(RENDER_TEST_EGL REQUIRED IMPORTED_TARGET egl)
+target_link_libraries(bimproj_render_tests PRIVATE bimproj ${OpenCV_LIBS} PkgConfig::RENDER_TEST_EGL GTest::gtest GTest::gtest_main)
 gtest_discover_tests(bimproj_render_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX render. PROPERTIES LABELS render)
 
 # Daemon unit tests.

@@ -4,6 +4,8 @@
 // surfaces in one frame, line width on the surface, and every bad-input path.
 #include <gtest/gtest.h>
 
+#include <EGL/egl.h>
+#include <EGL/eglext.h>
 #include <opencv2/calib3d.hpp>
 #include <opencv2/core.hpp>
 
@@ -433,3 +435,40 @@ TEST(Renderer, SeveralRenderersInOneThread) {
   EXPECT_GT(lit_in(ib, c2.w, c2.h, cv_project(c2, T, {{0, 2, 1.4}})[0], 10), 5.0);
 }
 
+
+// The daemon's path: a display it initialised itself, and its own context current on the
+// thread, which every renderer call must leave current.
+TEST(Renderer, OpensOnACallerDisplayAndRestoresTheCallerContext) {
+  auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+  ASSERT_NE(get_display, nullptr);
+  EGLDisplay dpy = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+  ASSERT_NE(dpy, EGL_NO_DISPLAY);
+  ASSERT_TRUE(eglInitialize(dpy, nullptr, nullptr));
+  ASSERT_TRUE(eglBindAPI(EGL_OPENGL_ES_API));
+  const EGLint attr[] = {EGL_CONTEXT_MAJOR_VERSION, 3, EGL_NONE};
+  EGLContext mine = eglCreateContext(dpy, EGL_NO_CONFIG_KHR, EGL_NO_CONTEXT, attr);
+  ASSERT_NE(mine, EGL_NO_CONTEXT);
+  ASSERT_TRUE(eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, mine));
+
+  const Cam c = cam(320, 240, 300, {0.05, 0, 0, 0, 0});
+  bimproj_renderer* r = nullptr;
+  ASSERT_EQ(bimproj_renderer_new(&r), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_renderer_open_on_display(r, dpy, c.w, c.h, c.K, c.dist), BIMPROJ_OK) << bimproj_renderer_last_error(r);
+  EXPECT_EQ(eglGetCurrentContext(), mine);
+  ASSERT_EQ(bimproj_renderer_set_line_width_mm(r, 20), BIMPROJ_OK);
+  const Vec3 p = {0, 2, 1.4}, d = {1, 0, 0};
+  ASSERT_EQ(bimproj_renderer_add_mark(r, 0, BIMPROJ_MARK_CROSS, p.data(), d.data(), kWallN.data(), 0.3, nullptr), BIMPROJ_OK);
+  const auto T = look({0, 0, 1.4}, {0, 1, 0});
+  ASSERT_EQ(bimproj_renderer_render(r, T.data()), BIMPROJ_OK) << bimproj_renderer_last_error(r);
+  EXPECT_EQ(eglGetCurrentContext(), mine);
+  std::vector<uint8_t> img(static_cast<size_t>(c.w) * c.h);
+  ASSERT_EQ(bimproj_renderer_read_gray8(r, img.data(), img.size()), BIMPROJ_OK);
+  EXPECT_EQ(eglGetCurrentContext(), mine);
+  EXPECT_GT(lit_in(img, c.w, c.h, cv_project(c, T, {p})[0], 20), 20.0);
+  bimproj_renderer_free(r);
+  EXPECT_EQ(eglGetCurrentContext(), mine);
+  // The display is still usable after the renderer is gone (it must not be terminated).
+  EXPECT_NE(eglQueryString(dpy, EGL_VERSION), nullptr);
+  eglMakeCurrent(dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
+  eglDestroyContext(dpy, mine);
+}
