@@ -600,6 +600,9 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
     glActiveTexture(GL_TEXTURE0);
     glBindTexture(GL_TEXTURE_2D, s.tex_ideal);
     glUniform1i(s.u_remap_img, 0);
+    // Start pass 1 now (llvmpipe defers work to the flush): its rasteriser threads run while
+    // this thread finds the cells to warp.
+    glFlush();
     used_cells(s, lens_, T_proj_local, &s.cell_indices);
     glBindVertexArray(s.vao_warp);
     glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(s.cell_indices.size() * sizeof(uint32_t)),
