@@ -29,8 +29,9 @@ bool undistort(const Lens& l, double xd, double yd, double* x, double* y);
 /// The ideal pinhole camera the first pass renders with, and the warp mesh of the second:
 /// a grid over the output image (nodes on pixel edges every `step` px) whose nodes carry
 /// the ideal-image texture coordinate of their exact (distorted-lens) ray. Interpolating
-/// inside a 16 px cell is within ~0.06 px of the exact map even for a strong lens (k1 = -0.18 at the corners; tested), and costs the
-/// GPU one texture fetch per pixel instead of a per-pixel map lookup plus a fetch.
+/// inside a 16 px cell stays within ~0.06 px of the exact map even for a strong lens
+/// (k1 = -0.18 at the corners; tested), and costs the GPU one texture fetch per pixel
+/// instead of a per-pixel map lookup plus a fetch.
 struct Remap {
   int width = 0, height = 0;               ///< ideal image size [px]
   double fx = 0, fy = 0, cx = 0, cy = 0;   ///< ideal camera [px]
