@@ -280,6 +280,37 @@ TEST(Renderer, LineWidthOnTheSurface) {
   }
 }
 
+TEST(Renderer, SubPixelLinesAreWidenedToOnePixelUnlessAskedNotTo) {
+  const Cam c = cam(640, 400, 480);
+  for (double min_px : {1.0, 0.0}) {
+    R r(c);
+    ASSERT_EQ(bimproj_renderer_set_line_width_mm(r.r, 0.5), BIMPROJ_OK);  // 0.08 px at 3 m
+    ASSERT_EQ(bimproj_renderer_set_min_line_px(r.r, min_px), BIMPROJ_OK);
+    const Vec3 a = {-1.0, 3, 1.2}, b = {1.0, 3, 1.55};
+    r.outline(0, kWallN, {a, b});
+    const auto T = look({0, 0, 1.4}, {0, 1, 0});
+    const auto img = r.frame(T);
+    const auto ends = cv_project(c, T, {a, b});
+    int cols = 0, lit_cols = 0;
+    double sum = 0;
+    for (int u = static_cast<int>(ends[0].x) + 2; u < static_cast<int>(ends[1].x) - 2; ++u, ++cols) {
+      int in_col = 0;
+      for (int v = 0; v < c.h; ++v) in_col += img[static_cast<size_t>(v) * c.w + u] > 0;
+      lit_cols += in_col > 0;
+      sum += in_col;
+    }
+    if (min_px > 0) {
+      EXPECT_EQ(lit_cols, cols) << "a widened line still has gaps";
+      EXPECT_LT(sum / cols, 2.0) << "widened far more than to one pixel";
+    } else {
+      EXPECT_LT(lit_cols, cols / 2) << "a 0.08 px line should mostly miss the pixel centres";
+    }
+  }
+  R r(c);
+  EXPECT_EQ(bimproj_renderer_set_min_line_px(r.r, -1), BIMPROJ_E_OUT_OF_RANGE);
+  EXPECT_EQ(bimproj_renderer_set_min_line_px(r.r, NAN), BIMPROJ_E_NOT_FINITE);
+}
+
 TEST(Renderer, LabelsAndIdsAreDrawnOnTheirSide) {
   const Cam c = cam(960, 600, 900);
   R r(c);

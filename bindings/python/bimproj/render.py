@@ -56,6 +56,7 @@ _free = n.declare("bimproj_renderer_free", None, _RHp)
 _err = n.declare("bimproj_renderer_last_error", _cp, _RHp)
 _info = n.declare("bimproj_renderer_info", _i, _RHp, _ip, _ip, _ip, _ip, ctypes.POINTER(_cp))
 _lw = n.declare("bimproj_renderer_set_line_width_mm", _i, _RHp, _d)
+_minpx = n.declare("bimproj_renderer_set_min_line_px", _i, _RHp, _d)
 _bright = n.declare("bimproj_renderer_set_brightness", _i, _RHp, _i, _i)
 _occ = n.declare("bimproj_renderer_set_occluder", _i, _RHp, _dp, _sz, _u32p, _sz)
 _site = n.declare("bimproj_renderer_set_site_mesh", _i, _RHp, _SiteH)
@@ -212,6 +213,10 @@ class Renderer(n.OwnedHandle):
 
     def set_line_width_mm(self, mm: float) -> None:
         self._check(_lw(self._h, float(mm)))
+
+    def set_min_line_px(self, px: float) -> None:
+        """Widen lines thinner than ``px`` pixels across (default 1; 0 = exact surface width)."""
+        self._check(_minpx(self._h, float(px)))
 
     def set_brightness(self, background: int, foreground: int) -> None:
         self._check(_bright(self._h, int(background), int(foreground)))

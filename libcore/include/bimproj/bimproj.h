@@ -1161,7 +1161,8 @@ BIMPROJ_API bimproj_status bimproj_light_render(bimproj_light* light, const bimp
  *    so straight lines on the wall stay straight. (An ideal pinhole image with a margin is
  *    rendered first, then remapped through a map computed once per profile.)
  *  - Lines have a constant width ON THE SURFACE (default 3 mm): each segment is a quad in
- *    its base plane; for the depth test it counts as 2 mm in front of its surface.
+ *    its base plane; for the depth test it counts as 2 mm in front of its surface. Only
+ *    where that would be under 1 px across is it widened to 1 px (set_min_line_px).
  *  - The site mesh is a depth-only occluder: a mark hidden from the projector by another
  *    wall (around a corner) is not drawn. Marks on surfaces facing away are not drawn.
  *  - Rows are returned top row first, row-major (the OpenCV image convention).
@@ -1211,6 +1212,12 @@ BIMPROJ_API bimproj_status bimproj_renderer_info(const bimproj_renderer* r, int*
                                                  int* render_width, int* render_height, const char** gl_renderer);
 /** Line width on the surface [mm], in (0, 1000]; outlines and crosses. Default 3 mm. */
 BIMPROJ_API bimproj_status bimproj_renderer_set_line_width_mm(bimproj_renderer* r, double mm);
+/**
+ * Lines (outlines, crosses, glyph strokes) are widened to at least @p px pixels across where
+ * their width on the surface would come out thinner (far throws): a sub-pixel line breaks
+ * into dashes. In [0, 16]; 0 = exact surface width always. Default 1.
+ */
+BIMPROJ_API bimproj_status bimproj_renderer_set_min_line_px(bimproj_renderer* r, double px);
 /** Gray levels of the background and of the layout, 0..255 (the profile's brightness limits). Default 0, 255. */
 BIMPROJ_API bimproj_status bimproj_renderer_set_brightness(bimproj_renderer* r, int background, int foreground);
 /**

@@ -87,6 +87,15 @@ bimproj_status bimproj_renderer_set_line_width_mm(bimproj_renderer* r, double mm
   return BIMPROJ_OK;
 }
 
+bimproj_status bimproj_renderer_set_min_line_px(bimproj_renderer* r, double px) {
+  if (!r) return BIMPROJ_E_INVALID_ARGUMENT;
+  if (auto s = need_open(r)) return s;
+  if (std::isnan(px)) return r->fail(BIMPROJ_E_NOT_FINITE, "minimum line width is NaN");
+  if (!(px >= 0.0 && px <= 16.0)) return r->fail(BIMPROJ_E_OUT_OF_RANGE, "minimum line width must be in [0, 16] px");
+  r->gl.min_line_px = px;
+  return BIMPROJ_OK;
+}
+
 bimproj_status bimproj_renderer_set_brightness(bimproj_renderer* r, int background, int foreground) {
   if (!r) return BIMPROJ_E_INVALID_ARGUMENT;
   if (auto s = need_open(r)) return s;

@@ -15,7 +15,7 @@ struct GlState {
   EGLDisplay dpy = EGL_NO_DISPLAY;
   EGLContext ctx = EGL_NO_CONTEXT;
   GLuint prog_item = 0, prog_depth = 0, prog_remap = 0;
-  GLint u_item_mvp = -1, u_item_eye = -1, u_item_lift = -1, u_item_value = -1, u_depth_mvp = -1;
+  GLint u_item_mvp = -1, u_item_eye = -1, u_item_lift = -1, u_item_half_vp = -1, u_item_min_px = -1, u_item_value = -1, u_depth_mvp = -1;
   GLint u_remap_img = -1;
   GLuint vao_item = 0, vbo_item = 0, vao_mesh = 0, vbo_mesh = 0, ibo_mesh = 0;
   GLuint vao_warp = 0, vbo_warp = 0, ibo_warp = 0;
@@ -140,12 +140,24 @@ Error program(const char* vs, const char* fs, GLuint* out) {
 const char* kItemVs = R"(#version 300 es
 layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_normal;
+layout(location = 2) in vec3 a_side;
 uniform mat4 u_mvp;
 uniform vec3 u_eye;
 uniform float u_lift;
+uniform vec2 u_half_viewport;
+uniform float u_min_half_px;
 out float v_facing;
 void main() {
-  vec3 to_eye = u_eye - a_pos;
+  // Constant width on the surface, but never under u_min_half_px * 2 pixels across: a line
+  // thinner than a pixel would break into dashes under pixel-centre sampling (far throws).
+  vec4 c0 = u_mvp * vec4(a_pos, 1.0), c1 = u_mvp * vec4(a_pos + a_side, 1.0);
+  float k = 1.0;
+  if (c0.w > 0.0 && c1.w > 0.0) {
+    float px = length((c1.xy / c1.w - c0.xy / c0.w) * u_half_viewport);
+    if (px > 1e-6) k = max(1.0, u_min_half_px / px);
+  }
+  vec3 p = a_pos + a_side * k;
+  vec3 to_eye = u_eye - p;
   v_facing = dot(a_normal, to_eye);
   // Lift the mark off its surface so it wins the depth test against the occluder, but along
   // the ray to the projector, not the normal: that moves its depth and not its pixel (a lift
@@ -153,7 +165,7 @@ void main() {
   // the distance from the surface is u_lift at every angle.
   vec3 ray = normalize(to_eye);
   float c = max(dot(ray, a_normal), 0.05);
-  gl_Position = u_mvp * vec4(a_pos + ray * (u_lift / c), 1.0);
+  gl_Position = u_mvp * vec4(p + ray * (u_lift / c), 1.0);
 })";
 // A mark on a surface turned away from the projector cannot be lit: drop it (the occluder
 // would usually hide it, but the mesh may be missing or open).
@@ -378,6 +390,8 @@ Error GlRenderer::open(void* display, const Lens& lens) {
         s.u_item_mvp = glGetUniformLocation(s.prog_item, "u_mvp");
         s.u_item_eye = glGetUniformLocation(s.prog_item, "u_eye");
         s.u_item_lift = glGetUniformLocation(s.prog_item, "u_lift");
+        s.u_item_half_vp = glGetUniformLocation(s.prog_item, "u_half_viewport");
+        s.u_item_min_px = glGetUniformLocation(s.prog_item, "u_min_half_px");
         s.u_item_value = glGetUniformLocation(s.prog_item, "u_value");
         s.u_depth_mvp = glGetUniformLocation(s.prog_depth, "u_mvp");
         s.u_remap_img = glGetUniformLocation(s.prog_remap, "u_img");
@@ -493,7 +507,7 @@ Error GlRenderer::upload() {
   s.quads = 0;
   for (const auto& kv : items) {
     const GLint first = static_cast<GLint>(verts.size());
-    for (const Stroke& st : kv.second.strokes) stroke_quads(st, line_width, 0.0, s.origin, &verts);  // lifted in the shader
+    for (const Stroke& st : kv.second.strokes) stroke_quads(st, line_width, s.origin, &verts);
     s.quads += kv.second.strokes.size();
     s.ranges.push_back({kv.first, first, static_cast<GLsizei>(verts.size() - first)});
   }
@@ -501,7 +515,8 @@ Error GlRenderer::upload() {
   s.quad_corners.clear();
   for (size_t q = 0; q + 5 < verts.size(); q += 6)
     for (int k : {0, 1, 2, 5})
-      s.quad_corners.emplace_back(verts[q + k].p[0], verts[q + k].p[1], verts[q + k].p[2]);
+      s.quad_corners.emplace_back(verts[q + k].p[0] + verts[q + k].side[0], verts[q + k].p[1] + verts[q + k].side[1],
+                                  verts[q + k].p[2] + verts[q + k].side[2]);
   glBindVertexArray(s.vao_item);
   glBindBuffer(GL_ARRAY_BUFFER, s.vbo_item);
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex)), verts.data(), GL_STATIC_DRAW);
@@ -509,6 +524,8 @@ Error GlRenderer::upload() {
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(0));
   glEnableVertexAttribArray(1);
   glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(3 * sizeof(float)));
+  glEnableVertexAttribArray(2);
+  glVertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(6 * sizeof(float)));
 
   std::vector<float> mv(mesh_v_.size());
   for (size_t i = 0; i < mesh_v_.size(); ++i) mv[i] = static_cast<float>(mesh_v_[i] - s.origin[i % 3]);
@@ -567,6 +584,8 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
   glUniformMatrix4fv(s.u_item_mvp, 1, GL_FALSE, mvp.data());
   glUniform3f(s.u_item_eye, eye.x(), eye.y(), eye.z());
   glUniform1f(s.u_item_lift, static_cast<float>(lift));
+  glUniform2f(s.u_item_half_vp, 0.5f * s.rw, 0.5f * s.rh);
+  glUniform1f(s.u_item_min_px, static_cast<float>(0.5 * min_line_px));
   glUniform1f(s.u_item_value, foreground / 255.0f);
   glDepthMask(GL_FALSE);  // marks do not hide each other
   glDepthFunc(GL_LEQUAL);

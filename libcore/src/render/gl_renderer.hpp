@@ -35,6 +35,7 @@ class GlRenderer {
   const std::string& gl_renderer() const { return gl_renderer_; }
 
   double line_width = 0.003;  ///< [m]
+  double min_line_px = 1.0;   ///< lines are widened to at least this many ideal-image pixels (0: never)
   double lift = 0.002;        ///< depth of the marks this far in front of their surface [m] (pixels unchanged)
   uint8_t background = 0, foreground = 255;
   Items items;

@@ -174,8 +174,7 @@ Error mark_strokes(int kind, const double* position, const double* direction, co
   return Error::ok();
 }
 
-void stroke_quads(const Stroke& s, double default_width, double lift, const Eigen::Vector3d& origin,
-                  std::vector<GpuVertex>* out) {
+void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& origin, std::vector<GpuVertex>* out) {
   const double w = s.width > 0 ? s.width : default_width;
   const double h = 0.5 * w;
   Eigen::Vector3d t = s.b - s.a;
@@ -189,14 +188,15 @@ void stroke_quads(const Stroke& s, double default_width, double lift, const Eige
     side = s.n.cross(t);
   }
   // Square caps (extend by half the width) so that corners of outlines close without gaps.
-  const Eigen::Vector3d a = s.a - h * t + lift * s.n - origin, b = s.b + h * t + lift * s.n - origin;
-  const Eigen::Vector3d q[4] = {a - h * side, a + h * side, b + h * side, b - h * side};
+  const Eigen::Vector3d a = s.a - h * t - origin, b = s.b + h * t - origin;
+  const Eigen::Vector3d centre[4] = {a, a, b, b}, off[4] = {-h * side, h * side, h * side, -h * side};
   const int idx[6] = {0, 1, 2, 0, 2, 3};
   for (int k : idx) {
     GpuVertex v;
     for (int j = 0; j < 3; ++j) {
-      v.p[j] = static_cast<float>(q[k][j]);
+      v.p[j] = static_cast<float>(centre[k][j]);
       v.n[j] = static_cast<float>(s.n[j]);
+      v.side[j] = static_cast<float>(off[k][j]);
     }
     out->push_back(v);
   }

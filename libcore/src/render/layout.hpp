@@ -36,15 +36,16 @@ Error outline_strokes(const double* normal, const double* vertices, size_t num_v
 Error mark_strokes(int kind, const double* position, const double* direction, const double* normal, double size,
                    const char* text, std::vector<Stroke>* out);
 
-/// Vertex of the item triangles: position relative to `origin` (float precision near a
-/// georeferenced site far from 0) and the surface normal.
+/// Vertex of the item triangles: a point on the stroke's (cap-extended) centre line relative
+/// to `origin` (float precision near a georeferenced site far from 0), the surface normal,
+/// and the in-plane offset to the quad's edge (the shader may widen it to a pixel minimum).
 struct GpuVertex {
   float p[3];
   float n[3];
+  float side[3];
 };
 
-/// Two triangles per stroke, `lift` [m] along the normal towards the room.
-void stroke_quads(const Stroke& s, double default_width, double lift, const Eigen::Vector3d& origin,
-                  std::vector<GpuVertex>* out);
+/// Two triangles per stroke.
+void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& origin, std::vector<GpuVertex>* out);
 
 }  // namespace bimproj::render
