@@ -306,6 +306,28 @@ TEST(Renderer, SubPixelLinesAreWidenedToOnePixelUnlessAskedNotTo) {
       EXPECT_LT(lit_cols, cols / 2) << "a 0.08 px line should mostly miss the pixel centres";
     }
   }
+  {
+    // An oblique wall (70 degrees off the view) sheared the in-plane side offset away from the
+    // on-screen normal of the line: the minimum must hold across the line as drawn.
+    R r(c);
+    ASSERT_EQ(bimproj_renderer_set_line_width_mm(r.r, 0.5), BIMPROJ_OK);
+    const Vec3 n = unit({-std::sin(1.22), -std::cos(1.22), 0}), u = {n[1], -n[0], 0};
+    const Vec3 m = {0.4, 3, 1.4};
+    const Vec3 a = add(m, add(mul(u, -0.35), Vec3{0, 0, -0.3})), b = add(m, add(mul(u, 0.35), Vec3{0, 0, 0.3}));
+    r.outline(0, n, {a, b});
+    const auto T = look({0, 0, 1.4}, {0, 1, 0});
+    const auto img = r.frame(T);
+    const auto ends = cv_project(c, T, {a, b});
+    int rows = 0, lit_rows = 0;
+    for (int v = static_cast<int>(std::min(ends[0].y, ends[1].y)) + 3; v < static_cast<int>(std::max(ends[0].y, ends[1].y)) - 3;
+         ++v, ++rows) {
+      int in_row = 0;
+      for (int uu = 0; uu < c.w; ++uu) in_row += img[static_cast<size_t>(v) * c.w + uu] > 0;
+      lit_rows += in_row > 0;
+    }
+    EXPECT_GT(rows, 50);
+    EXPECT_EQ(lit_rows, rows) << "the widened line on an oblique wall has gaps";
+  }
   R r(c);
   EXPECT_EQ(bimproj_renderer_set_min_line_px(r.r, -1), BIMPROJ_E_OUT_OF_RANGE);
   EXPECT_EQ(bimproj_renderer_set_min_line_px(r.r, NAN), BIMPROJ_E_NOT_FINITE);

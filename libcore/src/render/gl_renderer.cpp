@@ -141,6 +141,7 @@ const char* kItemVs = R"(#version 300 es
 layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_side;
+layout(location = 3) in vec3 a_along;
 uniform mat4 u_mvp;
 uniform vec3 u_eye;
 uniform float u_lift;
@@ -150,11 +151,17 @@ out float v_facing;
 void main() {
   // Constant width on the surface, but never under u_min_half_px * 2 pixels across: a line
   // thinner than a pixel would break into dashes under pixel-centre sampling (far throws).
-  vec4 c0 = u_mvp * vec4(a_pos, 1.0), c1 = u_mvp * vec4(a_pos + a_side, 1.0);
+  // The half width that counts is the side offset's distance from the stroke's centre line
+  // on screen, not its length: an oblique surface shears the two apart.
+  vec4 c0 = u_mvp * vec4(a_pos, 1.0), c1 = u_mvp * vec4(a_pos + a_side, 1.0), c2 = u_mvp * vec4(a_pos + a_along, 1.0);
   float k = 1.0;
-  if (c0.w > 0.0 && c1.w > 0.0) {
-    float px = length((c1.xy / c1.w - c0.xy / c0.w) * u_half_viewport);
-    if (px > 1e-6) k = max(1.0, u_min_half_px / px);
+  if (u_min_half_px > 0.0 && c0.w > 0.0 && c1.w > 0.0 && c2.w > 0.0) {
+    vec2 s0 = c0.xy / c0.w * u_half_viewport;
+    vec2 ds = c1.xy / c1.w * u_half_viewport - s0, dt = c2.xy / c2.w * u_half_viewport - s0;
+    float lt = length(dt);
+    float px = lt > 1e-6 ? abs(ds.x * dt.y - ds.y * dt.x) / lt : length(ds);
+    // Capped: a surface seen edge-on would otherwise smear the line across it.
+    if (px > 1e-6) k = clamp(u_min_half_px / px, 1.0, 64.0);
   }
   vec3 p = a_pos + a_side * k;
   vec3 to_eye = u_eye - p;
@@ -526,6 +533,8 @@ Error GlRenderer::upload() {
   glVertexAttribPointer(1, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(3 * sizeof(float)));
   glEnableVertexAttribArray(2);
   glVertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(6 * sizeof(float)));
+  glEnableVertexAttribArray(3);
+  glVertexAttribPointer(3, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(9 * sizeof(float)));
 
   std::vector<float> mv(mesh_v_.size());
   for (size_t i = 0; i < mesh_v_.size(); ++i) mv[i] = static_cast<float>(mesh_v_[i] - s.origin[i % 3]);

@@ -197,6 +197,7 @@ void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& 
       v.p[j] = static_cast<float>(centre[k][j]);
       v.n[j] = static_cast<float>(s.n[j]);
       v.side[j] = static_cast<float>(off[k][j]);
+      v.along[j] = static_cast<float>(h * t[j]);
     }
     out->push_back(v);
   }

@@ -38,11 +38,13 @@ Error mark_strokes(int kind, const double* position, const double* direction, co
 
 /// Vertex of the item triangles: a point on the stroke's (cap-extended) centre line relative
 /// to `origin` (float precision near a georeferenced site far from 0), the surface normal,
-/// and the in-plane offset to the quad's edge (the shader may widen it to a pixel minimum).
+/// the in-plane offset to the quad's edge (the shader may widen it to a pixel minimum) and
+/// half a width along the stroke (so the shader knows the stroke's direction on screen).
 struct GpuVertex {
   float p[3];
   float n[3];
   float side[3];
+  float along[3];
 };
 
 /// Two triangles per stroke.
