@@ -1159,7 +1159,8 @@ BIMPROJ_API bimproj_status bimproj_light_render(bimproj_light* light, const bimp
  *    pre-applied: image pixel (u, v) shows what lies along the ray of the distorted model,
  *    i.e. a bim point X lands on the pixel cv::projectPoints(X, rvec, tvec, K, dist) gives,
  *    so straight lines on the wall stay straight. (An ideal pinhole image with a margin is
- *    rendered first, then remapped through a map computed once per profile.)
+ *    rendered first, then warped through a 16 px mesh whose nodes carry their exact rays,
+ *    computed once per profile; docs/render.md.)
  *  - Lines have a constant width ON THE SURFACE (default 3 mm): each segment is a quad in
  *    its base plane; for the depth test it counts as 2 mm in front of its surface. Only
  *    where that would be under 1 px across is it widened to 1 px (set_min_line_px).
@@ -1190,7 +1191,8 @@ BIMPROJ_API bimproj_status bimproj_renderer_new(bimproj_renderer** out);
  * @param K row-major 3x3 [px]: fx, fy > 0, zero skew, last row 0 0 1
  * @param dist OpenCV k1 k2 p1 p2 k3, or NULL for none
  * EGL/GLES 3 not available: ::BIMPROJ_E_UNSUPPORTED (the message names the step that failed);
- * already open: ::BIMPROJ_E_STATE. Every call below except _free/_last_error needs an open renderer.
+ * already open: ::BIMPROJ_E_STATE. Every call below except _free, _last_error and _stats
+ * needs an open renderer (else ::BIMPROJ_E_STATE).
  */
 BIMPROJ_API bimproj_status bimproj_renderer_open(bimproj_renderer* r, int width, int height, const double K[9],
                                                  const double dist[5]);
