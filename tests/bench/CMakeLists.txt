@@ -29,3 +29,6 @@ if(PCL_FOUND)
 else()
   message(STATUS "PCL registration not found: reloc_peer_pcl not built (the benchmark reports the PCL peers skipped)")
 endif()
+# Layout renderer: 1920x1080, 50 items, offscreen EGL, read-back included (C API only).
+add_executable(bench_render bench_render.cpp)
+target_link_libraries(bench_render PRIVATE bimproj)
