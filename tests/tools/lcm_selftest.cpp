@@ -19,6 +19,8 @@
 #include <vector>
 
 #include "bimproj/alignment_t.hpp"
+#include "bimproj/relocalization_t.hpp"
+#include "bimproj/surface_residual_t.hpp"
 #include "bimproj/camera_frame_t.hpp"
 #include "bimproj/command_t.hpp"
 #include "bimproj/lidar_scan_t.hpp"
@@ -181,6 +183,29 @@ bimproj::alignment_t alignment() {
   return a;
 }
 
+bimproj::relocalization_t relocalization() {
+  bimproj::relocalization_t r{};
+  r.utime = 31; r.attempt = 3; r.site_id = "0123456789abcdef"; r.goal_id = "g2";
+  r.outcome = bimproj::relocalization_t::OUTCOME_DEGENERATE;
+  r.reason = "the scan does not constrain translation along (1.00, 0.00, 0.00)"; r.accepted = 0; r.has_estimate = 1;
+  r.T_bim_base_prior = pose(9); r.T_bim_base = pose(10); r.T_bim_projector = pose(11); r.T_bim_map = pose(12);
+  for (int i = 0; i < 36; ++i) r.covariance[i] = i % 7 == 0 ? 1e-6 * (i + 1) : 0.0;
+  for (int i = 0; i < 6; ++i) r.eigenvalues[i] = 0.001 + 0.1 * i;
+  r.num_degenerate = 1; r.degenerate_directions = {{1, 0, 0}}; r.degenerate_kinds = {0};
+  r.sweeps = 3; r.points_in = 97000; r.points_used = 21000; r.inliers = 90000; r.inlier_ratio = 0.93; r.rms = 0.011;
+  r.iterations = 21; r.collect_time = 0.35; r.register_time = 0.009; r.planes_time = 0.05;
+  bimproj::surface_residual_t x{};
+  x.surface_index = 17; x.surface_guid = "2O2Fr$t4X7Zf8NOew3FLOH"; x.surface_label = 1; x.num_points = 16619;
+  x.mean = 0.0499; x.rms = 0.051; x.flagged = 1;
+  r.num_surfaces = 1; r.surfaces = {x};
+  const bimproj::alignment_t a = alignment();
+  r.num_planes = a.num_planes; r.planes = a.planes; r.num_matches = a.num_matches; r.matches = a.matches;
+  r.planes_detected = 2; r.planes_matched = 1; r.matched_ratio = 0.5;
+  r.distance_mean = 0.0004; r.distance_rmse = 0.0004; r.distance_max = 0.0004;
+  r.normal_error_mean = 0.001; r.normal_error_rmse = 0.001; r.normal_error_max = 0.001;
+  return r;
+}
+
 template <class T>
 std::vector<uint8_t> encode(const T& msg) {
   std::vector<uint8_t> buf(size_t(msg.getEncodedSize()));
@@ -214,6 +239,7 @@ bimproj::mark_t mark0() { return plan().items[0].marks[1]; }
 bimproj::map_plane_t map_plane0() { return alignment().planes[0]; }
 bimproj::plane_match_t plane_match0() { return alignment().matches[0]; }
 bimproj::plane_opening_t plane_opening0() { return alignment().planes[0].openings[0]; }
+bimproj::surface_residual_t surface_residual0() { return relocalization().surfaces[0]; }
 
 const std::map<std::string, Codec>& codecs() {
   static const std::map<std::string, Codec> c = {
@@ -227,6 +253,7 @@ const std::map<std::string, Codec>& codecs() {
       {"projector_frame_t", codec(&projector_frame)}, {"camera_frame_t", codec(&camera_frame)},
       {"alignment_t", codec(&alignment)},  {"map_plane_t", codec(&map_plane0)},
       {"plane_match_t", codec(&plane_match0)}, {"plane_opening_t", codec(&plane_opening0)},
+      {"relocalization_t", codec(&relocalization)}, {"surface_residual_t", codec(&surface_residual0)},
   };
   return c;
 }
