@@ -1,6 +1,6 @@
 """The Python binding of re-localisation (bimproj.relocalization over bimproj_relocalizer_*):
 argument checks, the result's shape, and one known-truth run in a box room ray-cast with the
-sim's OS1-32 model. Skipped while the library has no re-localisation. The accuracy targets of
+sim's OS1-32 model. The accuracy targets of
 issue #8 are the library's tests; the comparison with peers is tests/bench/bench_relocalization.py."""
 
 from __future__ import annotations
@@ -18,11 +18,8 @@ sys.path.insert(0, str(HERE.parent / "bench"))
 
 import align_quality as aq  # noqa: E402
 
-try:
-    from bimproj.relocalization import METRIC_NAMES, Relocalizer
-    from bimproj.relocalization import RelocOutcome as Outcome
-except (ImportError, AttributeError) as e:  # the library predates re-localisation
-    pytest.skip(f"no re-localisation in this libbimproj: {e}", allow_module_level=True)
+from bimproj.relocalization import METRIC_NAMES, Relocalizer  # noqa: E402
+from bimproj.relocalization import RelocOutcome as Outcome  # noqa: E402
 
 
 def _scan(lab: aq.Lab, T_bim_base: np.ndarray, sweeps: int = 3) -> np.ndarray:
