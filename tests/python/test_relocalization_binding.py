@@ -17,7 +17,6 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent / "bench"))
 
 import align_quality as aq  # noqa: E402
-
 from bimproj.relocalization import METRIC_NAMES, Relocalizer  # noqa: E402
 from bimproj.relocalization import RelocOutcome as Outcome  # noqa: E402
 
