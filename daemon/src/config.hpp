@@ -27,7 +27,7 @@ struct Config {
   int64_t reloc_sweeps = 3;                ///< static-scan sweeps collected before re-localising
   int64_t reloc_max_attempts = 2;          ///< static scans tried per stand before FAULT
   double reloc_max_motion_m = 0.01;        ///< odometry motion during collection that restarts it [m]
-  double reloc_voxel_m = 0.05;             ///< finest registration voxel [m]
+  double reloc_voxel_m = 0.07;             ///< finest registration voxel [m]
   double reloc_inlier_distance_m = 0.045;  ///< |point-to-plane| of an inlier [m]
   double reloc_min_inlier_ratio = 0.4;     ///< fewer inliers: poor fit
   double reloc_max_rms_m = 0.03;           ///< inlier RMS above this: poor fit [m]

@@ -618,8 +618,10 @@ void Daemon::try_relocalize() {
     logf(SD_NOTICE, "re-localisation #%lld at %s: %s: %s", (long long)reloc_attempts_, goal_id_.c_str(),
          reloc_outcome_name(r.outcome), r.message.c_str());
     set_error("re-localisation " + std::string(reloc_outcome_name(r.outcome)) + ": " + r.message);
-    // A person walking through the scan spoils one attempt, not the stand: collect again.
-    if (stand_attempts_ < cfg_.reloc_max_attempts) return;
+    // A person walking through the scan spoils one attempt, not the stand: collect again. A
+    // degenerate view or a missing site map stays what it is at this stand.
+    const bool scan_dependent = r.outcome == kRelocPoorFit || r.outcome == kRelocNoData;
+    if (scan_dependent && stand_attempts_ < cfg_.reloc_max_attempts) return;
     set_state(State::kFault, "re-localisation failed " + std::to_string(stand_attempts_) + " times at " + goal_id_);
     return;
   }

@@ -274,12 +274,14 @@ def scenario_resume_goto_dark(bin_dir: Path, work: Path) -> None:
         rig.pump(0.02)
     rig.wait(lambda s: s.state_name == "RELOCALIZING", what="arrival")
     # Stale odometry: scans run 5 s ahead of the last pose. The static scan is collected and
-    # handed to the localizer, which in this build cannot re-localise: FAULT, and dark throughout.
+    # handed to the localizer; resumed from saved state there is no site map to register it
+    # to, which no second scan can change: FAULT at once, and dark throughout.
     for k in range(2):
         rig.send(CH.LIDAR_SCAN, scan(100 + k, t + 5_000_000 + k * 100_000))
         rig.pump(0.05)
     s = rig.wait(lambda s: s.state_name == "FAULT", what="FAULT after re-localisation")
-    assert s.last_error.startswith("re-localisation failed: re-localisation is not in this build"), s.last_error
+    assert s.last_error.startswith("re-localisation failed: no site map"), s.last_error
+    assert s.reloc_ok == 0
     rig.pump(0.3)
     assert len(rig.frames) >= 5, len(rig.frames)
     assert all(f.lit == 0 for f in rig.frames)

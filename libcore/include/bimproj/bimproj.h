@@ -865,7 +865,7 @@ BIMPROJ_API const char* bimproj_relocalizer_last_error(const bimproj_relocalizer
 /**
  * Settings by name (default, unit), set before bimproj_relocalizer_set_site_map for the
  * index ones: cell (0.25 m, index voxel) · max_gate (0.6 m, the widest correspondence gate the
- * index serves) · levels (3) · voxel_coarse (0.3 m) · voxel_fine (0.05 m) · gate_coarse (0.6 m) ·
+ * index serves) · levels (3) · voxel_coarse (0.3 m) · voxel_fine (0.07 m) · gate_coarse (0.6 m) ·
  * gate_fine (0.06 m) · kernel_coarse (0.15 m) · kernel_fine (0.015 m, Geman-McClure scale) ·
  * iterations (12 per level) · convergence (5e-5 m / rad of the increment) ·
  * min_range (0.5 m) · max_range (40 m) · max_points (60000 after the fine voxel filter) ·
@@ -934,8 +934,8 @@ BIMPROJ_API bimproj_status bimproj_relocalizer_degenerate_get(const bimproj_relo
 /** Indices of bimproj_relocalizer_metrics' output (pinned; appended to). */
 enum {
     BIMPROJ_RELOC_METRIC_POINTS_IN = 0,       /**< finite points given */
-    BIMPROJ_RELOC_METRIC_POINTS_USED = 1,     /**< after range and fine voxel filters */
-    BIMPROJ_RELOC_METRIC_INLIERS = 2,         /**< within inlier_distance of their surface at the end */
+    BIMPROJ_RELOC_METRIC_POINTS_USED = 1,     /**< finite points in range (the fine voxels stand for them) */
+    BIMPROJ_RELOC_METRIC_INLIERS = 2,         /**< of those, points whose voxel ends within inlier_distance of its surface */
     BIMPROJ_RELOC_METRIC_INLIER_RATIO = 3,    /**< inliers / points used */
     BIMPROJ_RELOC_METRIC_RMS = 4,             /**< point-to-plane RMS of the inliers [m] */
     BIMPROJ_RELOC_METRIC_ITERATIONS = 5,      /**< Gauss-Newton steps over all levels */

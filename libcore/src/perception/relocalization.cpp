@@ -28,6 +28,7 @@ std::vector<SettingEntry> RelocalizationSettings::table() {
       {"kernel_coarse", &kernel_coarse, 0.001, 5.0, false},
       {"kernel_fine", &kernel_fine, 0.001, 5.0, false},
       {"polish_min_scale", &polish_min_scale, 0.001, 1.0, false},
+      {"polish_points", &polish_points, 100, 1e7, true},
       {"iterations", &iterations, 1, 200, true},
       {"convergence", &convergence, 1e-9, 0.1, false},
       {"min_range", &min_range, 0.0, 100.0, false},
@@ -238,6 +239,62 @@ Cloud voxel_downsample(const Cloud& pts, double voxel) {
   return out;
 }
 
+// The first pass, straight from the caller's floats: range filter and the fine voxels in one
+// go, with no copy of the raw scan.
+Cloud voxel_downsample_raw(const float* xyz, size_t n, double min_range, double max_range, double voxel,
+                           size_t* finite) {
+  VoxelHash hash;
+  hash.reserve(n / 4 + 16);
+  Cloud out;
+  out.reserve(n / 3 + 16);
+  const double inv = 1.0 / voxel, r0 = min_range * min_range, r1 = max_range * max_range;
+  *finite = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const float* f = xyz + 3 * i;
+    if (!std::isfinite(f[0]) || !std::isfinite(f[1]) || !std::isfinite(f[2])) continue;
+    ++*finite;
+    const Eigen::Vector3d p(f[0], f[1], f[2]);
+    const double rr = p.squaredNorm();
+    if (rr < r0 || rr > r1) continue;
+    const int64_t vx = voxel_coord(p.x(), inv), vy = voxel_coord(p.y(), inv), vz = voxel_coord(p.z(), inv);
+    if (std::abs(vx) > kMaxVoxelCoord || std::abs(vy) > kMaxVoxelCoord || std::abs(vz) > kMaxVoxelCoord) continue;
+    const uint32_t k = hash.insert(voxel_key(vx, vy, vz), static_cast<uint32_t>(out.size()));
+    if (k == out.size()) {
+      out.push_back({p, 1.0});
+    } else {
+      out[k].p += p;
+      out[k].w += 1.0;
+    }
+  }
+  for (auto& x : out) x.p /= x.w;
+  return out;
+}
+
+// Raw points, every k-th of the finite ones in range, at most `cap`: the final biweight polish
+// runs on these. On voxel centroids its truncation is biased — the layers a voxel grid cuts
+// through a noisy wall sit asymmetrically about the wall, and the biweight drops the outer
+// layer on one side only (4 mm in the lab at a 6 cm voxel); raw noise is symmetric.
+Cloud strided_raw(const float* xyz, size_t n, double min_range, double max_range, size_t cap) {
+  const double r0 = min_range * min_range, r1 = max_range * max_range;
+  size_t usable = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const float* f = xyz + 3 * i;
+    const double rr = double(f[0]) * f[0] + double(f[1]) * f[1] + double(f[2]) * f[2];
+    if (std::isfinite(rr) && rr >= r0 && rr <= r1) ++usable;
+  }
+  const size_t stride = std::max<size_t>(1, (usable + cap - 1) / std::max<size_t>(cap, 1));
+  Cloud out;
+  out.reserve(usable / stride + 1);
+  size_t k = 0;
+  for (size_t i = 0; i < n; ++i) {
+    const float* f = xyz + 3 * i;
+    const double rr = double(f[0]) * f[0] + double(f[1]) * f[1] + double(f[2]) * f[2];
+    if (!std::isfinite(rr) || rr < r0 || rr > r1) continue;
+    if (k++ % stride == 0) out.push_back({Eigen::Vector3d(f[0], f[1], f[2]), 1.0});
+  }
+  return out;
+}
+
 double total_weight(const Cloud& pts) {
   double w = 0;
   for (const auto& x : pts) w += x.w;
@@ -246,25 +303,40 @@ double total_weight(const Cloud& pts) {
 
 // Nearest candidate plane of q (relative bim) within `gate` that faces the sensor at `o`;
 // returns the local plane index or -1, and the signed residual.
+// Nearest candidate plane of q (relative bim) within `gate` that faces the sensor at `o`;
+// returns the local plane index or -1, and the signed residual. A point within `corner` of a
+// second, non-parallel surface is not paired at all: a voxel centroid straddling a wall-floor
+// corner lies off both planes, and walls near the robot have more corners in view than those
+// far away, which biased the lab's pose by 1-4 mm towards the nearer wall.
 inline int correspond(const SurfaceIndex& index, const Eigen::Vector3d& q, const Eigen::Vector3d& o, double margin,
-                      double gate, double* r) {
+                      double gate, double corner, double* r) {
   const uint32_t *b, *e;
   index.lookup(q, &b, &e);
   int best = -1;
   double best_abs = gate;
+  const double reach = std::max(gate, corner);
+  const Eigen::Vector3d* near_normal = nullptr;  // another surface within `corner`
+  bool at_corner = false;
   for (const uint32_t* it = b; it != e; ++it) {
     const uint32_t k = *it & ~SurfaceIndex::kEdge;
     const auto& pl = index.planes()[k];
     const double d = pl.normal.dot(q) - pl.offset;
-    if (std::abs(d) > best_abs || pl.normal.dot(o - q) <= -margin) continue;
+    const double ad = std::abs(d);
+    if (ad > reach || (ad > best_abs && ad > corner) || pl.normal.dot(o - q) <= -margin) continue;
     // Near an edge or a hole, the point must project onto the surface itself (half the gate
     // of slack): a closed door leaf set into its opening is not the wall around it.
     if ((*it & SurfaceIndex::kEdge) && !index.within_extent(k, q, 0.5 * gate)) continue;
-    best_abs = std::abs(d);
-    best = static_cast<int>(k);
-    *r = d;
+    if (ad <= corner) {
+      if (near_normal && std::abs(near_normal->dot(pl.normal)) < 0.9) at_corner = true;
+      near_normal = &pl.normal;
+    }
+    if (ad <= best_abs) {
+      best_abs = ad;
+      best = static_cast<int>(k);
+      *r = d;
+    }
   }
-  return best;
+  return at_corner ? -1 : best;
 }
 
 struct Normal {
@@ -277,8 +349,8 @@ struct Normal {
 // Normal equations of the left increment (t, w) about `c` at pose T: q' = R(w)(q - c) + c + t.
 // The 21 upper entries are summed by hand: Eigen's rankUpdate on a 6x6 costs twice as much here.
 Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T,
-                  const Eigen::Vector3d& c, const Eigen::Vector3d& sensor, double margin, double gate, double kernel,
-                  bool tukey = false, std::vector<int32_t>* assoc = nullptr, bool refresh = true) {
+                  const Eigen::Vector3d& c, const Eigen::Vector3d& sensor, double margin, double corner, double gate,
+                  double kernel, bool tukey = false, std::vector<int32_t>* assoc = nullptr, bool refresh = true) {
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d t = T.translation();
   const Eigen::Vector3d o = T * sensor;
@@ -296,7 +368,7 @@ Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isom
     int k;
     if (refresh || !assoc) {
       // The voxel look-up is most of a step's cost; small steps reuse the last pairing.
-      k = correspond(index, q, o, margin, gate, &r);
+      k = correspond(index, q, o, margin, gate, corner, &r);
       if (assoc) (*assoc)[i] = k;
     } else {
       k = (*assoc)[i];
@@ -381,7 +453,8 @@ bool gauss_newton(const SurfaceIndex& index, const Cloud& pts, Eigen::Isometry3d
   std::vector<int32_t> assoc;
   bool refresh = true;
   for (size_t it = 0; it < max_iter; ++it) {
-    const Normal ne = accumulate(index, pts, *T, c, sensor, s.visibility_margin, gate, kernel, tukey, &assoc, refresh);
+    const Normal ne = accumulate(index, pts, *T, c, sensor, s.visibility_margin, s.voxel_fine, gate, kernel, tukey, &assoc,
+                                 refresh);
     ++*iterations;
     *used = ne.used;
     if (ne.used < 6) return false;
@@ -423,7 +496,7 @@ void check_registration(const SurfaceIndex& index, const Cloud& pts, const Eigen
                         const RelocalizationSettings& s, RelocalizationResult* out) {
   const Eigen::Vector3d c = centroid_at(pts, T);
   const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
-  const Normal n = accumulate(index, pts, T, c, sensor, s.visibility_margin, s.gate_fine, s.kernel_fine);
+  std::vector<int32_t> assoc(pts.size(), -1);  // one look-up pass serves the report and the Hessian
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d t = T.translation();
   const Eigen::Vector3d o = T * sensor;
@@ -435,8 +508,9 @@ void check_registration(const SurfaceIndex& index, const Cloud& pts, const Eigen
     const Eigen::Vector3d q = R * x.p + t;
     const double pw = x.w;
     double r = 0;
-    const int k = correspond(index, q, o, s.visibility_margin, std::max(s.surface_gate, s.gate_fine), &r);
+    const int k = correspond(index, q, o, s.visibility_margin, std::max(s.surface_gate, s.gate_fine), s.voxel_fine, &r);
     if (k < 0) continue;
+    assoc[&x - pts.data()] = k;
     if (std::abs(r) <= s.surface_gate) {
       cnt[k] += pw;
       sum[k] += pw * r;
@@ -449,6 +523,8 @@ void check_registration(const SurfaceIndex& index, const Cloud& pts, const Eigen
       radius_w += pw;
     }
   }
+  const Normal n = accumulate(index, pts, T, c, sensor, s.visibility_margin, s.voxel_fine, s.gate_fine, s.kernel_fine,
+                              false, &assoc, false);
   const double total = total_weight(pts);
   out->inliers = static_cast<size_t>(std::lround(inliers));
   out->inlier_ratio = total > 0 ? inliers / total : 0.0;
@@ -536,7 +612,7 @@ bool polish(const SurfaceIndex& index, const Cloud& pts, const Eigen::Vector3d& 
   res.reserve(pts.size());
   for (const auto& x : pts) {
     double r = 0;
-    if (correspond(index, *T * x.p, o, s.visibility_margin, s.gate_fine, &r) >= 0) res.push_back(std::abs(r));
+    if (correspond(index, *T * x.p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r) >= 0) res.push_back(std::abs(r));
   }
   if (res.size() < 6) return false;
   auto mid = res.begin() + static_cast<long>(res.size() / 2);
@@ -565,7 +641,7 @@ double pose_gap(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, const Ei
 // if that is also a converged, well-supported solution, the scan has two explanations. The
 // prior (the aligned pose, good to a centimetre or two) decides when it is clearly nearer one;
 // otherwise the run is marked ambiguous, never claimed.
-void resolve_deviations(const SurfaceIndex& index, const Cloud& pts,
+void resolve_deviations(const SurfaceIndex& index, const Cloud& pts, const Cloud& raw,
                         const Eigen::Isometry3d& T_prior, const Eigen::Vector3d& sensor,
                         const RelocalizationSettings& s, Eigen::Isometry3d* T, RelocalizationResult* out) {
   const Eigen::Vector3d at = pts.empty() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(centroid_at(pts, Eigen::Isometry3d::Identity()));
@@ -586,7 +662,7 @@ void resolve_deviations(const SurfaceIndex& index, const Cloud& pts,
     if (!gauss_newton(index, pts, &A, sensor, s, s.gate_fine, s.kernel_fine, 2 * static_cast<size_t>(s.iterations), &used,
                       &iters))
       continue;
-    if (!polish(index, pts, sensor, s, &A, &iters)) continue;
+    if (!polish(index, raw, sensor, s, &A, &iters)) continue;
     if (static_cast<double>(used) < s.min_inlier_ratio * static_cast<double>(pts.size())) continue;
     bool distinct = true;
     for (const auto& c : cands) distinct = distinct && pose_gap(c.T, A, at) > 0.5 * s.deviation;
@@ -666,27 +742,15 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   if (s.gate_coarse > s.max_gate || s.surface_gate > s.max_gate)
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "gate_coarse and surface_gate must not exceed max_gate (the index's reach)");
 
-  Cloud pts;
-  pts.reserve(n);
-  for (size_t i = 0; i < n; ++i) {
-    const float* p = points_base + 3 * i;
-    if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2])) continue;
-    ++out->points_in;
-    const Eigen::Vector3d v(p[0], p[1], p[2]);
-    const double range = v.norm();
-    if (range < s.min_range || range > s.max_range) continue;
-    pts.push_back({v, 1.0});
-  }
-
   // Work relative to the index origin (georeferenced models sit 1e5 m from zero).
   Eigen::Isometry3d T = Eigen::Translation3d(-index.origin()) * T_bim_base_prior;
   const Eigen::Isometry3d T_prior_rel = T;
   const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
   const int levels = static_cast<int>(s.levels);
-  double fine_voxel = s.voxel_fine;
-  Cloud fine = voxel_downsample(pts, fine_voxel);
-  while (fine.size() > static_cast<size_t>(s.max_points)) fine = voxel_downsample(pts, fine_voxel *= 1.25);
-  pts = Cloud();
+  Cloud fine = voxel_downsample_raw(points_base, n, s.min_range, s.max_range, s.voxel_fine, &out->points_in);
+  for (double v = s.voxel_fine * 1.25; fine.size() > static_cast<size_t>(s.max_points); v *= 1.25)
+    fine = voxel_downsample(fine, v);
+  const Cloud raw = strided_raw(points_base, n, s.min_range, s.max_range, static_cast<size_t>(s.polish_points));
   // Fine first: the aligned pose is usually within a centimetre or two, and then the nearest
   // minimum is the right one. Coarse levels average every surface in their wide gates, which
   // can carry the pose to the wrong side of a bimodal problem (a wall moved 5 cm and the wall
@@ -718,11 +782,12 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
     size_t used = 0;
     gauss_newton(index, lp, &T, sensor, s, gate, kernel, max_iter, &used, &out->iterations);
   }
-  out->points_used = fine.size();
+  // Raw points in range, which the fine voxels stand for (inliers count the same way).
+  out->points_used = static_cast<size_t>(std::lround(total_weight(fine)));
   // The biweight polish decides convergence: the Geman-McClure levels only bring it into its basin.
-  out->converged = polish(index, fine, sensor, s, &T, &out->iterations);
+  out->converged = polish(index, raw, sensor, s, &T, &out->iterations);
   check_registration(index, fine, T, s, out);
-  resolve_deviations(index, fine, T_prior_rel, sensor, s, &T, out);
+  resolve_deviations(index, fine, raw, T_prior_rel, sensor, s, &T, out);
   out->T_bim_base = Eigen::Translation3d(index.origin()) * T;
   out->has_estimate = true;
   const Eigen::Isometry3d D = T_prior_rel.inverse() * T;

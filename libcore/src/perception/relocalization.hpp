@@ -30,10 +30,11 @@ struct RelocalizationSettings {
   double max_gate = 0.6;           ///< widest correspondence gate the index serves [m]
   // Registration levels, coarse to fine (geometric steps between the two ends)
   double levels = 3;
-  double voxel_coarse = 0.3, voxel_fine = 0.05;      ///< downsampling voxel [m]
+  double voxel_coarse = 0.3, voxel_fine = 0.07;      ///< downsampling voxel [m]
   double gate_coarse = 0.6, gate_fine = 0.06;        ///< |point-to-plane| correspondence gate [m]
   double kernel_coarse = 0.15, kernel_fine = 0.015;  ///< Geman-McClure scale [m]
   double polish_min_scale = 0.02;  ///< smallest Tukey scale of the final polish [m]
+  double polish_points = 10000;    ///< raw points (strided) the polish runs on
   double iterations = 12;          ///< Gauss-Newton steps per level at most
   double convergence = 5e-5;       ///< step below this (m and rad) ends a level
   double min_range = 0.5, max_range = 40.0;  ///< points outside are skipped [m]
