@@ -424,9 +424,12 @@ uint32_t surface_mask(int label) {
   }
 }
 
-// The paper's gates for a plane-to-surface match (eq. 4): normals within acos(0.98), centroid
-// within 0.2 m of the BIM plane.
-constexpr double kMatchMinCos = 0.98, kMatchMaxDistance = 0.2;
+// Gates for a static-scan plane to site-map surface match. Alignment uses the paper's 11.5 deg /
+// 0.2 m because T_bim_map may be decimetres off; after re-localisation the pose is good to a
+// millimetre, so a plane 2 deg or 5 cm off its surface is not that surface (a plane the
+// segmenter fitted across the floor and a box, a light fixture on a ceiling). As-built
+// deviations of a real surface show in the per-surface residuals, not here.
+constexpr double kMatchMinCos = 0.99939, kMatchMaxDistance = 0.05;
 
 }  // namespace
 
