@@ -276,21 +276,14 @@ Cloud voxel_downsample_raw(const float* xyz, size_t n, double min_range, double 
 // layer on one side only (4 mm in the lab at a 6 cm voxel); raw noise is symmetric.
 Cloud strided_raw(const float* xyz, size_t n, double min_range, double max_range, size_t cap) {
   const double r0 = min_range * min_range, r1 = max_range * max_range;
-  size_t usable = 0;
-  for (size_t i = 0; i < n; ++i) {
-    const float* f = xyz + 3 * i;
-    const double rr = double(f[0]) * f[0] + double(f[1]) * f[1] + double(f[2]) * f[2];
-    if (std::isfinite(rr) && rr >= r0 && rr <= r1) ++usable;
-  }
-  const size_t stride = std::max<size_t>(1, (usable + cap - 1) / std::max<size_t>(cap, 1));
+  // Stride from the input size, not the usable count: one pass, at most `cap` points.
+  const size_t stride = std::max<size_t>(1, (n + cap - 1) / std::max<size_t>(cap, 1));
   Cloud out;
-  out.reserve(usable / stride + 1);
-  size_t k = 0;
-  for (size_t i = 0; i < n; ++i) {
+  out.reserve(n / stride + 1);
+  for (size_t i = 0; i < n; i += stride) {
     const float* f = xyz + 3 * i;
     const double rr = double(f[0]) * f[0] + double(f[1]) * f[1] + double(f[2]) * f[2];
-    if (!std::isfinite(rr) || rr < r0 || rr > r1) continue;
-    if (k++ % stride == 0) out.push_back({Eigen::Vector3d(f[0], f[1], f[2]), 1.0});
+    if (std::isfinite(rr) && rr >= r0 && rr <= r1) out.push_back({Eigen::Vector3d(f[0], f[1], f[2]), 1.0});
   }
   return out;
 }
@@ -758,7 +751,17 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   // settle near the prior with most points in its gate.
   const size_t max_iter = static_cast<size_t>(s.iterations);
   bool settled = false;
+  // A look at every 8th point first: from a far prior most fall outside the fine gate, and the
+  // fine level is not worth a full pass.
+  size_t probe = 0, probe_in = 0;
   {
+    const Eigen::Vector3d o = T * sensor;
+    for (size_t i = 0; i < fine.size(); i += 8, ++probe) {
+      double r = 0;
+      if (correspond(index, T * fine[i].p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r) >= 0) ++probe_in;
+    }
+  }
+  if (static_cast<double>(probe_in) >= s.min_inlier_ratio * static_cast<double>(probe)) {
     Eigen::Isometry3d Tf = T;
     size_t used = 0;
     const bool conv = gauss_newton(index, fine, &Tf, sensor, s, s.gate_fine, s.kernel_fine, 2 * max_iter, &used,
@@ -777,6 +780,8 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
     const double voxel = interp(s.voxel_coarse, s.voxel_fine);
     const double gate = interp(s.gate_coarse, s.gate_fine), kernel = interp(s.kernel_coarse, s.kernel_fine);
     // Coarser levels are drawn from the fine centroids: one pass over the raw points only.
+    // The finest level's Geman-McClure pass is left to the biweight polish that follows.
+    if (l == levels - 1 && levels > 1) break;
     const Cloud lp = l == levels - 1 ? fine : voxel_downsample(fine, voxel);
     if (lp.size() < static_cast<size_t>(s.min_points)) continue;
     size_t used = 0;
