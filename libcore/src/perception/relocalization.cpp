@@ -743,7 +743,7 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   Cloud fine = voxel_downsample_raw(points_base, n, s.min_range, s.max_range, s.voxel_fine, &out->points_in);
   for (double v = s.voxel_fine * 1.25; fine.size() > static_cast<size_t>(s.max_points); v *= 1.25)
     fine = voxel_downsample(fine, v);
-  const Cloud raw = strided_raw(points_base, n, s.min_range, s.max_range, static_cast<size_t>(s.polish_points));
+  const Cloud raw = strided_raw(points_base, n, s.min_range, s.max_range, std::max(static_cast<size_t>(s.polish_points), n / 10));
   // Fine first: the aligned pose is usually within a centimetre or two, and then the nearest
   // minimum is the right one. Coarse levels average every surface in their wide gates, which
   // can carry the pose to the wrong side of a bimodal problem (a wall moved 5 cm and the wall
