@@ -343,7 +343,8 @@ struct Normal {
 // The 21 upper entries are summed by hand: Eigen's rankUpdate on a 6x6 costs twice as much here.
 Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T,
                   const Eigen::Vector3d& c, const Eigen::Vector3d& sensor, double margin, double corner, double gate,
-                  double kernel, bool tukey = false, std::vector<int32_t>* assoc = nullptr, bool refresh = true) {
+                  double kernel, bool tukey = false, std::vector<int32_t>* assoc = nullptr, bool refresh = true,
+                  const std::vector<uint8_t>* skip = nullptr) {
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d t = T.translation();
   const Eigen::Vector3d o = T * sensor;
@@ -371,7 +372,7 @@ Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isom
         if (std::abs(r) > gate) k = -1;
       }
     }
-    if (k < 0) continue;
+    if (k < 0 || (skip && (*skip)[k])) continue;
     const Eigen::Vector3d& nrm = index.planes()[k].normal;
     const Eigen::Vector3d m = (q - c).cross(nrm);
     const double J[6] = {nrm.x(), nrm.y(), nrm.z(), m.x(), m.y(), m.z()};
@@ -440,14 +441,15 @@ std::string fmt_vec(const Eigen::Vector3d& v) {
 bool gauss_newton(const SurfaceIndex& index, const Cloud& pts, Eigen::Isometry3d* T,
                   const Eigen::Vector3d& sensor, const RelocalizationSettings& s, double gate, double kernel,
                   size_t max_iter, size_t* used, size_t* iterations, bool tukey = false, double min_used = 0,
-                  double max_move = std::numeric_limits<double>::infinity()) {
+                  double max_move = std::numeric_limits<double>::infinity(),
+                  const std::vector<uint8_t>* skip = nullptr) {
   const Eigen::Vector3d c = centroid_at(pts, *T);
   const Eigen::Isometry3d T0 = *T;
   std::vector<int32_t> assoc;
   bool refresh = true;
   for (size_t it = 0; it < max_iter; ++it) {
     const Normal ne = accumulate(index, pts, *T, c, sensor, s.visibility_margin, s.voxel_fine, gate, kernel, tukey, &assoc,
-                                 refresh);
+                                 refresh, skip);
     ++*iterations;
     *used = ne.used;
     if (ne.used < 6) return false;
@@ -599,13 +601,15 @@ std::string degeneracy_text(const std::vector<DegenerateDirection>& d) {
 // lets go of a surface a few sigma off — a wall moved 5 cm still pulled the pose by 3-4 mm
 // in the lab — while the biweight gives it exactly zero weight.
 bool polish(const SurfaceIndex& index, const Cloud& pts, const Eigen::Vector3d& sensor,
-            const RelocalizationSettings& s, Eigen::Isometry3d* T, size_t* iterations) {
+            const RelocalizationSettings& s, Eigen::Isometry3d* T, size_t* iterations,
+            const std::vector<uint8_t>* skip = nullptr) {
   const Eigen::Vector3d o = *T * sensor;
   std::vector<double> res;
   res.reserve(pts.size());
   for (const auto& x : pts) {
     double r = 0;
-    if (correspond(index, *T * x.p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r) >= 0) res.push_back(std::abs(r));
+    const int k = correspond(index, *T * x.p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r);
+    if (k >= 0 && !(skip && (*skip)[k])) res.push_back(std::abs(r));
   }
   if (res.size() < 6) return false;
   auto mid = res.begin() + static_cast<long>(res.size() / 2);
@@ -615,7 +619,7 @@ bool polish(const SurfaceIndex& index, const Cloud& pts, const Eigen::Vector3d& 
   size_t used = 0;
   Eigen::Isometry3d P = *T;
   if (!gauss_newton(index, pts, &P, sensor, s, s.gate_fine, scale, 2 * static_cast<size_t>(s.iterations), &used,
-                    iterations, true) ||
+                    iterations, true, 0, std::numeric_limits<double>::infinity(), skip) ||
       static_cast<double>(used) < s.min_inlier_ratio * static_cast<double>(pts.size()))
     return false;
   *T = P;
@@ -793,6 +797,19 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   out->converged = polish(index, raw, sensor, s, &T, &out->iterations);
   check_registration(index, fine, T, s, out);
   resolve_deviations(index, fine, raw, T_prior_rel, sensor, s, &T, out);
+  // Surfaces now known to be off the BIM are left out of one more polish: a wall moved 4 cm sits
+  // inside the biweight's 3 sigma and still tilted the lab's pose by 0.06 deg.
+  if (!out->ambiguous) {
+    std::vector<uint8_t> skip(index.planes().size(), 0);
+    bool any = false;
+    for (const auto& r : out->surfaces)
+      if (r.flagged) skip[r.local] = 1, any = true;
+    Eigen::Isometry3d P = T;
+    if (any && polish(index, raw, sensor, s, &P, &out->iterations, &skip)) {
+      T = P;
+      check_registration(index, fine, T, s, out);
+    }
+  }
   out->T_bim_base = Eigen::Translation3d(index.origin()) * T;
   out->has_estimate = true;
   const Eigen::Isometry3d D = T_prior_rel.inverse() * T;
