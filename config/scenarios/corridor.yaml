@@ -7,14 +7,11 @@ lidar: {profile: os1-128, columns: 2048, rate_hz: 10}
 odometry: {scale_error: 0.02, yaw_drift_deg_per_m: 0.3}
 seed: 6
 time_limit_s: 900
-# Issue 8's whole-loop targets for now (the lead re-measures). If the stand sees no end wall or
-# door jamb, the re-localisation is degenerate along the axis and must be refused (projector dark):
-# then the goal never re-localises and this check FAILS, as it should; the scenario then needs a
-# goal that sees the end of the corridor, or an expectation of refusal, not looser numbers.
-# Measured with bimprojd b5f4354 (lockstep, seed as above): FAILS as expected: every attempt of both goals is
-# refused as degenerate (rotation about the corridor axis); the estimates were within 0.4 mm.
+# The stands see no end wall or door jamb: nothing fixes the position along the axis, so every
+# re-localisation must be refused as degenerate and the projector stay dark (a pose along a
+# featureless corridor is a guess). Measured on the commit that added this (lockstep, seed as
+# above): both goals refused as degenerate, the reason naming translation along the corridor
+# axis (1, 0, 0).
 thresholds:
   relocalization:
-    dist_mean_m: {max: 0.002}
-    dist_max_m: {max: 0.005}
-    projector_err_mm_max: {max: 2.0}
+    refused: degenerate

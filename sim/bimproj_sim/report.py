@@ -133,8 +133,22 @@ def check_thresholds(thresholds: dict[str, dict[str, dict[str, float]]], align: 
 
     for k, lim in thresholds.get("alignment", {}).items():
         check("alignment", k, lim, None if align is None else align.get(k))
-    rl = thresholds.get("relocalization", {})
-    if rl:
+    rl = dict(thresholds.get("relocalization", {}))
+    refused = rl.pop("refused", None)
+    if refused:
+        # Every goal must be tried and refused with that outcome; one accepted attempt fails.
+        if not goals:
+            failed.append("relocalization: no plan goals, so nothing was refused")
+        for g in goals:
+            tried = [e for e in reloc if e["goal"] == g]
+            ok = bool(tried) and all(not e.get("accepted") and e.get("outcome") == refused for e in tried)
+            outs = ", ".join(f"#{e.get('attempt')} {e.get('outcome')}{' accepted' if e.get('accepted') else ''}"
+                             for e in tried) or "no attempt"
+            checks.append({"block": "relocalization", "goal": g, "key": "refused", "expected": refused, "value": outs,
+                           "passed": ok})
+            if not ok:
+                failed.append(f"relocalization goal {g}: must be refused as {refused} ({outs})")
+    elif rl:
         if not goals:
             failed.append("relocalization: no plan goals, so nothing re-localised")
         for g in goals:

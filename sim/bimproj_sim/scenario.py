@@ -305,6 +305,9 @@ def _deviations(devs: Any) -> list[dict[str, Any]]:
     return list(devs)
 
 
+REFUSAL_OUTCOMES = ("degenerate", "poor_fit", "no_data")
+
+
 def _thresholds(raw: Any) -> dict[str, dict[str, dict[str, float]]]:
     """``thresholds: {alignment|relocalization: {key: {min: x, max: y}}}`` (sim/README.md "Thresholds")."""
     from .scoring import THRESHOLD_KEYS
@@ -312,8 +315,15 @@ def _thresholds(raw: Any) -> dict[str, dict[str, dict[str, float]]]:
     d = _keys(raw, "thresholds", set(THRESHOLD_KEYS))
     out: dict[str, dict[str, dict[str, float]]] = {}
     for block, keys in d.items():
-        for k, bound in _keys(keys, f"thresholds.{block}", set(THRESHOLD_KEYS[block])).items():
+        allowed = set(THRESHOLD_KEYS[block]) | ({"refused"} if block == "relocalization" else set())
+        for k, bound in _keys(keys, f"thresholds.{block}", allowed).items():
             where = f"thresholds.{block}.{k}"
+            if k == "refused":
+                # A stand the daemon must refuse (a featureless corridor): the outcome it must give.
+                if bound not in REFUSAL_OUTCOMES:
+                    raise ScenarioError(f"{where}: expected one of {', '.join(REFUSAL_OUTCOMES)}, got {bound!r}")
+                out.setdefault(block, {})[k] = bound
+                continue
             b = _keys(bound, where, {"min", "max"})
             if not b:
                 raise ScenarioError(f"{where}: expected {{min: x}} and/or {{max: x}}")

@@ -1106,6 +1106,29 @@ def test_relocalization_thresholds_fail_when_a_goal_never_relocalises(lab: world
     assert not t["passed"] and t["failed"] == ["relocalization: no plan goals, so nothing re-localised"]
 
 
+def test_relocalization_refused_threshold_needs_every_goal_refused(lab: world.World, lab_ifc, tmp_path: Path) -> None:
+    """`refused: degenerate` (the corridor): no attempt fails, an accepted attempt fails, a refusal
+    with another outcome fails, and only a degenerate refusal of every goal passes."""
+    run = _reloc_run(lab, lab_ifc, tmp_path, "thresholds:\n  relocalization:\n    refused: degenerate\n")
+    t = report.build_report(run, "incomplete", 1.0)["thresholds"]
+    assert not t["passed"] and t["failed"] == ["relocalization goal g1: must be refused as degenerate (no attempt)"]
+    poor = _reloc_msg(lab, lab_ifc, RELOC_STAND, run.sc.T_base_projector, outcome=2, accepted=0)
+    run.on_relocalization(msgs.channels.RELOCALIZATION, poor.encode())
+    t = report.build_report(run, "incomplete", 1.0)["thresholds"]
+    assert not t["passed"] and "#1 poor_fit" in t["failed"][0]
+    run.relocs.clear()
+    deg = _reloc_msg(lab, lab_ifc, RELOC_STAND, run.sc.T_base_projector, outcome=1, accepted=0)
+    run.on_relocalization(msgs.channels.RELOCALIZATION, deg.encode())
+    t = report.build_report(run, "incomplete", 1.0)["thresholds"]
+    assert t["passed"], t
+    ok = _reloc_msg(lab, lab_ifc, RELOC_STAND, run.sc.T_base_projector, attempt=2)
+    run.on_relocalization(msgs.channels.RELOCALIZATION, ok.encode())
+    t = report.build_report(run, "incomplete", 1.0)["thresholds"]
+    assert not t["passed"] and "accepted" in t["failed"][0]
+    with pytest.raises(scenario.ScenarioError, match="refused"):
+        scenario._thresholds({"relocalization": {"refused": "ok"}})
+
+
 def test_relocalization_is_held_in_lockstep_and_scored_at_its_step(lab: world.World, lab_ifc, tmp_path: Path) -> None:
     """In lockstep mode RELOCALIZATION waits with the daemon's other messages and is scored only once a
     STATUS shows the daemon's time has reached its utime."""
