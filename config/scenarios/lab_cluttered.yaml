@@ -1,19 +1,26 @@
-# The lab as a real site: twelve boxes of material on the floor, the door left open.
+# The lab as a real site: eight stacks of material on the floor, along the walls and in the
+# room but off the robot's way to its stand, and the door left open.
 name: lab_cluttered
 model: {generate: lab}
 date: 2026-12-14
 robot: {start: {x: 1.5, y: 3.0, yaw_deg: 0.0}}
 lidar: {profile: os1-32, range_noise_m: 0.02, dropout: 0.02}
 deviations:
-  - {type: clutter, count: 12}
+  - type: clutter
+    boxes:
+      - {center: [0.6, 4.4], size: [0.8, 0.6, 1.0]}
+      - {center: [2.0, 4.5], size: [0.9, 0.6, 1.2], yaw_deg: 5}
+      - {center: [3.5, 4.5], size: [0.8, 0.6, 0.8]}
+      - {center: [5.4, 4.0], size: [0.6, 0.9, 1.1]}
+      - {center: [5.5, 2.6], size: [0.5, 0.8, 0.6], yaw_deg: 20}
+      - {center: [0.5, 1.2], size: [0.6, 0.8, 0.9]}
+      - {center: [1.2, 1.9], size: [0.7, 0.7, 1.2], yaw_deg: 35}
+      - {center: [3.2, 3.3], size: [0.6, 0.6, 0.7], yaw_deg: 60}
   - {type: door, role: door, state: open}
 seed: 3
 time_limit_s: 900
-# Issue 8's whole-loop targets for now (the lead re-measures): clutter is not in the BIM, so its
-# planes must stay unmatched and out of the fit (known-truth target with 20 % clutter: 3 mm pose).
-# Measured with bimprojd b5f4354 (lockstep, seed as above): FAILS before re-localisation: the sim finds no
-# collision-free path to g1 through the boxes ("nav goal g1: no collision-free path"), so g1 never
-# re-localises. The scenario's clutter or goal needs changing, not the thresholds.
+# Clutter is not in the BIM, so its planes must stay unmatched and out of the fit. The random
+# twelve boxes of earlier revisions blocked every path to g1; these are placed by hand.
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}
