@@ -21,6 +21,7 @@ class OffscreenDisplay final : public Display {
     const auto& k = c.projector_fx_fy_cx_cy;
     const double K[9] = {k[0], 0, k[2], 0, k[1], k[3], 0, 0, 1};
     std::memcpy(K_, K, sizeof K_);
+    std::memcpy(dist_, c.projector_distortion.data(), sizeof dist_);
     const std::vector<uint8_t> black(static_cast<size_t>(w_) * h_, 0);
     black_png_ = encode_png_gray8(black.data(), w_, h_, 9);
   }
@@ -43,7 +44,7 @@ class OffscreenDisplay final : public Display {
     std::memcpy(m.T_bim_projector.position, t, sizeof t);
     std::memcpy(m.T_bim_projector.orientation, q, sizeof q);
     std::memcpy(m.K, K_, sizeof K_);
-    std::memset(m.distortion, 0, sizeof m.distortion);
+    std::memcpy(m.distortion, dist_, sizeof dist_);  // the lens the frame was pre-distorted for
     m.encoding = bimproj::projector_frame_t::ENCODING_PNG;
     m.data = lit ? encode_png_gray8(f.gray.data(), w_, h_) : black_png_;
     if (m.data.empty()) { *error = "PNG encoding failed"; return false; }
@@ -56,6 +57,7 @@ class OffscreenDisplay final : public Display {
   lcm::LCM* lcm_;
   int w_, h_;
   double K_[9];
+  double dist_[5];
   int64_t seq_ = 0;
   std::vector<uint8_t> black_png_;
 };

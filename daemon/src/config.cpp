@@ -90,6 +90,9 @@ bool cross_check(const Config& c, std::string* err) {
     if (std::fabs(c.T_base_lidar_xyzrpy[i]) > 10) { *err = "robot.T_base_lidar: x, y, z must be within 10 m of the base"; return false; }
   const auto& k = c.projector_fx_fy_cx_cy;
   if (k[0] <= 0 || k[1] <= 0) { *err = "projector.intrinsics: fx and fy must be > 0"; return false; }
+  // OpenCV coefficients of a real projector lens are well below 1; larger is a units mistake.
+  for (double d : c.projector_distortion)
+    if (std::fabs(d) > 10) { *err = "projector.distortion: |k1 k2 p1 p2 k3| must be <= 10"; return false; }
   return true;
 }
 
@@ -174,6 +177,8 @@ bool parse_config(const std::string& text, Config* out, std::string* error) {
       {"display.height", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 8192, &c.display_height, e); }},
       {"display.frame_rate_hz", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 240, &c.display_frame_rate_hz, e); }},
       {"projector.intrinsics", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_fx_fy_cx_cy, e); }},
+      {"projector.distortion", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_distortion, e); }},
+      {"projector.line_width_mm", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.projector_line_width_mm, e); }},
       {"gpio.chip", [&](const std::string& v, std::string* e) {
          if (v.empty()) { *e = "must not be empty"; return false; }
          c.gpio_chip = v;

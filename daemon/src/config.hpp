@@ -72,6 +72,8 @@ struct Config {
   int64_t display_height = 1080;       ///< [px]
   double display_frame_rate_hz = 10;   ///< frames per second on the offscreen/kms output
   std::array<double, 4> projector_fx_fy_cx_cy{1500, 1500, 960, 540};  ///< intrinsics [px]
+  std::array<double, 5> projector_distortion{0, 0, 0, 0, 0};  ///< k1 k2 p1 p2 k3 (OpenCV); st-1080p: none calibrated
+  double projector_line_width_mm = 3.0;  ///< layout line width ON THE SURFACE [mm] (st-1080p: 3 mm)
 
   std::string gpio = "none";           ///< none | gpiod
   std::string gpio_chip = "gpiochip0"; ///< gpiod chip: name, path, label or number

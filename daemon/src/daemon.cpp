@@ -132,6 +132,10 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   if (!lcm_->good()) { *error = "cannot open LCM at " + cfg_.lcm_url; return false; }
   display_ = make_display(cfg_, lcm_.get(), error);
   if (!display_) return false;
+  // The renderer at start, not at the first stand: a machine without EGL is a deployment
+  // error to report now, not a projector that silently never lights.
+  renderer_ = std::make_unique<LayoutRenderer>();
+  if (!renderer_->open(cfg_, error)) { *error = "display: " + *error; return false; }
 
   SavedAlignment saved;
   std::string e;
@@ -167,9 +171,9 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   lcm_->subscribe(COMMAND, &Daemon::on_command, this)->setQueueCapacity(16);
   std::string ge;
   if (!gpio_->set_outputs(false, false, &ge)) { *error = ge; return false; }
-  logf(SD_INFO, "started: lcm %s, display %s, gpio %s, camera %s, localizer %s, %zu key(s), state %s",
-       cfg_.lcm_url.c_str(), display_->name(), gpio_->name(), camera_->name(), loc_->name(), keys_.size(),
-       state_name(state_));
+  logf(SD_INFO, "started: lcm %s, display %s (%lldx%lld, renderer %s), gpio %s, camera %s, localizer %s, %zu key(s), state %s",
+       cfg_.lcm_url.c_str(), display_->name(), (long long)cfg_.display_width, (long long)cfg_.display_height,
+       renderer_->gl_renderer(), gpio_->name(), camera_->name(), loc_->name(), keys_.size(), state_name(state_));
   return true;
 }
 
@@ -329,6 +333,12 @@ void Daemon::on_site_map(const lcm::ReceiveBuffer* rb, const std::string& channe
   bimproj_site_map_free(site_map_);
   site_map_ = map;
   site_id_ = m.site_id;
+  have_frame_ = false;
+  if (!renderer_->set_site_mesh(site_map_, &why)) {
+    // Without the occluder a mark could land on the wrong wall around a corner: no frames.
+    logf(SD_WARNING, "site map %s: %s; the projector stays dark", site_id_.c_str(), why.c_str());
+    set_error("site map: " + why);
+  }
   logf(SD_INFO, "site map %s from '%s': %d surfaces", site_id_.c_str(), m.source.c_str(), m.num_surfaces);
   if (state_ == State::kIdle) set_state(State::kMapping, "site map received");
   status_dirty_ = true;
@@ -343,6 +353,8 @@ void Daemon::on_plan(const lcm::ReceiveBuffer* rb, const std::string& channel) {
   if (have_plan_ && m->plan_id == plan_.plan_id) return;
   plan_ = std::move(*m);
   have_plan_ = true;
+  items_tried_ = false;  // the goal's items come from the new plan
+  have_frame_ = false;
   logf(SD_INFO, "plan %s for site %s: %d goals, %d items", plan_.plan_id.c_str(), plan_.site_id.c_str(), plan_.num_goals,
        plan_.num_items);
   status_dirty_ = true;
@@ -746,8 +758,13 @@ void Daemon::update_gate() {
   in.reloc_ok = reloc_ok_;
   in.stationary = stationary();
   in.interlock_clear = gpio_ ? gpio_->interlock_clear() : false;
-  in.frame_available = false;  // the layout renderer arrives with the projection issue
   in.shutting_down = shutting_down_;
+  // Render only when the frame is all that is missing: every other rule holds with
+  // frame_available assumed, so a frame is never drawn for a pose that could not be shown.
+  in.frame_available = true;
+  if (gate_.evaluate(in).lit) in.frame_available = frame_for_current_pose();
+  else in.frame_available = false;
+  if (state_ != State::kProjecting) have_frame_ = false;  // each stand renders afresh
   const GateDecision d = gate_.evaluate(in);
   const bool was_lit = lit_;
   lit_ = d.lit;
@@ -769,18 +786,75 @@ void Daemon::update_gate() {
 
 void Daemon::T_bim_base(double out[16]) const { bimproj_transform_compose(T_bim_map_, T_map_base_, out); }
 
-void Daemon::show_frame() {
-  if (!display_) return;
-  Frame f;
-  f.lit = lit_;
-  f.utime = odom_utime_;
-  f.goal_id = goal_id_;
-  if (aligned_ && have_odom_) {
-    double T[16];
-    T_bim_base(T);
-    bimproj_transform_compose(T, T_base_projector_, f.T_bim_projector);
+// Paper eq. 1: T_bim_projector = T_bim_map * T_map_base * T_base_projector, with the
+// re-localised T_bim_map of this stand and the newest odometry.
+void Daemon::current_T_bim_projector(double out[16]) const {
+  double T[16];
+  T_bim_base(T);
+  bimproj_transform_compose(T, T_base_projector_, out);
+}
+
+bool Daemon::frame_for_current_pose() {
+  if (!renderer_ || !have_plan_ || goal_id_.empty()) return false;
+  if (!renderer_->has_occluder()) {
+    set_error("renderer: no site-map mesh to occlude the layout with");
+    return false;
   }
   std::string e;
+  if (!items_tried_ || items_plan_ != plan_.plan_id || items_goal_ != goal_id_) {
+    have_frame_ = false;
+    items_tried_ = true;
+    size_t n = 0;
+    items_loaded_ = renderer_->set_goal_items(plan_, goal_id_, &n, &e);
+    items_plan_ = plan_.plan_id;
+    items_goal_ = goal_id_;
+    if (!items_loaded_) {
+      // Not retried until the plan or the goal changes: the same items fail the same way.
+      set_error("renderer: " + e);
+      logf(SD_ERR, "layout of goal %s: %s", goal_id_.c_str(), e.c_str());
+      return false;
+    }
+    logf(SD_INFO, "layout of goal %s: %zu item(s) of plan %s", goal_id_.c_str(), n, plan_.plan_id.c_str());
+  }
+  if (!items_loaded_) return false;
+  double T[16];
+  current_T_bim_projector(T);
+  // Exactly this pose: any change of odometry or T_bim_map is a new frame, so what is lit
+  // is always what the current pose says.
+  if ((have_frame_ || render_failed_) && std::memcmp(T, frame_T_, sizeof T) == 0) return have_frame_;
+  std::memcpy(frame_T_, T, sizeof T);
+  have_frame_ = false;
+  render_failed_ = !renderer_->render(T, &frame_.gray, &e);
+  if (render_failed_) {
+    set_error("renderer: " + e);
+    const int64_t now = mono_us();
+    if (now - render_logged_mono_us_ >= 1000000) {  // one line per second at most
+      logf(SD_ERR, "layout frame for goal %s: %s", goal_id_.c_str(), e.c_str());
+      render_logged_mono_us_ = now;
+    }
+    return false;
+  }
+  frame_.utime = odom_utime_;
+  frame_.goal_id = goal_id_;
+  std::memcpy(frame_.T_bim_projector, T, sizeof T);
+  have_frame_ = true;
+  return true;
+}
+
+void Daemon::show_frame() {
+  if (!display_) return;
+  std::string e;
+  // Lit only with the frame of the current pose (the gate checked it this iteration).
+  if (lit_ && have_frame_) {
+    frame_.lit = true;
+    if (!display_->show(frame_, &e)) set_error("display: " + e);
+    return;
+  }
+  Frame f;
+  f.lit = false;
+  f.utime = odom_utime_;
+  f.goal_id = goal_id_;
+  if (aligned_ && have_odom_) current_T_bim_projector(f.T_bim_projector);
   if (!display_->show(f, &e)) set_error("display: " + e);
 }
 

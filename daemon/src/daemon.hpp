@@ -14,6 +14,7 @@
 #include "backends.hpp"
 #include "config.hpp"
 #include "gate.hpp"
+#include "layout.hpp"
 #include "localizer.hpp"
 #include "state_store.hpp"
 #include "wire_check.hpp"
@@ -72,6 +73,10 @@ class Daemon {
   State resting_state() const;   // where stop/blank/faults return to
 
   void update_gate();
+  // The frame for the current projector pose: renders when the pose (or the goal's items)
+  // changed since the last frame. False (and last_error set) when none can be had.
+  bool frame_for_current_pose();
+  void current_T_bim_projector(double out[16]) const;
   void show_frame();
   void publish_status();
   void publish_nav_goal(bool cancel);
@@ -133,6 +138,16 @@ class Daemon {
   int64_t stand_attempts_ = 0;    // at this stand
   bool reloc_ok_ = false;
   double reloc_rmse_ = 0, reloc_inlier_ratio_ = 0;
+
+  std::unique_ptr<LayoutRenderer> renderer_;
+  bool items_tried_ = false;       // set_goal_items ran for (items_plan_, items_goal_) ...
+  bool items_loaded_ = false;      // ... and succeeded
+  std::string items_plan_, items_goal_;
+  bool have_frame_ = false;        // frame_ was rendered for frame_T_ with the loaded items
+  double frame_T_[16];
+  Frame frame_;
+  bool render_failed_ = false;     // the last attempt at frame_T_ failed: retry on the next pose
+  int64_t render_logged_mono_us_ = 0;
 
   bool lit_ = false;
   std::string dark_reason_;

@@ -69,6 +69,8 @@ class Mission:
             "robot.T_base_projector = " + " ".join(f"{x:.9g}" for x in xyz_rpy(sc.T_base_projector)),
             f"display.width = {sc.projector.width}", f"display.height = {sc.projector.height}",
             f"projector.intrinsics = {K[0, 0]:.9g} {K[1, 1]:.9g} {K[0, 2]:.9g} {K[1, 2]:.9g}",
+            # The lens the sim's light model uses: the daemon pre-distorts its frames for it.
+            "projector.distortion = " + " ".join(f"{x:.9g}" for x in sc.projector.distortion),
             "display.frame_rate_hz = 2",
             # This robot's own limits, as a deployment would configure them: arrival within its stop
             # error, and "stationary" above its standing sway (peak vertical speed of the z sway).
@@ -80,10 +82,30 @@ class Mission:
             "",
         ])
 
+    def planner_config_text(self) -> str:
+        """The planner's view of this robot: the scenario's projector (size, K, distortion) and its
+        mount. With the shipped defaults (st-1080p, 15 deg up) the planner would choose stands for a
+        wider lens than the sim's, and the items would fall off the edge of the real frame."""
+        sc = self.sc
+        K, T = sc.projector.K, sc.T_base_projector
+        z = T[:3, 2]  # optical axis in the base frame
+        pitch_up = math.degrees(math.asin(max(-1.0, min(1.0, float(z[2])))))
+        yaw = math.degrees(math.atan2(float(z[1]), float(z[0])))
+        profile = self.out / "projector.yaml"
+        profile.write_text(
+            f"name: {sc.name}-projector\nresolution: [{sc.projector.width}, {sc.projector.height}]\n"
+            f"K: [{float(K[0, 0])!r}, {float(K[1, 1])!r}, {float(K[0, 2])!r}, {float(K[1, 2])!r}]\n"
+            f"distortion: [{', '.join(repr(float(x)) for x in sc.projector.distortion)}]\n"
+            "min_throw: 0.5\nmax_throw: 5.0\n")
+        return (f"projector: {profile}\nrobot:\n  projector_mount:\n"
+                f"    xyz: [{float(T[0, 3])!r}, {float(T[1, 3])!r}, {float(T[2, 3])!r}]\n    yaw_deg: {float(yaw)!r}\n    pitch_up_deg: {float(pitch_up)!r}\n")
+
     def start(self) -> None:
         """Plan, write the daemon's config, start bimprojd and the publisher. Raises RuntimeError."""
         plan_dir = self.out / "plan"
-        cmd = [str(self.bin / "bimproj"), "plan", str(self.model_path), "--out", str(plan_dir)]
+        cfg = self.out / "planner.yaml"
+        cfg.write_text(self.planner_config_text())
+        cmd = [str(self.bin / "bimproj"), "plan", str(self.model_path), "--out", str(plan_dir), "--config", str(cfg)]
         if self.sc.date is not None:
             cmd += ["--date", self.sc.date.isoformat()]
         for g in self.sc.guids:

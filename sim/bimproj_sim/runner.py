@@ -414,7 +414,10 @@ class SimRun:
             return
         if not m.lit:
             img = np.zeros_like(img)
-        T_bim_projector = self.T_bim_base @ sc.T_base_projector
+        # The light leaves the projector from where the robot truly stood at the pose time the frame
+        # was rendered for (its utime): lockstep hands frames over up to a step late, and the standing
+        # sway would otherwise score that hand-over delay (not a property of the daemon) as an error.
+        T_bim_projector = self._base_truth_at(int(m.utime)) @ sc.T_base_projector
         view = self.light.render(self.caster, T_bim_projector, img)
         cam8 = np.clip(np.rint(view.image * 255), 0, 255).astype(np.uint8)
         self.publish_camera(cam8)

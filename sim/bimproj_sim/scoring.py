@@ -182,9 +182,9 @@ def score_projection(camera_image: F, T_world_camera: F, K_camera: F, caster: An
 
     The camera image is back-projected onto the TRUE base surface: a grid over the object's
     neighbourhood on the surface, each grid point looked up in the camera (sub-pixel, bilinear)
-    where the camera really sees it (a ray cast from the camera must reach that point). Lit points
-    plus what the lit strokes enclose form the projected region (so outlines drawn as lines and as
-    filled areas both work). Truth is the outline polygon on the same grid; equal grid cells are
+    where the camera really sees it (a ray cast from the camera must reach that point). The
+    projected region is what the light marks out (:func:`_outline_region`): a filled area as it is,
+    stroked outlines up to their centre lines, marks beside the outline left out. Truth is the outline polygon on the same grid; equal grid cells are
     equal areas on the surface, so oblique views are weighed correctly. The grid covers the
     outline plus a margin (default half its size, at least 5 cm): light beyond it is not seen.
     """
@@ -217,8 +217,8 @@ def score_projection(camera_image: F, T_world_camera: F, K_camera: F, caster: An
     lit = seen & (val > ambient + 0.5 * (1.0 - ambient))
     H, W = gx.shape
     lit_g = lit.reshape(H, W)
-    region = _fill_enclosed(lit_g)
     truth = points_in_polygon(g2, [ring2]).reshape(H, W)
+    region = _outline_region(lit_g, truth)
     inter = (region & truth).sum()
     union = (region | truth).sum()
     cell = step * step
@@ -242,6 +242,63 @@ def score_projection(camera_image: F, T_world_camera: F, K_camera: F, caster: An
     return ProjectionScore(iou, err, vis, step * 1000.0, float(region.sum() * cell), float(truth.sum() * cell))
 
 
+def _along_rows(out: np.ndarray, fr: np.ndarray) -> np.ndarray:
+    """Cells of ``fr`` in a row run (of ``fr`` cells) that holds a cell of ``out``."""
+    H, W = fr.shape
+    run = np.cumsum(~fr, axis=1) + np.arange(H)[:, None] * (W + 1)
+    has = np.bincount(run[out & fr], minlength=H * (W + 1)) > 0
+    return fr & has[run]
+
+
+def _flood(seed: np.ndarray, mask: np.ndarray) -> np.ndarray:
+    """Cells of ``mask`` 4-connected to ``seed`` through ``mask`` (whole runs per pass, rows then columns)."""
+    out = seed & mask
+    while True:
+        new = _along_rows(out, mask)
+        new = _along_rows(new.T.copy(), mask.T.copy()).T
+        if (new == out).all():
+            return out
+        out = new
+
+
+def _dilate4(a: np.ndarray) -> np.ndarray:
+    d = a.copy()
+    d[1:] |= a[:-1]
+    d[:-1] |= a[1:]
+    d[:, 1:] |= a[:, :-1]
+    d[:, :-1] |= a[:, 1:]
+    return d
+
+
+def _outline_region(lit: np.ndarray, truth: np.ndarray) -> np.ndarray:
+    """The area the projected light marks out for one object.
+
+    Light drawn as a filled area is that area. Light drawn as strokes (bimprojd: outlines of a set
+    width on the surface, a centre cross, a label above and an id below) marks the area its stroke
+    CENTRE LINES enclose, which is where the layout puts the object's edge: the enclosed unlit cells
+    plus the half of each stroke nearer to them than to the outside (a geodesic split, grown one
+    cell per pass from both sides). Stroke ends that stick out (a cross longer than the object) are
+    nearer the outside and drop out. Of what remains, only the parts that touch the true outline
+    count (labels and ids beside it are marks, not the object's outline); if none does, all of the
+    light counts, so a misplaced outline is measured where it landed."""
+    region = _fill_enclosed(lit)
+    inside = region & ~lit
+    if not inside.any():
+        return region  # filled (or nothing enclosed): the light itself
+    outside = ~region
+    todo = region & lit
+    while todo.any():
+        gi = _dilate4(inside) & todo
+        go = _dilate4(outside) & todo & ~gi  # a cell both reach in one pass lies on the centre line: inside
+        if not gi.any() and not go.any():
+            break
+        inside |= gi
+        outside |= go
+        todo &= ~(gi | go)
+    comp = _flood(inside & truth, inside)
+    return comp if comp.any() else region
+
+
 def _fill_enclosed(lit: np.ndarray) -> np.ndarray:
     """Lit cells plus unlit cells not connected (4-neighbour) to the grid border through unlit cells.
 
@@ -254,15 +311,9 @@ def _fill_enclosed(lit: np.ndarray) -> np.ndarray:
     outside[:, 0] |= free[:, 0]
     outside[:, -1] |= free[:, -1]
 
-    def along_rows(out: np.ndarray, fr: np.ndarray) -> np.ndarray:
-        H, W = fr.shape
-        run = np.cumsum(~fr, axis=1) + np.arange(H)[:, None] * (W + 1)
-        has = np.bincount(run[out & fr], minlength=H * (W + 1)) > 0
-        return fr & has[run]
-
     while True:
-        new = along_rows(outside, free)
-        new = along_rows(new.T.copy(), free.T.copy()).T
+        new = _along_rows(outside, free)
+        new = _along_rows(new.T.copy(), free.T.copy()).T
         if (new == outside).all():
             return ~outside
         outside = new
