@@ -270,32 +270,62 @@ def _dilate4(a: np.ndarray) -> np.ndarray:
     return d
 
 
+def _erode(a: np.ndarray, passes: int) -> np.ndarray:
+    """``passes`` erosions alternating the 4- and 8-neighbourhood (an octagon, near a disk)."""
+    for k in range(passes):
+        p = np.pad(a, 1)
+        e = p[1:-1, 1:-1] & p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:]
+        if k % 2:
+            e &= p[:-2, :-2] & p[:-2, 2:] & p[2:, :-2] & p[2:, 2:]
+        a = e
+    return a
+
+
+def _dilate(a: np.ndarray, passes: int) -> np.ndarray:
+    """The dual of :func:`_erode`."""
+    return ~_erode(~a, passes)
+
+
 def _outline_region(lit: np.ndarray, truth: np.ndarray) -> np.ndarray:
     """The area the projected light marks out for one object.
 
     Light drawn as a filled area is that area. Light drawn as strokes (bimprojd: outlines of a set
     width on the surface, a centre cross, a label above and an id below) marks the area its stroke
-    CENTRE LINES enclose, which is where the layout puts the object's edge: the enclosed unlit cells
-    plus the half of each stroke nearer to them than to the outside (a geodesic split, grown one
-    cell per pass from both sides). Stroke ends that stick out (a cross longer than the object) are
-    nearer the outside and drop out. Of what remains, only the parts that touch the true outline
-    count (labels and ids beside it are marks, not the object's outline); if none does, all of the
-    light counts, so a misplaced outline is measured where it landed."""
+    CENTRE LINES enclose, which is where the layout puts the object's edge. The half stroke width
+    is measured in the image: the stroke cells are split between the enclosed unlit cells and the
+    outside, growing both one cell per pass (a geodesic split); where the two fronts meet, the
+    outside front has crossed half a stroke. The filled light is then opened by that many cells:
+    the outer edge moves onto the centre line, and stroke ends that stick out (a cross longer
+    than the object) vanish, as strokes of one width do under an erosion by half of it. Of what
+    remains only the parts touching the true outline count (labels and ids beside it are marks,
+    not the object's outline); if none does, all of the light counts, so a misplaced outline is
+    measured where it landed."""
     region = _fill_enclosed(lit)
     inside = region & ~lit
     if not inside.any():
         return region  # filled (or nothing enclosed): the light itself
     outside = ~region
     todo = region & lit
+    reached = np.zeros(lit.shape, dtype=np.int32)  # pass at which the outside front took a cell
+    k = 0
     while todo.any():
+        k += 1
         gi = _dilate4(inside) & todo
-        go = _dilate4(outside) & todo & ~gi  # a cell both reach in one pass lies on the centre line: inside
+        go = _dilate4(outside) & todo & ~gi  # both in one pass: on the centre line, inside
         if not gi.any() and not go.any():
             break
         inside |= gi
         outside |= go
+        reached[go] = k
         todo &= ~(gi | go)
-    comp = _flood(inside & truth, inside)
+    meet = (reached > 0) & _dilate4(inside & lit)
+    if not meet.any():
+        return region
+    half = int(round(float(np.median(reached[meet]))))
+    # Erode a few cells further and grow those back (an opening): what is left of a stroke end
+    # after the erosion by half its width (blur widens strokes unevenly) is gone, the rest stays.
+    core = _dilate(_erode(region, half + 4), 4)
+    comp = _flood(core & truth, core)
     return comp if comp.any() else region
 
 
