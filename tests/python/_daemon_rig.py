@@ -313,3 +313,159 @@ def scenario_refuses_open_key_file(bin_dir: Path, work: Path) -> None:
     assert r.returncode == 4, (r.returncode, r.stderr)
     keys = work / "keys"
     assert f"auth key file {keys} has mode 0644: group/others may read it; keys must be root-only" in r.stderr, r.stderr
+
+
+# A 6 x 5 x 3 m box room: four walls, floor and ceiling as site-map surfaces (normals into the
+# room) and as the mesh the renderer occludes with and the LiDAR is cast against.
+ROOM = (6.0, 5.0, 3.0)
+
+
+def room_faces() -> list[tuple[str, int, list[float], list[tuple[float, float, float]]]]:
+    X, Y, Z = ROOM
+    W, F, C = T["surface_t"].LABEL_WALL, T["surface_t"].LABEL_FLOOR, T["surface_t"].LABEL_CEILING
+    return [("WALL_W", W, [1, 0, 0], [(0, 0, 0), (0, Y, 0), (0, Y, Z), (0, 0, Z)]),
+            ("WALL_E", W, [-1, 0, 0], [(X, 0, 0), (X, 0, Z), (X, Y, Z), (X, Y, 0)]),
+            ("WALL_S", W, [0, 1, 0], [(0, 0, 0), (0, 0, Z), (X, 0, Z), (X, 0, 0)]),
+            ("WALL_N", W, [0, -1, 0], [(0, Y, 0), (X, Y, 0), (X, Y, Z), (0, Y, Z)]),
+            ("FLOOR", F, [0, 0, 1], [(0, 0, 0), (X, 0, 0), (X, Y, 0), (0, Y, 0)]),
+            ("CEILING", C, [0, 0, -1], [(0, 0, Z), (0, Y, Z), (X, Y, Z), (X, 0, Z)])]
+
+
+def room_site_map(site_id: str) -> Any:
+    m = T["site_map_t"]()
+    m.site_id, m.source = site_id, "room.ifc"
+    verts: list[tuple[float, float, float]] = []
+    tris: list[tuple[int, int, int]] = []
+    for guid, label, n, ring in room_faces():
+        s = T["surface_t"]()
+        s.guid, s.ifc_class, s.label = guid, "IfcSlab" if label != T["surface_t"].LABEL_WALL else "IfcWall", label
+        s.normal, s.offset = [float(x) for x in n], float(sum(a * b for a, b in zip(n, ring[0])))
+        s.vertices = [tuple(float(x) for x in p) for p in ring]
+        s.num_vertices, s.ring_start, s.num_rings = 4, [0], 1
+        m.surfaces.append(s)
+        b = len(verts)
+        verts += s.vertices
+        tris += [(b, b + 1, b + 2), (b, b + 2, b + 3)]
+        m.element_guids.append(guid)
+    m.num_surfaces, m.num_elements = len(m.surfaces), len(m.element_guids)
+    m.mesh.vertices, m.mesh.num_vertices = verts, len(verts)
+    m.mesh.triangles, m.mesh.num_triangles = tris, len(tris)
+    m.mesh.triangle_element = [k // 2 for k in range(len(tris))]
+    m.mesh.num_triangle_element = len(tris)
+    return m
+
+
+def room_plan(site_id: str) -> Any:
+    """One goal facing the east wall from (2, 2.5) and one 1 m square item on that wall at projector height."""
+    p = T["plan_t"]()
+    p.plan_id, p.site_id, p.date = "plan-room", site_id, "2026-12-16"
+    g = T["goal_t"]()
+    g.id, g.x, g.y, g.yaw, g.score = "g1", 2.0, 2.5, 0.0, 1.0
+    g.item_guids, g.num_items = ["ITEM1"], 1
+    p.goals, p.num_goals = [g], 1
+    it = T["layout_item_t"]()
+    it.guid, it.name, it.ifc_class = "ITEM1", "Panel", "IfcPlate"
+    o = T["outline_t"]()
+    o.base_guid, o.normal, o.offset = "WALL_E", [-1.0, 0.0, 0.0], -ROOM[0]
+    o.vertices = [(ROOM[0], 3.0, 0.0), (ROOM[0], 2.0, 0.0), (ROOM[0], 2.0, 1.0), (ROOM[0], 3.0, 1.0)]
+    o.num_vertices, o.ring_start, o.num_rings = 4, [0], 1
+    it.outlines, it.num_outlines = [o], 1
+    mk = T["mark_t"]()
+    mk.kind, mk.position, mk.direction, mk.size = mk.KIND_CROSS, [ROOM[0], 2.5, 0.5], [0.0, -1.0, 0.0], 0.2
+    it.marks, it.num_marks = [mk], 1
+    p.items, p.num_items = [it], 1
+    return p
+
+
+def room_sweep(seed: int) -> list[tuple[float, float, float]]:
+    """One OS1-32 sweep (lidar frame, robot at the goal, lidar 0.3 m above the base) of the room."""
+    import numpy as np
+    from bimproj import simcore, transform
+
+    v, t = [], []
+    for _g, _l, _n, ring in room_faces():
+        b = len(v)
+        v += ring
+        t += [(b, b + 1, b + 2), (b, b + 2, b + 3)]
+    rc = simcore.Raycaster(np.asarray(v, float), np.asarray(t, np.uint32), np.arange(len(t), dtype=np.uint32) // 2)
+    lidar = simcore.Lidar("os1-32", columns=512, rate_hz=10.0, range_noise_m=0.005)
+    s = lidar.scan(rc, transform.from_xyz_rpy([2.0, 2.5, 0.3], [0.0, 0.0, 0.0]), seed=seed)
+    return [tuple(float(x) for x in p) for p in s.points]
+
+
+def scenario_lit_only_projecting_then_black_at_once(bin_dir: Path, work: Path) -> None:
+    """The whole projector path over real LCM: resumed alignment, SITE_MAP with a mesh, PLAN, goto, arrival,
+    a static scan the real localizer re-localises: only then lit frames, with the goal's layout drawn by the
+    real EGL renderer. Then stale odometry and motion: a black frame within one frame period (50 ms)."""
+    import numpy as np
+    from PIL import Image
+
+    conf = write_setup(work)
+    with conf.open("a") as f:  # a 64 x 48 projector looking along the base x axis, 0.5 m up
+        f.write("display.width = 64\ndisplay.height = 48\nprojector.intrinsics = 40 40 31.5 23.5\n"
+                "robot.T_base_projector = 0 0 0.5 -1.5707963267948966 0 -1.5707963267948966\n")
+    write_saved_alignment(work, "room-1", 0.0, 0.0, 0.0)
+    rig = Rig(bin_dir, conf, work / "log")
+    rig.send(CH.SITE_MAP, room_site_map("room-1"))
+    rig.send(CH.PLAN, room_plan("room-1"))
+    rig.wait(lambda s: s.state_name == "ALIGNED" and s.plan_id == "plan-room", what="ALIGNED with the plan")
+    t = 10_000_000
+    rig.send(CH.COMMAND, command("goto", "g1"))
+    rig.wait(lambda s: s.state_name == "NAVIGATING", what="NAVIGATING")
+
+    def stand(seconds: float, v: float = 0.0) -> None:  # odometry at 50 Hz, standing at the goal
+        nonlocal t
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            t += 20_000
+            rig.send(CH.ODOMETRY, odometry(t, 2.0, 2.5, 0.0, v=v))
+            rig.pump(0.02)
+
+    stand(0.6)
+    rig.wait(lambda s: s.state_name == "RELOCALIZING", what="arrival")
+    assert all(f.lit == 0 for f in rig.frames), "lit before PROJECTING"
+    for k in range(2):
+        rig.send(CH.LIDAR_SCAN, scan(200 + k, t, room_sweep(k)))
+        stand(0.15)
+    end = time.monotonic() + 10 * SLOWDOWN
+    while time.monotonic() < end and not (rig.status and rig.status.state_name == "PROJECTING" and rig.status.projector_lit):
+        stand(0.1)
+    assert rig.status.state_name == "PROJECTING" and rig.status.projector_lit == 1, describe(rig.status)
+    stand(0.3)
+    lit = [f for f in rig.frames if f.lit]
+    assert lit, "no lit frame in PROJECTING"
+    img = np.asarray(Image.open(io.BytesIO(bytes(lit[-1].data))))
+    # The 1 m square 4 m ahead spans 10 px about the image centre (fx 40): its outline and cross are lit.
+    assert img.shape == (48, 64) and img.max() == 255, img.shape
+    ys, xs = np.nonzero(img > 127)
+    assert 24 <= xs.min() and xs.max() <= 39 and 16 <= ys.min() and ys.max() <= 31, (xs.min(), xs.max(), ys.min(), ys.max())
+    assert img[23, 31] == 255 or img[24, 32] == 255 or img[23, 32] == 255, "no centre cross"
+    assert img[0:10, :].max() == 0, "light outside the layout"
+    assert list(lit[-1].distortion) == [0.0] * 5 and abs(lit[-1].K[0] - 40) < 1e-12
+
+    # Stale pose: odometry stops. Dark after safety.odometry_timeout_s (0.5 s) plus at most one frame.
+    n0, t_stop = len(rig.frames), time.monotonic()
+    while time.monotonic() - t_stop < 1.0 * SLOWDOWN and not any(f.lit == 0 for f in rig.frames[n0:]):
+        rig.pump(0.005)
+    dt = time.monotonic() - t_stop
+    assert any(f.lit == 0 for f in rig.frames[n0:]), "no black frame after the odometry stopped"
+    assert dt <= 0.5 + 0.05 + 0.1 * SLOWDOWN, dt
+    assert frame_is_black_png(next(f for f in rig.frames[n0:] if f.lit == 0))
+    stand(0.3)  # odometry back, same pose: lit again without re-localising
+    assert rig.frames[-1].lit == 1 and rig.status.projector_lit == 1, describe(rig.status)
+
+    # Motion: the first odometry that moves darkens at once (no waiting for the frame timer).
+    t += 20_000
+    t_move, sent = t, time.monotonic()
+    rig.send(CH.ODOMETRY, odometry(t, 2.0, 2.5, 0.0, v=0.3))
+    n0 = len(rig.frames)
+    while time.monotonic() - sent < 1.0 * SLOWDOWN and not any(f.utime >= t_move for f in rig.frames[n0:]):
+        rig.pump(0.002)
+    dt = time.monotonic() - sent
+    after = [f for f in rig.frames[n0:] if f.utime >= t_move]
+    assert after and after[0].lit == 0 and frame_is_black_png(after[0]), "no black frame on motion"
+    assert dt <= 0.05 + 0.05 * SLOWDOWN, dt
+    stand(0.2, v=0.3)
+    assert all(f.lit == 0 for f in rig.frames if f.utime >= t_move), "lit while moving"
+    assert rig.status.state_name == "RELOCALIZING" and rig.status.projector_lit == 0, describe(rig.status)
+    assert rig.terminate()[0] == 0

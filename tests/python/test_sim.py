@@ -838,6 +838,27 @@ def test_end_to_end_with_a_truthful_stand_in_daemon_scores_perfectly(tmp_path: P
     assert rep["messages"]["daemon_last_status"]["msgs_dropped"] == 0
 
 
+def test_stroked_outline_scores_at_its_centre_line_without_its_marks() -> None:
+    """bimprojd's way of drawing: an outline 8 cells wide centred on the true edge, a centre cross
+    longer than the object, a label with holes beside it. The region is the true square."""
+    lit = np.zeros((200, 200), bool)
+    lo, hi, h = 50, 150, 4  # true square [50, 150) in both axes; strokes 8 cells wide about its edges
+    for a in (lo, hi):
+        lit[a - h:a + h, lo - h:hi + h] = True
+        lit[lo - h:hi + h, a - h:a + h] = True
+    lit[96:104, 40:160] = lit[40:160, 96:104] = True  # the cross sticks out 10 cells on every side
+    lit[170:190, 60:140] = True  # a label beside it, with two letter holes
+    lit[176:184, 70:80] = lit[176:184, 100:110] = False
+    truth = np.zeros_like(lit)
+    truth[lo:hi, lo:hi] = True
+    reg = scoring._outline_region(lit, truth)
+    iou = (reg & truth).sum() / (reg | truth).sum()
+    assert iou > 0.985, iou
+    assert not reg[160:, :].any() and not reg[:, :45].any(), "label or cross ends counted"
+    # A filled drawing (the stand-in's) is taken as it is.
+    assert (scoring._outline_region(truth, truth) == truth).all()
+
+
 def test_stroked_outlines_count_as_the_area_they_enclose() -> None:
     a = np.zeros((20, 20), bool)
     a[5, 5:15] = a[14, 5:15] = a[5:15, 5] = a[5:15, 14] = True  # a square drawn as a line
@@ -923,7 +944,7 @@ def test_daemon_run_is_deterministic_and_meets_the_alignment_targets(tmp_path: P
     for k in (1, 2):
         cmd = netns + f"{bin_dir / 'bimproj-sim'} run {tmp_path / 's.yaml'} --out {tmp_path / str(k)} --daemon {bin_dir / 'bimprojd'}"
         r = subprocess.run(["unshare", "--net", "sh", "-c", cmd], capture_output=True, text=True, timeout=180 * SLOWDOWN)
-        assert r.returncode == 4, r.stderr  # time limit: the goal is not projected (no renderer yet)
+        assert r.returncode == 4, r.stderr  # time limit: the first goal is not reached in 8 s
         reps.append(json.loads((tmp_path / str(k) / "report.json").read_text()))
     a = reps[0]["alignment"]
     assert a["source"] == "ALIGNMENT" and a["outcome"] == "aligned" and a["accepted"]
@@ -935,6 +956,31 @@ def test_daemon_run_is_deterministic_and_meets_the_alignment_targets(tmp_path: P
                 "first_state_s": rep["timing"]["first_state_s"], "arrival_s": rep["timing"].get("arrival_s")}
 
     assert scored(reps[0]) == scored(reps[1])
+
+
+def test_daemon_projects_the_lab_layout_with_iou_95_for_every_object(tmp_path: Path, bin_dir: Path, netns: str) -> None:
+    """The whole loop with the real daemon: planner, bimprojd (re-localised T_bim_map, EGL-rendered
+    layout frames lit only in PROJECTING) and the sim casting them from the true projector pose. Every
+    object of the lab (two sockets on the north wall, a grille high on the east wall) is projected and
+    scored: IoU >= 95 % each (paper 98.98 / 66.23 / 53.41 %). The outline error is bounded loosely
+    (DESIGN's 2 mm is not met yet: see docs/render.md "Whole loop in the sim")."""
+    sc = yaml.safe_load((ROOT / "config" / "scenarios" / "lab.yaml").read_text())
+    sc.update(time_scale=0, time_limit_s=60)
+    (tmp_path / "s.yaml").write_text(yaml.safe_dump(sc))
+    cmd = netns + f"{bin_dir / 'bimproj-sim'} run {tmp_path / 's.yaml'} --out {tmp_path / 'o'} --daemon {bin_dir / 'bimprojd'}"
+    r = subprocess.run(["unshare", "--net", "sh", "-c", cmd], capture_output=True, text=True, timeout=300 * SLOWDOWN)
+    rep = json.loads((tmp_path / "o" / "report.json").read_text())
+    assert r.returncode == 0 and rep["result"] == "ok", (r.returncode, rep["errors"], r.stderr[-2000:])
+    assert all(o["result"] == "projected" for o in rep["mission"]["outcomes"].values()), rep["mission"]
+    best: dict[str, dict] = {}
+    for p in rep["projection"]:  # every cast frame of a goal is scored; the last one stands
+        best[p["name"]] = p
+    assert set(best) == {"Socket 1", "Socket 2", "Grille"}, best
+    for p in best.values():
+        assert p["outline_source"] == "model" and p["visible_fraction"] == 1.0, p
+        assert p["iou"] >= 0.95, p
+        assert p["max_outline_err_mm"] is not None and p["max_outline_err_mm"] < 6.0, p
+    assert all(x["accepted"] for x in rep["relocalization"] if x["source"] == "RELOCALIZATION"), rep["relocalization"]
 
 
 # ----------------------------------------------------------------------------- RELOCALIZATION scoring
