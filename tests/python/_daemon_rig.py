@@ -341,7 +341,7 @@ def room_site_map(site_id: str) -> Any:
     for guid, label, n, ring in room_faces():
         s = T["surface_t"]()
         s.guid, s.ifc_class, s.label = guid, "IfcSlab" if label != T["surface_t"].LABEL_WALL else "IfcWall", label
-        s.normal, s.offset = [float(x) for x in n], float(sum(a * b for a, b in zip(n, ring[0])))
+        s.normal, s.offset = [float(x) for x in n], float(sum(a * b for a, b in zip(n, ring[0], strict=True)))
         s.vertices = [tuple(float(x) for x in p) for p in ring]
         s.num_vertices, s.ring_start, s.num_rings = 4, [0], 1
         m.surfaces.append(s)
