@@ -55,3 +55,20 @@ def test_safe_state_drives_outputs_dark_and_reports_a_missing_chip(bin_dir: Path
     conf.write_text(conf.read_text() + f"auth.key_file = {keys}\nstate.dir = {tmp_path}\n")
     r = subprocess.run([str(bin_dir / "bimprojd"), "--config", str(conf)], capture_output=True, text=True, timeout=30 * SLOWDOWN)
     assert r.returncode == 4 and "gpio: cannot open chip" in r.stderr, r.stderr
+
+
+def test_no_egl_is_a_clear_start_error(bin_dir: Path, tmp_path: Path) -> None:
+    """Without a usable EGL (here: glvnd pointed at no vendor library) bimprojd refuses to start and
+    says so, instead of running with a projector that can never light."""
+    (tmp_path / "state").mkdir()
+    keys = tmp_path / "keys"
+    keys.write_text("ops " + bytes(range(32)).hex() + "\n")
+    keys.chmod(0o600)
+    conf = tmp_path / "c.conf"  # memq:// is in-process LCM: nothing reaches any network here.
+    conf.write_text(f"lcm.url = memq://\ndisplay.width = 8\ndisplay.height = 8\nauth.key_file = {keys}\n"
+                    f"state.dir = {tmp_path / 'state'}\n")
+    env = dict(os.environ, __EGL_VENDOR_LIBRARY_FILENAMES=str(tmp_path / "no-such-vendor.json"))
+    r = subprocess.run([str(bin_dir / "bimprojd"), "--config", str(conf)], capture_output=True, text=True,
+                       timeout=20 * SLOWDOWN, env=env)
+    assert r.returncode == 4, (r.returncode, r.stderr)
+    assert "display: no EGL/OpenGL ES 3 for the layout renderer" in r.stderr, r.stderr
