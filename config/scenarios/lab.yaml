@@ -17,7 +17,7 @@ lidar: {profile: os1-32, columns: 1024, rate_hz: 10, range_noise_m: 0.015, dropo
 odometry: {rate_hz: 50, scale_error: 0.01, yaw_drift_deg_per_m: 0.2}
 seed: 1
 # bimprojd draws outlines 8 mm wide on the surface here, not the 3 mm of st-1080p: the camera
-# (D435 colour, 1280x720) sees 2.5-3 mm per pixel on the walls 2-3 m away, and a 3 mm line
+# (D435 colour, 1280x720, fx 920) sees 3-4.4 mm per pixel on the items 2.8-4 m away, and a 3 mm line
 # breaks up into dashes in its image, so no outline is seen closed (measured IoU 7 % for a
 # socket). The sim scores each outline at its stroke centre line, so the width is not an error.
 daemon:
