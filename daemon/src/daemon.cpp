@@ -764,14 +764,16 @@ void Daemon::update_gate() {
   // Render only when the frame is all that is missing: every other rule holds with
   // frame_available assumed, so a frame is never drawn for a pose that could not be shown.
   in.frame_available = true;
-  if (gate_.evaluate(in).lit) in.frame_available = frame_for_current_pose();
-  else in.frame_available = false;
+  in.frame_available = gate_.evaluate(in).lit && frame_for_current_pose();
   if (state_ != State::kProjecting) have_frame_ = false;  // each stand renders afresh
   const GateDecision d = gate_.evaluate(in);
   const bool was_lit = lit_;
   lit_ = d.lit;
   if (d.reason != dark_reason_) {
-    if (!d.lit) logf(SD_INFO, "projector dark: %s", d.reason.c_str());
+    // One line per kind of reason: "no odometry for 0.547 s" and "... 0.597 s" are one outage
+    // (the figures change every iteration; logging each would flood the journal).
+    auto kind = [](const std::string& r) { return r.substr(0, r.find_first_of("0123456789:")); };
+    if (!d.lit && kind(d.reason) != kind(dark_reason_)) logf(SD_INFO, "projector dark: %s", d.reason.c_str());
     dark_reason_ = d.reason;
     status_dirty_ = true;
   }
