@@ -973,7 +973,7 @@ def test_daemon_projects_the_lab_layout_with_iou_95_for_every_object(tmp_path: P
     assert r.returncode == 0 and rep["result"] == "ok", (r.returncode, rep["errors"], r.stderr[-2000:])
     assert all(o["result"] == "projected" for o in rep["mission"]["outcomes"].values()), rep["mission"]
     best: dict[str, dict] = {}
-    for p in rep["projection"]:  # the first cast frame per object: lockstep makes it the same every run
+    for p in rep["projection"]:  # the first cast frame per object: later ones follow the wall-clock frame timer
         best.setdefault(p["name"], p)
     assert set(best) == {"Socket 1", "Socket 2", "Grille"}, best
     for p in best.values():
