@@ -30,6 +30,9 @@
 namespace bimprojd {
 namespace {
 
+// Odometry kept for deskewing static-scan sweeps [us]: longer than reloc.sweeps sweeps take.
+constexpr int64_t kOdomHistoryUs = 3000000;
+
 // One line per event on stderr with a syslog level prefix that journald understands.
 void logf(const char* level, const char* fmt, ...) __attribute__((format(printf, 2, 3)));
 void logf(const char* level, const char* fmt, ...) {
@@ -295,7 +298,7 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
   now_us_ = std::max(now_us_, m.utime);
   local_map_problem(loc_->add_scan(m.utime, pts.data(), pts.size() / 3, toff.empty() ? nullptr : toff.data()));
   maybe_auto_align();
-  if (state_ == State::kRelocalizing && have_odom_ && stationary()) collect_static_sweep(m.utime, pts);
+  if (state_ == State::kRelocalizing && have_odom_ && stationary()) collect_static_sweep(m.utime, pts, toff);
 }
 
 void Daemon::on_odometry(const lcm::ReceiveBuffer* rb, const std::string& channel) {
@@ -310,6 +313,11 @@ void Daemon::on_odometry(const lcm::ReceiveBuffer* rb, const std::string& channe
   odom_utime_ = m.utime;
   odom_rx_mono_us_ = mono_us();
   std::copy(T, T + 16, T_map_base_);
+  // A legged body sways while it stands: the static scan's points are deskewed with this.
+  odom_hist_.emplace_back();
+  odom_hist_.back().first = m.utime;
+  std::copy(T, T + 16, odom_hist_.back().second.begin());
+  while (odom_hist_.size() > 2 && odom_hist_.front().first < m.utime - kOdomHistoryUs) odom_hist_.pop_front();
   v_lin_ = std::sqrt(m.linear_velocity[0] * m.linear_velocity[0] + m.linear_velocity[1] * m.linear_velocity[1] +
                      m.linear_velocity[2] * m.linear_velocity[2]);
   v_ang_ = std::sqrt(m.angular_velocity[0] * m.angular_velocity[0] + m.angular_velocity[1] * m.angular_velocity[1] +
@@ -584,7 +592,7 @@ void Daemon::step_motion() {
 // a creep that the velocity thresholds miss still moves the pose, so the collection restarts
 // when the body has drifted more than reloc.max_motion_m (or the same at 1 m of rotation)
 // since its first sweep — the sweeps must all come from one stand.
-void Daemon::collect_static_sweep(int64_t utime, const std::vector<float>& pts) {
+void Daemon::collect_static_sweep(int64_t utime, const std::vector<float>& pts, const std::vector<int32_t>& toff) {
   if (static_sweeps_ > 0) {
     double T_first_inv[16], D[16];
     bimproj_transform_inverse(static_scan_.sweep_T_map_base.data(), T_first_inv);
@@ -605,6 +613,8 @@ void Daemon::collect_static_sweep(int64_t utime, const std::vector<float>& pts) 
   static_scan_.sweep_start.push_back(static_scan_.points_lidar.size() / 3);
   static_scan_.sweep_utime.push_back(utime);
   static_scan_.points_lidar.insert(static_scan_.points_lidar.end(), pts.begin(), pts.end());
+  if (toff.size() == pts.size() / 3) static_scan_.time_offset_us.insert(static_scan_.time_offset_us.end(), toff.begin(), toff.end());
+  else static_scan_.time_offset_us.resize(static_scan_.points_lidar.size() / 3, 0);
   static_scan_.sweep_T_map_base.insert(static_scan_.sweep_T_map_base.end(), T_map_base_, T_map_base_ + 16);
   std::copy(T_map_base_, T_map_base_ + 16, static_scan_.T_map_base);
   if (++static_sweeps_ >= cfg_.reloc_sweeps) try_relocalize();
@@ -613,6 +623,10 @@ void Daemon::collect_static_sweep(int64_t utime, const std::vector<float>& pts) 
 void Daemon::try_relocalize() {
   ++reloc_attempts_;
   ++stand_attempts_;
+  for (const auto& [u, T] : odom_hist_) {
+    static_scan_.odom_utime.push_back(u);
+    static_scan_.odom_T_map_base.insert(static_scan_.odom_T_map_base.end(), T.begin(), T.end());
+  }
   RelocResult r = loc_->relocalize(static_scan_, T_bim_map_);
   const double collect_s = static_scan_.sweep_utime.empty() ? 0.0 : double(now_us_ - (arrival_since_us_ >= 0 ? arrival_since_us_ : collect_since_us_)) * 1e-6;
   static_scan_ = StaticScan{};

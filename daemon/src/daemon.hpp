@@ -2,7 +2,9 @@
 // the state machine of lcmtypes/status_t.lcm, and the projector gate (DESIGN.md §4, §5).
 #pragma once
 
+#include <array>
 #include <cstdint>
+#include <deque>
 #include <memory>
 #include <string>
 #include <vector>
@@ -61,7 +63,7 @@ class Daemon {
   void cmd_stop();
 
   void step_motion();            // arrival, motion while projecting
-  void collect_static_sweep(int64_t utime, const std::vector<float>& pts);
+  void collect_static_sweep(int64_t utime, const std::vector<float>& pts, const std::vector<int32_t>& toff);
   void try_relocalize();
   void publish_relocalization(const RelocResult& r, double collect_s, bool accepted);
   void set_state(State s, const std::string& why);
@@ -133,6 +135,7 @@ class Daemon {
   StaticScan static_scan_;
   int static_sweeps_ = 0;
   int64_t collect_since_us_ = 0;  // message time of the static scan's first sweep
+  std::deque<std::pair<int64_t, std::array<double, 16>>> odom_hist_;  // last few seconds, for deskewing
   int64_t static_restarts_ = 0;   // collections restarted by motion
   int64_t reloc_attempts_ = 0;    // since start (RELOCALIZATION.attempt)
   int64_t stand_attempts_ = 0;    // at this stand

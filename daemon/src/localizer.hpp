@@ -108,6 +108,9 @@ struct StaticScan {
   std::vector<size_t> sweep_start;   ///< index (in points) of each sweep's first point
   std::vector<int64_t> sweep_utime;  ///< [us]
   std::vector<double> sweep_T_map_base;  ///< 16 per sweep: the odometry pose when it arrived
+  std::vector<int32_t> time_offset_us;   ///< per point, from its sweep's utime (empty: all at utime)
+  std::vector<int64_t> odom_utime;       ///< odometry around the collection, in time order ...
+  std::vector<double> odom_T_map_base;   ///< ... 16 per sample: each point is deskewed with the pose at its time
   double T_map_base[16];             ///< odometry pose of the stand (the last sweep's)
 };
 

@@ -431,6 +431,37 @@ uint32_t surface_mask(int label) {
 // deviations of a real surface show in the per-surface residuals, not here.
 constexpr double kMatchMinCos = 0.99939, kMatchMaxDistance = 0.05;
 
+// T_map_base at `t` from time-ordered samples: translation interpolated linearly, rotation by
+// slerp; clamped to the first/last sample outside their span.
+void odometry_at(const std::vector<int64_t>& ut, const std::vector<double>& T, int64_t t, double out[16]) {
+  const auto it = std::lower_bound(ut.begin(), ut.end(), t);
+  if (it == ut.begin() || it == ut.end()) {
+    const size_t k = it == ut.begin() ? 0 : ut.size() - 1;
+    std::copy(&T[16 * k], &T[16 * k] + 16, out);
+    return;
+  }
+  const size_t k1 = size_t(it - ut.begin()), k0 = k1 - 1;
+  const double f = double(t - ut[k0]) / double(std::max<int64_t>(1, ut[k1] - ut[k0]));
+  double t0[3], q0[4], t1[3], q1[4];
+  bimproj_transform_to_quaternion(&T[16 * k0], t0, q0);
+  bimproj_transform_to_quaternion(&T[16 * k1], t1, q1);
+  double dot = q0[0] * q1[0] + q0[1] * q1[1] + q0[2] * q1[2] + q0[3] * q1[3];
+  if (dot < 0) {
+    for (double& x : q1) x = -x;
+    dot = -dot;
+  }
+  double a = 1 - f, b = f;
+  if (dot < 0.9995) {
+    const double th = std::acos(std::min(1.0, dot)), sn = std::sin(th);
+    a = std::sin((1 - f) * th) / sn, b = std::sin(f * th) / sn;
+  }
+  double q[4], tt[3], nq = 0;
+  for (int i = 0; i < 4; ++i) q[i] = a * q0[i] + b * q1[i], nq += q[i] * q[i];
+  for (double& x : q) x /= std::sqrt(nq);
+  for (int i = 0; i < 3; ++i) tt[i] = (1 - f) * t0[i] + f * t1[i];
+  bimproj_transform_from_quaternion(tt, q, out);
+}
+
 }  // namespace
 
 // Table-1 figures after re-localisation: the static scan segmented into planes (in bim, so
@@ -540,22 +571,42 @@ RelocResult PerceptionLocalizer::relocalize(const StaticScan& scan, const double
   bimproj_transform_inverse(scan.T_map_base, T_base_map);
   const size_t n = scan.points_lidar.size() / 3;
   std::vector<float> pts(scan.points_lidar.size());
+  const bool per_point = scan.time_offset_us.size() == n && !scan.odom_utime.empty() &&
+                         scan.odom_T_map_base.size() == 16 * scan.odom_utime.size();
   for (size_t k = 0; k < scan.sweep_start.size(); ++k) {
-    double T_stand_lidar[16];
-    if (scan.sweep_T_map_base.size() >= 16 * (k + 1)) {
-      double T_map_lidar[16], T_stand_sweep[16];
-      bimproj_transform_compose(T_base_map, &scan.sweep_T_map_base[16 * k], T_stand_sweep);
-      bimproj_transform_compose(T_stand_sweep, T_base_lidar, T_map_lidar);
-      std::copy(T_map_lidar, T_map_lidar + 16, T_stand_lidar);
-    } else {
-      std::copy(T_base_lidar, T_base_lidar + 16, T_stand_lidar);
-    }
     const size_t b = scan.sweep_start[k], e = k + 1 < scan.sweep_start.size() ? scan.sweep_start[k + 1] : n;
+    // Poses over the sweep in kSlots slots of its firing time, from the odometry around it (a
+    // standing legged body sways 2 deg/s; one pose per 100 ms sweep tilted the lab's scan by
+    // 0.05 deg). Without per-point times or odometry history: the sweep's arrival pose.
+    constexpr int kSlots = 32;
+    int32_t t0 = 0, t1 = 0;
+    if (per_point && e > b) {
+      t0 = *std::min_element(scan.time_offset_us.begin() + long(b), scan.time_offset_us.begin() + long(e));
+      t1 = *std::max_element(scan.time_offset_us.begin() + long(b), scan.time_offset_us.begin() + long(e));
+    }
+    const int slots = per_point && t1 > t0 ? kSlots : 1;
+    std::vector<std::array<double, 16>> T_stand_lidar(static_cast<size_t>(slots));
+    for (int q = 0; q < slots; ++q) {
+      double T_map_base_t[16];
+      if (slots > 1) {
+        const int64_t t = scan.sweep_utime[k] + t0 + int64_t((t1 - t0) * (q + 0.5) / slots);
+        odometry_at(scan.odom_utime, scan.odom_T_map_base, t, T_map_base_t);
+      } else if (scan.sweep_T_map_base.size() >= 16 * (k + 1)) {
+        std::copy(&scan.sweep_T_map_base[16 * k], &scan.sweep_T_map_base[16 * k] + 16, T_map_base_t);
+      } else {
+        std::copy(scan.T_map_base, scan.T_map_base + 16, T_map_base_t);
+      }
+      double T_stand_t[16];
+      bimproj_transform_compose(T_base_map, T_map_base_t, T_stand_t);
+      bimproj_transform_compose(T_stand_t, T_base_lidar, T_stand_lidar[size_t(q)].data());
+    }
     for (size_t i = b; i < e && i < n; ++i) {
+      int q = 0;
+      if (slots > 1) q = std::min(slots - 1, int(int64_t(scan.time_offset_us[i] - t0) * slots / std::max(1, t1 - t0)));
       const double p[3] = {scan.points_lidar[3 * i], scan.points_lidar[3 * i + 1], scan.points_lidar[3 * i + 2]};
-      double q[3];
-      apply(T_stand_lidar, p, q);
-      for (int a = 0; a < 3; ++a) pts[3 * i + a] = float(q[a]);
+      double v[3];
+      apply(T_stand_lidar[size_t(q)].data(), p, v);
+      for (int a = 0; a < 3; ++a) pts[3 * i + a] = float(v[a]);
     }
   }
   bimproj_transform_compose(T_bim_map_prior, scan.T_map_base, r.T_bim_base_prior);
