@@ -447,6 +447,7 @@ bool gauss_newton(const SurfaceIndex& index, const Cloud& pts, Eigen::Isometry3d
   const Eigen::Isometry3d T0 = *T;
   std::vector<int32_t> assoc;
   bool refresh = true;
+  double recent[4] = {1e9, 1e9, 1e9, 1e9};  // last steps in tolerances
   for (size_t it = 0; it < max_iter; ++it) {
     const Normal ne = accumulate(index, pts, *T, c, sensor, s.visibility_margin, s.voxel_fine, gate, kernel, tukey, &assoc,
                                  refresh, skip);
@@ -472,6 +473,10 @@ bool gauss_newton(const SurfaceIndex& index, const Cloud& pts, Eigen::Isometry3d
       tol_w = std::max(tol_w, 0.1 * std::sqrt(std::max(0.0, C.block<3, 3>(3, 3).trace())));
     }
     const bool small = d.head<3>().norm() < tol_t && d.tail<3>().norm() < tol_w;
+    // A biweight with a wall a few sigma off flickers its pairings: steps that stay bounded at a
+    // few tolerances for four iterations are converged as far as the data can tell.
+    recent[it % 4] = std::max(d.head<3>().norm() / tol_t, d.tail<3>().norm() / tol_w);
+    if (it >= 7 && *std::max_element(recent, recent + 4) < 4.0) return true;
     if (small && !refresh) {
       refresh = true;  // converged on reused pairs: confirm with a fresh look-up
       continue;
@@ -654,13 +659,28 @@ void resolve_deviations(const SurfaceIndex& index, const Cloud& pts, const Cloud
     if (!f.flagged || f.points < min_share) continue;
     if (++tried > 3) break;
     const Eigen::Vector3d& n = index.planes()[f.local].normal;
+    // The pose that makes f fit, polished without the surfaces that are off at it: a wall moved
+    // 4 cm is inside the biweight's 3 sigma, and near the robot it outweighs the wall facing it,
+    // so a polish that kept it would slide back to the pose that follows it.
     Eigen::Isometry3d A = Eigen::Translation3d(-f.mean * n) * *T;
-    size_t used = 0, iters = 0;
-    if (!gauss_newton(index, pts, &A, sensor, s, s.gate_fine, s.kernel_fine, 2 * static_cast<size_t>(s.iterations), &used,
-                      &iters))
-      continue;
-    if (!polish(index, raw, sensor, s, &A, &iters)) continue;
-    if (static_cast<double>(used) < s.min_inlier_ratio * static_cast<double>(pts.size())) continue;
+    size_t iters = 0;
+    RelocalizationResult at_a;
+    check_registration(index, pts, A, s, &at_a);
+    std::vector<uint8_t> skip(index.planes().size(), 0);
+    for (const auto& r : at_a.surfaces)
+      if (r.flagged) skip[r.local] = 1;
+    // An alternative that cannot be settled cannot be ruled out either: refuse rather than keep
+    // the first pose by default (that once kept a pose that followed a moved wall, 40 mm off).
+    if (!polish(index, raw, sensor, s, &A, &iters, &skip)) {
+      out->ambiguous = true;
+      char buf[200];
+      std::snprintf(buf, sizeof buf, "surface %zu is %+.0f mm off the BIM and the pose that fits it does not settle",
+                    f.surface_index, f.mean * 1e3);
+      out->ambiguity = buf;
+      return;
+    }
+    check_registration(index, pts, A, s, &at_a);
+    if (at_a.inlier_ratio < s.min_inlier_ratio) continue;
     bool distinct = true;
     for (const auto& c : cands) distinct = distinct && pose_gap(c.T, A, at) > 0.5 * s.deviation;
     if (!distinct) continue;
