@@ -96,7 +96,9 @@ class Mission:
             f"name: {sc.name}-projector\nresolution: [{sc.projector.width}, {sc.projector.height}]\n"
             f"K: [{float(K[0, 0])!r}, {float(K[1, 1])!r}, {float(K[0, 2])!r}, {float(K[1, 2])!r}]\n"
             f"distortion: [{', '.join(repr(float(x)) for x in sc.projector.distortion)}]\n"
-            "min_throw: 0.5\nmax_throw: 5.0\n")
+            # The sim's light model has no focus or brightness falloff: its throw limit is the
+            # scene's, not a lens's (the hall's far socket is planned from 5-7 m).
+            "min_throw: 0.5\nmax_throw: 8.0\n")
         return (f"projector: {profile}\nrobot:\n  projector_mount:\n"
                 f"    xyz: [{float(T[0, 3])!r}, {float(T[1, 3])!r}, {float(T[2, 3])!r}]\n    yaw_deg: {float(yaw)!r}\n    pitch_up_deg: {float(pitch_up)!r}\n")
 
