@@ -12,9 +12,8 @@ time_limit_s: 900
 # Issue 8's whole-loop targets for now (the lead re-measures). Hard here: 2 mm at the 6+ m socket
 # needs the rotation within ~0.02 deg; if the hall cannot meet it, loosen it here with the measured
 # figure and the reason, never silently.
-# Measured with bimprojd b5f4354 (lockstep, seed as above): FAILS on g1: dist max 50.9 mm, mean 2.3 mm, from one
-# ceiling plane of the static scan fitted 1.4 deg off (the same with the true pose: the plane fit,
-# not the pose); its projector error is 0.14 mm. g2 passes (0.62 mm max, 0.13 mm projector).
+# Measured on the commit that landed these lines (lockstep, seed as above): PASS. Two
+# stands: dist max 0.63 / 0.69 mm, pose 0.61 / 0.62 mm, projector error 0.80 / 0.68 mm.
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}

@@ -29,8 +29,9 @@ time_scale: 1.0
 # attempt the daemon accepts must meet them. The standing sway (0.3 deg) moves the items' true
 # projector points by centimetres within one scan (report: true_motion_mm_max): the daemon must
 # take it out with the per-sweep odometry and hold T_bim_base at the message's own time.
-# Measured with bimprojd b5f4354 (lockstep, seed as above): PASS: dist mean 0.32 mm, max 0.90 mm, projector
-# error max 1.40 mm (3 items), pose 1.4 mm / 0.014 deg, with 46 mm of body motion during the scan.
+# Measured on the commit that landed these lines (lockstep, seed as above): PASS. Two
+# stands: dist mean 0.45 / 0.24 mm, max 1.76 / 1.03 mm, pose 0.54 / 0.59 mm, projector error at
+# the items 1.11 / 0.74 mm, with up to 36 mm of standing sway during the static scan.
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}

@@ -11,8 +11,10 @@ time_limit_s: 120
 # is never sent to a goal and no RELOCALIZATION can come; a relocalization threshold here could
 # only fail. What passes is that no alignment was accepted (a wrong claim would put the layout on
 # the wrong wall).
-# Measured with bimprojd b5f4354 (lockstep, seed as above): FAILS: the daemon accepted an alignment (right by the
-# truth, 1.3 mm, but score 15.4 vs runner-up 14.8), then re-localised g1 (0.37 mm at the items).
+# Measured on the commit that landed these lines (lockstep, seed as above): FAILS: the
+# daemon accepted an alignment (right by the truth, 2.1 mm where the robot mapped), which this
+# scenario says must never be claimed; the aligner's ambiguity rule (issue 12), not re-localisation.
+# Re-localisation at both stands: 0.42-0.56 mm at the items.
 thresholds:
   alignment:
     accepted: {max: 0}
