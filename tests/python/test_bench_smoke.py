@@ -24,8 +24,8 @@ def test_bench_sim_runs_and_prints_one_json_object() -> None:
 
 
 def test_bench_relocalization_quick_writes_one_entry_per_method_and_case(tmp_path) -> None:
-    """bimproj (or its skip reason while the library has no re-localisation) and small_gicp
-    (the one peer of --quick) on one case; every method has an entry, measured or skipped."""
+    """bimproj and small_gicp (the one peer of --quick) on one case; every method has an entry,
+    measured or skipped with the reason; bimproj is always measured."""
     out = tmp_path / "relocalization.json"
     env = dict(os.environ, BIMPROJ_BUILD_DIR=str(BUILD))
     r = subprocess.run([sys.executable, str(ROOT / "tests" / "bench" / "bench_relocalization.py"), "--quick", "--out",
@@ -40,7 +40,7 @@ def test_bench_relocalization_quick_writes_one_entry_per_method_and_case(tmp_pat
     for e in entries:
         assert "skipped" in e and e["skipped"] or all(k in e for k in measured), e
     assert by["kiss_icp"]["skipped"] == "--quick: not run"
-    assert "skipped" in by["bimproj"] or by["bimproj"]["n_trials"] == 2
+    assert "skipped" not in by["bimproj"] and by["bimproj"]["n_trials"] == 2, by["bimproj"]
     if "skipped" in by["small_gicp"]:
         pytest.skip(f"small_gicp peer not measured: {by['small_gicp']['skipped']}")
     assert by["small_gicp"]["n_trials"] == 2 and by["small_gicp"]["median_ms"] > 0
