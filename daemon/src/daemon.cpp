@@ -76,6 +76,20 @@ void drain(int fd) {
 double yaw_of(const double T[16]) { return std::atan2(T[4], T[0]); }
 double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
+// The paper's Table 1, which ALIGNMENT and RELOCALIZATION carry under the same field names.
+template <class Result, class Msg>
+void copy_table1(const Result& r, Msg* m) {
+  m->planes_detected = r.planes_detected;
+  m->planes_matched = r.planes_matched;
+  m->matched_ratio = r.matched_ratio;
+  m->distance_mean = r.distance_mean;
+  m->distance_rmse = r.distance_rmse;
+  m->distance_max = r.distance_max;
+  m->normal_error_mean = r.normal_mean;
+  m->normal_error_rmse = r.normal_rmse;
+  m->normal_error_max = r.normal_max;
+}
+
 std::vector<bimproj::map_plane_t> wire_planes(const std::vector<MapPlane>& planes);
 std::vector<bimproj::plane_match_t> wire_matches(const std::vector<PlaneMatch>& matches);
 
@@ -715,15 +729,7 @@ void Daemon::publish_relocalization(const RelocResult& r, double collect_s, bool
   m.num_planes = static_cast<int32_t>(m.planes.size());
   m.matches = wire_matches(r.matches);
   m.num_matches = static_cast<int32_t>(m.matches.size());
-  m.planes_detected = r.planes_detected;
-  m.planes_matched = r.planes_matched;
-  m.matched_ratio = r.matched_ratio;
-  m.distance_mean = r.distance_mean;
-  m.distance_rmse = r.distance_rmse;
-  m.distance_max = r.distance_max;
-  m.normal_error_mean = r.normal_mean;
-  m.normal_error_rmse = r.normal_rmse;
-  m.normal_error_max = r.normal_max;
+  copy_table1(r, &m);
   lcm_->publish(bimproj::channels::RELOCALIZATION, &m);
 }
 
@@ -970,15 +976,7 @@ void Daemon::publish_alignment(const AlignmentResult& r, int8_t trigger, bool ac
   m.num_planes = static_cast<int32_t>(m.planes.size());
   m.matches = wire_matches(r.matches);
   m.num_matches = static_cast<int32_t>(m.matches.size());
-  m.planes_detected = r.planes_detected;
-  m.planes_matched = r.planes_matched;
-  m.matched_ratio = r.matched_ratio;
-  m.distance_mean = r.distance_mean;
-  m.distance_rmse = r.distance_rmse;
-  m.distance_max = r.distance_max;
-  m.normal_error_mean = r.normal_mean;
-  m.normal_error_rmse = r.normal_rmse;
-  m.normal_error_max = r.normal_max;
+  copy_table1(r, &m);
   lcm_->publish(bimproj::channels::ALIGNMENT, &m);
 }
 

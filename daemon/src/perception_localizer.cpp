@@ -81,8 +81,10 @@ PerceptionLocalizer::PerceptionLocalizer(const Config& config) : cfg_(config) {
       {"min_inliers", double(cfg_.planes_min_inliers)},
       {"min_area", cfg_.planes_min_area_m2},
   };
-  for (const auto& [k, v] : ps)
-    if (bimproj_plane_set_set_param(planes_, k, v) != BIMPROJ_OK) fail("planes", k, bimproj_plane_set_last_error(planes_));
+  // The static scan's planes (re-localisation's Table 1) are segmented with the same settings.
+  for (bimproj_plane_set* set : {planes_, scan_planes_})
+    for (const auto& [k, v] : ps)
+      if (bimproj_plane_set_set_param(set, k, v) != BIMPROJ_OK) fail("planes", k, bimproj_plane_set_last_error(set));
   const std::pair<const char*, double> al[] = {
       {"max_distance", cfg_.align_max_distance_m},
       {"min_score", cfg_.align_min_score},
@@ -112,13 +114,6 @@ PerceptionLocalizer::PerceptionLocalizer(const Config& config) : cfg_(config) {
   };
   for (const auto& [k, v] : rl)
     if (bimproj_relocalizer_set_param(reloc_, k, v) != BIMPROJ_OK) fail("reloc", k, bimproj_relocalizer_last_error(reloc_));
-  const std::pair<const char*, double> sp[] = {
-      {"distance_threshold", cfg_.planes_distance_threshold_m},
-      {"min_inliers", double(cfg_.planes_min_inliers)},
-      {"min_area", cfg_.planes_min_area_m2},
-  };
-  for (const auto& [k, v] : sp)
-    if (bimproj_plane_set_set_param(scan_planes_, k, v) != BIMPROJ_OK) fail("planes", k, bimproj_plane_set_last_error(scan_planes_));
   const auto& x = cfg_.T_base_lidar_xyzrpy;
   const double xyz[3] = {x[0], x[1], x[2]}, rpy[3] = {x[3], x[4], x[5]};
   double T[16];

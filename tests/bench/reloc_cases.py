@@ -27,6 +27,9 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "sim"))
 from bimproj import Label, SiteMap, simcore  # noqa: E402
 from bimproj_sim import ifcworld, world  # noqa: E402
 
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from align_quality import pose  # noqa: E402,F401  (the benches' one pose helper)
+
 F = np.ndarray
 
 #: Success: the estimate within both of these of the truth (issue #8: mm-level re-localisation).
@@ -38,20 +41,14 @@ T_BASE_LIDAR_XYZ = (0.1, 0.0, 0.45)  # the simulator's default mounting (scenari
 DROPOUT = 0.01
 #: Stands as fractions of the lab's free floor (interior_min .. interior_max) and a yaw [rad].
 STANDS: tuple[tuple[float, float, float], ...] = ((0.5, 0.5, 0.3), (0.15, 0.25, 1.9), (0.85, 0.8, -2.4))
-#: The surfaces the site map gives re-localisation (bimproj indexes the same: no doors, windows).
-INDEXED = (Label.WALL, Label.FLOOR, Label.CEILING, Label.COLUMN, Label.SLAB, Label.COVERING)
-#: The lab_cluttered scenario's as-built deviations (and its seed).
+#: The surfaces the site map gives re-localisation: the peers' dense sampling covers the same ones
+#: bimproj indexes (door leaves in, windows out: libcore/src/perception/relocalization.cpp).
+INDEXED = (Label.WALL, Label.FLOOR, Label.CEILING, Label.COLUMN, Label.SLAB, Label.COVERING, Label.DOOR)
+#: Twelve random boxes and the door open: harder than the hand-placed lab_cluttered scenario
+#: (the robot never drives here, so boxes may stand anywhere), ~22 % of the points off the BIM.
 CLUTTER_DEVIATIONS: tuple[dict[str, Any], ...] = ({"type": "clutter", "count": 12},
                                                   {"type": "door", "role": "door", "state": "open"})
 CLUTTER_SEED = 3
-
-
-def pose(x: float, y: float, z: float, yaw: float) -> F:
-    T = np.eye(4)
-    c, s = math.cos(yaw), math.sin(yaw)
-    T[:2, :2] = [[c, -s], [s, c]]
-    T[:3, 3] = [x, y, z]
-    return T
 
 
 def rodrigues(axis: F, angle: float) -> F:
