@@ -877,8 +877,9 @@ BIMPROJ_API const char* bimproj_relocalizer_last_error(const bimproj_relocalizer
  * poses explain the scan with different surfaces off the BIM and the same number of elements
  * off, the prior decides only within 3 sigma and nearer one of them; otherwise POOR_FIT) ·
  * visibility_margin (0.1 m) · sensor_x, sensor_y, sensor_z (0 m, the LiDAR in the base frame) ·
- * polish_min_scale (0.02 m, smallest biweight scale of the final polish) · polish_points (10000:
- * the polish runs on this many strided raw points, or a tenth of the scan if more).
+ * polish_min_scale (0.02 m, smallest biweight scale of the final polish) · polish_points (10000)
+ * and polish_share (0.2): the polish runs on that many strided raw points, or that share of the
+ * scan if more.
  * Unknown names ::BIMPROJ_E_NOT_FOUND, NaN/Inf ::BIMPROJ_E_NOT_FINITE, out of range
  * ::BIMPROJ_E_OUT_OF_RANGE; nothing is changed then.
  */

@@ -29,6 +29,7 @@ std::vector<SettingEntry> RelocalizationSettings::table() {
       {"kernel_fine", &kernel_fine, 0.001, 5.0, false},
       {"polish_min_scale", &polish_min_scale, 0.001, 1.0, false},
       {"polish_points", &polish_points, 100, 1e7, true},
+      {"polish_share", &polish_share, 0.0, 1.0, false},
       {"iterations", &iterations, 1, 200, true},
       {"convergence", &convergence, 1e-9, 0.1, false},
       {"min_range", &min_range, 0.0, 100.0, false},
@@ -767,7 +768,7 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   Cloud fine = voxel_downsample_raw(points_base, n, s.min_range, s.max_range, s.voxel_fine, &out->points_in);
   for (double v = s.voxel_fine * 1.25; fine.size() > static_cast<size_t>(s.max_points); v *= 1.25)
     fine = voxel_downsample(fine, v);
-  const Cloud raw = strided_raw(points_base, n, s.min_range, s.max_range, std::max(static_cast<size_t>(s.polish_points), n / 10));
+  const Cloud raw = strided_raw(points_base, n, s.min_range, s.max_range, std::max(static_cast<size_t>(s.polish_points), static_cast<size_t>(s.polish_share * double(n))));
   // Fine first: the aligned pose is usually within a centimetre or two, and then the nearest
   // minimum is the right one. Coarse levels average every surface in their wide gates, which
   // can carry the pose to the wrong side of a bimodal problem (a wall moved 5 cm and the wall

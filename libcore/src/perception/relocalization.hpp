@@ -34,7 +34,8 @@ struct RelocalizationSettings {
   double gate_coarse = 0.6, gate_fine = 0.06;        ///< |point-to-plane| correspondence gate [m]
   double kernel_coarse = 0.15, kernel_fine = 0.015;  ///< Geman-McClure scale [m]
   double polish_min_scale = 0.02;  ///< smallest Tukey scale of the final polish [m]
-  double polish_points = 10000;    ///< raw points (strided) the polish runs on, at least; a tenth of the scan beyond
+  double polish_points = 10000;    ///< raw points (strided) the polish runs on, at least ...
+  double polish_share = 0.2;       ///< ... or this share of the scan when that is more
   double iterations = 12;          ///< Gauss-Newton steps per level at most
   double convergence = 5e-5;       ///< step below this (m and rad) ends a level
   double min_range = 0.5, max_range = 40.0;  ///< points outside are skipped [m]
