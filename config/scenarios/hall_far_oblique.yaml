@@ -13,7 +13,7 @@ time_limit_s: 900
 # needs the rotation within ~0.02 deg; if the hall cannot meet it, loosen it here with the measured
 # figure and the reason, never silently.
 # Measured on the commit that landed these lines (lockstep, seed as above): PASS. Two
-# stands: dist max 0.63 / 0.69 mm, pose 0.61 / 0.62 mm, projector error 0.80 / 0.68 mm.
+# stands: dist max 0.37 / 0.55 mm, pose 0.19 / 0.21 mm, projector error 0.62 / 0.22 mm.
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}

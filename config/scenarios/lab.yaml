@@ -30,8 +30,8 @@ time_scale: 1.0
 # projector points by centimetres within one scan (report: true_motion_mm_max): the daemon must
 # take it out with the per-sweep odometry and hold T_bim_base at the message's own time.
 # Measured on the commit that landed these lines (lockstep, seed as above): PASS. Two
-# stands: dist mean 0.45 / 0.24 mm, max 1.76 / 1.03 mm, pose 0.54 / 0.59 mm, projector error at
-# the items 1.11 / 0.74 mm, with up to 36 mm of standing sway during the static scan.
+# stands: dist max 1.92 / 0.76 mm, pose 0.39 / 0.23 mm, projector error at the items 0.83 /
+# 0.20 mm, with up to 36 mm of standing sway during the static scan.
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}

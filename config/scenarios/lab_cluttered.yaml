@@ -22,7 +22,7 @@ time_limit_s: 900
 # Clutter is not in the BIM, so its planes must stay unmatched and out of the fit. The random
 # twelve boxes of earlier revisions blocked every path to g1; these are placed by hand.
 # Measured on the commit that landed these lines (lockstep, seed as above): PASS. Two stands:
-# dist max 1.25 / 1.79 mm, pose 0.69 / 1.61 mm, projector error 0.62 / 1.37 mm.
+# dist max 1.44 / 0.50 mm, pose 0.61 / 0.38 mm, projector error 0.77 / 1.55 mm.
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}

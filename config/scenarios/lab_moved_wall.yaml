@@ -11,8 +11,8 @@ time_limit_s: 600
 # surfaces, so the moved wall counts where it really stands; it must not pull the pose (the daemon
 # flags it in its surface residuals, shown in the report's re-localisation table).
 # Measured on the commit that landed these lines (lockstep, seed as above): PASS. The
-# north wall is flagged (+38-41 mm); pose 0.25 / 1.25 mm, projector error 0.36 / 1.42 mm, dist
-# max 1.21 / 1.46 mm at the two stands.
+# north wall is flagged (+38-41 mm); pose 0.42 / 0.25 mm, projector error 0.34 / 0.56 mm, dist
+# max 3.33 / 0.40 mm at the two stands.
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}

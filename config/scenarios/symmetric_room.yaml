@@ -14,7 +14,7 @@ time_limit_s: 120
 # Measured on the commit that landed these lines (lockstep, seed as above): FAILS: the
 # daemon accepted an alignment (right by the truth, 2.1 mm where the robot mapped), which this
 # scenario says must never be claimed; the aligner's ambiguity rule (issue 12), not re-localisation.
-# Re-localisation at both stands: 0.42-0.56 mm at the items.
+# Re-localisation at both stands: 0.17 / 0.24 mm at the items.
 thresholds:
   alignment:
     accepted: {max: 0}
