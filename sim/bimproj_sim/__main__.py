@@ -60,7 +60,11 @@ def main(argv: list[str] | None = None) -> int:
         return 2
     # SIGTERM unwinds (SystemExit), so the daemon and publisher started with --daemon are stopped.
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
-    rc = runner.run(sc, a.out, w=w, daemon=a.daemon.resolve() if a.cmd == "run" and a.daemon else None)
+    try:
+        rc = runner.run(sc, a.out, w=w, daemon=a.daemon.resolve() if a.cmd == "run" and a.daemon else None)
+    except ifcworld.WorldError as e:  # the start does not fit the model (no floor under it)
+        print(f"bimproj-sim: invalid scenario: {e}", file=sys.stderr)
+        return 2
     print(f"bimproj-sim: {sc.name}: {['ok', '', 'invalid', 'nothing answered', 'incomplete'][rc]} -> {a.out / 'report.json'}",
           file=sys.stderr)
     _say_thresholds(a.out / "report.json", sc.name)

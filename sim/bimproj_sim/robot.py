@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import heapq
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -30,6 +32,29 @@ def T_xy_yaw(T: F) -> tuple[float, float, float]:
 
 def wrap(a: float) -> float:
     return (a + math.pi) % (2 * math.pi) - math.pi
+
+
+class FloorProbe:
+    """The walkable surface under the feet: what a legged base stands on, storey by storey.
+
+    A ray cast straight down from ``step_up`` above the feet finds the first surface facing up
+    within ``step_up + max_drop``: a slab top, a floor covering, a low obstacle the base steps on.
+    A storey's floor is found whatever its elevation (an upper storey, a model placed at its site
+    height), and a ceiling or roof above the feet is never stood on because the ray starts below it.
+    """
+
+    def __init__(self, caster: Any, step_up: float = 0.3, max_drop: float = 0.5, min_up: float = 0.7) -> None:
+        self.caster, self.step_up, self.max_drop, self.min_up = caster, step_up, max_drop, min_up
+
+    def height(self, x: float, y: float, z_feet: float) -> float | None:
+        """z of the walkable surface under (x, y) near ``z_feet``, or None where there is none."""
+        o = np.array([x, y, z_feet + self.step_up])
+        h = self.caster.cast(o, np.array([[0.0, 0.0, -1.0]]), 0.0, self.step_up + self.max_drop)
+        t = float(h.t[0])
+        # The hit normal faces the ray's origin (above), so a walkable face reads close to +z.
+        if not math.isfinite(t) or float(h.normal[0][2]) < self.min_up:
+            return None
+        return float(o[2] - t)
 
 
 class OccupancyGrid:
@@ -146,10 +171,12 @@ class Robot:
     moving: bool = False
     pos_tol: float = 0.01
     yaw_tol: float = math.radians(0.3)
+    z: float = 0.0  # feet: the floor under the base, kept by `floor` as it walks
+    floor: Callable[[float, float, float], float | None] | None = None  # FloorProbe.height
 
     def T_bim_base(self, t_s: float) -> F:
-        """True body pose, with the standing sway when not walking."""
-        T = pose_T(self.x, self.y, self.yaw)
+        """True body pose (base frame at the feet, on the floor), with the standing sway when not walking."""
+        T = pose_T(self.x, self.y, self.yaw, self.z)
         if (self.sway_rad or self.sway_m) and not self.moving:
             w = 2 * math.pi * self.sway_hz * t_s
             roll, pitch, dz = self.sway_rad * math.sin(w), self.sway_rad * math.sin(0.7 * w + 1.0), self.sway_m * math.sin(1.3 * w)
@@ -224,3 +251,9 @@ class Robot:
             self.x += v * dt * math.cos(self.yaw)
             self.y += v * dt * math.sin(self.yaw)
         self.yaw = wrap(self.yaw + w * dt)
+        if self.floor is not None:
+            # Follow the floor it walks on (a threshold, a ramp, a covering); where the probe finds
+            # none (the grid keeps the path on the floor, so only at a hole) the base keeps its height.
+            z = self.floor(self.x, self.y, self.z)
+            if z is not None:
+                self.z = z

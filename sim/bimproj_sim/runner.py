@@ -22,7 +22,7 @@ import numpy as np
 from bimproj import Label, msgs, simcore, transform
 
 from . import ifcworld, report, scoring, world
-from .robot import OccupancyGrid, Robot, T_xy_yaw
+from .robot import FloorProbe, OccupancyGrid, Robot, T_xy_yaw
 from .scenario import Scenario
 
 START_UTIME = 1_700_000_000_000_000  # fixed: runs are reproducible for a seed
@@ -134,12 +134,20 @@ class SimRun:
         v, t, te, guids = self.world.mesh_arrays()
         self.mesh = (v, t, te, guids)
         self.caster = simcore.Raycaster(v, t, te)
-        self.grid = OccupancyGrid(v, t, self.world.floor_z, sc.radius_m)
+        # The base stands on the floor under its start (any storey, any site elevation) and
+        # follows the floor it walks on; the grid's obstacle band is taken from that floor.
+        self.floor = FloorProbe(self.caster)
+        z_ref = sc.start_z if sc.start_z is not None else self.world.floor_z
+        z0 = self.floor.height(start[0], start[1], z_ref)
+        if z0 is None:
+            raise ifcworld.WorldError(f"robot.start: no floor under ({start[0]:.2f}, {start[1]:.2f}) near z {z_ref:.2f} m "
+                                   f"(give robot.start.z: the height of the storey's floor)")
+        self.grid = OccupancyGrid(v, t, z0, sc.radius_m)
         self.lidar = simcore.Lidar(sc.lidar_profile, columns=sc.lidar_columns, rate_hz=sc.lidar_rate_hz,
                                    range_noise_m=sc.range_noise_m, dropout=sc.dropout, range_max=sc.range_max_m)
         self.robot = Robot(start[0], start[1], start[2], sc.max_speed, math.radians(sc.max_yaw_rate_deg),
                            sc.stop_error_m, math.radians(sc.stop_error_deg), math.radians(sc.sway_deg), sc.sway_m,
-                           sc.sway_hz, self.rng)
+                           sc.sway_hz, self.rng, z=z0, floor=self.floor.height)
         # The unknown start: T_bim_map drawn from the seed, known only to the sim.
         if sc.map_frame_random:
             self.T_bim_map0 = transform.from_xyz_rpy(

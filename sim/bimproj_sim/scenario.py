@@ -110,6 +110,7 @@ class Scenario:
     date: dt.date | None  # lay out the tasks active on this day (IFC models)
     guids: list[str]  # and/or these elements
     start_xy_yaw: tuple[float, float, float] | None  # bim; None = random from seed
+    start_z: float | None  # bim height near which the start's floor is searched; None = the world's floor
     seed: int
     time_limit_s: float
     time_scale: float  # 0 = as fast as possible, 1 = real time
@@ -357,11 +358,14 @@ def load(path: str | os.PathLike[str]) -> Scenario:
                                     "T_base_lidar", "T_base_projector"})
     start = robot.get("start")
     start_t = None
+    start_z = None
     if start is not None:
-        if not isinstance(start, dict) or set(start) - {"x", "y", "yaw_deg"}:
-            raise ScenarioError("robot.start: expected {x, y, yaw_deg}")
+        if not isinstance(start, dict) or set(start) - {"x", "y", "yaw_deg", "z"}:
+            raise ScenarioError("robot.start: expected {x, y, yaw_deg} and optionally z (the storey's floor height)")
         start_t = (_num(start, "x", 0, "robot.start", lo=None), _num(start, "y", 0, "robot.start", lo=None),
                    math.radians(_num(start, "yaw_deg", 0, "robot.start", lo=None)))
+        if "z" in start:
+            start_z = _num(start, "z", 0, "robot.start", lo=None)
     stop = _keys(robot.get("stop_error"), "robot.stop_error", {"position_m", "yaw_deg"})
     sway = _keys(robot.get("sway"), "robot.sway", {"amplitude_deg", "amplitude_m", "frequency_hz"})
     _keys(raw.get("camera"), "camera", {"width", "height", "fx", "fy", "cx", "cy", "distortion", "T_projector_camera"})
@@ -391,7 +395,8 @@ def load(path: str | os.PathLike[str]) -> Scenario:
         raise ScenarioError("lcm_url: a udpm URL must keep ttl=0 (host only, DESIGN.md §5)")
 
     return Scenario(
-        name=str(raw.get("name", p.stem)), path=p, model=model, date=day, guids=guids, start_xy_yaw=start_t, seed=seed,
+        name=str(raw.get("name", p.stem)), path=p, model=model, date=day, guids=guids, start_xy_yaw=start_t, start_z=start_z,
+        seed=seed,
         time_limit_s=_num(raw, "time_limit_s", 300, "scenario", strict=True),
         time_scale=_num(raw, "time_scale", 1.0, "scenario"),
         answer_timeout_s=_num(raw, "answer_timeout_s", 30.0, "scenario", strict=True),

@@ -22,7 +22,7 @@ sys.path.insert(0, str(ROOT / "sim"))
 
 from bimproj.planning import labmodel  # noqa: E402
 from bimproj_sim import ifcworld, raster, report, runner, scenario, scoring, world  # noqa: E402
-from bimproj_sim.robot import OccupancyGrid, Robot  # noqa: E402
+from bimproj_sim.robot import FloorProbe, OccupancyGrid, Robot  # noqa: E402
 
 LAB_DATE = labmodel.LabParams().task_date
 
@@ -451,6 +451,60 @@ def test_robot_paths_around_obstacles_and_stops_within_error(lab: world.World) -
     assert abs(rob.yaw - math.pi / 2) <= math.radians(3.0) + math.radians(0.31)
 
 
+def test_floor_probe_finds_each_storeys_floor_never_the_ceiling_above() -> None:
+    """Two stacked rooms: the ground floor's top at 0, its ceiling slab 3.0-3.2, the upper storey's
+    floor slab 3.2-3.4. The base stands on the floor of its own storey, steps onto a 0.2 m mat,
+    and finds nothing over a hole or outside the building."""
+    parts = [box([0, 0, -0.2], [6, 5, 0]), box([0, 0, 3.0], [6, 5, 3.2]), box([0, 0, 3.2], [6, 5, 3.4]),
+             box([4, 4, 3.4], [5, 5, 3.6])]
+    v = np.concatenate([p[0] for p in parts])
+    t = np.concatenate([p[1] + 8 * i for i, p in enumerate(parts)])
+    probe = FloorProbe(simcore.Raycaster(v, t))
+    assert probe.height(1, 1, 0.0) == pytest.approx(0.0, abs=1e-9)
+    assert probe.height(1, 1, 3.4) == pytest.approx(3.4, abs=1e-9)
+    assert probe.height(1, 1, 3.2) == pytest.approx(3.4, abs=1e-9)  # within a step above the feet
+    assert probe.height(4.5, 4.5, 3.4) == pytest.approx(3.6, abs=1e-9)  # the mat
+    assert probe.height(1, 1, 2.0) is None  # mid-air between the storeys: nothing within reach
+    assert probe.height(8, 8, 0.0) is None
+
+
+def test_sim_robot_starts_walks_and_scans_on_a_storey_at_6m(tmp_path: Path) -> None:
+    """A room whose floor is at 6 m (an upper storey, or a model at its site elevation): the
+    simulated base stands on that floor, its LiDAR sees the room, it walks there on the floor,
+    and the odometry sees no height change; a start with no floor under it is refused."""
+    p = _write(tmp_path, """\
+        model: {generate: lab, params: {origin: [0.0, 0.0, 6.0]}}
+        date: 2026-12-14
+        robot: {start: {x: 2.0, y: 1.5, yaw_deg: 35.0, z: 6.0}, sway: {amplitude_deg: 0, amplitude_m: 0}}
+        """)
+    sc = scenario.load(p)
+    r = runner.SimRun(sc, tmp_path / "out")
+    T0 = r.robot.T_bim_base(0.0)
+    assert T0[2, 3] == pytest.approx(6.0, abs=1e-9)
+    T_lidar = T0 @ sc.T_base_lidar
+    scan = r.lidar.scan(r.caster, T_lidar, T_lidar, seed=1)
+    pts = (T_lidar[:3, :3] @ scan.points.astype(float).T).T + T_lidar[:3, 3]
+    assert len(pts) > 10000 and np.count_nonzero(np.abs(pts[:, 2] - 6.0) < 0.05) > 1000  # floor returns
+    T_map_bim = np.linalg.inv(r.T_bim_map0)
+    g = T_map_bim @ np.array([4.5, 3.5, 6.0, 1.0])  # the goal is given in the odometry frame, as NAV_GOAL
+    assert r.robot.set_goal("g", g[0], g[1], math.atan2(T_map_bim[1, 0], T_map_bim[0, 0]), T_map_bim, r.grid)
+    T_prev, T_map = T0, r.T_map_base
+    z_map0 = T_map[2, 3]
+    for k in range(3000):
+        r.robot.step(0.01, (T_map[0, 3], T_map[1, 3], math.atan2(T_map[1, 0], T_map[0, 0])))
+        T_cur = r.robot.T_bim_base(k * 0.01)
+        assert T_cur[2, 3] == pytest.approx(6.0, abs=1e-9)
+        T_map = r.odo.update(T_prev, T_cur)
+        T_prev = T_cur
+        if r.robot.goal.reached:
+            break
+    assert r.robot.goal.reached and math.hypot(r.robot.x - 4.5, r.robot.y - 3.5) <= 0.10 + 0.011
+    assert T_map[2, 3] == pytest.approx(z_map0, abs=1e-6)
+    bad = _write(tmp_path, p.read_text().replace("z: 6.0", "z: 0.0"))
+    with pytest.raises(ifcworld.WorldError, match=r"robot.start: no floor under \(2.00, 1.50\) near z 0.00"):
+        runner.SimRun(scenario.load(bad), tmp_path / "out2")
+
+
 # ----------------------------------------------------------------------------- scenarios and CLI
 
 
@@ -549,7 +603,8 @@ def test_missing_scenario_file(tmp_path: Path, bin_dir: Path) -> None:
 
 def test_shipped_scenarios_load() -> None:
     names = {scenario.load(f).name for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
-    assert {"lab", "hall_far_oblique", "lab_cluttered", "lab_moved_wall", "symmetric_room", "corridor"} <= names
+    assert {"lab", "hall_far_oblique", "lab_cluttered", "lab_moved_wall", "symmetric_room", "corridor",
+            "lab_upper_storey"} <= names
 
 
 def test_fast_scan_encoder_is_byte_identical(lab: world.World) -> None:
