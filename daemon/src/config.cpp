@@ -10,6 +10,8 @@
 #include <map>
 #include <sstream>
 
+#include <sys/stat.h>
+
 namespace bimprojd {
 namespace {
 
@@ -72,8 +74,9 @@ bool parse_bool(const std::string& v, bool* out, std::string* err) {
   return false;
 }
 
-// Checks that need more than one key; reported without a line number.
-bool cross_check(const Config& c, std::string* err) {
+// Checks that need more than one key; reported without a line number. The GPIO ones are all
+// --safe-state needs (it drives those lines), so they are their own function.
+bool gpio_check(const Config& c, std::string* err) {
   if (c.gpio == "gpiod") {
     if (c.gpio_blank_line < 0 && c.gpio_power_line < 0) { *err = "gpio.backend = gpiod needs gpio.blank_line or gpio.power_line"; return false; }
     if (c.gpio_interlock_line < 0) { *err = "gpio.backend = gpiod needs gpio.interlock_line (the interlock is not optional)"; return false; }
@@ -82,6 +85,11 @@ bool cross_check(const Config& c, std::string* err) {
       for (int j = i + 1; j < 3; ++j)
         if (l[i] >= 0 && l[i] == l[j]) { *err = "gpio: line " + std::to_string(l[i]) + " is used twice"; return false; }
   }
+  return true;
+}
+
+bool cross_check(const Config& c, std::string* err) {
+  if (!gpio_check(c, err)) return false;
   if (c.map_min_range_m >= c.map_max_range_m) { *err = "map.min_range_m must be below map.max_range_m"; return false; }
   // The lidar mounting is a rigid transform: angles beyond a full turn are a typo (degrees?).
   for (int i = 3; i < 6; ++i)
@@ -96,9 +104,13 @@ bool cross_check(const Config& c, std::string* err) {
   return true;
 }
 
-}  // namespace
+// What --safe-state reads: the outputs it drives dark (GPIO, display) and the bus for the black
+// frame. Everything else in the file may be wrong without stopping it (main.cpp).
+bool safe_state_key(const std::string& key) {
+  return key == "lcm.url" || key.rfind("gpio.", 0) == 0 || key.rfind("display.", 0) == 0;
+}
 
-bool parse_config(const std::string& text, Config* out, std::string* error) {
+bool parse(const std::string& text, bool safe_state_only, Config* out, std::string* error) {
   Config c;
   using Setter = std::function<bool(const std::string&, std::string*)>;
   const std::map<std::string, Setter> keys = {
@@ -194,33 +206,79 @@ bool parse_config(const std::string& text, Config* out, std::string* error) {
   std::istringstream in(text);
   std::string line;
   int n = 0;
+  std::map<std::string, int> seen;  // key -> line it was set on
   while (std::getline(in, line)) {
     ++n;
+    // A NUL would end the value early wherever it is used as a C string (paths, URLs):
+    // what the daemon used would not be what the file says.
+    if (line.find('\0') != std::string::npos) {
+      if (safe_state_only) continue;
+      *error = "line " + std::to_string(n) + ": contains a NUL byte";
+      return false;
+    }
     const auto hash = line.find('#');
     if (hash != std::string::npos) line.resize(hash);
     line = trim(line);
     if (line.empty()) continue;
     const auto eq = line.find('=');
-    if (eq == std::string::npos) { *error = "line " + std::to_string(n) + ": expected 'key = value'"; return false; }
+    if (eq == std::string::npos) {
+      if (safe_state_only) continue;
+      *error = "line " + std::to_string(n) + ": expected 'key = value'";
+      return false;
+    }
     const std::string key = trim(line.substr(0, eq)), value = trim(line.substr(eq + 1));
+    if (safe_state_only && !safe_state_key(key)) continue;
     const auto it = keys.find(key);
     if (it == keys.end()) { *error = "line " + std::to_string(n) + ": unknown key '" + key + "'"; return false; }
+    // A key set twice is a merge mistake (an override appended to a file): which value was meant
+    // is not knowable, so neither is taken.
+    const auto [prev, fresh] = seen.emplace(key, n);
+    if (!fresh) {
+      *error = "line " + std::to_string(n) + ": " + key + " is already set on line " + std::to_string(prev->second);
+      return false;
+    }
     std::string e;
     if (!it->second(value, &e)) { *error = "line " + std::to_string(n) + ": " + key + ": " + e; return false; }
   }
   std::string e;
-  if (!cross_check(c, &e)) { *error = e; return false; }
+  if (!(safe_state_only ? gpio_check(c, &e) : cross_check(c, &e))) { *error = e; return false; }
   *out = c;
   return true;
 }
 
-bool load_config(const std::string& path, Config* out, std::string* error) {
-  std::ifstream f(path);
+bool read_file(const std::string& path, std::string* text, std::string* error) {
+  // A directory opens as a stream on Linux and reads as empty: the daemon would run on defaults.
+  struct stat st {};
+  if (::stat(path.c_str(), &st) != 0) { *error = "cannot open " + path + ": " + std::strerror(errno); return false; }
+  if (!S_ISREG(st.st_mode)) { *error = path + ": not a regular file"; return false; }
+  std::ifstream f(path, std::ios::binary);
   if (!f) { *error = "cannot open " + path + ": " + std::strerror(errno); return false; }
   std::stringstream ss;
   ss << f.rdbuf();
-  std::string e;
-  if (!parse_config(ss.str(), out, &e)) { *error = path + ": " + e; return false; }
+  if (f.bad()) { *error = "cannot read " + path; return false; }
+  *text = ss.str();
+  return true;
+}
+
+}  // namespace
+
+bool parse_config(const std::string& text, Config* out, std::string* error) { return parse(text, false, out, error); }
+
+bool parse_safe_state_config(const std::string& text, Config* out, std::string* error) {
+  return parse(text, true, out, error);
+}
+
+bool load_config(const std::string& path, Config* out, std::string* error) {
+  std::string text, e;
+  if (!read_file(path, &text, error)) return false;
+  if (!parse_config(text, out, &e)) { *error = path + ": " + e; return false; }
+  return true;
+}
+
+bool load_safe_state_config(const std::string& path, Config* out, std::string* error) {
+  std::string text, e;
+  if (!read_file(path, &text, error)) return false;
+  if (!parse_safe_state_config(text, out, &e)) { *error = path + ": " + e; return false; }
   return true;
 }
 

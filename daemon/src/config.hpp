@@ -102,7 +102,14 @@ struct Config {
 /// Parses `text`; on failure returns false and sets `error` to "LINE: message".
 bool parse_config(const std::string& text, Config* out, std::string* error);
 
-/// Reads and parses a file; false with a message on I/O or parse failure.
+/// Reads and parses a file; false with a message on I/O or parse failure (a directory or
+/// other non-regular file, a NUL byte, a key set twice, an unknown key, a value out of range).
 bool load_config(const std::string& path, Config* out, std::string* error);
+
+/// What `bimprojd --safe-state` reads: only lcm.url and the gpio.* and display.* keys, with the
+/// same checks; every other line is skipped unread, so a config broken elsewhere still lets the
+/// outputs be driven dark. False only when one of those keys is itself wrong.
+bool parse_safe_state_config(const std::string& text, Config* out, std::string* error);
+bool load_safe_state_config(const std::string& path, Config* out, std::string* error);
 
 }  // namespace bimprojd

@@ -87,12 +87,21 @@ int main(int argc, char** argv) {
   }
   bimprojd::Config config;
   std::string error;
+  // --safe-state (ExecStopPost, after a crash) must work whatever else is wrong: it reads only the
+  // keys of the outputs it drives dark, and a config it cannot use at all still gets the black
+  // frame on the default bus before exiting 3.
+  if (safe) {
+    if (!bimprojd::load_safe_state_config(config_path, &config, &error)) {
+      std::fprintf(stderr, "bimprojd: error: %s\n", error.c_str());
+      safe_state(bimprojd::Config{});
+      return 3;
+    }
+    return safe_state(config);
+  }
   if (!bimprojd::load_config(config_path, &config, &error)) {
     std::fprintf(stderr, "bimprojd: error: %s\n", error.c_str());
     return 3;
   }
-  // --safe-state must work whatever else is wrong: it runs before anything else is built.
-  if (safe) return safe_state(config);
   // libcore checks the perception settings too; --check-config reports what it refuses.
   std::unique_ptr<bimprojd::Localizer> localizer;
   try {

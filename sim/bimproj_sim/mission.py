@@ -59,7 +59,7 @@ class Mission:
     def config_text(self) -> str:
         sc = self.sc
         K = sc.projector.K
-        return "\n".join([
+        lines = [
             f"lcm.url = {sc.lcm_url}",
             # Lockstep waits for a STATUS at each step: a short period keeps the waits short.
             f"status.period_s = {0.05 if sc.lockstep else 0.5}",
@@ -77,10 +77,16 @@ class Mission:
             f"nav.position_tolerance_m = {sc.stop_error_m + 0.02:.4f}",
             f"nav.yaw_tolerance_rad = {math.radians(sc.stop_error_deg + 0.5):.5f}",
             f"safety.stationary_linear_mps = {max(0.02, 1.5 * 2 * math.pi * 1.3 * sc.sway_hz * sc.sway_m):.4f}",
-            # The scenario's own settings last: bimprojd takes the last value of a key.
-            *(f"{k} = {v}" for k, v in sc.daemon_config),
-            "",
-        ])
+        ]
+        # The scenario's own settings win: each replaces the sim's line of the same key in place
+        # (bimprojd refuses a key set twice), new keys go last.
+        own = dict(sc.daemon_config)
+        out = []
+        for ln in lines:
+            k = ln.split("=", 1)[0].strip()
+            out.append(f"{k} = {own.pop(k)}" if k in own else ln)
+        out += [f"{k} = {v}" for k, v in own.items()]
+        return "\n".join(out + [""])
 
     def planner_config_text(self) -> str:
         """The planner's view of this robot: the scenario's projector (size, K, distortion) and its

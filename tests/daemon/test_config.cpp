@@ -40,3 +40,41 @@ TEST(DaemonConfig, ShippedDefaultFileParses) {
   EXPECT_FALSE(bimprojd::load_config("/nonexistent/bimprojd.conf", &c, &err));
   EXPECT_NE(err.find("cannot open"), std::string::npos);
 }
+
+TEST(DaemonConfig, RefusesTwiceSetKeysNulBytesAndDirectories) {
+  Config c;
+  c.pose_max_age_s = 42;
+  std::string err;
+  EXPECT_FALSE(parse_config("safety.pose_max_age_s = 0.5\nstatus.period_s = 1\nsafety.pose_max_age_s = 0.2\n", &c, &err));
+  EXPECT_EQ(err, "line 3: safety.pose_max_age_s is already set on line 1");
+  EXPECT_FALSE(parse_config(std::string("state.dir = /var/lib/bimproj\0/x\n", 33), &c, &err));
+  EXPECT_EQ(err, "line 1: contains a NUL byte");
+  EXPECT_DOUBLE_EQ(c.pose_max_age_s, 42);
+  // A directory opens as an empty stream: it must not pass as a config of defaults.
+  EXPECT_FALSE(bimprojd::load_config(BIMPROJ_SOURCE_DIR "/config", &c, &err));
+  EXPECT_EQ(err, BIMPROJ_SOURCE_DIR "/config: not a regular file");
+  EXPECT_FALSE(bimprojd::load_safe_state_config(BIMPROJ_SOURCE_DIR "/config", &c, &err));
+}
+
+TEST(DaemonConfig, SafeStateReadsOnlyTheOutputsKeys) {
+  // Broken everywhere but in the keys --safe-state needs: those are still read and checked.
+  const std::string text =
+      "align.min_support = 7\nno equals sign here\nbogus.key = 1\nlcm.url = memq://\n"
+      "gpio.backend = gpiod\ngpio.chip = /dev/gpiochip3\ngpio.blank_line = 4\ngpio.interlock_line = 5\n"
+      "display.width = 64\nsafety.pose_max_age_s = 0.5\nsafety.pose_max_age_s = 0.6\n";
+  Config c;
+  std::string err;
+  EXPECT_FALSE(parse_config(text, &c, &err));
+  ASSERT_TRUE(bimprojd::parse_safe_state_config(text, &c, &err)) << err;
+  EXPECT_EQ(c.lcm_url, "memq://");
+  EXPECT_EQ(c.gpio, "gpiod");
+  EXPECT_EQ(c.gpio_chip, "/dev/gpiochip3");
+  EXPECT_EQ(c.gpio_blank_line, 4);
+  EXPECT_EQ(c.display_width, 64);
+  EXPECT_DOUBLE_EQ(c.pose_max_age_s, Config{}.pose_max_age_s);  // not its key: never read
+  // Its own keys keep every check: a GPIO wiring it cannot trust is an error, not a guess.
+  EXPECT_FALSE(bimprojd::parse_safe_state_config("gpio.backend = gpiod\ngpio.blank_line = 4\n", &c, &err));
+  EXPECT_NE(err.find("gpio.interlock_line"), std::string::npos) << err;
+  EXPECT_FALSE(bimprojd::parse_safe_state_config("gpio.blank_line = x\n", &c, &err));
+  EXPECT_EQ(err, "line 1: gpio.blank_line: 'x' is not an integer");
+}

@@ -17,7 +17,7 @@ from typing import Any
 
 import _room_synth as rs
 import numpy as np
-from _daemon_rig import CH, SLOWDOWN, Rig, T, command, describe, write_setup
+from _daemon_rig import CH, SLOWDOWN, Rig, T, command, describe, set_keys, write_setup
 
 SIGMA = 0.02  # [m] LiDAR range noise
 SWEEP_POINTS = 15000  # per sweep
@@ -28,7 +28,7 @@ CONF_LIDAR = "robot.T_base_lidar = 0.1 0 0.45 0 0 0.05\n"
 
 def setup(work: Path, extra: str = "align.auto = 0\n") -> Path:
     conf = write_setup(work)
-    conf.write_text(conf.read_text() + CONF_LIDAR + extra)
+    set_keys(conf, CONF_LIDAR + extra)
     return conf
 
 

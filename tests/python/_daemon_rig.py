@@ -49,6 +49,18 @@ def write_setup(work: Path, *, key_mode: int = 0o600) -> Path:
     return conf
 
 
+def set_keys(conf: Path, text: str) -> None:
+    """Sets `key = value` lines in conf: a key already there is replaced in place (bimprojd refuses
+    a key set twice), others are appended."""
+    new = dict(ln.split("=", 1) for ln in text.splitlines() if ln.strip())
+    new = {k.strip(): v.strip() for k, v in new.items()}
+    out = []
+    for ln in conf.read_text().splitlines():
+        k = ln.split("=", 1)[0].strip()
+        out.append(f"{k} = {new.pop(k)}" if k in new else ln)
+    conf.write_text("\n".join(out + [f"{k} = {v}" for k, v in new.items()]) + "\n")
+
+
 class Rig:
     def __init__(self, bin_dir: Path, conf: Path, log: Path) -> None:
         self.lc = lcm.LCM(URL)
@@ -403,9 +415,9 @@ def scenario_lit_only_projecting_then_black_at_once(bin_dir: Path, work: Path) -
     from PIL import Image
 
     conf = write_setup(work)
-    with conf.open("a") as f:  # a 64 x 48 projector looking along the base x axis, 0.5 m up
-        f.write("display.width = 64\ndisplay.height = 48\nprojector.intrinsics = 40 40 31.5 23.5\n"
-                "robot.T_base_projector = 0 0 0.5 -1.5707963267948966 0 -1.5707963267948966\n")
+    # A 64 x 48 projector looking along the base x axis, 0.5 m up.
+    set_keys(conf, "display.width = 64\ndisplay.height = 48\nprojector.intrinsics = 40 40 31.5 23.5\n"
+                   "robot.T_base_projector = 0 0 0.5 -1.5707963267948966 0 -1.5707963267948966\n")
     write_saved_alignment(work, "room-1", 0.0, 0.0, 0.0)
     rig = Rig(bin_dir, conf, work / "log")
     rig.send(CH.SITE_MAP, room_site_map("room-1"))

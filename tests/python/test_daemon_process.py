@@ -57,6 +57,31 @@ def test_safe_state_drives_outputs_dark_and_reports_a_missing_chip(bin_dir: Path
     assert r.returncode == 4 and "gpio: cannot open chip" in r.stderr, r.stderr
 
 
+def test_safe_state_works_when_the_rest_of_the_config_is_broken(bin_dir: Path, tmp_path: Path) -> None:
+    """ExecStopPost after a crash: a setting out of range, an unknown key or a garbled line
+    elsewhere in the file must not keep --safe-state from driving the outputs dark."""
+    conf = tmp_path / "c.conf"
+    broken = "align.min_support = 7\nbogus.key = 1\nthis line has no equals sign\n"
+    conf.write_text(broken + "lcm.url = memq://\ndisplay.width = 8\ndisplay.height = 8\n")
+    r = subprocess.run([str(bin_dir / "bimprojd"), "--config", str(conf), "--check-config"],
+                       capture_output=True, text=True, timeout=30 * SLOWDOWN)
+    assert r.returncode == 3, r.stderr  # the service itself refuses this file
+    r = subprocess.run([str(bin_dir / "bimprojd"), "--config", str(conf), "--safe-state"],
+                       capture_output=True, text=True, timeout=30 * SLOWDOWN)
+    assert r.returncode == 0 and "outputs driven dark" in r.stderr, r.stderr
+    # It did read the GPIO keys among the broken lines: it tries the configured chip.
+    conf.write_text(broken + "lcm.url = memq://\ngpio.backend = gpiod\ngpio.chip = /dev/bimproj-no-chip\n"
+                    "gpio.blank_line = 1\ngpio.interlock_line = 2\n")
+    r = subprocess.run([str(bin_dir / "bimprojd"), "--config", str(conf), "--safe-state"],
+                       capture_output=True, text=True, timeout=30 * SLOWDOWN)
+    assert r.returncode == 4 and "gpio: cannot open chip '/dev/bimproj-no-chip'" in r.stderr, r.stderr
+    # A config it cannot read at all (here a directory): it says so and exits 3 (in a private
+    # network namespace: the black frame then goes to the default bus, which is not there).
+    r = subprocess.run(["unshare", "--net", str(bin_dir / "bimprojd"), "--config", str(tmp_path), "--safe-state"],
+                       capture_output=True, text=True, timeout=30 * SLOWDOWN)
+    assert r.returncode == 3 and f"{tmp_path}: not a regular file" in r.stderr, r.stderr
+
+
 def test_no_egl_is_a_clear_start_error(bin_dir: Path, tmp_path: Path) -> None:
     """Without a usable EGL (here: glvnd pointed at no vendor library) bimprojd refuses to start and
     says so, instead of running with a projector that can never light."""

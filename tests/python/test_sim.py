@@ -590,7 +590,9 @@ def test_scenario_daemon_config_reaches_bimprojd_conf(tmp_path: Path, bin_dir: P
     r, text = conf_for("{map.icp: true, status.period_s: 0.25}")
     assert r.returncode == 0, r.stderr
     lines = [ln for ln in text.splitlines() if ln]
-    assert lines[-2:] == ["map.icp = 1", "status.period_s = 0.25"] and "status.period_s = 0.05" in lines  # last wins
+    # The scenario's value replaces the sim's own line (a key set twice is refused by bimprojd).
+    assert lines[-1] == "map.icp = 1" and "status.period_s = 0.25" in lines
+    assert [ln for ln in lines if ln.startswith("status.period_s")] == ["status.period_s = 0.25"]
     r, _ = conf_for("{map.icp: 7}")
     assert r.returncode != 0 and "map.icp" in r.stderr
 
