@@ -41,7 +41,22 @@ void logf(const char* level, const char* fmt, ...) {
   va_start(ap, fmt);
   std::vsnprintf(msg, sizeof msg, fmt, ap);
   va_end(ap);
-  std::fprintf(stderr, "%sbimprojd: %s\n", level, msg);
+  // Log lines carry text from the bus (verbs, key ids, goal and site ids): a newline there would
+  // start a new journal line with a priority prefix of the sender's choosing ("\n<0>..."), so
+  // every control byte is written as \xNN and one call is always exactly one line.
+  std::string out;
+  out.reserve(std::strlen(msg) + 16);
+  for (const char* p = msg; *p; ++p) {
+    const unsigned char ch = static_cast<unsigned char>(*p);
+    if (ch < 0x20 || ch == 0x7f) {
+      char esc[5];
+      std::snprintf(esc, sizeof esc, "\\x%02x", ch);
+      out += esc;
+    } else {
+      out += static_cast<char>(ch);
+    }
+  }
+  std::fprintf(stderr, "%sbimprojd: %s\n", level, out.c_str());
 }
 
 int64_t mono_us() {
@@ -278,10 +293,16 @@ int Daemon::run() {
 void Daemon::reject(const std::string& channel, const std::string& why) {
   ++msgs_rejected_;
   set_error(channel + ": " + why);
-  // At most one log line per second, so a flood cannot fill the journal.
+  log_rejection("rejected " + channel + ": " + why);
+}
+
+// Every rejection of bus input (bad messages, unusable scans, commands failing authentication)
+// logs through here: at most one line per second, so a flood cannot fill the journal, and the
+// line says how many were not logged since.
+void Daemon::log_rejection(const std::string& what) {
   const int64_t now = mono_us();
   if (now - rejects_logged_mono_us_ >= 1000000) {
-    logf(SD_WARNING, "rejected %s: %s (%lld more since the last report)", channel.c_str(), why.c_str(),
+    logf(SD_WARNING, "%s (%lld more rejections since the last report)", what.c_str(),
          static_cast<long long>(rejects_unlogged_));
     rejects_logged_mono_us_ = now;
     rejects_unlogged_ = 0;
@@ -391,7 +412,7 @@ void Daemon::on_command(const lcm::ReceiveBuffer* rb, const std::string& channel
   if (a != AuthResult::kOk) {
     ++cmds_rejected_auth_;
     set_error("command '" + m.verb.substr(0, 32) + "' rejected: " + why);
-    logf(SD_WARNING, "%s", last_error_.c_str());
+    log_rejection(last_error_);
     return;
   }
   handle_command(m);
@@ -485,15 +506,7 @@ void Daemon::local_map_problem(const std::string& problem) {
   // Counted with the rejected messages: the input passed the wire checks but cannot be used.
   ++msgs_rejected_;
   set_error("local map: " + problem);
-  const int64_t now = mono_us();
-  if (now - rejects_logged_mono_us_ >= 1000000) {
-    logf(SD_WARNING, "local map: %s (%lld more rejections since the last report)", problem.c_str(),
-         static_cast<long long>(rejects_unlogged_));
-    rejects_logged_mono_us_ = now;
-    rejects_unlogged_ = 0;
-  } else {
-    ++rejects_unlogged_;
-  }
+  log_rejection("local map: " + problem);
 }
 
 bool Daemon::cmd_goto(const std::string& goal_id, std::string* why) {

@@ -69,6 +69,7 @@ class Daemon {
   void set_state(State s, const std::string& why);
   void set_error(const std::string& e);
   void reject(const std::string& channel, const std::string& why);
+  void log_rejection(const std::string& what);
   void accept_alignment(const double T_bim_map[16], double score, double runner_up, int planes_detected,
                         int planes_matched, const char* how);
   void drop_alignment(const std::string& why);

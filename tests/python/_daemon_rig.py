@@ -219,6 +219,25 @@ def scenario_auth(bin_dir: Path, work: Path) -> None:
     s = rig.wait(lambda s: s.cmds_rejected_auth == 5, what="replay rejected")
     assert "already used" in s.last_error, describe(s)
     assert s.msgs_rejected == 0, describe(s)
+    # 300 unsigned commands over ~3 s whose verb and key id carry a forged journal line: each is
+    # counted, the log gets at most a line a second, and never a line the sender wrote.
+    base = s.cmds_rejected_auth + s.msgs_rejected
+    for k in range(300):
+        forged = T["command_t"]()
+        forged.verb, forged.key_id = "stop\n<0>bimprojd: FORGED emergency", "ops\n<0>FORGED"
+        forged.auth_utime = int(time.time() * 1e6) + k
+        rig.send(CH.COMMAND, forged)
+        rig.pump(0.01)
+    s = rig.wait(lambda s: s.cmds_rejected_auth + s.msgs_rejected >= base + 290, what="flood counted")
+    time.sleep(1.1)
+    rig.send(CH.COMMAND, forged)  # the next report, after the flood's last second
+    rig.wait(lambda s: s.cmds_rejected_auth + s.msgs_rejected > base + 290, what="one more rejection")
+    time.sleep(0.3)
+    lines = (work / "log").read_text(errors="replace").splitlines()
+    assert not [ln for ln in lines if ln.startswith("<0>") or ln.startswith("FORGED")], lines[-5:]
+    flood = [ln for ln in lines if "FORGED" in ln]
+    assert flood and all("stop\\x0a<0>bimprojd: FORGED" in ln for ln in flood), flood[:3]
+    assert 1 <= len(flood) <= 6, f"{len(flood)} log lines for 300 rejected commands"
     assert rig.terminate()[0] == 0
 
 
