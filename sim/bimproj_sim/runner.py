@@ -699,8 +699,10 @@ class SimRun:
 
 
 def run(sc: Scenario, out: Path, lc: Any = None, w: world.World | None = None, daemon: Path | None = None) -> int:
+    if w is None:
+        out.mkdir(parents=True, exist_ok=True)  # build_world writes the generated model there
+    r = SimRun(sc, out, w)  # before anything is written: a start that does not fit the model is refused
     out.mkdir(parents=True, exist_ok=True)
-    r = SimRun(sc, out, w)
     if daemon is not None:
         from .mission import Mission
 

@@ -340,10 +340,18 @@ def load(path: str | os.PathLike[str]) -> Scenario:
     if not p.is_file():
         raise ScenarioError(f"scenario file not found: {p}")
     try:
-        raw = yaml.safe_load(p.read_text())
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError as e:
+        raise ScenarioError(f"{p}: not a UTF-8 text file (byte {e.start})") from None
+    except OSError as e:
+        raise ScenarioError(f"{p}: cannot read: {e.strerror}") from None
+    try:
+        raw = yaml.safe_load(text)
     except yaml.YAMLError as e:
         first = str(e).splitlines()[0] if str(e) else "syntax error"
         raise ScenarioError(f"{p}: not valid YAML ({first})") from None
+    except ValueError as e:  # YAML's own date type: 2026-02-30 parses as a date, then fails
+        raise ScenarioError(f"{p}: an impossible value ({e}); dates are YYYY-MM-DD") from None
     if not isinstance(raw, dict):
         raise ScenarioError(f"{p}: expected a mapping at the top level")
     top = {"name", "model", "date", "guids", "robot", "lidar", "odometry", "projector", "camera", "deviations",

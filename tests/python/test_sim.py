@@ -543,6 +543,8 @@ def _write(tmp: Path, text: str) -> Path:
     ("model: MODEL\ndaemon: {config: {icp: 1}}\n", "daemon.config: 'icp' is not a bimprojd.conf key"),
     ("model: MODEL\ndaemon: {config: {lcm.url: 'udpm://1.2.3.4:5'}}\n", "daemon.config: lcm.url is set by the sim"),
     ("model: MODEL\ndaemon: {config: {map.icp: [1, 2]}}\n", "daemon.config.map.icp: expected one number or word"),
+    ("model: MODEL\ndate: 2026-02-30\n", "an impossible value (day is out of range for month)"),
+    ("model: MODEL\nrobot: {start: {x: 2, y: 1.5, yaw_deg: 0, z: 40}}\n", "robot.start: no floor under (2.00, 1.50) near z 40.00"),
 ])
 def test_invalid_scenario_one_line_exit_2(tmp_path: Path, lab_ifc, capsys: pytest.CaptureFixture[str], body: str,
                                          needle: str) -> None:
@@ -569,6 +571,17 @@ def test_invalid_scenario_one_line_nonzero_exit(tmp_path: Path, bin_dir: Path, b
     lines = r.stderr.strip().splitlines()
     assert len(lines) == 1 and needle in lines[0], r.stderr
     assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.parametrize("cmd", ["check", "run"])
+def test_binary_scenario_file_is_one_line_exit_2(tmp_path: Path, capsys: pytest.CaptureFixture[str], cmd: str) -> None:
+    from bimproj_sim.__main__ import main
+
+    p = tmp_path / "s.yaml"
+    p.write_bytes(b"model: \xa0\xff\x00\x01 binary")
+    assert main([cmd, str(p)] + (["--out", str(tmp_path / "o")] if cmd == "run" else [])) == 2
+    lines = capsys.readouterr().err.strip().splitlines()
+    assert len(lines) == 1 and "not a UTF-8 text file (byte 7)" in lines[0], lines
 
 
 def test_scenario_daemon_config_reaches_bimprojd_conf(tmp_path: Path, bin_dir: Path) -> None:
