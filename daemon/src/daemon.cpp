@@ -1001,7 +1001,10 @@ void Daemon::publish_status() {
   s.site_id = site_id_;
   s.plan_id = have_plan_ ? plan_.plan_id : "";
   s.goal_id = goal_id_;
-  s.pose_valid = aligned_ && have_odom_ ? 1 : 0;
+  // The pose is only as valid as the odometry under it: once no odometry has been accepted for
+  // the gate's limit (stopped, or every message rejected) STATUS must not claim one.
+  const bool odom_fresh = have_odom_ && static_cast<double>(mono_us() - odom_rx_mono_us_) <= cfg_.odometry_timeout_s * 1e6;
+  s.pose_valid = aligned_ && odom_fresh ? 1 : 0;
   double T[16];
   if (s.pose_valid) T_bim_base(T); else identity(T);
   to_pose(T, &s.T_bim_base);

@@ -29,6 +29,8 @@ bool rings_ok(int32_t nv, const std::vector<int32_t>& rs, std::vector<uint32_t>*
   return true;
 }
 
+constexpr double kMaxOdometryPositionM = 1e5, kMaxOdometrySpeedMps = 100, kMaxOdometryRateRps = 100;
+
 }  // namespace
 
 bool valid_id(const std::string& s) {
@@ -43,6 +45,17 @@ bool odometry_pose(const bimproj::odometry_t& m, double T_map_base[16], std::str
   if (!finite_all(m.pose.position, 3) || !finite_all(m.pose.orientation, 4) || !finite_all(m.linear_velocity, 3) ||
       !finite_all(m.angular_velocity, 3)) {
     *why = "non-finite pose or twist";
+    return false;
+  }
+  // Finite is not enough: 1e308 m would pass, and a NaN covariance would poison every consumer
+  // that weighs by it. Limits far beyond any building and any legged robot's speed.
+  for (int i = 0; i < 3; ++i) {
+    if (std::fabs(m.pose.position[i]) > kMaxOdometryPositionM) { *why = "position beyond 100 km of the map origin"; return false; }
+    if (std::fabs(m.linear_velocity[i]) > kMaxOdometrySpeedMps) { *why = "linear velocity above 100 m/s"; return false; }
+    if (std::fabs(m.angular_velocity[i]) > kMaxOdometryRateRps) { *why = "angular velocity above 100 rad/s"; return false; }
+  }
+  if (!finite_all(m.pose_covariance, 36) || !finite_all(m.twist_covariance, 36)) {
+    *why = "non-finite covariance";
     return false;
   }
   const double* q = m.pose.orientation;

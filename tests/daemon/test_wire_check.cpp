@@ -197,6 +197,28 @@ TEST(Validate, OdometryAndPlan) {
   o.child_frame = "lidar";
   EXPECT_FALSE(odometry_pose(o, T, &why));
   EXPECT_EQ(why, "frames must be map -> base");
+  o.child_frame = "base";
+  // Finite but absurd, and NaN where only a consumer would notice: refused.
+  o.pose.position[0] = 1e308;
+  EXPECT_FALSE(odometry_pose(o, T, &why));
+  EXPECT_EQ(why, "position beyond 100 km of the map origin");
+  o.pose.position[0] = 99999;
+  EXPECT_TRUE(odometry_pose(o, T, &why)) << why;
+  o.linear_velocity[0] = 150;
+  EXPECT_FALSE(odometry_pose(o, T, &why));
+  EXPECT_EQ(why, "linear velocity above 100 m/s");
+  o.linear_velocity[0] = 0;
+  o.angular_velocity[2] = -1e9;
+  EXPECT_FALSE(odometry_pose(o, T, &why));
+  o.angular_velocity[2] = 0;
+  o.pose_covariance[7] = NAN;
+  EXPECT_FALSE(odometry_pose(o, T, &why));
+  EXPECT_EQ(why, "non-finite covariance");
+  o.pose_covariance[7] = 0;
+  o.twist_covariance[35] = INFINITY;
+  EXPECT_FALSE(odometry_pose(o, T, &why));
+  o.twist_covariance[35] = 0;
+  EXPECT_TRUE(odometry_pose(o, T, &why)) << why;
 
   bimproj::plan_t p{};
   p.plan_id = "p1";

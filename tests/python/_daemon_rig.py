@@ -271,6 +271,32 @@ def write_saved_alignment(work: Path, site_id: str, tx: float, ty: float, yaw: f
         + " ".join(repr(float(v)) for v in T_bim_map) + "\n")
 
 
+def scenario_pose_valid_needs_accepted_odometry(bin_dir: Path, work: Path) -> None:
+    """STATUS claims a pose only while odometry is being accepted: rejected odometry (finite but
+    absurd, NaN covariance) for longer than safety.odometry_timeout_s takes pose_valid to 0."""
+    conf = write_setup(work)
+    write_saved_alignment(work, "lab-1", 10.0, 5.0, 0.0)
+    rig = Rig(bin_dir, conf, work / "log")
+    rig.wait(lambda s: s.state_name == "ALIGNED", what="resumed ALIGNED")
+    t = 1_000_000
+    rig.send(CH.ODOMETRY, odometry(t))
+    rig.wait(lambda s: s.pose_valid == 1, what="pose valid")
+    rej0 = rig.status.msgs_rejected
+    for k in range(12):  # 1.2 s of odometry that is all refused (limit 0.5 s)
+        t += 100_000
+        bad = odometry(t, x=1e308) if k % 2 else odometry(t)
+        if not k % 2:
+            bad.pose_covariance = [float("nan")] * 36
+        rig.send(CH.ODOMETRY, bad)
+        rig.pump(0.1)
+    s = rig.wait(lambda s: s.pose_valid == 0 and s.msgs_rejected >= rej0 + 12, what="pose no longer valid")
+    assert "position beyond 100 km" in s.last_error or "non-finite covariance" in s.last_error, describe(s)
+    t += 100_000
+    rig.send(CH.ODOMETRY, odometry(t))
+    rig.wait(lambda s: s.pose_valid == 1, what="pose valid again")
+    assert rig.terminate()[0] == 0
+
+
 def scenario_resume_goto_dark(bin_dir: Path, work: Path) -> None:
     conf = write_setup(work)
     # T_bim_map: map origin at bim (10, 5), map x along bim y (yaw 90 deg).

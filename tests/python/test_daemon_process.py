@@ -20,6 +20,7 @@ SCENARIOS = [
     "goto_before_alignment_via_cli",
     "resume_goto_dark",
     "refuses_open_key_file",
+    "pose_valid_needs_accepted_odometry",
     "lit_only_projecting_then_black_at_once",
 ]
 
