@@ -88,8 +88,36 @@ bool gpio_check(const Config& c, std::string* err) {
   return true;
 }
 
+// The multicast TTL of a udpm:// URL (LCM's default when absent is 0: host only); -1 if garbled.
+int64_t lcm_ttl(const std::string& url) {
+  const auto q = url.find('?');
+  if (q == std::string::npos) return 0;
+  std::istringstream in(url.substr(q + 1));
+  std::string kv;
+  while (std::getline(in, kv, '&')) {
+    if (kv.rfind("ttl=", 0) != 0) continue;
+    int64_t ttl = -1;
+    std::string e;
+    return parse_int(kv.substr(4), 0, 255, &ttl, &e) ? ttl : -1;
+  }
+  return 0;
+}
+
+// Commands are signed, but scans, odometry and plans are not: letting them reach other hosts
+// is a deployment decision (a planning host on the site network), never a default.
+bool lcm_check(const Config& c, std::string* err) {
+  if (c.lcm_url.rfind("udpm://", 0) != 0) return true;
+  const int64_t ttl = lcm_ttl(c.lcm_url);
+  if (ttl < 0) { *err = "lcm.url: ttl must be an integer in [0, 255]"; return false; }
+  if (ttl > 0 && !c.lcm_allow_network) {
+    *err = "lcm.url: ttl=" + std::to_string(ttl) + " sends off this host; set lcm.allow_network = 1 to mean it";
+    return false;
+  }
+  return true;
+}
+
 bool cross_check(const Config& c, std::string* err) {
-  if (!gpio_check(c, err)) return false;
+  if (!gpio_check(c, err) || !lcm_check(c, err)) return false;
   if (c.map_min_range_m >= c.map_max_range_m) { *err = "map.min_range_m must be below map.max_range_m"; return false; }
   // The lidar mounting is a rigid transform: angles beyond a full turn are a typo (degrees?).
   for (int i = 3; i < 6; ++i)
@@ -107,7 +135,7 @@ bool cross_check(const Config& c, std::string* err) {
 // What --safe-state reads: the outputs it drives dark (GPIO, display) and the bus for the black
 // frame. Everything else in the file may be wrong without stopping it (main.cpp).
 bool safe_state_key(const std::string& key) {
-  return key == "lcm.url" || key.rfind("gpio.", 0) == 0 || key.rfind("display.", 0) == 0;
+  return key.rfind("lcm.", 0) == 0 || key.rfind("gpio.", 0) == 0 || key.rfind("display.", 0) == 0;
 }
 
 bool parse(const std::string& text, bool safe_state_only, Config* out, std::string* error) {
@@ -119,6 +147,7 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
          c.lcm_url = v;
          return true;
        }},
+      {"lcm.allow_network", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.lcm_allow_network, e); }},
       {"status.period_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 60, &c.status_period_s, e); }},
       {"safety.pose_max_age_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 10, &c.pose_max_age_s, e); }},
       {"display.backend", [&](const std::string& v, std::string* e) { return parse_choice(v, {"offscreen", "kms"}, &c.display, e); }},
@@ -241,7 +270,7 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
     if (!it->second(value, &e)) { *error = "line " + std::to_string(n) + ": " + key + ": " + e; return false; }
   }
   std::string e;
-  if (!(safe_state_only ? gpio_check(c, &e) : cross_check(c, &e))) { *error = e; return false; }
+  if (!(safe_state_only ? gpio_check(c, &e) && lcm_check(c, &e) : cross_check(c, &e))) { *error = e; return false; }
   *out = c;
   return true;
 }

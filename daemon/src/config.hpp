@@ -11,6 +11,7 @@ namespace bimprojd {
 
 struct Config {
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";  ///< ttl=0: never leaves the host; 4 MiB receive buffer for fragmented sweeps
+  bool lcm_allow_network = false;   ///< 1: a udpm:// TTL above 0 (traffic off this host) is meant
   double status_period_s = 1.0;        ///< STATUS publication period [s]
 
   // Safety (DESIGN.md §5): every condition here must hold for the projector to be lit.

@@ -78,3 +78,16 @@ TEST(DaemonConfig, SafeStateReadsOnlyTheOutputsKeys) {
   EXPECT_FALSE(bimprojd::parse_safe_state_config("gpio.blank_line = x\n", &c, &err));
   EXPECT_EQ(err, "line 1: gpio.blank_line: 'x' is not an integer");
 }
+
+TEST(DaemonConfig, TrafficOffTheHostMustBeMeant) {
+  Config c;
+  std::string err;
+  EXPECT_FALSE(parse_config("lcm.url = udpm://239.255.76.67:7667?ttl=1\n", &c, &err));
+  EXPECT_EQ(err, "lcm.url: ttl=1 sends off this host; set lcm.allow_network = 1 to mean it");
+  EXPECT_TRUE(parse_config("lcm.url = udpm://239.255.76.67:7667?ttl=1\nlcm.allow_network = 1\n", &c, &err)) << err;
+  EXPECT_TRUE(c.lcm_allow_network);
+  EXPECT_TRUE(parse_config("lcm.url = udpm://239.255.76.67:7667\n", &c, &err)) << err;  // LCM's default ttl is 0
+  EXPECT_FALSE(parse_config("lcm.url = udpm://239.255.76.67:7667?recv_buf_size=1&ttl=x\nlcm.allow_network = 1\n", &c, &err));
+  EXPECT_EQ(err, "lcm.url: ttl must be an integer in [0, 255]");
+  EXPECT_FALSE(bimprojd::parse_safe_state_config("lcm.url = udpm://239.255.76.67:7667?ttl=3\n", &c, &err));
+}
