@@ -30,7 +30,7 @@ F = np.ndarray
 
 GLASS_CLASSES = ("IfcWindow",)
 BASE_LABELS = (Label.WALL, Label.FLOOR, Label.CEILING, Label.SLAB, Label.COLUMN, Label.COVERING)
-GENERATED = ("lab", "hall", "symmetric", "corridor")
+GENERATED = ("lab", "hall", "symmetric", "corridor", "stacked")
 
 
 class WorldError(ValueError):

@@ -50,6 +50,8 @@ class Room:
     objects: tuple[Obj, ...] = field(default_factory=tuple)
     wall_thickness: float = 0.2
     slab_thickness: float = 0.2
+    storeys: int = 1  # identical storeys stacked, one slab between each two
+    object_storey: int = 0  # the storey (0 = lowest) whose copy of `objects` is laid out
 
 
 SOCKET = (0.086, 0.086, 0.04)
@@ -66,6 +68,13 @@ ROOMS = {
     "symmetric": Room("sym", 7.0, 5.0, 3.0, holes=(Hole("door", "west", 2.0, 1.0, 0.0, 2.1),),
                       objects=(Obj("IfcOutlet", "Socket", "east", 2.5, 0.45, SOCKET),
                                Obj("IfcAirTerminal", "Grille", "north", 3.5, 2.2, GRILLE))),
+    # Three identical rooms stacked (an apartment block, a hotel): only the height tells the storeys
+    # apart, and the map's height is unknown at the start. The layout is on the middle storey.
+    "stacked": Room("stack", 6.0, 5.0, 3.0, holes=(Hole("door", "south", 1.0, 0.9, 0.0, 2.1),
+                                                    Hole("window", "west", 1.5, 1.2, 0.9, 1.2)),
+                    objects=(Obj("IfcOutlet", "Socket", "north", 2.5, 0.3, SOCKET),
+                             Obj("IfcAirTerminal", "Grille", "east", 2.5, 2.2, GRILLE)),
+                    storeys=3, object_storey=1),
     # Degenerate along its axis except for the doors and the end walls.
     "corridor": Room("corridor", 30.0, 2.4, 2.8, holes=(Hole("door", "north", 6.0, 1.0, 0.0, 2.1),
                                                          Hole("door", "north", 18.0, 1.0, 0.0, 2.1)),
@@ -76,20 +85,44 @@ ROOMS = {
 
 def write(kind: str, path: Path) -> None:
     """Write room ``kind`` (a key of ROOMS) as IFC4 to ``path``."""
-    import ifcopenshell.api.feature as feat
+    import ifcopenshell.api.aggregate as agg
     from bimproj.planning import labmodel
 
     r = ROOMS[kind]
     b = labmodel._Builder(labmodel.LabParams(width=r.width, depth=r.depth, height=r.height))
     f = b.f
+    objs: list[Any] = []
+    first_storey = b.storey
+    for level in range(r.storeys):
+        if level:
+            # Each storey its own IfcBuildingStorey at its elevation (the spatial structure a real
+            # model has); the slab between two storeys is the lower one's ceiling slab only.
+            z = level * (r.height + r.slab_thickness)
+            st = b.entity("IfcBuildingStorey", f"storey-{level}", f"Level {level}")
+            st.Elevation = z
+            agg.assign_object(f, products=[st], relating_object=b.building)
+            st.ObjectPlacement = b.placement(b.building.ObjectPlacement, (0.0, 0.0, z))
+            b.storey = st
+        objs += _storey(b, r, f"{r.name}-s{level}" if r.storeys > 1 else r.name, level)
+    b.storey = first_storey
+    _schedule(f, objs)
+    f.write(str(path))
+
+
+def _storey(b: Any, r: Room, n: str, level: int) -> list[Any]:
+    """One storey's room in ``b.storey``; returns its layout objects (those of ``r.object_storey``)."""
+    import ifcopenshell.api.feature as feat
+
+    f = b.f
     W, D, H, t, s = r.width, r.depth, r.height, r.wall_thickness, r.slab_thickness
-    n = r.name
     spans = {"south": ((-t, -t, 0), (W + t, 0, H)), "north": ((-t, D, 0), (W + t, D + t, H)),
              "west": ((-t, 0, 0), (0, D, H)), "east": ((W, 0, 0), (W + t, D, H))}
     walls = {k: b.box_element("IfcWall", f"{n}-wall-{k}", f"Wall {k}", lo, hi, predefined="SOLIDWALL")[0]
              for k, (lo, hi) in spans.items()}
-    b.box_element("IfcSlab", f"{n}-floor", "Floor slab", (-t, -t, -s), (W + t, D + t, 0), predefined="FLOOR")
-    b.box_element("IfcSlab", f"{n}-ceiling", "Ceiling slab", (-t, -t, H), (W + t, D + t, H + s), predefined="FLOOR")
+    if level == 0:
+        b.box_element("IfcSlab", f"{n}-floor", "Floor slab", (-t, -t, -s), (W + t, D + t, 0), predefined="FLOOR")
+    b.box_element("IfcSlab", f"{n}-ceiling", "Ceiling slab" if level + 1 < r.storeys or r.storeys == 1 else "Roof slab",
+                  (-t, -t, H), (W + t, D + t, H + s), predefined="FLOOR")
 
     def across(wall: str, u0: float, u1: float, d0: float, d1: float, z0: float, z1: float) -> tuple[list[float], list[float]]:
         """A box spanning [u0, u1] along the wall and [d0, d1] across it (0 = inner face, + into the wall)."""
@@ -124,7 +157,13 @@ def write(kind: str, path: Path) -> None:
         lo, hi = across(o.wall, o.u - w / 2, o.u + w / 2, -dep, 0.0, o.z - hh / 2, o.z + hh / 2)
         el, _ = b.box_element(o.ifc_class, f"{n}-object-{k + 1}", o.name, lo, hi,
                               predefined="POWEROUTLET" if o.ifc_class == "IfcOutlet" else "GRILLE")
-        objs.append(el)
+        if level == r.object_storey:
+            objs.append(el)
+    return objs
+
+
+def _schedule(f: Any, objs: list[Any]) -> None:
+    """The work schedule: one task on TASK_DATE, assigned the layout objects."""
     with contextlib.redirect_stdout(io.StringIO()):  # ifcopenshell.api.sequence prints on import
         import ifcopenshell.api.sequence as seq
     ws = seq.add_work_schedule(f, name="Fit-out schedule")
@@ -134,4 +173,3 @@ def write(kind: str, path: Path) -> None:
     tt.ScheduleFinish = f"{TASK_DATE.isoformat()}T16:00:00"
     for el in objs:
         seq.assign_product(f, relating_product=el, related_object=task)
-    f.write(str(path))

@@ -18,7 +18,7 @@ import yaml
 
 LIDAR_PROFILES = ("os1-32", "os1-64", "os1-128")
 DEVIATIONS = ("wall_moved", "wall_missing", "clutter", "door")
-GENERATED_MODELS = ("lab", "hall", "symmetric", "corridor")
+GENERATED_MODELS = ("lab", "hall", "symmetric", "corridor", "stacked")
 # Keys each deviation type takes; an element is named by exactly one of guid, name or role.
 _REF = {"guid", "name", "role"}
 _DEVIATION_KEYS = {"wall_moved": {"type", "offset_m"} | _REF, "wall_missing": {"type"} | _REF,

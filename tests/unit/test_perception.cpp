@@ -183,6 +183,50 @@ TEST(Alignment, SymmetricRoomIsAmbiguous) {
   EXPECT_NEAR(res.best.score, res.second.score, 1e-9);
 }
 
+// Three identical rooms stacked 3.2 m apart; the robot maps the middle one. Every storey
+// explains the scan alike: the aligner must say so (the same place higher/lower), never pick one.
+TEST(Alignment, IdenticalStackedStoreysAreAmbiguous) {
+  SiteMap site;
+  for (int level = 0; level < 3; ++level) {
+    synth::RoomSpec r = synth::lab_room();
+    r.floor_z = 3.2 * level;
+    r.prefix = "storey" + std::to_string(level);
+    synth::add_room(&site, r);
+  }
+  synth::RoomSpec mid = synth::lab_room();
+  mid.floor_z = 3.2;
+  SiteMap seen;
+  synth::add_room(&seen, mid);
+  const AlignmentResult res = align_room(site, seen, synth::pose_xyz_yaw(1252, -828, 3.2 + 0.4, 0.9), 21);
+  EXPECT_EQ(res.outcome, kAmbiguous) << res.reason;
+  ASSERT_TRUE(res.second.valid);
+  EXPECT_NEAR(std::abs(res.second.T_bim_map.translation().z() - res.best.T_bim_map.translation().z()), 3.2, 0.05);
+  EXPECT_NE(res.reason.find("identical storeys?"), std::string::npos) << res.reason;
+}
+
+// The same stack, but the other storeys have a door where the mapped one has a wall: the wall's
+// points contradict them, and the right storey is claimed.
+TEST(Alignment, StoreysThatDifferAreResolvedByTheEvidence) {
+  SiteMap site;
+  for (int level = 0; level < 3; ++level) {
+    synth::RoomSpec r = synth::lab_room();
+    r.floor_z = 3.2 * level;
+    r.prefix = "storey" + std::to_string(level);
+    if (level != 1) r.holes = {{0, {2.0, 1.0, 0.0, 2.1}}};
+    synth::add_room(&site, r);
+  }
+  synth::RoomSpec mid = synth::lab_room();
+  mid.floor_z = 3.2;
+  SiteMap seen;
+  synth::add_room(&seen, mid);
+  const Eigen::Isometry3d T_bim_map = synth::pose_xyz_yaw(1252, -828, 3.2 + 0.4, 0.9);
+  const AlignmentResult res = align_room(site, seen, T_bim_map, 22);
+  ASSERT_EQ(res.outcome, kAligned) << res.reason;
+  double ang, dist;
+  transform_distance(res.best.T_bim_map, T_bim_map, &ang, &dist);
+  EXPECT_LT(dist, 0.05);
+}
+
 TEST(Alignment, DifferentBuildingIsRefused) {
   SiteMap site, other;
   synth::add_room(&site, synth::lab_room());

@@ -50,6 +50,9 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 constexpr int kBins = 72;  // azimuth bins of the BIM wall index (5 degrees)
+// Storeys a wall-pair hypothesis is tried at when several heights score alike (stacked
+// identical rooms): each becomes a hypothesis of its own (Aligner::run).
+constexpr size_t kMaxHeightsPerHypothesis = 4;
 
 double wrap(double a) {
   while (a > kPi) a -= 2 * kPi;
@@ -682,22 +685,36 @@ Error Aligner::run(AlignmentResult* out) {
     Evidence ev;
   };
   std::vector<Full> full;
-  for (Pose p : kept) {
-    Eval best;
-    best.score = -1;
+  for (const Pose& p0 : kept) {
+    // Every height the map's floor/ceiling can take against a site-map floor/ceiling is scored.
+    // Stacked identical storeys score the same at each of their heights: every height within
+    // the ambiguity margin of the best stays a hypothesis of its own, so the evidence (and the
+    // ambiguity rule) decides between storeys instead of the first height that scored best.
+    std::vector<std::pair<double, double>> zs;  // (score, z)
     for (double z : tz) {
-      Pose q = p;
+      Pose q = p0;
       q.t.z() = z;
-      Eval e = evaluate(q, true, mw_.size(), false);
-      if (e.score > best.score) best = e, p.t.z() = z;
+      zs.emplace_back(evaluate(q, true, mw_.size(), false).score, z);
     }
-    for (int round = 0; round < 2; ++round) {
-      Eval e = evaluate(p, true, mw_.size(), true);
-      // Plain least squares first (the hypothesis may be centimetres off everywhere), the
-      // robust weights once every true match sits near its surface.
-      refine(&p, e.matches, round == 0 ? 0.0 : s_.refine_robust_scale);
+    std::stable_sort(zs.begin(), zs.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+    std::vector<double> heights;
+    for (const auto& [score, z] : zs) {
+      if (score < zs.front().first - s_.ambiguity_margin || heights.size() >= kMaxHeightsPerHypothesis) break;
+      bool near = false;
+      for (double h : heights) near = near || std::abs(h - z) <= s_.distinct_translation;
+      if (!near) heights.push_back(z);
     }
-    full.push_back({p, evaluate(p, true, mw_.size(), true), {}});
+    for (double z : heights) {
+      Pose p = p0;
+      p.t.z() = z;
+      for (int round = 0; round < 2; ++round) {
+        Eval e = evaluate(p, true, mw_.size(), true);
+        // Plain least squares first (the hypothesis may be centimetres off everywhere), the
+        // robust weights once every true match sits near its surface.
+        refine(&p, e.matches, round == 0 ? 0.0 : s_.refine_robust_scale);
+      }
+      full.push_back({p, evaluate(p, true, mw_.size(), true), {}});
+    }
   }
   const bool verified = s_.verify > 0.5;
   if (verified) {
@@ -790,10 +807,19 @@ Error Aligner::run(AlignmentResult* out) {
   if (res.second.valid) {
     const double excess = res.second.conflict - B.ev.conflict;
     const double need = std::max(s_.ambiguity_area, s_.ambiguity_ratio * observed_area_);
-    if (excess < need)
+    if (excess < need) {
+      // Name the likely cause: the same place on another storey, or a turned/shifted copy.
+      const Eigen::Vector3d d = res.second.T_bim_map.translation() - B.pose.iso().translation();
+      const bool storey = std::abs(d.z()) > s_.distinct_translation && d.head<2>().norm() <= s_.distinct_translation &&
+                          std::abs(wrap(std::atan2(res.second.T_bim_map.linear()(1, 0), res.second.T_bim_map.linear()(0, 0)) - B.pose.th)) <=
+                              s_.distinct_yaw;
+      char why[96];
+      if (storey) std::snprintf(why, sizeof why, "the same place %.2f m %s: identical storeys?", std::abs(d.z()), d.z() > 0 ? "higher" : "lower");
+      else std::snprintf(why, sizeof why, "symmetric room, or openings not seen?");
       return finish(kAmbiguous, "runner-up (S " + fmt(res.second.score) + " vs " + fmt(B.eval.score) +
                                     ") is contradicted by only " + m2(std::max(0.0, excess)) + " more observed area than the best (" +
-                                    m2(need) + " needed; symmetric room, or openings not seen?)");
+                                    m2(need) + " needed; " + why + ")");
+    }
   }
   return finish(kAligned, "");
 }
