@@ -17,6 +17,11 @@ target_link_libraries(bimproj_core PUBLIC Eigen3::Eigen ZLIB::ZLIB fcl PkgConfig
 pkg_check_modules(BIMPROJ_EGL REQUIRED IMPORTED_TARGET egl)
 pkg_check_modules(BIMPROJ_GLES REQUIRED IMPORTED_TARGET glesv2)
 target_link_libraries(bimproj_core PUBLIC PkgConfig::BIMPROJ_EGL PkgConfig::BIMPROJ_GLES)
+# OpenCV for the closed-loop camera check (check/): lens model (projectPoints, undistortPoints)
+# and image sampling (remap). Private: no OpenCV type crosses the C API.
+find_package(OpenCV REQUIRED COMPONENTS core imgproc calib3d)
+target_include_directories(bimproj_core SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+target_link_libraries(bimproj_core PRIVATE ${OpenCV_LIBS})
 set_target_properties(bimproj_core PROPERTIES CXX_VISIBILITY_PRESET hidden VISIBILITY_INLINES_HIDDEN ON)
 # Internal headers for the unit tests only.
 add_library(bimproj_core_internal INTERFACE)

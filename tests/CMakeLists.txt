@@ -25,6 +25,13 @@ pkg_check_modules(RENDER_TEST_EGL REQUIRED IMPORTED_TARGET egl)
 target_link_libraries(bimproj_render_tests PRIVATE bimproj ${OpenCV_LIBS} PkgConfig::RENDER_TEST_EGL GTest::gtest GTest::gtest_main)
 gtest_discover_tests(bimproj_render_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX render. PROPERTIES LABELS render)
 
+# Closed-loop camera check against known truth: the real renderer draws the frame, the sim's
+# light model (through the C API) shows it to the camera.
+file(GLOB BIMPROJ_CHECK_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/check/*.cpp)
+add_executable(bimproj_check_tests ${BIMPROJ_CHECK_TESTS})
+target_link_libraries(bimproj_check_tests PRIVATE bimproj Eigen3::Eigen GTest::gtest GTest::gtest_main)
+gtest_discover_tests(bimproj_check_tests DISCOVERY_TIMEOUT 60 TEST_PREFIX check. PROPERTIES LABELS check)
+
 # Daemon unit tests.
 file(GLOB BIMPROJD_TESTS CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/daemon/*.cpp)
 add_executable(bimprojd_tests ${BIMPROJD_TESTS})

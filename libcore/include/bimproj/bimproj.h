@@ -964,6 +964,174 @@ BIMPROJ_API bimproj_status bimproj_relocalizer_surface_get(const bimproj_relocal
                                                            size_t* surface_index, size_t* points, double* mean,
                                                            double* rms, int* flagged);
 
+/* ========================================================= camera check === */
+/*
+ * The closed-loop camera check (DESIGN.md §4.6, docs/camera-check.md): after a layout frame is
+ * lit, the check camera's image is searched for each outline's light near where the camera
+ * should see it, and the light's position is measured ON THE OUTLINE'S SURFACE against the
+ * outline, in mm. Pure computation: no I/O, no threads; the daemon feeds it frames.
+ *
+ *   bimproj_camera_check_new -> _set_param ... -> _set_camera (CAMERA_FRAME's K, distortion,
+ *   T_projector_camera) -> _add_outline per plan outline (exactly what the renderer got)
+ *   -> _run(image, T_bim_projector the frame was rendered for) -> per outline: _outline_get,
+ *   _outline_offset; overall: _refined, _unconstrained_*, _metrics.
+ *
+ * Each outline is sampled every `sample_step` on its rings (away from corners); each sample is
+ * predicted in the image through T_bim_camera = T_bim_projector * T_projector_camera and the
+ * camera lens, the lit stripe is found on a profile across the predicted line (OpenCV remap,
+ * sub-pixel centroid), and its camera ray meets the outline's plane. Only the distance ACROSS
+ * the line is measured (along a line the light cannot be located). Per outline, an offset in
+ * the surface plane and a rotation about its normal are fitted to those distances (robust to
+ * stray light), and the worst sample's distance is the outline's max error.
+ *
+ * Refinement: Gauss-Newton over the projector's 6 DoF (translation, rotation about its centre,
+ * bim), holding the camera where T_bim_projector * T_projector_camera put it, so that the
+ * projector's rays of the rendered frame meet the planes where the camera saw the light.
+ * Directions whose 1-sigma at the surfaces exceeds `max_direction_std_mm` are not moved and
+ * are reported (bimproj_camera_check_unconstrained_*).
+ *
+ * What a camera on the projector head can see (docs/camera-check.md): errors between projector
+ * and camera (projector lens or mount, renderer, display) in full; an error of the whole head
+ * (both together, e.g. a re-localisation error) only as parallax over the camera-projector
+ * baseline, i.e. scaled down by about baseline / distance. That one is re-localisation's to catch.
+ */
+
+typedef struct bimproj_camera_check bimproj_camera_check;
+
+/** Outcome of one outline. Values pinned. */
+typedef enum bimproj_check_outcome {
+    BIMPROJ_CHECK_PASSED = 0,      /**< measured; worst point within max_error_mm */
+    BIMPROJ_CHECK_FAILED = 1,      /**< measured; worst point beyond max_error_mm: blank it */
+    BIMPROJ_CHECK_NOT_FOUND = 2,   /**< in view but its light was not found (or not measurable): no offset */
+    BIMPROJ_CHECK_NOT_IN_VIEW = 3  /**< too little of it in the camera image, or its surface faces away: no offset */
+} bimproj_check_outcome;
+
+/** @return "passed", "failed", "not_found", "not_in_view", or NULL outside the enum. Static. */
+BIMPROJ_API const char* bimproj_check_outcome_str(int outcome);
+
+/** @param[out] out free with bimproj_camera_check_free. */
+BIMPROJ_API bimproj_status bimproj_camera_check_new(bimproj_camera_check** out);
+/** Free. NULL is a no-op. */
+BIMPROJ_API void bimproj_camera_check_free(bimproj_camera_check* cc);
+/** @return the last failure's message (borrowed; "" if none). */
+BIMPROJ_API const char* bimproj_camera_check_last_error(const bimproj_camera_check* cc);
+
+/**
+ * Settings by name (default, unit):
+ *  - sample_step (0.01 m), corner_margin (0.01 m: no samples this close to a corner of > 20 deg)
+ *  - search_px (12 px: profile half-length across the predicted line; must cover the error)
+ *  - min_contrast (20 grey levels of stripe peak above the profile's median)
+ *  - min_found_fraction (0.5), min_samples (8), min_in_view (0.5): of an outline's samples
+ *  - outlier_mm (1 mm: smallest robust gate on a sample's residual from its outline's fit)
+ *  - max_error_mm (2 mm: the verdict)
+ *  - refine (1), refine_min_samples (30), iterations (8), max_direction_std_mm (0.5 mm),
+ *    noise_floor_mm (0.1 mm), max_correction_m (0.1 m), max_correction_deg (3 deg)
+ * Unknown name: ::BIMPROJ_E_NOT_FOUND; outside its range: ::BIMPROJ_E_OUT_OF_RANGE.
+ */
+BIMPROJ_API bimproj_status bimproj_camera_check_set_param(bimproj_camera_check* cc, const char* name, double value);
+BIMPROJ_API bimproj_status bimproj_camera_check_get_param(const bimproj_camera_check* cc, const char* name,
+                                                          double* value);
+
+/**
+ * The check camera: image size [px], row-major K[9] (fx, fy > 0, zero skew, last row 0 0 1),
+ * OpenCV distortion k1 k2 p1 p2 k3 (NULL = none) and its mount T_projector_camera (as in
+ * lcmtypes camera_frame_t). Clears the last results.
+ */
+BIMPROJ_API bimproj_status bimproj_camera_check_set_camera(bimproj_camera_check* cc, int width, int height,
+                                                           const double K[9], const double dist[5],
+                                                           const double T_projector_camera[16]);
+/** Remove every outline (and the last results). */
+BIMPROJ_API bimproj_status bimproj_camera_check_clear_outlines(bimproj_camera_check* cc);
+/**
+ * Add one outline of item @p item on one base surface, as given to bimproj_renderer_add_outline,
+ * with the item's @p guid (copied; may be NULL = ""). Rings of >= 3 vertices; all vertices
+ * within 1 mm of one plane. The outline's number among its item's outlines is its order of
+ * addition (bimproj_camera_check_outline_get). NULL pointers ::BIMPROJ_E_INVALID_ARGUMENT,
+ * NaN ::BIMPROJ_E_NOT_FINITE, no vertices, short rings, off-plane or collinear rings
+ * ::BIMPROJ_E_GEOMETRY; on failure nothing is added.
+ */
+BIMPROJ_API bimproj_status bimproj_camera_check_add_outline(bimproj_camera_check* cc, uint32_t item,
+                                                            const char* guid, const double normal[3],
+                                                            const double* vertices, size_t num_vertices,
+                                                            const uint32_t* ring_start, size_t num_rings);
+/**
+ * Check one camera image (gray8, @p stride bytes per row, 0 = @p width; top row first) of a
+ * frame rendered at @p T_bim_projector. Its size must be the camera's. No camera or no outlines:
+ * ::BIMPROJ_E_STATE; NULL or empty image, wrong size: ::BIMPROJ_E_INVALID_ARGUMENT; NaN pose:
+ * ::BIMPROJ_E_NOT_FINITE; on failure the previous results stay. @p num_failed (may be NULL):
+ * outlines not passed (failed, not found, not in view).
+ */
+BIMPROJ_API bimproj_status bimproj_camera_check_run(bimproj_camera_check* cc, const uint8_t* gray, int width,
+                                                    int height, size_t stride, const double T_bim_projector[16],
+                                                    size_t* num_failed);
+/** Number of outlines in the last results (one per added outline, in order). */
+BIMPROJ_API bimproj_status bimproj_camera_check_count(const bimproj_camera_check* cc, size_t* count);
+/**
+ * Outline @p i of the last run: its item, number among the item's outlines, ::bimproj_check_outcome,
+ * GUID and reason ("" when passed) — both borrowed until the next non-const call. Outputs may be NULL.
+ */
+BIMPROJ_API bimproj_status bimproj_camera_check_outline_get(const bimproj_camera_check* cc, size_t i,
+                                                            uint32_t* item, size_t* outline, int* outcome,
+                                                            const char** guid, const char** reason);
+/**
+ * What was measured of outline @p i [mm, deg]: the light minus the expected outline along the
+ * surface axes (bimproj_camera_check_outline_axes), the rotation about the surface normal
+ * (counter-clockwise seen against the normal, i.e. looking at the surface from the room), the
+ * worst sample's and the RMS distance across the line. Not measured (not found / not in view):
+ * ::BIMPROJ_E_STATE, never an offset. Outputs may be NULL.
+ */
+BIMPROJ_API bimproj_status bimproj_camera_check_outline_offset(const bimproj_camera_check* cc, size_t i,
+                                                               double offset_mm[2], double* rotation_deg,
+                                                               double* max_error_mm, double* rms_mm);
+/**
+ * The surface axes of outline @p i's offsets (bim, unit): walls u horizontal (z x n), v up;
+ * floors and ceilings (|n_z| > 0.9) u along bim x projected, v = n x u.
+ */
+BIMPROJ_API bimproj_status bimproj_camera_check_outline_axes(const bimproj_camera_check* cc, size_t i,
+                                                             double axis_u[3], double axis_v[3]);
+/** Samples of outline @p i: on its rings, in the image, with light found, used in its fit. */
+BIMPROJ_API bimproj_status bimproj_camera_check_outline_samples(const bimproj_camera_check* cc, size_t i,
+                                                                size_t* samples, size_t* in_view, size_t* found,
+                                                                size_t* used);
+/**
+ * The refined T_bim_projector of the last run. @p observable gets 1 when all 6 pose directions
+ * were constrained, 0 when some were left as they were (bimproj_camera_check_unconstrained_*);
+ * @p reason (borrowed) says why not refined or what was left. Not refined (too few samples,
+ * refine = 0, nothing constrained, correction beyond its limits): ::BIMPROJ_E_STATE, and
+ * @p observable / @p reason are still written. Outputs may be NULL.
+ */
+BIMPROJ_API bimproj_status bimproj_camera_check_refined(const bimproj_camera_check* cc, double T_bim_projector[16],
+                                                        int* observable, const char** reason);
+/** Number of pose directions the last run's measurements did not constrain. */
+BIMPROJ_API bimproj_status bimproj_camera_check_unconstrained_count(const bimproj_camera_check* cc, size_t* count);
+/**
+ * Unconstrained direction @p i: @p twist = (tx, ty, tz [m], rx, ry, rz [rad]) in bim about the
+ * projector centre, a unit vector once rotation is scaled by the lever arm
+ * (::BIMPROJ_CHECK_METRIC_LEVER_ARM); @p std_mm its 1-sigma at the surfaces [mm].
+ */
+BIMPROJ_API bimproj_status bimproj_camera_check_unconstrained_get(const bimproj_camera_check* cc, size_t i,
+                                                                  double twist[6], double* std_mm);
+
+/** Indices of bimproj_camera_check_metrics' output (pinned; appended to). */
+enum {
+    BIMPROJ_CHECK_METRIC_PASSED = 0,          /**< outlines passed */
+    BIMPROJ_CHECK_METRIC_FAILED = 1,          /**< outlines measured beyond max_error_mm */
+    BIMPROJ_CHECK_METRIC_NOT_FOUND = 2,       /**< outlines not found or not in view */
+    BIMPROJ_CHECK_METRIC_WORST_ERROR = 3,     /**< worst max error of the measured outlines [mm] */
+    BIMPROJ_CHECK_METRIC_RMS_BEFORE = 4,      /**< RMS across-line residual of the refinement's samples before [mm] */
+    BIMPROJ_CHECK_METRIC_RMS_AFTER = 5,       /**< ... and after refining [mm] */
+    BIMPROJ_CHECK_METRIC_CORRECTION_M = 6,    /**< refined minus given projector position [m] */
+    BIMPROJ_CHECK_METRIC_CORRECTION_DEG = 7,  /**< refined minus given projector rotation [deg] */
+    BIMPROJ_CHECK_METRIC_SAMPLES_USED = 8,    /**< samples the refinement used */
+    BIMPROJ_CHECK_METRIC_LEVER_ARM = 9,       /**< RMS projector-to-sample distance [m] */
+    BIMPROJ_CHECK_METRIC_TIME = 10,           /**< compute time of the run [s] */
+    BIMPROJ_CHECK_METRIC_COUNT = 11
+};
+
+/** Copy up to @p cap metrics of the last run into @p out; @p count (may be NULL) gets BIMPROJ_CHECK_METRIC_COUNT. */
+BIMPROJ_API bimproj_status bimproj_camera_check_metrics(const bimproj_camera_check* cc, double* out, size_t cap,
+                                                        size_t* count);
+
 /* ============================================================ simulation === */
 /*
  * Ray casting on a BVH over triangles (also for the planner's line-of-sight checks), the
