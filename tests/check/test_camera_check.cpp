@@ -274,6 +274,41 @@ TEST_F(CameraCheck, HeadCommonErrorShowsOnlyAsParallax) {
   }
 }
 
+// One small outline alone: its offset is measured, but a 25 cm square cannot pin the projector's
+// 6 DoF (shifting and turning the projector trade against each other): the directions it leaves
+// open are reported and not moved.
+TEST_F(CameraCheck, OneSmallOutlineLeavesPoseDirectionsUnconstrained) {
+  const Isometry3d T_true = T_bel_ * error(5.0, {0.6, -0.3, 0.75}, 0.2, {0.3, 1.0, -0.5});
+  ASSERT_EQ(bimproj_camera_check_clear_outlines(cc_), BIMPROJ_OK);
+  std::vector<double> v;
+  for (const auto& c : kItems[1].corners()) v.insert(v.end(), {c.x(), c.y(), c.z()});
+  ASSERT_EQ(bimproj_camera_check_add_outline(cc_, 1, "item-1", kNormal.data(), v.data(), 4, nullptr, 0), BIMPROJ_OK);
+  run(shoot(T_bel_, T_true, T_bel_ * T_pc_), T_bel_);
+  double off[2], t_off[2], t_rot;
+  ASSERT_EQ(bimproj_camera_check_outline_offset(cc_, 0, off, nullptr, nullptr, nullptr), BIMPROJ_OK);
+  true_offset(T_bel_, T_true, kItems[1], t_off, &t_rot);
+  EXPECT_NEAR(off[0], t_off[0], 1.0);
+  EXPECT_NEAR(off[1], t_off[1], 1.0);
+  size_t n = 0;
+  ASSERT_EQ(bimproj_camera_check_unconstrained_count(cc_, &n), BIMPROJ_OK);
+  EXPECT_GE(n, 1u);
+  double limit = 0;
+  ASSERT_EQ(bimproj_camera_check_get_param(cc_, "max_direction_std_mm", &limit), BIMPROJ_OK);
+  for (size_t i = 0; i < n; ++i) {
+    double tw[6], sd = 0;
+    ASSERT_EQ(bimproj_camera_check_unconstrained_get(cc_, i, tw, &sd), BIMPROJ_OK);
+    EXPECT_GT(sd, limit);
+  }
+  EXPECT_EQ(bimproj_camera_check_unconstrained_get(cc_, n, nullptr, nullptr), BIMPROJ_E_NOT_FOUND);
+  int observable = -1;
+  const char* why = nullptr;
+  const bimproj_status s = bimproj_camera_check_refined(cc_, nullptr, &observable, &why);
+  EXPECT_TRUE(s == BIMPROJ_OK || s == BIMPROJ_E_STATE);
+  EXPECT_EQ(observable, 0);
+  EXPECT_NE(std::string(why), "");
+  std::printf("one outline: %zu unconstrained directions (%s)\n", n, why);
+}
+
 // A blank image: every outline "not found" with a reason, never an offset, no refined pose.
 TEST_F(CameraCheck, BlankImageIsNotFound) {
   std::vector<uint8_t> img(static_cast<size_t>(kW) * kH, 13);

@@ -1024,7 +1024,7 @@ BIMPROJ_API const char* bimproj_camera_check_last_error(const bimproj_camera_che
  *  - min_found_fraction (0.5), min_samples (8), min_in_view (0.5): of an outline's samples
  *  - outlier_mm (1 mm: smallest robust gate on a sample's residual from its outline's fit)
  *  - max_error_mm (2 mm: the verdict)
- *  - refine (1), refine_min_samples (30), iterations (8), max_direction_std_mm (0.5 mm),
+ *  - refine (1), refine_min_samples (30), iterations (8), max_direction_std_mm (1 mm),
  *    noise_floor_mm (0.1 mm), max_correction_m (0.1 m), max_correction_deg (3 deg)
  * Unknown name: ::BIMPROJ_E_NOT_FOUND; outside its range: ::BIMPROJ_E_OUT_OF_RANGE.
  */

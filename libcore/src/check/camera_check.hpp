@@ -75,7 +75,7 @@ struct CameraCheckSettings {
   double refine = 1;              ///< 1: refine T_bim_projector from all found outlines
   double refine_min_samples = 30;
   double iterations = 8;          ///< Gauss-Newton steps at most
-  double max_direction_std_mm = 0.5;  ///< a pose direction whose 1-sigma at the surfaces is larger is left alone [mm]
+  double max_direction_std_mm = 1.0;  ///< a pose direction whose 1-sigma at the surfaces is larger is left alone [mm]
   double noise_floor_mm = 0.1;    ///< residual RMS assumed at least this for that sigma [mm]
   double max_correction_m = 0.1;  ///< larger refinements are refused (a wrong match, not a small error) [m]
   double max_correction_deg = 3.0;
