@@ -32,3 +32,6 @@ endif()
 # Layout renderer: 1920x1080, 50 items, offscreen EGL, read-back included (C API only).
 add_executable(bench_render bench_render.cpp)
 target_link_libraries(bench_render PRIVATE bimproj)
+# Closed-loop camera check: one check of a 1280x720 camera frame (C API only).
+add_executable(bench_camera_check bench_camera_check.cpp)
+target_link_libraries(bench_camera_check PRIVATE bimproj)
