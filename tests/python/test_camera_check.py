@@ -192,3 +192,50 @@ def test_blank_image_is_not_found_and_bad_inputs_are_refused(rig: dict[str, obje
     fresh = CameraCheck()
     with pytest.raises(StateError):
         fresh.run(np.zeros((CAM.height, CAM.width), np.uint8), T_BEL)
+
+
+def distort_image(img: np.ndarray, K: np.ndarray, dist: np.ndarray) -> np.ndarray:
+    """The pinhole image ``img`` as a camera with OpenCV distortion ``dist`` (same K) sees it:
+    each output pixel's ray undistorted (the fixed-point iteration cv::undistortPoints uses),
+    then the pinhole image sampled there bilinearly."""
+    h, w = img.shape
+    u, v = np.meshgrid(np.arange(w, dtype=float), np.arange(h, dtype=float))
+    xd, yd = (u - K[0, 2]) / K[0, 0], (v - K[1, 2]) / K[1, 1]
+    k1, k2, p1, p2, k3 = dist
+    x, y = xd.copy(), yd.copy()
+    for _ in range(30):
+        r2 = x * x + y * y
+        rad = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+        x = (xd - (2 * p1 * x * y + p2 * (r2 + 2 * x * x))) / rad
+        y = (yd - (p1 * (r2 + 2 * y * y) + 2 * p2 * x * y)) / rad
+    su, sv = K[0, 0] * x + K[0, 2], K[1, 1] * y + K[1, 2]
+    u0, v0 = np.clip(np.floor(su).astype(int), 0, w - 2), np.clip(np.floor(sv).astype(int), 0, h - 2)
+    au, av = np.clip(su - u0, 0, 1), np.clip(sv - v0, 0, 1)
+    f = img.astype(float)
+    out = ((1 - au) * (1 - av) * f[v0, u0] + au * (1 - av) * f[v0, u0 + 1] + (1 - au) * av * f[v0 + 1, u0]
+           + au * av * f[v0 + 1, u0 + 1])
+    return np.clip(np.rint(out), 0, 255).astype(np.uint8)
+
+
+def test_camera_lens_distortion_is_modelled(rig: dict[str, object]) -> None:
+    """A check camera with a real lens (barrel distortion of a wide webcam): the same error is
+    measured through K and k1 k2 p1 p2 k3 as given on CAMERA_FRAME."""
+    dist = np.array([-0.12, 0.03, 0.001, -0.0008, 0.0])
+    T_true = T_BEL @ pose_error(5.0, [-0.5, 0.7, 0.4], 0.2, [1.0, -0.4, 0.6])
+    img = distort_image(shoot(rig, T_BEL, T_true, T_BEL @ T_PC), CAM.K, dist)
+    cc = CameraCheck()
+    cc.set_camera(CAM.width, CAM.height, CAM.K, dist, T_PC)
+    for i, (v, n) in enumerate(ITEMS):
+        cc.add_outline(i, f"guid-{i}", n, v)
+    r = cc.run(img, T_BEL)
+    for o, (v, n) in zip(r.outlines, ITEMS, strict=True):
+        assert o.measured, o.reason
+        off, _ = true_offset(T_BEL, T_true, v, n)
+        assert o.offset_mm is not None and np.all(np.abs(o.offset_mm - off) < 1.0), (o.guid, o.offset_mm, off)
+    assert r.T_bim_projector is not None and worst_landing_mm(r.T_bim_projector, T_true) < 1.0
+    # Ignoring the lens puts the light millimetres off: the distortion is not negligible here.
+    cc.set_camera(CAM.width, CAM.height, CAM.K, None, T_PC)
+    r0 = cc.run(img, T_BEL)
+    errs = [float(np.abs(o.offset_mm - true_offset(T_BEL, T_true, v, n)[0]).max())
+            for o, (v, n) in zip(r0.outlines, ITEMS, strict=True) if o.offset_mm is not None]
+    assert not errs or max(errs) > 2.0
