@@ -1,7 +1,8 @@
 """The closed-loop camera check through its binding, fed the sim's own light and camera model
 (simcore.LightModel, the sim's default camera and mount) with frames from the real renderer:
 a wall and the floor in one frame, a 5 mm / 0.2 deg projector error measured against the
-geometry and removed by the refinement; a blank image and bad inputs."""
+geometry and removed by the refinement; a camera with lens distortion; a blank image and bad
+inputs."""
 
 from __future__ import annotations
 
