@@ -240,3 +240,24 @@ def test_camera_lens_distortion_is_modelled(rig: dict[str, object]) -> None:
     errs = [float(np.abs(o.offset_mm - true_offset(T_BEL, T_true, v, n)[0]).max())
             for o, (v, n) in zip(r0.outlines, ITEMS, strict=True) if o.offset_mm is not None]
     assert not errs or max(errs) > 2.0
+
+
+def test_marks_crossing_the_outlines_do_not_bias_them(rig: dict[str, object]) -> None:
+    """Each item with its centre cross (arms longer than the item, so they cross its outline, as
+    the planner's do) and a label inside: their strokes are not taken for the outline."""
+    r = Renderer(PROJ.width, PROJ.height, PROJ.K)
+    r.set_line_width_mm(5.0)
+    for i, (v, n) in enumerate(ITEMS):
+        r.add_outline(i, n, v)
+        c, d = v.mean(0), (v[1] - v[0]) / np.linalg.norm(v[1] - v[0])
+        r.add_mark(i, "cross", c, d, n, 1.3 * float(np.linalg.norm(v[1] - v[0])))
+        r.add_mark(i, "label", c + 0.03 * np.cross(n, d), d, n, 0.04, f"S{i}")
+    marked = {"renderer": r, "caster": rig["caster"]}
+    T_true = T_BEL @ pose_error(5.0, [-0.5, 0.7, 0.4], 0.2, [1.0, -0.4, 0.6])
+    res = checker().run(shoot(marked, T_BEL, T_true, T_BEL @ T_PC), T_BEL)
+    for o, (v, n) in zip(res.outlines, ITEMS, strict=True):
+        assert o.measured, o.reason
+        off, _ = true_offset(T_BEL, T_true, v, n)
+        assert o.offset_mm is not None and np.all(np.abs(o.offset_mm - off) < 1.0), (o.guid, o.offset_mm, off)
+        print(f"{o.guid}: {o.found} of {o.in_view} samples found, {o.used} used")
+    assert res.T_bim_projector is not None and worst_landing_mm(res.T_bim_projector, T_true) < 1.0
