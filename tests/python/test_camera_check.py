@@ -261,3 +261,37 @@ def test_marks_crossing_the_outlines_do_not_bias_them(rig: dict[str, object]) ->
         assert o.offset_mm is not None and np.all(np.abs(o.offset_mm - off) < 1.0), (o.guid, o.offset_mm, off)
         print(f"{o.guid}: {o.found} of {o.in_view} samples found, {o.used} used")
     assert res.T_bim_projector is not None and worst_landing_mm(res.T_bim_projector, T_true) < 1.0
+
+
+def test_georeferenced_site_far_from_the_origin() -> None:
+    """The same check with the whole site 5,700 km from the bim origin (UTM-like coordinates):
+    nothing may lose its millimetres to floating point."""
+    origin = np.array([412345.0, 5712345.0, 120.0])
+    try:
+        r = Renderer(PROJ.width, PROJ.height, PROJ.K)
+    except Exception as e:
+        pytest.skip(f"layout renderer unavailable: {e}")
+    r.set_line_width_mm(5.0)
+    items = [(v + origin, n) for v, n in ITEMS]
+    for i, (v, n) in enumerate(items):
+        r.add_outline(i, n, v)
+    mesh_v = np.array([[-5, WALL_Y, 0], [5, WALL_Y, 0], [5, WALL_Y, 3], [-5, WALL_Y, 3],
+                       [-5, -1, 0], [5, -1, 0], [5, WALL_Y, 0], [-5, WALL_Y, 0]], float) + origin
+    mesh_t = np.array([[0, 1, 2], [0, 2, 3], [4, 5, 6], [4, 6, 7]], np.uint32)
+    rig = {"renderer": r, "caster": simcore.Raycaster(mesh_v, mesh_t)}
+    T_bel = T_BEL.copy()
+    T_bel[:3, 3] += origin
+    T_true = T_bel @ pose_error(5.0, [-0.5, 0.7, 0.4], 0.2, [1.0, -0.4, 0.6])
+    cc = CameraCheck()
+    cc.set_camera(CAM.width, CAM.height, CAM.K, None, T_PC)
+    for i, (v, n) in enumerate(items):
+        cc.add_outline(i, f"guid-{i}", n, v)
+    res = cc.run(shoot(rig, T_bel, T_true, T_bel @ T_PC), T_bel)
+    for o, (v, n) in zip(res.outlines, items, strict=True):
+        assert o.measured, o.reason
+        off, _ = true_offset(T_bel, T_true, v, n)
+        assert o.offset_mm is not None and np.all(np.abs(o.offset_mm - off) < 1.0), (o.guid, o.offset_mm, off)
+    assert res.T_bim_projector is not None
+    worst = max(1e3 * float(np.linalg.norm(landing(res.T_bim_projector, T_true, boundary(v), n) - boundary(v),
+                                           axis=1).max()) for v, n in items)
+    assert worst < 1.0
