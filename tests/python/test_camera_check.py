@@ -295,3 +295,18 @@ def test_georeferenced_site_far_from_the_origin() -> None:
     worst = max(1e3 * float(np.linalg.norm(landing(res.T_bim_projector, T_true, boundary(v), n) - boundary(v),
                                            axis=1).max()) for v, n in items)
     assert worst < 1.0
+
+
+def test_filled_stand_in_frame_is_not_found(rig: dict[str, object]) -> None:
+    """The sim's stand-in projector fills the outlines (raster.render_outlines): a step, not the
+    renderer's stroke, so the check finds no outline in it rather than measuring a wrong one."""
+    from bimproj_sim import raster
+
+    frame = raster.render_outlines([v for v, _ in ITEMS], T_BEL, PROJ.K, (PROJ.width, PROJ.height))
+    light = simcore.LightModel(projector_size=(PROJ.width, PROJ.height), projector_K=PROJ.K,
+                               camera_size=(CAM.width, CAM.height), camera_K=CAM.K, T_projector_camera=T_PC)
+    img = np.clip(np.rint(light.render(rig["caster"], T_BEL, frame).image * 255), 0, 255).astype(np.uint8)  # type: ignore[arg-type]
+    assert img.max() > 200  # the light is there
+    r = checker().run(img, T_BEL)
+    for o in r.outlines:
+        assert o.outcome == CheckOutcome.NOT_FOUND and o.offset_mm is None, (o.guid, o.outcome, o.found, o.in_view)
