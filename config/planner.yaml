@@ -34,6 +34,15 @@ obstacles:
   # these classes are additionally NOT obstacles for the robot body nor for the line of sight.
   ignore_classes: []
 
+floors:
+  # Each item is laid out from the floor of its own storey (docs/plan.md "Floors"): the top of a
+  # slab or floor covering below it, else the bottom of its IfcSpace, else the storey elevation.
+  storey_tolerance: 0.3      # a storey's floor may lie this far below its elevation; a surface this far
+                             # below the next storey's elevation belongs to that storey [m]
+  stack_gap: 0.2             # a walkable surface this close above the floor is laid on it (floor
+                             # covering, screed): the robot stands on the upper one [m]
+  probe_offset: 0.3          # a wall item's floor is looked for this far into the room [m]
+
 marks:
   offset: 0.03               # label above / id below the outline [m]
   cross_size: 0.10           # centre-cross stroke length [m]
@@ -44,7 +53,7 @@ search:
   region_margin: 2.0         # objects' floor footprints grown by this (feasible region) [m]
   yaw_step_deg: 5.0
   max_samples: 100000
-  floor_z: null              # floor height [m]; null = the first candidate surface below the objects
+  floor_z: null              # floor height [m] for every goal; null = each item's own floor (floors)
   max_distance: null         # projector to target [m]; null = the projector profile's max_throw
   max_incidence_deg: 60.0    # angle between the line of sight and the base normal
   los_end_margin: 0.02       # line-of-sight segments stop this short of the target [m]

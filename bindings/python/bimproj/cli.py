@@ -5,8 +5,8 @@ tests call directly. Exit codes: 0 ok, 1 the request failed (e.g. bad input file
 2 usage error (also a bad planner config); the planning commands add 3 model file (or plan
 directory) missing/unreadable, 4 not IFC / truncated / unsupported schema, 5 empty selection
 (no task on the date, unknown GUID or task name), 6 no selected object has a base, 7 the
-robot footprint fits nowhere, 8 no stand pose serves any object, 9 plan written but
-incomplete, 10 publish not acknowledged — see bimproj.planning.errors and docs/plan.md;
+robot footprint fits nowhere, 8 no stand pose serves any object, 9 plan incomplete under
+--strict (not publishable), 10 publish not acknowledged, 11 partial plan (written and publishable) — see bimproj.planning.errors and docs/plan.md;
 ``render`` uses 3 plan directory / site map missing, 4 plan.json malformed (docs/render.md).
 """
 
@@ -120,25 +120,28 @@ def _cmd_sitemap_build(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
-    from .planning.plan import PlanRequest, plan
+    from .planning.plan import PlanPartialWarning, PlanRequest, plan
 
     if args.date is None and not args.task and not args.guid:
         print("bimproj: error: plan needs --date, --task or --guid", file=sys.stderr)
         return EXIT_USAGE
     req = PlanRequest(Path(args.model), Path(args.out), args.date, tuple(args.task), tuple(args.guid),
                       Path(args.config) if args.config else None, _cache_dir(args),
-                      True if args.progress else None, png=not args.no_png)
+                      True if args.progress else None, png=not args.no_png, strict=args.strict)
     res = plan(req)
     d = res.data
     summary = {
         "out": str(res.out_dir), "plan_id": d["plan_id"], "site_id": d["site_id"], "outcome": d["outcome"],
         "items": [{"guid": i["guid"], "name": i["name"], "status": i["status"], "goal_id": i["goal_id"],
                    "bases": [f"{b['label']} {b['guid']}" for b in i["bases"]]} for i in d["items"]],
-        "goals": [{k: g[k] for k in ("id", "x", "y", "yaw", "items", "score")} for g in d["goals"]],
+        "goals": [{k: g[k] for k in ("id", "x", "y", "yaw", "storey", "floor_z", "items", "score")} for g in d["goals"]],
         "rejected_objects": len(d["rejected_objects"]), "samples": d["samples"]["by_status"],
         "timing_s": {k: round(v, 4) for k, v in res.timing.items()},
     }
     print(json.dumps(summary, indent=2))
+    if isinstance(res.exit_error, PlanPartialWarning):  # not an error: the plan is good for what it serves
+        print(f"bimproj: {res.exit_error}", file=sys.stderr)
+        return res.exit_error.exit_code
     if res.exit_error is not None:
         raise res.exit_error
     return EXIT_OK
@@ -328,6 +331,8 @@ def build_parser() -> argparse.ArgumentParser:
     pl.add_argument("--no-cache", action="store_true", help="always tessellate, write no cache")
     pl.add_argument("--no-png", action="store_true", help="do not draw plan.png")
     pl.add_argument("--progress", action="store_true", help="progress bar on stderr even when not a terminal")
+    pl.add_argument("--strict", action="store_true", help="all or nothing: an object not served fails the plan "
+                    "(exit 9, not publishable) instead of a partial plan (exit 11)")
     pl.set_defaults(func=_cmd_plan)
     pb = sub.add_parser("publish", help="send DIR's site map (SITE_MAP) and plan (PLAN) on LCM")
     pb.add_argument("dir", help="plan directory written by `bimproj plan`")

@@ -19,7 +19,8 @@ import numpy as np
 import numpy.typing as npt
 
 from ..planning_core import PlanSettings
-from .errors import PlanningError
+from .errors import PlanningError, library_detail
+from .floors import FloorSettings
 
 EXIT_CONFIG = 2  #: a bad config is a usage error
 
@@ -170,6 +171,18 @@ def mount_matrix(xyz: Any, yaw_deg: float, pitch_up_deg: float) -> npt.NDArray[n
     return T
 
 
+#: libbimproj setting -> the planner.yaml key it comes from (error messages name the latter).
+_YAML_KEY = {
+    "contact_tolerance": "bases.contact_tolerance", "coplanar_angle": "bases.coplanar_angle_deg",
+    "coplanar_distance": "bases.coplanar_distance", "min_contact_area": "bases.min_contact_area",
+    "mark_offset": "marks.offset", "region_margin": "search.region_margin", "grid_resolution": "search.grid_resolution",
+    "yaw_step": "search.yaw_step_deg", "max_samples": "search.max_samples", "floor_z": "search.floor_z",
+    "robot_clearance": "robot.clearance", "robot_height": "robot.height", "max_distance": "search.max_distance",
+    "max_incidence": "search.max_incidence_deg", "los_end_margin": "search.los_end_margin",
+    "los_points": "search.los_points", "start_x": "search.start", "start_y": "search.start",
+}
+
+
 @dataclass(frozen=True)
 class PlannerConfig:
     """The merged planner config (``raw``, as YAML data) and its projector profile."""
@@ -190,6 +203,11 @@ class PlannerConfig:
     def T_base_projector(self) -> npt.NDArray[np.float64]:
         m = self.raw["robot"]["projector_mount"]
         return mount_matrix(m["xyz"], m["yaw_deg"], m["pitch_up_deg"])
+
+    @property
+    def floor_settings(self) -> FloorSettings:
+        f = self.raw["floors"]
+        return FloorSettings(float(f["storey_tolerance"]), float(f["stack_gap"]), float(f["probe_offset"]))
 
     @property
     def max_distance(self) -> float:
@@ -215,12 +233,13 @@ class PlannerConfig:
             "start_y": math.nan if s["start"] is None else s["start"][1],
         }
         for k, v in values.items():
+            key = _YAML_KEY.get(k, k)
             if isinstance(v, bool) or not isinstance(v, (int, float)):
-                raise ConfigError(f"planner config: {k} must be a number, got {v!r}")
+                raise ConfigError(f"planner config: {key} must be a number, got {v!r}")
             try:
                 st[k] = float(v)
-            except Exception as e:  # the library's range checks, as one line
-                raise ConfigError(f"planner config: {k} = {v}: {e}") from None
+            except Exception as e:  # the library's range checks, as one line naming the YAML key
+                raise ConfigError(f"planner config: {key} = {v}: {library_detail(e)}") from None
         try:
             st.footprint = np.asarray(rb["footprint"], float)
             st.T_base_projector = self.T_base_projector
@@ -229,7 +248,8 @@ class PlannerConfig:
         except ConfigError:
             raise
         except Exception as e:
-            raise ConfigError(f"planner config: {e}") from None
+            raise ConfigError(f"planner config: robot.footprint / projector_mount / {self.projector.name}: "
+                              f"{library_detail(e)}") from None
         return st
 
     def as_dict(self) -> dict[str, Any]:
@@ -266,6 +286,8 @@ def load_config(path: str | os.PathLike[str] | None = None) -> PlannerConfig:
         v = raw[sect][k]
         if v is not None and not (isinstance(v, list) and all(isinstance(c, str) for c in v)):
             raise ConfigError(f"{sect}.{k}: expected a list of IFC class names")
+    for k in ("storey_tolerance", "stack_gap", "probe_offset"):
+        _num(raw["floors"], k, "floors", lo=0.0)
     proj = load_projector(str(raw["projector"]), cfg_dir)
     cfg = PlannerConfig(raw, proj, tuple(sources))
     cfg.plan_settings()  # validate now, with one clear line, not in the middle of planning

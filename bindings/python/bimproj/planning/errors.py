@@ -61,6 +61,7 @@ EXIT_NO_POSE = 7  #: the robot footprint fits nowhere in the feasible region
 EXIT_NOT_SERVED = 8  #: free stand poses exist, but none serves any object (view, distance, angle, sight)
 EXIT_INCOMPLETE = 9  #: plan written, but some selected objects are not served (see plan.json)
 EXIT_NOT_ACKED = 10  #: publish --repeat-until-acked: the daemon never reported the site/plan ids
+EXIT_PARTIAL = 11  #: plan written and publishable, serving some objects; the rest are in plan.json rejected_objects
 
 
 class NoBaseError(PlanningError):
@@ -85,7 +86,8 @@ class NotServedError(PlanningError):
 
 
 class PlanIncompleteError(PlanningError):
-    """The plan was written, but some objects are not served (listed in plan.json)."""
+    """``plan --strict``: some objects are not served; the plan is written for diagnosis only
+    (``publish`` refuses it)."""
 
     status = 7
     exit_code = EXIT_INCOMPLETE
@@ -103,3 +105,17 @@ class NotAckedError(PlanningError):
 
     status = 10  # BIMPROJ_E_STATE
     exit_code = EXIT_NOT_ACKED
+
+
+def library_detail(err: BaseException) -> str:
+    """A libbimproj error's text without the status name the C API puts first ("out of range: ..."):
+    the status is for programs, the person reads what is wrong and what to change."""
+    from .. import _native
+
+    msg = str(err)
+    status = getattr(err, "status", -1)
+    if isinstance(status, int) and status > 0:
+        name = (_native.status_str(status) or b"").decode()
+        if name and msg.startswith(name):
+            msg = msg[len(name):].lstrip(": ").strip()
+    return msg or type(err).__name__

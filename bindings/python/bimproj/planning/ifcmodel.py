@@ -28,7 +28,7 @@ import numpy.typing as npt
 from .errors import ModelFormatError, ModelNotFoundError, UnknownGuidError
 
 SUPPORTED_SCHEMAS = ("IFC2X3", "IFC4", "IFC4X3")
-CACHE_FORMAT = 1
+CACHE_FORMAT = 2  #: 2: elements carry space_guid; the model carries its IfcSpaces (floors.py)
 
 
 def _ifcopenshell() -> Any:
@@ -230,6 +230,7 @@ class Element:
     storey: str  #: its name
     vertices: npt.NDArray[np.float64] = field(repr=False)  #: (N, 3) bim [m]
     triangles: npt.NDArray[np.uint32] = field(repr=False)  #: (M, 3) indices into vertices
+    space_guid: str = ""  #: the IfcSpace it is contained in ("" if none, or contained in the storey itself)
 
     @property
     def bounds(self) -> tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
@@ -238,7 +239,22 @@ class Element:
 
     def meta(self) -> dict[str, str]:
         return {k: getattr(self, k) for k in
-                ("guid", "ifc_class", "name", "predefined_type", "type_class", "type_name", "storey_guid", "storey")}
+                ("guid", "ifc_class", "name", "predefined_type", "type_class", "type_name", "storey_guid", "storey",
+                 "space_guid")}
+
+
+@dataclass(frozen=True, eq=False)
+class Space:
+    """One IfcSpace: the volume of a room, for the floor of items with no slab below (floors.py)."""
+
+    guid: str
+    name: str
+    storey_guid: str  #: the IfcBuildingStorey it belongs to ("" if none)
+    vertices: npt.NDArray[np.float64] = field(repr=False)  #: (N, 3) bim [m]
+    triangles: npt.NDArray[np.uint32] = field(repr=False)  #: (M, 3)
+
+    def meta(self) -> dict[str, str]:
+        return {"guid": self.guid, "name": self.name, "storey_guid": self.storey_guid}
 
 
 def _storey_of(el: Any) -> Any:
@@ -262,13 +278,21 @@ def _storey_of(el: Any) -> Any:
     return None
 
 
+def _space_of(el: Any) -> Any:
+    import ifcopenshell.util.element as ue
+
+    c = ue.get_container(el)
+    return c if c is not None and c.is_a("IfcSpace") else None
+
+
 def element_meta(el: Any) -> dict[str, str]:
-    """GUID, class, name, predefined type, type object and storey of an IFC product."""
+    """GUID, class, name, predefined type, type object, storey and space of an IFC product."""
     import ifcopenshell.util.element as ue
 
     t = ue.get_type(el)
     st = _storey_of(el)
     pt = ue.get_predefined_type(el)
+    sp = _space_of(el)
     return {
         "guid": str(el.GlobalId),
         "ifc_class": el.is_a(),
@@ -278,6 +302,7 @@ def element_meta(el: Any) -> dict[str, str]:
         "type_name": str(t.Name or "") if t is not None else "",
         "storey_guid": str(st.GlobalId) if st is not None else "",
         "storey": str(st.Name or "") if st is not None else "",
+        "space_guid": str(sp.GlobalId) if sp is not None else "",
     }
 
 
@@ -304,13 +329,14 @@ class IfcModel:
 
     def __init__(self, path: Path, sha256: str, schema: str, scale: float, storeys: list[Storey],
                  elements: list[Element], settings: TessellationSettings, from_cache: bool,
-                 tessellation_seconds: float, ifc_file: Any = None) -> None:
+                 tessellation_seconds: float, ifc_file: Any = None, spaces: list[Space] | None = None) -> None:
         self.path = path
         self.sha256 = sha256
         self.schema = schema
         self.unit_scale = scale  #: metres per file length unit
         self.storeys = storeys
         self.elements = elements
+        self.spaces = spaces or []  #: IfcSpaces with geometry (not elements: not physical)
         self.settings = settings
         self.from_cache = from_cache  #: True when the tessellation came from the cache
         self.tessellation_seconds = tessellation_seconds  #: wall time of the tessellation itself [s]
@@ -395,6 +421,36 @@ def tessellate(f: Any, settings: TessellationSettings, progress: bool | None = N
     return out
 
 
+def tessellate_spaces(f: Any, settings: TessellationSettings) -> list[Space]:
+    """The IfcSpaces with a body, tessellated apart from the elements: a space is no obstacle or
+    base, only the room an item is in, whose bottom is its floor when no slab is modelled."""
+    import ifcopenshell.geom as geom
+
+    spaces = [s for s in f.by_type("IfcSpace") if s.Representation is not None]
+    if not spaces:
+        return []
+    gs = geom.settings()
+    gs.set("use-world-coords", True)
+    gs.set("weld-vertices", True)
+    out = []
+    it = geom.iterator(gs, f, settings.num_threads or os.cpu_count() or 1, include=spaces)
+    try:
+        ok = it.initialize()
+    except Exception:
+        return []  # spaces only refine floors; a model whose spaces do not tessellate still plans
+    while ok:
+        sh = it.get()
+        sp = f.by_id(sh.id)
+        v = np.asarray(sh.geometry.verts, dtype=np.float64).reshape(-1, 3)
+        t = np.asarray(sh.geometry.faces, dtype=np.uint32).reshape(-1, 3)
+        if v.size and t.size and np.isfinite(v).all():
+            st = _storey_of(sp)
+            out.append(Space(str(sp.GlobalId), str(sp.Name or ""), str(st.GlobalId) if st is not None else "", v, t))
+        ok = it.next()
+    out.sort(key=lambda s: s.guid)
+    return out
+
+
 def _schema_has(f: Any, cls: str) -> bool:
     try:
         f.wrapped_data.schema.declaration_by_name(cls)  # type: ignore[attr-defined]
@@ -433,12 +489,18 @@ def _cache_write(stem: Path, model: IfcModel) -> None:
     verts = np.concatenate([e.vertices for e in model.elements]) if model.elements else np.zeros((0, 3))
     tris = np.concatenate([e.triangles for e in model.elements]) if model.elements else np.zeros((0, 3), np.uint32)
     tmp_npz = stem.with_name(stem.name + f".{os.getpid()}.tmp.npz")
-    np.savez(tmp_npz, vertices=verts, triangles=tris, vertex_offsets=nv, triangle_offsets=nt)
+    snv = np.cumsum([0] + [len(sp.vertices) for sp in model.spaces])
+    snt = np.cumsum([0] + [len(sp.triangles) for sp in model.spaces])
+    sverts = np.concatenate([sp.vertices for sp in model.spaces]) if model.spaces else np.zeros((0, 3))
+    stris = np.concatenate([sp.triangles for sp in model.spaces]) if model.spaces else np.zeros((0, 3), np.uint32)
+    np.savez(tmp_npz, vertices=verts, triangles=tris, vertex_offsets=nv, triangle_offsets=nt,
+             space_vertices=sverts, space_triangles=stris, space_vertex_offsets=snv, space_triangle_offsets=snt)
     os.replace(tmp_npz, stem.with_suffix(".npz"))
     index = {
         "format": CACHE_FORMAT, "sha256": model.sha256, "schema": model.schema, "unit_scale": model.unit_scale,
         "settings": model.settings.key(), "tessellation_seconds": model.tessellation_seconds,
         "storeys": [asdict(s) for s in model.storeys], "elements": [e.meta() for e in model.elements],
+        "spaces": [sp.meta() for sp in model.spaces],
     }
     tmp_json = stem.with_name(stem.name + f".{os.getpid()}.tmp.json")
     tmp_json.write_text(json.dumps(index))
@@ -454,7 +516,14 @@ def _cache_read(stem: Path, path: Path, sha: str, settings: TessellationSettings
         with np.load(stem.with_suffix(".npz")) as z:
             verts, tris = z["vertices"], z["triangles"]
             nv, nt = z["vertex_offsets"], z["triangle_offsets"]
+            sv, stt = z["space_vertices"], z["space_triangles"]
+            snv, snt = z["space_vertex_offsets"], z["space_triangle_offsets"]
         metas = index["elements"]
+        smetas = index["spaces"]
+        if len(snv) != len(smetas) + 1 or len(snt) != len(smetas) + 1:
+            return None
+        spaces = [Space(vertices=sv[snv[i]:snv[i + 1]], triangles=stt[snt[i]:snt[i + 1]], **m)
+                  for i, m in enumerate(smetas)]
         if len(nv) != len(metas) + 1 or len(nt) != len(metas) + 1:
             return None
         elements = [
@@ -463,7 +532,7 @@ def _cache_read(stem: Path, path: Path, sha: str, settings: TessellationSettings
         ]
         storeys = [Storey(**s) for s in index["storeys"]]
         return IfcModel(path, sha, index["schema"], float(index["unit_scale"]), storeys, elements, settings,
-                        True, float(index["tessellation_seconds"]))
+                        True, float(index["tessellation_seconds"]), spaces=spaces)
     except (OSError, ValueError, KeyError, TypeError):
         return None
 
@@ -497,7 +566,9 @@ def load_model(path: str | os.PathLike[str], *, settings: TessellationSettings |
     t0 = time.perf_counter()
     elements = tessellate(f, settings, progress, label=f"tessellating {p.name}")
     dt = time.perf_counter() - t0
-    model = IfcModel(p, sha, str(f.schema).upper(), scale, storeys_of(f, scale), elements, settings, False, dt, f)
+    spaces = tessellate_spaces(f, settings)
+    model = IfcModel(p, sha, str(f.schema).upper(), scale, storeys_of(f, scale), elements, settings, False, dt, f,
+                     spaces=spaces)
     if stem is not None:
         try:
             _cache_write(stem, model)

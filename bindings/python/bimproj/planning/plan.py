@@ -28,17 +28,33 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from .. import _native
 from ..errors import BimprojError
-from ..planning_core import GoalPlan, Outcome, Polygon, ProjectionObject, Reason, Role, Scene, reason_str
+from ..planning_core import (
+    Goal,
+    GoalPlan,
+    Outcome,
+    PlanSettings,
+    Polygon,
+    ProjectionObject,
+    Reason,
+    Role,
+    Scene,
+    reason_str,
+)
 from ..sitemap import Label, SiteMap
 from .config import PlannerConfig, load_config
 from .errors import (
+    EXIT_PARTIAL,
     NoBaseError,
     NoFreePoseError,
     NotServedError,
     PlanIncompleteError,
+    PlanningError,
+    library_detail,
 )
-from .ifcmodel import Element, IfcModel, class_is, load_model
+from .floors import Floor, FloorIndex
+from .ifcmodel import Element, IfcModel, Storey, class_is, load_model
 from .plan_png import Goal as PngGoal
 from .plan_png import render_plan
 from .schedule import ProductRef, Schedule, Selection, Task, read_schedule, schedule_json
@@ -60,6 +76,8 @@ REASON_TEXT = {
     "too oblique": "every sample that sees it does so beyond search.max_incidence_deg (or from behind the surface)",
     "too far": "every sample that sees it is farther than the maximum projection distance",
     "not selected": "it is served only by samples that the goal set cover did not choose",
+    "no_floor": "the model has no storey for it, and no slab, floor covering or space lies below it, so there is "
+                "no floor for the robot to stand on",
 }
 
 
@@ -234,6 +252,7 @@ class PlanRequest:
     cache_dir: Path | None = None
     progress: bool | None = None
     png: bool = True
+    strict: bool = False  #: all or nothing: a partial plan is PlanIncompleteError and publish refuses it
 
 
 @dataclass
@@ -241,7 +260,7 @@ class PlanResult:
     data: dict[str, Any]  #: what plan.json holds
     out_dir: Path
     timing: dict[str, float] = field(default_factory=dict)  #: [s] per step
-    exit_error: BimprojError | None = None  #: raised by the CLI after writing (incomplete plans)
+    exit_error: PlanningError | None = None  #: for the CLI after writing: partial (EXIT_PARTIAL) or --strict
 
     @property
     def plan_id(self) -> str:
@@ -349,10 +368,44 @@ def _describe(objs: list[dict[str, Any]], limit: int = 3) -> str:
     return shown + (f" and {len(objs) - limit} more" if len(objs) > limit else "")
 
 
+@dataclass
+class FloorRun:
+    """One goal search: the objects of one storey standing on one floor height."""
+
+    storey: Storey | None
+    floor: Floor  #: the floor of every object in ``members``
+    found: list[ProjectionObject]  #: the storey scene's objects (all of its storey)
+    members: set[str]  #: GUIDs of the objects standing on this floor
+    gp: GoalPlan
+    goals: list[tuple[Goal, list[str]]] = field(default_factory=list)  #: kept goals, with their member GUIDs
+
+
+def _storey_key(st: Storey | None) -> tuple[float, str]:
+    return (st.elevation, st.guid) if st is not None else (-math.inf, "")
+
+
+def _find_bases(scene: Scene, cfg: PlannerConfig, st: PlanSettings) -> list[ProjectionObject]:
+    found = scene.find_bases(st)
+    standoff = cfg.raw["bases"]["standoff_tolerance"]
+    if standoff is not None and any(not o.bases for o in found) and float(standoff) > st["contact_tolerance"]:
+        st["contact_tolerance"] = float(standoff)  # second pass (planner.yaml bases.standoff_tolerance)
+        found = scene.find_bases(st)
+    return found
+
+
+def _obj_desc(e: Element) -> str:
+    return f"{e.ifc_class} {e.name or '(unnamed)'!r} [{e.guid}]"
+
+
+def _where(st: Storey | None, fl: Floor) -> str:
+    return f"storey {st.name or st.guid!r}, floor z = {fl.z:.3f} m" if st is not None else f"floor z = {fl.z:.3f} m"
+
+
 def plan(req: PlanRequest) -> PlanResult:
     """Run the whole planner and write the plan directory. Raises the planning errors of
-    bimproj.planning.errors (each with its CLI exit code); for an incomplete plan the files are
-    written first and ``exit_error`` is set instead of raising."""
+    bimproj.planning.errors (each with its CLI exit code); for a partial plan the files are
+    written first and ``exit_error`` is set instead of raising (EXIT_PARTIAL, or with
+    ``req.strict`` PlanIncompleteError)."""
     timing: dict[str, float] = {}
     t0 = time.perf_counter()
     cfg = load_config(req.config)
@@ -382,26 +435,76 @@ def plan(req: PlanRequest) -> PlanResult:
         raise NoBaseError(f"nothing to lay out: none of the {len(rejected_objects)} selected product(s) has geometry "
                           f"({_describe(rejected_objects)})")
 
+    # One scene per storey: its objects are the PROJECTION elements, every other element is
+    # as in build_scene (the other storeys' objects are left out: they are not built either).
     t = time.perf_counter()
     idx = ClassIndex(model, req.cache_dir)
-    scene, skipped = build_scene(model, objects, cfg, idx)
+    floors = FloorIndex(model, idx.is_a, cfg.floor_settings)
+    by_storey: dict[tuple[float, str], tuple[Storey | None, list[Element]]] = {}
+    for e in objects:
+        st_e = floors.storey_of(e)
+        by_storey.setdefault(_storey_key(st_e), (st_e, []))[1].append(e)
+    groups = [by_storey[k] for k in sorted(by_storey)]
+    timing["scene"] = 0.0
+    timing["bases"] = 0.0
+    timing["goals"] = 0.0
+    skipped: list[dict[str, str]] = []
+    found_all: dict[str, ProjectionObject] = {}
+    floor_of: dict[str, Floor] = {}
+    runs: list[FloorRun] = []
     st = cfg.plan_settings()
-    timing["scene"] = time.perf_counter() - t
-
-    t = time.perf_counter()
-    found = scene.find_bases(st)
-    standoff = cfg.raw["bases"]["standoff_tolerance"]
-    if standoff is not None and any(not o.bases for o in found) and float(standoff) > st["contact_tolerance"]:
-        st["contact_tolerance"] = float(standoff)  # second pass (planner.yaml bases.standoff_tolerance)
-        found = scene.find_bases(st)
-    timing["bases"] = time.perf_counter() - t
-    by_guid: dict[str, ProjectionObject] = {o.guid: o for o in found}
+    fixed_z = cfg.raw["search"]["floor_z"]
+    for storey, members in groups:
+        t = time.perf_counter()
+        scene, sk = build_scene(model, members, cfg, idx)
+        if not skipped:
+            skipped = [{**x, "reason": _lib_text(x["reason"])} for x in sk]
+        timing["scene"] += time.perf_counter() - t
+        t = time.perf_counter()
+        st = cfg.plan_settings()
+        found = _find_bases(scene, cfg, st)
+        timing["bases"] += time.perf_counter() - t
+        per_floor: dict[float, list[str]] = {}
+        floor_at: dict[float, Floor] = {}
+        for o in found:
+            found_all[o.guid] = o
+            if not o.bases:
+                continue
+            e = model.element(o.guid)
+            if fixed_z is not None:
+                fl: Floor | None = Floor(float(fixed_z), "config", "", storey.guid if storey else "",
+                                         storey.name if storey else "")
+            else:
+                fl = floors.floor(e, [b.normal for b in o.bases])
+            if fl is None:
+                continue
+            floor_of[o.guid] = fl
+            key = round(fl.z, 3)  # one goal search per floor height (mm: split levels are cm apart)
+            per_floor.setdefault(key, []).append(o.guid)
+            floor_at.setdefault(key, fl)
+        for key in sorted(per_floor):
+            fl = floor_at[key]
+            t = time.perf_counter()
+            st["floor_z"] = fl.z
+            try:
+                gp = scene.plan_goals(st)  # st as the bases were found (plan_goals reuses them)
+            except BimprojError as err:
+                raise PlanningError(f"goal search on {_where(storey, fl)}: {library_detail(err)}") from None
+            timing["goals"] += time.perf_counter() - t
+            members_f = set(per_floor[key])
+            run = FloorRun(storey, fl, found, members_f, gp)
+            for g in gp.goals:
+                mine = [found[k].guid for k in g.objects if found[k].guid in members_f]
+                if mine:  # a split-level storey: the stand serves this floor's objects only
+                    run.goals.append((g, mine))
+            runs.append(run)
+    by_guid = found_all
     missing = [e for e in objects if e.guid not in by_guid]  # degenerate object meshes (skipped above)
     for e in missing:
         why = next((s["reason"] for s in skipped if s["guid"] == e.guid), "not added to the scene")
         rejected_objects.append({"guid": e.guid, "name": e.name, "ifc_class": e.ifc_class, "reason": "no_geometry",
                                  "explanation": f"{REASON_TEXT['no_geometry']} ({why})"})
-    no_base = [o for o in found if not o.bases]
+    no_base = [o for o in by_guid.values() if not o.bases]
     for o in no_base:
         e = model.element(o.guid)
         contacts = list(o.contacts)
@@ -411,51 +514,83 @@ def plan(req: PlanRequest) -> PlanResult:
             "explanation": REASON_TEXT["no_base"] + (f"; it touches {', '.join(contacts)} but along no face" if contacts else ""),
             "contacts": contacts,
         })
-    with_base = [o for o in found if o.bases]
+    with_base = [o for o in by_guid.values() if o.bases]
     if not with_base:
-        n_cand = sum(1 for i in range(len(scene)) if scene.element(i)[2] & Role.CANDIDATE)
+        n_cand = sum(1 for e in model.elements if any(idx.is_a(e.ifc_class, c) for c in cfg.candidate_classes))
         why = (f"the model has no candidate base element ({', '.join(cfg.candidate_classes[:4])}, ...)" if n_cand == 0
                else f"they touch none of the {n_cand} candidate elements within "
                     f"{st['contact_tolerance'] * 1000:g} mm")
         nb = [r for r in rejected_objects if r["reason"] == "no_base"]
-        raise NoBaseError(f"no base surface for any of the {len(found)} selected object(s): {why} "
+        raise NoBaseError(f"no base surface for any of the {len(by_guid)} selected object(s): {why} "
                           f"({_describe(nb)})")
+    for o in with_base:
+        if o.guid not in floor_of:
+            e = model.element(o.guid)
+            rejected_objects.append({"guid": o.guid, "name": e.name, "ifc_class": e.ifc_class, "reason": "no_floor",
+                                     "explanation": REASON_TEXT["no_floor"]})
+    if not runs:
+        nf = [r for r in rejected_objects if r["reason"] == "no_floor"]
+        raise NoBaseError(f"no floor for any of the {len(with_base)} object(s) with a base: the model has no storey, "
+                          f"and no slab, floor covering or space lies below them ({_describe(nf)})")
 
     t = time.perf_counter()
-    gp = scene.plan_goals(st)  # st, as the bases were found (plan_goals reuses them)
-    timing["goals"] = time.perf_counter() - t
-
-    t = time.perf_counter()
-    data = plan_json(model, cfg, sel, req, found, gp, rejected_objects, site, skipped, idx, st)
+    data = plan_json(model, cfg, sel, req, runs, floor_of, by_guid, rejected_objects, site, skipped, idx, st)
     out = req.out_dir
-    out.mkdir(parents=True, exist_ok=True)
-    _atomic_write(out / "plan.json", (json.dumps(data, indent=1) + "\n").encode())
-    if site.path is not None:
-        shutil.copyfile(site.path, out / f".site.bpmap.{os.getpid()}.tmp")
-        os.replace(out / f".site.bpmap.{os.getpid()}.tmp", out / "site.bpmap")
-    else:
-        site.site_map.save(out / "site.bpmap")
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        _atomic_write(out / "plan.json", (json.dumps(data, indent=1) + "\n").encode())
+        if site.path is not None:
+            shutil.copyfile(site.path, out / f".site.bpmap.{os.getpid()}.tmp")
+            os.replace(out / f".site.bpmap.{os.getpid()}.tmp", out / "site.bpmap")
+        else:
+            site.site_map.save(out / "site.bpmap")
+    except OSError as err:
+        raise PlanningError(f"{out}: cannot write the plan directory: {err.strerror or err}") from None
     timing["write"] = time.perf_counter() - t
     if req.png:
         t = time.perf_counter()
-        write_png(out / "plan.png", site.surfaces, objects, gp, cfg)
+        try:
+            write_png(out / "plan.png", site.surfaces, objects, runs, cfg)
+        except OSError as err:
+            raise PlanningError(f"{out / 'plan.png'}: cannot write: {err.strerror or err}") from None
         timing["png"] = time.perf_counter() - t
     timing["total"] = time.perf_counter() - t0
     res = PlanResult(data, out, timing)
 
     n_items = len(sel.products)
     unserved = list(data["rejected_objects"])
-    if gp.outcome is Outcome.NO_FREE_SAMPLE:
-        raise NoFreePoseError(f"the robot footprint fits nowhere: all {len(gp.samples)} samples of the feasible region "
-                              f"collide (footprint {_fp_size(cfg)}, see {out / 'plan.png'})")
-    if gp.outcome is Outcome.NONE_SERVED:
+    if not data["goals"]:
+        if all(r.gp.outcome is Outcome.NO_FREE_SAMPLE for r in runs):
+            n = sum(len(r.gp.samples) for r in runs)
+            raise NoFreePoseError(f"the robot footprint fits nowhere: all {n} samples of the feasible region "
+                                  f"collide (footprint {_fp_size(cfg)}, see {out / 'plan.png'})")
         reasons = sorted({r["reason"] for r in unserved if r["reason"] not in ("no_base", "no_geometry")})
-        raise NotServedError(f"no collision-free stand pose serves any of the {len(with_base)} object(s) "
+        n_planned = sum(len(r.members) for r in runs)
+        raise NotServedError(f"no collision-free stand pose serves any of the {n_planned} object(s) "
                              f"({', '.join(reasons) or 'see plan.json'}; details in {out / 'plan.json'})")
     if unserved:
         shown = "; ".join(f"{r['guid']}: {r['reason']}" for r in unserved[:3]) + (" ..." if len(unserved) > 3 else "")
-        res.exit_error = PlanIncompleteError(f"plan incomplete: {len(unserved)} of {n_items} object(s) not served ({shown})")
+        what = f"{len(unserved)} of {n_items} object(s) not served ({shown})"
+        if req.strict:
+            res.exit_error = PlanIncompleteError(f"plan incomplete (--strict): {what}; not publishable")
+        else:
+            res.exit_error = PlanPartialWarning(f"partial plan: {what}; the {len(data['goals'])} goal(s) serve the rest")
     return res
+
+
+def _lib_text(msg: str) -> str:
+    """A stored library message without its leading status name (library_detail for text)."""
+    for code in range(1, 13):
+        name = (_native.status_str(code) or b"").decode()
+        if name and msg.startswith(name + ":"):
+            return msg[len(name) + 1:].strip()
+    return msg
+
+
+class PlanPartialWarning(PlanningError):
+    """The plan serves some objects and is written and publishable; the rest are in rejected_objects."""
+
+    exit_code = EXIT_PARTIAL
 
 
 def _fp_size(cfg: PlannerConfig) -> str:
@@ -464,31 +599,44 @@ def _fp_size(cfg: PlannerConfig) -> str:
     return f"{ext[0]:.2f} x {ext[1]:.2f} m"
 
 
-def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequest, found: list[ProjectionObject],
-              gp: GoalPlan, rejected_objects: list[dict[str, Any]], site: SiteMapInfo,
-              skipped: list[dict[str, str]], idx: ClassIndex, st: Any) -> dict[str, Any]:
+def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequest, runs: list[FloorRun],
+              floor_of: dict[str, Floor], found: dict[str, ProjectionObject], rejected_objects: list[dict[str, Any]],
+              site: SiteMapInfo, skipped: list[dict[str, str]], idx: ClassIndex, st: Any) -> dict[str, Any]:
     """The plan.json document (schema in docs/plan.md)."""
     mk = cfg.raw["marks"]
-    goal_ids = [f"g{i + 1}" for i in range(len(gp.goals))]
-    obj_index = {o.guid: o for o in found}
+    # goal ids in travel order: storey by storey (lowest first), floor by floor, libcore's order within
+    goal_id: dict[tuple[int, int], str] = {}
+    for ri, r in enumerate(runs):
+        for gi in range(len(r.goals)):
+            goal_id[(ri, gi)] = f"g{len(goal_id) + 1}"
+    run_of: dict[str, int] = {g: ri for ri, r in enumerate(runs) for g in r.members}
+    served_by: dict[str, str] = {}
+    for ri, r in enumerate(runs):
+        for gi, (_g, mine) in enumerate(r.goals):
+            for guid in mine:
+                served_by[guid] = goal_id[(ri, gi)]
     items = []
     for p in sel.products:
-        o = obj_index.get(p.guid)
+        o = found.get(p.guid)
         e = model.element(p.guid) if p.guid in model else None
+        fl = floor_of.get(p.guid)
         item: dict[str, Any] = {
             "guid": p.guid, "name": p.name, "ifc_class": p.ifc_class, "type_class": p.type_class,
             "type_name": p.type_name, "storey": p.storey, "status": "ok", "goal_id": None,
+            "floor": fl.as_json() if fl is not None else None,
             "bases": [], "outlines": [], "marks": [],
         }
         if o is None:
             item["status"] = "no_geometry"
         elif not o.bases:
             item["status"] = "no_base"
+        elif fl is None:
+            item["status"] = "no_floor"
         else:
-            reason = int(gp.object_reason[o.index]) if o.index < len(gp.object_reason) else int(Reason.OK)
-            g = int(gp.object_goal[o.index]) if o.index < len(gp.object_goal) else -1
-            item["goal_id"] = goal_ids[g] if g >= 0 else None
-            if g < 0:
+            r = runs[run_of[p.guid]]
+            item["goal_id"] = served_by.get(p.guid)
+            if item["goal_id"] is None:
+                reason = int(r.gp.object_reason[o.index]) if o.index < len(r.gp.object_reason) else int(Reason.OK)
                 item["status"] = reason_str(reason).replace(" ", "_") if reason != Reason.OK else "not_selected"
         if o is not None:
             text = (e.name if e is not None and e.name else None) or p.type_name or p.ifc_class
@@ -513,34 +661,63 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
                      "text": p.guid},
                 ]
         items.append(item)
-    # objects with a base that no goal serves: why (furthest check passed anywhere)
+    # objects with a base and a floor that no goal serves: why (furthest check passed anywhere)
     for it in items:
-        if it["status"] not in ("ok", "no_base", "no_geometry"):
+        if it["status"] not in ("ok", "no_base", "no_geometry", "no_floor"):
             key = it["status"].replace("_", " ")
             rejected_objects.append({"guid": it["guid"], "name": it["name"], "ifc_class": it["ifc_class"],
                                      "reason": key, "explanation": REASON_TEXT.get(key, key)})
     goals = []
-    for gi, g in enumerate(gp.goals):
-        goals.append({"id": goal_ids[gi], "x": g.x, "y": g.y, "yaw": g.yaw, "z": gp.floor_z,
-                      "items": [found[k].guid for k in g.objects], "score": g.score,
-                      "T_bim_projector": _T_bim_projector(g.x, g.y, gp.floor_z, g.yaw, cfg).round(9).tolist()})
-    names = [o.guid for o in found]
-    samples = []
+    floors_json = []
+    samples: list[dict[str, Any]] = []
     counts: dict[str, int] = {}
-    for i in range(len(gp.samples)):
-        x, y, yaw = (float(v) for v in gp.samples[i])
-        status = reason_str(int(gp.sample_status[i]))
-        counts[status] = counts.get(status, 0) + 1
-        rec: dict[str, Any] = {"x": x, "y": y, "yaw": None if math.isnan(yaw) else yaw, "status": status,
-                               "goal_id": goal_ids[int(gp.sample_goal[i])] if gp.sample_goal[i] >= 0 else None}
-        if status != "colliding":
-            rec["objects"] = {names[k]: reason_str(int(gp.sample_object_reason[i, k])) for k in range(len(names))}
-        samples.append(rec)
-    region = [{"polygon": [[float(p[0]), float(p[1])] for p in r]} for r in gp.region.rings()]
-    outcome = {Outcome.COMPLETE: "complete", Outcome.PARTIAL: "partial", Outcome.NONE_SERVED: "none_served",
-               Outcome.NO_FREE_SAMPLE: "no_free_sample", Outcome.NO_TARGETS: "no_targets"}[gp.outcome]
-    if outcome == "complete" and rejected_objects:
+    region: list[dict[str, Any]] = []
+    for ri, r in enumerate(runs):
+        fl = r.floor
+        sg, sn = (r.storey.guid, r.storey.name) if r.storey is not None else ("", "")
+        ids = []
+        for gi, (g, mine) in enumerate(r.goals):
+            gid = goal_id[(ri, gi)]
+            ids.append(gid)
+            goals.append({"id": gid, "x": g.x, "y": g.y, "yaw": g.yaw, "z": fl.z, "floor_z": fl.z,
+                          "storey": sn, "storey_guid": sg, "items": mine, "score": g.score,
+                          "T_bim_projector": _T_bim_projector(g.x, g.y, fl.z, g.yaw, cfg).round(9).tolist()})
+        floors_json.append({"storey": sn, "storey_guid": sg,
+                            "elevation": r.storey.elevation if r.storey is not None else None,
+                            "floor_z": fl.z, "source": fl.source, "guid": fl.guid,
+                            "items": sorted(r.members), "goals": ids,
+                            "outcome": _OUTCOME[r.gp.outcome], "message": r.gp.message})
+        names = [o.guid for o in r.found]
+        gp = r.gp
+        kept = {id(g): goal_id[(ri, gi)] for gi, (g, _m) in enumerate(r.goals)}
+        for i in range(len(gp.samples)):
+            x, y, yaw = (float(v) for v in gp.samples[i])
+            status = reason_str(int(gp.sample_status[i]))
+            counts[status] = counts.get(status, 0) + 1
+            gi_lib = int(gp.sample_goal[i])
+            gid = None
+            if gi_lib >= 0:
+                g = gp.goals[gi_lib]
+                gid = kept.get(id(g))
+            rec: dict[str, Any] = {"x": x, "y": y, "yaw": None if math.isnan(yaw) else yaw, "status": status,
+                                   "goal_id": gid, "floor": ri}
+            if status != "colliding":
+                rec["objects"] = {names[k]: reason_str(int(gp.sample_object_reason[i, k]))
+                                  for k in range(len(names)) if names[k] in r.members}
+            samples.append(rec)
+        region += [{"polygon": [[float(p[0]), float(p[1])] for p in ring], "floor": ri} for ring in gp.region.rings()]
+    n_sel = len(sel.products)
+    n_served = len(served_by)
+    if n_served == n_sel and not rejected_objects:
+        outcome = "complete"
+    elif n_served:
         outcome = "partial"
+    elif runs and all(r.gp.outcome is Outcome.NO_FREE_SAMPLE for r in runs):
+        outcome = "no_free_sample"
+    elif runs:
+        outcome = "none_served"
+    else:
+        outcome = "no_targets"
     body = {
         "site_id": site.site_map.site_id,
         "date": req.date.isoformat() if req.date else None,
@@ -556,7 +733,10 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
         "selection": {"date": body["date"], "task_names": list(req.task_names), "guids": list(req.guids),
                       "tasks": [{"guid": t.guid, "name": t.name, "start": t.start.isoformat() if t.start else None,
                                  "finish": t.finish.isoformat() if t.finish else None} for t in sel.tasks]},
-        "date": body["date"], "outcome": outcome, "message": gp.message, "floor_z": gp.floor_z,
+        "date": body["date"], "outcome": outcome, "strict": req.strict,
+        "message": "; ".join(f"{_where(r.storey, r.floor)}: {r.gp.message}" for r in runs) if len(runs) > 1
+        else runs[0].gp.message,
+        "floor_z": runs[0].floor.z, "floors": floors_json,
         "items": items, "goals": goals,
         "rejected_objects": rejected_objects,
         "samples": {"count": len(samples), "by_status": counts, "list": samples},
@@ -569,6 +749,10 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
     }
 
 
+_OUTCOME = {Outcome.COMPLETE: "complete", Outcome.PARTIAL: "partial", Outcome.NONE_SERVED: "none_served",
+            Outcome.NO_FREE_SAMPLE: "no_free_sample", Outcome.NO_TARGETS: "no_targets"}
+
+
 def _T_bim_projector(x: float, y: float, z: float, yaw: float, cfg: PlannerConfig) -> npt.NDArray[np.float64]:
     """Paper eq. 1 at the planned pose: T_bim_projector = T_bim_base * T_base_projector."""
     c, s = math.cos(yaw), math.sin(yaw)
@@ -576,11 +760,14 @@ def _T_bim_projector(x: float, y: float, z: float, yaw: float, cfg: PlannerConfi
     return T_bim_base @ cfg.T_base_projector
 
 
-def write_png(path: Path, surfaces: list[SurfaceRecord], objects: list[Element], gp: GoalPlan, cfg: PlannerConfig) -> None:
-    rings = gp.region.rings()
+def write_png(path: Path, surfaces: list[SurfaceRecord], objects: list[Element], runs: list[FloorRun],
+              cfg: PlannerConfig) -> None:
+    """plan.png: every storey's samples and goals over one floor plan (the region of the first)."""
+    rings = runs[0].gp.region.rings() if runs else []
     region = rings[0][:, :2] if rings and len(rings[0]) >= 3 else None
-    samples = [(float(x), float(y), reason_str(int(s))) for (x, y, _), s in zip(gp.samples, gp.sample_status, strict=True)]
-    goals = [PngGoal(g.x, g.y, g.yaw, cfg.projector.hfov, min(3.0, cfg.max_distance)) for g in gp.goals]
+    samples = [(float(x), float(y), reason_str(int(s))) for r in runs
+               for (x, y, _), s in zip(r.gp.samples, r.gp.sample_status, strict=True)]
+    goals = [PngGoal(g.x, g.y, g.yaw, cfg.projector.hfov, min(3.0, cfg.max_distance)) for r in runs for g, _m in r.goals]
     img = render_plan(surfaces, objects, region=region, samples=samples, goals=goals, legend=True)
     img.save(path)
 

@@ -64,6 +64,9 @@ def load_plan_dir(d: Path) -> tuple[dict[str, Any], SiteMap]:
         raise PlanDirError(f"{d}: plan.json was made for site {data.get('site_id')}, site.bpmap is {site.site_id}")
     if not data.get("goals"):
         raise PlanDirError(f"{pj}: the plan has no goals (outcome {data.get('outcome')}): nothing to publish")
+    if data.get("strict") and data.get("outcome") != "complete":
+        n = len(data.get("rejected_objects") or ())
+        raise PlanDirError(f"{pj}: planned with --strict and incomplete ({n} object(s) not served): nothing to publish")
     return data, site
 
 
