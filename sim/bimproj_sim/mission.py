@@ -20,6 +20,7 @@ from typing import Any
 
 import numpy as np
 from bimproj import auth, msgs, transform
+from bimproj.planning.errors import EXIT_PARTIAL
 
 KEY_ID = "sim"
 
@@ -51,6 +52,7 @@ class Mission:
         self.outcomes: dict[str, dict[str, Any]] = {}
         self.procs: list[subprocess.Popen[bytes]] = []
         self.plan_rc: int | None = None
+        self.rejected: list[dict[str, Any]] = []  # plan.json rejected_objects: not served, so not run
         self.errors: list[str] = []
         self.over = False
         self.site_map: Any = None
@@ -115,7 +117,8 @@ class Mission:
         r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
         (self.out / "plan.log").write_text(r.stdout + r.stderr)
         self.plan_rc = r.returncode
-        if r.returncode != 0:
+        # A partial plan (docs/plan.md exit 11) is run for the objects it serves; plan.json lists the rest.
+        if r.returncode not in (0, EXIT_PARTIAL):
             last = (r.stderr.strip().splitlines() or ["?"])[-1]
             raise RuntimeError(f"bimproj plan failed ({r.returncode}): {last}")
         import json
@@ -127,6 +130,8 @@ class Mission:
         # surface indices refer to it.
         self.site_map = SiteMap.load(plan_dir / "site.bpmap")
         self.goals = [g["id"] for g in plan.get("goals", [])]
+        self.rejected = [{k: o.get(k) for k in ("guid", "name", "ifc_class", "reason")}
+                         for o in plan.get("rejected_objects", [])]
         (self.dir / "state").mkdir(parents=True, exist_ok=True)
         keys = self.dir / "keys"
         fd = os.open(keys, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
@@ -206,6 +211,7 @@ class Mission:
 
     def report(self) -> dict[str, Any]:
         return {"daemon": str(self.daemon), "plan_dir": str(self.out / "plan"), "goals": self.goals,
+                "plan_exit": self.plan_rc, "not_served": self.rejected,
                 "outcomes": self.outcomes, "daemon_log": str(self.dir / "bimprojd.log"), "errors": self.errors}
 
 
