@@ -26,6 +26,7 @@ from bimproj.planning.errors import (
     EXIT_NO_BASE,
     EXIT_NO_POSE,
     EXIT_NOT_SERVED,
+    EXIT_PARTIAL,
     EXIT_SELECTION,
     NotServedError,
 )
@@ -368,6 +369,95 @@ def test_cli_plan_lab_summary(bin_dir: Path, lab_plans: Any, pcache: Path, tmp_p
     assert s["plan_id"] == res.plan_id and s["outcome"] == "complete" and len(s["goals"]) == 1
     for f in ("plan.json", "site.bpmap", "plan.png"):
         assert (tmp_path / "c" / f).is_file()
+
+
+# ------------------------------------------------------------------------------------ partial plans
+
+EXIT_INCOMPLETE_STRICT = 9
+
+
+def _lab_door(truth: LabTruth) -> str:
+    # the door (in the south wall's opening) is "too oblique" from every stand the robot fits at
+    return truth.door[0]
+
+
+def test_partial_plan_is_written_and_publishable(bin_dir: Path, lab_plans: Any, pcache: Path, tmp_path: Path) -> None:
+    from bimproj.planning.publish import load_plan_dir, plan_message
+
+    lab, truth, full = lab_plans["origin"]
+    door = _lab_door(truth)
+    args = ["plan", str(lab), "--date", truth.params.task_date.isoformat(), "--guid", door, "--no-png"]
+    r = cli(bin_dir, *args, "--out", str(tmp_path / "p"), cache=pcache)
+    assert r.returncode == EXIT_PARTIAL == 11, r.stderr
+    (line,) = r.stderr.strip().splitlines()
+    n_goals = len(full.data["goals"])
+    assert line == (f"bimproj: partial plan: 1 of 4 object(s) not served ({door}: too oblique); "
+                    f"the {n_goals} goal(s) serve the rest")
+    d = json.loads((tmp_path / "p" / "plan.json").read_text())
+    assert d["outcome"] == "partial" and d["strict"] is False
+    assert [(o["guid"], o["reason"]) for o in d["rejected_objects"]] == [(door, "too oblique")]
+    assert d["rejected_objects"][0]["explanation"]
+    served = sorted(g for gl in d["goals"] for g in gl["items"])
+    assert served == sorted(o.guid for o in truth.objects)  # the other three
+    assert {(g["storey"], g["floor_z"]) for g in d["goals"]} == {("Lab floor", 0.0)}
+    data, _site = load_plan_dir(tmp_path / "p")  # publish's own checks accept it
+    assert plan_message(data).num_goals == n_goals
+    # --strict: all or nothing — the plan is written for diagnosis, exit 9, and publish refuses it
+    r = cli(bin_dir, *args, "--out", str(tmp_path / "s"), "--strict", cache=pcache)
+    assert r.returncode == EXIT_INCOMPLETE_STRICT, r.stderr
+    assert f"plan incomplete (--strict): 1 of 4 object(s) not served ({door}: too oblique)" in one_error_line(r)
+    assert json.loads((tmp_path / "s" / "plan.json").read_text())["strict"] is True
+    r = cli(bin_dir, "publish", str(tmp_path / "s"))
+    assert r.returncode == EXIT_MODEL_MISSING
+    assert "planned with --strict and incomplete (1 object(s) not served): nothing to publish" in one_error_line(r)
+    # a complete plan is the same with or without --strict
+    r = cli(bin_dir, "plan", str(lab), "--date", truth.params.task_date.isoformat(), "--strict", "--no-png",
+            "--out", str(tmp_path / "c"), cache=pcache)
+    assert r.returncode == 0 and r.stderr == "", r.stderr
+
+
+def test_partial_plan_runs_in_the_sim(netns: str, bin_dir: Path, lab_plans: Any, tmp_path: Path) -> None:
+    """The lab scenario with the unservable door added: the sim plans (exit 11), runs the two goals
+    that serve the sockets and the grille end to end, and reports the door as not served."""
+    _, truth, _ = lab_plans["origin"]
+    sc = tmp_path / "lab-partial.yaml"
+    text = (ROOT / "config" / "scenarios" / "lab.yaml").read_text()
+    assert "\ndate: 2026-12-14\n" in text
+    sc.write_text(text.replace("\ndate: 2026-12-14\n", f"\ndate: 2026-12-14\nguids: ['{_lab_door(truth)}']\n"))
+    r = subprocess.run([str(bin_dir / "bimproj-sim"), "run", str(sc), "--out", str(tmp_path / "run"),
+                        "--daemon", str(bin_dir / "bimprojd")], capture_output=True, text=True, timeout=600)
+    assert r.returncode == 0, r.stderr
+    rep = json.loads((tmp_path / "run" / "report.json").read_text())
+    m = rep["mission"]
+    assert m["plan_exit"] == EXIT_PARTIAL
+    assert [(o["guid"], o["reason"]) for o in m["not_served"]] == [(_lab_door(truth), "too oblique")]
+    assert len(m["goals"]) == 2 and {o["result"] for o in m["outcomes"].values()} == {"projected"}
+    assert "thresholds PASS" in r.stderr
+
+
+def test_errors_name_the_setting_not_the_status(bin_dir: Path, lab_plans: Any, pcache: Path, tmp_path: Path) -> None:
+    lab, truth, _ = lab_plans["origin"]
+    statuses = [bimproj._native.status_str(i).decode() for i in range(1, 13)]
+    cases = [
+        ("search:\n  grid_resolution: 0.02\n  max_samples: 1000\n", EXIT_USAGE,
+         "search.grid_resolution = 0.02 m: on storey 'Lab floor', floor z = 0.000 m: goal grid would have"),
+        ("search:\n  grid_resolution: -1\n", EXIT_USAGE, "planner config: search.grid_resolution = -1: "),
+        ("robot:\n  clearance: 0.7\n", EXIT_USAGE, "planner config: robot.clearance = 0.7: robot_clearance must be below robot_height"),
+        ("robot:\n  footprint: [[0, 0], [1, 0], [0.5, 0.1], [1, 1], [0, 1]]\n", EXIT_USAGE,
+         "planner config: robot.footprint / projector_mount / st-1080p: footprint must be convex"),
+        ("floors:\n  stack_gap: -0.1\n", EXIT_USAGE, "floors.stack_gap: must be >= 0.0"),
+    ]
+    for i, (yaml_text, code, want) in enumerate(cases):
+        cfg = tmp_path / f"c{i}.yaml"
+        cfg.write_text(yaml_text)
+        out = tmp_path / f"o{i}"
+        r = cli(bin_dir, "plan", str(lab), "--date", truth.params.task_date.isoformat(), "--config", str(cfg),
+                "--out", str(out), cache=pcache)
+        assert r.returncode == code, (yaml_text, r.stderr)
+        line = one_error_line(r)
+        assert want in line, (yaml_text, line)
+        assert not any(f"{st}:" in line for st in statuses), line  # no C-API status text
+        assert not out.exists()  # bad input changes nothing
 
 
 # ------------------------------------------------------------------------------------ publish

@@ -29,7 +29,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .. import _native
-from ..errors import BimprojError
+from ..errors import BimprojError, OutOfRangeError
 from ..planning_core import (
     Goal,
     GoalPlan,
@@ -43,7 +43,7 @@ from ..planning_core import (
     reason_str,
 )
 from ..sitemap import Label, SiteMap
-from .config import PlannerConfig, load_config
+from .config import ConfigError, PlannerConfig, load_config
 from .errors import (
     EXIT_PARTIAL,
     NoBaseError,
@@ -488,6 +488,10 @@ def plan(req: PlanRequest) -> PlanResult:
             st["floor_z"] = fl.z
             try:
                 gp = scene.plan_goals(st)  # st as the bases were found (plan_goals reuses them)
+            except OutOfRangeError as err:  # the only one bad settings cause: the grid is too fine
+                g = cfg.raw["search"]
+                raise ConfigError(f"search.grid_resolution = {g['grid_resolution']} m: on {_where(storey, fl)}: "
+                                  f"{library_detail(err)} (search.max_samples = {g['max_samples']})") from None
             except BimprojError as err:
                 raise PlanningError(f"goal search on {_where(storey, fl)}: {library_detail(err)}") from None
             timing["goals"] += time.perf_counter() - t
