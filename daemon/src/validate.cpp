@@ -138,8 +138,8 @@ bool validate_plan(const bimproj::plan_t& m, std::string* why) {
     const std::string at = "goal " + std::to_string(i) + ": ";
     if (!valid_id(g.id)) { *why = at + "id is not a valid id"; return false; }
     if (!ids.insert(g.id).second) { *why = at + "duplicate id '" + g.id + "'"; return false; }
-    const double xyz[4] = {g.x, g.y, g.yaw, g.score};
-    if (!finite_all(xyz, 4)) { *why = at + "non-finite x, y, yaw or score"; return false; }
+    const double xyz[5] = {g.x, g.y, g.yaw, g.score, g.floor_z};
+    if (!finite_all(xyz, 5)) { *why = at + "non-finite x, y, yaw, score or floor_z"; return false; }
   }
   for (int32_t i = 0; i < m.num_items; ++i) {
     const auto& it = m.items[i];

@@ -52,6 +52,7 @@ def test_cpp_to_python_to_cpp_byte_identical(tmp_path: Path, bin_dir: Path) -> N
     plan = msgs.TYPES["plan_t"].decode((cpp / "plan_t.bin").read_bytes())
     assert plan.items[0].marks[1].text == "Socket A \u00e9"
     assert plan.goals[0].item_guids == ["socket-1", "grille-1"]
+    assert (plan.goals[0].storey_guid, plan.goals[0].floor_z) == ("273g3wqLzDtfYIl7qqkgcO", 2.7)
     status = msgs.TYPES["status_t"].decode((cpp / "status_t.bin").read_bytes())
     assert status.state == msgs.TYPES["status_t"].STATE_PROJECTING and status.planes_matched == 18
     al = msgs.TYPES["alignment_t"].decode((cpp / "alignment_t.bin").read_bytes())

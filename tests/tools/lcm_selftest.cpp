@@ -86,6 +86,7 @@ bimproj::plan_t plan() {
   bimproj::goal_t g;
   g.id = "g1"; g.x = 2.5; g.y = 1.75; g.yaw = 1.5707963267948966; g.score = 0.3125;
   g.num_items = 2; g.item_guids = {"socket-1", "grille-1"};
+  g.storey_guid = "273g3wqLzDtfYIl7qqkgcO"; g.floor_z = 2.7;
   p.num_goals = 1; p.goals = {g};
   bimproj::layout_item_t it;
   it.guid = "socket-1"; it.name = "Socket A"; it.ifc_class = "IfcOutlet";

@@ -116,6 +116,8 @@ def plan_message(data: dict[str, Any]) -> Any:
         m.id, m.x, m.y, m.yaw, m.score = g["id"], float(g["x"]), float(g["y"]), float(g["yaw"]), float(g["score"])
         m.item_guids = list(g["items"])
         m.num_items = len(m.item_guids)
+        # plans written before goals carried their storey stood on one floor, "z"
+        m.storey_guid, m.floor_z = str(g.get("storey_guid") or ""), float(g.get("floor_z", g.get("z", 0.0)))
         goals.append(m)
     p.goals, p.num_goals = goals, len(goals)
     items = []
