@@ -457,8 +457,8 @@ def plan(req: PlanRequest) -> PlanResult:
     for storey, members in groups:
         t = time.perf_counter()
         scene, sk = build_scene(model, members, cfg, idx)
-        if not skipped:
-            skipped = [{**x, "reason": _lib_text(x["reason"])} for x in sk]
+        known = {x["guid"] for x in skipped}  # every scene skips the same elements, plus its own objects
+        skipped += [{**x, "reason": _lib_text(x["reason"])} for x in sk if x["guid"] not in known]
         timing["scene"] += time.perf_counter() - t
         t = time.perf_counter()
         st = cfg.plan_settings()
@@ -681,9 +681,9 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
         sg, sn = (r.storey.guid, r.storey.name) if r.storey is not None else ("", "")
         ids = []
         for gi, (g, mine) in enumerate(r.goals):
-            gid = goal_id[(ri, gi)]
-            ids.append(gid)
-            goals.append({"id": gid, "x": g.x, "y": g.y, "yaw": g.yaw, "z": fl.z, "floor_z": fl.z,
+            ident = goal_id[(ri, gi)]
+            ids.append(ident)
+            goals.append({"id": ident, "x": g.x, "y": g.y, "yaw": g.yaw, "z": fl.z, "floor_z": fl.z,
                           "storey": sn, "storey_guid": sg, "items": mine, "score": g.score,
                           "T_bim_projector": _T_bim_projector(g.x, g.y, fl.z, g.yaw, cfg).round(9).tolist()})
         floors_json.append({"storey": sn, "storey_guid": sg,
@@ -699,7 +699,7 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
             status = reason_str(int(gp.sample_status[i]))
             counts[status] = counts.get(status, 0) + 1
             gi_lib = int(gp.sample_goal[i])
-            gid = None
+            gid: str | None = None
             if gi_lib >= 0:
                 g = gp.goals[gi_lib]
                 gid = kept.get(id(g))

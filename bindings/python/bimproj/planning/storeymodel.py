@@ -24,7 +24,7 @@ import os
 from dataclasses import dataclass, field
 from typing import Any
 
-from .labmodel import _Builder, _guid
+from .labmodel import LabParams, _Builder, _guid
 
 
 @dataclass(frozen=True)
@@ -73,7 +73,7 @@ def generate_storeys(path: str | os.PathLike[str] | None = None,
     p = params or StoreyParams()
     if p.storeys < 1 or min(p.width, p.depth, p.height, p.wall_thickness, p.slab_thickness) <= 0:
         raise ValueError("storey model dimensions must be positive")
-    b = _Builder(_LabLike(p))  # one project, site, building and its first storey
+    b = _Builder(LabParams(origin=p.origin))  # one project, site, building and its first storey (origin only)
     f = b.f
     W, D, H, t, s, c = p.width, p.depth, p.height, p.wall_thickness, p.slab_thickness, p.floor_covering
     ns = p.name
@@ -143,17 +143,6 @@ def generate_storeys(path: str | os.PathLike[str] | None = None,
     if path is not None:
         f.write(str(path))
     return f, truth
-
-
-@dataclass(frozen=True)
-class _LabLike:
-    """What labmodel._Builder reads of its parameters."""
-
-    p: StoreyParams
-
-    @property
-    def origin(self) -> tuple[float, float, float]:
-        return self.p.origin
 
 
 __all__ = ["StoreyParams", "StoreyTruth", "generate_storeys"]
