@@ -120,6 +120,7 @@ def _cmd_sitemap_build(args: argparse.Namespace) -> int:
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:
+    from .planning.errors import PlanningError, library_detail
     from .planning.plan import PlanPartialWarning, PlanRequest, plan
 
     if args.date is None and not args.task and not args.guid:
@@ -128,7 +129,12 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     req = PlanRequest(Path(args.model), Path(args.out), args.date, tuple(args.task), tuple(args.guid),
                       Path(args.config) if args.config else None, _cache_dir(args),
                       True if args.progress else None, png=not args.no_png, strict=args.strict)
-    res = plan(req)
+    try:
+        res = plan(req)
+    except PlanningError:
+        raise
+    except bimproj.BimprojError as e:  # a library failure plan() did not name: still one line, no status text
+        raise PlanningError(f"{args.model}: {library_detail(e)}") from None
     d = res.data
     summary = {
         "out": str(res.out_dir), "plan_id": d["plan_id"], "site_id": d["site_id"], "outcome": d["outcome"],

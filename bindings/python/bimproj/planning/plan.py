@@ -420,7 +420,12 @@ def plan(req: PlanRequest) -> PlanResult:
     timing["select"] = time.perf_counter() - t
 
     t = time.perf_counter()
-    site = cached_site_map(model, req.cache_dir, progress=req.progress)
+    try:
+        site = cached_site_map(model, req.cache_dir, progress=req.progress)
+    except PlanningError:
+        raise
+    except BimprojError as err:
+        raise PlanningError(f"{model.path.name}: site map: {library_detail(err)}") from None
     timing["site_map"] = time.perf_counter() - t
 
     objects: list[Element] = []
@@ -462,7 +467,11 @@ def plan(req: PlanRequest) -> PlanResult:
         timing["scene"] += time.perf_counter() - t
         t = time.perf_counter()
         st = cfg.plan_settings()
-        found = _find_bases(scene, cfg, st)
+        try:
+            found = _find_bases(scene, cfg, st)
+        except BimprojError as err:
+            names = ", ".join(_obj_desc(e) for e in members[:3]) + (" ..." if len(members) > 3 else "")
+            raise PlanningError(f"base search for {names}: {library_detail(err)}") from None
         timing["bases"] += time.perf_counter() - t
         per_floor: dict[float, list[str]] = {}
         floor_at: dict[float, Floor] = {}
