@@ -269,7 +269,8 @@ def test_inches_model_plans_the_day_in_metres(bin_dir: Path, shared_ifc: Path, p
     # default robot: the partition line on the floor is out of view -> its own exit code, plan.json explains
     r = cli(bin_dir, "plan", str(model), "--date", "2010-09-21", "--out", str(tmp_path / "a"), cache=pcache)
     assert r.returncode == EXIT_NOT_SERVED, r.stderr
-    assert "no collision-free stand pose serves any of the 1 object(s) (out of view" in one_error_line(r)
+    line = one_error_line(r)
+    assert "no collision-free stand pose serves any of the 1 object(s) (out of view: IfcWallStandardCase 'Wall #1' [" in line
     d = json.loads((tmp_path / "a" / "plan.json").read_text())
     assert d["rejected_objects"][0]["reason"] == "out of view" and d["rejected_objects"][0]["explanation"]
     # with the floor-layout example config it is planned

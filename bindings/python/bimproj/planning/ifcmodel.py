@@ -564,7 +564,10 @@ def load_model(path: str | os.PathLike[str], *, settings: TessellationSettings |
     f = open_ifc(p)
     scale = unit_scale(f)
     t0 = time.perf_counter()
-    elements = tessellate(f, settings, progress, label=f"tessellating {p.name}")
+    try:
+        elements = tessellate(f, settings, progress, label=f"tessellating {p.name}")
+    except ModelFormatError as e:  # the iterator's own words, with the file they are about
+        raise ModelFormatError(f"{p}: {e}") from None
     dt = time.perf_counter() - t0
     spaces = tessellate_spaces(f, settings)
     model = IfcModel(p, sha, str(f.schema).upper(), scale, storeys_of(f, scale), elements, settings, False, dt, f,

@@ -579,8 +579,10 @@ def plan(req: PlanRequest) -> PlanResult:
                                   f"collide (footprint {_fp_size(cfg)}, see {out / 'plan.png'})")
         reasons = sorted({r["reason"] for r in unserved if r["reason"] not in ("no_base", "no_geometry")})
         n_planned = sum(len(r.members) for r in runs)
+        named = [r for r in unserved if r["reason"] not in ("no_base", "no_geometry")]
         raise NotServedError(f"no collision-free stand pose serves any of the {n_planned} object(s) "
-                             f"({', '.join(reasons) or 'see plan.json'}; details in {out / 'plan.json'})")
+                             f"({', '.join(reasons) or 'see plan.json'}: {_describe(named)}; "
+                             f"details in {out / 'plan.json'})")
     if unserved:
         shown = "; ".join(f"{r['guid']}: {r['reason']}" for r in unserved[:3]) + (" ..." if len(unserved) > 3 else "")
         what = f"{len(unserved)} of {n_items} object(s) not served ({shown})"
