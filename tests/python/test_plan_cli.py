@@ -262,6 +262,15 @@ def test_3rooms_air_terminals_on_the_ceiling_heaters_on_walls(shared_ifc: Path, 
         assert bases[0]["distance"] == pytest.approx(0.05, abs=2e-3)
     served = {gi for gl in d["goals"] for gi in gl["items"]}
     assert served == set(terminals + heaters)
+    # one storey, one floor: the BASESLAB's top, not the ROOF slab the diffusers hang from
+    base = next(s for s in f.by_type("IfcSlab") if s.PredefinedType == "BASESLAB")
+    floors = {(i["floor"]["guid"], i["floor"]["source"], round(i["floor"]["z"], 6)) for i in d["items"]}
+    assert floors == {(str(base.GlobalId), "slab", round(d["floor_z"], 6))} and len(d["floors"]) == 1
+    assert {g["floor_z"] for g in d["goals"]} == {d["floor_z"]}
+    from bimproj.planning.ifcmodel import load_model
+
+    top = float(load_model(path, cache_dir=pcache).element(str(base.GlobalId)).bounds[1][2])
+    assert d["floor_z"] == pytest.approx(top, abs=1e-9)
 
 
 def test_inches_model_plans_the_day_in_metres(bin_dir: Path, shared_ifc: Path, pcache: Path, tmp_path: Path) -> None:
