@@ -64,6 +64,9 @@ def load_plan_dir(d: Path) -> tuple[dict[str, Any], SiteMap]:
         raise PlanDirError(f"{d}: plan.json was made for site {data.get('site_id')}, site.bpmap is {site.site_id}")
     if not data.get("goals"):
         raise PlanDirError(f"{pj}: the plan has no goals (outcome {data.get('outcome')}): nothing to publish")
+    if data.get("strict") and data.get("outcome") != "complete":
+        n = len(data.get("rejected_objects") or ())
+        raise PlanDirError(f"{pj}: planned with --strict and incomplete ({n} object(s) not served): nothing to publish")
     return data, site
 
 
@@ -113,6 +116,8 @@ def plan_message(data: dict[str, Any]) -> Any:
         m.id, m.x, m.y, m.yaw, m.score = g["id"], float(g["x"]), float(g["y"]), float(g["yaw"]), float(g["score"])
         m.item_guids = list(g["items"])
         m.num_items = len(m.item_guids)
+        # plans written before goals carried their storey stood on one floor, "z"
+        m.storey_guid, m.floor_z = str(g.get("storey_guid") or ""), float(g.get("floor_z", g.get("z", 0.0)))
         goals.append(m)
     p.goals, p.num_goals = goals, len(goals)
     items = []
