@@ -619,7 +619,7 @@ def test_missing_scenario_file(tmp_path: Path, bin_dir: Path) -> None:
 def test_shipped_scenarios_load() -> None:
     names = {scenario.load(f).name for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
     assert {"lab", "hall_far_oblique", "lab_cluttered", "lab_moved_wall", "symmetric_room", "corridor",
-            "lab_upper_storey"} <= names
+            "lab_upper_storey", "stacked_storeys"} <= names
 
 
 def test_fast_scan_encoder_is_byte_identical(lab: world.World) -> None:
@@ -1291,13 +1291,13 @@ def test_invalid_thresholds_one_line(tmp_path: Path, body: str, needle: str) -> 
 
 def test_shipped_scenarios_carry_relocalization_thresholds() -> None:
     """Every shipped scenario the robot can re-localise in has issue 8's targets as thresholds; the lab's
-    are the issue's numbers exactly; the symmetric room instead requires that nothing was accepted,
-    the corridor that every stand is refused as degenerate."""
+    are the issue's numbers exactly; the symmetric room and the stacked identical storeys instead
+    require that nothing was accepted, the corridor that every stand is refused as degenerate."""
     sc = {f.stem: scenario.load(f) for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
     assert sc["lab"].thresholds["relocalization"] == {"dist_mean_m": {"max": 0.002}, "dist_max_m": {"max": 0.005},
                                                       "projector_err_mm_max": {"max": 2.0}}
     for name, s in sc.items():
-        if name == "symmetric_room":
+        if name in ("symmetric_room", "stacked_storeys"):
             assert "relocalization" not in s.thresholds and s.thresholds["alignment"] == {"accepted": {"max": 0}}
         elif name == "corridor":  # no end wall in view: every stand must be refused, never projected from
             assert s.thresholds["relocalization"] == {"refused": "degenerate"}
