@@ -17,13 +17,16 @@ PY := $(CURDIR)/$(VENV)/bin/python
 REQS := bindings/python/requirements.txt
 DEPS_STAMP := $(BUILD)/.deps-ok
 
-.PHONY: all help setup build test install bench clean
+.PHONY: all help setup build test demo install bench clean
 
 all: build
 
 help:
 	@echo "make            build everything into $(BUILD)/ (programs in $(BUILD)/bin)"
 	@echo "make test       build, then run every test (CTest + pytest); SANITIZE=1 for ASan+UBSan"
+	@echo "make demo       build, then run the paper's lab experiment end to end in a private network namespace"
+	@echo "                (plan -> publish -> bimprojd + sim -> bimproj run); Table 1 + IoU, report in $(BUILD)/demo/"
+	@echo "                SCENARIO=config/scenarios/X.yaml runs another scenario"
 	@echo "make bench      run the benchmarks; JSON results in $(BUILD)/bench/results.json"
 	@echo "make install    install into PREFIX (default /usr/local)"
 	@echo "make setup      only install missing Debian packages and the Python venv"
@@ -49,6 +52,10 @@ build: setup $(BUILD)/build.ninja
 
 test: build
 	@BIMPROJ_BUILD_DIR=$(CURDIR)/$(BUILD) tools/run-tests.sh $(PY)
+
+SCENARIO ?= config/scenarios/lab.yaml
+demo: build
+	@BUILD=$(BUILD) tools/demo.sh $(SCENARIO)
 
 # Optional peers of the benchmarks (Open3D): their own venv, a failed install is reported
 # by the benchmark as skipped rather than failing `make bench`.

@@ -23,6 +23,10 @@ struct Config {
   double nav_position_tolerance_m = 0.10;  ///< [m]
   double nav_yaw_tolerance_rad = 0.05;     ///< [rad]
   double nav_arrival_hold_s = 1.0;         ///< [s] of message time
+  // Autonomous runs (the `run` command, daemon/README.md "Runs"), all in message time.
+  double run_hold_s = 10.0;                ///< each goal is lit this long, then the next goal [s]; 0 = until `next`
+  double run_goal_timeout_s = 180.0;       ///< goto to light longer than this: the goal fails [s]
+  double run_align_timeout_s = 300.0;      ///< a run not aligned within this after its start is aborted [s]
   // Re-localisation at the stand (DESIGN.md §4.5): static scan, registration, trust checks.
   int64_t reloc_sweeps = 3;                ///< static-scan sweeps collected before re-localising
   int64_t reloc_max_attempts = 2;          ///< static scans tried per stand before FAULT

@@ -10,11 +10,13 @@
 
 #include <bimproj/alignment_t.hpp>
 #include <bimproj/channels.hpp>
+#include <bimproj/command_ack_t.hpp>
 #include <bimproj/command_t.hpp>
 #include <bimproj/lidar_scan_t.hpp>
 #include <bimproj/nav_goal_t.hpp>
 #include <bimproj/odometry_t.hpp>
 #include <bimproj/relocalization_t.hpp>
+#include <bimproj/run_summary_t.hpp>
 #include <bimproj/site_map_t.hpp>
 #include <bimproj/status_t.hpp>
 #include <algorithm>
@@ -246,6 +248,7 @@ int Daemon::run() {
     if (i_cam >= 0 && (fds[i_cam].revents & POLLIN)) camera_->on_readable();
     // The gate is re-evaluated on every iteration, whatever woke us.
     update_gate();
+    step_run();
     if (fds[i_frame].revents & POLLIN) {
       drain(frame_fd_);
       show_frame();
@@ -267,6 +270,7 @@ int Daemon::run() {
   update_gate();
   show_frame();
   sd_notify(0, "STOPPING=1");
+  end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "daemon shutting down");
   set_state(resting_state(), "shutting down");
   publish_status();
   logf(SD_INFO, "stopped");
@@ -373,6 +377,8 @@ void Daemon::on_plan(const lcm::ReceiveBuffer* rb, const std::string& channel) {
   if (!checked_decode(check_plan, rb->data, rb->data_size, limits_, m.get(), &why)) return reject(channel, why);
   if (!validate_plan(*m, &why)) return reject(channel, why);
   if (have_plan_ && m->plan_id == plan_.plan_id) return;
+  // The run's goals are the old plan's: finish it with what it did rather than mix two plans.
+  if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_ABORTED, "a new plan " + m->plan_id + " arrived");
   plan_ = std::move(*m);
   have_plan_ = true;
   items_tried_ = false;  // the goal's items come from the new plan
@@ -392,6 +398,7 @@ void Daemon::on_command(const lcm::ReceiveBuffer* rb, const std::string& channel
     ++cmds_rejected_auth_;
     set_error("command '" + m.verb.substr(0, 32) + "' rejected: " + why);
     logf(SD_WARNING, "%s", last_error_.c_str());
+    publish_ack(m, bimproj::command_ack_t::RESULT_REJECTED, why, 0);
     return;
   }
   handle_command(m);
@@ -404,11 +411,24 @@ void Daemon::handle_command(const bimproj::command_t& c) {
   bool ok = true;
   std::string goal = c.goal_id;
   if (goal.empty() && !c.args.empty() && c.args[0].find('=') == std::string::npos) goal = c.args[0];
-  if (c.verb == "align") ok = cmd_align(&why);
+  // During a run the daemon drives the robot: the manual steps would fight it. stop, blank and
+  // reset end the run; next, status-like verbs and resend keep it going.
+  const bool manual = c.verb == "align" || c.verb == "goto" || c.verb == "project" || c.verb == "relocalize";
+  if (run_.active() && manual) {
+    ok = false;
+    why = "run " + std::to_string(run_.run_id()) + " is in progress; send stop first";
+  } else if (c.verb == "align") ok = cmd_align(&why);
   else if (c.verb == "goto") ok = cmd_goto(goal, &why);
   else if (c.verb == "project") ok = cmd_project(&why);
-  else if (c.verb == "stop") cmd_stop();
-  else if (c.verb == "blank") {
+  else if (c.verb == "relocalize") ok = cmd_relocalize(&why);
+  else if (c.verb == "run") ok = cmd_run(c.nonce, &why);
+  else if (c.verb == "next") ok = cmd_next(&why);
+  else if (c.verb == "reset") cmd_reset();
+  else if (c.verb == "stop") {
+    if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "stop command");
+    cmd_stop();
+  } else if (c.verb == "blank") {
+    if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "blank command");
     if (state_ == State::kProjecting || state_ == State::kRelocalizing) set_state(resting_state(), "blank command");
   } else if (c.verb == "resend") {
     if (state_ == State::kNavigating) publish_nav_goal(false);
@@ -424,7 +444,22 @@ void Daemon::handle_command(const bimproj::command_t& c) {
     logf(SD_INFO, "command '%s%s%s' (key %s) accepted; state %s", c.verb.c_str(), goal.empty() ? "" : " ", goal.c_str(),
          c.key_id.c_str(), state_name(state_));
   }
+  publish_ack(c, ok ? bimproj::command_ack_t::RESULT_ACCEPTED : bimproj::command_ack_t::RESULT_REFUSED, why,
+              ok && c.verb == "run" ? run_.run_id() : 0);
   status_dirty_ = true;
+}
+
+void Daemon::publish_ack(const bimproj::command_t& c, int8_t result, const std::string& reason, int64_t run_id) {
+  bimproj::command_ack_t a{};
+  a.utime = now_us_;
+  a.nonce = c.nonce;
+  a.verb = c.verb.substr(0, 64);
+  a.goal_id = c.goal_id.substr(0, 256);
+  a.result = result;
+  a.reason = reason.substr(0, 1000);
+  a.state_name = state_name(state_);
+  a.run_id = run_id;
+  lcm_->publish(bimproj::channels::COMMAND_ACK, &a);
 }
 
 bool Daemon::cmd_align(std::string* why) {
@@ -470,7 +505,8 @@ AlignmentResult Daemon::run_alignment(int8_t trigger) {
 // DESIGN.md §4.3 "automatically when the map covers enough of the site map": in MAPPING
 // only, at most once per align.auto_retry_s of message time (segmenting costs O(map)).
 void Daemon::maybe_auto_align() {
-  if (!cfg_.align_auto || state_ != State::kMapping || aligned_ || !site_map_) return;
+  // A run aligns the same way even with align.auto = 0: it was asked to take the plan from here.
+  if (!(cfg_.align_auto || run_.active()) || state_ != State::kMapping || aligned_ || !site_map_) return;
   if (auto_tried_ && static_cast<double>(now_us_ - auto_tried_us_) < cfg_.align_auto_retry_s * 1e6) return;
   auto_tried_ = true;
   auto_tried_us_ = now_us_;
@@ -546,6 +582,156 @@ void Daemon::cmd_stop() {
   set_state(resting_state(), "stop command");
 }
 
+// A fresh static scan and registration at the stand the robot is at (after an as-built change
+// or a bump), without navigating again.
+bool Daemon::cmd_relocalize(std::string* why) {
+  if (!aligned_) { *why = "not aligned to the BIM yet"; return false; }
+  if (state_ != State::kProjecting && state_ != State::kRelocalizing) {
+    *why = std::string("not at a stand (state ") + state_name(state_) + "); send goto first";
+    return false;
+  }
+  static_scan_ = StaticScan{};
+  static_sweeps_ = 0;
+  arrival_since_us_ = odom_utime_;
+  if (state_ == State::kProjecting) set_state(State::kRelocalizing, "relocalize command");
+  stand_attempts_ = 0;
+  return true;
+}
+
+// Leaves FAULT (and any run or goal) for the resting state and clears the last error: what an
+// operator does once the cause of a fault is dealt with.
+void Daemon::cmd_reset() {
+  if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "reset command");
+  if (state_ == State::kNavigating) publish_nav_goal(true);
+  goal_id_.clear();
+  reloc_ok_ = false;
+  set_state(resting_state(), "reset command");
+  last_error_.clear();
+  status_dirty_ = true;
+}
+
+bool Daemon::cmd_run(int64_t run_id, std::string* why) {
+  if (run_.active()) { *why = "run " + std::to_string(run_.run_id()) + " is already in progress"; return false; }
+  if (!have_plan_) { *why = "no plan received yet"; return false; }
+  if (plan_.goals.empty()) { *why = "plan " + plan_.plan_id + " has no goals"; return false; }
+  if (!site_map_ && !aligned_) { *why = "no site map received yet"; return false; }
+  if (state_ == State::kFault) { *why = "in FAULT (" + last_error_ + "); send reset first"; return false; }
+  if (state_ == State::kNavigating || state_ == State::kRelocalizing || state_ == State::kProjecting) {
+    *why = std::string("busy in ") + state_name(state_) + "; send stop first";
+    return false;
+  }
+  if (aligned_ && plan_.site_id != site_id_) { *why = "plan is for site " + plan_.site_id + ", aligned to " + site_id_; return false; }
+  run_.start(run_id, plan_, now_us_);
+  run_phase_ = RunPhase::kAligning;
+  // A fresh automatic attempt now rather than after align.auto_retry_s.
+  auto_tried_ = false;
+  logf(SD_INFO, "run %lld: plan %s, %zu goals, hold %.1f s%s", (long long)run_id, plan_.plan_id.c_str(), plan_.goals.size(),
+       cfg_.run_hold_s, aligned_ ? "" : ", aligning first");
+  return true;
+}
+
+bool Daemon::cmd_next(std::string* why) {
+  if (!run_.active()) { *why = "no run in progress"; return false; }
+  if (run_phase_ != RunPhase::kAtGoal || !run_.current()) { *why = "the run is not at a goal yet"; return false; }
+  const RunGoal* g = run_.current();
+  if (g->lit_us) end_goal(bimproj::run_goal_t::OUTCOME_PROJECTED, "");
+  else end_goal(bimproj::run_goal_t::OUTCOME_SKIPPED, "next command before the layout was lit");
+  return true;
+}
+
+// Ends the current goal: the robot is stopped there (a failed stand also leaves FAULT: the run's
+// reason says why) and the next goal is taken on the next step.
+void Daemon::end_goal(int8_t outcome, const std::string& reason) {
+  RunGoal* g = run_.current();
+  if (!g) return;
+  const std::string id = g->id;
+  run_.end_current(outcome, reason, now_us_);
+  logf(outcome == bimproj::run_goal_t::OUTCOME_PROJECTED ? SD_INFO : SD_NOTICE, "run %lld: goal %s %s%s%s",
+       (long long)run_.run_id(), id.c_str(), run_goal_outcome_name(outcome), reason.empty() ? "" : ": ", reason.c_str());
+  if (state_ == State::kNavigating) publish_nav_goal(true);
+  goal_id_.clear();
+  reloc_ok_ = false;
+  set_state(resting_state(), "run: goal " + id + " " + run_goal_outcome_name(outcome));
+  run_phase_ = RunPhase::kNextGoal;
+}
+
+void Daemon::end_run(int outcome, const std::string& reason) {
+  if (!run_.active()) return;
+  RunGoal* g = run_.current();
+  if (g) {
+    // The goal in hand when the run is cut short: lit = it was projected; otherwise not run.
+    if (g->lit_us) run_.end_current(bimproj::run_goal_t::OUTCOME_PROJECTED, "", now_us_);
+    else run_.end_current(bimproj::run_goal_t::OUTCOME_NOT_RUN, "run ended: " + reason, now_us_);
+  }
+  const bimproj::run_summary_t s = run_.finish(outcome, reason, site_id_, now_us_);
+  for (const auto& x : s.goals)
+    logf(SD_INFO, "run %lld: goal %s: %s%s%s (attempts %d, arrival to light %.3f s, computation %.3f s, lit %.1f s)",
+         (long long)s.run_id, x.goal_id.c_str(), run_goal_outcome_name(x.outcome), x.reason.empty() ? "" : ": ",
+         x.reason.c_str(), x.attempts, x.arrival_to_light_s, x.compute_s, x.lit_s);
+  logf(SD_NOTICE, "run %lld %s: %d of %d goals projected%s%s", (long long)s.run_id, run_outcome_name(s.outcome),
+       s.goals_projected, s.num_goals, s.reason.empty() ? "" : "; ", s.reason.c_str());
+  lcm_->publish(bimproj::channels::RUN_SUMMARY, &s);
+  // The run's goal ends with it, whatever ended the run: no goal of a finished run is left
+  // navigating or lit.
+  if (state_ == State::kNavigating) publish_nav_goal(true);
+  goal_id_.clear();
+  reloc_ok_ = false;
+  set_state(resting_state(), "run " + std::to_string(s.run_id) + " " + run_outcome_name(s.outcome));
+  status_dirty_ = true;
+}
+
+void Daemon::step_run() {
+  if (!run_.active()) return;
+  using G = bimproj::run_goal_t;
+  // Every run time is message time: until the robot's first message there is no clock to time
+  // goals or the alignment against, so the run waits.
+  if (now_us_ == 0) return;
+  if (run_.start_us() == 0) run_.set_start(now_us_);
+  if (run_phase_ == RunPhase::kAligning) {
+    if (!aligned_) {
+      if (static_cast<double>(now_us_ - run_.start_us()) > cfg_.run_align_timeout_s * 1e6)
+        end_run(bimproj::run_summary_t::OUTCOME_ABORTED, "not aligned within run.align_timeout_s" +
+                                                            (last_error_.empty() ? "" : " (last error: " + last_error_ + ")"));
+      return;
+    }
+    if (plan_.site_id != site_id_) {
+      end_run(bimproj::run_summary_t::OUTCOME_ABORTED, "plan is for site " + plan_.site_id + ", aligned to " + site_id_);
+      return;
+    }
+    run_.set_aligned(now_us_);
+    run_phase_ = RunPhase::kNextGoal;
+  }
+  // Goals whose goto is refused outright end at once; the loop takes the next one.
+  while (run_phase_ == RunPhase::kNextGoal) {
+    RunGoal* g = run_.begin_next(now_us_);
+    if (!g) {
+      end_run(-1, "");
+      return;
+    }
+    std::string why;
+    if (cmd_goto(g->id, &why)) {
+      logf(SD_INFO, "run %lld: goal %s (attempt %d)", (long long)run_.run_id(), g->id.c_str(), g->attempts);
+      run_phase_ = RunPhase::kAtGoal;
+    } else {
+      end_goal(G::OUTCOME_FAILED, "goto refused: " + why);
+    }
+  }
+  RunGoal* g = run_.current();
+  if (!g) return;
+  if (state_ == State::kFault) {
+    end_goal(G::OUTCOME_FAILED, last_error_.empty() ? "fault at the stand" : last_error_);
+    return;
+  }
+  if (!g->lit_us && static_cast<double>(now_us_ - g->goto_us) > cfg_.run_goal_timeout_s * 1e6) {
+    end_goal(G::OUTCOME_FAILED, std::string("not lit within run.goal_timeout_s (state ") + state_name(state_) + ")" +
+                                    (last_error_.empty() ? "" : ": " + last_error_));
+    return;
+  }
+  // run.hold_s counts from the first light at this stand; 0 = until `next`.
+  if (g->lit_us && cfg_.run_hold_s > 0 && static_cast<double>(now_us_ - g->lit_us) >= cfg_.run_hold_s * 1e6)
+    end_goal(G::OUTCOME_PROJECTED, "");
+}
+
 // -------------------------------------------------------------- state machine ---
 
 State Daemon::resting_state() const {
@@ -559,6 +745,9 @@ void Daemon::set_state(State s, const std::string& why) {
   // A passed re-localisation belongs to the projecting stand only.
   if (s != State::kProjecting) reloc_ok_ = false;
   if (s == State::kRelocalizing) stand_attempts_ = 0;  // a new stand: fresh attempts
+  if (s == State::kRelocalizing && state_ == State::kNavigating && run_.active() && run_.current() &&
+      !run_.current()->arrival_us)
+    run_.current()->arrival_us = now_us_;
   state_ = s;
   status_dirty_ = true;
   update_gate();
@@ -641,7 +830,11 @@ void Daemon::try_relocalize() {
     static_scan_.odom_utime.push_back(u);
     static_scan_.odom_T_map_base.insert(static_scan_.odom_T_map_base.end(), T.begin(), T.end());
   }
+  const int64_t t0 = mono_us();
   RelocResult r = loc_->relocalize(static_scan_, T_bim_map_);
+  const double reloc_s = (mono_us() - t0) * 1e-6;
+  RunGoal* rg = run_.active() ? run_.current() : nullptr;
+  if (rg && !rg->lit_us) rg->compute_s += reloc_s;
   const double collect_s = static_scan_.sweep_utime.empty() ? 0.0 : double(now_us_ - (arrival_since_us_ >= 0 ? arrival_since_us_ : collect_since_us_)) * 1e-6;
   static_scan_ = StaticScan{};
   static_sweeps_ = 0;
@@ -673,6 +866,16 @@ void Daemon::try_relocalize() {
            (long long)x.points);
   accept_alignment(r.T_bim_map, align_score_, align_runner_up_, planes_detected_, planes_matched_, "re-localised");
   reloc_ok_ = true;
+  if (rg && !rg->lit_us) {
+    rg->relocalized_us = now_us_;
+    rg->relocalize_s = reloc_s;
+    rg->reloc_rms = r.rmse;
+    rg->reloc_inlier_ratio = r.inlier_ratio;
+    rg->reloc_planes_matched = r.planes_matched;
+    rg->reloc_planes_detected = r.planes_detected;
+    rg->reloc_distance_mean = r.distance_mean;
+    rg->reloc_distance_max = r.distance_max;
+  }
   set_state(State::kProjecting, "re-localised at " + goal_id_);
 }
 
@@ -760,6 +963,7 @@ void Daemon::accept_alignment(const double T[16], double score, double runner_up
 
 void Daemon::drop_alignment(const std::string& why) {
   logf(SD_NOTICE, "alignment dropped: %s", why.c_str());
+  end_run(bimproj::run_summary_t::OUTCOME_ABORTED, "alignment dropped: " + why);
   if (state_ == State::kNavigating) publish_nav_goal(true);
   aligned_ = false;
   reloc_ok_ = false;
@@ -789,6 +993,12 @@ void Daemon::update_gate() {
   const GateDecision d = gate_.evaluate(in);
   const bool was_lit = lit_;
   lit_ = d.lit;
+  if (lit_ && !was_lit && run_.active() && run_.current() && !run_.current()->lit_us && goal_id_ == run_.current()->id) {
+    RunGoal* g = run_.current();
+    g->lit_us = now_us_;
+    g->render_s = last_render_s_;
+    g->compute_s += last_render_s_;
+  }
   if (d.reason != dark_reason_) {
     // One line per kind of reason: "no odometry for 0.547 s" and "... 0.597 s" are one outage
     // (the figures change every iteration; logging each would flood the journal).
@@ -848,7 +1058,9 @@ bool Daemon::frame_for_current_pose() {
   if ((have_frame_ || render_failed_) && std::memcmp(T, frame_T_, sizeof T) == 0) return have_frame_;
   std::memcpy(frame_T_, T, sizeof T);
   have_frame_ = false;
+  const int64_t t0 = mono_us();
   render_failed_ = !renderer_->render(T, &frame_.gray, &e);
+  last_render_s_ = (mono_us() - t0) * 1e-6;
   if (render_failed_) {
     set_error("renderer: " + e);
     const int64_t now = mono_us();

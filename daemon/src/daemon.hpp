@@ -18,6 +18,7 @@
 #include "gate.hpp"
 #include "layout.hpp"
 #include "localizer.hpp"
+#include "run.hpp"
 #include "state_store.hpp"
 #include "wire_check.hpp"
 
@@ -51,6 +52,7 @@ class Daemon {
   void on_command(const lcm::ReceiveBuffer* rb, const std::string& channel);
 
   void handle_command(const bimproj::command_t& cmd);
+  void publish_ack(const bimproj::command_t& cmd, int8_t result, const std::string& reason, int64_t run_id);
   bool cmd_align(std::string* why);
   // Runs one alignment attempt, publishes ALIGNMENT, takes T_bim_map when it is trustworthy.
   // Returns the result; `trigger` is alignment_t.TRIGGER_*.
@@ -61,6 +63,16 @@ class Daemon {
   bool cmd_goto(const std::string& goal_id, std::string* why);
   bool cmd_project(std::string* why);
   void cmd_stop();
+  bool cmd_relocalize(std::string* why);
+  void cmd_reset();
+
+  // The autonomous run (run.hpp): started by `run`, advanced by step_run() on every loop
+  // iteration in message time, ended by the last goal, stop / blank / reset, or a lost alignment.
+  bool cmd_run(int64_t run_id, std::string* why);
+  bool cmd_next(std::string* why);
+  void step_run();
+  void end_goal(int8_t outcome, const std::string& reason);
+  void end_run(int outcome, const std::string& reason);
 
   void step_motion();            // arrival, motion while projecting
   void collect_static_sweep(int64_t utime, const std::vector<float>& pts, const std::vector<int32_t>& toff);
@@ -157,6 +169,10 @@ class Daemon {
   bool status_dirty_ = true;
   int64_t last_status_mono_us_ = 0;
   bool shutting_down_ = false;
+
+  RunBook run_;
+  enum class RunPhase { kAligning, kNextGoal, kAtGoal } run_phase_ = RunPhase::kAligning;
+  double last_render_s_ = 0;        // the newest render call [s, monotonic]
 };
 
 }  // namespace bimprojd

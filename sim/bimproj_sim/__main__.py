@@ -19,6 +19,20 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--daemon", type=Path, metavar="BIMPROJD",
                    help="also plan the model, start this bimprojd with a test config and act as the operator, "
                         "all inside a private network namespace (sim/README.md)")
+    r.add_argument("--operator", choices=["sim", "run"], default="sim",
+                   help="with --daemon: who drives the goals: the sim (a goto per goal, default) or the daemon "
+                        "itself after one signed `run` command")
+    r.add_argument("--attach", action="store_true",
+                   help="the daemon, planner and operator are someone else's (tools/demo.sh): use the set-up "
+                        "`bimproj-sim setup` wrote to --out and the plan in OUT/plan, start and send nothing, "
+                        "end at the daemon's RUN_SUMMARY; runs in the caller's network namespace")
+    su = sub.add_parser("setup", help="write a scenario's planner and bimprojd configs, key file and model to --out "
+                                      "and print them as JSON (what `run --daemon` would use)")
+    su.add_argument("scenario", type=Path)
+    su.add_argument("--out", type=Path, required=True)
+    su.add_argument("--daemon", type=Path, required=True, metavar="BIMPROJD", help="bimprojd that checks the config")
+    tb = sub.add_parser("tables", help="print a report.json's Table 1 and IoU table beside the paper's numbers")
+    tb.add_argument("report", type=Path)
     c = sub.add_parser("check", help="only load and check a scenario")
     c.add_argument("scenario", type=Path)
     a = ap.parse_args(argv)
@@ -30,6 +44,16 @@ def main(argv: list[str] | None = None) -> int:
     if a.cmd is None:
         ap.print_help(sys.stderr)
         return 2
+    if a.cmd == "tables":
+        from . import tables
+
+        return tables.main(a.report)
+    if a.cmd == "run" and a.attach and a.daemon is not None:
+        print("bimproj-sim: --attach and --daemon exclude each other", file=sys.stderr)
+        return 2
+    if a.cmd == "run" and a.operator != "sim" and a.daemon is None:
+        print("bimproj-sim: --operator needs --daemon", file=sys.stderr)
+        return 2
     from . import scenario
 
     try:
@@ -37,11 +61,11 @@ def main(argv: list[str] | None = None) -> int:
     except scenario.ScenarioError as e:
         print(f"bimproj-sim: invalid scenario: {e}", file=sys.stderr)
         return 2
-    if a.cmd == "run" and a.daemon is not None:
+    if a.cmd in ("run", "setup") and a.daemon is not None:
         if not os.access(a.daemon, os.X_OK):
             print(f"bimproj-sim: --daemon: not an executable: {a.daemon}", file=sys.stderr)
             return 2
-        if os.environ.get("BIMPROJ_SIM_NETNS") != "1":
+        if a.cmd == "run" and os.environ.get("BIMPROJ_SIM_NETNS") != "1":
             from .mission import reexec_in_netns
 
             return reexec_in_netns(list(argv if argv is not None else sys.argv[1:]))
@@ -55,12 +79,28 @@ def main(argv: list[str] | None = None) -> int:
     if a.cmd == "check":
         print(f"{sc.name}: ok ({len(w.elements)} elements, {len(w.site_map)} surfaces, {len(w.items)} layout outlines)")
         return 0
-    if a.cmd == "run" and a.daemon is not None and w.model_path is None:
+    if a.cmd in ("run", "setup") and (a.daemon is not None or getattr(a, "attach", False)) and w.model_path is None:
         print("bimproj-sim: invalid scenario: --daemon needs an IFC model (the planner plans it)", file=sys.stderr)
         return 2
+    if a.cmd == "setup":
+        import json
+
+        from .mission import Mission
+
+        try:
+            info = Mission(sc, a.out, a.daemon.resolve(), Path(w.model_path).resolve()).write_setup()
+        except (RuntimeError, OSError) as e:
+            print(f"bimproj-sim: setup: {e}", file=sys.stderr)
+            return 2
+        print(json.dumps(info, indent=2))
+        return 0
     # SIGTERM unwinds (SystemExit), so the daemon and publisher started with --daemon are stopped.
     signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
-    rc = runner.run(sc, a.out, w=w, daemon=a.daemon.resolve() if a.cmd == "run" and a.daemon else None)
+    if getattr(a, "attach", False):
+        # An external daemon: the name is only reported, nothing is started.
+        rc = runner.run(sc, a.out, w=w, daemon=Path("bimprojd"), operator="external")
+    else:
+        rc = runner.run(sc, a.out, w=w, daemon=a.daemon.resolve() if a.daemon else None, operator=a.operator)
     print(f"bimproj-sim: {sc.name}: {['ok', '', 'invalid', 'nothing answered', 'incomplete'][rc]} -> {a.out / 'report.json'}",
           file=sys.stderr)
     _say_thresholds(a.out / "report.json", sc.name)

@@ -3,9 +3,16 @@
 The sim (already inside its private network namespace, see __main__) then also plays the other
 parties: it plans the run's model with ``bimproj plan`` (DIR/plan), starts bimprojd with a test
 config written from the scenario (DIR/daemon: config, key file, state, log), keeps the plan on
-the bus with ``bimproj publish --serve``, and acts as the operator: once STATUS says ALIGNED it
-sends a signed ``goto`` for each plan goal in turn; a goal ends when its projection is scored or
-the daemon reports FAULT (then a signed ``stop``). The mission is over after the last goal.
+the bus with ``bimproj publish --serve``, and acts as the operator (``--operator``):
+
+- ``sim`` (default): once STATUS says ALIGNED it sends a signed ``goto`` for each plan goal in
+  turn; a goal ends when its projection is scored or the daemon reports FAULT (then a signed
+  ``stop``). The mission is over after the last goal.
+- ``run``: one signed ``run`` once the daemon has the site map and the plan; the daemon takes
+  every goal itself and the mission is over when its RUN_SUMMARY arrives.
+- ``external`` (``--attach DIR``): the sim starts nothing and sends nothing. ``bimproj-sim setup``
+  wrote DIR's configs, someone else planned, published and started bimprojd, and an operator
+  process (``bimproj run``) drives it; the mission is over at the RUN_SUMMARY (tools/demo.sh).
 """
 
 from __future__ import annotations
@@ -36,12 +43,21 @@ def xyz_rpy(T: np.ndarray) -> list[float]:
     return v
 
 
+OPERATORS = ("sim", "run", "external")
+
+
 class Mission:
-    def __init__(self, sc: Any, out: Path, daemon: Path, model_path: Path) -> None:
+    def __init__(self, sc: Any, out: Path, daemon: Path, model_path: Path, operator: str = "sim") -> None:
+        if operator not in OPERATORS:
+            raise ValueError(f"operator must be one of {', '.join(OPERATORS)}")
         self.sc, self.out, self.daemon, self.model_path = sc, out, daemon, model_path
+        self.operator = operator
         self.bin = daemon.parent
         self.dir = out / "daemon"
         self.key = secrets.token_bytes(32)
+        self.sent_run = False
+        self.summary: Any = None  # run_summary_t, operator run / external
+        self.run_refused: str | None = None
         self.goals: list[str] = []
         self.current: int = -1  # index into goals of the goal sent last
         self.sent_stop = False
@@ -77,6 +93,9 @@ class Mission:
             f"nav.position_tolerance_m = {sc.stop_error_m + 0.02:.4f}",
             f"nav.yaw_tolerance_rad = {math.radians(sc.stop_error_deg + 0.5):.5f}",
             f"safety.stationary_linear_mps = {max(0.02, 1.5 * 2 * math.pi * 1.3 * sc.sway_hz * sc.sway_m):.4f}",
+            # A run lights each stand this long (sim time) before the next: long enough for the
+            # sim to cast and score a lit frame at the 2 Hz frame rate, short enough to keep runs short.
+            "run.hold_s = 3.0",
             # The scenario's own settings last: bimprojd takes the last value of a key.
             *(f"{k} = {v}" for k, v in sc.daemon_config),
             "",
@@ -102,31 +121,21 @@ class Mission:
         return (f"projector: {profile}\nrobot:\n  projector_mount:\n"
                 f"    xyz: [{float(T[0, 3])!r}, {float(T[1, 3])!r}, {float(T[2, 3])!r}]\n    yaw_deg: {float(yaw)!r}\n    pitch_up_deg: {float(pitch_up)!r}\n")
 
-    def start(self) -> None:
-        """Plan, write the daemon's config, start bimprojd and the publisher. Raises RuntimeError."""
-        plan_dir = self.out / "plan"
-        cfg = self.out / "planner.yaml"
-        cfg.write_text(self.planner_config_text())
-        cmd = [str(self.bin / "bimproj"), "plan", str(self.model_path), "--out", str(plan_dir), "--config", str(cfg)]
+    def plan_command(self) -> list[str]:
+        """The ``bimproj plan`` command line for this scenario (written to DIR/plan)."""
+        cmd = [str(self.bin / "bimproj"), "plan", str(self.model_path), "--out", str(self.out / "plan"),
+               "--config", str(self.out / "planner.yaml")]
         if self.sc.date is not None:
             cmd += ["--date", self.sc.date.isoformat()]
         for g in self.sc.guids:
             cmd += ["--guid", g]
-        r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
-        (self.out / "plan.log").write_text(r.stdout + r.stderr)
-        self.plan_rc = r.returncode
-        if r.returncode != 0:
-            last = (r.stderr.strip().splitlines() or ["?"])[-1]
-            raise RuntimeError(f"bimproj plan failed ({r.returncode}): {last}")
-        import json
+        return cmd
 
-        plan = json.loads((plan_dir / "plan.json").read_text())
-        from bimproj import SiteMap
-
-        # The site map the daemon gets (the planner's, after hidden-face removal): ALIGNMENT's
-        # surface indices refer to it.
-        self.site_map = SiteMap.load(plan_dir / "site.bpmap")
-        self.goals = [g["id"] for g in plan.get("goals", [])]
+    def write_setup(self) -> dict[str, Any]:
+        """The planner's and the daemon's configuration for this scenario, the key file and the state
+        directory, under the output directory (``bimproj-sim setup`` prints the result). Raises
+        RuntimeError when bimprojd refuses the config."""
+        (self.out / "planner.yaml").write_text(self.planner_config_text())
         (self.dir / "state").mkdir(parents=True, exist_ok=True)
         keys = self.dir / "keys"
         fd = os.open(keys, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
@@ -137,11 +146,46 @@ class Mission:
         chk = subprocess.run([str(self.daemon), "--config", str(conf), "--check-config"], capture_output=True, text=True)
         if chk.returncode != 0:
             raise RuntimeError(f"bimprojd --check-config: {(chk.stderr.strip().splitlines() or ['?'])[-1]}")
+        return {"out": str(self.out), "model": str(self.model_path), "plan_dir": str(self.out / "plan"),
+                "plan_command": self.plan_command(), "planner_config": str(self.out / "planner.yaml"),
+                "daemon_config": str(conf), "key_file": str(keys), "key_id": KEY_ID, "lcm_url": self.sc.lcm_url,
+                "daemon_log": str(self.dir / "bimprojd.log")}
+
+    def load_plan(self) -> None:
+        """The plan's goals and the site map the daemon gets (the planner's, after hidden-face removal):
+        ALIGNMENT's surface indices refer to it."""
+        import json
+
+        from bimproj import SiteMap
+
+        plan_dir = self.out / "plan"
+        plan = json.loads((plan_dir / "plan.json").read_text())
+        self.site_map = SiteMap.load(plan_dir / "site.bpmap")
+        self.goals = [g["id"] for g in plan.get("goals", [])]
+
+    def start(self) -> None:
+        """Plan, write the daemon's config, start bimprojd and the publisher (none of it when the
+        operator is external: the set-up is someone else's). Raises RuntimeError."""
+        if self.operator == "external":
+            try:
+                self.load_plan()
+            except (OSError, ValueError) as e:
+                raise RuntimeError(f"--attach: no plan in {self.out / 'plan'} ({e}); run `bimproj plan` first") from None
+            return
+        self.write_setup()
+        r = subprocess.run(self.plan_command(), capture_output=True, text=True, timeout=300)
+        (self.out / "plan.log").write_text(r.stdout + r.stderr)
+        self.plan_rc = r.returncode
+        if r.returncode != 0:
+            last = (r.stderr.strip().splitlines() or ["?"])[-1]
+            raise RuntimeError(f"bimproj plan failed ({r.returncode}): {last}")
+        self.load_plan()
+        conf = self.dir / "bimprojd.conf"
         log = (self.dir / "bimprojd.log").open("ab")
         self.procs.append(subprocess.Popen([str(self.daemon), "--config", str(conf)], stderr=log, stdout=log))
         plog = (self.out / "publish.log").open("ab")
         self.procs.append(subprocess.Popen(
-            [str(self.bin / "bimproj"), "publish", str(plan_dir), "--lcm-url", self.sc.lcm_url,
+            [str(self.bin / "bimproj"), "publish", str(self.out / "plan"), "--lcm-url", self.sc.lcm_url,
              "--serve", str(int(self.sc.time_limit_s * 2 + 600)), "--period", "2"], stdout=plog, stderr=plog))
 
     def stop(self) -> None:
@@ -166,9 +210,37 @@ class Mission:
         cmd = auth.make_command(verb, [], key=self.key, key_id=KEY_ID, goal_id=goal)
         lc.publish(msgs.channels.COMMAND, cmd.encode())
 
+    def on_summary(self, m: Any, projected: set[str]) -> None:
+        """RUN_SUMMARY (operator run / external): the daemon's outcome per goal, with the sim's own
+        verdict beside it (a goal counts as projected only when the sim also scored a lit frame)."""
+        if self.operator == "sim" or self.summary is not None:
+            return
+        from bimproj import triggers
+
+        self.summary = m
+        for g in m.goals:
+            name = triggers.GOAL_OUTCOMES.get(g.outcome, "?")
+            result = name
+            if name == "projected" and g.goal_id not in projected:
+                result = "projected, but no lit frame scored"
+            self.outcomes[g.goal_id] = {
+                "result": result, "daemon_outcome": name, "reason": g.reason, "attempts": g.attempts,
+                "arrival_to_light_s": g.arrival_to_light_s if g.lit_utime else None,
+                "compute_s": g.compute_s if g.lit_utime else None,
+                "relocalize_s": g.relocalize_s if g.lit_utime else None, "render_s": g.render_s if g.lit_utime else None}
+        self.over = True
+
     def on_status(self, lc: Any, m: Any, projected: set[str], sim_s: float) -> None:
         S = msgs.TYPES["status_t"]
         if self.over:
+            return
+        if self.operator == "external":
+            return
+        if self.operator == "run":
+            # One `run` once the daemon holds the site map and the plan; it does the rest.
+            if not self.sent_run and m.site_id and m.plan_id and m.state in (S.STATE_MAPPING, S.STATE_ALIGNED):
+                self.command(lc, "run")
+                self.sent_run, self.sent_at = True, sim_s
             return
         if self.current >= 0:
             g = self.goals[self.current]
@@ -204,9 +276,20 @@ class Mission:
         elif not self.goals and m.state == S.STATE_ALIGNED:
             self.over = True
 
+    def on_ack(self, m: Any) -> None:
+        """COMMAND_ACK: a refused `run` ends the mission (nothing else will happen)."""
+        if self.operator == "run" and m.verb == "run" and m.result != m.RESULT_ACCEPTED and self.run_refused is None:
+            self.run_refused = m.reason
+            self.errors.append(f"run refused by bimprojd: {m.reason}")
+            self.over = True
+
     def report(self) -> dict[str, Any]:
-        return {"daemon": str(self.daemon), "plan_dir": str(self.out / "plan"), "goals": self.goals,
-                "outcomes": self.outcomes, "daemon_log": str(self.dir / "bimprojd.log"), "errors": self.errors}
+        from bimproj import triggers
+
+        return {"daemon": str(self.daemon), "operator": self.operator, "plan_dir": str(self.out / "plan"),
+                "goals": self.goals, "outcomes": self.outcomes, "daemon_log": str(self.dir / "bimprojd.log"),
+                "run_summary": triggers.summary_to_dict(self.summary) if self.summary is not None else None,
+                "errors": self.errors}
 
 
 def reexec_in_netns(argv: list[str]) -> int:

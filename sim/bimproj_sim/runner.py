@@ -179,6 +179,7 @@ class SimRun:
         self.pending_frames: list[Any] = []
         self.last_lit: dict[str, int] = {}  # goal -> hash of the last lit frame cast
         self.last_lit_pose: dict[str, Any] = {}
+        self.last_cast_s: dict[str, float] = {}  # goal -> sim time of its last cast (operator run / external)
         self.daemon_counts: dict[str, Any] | None = None  # from the last STATUS
         self.mission: Any = None  # mission.Mission with --daemon
         # Lockstep (--daemon runs, scenario `lockstep`): the daemon's messages are held and handed
@@ -343,6 +344,15 @@ class SimRun:
         if not m.lit:
             self.counters.bump(self.counters.received, "projector_frame_dark")
             return
+        if self.mission is not None and self.mission.operator != "sim":
+            # The daemon keeps a stand lit for run.hold_s while its frame timer runs on the wall
+            # clock: casting every lit frame (seconds each, sim time standing still) would let the
+            # frames outrun the sim's clock and the hold never end. One cast per goal per sim second.
+            last = self.last_cast_s.get(m.goal_id)
+            if last is not None and self.sim_s() - last < 1.0:
+                self.counters.bump(self.counters.received, "projector_frame_not_cast")
+                return
+            self.last_cast_s[m.goal_id] = self.sim_s()
         digest = hash(bytes(m.data))
         prev = self.last_lit_pose.get(m.goal_id)
         if self.last_lit.get(m.goal_id) == digest and prev is not None and np.allclose(prev, self.T_bim_base, atol=1e-4):
@@ -566,6 +576,20 @@ class SimRun:
         # Held like ALIGNMENT: scored at the step of its utime, in the daemon's order with its other
         # messages (by utime, then arrival), so the truth it is scored against is that of its own step.
         self.lc.subscribe(ch.RELOCALIZATION, hold(self._guard(self.on_relocalization, "relocalization_t")))
+        if self.mission is not None:
+            # The operator's side of a run: the daemon's answers and its run summary, in its order.
+            self.lc.subscribe(ch.COMMAND_ACK, hold(self._guard(self.on_command_ack, "command_ack_t")))
+            self.lc.subscribe(ch.RUN_SUMMARY, hold(self._guard(self.on_run_summary, "run_summary_t")))
+
+    def on_command_ack(self, channel: str, data: bytes) -> None:
+        m = self._decode("command_ack_t", data)
+        if m is not None and self.mission is not None:
+            self.mission.on_ack(m)
+
+    def on_run_summary(self, channel: str, data: bytes) -> None:
+        m = self._decode("run_summary_t", data)
+        if m is not None and self.mission is not None:
+            self.mission.on_summary(m, {k[0] for k in self.projection})
 
     def run(self, lc: Any = None) -> int:
         import lcm
@@ -675,7 +699,10 @@ class SimRun:
             if not self.answered() and self.sim_s() >= self.answer_timeout_s:
                 result = "no_daemon"
                 break
-            if finish_at is None and self.done():
+            # With the daemon running the goals (operator run / external) the run ends at its
+            # RUN_SUMMARY: stopping the world earlier would freeze the daemon's message time mid-goal.
+            sim_operator = self.mission is None or self.mission.operator == "sim"
+            if finish_at is None and sim_operator and self.done():
                 finish_at = self.t_us + 1_000_000
             if finish_at is not None and self.t_us >= finish_at:
                 result = "ok"
@@ -690,13 +717,14 @@ class SimRun:
         return result
 
 
-def run(sc: Scenario, out: Path, lc: Any = None, w: world.World | None = None, daemon: Path | None = None) -> int:
+def run(sc: Scenario, out: Path, lc: Any = None, w: world.World | None = None, daemon: Path | None = None,
+        operator: str = "sim") -> int:
     out.mkdir(parents=True, exist_ok=True)
     r = SimRun(sc, out, w)
     if daemon is not None:
         from .mission import Mission
 
-        r.mission = Mission(sc, out, daemon, Path(r.world.model_path))
+        r.mission = Mission(sc, out, daemon, Path(r.world.model_path), operator)
     return r.run(lc)
 
 

@@ -16,7 +16,7 @@ SELFTEST_TYPES = [
     "pose3d_t", "lidar_scan_t", "odometry_t", "surface_t", "mesh_t", "site_map_t", "mark_t",
     "outline_t", "layout_item_t", "goal_t", "plan_t", "nav_goal_t", "command_t", "status_t",
     "projector_frame_t", "camera_frame_t", "alignment_t", "map_plane_t", "plane_match_t", "plane_opening_t",
-    "relocalization_t", "surface_residual_t",
+    "relocalization_t", "surface_residual_t", "command_ack_t", "run_summary_t", "run_goal_t",
 ]
 
 

@@ -22,6 +22,7 @@
 #include "bimproj/relocalization_t.hpp"
 #include "bimproj/surface_residual_t.hpp"
 #include "bimproj/camera_frame_t.hpp"
+#include "bimproj/command_ack_t.hpp"
 #include "bimproj/command_t.hpp"
 #include "bimproj/lidar_scan_t.hpp"
 #include "bimproj/nav_goal_t.hpp"
@@ -29,6 +30,8 @@
 #include "bimproj/plan_t.hpp"
 #include "bimproj/projector_frame_t.hpp"
 #include "bimproj/site_map_t.hpp"
+#include "bimproj/run_goal_t.hpp"
+#include "bimproj/run_summary_t.hpp"
 #include "bimproj/status_t.hpp"
 
 namespace {
@@ -237,6 +240,32 @@ bimproj::layout_item_t item0() { return plan().items[0]; }
 bimproj::outline_t outline0() { return plan().items[0].outlines[0]; }
 bimproj::mark_t mark0() { return plan().items[0].marks[1]; }
 bimproj::map_plane_t map_plane0() { return alignment().planes[0]; }
+bimproj::command_ack_t command_ack() {
+  bimproj::command_ack_t a;
+  a.utime = 60; a.nonce = -1234567890123; a.verb = "goto"; a.goal_id = "g1";
+  a.result = bimproj::command_ack_t::RESULT_REFUSED; a.reason = "not aligned to the BIM yet"; a.state_name = "MAPPING";
+  a.run_id = 0;
+  return a;
+}
+
+bimproj::run_summary_t run_summary() {
+  bimproj::run_summary_t r;
+  r.utime = 70; r.run_id = 987654321; r.plan_id = "fedcba9876543210"; r.site_id = "0123456789abcdef";
+  r.outcome = bimproj::run_summary_t::OUTCOME_PARTIAL; r.reason = ""; r.start_utime = 61; r.aligned_utime = 62;
+  bimproj::run_goal_t a;
+  a.goal_id = "g1"; a.outcome = bimproj::run_goal_t::OUTCOME_PROJECTED; a.reason = ""; a.attempts = 1;
+  a.goto_utime = 63; a.arrival_utime = 64; a.relocalized_utime = 65; a.lit_utime = 66; a.done_utime = 67;
+  a.arrival_to_light_s = 0.42; a.compute_s = 0.081; a.relocalize_s = 0.05; a.render_s = 0.031; a.lit_s = 3.0;
+  a.reloc_rms = 0.0031; a.reloc_inlier_ratio = 0.91; a.reloc_planes_matched = 7; a.reloc_planes_detected = 8;
+  a.reloc_distance_mean = 0.0012; a.reloc_distance_max = 0.004;
+  bimproj::run_goal_t b{};
+  b.goal_id = "g2"; b.outcome = bimproj::run_goal_t::OUTCOME_FAILED; b.reason = "re-localisation degenerate: corridor";
+  b.attempts = 2; b.goto_utime = 68;
+  r.goals_projected = 1; r.num_goals = 2; r.goals = {a, b};
+  return r;
+}
+bimproj::run_goal_t run_goal0() { return run_summary().goals[0]; }
+
 bimproj::plane_match_t plane_match0() { return alignment().matches[0]; }
 bimproj::plane_opening_t plane_opening0() { return alignment().planes[0].openings[0]; }
 bimproj::surface_residual_t surface_residual0() { return relocalization().surfaces[0]; }
@@ -254,6 +283,8 @@ const std::map<std::string, Codec>& codecs() {
       {"alignment_t", codec(&alignment)},  {"map_plane_t", codec(&map_plane0)},
       {"plane_match_t", codec(&plane_match0)}, {"plane_opening_t", codec(&plane_opening0)},
       {"relocalization_t", codec(&relocalization)}, {"surface_residual_t", codec(&surface_residual0)},
+      {"command_ack_t", codec(&command_ack)}, {"run_summary_t", codec(&run_summary)},
+      {"run_goal_t", codec(&run_goal0)},
   };
   return c;
 }

@@ -8,6 +8,10 @@ directory) missing/unreadable, 4 not IFC / truncated / unsupported schema, 5 emp
 robot footprint fits nowhere, 8 no stand pose serves any object, 9 plan written but
 incomplete, 10 publish not acknowledged — see bimproj.planning.errors and docs/plan.md;
 ``render`` uses 3 plan directory / site map missing, 4 plan.json malformed (docs/render.md).
+The triggers (``align``, ``goto``, ``relocalize``, ``project``, ``blank``, ``next``, ``stop``,
+``reset``, ``run``) use 11 refused by bimprojd (reason printed), 12 rejected (authentication,
+replay window), 13 no answer within --timeout, 14 ``run`` ended without every goal projected
+(daemon/README.md "Command line").
 """
 
 from __future__ import annotations
@@ -24,6 +28,10 @@ import bimproj
 EXIT_OK = 0
 EXIT_FAILED = 1
 EXIT_USAGE = 2
+EXIT_REFUSED = 11
+EXIT_REJECTED = 12
+EXIT_TIMEOUT = 13
+EXIT_RUN_INCOMPLETE = 14
 
 
 def _cmd_sitemap_info(args: argparse.Namespace) -> int:
@@ -258,6 +266,78 @@ def _cmd_cmd(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _trigger_key(args: argparse.Namespace) -> tuple[str, bytes] | int:
+    """(key id, key) from --key-file/--key-id (or $BIMPROJ_KEY_FILE / $BIMPROJ_KEY_ID), else an exit code."""
+    import os
+
+    from . import auth
+
+    key_file = args.key_file or os.environ.get("BIMPROJ_KEY_FILE")
+    key_id = args.key_id or os.environ.get("BIMPROJ_KEY_ID")
+    if not key_file or not key_id:
+        print("bimproj: error: --key-file and --key-id are needed (or $BIMPROJ_KEY_FILE, $BIMPROJ_KEY_ID)", file=sys.stderr)
+        return EXIT_USAGE
+    try:
+        keys = auth.load_key_file(key_file)
+    except auth.KeyFileError as e:
+        print(f"bimproj: error: {e}", file=sys.stderr)
+        return EXIT_FAILED
+    if key_id not in keys:
+        print(f"bimproj: error: key id '{key_id}' not in {key_file}", file=sys.stderr)
+        return EXIT_FAILED
+    return key_id, keys[key_id]
+
+
+def _cmd_trigger(args: argparse.Namespace) -> int:
+    """One trigger: signed command, wait for COMMAND_ACK (and for `run`, the RUN_SUMMARY)."""
+    from . import triggers
+
+    verb = args.command
+    goal = getattr(args, "goal", None) or ""
+    if verb == "goto" and not goal.strip():
+        print("bimproj: error: goto needs a GOAL", file=sys.stderr)
+        return EXIT_USAGE
+    if not (args.timeout > 0) or (verb == "run" and not (args.run_timeout > 0)):
+        print("bimproj: error: --timeout and --run-timeout must be > 0", file=sys.stderr)
+        return EXIT_USAGE
+    k = _trigger_key(args)
+    if isinstance(k, int):
+        return k
+    ans = triggers.send(args.lcm_url, verb, key=k[1], key_id=k[0], goal_id=goal, timeout_s=args.timeout,
+                        summary_timeout_s=args.run_timeout if verb == "run" else None)
+    what = f"{verb} {goal}".strip()
+    out: dict[str, object] = {"verb": verb, "goal_id": goal, "nonce": ans.nonce, "waited_s": round(ans.waited_s, 3)}
+    if ans.ack is None:
+        out.update(result="timeout", reason=f"no answer from bimprojd within {args.timeout} s on {args.lcm_url}")
+        code = EXIT_TIMEOUT
+    else:
+        a = ans.ack
+        out.update(result={a.RESULT_ACCEPTED: "accepted", a.RESULT_REFUSED: "refused", a.RESULT_REJECTED: "rejected"}.get(
+            a.result, str(a.result)), reason=a.reason, state=a.state_name, run_id=a.run_id)
+        code = {a.RESULT_ACCEPTED: EXIT_OK, a.RESULT_REFUSED: EXIT_REFUSED}.get(a.result, EXIT_REJECTED)
+    if code == EXIT_OK and verb == "run":
+        if ans.summary is None:
+            out.update(result="timeout", reason=f"run accepted, but no RUN_SUMMARY within {args.run_timeout} s")
+            code = EXIT_TIMEOUT
+        else:
+            out["summary"] = triggers.summary_to_dict(ans.summary)
+            if ans.summary.outcome != ans.summary.OUTCOME_COMPLETE:
+                code = EXIT_RUN_INCOMPLETE
+    if args.json:
+        print(json.dumps(out, indent=2))
+    elif ans.summary is not None:
+        print(triggers.summary_table(ans.summary))
+    elif code == EXIT_OK:
+        print(f"{what}: accepted (state {out['state']}, {ans.waited_s:.2f} s)")
+    if code in (EXIT_REFUSED, EXIT_REJECTED, EXIT_TIMEOUT):
+        print(f"bimproj: {what}: {out['result']}: {out['reason']}", file=sys.stderr)
+    elif code == EXIT_RUN_INCOMPLETE:
+        s = ans.summary
+        print(f"bimproj: run {s.run_id} {triggers.RUN_OUTCOMES.get(s.outcome, '?')}: {s.goals_projected} of "
+              f"{s.num_goals} goals projected" + (f" ({s.reason})" if s.reason else ""), file=sys.stderr)
+    return code
+
+
 def status_to_dict(s: object) -> dict[str, object]:
     """A decoded ``status_t`` as plain JSON-able values."""
     out: dict[str, object] = {}
@@ -277,6 +357,22 @@ def _cmd_status(args: argparse.Namespace) -> int:
 
     from . import msgs
 
+    if args.watch:
+        from . import triggers
+
+        def show(m: object) -> None:
+            print(json.dumps(status_to_dict(m)), flush=True)
+
+        try:
+            n = triggers.watch_status(args.lcm_url, args.timeout or 0.0, show)
+        except KeyboardInterrupt:
+            return EXIT_OK
+        if n == 0:
+            print(f"bimproj: error: no STATUS within {args.timeout} s on {args.lcm_url}", file=sys.stderr)
+            return EXIT_TIMEOUT
+        return EXIT_OK
+    if args.timeout is None:
+        args.timeout = 5.0
     lc = lcm.LCM(args.lcm_url)
     got: list[object] = []
     lc.subscribe(msgs.channels.STATUS, lambda _c, data: got.append(msgs.TYPES["status_t"].decode(data)))
@@ -344,17 +440,41 @@ def build_parser() -> argparse.ArgumentParser:
                     help="leave the mesh out (and say so) when it would exceed this encoded size [bytes]")
     pb.set_defaults(func=_cmd_publish)
     cmd = sub.add_parser("cmd", help="send a signed command to bimprojd")
-    cmd.add_argument("verb", choices=["align", "goto", "project", "stop", "blank", "resend"])
+    cmd.add_argument("verb", choices=["align", "goto", "relocalize", "project", "stop", "blank", "next", "reset", "run",
+                                     "resend"])
     cmd.add_argument("args", nargs="*", help="for goto: GOAL; otherwise key=value arguments")
     cmd.add_argument("--goal", help="plan goal id (default: goto's first argument)")
     cmd.add_argument("--key-file", required=True, help="file of 'KEY_ID HEX_KEY' lines, mode 0600")
     cmd.add_argument("--key-id", required=True)
     cmd.add_argument("--lcm-url", default=DEFAULT_LCM_URL)
     cmd.set_defaults(func=_cmd_cmd)
-    st = sub.add_parser("status", help="print one bimprojd STATUS as JSON")
+    st = sub.add_parser("status", help="print one bimprojd STATUS as JSON (--watch: one JSON line per change)")
     st.add_argument("--lcm-url", default=DEFAULT_LCM_URL)
-    st.add_argument("--timeout", type=float, default=5.0, help="seconds to wait [s]")
+    st.add_argument("--timeout", type=float, default=None,
+                    help="seconds to wait for a STATUS (default 5); with --watch: stop after this long (default: never)")
+    st.add_argument("--watch", action="store_true", help="keep printing STATUS whenever state, goal, light or error change")
+    st.add_argument("--json", action="store_true", help="JSON output (the default; accepted for symmetry with the triggers)")
     st.set_defaults(func=_cmd_status)
+    trig = {
+        "align": "align the local map to the BIM now", "goto": "navigate to plan goal GOAL",
+        "relocalize": "re-localise again at the current stand", "project": "re-localise and project at the goal reached",
+        "blank": "blank the projector (ends a run)", "next": "during a run: end this goal, go to the next",
+        "stop": "stop: cancel navigation, blank, end a run", "reset": "leave FAULT, clear the last error, end a run",
+        "run": "take the plan through every goal autonomously; waits for and prints the run summary",
+    }
+    for verb, text in trig.items():
+        t = sub.add_parser(verb, help=f"{text} (signed; waits for bimprojd's answer)")
+        if verb == "goto":
+            t.add_argument("goal", help="plan goal id")
+        t.add_argument("--key-file", help="file of 'KEY_ID HEX_KEY' lines, mode 0600 (default $BIMPROJ_KEY_FILE)")
+        t.add_argument("--key-id", help="which key signs (default $BIMPROJ_KEY_ID)")
+        t.add_argument("--lcm-url", default=DEFAULT_LCM_URL)
+        t.add_argument("--timeout", type=float, default=5.0, help="seconds to wait for the daemon's answer (default 5)")
+        if verb == "run":
+            t.add_argument("--run-timeout", type=float, default=3600.0,
+                           help="seconds to wait for the run summary once the run is accepted (default 3600)")
+        t.add_argument("--json", action="store_true", help="print the answer (and the run summary) as JSON")
+        t.set_defaults(func=_cmd_trigger)
     rd = sub.add_parser("render", help="render the projector frame of a plan from a pose -> PNG (docs/render.md)")
     rd.add_argument("--plan", required=True, metavar="DIR", help="plan directory written by `bimproj plan`")
     rd.add_argument("--projector", required=True, metavar="PROFILE", help="projector profile YAML "

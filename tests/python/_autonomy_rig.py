@@ -1,0 +1,154 @@
+"""Runs inside a private network namespace (see test_autonomy.py): the real bimprojd driven by a
+`run` and by the `bimproj` triggers over real LCM, with this process playing the robot in the
+box room of _daemon_rig (resumed alignment, real re-localisation and EGL rendering)."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import time
+from pathlib import Path
+from typing import Any
+
+from _daemon_rig import (
+    CH,
+    KEY,
+    SLOWDOWN,
+    URL,
+    Rig,
+    T,
+    command,
+    describe,
+    odometry,
+    room_plan,
+    room_site_map,
+    room_sweep,
+    scan,
+    write_saved_alignment,
+    write_setup,
+)
+
+
+def two_goal_plan() -> Any:
+    """g1: the room's good stand facing the east wall item; g2: a stand the robot never reaches."""
+    p = room_plan("room-1")
+    p.plan_id = "plan-run"
+    g2 = T["goal_t"]()
+    g2.id, g2.x, g2.y, g2.yaw, g2.score = "g2", 4.5, 1.0, 1.0, 2.0
+    g2.item_guids, g2.num_items = ["ITEM1"], 1
+    p.goals.append(g2)
+    p.num_goals = 2
+    return p
+
+
+def trigger(bin_dir: Path, work: Path, *args: str, key_file: Path | None = None, url: str = URL,
+            timeout: float = 5.0) -> subprocess.CompletedProcess[str]:
+    return subprocess.run([str(bin_dir / "bimproj"), *args, "--key-file", str(key_file or work / "keys"), "--key-id", "ops",
+                           "--lcm-url", url, "--timeout", str(timeout * SLOWDOWN)],
+                          capture_output=True, text=True, timeout=60 * SLOWDOWN)
+
+
+class Robot:
+    """Stands at the room's g1 pose: odometry at 50 Hz and a room sweep every 0.1 s of message time."""
+
+    def __init__(self, rig: Rig) -> None:
+        self.rig, self.t, self.seq = rig, 10_000_000, 0
+        self.sweeps = [room_sweep(k) for k in range(2)]
+
+    def step(self, seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            self.t += 20_000
+            if self.t % 100_000 == 0:
+                self.seq += 1
+                self.rig.send(CH.LIDAR_SCAN, scan(self.seq, self.t, self.sweeps[self.seq % 2]))
+            self.rig.send(CH.ODOMETRY, odometry(self.t, 2.0, 2.5, 0.0))
+            self.rig.pump(0.01)
+
+
+def scenario_run_retries_a_failed_goal_and_cli_exit_codes(bin_dir: Path, work: Path) -> None:
+    conf = write_setup(work)
+    with conf.open("a") as f:
+        f.write("display.width = 64\ndisplay.height = 48\nprojector.intrinsics = 40 40 31.5 23.5\n"
+                "robot.T_base_projector = 0 0 0.5 -1.5707963267948966 0 -1.5707963267948966\n"
+                "run.hold_s = 0.5\nrun.goal_timeout_s = 1.5\n")
+    write_saved_alignment(work, "room-1", 0.0, 0.0, 0.0)
+    rig = Rig(bin_dir, conf, work / "log")
+    summaries: list[Any] = []
+    rig.lc.subscribe(CH.RUN_SUMMARY, lambda _c, d: summaries.append(T["run_summary_t"].decode(d)))
+    rig.send(CH.SITE_MAP, room_site_map("room-1"))
+    rig.send(CH.PLAN, two_goal_plan())
+    rig.wait(lambda s: s.state_name == "ALIGNED" and s.plan_id == "plan-run", what="ALIGNED with the plan")
+    robot = Robot(rig)
+    robot.step(0.2)
+
+    # Exit codes: refused (11) with the daemon's reason, rejected (12), bad input (2), timeout (13).
+    r = trigger(bin_dir, work, "goto", "nope")
+    assert r.returncode == 11, (r.returncode, r.stderr)
+    assert "goto nope: refused: plan plan-run has no goal 'nope'" in r.stderr, r.stderr
+    r = trigger(bin_dir, work, "next", "--json")
+    assert r.returncode == 11 and json.loads(r.stdout)["reason"] == "no run in progress", (r.returncode, r.stdout)
+    wrong = work / "wrong-keys"
+    wrong.write_text("ops " + bytes(reversed(KEY)).hex() + "\n")
+    wrong.chmod(0o600)
+    r = trigger(bin_dir, work, "stop", key_file=wrong)
+    assert r.returncode == 12 and "rejected" in r.stderr and "bad MAC" in r.stderr, (r.returncode, r.stderr)
+    r = trigger(bin_dir, work, "goto", " ")
+    assert r.returncode == 2 and "goto needs a GOAL" in r.stderr, (r.returncode, r.stderr)
+    r = trigger(bin_dir, work, "stop", url="udpm://239.255.76.67:7699?ttl=0", timeout=0.5)
+    assert r.returncode == 13 and "no answer from bimprojd" in r.stderr, (r.returncode, r.stderr)
+    r = trigger(bin_dir, work, "stop")
+    assert r.returncode == 0 and r.stdout.startswith("stop: accepted (state ALIGNED"), (r.returncode, r.stdout, r.stderr)
+
+    # The run: g1 is projected, g2 is never reached and fails, is retried once at the end and fails
+    # again. `bimproj run` prints the summary as JSON and exits 14 (not every goal projected).
+    env = dict(os.environ)
+    run = subprocess.Popen([str(bin_dir / "bimproj"), "run", "--key-file", str(work / "keys"), "--key-id", "ops",
+                            "--lcm-url", URL, "--json", "--timeout", str(5 * SLOWDOWN), "--run-timeout", str(60 * SLOWDOWN)],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    lit_goals: set[str] = set()
+    deadline = time.monotonic() + 60 * SLOWDOWN
+    while not summaries and time.monotonic() < deadline:
+        robot.step(0.1)
+        s = rig.status
+        if s is not None and s.projector_lit:
+            lit_goals.add(s.goal_id)
+        assert not (s is not None and s.state_name == "NAVIGATING" and s.projector_lit), "lit while navigating"
+    assert summaries, f"no RUN_SUMMARY; {describe(rig.status)}\n{(work / 'log').read_text()}"
+    out, err = run.communicate(timeout=30 * SLOWDOWN)
+    assert run.returncode == 14, (run.returncode, out, err)
+    s = summaries[0]
+    G = T["run_goal_t"]
+    assert s.outcome == s.OUTCOME_PARTIAL and s.goals_projected == 1 and s.num_goals == 2, s
+    g1, g2 = s.goals
+    assert g1.goal_id == "g1" and g1.outcome == G.OUTCOME_PROJECTED and g1.attempts == 1 and g1.reason == ""
+    assert 0 < g1.arrival_utime <= g1.relocalized_utime <= g1.lit_utime < g1.done_utime, g1
+    assert g1.lit_s >= 0.5 and 0 < g1.compute_s < 1.0 and g1.relocalize_s > 0 and g1.render_s > 0, g1
+    assert abs(g1.compute_s - g1.relocalize_s - g1.render_s) < 1e-9 and g1.reloc_rms < 0.01, g1
+    assert g2.goal_id == "g2" and g2.outcome == G.OUTCOME_FAILED and g2.attempts == 2, g2
+    assert g2.reason.startswith("not lit within run.goal_timeout_s (state NAVIGATING)"), g2.reason
+    assert g2.lit_utime == 0 and g2.arrival_utime == 0, g2
+    assert lit_goals == {"g1"}, lit_goals
+    d = json.loads(out)
+    assert d["result"] == "accepted" and d["run_id"] == s.run_id and d["summary"]["outcome_name"] == "partial", d
+    assert [g["outcome_name"] for g in d["summary"]["goals"]] == ["projected", "failed"], d
+    assert "run" in err and "1 of 2 goals projected" in err, err
+    st = rig.wait(lambda s: s.state_name == "ALIGNED" and s.goal_id == "" and not s.projector_lit, what="ALIGNED after the run")
+    assert st.projector_lit == 0
+    log = (work / "log").read_text()
+    assert "run " in log and "goal g2 (attempt 2)" in log and "partial: 1 of 2 goals projected" in log, log
+
+    # A second run is stopped at its first goal: the manual verbs are refused while it runs, stop
+    # ends it with a STOPPED summary.
+    rig.send(CH.COMMAND, command("run"))
+    rig.wait(lambda s: s.state_name in ("NAVIGATING", "RELOCALIZING", "PROJECTING"), what="second run started")
+    r = trigger(bin_dir, work, "goto", "g1")
+    assert r.returncode == 11 and "is in progress; send stop first" in r.stderr, r.stderr
+    r = trigger(bin_dir, work, "stop")
+    assert r.returncode == 0, r.stderr
+    robot.step(0.3)
+    last = summaries[-1]
+    assert len(summaries) == 2 and last.outcome == last.OUTCOME_STOPPED and last.reason == "stop command", last
+    assert rig.status.state_name == "ALIGNED" and rig.status.projector_lit == 0, describe(rig.status)
+    assert rig.terminate()[0] == 0
