@@ -139,16 +139,38 @@ def scenario_run_retries_a_failed_goal_and_cli_exit_codes(bin_dir: Path, work: P
     log = (work / "log").read_text()
     assert "run " in log and "goal g2 (attempt 2)" in log and "partial: 1 of 2 goals projected" in log, log
 
-    # A second run is stopped at its first goal: the manual verbs are refused while it runs, stop
-    # ends it with a STOPPED summary.
+    # A second run: the manual verbs are refused while it runs; `next` ends the lit g1 at once
+    # (message time stands still while the trigger runs, so the hold cannot end it first); stop
+    # ends the run at g2 with a STOPPED summary, g2 not run.
     rig.send(CH.COMMAND, command("run"))
     rig.wait(lambda s: s.state_name in ("NAVIGATING", "RELOCALIZING", "PROJECTING"), what="second run started")
     r = trigger(bin_dir, work, "goto", "g1")
     assert r.returncode == 11 and "is in progress; send stop first" in r.stderr, r.stderr
+    deadline = time.monotonic() + 30 * SLOWDOWN
+    while not (rig.status.projector_lit and rig.status.goal_id == "g1") and time.monotonic() < deadline:
+        robot.step(0.02)
+    assert rig.status.projector_lit, describe(rig.status)
+    r = trigger(bin_dir, work, "next")
+    assert r.returncode == 0, (r.returncode, r.stderr)
+    rig.wait(lambda s: s.goal_id == "g2" and s.state_name == "NAVIGATING", what="next goal after next")
+    r = trigger(bin_dir, work, "relocalize")
+    assert r.returncode == 11 and "is in progress" in r.stderr, r.stderr
     r = trigger(bin_dir, work, "stop")
     assert r.returncode == 0, r.stderr
     robot.step(0.3)
     last = summaries[-1]
     assert len(summaries) == 2 and last.outcome == last.OUTCOME_STOPPED and last.reason == "stop command", last
+    assert [g.outcome for g in last.goals] == [G.OUTCOME_PROJECTED, G.OUTCOME_NOT_RUN], last
+    assert last.goals[0].done_utime - last.goals[0].lit_utime < 500_000, last.goals[0]  # before run.hold_s
     assert rig.status.state_name == "ALIGNED" and rig.status.projector_lit == 0, describe(rig.status)
+    # Outside a run: relocalize needs a stand, reset clears the last error; status --watch prints changes.
+    r = trigger(bin_dir, work, "relocalize")
+    assert r.returncode == 11 and "not at a stand (state ALIGNED)" in r.stderr, r.stderr
+    r = trigger(bin_dir, work, "reset")
+    assert r.returncode == 0, r.stderr
+    rig.wait(lambda s: s.last_error == "", what="reset clears last_error")
+    w = subprocess.run([str(bin_dir / "bimproj"), "status", "--watch", "--timeout", "1", "--lcm-url", URL],
+                       capture_output=True, text=True, timeout=30 * SLOWDOWN)
+    lines = [json.loads(x) for x in w.stdout.splitlines()]
+    assert w.returncode == 0 and lines and lines[0]["state_name"] == "ALIGNED", (w.returncode, w.stdout, w.stderr)
     assert rig.terminate()[0] == 0
