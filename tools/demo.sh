@@ -7,6 +7,8 @@
 # (report.json in the sim's format, report.md, pictures, logs).
 #
 # Usage: tools/demo.sh [SCENARIO]   (env: BUILD=build, OUT=$BUILD/demo, DEMO_RUN_TIMEOUT=1800 s)
+# Exit status 0 only when `bimproj run` reports every goal projected (its exit code otherwise,
+# daemon/README.md "Command line") and the sim scored every goal (bimproj-sim's exit code).
 set -eu
 
 here=$(CDPATH= cd -- "$(dirname -- "$0")/.." && pwd)
@@ -84,4 +86,5 @@ echo
 "$BIN/bimproj-sim" tables "$OUT/report.json"
 echo
 say "bimproj run exit $run_rc, bimproj-sim exit $sim_rc; report $OUT/report.json, $OUT/report.md; logs in $OUT"
-[ $run_rc -eq 0 ] && [ $sim_rc -eq 0 ]
+[ $run_rc -eq 0 ] || exit $run_rc
+exit $sim_rc

@@ -13,6 +13,7 @@ import yaml
 from conftest import BUILD, ROOT, SLOWDOWN
 
 HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(ROOT / "sim"))  # bimproj_sim, as test_sim.py does
 
 
 def test_run_retries_a_failed_goal_and_the_triggers_exit_codes(netns: str, bin_dir: Path, tmp_path: Path) -> None:
@@ -114,6 +115,12 @@ def test_sim_run_operator_sends_one_signed_run_and_ends_at_the_summary() -> None
                                 "attempts": 2, "arrival_to_light_s": None, "compute_s": None, "relocalize_s": None,
                                 "render_s": None}
     assert m.report()["run_summary"]["outcome_name"] == "partial"
+    from bimproj import triggers
+
+    text = triggers.summary_table(s).splitlines()
+    assert text[0] == f"run {s.run_id}: partial, 0 of 2 goals projected" and text[1].split()[:3] == ["goal", "outcome", "tries"]
+    assert text[2].split()[:3] == ["g1", "projected", "1"] and text[3].split()[:3] == ["g2", "failed", "2"], text
+    assert text[3].endswith("not lit within run.goal_timeout_s"), text
     # A daemon projecting a goal the sim never saw lit is not counted as projected by the sim.
     m2 = mission.Mission(sc, Path("/nonexistent"), Path("/bin/true"), Path("/nonexistent"), operator="run")
     m2.on_summary(s, set())
