@@ -61,7 +61,7 @@ def test_sim_operator_run_takes_the_lab_through_every_goal(netns: str, bin_dir: 
     assert "command 'run' (key sim) accepted" in log and "complete: " in log, log[-3000:]
 
 
-def test_demo_script_runs_the_lab_as_separate_processes(bin_dir: Path, tmp_path: Path) -> None:
+def test_demo_script_runs_the_lab_as_separate_processes(netns: str, bin_dir: Path, tmp_path: Path) -> None:
     """tools/demo.sh (`make demo`) with the lab at full speed: plan, publish, bimprojd, the sim
     attached and `bimproj run`, each its own process; Table 1 and the IoU table printed beside the
     paper's figures, report.json in the sim's format under OUT."""
