@@ -181,6 +181,7 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
     *error = std::string("cannot create signal/timer fds: ") + std::strerror(errno);
     return false;
   }
+  if (!worker_.start(error)) return false;
 
   using namespace bimproj::channels;
   lcm_->subscribe(LIDAR_SCAN, &Daemon::on_lidar, this)->setQueueCapacity(8);
@@ -203,7 +204,7 @@ int Daemon::run() {
   show_frame();
   publish_status();
   while (!stop_) {
-    pollfd fds[7];
+    pollfd fds[8];
     int n = 0;
     const int i_lcm = n;
     fds[n++] = {lcm_->getFileno(), POLLIN, 0};
@@ -213,6 +214,8 @@ int Daemon::run() {
     fds[n++] = {status_fd_, POLLIN, 0};
     const int i_frame = n;
     fds[n++] = {frame_fd_, POLLIN, 0};
+    const int i_job = n;
+    fds[n++] = {worker_.fd(), POLLIN, 0};
     int i_wd = -1, i_gpio = -1, i_cam = -1;
     if (watchdog_fd_ >= 0) { i_wd = n; fds[n++] = {watchdog_fd_, POLLIN, 0}; }
     if (gpio_->fd() >= 0) { i_gpio = n; fds[n++] = {gpio_->fd(), POLLIN, 0}; }
@@ -241,6 +244,7 @@ int Daemon::run() {
       for (int k = 0; k < 256 && lcm_->handleTimeout(0) > 0; ++k) {
       }
     }
+    if (fds[i_job].revents & POLLIN) on_job_done();
     if (i_gpio >= 0 && (fds[i_gpio].revents & POLLIN)) {
       std::string e;
       if (!gpio_->on_readable(&e)) set_error(e);
@@ -270,6 +274,8 @@ int Daemon::run() {
   update_gate();
   show_frame();
   sd_notify(0, "STOPPING=1");
+  // A job still running finishes (alignment is bounded by the map cap); its result is dropped.
+  if (worker_.wait_idle()) job_ = Job::kNone;
   end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "daemon shutting down");
   set_state(resting_state(), "shutting down");
   publish_status();
@@ -314,9 +320,10 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
   have_seq_ = true;
   last_seq_ = m.seq;
   now_us_ = std::max(now_us_, m.utime);
+  if (worker_.busy()) return defer_input(true, m.utime, &pts, &toff, nullptr);
   local_map_problem(loc_->add_scan(m.utime, pts.data(), pts.size() / 3, toff.empty() ? nullptr : toff.data()));
   maybe_auto_align();
-  if (state_ == State::kRelocalizing && have_odom_ && stationary()) collect_static_sweep(m.utime, pts, toff);
+  if (!worker_.busy() && state_ == State::kRelocalizing && have_odom_ && stationary()) collect_static_sweep(m.utime, pts, toff);
 }
 
 void Daemon::on_odometry(const lcm::ReceiveBuffer* rb, const std::string& channel) {
@@ -341,12 +348,23 @@ void Daemon::on_odometry(const lcm::ReceiveBuffer* rb, const std::string& channe
   v_ang_ = std::sqrt(m.angular_velocity[0] * m.angular_velocity[0] + m.angular_velocity[1] * m.angular_velocity[1] +
                      m.angular_velocity[2] * m.angular_velocity[2]);
   now_us_ = std::max(now_us_, m.utime);
-  local_map_problem(loc_->add_odometry(m.utime, T));
+  if (worker_.busy()) defer_input(false, m.utime, nullptr, nullptr, T);
+  else local_map_problem(loc_->add_odometry(m.utime, T));
   step_motion();
 }
 
 void Daemon::on_site_map(const lcm::ReceiveBuffer* rb, const std::string& channel) {
   ++msgs_received_;
+  if (worker_.busy()) {
+    // The localizer is the job's: the newest site map is handled when it ends.
+    if (rb->data_size <= static_cast<uint64_t>(cfg_.max_site_map_bytes)) {
+      const auto* d = static_cast<const uint8_t*>(rb->data);
+      deferred_site_map_.assign(d, d + rb->data_size);
+    } else {
+      reject(channel, "site map larger than input.max_site_map_bytes");
+    }
+    return;
+  }
   bimproj::site_map_t m{};
   std::string why;
   if (!checked_decode(check_site_map, rb->data, rb->data_size, limits_, &m, &why)) return reject(channel, why);
@@ -414,7 +432,10 @@ void Daemon::handle_command(const bimproj::command_t& c) {
   // During a run the daemon drives the robot: the manual steps would fight it. stop, blank and
   // reset end the run; next, status-like verbs and resend keep it going.
   const bool manual = c.verb == "align" || c.verb == "goto" || c.verb == "project" || c.verb == "relocalize";
-  if (run_.active() && manual) {
+  if (job_ == Job::kAlign && (manual || c.verb == "run")) {
+    ok = false;
+    why = "an alignment is running; try again when it has ended";
+  } else if (run_.active() && manual) {
     ok = false;
     why = "run " + std::to_string(run_.run_id()) + " is in progress; send stop first";
   } else if (c.verb == "align") ok = cmd_align(&why);
@@ -436,6 +457,13 @@ void Daemon::handle_command(const bimproj::command_t& c) {
   } else {
     ok = false;
     why = "unknown verb";
+  }
+  if (ok && c.verb == "align" && job_ == Job::kAlign) {
+    // Answered when the alignment ends (finish_alignment), with its outcome.
+    job_cmd_ = c;
+    job_cmd_pending_ = true;
+    status_dirty_ = true;
+    return;
   }
   if (!ok) {
     set_error("command '" + c.verb.substr(0, 32) + (goal.empty() ? "" : " " + goal) + "' refused: " + why);
@@ -468,18 +496,26 @@ bool Daemon::cmd_align(std::string* why) {
     *why = std::string("busy in ") + state_name(state_) + "; send stop first";
     return false;
   }
-  const AlignmentResult r = run_alignment(bimproj::alignment_t::TRIGGER_COMMAND);
-  if (!r.ok) {
-    *why = std::string("alignment ") + align_outcome_name(r.outcome) + ": " + r.message;
-    if (aligned_) *why += " (the previous alignment is kept)";
-    return false;
-  }
+  if (worker_.busy()) { *why = "a re-localisation is running"; return false; }
+  start_alignment(bimproj::alignment_t::TRIGGER_COMMAND);
   return true;
 }
 
-AlignmentResult Daemon::run_alignment(int8_t trigger) {
-  const int64_t t0 = mono_us();
-  AlignmentResult r = loc_->align();
+void Daemon::start_alignment(int8_t trigger) {
+  job_ = Job::kAlign;
+  job_trigger_ = trigger;
+  job_start_us_ = now_us_;
+  worker_.submit([this] {
+    const int64_t t0 = mono_us();
+    job_align_ = loc_->align();
+    job_s_ = (mono_us() - t0) * 1e-6;
+  });
+}
+
+void Daemon::finish_alignment() {
+  AlignmentResult r = std::move(job_align_);
+  job_align_ = AlignmentResult{};
+  const int8_t trigger = job_trigger_;
   ++align_attempts_;
   // Belt and braces: only a rigid transform is ever claimed.
   if (r.ok && bimproj_transform_validate(r.T_bim_map, 1e-6) != BIMPROJ_OK) {
@@ -487,7 +523,7 @@ AlignmentResult Daemon::run_alignment(int8_t trigger) {
     r.outcome = kAlignFailed;
     r.message = "alignment returned a non-rigid T_bim_map";
   }
-  const double took = (mono_us() - t0) * 1e-6;
+  const double took = job_s_;
   publish_alignment(r, trigger, r.ok);
   const char* how = trigger == bimproj::alignment_t::TRIGGER_AUTO ? "automatic alignment" : "alignment";
   if (r.ok) {
@@ -498,22 +534,84 @@ AlignmentResult Daemon::run_alignment(int8_t trigger) {
   } else {
     logf(SD_NOTICE, "%s #%lld %s: %s (%zu map points, %.3f s)", how, (long long)align_attempts_,
          align_outcome_name(r.outcome), r.message.c_str(), (size_t)r.map_points, took);
+    if (trigger == bimproj::alignment_t::TRIGGER_AUTO)
+      set_error(std::string("automatic alignment ") + align_outcome_name(r.outcome) + ": " + r.message);
   }
-  return r;
+  if (job_cmd_pending_) {
+    job_cmd_pending_ = false;
+    if (r.ok) {
+      logf(SD_INFO, "command 'align' (key %s) accepted; state %s", job_cmd_.key_id.c_str(), state_name(state_));
+      publish_ack(job_cmd_, bimproj::command_ack_t::RESULT_ACCEPTED, "", 0);
+    } else {
+      std::string why = std::string("alignment ") + align_outcome_name(r.outcome) + ": " + r.message;
+      if (aligned_) why += " (the previous alignment is kept)";
+      set_error("command 'align' refused: " + why);
+      logf(SD_WARNING, "%s", last_error_.c_str());
+      publish_ack(job_cmd_, bimproj::command_ack_t::RESULT_REFUSED, why, 0);
+    }
+  }
+  status_dirty_ = true;
+}
+
+void Daemon::defer_input(bool scan, int64_t utime, const std::vector<float>* pts, const std::vector<int32_t>* toff,
+                         const double T[16]) {
+  // Bounded: beyond ~10 s of sweeps the oldest go (counted as dropped), as a full socket would.
+  constexpr int64_t kMaxDeferredScans = 100;
+  Deferred d{scan, utime, {}, {}, {}};
+  if (scan) {
+    d.pts = *pts;
+    d.toff = *toff;
+    if (++deferred_scans_ > kMaxDeferredScans) {
+      for (auto it = deferred_.begin(); it != deferred_.end(); ++it)
+        if (it->scan) {
+          deferred_.erase(it);
+          --deferred_scans_;
+          ++msgs_dropped_;
+          break;
+        }
+    }
+  } else {
+    std::copy(T, T + 16, d.T.begin());
+  }
+  deferred_.push_back(std::move(d));
+}
+
+void Daemon::on_job_done() {
+  if (!worker_.collect()) return;
+  const Job j = job_;
+  job_ = Job::kNone;
+  // The inputs that waited go to the localizer first, in their order; the result then takes
+  // effect on the state machine.
+  while (!deferred_.empty()) {
+    Deferred& d = deferred_.front();
+    if (d.scan) local_map_problem(loc_->add_scan(d.utime, d.pts.data(), d.pts.size() / 3, d.toff.empty() ? nullptr : d.toff.data()));
+    else local_map_problem(loc_->add_odometry(d.utime, d.T.data()));
+    deferred_.pop_front();
+  }
+  deferred_scans_ = 0;
+  if (j == Job::kAlign) finish_alignment();
+  else if (j == Job::kReloc) finish_relocalize();
+  if (!deferred_site_map_.empty() && !worker_.busy()) {
+    std::vector<uint8_t> bytes;
+    bytes.swap(deferred_site_map_);
+    lcm::ReceiveBuffer rb{bytes.data(), static_cast<uint32_t>(bytes.size()), 0};
+    --msgs_received_;  // counted when it arrived
+    on_site_map(&rb, bimproj::channels::SITE_MAP);
+  }
+  status_dirty_ = true;
 }
 
 // DESIGN.md §4.3 "automatically when the map covers enough of the site map": in MAPPING
 // only, at most once per align.auto_retry_s of message time (segmenting costs O(map)).
 void Daemon::maybe_auto_align() {
   // A run aligns the same way even with align.auto = 0: it was asked to take the plan from here.
-  if (!(cfg_.align_auto || run_.active()) || state_ != State::kMapping || aligned_ || !site_map_) return;
+  if (!(cfg_.align_auto || run_.active()) || state_ != State::kMapping || aligned_ || !site_map_ || worker_.busy()) return;
   if (auto_tried_ && static_cast<double>(now_us_ - auto_tried_us_) < cfg_.align_auto_retry_s * 1e6) return;
   auto_tried_ = true;
   auto_tried_us_ = now_us_;
   const Coverage c = loc_->coverage();
   if (!c.ready) return;
-  const AlignmentResult r = run_alignment(bimproj::alignment_t::TRIGGER_AUTO);
-  if (!r.ok) set_error(std::string("automatic alignment ") + align_outcome_name(r.outcome) + ": " + r.message);
+  start_alignment(bimproj::alignment_t::TRIGGER_AUTO);
 }
 
 void Daemon::local_map_problem(const std::string& problem) {
@@ -595,6 +693,7 @@ bool Daemon::cmd_relocalize(std::string* why) {
   arrival_since_us_ = odom_utime_;
   if (state_ == State::kProjecting) set_state(State::kRelocalizing, "relocalize command");
   stand_attempts_ = 0;
+  ++reloc_epoch_;
   return true;
 }
 
@@ -745,6 +844,7 @@ void Daemon::set_state(State s, const std::string& why) {
   // A passed re-localisation belongs to the projecting stand only.
   if (s != State::kProjecting) reloc_ok_ = false;
   if (s == State::kRelocalizing) stand_attempts_ = 0;  // a new stand: fresh attempts
+  if (s == State::kRelocalizing) ++reloc_epoch_;
   if (s == State::kRelocalizing && state_ == State::kNavigating && run_.active() && run_.current() &&
       !run_.current()->arrival_us)
     run_.current()->arrival_us = now_us_;
@@ -830,14 +930,36 @@ void Daemon::try_relocalize() {
     static_scan_.odom_utime.push_back(u);
     static_scan_.odom_T_map_base.insert(static_scan_.odom_T_map_base.end(), T.begin(), T.end());
   }
-  const int64_t t0 = mono_us();
-  RelocResult r = loc_->relocalize(static_scan_, T_bim_map_);
-  const double reloc_s = (mono_us() - t0) * 1e-6;
-  RunGoal* rg = run_.active() ? run_.current() : nullptr;
-  if (rg && !rg->lit_us) rg->compute_s += reloc_s;
-  const double collect_s = static_scan_.sweep_utime.empty() ? 0.0 : double(now_us_ - (arrival_since_us_ >= 0 ? arrival_since_us_ : collect_since_us_)) * 1e-6;
+  job_collect_s_ = static_scan_.sweep_utime.empty() ? 0.0 : double(now_us_ - (arrival_since_us_ >= 0 ? arrival_since_us_ : collect_since_us_)) * 1e-6;
+  job_scan_ = std::move(static_scan_);
   static_scan_ = StaticScan{};
   static_sweeps_ = 0;
+  std::copy(T_bim_map_, T_bim_map_ + 16, job_prior_);
+  job_goal_ = goal_id_;
+  job_epoch_ = reloc_epoch_;
+  job_ = Job::kReloc;
+  job_start_us_ = now_us_;
+  worker_.submit([this] {
+    const int64_t t0 = mono_us();
+    job_reloc_ = loc_->relocalize(job_scan_, job_prior_);
+    job_s_ = (mono_us() - t0) * 1e-6;
+  });
+}
+
+void Daemon::finish_relocalize() {
+  RelocResult r = std::move(job_reloc_);
+  job_reloc_ = RelocResult{};
+  job_scan_ = StaticScan{};
+  if (state_ != State::kRelocalizing || goal_id_ != job_goal_ || reloc_epoch_ != job_epoch_) {
+    // The stand changed while registering (stop, motion, a new goal): the result is not its.
+    logf(SD_NOTICE, "re-localisation #%lld at %s dropped: the stand changed while it ran (state %s)",
+         (long long)reloc_attempts_, job_goal_.c_str(), state_name(state_));
+    return;
+  }
+  const double reloc_s = job_s_;
+  RunGoal* rg = run_.active() ? run_.current() : nullptr;
+  if (rg && !rg->lit_us) rg->compute_s += reloc_s;
+  const double collect_s = job_collect_s_;
   reloc_rmse_ = r.rmse;
   reloc_inlier_ratio_ = r.inlier_ratio;
   if (r.ok && bimproj_transform_validate(r.T_bim_map, 1e-6) != BIMPROJ_OK) {
@@ -881,7 +1003,7 @@ void Daemon::try_relocalize() {
 
 void Daemon::publish_relocalization(const RelocResult& r, double collect_s, bool accepted) {
   bimproj::relocalization_t m{};
-  m.utime = now_us_;
+  m.utime = job_start_us_;  // the message time of the static scan it was computed from
   m.attempt = reloc_attempts_;
   m.site_id = site_id_;
   m.goal_id = goal_id_;
@@ -1163,7 +1285,7 @@ std::vector<bimproj::plane_match_t> wire_matches(const std::vector<PlaneMatch>& 
 
 void Daemon::publish_alignment(const AlignmentResult& r, int8_t trigger, bool accepted) {
   bimproj::alignment_t m{};
-  m.utime = now_us_;
+  m.utime = job_start_us_;  // the message time of the map it was computed from
   m.attempt = align_attempts_;
   m.trigger = trigger;
   m.site_id = site_id_;
@@ -1194,7 +1316,8 @@ void Daemon::publish_alignment(const AlignmentResult& r, int8_t trigger, bool ac
 
 void Daemon::publish_status() {
   bimproj::status_t s{};
-  s.utime = now_us_;
+  // "Processed up to": while a job runs, its result (due at the job's start) is not out yet.
+  s.utime = worker_.busy() ? std::min(now_us_, job_start_us_ - 1) : now_us_;
   s.state = static_cast<int8_t>(state_);
   s.state_name = state_name(state_);
   s.site_id = site_id_;

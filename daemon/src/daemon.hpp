@@ -9,6 +9,7 @@
 #include <string>
 #include <vector>
 
+#include <bimproj/command_t.hpp>
 #include <bimproj/plan_t.hpp>
 #include <lcm/lcm-cpp.hpp>
 
@@ -19,12 +20,9 @@
 #include "layout.hpp"
 #include "localizer.hpp"
 #include "run.hpp"
+#include "worker.hpp"
 #include "state_store.hpp"
 #include "wire_check.hpp"
-
-namespace bimproj {
-class command_t;
-}
 
 namespace bimprojd {
 
@@ -54,9 +52,15 @@ class Daemon {
   void handle_command(const bimproj::command_t& cmd);
   void publish_ack(const bimproj::command_t& cmd, int8_t result, const std::string& reason, int64_t run_id);
   bool cmd_align(std::string* why);
-  // Runs one alignment attempt, publishes ALIGNMENT, takes T_bim_map when it is trustworthy.
-  // Returns the result; `trigger` is alignment_t.TRIGGER_*.
-  AlignmentResult run_alignment(int8_t trigger);
+  // One alignment attempt on the worker thread (`trigger` is alignment_t.TRIGGER_*);
+  // finish_alignment() publishes ALIGNMENT and takes T_bim_map when it is trustworthy.
+  void start_alignment(int8_t trigger);
+  void finish_alignment();
+  void finish_relocalize();
+  void on_job_done();
+  // While a job owns the localizer, its inputs wait here (replayed in order when it ends).
+  void defer_input(bool scan, int64_t utime, const std::vector<float>* pts, const std::vector<int32_t>* toff,
+                   const double T[16]);
   void maybe_auto_align();
   void publish_alignment(const AlignmentResult& r, int8_t trigger, bool accepted);
   void local_map_problem(const std::string& problem);
@@ -169,6 +173,35 @@ class Daemon {
   bool status_dirty_ = true;
   int64_t last_status_mono_us_ = 0;
   bool shutting_down_ = false;
+
+  // The heavy perception calls run on worker_ (worker.hpp). The loop does not touch loc_ while a
+  // job runs; STATUS.utime stays just before the job's start until it ends, so a peer in lockstep
+  // (the sim) does not run ahead of results it has not seen (runs stay deterministic).
+  Worker worker_;
+  enum class Job { kNone, kAlign, kReloc } job_ = Job::kNone;
+  int64_t job_start_us_ = 0;      // message time the job's input is from
+  double job_s_ = 0;              // its duration [s, monotonic]
+  int8_t job_trigger_ = 0;
+  bool job_cmd_pending_ = false;  // an `align` command waits for this job's answer
+  bimproj::command_t job_cmd_;
+  AlignmentResult job_align_;
+  RelocResult job_reloc_;
+  StaticScan job_scan_;
+  double job_prior_[16];
+  std::string job_goal_;
+  int64_t job_epoch_ = 0;
+  int64_t reloc_epoch_ = 0;       // bumped whenever a stand's static scan starts afresh
+  double job_collect_s_ = 0;
+  struct Deferred {
+    bool scan;
+    int64_t utime;
+    std::vector<float> pts;
+    std::vector<int32_t> toff;
+    std::array<double, 16> T;
+  };
+  std::deque<Deferred> deferred_;
+  int64_t deferred_scans_ = 0;
+  std::vector<uint8_t> deferred_site_map_;  // the newest SITE_MAP that arrived during a job
 
   RunBook run_;
   enum class RunPhase { kAligning, kNextGoal, kAtGoal } run_phase_ = RunPhase::kAligning;

@@ -107,14 +107,23 @@ def scenario_run_retries_a_failed_goal_and_cli_exit_codes(bin_dir: Path, work: P
     run = subprocess.Popen([str(bin_dir / "bimproj"), "run", "--key-file", str(work / "keys"), "--key-id", "ops",
                             "--lcm-url", URL, "--json", "--timeout", str(5 * SLOWDOWN), "--run-timeout", str(60 * SLOWDOWN)],
                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, env=env)
+    # Every STATUS, not a sample of them: a stand is lit for only run.hold_s = 0.5 s.
     lit_goals: set[str] = set()
+    lit_navigating: list[Any] = []
+
+    def on_status(_c: str, d: bytes) -> None:
+        st = T["status_t"].decode(d)
+        if st.projector_lit:
+            lit_goals.add(st.goal_id)
+            if st.state_name != "PROJECTING":
+                lit_navigating.append(describe(st))
+
+    sub = rig.lc.subscribe(CH.STATUS, on_status)
     deadline = time.monotonic() + 60 * SLOWDOWN
     while not summaries and time.monotonic() < deadline:
         robot.step(0.1)
-        s = rig.status
-        if s is not None and s.projector_lit:
-            lit_goals.add(s.goal_id)
-        assert not (s is not None and s.state_name == "NAVIGATING" and s.projector_lit), "lit while navigating"
+    rig.lc.unsubscribe(sub)
+    assert not lit_navigating, lit_navigating
     assert summaries, f"no RUN_SUMMARY; {describe(rig.status)}\n{(work / 'log').read_text()}"
     out, err = run.communicate(timeout=30 * SLOWDOWN)
     assert run.returncode == 14, (run.returncode, out, err)
@@ -173,4 +182,87 @@ def scenario_run_retries_a_failed_goal_and_cli_exit_codes(bin_dir: Path, work: P
                        capture_output=True, text=True, timeout=30 * SLOWDOWN)
     lines = [json.loads(x) for x in w.stdout.splitlines()]
     assert w.returncode == 0 and lines and lines[0]["state_name"] == "ALIGNED", (w.returncode, w.stdout, w.stderr)
+    assert rig.terminate()[0] == 0
+
+
+def room_points(n: int, seed: int) -> Any:
+    """n points uniformly on the box room's six faces, in the LiDAR frame of a robot standing at
+    (2, 2.5) facing +x (LiDAR 0.3 m above the base): a dense local map without ray casting."""
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    X, Y, Z = 6.0, 5.0, 3.0
+    face = rng.integers(0, 6, n)
+    u, v = rng.random(n), rng.random(n)
+    p = np.empty((n, 3))
+    p[:, 0] = np.select([face == 0, face == 1], [0.0, X], u * X)
+    p[:, 1] = np.select([face == 2, face == 3, face <= 1], [0.0, Y, u * Y], v * Y)
+    p[:, 2] = np.select([face == 4, face == 5], [0.0, Z], v * Z)
+    return (p - np.array([2.0, 2.5, 0.3])).astype(np.float32)
+
+
+def scenario_alignment_runs_off_the_loop(bin_dir: Path, work: Path) -> None:
+    """An alignment of a ~1M-point local map (1 cm voxels) runs on the worker thread: STATUS keeps
+    its period and another command is answered while it runs; the align command's own answer comes
+    when the alignment has ended. Prints the measured figures."""
+    import sys
+    from types import SimpleNamespace
+
+    import numpy as np
+
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "sim"))
+    from bimproj_sim.runner import encode_scan
+
+    conf = write_setup(work)
+    with conf.open("a") as f:
+        f.write("align.auto = 0\nmap.voxel_size_m = 0.01\nmap.max_points = 2000000\n")
+    rig = Rig(bin_dir, conf, work / "log")
+    acks: list[tuple[float, Any]] = []
+    rig.lc.subscribe(CH.COMMAND_ACK, lambda _c, d: acks.append((time.monotonic(), T["command_ack_t"].decode(d))))
+    alignments: list[Any] = []
+    rig.lc.subscribe(CH.ALIGNMENT, lambda _c, d: alignments.append(T["alignment_t"].decode(d)))
+    status_times: list[float] = []
+    rig.lc.subscribe(CH.STATUS, lambda _c, d: status_times.append(time.monotonic()))
+    rig.send(CH.SITE_MAP, room_site_map("room-1"))
+    rig.wait(lambda s: s.state_name == "MAPPING", what="MAPPING")
+    t = 10_000_000
+    for k in range(12):  # 12 x 100k points, paced so that no sweep is lost in the socket buffer
+        t += 100_000
+        rig.send(CH.ODOMETRY, odometry(t, 2.0, 2.5, 0.0))
+        pts = room_points(100_000, k)
+        n = len(pts)
+        sc = SimpleNamespace(range=np.zeros(n), points=pts, intensity=np.zeros(n, np.float32),
+                             ring=np.zeros(n, np.int16), time_offset_us=np.zeros(n, np.int32))
+        rig.send(CH.LIDAR_SCAN, encode_scan(t, k, "os1-32", sc))
+        rig.pump(0.4 * SLOWDOWN)
+    rig.send(CH.ODOMETRY, odometry(t + 20_000, 2.0, 2.5, 0.0))
+    rig.pump(0.5)
+    align = command("align")
+    t_sent = time.monotonic()
+    rig.send(CH.COMMAND, align)
+    rig.pump(0.02)
+    other = command("resend")
+    t_other = time.monotonic()
+    rig.send(CH.COMMAND, other)
+    end = time.monotonic() + 60 * SLOWDOWN
+    while time.monotonic() < end and not any(a.nonce == align.nonce for _, a in acks):
+        rig.pump(0.01)
+    t_align_ack = next((ts for ts, a in acks if a.nonce == align.nonce), None)
+    t_other_ack = next((ts for ts, a in acks if a.nonce == other.nonce), None)
+    assert t_align_ack is not None and t_other_ack is not None, (acks, (work / "log").read_text()[-2000:])
+    assert alignments, "no ALIGNMENT"
+    a = alignments[-1]
+    took = a.segment_time + a.align_time
+    gaps = np.diff([ts for ts in status_times if t_sent - 0.2 <= ts <= t_align_ack + 0.05])
+    max_gap = float(gaps.max()) if len(gaps) else float("inf")
+    print(f"alignment of {a.map_points} map points: {took:.3f} s (segment {a.segment_time:.3f} s); "
+          f"align answered after {t_align_ack - t_sent:.3f} s, resend after {t_other_ack - t_other:.3f} s; "
+          f"largest STATUS gap meanwhile {max_gap:.3f} s (period 0.1 s)")
+    assert a.map_points >= 500_000, a.map_points
+    # The loop did not wait: STATUS kept its 0.1 s period and the other command was answered while
+    # the alignment (long enough to tell) was still running.
+    assert took >= 0.15, f"alignment took only {took:.3f} s: nothing to measure"
+    assert t_other_ack < t_align_ack and t_other_ack - t_other < 0.1 + 0.05 * SLOWDOWN, (t_other_ack - t_other, took)
+    assert max_gap < 0.1 + 0.1 * SLOWDOWN, (max_gap, took)
+    assert t_align_ack - t_sent >= 0.9 * took, (t_align_ack - t_sent, took)
     assert rig.terminate()[0] == 0

@@ -24,6 +24,15 @@ def test_run_retries_a_failed_goal_and_the_triggers_exit_codes(netns: str, bin_d
     assert r.returncode == 0, f"{r.stdout}\n{r.stderr}"
 
 
+def test_alignment_runs_off_the_poll_loop(netns: str, bin_dir: Path, tmp_path: Path) -> None:
+    code = (f"import sys; sys.path.insert(0, {str(HERE)!r}); import _autonomy_rig as r; from pathlib import Path; "
+            f"r.scenario_alignment_runs_off_the_loop(Path({str(bin_dir)!r}), Path({str(tmp_path)!r}))")
+    r = subprocess.run(["unshare", "--net", "sh", "-c", netns + f"exec {sys.executable} -c \"$0\"", code],
+                       capture_output=True, text=True, timeout=180 * SLOWDOWN, env=dict(os.environ))
+    assert r.returncode == 0, f"{r.stdout}\n{r.stderr}"
+    print(r.stdout)
+
+
 def _fast_lab(tmp_path: Path) -> Path:
     sc = yaml.safe_load((ROOT / "config" / "scenarios" / "lab.yaml").read_text())
     sc.update(time_scale=0, time_limit_s=120)  # as fast as the host allows; lockstep keeps it deterministic
