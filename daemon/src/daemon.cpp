@@ -10,11 +10,13 @@
 
 #include <bimproj/alignment_t.hpp>
 #include <bimproj/channels.hpp>
+#include <bimproj/command_ack_t.hpp>
 #include <bimproj/command_t.hpp>
 #include <bimproj/lidar_scan_t.hpp>
 #include <bimproj/nav_goal_t.hpp>
 #include <bimproj/odometry_t.hpp>
 #include <bimproj/relocalization_t.hpp>
+#include <bimproj/run_summary_t.hpp>
 #include <bimproj/site_map_t.hpp>
 #include <bimproj/status_t.hpp>
 #include <algorithm>
@@ -194,6 +196,7 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
     *error = std::string("cannot create signal/timer fds: ") + std::strerror(errno);
     return false;
   }
+  if (!worker_.start(error)) return false;
 
   using namespace bimproj::channels;
   lcm_->subscribe(LIDAR_SCAN, &Daemon::on_lidar, this)->setQueueCapacity(8);
@@ -216,7 +219,7 @@ int Daemon::run() {
   show_frame();
   publish_status();
   while (!stop_) {
-    pollfd fds[7];
+    pollfd fds[8];
     int n = 0;
     const int i_lcm = n;
     fds[n++] = {lcm_->getFileno(), POLLIN, 0};
@@ -226,6 +229,8 @@ int Daemon::run() {
     fds[n++] = {status_fd_, POLLIN, 0};
     const int i_frame = n;
     fds[n++] = {frame_fd_, POLLIN, 0};
+    const int i_job = n;
+    fds[n++] = {worker_.fd(), POLLIN, 0};
     int i_wd = -1, i_gpio = -1, i_cam = -1;
     if (watchdog_fd_ >= 0) { i_wd = n; fds[n++] = {watchdog_fd_, POLLIN, 0}; }
     if (gpio_->fd() >= 0) { i_gpio = n; fds[n++] = {gpio_->fd(), POLLIN, 0}; }
@@ -254,6 +259,7 @@ int Daemon::run() {
       for (int k = 0; k < 256 && lcm_->handleTimeout(0) > 0; ++k) {
       }
     }
+    if (fds[i_job].revents & POLLIN) on_job_done();
     if (i_gpio >= 0 && (fds[i_gpio].revents & POLLIN)) {
       std::string e;
       if (!gpio_->on_readable(&e)) set_error(e);
@@ -261,6 +267,7 @@ int Daemon::run() {
     if (i_cam >= 0 && (fds[i_cam].revents & POLLIN)) camera_->on_readable();
     // The gate is re-evaluated on every iteration, whatever woke us.
     update_gate();
+    step_run();
     if (fds[i_frame].revents & POLLIN) {
       drain(frame_fd_);
       show_frame();
@@ -282,6 +289,9 @@ int Daemon::run() {
   update_gate();
   show_frame();
   sd_notify(0, "STOPPING=1");
+  // A job still running finishes (alignment is bounded by the map cap); its result is dropped.
+  if (worker_.wait_idle()) job_ = Job::kNone;
+  end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "daemon shutting down");
   set_state(resting_state(), "shutting down");
   publish_status();
   logf(SD_INFO, "stopped");
@@ -331,9 +341,10 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
   have_seq_ = true;
   last_seq_ = m.seq;
   now_us_ = std::max(now_us_, m.utime);
+  if (worker_.busy()) return defer_input(true, m.utime, &pts, &toff, nullptr);
   local_map_problem(loc_->add_scan(m.utime, pts.data(), pts.size() / 3, toff.empty() ? nullptr : toff.data()));
   maybe_auto_align();
-  if (state_ == State::kRelocalizing && have_odom_ && stationary()) collect_static_sweep(m.utime, pts, toff);
+  if (!worker_.busy() && state_ == State::kRelocalizing && have_odom_ && stationary()) collect_static_sweep(m.utime, pts, toff);
 }
 
 void Daemon::on_odometry(const lcm::ReceiveBuffer* rb, const std::string& channel) {
@@ -358,12 +369,23 @@ void Daemon::on_odometry(const lcm::ReceiveBuffer* rb, const std::string& channe
   v_ang_ = std::sqrt(m.angular_velocity[0] * m.angular_velocity[0] + m.angular_velocity[1] * m.angular_velocity[1] +
                      m.angular_velocity[2] * m.angular_velocity[2]);
   now_us_ = std::max(now_us_, m.utime);
-  local_map_problem(loc_->add_odometry(m.utime, T));
+  if (worker_.busy()) defer_input(false, m.utime, nullptr, nullptr, T);
+  else local_map_problem(loc_->add_odometry(m.utime, T));
   step_motion();
 }
 
 void Daemon::on_site_map(const lcm::ReceiveBuffer* rb, const std::string& channel) {
   ++msgs_received_;
+  if (worker_.busy()) {
+    // The localizer is the job's: the newest site map is handled when it ends.
+    if (rb->data_size <= static_cast<uint64_t>(cfg_.max_site_map_bytes)) {
+      const auto* d = static_cast<const uint8_t*>(rb->data);
+      deferred_site_map_.assign(d, d + rb->data_size);
+    } else {
+      reject(channel, "site map larger than input.max_site_map_bytes");
+    }
+    return;
+  }
   bimproj::site_map_t m{};
   std::string why;
   if (!checked_decode(check_site_map, rb->data, rb->data_size, limits_, &m, &why)) return reject(channel, why);
@@ -394,6 +416,8 @@ void Daemon::on_plan(const lcm::ReceiveBuffer* rb, const std::string& channel) {
   if (!checked_decode(check_plan, rb->data, rb->data_size, limits_, m.get(), &why)) return reject(channel, why);
   if (!validate_plan(*m, &why)) return reject(channel, why);
   if (have_plan_ && m->plan_id == plan_.plan_id) return;
+  // The run's goals are the old plan's: finish it with what it did rather than mix two plans.
+  if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_ABORTED, "a new plan " + m->plan_id + " arrived");
   plan_ = std::move(*m);
   have_plan_ = true;
   items_tried_ = false;  // the goal's items come from the new plan
@@ -413,6 +437,7 @@ void Daemon::on_command(const lcm::ReceiveBuffer* rb, const std::string& channel
     ++cmds_rejected_auth_;
     set_error("command '" + m.verb.substr(0, 32) + "' rejected: " + why);
     log_rejection(last_error_);
+    publish_ack(m, bimproj::command_ack_t::RESULT_REJECTED, why, 0);
     return;
   }
   handle_command(m);
@@ -425,11 +450,27 @@ void Daemon::handle_command(const bimproj::command_t& c) {
   bool ok = true;
   std::string goal = c.goal_id;
   if (goal.empty() && !c.args.empty() && c.args[0].find('=') == std::string::npos) goal = c.args[0];
-  if (c.verb == "align") ok = cmd_align(&why);
+  // During a run the daemon drives the robot: the manual steps would fight it. stop, blank and
+  // reset end the run; next, status-like verbs and resend keep it going.
+  const bool manual = c.verb == "align" || c.verb == "goto" || c.verb == "project" || c.verb == "relocalize";
+  if (job_ == Job::kAlign && (manual || c.verb == "run")) {
+    ok = false;
+    why = "an alignment is running; try again when it has ended";
+  } else if (run_.active() && manual) {
+    ok = false;
+    why = "run " + std::to_string(run_.run_id()) + " is in progress; send stop first";
+  } else if (c.verb == "align") ok = cmd_align(&why);
   else if (c.verb == "goto") ok = cmd_goto(goal, &why);
   else if (c.verb == "project") ok = cmd_project(&why);
-  else if (c.verb == "stop") cmd_stop();
-  else if (c.verb == "blank") {
+  else if (c.verb == "relocalize") ok = cmd_relocalize(&why);
+  else if (c.verb == "run") ok = cmd_run(c.nonce, &why);
+  else if (c.verb == "next") ok = cmd_next(&why);
+  else if (c.verb == "reset") cmd_reset();
+  else if (c.verb == "stop") {
+    if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "stop command");
+    cmd_stop();
+  } else if (c.verb == "blank") {
+    if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "blank command");
     if (state_ == State::kProjecting || state_ == State::kRelocalizing) set_state(resting_state(), "blank command");
   } else if (c.verb == "resend") {
     if (state_ == State::kNavigating) publish_nav_goal(false);
@@ -438,6 +479,13 @@ void Daemon::handle_command(const bimproj::command_t& c) {
     ok = false;
     why = "unknown verb";
   }
+  if (ok && c.verb == "align" && job_ == Job::kAlign) {
+    // Answered when the alignment ends (finish_alignment), with its outcome.
+    job_cmd_ = c;
+    job_cmd_pending_ = true;
+    status_dirty_ = true;
+    return;
+  }
   if (!ok) {
     set_error("command '" + c.verb.substr(0, 32) + (goal.empty() ? "" : " " + goal) + "' refused: " + why);
     logf(SD_WARNING, "%s", last_error_.c_str());
@@ -445,7 +493,22 @@ void Daemon::handle_command(const bimproj::command_t& c) {
     logf(SD_INFO, "command '%s%s%s' (key %s) accepted; state %s", c.verb.c_str(), goal.empty() ? "" : " ", goal.c_str(),
          c.key_id.c_str(), state_name(state_));
   }
+  publish_ack(c, ok ? bimproj::command_ack_t::RESULT_ACCEPTED : bimproj::command_ack_t::RESULT_REFUSED, why,
+              ok && c.verb == "run" ? run_.run_id() : 0);
   status_dirty_ = true;
+}
+
+void Daemon::publish_ack(const bimproj::command_t& c, int8_t result, const std::string& reason, int64_t run_id) {
+  bimproj::command_ack_t a{};
+  a.utime = now_us_;
+  a.nonce = c.nonce;
+  a.verb = c.verb.substr(0, 64);
+  a.goal_id = c.goal_id.substr(0, 256);
+  a.result = result;
+  a.reason = reason.substr(0, 1000);
+  a.state_name = state_name(state_);
+  a.run_id = run_id;
+  lcm_->publish(bimproj::channels::COMMAND_ACK, &a);
 }
 
 bool Daemon::cmd_align(std::string* why) {
@@ -454,18 +517,26 @@ bool Daemon::cmd_align(std::string* why) {
     *why = std::string("busy in ") + state_name(state_) + "; send stop first";
     return false;
   }
-  const AlignmentResult r = run_alignment(bimproj::alignment_t::TRIGGER_COMMAND);
-  if (!r.ok) {
-    *why = std::string("alignment ") + align_outcome_name(r.outcome) + ": " + r.message;
-    if (aligned_) *why += " (the previous alignment is kept)";
-    return false;
-  }
+  if (worker_.busy()) { *why = "a re-localisation is running"; return false; }
+  start_alignment(bimproj::alignment_t::TRIGGER_COMMAND);
   return true;
 }
 
-AlignmentResult Daemon::run_alignment(int8_t trigger) {
-  const int64_t t0 = mono_us();
-  AlignmentResult r = loc_->align();
+void Daemon::start_alignment(int8_t trigger) {
+  job_ = Job::kAlign;
+  job_trigger_ = trigger;
+  job_start_us_ = now_us_;
+  worker_.submit([this] {
+    const int64_t t0 = mono_us();
+    job_align_ = loc_->align();
+    job_s_ = (mono_us() - t0) * 1e-6;
+  });
+}
+
+void Daemon::finish_alignment() {
+  AlignmentResult r = std::move(job_align_);
+  job_align_ = AlignmentResult{};
+  const int8_t trigger = job_trigger_;
   ++align_attempts_;
   // Belt and braces: only a rigid transform is ever claimed.
   if (r.ok && bimproj_transform_validate(r.T_bim_map, 1e-6) != BIMPROJ_OK) {
@@ -473,7 +544,7 @@ AlignmentResult Daemon::run_alignment(int8_t trigger) {
     r.outcome = kAlignFailed;
     r.message = "alignment returned a non-rigid T_bim_map";
   }
-  const double took = (mono_us() - t0) * 1e-6;
+  const double took = job_s_;
   publish_alignment(r, trigger, r.ok);
   const char* how = trigger == bimproj::alignment_t::TRIGGER_AUTO ? "automatic alignment" : "alignment";
   if (r.ok) {
@@ -484,21 +555,84 @@ AlignmentResult Daemon::run_alignment(int8_t trigger) {
   } else {
     logf(SD_NOTICE, "%s #%lld %s: %s (%zu map points, %.3f s)", how, (long long)align_attempts_,
          align_outcome_name(r.outcome), r.message.c_str(), (size_t)r.map_points, took);
+    if (trigger == bimproj::alignment_t::TRIGGER_AUTO)
+      set_error(std::string("automatic alignment ") + align_outcome_name(r.outcome) + ": " + r.message);
   }
-  return r;
+  if (job_cmd_pending_) {
+    job_cmd_pending_ = false;
+    if (r.ok) {
+      logf(SD_INFO, "command 'align' (key %s) accepted; state %s", job_cmd_.key_id.c_str(), state_name(state_));
+      publish_ack(job_cmd_, bimproj::command_ack_t::RESULT_ACCEPTED, "", 0);
+    } else {
+      std::string why = std::string("alignment ") + align_outcome_name(r.outcome) + ": " + r.message;
+      if (aligned_) why += " (the previous alignment is kept)";
+      set_error("command 'align' refused: " + why);
+      logf(SD_WARNING, "%s", last_error_.c_str());
+      publish_ack(job_cmd_, bimproj::command_ack_t::RESULT_REFUSED, why, 0);
+    }
+  }
+  status_dirty_ = true;
+}
+
+void Daemon::defer_input(bool scan, int64_t utime, const std::vector<float>* pts, const std::vector<int32_t>* toff,
+                         const double T[16]) {
+  // Bounded: beyond ~10 s of sweeps the oldest go (counted as dropped), as a full socket would.
+  constexpr int64_t kMaxDeferredScans = 100;
+  Deferred d{scan, utime, {}, {}, {}};
+  if (scan) {
+    d.pts = *pts;
+    d.toff = *toff;
+    if (++deferred_scans_ > kMaxDeferredScans) {
+      for (auto it = deferred_.begin(); it != deferred_.end(); ++it)
+        if (it->scan) {
+          deferred_.erase(it);
+          --deferred_scans_;
+          ++msgs_dropped_;
+          break;
+        }
+    }
+  } else {
+    std::copy(T, T + 16, d.T.begin());
+  }
+  deferred_.push_back(std::move(d));
+}
+
+void Daemon::on_job_done() {
+  if (!worker_.collect()) return;
+  const Job j = job_;
+  job_ = Job::kNone;
+  // The inputs that waited go to the localizer first, in their order; the result then takes
+  // effect on the state machine.
+  while (!deferred_.empty()) {
+    Deferred& d = deferred_.front();
+    if (d.scan) local_map_problem(loc_->add_scan(d.utime, d.pts.data(), d.pts.size() / 3, d.toff.empty() ? nullptr : d.toff.data()));
+    else local_map_problem(loc_->add_odometry(d.utime, d.T.data()));
+    deferred_.pop_front();
+  }
+  deferred_scans_ = 0;
+  if (j == Job::kAlign) finish_alignment();
+  else if (j == Job::kReloc) finish_relocalize();
+  if (!deferred_site_map_.empty() && !worker_.busy()) {
+    std::vector<uint8_t> bytes;
+    bytes.swap(deferred_site_map_);
+    lcm::ReceiveBuffer rb{bytes.data(), static_cast<uint32_t>(bytes.size()), 0};
+    --msgs_received_;  // counted when it arrived
+    on_site_map(&rb, bimproj::channels::SITE_MAP);
+  }
+  status_dirty_ = true;
 }
 
 // DESIGN.md §4.3 "automatically when the map covers enough of the site map": in MAPPING
 // only, at most once per align.auto_retry_s of message time (segmenting costs O(map)).
 void Daemon::maybe_auto_align() {
-  if (!cfg_.align_auto || state_ != State::kMapping || aligned_ || !site_map_) return;
+  // A run aligns the same way even with align.auto = 0: it was asked to take the plan from here.
+  if (!(cfg_.align_auto || run_.active()) || state_ != State::kMapping || aligned_ || !site_map_ || worker_.busy()) return;
   if (auto_tried_ && static_cast<double>(now_us_ - auto_tried_us_) < cfg_.align_auto_retry_s * 1e6) return;
   auto_tried_ = true;
   auto_tried_us_ = now_us_;
   const Coverage c = loc_->coverage();
   if (!c.ready) return;
-  const AlignmentResult r = run_alignment(bimproj::alignment_t::TRIGGER_AUTO);
-  if (!r.ok) set_error(std::string("automatic alignment ") + align_outcome_name(r.outcome) + ": " + r.message);
+  start_alignment(bimproj::alignment_t::TRIGGER_AUTO);
 }
 
 void Daemon::local_map_problem(const std::string& problem) {
@@ -559,6 +693,157 @@ void Daemon::cmd_stop() {
   set_state(resting_state(), "stop command");
 }
 
+// A fresh static scan and registration at the stand the robot is at (after an as-built change
+// or a bump), without navigating again.
+bool Daemon::cmd_relocalize(std::string* why) {
+  if (!aligned_) { *why = "not aligned to the BIM yet"; return false; }
+  if (state_ != State::kProjecting && state_ != State::kRelocalizing) {
+    *why = std::string("not at a stand (state ") + state_name(state_) + "); send goto first";
+    return false;
+  }
+  static_scan_ = StaticScan{};
+  static_sweeps_ = 0;
+  arrival_since_us_ = odom_utime_;
+  if (state_ == State::kProjecting) set_state(State::kRelocalizing, "relocalize command");
+  stand_attempts_ = 0;
+  ++reloc_epoch_;
+  return true;
+}
+
+// Leaves FAULT (and any run or goal) for the resting state and clears the last error: what an
+// operator does once the cause of a fault is dealt with.
+void Daemon::cmd_reset() {
+  if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "reset command");
+  if (state_ == State::kNavigating) publish_nav_goal(true);
+  goal_id_.clear();
+  reloc_ok_ = false;
+  set_state(resting_state(), "reset command");
+  last_error_.clear();
+  status_dirty_ = true;
+}
+
+bool Daemon::cmd_run(int64_t run_id, std::string* why) {
+  if (run_.active()) { *why = "run " + std::to_string(run_.run_id()) + " is already in progress"; return false; }
+  if (!have_plan_) { *why = "no plan received yet"; return false; }
+  if (plan_.goals.empty()) { *why = "plan " + plan_.plan_id + " has no goals"; return false; }
+  if (!site_map_ && !aligned_) { *why = "no site map received yet"; return false; }
+  if (state_ == State::kFault) { *why = "in FAULT (" + last_error_ + "); send reset first"; return false; }
+  if (state_ == State::kNavigating || state_ == State::kRelocalizing || state_ == State::kProjecting) {
+    *why = std::string("busy in ") + state_name(state_) + "; send stop first";
+    return false;
+  }
+  if (aligned_ && plan_.site_id != site_id_) { *why = "plan is for site " + plan_.site_id + ", aligned to " + site_id_; return false; }
+  run_.start(run_id, plan_, now_us_);
+  run_phase_ = RunPhase::kAligning;
+  // A fresh automatic attempt now rather than after align.auto_retry_s.
+  auto_tried_ = false;
+  logf(SD_INFO, "run %lld: plan %s, %zu goals, hold %.1f s%s", (long long)run_id, plan_.plan_id.c_str(), plan_.goals.size(),
+       cfg_.run_hold_s, aligned_ ? "" : ", aligning first");
+  return true;
+}
+
+bool Daemon::cmd_next(std::string* why) {
+  if (!run_.active()) { *why = "no run in progress"; return false; }
+  if (run_phase_ != RunPhase::kAtGoal || !run_.current()) { *why = "the run is not at a goal yet"; return false; }
+  const RunGoal* g = run_.current();
+  if (g->lit_us) end_goal(bimproj::run_goal_t::OUTCOME_PROJECTED, "");
+  else end_goal(bimproj::run_goal_t::OUTCOME_SKIPPED, "next command before the layout was lit");
+  return true;
+}
+
+// Ends the current goal: the robot is stopped there (a failed stand also leaves FAULT: the run's
+// reason says why) and the next goal is taken on the next step.
+void Daemon::end_goal(int8_t outcome, const std::string& reason) {
+  RunGoal* g = run_.current();
+  if (!g) return;
+  const std::string id = g->id;
+  run_.end_current(outcome, reason, now_us_);
+  logf(outcome == bimproj::run_goal_t::OUTCOME_PROJECTED ? SD_INFO : SD_NOTICE, "run %lld: goal %s %s%s%s",
+       (long long)run_.run_id(), id.c_str(), run_goal_outcome_name(outcome), reason.empty() ? "" : ": ", reason.c_str());
+  if (state_ == State::kNavigating) publish_nav_goal(true);
+  goal_id_.clear();
+  reloc_ok_ = false;
+  set_state(resting_state(), "run: goal " + id + " " + run_goal_outcome_name(outcome));
+  run_phase_ = RunPhase::kNextGoal;
+}
+
+void Daemon::end_run(int outcome, const std::string& reason) {
+  if (!run_.active()) return;
+  RunGoal* g = run_.current();
+  if (g) {
+    // The goal in hand when the run is cut short: lit = it was projected; otherwise not run.
+    if (g->lit_us) run_.end_current(bimproj::run_goal_t::OUTCOME_PROJECTED, "", now_us_);
+    else run_.end_current(bimproj::run_goal_t::OUTCOME_NOT_RUN, "run ended: " + reason, now_us_);
+  }
+  const bimproj::run_summary_t s = run_.finish(outcome, reason, site_id_, now_us_);
+  for (const auto& x : s.goals)
+    logf(SD_INFO, "run %lld: goal %s: %s%s%s (attempts %d, arrival to light %.3f s, computation %.3f s, lit %.1f s)",
+         (long long)s.run_id, x.goal_id.c_str(), run_goal_outcome_name(x.outcome), x.reason.empty() ? "" : ": ",
+         x.reason.c_str(), x.attempts, x.arrival_to_light_s, x.compute_s, x.lit_s);
+  logf(SD_NOTICE, "run %lld %s: %d of %d goals projected%s%s", (long long)s.run_id, run_outcome_name(s.outcome),
+       s.goals_projected, s.num_goals, s.reason.empty() ? "" : "; ", s.reason.c_str());
+  lcm_->publish(bimproj::channels::RUN_SUMMARY, &s);
+  // The run's goal ends with it, whatever ended the run: no goal of a finished run is left
+  // navigating or lit.
+  if (state_ == State::kNavigating) publish_nav_goal(true);
+  goal_id_.clear();
+  reloc_ok_ = false;
+  set_state(resting_state(), "run " + std::to_string(s.run_id) + " " + run_outcome_name(s.outcome));
+  status_dirty_ = true;
+}
+
+void Daemon::step_run() {
+  if (!run_.active()) return;
+  using G = bimproj::run_goal_t;
+  // Every run time is message time: until the robot's first message there is no clock to time
+  // goals or the alignment against, so the run waits.
+  if (now_us_ == 0) return;
+  if (run_.start_us() == 0) run_.set_start(now_us_);
+  if (run_phase_ == RunPhase::kAligning) {
+    if (!aligned_) {
+      if (static_cast<double>(now_us_ - run_.start_us()) > cfg_.run_align_timeout_s * 1e6)
+        end_run(bimproj::run_summary_t::OUTCOME_ABORTED, "not aligned within run.align_timeout_s" +
+                                                            (last_error_.empty() ? "" : " (last error: " + last_error_ + ")"));
+      return;
+    }
+    if (plan_.site_id != site_id_) {
+      end_run(bimproj::run_summary_t::OUTCOME_ABORTED, "plan is for site " + plan_.site_id + ", aligned to " + site_id_);
+      return;
+    }
+    run_.set_aligned(now_us_);
+    run_phase_ = RunPhase::kNextGoal;
+  }
+  // Goals whose goto is refused outright end at once; the loop takes the next one.
+  while (run_phase_ == RunPhase::kNextGoal) {
+    RunGoal* g = run_.begin_next(now_us_);
+    if (!g) {
+      end_run(-1, "");
+      return;
+    }
+    std::string why;
+    if (cmd_goto(g->id, &why)) {
+      logf(SD_INFO, "run %lld: goal %s (attempt %d)", (long long)run_.run_id(), g->id.c_str(), g->attempts);
+      run_phase_ = RunPhase::kAtGoal;
+    } else {
+      end_goal(G::OUTCOME_FAILED, "goto refused: " + why);
+    }
+  }
+  RunGoal* g = run_.current();
+  if (!g) return;
+  if (state_ == State::kFault) {
+    end_goal(G::OUTCOME_FAILED, last_error_.empty() ? "fault at the stand" : last_error_);
+    return;
+  }
+  if (!g->lit_us && static_cast<double>(now_us_ - g->goto_us) > cfg_.run_goal_timeout_s * 1e6) {
+    end_goal(G::OUTCOME_FAILED, std::string("not lit within run.goal_timeout_s (state ") + state_name(state_) + ")" +
+                                    (last_error_.empty() ? "" : ": " + last_error_));
+    return;
+  }
+  // run.hold_s counts from the first light at this stand; 0 = until `next`.
+  if (g->lit_us && cfg_.run_hold_s > 0 && static_cast<double>(now_us_ - g->lit_us) >= cfg_.run_hold_s * 1e6)
+    end_goal(G::OUTCOME_PROJECTED, "");
+}
+
 // -------------------------------------------------------------- state machine ---
 
 State Daemon::resting_state() const {
@@ -572,6 +857,10 @@ void Daemon::set_state(State s, const std::string& why) {
   // A passed re-localisation belongs to the projecting stand only.
   if (s != State::kProjecting) reloc_ok_ = false;
   if (s == State::kRelocalizing) stand_attempts_ = 0;  // a new stand: fresh attempts
+  if (s == State::kRelocalizing) ++reloc_epoch_;
+  if (s == State::kRelocalizing && state_ == State::kNavigating && run_.active() && run_.current() &&
+      !run_.current()->arrival_us)
+    run_.current()->arrival_us = now_us_;
   state_ = s;
   status_dirty_ = true;
   update_gate();
@@ -654,10 +943,36 @@ void Daemon::try_relocalize() {
     static_scan_.odom_utime.push_back(u);
     static_scan_.odom_T_map_base.insert(static_scan_.odom_T_map_base.end(), T.begin(), T.end());
   }
-  RelocResult r = loc_->relocalize(static_scan_, T_bim_map_);
-  const double collect_s = static_scan_.sweep_utime.empty() ? 0.0 : double(now_us_ - (arrival_since_us_ >= 0 ? arrival_since_us_ : collect_since_us_)) * 1e-6;
+  job_collect_s_ = static_scan_.sweep_utime.empty() ? 0.0 : double(now_us_ - (arrival_since_us_ >= 0 ? arrival_since_us_ : collect_since_us_)) * 1e-6;
+  job_scan_ = std::move(static_scan_);
   static_scan_ = StaticScan{};
   static_sweeps_ = 0;
+  std::copy(T_bim_map_, T_bim_map_ + 16, job_prior_);
+  job_goal_ = goal_id_;
+  job_epoch_ = reloc_epoch_;
+  job_ = Job::kReloc;
+  job_start_us_ = now_us_;
+  worker_.submit([this] {
+    const int64_t t0 = mono_us();
+    job_reloc_ = loc_->relocalize(job_scan_, job_prior_);
+    job_s_ = (mono_us() - t0) * 1e-6;
+  });
+}
+
+void Daemon::finish_relocalize() {
+  RelocResult r = std::move(job_reloc_);
+  job_reloc_ = RelocResult{};
+  job_scan_ = StaticScan{};
+  if (state_ != State::kRelocalizing || goal_id_ != job_goal_ || reloc_epoch_ != job_epoch_) {
+    // The stand changed while registering (stop, motion, a new goal): the result is not its.
+    logf(SD_NOTICE, "re-localisation #%lld at %s dropped: the stand changed while it ran (state %s)",
+         (long long)reloc_attempts_, job_goal_.c_str(), state_name(state_));
+    return;
+  }
+  const double reloc_s = job_s_;
+  RunGoal* rg = run_.active() ? run_.current() : nullptr;
+  if (rg && !rg->lit_us) rg->compute_s += reloc_s;
+  const double collect_s = job_collect_s_;
   reloc_rmse_ = r.rmse;
   reloc_inlier_ratio_ = r.inlier_ratio;
   if (r.ok && bimproj_transform_validate(r.T_bim_map, 1e-6) != BIMPROJ_OK) {
@@ -686,12 +1001,22 @@ void Daemon::try_relocalize() {
            (long long)x.points);
   accept_alignment(r.T_bim_map, align_score_, align_runner_up_, planes_detected_, planes_matched_, "re-localised");
   reloc_ok_ = true;
+  if (rg && !rg->lit_us) {
+    rg->relocalized_us = now_us_;
+    rg->relocalize_s = reloc_s;
+    rg->reloc_rms = r.rmse;
+    rg->reloc_inlier_ratio = r.inlier_ratio;
+    rg->reloc_planes_matched = r.planes_matched;
+    rg->reloc_planes_detected = r.planes_detected;
+    rg->reloc_distance_mean = r.distance_mean;
+    rg->reloc_distance_max = r.distance_max;
+  }
   set_state(State::kProjecting, "re-localised at " + goal_id_);
 }
 
 void Daemon::publish_relocalization(const RelocResult& r, double collect_s, bool accepted) {
   bimproj::relocalization_t m{};
-  m.utime = now_us_;
+  m.utime = job_start_us_;  // the message time of the static scan it was computed from
   m.attempt = reloc_attempts_;
   m.site_id = site_id_;
   m.goal_id = goal_id_;
@@ -773,6 +1098,7 @@ void Daemon::accept_alignment(const double T[16], double score, double runner_up
 
 void Daemon::drop_alignment(const std::string& why) {
   logf(SD_NOTICE, "alignment dropped: %s", why.c_str());
+  end_run(bimproj::run_summary_t::OUTCOME_ABORTED, "alignment dropped: " + why);
   if (state_ == State::kNavigating) publish_nav_goal(true);
   aligned_ = false;
   reloc_ok_ = false;
@@ -802,6 +1128,12 @@ void Daemon::update_gate() {
   const GateDecision d = gate_.evaluate(in);
   const bool was_lit = lit_;
   lit_ = d.lit;
+  if (lit_ && !was_lit && run_.active() && run_.current() && !run_.current()->lit_us && goal_id_ == run_.current()->id) {
+    RunGoal* g = run_.current();
+    g->lit_us = now_us_;
+    g->render_s = last_render_s_;
+    g->compute_s += last_render_s_;
+  }
   if (d.reason != dark_reason_) {
     // One line per kind of reason: "no odometry for 0.547 s" and "... 0.597 s" are one outage
     // (the figures change every iteration; logging each would flood the journal).
@@ -861,7 +1193,9 @@ bool Daemon::frame_for_current_pose() {
   if ((have_frame_ || render_failed_) && std::memcmp(T, frame_T_, sizeof T) == 0) return have_frame_;
   std::memcpy(frame_T_, T, sizeof T);
   have_frame_ = false;
+  const int64_t t0 = mono_us();
   render_failed_ = !renderer_->render(T, &frame_.gray, &e);
+  last_render_s_ = (mono_us() - t0) * 1e-6;
   if (render_failed_) {
     set_error("renderer: " + e);
     const int64_t now = mono_us();
@@ -964,7 +1298,7 @@ std::vector<bimproj::plane_match_t> wire_matches(const std::vector<PlaneMatch>& 
 
 void Daemon::publish_alignment(const AlignmentResult& r, int8_t trigger, bool accepted) {
   bimproj::alignment_t m{};
-  m.utime = now_us_;
+  m.utime = job_start_us_;  // the message time of the map it was computed from
   m.attempt = align_attempts_;
   m.trigger = trigger;
   m.site_id = site_id_;
@@ -995,7 +1329,8 @@ void Daemon::publish_alignment(const AlignmentResult& r, int8_t trigger, bool ac
 
 void Daemon::publish_status() {
   bimproj::status_t s{};
-  s.utime = now_us_;
+  // "Processed up to": while a job runs, its result (due at the job's start) is not out yet.
+  s.utime = worker_.busy() ? std::min(now_us_, job_start_us_ - 1) : now_us_;
   s.state = static_cast<int8_t>(state_);
   s.state_name = state_name(state_);
   s.site_id = site_id_;
