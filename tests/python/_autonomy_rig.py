@@ -25,6 +25,7 @@ from _daemon_rig import (
     room_site_map,
     room_sweep,
     scan,
+    set_keys,
     write_saved_alignment,
     write_setup,
 )
@@ -69,10 +70,9 @@ class Robot:
 
 def scenario_run_retries_a_failed_goal_and_cli_exit_codes(bin_dir: Path, work: Path) -> None:
     conf = write_setup(work)
-    with conf.open("a") as f:
-        f.write("display.width = 64\ndisplay.height = 48\nprojector.intrinsics = 40 40 31.5 23.5\n"
-                "robot.T_base_projector = 0 0 0.5 -1.5707963267948966 0 -1.5707963267948966\n"
-                "run.hold_s = 0.5\nrun.goal_timeout_s = 1.5\n")
+    set_keys(conf, "display.width = 64\ndisplay.height = 48\nprojector.intrinsics = 40 40 31.5 23.5\n"
+                   "robot.T_base_projector = 0 0 0.5 -1.5707963267948966 0 -1.5707963267948966\n"
+                   "run.hold_s = 0.5\nrun.goal_timeout_s = 1.5\n")
     write_saved_alignment(work, "room-1", 0.0, 0.0, 0.0)
     rig = Rig(bin_dir, conf, work / "log")
     summaries: list[Any] = []
@@ -214,8 +214,7 @@ def scenario_alignment_runs_off_the_loop(bin_dir: Path, work: Path) -> None:
     from bimproj_sim.runner import encode_scan
 
     conf = write_setup(work)
-    with conf.open("a") as f:
-        f.write("align.auto = 0\nmap.voxel_size_m = 0.01\nmap.max_points = 2000000\n")
+    set_keys(conf, "align.auto = 0\nmap.voxel_size_m = 0.01\nmap.max_points = 2000000\n")
     rig = Rig(bin_dir, conf, work / "log")
     acks: list[tuple[float, Any]] = []
     rig.lc.subscribe(CH.COMMAND_ACK, lambda _c, d: acks.append((time.monotonic(), T["command_ack_t"].decode(d))))
