@@ -76,6 +76,21 @@ bool registrable(int label) {
   }
 }
 
+// Packed voxel key of p at 1/inv voxels, or false outside the key's range (or not finite).
+// Not voxel_coord: std::floor is a libm call on baseline x86-64 (no SSE4.1 round), and a run
+// makes a few hundred thousand of these.
+inline bool cell_key(const Eigen::Vector3d& p, double inv, uint64_t* key) {
+  int64_t c[3];
+  for (int a = 0; a < 3; ++a) {
+    const double v = p[a] * inv;
+    if (!(std::abs(v) < static_cast<double>(kMaxVoxelCoord))) return false;
+    const int64_t i = static_cast<int64_t>(v);  // truncates towards zero ...
+    c[a] = i - (static_cast<double>(i) > v);     // ... floor for negatives
+  }
+  *key = voxel_key(c[0], c[1], c[2]);
+  return true;
+}
+
 // Pairs (cell key, surface) beyond this are refused rather than exhausting memory on a
 // huge model with a tiny cell.
 constexpr size_t kMaxIndexEntries = size_t(60) * 1000 * 1000;
@@ -111,10 +126,28 @@ void region_test(const std::vector<Eigen::Vector2d>& pts, const std::vector<uint
 bool SurfaceIndex::within_extent(size_t i, const Eigen::Vector3d& q, double slack) const {
   const Region& r = regions_[i];
   const Eigen::Vector3d d = q - r.o;
+  const Eigen::Vector2d p(d.dot(r.u), d.dot(r.v));
+  // Parity first, with no square roots: most points tested lie inside; only the others need
+  // an edge within the slack, and the first one found settles it.
   bool inside = false;
-  double edge = 0;
-  region_test(r.pts, r.ring_start, Eigen::Vector2d(d.dot(r.u), d.dot(r.v)), &inside, &edge);
-  return inside || edge <= slack;
+  const size_t rings = r.ring_start.size();
+  for (size_t k = 0; k < rings; ++k) {
+    const size_t b = r.ring_start[k], e = k + 1 < rings ? r.ring_start[k + 1] : r.pts.size();
+    for (size_t j = b; j < e; ++j) {
+      const Eigen::Vector2d& a2 = r.pts[j];
+      const Eigen::Vector2d& b2 = r.pts[j + 1 < e ? j + 1 : b];
+      if ((a2.y() > p.y()) != (b2.y() > p.y()) &&
+          p.x() < a2.x() + (p.y() - a2.y()) * (b2.x() - a2.x()) / (b2.y() - a2.y()))
+        inside = !inside;
+    }
+  }
+  if (inside) return true;
+  for (size_t k = 0; k < rings; ++k) {
+    const size_t b = r.ring_start[k], e = k + 1 < rings ? r.ring_start[k + 1] : r.pts.size();
+    for (size_t j = b; j < e; ++j)
+      if (dist_segment_2d(p, r.pts[j], r.pts[j + 1 < e ? j + 1 : b]) <= slack) return true;
+  }
+  return false;
 }
 
 Error SurfaceIndex::build(const SiteMap& site, double cell, double max_gate) {
@@ -191,14 +224,22 @@ Error SurfaceIndex::build(const SiteMap& site, double cell, double max_gate) {
   return Error::ok();
 }
 
-void SurfaceIndex::lookup(const Eigen::Vector3d& p, const uint32_t** begin, const uint32_t** end) const {
+void SurfaceIndex::lookup(const Eigen::Vector3d& p, const uint32_t** begin, const uint32_t** end,
+                          LookupCache* cache) const {
   *begin = *end = nullptr;
-  const int64_t x = voxel_coord(p.x(), inv_cell_), y = voxel_coord(p.y(), inv_cell_), z = voxel_coord(p.z(), inv_cell_);
-  if (std::abs(x) > kMaxVoxelCoord || std::abs(y) > kMaxVoxelCoord || std::abs(z) > kMaxVoxelCoord) return;
-  const uint32_t c = hash_.find(voxel_key(x, y, z));
-  if (c == VoxelHash::kNone) return;
-  *begin = candidates_.data() + cell_begin_[c];
-  *end = candidates_.data() + cell_begin_[c + 1];
+  uint64_t key;
+  if (!cell_key(p, inv_cell_, &key)) return;
+  if (cache && cache->key == key) {
+    *begin = cache->begin;
+    *end = cache->end;
+    return;
+  }
+  const uint32_t c = hash_.find(key);
+  if (c != VoxelHash::kNone) {
+    *begin = candidates_.data() + cell_begin_[c];
+    *end = candidates_.data() + cell_begin_[c + 1];
+  }
+  if (cache) *cache = {key, *begin, *end};
 }
 
 // ------------------------------------------------------------------ registration ---
@@ -224,11 +265,15 @@ Cloud voxel_downsample(const Cloud& pts, double voxel) {
   hash.reserve(pts.size() / 2 + 16);
   Cloud out;
   const double inv = 1.0 / voxel;
+  uint64_t last_key = ~uint64_t(0);  // consecutive points mostly share a voxel: skip the hash then
+  uint32_t last = 0;
   for (const auto& x : pts) {
     const Eigen::Vector3d& p = x.p;
-    const int64_t vx = voxel_coord(p.x(), inv), vy = voxel_coord(p.y(), inv), vz = voxel_coord(p.z(), inv);
-    if (std::abs(vx) > kMaxVoxelCoord || std::abs(vy) > kMaxVoxelCoord || std::abs(vz) > kMaxVoxelCoord) continue;
-    const uint32_t i = hash.insert(voxel_key(vx, vy, vz), static_cast<uint32_t>(out.size()));
+    uint64_t key;
+    if (!cell_key(p, inv, &key)) continue;
+    const uint32_t i = key == last_key ? last : hash.insert(key, static_cast<uint32_t>(out.size()));
+    last_key = key;
+    last = i;
     if (i == out.size()) {
       out.push_back({p * x.w, x.w});
     } else {
@@ -250,6 +295,13 @@ Cloud voxel_downsample_raw(const float* xyz, size_t n, double min_range, double 
   out.reserve(n / 3 + 16);
   const double inv = 1.0 / voxel, r0 = min_range * min_range, r1 = max_range * max_range;
   *finite = 0;
+  // A small direct-mapped table of recent voxels in front of the hash: a spinning LiDAR's scan
+  // comes column by column, so a voxel seen one column (one ring count) earlier is usually
+  // still in it, and the big table's probe is a cache miss.
+  constexpr size_t kRecent = 256;
+  uint64_t recent_key[kRecent];
+  uint32_t recent_val[kRecent];
+  std::fill(recent_key, recent_key + kRecent, ~uint64_t(0));
   for (size_t i = 0; i < n; ++i) {
     const float* f = xyz + 3 * i;
     if (!std::isfinite(f[0]) || !std::isfinite(f[1]) || !std::isfinite(f[2])) continue;
@@ -257,9 +309,17 @@ Cloud voxel_downsample_raw(const float* xyz, size_t n, double min_range, double 
     const Eigen::Vector3d p(f[0], f[1], f[2]);
     const double rr = p.squaredNorm();
     if (rr < r0 || rr > r1) continue;
-    const int64_t vx = voxel_coord(p.x(), inv), vy = voxel_coord(p.y(), inv), vz = voxel_coord(p.z(), inv);
-    if (std::abs(vx) > kMaxVoxelCoord || std::abs(vy) > kMaxVoxelCoord || std::abs(vz) > kMaxVoxelCoord) continue;
-    const uint32_t k = hash.insert(voxel_key(vx, vy, vz), static_cast<uint32_t>(out.size()));
+    uint64_t key;
+    if (!cell_key(p, inv, &key)) continue;
+    const size_t slot = static_cast<size_t>((key * 0x9E3779B97F4A7C15ULL) >> 56);
+    uint32_t k;
+    if (recent_key[slot] == key) {
+      k = recent_val[slot];
+    } else {
+      k = hash.insert(key, static_cast<uint32_t>(out.size()));
+      recent_key[slot] = key;
+      recent_val[slot] = k;
+    }
     if (k == out.size()) {
       out.push_back({p, 1.0});
     } else {
@@ -303,9 +363,9 @@ double total_weight(const Cloud& pts) {
 // corner lies off both planes, and walls near the robot have more corners in view than those
 // far away, which biased the lab's pose by 1-4 mm towards the nearer wall.
 inline int correspond(const SurfaceIndex& index, const Eigen::Vector3d& q, const Eigen::Vector3d& o, double margin,
-                      double gate, double corner, double* r) {
+                      double gate, double corner, double* r, SurfaceIndex::LookupCache* cache = nullptr) {
   const uint32_t *b, *e;
-  index.lookup(q, &b, &e);
+  index.lookup(q, &b, &e, cache);
   int best = -1;
   double best_abs = gate;
   const double reach = std::max(gate, corner);
@@ -357,13 +417,14 @@ Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isom
     assoc->assign(pts.size(), -1);
     refresh = true;
   }
+  SurfaceIndex::LookupCache cache;
   for (size_t i = 0; i < pts.size(); ++i) {
     const Eigen::Vector3d q = R * pts[i].p + t;
     double r = 0;
     int k;
     if (refresh || !assoc) {
       // The voxel look-up is most of a step's cost; small steps reuse the last pairing.
-      k = correspond(index, q, o, margin, gate, corner, &r);
+      k = correspond(index, q, o, margin, gate, corner, &r, &cache);
       if (assoc) (*assoc)[i] = k;
     } else {
       k = (*assoc)[i];
@@ -443,15 +504,18 @@ bool gauss_newton(const SurfaceIndex& index, const Cloud& pts, Eigen::Isometry3d
                   const Eigen::Vector3d& sensor, const RelocalizationSettings& s, double gate, double kernel,
                   size_t max_iter, size_t* used, size_t* iterations, bool tukey = false, double min_used = 0,
                   double max_move = std::numeric_limits<double>::infinity(),
-                  const std::vector<uint8_t>* skip = nullptr) {
+                  const std::vector<uint8_t>* skip = nullptr, std::vector<int32_t>* fresh = nullptr) {
   const Eigen::Vector3d c = centroid_at(pts, *T);
   const Eigen::Isometry3d T0 = *T;
+  // `fresh`: pairings the caller just looked up at *T with this gate; the first step uses them.
   std::vector<int32_t> assoc;
+  if (fresh && fresh->size() == pts.size()) assoc.swap(*fresh);
+  const bool have_first = !assoc.empty();
   bool refresh = true;
   double recent[4] = {1e9, 1e9, 1e9, 1e9};  // last steps in tolerances
   for (size_t it = 0; it < max_iter; ++it) {
     const Normal ne = accumulate(index, pts, *T, c, sensor, s.visibility_margin, s.voxel_fine, gate, kernel, tukey, &assoc,
-                                 refresh, skip);
+                                 refresh && !(it == 0 && have_first), skip);
     ++*iterations;
     *used = ne.used;
     if (ne.used < 6) return false;
@@ -498,6 +562,7 @@ void check_registration(const SurfaceIndex& index, const Cloud& pts, const Eigen
   const Eigen::Vector3d c = centroid_at(pts, T);
   const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
   std::vector<int32_t> assoc(pts.size(), -1);  // one look-up pass serves the report and the Hessian
+  SurfaceIndex::LookupCache cache;
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d t = T.translation();
   const Eigen::Vector3d o = T * sensor;
@@ -509,7 +574,8 @@ void check_registration(const SurfaceIndex& index, const Cloud& pts, const Eigen
     const Eigen::Vector3d q = R * x.p + t;
     const double pw = x.w;
     double r = 0;
-    const int k = correspond(index, q, o, s.visibility_margin, std::max(s.surface_gate, s.gate_fine), s.voxel_fine, &r);
+    const int k = correspond(index, q, o, s.visibility_margin, std::max(s.surface_gate, s.gate_fine), s.voxel_fine, &r,
+                             &cache);
     if (k < 0) continue;
     assoc[&x - pts.data()] = k;
     if (std::abs(r) <= s.surface_gate) {
@@ -612,9 +678,13 @@ bool polish(const SurfaceIndex& index, const Cloud& pts, const Eigen::Vector3d& 
   const Eigen::Vector3d o = *T * sensor;
   std::vector<double> res;
   res.reserve(pts.size());
-  for (const auto& x : pts) {
+  // The scale's pairings are the ones the first step would look up: it starts from them.
+  std::vector<int32_t> assoc(pts.size(), -1);
+  SurfaceIndex::LookupCache cache;
+  for (size_t i = 0; i < pts.size(); ++i) {
     double r = 0;
-    const int k = correspond(index, *T * x.p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r);
+    const int k = correspond(index, *T * pts[i].p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r, &cache);
+    assoc[i] = k;
     if (k >= 0 && !(skip && (*skip)[k])) res.push_back(std::abs(r));
   }
   if (res.size() < 6) return false;
@@ -625,7 +695,7 @@ bool polish(const SurfaceIndex& index, const Cloud& pts, const Eigen::Vector3d& 
   size_t used = 0;
   Eigen::Isometry3d P = *T;
   if (!gauss_newton(index, pts, &P, sensor, s, s.gate_fine, scale, 2 * static_cast<size_t>(s.iterations), &used,
-                    iterations, true, 0, std::numeric_limits<double>::infinity(), skip) ||
+                    iterations, true, 0, std::numeric_limits<double>::infinity(), skip, &assoc) ||
       static_cast<double>(used) < s.min_inlier_ratio * static_cast<double>(pts.size()))
     return false;
   *T = P;
@@ -781,9 +851,10 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   size_t probe = 0, probe_in = 0;
   {
     const Eigen::Vector3d o = T * sensor;
+    SurfaceIndex::LookupCache cache;
     for (size_t i = 0; i < fine.size(); i += 8, ++probe) {
       double r = 0;
-      if (correspond(index, T * fine[i].p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r) >= 0) ++probe_in;
+      if (correspond(index, T * fine[i].p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r, &cache) >= 0) ++probe_in;
     }
   }
   if (static_cast<double>(probe_in) >= s.min_inlier_ratio * static_cast<double>(probe)) {

@@ -73,8 +73,16 @@ class SurfaceIndex {
   Error build(const SiteMap& site, double cell, double max_gate);
   bool empty() const { return planes_.empty(); }
   const Eigen::Vector3d& origin() const { return origin_; }
+  /// The last cell a caller looked up: consecutive scan points mostly share a cell, and the
+  /// hash probe is the costliest part of a look-up.
+  struct LookupCache {
+    uint64_t key = ~uint64_t(0);  // never a voxel_key
+    const uint32_t* begin = nullptr;
+    const uint32_t* end = nullptr;
+  };
   /// Candidates of the cell holding `p` (relative to origin): [begin, end) into candidates().
-  void lookup(const Eigen::Vector3d& p, const uint32_t** begin, const uint32_t** end) const;
+  void lookup(const Eigen::Vector3d& p, const uint32_t** begin, const uint32_t** end,
+              LookupCache* cache = nullptr) const;
   const std::vector<IndexPlane>& planes() const { return planes_; }
   /// Candidate entries carry this bit when their cell touches the polygon's boundary (an
   /// outer edge or a hole: a door, a window): only there is the exact extent tested.
