@@ -401,7 +401,9 @@ struct Normal {
 };
 
 // Normal equations of the left increment (t, w) about `c` at pose T: q' = R(w)(q - c) + c + t.
-// The 21 upper entries are summed by hand: Eigen's rankUpdate on a 6x6 costs twice as much here.
+// A point on plane n with u = q - c has the Jacobian (n, u x n), so a plane's share of the
+// normal equations follows from its weighted moments of u (1, u, u u^T) and of the residual:
+// 15 sums per point instead of the 27 products of the 6x6 outer product, assembled per plane.
 Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T,
                   const Eigen::Vector3d& c, const Eigen::Vector3d& sensor, double margin, double corner, double gate,
                   double kernel, bool tukey = false, std::vector<int32_t>* assoc = nullptr, bool refresh = true,
@@ -409,14 +411,21 @@ Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isom
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d t = T.translation();
   const Eigen::Vector3d o = T * sensor;
-  double h[21] = {0}, g[6] = {0};
-  double wsum = 0, wsq = 0;
-  size_t used = 0;
   const double inv_k2 = 1.0 / (kernel * kernel);
   if (assoc && assoc->size() != pts.size()) {
     assoc->assign(pts.size(), -1);
     refresh = true;
   }
+  struct Sums {
+    double w = 0, wr = 0, wrr = 0;
+    double u[3] = {0, 0, 0}, ur[3] = {0, 0, 0};
+    double uu[6] = {0, 0, 0, 0, 0, 0};  // upper triangle, row-major
+    uint32_t plane = 0;
+    size_t n = 0;
+  };
+  std::vector<int32_t> slot(index.planes().size(), -1);
+  std::vector<Sums> sums;
+  sums.reserve(64);
   SurfaceIndex::LookupCache cache;
   for (size_t i = 0; i < pts.size(); ++i) {
     const Eigen::Vector3d q = R * pts[i].p + t;
@@ -435,9 +444,6 @@ Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isom
       }
     }
     if (k < 0 || (skip && (*skip)[k])) continue;
-    const Eigen::Vector3d& nrm = index.planes()[k].normal;
-    const Eigen::Vector3d m = (q - c).cross(nrm);
-    const double J[6] = {nrm.x(), nrm.y(), nrm.z(), m.x(), m.y(), m.z()};
     double w;
     if (tukey) {  // biweight: exactly zero beyond the scale, so a moved wall pulls nothing
       const double v = 1.0 - r * r * inv_k2;
@@ -448,26 +454,52 @@ Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isom
       w = 1.0 / (u * u);
     }
     w *= pts[i].w;
-    int e = 0;
-    for (int i = 0; i < 6; ++i) {
-      const double wi = w * J[i];
-      g[i] += wi * r;
-      for (int j = i; j < 6; ++j) h[e++] += wi * J[j];
+    int32_t& sl = slot[k];
+    if (sl < 0) {
+      sl = static_cast<int32_t>(sums.size());
+      sums.emplace_back();
+      sums.back().plane = static_cast<uint32_t>(k);
     }
-    wsum += w;
-    wsq += w * r * r;
-    ++used;
+    Sums& S = sums[sl];
+    const double ux = q.x() - c.x(), uy = q.y() - c.y(), uz = q.z() - c.z();
+    const double wx = w * ux, wy = w * uy, wz = w * uz;
+    S.w += w;
+    S.wr += w * r;
+    S.wrr += w * r * r;
+    S.u[0] += wx;
+    S.u[1] += wy;
+    S.u[2] += wz;
+    S.ur[0] += wx * r;
+    S.ur[1] += wy * r;
+    S.ur[2] += wz * r;
+    S.uu[0] += wx * ux;
+    S.uu[1] += wx * uy;
+    S.uu[2] += wx * uz;
+    S.uu[3] += wy * uy;
+    S.uu[4] += wy * uz;
+    S.uu[5] += wz * uz;
+    ++S.n;
   }
-  Normal n;
-  int e = 0;
-  for (int i = 0; i < 6; ++i) {
-    n.b[i] = g[i];
-    for (int j = i; j < 6; ++j, ++e) n.H(i, j) = n.H(j, i) = h[e];
+  Normal out;
+  for (const Sums& S : sums) {
+    const Eigen::Vector3d& nrm = index.planes()[S.plane].normal;
+    Eigen::Matrix3d nx;  // nx v = n x v; u x n = -nx u, so sum w (u x n)(u x n)^T = nx (sum w u u^T) nx^T
+    nx << 0, -nrm.z(), nrm.y(), nrm.z(), 0, -nrm.x(), -nrm.y(), nrm.x(), 0;
+    Eigen::Matrix3d uu;
+    uu << S.uu[0], S.uu[1], S.uu[2], S.uu[1], S.uu[3], S.uu[4], S.uu[2], S.uu[4], S.uu[5];
+    const Eigen::Vector3d su(S.u[0], S.u[1], S.u[2]), sur(S.ur[0], S.ur[1], S.ur[2]);
+    const Eigen::Vector3d m = su.cross(nrm);  // sum w (u x n)
+    out.H.block<3, 3>(0, 0) += S.w * nrm * nrm.transpose();
+    out.H.block<3, 3>(0, 3) += nrm * m.transpose();
+    out.H.block<3, 3>(3, 3) += nx * uu * nx.transpose();
+    out.b.head<3>() += S.wr * nrm;
+    out.b.tail<3>() += sur.cross(nrm);
+    out.weight += S.w;
+    out.weighted_sq += S.wrr;
+    out.used += S.n;
   }
-  n.weight = wsum;
-  n.weighted_sq = wsq;
-  n.used = used;
-  return n;
+  out.H.block<3, 3>(3, 0) = out.H.block<3, 3>(0, 3).transpose();
+  return out;
 }
 
 Eigen::Isometry3d apply_increment(const Eigen::Isometry3d& T, const Vec6& d, const Eigen::Vector3d& c) {
