@@ -4,10 +4,45 @@ pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=1.6)
 
 add_library(bimprojd_lib STATIC
-  src/auth.cpp src/backends.cpp src/config.cpp src/daemon.cpp src/gate.cpp src/layout.cpp src/perception_localizer.cpp
-  src/png.cpp src/state_store.cpp src/validate.cpp src/wire_check.cpp)
+  src/auth.cpp src/backends.cpp src/config.cpp src/daemon.cpp src/gate.cpp src/layout.cpp src/lcm_camera.cpp
+  src/perception_localizer.cpp src/png.cpp src/state_store.cpp src/validate.cpp src/wire_check.cpp)
 target_include_directories(bimprojd_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bimprojd_lib PUBLIC bimproj bimproj_lcmtypes OpenSSL::Crypto PkgConfig::SYSTEMD PkgConfig::GPIOD ZLIB::ZLIB)
+
+# Hardware back ends that need headers a build machine may lack. AUTO builds each one whose
+# headers are found (tools/debian-packages.txt lists them, so they normally are); ON makes a
+# missing one a configure error; OFF leaves it out. A back end that is not built is refused
+# by the config parser (and so by --check-config), never accepted and failed at start.
+set(BIMPROJ_WITH_KMS AUTO CACHE STRING "display.backend = kms (DRM/KMS + GBM + EGL): AUTO, ON or OFF")
+set(BIMPROJ_WITH_V4L2 AUTO CACHE STRING "camera.backend = v4l2 (V4L2 mmap streaming): AUTO, ON or OFF")
+set_property(CACHE BIMPROJ_WITH_KMS PROPERTY STRINGS AUTO ON OFF)
+set_property(CACHE BIMPROJ_WITH_V4L2 PROPERTY STRINGS AUTO ON OFF)
+if(NOT BIMPROJ_WITH_KMS STREQUAL "OFF")
+  pkg_check_modules(KMS IMPORTED_TARGET libdrm gbm egl glesv2)
+  if(KMS_FOUND)
+    target_sources(bimprojd_lib PRIVATE src/kms_display.cpp)
+    target_link_libraries(bimprojd_lib PUBLIC PkgConfig::KMS)
+    target_compile_definitions(bimprojd_lib PUBLIC BIMPROJD_HAVE_KMS=1)
+    message(STATUS "bimprojd: display back end kms built")
+  elseif(BIMPROJ_WITH_KMS STREQUAL "ON")
+    message(FATAL_ERROR "BIMPROJ_WITH_KMS=ON but libdrm/gbm/egl/glesv2 were not found (libdrm-dev libgbm-dev libegl-dev libgles-dev)")
+  else()
+    message(STATUS "bimprojd: libdrm/gbm not found: display back end kms NOT built")
+  endif()
+endif()
+if(NOT BIMPROJ_WITH_V4L2 STREQUAL "OFF")
+  include(CheckIncludeFileCXX)
+  check_include_file_cxx(linux/videodev2.h BIMPROJD_HAVE_VIDEODEV2_H)
+  if(BIMPROJD_HAVE_VIDEODEV2_H)
+    target_sources(bimprojd_lib PRIVATE src/v4l2_camera.cpp)
+    target_compile_definitions(bimprojd_lib PUBLIC BIMPROJD_HAVE_V4L2=1)
+    message(STATUS "bimprojd: camera back end v4l2 built")
+  elseif(BIMPROJ_WITH_V4L2 STREQUAL "ON")
+    message(FATAL_ERROR "BIMPROJ_WITH_V4L2=ON but linux/videodev2.h was not found (linux-libc-dev)")
+  else()
+    message(STATUS "bimprojd: linux/videodev2.h not found: camera back end v4l2 NOT built")
+  endif()
+endif()
 if(BIMPROJ_SANITIZE)
   # LCM 1.3.1's lcm-cpp-impl.hpp casts its subscription's void* user data to a derived class
   # in a way UBSan's vptr check flags (LCMMHUntypedSubscription::cb_func); the object is of the

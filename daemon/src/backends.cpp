@@ -176,7 +176,10 @@ std::unique_ptr<Camera> make_none_camera() { return std::make_unique<NoneCamera>
 
 std::unique_ptr<Display> make_display(const Config& c, lcm::LCM* lcm, std::string* error) {
   if (c.display == "offscreen") return make_offscreen_display(c, lcm);
-  *error = "display.backend = " + c.display + " is not built yet (only offscreen)";
+#ifdef BIMPROJD_HAVE_KMS
+  if (c.display == "kms") return make_kms_display(c, error);
+#endif
+  *error = "display.backend = " + c.display + " is not built into this bimprojd";
   return nullptr;
 }
 std::unique_ptr<Gpio> make_gpio(const Config& c, std::string* error) {
@@ -185,9 +188,16 @@ std::unique_ptr<Gpio> make_gpio(const Config& c, std::string* error) {
   *error = "gpio.backend = " + c.gpio + " is unknown";
   return nullptr;
 }
-std::unique_ptr<Camera> make_camera(const Config& c, std::string* error) {
+std::unique_ptr<Camera> make_camera(const Config& c, lcm::LCM* lcm, RejectFn reject, std::string* error) {
   if (c.camera == "none") return make_none_camera();
-  *error = "camera.backend = " + c.camera + " is not built yet (only none)";
+  if (c.camera == "lcm") {
+    if (!lcm) { *error = "camera.backend = lcm needs the daemon's LCM"; return nullptr; }
+    return make_lcm_camera(c, lcm, std::move(reject));
+  }
+#ifdef BIMPROJD_HAVE_V4L2
+  if (c.camera == "v4l2") return make_v4l2_camera(c, error);
+#endif
+  *error = "camera.backend = " + c.camera + " is not built into this bimprojd";
   return nullptr;
 }
 

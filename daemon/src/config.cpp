@@ -2,6 +2,7 @@
 
 #include <cerrno>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <array>
 #include <cstring>
@@ -13,6 +14,26 @@
 #include <sys/stat.h>
 
 namespace bimprojd {
+
+bool backend_built(const std::string& kind, const std::string& name) {
+  if (kind == "display") {
+    if (name == "offscreen") return true;
+#ifdef BIMPROJD_HAVE_KMS
+    if (name == "kms") return true;
+#endif
+    return false;
+  }
+  if (kind == "gpio") return name == "none" || name == "gpiod";  // libgpiod is a hard dependency
+  if (kind == "camera") {
+    if (name == "none" || name == "lcm") return true;
+#ifdef BIMPROJD_HAVE_V4L2
+    if (name == "v4l2") return true;
+#endif
+    return false;
+  }
+  return false;
+}
+
 namespace {
 
 std::string trim(const std::string& s) {
@@ -74,6 +95,42 @@ bool parse_bool(const std::string& v, bool* out, std::string* err) {
   return false;
 }
 
+// A backend key: one of the known names, and compiled in, so that --check-config refuses
+// what start-up could only fail at.
+bool parse_backend(const std::string& kind, const std::string& v, std::initializer_list<const char*> choices,
+                   std::string* out, std::string* err) {
+  std::string chosen;
+  if (!parse_choice(v, choices, &chosen, err)) return false;
+  if (!backend_built(kind, chosen)) {
+    *err = "'" + chosen + "' is not built into this bimprojd (its headers were missing at build time: see BIMPROJ_WITH_" +
+           (kind == "display" ? std::string("KMS") : std::string("V4L2")) + " in daemon/CMakeLists.txt)";
+    return false;
+  }
+  *out = chosen;
+  return true;
+}
+
+bool parse_path(const std::string& v, std::string* out, std::string* err) {
+  if (v.empty() || v[0] != '/') { *err = "must be an absolute path"; return false; }
+  *out = v;
+  return true;
+}
+
+// "WIDTHxHEIGHT" or "WIDTHxHEIGHT@HZ" (or "auto").
+bool parse_mode(const std::string& v, std::string* out, std::string* err) {
+  if (v == "auto") { *out = v; return true; }
+  unsigned w = 0, h = 0, hz = 0;
+  char tail = 0;
+  const int n = std::sscanf(v.c_str(), "%ux%u@%u%c", &w, &h, &hz, &tail);
+  const bool ok = (n == 2 && v.find('@') == std::string::npos) || n == 3;
+  if (!ok || w < 1 || h < 1 || w > 8192 || h > 8192 || (n == 3 && (hz < 1 || hz > 1000))) {
+    *err = "'" + v + "' is not auto, WIDTHxHEIGHT or WIDTHxHEIGHT@HZ";
+    return false;
+  }
+  *out = v;
+  return true;
+}
+
 // Checks that need more than one key; reported without a line number. The GPIO ones are all
 // --safe-state needs (it drives those lines), so they are their own function.
 bool gpio_check(const Config& c, std::string* err) {
@@ -118,6 +175,16 @@ bool lcm_check(const Config& c, std::string* err) {
 
 bool cross_check(const Config& c, std::string* err) {
   if (!gpio_check(c, err) || !lcm_check(c, err)) return false;
+  if (c.display_mode != "auto") {
+    unsigned w = 0, h = 0;
+    std::sscanf(c.display_mode.c_str(), "%ux%u", &w, &h);
+    // The layout is rendered at the projector's resolution; a scaled mode would move every mark.
+    if (int64_t(w) != c.display_width || int64_t(h) != c.display_height) {
+      *err = "display.mode " + c.display_mode + " is not display.width x display.height (" + std::to_string(c.display_width) +
+             "x" + std::to_string(c.display_height) + ")";
+      return false;
+    }
+  }
   if (c.map_min_range_m >= c.map_max_range_m) { *err = "map.min_range_m must be below map.max_range_m"; return false; }
   // The lidar mounting is a rigid transform: angles beyond a full turn are a typo (degrees?).
   for (int i = 3; i < 6; ++i)
@@ -126,6 +193,16 @@ bool cross_check(const Config& c, std::string* err) {
     if (std::fabs(c.T_base_lidar_xyzrpy[i]) > 10) { *err = "robot.T_base_lidar: x, y, z must be within 10 m of the base"; return false; }
   const auto& k = c.projector_fx_fy_cx_cy;
   if (k[0] <= 0 || k[1] <= 0) { *err = "projector.intrinsics: fx and fy must be > 0"; return false; }
+  const auto& kc = c.camera_fx_fy_cx_cy;
+  const bool cam_uncalibrated = kc[0] == 0 && kc[1] == 0 && kc[2] == 0 && kc[3] == 0;
+  if (!cam_uncalibrated && (kc[0] <= 0 || kc[1] <= 0)) { *err = "camera.intrinsics: fx and fy must be > 0 (or all 0: not calibrated)"; return false; }
+  for (double d : c.camera_distortion)
+    if (std::fabs(d) > 10) { *err = "camera.distortion: |k1 k2 p1 p2 k3| must be <= 10"; return false; }
+  for (int i = 3; i < 6; ++i)
+    if (std::fabs(c.camera_T_projector_camera_xyzrpy[i]) > 6.2832) { *err = "camera.T_projector_camera: roll, pitch, yaw are radians in [-2 pi, 2 pi]"; return false; }
+  for (int i = 0; i < 3; ++i)
+    if (std::fabs(c.camera_T_projector_camera_xyzrpy[i]) > 2) { *err = "camera.T_projector_camera: the camera is on the projector head, within 2 m"; return false; }
+  if (c.camera_format == "NV12" && (c.camera_width % 2 || c.camera_height % 2)) { *err = "camera.format NV12 needs an even camera.width and camera.height"; return false; }
   // OpenCV coefficients of a real projector lens are well below 1; larger is a units mistake.
   for (double d : c.projector_distortion)
     if (std::fabs(d) > 10) { *err = "projector.distortion: |k1 k2 p1 p2 k3| must be <= 10"; return false; }
@@ -150,9 +227,29 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"lcm.allow_network", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.lcm_allow_network, e); }},
       {"status.period_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 60, &c.status_period_s, e); }},
       {"safety.pose_max_age_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 10, &c.pose_max_age_s, e); }},
-      {"display.backend", [&](const std::string& v, std::string* e) { return parse_choice(v, {"offscreen", "kms"}, &c.display, e); }},
-      {"gpio.backend", [&](const std::string& v, std::string* e) { return parse_choice(v, {"none", "gpiod"}, &c.gpio, e); }},
-      {"camera.backend", [&](const std::string& v, std::string* e) { return parse_choice(v, {"none", "v4l2", "lcm"}, &c.camera, e); }},
+      {"display.backend", [&](const std::string& v, std::string* e) { return parse_backend("display", v, {"offscreen", "kms"}, &c.display, e); }},
+      {"display.device", [&](const std::string& v, std::string* e) { return parse_path(v, &c.display_device, e); }},
+      {"display.connector", [&](const std::string& v, std::string* e) {
+         if (v.empty() || v.size() > 32) { *e = "must be auto or a connector name such as HDMI-A-1"; return false; }
+         c.display_connector = v;
+         return true;
+       }},
+      {"display.mode", [&](const std::string& v, std::string* e) { return parse_mode(v, &c.display_mode, e); }},
+      {"gpio.backend", [&](const std::string& v, std::string* e) { return parse_backend("gpio", v, {"none", "gpiod"}, &c.gpio, e); }},
+      {"camera.backend", [&](const std::string& v, std::string* e) { return parse_backend("camera", v, {"none", "v4l2", "lcm"}, &c.camera, e); }},
+      {"camera.device", [&](const std::string& v, std::string* e) { return parse_path(v, &c.camera_device, e); }},
+      {"camera.format", [&](const std::string& v, std::string* e) { return parse_choice(v, {"GREY", "YUYV", "UYVY", "NV12"}, &c.camera_format, e); }},
+      {"camera.width", [&](const std::string& v, std::string* e) { return parse_int(v, 16, 16384, &c.camera_width, e); }},
+      {"camera.height", [&](const std::string& v, std::string* e) { return parse_int(v, 16, 16384, &c.camera_height, e); }},
+      {"camera.frame_rate_hz", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 1000, &c.camera_frame_rate_hz, e); }},
+      {"camera.buffers", [&](const std::string& v, std::string* e) { return parse_int(v, 2, 32, &c.camera_buffers, e); }},
+      {"camera.intrinsics", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.camera_fx_fy_cx_cy, e); }},
+      {"camera.distortion", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.camera_distortion, e); }},
+      {"camera.T_projector_camera", [&](const std::string& v, std::string* e) {
+         if (!parse_doubles(v, &c.camera_T_projector_camera_xyzrpy, e)) return false;
+         c.camera_T_projector_camera_known = true;
+         return true;
+       }},
       {"auth.key_file", [&](const std::string& v, std::string* e) {
          if (v.empty() || v[0] != '/') { *e = "must be an absolute path"; return false; }
          c.key_file = v;
@@ -170,6 +267,7 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"input.max_mesh_triangles", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 26, &c.max_mesh_triangles, e); }},
       {"input.max_plan_bytes", [&](const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_plan_bytes, e); }},
       {"input.max_plan_goals", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 20, &c.max_plan_goals, e); }},
+      {"input.max_camera_bytes", [&](const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_camera_bytes, e); }},
       {"input.max_plan_items", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 20, &c.max_plan_items, e); }},
       {"safety.odometry_timeout_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 10, &c.odometry_timeout_s, e); }},
       {"safety.stationary_linear_mps", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.stationary_linear_mps, e); }},

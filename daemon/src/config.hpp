@@ -69,6 +69,9 @@ struct Config {
                                            ///< libcore verifies every claim on point evidence)
 
   std::string display = "offscreen";   ///< offscreen | kms
+  std::string display_device = "/dev/dri/card0";  ///< kms: the DRM card node (not a render node)
+  std::string display_connector = "auto";  ///< kms: connector name as the kernel calls it (HDMI-A-1, DP-2), or auto = first connected
+  std::string display_mode = "auto";   ///< kms: WIDTHxHEIGHT[@HZ]; must be display.width x display.height; auto = best mode of that size
   int64_t display_width = 1920;        ///< projector resolution [px]
   int64_t display_height = 1080;       ///< [px]
   double display_frame_rate_hz = 10;   ///< frames per second on the offscreen/kms output
@@ -86,6 +89,16 @@ struct Config {
   bool gpio_interlock_active_low = false;
 
   std::string camera = "none";         ///< none | v4l2 | lcm
+  std::string camera_device = "/dev/video0";  ///< v4l2: the capture node
+  std::string camera_format = "GREY";  ///< v4l2 pixel format: GREY | YUYV | UYVY | NV12 (only the luma is kept)
+  int64_t camera_width = 1280;         ///< v4l2 capture size [px]
+  int64_t camera_height = 720;         ///< [px]
+  double camera_frame_rate_hz = 30;    ///< v4l2 frame rate asked of the driver [Hz]
+  int64_t camera_buffers = 4;          ///< v4l2 mmap buffers
+  std::array<double, 4> camera_fx_fy_cx_cy{0, 0, 0, 0};  ///< v4l2 intrinsics [px]; all 0 = not calibrated
+  std::array<double, 5> camera_distortion{0, 0, 0, 0, 0};  ///< k1 k2 p1 p2 k3 (OpenCV)
+  bool camera_T_projector_camera_known = false;  ///< camera.T_projector_camera given
+  std::array<double, 6> camera_T_projector_camera_xyzrpy{0, 0, 0, 0, 0, 0};  ///< camera mount on the projector head [m, rad]
   std::string key_file = "/etc/bimproj/keys";  ///< HMAC deployment keys (root-only)
   double replay_window_s = 5.0;        ///< accepted clock skew of signed commands [s]
   std::string state_dir = "/var/lib/bimproj";  ///< last good alignment is kept here
@@ -98,7 +111,12 @@ struct Config {
   int64_t max_plan_bytes = 16 << 20;   ///< encoded plan_t [bytes]
   int64_t max_plan_goals = 1000;
   int64_t max_plan_items = 10000;
+  int64_t max_camera_bytes = 64 << 20; ///< camera_frame_t pixel data [bytes]
 };
+
+/// Whether a back end of this name is compiled into this binary (daemon/CMakeLists.txt
+/// BIMPROJ_WITH_KMS / BIMPROJ_WITH_V4L2); `kind` is "display", "gpio" or "camera".
+bool backend_built(const std::string& kind, const std::string& name);
 
 /// Parses `text`; on failure returns false and sets `error` to "LINE: message".
 bool parse_config(const std::string& text, Config* out, std::string* error);

@@ -158,10 +158,11 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   // GPIO first: the outputs are requested dark, before anything could light them.
   gpio_ = make_gpio(cfg_, error);
   if (!gpio_) return false;
-  camera_ = make_camera(cfg_, error);
-  if (!camera_) return false;
   lcm_ = std::make_unique<lcm::LCM>(cfg_.lcm_url);
   if (!lcm_->good()) { *error = "cannot open LCM at " + cfg_.lcm_url; return false; }
+  // After LCM: camera.backend = lcm subscribes CAMERA_FRAME on it.
+  camera_ = make_camera(cfg_, lcm_.get(), [this](const std::string& ch, const std::string& why) { reject(ch, why); }, error);
+  if (!camera_) return false;
   display_ = make_display(cfg_, lcm_.get(), error);
   if (!display_) return false;
   // The renderer at start, not at the first stand: a machine without EGL is a deployment
@@ -216,7 +217,7 @@ int Daemon::run() {
   show_frame();
   publish_status();
   while (!stop_) {
-    pollfd fds[7];
+    pollfd fds[8];
     int n = 0;
     const int i_lcm = n;
     fds[n++] = {lcm_->getFileno(), POLLIN, 0};
@@ -226,10 +227,11 @@ int Daemon::run() {
     fds[n++] = {status_fd_, POLLIN, 0};
     const int i_frame = n;
     fds[n++] = {frame_fd_, POLLIN, 0};
-    int i_wd = -1, i_gpio = -1, i_cam = -1;
+    int i_wd = -1, i_gpio = -1, i_cam = -1, i_disp = -1;
     if (watchdog_fd_ >= 0) { i_wd = n; fds[n++] = {watchdog_fd_, POLLIN, 0}; }
     if (gpio_->fd() >= 0) { i_gpio = n; fds[n++] = {gpio_->fd(), POLLIN, 0}; }
     if (camera_->fd() >= 0) { i_cam = n; fds[n++] = {camera_->fd(), POLLIN, 0}; }
+    if (display_->fd() >= 0) { i_disp = n; fds[n++] = {display_->fd(), POLLIN, 0}; }
     // A pending on-change STATUS is rate limited to 20 Hz; otherwise sleep until an fd.
     const int timeout_ms = status_dirty_ ? 50 : -1;
     const int r = ::poll(fds, static_cast<nfds_t>(n), timeout_ms);
@@ -258,12 +260,28 @@ int Daemon::run() {
       std::string e;
       if (!gpio_->on_readable(&e)) set_error(e);
     }
-    if (i_cam >= 0 && (fds[i_cam].revents & POLLIN)) camera_->on_readable();
+    if (i_cam >= 0 && (fds[i_cam].revents & POLLIN)) {
+      std::string e;
+      if (!camera_->on_readable(&e)) set_error(e);
+    }
+    // camera_->latest() is there for the closed-loop check; say once that frames arrive.
+    if (!camera_seen_ && camera_->latest()) {
+      camera_seen_ = true;
+      const CameraFrame& f = *camera_->latest();
+      logf(SD_INFO, "camera %s: first frame %dx%d%s", camera_->name(), f.width, f.height,
+           f.has_intrinsics ? "" : " (no intrinsics: not calibrated)");
+    }
     // The gate is re-evaluated on every iteration, whatever woke us.
     update_gate();
     if (fds[i_frame].revents & POLLIN) {
       drain(frame_fd_);
       show_frame();
+    }
+    // After show_frame: a flip that completed lets the newest frame (black, if the gate
+    // just closed) go to the screen at the next vblank.
+    if (i_disp >= 0 && (fds[i_disp].revents & POLLIN)) {
+      std::string e;
+      if (!display_->on_readable(&e)) set_error("display: " + e);
     }
     const int64_t now = mono_us();
     if (fds[i_status].revents & POLLIN) {

@@ -93,6 +93,7 @@ class Daemon {
   std::unique_ptr<Display> display_;
   std::unique_ptr<Gpio> gpio_;
   std::unique_ptr<Camera> camera_;
+  bool camera_seen_ = false;       // the first camera frame was logged
   KeyStore keys_;
   std::unique_ptr<CommandAuthenticator> auth_;
   ProjectorGate gate_;

@@ -1,5 +1,6 @@
 #include "wire_check.hpp"
 
+#include <bimproj/camera_frame_t.hpp>
 #include <bimproj/command_t.hpp>
 #include <bimproj/lidar_scan_t.hpp>
 #include <bimproj/odometry_t.hpp>
@@ -186,6 +187,7 @@ InputLimits limits_from_config(const Config& c) {
   l.max_plan_bytes = c.max_plan_bytes;
   l.max_plan_goals = c.max_plan_goals;
   l.max_plan_items = c.max_plan_items;
+  l.max_camera_bytes = c.max_camera_bytes;
   return l;
 }
 
@@ -215,6 +217,15 @@ bool check_odometry(const void* data, size_t size, const InputLimits& L, std::st
   r.string("child_frame", 64);
   r.skip(kPose + 6 * 8 + 72 * 8, "pose/velocities/covariances");
   return finish(r, "odometry_t", why);
+}
+
+bool check_camera_frame(const void* data, size_t size, const InputLimits& L, std::string* why) {
+  Reader r(data, size);
+  r.fingerprint(bimproj::camera_frame_t::getHash(), "camera_frame_t");
+  r.skip(8 + 8 + 4 + 4 + 9 * 8 + 5 * 8 + kPose + 1, "utime..encoding");
+  int32_t n = 0;
+  if (r.count(&n, "num_bytes", L.max_camera_bytes, 1)) r.array(n, 1, "data");
+  return finish(r, "camera_frame_t", why);
 }
 
 bool check_site_map(const void* data, size_t size, const InputLimits& L, std::string* why) {

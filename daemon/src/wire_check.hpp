@@ -30,6 +30,7 @@ struct InputLimits {
   int64_t max_string_bytes = 4096;         ///< any one string field, without its NUL
   int64_t max_command_bytes = 16384;       ///< encoded command_t [bytes]
   int64_t max_command_args = 32;
+  int64_t max_camera_bytes = 64 << 20;     ///< camera_frame_t.num_bytes
 };
 
 InputLimits limits_from_config(const Config& c);
@@ -41,6 +42,7 @@ bool check_odometry(const void* data, size_t size, const InputLimits& limits, st
 bool check_site_map(const void* data, size_t size, const InputLimits& limits, std::string* why);
 bool check_plan(const void* data, size_t size, const InputLimits& limits, std::string* why);
 bool check_command(const void* data, size_t size, const InputLimits& limits, std::string* why);
+bool check_camera_frame(const void* data, size_t size, const InputLimits& limits, std::string* why);
 
 /// Runs the matching check_*, then the generated decoder, and insists it consumed the
 /// whole buffer. `check` is one of the functions above.

@@ -92,15 +92,15 @@ TEST(Gpio, GpiodConfigNeedsInterlockAndDistinctLines) {
   EXPECT_TRUE(parse_config("gpio.backend = gpiod\ngpio.blank_line = 2\ngpio.interlock_line = 3\n", &c, &err)) << err;
 }
 
-TEST(Backends, UnbuiltBackendsAreRefusedByName) {
+TEST(Backends, UnknownBackendsAreRefusedByName) {
   Config c;
-  c.display = "kms";
-  c.camera = "v4l2";
+  c.display = "x11";
+  c.camera = "usb";
   std::string err;
   EXPECT_EQ(make_display(c, nullptr, &err), nullptr);
-  EXPECT_EQ(err, "display.backend = kms is not built yet (only offscreen)");
-  EXPECT_EQ(make_camera(c, &err), nullptr);
-  EXPECT_EQ(err, "camera.backend = v4l2 is not built yet (only none)");
+  EXPECT_EQ(err, "display.backend = x11 is not built into this bimprojd");
+  EXPECT_EQ(make_camera(c, nullptr, {}, &err), nullptr);
+  EXPECT_EQ(err, "camera.backend = usb is not built into this bimprojd");
 }
 
 TEST(Png, Gray8Structure) {
