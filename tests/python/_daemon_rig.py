@@ -528,3 +528,97 @@ def scenario_lit_only_projecting_then_black_at_once(bin_dir: Path, work: Path) -
     assert all(f.lit == 0 for f in rig.frames if f.utime >= t_move), "lit while moving"
     assert rig.status.state_name == "RELOCALIZING" and rig.status.projector_lit == 0, describe(rig.status)
     assert rig.terminate()[0] == 0
+
+
+def camera_frame(seq: int, utime: int, w: int = 8, h: int = 6, *, num_bytes: int | None = None) -> Any:
+    m = T["camera_frame_t"]()
+    m.utime, m.seq, m.width, m.height = utime, seq, w, h
+    m.K = [400.0, 0.0, (w - 1) / 2, 0.0, 400.0, (h - 1) / 2, 0.0, 0.0, 1.0]
+    m.distortion = [0.0] * 5
+    m.T_projector_camera.position = [0.05, 0.0, 0.0]
+    m.T_projector_camera.orientation = [1.0, 0.0, 0.0, 0.0]
+    m.encoding = m.ENCODING_GRAY8
+    m.data = bytes(range(w * h)) if num_bytes is None else bytes(num_bytes)
+    m.num_bytes = len(m.data)
+    return m
+
+
+def light_up(bin_dir: Path, work: Path, extra_conf: str = "") -> tuple[Rig, Callable[..., None], Callable[[], None]]:
+    """The room of scenario_lit_only_projecting_then_black_at_once, up to lit frames in PROJECTING.
+    Returns the rig, stand(seconds, v=0) (odometry at 50 Hz at the goal) and relocalize() (the two
+    static sweeps of a stand, then odometry until lit)."""
+    conf = write_setup(work)
+    with conf.open("a") as f:
+        f.write("display.width = 64\ndisplay.height = 48\nprojector.intrinsics = 40 40 31.5 23.5\n"
+                "robot.T_base_projector = 0 0 0.5 -1.5707963267948966 0 -1.5707963267948966\n" + extra_conf)
+    write_saved_alignment(work, "room-1", 0.0, 0.0, 0.0)
+    rig = Rig(bin_dir, conf, work / "log")
+    rig.send(CH.SITE_MAP, room_site_map("room-1"))
+    rig.send(CH.PLAN, room_plan("room-1"))
+    rig.wait(lambda s: s.state_name == "ALIGNED" and s.plan_id == "plan-room", what="ALIGNED with the plan")
+    clock = {"t": 10_000_000, "seq": 300}
+    rig.send(CH.COMMAND, command("goto", "g1"))
+    rig.wait(lambda s: s.state_name == "NAVIGATING", what="NAVIGATING")
+
+    def stand(seconds: float, v: float = 0.0) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            clock["t"] += 20_000
+            rig.send(CH.ODOMETRY, odometry(clock["t"], 2.0, 2.5, 0.0, v=v))
+            rig.pump(0.02)
+
+    def relocalize() -> None:
+        rig.wait(lambda s: s.state_name == "RELOCALIZING", what="RELOCALIZING")
+        for k in range(2):
+            clock["seq"] += 1
+            rig.send(CH.LIDAR_SCAN, scan(clock["seq"], clock["t"], room_sweep(k)))
+            stand(0.15)
+        end = time.monotonic() + 10 * SLOWDOWN
+        while time.monotonic() < end and not (rig.status.state_name == "PROJECTING" and rig.status.projector_lit):
+            stand(0.1)
+        assert rig.status.state_name == "PROJECTING" and rig.status.projector_lit == 1, describe(rig.status)
+        stand(0.2)
+        assert rig.frames[-1].lit == 1, "no lit frame in PROJECTING"
+
+    stand(0.6)
+    relocalize()
+    return rig, stand, relocalize
+
+
+def scenario_blank_command_and_sigterm_black_at_once_lcm_camera(bin_dir: Path, work: Path) -> None:
+    """The gate's other closing paths with a lit projector: the `blank` command and SIGTERM each put a
+    black frame out within one frame period (50 ms at 20 Hz). On the way, camera.backend = lcm takes
+    the sim's CAMERA_FRAME and counts a malformed one as a rejected message."""
+    rig, stand, relocalize = light_up(bin_dir, work, "camera.backend = lcm\n")
+    rej0 = rig.status.msgs_rejected
+    rig.send(CH.CAMERA_FRAME, camera_frame(1, int(time.time() * 1e6)))
+    rig.send(CH.CAMERA_FRAME, camera_frame(2, int(time.time() * 1e6), num_bytes=7))
+    s = rig.wait(lambda s: s.msgs_rejected == rej0 + 1, what="bad CAMERA_FRAME rejected")
+    assert s.last_error == "BIMPROJ_CAMERA_FRAME: num_bytes 7 does not match 8x6 GRAY8", s.last_error
+    stand(0.1)
+    assert "camera lcm: first frame 8x6" in rig.log.read_text(), rig.log.read_text()
+    assert rig.status.projector_lit == 1, describe(rig.status)
+
+    # blank: dark before the next frame tick.
+    n0, sent = len(rig.frames), time.monotonic()
+    rig.send(CH.COMMAND, command("blank"))
+    while time.monotonic() - sent < 1.0 * SLOWDOWN and not any(f.lit == 0 for f in rig.frames[n0:]):
+        rig.pump(0.002)
+    dt = time.monotonic() - sent
+    after = rig.frames[n0:]
+    first_dark = next(i for i, f in enumerate(after) if f.lit == 0)
+    assert frame_is_black_png(after[first_dark]), "blank frame not black"
+    assert dt <= 0.05 + 0.05 * SLOWDOWN, dt
+    stand(0.2)
+    assert all(f.lit == 0 for f in rig.frames[n0 + first_dark:]), "lit after blank"
+    assert rig.status.state_name == "ALIGNED" and rig.status.projector_lit == 0, describe(rig.status)
+
+    # project again at the same stand: re-localised afresh, lit again; then SIGTERM.
+    rig.send(CH.COMMAND, command("project"))
+    relocalize()
+    n0 = len(rig.frames)
+    rc, dt = rig.terminate()
+    assert rc == 0 and dt < 3.0, (rc, dt)
+    rig.pump(0.2)
+    tail = rig.frames[n0:]
+    assert tail and tail[-1].lit == 0 and frame_is_black_png(tail[-1]), "no black frame on SIGTERM"

@@ -22,6 +22,7 @@ SCENARIOS = [
     "refuses_open_key_file",
     "pose_valid_needs_accepted_odometry",
     "lit_only_projecting_then_black_at_once",
+    "blank_command_and_sigterm_black_at_once_lcm_camera",
 ]
 
 
@@ -98,3 +99,36 @@ def test_no_egl_is_a_clear_start_error(bin_dir: Path, tmp_path: Path) -> None:
                        timeout=20 * SLOWDOWN, env=env)
     assert r.returncode == 4, (r.returncode, r.stderr)
     assert "display: no EGL/OpenGL ES 3 for the layout renderer" in r.stderr, r.stderr
+
+
+def _start(bin_dir: Path, tmp_path: Path, conf_lines: str) -> subprocess.CompletedProcess[str]:
+    (tmp_path / "state").mkdir(exist_ok=True)
+    keys = tmp_path / "keys"
+    keys.write_text("ops " + bytes(range(32)).hex() + "\n")
+    keys.chmod(0o600)
+    conf = tmp_path / "c.conf"  # memq:// is in-process LCM: nothing reaches any network here.
+    conf.write_text(f"lcm.url = memq://\ndisplay.width = 8\ndisplay.height = 8\nauth.key_file = {keys}\n"
+                    f"state.dir = {tmp_path / 'state'}\n" + conf_lines)
+    check = subprocess.run([str(bin_dir / "bimprojd"), "--config", str(conf), "--check-config"], capture_output=True,
+                           text=True, timeout=20 * SLOWDOWN)
+    assert check.returncode == 0, check.stderr  # built in: the configuration is fine, the hardware is not
+    return subprocess.run([str(bin_dir / "bimprojd"), "--config", str(conf)], capture_output=True, text=True,
+                          timeout=20 * SLOWDOWN)
+
+
+def test_kms_without_a_drm_node_is_a_clear_start_error(bin_dir: Path, tmp_path: Path) -> None:
+    """This machine has no /dev/dri: display.backend = kms refuses to start and says which node is missing;
+    a file that is not a DRM node (/dev/null) is named as such."""
+    r = _start(bin_dir, tmp_path, "display.backend = kms\ndisplay.device = /dev/dri/bimproj-no-card\n")
+    assert r.returncode == 4, (r.returncode, r.stderr)
+    assert "error: kms: no DRM device node /dev/dri/bimproj-no-card (No such file or directory)" in r.stderr, r.stderr
+    r = _start(bin_dir, tmp_path, "display.backend = kms\ndisplay.device = /dev/null\n")
+    assert r.returncode == 4 and "error: kms: /dev/null is not a DRM device node (want /dev/dri/cardN)" in r.stderr, r.stderr
+
+
+def test_v4l2_without_a_camera_is_a_clear_start_error(bin_dir: Path, tmp_path: Path) -> None:
+    r = _start(bin_dir, tmp_path, "camera.backend = v4l2\ncamera.device = /dev/bimproj-no-video\n")
+    assert r.returncode == 4, (r.returncode, r.stderr)
+    assert "error: camera: v4l2: no device /dev/bimproj-no-video (No such file or directory)" in r.stderr, r.stderr
+    r = _start(bin_dir, tmp_path, "camera.backend = v4l2\ncamera.device = /dev/null\n")
+    assert r.returncode == 4 and "error: camera: v4l2: /dev/null is not a V4L2 device (VIDIOC_QUERYCAP: " in r.stderr, r.stderr
