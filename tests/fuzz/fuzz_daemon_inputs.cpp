@@ -3,6 +3,7 @@
 // command authentication. Input: one selector byte (which channel), then the LCM bytes.
 // Run with -malloc_limit_mb so that a length field that makes a decoder allocate what it
 // says (the bug the wire checks exist for) is reported as a crash.
+#include <bimproj/camera_frame_t.hpp>
 #include <bimproj/command_t.hpp>
 #include <bimproj/lidar_scan_t.hpp>
 #include <bimproj/odometry_t.hpp>
@@ -20,7 +21,7 @@ using namespace bimprojd;
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (size < 1) return 0;
-  const uint8_t sel = data[0] % 5;
+  const uint8_t sel = data[0] % 6;
   const uint8_t* p = data + 1;
   const size_t n = size - 1;
   static const InputLimits limits;
@@ -63,6 +64,11 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       bimproj::command_t m{};
       // The signer's own time as "now", so the MAC, window and nonce paths all run.
       if (checked_decode(check_command, p, n, limits, &m, &why)) auth.verify(m, m.auth_utime, &why);
+      break;
+    }
+    case 5: {  // the lcm camera's input; its value checks need an LCM handle, the walk and decoder do not
+      bimproj::camera_frame_t m{};
+      checked_decode(check_camera_frame, p, n, limits, &m, &why);
       break;
     }
   }

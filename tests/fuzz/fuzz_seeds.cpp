@@ -1,5 +1,6 @@
 // Writes a seed corpus for fuzz_daemon_inputs: one valid message per channel (selector
 // byte + LCM encoding), so the fuzzer starts past the fingerprint checks.
+#include <bimproj/camera_frame_t.hpp>
 #include <bimproj/command_t.hpp>
 #include <bimproj/lidar_scan_t.hpp>
 #include <bimproj/odometry_t.hpp>
@@ -88,8 +89,17 @@ int main(int argc, char** argv) {
   c.nonce = 42;
   const auto mac = bimprojd::hmac_sha256(std::vector<uint8_t>(32, 0x5a), bimprojd::canonical_command_bytes(c));
   std::memcpy(c.mac, mac.data(), 32);
+  bimproj::camera_frame_t f{};
+  f.width = 4;
+  f.height = 2;
+  f.K[0] = f.K[4] = 400;
+  f.K[8] = 1;
+  f.T_projector_camera.orientation[0] = 1;
+  f.encoding = bimproj::camera_frame_t::ENCODING_GRAY8;
+  f.data.assign(8, 0x40);
+  f.num_bytes = 8;
   const bool ok = write(dir, "lidar", 0, s) && write(dir, "odometry", 1, o) && write(dir, "site_map", 2, m) &&
-                  write(dir, "plan", 3, p) && write(dir, "command", 4, c);
+                  write(dir, "plan", 3, p) && write(dir, "command", 4, c) && write(dir, "camera_frame", 5, f);
   if (!ok) std::perror("bimprojd_fuzz_seeds");
   return ok ? 0 : 1;
 }
