@@ -30,8 +30,9 @@ else()
   message(STATUS "PCL registration not found: reloc_peer_pcl not built (the benchmark reports the PCL peers skipped)")
 endif()
 # Layout renderer: 1920x1080, 50 items, offscreen EGL, read-back included (C API only).
+# With the kms back end built, also shown through it when a DRM device is there (bimprojd_lib).
 add_executable(bench_render bench_render.cpp)
-target_link_libraries(bench_render PRIVATE bimproj)
+target_link_libraries(bench_render PRIVATE bimproj bimprojd_lib)
 # Closed-loop camera check: one check of a 1280x720 camera frame (C API only).
 add_executable(bench_camera_check bench_camera_check.cpp)
 target_link_libraries(bench_camera_check PRIVATE bimproj)

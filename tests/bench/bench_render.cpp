@@ -2,19 +2,32 @@
 // element id) on the three visible walls and the ceiling of a room, offscreen on whatever EGL
 // gives (llvmpipe here), read-back included. Median over repetitions, for the ideal lens and
 // for a distorted one (the remap pass). Target (issue #9): <= 10 ms median.
+// "kms": the same frames shown through bimprojd's kms display back end (texture upload, draw,
+// swap, page flip queued), timed the same way, plus the wait for the flip's vblank; skipped
+// with the reason when the binary has no kms back end or there is no usable DRM device
+// (BIMPROJ_BENCH_KMS_DEVICE, default /dev/dri/card0, on its first connected connector).
+#include <poll.h>
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
+#include <functional>
+#include <memory>
 #include <string>
 #include <vector>
 
 #include "bimproj/bimproj.h"
+#ifdef BIMPROJD_HAVE_KMS
+#include "backends.hpp"
+#include "config.hpp"
+#endif
 
 namespace {
 
 struct Result {
-  double median_ms = 0, p90_ms = 0, render_only_ms = 0;
+  double median_ms = 0, p90_ms = 0, render_only_ms = 0, vblank_wait_ms = 0;
   int rw = 0, rh = 0;
   std::string gl;
   size_t quads = 0;
@@ -27,7 +40,14 @@ double median(std::vector<double> v) {
   return v[v.size() / 2];
 }
 
-Result run(const double dist[5], int reps) {
+// Shows one frame (timed with the render), then waits for it to reach the screen (not timed
+// with it: that wait is the display's refresh, reported apart). Empty: offscreen only.
+struct Present {
+  std::function<bool(const std::vector<uint8_t>&, std::string*)> show;
+  std::function<bool(std::string*)> wait;
+};
+
+Result run(const double dist[5], int reps, const Present& present = {}) {
   Result res;
   const int W = 1920, H = 1080;
   const double K[9] = {960, 0, 959.5, 0, 960, 539.5, 0, 0, 1};  // config/projector/st-1080p.yaml
@@ -90,7 +110,7 @@ Result run(const double dist[5], int reps) {
   const double y[3] = {z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]};
   const double T[16] = {x[0], y[0], z[0], e[0], x[1], y[1], z[1], e[1], x[2], y[2], z[2], e[2], 0, 0, 0, 1};
   std::vector<uint8_t> img(static_cast<size_t>(W) * H);
-  std::vector<double> full, only;
+  std::vector<double> full, only, waits;
   for (int i = 0; i < reps + 3; ++i) {
     const auto t0 = std::chrono::steady_clock::now();
     if (bimproj_renderer_render(r, T) != BIMPROJ_OK || bimproj_renderer_read_gray8(r, img.data(), img.size()) != BIMPROJ_OK) {
@@ -98,9 +118,22 @@ Result run(const double dist[5], int reps) {
       bimproj_renderer_free(r);
       return res;
     }
+    if (present.show && !present.show(img, &res.error)) {
+      bimproj_renderer_free(r);
+      return res;
+    }
     const auto t1 = std::chrono::steady_clock::now();
-    if (i >= 3) full.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());  // first frames upload
+    if (present.wait && !present.wait(&res.error)) {
+      bimproj_renderer_free(r);
+      return res;
+    }
+    const auto t2 = std::chrono::steady_clock::now();
+    if (i >= 3) {  // first frames upload
+      full.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      waits.push_back(std::chrono::duration<double, std::milli>(t2 - t1).count());
+    }
   }
+  res.vblank_wait_ms = median(waits);
   size_t lit = 0;
   for (uint8_t g : img) lit += g > 0;
   if (lit < 5000) res.error = "frame nearly empty (" + std::to_string(lit) + " lit pixels): the scene is out of view";
@@ -124,6 +157,50 @@ void print(const char* name, const Result& r, bool last) {
               name, r.median_ms, r.p90_ms, r.rw, r.rh, r.quads, r.ok ? "true" : "false", last ? "" : ",");
 }
 
+// The kms entry: timings, or {"skipped": why}.
+void print_kms(int reps, const double dist[5]) {
+#ifndef BIMPROJD_HAVE_KMS
+  (void)reps, (void)dist;
+  std::printf(" \"kms\": {\"skipped\": \"bimprojd built without the kms display back end (libdrm/gbm headers missing)\"}\n");
+#else
+  bimprojd::Config c;
+  c.display = "kms";
+  const char* dev = std::getenv("BIMPROJ_BENCH_KMS_DEVICE");
+  c.display_device = dev && *dev ? dev : "/dev/dri/card0";
+  c.display_width = 1920;
+  c.display_height = 1080;
+  std::string err;
+  std::unique_ptr<bimprojd::Display> d = bimprojd::make_kms_display(c, &err);
+  if (!d) {
+    for (char& ch : err)
+      if (ch == '"' || ch == '\\') ch = '\'';
+    std::printf(" \"kms\": {\"skipped\": \"%s\"}\n", err.c_str());
+    return;
+  }
+  bimprojd::Frame f;
+  f.lit = true;
+  Present p;
+  p.show = [&](const std::vector<uint8_t>& img, std::string* e) {
+    f.gray = img;
+    return d->show(f, e);
+  };
+  p.wait = [&](std::string* e) {  // until the flip completed (the back end has nothing queued)
+    pollfd q{d->fd(), POLLIN, 0};
+    if (::poll(&q, 1, 1000) != 1) { *e = "kms: no page-flip event within 1 s"; return false; }
+    return d->on_readable(e);
+  };
+  const Result k = run(dist, reps, p);
+  bimprojd::Frame black;
+  d->show(black, &err);
+  if (!k.error.empty() && k.median_ms == 0) {
+    std::printf(" \"kms\": {\"error\": \"%s\"}\n", k.error.c_str());
+    return;
+  }
+  std::printf(" \"kms\": {\"device\": \"%s\", \"median_ms\": %.3f, \"p90_ms\": %.3f, \"vblank_wait_median_ms\": %.3f, \"ok\": %s}\n",
+              c.display_device.c_str(), k.median_ms, k.p90_ms, k.vblank_wait_ms, k.ok ? "true" : "false");
+#endif
+}
+
 }  // namespace
 
 int main() {
@@ -134,7 +211,8 @@ int main() {
   std::printf("{\"width\": 1920, \"height\": 1080, \"items\": 50, \"repetitions\": %d, \"target_ms\": 10,\n", reps);
   std::printf(" \"gl_renderer\": \"%s\", \"includes_readback\": true,\n", a.gl.c_str());
   print("ideal_lens", a, false);
-  print("distorted_lens", b, true);
+  print("distorted_lens", b, false);
+  print_kms(reps, none);
   std::printf("}\n");
   if (!a.ok || !b.ok) {
     std::fprintf(stderr, "bench_render: %s\n", (a.ok ? b.error : a.error).c_str());
