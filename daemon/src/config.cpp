@@ -102,8 +102,8 @@ bool parse_backend(const std::string& kind, const std::string& v, std::initializ
   std::string chosen;
   if (!parse_choice(v, choices, &chosen, err)) return false;
   if (!backend_built(kind, chosen)) {
-    *err = "'" + chosen + "' is not built into this bimprojd (its headers were missing at build time: see BIMPROJ_WITH_" +
-           (kind == "display" ? std::string("KMS") : std::string("V4L2")) + " in daemon/CMakeLists.txt)";
+    *err = "'" + chosen + "' is not built into this bimprojd (CMake BIMPROJ_WITH_" +
+           (kind == "display" ? std::string("KMS") : std::string("V4L2")) + ": its headers were not found, or it was turned off)";
     return false;
   }
   *out = chosen;

@@ -32,7 +32,8 @@ void usage(FILE* f) {
                "  --version       print the version and exit\n"
                "  --help          print this help and exit\n"
                "\n"
-               "Exit status: 0 ok, 2 usage, 3 bad configuration, 4 start-up failure (keys, GPIO, LCM).\n");
+               "Exit status: 0 ok, 2 usage, 3 bad configuration, 4 start-up failure (keys, GPIO, LCM,\n"
+               "camera, display).\n");
 }
 
 // systemd's LoadCredential= hands the root-only key file to the unprivileged service
