@@ -548,9 +548,8 @@ def light_up(bin_dir: Path, work: Path, extra_conf: str = "") -> tuple[Rig, Call
     Returns the rig, stand(seconds, v=0) (odometry at 50 Hz at the goal) and relocalize() (the two
     static sweeps of a stand, then odometry until lit)."""
     conf = write_setup(work)
-    with conf.open("a") as f:
-        f.write("display.width = 64\ndisplay.height = 48\nprojector.intrinsics = 40 40 31.5 23.5\n"
-                "robot.T_base_projector = 0 0 0.5 -1.5707963267948966 0 -1.5707963267948966\n" + extra_conf)
+    set_keys(conf, "display.width = 64\ndisplay.height = 48\nprojector.intrinsics = 40 40 31.5 23.5\n"
+             "robot.T_base_projector = 0 0 0.5 -1.5707963267948966 0 -1.5707963267948966\n" + extra_conf)
     write_saved_alignment(work, "room-1", 0.0, 0.0, 0.0)
     rig = Rig(bin_dir, conf, work / "log")
     rig.send(CH.SITE_MAP, room_site_map("room-1"))
