@@ -3,11 +3,15 @@
 // kms and v4l2 are tested on what a deployment gets wrong (a missing node, the wrong kind of
 // file); the lcm camera on real in-process LCM (memq://).
 #include <gtest/gtest.h>
+#include <sys/stat.h>
+#include <sys/sysmacros.h>
 #include <unistd.h>
 
 #include <bimproj/camera_frame_t.hpp>
 #include <bimproj/channels.hpp>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <cstdlib>
 #include <fstream>
 #include <lcm/lcm-cpp.hpp>
@@ -105,6 +109,24 @@ TEST(KmsDisplay, NonDrmFilesAreRefused) {
     EXPECT_EQ(make_display(c, nullptr, &err), nullptr);
     EXPECT_EQ(err, "kms: " + dev + " is not a DRM device node (want /dev/dri/cardN)");
   }
+}
+
+// A card node whose driver is not there (a stale /dev entry, a module not loaded): the kernel
+// refuses the open. Needs mknod (root); this test machine's kernel has no DRM at all.
+TEST(KmsDisplay, NodeWithoutADriverIsAClearError) {
+  char dir[] = "/tmp/bimprojd-dri-XXXXXX";
+  ASSERT_NE(::mkdtemp(dir), nullptr);
+  const std::string node = std::string(dir) + "/card0";
+  if (::mknod(node.c_str(), S_IFCHR | 0600, makedev(226, 0)) != 0) GTEST_SKIP() << "mknod: " << std::strerror(errno);
+  Config c;
+  c.display = "kms";
+  c.display_device = node;
+  std::string err;
+  std::unique_ptr<Display> d = make_display(c, nullptr, &err);
+  ::unlink(node.c_str());
+  ::rmdir(dir);
+  if (d) GTEST_SKIP() << "this kernel has a DRM driver at 226:0";
+  EXPECT_TRUE(contains(err, "kms: cannot open " + node + ": ") || contains(err, "is not a KMS device")) << err;
 }
 #endif
 
