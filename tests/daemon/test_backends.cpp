@@ -151,6 +151,23 @@ TEST(V4l2Camera, NonV4l2FilesAreRefused) {
   EXPECT_EQ(make_camera(c, nullptr, {}, &err), nullptr);
   EXPECT_EQ(err, "camera: v4l2: " + c.camera_device + " is not a device node");
 }
+
+// A video node whose driver is not there (camera module not loaded): the kernel refuses the open.
+TEST(V4l2Camera, NodeWithoutADriverIsAClearError) {
+  char dir[] = "/tmp/bimprojd-video-XXXXXX";
+  ASSERT_NE(::mkdtemp(dir), nullptr);
+  const std::string node = std::string(dir) + "/video0";
+  if (::mknod(node.c_str(), S_IFCHR | 0600, makedev(81, 0)) != 0) GTEST_SKIP() << "mknod: " << std::strerror(errno);
+  Config c;
+  c.camera = "v4l2";
+  c.camera_device = node;
+  std::string err;
+  std::unique_ptr<Camera> cam = make_camera(c, nullptr, {}, &err);
+  ::unlink(node.c_str());
+  ::rmdir(dir);
+  if (cam) GTEST_SKIP() << "this kernel has a V4L2 driver at 81:0";
+  EXPECT_TRUE(contains(err, "camera: v4l2: cannot open " + node + ": ") || contains(err, "is not a")) << err;
+}
 #endif
 
 namespace {
