@@ -217,7 +217,7 @@ int Daemon::run() {
   show_frame();
   publish_status();
   while (!stop_) {
-    pollfd fds[8];
+    pollfd fds[16];  // every fd below (8 at most) with room: an fd added later must not overrun it
     int n = 0;
     const int i_lcm = n;
     fds[n++] = {lcm_->getFileno(), POLLIN, 0};
