@@ -97,8 +97,8 @@ def from_ifc(path: Path, name: str, cache_dir: Path | None, day: dt.date | None 
 
     try:
         model = load_model(path, cache_dir=cache_dir)
-    except PlanningError as e:
-        raise WorldError(f"model: {e}") from None
+    except PlanningError as err:
+        raise WorldError(f"model: {err}") from None
     if not model.elements:
         raise WorldError(f"model: {path.name} has no element with geometry")
     selected: list[Any] = []
@@ -107,8 +107,8 @@ def from_ifc(path: Path, name: str, cache_dir: Path | None, day: dt.date | None 
 
         try:
             sel = schedule.read_schedule(model.file).select(day, guids=list(guids))
-        except PlanningError as e:
-            raise WorldError(f"{'date' if day is not None else 'guids'}: {e}") from None
+        except PlanningError as err:
+            raise WorldError(f"{'date' if day is not None else 'guids'}: {err}") from None
         selected = [model.element(p.guid) for p in sel.products if p.guid in model]
         missing = [p.guid for p in sel.products if p.guid not in model]
         if missing:

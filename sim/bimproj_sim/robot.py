@@ -72,7 +72,7 @@ class OccupancyGrid:
         keep = (tri[:, :, 2].max(1) >= z0) & (tri[:, :, 2].min(1) <= z1)
         for t in tri[keep]:
             # Sample the triangle densely enough for the grid (walls are large, clutter small).
-            e = max(np.linalg.norm(t[1] - t[0]), np.linalg.norm(t[2] - t[0]), 1e-6)
+            e = max(float(np.linalg.norm(t[1] - t[0])), float(np.linalg.norm(t[2] - t[0])), 1e-6)
             k = int(np.ceil(e / (res / 2))) + 1
             a, b = np.meshgrid(np.linspace(0, 1, k), np.linspace(0, 1, k))
             m = (a + b) <= 1

@@ -171,7 +171,7 @@ def _keys(d: Any, key: str, known: set[str]) -> dict[str, Any]:
     return d
 
 
-def _pinhole(d: dict[str, Any], key: str, default: dict[str, Any]) -> Pinhole:
+def _pinhole(d: dict[str, Any] | None, key: str, default: dict[str, Any]) -> Pinhole:
     d = {**default, **_keys(d, key, {"width", "height", "fx", "fy", "cx", "cy", "distortion"})}
     w, h = d.get("width"), d.get("height")
     if not isinstance(w, int) or not isinstance(h, int) or w <= 0 or h <= 0:

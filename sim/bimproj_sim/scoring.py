@@ -498,7 +498,11 @@ def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map
     T_e = a.get("T_bim_map")
     surfaces = list(site_map)
     planes = a["planes"]
-    dists, angs, est_d, est_a, rows = [], [], [], [], []
+    dists: list[float] = []
+    angs: list[float] = []
+    est_d: list[float] = []
+    est_a: list[float] = []
+    rows: list[dict[str, Any]] = []
     tru_d: list[float] = []
     tru_a: list[float] = []
     correct = wrong = 0
@@ -525,18 +529,21 @@ def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map
             s = min(cands, key=lambda x: (1 - abs(float(n_e @ x.normal))) * 10 + abs(float(x.normal @ c_e - x.offset)))
         n_s, d_s = true_plane(s)
         n_t, c_t = R_t @ pl["normal"], _T_apply(T_bim_map_true, pl["centroid"])
-        dist = abs(float(n_s @ c_t) - d_s)
-        ang = math.degrees(math.acos(min(1.0, abs(float(n_t @ n_s)))))
-        ok = abs(float(n_t @ n_s)) >= MATCH_COS and dist <= MATCH_DIST_M
+        d_true = abs(float(n_s @ c_t) - d_s)
+        a_true = math.degrees(math.acos(min(1.0, abs(float(n_t @ n_s)))))
+        ok = abs(float(n_t @ n_s)) >= MATCH_COS and d_true <= MATCH_DIST_M
         correct += ok
         wrong += not ok
         matched_planes.add(i)
-        row = {**mt, "correct": bool(ok), "dist_m": dist, "normal_deg": ang}
+        row = {**mt, "correct": bool(ok), "dist_m": d_true, "normal_deg": a_true}
+        # The row's Table-1 figures: by truth, or (by_est) the plane placed with the estimate
+        # against where the surface really is, None when there is no estimate.
+        dist: float | None = d_true
+        ang: float | None = a_true
         if by_est:
-            # Table 1 of the estimate: placed with it, against where the surface really is.
-            tru_d.append(dist)
-            tru_a.append(ang)
-            row["truth_dist_m"], row["truth_normal_deg"] = dist, ang
+            tru_d.append(d_true)
+            tru_a.append(a_true)
+            row["truth_dist_m"], row["truth_normal_deg"] = d_true, a_true
             if T_e is None:
                 dist = ang = None
             else:
@@ -544,7 +551,7 @@ def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map
                 dist = abs(float(n_s @ c_e) - d_s)
                 ang = math.degrees(math.acos(min(1.0, abs(float(n_e @ n_s)))))
             row["dist_m"], row["normal_deg"] = dist, ang
-        if dist is not None:
+        if dist is not None and ang is not None:
             dists.append(dist)
             angs.append(ang)
         if T_e is not None:

@@ -98,10 +98,10 @@ _BOX_FACES = np.array([[0, 2, 1], [1, 2, 3], [4, 5, 6], [5, 7, 6], [0, 1, 4], [1
 
 def box_mesh(lo: Sequence[float], hi: Sequence[float], yaw: float = 0.0, centre: Sequence[float] | None = None) -> tuple[F, F]:
     """12-triangle box; with ``yaw`` it is rotated about z around ``centre`` (default its middle)."""
-    lo, hi = np.asarray(lo, float), np.asarray(hi, float)
-    v = np.array([[hi[0] if i & 1 else lo[0], hi[1] if i & 2 else lo[1], hi[2] if i & 4 else lo[2]] for i in range(8)])
+    a, b = np.asarray(lo, float), np.asarray(hi, float)
+    v = np.array([[b[0] if i & 1 else a[0], b[1] if i & 2 else a[1], b[2] if i & 4 else a[2]] for i in range(8)])
     if yaw:
-        c = 0.5 * (lo + hi) if centre is None else np.asarray(centre, float)
+        c = 0.5 * (a + b) if centre is None else np.asarray(centre, float)
         R = np.array([[math.cos(yaw), -math.sin(yaw), 0], [math.sin(yaw), math.cos(yaw), 0], [0, 0, 1]])
         v = (v - c) @ R.T + c
     return v, _BOX_FACES.copy()
@@ -168,7 +168,7 @@ def apply_deviations(world: World, deviations: list[dict[str, Any]], rng: np.ran
                 for _try in range(100):
                     size = rng.uniform([0.3, 0.3, 0.3], [0.9, 0.7, 1.2])
                     c = rng.uniform(world.interior_min + 0.3, world.interior_max - 0.3)
-                    if keep_clear and min(np.linalg.norm(c - p) for p in keep_clear) < 1.2:
+                    if keep_clear and min(float(np.linalg.norm(c - p)) for p in keep_clear) < 1.2:
                         continue
                     boxes.append({"center": [float(c[0]), float(c[1])], "size": size.tolist(),
                                   "yaw_deg": float(rng.uniform(0, 90))})

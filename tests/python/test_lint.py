@@ -1,4 +1,4 @@
-"""The Python code is ruff-clean (STYLE.md): a lint failure fails `make test`."""
+"""The Python code is ruff-clean (STYLE.md) and type-checks (mypy): a failure fails `make test`."""
 
 from __future__ import annotations
 
@@ -16,3 +16,16 @@ def test_ruff_clean() -> None:
         capture_output=True, text=True,
     )
     assert r.returncode == 0, r.stdout + r.stderr
+
+
+def test_mypy_clean(tmp_path: Path) -> None:
+    """The package and the simulator type-check (the sim imports the package: one run sees both)."""
+    import os
+
+    env = dict(os.environ, MYPYPATH=str(ROOT / "bindings/python"))
+    r = subprocess.run(
+        [sys.executable, "-m", "mypy", "--config-file", str(ROOT / "bindings/python/pyproject.toml"),
+         "--cache-dir", str(tmp_path / "mypy-cache"), "-p", "bimproj", "-p", "bimproj_sim"],
+        capture_output=True, text=True, env=env, cwd=ROOT / "sim",
+    )
+    assert r.returncode == 0, r.stdout[-4000:] + r.stderr

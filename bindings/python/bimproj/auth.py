@@ -43,8 +43,8 @@ def load_key_file(path: str | os.PathLike[str]) -> dict[str, bytes]:
             raise KeyFileError(f"key file {p} has mode {stat.S_IMODE(mode):04o}: group/others may read it (chmod 600 {p})")
         text = f.read()
     keys: dict[str, bytes] = {}
-    for n, line in enumerate(text.splitlines(), 1):
-        line = line.split("#", 1)[0].split()
+    for n, raw in enumerate(text.splitlines(), 1):
+        line = raw.split("#", 1)[0].split()
         if not line:
             continue
         if len(line) != 2:

@@ -403,7 +403,7 @@ def tessellate(f: Any, settings: TessellationSettings, progress: bool | None = N
     it = geom.iterator(_geom_settings(settings), f, threads, exclude=excl) if excl else \
         geom.iterator(_geom_settings(settings), f, threads)
     try:
-        ok = it.initialize()
+        ok = bool(it.initialize())
     except Exception as e:
         raise ModelFormatError(f"geometry iterator failed: {str(e).strip().splitlines()[0] if str(e).strip() else e}") from None
     while ok:
@@ -415,7 +415,7 @@ def tessellate(f: Any, settings: TessellationSettings, progress: bool | None = N
             m = element_meta(el)
             out.append(Element(vertices=v, triangles=t, **m))
         bar.update(len(out))
-        ok = it.next()
+        ok = bool(it.next())
     bar.close()
     out.sort(key=lambda e: e.guid)  # thread completion order is not deterministic
     return out
@@ -435,7 +435,7 @@ def tessellate_spaces(f: Any, settings: TessellationSettings) -> list[Space]:
     out = []
     it = geom.iterator(gs, f, settings.num_threads or os.cpu_count() or 1, include=spaces)
     try:
-        ok = it.initialize()
+        ok = bool(it.initialize())
     except Exception:
         return []  # spaces only refine floors; a model whose spaces do not tessellate still plans
     while ok:
@@ -446,14 +446,14 @@ def tessellate_spaces(f: Any, settings: TessellationSettings) -> list[Space]:
         if v.size and t.size and np.isfinite(v).all():
             st = _storey_of(sp)
             out.append(Space(str(sp.GlobalId), str(sp.Name or ""), str(st.GlobalId) if st is not None else "", v, t))
-        ok = it.next()
+        ok = bool(it.next())
     out.sort(key=lambda s: s.guid)
     return out
 
 
 def _schema_has(f: Any, cls: str) -> bool:
     try:
-        f.wrapped_data.schema.declaration_by_name(cls)  # type: ignore[attr-defined]
+        f.wrapped_data.schema.declaration_by_name(cls)
         return True
     except Exception:
         try:

@@ -196,7 +196,7 @@ def generate_lab(path: str | os.PathLike[str] | None = None, params: LabParams |
 
     walls: dict[str, tuple[str, Box, Plane]] = {}
     wall_ents: dict[str, Any] = {}
-    specs = {  # key: (lo, hi, inner-face normal, a point on the inner face)
+    specs: dict[str, tuple[Any, Any, list[float], list[float]]] = {  # key: (lo, hi, inner-face normal, a point on the inner face)
         "south": ((-t, -t, 0), (W + t, 0, H), [0, 1, 0], [0, 0, 0]),
         "north": ((-t, D, 0), (W + t, D + t, H), [0, -1, 0], [0, D, 0]),
         "west": ((-t, 0, 0), (0, D, H), [1, 0, 0], [0, 0, 0]),

@@ -57,7 +57,7 @@ from .floors import Floor, FloorIndex
 from .ifcmodel import Element, IfcModel, Storey, class_is, load_model
 from .plan_png import Goal as PngGoal
 from .plan_png import render_plan
-from .schedule import ProductRef, Schedule, Selection, Task, read_schedule, schedule_json
+from .schedule import ProductRef, Schedule, Selection, Task, product_in, read_schedule, schedule_json
 from .sitemap_build import STRUCTURAL_CLASSES, SiteMapSettings, SurfaceRecord, build_site_map, label_face
 
 PLAN_FORMAT = "bimproj-plan"
@@ -118,8 +118,7 @@ class CachedSchedule(Schedule):
         if guid in self._model:
             e = self._model.element(guid)
             return ProductRef(e.guid, e.ifc_class, e.name, e.type_class, e.type_name, e.storey)
-        self._file = self._model.file
-        return Schedule.product(self, guid)
+        return product_in(self._model.file, guid)
 
 
 def cached_schedule(model: IfcModel, cache_dir: Path | None) -> Schedule:
@@ -346,17 +345,10 @@ def select_products(model: IfcModel, cache_dir: Path | None, req: PlanRequest) -
                 e = model.element(g)
                 prods.append(ProductRef(e.guid, e.ifc_class, e.name, e.type_class, e.type_name, e.storey))
             else:
-                prods.append(Schedule.product(_FileOnly(model), g))
+                prods.append(product_in(model.file, g))
         return Selection((), tuple(dict.fromkeys(prods))), None
     s = cached_schedule(model, cache_dir)
     return s.select(req.date, req.task_names, req.guids), s
-
-
-class _FileOnly:
-    """Just enough of a Schedule for Schedule.product on a GUID without geometry."""
-
-    def __init__(self, model: IfcModel) -> None:
-        self._file = model.file
 
 
 def _describe(objs: list[dict[str, Any]], limit: int = 3) -> str:
@@ -779,9 +771,9 @@ def write_png(path: Path, surfaces: list[SurfaceRecord], objects: list[Element],
               cfg: PlannerConfig) -> None:
     """plan.png: every storey's samples and goals over one floor plan (the region of the first)."""
     rings = runs[0].gp.region.rings() if runs else []
-    region = rings[0][:, :2] if rings and len(rings[0]) >= 3 else None
+    region = rings[0][:, :2].tolist() if rings and len(rings[0]) >= 3 else None
     samples = [(float(x), float(y), reason_str(int(s))) for r in runs
-               for (x, y, _), s in zip(r.gp.samples, r.gp.sample_status, strict=True)]
+               for (x, y, _), s in zip(r.gp.samples.tolist(), r.gp.sample_status.tolist(), strict=True)]
     goals = [PngGoal(g.x, g.y, g.yaw, cfg.projector.hfov, min(3.0, cfg.max_distance)) for r in runs for g, _m in r.goals]
     img = render_plan(surfaces, objects, region=region, samples=samples, goals=goals, legend=True)
     img.save(path)

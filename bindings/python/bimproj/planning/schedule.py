@@ -282,15 +282,20 @@ class Schedule:
 
     def product(self, guid: str) -> ProductRef:
         """The product with GlobalId ``guid``; UnknownGuidError if none (or not a product)."""
-        try:
-            e = self._file.by_guid(guid)
-        except RuntimeError:
-            e = None
-        if e is None:
-            raise UnknownGuidError(f"no product has GlobalId {guid!r}")
-        if not e.is_a("IfcProduct"):
-            raise UnknownGuidError(f"GlobalId {guid!r} is an {e.is_a()}, not a product")
-        return _product_ref(e)
+        return product_in(self._file, guid)
+
+
+def product_in(f: Any, guid: str) -> ProductRef:
+    """The product with GlobalId ``guid`` in IFC file ``f``; UnknownGuidError if none (or not a product)."""
+    try:
+        e = f.by_guid(guid)
+    except RuntimeError:
+        e = None
+    if e is None:
+        raise UnknownGuidError(f"no product has GlobalId {guid!r}")
+    if not e.is_a("IfcProduct"):
+        raise UnknownGuidError(f"GlobalId {guid!r} is an {e.is_a()}, not a product")
+    return _product_ref(e)
 
 
 def read_schedule(f: Any) -> Schedule:

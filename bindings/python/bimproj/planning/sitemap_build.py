@@ -219,7 +219,7 @@ def _boundary_loops(p2: npt.NDArray[np.float64], tris: npt.NDArray[np.int64], to
 
 def _simplify(ring: npt.NDArray[np.float64], tol: float) -> npt.NDArray[np.float64]:
     """Drop vertices on a straight line between their neighbours (triangulation leaves many)."""
-    pts = list(ring)
+    pts = [ring[i] for i in range(len(ring))]
     changed = True
     while changed and len(pts) > 3:
         changed = False
@@ -438,7 +438,7 @@ def build_site_map(model: IfcModel, settings: SiteMapSettings | None = None, pro
                         hidden.append((e.guid, f"{lab.name.lower()} face ({area:.2f} m^2) {share:.0%} inside or against {by}"))
                         continue
             verts = np.concatenate(rings)
-            starts = np.cumsum([0] + [len(r) for r in rings[:-1]])
+            starts = [int(x) for x in np.cumsum([0] + [len(r) for r in rings[:-1]])]
             try:
                 m.add_surface(e.guid, lab, verts, ifc_class=e.ifc_class, ring_start=starts,
                               plane_tol=max(0.01, 2 * s.plane_tol))
