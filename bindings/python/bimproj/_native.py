@@ -71,6 +71,27 @@ def version() -> str:
     return _version().decode()
 
 
+class _DlInfo(ctypes.Structure):
+    _fields_ = [("dli_fname", ctypes.c_char_p), ("dli_fbase", ctypes.c_void_p),
+                ("dli_sname", ctypes.c_char_p), ("dli_saddr", ctypes.c_void_p)]
+
+
+def library_path() -> Path | None:
+    """The file the native library was loaded from (dladdr on one of its functions), or None.
+
+    A package installed with pip finds an installed libbimproj through the loader's search path;
+    the generated LCM types installed beside it (``<libdir>/bimproj/python/bimproj``) are found
+    from here (bimproj.msgs)."""
+    try:
+        libc = ctypes.CDLL(None)
+        info = _DlInfo()
+        if libc.dladdr(ctypes.cast(_version, ctypes.c_void_p), ctypes.byref(info)) and info.dli_fname:
+            return Path(os.fsdecode(info.dli_fname)).resolve()
+    except (OSError, AttributeError):
+        pass
+    return None
+
+
 def check(status: int, detail: str = "") -> None:
     """Raise the matching :class:`BimprojError` for a non-zero status."""
     if status == 0:

@@ -4,7 +4,9 @@ lcm-gen writes one module per type (``bimproj/<type>.py``) at build time; their 
 refers to sibling types as ``bimproj.<type>``, so the generated folder is joined to
 this package's search path and every class is bound as ``bimproj.<type>`` too, exactly
 as lcm-gen's own ``__init__`` would. Found at ``$BIMPROJ_LCMTYPES_DIR``, beside this file
-(installed), or in a checkout's ``build/python/bimproj``.
+(installed), in a checkout's ``build/python/bimproj``, or beside the libbimproj this package
+loaded (``<libdir>/bimproj/python/bimproj``, where ``make install`` puts them: a package
+installed with pip against an installed libbimproj).
 
 Known quirk of lcm-gen 1.3.1 (Debian 12): a new message's ``byte`` arrays default to ``""``
 (a str); assign ``b""`` or real bytes before encoding.
@@ -21,9 +23,15 @@ import bimproj
 
 
 def _generated_dir() -> Path:
+    from ._native import library_path
+
     env = os.environ.get("BIMPROJ_LCMTYPES_DIR")
     here = Path(__file__).resolve().parent
-    for d in ([Path(env)] if env else []) + [here, here.parents[2] / "build" / "python" / "bimproj"]:
+    dirs = ([Path(env)] if env else []) + [here, here.parents[2] / "build" / "python" / "bimproj"]
+    lib = library_path()
+    if lib is not None:  # installed by `make install` beside the library this package loaded
+        dirs.append(lib.parent / "bimproj" / "python" / "bimproj")
+    for d in dirs:
         if (d / "status_t.py").is_file():
             return d
     raise ImportError("generated LCM types not found: run `make` (or set BIMPROJ_LCMTYPES_DIR)")
