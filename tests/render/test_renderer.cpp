@@ -280,6 +280,56 @@ TEST(Renderer, LineWidthOnTheSurface) {
   }
 }
 
+// Edges between pixel centres: a frame of on/off pixels puts every edge on the nearest pixel
+// boundary (up to half a pixel off, 1.3-1.8 mm at the sim projector's throws); with coverage
+// per pixel, every column of a slightly tilted stroke carries its exact width and centre.
+void subpixel_stroke_test(const Cam& c) {
+  R r(c);
+  const double mm = 4.0, dist = 1.5, tilt = 0.031;  // 2.56 px wide at f 960; phase sweeps over the columns
+  ASSERT_EQ(bimproj_renderer_set_line_width_mm(r.r, mm), BIMPROJ_OK);
+  const Vec3 a = {-0.25, dist, 1.4 - 0.25 * std::tan(tilt)}, b = {0.25, dist, 1.4 + 0.25 * std::tan(tilt)};
+  r.outline(0, kWallN, {a, b});
+  const auto T = look({0, 0, 1.4}, {0, 1, 0});
+  const auto img = r.frame(T);
+  // The stroke's two edges on the wall, densely, through OpenCV (curved when distorted).
+  const Vec3 up = {0, 0, 0.5 * mm * 1e-3 / std::cos(tilt)};
+  std::vector<Vec3> lo_pts, hi_pts;
+  for (int k = 0; k <= 2000; ++k) {
+    const Vec3 p = add(mul(a, 1 - k / 2000.0), mul(b, k / 2000.0));
+    lo_pts.push_back(add(p, mul(up, -1)));
+    hi_pts.push_back(add(p, up));
+  }
+  const auto lo = cv_project(c, T, lo_pts), hi = cv_project(c, T, hi_pts);
+  auto v_at = [](const std::vector<cv::Point2d>& e, double u) {  // the edge's row at column u
+    for (size_t k = 0; k + 1 < e.size(); ++k)
+      if ((e[k].x - u) * (e[k + 1].x - u) <= 0)
+        return e[k].y + (u - e[k].x) / (e[k + 1].x - e[k].x) * (e[k + 1].y - e[k].y);
+    return std::nan("");
+  };
+  double worst_w = 0, worst_c = 0;
+  int cols = 0;
+  for (int u = static_cast<int>(lo[200].x); u < static_cast<int>(lo[1800].x); ++u, ++cols) {
+    const double v0 = v_at(lo, u), v1 = v_at(hi, u);  // v1 < v0: image y points down
+    double sum = 0, sv = 0;
+    for (int v = static_cast<int>(v1) - 4; v <= static_cast<int>(v0) + 4; ++v) {
+      const double g = img[static_cast<size_t>(v) * c.w + u] / 255.0;
+      sum += g;
+      sv += g * v;
+    }
+    worst_w = std::max(worst_w, std::abs(sum - (v0 - v1)));
+    worst_c = std::max(worst_c, std::abs(sv / sum - 0.5 * (v0 + v1)));
+  }
+  EXPECT_GT(cols, 200);
+  EXPECT_LT(worst_w, 0.1) << "stroke width per column off by up to " << worst_w << " px";
+  EXPECT_LT(worst_c, 0.1) << "stroke centre per column off by up to " << worst_c << " px";
+}
+
+TEST(Renderer, StrokeEdgesLandBetweenPixelCentres) { subpixel_stroke_test(cam(1280, 800, 960)); }
+
+TEST(Renderer, StrokeEdgesLandBetweenPixelCentresWithDistortion) {
+  subpixel_stroke_test(cam(1280, 800, 960, {-0.12, 0.03, 0.001, -0.0015, 0.0}));
+}
+
 TEST(Renderer, SubPixelLinesAreWidenedToOnePixelUnlessAskedNotTo) {
   const Cam c = cam(640, 400, 480);
   for (double min_px : {1.0, 0.0}) {
@@ -291,19 +341,21 @@ TEST(Renderer, SubPixelLinesAreWidenedToOnePixelUnlessAskedNotTo) {
     const auto T = look({0, 0, 1.4}, {0, 1, 0});
     const auto img = r.frame(T);
     const auto ends = cv_project(c, T, {a, b});
+    // Light per column (coverage, the frame is anti-aliased), across the line: its width in pixels.
     int cols = 0, lit_cols = 0;
     double sum = 0;
     for (int u = static_cast<int>(ends[0].x) + 2; u < static_cast<int>(ends[1].x) - 2; ++u, ++cols) {
-      int in_col = 0;
-      for (int v = 0; v < c.h; ++v) in_col += img[static_cast<size_t>(v) * c.w + u] > 0;
-      lit_cols += in_col > 0;
+      double in_col = 0;
+      for (int v = 0; v < c.h; ++v) in_col += img[static_cast<size_t>(v) * c.w + u] / 255.0;
+      lit_cols += in_col > 0.5;
       sum += in_col;
     }
+    const double across = std::cos(std::atan2(0.35, 2.0));  // column sums are 1/cos(slope) of the width
     if (min_px > 0) {
       EXPECT_EQ(lit_cols, cols) << "a widened line still has gaps";
-      EXPECT_LT(sum / cols, 2.0) << "widened far more than to one pixel";
+      EXPECT_NEAR(sum / cols * across, 1.0, 0.1) << "not widened to one pixel";
     } else {
-      EXPECT_LT(lit_cols, cols / 2) << "a 0.08 px line should mostly miss the pixel centres";
+      EXPECT_LT(sum / cols * across, 0.2) << "a 0.08 px line carries 0.08 px of light";
     }
   }
   {

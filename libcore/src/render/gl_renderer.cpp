@@ -15,7 +15,8 @@ struct GlState {
   EGLDisplay dpy = EGL_NO_DISPLAY;
   EGLContext ctx = EGL_NO_CONTEXT;
   GLuint prog_item = 0, prog_depth = 0, prog_remap = 0;
-  GLint u_item_mvp = -1, u_item_eye = -1, u_item_lift = -1, u_item_half_vp = -1, u_item_min_px = -1, u_item_value = -1, u_depth_mvp = -1;
+  GLint u_item_mvp = -1, u_item_eye = -1, u_item_lift = -1, u_item_half_vp = -1, u_item_min_px = -1, u_item_value = -1,
+        u_item_background = -1, u_depth_mvp = -1;
   GLint u_remap_img = -1;
   GLuint vao_item = 0, vbo_item = 0, vao_mesh = 0, vbo_mesh = 0, ibo_mesh = 0;
   GLuint vao_warp = 0, vbo_warp = 0, ibo_warp = 0;
@@ -142,28 +143,39 @@ layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_side;
 layout(location = 3) in vec3 a_along;
+layout(location = 4) in vec3 a_edge;  // side -1/+1, end -1/+1, cap-extended length [half widths]
 uniform mat4 u_mvp;
 uniform vec3 u_eye;
 uniform float u_lift;
 uniform vec2 u_half_viewport;
 uniform float u_min_half_px;
 out float v_facing;
+out float v_s;    // across the stroke [widened half widths]: its edges at -1 and +1
+out float v_u;    // along it from the cap at a [half widths]: its caps at 0 and v_len
+out float v_len;
 void main() {
   // Constant width on the surface, but never under u_min_half_px * 2 pixels across: a line
   // thinner than a pixel would break into dashes under pixel-centre sampling (far throws).
   // The half width that counts is the side offset's distance from the stroke's centre line
   // on screen, not its length: an oblique surface shears the two apart.
   vec4 c0 = u_mvp * vec4(a_pos, 1.0), c1 = u_mvp * vec4(a_pos + a_side, 1.0), c2 = u_mvp * vec4(a_pos + a_along, 1.0);
-  float k = 1.0;
-  if (u_min_half_px > 0.0 && c0.w > 0.0 && c1.w > 0.0 && c2.w > 0.0) {
+  float k = 1.0, es = 0.0, ea = 0.0;
+  if (c0.w > 0.0 && c1.w > 0.0 && c2.w > 0.0) {
     vec2 s0 = c0.xy / c0.w * u_half_viewport;
     vec2 ds = c1.xy / c1.w * u_half_viewport - s0, dt = c2.xy / c2.w * u_half_viewport - s0;
-    float lt = length(dt);
-    float px = lt > 1e-6 ? abs(ds.x * dt.y - ds.y * dt.x) / lt : length(ds);
+    float lt = length(dt), ls = length(ds), cr = abs(ds.x * dt.y - ds.y * dt.x);
+    float px = lt > 1e-6 ? cr / lt : ls;  // half width across, on screen [px]
+    float pa = ls > 1e-6 ? cr / ls : lt;  // half width along, normal to the cap on screen [px]
     // Capped: a surface seen edge-on would otherwise smear the line across it.
-    if (px > 1e-6) k = clamp(u_min_half_px / px, 1.0, 64.0);
+    if (u_min_half_px > 0.0 && px > 1e-6) k = clamp(u_min_half_px / px, 1.0, 64.0);
+    // One pixel of margin beyond every edge for the coverage ramp of the fragment shader.
+    if (px > 1e-6) es = min(1.0 / px, 64.0);
+    if (pa > 1e-6) ea = min(1.0 / pa, 64.0);
   }
-  vec3 p = a_pos + a_side * k;
+  vec3 p = a_pos + a_side * (k + es) + a_along * (a_edge.y * ea);
+  v_s = a_edge.x * (k + es) / k;
+  v_u = a_edge.y < 0.0 ? -ea : a_edge.z + ea;
+  v_len = a_edge.z;
   vec3 to_eye = u_eye - p;
   v_facing = dot(a_normal, to_eye);
   // Lift the mark off its surface so it wins the depth test against the occluder, but along
@@ -176,14 +188,30 @@ void main() {
 })";
 // A mark on a surface turned away from the projector cannot be lit: drop it (the occluder
 // would usually hide it, but the mesh may be missing or open).
+// Anti-aliased: each pixel gets the fraction of it the stroke covers (a one-pixel box filter
+// across and along the stroke, from the local coordinates' screen gradients), so an edge
+// lands between pixels instead of on the nearest pixel centre: binary frames put every edge
+// up to half a pixel off, 1.3-1.8 mm at the sim projector's 2.5-3.7 mm per pixel.
+// Overlapping strokes (corners, the cross, glyphs) combine by GL_MAX, never add up.
 const char* kItemFs = R"(#version 300 es
 precision highp float;
 in float v_facing;
+in float v_s;
+in float v_u;
+in float v_len;
 uniform float u_value;
+uniform float u_background;
 out vec4 o;
+float cover(float x, float g, float lo, float hi) {
+  if (g < 1e-8) return (x >= lo && x <= hi) ? 1.0 : 0.0;
+  return clamp((min(x + 0.5 * g, hi) - max(x - 0.5 * g, lo)) / g, 0.0, 1.0);
+}
 void main() {
   if (v_facing <= 0.0) discard;
-  o = vec4(u_value, 0.0, 0.0, 1.0);
+  float gs = length(vec2(dFdx(v_s), dFdy(v_s))), gu = length(vec2(dFdx(v_u), dFdy(v_u)));
+  float cov = cover(v_s, gs, -1.0, 1.0) * cover(v_u, gu, 0.0, v_len);
+  if (cov <= 0.0) discard;
+  o = vec4(mix(u_background, u_value, cov), 0.0, 0.0, 1.0);
 })";
 const char* kDepthVs = R"(#version 300 es
 layout(location = 0) in vec3 a_pos;
@@ -400,6 +428,7 @@ Error GlRenderer::open(void* display, const Lens& lens) {
         s.u_item_half_vp = glGetUniformLocation(s.prog_item, "u_half_viewport");
         s.u_item_min_px = glGetUniformLocation(s.prog_item, "u_min_half_px");
         s.u_item_value = glGetUniformLocation(s.prog_item, "u_value");
+        s.u_item_background = glGetUniformLocation(s.prog_item, "u_background");
         s.u_depth_mvp = glGetUniformLocation(s.prog_depth, "u_mvp");
         s.u_remap_img = glGetUniformLocation(s.prog_remap, "u_img");
 
@@ -535,6 +564,8 @@ Error GlRenderer::upload() {
   glVertexAttribPointer(2, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(6 * sizeof(float)));
   glEnableVertexAttribArray(3);
   glVertexAttribPointer(3, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(9 * sizeof(float)));
+  glEnableVertexAttribArray(4);
+  glVertexAttribPointer(4, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(12 * sizeof(float)));
 
   std::vector<float> mv(mesh_v_.size());
   for (size_t i = 0; i < mesh_v_.size(); ++i) mv[i] = static_cast<float>(mesh_v_[i] - s.origin[i % 3]);
@@ -596,7 +627,10 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
   glUniform2f(s.u_item_half_vp, 0.5f * s.rw, 0.5f * s.rh);
   glUniform1f(s.u_item_min_px, static_cast<float>(0.5 * min_line_px));
   glUniform1f(s.u_item_value, foreground / 255.0f);
+  glUniform1f(s.u_item_background, background / 255.0f);
   glDepthMask(GL_FALSE);  // marks do not hide each other
+  glEnable(GL_BLEND);
+  glBlendEquation(foreground >= background ? GL_MAX : GL_MIN);  // the strongest coverage wins
   glDepthFunc(GL_LEQUAL);
   glBindVertexArray(s.vao_item);
   // Consecutive visible items are one draw call.
@@ -614,6 +648,8 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
     count = vis ? r.count : 0;
   }
   if (count > 0) glDrawArrays(GL_TRIANGLES, first, count);
+  glDisable(GL_BLEND);
+  glBlendEquation(GL_FUNC_ADD);
   glDepthMask(GL_TRUE);
   glDisable(GL_DEPTH_TEST);
   glBindVertexArray(0);

@@ -190,6 +190,8 @@ void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& 
   // Square caps (extend by half the width) so that corners of outlines close without gaps.
   const Eigen::Vector3d a = s.a - h * t - origin, b = s.b + h * t - origin;
   const Eigen::Vector3d centre[4] = {a, a, b, b}, off[4] = {-h * side, h * side, h * side, -h * side};
+  const float side_sign[4] = {-1, 1, 1, -1}, end_sign[4] = {-1, -1, 1, 1};
+  const float len_h = static_cast<float>((len + w) / h);
   const int idx[6] = {0, 1, 2, 0, 2, 3};
   for (int k : idx) {
     GpuVertex v;
@@ -199,6 +201,9 @@ void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& 
       v.side[j] = static_cast<float>(off[k][j]);
       v.along[j] = static_cast<float>(h * t[j]);
     }
+    v.edge[0] = side_sign[k];
+    v.edge[1] = end_sign[k];
+    v.edge[2] = len_h;
     out->push_back(v);
   }
 }

@@ -39,12 +39,15 @@ Error mark_strokes(int kind, const double* position, const double* direction, co
 /// Vertex of the item triangles: a point on the stroke's (cap-extended) centre line relative
 /// to `origin` (float precision near a georeferenced site far from 0), the surface normal,
 /// the in-plane offset to the quad's edge (the shader may widen it to a pixel minimum) and
-/// half a width along the stroke (so the shader knows the stroke's direction on screen).
+/// half a width along the stroke (so the shader knows the stroke's direction on screen), and
+/// where the corner sits on the stroke: side (-1/+1), end (-1 at a, +1 at b) and the
+/// cap-extended length in half widths (the shader's anti-aliasing measures from its edges).
 struct GpuVertex {
   float p[3];
   float n[3];
   float side[3];
   float along[3];
+  float edge[3];
 };
 
 /// Two triangles per stroke.
