@@ -240,3 +240,40 @@ TEST(CApiSim, LightModelStateAndLookup) {
   bimproj_light_free(nullptr);
   EXPECT_STREQ(bimproj_light_last_error(nullptr), "invalid handle (NULL)");
 }
+
+TEST(CApiSim, LightModelCameraDistortion) {
+  bimproj_light* lm = nullptr;
+  ASSERT_EQ(bimproj_light_new(&lm), BIMPROJ_OK);
+  Caster c;
+  const double K[9] = {10, 0, 4.5, 0, 10, 4.5, 0, 0, 1};
+  const double dist[5] = {0.12, -0.25, 0.0015, -0.001, 0.1};
+  const double T_wp[16] = {0, 0, 1, 0, -1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 0, 1};
+  EXPECT_EQ(bimproj_light_set_camera_distortion(lm, dist), BIMPROJ_E_STATE);
+  ASSERT_EQ(bimproj_light_set_projector(lm, 10, 10, K, dist), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_light_set_camera(lm, 10, 10, K, kI), BIMPROJ_OK);
+  const double nan5[5] = {0.1, NAN, 0, 0, 0};
+  EXPECT_EQ(bimproj_light_set_camera_distortion(lm, nan5), BIMPROJ_E_NOT_FINITE);
+  const double fold[5] = {-3.0, 0, 0, 0, 0};  // r (1 - 3 r^2) turns back inside the image
+  EXPECT_EQ(bimproj_light_set_camera_distortion(lm, fold), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(bimproj_light_last_error(lm)).find("no unique ray"), std::string::npos);
+  std::vector<uint8_t> img(100, 255);
+  std::vector<float> cam(100);
+  std::vector<double> uv(200);
+  // Still the ideal camera after the refused models: the distorted projector's pixel differs.
+  ASSERT_EQ(bimproj_light_render(lm, c.rc, T_wp, img.data(), 100, cam.data(), nullptr, nullptr, uv.data()), BIMPROJ_OK);
+  EXPECT_GT(std::abs(uv[0] - 0.0) + std::abs(uv[1] - 0.0), 0.01);
+  // Camera = projector, lens included: every camera pixel is lit by the very same projector pixel,
+  // so the camera's rays are the exact inverse of the lens model the projector applies.
+  ASSERT_EQ(bimproj_light_set_camera_distortion(lm, dist), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_light_render(lm, c.rc, T_wp, img.data(), 100, cam.data(), nullptr, nullptr, uv.data()), BIMPROJ_OK);
+  for (int v = 0; v < 10; ++v)
+    for (int u = 0; u < 10; ++u) {
+      EXPECT_NEAR(uv[2 * (v * 10 + u)], u, 1e-6) << u << "," << v;
+      EXPECT_NEAR(uv[2 * (v * 10 + u) + 1], v, 1e-6) << u << "," << v;
+    }
+  // set_camera puts the camera back to an ideal pinhole.
+  ASSERT_EQ(bimproj_light_set_camera(lm, 10, 10, K, kI), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_light_render(lm, c.rc, T_wp, img.data(), 100, cam.data(), nullptr, nullptr, uv.data()), BIMPROJ_OK);
+  EXPECT_GT(std::abs(uv[0]) + std::abs(uv[1]), 0.01);
+  bimproj_light_free(lm);
+}

@@ -83,6 +83,7 @@ _lm_free = n.declare("bimproj_light_free", None, _LMp)
 _lm_err = n.declare("bimproj_light_last_error", _cp, _LMp)
 _lm_proj = n.declare("bimproj_light_set_projector", _i, _LMp, _i, _i, _dp, _dp)
 _lm_cam = n.declare("bimproj_light_set_camera", _i, _LMp, _i, _i, _dp, _dp)
+_lm_cam_dist = n.declare("bimproj_light_set_camera_distortion", _i, _LMp, _dp)
 _lm_ss = n.declare("bimproj_light_set_supersample", _i, _LMp, _i)
 _lm_amb = n.declare("bimproj_light_set_ambient", _i, _LMp, _d)
 _lm_shadow = n.declare("bimproj_light_set_shadows", _i, _LMp, _i)
@@ -316,7 +317,8 @@ class LightModel(_Handle):
 
     def __init__(self, *, projector_size: tuple[int, int], projector_K: Any, camera_size: tuple[int, int],
                  camera_K: Any, T_projector_camera: Any, projector_distortion: Any = None,
-                 supersample: int = 3, ambient: float = 0.05, shadows: bool = True) -> None:
+                 camera_distortion: Any = None, supersample: int = 3, ambient: float = 0.05,
+                 shadows: bool = True) -> None:
         h = _LMp()
         n.check(_lm_new(ctypes.byref(h)))
         super().__init__(h)
@@ -330,6 +332,11 @@ class LightModel(_Handle):
         Kc = _mat3(camera_K, "camera_K")
         T = _mat4(T_projector_camera, "T_projector_camera")
         self._check(_lm_cam(self._h, int(camera_size[0]), int(camera_size[1]), _p(Kc, _dp), _p(T, _dp)))
+        if camera_distortion is not None:
+            cd = np.ascontiguousarray(camera_distortion, dtype=np.float64).reshape(-1)
+            if cd.shape != (5,):
+                n.check(1, "camera_distortion must have 5 elements (k1 k2 p1 p2 k3)")
+            self._check(_lm_cam_dist(self._h, _p(cd, _dp)))
         self._check(_lm_ss(self._h, int(supersample)))
         self._check(_lm_amb(self._h, float(ambient)))
         self._check(_lm_shadow(self._h, 1 if shadows else 0))

@@ -1134,9 +1134,17 @@ BIMPROJ_API const char* bimproj_light_last_error(const bimproj_light* light);
 /** Projector image size [px], row-major K[9] [px] and OpenCV distortion k1 k2 p1 p2 k3 (may be NULL = none). */
 BIMPROJ_API bimproj_status bimproj_light_set_projector(bimproj_light* light, int width, int height,
                                                        const double K[9], const double distortion[5]);
-/** Camera size [px], row-major K[9] (ideal pinhole) and its mount T_projector_camera. */
+/** Camera size [px], row-major K[9] and its mount T_projector_camera; an ideal pinhole until
+ *  bimproj_light_set_camera_distortion (this call resets the camera's distortion to none). */
 BIMPROJ_API bimproj_status bimproj_light_set_camera(bimproj_light* light, int width, int height,
                                                     const double K[9], const double T_projector_camera[16]);
+/**
+ * The camera's lens: OpenCV distortion k1 k2 p1 p2 k3 (NULL = none), so the image is as distorted
+ * as the real camera's. Camera not set: ::BIMPROJ_E_STATE. NaN/Inf: ::BIMPROJ_E_NOT_FINITE. A model
+ * without a unique ray at some pixel corner of the image border (it folds over):
+ * ::BIMPROJ_E_INVALID_ARGUMENT. On error the camera is unchanged.
+ */
+BIMPROJ_API bimproj_status bimproj_light_set_camera_distortion(bimproj_light* light, const double distortion[5]);
 /** @p n x @p n rays per camera pixel, n in [1, 16]. */
 BIMPROJ_API bimproj_status bimproj_light_set_supersample(bimproj_light* light, int n);
 /** Camera value of unlit surfaces, in [0, 1]. */

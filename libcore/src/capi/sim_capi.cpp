@@ -379,6 +379,19 @@ bimproj_status bimproj_light_set_camera(bimproj_light* l, int w, int h, const do
   });
 }
 
+bimproj_status bimproj_light_set_camera_distortion(bimproj_light* l, const double dist[5]) {
+  if (!l) return BIMPROJ_E_INVALID_ARGUMENT;
+  return guarded(l, [&]() -> bimproj_status {
+    if (!l->has_camera) return l->fail(BIMPROJ_E_STATE, "set the camera before its distortion");
+    bimproj::sim::Pinhole p = l->camera;
+    for (int i = 0; i < 5; ++i) p.distortion[i] = dist ? dist[i] : 0.0;
+    if (auto e = bimproj::sim::pinhole_validate(p, true)) return l->fail(e.status, "camera: " + e.message);
+    if (auto e = bimproj::sim::pinhole_check_invertible(p)) return l->fail(e.status, "camera: " + e.message);
+    l->camera = p;
+    return BIMPROJ_OK;
+  });
+}
+
 bimproj_status bimproj_light_set_supersample(bimproj_light* l, int n) {
   if (!l) return BIMPROJ_E_INVALID_ARGUMENT;
   if (n < 1 || n > 16) return l->fail(BIMPROJ_E_OUT_OF_RANGE, "supersample must be in [1, 16]");

@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <limits>
+#include <string>
+#include <vector>
 
 namespace bimproj::sim {
 
@@ -30,6 +32,56 @@ bool project_point(const Pinhole& p, const Eigen::Vector3d& x, Eigen::Vector2d* 
   const double yd = b * radial + k[2] * (r2 + 2.0 * b * b) + 2.0 * k[3] * a * b;
   (*uv) << p.K(0, 0) * xd + p.K(0, 1) * yd + p.K(0, 2), p.K(1, 1) * yd + p.K(1, 2);
   return true;
+}
+
+namespace {
+
+void distort_normalised(const double* k, double a, double b, double* xd, double* yd) {
+  const double r2 = a * a + b * b;
+  const double radial = 1.0 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+  *xd = a * radial + 2.0 * k[2] * a * b + k[3] * (r2 + 2.0 * a * a);
+  *yd = b * radial + k[2] * (r2 + 2.0 * b * b) + 2.0 * k[3] * a * b;
+}
+
+}  // namespace
+
+bool unproject_pixel(const Pinhole& p, double u, double v, Eigen::Vector2d* xy) {
+  const double* k = p.distortion;
+  const double yd = (v - p.K(1, 2)) / p.K(1, 1), xd = (u - p.K(0, 2) - p.K(0, 1) * yd) / p.K(0, 0);
+  double a = xd, b = yd;
+  for (int it = 0; it < 50; ++it) {
+    double fa, fb;
+    distort_normalised(k, a, b, &fa, &fb);
+    const double ra = fa - xd, rb = fb - yd;
+    const double r2 = a * a + b * b;
+    const double radial = 1.0 + r2 * (k[0] + r2 * (k[1] + r2 * k[4]));
+    const double dr = k[0] + r2 * (2.0 * k[1] + 3.0 * k[4] * r2);
+    const double j00 = radial + 2.0 * a * a * dr + 2.0 * k[2] * b + 6.0 * k[3] * a;
+    const double j01 = 2.0 * a * b * dr + 2.0 * k[2] * a + 2.0 * k[3] * b;
+    const double j11 = radial + 2.0 * b * b * dr + 6.0 * k[2] * b + 2.0 * k[3] * a;
+    const double det = j00 * j11 - j01 * j01;
+    if (!(det > 1e-9)) return false;
+    const double da = (j11 * ra - j01 * rb) / det, db = (j00 * rb - j01 * ra) / det;
+    a -= da;
+    b -= db;
+    if (!std::isfinite(a) || !std::isfinite(b) || std::abs(a) > 1e3 || std::abs(b) > 1e3) return false;
+    if (std::abs(da) + std::abs(db) < 1e-14) break;
+  }
+  double fa, fb;
+  distort_normalised(k, a, b, &fa, &fb);
+  if (std::abs(fa - xd) + std::abs(fb - yd) > 1e-10) return false;
+  *xy << a, b;
+  return true;
+}
+
+Error pinhole_check_invertible(const Pinhole& p) {
+  Eigen::Vector2d xy;
+  for (int j = 0; j <= p.height; ++j)
+    for (int i = 0; i <= p.width; ++i)
+      if ((j == 0 || j == p.height || i == 0 || i == p.width) && !unproject_pixel(p, i - 0.5, j - 0.5, &xy))
+        return make_error(BIMPROJ_E_INVALID_ARGUMENT, "distortion has no unique ray at pixel corner (" +
+                                                          std::to_string(i) + ", " + std::to_string(j) + ")");
+  return Error::ok();
 }
 
 namespace {
@@ -68,7 +120,7 @@ Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_wp, const 
                    const Eigen::Isometry3d& T_pc, const Pinhole& cam, const LightSettings& st, const LightOutputs& out) {
   if (!out.image || !pimg) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "image buffers are NULL");
   if (auto e = pinhole_validate(proj, true)) { e.message = "projector: " + e.message; return e; }
-  if (auto e = pinhole_validate(cam, false)) { e.message = "camera: " + e.message; return e; }
+  if (auto e = pinhole_validate(cam, true)) { e.message = "camera: " + e.message; return e; }
   if (st.supersample < 1 || st.supersample > 16) return make_error(BIMPROJ_E_OUT_OF_RANGE, "supersample must be in [1, 16]");
   if (!std::isfinite(st.ambient) || !(st.ambient >= 0.0 && st.ambient <= 1.0))
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "ambient must be in [0, 1]");
@@ -77,7 +129,27 @@ Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_wp, const 
 
   const Eigen::Isometry3d T_wc = T_wp * T_pc, T_pw = T_wp.inverse();
   const Eigen::Vector3d c_w = T_wc.translation(), p_w = T_wp.translation();
-  const Eigen::Matrix3d Kinv = cam.K.inverse();
+  // Camera rays at every pixel corner (normalised x/z, y/z), through its lens.
+  const int gw = cam.width + 1;
+  std::vector<double> corner(static_cast<size_t>(gw) * (cam.height + 1) * 2);
+  for (int j = 0; j <= cam.height; ++j)
+    for (int i = 0; i < gw; ++i) {
+      Eigen::Vector2d xy;
+      if (!unproject_pixel(cam, i - 0.5, j - 0.5, &xy))
+        return make_error(BIMPROJ_E_INVALID_ARGUMENT, "camera: distortion has no unique ray at pixel corner (" +
+                                                          std::to_string(i) + ", " + std::to_string(j) + ")");
+      const size_t q = 2 * (static_cast<size_t>(j) * gw + i);
+      corner[q] = xy.x();
+      corner[q + 1] = xy.y();
+    }
+  // Ray of the camera point (u + fu - 0.5, v + fv - 0.5), fu, fv in [0, 1] inside pixel (u, v).
+  auto cam_ray = [&](int u, int v, double fu, double fv) -> Eigen::Vector3d {
+    const size_t q = 2 * (static_cast<size_t>(v) * gw + u), r = q + 2 * static_cast<size_t>(gw);
+    const double x = (1 - fv) * ((1 - fu) * corner[q] + fu * corner[q + 2]) + fv * ((1 - fu) * corner[r] + fu * corner[r + 2]);
+    const double y = (1 - fv) * ((1 - fu) * corner[q + 1] + fu * corner[q + 3]) +
+                     fv * ((1 - fu) * corner[r + 1] + fu * corner[r + 3]);
+    return (T_wc.linear() * Eigen::Vector3d(x, y, 1.0)).normalized();
+  };
   const double nan = std::numeric_limits<double>::quiet_NaN();
   const int n = st.supersample;
   const double inv_n2 = 1.0 / (n * n);
@@ -102,8 +174,7 @@ Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_wp, const 
         for (int i = 0; i < n; ++i) {
           const uint32_t k = static_cast<uint32_t>(2 * (j * n + i));
           const double ju = n > 1 ? jitter(u, v, k) : 0.5, jv = n > 1 ? jitter(u, v, k + 1) : 0.5;
-          const double su = u + (i + ju) / n - 0.5, sv = v + (j + jv) / n - 0.5;
-          const Eigen::Vector3d d = (T_wc.linear() * (Kinv * Eigen::Vector3d(su, sv, 1.0))).normalized();
+          const Eigen::Vector3d d = cam_ray(u, v, (i + ju) / n, (j + jv) / n);
           double val = st.ambient;
           if (bvh.intersect(c_w, d, 0.0, std::numeric_limits<double>::infinity(), &hit)) {
             Eigen::Vector2d uv;
@@ -115,7 +186,11 @@ Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_wp, const 
       }
       out.image[idx] = static_cast<float>(acc * inv_n2);
       if (out.hit_points || out.elements || out.projector_uv) {
-        const Eigen::Vector3d d = (T_wc.linear() * (Kinv * Eigen::Vector3d(u, v, 1.0))).normalized();
+        // The exact ray of the pixel centre (the geometry outputs are for tests and pictures).
+        Eigen::Vector2d xy;
+        const Eigen::Vector3d d = unproject_pixel(cam, u, v, &xy)
+                                      ? Eigen::Vector3d((T_wc.linear() * Eigen::Vector3d(xy.x(), xy.y(), 1.0)).normalized())
+                                      : cam_ray(u, v, 0.5, 0.5);
         const bool h = bvh.intersect(c_w, d, 0.0, std::numeric_limits<double>::infinity(), &hit);
         const Eigen::Vector3d x = c_w + hit.t * d;
         if (out.hit_points)

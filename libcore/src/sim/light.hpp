@@ -38,7 +38,18 @@ Error pinhole_validate(const Pinhole& p, bool allow_distortion);
 /// Projector pixel of a point in the projector frame (with lens distortion). False when behind.
 bool project_point(const Pinhole& p, const Eigen::Vector3d& x_projector, Eigen::Vector2d* uv);
 
-/// Renders the camera view. `projector_image` is gray8, projector.width*height bytes, row-major.
+/// The ideal normalised coordinates (x/z, y/z) whose ray the lens sends to pixel (u, v): the
+/// inverse of project_point by Newton's method. False where it does not converge or the model
+/// folds over (no unique ray).
+bool unproject_pixel(const Pinhole& p, double u, double v, Eigen::Vector2d* xy);
+
+/// Every pixel corner of `p` has a unique ray (what a camera with distortion needs), else an error.
+Error pinhole_check_invertible(const Pinhole& p);
+
+/// Renders the camera view; the camera may have lens distortion too (its rays come from the
+/// exact inverse at every pixel corner, bilinear inside a pixel, where the lens model is smooth;
+/// the geometry outputs use the exact ray of the pixel centre). `projector_image` is gray8,
+/// projector.width*height bytes, row-major.
 Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_world_projector, const Pinhole& projector,
                    const uint8_t* projector_image, const Eigen::Isometry3d& T_projector_camera,
                    const Pinhole& camera, const LightSettings& settings, const LightOutputs& out);
