@@ -11,7 +11,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .scoring import _seg_dist, points_in_polygon
+from .scoring import _seg_dist, distort_normalised, points_in_polygon
 
 F = np.ndarray
 
@@ -22,12 +22,7 @@ def project(points_world: F, T_world_cam: F, K: F, distortion: F | None = None) 
     pc = (np.asarray(points_world, float) - t) @ R
     front = pc[:, 2] > 1e-9
     z = np.where(front, pc[:, 2], 1.0)
-    a, b = pc[:, 0] / z, pc[:, 1] / z
-    if distortion is not None and np.any(distortion):
-        k1, k2, p1, p2, k3 = distortion
-        r2 = a * a + b * b
-        rad = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
-        a, b = a * rad + 2 * p1 * a * b + p2 * (r2 + 2 * a * a), b * rad + p1 * (r2 + 2 * b * b) + 2 * p2 * a * b
+    a, b = distort_normalised(pc[:, 0] / z, pc[:, 1] / z, distortion)
     return np.stack([K[0, 0] * a + K[0, 1] * b + K[0, 2], K[1, 1] * b + K[1, 2]], -1), front
 
 

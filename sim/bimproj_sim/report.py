@@ -287,14 +287,15 @@ def reloc_markdown(rep: dict[str, Any]) -> list[str]:
     return L
 
 
-def overlay(path: Path, cam8: np.ndarray, outlines: list[np.ndarray], T_world_camera: np.ndarray, K: np.ndarray) -> None:
-    """Camera view with the true outlines drawn over it in green (the paper's Fig. 4)."""
+def overlay(path: Path, cam8: np.ndarray, outlines: list[np.ndarray], T_world_camera: np.ndarray, K: np.ndarray,
+            distortion: np.ndarray | None = None) -> None:
+    """Camera view with the true outlines drawn over it in green (the paper's Fig. 4), through the camera's lens."""
     from PIL import Image, ImageDraw
 
     im = Image.fromarray(cam8).convert("RGB")
     d = ImageDraw.Draw(im)
     for o in outlines:
-        uv, front = raster.project(raster.densify(o, 0.005), T_world_camera, K)
+        uv, front = raster.project(raster.densify(o, 0.005), T_world_camera, K, distortion)
         if front.all():
             pts = [tuple(p) for p in uv] + [tuple(uv[0])]
             d.line(pts, fill=(0, 255, 0), width=1)

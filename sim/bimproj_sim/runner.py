@@ -155,7 +155,8 @@ class SimRun:
         self.light = simcore.LightModel(
             projector_size=(sc.projector.width, sc.projector.height), projector_K=sc.projector.K,
             projector_distortion=sc.projector.distortion, camera_size=(sc.camera.width, sc.camera.height),
-            camera_K=sc.camera.K, T_projector_camera=sc.T_projector_camera, supersample=sc.supersample)
+            camera_K=sc.camera.K, camera_distortion=sc.camera.distortion, T_projector_camera=sc.T_projector_camera,
+            supersample=sc.supersample)
         self.counters = Counters()
         self.plan: Any = None
         self.status_first: dict[str, float] = {}
@@ -432,14 +433,15 @@ class SimRun:
             return
         outlines = []
         for k, (guid, name, outline, normal, source) in enumerate(self._items_for_goal(m.goal_id)):
-            s = scoring.score_projection(view.image, T_wc, sc.camera.K, self.caster, outline, normal)
+            s = scoring.score_projection(view.image, T_wc, sc.camera.K, self.caster, outline, normal,
+                                         camera_distortion=sc.camera.distortion)
             key = (m.goal_id, guid if (m.goal_id, guid) not in self.projection else f"{guid}#{k}")  # one per base
             self.projection[key] = {"guid": guid, "name": name, "goal": m.goal_id, "iou": s.iou, "outline_source": source,
                                                   "max_outline_err_mm": s.max_outline_err_mm,
                                                   "visible_fraction": s.visible_fraction,
                                                   "grid_step_mm": s.grid_step_mm}
             outlines.append(outline)
-        report.overlay(gdir / f"overlay_{m.seq}.png", cam8, outlines, T_wc, sc.camera.K)
+        report.overlay(gdir / f"overlay_{m.seq}.png", cam8, outlines, T_wc, sc.camera.K, sc.camera.distortion)
 
     def _items_for_goal(self, goal_id: str) -> list[tuple[str, str, np.ndarray, np.ndarray, str]]:
         """The true outlines of the goal's items: the sim's own, from the model (world.items, on the
@@ -525,7 +527,7 @@ class SimRun:
         m.utime, m.seq = self.t_us, self.counters.published.get("camera_frame_t", 0)
         m.width, m.height = sc.camera.width, sc.camera.height
         m.K = [float(x) for x in sc.camera.K.reshape(-1)]
-        m.distortion = [0.0] * 5
+        m.distortion = [float(x) for x in sc.camera.distortion]  # the image is as distorted as the lens makes it
         m.T_projector_camera = pose_msg(sc.T_projector_camera)
         m.encoding = m.ENCODING_GRAY8
         m.data = cam8.tobytes()

@@ -183,6 +183,11 @@ def _pinhole(d: dict[str, Any], key: str, default: dict[str, Any]) -> Pinhole:
     return Pinhole(w, h, np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]]), dist)
 
 
+# The head camera's lens unless a scenario gives its own (camera.distortion): OpenCV k1 k2 p1 p2 k3 of
+# a wide colour lens of the D435's class (mild barrel at mid field, slightly decentred); an assumed
+# model, not a calibration. The camera image carries it and the scorer undoes it.
+DEFAULT_CAMERA_DISTORTION = np.array([0.12, -0.25, 0.0015, -0.001, 0.1])
+
 # Projector tilted 10 degrees up from the base x axis; optical frame x right, y down, z forward.
 _DEFAULT_T_BASE_PROJECTOR = {"xyz": [0.15, 0.0, 0.55], "rpy_deg": [-80.0, 0.0, -90.0]}
 _DEFAULT_T_PROJECTOR_CAMERA = {"xyz": [0.06, 0.0, 0.0], "rpy_deg": [0.0, 0.0, 0.0]}
@@ -419,7 +424,8 @@ def load(path: str | os.PathLike[str]) -> Scenario:
         projector=_pinhole(raw.get("projector"), "projector", {"width": 1280, "height": 720, "fx": 1100.0}),
         # RealSense D435 colour stream at 1280x720 (~69 x 42 deg).
         camera=_pinhole({k: v for k, v in (raw.get("camera") or {}).items() if k != "T_projector_camera"}, "camera",
-                        {"width": 1280, "height": 720, "fx": 920.0}),
+                        {"width": 1280, "height": 720, "fx": 920.0,
+                         "distortion": DEFAULT_CAMERA_DISTORTION.tolist()}),
         supersample=ss,
         deviations=devs, raw=raw, daemon_config=_daemon_config(daemon.get("config")),
         lockstep=_flag(daemon, "lockstep", True, "daemon"),

@@ -176,8 +176,19 @@ def _bilinear(img: F, u: F, v: F) -> F:
     return np.where(ok, val, np.nan)
 
 
+def distort_normalised(a: F, b: F, distortion: F | None) -> tuple[F, F]:
+    """OpenCV's lens model (k1 k2 p1 p2 k3) on ideal normalised coordinates x/z, y/z, as cv::projectPoints."""
+    if distortion is None or not np.any(distortion):
+        return a, b
+    k1, k2, p1, p2, k3 = (float(x) for x in distortion)
+    r2 = a * a + b * b
+    rad = 1 + r2 * (k1 + r2 * (k2 + r2 * k3))
+    return a * rad + 2 * p1 * a * b + p2 * (r2 + 2 * a * a), b * rad + p1 * (r2 + 2 * b * b) + 2 * p2 * a * b
+
+
 def score_projection(camera_image: F, T_world_camera: F, K_camera: F, caster: Any, outline_true: F, normal: F,
-                     ambient: float = 0.05, margin_m: float | None = None, max_cells: int = 1000) -> ProjectionScore:
+                     ambient: float = 0.05, margin_m: float | None = None, max_cells: int = 1000,
+                     camera_distortion: F | None = None) -> ProjectionScore:
     """IoU and worst outline error of one object.
 
     The camera image is back-projected onto the TRUE base surface: a grid over the object's
@@ -187,6 +198,8 @@ def score_projection(camera_image: F, T_world_camera: F, K_camera: F, caster: An
     stroked outlines up to their centre lines, marks beside the outline left out. Truth is the outline polygon on the same grid; equal grid cells are
     equal areas on the surface, so oblique views are weighed correctly. The grid covers the
     outline plus a margin (default half its size, at least 5 cm): light beyond it is not seen.
+    ``camera_distortion`` (k1 k2 p1 p2 k3): the camera's lens, applied to every lookup, so a distorted
+    image is read where each surface point really appears in it.
     """
     n = normal / np.linalg.norm(normal)
     u, v = plane_basis(n)
@@ -202,27 +215,25 @@ def score_projection(camera_image: F, T_world_camera: F, K_camera: F, caster: An
     gx, gy = np.meshgrid(xs, ys)
     g2 = np.stack([gx, gy], -1).reshape(-1, 2)
     g3 = o + g2[:, :1] * u + g2[:, 1:] * v
-    # Camera lookup of each surface point.
-    Rc, tc = T_world_camera[:3, :3], T_world_camera[:3, 3]
-    pc = (g3 - tc) @ Rc
-    front = pc[:, 2] > 1e-6
-    with np.errstate(divide="ignore", invalid="ignore"):
-        uu = K_camera[0, 0] * pc[:, 0] / pc[:, 2] + K_camera[0, 1] * pc[:, 1] / pc[:, 2] + K_camera[0, 2]
-        vv = K_camera[1, 1] * pc[:, 1] / pc[:, 2] + K_camera[1, 2]
-    val = _bilinear(np.asarray(camera_image, float), np.where(front, uu, -1.0), np.where(front, vv, -1.0))
-    d = g3 - tc
-    dist = np.linalg.norm(d, axis=1)
-    hits = caster.cast(tc, d / dist[:, None])
-    seen = front & np.isfinite(val) & (np.abs(hits.t - dist) < max(0.005, 3 * step))
-    lit = seen & (val > ambient + 0.5 * (1.0 - ambient))
+    image = np.asarray(camera_image, float)
+    look = _CameraLookup(image, T_world_camera, K_camera, camera_distortion, caster)
+    val, seen = look(g3, max(0.005, 3 * step))
+    thr = ambient + 0.5 * (1.0 - ambient)
+    lit = seen & (val > thr)
     H, W = gx.shape
     lit_g = lit.reshape(H, W)
     truth = points_in_polygon(g2, [ring2]).reshape(H, W)
+    vis = float(seen.reshape(H, W)[truth].mean()) if truth.any() else 0.0
+    if (_fill_enclosed(lit_g) & ~lit_g).any():  # stroked: measure the centre lines directly
+        meas = _stroke_polygon(look, o, u, v, ring2, thr)
+        if meas is not None:
+            poly, err = meas
+            return ProjectionScore(polygon_iou(poly, ring2), err * 1000.0, vis, step * 1000.0, polygon_area(poly),
+                                   polygon_area(ring2))
     region = _outline_region(lit_g, truth)
     inter = (region & truth).sum()
     union = (region | truth).sum()
     cell = step * step
-    vis = float(seen.reshape(H, W)[truth].mean()) if truth.any() else 0.0
     iou = float(inter / union) if union else None
     err = None
     if region.any():
@@ -240,6 +251,132 @@ def score_projection(camera_image: F, T_world_camera: F, K_camera: F, caster: An
         # Boundary cells sit half a cell inside the region's true edge: remove that bias.
         err = max(0.0, max(float(d1), d2) - step / 2) * 1000.0
     return ProjectionScore(iou, err, vis, step * 1000.0, float(region.sum() * cell), float(truth.sum() * cell))
+
+
+class _CameraLookup:
+    """Camera value at surface points (sub-pixel, bilinear, through the camera's lens), and whether
+    the camera really sees each point (a ray cast from it must reach the point)."""
+
+    def __init__(self, image: F, T_world_camera: F, K: F, distortion: F | None, caster: Any) -> None:
+        self.image, self.T, self.K, self.dist, self.caster = image, T_world_camera, K, distortion, caster
+
+    def __call__(self, g3: F, tol_m: float) -> tuple[F, F]:
+        Rc, tc = self.T[:3, :3], self.T[:3, 3]
+        pc = (g3 - tc) @ Rc
+        front = pc[:, 2] > 1e-6
+        z = np.where(front, pc[:, 2], 1.0)
+        a, b = distort_normalised(pc[:, 0] / z, pc[:, 1] / z, self.dist)
+        uu = self.K[0, 0] * a + self.K[0, 1] * b + self.K[0, 2]
+        vv = self.K[1, 1] * b + self.K[1, 2]
+        val = _bilinear(self.image, np.where(front, uu, -1.0), np.where(front, vv, -1.0))
+        d = g3 - tc
+        dist = np.linalg.norm(d, axis=1)
+        hits = self.caster.cast(tc, d / dist[:, None])
+        return val, front & np.isfinite(val) & (np.abs(hits.t - dist) < tol_m)
+
+
+# Stroke-profile measurement (_stroke_polygon): profiles across each true edge every PROFILE_STEP_M,
+# PROFILE_HALF_M either side of it in PROFILE_DT_M steps, none within CORNER_M of a corner (there the
+# two strokes of the corner merge); a profile whose lit run is wider or narrower than the median by
+# more than a quarter is not a bare outline stroke (a cross end or a mark touches it there).
+PROFILE_STEP_M, PROFILE_HALF_M, PROFILE_DT_M, CORNER_M = 0.001, 0.025, 0.00025, 0.015
+SMOOTH_M = 0.005  # the outline error along an edge is its centre line averaged over this length
+
+
+def _stroke_polygon(look: _CameraLookup, o: F, u: F, v: F, ring2: F, thr: float) -> tuple[F, float] | None:
+    """Where a stroked outline's centre lines lie, from the camera image: (polygon (N, 2) in the
+    plane basis, worst outline error [m]), or None when some edge's stroke is not found near it.
+
+    The light of one stroke across a profile is a run above ``thr``; its two crossings (sub-sample,
+    linear between samples of the bilinear camera image) give the stroke centre, half-way between
+    them, whatever the stroke width. Each true edge gets a line fitted through its centres; the
+    polygon is the fitted lines intersected, the object's outline as the light draws it (corners
+    included, which profiles cannot reach). The worst outline error is the larger of the polygon's
+    corner errors and the largest offset of the centre line from the true edge, averaged over
+    SMOOTH_M along it (camera pixels are 3-4 mm: single profiles carry pixel noise, not outline
+    error)."""
+    ring = ring2 if _signed_area(ring2) > 0 else ring2[::-1]
+    nv = len(ring)
+    dt = np.arange(-PROFILE_HALF_M, PROFILE_HALF_M + PROFILE_DT_M / 2, PROFILE_DT_M)
+    edges = []
+    for i in range(nv):
+        a, b = ring[i], ring[(i + 1) % nv]
+        L = float(np.linalg.norm(b - a))
+        if L < 1e-6:
+            return None
+        d = (b - a) / L
+        nout = np.array([d[1], -d[0]])  # outward for a counter-clockwise ring
+        e = min(CORNER_M, 0.25 * L)
+        ss = np.arange(e, L - e + 1e-12, PROFILE_STEP_M)
+        if len(ss) < 3:
+            return None
+        q = a + ss[:, None, None] * d + dt[None, :, None] * nout  # (S, T, 2)
+        q2 = q.reshape(-1, 2)
+        val, seen = look(o + q2[:, :1] * u + q2[:, 1:] * v, 0.005)
+        p = (np.where(seen, val, np.nan) - thr).reshape(len(ss), len(dt))
+        edges.append((a, d, nout, ss, _profile_runs(p, dt)))
+    widths = np.concatenate([w[np.isfinite(w)] for *_, (c, w) in edges])
+    if not len(widths):
+        return None
+    w_med = float(np.median(widths))
+    lines, offsets = [], []
+    for a, d, nout, ss, (c, w) in edges:
+        ok = np.isfinite(c) & (np.abs(w - w_med) <= 0.25 * w_med)
+        if ok.sum() < max(3, 0.3 * len(ss)):
+            return None
+        A = np.stack([np.ones(ok.sum()), ss[ok]], -1)
+        c0, c1 = np.linalg.lstsq(A, c[ok], rcond=None)[0]
+        lines.append((a + c0 * nout, d + c1 * nout))
+        k = max(1, int(round(SMOOTH_M / PROFILE_STEP_M)))
+        cs = c[ok]
+        sm = np.convolve(cs, np.ones(k) / k, mode="valid") if len(cs) >= k else np.array([cs.mean()])
+        offsets.append(float(np.abs(sm).max()))
+    poly = np.empty((nv, 2))
+    for i in range(nv):
+        (p0, d0), (p1, d1) = lines[i - 1], lines[i]
+        den = d0[0] * d1[1] - d0[1] * d1[0]
+        if abs(den) < 0.09 * np.linalg.norm(d0) * np.linalg.norm(d1):  # under ~5 deg: no stable corner
+            t0 = float((ring[i] - p0) @ d0 / (d0 @ d0))
+            t1 = float((ring[i] - p1) @ d1 / (d1 @ d1))
+            poly[i] = 0.5 * (p0 + t0 * d0 + p1 + t1 * d1)
+        else:
+            r = p1 - p0
+            poly[i] = p0 + (r[0] * d1[1] - r[1] * d1[0]) / den * d0
+    err = max(max(offsets), float(np.linalg.norm(poly - ring, axis=1).max()))
+    return (poly if ring is ring2 else poly[::-1]), err
+
+
+def _signed_area(ring: F) -> float:
+    x, y = ring[:, 0], ring[:, 1]
+    return 0.5 * float(x @ np.roll(y, -1) - y @ np.roll(x, -1))
+
+
+def _profile_runs(p: F, dt: F) -> tuple[F, F]:
+    """Per profile (row of ``p``, value minus threshold at offsets ``dt``): centre and width of the lit
+    run nearest offset 0, NaN where there is none, it reaches the end of the profile or it has an
+    unseen sample."""
+    S, T = p.shape
+    c, w = np.full(S, np.nan), np.full(S, np.nan)
+    mid = T // 2
+    for k in range(S):
+        row = p[k]
+        lit = row > 0
+        if not lit.any():
+            continue
+        idx = np.flatnonzero(lit)
+        j = idx[np.argmin(np.abs(idx - mid))]  # a lit sample of the run nearest the true edge
+        lo = j
+        while lo > 0 and lit[lo - 1]:
+            lo -= 1
+        hi = j
+        while hi < T - 1 and lit[hi + 1]:
+            hi += 1
+        if lo == 0 or hi == T - 1 or not (np.isfinite(row[lo - 1]) and np.isfinite(row[hi + 1])):
+            continue
+        t_lo = dt[lo - 1] + (0 - row[lo - 1]) / (row[lo] - row[lo - 1]) * (dt[lo] - dt[lo - 1])
+        t_hi = dt[hi] + (0 - row[hi]) / (row[hi + 1] - row[hi]) * (dt[hi + 1] - dt[hi])
+        c[k], w[k] = 0.5 * (t_lo + t_hi), t_hi - t_lo
+    return c, w
 
 
 def _along_rows(out: np.ndarray, fr: np.ndarray) -> np.ndarray:

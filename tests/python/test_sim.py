@@ -381,6 +381,67 @@ def test_scorer_sees_a_projector_pose_error(lab: world.World, lab_ifc) -> None:
         assert 8.0 < s.max_outline_err_mm < 13.0, s
 
 
+# The sim camera's default lens (scenario.py), for the camera's distortion.
+CAM_DIST = scenario.DEFAULT_CAMERA_DISTORTION
+# Scoring floor of the renderer's strokes from the true pose (measured 99.3-99.9 % and 0.3-0.5 mm).
+SCORE_FLOOR_IOU, SCORE_FLOOR_MM = 0.985, 1.0
+
+
+def _stroked_view(rc: simcore.Raycaster, T_bim_base: np.ndarray, T_bp_render: np.ndarray, T_base_proj: np.ndarray,
+                  items: list[world.Item], camera_distortion: np.ndarray | None = None):
+    """bimprojd's way of drawing (its renderer: 8 mm outlines, a 10 cm centre cross that sticks out of
+    a socket), filmed by the head camera (with its lens, when given)."""
+    from bimproj.render import Renderer
+
+    r = Renderer(1280, 720, KP)
+    r.set_line_width_mm(8.0)
+    for k, it in enumerate(items):
+        r.add_outline(k, it.normal, it.outline)
+        r.add_mark(k, "cross", it.outline.mean(0), np.cross([0.0, 0.0, 1.0], it.normal), it.normal, 0.10)
+    img = r.render(T_bp_render)
+    lm = simcore.LightModel(projector_size=(1280, 720), projector_K=KP, camera_size=(640, 480), camera_K=KC,
+                            camera_distortion=camera_distortion, T_projector_camera=T_PROJ_CAM, supersample=3)
+    T_bp = T_bim_base @ T_base_proj
+    return lm.render(rc, T_bp, img), T_bp @ T_PROJ_CAM
+
+
+@pytest.mark.parametrize("stand,wall,tilt", [((2.5, 2.5, math.pi / 2), "north", -5.0), ((3.5, 2.5, 0.0), "east", 30.0)])
+def test_daemon_strokes_from_the_true_pose_score_at_their_centre_lines(lab: world.World, lab_ifc, stand, wall: str,
+                                                                       tilt: float) -> None:
+    """The renderer's real strokes from the TRUE pose, filmed through a distorted camera lens: the
+    scorer finds every outline's centre line (the scoring floor of a whole-loop run)."""
+    v, t, te, _ = lab.mesh_arrays()
+    rc = simcore.Raycaster(v, t, te)
+    items = [i for i in lab.items if i.base_guid == lab_ifc[2].walls[wall][0]]
+    T_bim_base = transform.from_xyz_rpy([stand[0], stand[1], 0], [0, 0, stand[2]])
+    Tbp = _T_base_proj(tilt)
+    view, T_wc = _stroked_view(rc, T_bim_base, T_bim_base @ Tbp, Tbp, items, CAM_DIST)
+    for it in items:
+        s = scoring.score_projection(view.image, T_wc, KC, rc, lab.true_outline(it), it.normal,
+                                     camera_distortion=CAM_DIST)
+        assert s.visible_fraction == 1.0, it.guid
+        assert s.iou >= SCORE_FLOOR_IOU, (it.guid, s)
+        assert s.max_outline_err_mm < SCORE_FLOOR_MM, (it.guid, s)
+        # The same image read as if the camera were an ideal pinhole: the lens is really in it.
+        s0 = scoring.score_projection(view.image, T_wc, KC, rc, lab.true_outline(it), it.normal)
+        assert s0.max_outline_err_mm is None or s0.max_outline_err_mm > s.max_outline_err_mm + 1.0, (it.guid, s, s0)
+
+
+def test_scorer_sees_a_pose_error_of_stroked_outlines(lab: world.World, lab_ifc) -> None:
+    """Strokes rendered from a pose 1 cm off along the wall: the centre lines are measured 1 cm off."""
+    v, t, te, _ = lab.mesh_arrays()
+    rc = simcore.Raycaster(v, t, te)
+    items = [i for i in lab.items if i.base_guid == lab_ifc[2].walls["north"][0]]
+    T_bim_base = transform.from_xyz_rpy([2.5, 2.5, 0], [0, 0, math.pi / 2])
+    Tbp = _T_base_proj(-5.0)
+    T_wrong = transform.from_xyz_rpy([0.01, 0, 0], [0, 0, 0]) @ T_bim_base @ Tbp
+    view, T_wc = _stroked_view(rc, T_bim_base, T_wrong, Tbp, items)
+    for it in items:
+        s = scoring.score_projection(view.image, T_wc, KC, rc, lab.true_outline(it), it.normal)
+        assert s.iou == pytest.approx(76 / 96, abs=0.01), s  # 86 mm square shifted 10 mm
+        assert 9.0 < s.max_outline_err_mm < 11.0, s
+
+
 # ----------------------------------------------------------------------------- world, robot
 
 
