@@ -224,8 +224,11 @@ def score_projection(camera_image: F, T_world_camera: F, K_camera: F, caster: An
     lit_g = lit.reshape(H, W)
     truth = points_in_polygon(g2, [ring2]).reshape(H, W)
     vis = float(seen.reshape(H, W)[truth].mean()) if truth.any() else 0.0
-    if (_fill_enclosed(lit_g) & ~lit_g).any():  # stroked: measure the centre lines directly
-        meas = _stroke_polygon(look, o, u, v, ring2, thr)
+    # Stroked (the light encloses dark area; strokes near the camera's resolution may peak under
+    # the half level in places, so a lower level decides): measure the centre lines directly.
+    faint = (seen & (val > ambient + 0.25 * (1.0 - ambient))).reshape(H, W)
+    if (_fill_enclosed(faint) & ~faint).any():
+        meas = _stroke_polygon(look, o, u, v, ring2, ambient)
         if meas is not None:
             poly, err = meas
             return ProjectionScore(polygon_iou(poly, ring2), err * 1000.0, vis, step * 1000.0, polygon_area(poly),
@@ -277,19 +280,20 @@ class _CameraLookup:
 
 # Stroke-profile measurement (_stroke_polygon): profiles across each true edge every PROFILE_STEP_M,
 # PROFILE_HALF_M either side of it in PROFILE_DT_M steps, none within CORNER_M of a corner (there the
-# two strokes of the corner merge); a profile whose lit run is wider or narrower than the median by
-# more than a quarter is not a bare outline stroke (a cross end or a mark touches it there).
-PROFILE_STEP_M, PROFILE_HALF_M, PROFILE_DT_M, CORNER_M = 0.001, 0.025, 0.00025, 0.015
+# two strokes of the corner merge); a profile whose lit run is wider or narrower than the edge's
+# median by more than WIDTH_TOL of it is not a bare outline stroke (a cross end or a mark touches it).
+PROFILE_STEP_M, PROFILE_HALF_M, PROFILE_DT_M, CORNER_M, WIDTH_TOL = 0.001, 0.025, 0.00025, 0.015, 0.3
 SMOOTH_M = 0.005  # the outline error along an edge is its centre line averaged over this length
 
 
-def _stroke_polygon(look: _CameraLookup, o: F, u: F, v: F, ring2: F, thr: float) -> tuple[F, float] | None:
+def _stroke_polygon(look: _CameraLookup, o: F, u: F, v: F, ring2: F, ambient: float) -> tuple[F, float] | None:
     """Where a stroked outline's centre lines lie, from the camera image: (polygon (N, 2) in the
     plane basis, worst outline error [m]), or None when some edge's stroke is not found near it.
 
-    The light of one stroke across a profile is a run above ``thr``; its two crossings (sub-sample,
-    linear between samples of the bilinear camera image) give the stroke centre, half-way between
-    them, whatever the stroke width. Each true edge gets a line fitted through its centres; the
+    The light of one stroke across a profile is a run above half its own peak (over ``ambient``: a
+    stroke about as wide as a camera pixel peaks lower where it straddles two); its two crossings
+    (sub-sample, linear between samples of the bilinear camera image) give the stroke centre,
+    half-way between them, whatever the stroke width and peak. Each true edge gets a line fitted through its centres; the
     polygon is the fitted lines intersected, the object's outline as the light draws it (corners
     included, which profiles cannot reach). The worst outline error is the larger of the polygon's
     corner errors and the largest offset of the centre line from the true edge, averaged over
@@ -313,15 +317,15 @@ def _stroke_polygon(look: _CameraLookup, o: F, u: F, v: F, ring2: F, thr: float)
         q = a + ss[:, None, None] * d + dt[None, :, None] * nout  # (S, T, 2)
         q2 = q.reshape(-1, 2)
         val, seen = look(o + q2[:, :1] * u + q2[:, 1:] * v, 0.005)
-        p = (np.where(seen, val, np.nan) - thr).reshape(len(ss), len(dt))
-        edges.append((a, d, nout, ss, _profile_runs(p, dt)))
-    widths = np.concatenate([w[np.isfinite(w)] for *_, (c, w) in edges])
-    if not len(widths):
-        return None
-    w_med = float(np.median(widths))
+        p = (np.where(seen, val, np.nan) - ambient).reshape(len(ss), len(dt))
+        edges.append((a, d, nout, ss, _profile_runs(p, dt, 0.25 * (1.0 - ambient))))
     lines, offsets = [], []
     for a, d, nout, ss, (c, w) in edges:
-        ok = np.isfinite(c) & (np.abs(w - w_med) <= 0.25 * w_med)
+        if not np.isfinite(w).any():
+            return None
+        # Per edge: the camera's blur widens a stroke near its resolution by how the edge lies on its pixels.
+        w_med = float(np.nanmedian(w))
+        ok = np.isfinite(c) & (np.abs(w - w_med) <= WIDTH_TOL * w_med)
         if ok.sum() < max(3, 0.3 * len(ss)):
             return None
         A = np.stack([np.ones(ok.sum()), ss[ok]], -1)
@@ -351,30 +355,36 @@ def _signed_area(ring: F) -> float:
     return 0.5 * float(x @ np.roll(y, -1) - y @ np.roll(x, -1))
 
 
-def _profile_runs(p: F, dt: F) -> tuple[F, F]:
-    """Per profile (row of ``p``, value minus threshold at offsets ``dt``): centre and width of the lit
-    run nearest offset 0, NaN where there is none, it reaches the end of the profile or it has an
-    unseen sample."""
+def _profile_runs(p: F, dt: F, floor: float) -> tuple[F, F]:
+    """Per profile (row of ``p``, light over ambient at offsets ``dt``): centre and width at half its
+    peak of the lit run (above ``floor``) nearest offset 0; NaN where there is none, it reaches the
+    end of the profile or it has an unseen sample."""
     S, T = p.shape
     c, w = np.full(S, np.nan), np.full(S, np.nan)
     mid = T // 2
     for k in range(S):
         row = p[k]
-        lit = row > 0
+        lit = row > floor
         if not lit.any():
             continue
         idx = np.flatnonzero(lit)
         j = idx[np.argmin(np.abs(idx - mid))]  # a lit sample of the run nearest the true edge
-        lo = j
+        lo = hi = j
         while lo > 0 and lit[lo - 1]:
             lo -= 1
-        hi = j
         while hi < T - 1 and lit[hi + 1]:
+            hi += 1
+        j = lo + int(np.argmax(row[lo:hi + 1]))
+        half = 0.5 * row[j]
+        lo = hi = j
+        while lo > 0 and row[lo - 1] > half:
+            lo -= 1
+        while hi < T - 1 and row[hi + 1] > half:
             hi += 1
         if lo == 0 or hi == T - 1 or not (np.isfinite(row[lo - 1]) and np.isfinite(row[hi + 1])):
             continue
-        t_lo = dt[lo - 1] + (0 - row[lo - 1]) / (row[lo] - row[lo - 1]) * (dt[lo] - dt[lo - 1])
-        t_hi = dt[hi] + (0 - row[hi]) / (row[hi + 1] - row[hi]) * (dt[hi + 1] - dt[hi])
+        t_lo = dt[lo - 1] + (half - row[lo - 1]) / (row[lo] - row[lo - 1]) * (dt[lo] - dt[lo - 1])
+        t_hi = dt[hi] + (half - row[hi]) / (row[hi + 1] - row[hi]) * (dt[hi + 1] - dt[hi])
         c[k], w[k] = 0.5 * (t_lo + t_hi), t_hi - t_lo
     return c, w
 
