@@ -6,6 +6,7 @@
 #include <chrono>
 #include <cmath>
 #include <cstdio>
+#include <ctime>
 #include <string>
 #include <vector>
 
@@ -14,13 +15,21 @@
 namespace {
 
 struct Result {
-  double median_ms = 0, p90_ms = 0, render_only_ms = 0;
+  double median_ms = 0, p90_ms = 0, render_only_ms = 0, cpu_ms = 0;
   int rw = 0, rh = 0;
   std::string gl;
   size_t quads = 0;
   bool ok = false;
   std::string error;
 };
+
+// CPU time of the whole process (this thread and llvmpipe's rasteriser threads) [ms]: what a
+// frame costs whatever else the machine runs, where wall time on a shared machine is not.
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return ts.tv_sec * 1e3 + ts.tv_nsec * 1e-6;
+}
 
 double median(std::vector<double> v) {
   std::sort(v.begin(), v.end());
@@ -90,8 +99,9 @@ Result run(const double dist[5], int reps) {
   const double y[3] = {z[1] * x[2] - z[2] * x[1], z[2] * x[0] - z[0] * x[2], z[0] * x[1] - z[1] * x[0]};
   const double T[16] = {x[0], y[0], z[0], e[0], x[1], y[1], z[1], e[1], x[2], y[2], z[2], e[2], 0, 0, 0, 1};
   std::vector<uint8_t> img(static_cast<size_t>(W) * H);
-  std::vector<double> full, only;
+  std::vector<double> full, only, cpu;
   for (int i = 0; i < reps + 3; ++i) {
+    const double c0 = process_cpu_ms();
     const auto t0 = std::chrono::steady_clock::now();
     if (bimproj_renderer_render(r, T) != BIMPROJ_OK || bimproj_renderer_read_gray8(r, img.data(), img.size()) != BIMPROJ_OK) {
       res.error = bimproj_renderer_last_error(r);
@@ -99,7 +109,11 @@ Result run(const double dist[5], int reps) {
       return res;
     }
     const auto t1 = std::chrono::steady_clock::now();
-    if (i >= 3) full.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());  // first frames upload
+    const double c1 = process_cpu_ms();
+    if (i >= 3) {  // first frames upload
+      full.push_back(std::chrono::duration<double, std::milli>(t1 - t0).count());
+      cpu.push_back(c1 - c0);
+    }
   }
   size_t lit = 0;
   for (uint8_t g : img) lit += g > 0;
@@ -107,6 +121,7 @@ Result run(const double dist[5], int reps) {
   std::sort(full.begin(), full.end());
   res.median_ms = median(full);
   res.p90_ms = full[full.size() * 9 / 10];
+  res.cpu_ms = median(cpu);
   const char* gl = nullptr;
   bimproj_renderer_info(r, nullptr, nullptr, &res.rw, &res.rh, &gl);
   res.gl = gl ? gl : "";
@@ -120,8 +135,9 @@ void print(const char* name, const Result& r, bool last) {
     std::printf(" \"%s\": {\"error\": \"%s\"}%s\n", name, r.error.c_str(), last ? "" : ",");
     return;
   }
-  std::printf(" \"%s\": {\"median_ms\": %.3f, \"p90_ms\": %.3f, \"ideal_image\": [%d, %d], \"quads\": %zu, \"ok\": %s}%s\n",
-              name, r.median_ms, r.p90_ms, r.rw, r.rh, r.quads, r.ok ? "true" : "false", last ? "" : ",");
+  std::printf(" \"%s\": {\"median_ms\": %.3f, \"p90_ms\": %.3f, \"cpu_median_ms\": %.3f, \"ideal_image\": [%d, %d], "
+              "\"quads\": %zu, \"ok\": %s}%s\n",
+              name, r.median_ms, r.p90_ms, r.cpu_ms, r.rw, r.rh, r.quads, r.ok ? "true" : "false", last ? "" : ",");
 }
 
 }  // namespace
