@@ -1023,10 +1023,9 @@ def test_daemon_projects_the_lab_layout_with_iou_95_for_every_object(tmp_path: P
     """The whole loop with the real daemon: planner, bimprojd (re-localised T_bim_map, EGL-rendered
     layout frames lit only in PROJECTING) and the sim casting them from the true projector pose. Every
     object of the lab (two sockets on the north wall, a grille high on the east wall) is projected and
-    scored. Bound: IoU >= 90 % each (paper 98.98 / 66.23 / 53.41 %). DESIGN's 95 % is met by Socket 2
-    and the grille but not reliably by Socket 1 (3.3 m, 93-96 % over runs: binary frames at 2.5-3.7 mm
-    per projector pixel against 3-4 mm camera pixels), and the outline error is bounded loosely (2 mm
-    is not met yet): see docs/render.md "Whole loop in the sim"."""
+    scored through the camera's lens. Bound: DESIGN's IoU >= 95 % and outline error <= 2 mm for every
+    object (paper 98.98 / 66.23 / 53.41 %); see docs/render.md "Whole loop in the sim" for the
+    figures measured over seeds."""
     sc = yaml.safe_load((ROOT / "config" / "scenarios" / "lab.yaml").read_text())
     sc.update(time_scale=0, time_limit_s=60)
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(sc))
@@ -1041,9 +1040,8 @@ def test_daemon_projects_the_lab_layout_with_iou_95_for_every_object(tmp_path: P
     assert set(best) == {"Socket 1", "Socket 2", "Grille"}, best
     for p in best.values():
         assert p["outline_source"] == "model" and p["visible_fraction"] == 1.0, p
-        assert p["iou"] >= 0.90, p
-        assert p["max_outline_err_mm"] is not None and p["max_outline_err_mm"] < 8.0, p
-    assert best["Grille"]["iou"] >= 0.95, best["Grille"]
+        assert p["iou"] >= 0.95, p
+        assert p["max_outline_err_mm"] is not None and p["max_outline_err_mm"] <= 2.0, p
     assert all(x["accepted"] for x in rep["relocalization"] if x["source"] == "RELOCALIZATION"), rep["relocalization"]
 
 
