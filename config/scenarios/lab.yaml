@@ -17,9 +17,10 @@ lidar: {profile: os1-32, columns: 1024, rate_hz: 10, range_noise_m: 0.015, dropo
 odometry: {rate_hz: 50, scale_error: 0.01, yaw_drift_deg_per_m: 0.2}
 seed: 1
 # bimprojd draws outlines 8 mm wide on the surface here, not the 3 mm of st-1080p: the camera
-# (D435 colour, 1280x720, fx 920) sees 3-4.4 mm per pixel on the items 2.8-4 m away, and a 3 mm line
-# breaks up into dashes in its image, so no outline is seen closed (measured IoU 7 % for a
-# socket). The sim scores each outline at its stroke centre line, so the width is not an error.
+# (D435 colour, 1280x720, fx 920) sees 3-4.4 mm per pixel on the items 2.8-4 m away. The sim
+# scores each outline at its stroke centre line, so the width is not an error, and since it
+# measures each stroke at half its own peak a 3 mm line is scored too (seed 1, time_scale 0, with
+# projector.line_width_mm 3: Socket 1 / Socket 2 / Grille 97.6 / 98.1 / 99.8 %, 1.3 / 0.9 / 0.8 mm).
 daemon:
   config: {projector.line_width_mm: 8}
 time_limit_s: 600
