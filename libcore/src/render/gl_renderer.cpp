@@ -5,6 +5,7 @@
 #include <GLES3/gl3.h>
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <cstdio>
 #include <cstring>
@@ -32,6 +33,7 @@ struct GlState {
     GLsizei count;
   };
   std::vector<Range> ranges;
+  std::vector<std::array<int, 4>> rects;  // scissor rectangles of the occluder pass (x, y, w, h) [px]
   size_t quads = 0;
   GLuint fbo_ideal = 0, tex_ideal = 0, rb_depth = 0, fbo_out = 0, rb_out = 0;
   bool distorted = false;
@@ -168,7 +170,8 @@ void main() {
     float pa = ls > 1e-6 ? cr / ls : lt;  // half width along, normal to the cap on screen [px]
     // Capped: a surface seen edge-on would otherwise smear the line across it.
     if (u_min_half_px > 0.0 && px > 1e-6) k = clamp(u_min_half_px / px, 1.0, 64.0);
-    // One pixel of margin beyond every edge for the coverage ramp of the fragment shader.
+    // Room beyond every edge for the coverage ramp of the fragment shader: a pixel whose centre
+    // is more than half a pixel outside has no coverage, 0.75 px leaves room for rounding.
     if (px > 1e-6) es = min(1.0 / px, 64.0);
     if (pa > 1e-6) ea = min(1.0 / pa, 64.0);
   }
@@ -345,6 +348,45 @@ void used_cells(const GlState& s, const Lens& lens, const Eigen::Isometry3d& T_p
       const uint32_t t[6] = {a, b, d, a, d, c};
       out->insert(out->end(), t, t + 6);
     }
+}
+
+}  // namespace
+
+namespace {
+
+// Ideal-image rectangles (x, y, w, h) holding each visible item's quads, with room for what the
+// shader adds beyond the quad corners (widening to min_line_px, one pixel of anti-aliasing ramp)
+// and the rasteriser's rounding. A quad near or behind the projector plane: the whole image.
+void item_rects(const GlState& s, const GlRenderer& r, const Eigen::Isometry3d& T_proj_local,
+                std::vector<std::array<int, 4>>* out) {
+  out->clear();
+  const int margin = static_cast<int>(std::ceil(0.5 * r.min_line_px)) + 2;
+  for (const auto& rg : s.ranges) {
+    auto it = r.items.find(rg.item);
+    if (it == r.items.end() || !it->second.visible || rg.count == 0) continue;
+    double u0 = 1e300, v0 = 1e300, u1 = -1e300, v1 = -1e300;
+    const size_t q0 = static_cast<size_t>(rg.first) / 6 * 4, q1 = static_cast<size_t>(rg.first + rg.count) / 6 * 4;
+    bool full = false;
+    for (size_t q = q0; q < q1 && q < s.quad_corners.size(); ++q) {
+      const Eigen::Vector3d pc = T_proj_local * s.quad_corners[q];
+      if (pc.z() < 0.05) {
+        full = true;
+        break;
+      }
+      const double u = s.rfx * pc.x() / pc.z() + s.rcx, v = s.rfy * pc.y() / pc.z() + s.rcy;
+      u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
+    }
+    if (full) {
+      out->assign(1, {0, 0, s.rw, s.rh});
+      return;
+    }
+    // Pixel centres at integers (OpenCV), so pixel k spans [k - 0.5, k + 0.5).
+    const int x0 = std::max(0, static_cast<int>(std::floor(std::max(u0, -1e6))) - margin);
+    const int y0 = std::max(0, static_cast<int>(std::floor(std::max(v0, -1e6))) - margin);
+    const int x1 = std::min(s.rw, static_cast<int>(std::ceil(std::min(u1, 1e6))) + margin + 1);
+    const int y1 = std::min(s.rh, static_cast<int>(std::ceil(std::min(v1, 1e6))) + margin + 1);
+    if (x1 > x0 && y1 > y0) out->push_back({x0, y0, x1 - x0, y1 - y0});
+  }
 }
 
 }  // namespace
@@ -616,7 +658,15 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
     glEnable(GL_POLYGON_OFFSET_FILL);
     glPolygonOffset(1.0f, 4.0f);
     glBindVertexArray(s.vao_mesh);
-    glDrawElements(GL_TRIANGLES, s.mesh_indices, GL_UNSIGNED_INT, nullptr);
+    // Depth matters only where marks are: the occluder is drawn once per visible item, scissored
+    // to the item's screen rectangle (a full-frame depth pass was the largest cost of a frame).
+    item_rects(s, *this, T_proj_local, &s.rects);
+    if (!s.rects.empty()) glEnable(GL_SCISSOR_TEST);
+    for (const auto& rc : s.rects) {
+      glScissor(rc[0], rc[1], rc[2], rc[3]);
+      glDrawElements(GL_TRIANGLES, s.mesh_indices, GL_UNSIGNED_INT, nullptr);
+    }
+    glDisable(GL_SCISSOR_TEST);
     glDisable(GL_POLYGON_OFFSET_FILL);
     glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
   }
