@@ -193,10 +193,13 @@ def score_projection(camera_image: F, T_world_camera: F, K_camera: F, caster: An
 
     The camera image is back-projected onto the TRUE base surface: a grid over the object's
     neighbourhood on the surface, each grid point looked up in the camera (sub-pixel, bilinear)
-    where the camera really sees it (a ray cast from the camera must reach that point). The
-    projected region is what the light marks out (:func:`_outline_region`): a filled area as it is,
-    stroked outlines up to their centre lines, marks beside the outline left out. Truth is the outline polygon on the same grid; equal grid cells are
-    equal areas on the surface, so oblique views are weighed correctly. The grid covers the
+    where the camera really sees it (a ray cast from the camera must reach that point). Stroked
+    outlines are measured at their stroke centre lines from profiles across each true edge
+    (:func:`_stroke_polygon`); where that finds no stroke near some edge, and for a filled drawing,
+    the projected region is what the light marks out on the grid (:func:`_outline_region`): a
+    filled area as it is, strokes up to their centre lines, marks beside the outline left out.
+    Truth is the outline polygon on the same grid; equal grid cells are equal areas on the
+    surface, so oblique views are weighed correctly. The grid covers the
     outline plus a margin (default half its size, at least 5 cm): light beyond it is not seen.
     ``camera_distortion`` (k1 k2 p1 p2 k3): the camera's lens, applied to every lookup, so a distorted
     image is read where each surface point really appears in it.
@@ -293,9 +296,9 @@ def _stroke_polygon(look: _CameraLookup, o: F, u: F, v: F, ring2: F, ambient: fl
     The light of one stroke across a profile is a run above half its own peak (over ``ambient``: a
     stroke about as wide as a camera pixel peaks lower where it straddles two); its two crossings
     (sub-sample, linear between samples of the bilinear camera image) give the stroke centre,
-    half-way between them, whatever the stroke width and peak. Each true edge gets a line fitted through its centres; the
-    polygon is the fitted lines intersected, the object's outline as the light draws it (corners
-    included, which profiles cannot reach). The worst outline error is the larger of the polygon's
+    half-way between them, whatever the stroke width and peak. Each true edge gets a line fitted
+    through its centres; the polygon is the fitted lines intersected, the object's outline as the
+    light draws it (corners included, which profiles cannot reach). The worst outline error is the larger of the polygon's
     corner errors and the largest offset of the centre line from the true edge, averaged over
     SMOOTH_M along it (camera pixels are 3-4 mm: single profiles carry pixel noise, not outline
     error)."""
