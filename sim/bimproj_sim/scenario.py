@@ -339,6 +339,18 @@ def _thresholds(raw: Any) -> dict[str, dict[str, dict[str, float]]]:
     return out
 
 
+def _check_lens(cam: Pinhole, key: str) -> None:
+    """A lens the light model can film through: one ray per pixel of the image (no fold-over)."""
+    from bimproj import BimprojError, simcore
+
+    try:
+        simcore.LightModel(projector_size=(1, 1), projector_K=np.eye(3), camera_size=(cam.width, cam.height),
+                           camera_K=cam.K, camera_distortion=cam.distortion, T_projector_camera=np.eye(4))
+    except BimprojError as e:
+        why = str(e).rsplit("distortion has ", 1)[-1]  # the library's "camera: distortion has ..."
+        raise ScenarioError(f"{key}: {why} (the lens model folds over inside the image)") from None
+
+
 def load(path: str | os.PathLike[str]) -> Scenario:
     p = Path(path)
     if not p.is_file():
@@ -395,6 +407,10 @@ def load(path: str | os.PathLike[str]) -> Scenario:
     if not isinstance(lcm_url, str) or ("ttl=0" not in lcm_url and lcm_url.startswith("udpm")):
         raise ScenarioError("lcm_url: a udpm URL must keep ttl=0 (host only, DESIGN.md §5)")
 
+    # RealSense D435 colour stream at 1280x720 (~69 x 42 deg).
+    camera = _pinhole({k: v for k, v in (raw.get("camera") or {}).items() if k != "T_projector_camera"}, "camera",
+                      {"width": 1280, "height": 720, "fx": 920.0, "distortion": DEFAULT_CAMERA_DISTORTION.tolist()})
+    _check_lens(camera, "camera.distortion")
     return Scenario(
         name=str(raw.get("name", p.stem)), path=p, model=model, date=day, guids=guids, start_xy_yaw=start_t, seed=seed,
         time_limit_s=_num(raw, "time_limit_s", 300, "scenario", strict=True),
@@ -422,10 +438,7 @@ def load(path: str | os.PathLike[str]) -> Scenario:
         T_projector_camera=_xyz_rpy((raw.get("camera") or {}).get("T_projector_camera", _DEFAULT_T_PROJECTOR_CAMERA),
                                     "camera.T_projector_camera"),
         projector=_pinhole(raw.get("projector"), "projector", {"width": 1280, "height": 720, "fx": 1100.0}),
-        # RealSense D435 colour stream at 1280x720 (~69 x 42 deg).
-        camera=_pinhole({k: v for k, v in (raw.get("camera") or {}).items() if k != "T_projector_camera"}, "camera",
-                        {"width": 1280, "height": 720, "fx": 920.0,
-                         "distortion": DEFAULT_CAMERA_DISTORTION.tolist()}),
+        camera=camera,
         supersample=ss,
         deviations=devs, raw=raw, daemon_config=_daemon_config(daemon.get("config")),
         lockstep=_flag(daemon, "lockstep", True, "daemon"),

@@ -535,6 +535,7 @@ def _write(tmp: Path, text: str) -> Path:
     ("model: MODEL\nlidar: {profile: os1-32, beams: 16}\n", "lidar: unknown key(s) beams"),
     ("model: MODEL\nrobot: {sway: {amplitude: 1}}\n", "robot.sway: unknown key(s) amplitude"),
     ("model: MODEL\ncamera: {widht: 640}\n", "camera: unknown key(s) widht"),
+    ("model: MODEL\ncamera: {distortion: [-3, 0, 0, 0, 0]}\n", "camera.distortion: no unique ray"),
     ("model: MODEL\ndate: 14/12/2026\n", "date: expected YYYY-MM-DD"),
     ("model: MODEL\ndate: 2030-01-01\n", "date: no task is active on 2030-01-01"),
     ("model: MODEL\nguids: [NOPE]\n", "guids: no product has GlobalId 'NOPE'"),
