@@ -438,10 +438,11 @@ def scenario_lit_only_projecting_then_black_at_once(bin_dir: Path, work: Path) -
     assert lit, "no lit frame in PROJECTING"
     img = np.asarray(Image.open(io.BytesIO(bytes(lit[-1].data))))
     # The 1 m square 4 m ahead spans 10 px about the image centre (fx 40): its outline and cross are lit.
-    assert img.shape == (48, 64) and img.max() == 255, img.shape
+    # Anti-aliased: a line widened to one pixel that runs between pixel centres lights two at half.
+    assert img.shape == (48, 64) and img.max() >= 120, (img.shape, img.max())
     ys, xs = np.nonzero(img > 127)
     assert 24 <= xs.min() and xs.max() <= 39 and 16 <= ys.min() and ys.max() <= 31, (xs.min(), xs.max(), ys.min(), ys.max())
-    assert img[23, 31] == 255 or img[24, 32] == 255 or img[23, 32] == 255, "no centre cross"
+    assert img[22:26, 30:34].max() >= 120, "no centre cross"
     assert img[0:10, :].max() == 0, "light outside the layout"
     assert list(lit[-1].distortion) == [0.0] * 5 and abs(lit[-1].K[0] - 40) < 1e-12
 
