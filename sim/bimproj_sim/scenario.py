@@ -184,6 +184,11 @@ def _pinhole(d: dict[str, Any] | None, key: str, default: dict[str, Any]) -> Pin
     return Pinhole(w, h, np.array([[fx, 0, cx], [0, fy, cy], [0, 0, 1.0]]), dist)
 
 
+# The head camera's lens unless a scenario gives its own (camera.distortion): OpenCV k1 k2 p1 p2 k3 of
+# a wide colour lens of the D435's class (mild barrel at mid field, slightly decentred); an assumed
+# model, not a calibration. The camera image carries it and the scorer undoes it.
+DEFAULT_CAMERA_DISTORTION = np.array([0.12, -0.25, 0.0015, -0.001, 0.1])
+
 # Projector tilted 10 degrees up from the base x axis; optical frame x right, y down, z forward.
 _DEFAULT_T_BASE_PROJECTOR = {"xyz": [0.15, 0.0, 0.55], "rpy_deg": [-80.0, 0.0, -90.0]}
 _DEFAULT_T_PROJECTOR_CAMERA = {"xyz": [0.06, 0.0, 0.0], "rpy_deg": [0.0, 0.0, 0.0]}
@@ -335,6 +340,18 @@ def _thresholds(raw: Any) -> dict[str, dict[str, dict[str, float]]]:
     return out
 
 
+def _check_lens(cam: Pinhole, key: str) -> None:
+    """A lens the light model can film through: one ray per pixel of the image (no fold-over)."""
+    from bimproj import BimprojError, simcore
+
+    try:
+        simcore.LightModel(projector_size=(1, 1), projector_K=np.eye(3), camera_size=(cam.width, cam.height),
+                           camera_K=cam.K, camera_distortion=cam.distortion, T_projector_camera=np.eye(4))
+    except BimprojError as e:
+        why = str(e).rsplit("distortion has ", 1)[-1]  # the library's "camera: distortion has ..."
+        raise ScenarioError(f"{key}: {why} (the lens model folds over inside the image)") from None
+
+
 def load(path: str | os.PathLike[str]) -> Scenario:
     p = Path(path)
     if not p.is_file():
@@ -402,6 +419,10 @@ def load(path: str | os.PathLike[str]) -> Scenario:
     if not isinstance(lcm_url, str) or ("ttl=0" not in lcm_url and lcm_url.startswith("udpm")):
         raise ScenarioError("lcm_url: a udpm URL must keep ttl=0 (host only, DESIGN.md §5)")
 
+    # RealSense D435 colour stream at 1280x720 (~69 x 42 deg).
+    camera = _pinhole({k: v for k, v in (raw.get("camera") or {}).items() if k != "T_projector_camera"}, "camera",
+                      {"width": 1280, "height": 720, "fx": 920.0, "distortion": DEFAULT_CAMERA_DISTORTION.tolist()})
+    _check_lens(camera, "camera.distortion")
     return Scenario(
         name=str(raw.get("name", p.stem)), path=p, model=model, date=day, guids=guids, start_xy_yaw=start_t, start_z=start_z,
         seed=seed,
@@ -430,9 +451,7 @@ def load(path: str | os.PathLike[str]) -> Scenario:
         T_projector_camera=_xyz_rpy((raw.get("camera") or {}).get("T_projector_camera", _DEFAULT_T_PROJECTOR_CAMERA),
                                     "camera.T_projector_camera"),
         projector=_pinhole(raw.get("projector"), "projector", {"width": 1280, "height": 720, "fx": 1100.0}),
-        # RealSense D435 colour stream at 1280x720 (~69 x 42 deg).
-        camera=_pinhole({k: v for k, v in (raw.get("camera") or {}).items() if k != "T_projector_camera"}, "camera",
-                        {"width": 1280, "height": 720, "fx": 920.0}),
+        camera=camera,
         supersample=ss,
         deviations=devs, raw=raw, daemon_config=_daemon_config(daemon.get("config")),
         lockstep=_flag(daemon, "lockstep", True, "daemon"),
