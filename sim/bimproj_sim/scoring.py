@@ -233,15 +233,15 @@ def score_projection(camera_image: F, T_world_camera: F, K_camera: F, caster: An
     if (_fill_enclosed(faint) & ~faint).any():
         meas = _stroke_polygon(look, o, u, v, ring2, ambient)
         if meas is not None:
-            poly, err = meas
-            return ProjectionScore(polygon_iou(poly, ring2), err * 1000.0, vis, step * 1000.0, polygon_area(poly),
+            poly, stroke_err = meas
+            return ProjectionScore(polygon_iou(poly, ring2), stroke_err * 1000.0, vis, step * 1000.0, polygon_area(poly),
                                    polygon_area(ring2))
     region = _outline_region(lit_g, truth)
     inter = (region & truth).sum()
     union = (region | truth).sum()
     cell = step * step
     iou = float(inter / union) if union else None
-    err = None
+    err: float | None = None
     if region.any():
         pb = _boundary(region)
         pts_pred = np.stack([gx[pb], gy[pb]], -1)

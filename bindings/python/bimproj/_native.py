@@ -85,7 +85,8 @@ def library_path() -> Path | None:
     try:
         libc = ctypes.CDLL(None)
         info = _DlInfo()
-        if libc.dladdr(ctypes.cast(_version, ctypes.c_void_p), ctypes.byref(info)) and info.dli_fname:
+        addr = ctypes.cast(_version, ctypes.c_void_p)  # type: ignore[arg-type]  # a CFUNCTYPE is a _CData
+        if libc.dladdr(addr, ctypes.byref(info)) and info.dli_fname:
             return Path(os.fsdecode(info.dli_fname)).resolve()
     except (OSError, AttributeError):
         pass
