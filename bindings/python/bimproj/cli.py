@@ -12,6 +12,8 @@ The triggers (``align``, ``goto``, ``relocalize``, ``project``, ``blank``, ``nex
 ``reset``, ``run``) use 11 refused by bimprojd (reason printed), 12 rejected (authentication,
 replay window), 13 no answer within --timeout, 14 ``run`` ended without every goal projected
 (daemon/README.md "Command line").
+``record`` / ``replay`` use 3 log missing or unreadable, 4 not an LCM log, 13 the daemon did not keep
+up, 15 the replay diverged from the recording (docs/record-replay.md).
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import json
+import os
 import sys
 from collections.abc import Sequence
 from pathlib import Path
@@ -397,6 +400,48 @@ def _cmd_status(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _cmd_record(args: argparse.Namespace) -> int:
+    from . import replay
+
+    try:
+        return replay.record(args.out, args.lcm_url, regex=args.channels, duration_s=args.duration, force=args.force)
+    except replay.ReplayError as e:
+        print(f"bimproj: error: {e}", file=sys.stderr)
+        return e.code
+
+
+def _cmd_replay(args: argparse.Namespace) -> int:
+    from . import replay
+
+    key = None
+    if args.key_file or args.key_id or os.environ.get("BIMPROJ_KEY_FILE"):
+        k = _trigger_key(args)
+        if isinstance(k, int):
+            return k
+        key = k
+    if args.speed is not None and not args.speed > 0:
+        print("bimproj: error: --speed must be > 0", file=sys.stderr)
+        return EXIT_USAGE
+    progress = (lambda s: print(f"bimproj replay: {s}", file=sys.stderr)) if args.verbose else None
+    try:
+        st = replay.replay(args.log, args.lcm_url, key=key, speed=args.speed, step_s=args.step,
+                           timeout_s=args.timeout, progress=progress)
+    except replay.ReplayError as e:
+        print(f"bimproj: error: {e}", file=sys.stderr)
+        return e.code
+    if st.truncated:
+        print(f"bimproj: warning: {args.log} ends inside an event (logger killed mid-write?): "
+              f"replayed the {st.events} complete events", file=sys.stderr)
+    if st.commands_skipped:
+        print(f"bimproj: warning: {st.commands_skipped} recorded command(s) not replayed: they need --key-file "
+              "and --key-id to be re-signed", file=sys.stderr)
+    print(json.dumps(st.as_dict(), sort_keys=True) if args.json else
+          f"replayed {sum(st.published.values())} messages ({', '.join(f'{k} {v}' for k, v in sorted(st.published.items()))}), "
+          f"{st.commands_resigned} command(s) re-signed, {(st.last_utime - st.first_utime) * 1e-6:.2f} s of message time "
+          f"in {st.wall_s:.2f} s")
+    return EXIT_OK
+
+
 def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="bimproj", description="bimproj planning host tools")
     p.add_argument("--version", action="version", version=f"bimproj {bimproj.__version__}")
@@ -495,6 +540,27 @@ def build_parser() -> argparse.ArgumentParser:
     rd.add_argument("--line-width-mm", type=float, help="line width on the surface (default: profile, else 3)")
     rd.add_argument("--no-occluder", action="store_true", help="do not hide marks behind the site mesh")
     rd.set_defaults(func=_cmd_render)
+    rc = sub.add_parser("record", help="record the bus with lcm-logger into LOG, until Ctrl-C or --duration "
+                                       "(docs/record-replay.md)")
+    rc.add_argument("--out", required=True, metavar="LOG", help="LCM log file to write")
+    rc.add_argument("--lcm-url", default=DEFAULT_LCM_URL)
+    rc.add_argument("--channels", metavar="REGEX", help="channels to record (default BIMPROJ_.*: inputs and answers)")
+    rc.add_argument("--duration", type=float, metavar="SECONDS", help="stop after this long")
+    rc.add_argument("--force", action="store_true", help="overwrite LOG")
+    rc.set_defaults(func=_cmd_record)
+    rp = sub.add_parser("replay", help="replay a recorded run's inputs into a (fresh) bimprojd, in lockstep with it "
+                                       "or --speed X; re-signs recorded commands (docs/record-replay.md)")
+    rp.add_argument("log", metavar="LOG", help="LCM log written by `bimproj record` or lcm-logger")
+    rp.add_argument("--lcm-url", default=DEFAULT_LCM_URL, help="must keep ttl=0")
+    rp.add_argument("--speed", type=float, metavar="X", help="free-running at X times the recorded pace, not lockstep")
+    rp.add_argument("--step", type=float, default=0.1, metavar="SECONDS",
+                    help="lockstep: wait for the daemon after every this much message time (default 0.1)")
+    rp.add_argument("--timeout", type=float, default=30.0, help="seconds to wait for the daemon at each step (default 30)")
+    rp.add_argument("--key-file", help="re-sign recorded commands with this key file (default $BIMPROJ_KEY_FILE)")
+    rp.add_argument("--key-id", help="which key re-signs (default $BIMPROJ_KEY_ID)")
+    rp.add_argument("--json", action="store_true", help="print the replay's figures as JSON")
+    rp.add_argument("-v", "--verbose", action="store_true", help="say each re-signed command on stderr")
+    rp.set_defaults(func=_cmd_replay)
     return p
 
 
