@@ -15,9 +15,11 @@ once). So a replay
   commands are left out and counted;
 - by default paces the inputs in **lockstep**, as ``bimproj-sim`` does with ``--daemon``: after
   every ``step_s`` of message time it waits for a STATUS stamped at least at the last ODOMETRY
-  sent (the daemon has handled everything up to then, in order), so a slow host or a busy
-  worker thread never makes the daemon drop or reorder input (one LiDAR sweep is ~0.7 MB; a
-  4 MB receive buffer holds five), and the odometry stays fresh for the gate. A command is sent
+  sent (the daemon has handled everything up to then, in order; while an alignment or
+  re-localisation runs on the worker STATUS.utime stays before the job's start, so this waits
+  for the worker too), so a slow host or a busy worker never makes the daemon drop input (one
+  LiDAR sweep is ~0.7 MB; a 4 MB receive buffer holds five), and odometry keeps arriving for
+  the gate's freshness check. A command is sent
   once the daemon has caught up *and* reports the state the recorded daemon last reported
   before it: the operator sent it in answer to that state (e.g. ``goto`` after ALIGNED), and an
   alignment still on the worker must not turn an accepted ``goto`` into a refused one;
