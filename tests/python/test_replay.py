@@ -164,6 +164,9 @@ def test_replay_refuses_a_url_that_leaves_the_host_and_a_missing_key(tmp_path: P
     r = subprocess.run([sys.executable, "-m", "bimproj.cli", "replay", str(p), "--key-file", str(tmp_path / "none")],
                        capture_output=True, text=True, env=_env(), timeout=60)
     assert r.returncode == 2 and "--key-file and --key-id are needed" in r.stderr, r.stderr
+    r = subprocess.run([sys.executable, "-m", "bimproj.cli", "replay", str(p), "--step", "0"],
+                       capture_output=True, text=True, env=_env(), timeout=60)
+    assert r.returncode == 2 and "--step must be > 0" in r.stderr, r.stderr
 
 
 def test_record_refuses_to_overwrite(tmp_path: Path) -> None:

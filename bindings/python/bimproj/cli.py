@@ -419,9 +419,11 @@ def _cmd_replay(args: argparse.Namespace) -> int:
         if isinstance(k, int):
             return k
         key = k
-    if args.speed is not None and not args.speed > 0:
-        print("bimproj: error: --speed must be > 0", file=sys.stderr)
-        return EXIT_USAGE
+    for name in ("speed", "step", "timeout"):
+        v = getattr(args, name)
+        if v is not None and not v > 0:  # also NaN
+            print(f"bimproj: error: --{name} must be > 0", file=sys.stderr)
+            return EXIT_USAGE
     progress = (lambda s: print(f"bimproj replay: {s}", file=sys.stderr)) if args.verbose else None
     try:
         st = replay.replay(args.log, args.lcm_url, key=key, speed=args.speed, step_s=args.step,
