@@ -155,6 +155,20 @@ def test_replay_bad_log_is_one_line_and_its_exit_code(tmp_path: Path, content: b
     assert len(r.stderr.strip().splitlines()) == 1 and needle in r.stderr and r.stdout == "", r.stderr
 
 
+def test_a_log_without_inputs_has_nothing_to_replay(tmp_path: Path, netns: str) -> None:
+    import lcm
+    from bimproj import msgs
+
+    p = tmp_path / "status-only.lcmlog"
+    w = lcm.EventLog(str(p), "w")
+    w.write_event(1, msgs.channels.STATUS, msgs.TYPES["status_t"]().encode())
+    w.close()
+    # In a private namespace: the replay opens its LCM socket before it knows the log has no input.
+    r = subprocess.run(["unshare", "--net", "sh", "-c", netns + f"{BIMPROJ} replay {p} --lcm-url '{URL}'"],
+                       capture_output=True, text=True, env=_env(), timeout=60)
+    assert r.returncode == 4 and "1 events but none on" in r.stderr and "nothing to replay" in r.stderr, r.stderr
+
+
 def test_replay_refuses_a_url_that_leaves_the_host_and_a_missing_key(tmp_path: Path) -> None:
     p = tmp_path / "x.lcmlog"
     p.write_bytes(replay.LOG_SYNC + b"\x00" * 60)

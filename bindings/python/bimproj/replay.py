@@ -259,6 +259,9 @@ def replay(path: str | os.PathLike[str], url: str, *, key: tuple[str, bytes] | N
     # The EventLog reads a torn last event (the logger killed mid-write) as the end, silently:
     # bytes after the last complete event say so.
     st.truncated = end_of_last < size
+    if not st.published and not st.commands_resigned and not st.commands_skipped:
+        raise ReplayError(EXIT_NOT_A_LOG, f"{path}: {st.events} events but none on {', '.join(sorted(chans))} "
+                                          "or COMMAND: nothing to replay")
     log.close()
     if last_odom >= 0:
         catch_up(last_odom, "end of log")
