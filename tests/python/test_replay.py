@@ -49,12 +49,20 @@ def recording(tmp_path_factory: pytest.TempPathFactory, bin_dir: Path, netns: st
     sc.update(time_limit_s=8, time_scale=0)  # the daemon aligns at ~5 s and is sent `goto g1`
     (d / "s.yaml").write_text(yaml.safe_dump(sc))
     log = d / "run.lcmlog"
-    cmd = (netns + _record_cmd(log)
+    # A forged `goto g1` (key id sim, wrong key) once the daemon has the site map: rejected in the
+    # recording, so the replay must not re-sign it (re-signed, it would be refused instead).
+    bad = d / "forged.keys"
+    bad.write_text("sim " + "ab" * 32 + "\n")
+    bad.chmod(0o600)
+    forge = (f"( for i in $(seq 150); do {BIMPROJ} status --lcm-url '{URL}' --timeout 1 2>/dev/null | "
+             f"grep -q '\"state_name\": \"MAPPING\"' && break; sleep 0.1; done; "
+             f"{BIMPROJ} cmd goto g1 --key-file {bad} --key-id sim --lcm-url '{URL}'; echo forged_rc=$? ) & F=$!; ")
+    cmd = (netns + _record_cmd(log) + forge
            + f"BIMPROJ_SIM_NETNS=1 {bin_dir / 'bimproj-sim'} run {d / 's.yaml'} --out {d / 'o'} --daemon {bin_dir / 'bimprojd'};"
-           + " echo sim_rc=$?; kill -INT $R; wait $R; echo rec_rc=$?")
+           + " echo sim_rc=$?; wait $F; kill -INT $R; wait $R; echo rec_rc=$?")
     r = subprocess.run(["unshare", "--net", "sh", "-c", cmd], capture_output=True, text=True, env=_env(),
                        timeout=120 * SLOWDOWN)
-    assert "sim_rc=4" in r.stdout and "rec_rc=0" in r.stdout, (r.stdout, r.stderr[-3000:])  # 4: time limit
+    assert "sim_rc=4" in r.stdout and "rec_rc=0" in r.stdout and "forged_rc=0" in r.stdout, (r.stdout, r.stderr[-3000:])  # 4: time limit
     return log, d / "o" / "daemon"
 
 
@@ -80,14 +88,15 @@ def test_replay_into_a_fresh_daemon_reaches_the_same_decisions(recording, bin_di
     rec = replay.decisions(log)
     # The recording is a run worth replaying: aligned by itself, then a goto accepted.
     assert [a["outcome"] for a in rec["alignments"]] == [0] and rec["alignments"][0]["accepted"] == 1, rec["alignments"]
-    assert [(k["verb"], k["result"]) for k in rec["acks"]] == [("goto", 0)], rec["acks"]
+    # The forged goto rejected (2), then the sim's goto accepted (0).
+    assert [(k["verb"], k["result"]) for k in rec["acks"]] == [("goto", 2), ("goto", 0)], rec["acks"]
     assert [s for s, _ in rec["states"]] == ["IDLE", "MAPPING", "ALIGNED", "NAVIGATING", "ALIGNED"], rec["states"]
 
     r, out = _replay_into_fresh_daemon(bin_dir, netns, log, daemon_dir, tmp_path,
                                        f"{BIMPROJ} replay {{log}} --lcm-url '{{url}}' --key-file {{keys}} --key-id sim --json")
     assert "replay_rc=0" in r.stdout, (r.stdout, r.stderr[-3000:])
     stats = json.loads(r.stdout.splitlines()[0])
-    assert stats["commands_resigned"] == 1 and stats["commands_skipped"] == 0, stats
+    assert stats["commands_resigned"] == 1 and stats["commands_verbatim"] == 1 and stats["commands_skipped"] == 0, stats
     assert stats["published"]["BIMPROJ_LIDAR_SCAN"] == 80 and stats["published"]["BIMPROJ_ODOMETRY"] == 400, stats
     rep = replay.decisions(out)
 
@@ -95,8 +104,11 @@ def test_replay_into_a_fresh_daemon_reaches_the_same_decisions(recording, bin_di
     for a, b in zip(rec["alignments"], rep["alignments"], strict=True):
         assert {k: v for k, v in a.items() if k != "T_bim_map"} == {k: v for k, v in b.items() if k != "T_bim_map"}
         assert max(abs(x - y) for x, y in zip(a["T_bim_map"], b["T_bim_map"], strict=True)) < 1e-9, (a, b)
-    # The command was re-signed, answered at the same message time with the same result.
-    assert rep["acks"] == rec["acks"], (rec["acks"], rep["acks"])
+    # The sim's command was re-signed and answered at the same message time with the same result;
+    # the forged one, sent as recorded, was rejected again (when depends on the wall clock it was
+    # sent at, not on message time).
+    assert [(k["verb"], k["result"]) for k in rep["acks"]] == [(k["verb"], k["result"]) for k in rec["acks"]], rep["acks"]
+    assert [k for k in rep["acks"] if k["result"] != 2] == [k for k in rec["acks"] if k["result"] != 2]
     assert len(rep["nav_goals"]) == len(rec["nav_goals"]) == 1
     assert max(abs(x - y) for x, y in zip(rec["nav_goals"][0]["pose"], rep["nav_goals"][0]["pose"], strict=True)) < 1e-9
     # Same states in the same order. STATUS samples the state on a wall-clock period (and at most
@@ -120,7 +132,7 @@ def test_logplayer_replays_the_inputs_but_the_recorded_command_is_refused(record
         "lcm-logplayer -l '{url}' -e '^BIMPROJ_(LIDAR_SCAN|ODOMETRY|SITE_MAP|PLAN|COMMAND)$' {log}; sleep 1")
     assert "replay_rc=0" in r.stdout, (r.stdout, r.stderr[-3000:])
     rep, rec = replay.decisions(out), replay.decisions(log)
-    assert [k["result"] for k in rep["acks"]] == [2], rep["acks"]  # RESULT_REJECTED
+    assert [k["result"] for k in rep["acks"]] == [2, 2], rep["acks"]  # both RESULT_REJECTED
     assert "NAVIGATING" not in [s for s, _ in rep["states"]] and not rep["nav_goals"], rep
     assert "replay window" in (tmp_path / "bimprojd.log").read_text()
     assert [(a["outcome"], a["accepted"]) for a in rep["alignments"]] == [(a["outcome"], a["accepted"]) for a in rec["alignments"]]

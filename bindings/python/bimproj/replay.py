@@ -11,8 +11,10 @@ once). So a replay
   reference to compare against;
 - re-signs each recorded COMMAND (same verb, args and goal) with a key the new daemon trusts,
   with a fresh ``auth_utime`` and nonce: the recorded ones are outside the replay window and
-  their nonces spent, and authentication is not relaxed for a replay. Without a key the
-  commands are left out and counted;
+  their nonces spent, and authentication is not relaxed for a replay. Only the commands the
+  recorded daemon authenticated (its COMMAND_ACK said accepted or refused) are re-signed; the
+  others are sent as recorded, to be rejected again. Without a key the commands are left out
+  and counted;
 - by default paces the inputs in **lockstep**, as ``bimproj-sim`` does with ``--daemon``: after
   every ``step_s`` of message time it waits for a STATUS stamped at least at the last ODOMETRY
   sent (the daemon has handled everything up to then, in order; while an alignment or
@@ -103,6 +105,7 @@ class ReplayStats:
     published: dict[str, int] = field(default_factory=dict)
     commands_resigned: int = 0
     commands_skipped: int = 0  # no key given
+    commands_verbatim: int = 0  # not authenticated in the recording: sent as recorded, not re-signed
     waits: int = 0  # lockstep waits for the daemon
     wait_s: float = 0.0
     wall_s: float = 0.0
@@ -152,6 +155,26 @@ class _Daemon:
         return True
 
 
+def _authentic_nonces(path: str | os.PathLike[str]) -> set[int]:
+    """Nonces of the commands the recorded daemon authenticated (COMMAND_ACK accepted or
+    refused); a separate pass, since an answer is logged after its command."""
+    from . import msgs
+
+    ack_t = msgs.TYPES["command_ack_t"]
+    out: set[int] = set()
+    log = open_log(path)
+    while (e := _read(log)) is not None:
+        if e.channel == msgs.channels.COMMAND_ACK:
+            try:
+                a = ack_t.decode(e.data)
+            except Exception:
+                continue
+            if a.result in (a.RESULT_ACCEPTED, a.RESULT_REFUSED):
+                out.add(int(a.nonce))
+    log.close()
+    return out
+
+
 def _read(log: Any) -> Any:
     try:
         return log.read_next_event()
@@ -182,6 +205,7 @@ def replay(path: str | os.PathLike[str], url: str, *, key: tuple[str, bytes] | N
     if pending is None:
         raise ReplayError(EXIT_NOT_A_LOG, f"{path}: not an LCM log (no complete event)")
     chans = set(channels if channels is not None else input_channels())
+    authentic = _authentic_nonces(path) if key is not None else set()
     clock = {msgs.channels.LIDAR_SCAN, msgs.channels.ODOMETRY}
     lc = lcm.LCM(url)
     d = _Daemon(lc)
@@ -229,6 +253,13 @@ def replay(path: str | os.PathLike[str], url: str, *, key: tuple[str, bytes] | N
                 continue  # a garbage COMMAND was recorded; the daemon rejected it then too
             if key is None:
                 st.commands_skipped += 1
+                continue
+            if int(rec.nonce) not in authentic:
+                # The recorded daemon rejected it (bad MAC, unknown key, stale) or never answered:
+                # re-signing would make the replay accept what the run did not. Sent as recorded,
+                # it is rejected (again).
+                lc.publish(ch, data)
+                st.commands_verbatim += 1
                 continue
             if speed is None:
                 if last_odom >= 0:
