@@ -138,6 +138,22 @@ def test_logplayer_replays_the_inputs_but_the_recorded_command_is_refused(record
     assert [(a["outcome"], a["accepted"]) for a in rep["alignments"]] == [(a["outcome"], a["accepted"]) for a in rec["alignments"]]
 
 
+def test_free_running_replay_at_the_recorded_pace(recording, bin_dir: Path, netns: str, tmp_path: Path) -> None:
+    """`--speed 1`: no lockstep; the same messages and commands go out at the recorded pace and the
+    daemon aligns the same. What happens to the goto is not asserted: free-running, it may arrive
+    before the alignment has landed (docs/record-replay.md)."""
+    log, daemon_dir = recording
+    r, out = _replay_into_fresh_daemon(bin_dir, netns, log, daemon_dir, tmp_path,
+                                       f"{BIMPROJ} replay {{log}} --speed 1 --lcm-url '{{url}}' --key-file {{keys}} --key-id sim --json")
+    assert "replay_rc=0" in r.stdout, (r.stdout, r.stderr[-3000:])
+    stats = json.loads(r.stdout.splitlines()[0])
+    assert stats["waits"] == 1 and stats["commands_resigned"] == 1 and stats["commands_verbatim"] == 1, stats
+    assert stats["published"]["BIMPROJ_LIDAR_SCAN"] == 80 and stats["published"]["BIMPROJ_ODOMETRY"] == 400, stats
+    rep, rec = replay.decisions(out), replay.decisions(log)
+    assert [(a["outcome"], a["accepted"]) for a in rep["alignments"]] == [(a["outcome"], a["accepted"]) for a in rec["alignments"]]
+    print(f"\n--speed 1: {stats['wall_s']:.2f} s wall; acks {[(k['verb'], k['result']) for k in rep['acks']]}")
+
+
 def test_a_torn_log_is_replayed_to_its_last_complete_event(recording, bin_dir: Path, netns: str, tmp_path: Path) -> None:
     log, daemon_dir = recording
     torn = tmp_path / "torn.lcmlog"
