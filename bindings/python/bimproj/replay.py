@@ -311,7 +311,7 @@ def default_record_regex() -> str:
 
 def record(out: str | os.PathLike[str], url: str, *, regex: str | None = None, duration_s: float | None = None,
            force: bool = False, logger: str = "lcm-logger") -> int:
-    """Run lcm-logger on `url` into `out` until SIGINT/SIGTERM or `duration_s`; its exit code.
+    """Run lcm-logger on `url` into `out` until SIGINT/SIGTERM or `duration_s`; 0, or 1 when it failed.
     lcm-logger 1.4.0 (Debian 12) has no short `-l`: the URL goes as --lcm-url=."""
     exe = shutil.which(logger)
     if exe is None:
@@ -340,7 +340,8 @@ def record(out: str | os.PathLike[str], url: str, *, regex: str | None = None, d
     # Stopped by us with SIGINT: lcm-logger exits 0 then; a start-up failure is its own code.
     if rc != 0:
         print(f"bimproj: error: lcm-logger exited with {rc}", file=sys.stderr)
-    return rc
+        return 1
+    return 0
 
 
 # ------------------------------------------------------------------------------ compare
