@@ -67,11 +67,11 @@ def recording(tmp_path_factory: pytest.TempPathFactory, bin_dir: Path, netns: st
 
 
 def _replay_into_fresh_daemon(bin_dir: Path, netns: str, log: Path, daemon_dir: Path, work: Path,
-                              replay_cmd: str) -> tuple[subprocess.CompletedProcess[str], Path]:
+                              replay_cmd: str, extra: str = "") -> tuple[subprocess.CompletedProcess[str], Path]:
     (work / "state").mkdir(parents=True)
     conf = work / "bimprojd.conf"
     lines = [ln for ln in (daemon_dir / "bimprojd.conf").read_text().splitlines() if not ln.startswith("state.dir")]
-    conf.write_text("\n".join(lines + [f"state.dir = {work / 'state'}"]) + "\n")  # each key once
+    conf.write_text("\n".join(lines + [f"state.dir = {work / 'state'}"] + ([extra] if extra else [])) + "\n")  # each key once
     out = work / "replay.lcmlog"
     cmd = (netns + _record_cmd(out)
            + f"{bin_dir / 'bimprojd'} --config {conf} 2>{work / 'bimprojd.log'} & D=$!; sleep 0.5; "
@@ -152,6 +152,20 @@ def test_free_running_replay_at_the_recorded_pace(recording, bin_dir: Path, netn
     rep, rec = replay.decisions(out), replay.decisions(log)
     assert [(a["outcome"], a["accepted"]) for a in rep["alignments"]] == [(a["outcome"], a["accepted"]) for a in rec["alignments"]]
     print(f"\n--speed 1: {stats['wall_s']:.2f} s wall; acks {[(k['verb'], k['result']) for k in rep['acks']]}")
+
+
+def test_a_daemon_that_decides_otherwise_is_reported_as_diverged(recording, bin_dir: Path, netns: str,
+                                                                   tmp_path: Path) -> None:
+    """A daemon configured without automatic alignment never reaches ALIGNED, the state the sim's
+    goto was sent in: the replay says so (exit 15) instead of sending the goto into MAPPING."""
+    log, daemon_dir = recording
+    assert "align.auto" not in (daemon_dir / "bimprojd.conf").read_text()
+    r, out = _replay_into_fresh_daemon(bin_dir, netns, log, daemon_dir, tmp_path,
+                                       f"{BIMPROJ} replay {{log}} --timeout 3 --lcm-url '{{url}}' --key-file {{keys}} --key-id sim",
+                                       extra="align.auto = 0")
+    assert "replay_rc=15" in r.stdout, (r.stdout, r.stderr[-3000:])
+    assert "replay diverged: the recorded 'goto g1' was sent in state ALIGNED; the replayed daemon is MAPPING" in r.stderr, r.stderr
+    assert [k["result"] for k in replay.decisions(out)["acks"]] == [2]  # only the forged one went out
 
 
 def test_a_torn_log_is_replayed_to_its_last_complete_event(recording, bin_dir: Path, netns: str, tmp_path: Path) -> None:
