@@ -265,7 +265,12 @@ def replay(path: str | os.PathLike[str], url: str, *, key: tuple[str, bytes] | N
                 if last_odom >= 0:
                     catch_up(last_odom, f"before the recorded '{rec.verb}'")
                 what = f"{rec.verb} {rec.goal_id}".strip()
-                if recorded_state and not d.wait(lambda want=recorded_state: d.state == want, timeout_s):
+                want: str = recorded_state
+
+                def in_recorded_state(want: str = want) -> bool:
+                    return d.state == want
+
+                if recorded_state and not d.wait(in_recorded_state, timeout_s):
                     raise ReplayError(EXIT_DIVERGED, f"replay diverged: the recorded '{what}' "
                                       f"was sent in state {recorded_state}; the replayed daemon is {d.state or 'silent'} "
                                       f"after {timeout_s:g} s")
