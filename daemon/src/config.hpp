@@ -103,6 +103,11 @@ struct Config {
   std::array<double, 5> camera_distortion{0, 0, 0, 0, 0};  ///< k1 k2 p1 p2 k3 (OpenCV)
   bool camera_T_projector_camera_known = false;  ///< camera.T_projector_camera given
   std::array<double, 6> camera_T_projector_camera_xyzrpy{0, 0, 0, 0, 0, 0};  ///< camera mount on the projector head [m, rad]
+  // The closed-loop camera check of lit frames (docs/camera-check.md); needs camera != none.
+  double check_max_error_mm = 2.0;     ///< an outline whose worst point is farther off fails (DESIGN.md §6: 2 mm) [mm]
+  double check_search_px = 12;         ///< half-length of the profile across each predicted line [px]
+  double check_min_interval_s = 1.0;   ///< at most one check per this much message time [s]
+  bool check_blank_failed = true;      ///< hide an item whose outline failed (issue #9 item 5); 0 = report only
   std::string key_file = "/etc/bimproj/keys";  ///< HMAC deployment keys (root-only)
   double replay_window_s = 5.0;        ///< accepted clock skew of signed commands [s]
   std::string state_dir = "/var/lib/bimproj";  ///< last good alignment is kept here

@@ -12,6 +12,7 @@
 #include <bimproj/channels.hpp>
 #include <bimproj/command_ack_t.hpp>
 #include <bimproj/command_t.hpp>
+#include <bimproj/layout_check_t.hpp>
 #include <bimproj/lidar_scan_t.hpp>
 #include <bimproj/nav_goal_t.hpp>
 #include <bimproj/odometry_t.hpp>
@@ -171,6 +172,10 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   // error to report now, not a projector that silently never lights.
   renderer_ = std::make_unique<LayoutRenderer>();
   if (!renderer_->open(cfg_, error)) { *error = "display: " + *error; return false; }
+  if (cfg_.camera != "none") {
+    check_ = std::make_unique<FrameCheck>();
+    if (!check_->open(cfg_.check_max_error_mm, cfg_.check_search_px, error)) return false;
+  }
 
   SavedAlignment saved;
   std::string e;
@@ -210,6 +215,11 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   logf(SD_INFO, "started: lcm %s, display %s (%lldx%lld, renderer %s), gpio %s, camera %s, localizer %s, %zu key(s), state %s",
        cfg_.lcm_url.c_str(), display_->name(), (long long)cfg_.display_width, (long long)cfg_.display_height,
        renderer_->gl_renderer(), gpio_->name(), camera_->name(), loc_->name(), keys_.size(), state_name(state_));
+  if (!check_)
+    logf(SD_NOTICE, "camera.backend none: lit frames are not checked by camera (STATUS.check_worst_error_mm stays -1)");
+  else
+    logf(SD_INFO, "camera check of lit frames: limit %.2f mm per outline, failed items %s", cfg_.check_max_error_mm,
+         cfg_.check_blank_failed ? "blanked" : "only reported");
   return true;
 }
 
@@ -284,6 +294,7 @@ int Daemon::run() {
       drain(frame_fd_);
       show_frame();
     }
+    maybe_check();
     // After show_frame: a flip that completed lets the newest frame (black, if the gate
     // just closed) go to the screen at the next vblank.
     if (i_disp >= 0 && (fds[i_disp].revents & POLLIN)) {
@@ -535,7 +546,7 @@ bool Daemon::cmd_align(std::string* why) {
     *why = std::string("busy in ") + state_name(state_) + "; send stop first";
     return false;
   }
-  if (worker_.busy()) { *why = "a re-localisation is running"; return false; }
+  if (worker_.busy()) { *why = job_ == Job::kCheck ? "a camera check is running" : "a re-localisation is running"; return false; }
   start_alignment(bimproj::alignment_t::TRIGGER_COMMAND);
   return true;
 }
@@ -630,6 +641,7 @@ void Daemon::on_job_done() {
   deferred_scans_ = 0;
   if (j == Job::kAlign) finish_alignment();
   else if (j == Job::kReloc) finish_relocalize();
+  else if (j == Job::kCheck) finish_check();
   if (!deferred_site_map_.empty() && !worker_.busy()) {
     std::vector<uint8_t> bytes;
     bytes.swap(deferred_site_map_);
@@ -1192,7 +1204,12 @@ bool Daemon::frame_for_current_pose() {
     have_frame_ = false;
     items_tried_ = true;
     size_t n = 0;
-    items_loaded_ = renderer_->set_goal_items(plan_, goal_id_, &n, &e);
+    auto outlines = std::make_shared<std::vector<CheckOutline>>();
+    items_loaded_ = renderer_->set_goal_items(plan_, goal_id_, &n, &e, outlines.get());
+    check_outlines_ = std::move(outlines);
+    // Fresh items are all visible: what an earlier check blanked was of other items.
+    hidden_items_.clear();
+    ++items_epoch_;
     items_plan_ = plan_.plan_id;
     items_goal_ = goal_id_;
     if (!items_loaded_) {
@@ -1236,15 +1253,145 @@ void Daemon::show_frame() {
   // Lit only with the frame of the current pose (the gate checked it this iteration).
   if (lit_ && have_frame_) {
     frame_.lit = true;
-    if (!display_->show(frame_, &e)) set_error("display: " + e);
+    if (!display_->show(frame_, &e)) { set_error("display: " + e); return; }
+    LitFrame* back = lit_frames_.empty() ? nullptr : &lit_frames_.back();
+    if (!back || back->until_us != INT64_MAX || back->utime != frame_.utime || back->epoch != items_epoch_ ||
+        back->hidden != hidden_items_ || std::memcmp(back->T, frame_.T_bim_projector, sizeof back->T) != 0) {
+      if (back && back->until_us == INT64_MAX) back->until_us = now_us_;
+      LitFrame lf;
+      lf.utime = frame_.utime;
+      lf.until_us = INT64_MAX;
+      std::memcpy(lf.T, frame_.T_bim_projector, sizeof lf.T);
+      lf.goal = goal_id_;
+      lf.epoch = items_epoch_;
+      lf.outlines = check_outlines_;
+      lf.hidden = hidden_items_;
+      lit_frames_.push_back(std::move(lf));
+      if (lit_frames_.size() > 256) lit_frames_.pop_front();  // seconds of re-renders at the odometry rate
+    }
     return;
   }
+  // Dark from now (message time): an image exposed later shows none of the frames before.
+  if (!lit_frames_.empty() && lit_frames_.back().until_us == INT64_MAX) lit_frames_.back().until_us = now_us_;
   Frame f;
   f.lit = false;
   f.utime = odom_utime_;
   f.goal_id = goal_id_;
   if (aligned_ && have_odom_) current_T_bim_projector(f.T_bim_projector);
   if (!display_->show(f, &e)) set_error("display: " + e);
+}
+
+void Daemon::maybe_check() {
+  if (!check_) {
+    if (lit_ && !check_none_logged_) {
+      check_none_logged_ = true;
+      logf(SD_NOTICE, "projecting goal %s without a camera check: camera.backend none", goal_id_.c_str());
+    }
+    return;
+  }
+  const CameraFrame* f = camera_->latest();
+  if (!f || worker_.busy() || lit_frames_.empty()) return;
+  if (f->utime == cam_seen_utime_ && f->seq == cam_seen_seq_) return;  // this one was considered
+  cam_seen_utime_ = f->utime;
+  cam_seen_seq_ = f->seq;
+  // The frame on the projector at the exposure: lit from its pose time until replaced or dark
+  // (with the sim's camera, stamped with the pose time of the frame it cast, exactly that frame;
+  // a real camera's display latency is not modelled). None: the image shows no layout.
+  const LitFrame* lf = nullptr;
+  for (auto it = lit_frames_.rbegin(); it != lit_frames_.rend(); ++it)
+    if (it->utime <= f->utime && f->utime <= it->until_us) { lf = &*it; break; }
+  if (!lf || !lf->outlines) return;
+  bool any_visible = false;
+  for (const CheckOutline& o : *lf->outlines) any_visible = any_visible || !lf->hidden.count(o.item);
+  if (!any_visible) return;  // every item was blanked: no light to look for
+  if (lf->goal == last_check_goal_ &&
+      static_cast<double>(f->utime - last_check_exposure_us_) < cfg_.check_min_interval_s * 1e6)
+    return;
+  if (!f->has_intrinsics || !f->has_T_projector_camera) {
+    if (!check_unusable_logged_) {
+      check_unusable_logged_ = true;
+      logf(SD_WARNING, "camera %s: %s: lit frames are not checked", camera_->name(),
+           !f->has_intrinsics ? "no intrinsics (set camera.intrinsics)" : "mount unknown (set camera.T_projector_camera)");
+    }
+    set_error(std::string("camera check: ") + (!f->has_intrinsics ? "camera not calibrated" : "camera mount unknown"));
+    return;
+  }
+  last_check_goal_ = lf->goal;
+  last_check_exposure_us_ = f->utime;
+  job_cam_ = *f;
+  std::memcpy(job_check_T_, lf->T, sizeof job_check_T_);
+  job_frame_utime_ = lf->utime;
+  job_outlines_ = lf->outlines;
+  job_hidden_ = lf->hidden;
+  job_goal_ = lf->goal;
+  job_items_epoch_ = lf->epoch;
+  job_check_ = bimproj::layout_check_t{};
+  job_ = Job::kCheck;
+  job_start_us_ = now_us_;
+  // On the worker: a check of a 1280x720 frame takes 1-2 ms median but tens of ms at p90 on
+  // a loaded machine (docs/camera-check.md), more than the poll loop should be held.
+  worker_.submit([this] {
+    job_check_ok_ = check_->run(job_cam_, job_check_T_, *job_outlines_, job_hidden_, &job_check_, &job_check_error_);
+  });
+}
+
+void Daemon::finish_check() {
+  ++checks_run_;
+  bimproj::layout_check_t m = std::move(job_check_);
+  job_check_ = bimproj::layout_check_t{};
+  job_outlines_.reset();
+  if (!job_check_ok_) {
+    set_error("camera check: " + job_check_error_);
+    logf(SD_WARNING, "camera check at %s: %s", job_goal_.c_str(), job_check_error_.c_str());
+    return;
+  }
+  // Blanking acts on the items loaded in the renderer now: only if they are still those the image
+  // showed (a `stop` since leaves them loaded; serving the goal again shows them without the
+  // blanked ones, another goal loads others).
+  const bool same_items = items_epoch_ == job_items_epoch_;
+  m.utime = job_cam_.utime;
+  m.camera_seq = job_cam_.seq;
+  m.frame_utime = job_frame_utime_;
+  m.site_id = site_id_;
+  m.plan_id = have_plan_ ? plan_.plan_id : "";
+  m.goal_id = job_goal_;
+  std::string blanked;
+  std::set<uint32_t> now_hidden;
+  for (auto& it : m.items) {
+    if (it.outcome != bimproj::layout_check_item_t::OUTCOME_FAILED) continue;
+    const uint32_t item = static_cast<uint32_t>(it.item_index);
+    logf(SD_WARNING, "camera check at %s: item %s outline %d failed: %s", job_goal_.c_str(), it.guid.c_str(),
+         it.outline_index, it.reason.c_str());
+    if (!cfg_.check_blank_failed || !same_items) continue;
+    it.blanked = 1;
+    if (hidden_items_.count(item) || now_hidden.count(item)) continue;
+    std::string e;
+    if (!renderer_->set_item_visible(item, false, &e)) {
+      // Not hidden: darken the whole projector rather than show what failed.
+      set_error("camera check: cannot blank " + it.guid + ": " + e);
+      logf(SD_ERR, "camera check: cannot blank item %s (%s): projector dark", it.guid.c_str(), e.c_str());
+      set_state(State::kFault, "camera check could not blank a failed item");
+      return;
+    }
+    now_hidden.insert(item);
+    blanked += (blanked.empty() ? "" : ", ") + it.guid + " (" + it.reason + ")";
+  }
+  m.items_blanked = static_cast<int32_t>(now_hidden.size());
+  if (!now_hidden.empty()) {
+    hidden_items_.insert(now_hidden.begin(), now_hidden.end());
+    // The next frame is rendered without them (frame_for_current_pose renders afresh).
+    have_frame_ = false;
+    render_failed_ = false;
+    set_error("camera check blanked " + blanked);
+    logf(SD_WARNING, "camera check at %s blanked %zu item(s): %s", job_goal_.c_str(), now_hidden.size(), blanked.c_str());
+  }
+  check_goal_ = job_goal_;
+  check_worst_mm_ = m.worst_error_mm;
+  logf(SD_INFO, "camera check #%lld at %s: %d passed, %d failed, %d not found/in view, worst %.2f mm, %.1f ms%s%s",
+       (long long)checks_run_, job_goal_.c_str(), m.passed, m.failed, m.not_found, m.worst_error_mm, m.check_time * 1e3,
+       m.refined ? "" : ", not refined", same_items ? "" : " (the goal's items changed since: nothing blanked)");
+  lcm_->publish(bimproj::channels::LAYOUT_CHECK, &m);
+  status_dirty_ = true;
 }
 
 void Daemon::publish_nav_goal(bool cancel) {
@@ -1376,6 +1523,7 @@ void Daemon::publish_status() {
   s.msgs_rejected = msgs_rejected_;
   s.cmds_rejected_auth = cmds_rejected_auth_;
   s.last_error = last_error_;
+  s.check_worst_error_mm = !goal_id_.empty() && check_goal_ == goal_id_ ? check_worst_mm_ : -1;
   lcm_->publish(bimproj::channels::STATUS, &s);
   status_dirty_ = false;
   last_status_mono_us_ = mono_us();

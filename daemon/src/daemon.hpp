@@ -6,6 +6,7 @@
 #include <cstdint>
 #include <deque>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -17,6 +18,7 @@
 #include "backends.hpp"
 #include "config.hpp"
 #include "gate.hpp"
+#include "frame_check.hpp"
 #include "layout.hpp"
 #include "localizer.hpp"
 #include "run.hpp"
@@ -97,6 +99,11 @@ class Daemon {
   bool frame_for_current_pose();
   void current_T_bim_projector(double out[16]) const;
   void show_frame();
+  // The closed-loop camera check (docs/camera-check.md): once a camera frame newer than a lit
+  // frame is there, check it on the worker; finish_check() publishes LAYOUT_CHECK, keeps the
+  // worst error for STATUS and blanks the items that failed.
+  void maybe_check();
+  void finish_check();
   void publish_status();
   void publish_nav_goal(bool cancel);
   bool stationary() const;
@@ -180,7 +187,7 @@ class Daemon {
   // job runs; STATUS.utime stays just before the job's start until it ends, so a peer in lockstep
   // (the sim) does not run ahead of results it has not seen (runs stay deterministic).
   Worker worker_;
-  enum class Job { kNone, kAlign, kReloc } job_ = Job::kNone;
+  enum class Job { kNone, kAlign, kReloc, kCheck } job_ = Job::kNone;
   int64_t job_start_us_ = 0;      // message time the job's input is from
   double job_s_ = 0;              // its duration [s, monotonic]
   int8_t job_trigger_ = 0;
@@ -204,6 +211,42 @@ class Daemon {
   std::deque<Deferred> deferred_;
   int64_t deferred_scans_ = 0;
   std::vector<uint8_t> deferred_site_map_;  // the newest SITE_MAP that arrived during a job
+
+  // Camera check. The lit frames shown, oldest first, each with what it was drawn from: a
+  // camera frame is checked against the one on the projector at its exposure. Kept across a
+  // dark spell and a goal change: an image may arrive after the light it shows went out (the
+  // sim casts for seconds of wall time while its clock, and so the odometry, stands still).
+  struct LitFrame {
+    int64_t utime;                 // pose time it was rendered for [us]
+    int64_t until_us;              // message time it was replaced or went dark; INT64_MAX = still shown
+    double T[16];
+    std::string goal;
+    int64_t epoch;                 // items_epoch_ it was drawn with
+    std::shared_ptr<const std::vector<CheckOutline>> outlines;
+    std::set<uint32_t> hidden;
+  };
+  std::deque<LitFrame> lit_frames_;
+  std::unique_ptr<FrameCheck> check_;       // null with camera.backend none
+  std::shared_ptr<const std::vector<CheckOutline>> check_outlines_;  // of the loaded goal items (set_goal_items)
+  std::set<uint32_t> hidden_items_;         // items blanked by a failed check at this goal
+  int64_t items_epoch_ = 0;                 // bumped whenever the goal's items are (re)loaded
+  int64_t cam_seen_utime_ = -1, cam_seen_seq_ = -1;  // the newest camera frame considered
+  std::string last_check_goal_;             // the goal and exposure of the last check started
+  int64_t last_check_exposure_us_ = 0;
+  bool check_none_logged_ = false, check_unusable_logged_ = false;
+  double check_worst_mm_ = -1;              // STATUS.check_worst_error_mm, of check_goal_
+  std::string check_goal_;
+  int64_t checks_run_ = 0;
+  // The check job's own copies: the loop may reload the items while it runs.
+  CameraFrame job_cam_;
+  double job_check_T_[16];
+  int64_t job_frame_utime_ = 0;
+  std::shared_ptr<const std::vector<CheckOutline>> job_outlines_;
+  std::set<uint32_t> job_hidden_;
+  bimproj::layout_check_t job_check_;
+  bool job_check_ok_ = false;
+  std::string job_check_error_;
+  int64_t job_items_epoch_ = 0;
 
   RunBook run_;
   enum class RunPhase { kAligning, kNextGoal, kAtGoal } run_phase_ = RunPhase::kAligning;

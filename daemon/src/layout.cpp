@@ -1,5 +1,6 @@
 #include "layout.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <set>
@@ -48,8 +49,9 @@ bool LayoutRenderer::set_site_mesh(const bimproj_site_map* map, std::string* err
 }
 
 bool LayoutRenderer::set_goal_items(const bimproj::plan_t& plan, const std::string& goal_id, size_t* num_items,
-                                    std::string* error) {
+                                    std::string* error, std::vector<CheckOutline>* outlines) {
   *num_items = 0;
+  if (outlines) outlines->clear();
   bimproj_status st = bimproj_renderer_clear_items(r_);
   if (st != BIMPROJ_OK) return fail(st, "clearing the layout", error);
   const bimproj::goal_t* goal = nullptr;
@@ -69,6 +71,15 @@ bool LayoutRenderer::set_goal_items(const bimproj::plan_t& plan, const std::stri
       rings.assign(o.ring_start.begin(), o.ring_start.end());
       st = bimproj_renderer_add_outline(r_, id, o.normal, xyz.data(), o.vertices.size(), rings.data(), rings.size());
       if (st != BIMPROJ_OK) return fail(st, ("item " + it.guid + ": outline on " + o.base_guid).c_str(), error);
+      if (outlines) {
+        CheckOutline c;
+        c.item = id;
+        c.guid = it.guid;
+        std::copy(o.normal, o.normal + 3, c.normal);
+        c.xyz = xyz;
+        c.rings = rings;
+        outlines->push_back(std::move(c));
+      }
     }
     for (const auto& m : it.marks) {
       // A mark lies on one of the item's base planes: the one nearest its anchor.
@@ -85,6 +96,12 @@ bool LayoutRenderer::set_goal_items(const bimproj::plan_t& plan, const std::stri
     }
     ++*num_items;
   }
+  return true;
+}
+
+bool LayoutRenderer::set_item_visible(uint32_t item, bool visible, std::string* error) {
+  const bimproj_status st = bimproj_renderer_set_item_visible(r_, item, visible ? 1 : 0);
+  if (st != BIMPROJ_OK) return fail(st, "item visibility", error);
   return true;
 }
 

@@ -10,6 +10,7 @@
 #include <bimproj/plan_t.hpp>
 
 #include "bimproj/bimproj.h"
+#include "frame_check.hpp"
 
 namespace bimprojd {
 
@@ -31,7 +32,12 @@ class LayoutRenderer {
   bool has_occluder() const { return occluder_; }
   /// Replaces the items with those of `goal_id` in `plan` (item id = index in plan.items):
   /// every outline with its holes, and every mark on the base plane it lies on.
-  bool set_goal_items(const bimproj::plan_t& plan, const std::string& goal_id, size_t* num_items, std::string* error);
+  /// `outlines` (may be null) gets every outline exactly as the renderer got it, with its
+  /// item's GUID: what the camera check looks for. Every item starts visible.
+  bool set_goal_items(const bimproj::plan_t& plan, const std::string& goal_id, size_t* num_items, std::string* error,
+                      std::vector<CheckOutline>* outlines = nullptr);
+  /// Hides (or shows) every outline and mark of item `item` from the next render on.
+  bool set_item_visible(uint32_t item, bool visible, std::string* error);
   /// Renders from T_bim_projector and reads the frame back into `gray` (width*height bytes).
   bool render(const double T_bim_projector[16], std::vector<uint8_t>* gray, std::string* error);
   const char* gl_renderer() const;

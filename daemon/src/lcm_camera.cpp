@@ -27,6 +27,14 @@ class LcmCamera final : public Camera {
   // `lcm` must outlive the camera (the daemon declares it first).
   LcmCamera(const Config& c, lcm::LCM* lcm, RejectFn reject)
       : lcm_(lcm), limits_(limits_from_config(c)), reject_(std::move(reject)) {
+    // camera.T_projector_camera in the config is the daemon's own calibration of the mount and
+    // replaces the one the message carries (the sim's truth): a test can so give the daemon a
+    // belief about projector and camera that differs from the sim's.
+    if (c.camera_T_projector_camera_known) {
+      const auto& x = c.camera_T_projector_camera_xyzrpy;
+      const double xyz[3] = {x[0], x[1], x[2]}, rpy[3] = {x[3], x[4], x[5]};
+      mount_override_ = bimproj_transform_from_xyz_rpy(xyz, rpy, mount_) == BIMPROJ_OK;
+    }
     sub_ = lcm->subscribe(bimproj::channels::CAMERA_FRAME, &LcmCamera::on_frame, this);
     sub_->setQueueCapacity(2);  // only the newest frame matters
   }
@@ -91,13 +99,15 @@ class LcmCamera final : public Camera {
     std::memcpy(f.K, m.K, sizeof f.K);
     std::memcpy(f.distortion, m.distortion, sizeof f.distortion);
     f.has_T_projector_camera = true;
-    std::memcpy(f.T_projector_camera, T, sizeof T);
+    std::memcpy(f.T_projector_camera, mount_override_ ? mount_ : T, sizeof T);
     ++frames_;
     return true;
   }
 
   lcm::LCM* lcm_;
   lcm::Subscription* sub_ = nullptr;
+  bool mount_override_ = false;
+  double mount_[16];
   InputLimits limits_;
   RejectFn reject_;
 };

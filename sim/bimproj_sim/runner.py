@@ -176,6 +176,7 @@ class SimRun:
         # robot's pose at the message's utime, and the standing sway moves it within one odometry period.
         self.base_hist: dict[int, np.ndarray] = {START_UTIME: T_bim_base0}
         self.projection: dict[tuple[str, str], dict[str, Any]] = {}
+        self.layout_checks: dict[str, list[dict[str, Any]]] = {}  # the daemon's LAYOUT_CHECK, per goal
         self.goal_frames: dict[str, dict[str, Any]] = {}
         self.arrivals: dict[str, float] = {}
         self.errors: list[str] = []
@@ -277,6 +278,31 @@ class SimRun:
         if m is None:
             return
         self.relocs.append(self.score_relocalization(scoring.relocalization_from_msg(m)))
+
+    def on_layout_check(self, channel: str, data: bytes) -> None:
+        """The daemon's closed-loop camera check, recorded as it says (report.json layout_checks):
+        its camera is the sim's, so these are the daemon's own figures, not the sim's scores."""
+        m = self._decode("layout_check_t", data)
+        if m is None:
+            return
+        items = [{"item_index": int(it.item_index), "guid": it.guid, "outline_index": int(it.outline_index),
+                  "outcome": ("passed", "failed", "not_found", "not_in_view")[it.outcome]
+                  if 0 <= it.outcome <= 3 else int(it.outcome),
+                  "reason": it.reason, "measured": bool(it.measured), "offset_mm": [float(x) for x in it.offset_mm],
+                  "rotation_deg": float(it.rotation_deg), "max_error_mm": float(it.max_error_mm),
+                  "rms_mm": float(it.rms_mm), "samples_used": int(it.samples_used), "blanked": bool(it.blanked),
+                  "axis_u": [float(x) for x in it.axis_u], "axis_v": [float(x) for x in it.axis_v]}
+                 for it in m.items]
+        self.layout_checks.setdefault(m.goal_id, []).append({
+            "t_s": self.sim_s(), "utime": int(m.utime), "camera_seq": int(m.camera_seq), "frame_utime": int(m.frame_utime),
+            "T_bim_projector": msg_pose(m.T_bim_projector).tolist(),
+            "T_bim_projector_refined": msg_pose(m.T_bim_projector_refined).tolist(),
+            "threshold_mm": float(m.threshold_mm), "passed": int(m.passed), "failed": int(m.failed),
+            "not_found": int(m.not_found), "worst_error_mm": float(m.worst_error_mm),
+            "items_blanked": int(m.items_blanked), "refined": bool(m.refined), "observable": bool(m.observable),
+            "refine_reason": m.refine_reason, "correction_m": float(m.correction_m),
+            "correction_deg": float(m.correction_deg), "rms_before_mm": float(m.rms_before_mm),
+            "rms_after_mm": float(m.rms_after_mm), "check_time_s": float(m.check_time), "items": items})
 
     def score_relocalization(self, r: dict[str, Any]) -> dict[str, Any]:
         """One re-localisation attempt against the truth at its utime (the robot stands): Table 1 of
@@ -438,7 +464,9 @@ class SimRun:
         T_bim_projector = self._base_truth_at(int(m.utime)) @ sc.T_base_projector
         view = self.light.render(self.caster, T_bim_projector, img)
         cam8 = np.clip(np.rint(view.image * 255), 0, 255).astype(np.uint8)
-        self.publish_camera(cam8)
+        # Exposed at the instant the light left the projector (the truth at the frame's utime, as
+        # cast above): stamped so, the daemon can tell which of its lit frames this image shows.
+        self.publish_camera(cam8, int(m.utime))
         Image.fromarray(cam8).save(gdir / f"camera_{m.seq}.png")
         T_wc = T_bim_projector @ sc.T_projector_camera
         self.goal_frames[m.goal_id] = {"T_bim_projector": T_bim_projector.tolist(), "seq": int(m.seq),
@@ -537,10 +565,10 @@ class SimRun:
         m.twist_covariance = [0.0] * 36
         self.publish(msgs.channels.ODOMETRY, "odometry_t", m.encode())
 
-    def publish_camera(self, cam8: np.ndarray) -> None:
+    def publish_camera(self, cam8: np.ndarray, utime: int) -> None:
         sc = self.sc
         m = msgs.TYPES["camera_frame_t"]()
-        m.utime, m.seq = self.t_us, self.counters.published.get("camera_frame_t", 0)
+        m.utime, m.seq = utime, self.counters.published.get("camera_frame_t", 0)
         m.width, m.height = sc.camera.width, sc.camera.height
         m.K = [float(x) for x in sc.camera.K.reshape(-1)]
         m.distortion = [0.0] * 5
@@ -584,6 +612,8 @@ class SimRun:
         # Held like ALIGNMENT: scored at the step of its utime, in the daemon's order with its other
         # messages (by utime, then arrival), so the truth it is scored against is that of its own step.
         self.lc.subscribe(ch.RELOCALIZATION, hold(self._guard(self.on_relocalization, "relocalization_t")))
+        if "layout_check_t" in msgs.TYPES:
+            self.lc.subscribe(ch.LAYOUT_CHECK, hold(self._guard(self.on_layout_check, "layout_check_t")))
         if self.mission is not None:
             # The operator's side of a run: the daemon's answers and its run summary, in its order.
             self.lc.subscribe(ch.COMMAND_ACK, hold(self._guard(self.on_command_ack, "command_ack_t")))

@@ -72,7 +72,8 @@ def _daemon_config(cfg: Any) -> list[tuple[str, str]]:
         raise ScenarioError("daemon.config: expected a mapping of bimprojd.conf keys to values")
     out = []
     for k, v in cfg.items():
-        if not isinstance(k, str) or not re.fullmatch(r"[a-z0-9_]+(\.[a-z0-9_]+)+", k):
+        # Key names as bimprojd.conf spells them: robot.T_base_projector, camera.T_projector_camera.
+        if not isinstance(k, str) or not re.fullmatch(r"[a-z0-9_]+(\.[A-Za-z0-9_]+)+", k):
             raise ScenarioError(f"daemon.config: {k!r} is not a bimprojd.conf key (section.name)")
         if k in _SIM_OWNED_DAEMON_KEYS:
             raise ScenarioError(f"daemon.config: {k} is set by the sim for its own run")

@@ -33,6 +33,8 @@
 #include "bimproj/run_goal_t.hpp"
 #include "bimproj/run_summary_t.hpp"
 #include "bimproj/status_t.hpp"
+#include "bimproj/layout_check_t.hpp"
+#include "bimproj/layout_check_item_t.hpp"
 
 namespace {
 
@@ -131,7 +133,7 @@ bimproj::status_t status() {
   s.reloc_ok = 1; s.reloc_rmse = 0.0021; s.reloc_inlier_ratio = 0.93;
   s.projector_lit = 1; s.interlock_clear = 1;
   s.msgs_received = 123456789; s.msgs_dropped = 3; s.msgs_rejected = 2; s.cmds_rejected_auth = 1;
-  s.last_error = "none";
+  s.last_error = "none"; s.check_worst_error_mm = 1.25;
   return s;
 }
 
@@ -267,6 +269,31 @@ bimproj::run_summary_t run_summary() {
 }
 bimproj::run_goal_t run_goal0() { return run_summary().goals[0]; }
 
+bimproj::layout_check_t layout_check() {
+  bimproj::layout_check_t c{};
+  c.utime = 80; c.camera_seq = 9; c.frame_utime = 79; c.site_id = "0123456789abcdef"; c.plan_id = "fedcba9876543210";
+  c.goal_id = "g1"; c.T_bim_projector = pose(6); c.threshold_mm = 2.0;
+  c.passed = 1; c.failed = 1; c.not_found = 1; c.worst_error_mm = 6.75; c.items_blanked = 1;
+  c.refined = 1; c.observable = 0; c.refine_reason = "1 direction unconstrained"; c.T_bim_projector_refined = pose(7);
+  c.correction_m = 0.005; c.correction_deg = 0.2; c.num_unconstrained = 1;
+  c.unconstrained = {{0.0, 0.0, 1.0, 0.0, 0.0, 0.0}};
+  c.rms_before_mm = 4.5; c.rms_after_mm = 0.25; c.check_time = 0.0031;
+  bimproj::layout_check_item_t a{};
+  a.item_index = 0; a.guid = "socket-1"; a.outline_index = 0; a.outcome = bimproj::layout_check_item_t::OUTCOME_FAILED;
+  a.reason = "max error 6.75 mm > 2 mm"; a.measured = 1; a.offset_mm[0] = 5.0; a.offset_mm[1] = -0.5;
+  a.axis_u[0] = 1; a.axis_v[2] = 1; a.rotation_deg = 0.2; a.max_error_mm = 6.75; a.rms_mm = 5.1;
+  a.samples_used = 80; a.blanked = 1;
+  bimproj::layout_check_item_t b{};
+  b.item_index = 1; b.guid = "grille-1"; b.outline_index = 0; b.outcome = bimproj::layout_check_item_t::OUTCOME_PASSED;
+  b.reason = ""; b.measured = 1; b.max_error_mm = 1.1; b.rms_mm = 0.4; b.samples_used = 60;
+  bimproj::layout_check_item_t d{};
+  d.item_index = 2; d.guid = "socket-2"; d.outline_index = 1; d.outcome = bimproj::layout_check_item_t::OUTCOME_NOT_FOUND;
+  d.reason = "light found at 2 of 40 samples";
+  c.num_items = 3; c.items = {a, b, d};
+  return c;
+}
+bimproj::layout_check_item_t layout_check_item0() { return layout_check().items[0]; }
+
 bimproj::plane_match_t plane_match0() { return alignment().matches[0]; }
 bimproj::plane_opening_t plane_opening0() { return alignment().planes[0].openings[0]; }
 bimproj::surface_residual_t surface_residual0() { return relocalization().surfaces[0]; }
@@ -285,7 +312,8 @@ const std::map<std::string, Codec>& codecs() {
       {"plane_match_t", codec(&plane_match0)}, {"plane_opening_t", codec(&plane_opening0)},
       {"relocalization_t", codec(&relocalization)}, {"surface_residual_t", codec(&surface_residual0)},
       {"command_ack_t", codec(&command_ack)}, {"run_summary_t", codec(&run_summary)},
-      {"run_goal_t", codec(&run_goal0)},
+      {"run_goal_t", codec(&run_goal0)},   {"layout_check_t", codec(&layout_check)},
+      {"layout_check_item_t", codec(&layout_check_item0)},
   };
   return c;
 }

@@ -1,0 +1,51 @@
+// The daemon's side of the closed-loop camera check (libcore bimproj_camera_check_*,
+// docs/camera-check.md, issue #9 item 5): the outlines the renderer got for the goal being
+// served, one check camera image and the T_bim_projector of the lit frame it shows in; out
+// comes a layout_check_t per outline. Pure computation on what it is handed, so it can run on
+// the worker thread; the loop owns everything else.
+#pragma once
+
+#include <cstdint>
+#include <set>
+#include <string>
+#include <vector>
+
+#include <bimproj/layout_check_t.hpp>
+
+#include "backends.hpp"
+#include "bimproj/bimproj.h"
+
+namespace bimprojd {
+
+/// One outline exactly as given to bimproj_renderer_add_outline, with its item's GUID.
+struct CheckOutline {
+  uint32_t item = 0;               ///< index in plan_t.items (the renderer's item id)
+  std::string guid;
+  double normal[3] = {0, 0, 1};
+  std::vector<double> xyz;         ///< vertices, bim [m]
+  std::vector<uint32_t> rings;     ///< ring starts
+};
+
+class FrameCheck {
+ public:
+  FrameCheck() = default;
+  ~FrameCheck();
+  FrameCheck(const FrameCheck&) = delete;
+  FrameCheck& operator=(const FrameCheck&) = delete;
+
+  /// The checker with its verdict limit [mm] and search half-length [px]. False with a message.
+  bool open(double max_error_mm, double search_px, std::string* error);
+  /// Checks `cam` (its K, distortion and mount) of a frame rendered at `T_bim_projector`
+  /// for the outlines of the items not in `hidden`. Fills every field of `out` it knows
+  /// (results, refinement, metrics); the caller sets the ids and times. False with a message
+  /// when the check could not run (no calibration, nothing to check, a bad input).
+  bool run(const CameraFrame& cam, const double T_bim_projector[16], const std::vector<CheckOutline>& outlines,
+           const std::set<uint32_t>& hidden, bimproj::layout_check_t* out, std::string* error);
+
+ private:
+  bool fail(bimproj_status st, const std::string& what, std::string* error) const;
+  bimproj_camera_check* cc_ = nullptr;
+  double max_error_mm_ = 2.0;
+};
+
+}  // namespace bimprojd
