@@ -76,6 +76,7 @@ def build_report(run: SimRun, result: str, wall_s: float) -> dict[str, Any]:
         "thresholds": thresholds,
         "projection": [run.projection[k] for k in sorted(run.projection)],
         "layout_checks": {g: run.layout_checks[g] for g in sorted(run.layout_checks)},
+        "status_check_worst_mm": dict(sorted(run.status_check_worst.items())),
         "timing": {"sim_time_s": run.sim_s(), "wall_time_s": wall_s,
                    "first_state_s": run.status_first, "arrival_s": run.arrivals,
                    "scan_ms_median": scans[len(scans) // 2] if scans else None, "scans": len(scans)},

@@ -177,6 +177,7 @@ class SimRun:
         self.base_hist: dict[int, np.ndarray] = {START_UTIME: T_bim_base0}
         self.projection: dict[tuple[str, str], dict[str, Any]] = {}
         self.layout_checks: dict[str, list[dict[str, Any]]] = {}  # the daemon's LAYOUT_CHECK, per goal
+        self.status_check_worst: dict[str, float] = {}  # STATUS.check_worst_error_mm, last per goal
         self.goal_frames: dict[str, dict[str, Any]] = {}
         self.arrivals: dict[str, float] = {}
         self.errors: list[str] = []
@@ -244,6 +245,9 @@ class SimRun:
         if m is None:
             return
         self.status_first.setdefault(m.state_name or str(m.state), self.sim_s())
+        worst = getattr(m, "check_worst_error_mm", -1.0)
+        if m.goal_id and worst >= 0:  # the daemon's camera check, as STATUS keeps it for the goal
+            self.status_check_worst[m.goal_id] = float(worst)
         if self.mission is not None:
             self.mission.on_status(self.lc, m, {k[0] for k in self.projection}, self.sim_s())
         self.daemon_counts = {"msgs_received": int(m.msgs_received), "msgs_dropped": int(m.msgs_dropped),

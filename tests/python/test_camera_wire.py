@@ -68,6 +68,10 @@ def test_lab_check_passes_every_item_with_the_true_mounts(tmp_path: Path, bin_di
             assert it["max_error_mm"] < 2.0 and math.hypot(*it["offset_mm"]) < 1.0, it
             seen.add(it["guid"])
     assert len(seen) == LAB_GUIDS, seen
+    # STATUS keeps the worst error of a check of the goal being served (while it is, so a goal the
+    # run left before its check ended has none).
+    for g, w in rep["status_check_worst_mm"].items():
+        assert w in [c["worst_error_mm"] for c in rep["layout_checks"][g]], (g, w, rep["layout_checks"][g])
     assert not re.search(r"camera check at \S+ blanked", log) and "camera check #1 " in log, log[-3000:]
 
 
@@ -131,6 +135,7 @@ def test_projector_mount_error_is_measured_within_1mm_and_blanked(tmp_path: Path
 def test_camera_none_runs_no_check_and_says_so(tmp_path: Path, bin_dir: Path, netns: str) -> None:
     rep, log = _run_lab(tmp_path, bin_dir, netns, {"camera.backend": "none"})
     assert rep["layout_checks"] == {}, rep["layout_checks"]
+    assert rep["status_check_worst_mm"] == {}, rep["status_check_worst_mm"]
     assert "camera.backend none: lit frames are not checked by camera" in log, log[:3000]
     assert "without a camera check: camera.backend none" in log, log[-3000:]
     assert log.count("without a camera check") == 1, "said once, not per goal or frame"
