@@ -33,6 +33,21 @@ TEST(DaemonConfig, ErrorsNameTheLine) {
   EXPECT_DOUBLE_EQ(c.pose_max_age_s, 42);
 }
 
+TEST(DaemonConfig, CameraCheckKeys) {
+  Config c;
+  std::string err;
+  EXPECT_DOUBLE_EQ(c.check_max_error_mm, 2.0);  // DESIGN.md §6's 2 mm outline target
+  EXPECT_TRUE(c.check_blank_failed);
+  ASSERT_TRUE(parse_config("check.max_error_mm = 3.5\ncheck.search_px = 6\ncheck.min_interval_s = 0\ncheck.blank_failed = 0\n", &c, &err)) << err;
+  EXPECT_DOUBLE_EQ(c.check_max_error_mm, 3.5);
+  EXPECT_DOUBLE_EQ(c.check_search_px, 6);
+  EXPECT_DOUBLE_EQ(c.check_min_interval_s, 0);
+  EXPECT_FALSE(c.check_blank_failed);
+  EXPECT_FALSE(parse_config("check.max_error_mm = 0\n", &c, &err));
+  EXPECT_FALSE(parse_config("check.search_px = 1\n", &c, &err));
+  EXPECT_FALSE(parse_config("check.max_error_mm = nan\n", &c, &err));
+}
+
 TEST(DaemonConfig, ShippedDefaultFileParses) {
   Config c;
   std::string err;
