@@ -1313,7 +1313,9 @@ void Daemon::maybe_check() {
       logf(SD_WARNING, "camera %s: %s: lit frames are not checked", camera_->name(),
            !f->has_intrinsics ? "no intrinsics (set camera.intrinsics)" : "mount unknown (set camera.T_projector_camera)");
     }
-    set_error(std::string("camera check: ") + (!f->has_intrinsics ? "camera not calibrated" : "camera mount unknown"));
+    // Once per change: every frame of a 30 Hz camera would otherwise mark STATUS dirty.
+    const std::string why = std::string("camera check: ") + (!f->has_intrinsics ? "camera not calibrated" : "camera mount unknown");
+    if (last_error_ != why) set_error(why);
     return;
   }
   last_check_goal_ = lf->goal;
