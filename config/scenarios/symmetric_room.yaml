@@ -1,20 +1,27 @@
+# SPDX-License-Identifier: Apache-2.0
 # A bare rectangular room: geometrically 180-degree ambiguous; only the door breaks the symmetry.
 name: symmetric_room
 model: {generate: symmetric}
 date: 2026-12-14
 lidar: {profile: os1-64, columns: 1024, rate_hz: 10}
 seed: 5
-# The robot stands still until the daemon aligns, so nothing changes after the first attempts:
-# 120 s is ~20 automatic attempts (align.auto_retry_s 5 s), every one of them must stay unclaimed.
+# The robot stands still until the daemon aligns (its first automatic attempt, ~5 s in); 120 s
+# leave time for both stands.
 time_limit_s: 120
-# No re-localisation thresholds: this room must never align (every attempt ambiguous), so the robot
-# is never sent to a goal and no RELOCALIZATION can come; a relocalization threshold here could
-# only fail. What passes is that no alignment was accepted (a wrong claim would put the layout on
-# the wrong wall).
-# Measured on the commit that landed these lines (lockstep, seed as above): FAILS: the
-# daemon accepted an alignment (right by the truth, 2.1 mm where the robot mapped), which this
-# scenario says must never be claimed; the aligner's ambiguity rule (issue 12), not re-localisation.
-# Re-localisation at both stands: 0.17 / 0.24 mm at the items.
+# The door breaks the symmetry, and the aligner's verified evidence sees it: the turned hypothesis
+# puts wall where the scan looked through the open door, so a claim is allowed, but it must be the
+# right one (a wrong claim would put the layout on the wrong wall): no wrongly matched plane, the
+# pose within 3 cm where the robot mapped; then issue 8's re-localisation targets, as in the lab.
+# (Until the aligner weighed that evidence this room was refused, and the scenario required it.)
+# Measured on the commit that landed these lines (lockstep, seed as above): PASS. Alignment
+# accepted, 0 planes matched wrongly, 1.3 mm / 0.006 deg where the robot mapped (S 15.4 vs the
+# turned hypothesis's 14.8); two stands: dist max 0.34 / 0.21 mm, projector error at the items
+# 0.17 / 0.21 mm; IoU 99.5 % (socket), 99.9 % (grille).
 thresholds:
   alignment:
-    accepted: {max: 0}
+    matched_wrong: {max: 0}
+    pose_err_m: {max: 0.03}
+  relocalization:
+    dist_mean_m: {max: 0.002}
+    dist_max_m: {max: 0.005}
+    projector_err_mm_max: {max: 2.0}

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The simulator: simcore bindings, LiDAR profile mirror, scoring, the perfect-projector check,
 scenario validation and a run over real LCM in a private network namespace."""
 
@@ -1351,13 +1352,17 @@ def test_invalid_thresholds_one_line(tmp_path: Path, body: str, needle: str) -> 
 
 def test_shipped_scenarios_carry_relocalization_thresholds() -> None:
     """Every shipped scenario the robot can re-localise in has issue 8's targets as thresholds; the lab's
-    are the issue's numbers exactly; the symmetric room and the stacked identical storeys instead
-    require that nothing was accepted, the corridor that every stand is refused as degenerate."""
+    are the issue's numbers exactly; the stacked identical storeys instead require that nothing was
+    accepted, the corridor that every stand is refused as degenerate; the symmetric room (the door
+    decides) that a claim is the right one."""
     sc = {f.stem: scenario.load(f) for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
     assert sc["lab"].thresholds["relocalization"] == {"dist_mean_m": {"max": 0.002}, "dist_max_m": {"max": 0.005},
                                                       "projector_err_mm_max": {"max": 2.0}}
     for name, s in sc.items():
-        if name in ("symmetric_room", "stacked_storeys"):
+        if name == "symmetric_room":
+            assert s.thresholds["alignment"] == {"matched_wrong": {"max": 0}, "pose_err_m": {"max": 0.03}}
+            assert s.thresholds["relocalization"] == sc["lab"].thresholds["relocalization"]
+        elif name == "stacked_storeys":
             assert "relocalization" not in s.thresholds and s.thresholds["alignment"] == {"accepted": {"max": 0}}
         elif name == "corridor":  # no end wall in view: every stand must be refused, never projected from
             assert s.thresholds["relocalization"] == {"refused": "degenerate"}
