@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 cmake_minimum_required(VERSION 3.24)
 
 # The version has one home, bimproj.h; read it from there.

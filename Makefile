@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # bimproj front door. Every target first installs what is missing (Debian packages,
 # the Python venv), then drives CMake. `make help` lists the targets.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The bimproj Python package over the C API, and the `bimproj` command-line wrapper.
 set(BIMPROJ_PY_SRC ${CMAKE_CURRENT_SOURCE_DIR}/python)
 # In the build tree the wrapper points at the source package, the generated LCM modules

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Defaults of `bimproj plan` (DESIGN.md §3, paper §3.1). A file given with --config is merged
 # over this one key by key, so it only needs the keys it changes; an unknown key is an error.
 # Units: metres, degrees (converted to radians for libbimproj), frames as named.

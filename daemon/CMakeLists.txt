@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # bimprojd: the service on the projector payload computer.
 find_package(OpenSSL REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)

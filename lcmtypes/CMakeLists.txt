@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The wire contract: lcm-gen makes C++ headers and Python modules from *.lcm, and
 # channels.txt becomes bimproj/channels.hpp and bimproj/channels.py.
 file(GLOB BIMPROJ_LCM_FILES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*.lcm)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Turns channels.txt (NAME TYPE CHANNEL per line) into a C++ header and a Python module.
 file(STRINGS ${IN} lines)
 set(hpp "// Generated from lcmtypes/channels.txt. Do not edit.\n#pragma once\n\nnamespace bimproj {\nnamespace channels {\n")

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # libbimproj: the algorithms behind one C API (include/bimproj/bimproj.h).
 # Sources are found per module folder so that a new module only adds files.
 file(GLOB_RECURSE BIMPROJ_CORE_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cpp)

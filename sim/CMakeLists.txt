@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # bimproj-sim: the Python simulator package (sim/bimproj_sim) and its command-line wrapper.
 set(WRAP_PYTHONPATH ${CMAKE_CURRENT_SOURCE_DIR}:${PROJECT_SOURCE_DIR}/bindings/python)
 set(WRAP_LIBRARY $<TARGET_FILE:bimproj>)

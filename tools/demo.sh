@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # `make demo`: the paper's experiment as separate processes over real LCM, inside a private network
 # namespace whose only interface is a multicast loopback (nothing leaves the machine):
 #   bimproj-sim setup (configs for the scenario) -> bimproj plan -> bimproj publish --serve

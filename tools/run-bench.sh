@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Runs every benchmark (build/bin/bench_* and tests/bench/bench_*.py). Each prints one JSON
 # object; they are merged into $BUILD/bench/results.json as {"<name>": {...}, "machine": {...}}.
 set -uo pipefail

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Runs every test: GoogleTest (and process tests) through CTest, then pytest.
 # Both runners print their own summary lines; the exit status is non-zero if either fails.
 set -uo pipefail

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Creates the benchmark-peer venv ($1) from the requirements ($2). The peers are optional: a
 # failed install is recorded in $1/.failed (read by tools/run-bench.sh) and is not an error,
 # so `make bench` still measures everything else. Re-running after success is a no-op.

@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs the Debian packages in tools/debian-packages.txt that are missing.
 # A no-op (one dpkg-query) when everything is there.
 set -euo pipefail

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Partition lines on slabs (e.g. construction_scheduling_task.ifc, "Wall #1" on 2010-09-21):
 #   bimproj plan MODEL.ifc --date 2010-09-21 --out DIR --config config/examples/floor-layout.yaml
 # With the default mount (0.55 m high, pitched up 15 deg) a floor target is outside the FOV

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Ouster OS1-128 as simulated by bimproj-sim (mirror of the built-in table in libcore/src/sim/lidar.cpp;
 # tests/python/test_sim.py checks the two agree). Angles in degrees, ranges in metres.
 name: os1-128

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # A 1080p short-throw DLP projector, the class used for close-range layout (throw ratio
 # 0.50:1, i.e. a 2 m wide image from 1 m), lens shift centred (0 % offset), no distortion
 # calibrated yet. The intrinsics follow from the throw ratio: fx = throw_ratio * width.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # A 30 m corridor: degenerate along its axis; the re-localisation must report it.
 name: corridor
 model: {generate: corridor}

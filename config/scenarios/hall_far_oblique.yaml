@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Far and oblique targets: a 16 x 10 m hall; a socket 6+ m away and a grille near a corner.
 name: hall_far_oblique
 model: {generate: hall}

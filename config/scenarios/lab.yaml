@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The paper's lab (section 4) as the planner's generated IFC (labmodel.generate_lab, written to
 # OUT/model.ifc): a 6 x 5 x 3 m room with a door and a window; two sockets on the north wall and a
 # grille on the perpendicular east wall, all three in the layout task of 2026-12-14. OS1-32 at

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The lab as a real site: eight stacks of material on the floor, along the walls and in the
 # room but off the robot's way to its stand, and the door left open.
 name: lab_cluttered

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # As-built deviation: the north wall (the sockets' base) stands 4 cm further into the room than designed.
 name: lab_moved_wall
 model: {generate: lab}

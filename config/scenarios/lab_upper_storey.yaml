@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # The lab of lab.yaml one storey up: its floor at 6 m in the bim frame (an upper storey, or a model
 # placed at its site elevation). The simulated base stands on the floor under its start
 # (robot.start.z: the storey's floor height) and follows it, so its LiDAR sees the room; the

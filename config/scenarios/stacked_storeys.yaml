@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Three identical rooms stacked (an apartment block, a hotel): 6 x 5 x 3 m each, a door south and
 # a window west in every storey, 0.2 m slabs between them; the socket and the grille are laid out
 # on the middle storey, where the robot starts. Inside, every storey looks the same: only the

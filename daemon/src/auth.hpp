@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Authentication of command_t (DESIGN.md §5, lcmtypes/command_t.lcm).
 //
 // mac = HMAC-SHA256(key[key_id], the message LCM-encoded with mac = 32 zero bytes).

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bimprojd configuration: a flat `key = value` file (/etc/bimproj/bimprojd.conf).
 // Every key has a default and a range; an unknown key or a bad value is an error, so a
 // typo in the field cannot silently fall back to a default.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bimprojd's service: one poll() loop over LCM, timers, signals and the hardware fds,
 // the state machine of lcmtypes/status_t.lcm, and the projector gate (DESIGN.md §4, §5).
 #pragma once

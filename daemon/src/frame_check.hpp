@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The daemon's side of the closed-loop camera check (libcore bimproj_camera_check_*,
 // docs/camera-check.md, issue #9 item 5): the outlines the renderer got for the goal being
 // served, one check camera image and the T_bim_projector of the lit frame it shows in; out

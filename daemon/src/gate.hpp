@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // ProjectorGate: the one place that decides whether the projector may show light
 // (DESIGN.md §5). Evaluated on every loop iteration from the current facts; anything
 // but "all conditions hold" is dark, and the loop shows black on the next frame.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // display.backend = kms: the projector as a DRM/KMS output, full screen, drawn through GBM +
 // EGL and page-flipped on vblank (the legacy KMS path kmscube takes).
 //

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The daemon's side of the layout renderer (libcore bimproj_renderer_*, docs/render.md):
 // a projector profile from config, the site map's mesh as occluder, the items of the goal
 // being served, and one gray8 frame per projector pose (DESIGN.md §4.6).

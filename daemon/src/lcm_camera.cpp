@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // camera.backend = lcm: the check camera as CAMERA_FRAME messages (the sim's camera model).
 // The same Camera interface as v4l2; the frames arrive on the daemon's LCM fd, so this back
 // end has none of its own. Network input: walked before decoding (wire_check), then every

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The seam between the service loop and libcore perception (DESIGN.md §4.1-4.3, §4.5).
 //
 // The loop owns time, messages and the state machine; a Localizer owns the algorithms:

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bimprojd: entry point. Command line, config, then the service loop (daemon.cpp).
 #include <sys/stat.h>
 

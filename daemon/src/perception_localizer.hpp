@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The Localizer on libbimproj's perception C API (DESIGN.md §4.1-4.3): sweeps and odometry
 // into a bimproj_local_map, plane segmentation into a bimproj_plane_set, and alignment of
 // those planes against the site map received on SITE_MAP with a bimproj_alignment.

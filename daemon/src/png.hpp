@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Minimal PNG writer for 8-bit grayscale frames (zlib only): what the offscreen display
 // publishes in projector_frame_t (ENCODING_PNG), compact even at 1920x1080.
 #pragma once

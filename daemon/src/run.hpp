@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The book of one autonomous run (the `run` command, daemon/README.md "Runs"): the order the plan's
 // goals are taken in (plan order, then each failed goal once more), what happened at each, and the
 // summary published at the end. Pure bookkeeping: the Daemon drives the robot and tells it events.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The state worth keeping across restarts (DESIGN.md §5): the last good alignment.
 // Written atomically (temp file + fsync + rename + fsync of the directory), so a crash
 // or power loss leaves either the old file or the new one, never a torn one.

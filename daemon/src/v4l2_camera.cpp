@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // camera.backend = v4l2: the check camera through V4L2 mmap streaming. Non-blocking: the
 // fd is in the daemon's poll loop and each readable event dequeues whatever is ready, keeps
 // the newest frame's luma and hands the buffers straight back to the driver.

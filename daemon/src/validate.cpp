@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "validate.hpp"
 
 #include <bimproj/lidar_scan_t.hpp>

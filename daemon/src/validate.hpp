@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Range checks of decoded messages (after wire_check.hpp made decoding safe).
 // Each returns false with a one-line reason and leaves its outputs untouched.
 #pragma once

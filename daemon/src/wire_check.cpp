@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "wire_check.hpp"
 
 #include <bimproj/camera_frame_t.hpp>

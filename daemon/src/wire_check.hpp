@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Pre-decode checks of untrusted LCM buffers (DESIGN.md §5).
 //
 // LCM's generated C++ decoders resize vectors to whatever a length field says before

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // One background thread for the daemon's heavy perception calls (alignment, re-localisation), so
 // the poll loop keeps serving STATUS, the watchdog, the frames and the gate while they run (issue
 // #10: an alignment at the 1M-point map cap held the loop ~0.4 s). One job at a time; its end is

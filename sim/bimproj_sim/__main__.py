@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """bimproj-sim: the robot, its LiDAR, odometry and a camera watching the projected light, over LCM."""
 
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Sim worlds from IFC, through the planner's own import: load_model (tessellation cache) and
 build_site_map — so planner, daemon and simulator share one model.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """``bimproj-sim run ... --daemon PATH``: the whole loop with the real bimprojd, as on site.
 
 The sim (already inside its private network namespace, see __main__) then also plays the other

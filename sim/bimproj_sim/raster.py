@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """A small CPU rasteriser: layout outlines (bim polygons) drawn into a projector image from a pose.
 
 Used as the stand-in "perfect projector" (a frame rendered from the TRUE pose), and for overlays.

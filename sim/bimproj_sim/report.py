@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """report.json, report.md (with the paper's numbers beside), truth.json and the pictures of a run."""
 
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The legged base: drives to NAV_GOALs (given in its own odometry `map` frame) under speed and
 yaw-rate limits, along a grid path around the as-built obstacles, and stops with an error.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The harder scenario rooms as real IFC4 models, built the way labmodel.generate_lab builds the lab
 (the same builder: extruded boxes, openings voiding walls and filled by doors/windows, a work
 schedule whose one task on TASK_DATE is assigned the layout objects), so they go through the

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The run loop: the robot over LCM. Publishes LIDAR_SCAN and ODOMETRY on the sim clock, follows
 NAV_GOAL, answers PROJECTOR_FRAME with CAMERA_FRAME, listens to STATUS and PLAN, and scores.
 

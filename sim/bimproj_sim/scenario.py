@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Scenario files (YAML, documented in sim/README.md): loaded into plain dataclasses and checked.
 
 Every problem is reported as one ScenarioError whose message is one line naming the key.

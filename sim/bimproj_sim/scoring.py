@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Scoring against ground truth (DESIGN.md §6): the paper's Table-1 alignment metrics, pose errors,
 and per projected object the IoU and worst outline error of the light the camera saw.
 """

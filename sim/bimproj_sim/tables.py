@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """``bimproj-sim tables REPORT``: a run's Table 1 (alignment and re-localisation) and its IoU table,
 each beside the paper's figures, as plain text for a terminal (tools/demo.sh prints them)."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The simulated world: the BIM site map (as designed) and the as-built triangle mesh the sensors see.
 
 Worlds come from an IFC model through the planner's import (ifcworld.py; generated rooms in

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Alignment quality on realistic scans (issue #5, DESIGN.md §6): OS1-32 sweeps ray-cast with the
 sim's LiDAR model on the lab site map from labmodel -> sitemap_build, drifting odometry, an unknown
 random T_bim_map, 1/2/5/10 sweeps from three robot poses. Prints ONE JSON object (per-config rows,

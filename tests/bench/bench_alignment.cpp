@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // BIM-SLAM alignment of 50 map planes against a 300-surface site map (50 rooms), from a
 // random start: ours (pair RANSAC with extent invariants and extent-overlap scoring, decided
 // on verified area evidence) against the same pair RANSAC on infinite planes (the paper's

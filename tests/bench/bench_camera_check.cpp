@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Closed-loop camera check: time of one check (detection, per-outline fit, pose refinement) on a
 // camera frame of the sim's size (1280x720) showing 6 outlines on a wall, lit with a 5 mm /
 // 0.2 deg projector error. The frame is made once by the real renderer and the sim's light model

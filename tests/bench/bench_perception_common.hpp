@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Synthetic building for the perception benchmarks: a grid of rooms (each with a door),
 // 6 surfaces per room, walls 0.2 m thick, fixed seeds.
 #pragma once

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # needs: bench-venv
 """Plane segmentation peer: Open3D's ``segment_plane`` in the same plain loop as the PCL peer
 (segment the largest plane, remove its inliers, repeat), beside bimproj's segmentation run in

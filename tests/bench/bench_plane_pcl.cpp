@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // PCL's plain SACSegmentation loop (the peer of bench_plane_segmentation): segment the
 // largest plane, remove its inliers, repeat. Kept in its own TU: PCL headers compile slowly.
 #include <cstdint>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Plane segmentation of a 1M-point map (3 x 3 rooms, sigma = 2 cm): ours against PCL's plain
 // SACSegmentation loop, same cloud, same run, one core. Prints one JSON object.
 // `--write-cloud PATH` writes the same cloud and its ground truth instead (for the Open3D peer

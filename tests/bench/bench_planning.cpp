@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Planning benchmarks: contact search over a synthetic 1,000-element model (broad phase
 // vs. the brute-force all-pairs FCL distance it replaces) and the goal search on the lab.
 // Prints one JSON object with medians over several runs.

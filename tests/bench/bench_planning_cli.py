@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Benchmark of `bimproj plan` (bimproj.planning.plan.plan, in process): re-planning from the
 cached tessellation + site map + schedule, against the un-cached run (fresh cache directory:
 IFC parse, tessellation, site-map extraction) measured in the same run. Prints one JSON object

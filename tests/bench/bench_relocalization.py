@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Re-localisation benchmark with peers (issue #8 part 6, DESIGN.md §4.5): bimproj's
 point-to-plane registration to the site map against small_gicp (GICP), KISS-ICP's registration
 core (two settings: kiss_icp, kiss_icp_fine), PCL GICP and PCL point-to-plane ICP, on the same

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Layout renderer: a 1920x1080 frame with 50 items (outline with a hole, centre cross, label,
 // element id) on the three visible walls and the ceiling of a room, offscreen on whatever EGL
 // gives (llvmpipe here), read-back included. Median over repetitions, for the ideal lens and

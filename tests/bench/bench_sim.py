@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Benchmark of the simulator's ray casting: one OS1-32 1024 x 10 sweep of the lab (target <= 20 ms
 on one core), against brute-force per-triangle casting of a ray sample measured in the same run
 (extrapolated to a full sweep, and labelled so). Prints one JSON object."""

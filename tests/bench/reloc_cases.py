@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Cases of the re-localisation benchmark (issue #8 part 6): simulated static scans at known
 stands, the perturbed starts, the dense point sampling of the BIM surfaces the peers register
 against, the pose errors, and the little binary format the peer programs read.

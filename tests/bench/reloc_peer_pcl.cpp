@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // PCL peers of the re-localisation benchmark (tests/bench/bench_relocalization.py drives it):
 // GICP (pcl::GeneralizedIterativeClosestPoint) and point-to-plane ICP
 // (pcl::IterativeClosestPointWithNormals, the target's normals being the BIM surfaces' own),

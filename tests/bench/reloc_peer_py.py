@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Python peers of the re-localisation benchmark, run by tests/bench/bench_relocalization.py in
 the benchmark-peer venv (tools/setup-bench-venv.sh): small_gicp's GICP and KISS-ICP's
 registration core (its voxel-hash map filled with the BIM sampling, ``Registration.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 /* A plain C user of the installed library: built only with `pkg-config --cflags --libs bimproj`. */
 #include <bimproj/bimproj.h>
 #include <stdio.h>

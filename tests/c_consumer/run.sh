@@ -1,4 +1,5 @@
 #!/usr/bin/env bash
+# SPDX-License-Identifier: Apache-2.0
 # Installs the build into a scratch prefix, builds main.c with nothing but pkg-config
 # and the C compiler, and runs it.
 set -euo pipefail

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The C API as an outside user sees it: every function, its documented error codes and
 // messages for bad input, never a crash.
 #include <gtest/gtest.h>

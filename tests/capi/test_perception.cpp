@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The perception C API as an outside user links it: exact statuses on every error path,
 // and a room scanned, segmented and aligned through the shared library.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The planning C API as an outside user links it (shared library only).
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The re-localisation C API as an outside user links it: exact statuses on every error path,
 // and a box room re-localised from a perturbed prior through the shared library.
 #include <gtest/gtest.h>

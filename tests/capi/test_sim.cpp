@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The simulation C API: ray caster, LiDAR, odometry and light model, with every error path.
 #include <gtest/gtest.h>
 

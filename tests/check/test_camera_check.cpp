@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The closed-loop camera check through the C API, against known truth: the real layout renderer
 // draws the frame for the believed projector pose, the simulator's light model (bimproj_light_*)
 // casts it from the true pose onto a wall and renders what the check camera sees; the check must

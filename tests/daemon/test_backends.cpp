@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // bimprojd's display and camera back ends (kms, v4l2, lcm) through the same calls the daemon
 // makes: make_display / make_camera by config. This machine has no /dev/dri and no camera, so
 // kms and v4l2 are tested on what a deployment gets wrong (a missing node, the wrong kind of

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // State store, GPIO back ends and PNG frames of bimprojd.
 #include <gtest/gtest.h>
 #include <sys/stat.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // PerceptionLocalizer (daemon/src/perception_localizer.hpp) against synthetic rooms with known
 // truth, through the same calls the service loop makes. The daemon links libbimproj only, so
 // the rooms are built through the C API (perception_synth.hpp needs libcore internals): box

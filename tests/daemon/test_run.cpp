@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // RunBook: the order a run takes the goals in, and what its summary says.
 #include "run.hpp"
 

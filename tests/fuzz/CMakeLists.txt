@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # Fuzz targets (DESIGN.md §7.4). libFuzzer needs clang; the main tree may be built with
 # gcc, so the target is compiled here by a direct clang++ command against the generated
 # LCM headers and the (C ABI) libbimproj. The ctest skips only when clang++ is absent.

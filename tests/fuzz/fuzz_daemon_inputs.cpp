@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target for everything bimprojd takes from the network (DESIGN.md §7.4):
 // the pre-decode wire checks, the generated decoders behind them, the range checks and
 // command authentication. Input: one selector byte (which channel), then the LCM bytes.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Writes a seed corpus for fuzz_daemon_inputs: one valid message per channel (selector
 // byte + LCM encoding), so the fuzzer starts past the fingerprint checks.
 #include <bimproj/camera_frame_t.hpp>

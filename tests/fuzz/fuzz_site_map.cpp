@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // libFuzzer target: the site-map file parser (SiteMap::deserialize) must reject any input
 // with a status, never crash, never allocate more than the input's own size allows.
 #include <cstddef>

@@ -1,4 +1,5 @@
 #!/bin/sh
+# SPDX-License-Identifier: Apache-2.0
 # A short, bounded, deterministic libFuzzer run (ctest): FUZZ_TARGET SEED_WRITER WORKDIR.
 # Exit 77 (ctest: skipped) only when the fuzz target could not be built: no clang++.
 fuzz=$1 seeds=$2 dir=$3

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Writes seed site-map files for the fuzz corpus (a small valid map and an empty one).
 #include <cstdio>
 #include <string>

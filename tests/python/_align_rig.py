@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """BIM-SLAM alignment in the real bimprojd over real LCM (run inside a private network
 namespace by test_daemon_align.py): a site map of a synthetic room, LiDAR sweeps sampled
 on a room's surfaces from robot poses (sigma = 2 cm range noise), odometry in a map frame

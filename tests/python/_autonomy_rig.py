@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Runs inside a private network namespace (see test_autonomy.py): the real bimprojd driven by a
 `run` and by the `bimproj` triggers over real LCM, with this process playing the robot in the
 box room of _daemon_rig (resumed alignment, real re-localisation and EGL rendering)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Runs inside a private network namespace (see test_daemon_process.py): starts the real
 bimprojd, talks to it over real LCM with the Python lcm package, and checks what it says.
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Runs inside a private network namespace (see test_plan_cli.py): `bimproj publish` against a
 Python LCM subscriber, and against the real bimprojd. Each scenario raises AssertionError on failure."""
 

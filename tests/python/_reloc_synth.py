@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Static scans of the sim's worlds with known truth, for the re-localisation tests and bench.
 
 A static scan is what bimprojd collects at a stand: several OS1 sweeps from a robot standing

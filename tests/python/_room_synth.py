@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Synthetic rooms for the alignment process tests: a bimproj.SiteMap of a box room (walls
 with door/window holes, floor, ceiling) built through the bindings, its site_map_t message,
 and LiDAR sweeps sampled on its surfaces from a robot pose with range noise (seeded)."""

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Shared fixtures: where the build put its programs, and a private network namespace runner."""
 
 from __future__ import annotations

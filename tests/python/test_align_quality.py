@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Alignment honesty on realistic scans (issue #5 follow-up): a few fast, seeded runs of the
 harness in tests/bench/align_quality.py (the sim's OS1-32 model ray-cast on the lab site map
 from labmodel -> sitemap_build, drifting odometry, random T_bim_map) and the sparse single

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Autonomy (issue #10): the daemon's `run`, the `bimproj` triggers and `make demo`'s script, as
 processes with the real binaries over real LCM inside private network namespaces (DESIGN.md §7.2-3)."""
 

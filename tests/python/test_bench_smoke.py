@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """`make bench` is not run by CI: keep its Python benchmarks runnable (a renamed helper once
 broke bench_sim.py unnoticed). Quick mode measures everything once; only the shape is checked."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The Python bindings over the C API: real calls, every error path, zero-copy views."""
 
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The closed-loop camera check through its binding, fed the sim's own light and camera model
 (simcore.LightModel, the sim's default camera and mount) with frames from the real renderer:
 a wall and the floor in one frame, a 5 mm / 0.2 deg projector error measured against the

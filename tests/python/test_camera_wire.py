@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """bimprojd's closed-loop camera check, wired (issue #9 item 5, docs/camera-check.md): the lab
 scenario with the real daemon, its `camera.backend lcm` fed by the sim's camera filming the
 daemon's own lit frames. The sim records every LAYOUT_CHECK in report.json (layout_checks).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """BIM-SLAM alignment in the real bimprojd (issue #5 item 5): each scenario in _align_rig.py
 runs the daemon and an LCM client inside one private network namespace, so no packet can
 leave the machine. The scenario's stdout (timings) is shown with `pytest -s` / -rP."""

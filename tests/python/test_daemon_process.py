@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Process tests of the real bimprojd (DESIGN.md §7.2): each scenario in _daemon_rig.py runs
 with the daemon and an LCM client inside one private network namespace, so no packet can
 leave the machine."""

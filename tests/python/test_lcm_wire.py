@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The wire contract: every LCM type round-trips between C++ (Debian LCM) and Python (PyPI lcm),
 and the PyPI runtime decodes what the C++ library sends over real UDP multicast."""
 

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The Python code is ruff-clean (STYLE.md) and type-checks (mypy): a failure fails `make test`."""
 
 from __future__ import annotations
@@ -29,3 +30,23 @@ def test_mypy_clean(tmp_path: Path) -> None:
         capture_output=True, text=True, env=env, cwd=ROOT / "sim",
     )
     assert r.returncode == 0, r.stdout[-4000:] + r.stderr
+
+
+def test_every_source_file_carries_the_licence() -> None:
+    """LICENSE is Apache-2.0; every tracked source, build and config file says so in its first
+    lines (SPDX), so a file copied out of the tree still names its terms."""
+    out = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True)
+    if out.returncode != 0:
+        import pytest
+
+        pytest.skip("not a git checkout: the tracked-file list is git's")
+    exts = {".cpp", ".hpp", ".h", ".c", ".lcm", ".py", ".sh", ".cmake", ".yaml", ".yml", ".conf", ".toml", ".rules",
+            ".sysusers", ".txt", ".in", ".map"}
+    missing = []
+    for f in out.stdout.split():
+        p = ROOT / f
+        if (p.suffix in exts or p.name == "Makefile") and p.is_file():
+            if "SPDX-License-Identifier: Apache-2.0" not in p.read_text(errors="replace")[:400]:
+                missing.append(f)
+    assert not missing, missing
+    assert "Apache License" in (ROOT / "LICENSE").read_text()[:200]

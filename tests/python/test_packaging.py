@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The Python package as a user installs it: `pip install bindings/python` against an installed
 libbimproj (`make install`), with no checkout, build tree or BIMPROJ_* variable to lean on."""
 

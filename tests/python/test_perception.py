@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Perception through the Python bindings: a synthetic room scanned into a local map,
 segmented, aligned to its site map; bad input raises the documented errors."""
 

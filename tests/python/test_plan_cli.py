@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """`bimproj plan` and `bimproj publish` end to end (DESIGN.md §3): the generated lab model against
 its analytic answer, the shared real models, bad input and exit codes, LCM publication in a
 private network namespace (to a Python subscriber and to the real bimprojd).

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """bimproj.planning_core over the C library: the paper's lab room, analytic answers."""
 
 from __future__ import annotations

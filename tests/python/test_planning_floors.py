@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Floors and storeys (bimproj.planning.floors, plan.py's goal search per storey): every item laid
 out from the floor of its own storey, on generated multi-storey models (always) and the shared
 FZK-Haus (two storeys, ArchiCAD).

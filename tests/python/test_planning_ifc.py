@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Planning host, IFC side: import, tessellation cache, 4D schedule, lab model, site-map extraction.
 
 Tessellations are made once per session (a session-scoped cache directory), so the suite stays

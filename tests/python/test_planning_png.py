@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Top-down plan picture: walls, objects and goals land where the bim coordinates say."""
 
 from __future__ import annotations

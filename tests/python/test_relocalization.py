@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Re-localisation against known truth (issue #8's acceptance tests).
 
 Static scans are ray-cast with the sim's OS1-32 model (3 sweeps, sigma 1.5 cm) in the sim's IFC

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The Python binding of re-localisation (bimproj.relocalization over bimproj_relocalizer_*):
 argument checks, the result's shape, and one known-truth run in a box room ray-cast with the
 sim's OS1-32 model. The accuracy targets of

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """`bimproj render` (issue #9, offline rendering) and the Python renderer binding: a plan of the
 generated lab model rendered from its own goal pose lands its outlines where the pinhole model
 (or OpenCV's distortion model, re-implemented here) puts them; bad input gives one error line

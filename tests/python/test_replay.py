@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Record and replay (issue 10 item 6, docs/record-replay.md).
 
 A short real run is recorded with `bimproj record` (the real lcm-logger) inside a private network

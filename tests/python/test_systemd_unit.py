@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The installed systemd unit (config/systemd/bimprojd.service.in, written by `make install`):
 systemd itself judges it, as `systemd-analyze` would on the payload computer."""
 

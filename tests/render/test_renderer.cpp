@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The layout renderer through the C API, with OpenCV as the reference projector model:
 // corner positions (with and without lens distortion, near and far from the bim origin),
 // outlines that stay on the projected straight edges, occlusion by the site mesh, several

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Test helper for the wire contract, built on the Debian LCM C++ library.
 //
 //   bimproj-lcm-selftest encode DIR          write one sample of every type to DIR/<type>.bin

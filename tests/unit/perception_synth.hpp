@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Synthetic rooms for the perception tests and benchmarks: BIM surfaces built as a site
 // map in code, and point clouds sampled from them with Gaussian noise (fixed seeds).
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Analytic test scenes for the planning tests (unit and C API): boxes as closed,
 // outward-wound triangle meshes, and the paper's lab room.
 #pragma once

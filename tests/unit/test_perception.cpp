@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Perception internals on synthetic data with known truth (fixed seeds): local map,
 // plane segmentation, opening classification, BIM-SLAM alignment and their bad inputs.
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Base objects and layout geometry on analytic scenes (paper §3.1.1, eq. 2).
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Navigation goals (paper §3.1.2) on the analytic lab room.
 #include <gtest/gtest.h>
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // 2-D unions and areas behind the layout outlines.
 #include <gtest/gtest.h>
 

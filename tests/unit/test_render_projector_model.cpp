@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The renderer's lens model: the Newton inverse of the OpenCV distortion, and the warp grid's
 // interpolation against the exact per-pixel map (the grid must not eat the 0.5 px budget).
 #include <gtest/gtest.h>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Simulation internals: BVH ray casting, LiDAR pattern and noise, odometry drift, light model.
 #include <gtest/gtest.h>
 

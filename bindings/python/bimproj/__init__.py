@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """bimproj: BIM-driven construction layout projection.
 
 The Python face of libbimproj (geometry, site maps, ...) and the planning host's tools.

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Private: loads libbimproj and declares the C prototypes (ctypes).
 
 The library is found, in order, at ``$BIMPROJ_LIBRARY``, beside an installed package

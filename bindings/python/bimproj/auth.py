@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Signing of bimprojd commands (lcmtypes/command_t.lcm, DESIGN.md §5).
 
 ``mac = HMAC-SHA256(key[key_id], command LCM-encoded with mac = 32 zero bytes)``; the

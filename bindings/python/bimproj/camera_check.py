@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The closed-loop camera check: each lit outline's light found in the check camera's image and
 measured on its surface against where the BIM puts it; the projector pose refined from all of them.
 

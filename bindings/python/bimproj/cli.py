@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The ``bimproj`` command line of the planning host.
 
 A thin layer: each subcommand parses its arguments and calls library functions that

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """One exception hierarchy for every failure reported by libbimproj.
 
 Each C status code maps to one class; all derive from :class:`BimprojError`, which

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The LCM wire contract (lcmtypes/, package ``bimproj``) as Python classes.
 
 lcm-gen writes one module per type (``bimproj/<type>.py``) at build time; their code

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Perception: the local map, plane segmentation and BIM-SLAM alignment of libbimproj.
 
 Typical use (the daemon does the same through the C API)::

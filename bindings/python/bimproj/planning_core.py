@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Planning geometry in libbimproj: base surfaces, layout outlines and navigation goals.
 
 A :class:`Scene` holds BIM elements as triangle meshes (bim frame, metres). For each

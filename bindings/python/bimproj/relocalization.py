@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Re-localisation at the stand: T_bim_base from a static scan against the site map's surfaces.
 
 Typical use (the daemon does the same through the C API)::

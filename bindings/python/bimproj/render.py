@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The layout renderer of libbimproj (``bimproj_renderer_*``): plan items drawn as the projector
 sees them, lens distortion pre-applied, occluded by the site mesh, as a gray8 image.
 

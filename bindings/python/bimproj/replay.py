@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Record a run with ``lcm-logger`` and replay its inputs into a fresh bimprojd (docs/record-replay.md).
 
 bimprojd's decisions depend on the *order* of its inputs and on their utimes, not on wall time:

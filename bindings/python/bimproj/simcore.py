@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Simulation core of libbimproj: BVH ray casting, the spinning LiDAR, drifting odometry and the
 projector-light camera model. numpy in and out; inputs already float64/float32 C-contiguous are
 passed to C without a copy, and outputs are numpy arrays the C code writes into directly.

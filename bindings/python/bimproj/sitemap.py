@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The site map: BIM surfaces and mesh in the bim frame, held by libbimproj."""
 
 from __future__ import annotations

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Rigid transforms ``T_a_b`` (maps frame-b points into frame a) as 4x4 numpy arrays.
 
 Every function calls libbimproj, so Python and C++ agree on conventions to the bit.

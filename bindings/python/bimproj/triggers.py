@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The operator's triggers (``bimproj align | goto G | relocalize | project | blank | next | stop |
 reset | run``): send one signed command to bimprojd and wait for its answer on COMMAND_ACK (matched
 by the command's nonce); ``run`` then waits for the run's RUN_SUMMARY. The CLI in ``cli.py`` is a

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 /**
  * @file bimproj.h
  * @brief The one public C API of libbimproj.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // C API of the closed-loop camera check: argument checks, copies in and out, error text on the
 // handle; the algorithm lives in check/camera_check.cpp.
 #include <string>

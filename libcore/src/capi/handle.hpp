@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Shared plumbing of the C API: the per-handle last-error text and exception fences.
 #pragma once
 

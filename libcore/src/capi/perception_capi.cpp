@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // C API of perception: local map, plane set, alignment. Argument checks, copies in and
 // out, error text on the handle; the algorithms live in perception/.
 #include <cmath>

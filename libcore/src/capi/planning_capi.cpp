@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // C API of the planning scene: argument checks, copies in, borrowed arrays out, error text
 // on the handle.
 #include <cmath>

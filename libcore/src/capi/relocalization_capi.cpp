@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // C API of re-localisation: argument checks, copies in and out, error text on the handle;
 // the algorithm lives in perception/relocalization.cpp.
 #include <cmath>

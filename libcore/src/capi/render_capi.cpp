@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // C API of the layout renderer (bimproj_renderer_*): argument checks, then render::GlRenderer.
 #include <cmath>
 #include <memory>

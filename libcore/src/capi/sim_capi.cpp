@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // C API of the simulation module: ray caster, LiDAR, odometry, projector-light camera.
 #include <cmath>
 #include <cstring>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // C API of the site map: argument checks, copying in and out, error text on the handle.
 #include <cmath>
 #include <cstdio>

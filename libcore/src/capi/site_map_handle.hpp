@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The site-map handle's definition, shared by every C API file that takes a bimproj_site_map.
 #pragma once
 

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // C API of rigid transforms: thin checks around geometry/transform.
 #include <cmath>
 

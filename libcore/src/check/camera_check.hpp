@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Closed-loop camera check (DESIGN.md §4.6, issue #9 item 5): after a layout frame is lit, find
 // each outline's light in the check camera's image, measure on its surface how far it is from
 // where the BIM puts it, and refine T_bim_projector from every outline's measurements.

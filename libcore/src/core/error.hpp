@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Internal error type: library code reports failures as values, never prints or exits.
 #pragma once
 

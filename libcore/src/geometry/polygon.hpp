@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Planar polygons in 3-D (outer ring + holes): plane fit, area, distance queries.
 #pragma once
 

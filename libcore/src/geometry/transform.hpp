@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Rigid transforms at the edge of the C API: row-major double[16] <-> Eigen::Isometry3d.
 #pragma once
 

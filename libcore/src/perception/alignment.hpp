@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Semantic plane-based BIM-SLAM alignment (DESIGN.md §4.3, paper §3.2.1 eqs. 3-5):
 // T_bim_map from map planes and the site map's surfaces with no initial guess.
 #pragma once

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The local map (partial SLAM, DESIGN.md §4.1, paper §3.2.1): LiDAR sweeps placed in the
 // map frame with odometry, deskewed, voxel-filtered, bounded in memory, optionally
 // refined scan-to-map with point-to-plane ICP.

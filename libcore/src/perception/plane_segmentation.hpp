@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Plane segmentation of a map point cloud (DESIGN.md §4.2, paper §3.2.1): planes found
 // by region growing on a voxel-grid normal field, each fitted robustly (RANSAC on the
 // region's voxel centroids), inliers collected at full resolution, least-squares refit,

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Re-localisation on a static scan against the BIM surfaces: see relocalization.hpp.
 #include "perception/relocalization.hpp"
 

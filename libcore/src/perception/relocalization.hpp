@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Re-localisation at the stand (DESIGN.md §4.5, paper §3.2.2): T_bim_base from a static scan
 // registered point-to-plane to the site map's surfaces, coarse to fine, with a Geman-McClure
 // kernel, then checked (inliers, RMS, degeneracy) before anything may be projected from it.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Named numeric settings: the C API sets and reads them by name, so settings can grow
 // without changing a struct across the ABI. Each entry has its documented range.
 #pragma once

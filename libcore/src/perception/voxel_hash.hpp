@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A flat open-addressing hash from packed voxel coordinates to a dense index. The local
 // map and the plane segmenter insert millions of keys per second; std::unordered_map's
 // node allocations dominate there, this table does not allocate per key.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Base objects and layout geometry (paper §3.1.1 and eq. 2): for each projection object,
 // the candidate elements it touches or intersects, the face of each that carries it, the
 // object's outline projected onto that face, and the marks drawn on site.

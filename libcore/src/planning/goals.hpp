@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Navigation goals (paper §3.1.2): stand poses on the floor from which the projector sees
 // the targets' outlines, collision-free, with a clear line of sight, scored by distance and
 // obliqueness; split into several goals when one pose cannot serve every object.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // 2-D polygon sets for planning: exact union/intersection of triangle and polygon sets in
 // a plane (Clipper 6, integer coordinates), area, centroid, point-in-region.
 //

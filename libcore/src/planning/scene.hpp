@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The planning scene: BIM elements as triangle meshes in an FCL broad phase
 // (DynamicAABBTreeCollisionManager over BVHModel<OBBRSS>), plus the planar faces of each
 // element found on demand.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Settings of the planning stages (DESIGN.md §3.2–3.4), with their defaults. The C API
 // reaches the scalar ones by name (table in settings.cpp), so the ABI can grow.
 #pragma once

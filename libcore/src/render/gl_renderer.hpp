@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The layout renderer on OpenGL ES 3 through EGL (offscreen: surfaceless Mesa or a display
 // the caller owns). Pass 1 draws the site mesh depth-only, then the layout quads, into an
 // ideal pinhole image; with lens distortion, pass 2 remaps it into the projector image.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Layout geometry as flat triangles for the GPU: every outline segment, cross stroke and
 // glyph stroke becomes a quad lying in its base plane, so its width is constant on the
 // surface whatever the projector's distance or incidence.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The projector's lens model (OpenCV pinhole + k1 k2 p1 p2 k3) and the remap that pre-applies
 // its distortion: the renderer draws an ideal pinhole image, then every output pixel samples it
 // at the ideal image point whose ray the distorted lens sends through that pixel.

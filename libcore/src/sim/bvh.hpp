@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Bounding-volume hierarchy over a triangle mesh with exact (double precision) ray casting.
 // Built once (binned SAH), then read-only: many threads may cast against one BVH.
 // Used by the simulator (LiDAR, projector light) and by the planner for line of sight.

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // A spinning multi-beam LiDAR (Ouster OS1 family) ray-cast against a TriangleBvh.
 //
 // Sensor frame (as Ouster's "lidar" frame, simplified): x forward, y left, z up, origin at the

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // What a camera on the projector head sees of the projected light. For each camera pixel a ray
 // goes to the true surface; the hit point is looked up in the projector image through the TRUE
 // projector pose and intrinsics (the pose the daemon only estimates). OpenCV pinhole conventions:

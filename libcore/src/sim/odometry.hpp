@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Odometry with drift: integrates the robot's true body motion into its own "map" frame with a
 // scale error and a yaw drift per metre travelled, as leg/IMU odometry does.
 #pragma once

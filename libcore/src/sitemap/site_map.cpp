@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 #include "sitemap/site_map.hpp"
 
 #include <cmath>

@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // The site map: BIM surfaces (planar polygons with labels and GUIDs) and the triangle
 // mesh, in the bim frame. See DESIGN.md §3.5 and docs in bimproj.h.
 #pragma once

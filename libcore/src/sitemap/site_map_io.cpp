@@ -1,3 +1,4 @@
+// SPDX-License-Identifier: Apache-2.0
 // Site-map file format, version 1 (all integers little-endian):
 //
 //   "BPSITEMP"  8 bytes magic

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 # A downstream CMake project using the installed package: find_package(bimproj).
 cmake_minimum_required(VERSION 3.16)
 project(bimproj_consumer C)

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The planning host (DESIGN.md §3, paper §3.1): IFC import, the 4D schedule, the lab model and
 site-map extraction. Geometry-heavy steps (contacts, projection, goal search) live in libcore.
 """

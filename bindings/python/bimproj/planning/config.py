@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Planner configuration: ``config/planner.yaml`` and a projector profile (``config/projector/*.yaml``).
 
 The shipped ``planner.yaml`` is the single source of the defaults; a user file (``--config``) is

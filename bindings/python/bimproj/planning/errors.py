@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Errors of the planning host. Each class carries the CLI exit code that reports it.
 
 They derive from :class:`bimproj.BimprojError`, so one ``except`` catches library and planning

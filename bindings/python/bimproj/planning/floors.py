@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Which floor the robot stands on to lay out an item: one per storey, from the model's own structure.
 
 A building has as many floors as storeys (and sometimes more: split levels), so the floor is

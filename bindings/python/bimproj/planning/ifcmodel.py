@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Open an IFC model and tessellate its elements once, in the bim frame (metres, world coordinates).
 
 IfcOpenShell's geometry iterator already converts the file's length unit to metres (its

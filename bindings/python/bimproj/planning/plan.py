@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """``bimproj plan``: from an IFC model and a selection to a plan directory (DESIGN.md §3).
 
 Steps: load the tessellation (cached), select the projection objects from the 4D schedule (or

@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Top-down picture of a plan (DESIGN.md §3 outputs): walls, object footprints and, once the
 planner provides them, the feasible region, samples, goals and FOV wedges.
 

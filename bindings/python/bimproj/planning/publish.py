@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """``bimproj publish``: a plan directory on LCM — SITE_MAP (site_map_t) and PLAN (plan_t).
 
 A daemon may start after the planner, so the two messages are re-sent: periodically while

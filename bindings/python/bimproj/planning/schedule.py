@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """The 4D schedule: work schedules, tasks, their dates and the products they build (DESIGN.md §3.1).
 
 Dates of a task: ScheduleStart/ScheduleFinish, else EarlyStart/EarlyFinish (per field), else

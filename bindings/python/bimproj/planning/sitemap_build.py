@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """Site map for localisation (DESIGN.md §3.5): the planar surfaces of the structural elements.
 
 Per element: triangles are grouped by coplanarity (normal within ``normal_tol_deg``, every vertex

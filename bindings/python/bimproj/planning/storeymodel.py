@@ -1,3 +1,4 @@
+# SPDX-License-Identifier: Apache-2.0
 """A multi-storey building as a real IFC4 model, generated so that its floors can be varied.
 
 ``storeys`` identical rooms stacked one above the other (interior ``width`` x ``depth``, clear
