@@ -387,6 +387,19 @@ def _geom_settings(settings: TessellationSettings) -> Any:
     return s
 
 
+def _meshes(it: Any, f: Any) -> Iterator[tuple[Any, npt.NDArray[np.float64], npt.NDArray[np.uint32]]]:
+    """(entity, vertices, triangles) of every shape an initialised geometry iterator yields,
+    skipping empty or non-finite meshes."""
+    while True:
+        sh = it.get()
+        v = np.asarray(sh.geometry.verts, dtype=np.float64).reshape(-1, 3)
+        t = np.asarray(sh.geometry.faces, dtype=np.uint32).reshape(-1, 3)
+        if v.size and t.size and np.isfinite(v).all():
+            yield f.by_id(sh.id), v, t
+        if not it.next():
+            return
+
+
 def tessellate(f: Any, settings: TessellationSettings, progress: bool | None = None,
                label: str = "tessellating") -> list[Element]:
     """Run the multi-core geometry iterator once over every product not excluded."""
@@ -407,16 +420,9 @@ def tessellate(f: Any, settings: TessellationSettings, progress: bool | None = N
         ok = bool(it.initialize())
     except Exception as e:
         raise ModelFormatError(f"geometry iterator failed: {str(e).strip().splitlines()[0] if str(e).strip() else e}") from None
-    while ok:
-        sh = it.get()
-        el = f.by_id(sh.id)
-        v = np.asarray(sh.geometry.verts, dtype=np.float64).reshape(-1, 3)
-        t = np.asarray(sh.geometry.faces, dtype=np.uint32).reshape(-1, 3)
-        if v.size and t.size and np.isfinite(v).all():
-            m = element_meta(el)
-            out.append(Element(vertices=v, triangles=t, **m))
+    for el, v, t in _meshes(it, f) if ok else ():
+        out.append(Element(vertices=v, triangles=t, **element_meta(el)))
         bar.update(len(out))
-        ok = bool(it.next())
     bar.close()
     out.sort(key=lambda e: e.guid)  # thread completion order is not deterministic
     return out
@@ -439,15 +445,9 @@ def tessellate_spaces(f: Any, settings: TessellationSettings) -> list[Space]:
         ok = bool(it.initialize())
     except Exception:
         return []  # spaces only refine floors; a model whose spaces do not tessellate still plans
-    while ok:
-        sh = it.get()
-        sp = f.by_id(sh.id)
-        v = np.asarray(sh.geometry.verts, dtype=np.float64).reshape(-1, 3)
-        t = np.asarray(sh.geometry.faces, dtype=np.uint32).reshape(-1, 3)
-        if v.size and t.size and np.isfinite(v).all():
-            st = _storey_of(sp)
-            out.append(Space(str(sp.GlobalId), str(sp.Name or ""), str(st.GlobalId) if st is not None else "", v, t))
-        ok = bool(it.next())
+    for sp, v, t in _meshes(it, f) if ok else ():
+        st = _storey_of(sp)
+        out.append(Space(str(sp.GlobalId), str(sp.Name or ""), str(st.GlobalId) if st is not None else "", v, t))
     out.sort(key=lambda s: s.guid)
     return out
 
