@@ -1506,7 +1506,7 @@ void Daemon::publish_status() {
   s.goal_id = goal_id_;
   // The pose is only as valid as the odometry under it: once no odometry has been accepted for
   // the gate's limit (stopped, or every message rejected) STATUS must not claim one.
-  const bool odom_fresh = have_odom_ && static_cast<double>(mono_us() - odom_rx_mono_us_) <= cfg_.odometry_timeout_s * 1e6;
+  const bool odom_fresh = have_odom_ && gate_.odometry_fresh(mono_us(), odom_rx_mono_us_);
   s.pose_valid = aligned_ && odom_fresh ? 1 : 0;
   double T[16];
   if (s.pose_valid) T_bim_base(T); else identity(T);

@@ -25,7 +25,7 @@ GateDecision ProjectorGate::evaluate(const GateInputs& in) const {
     return dark(b);
   }
   const int64_t rx_age_us = in.mono_now_us - in.mono_pose_rx_us;
-  if (rx_age_us < 0 || static_cast<double>(rx_age_us) > s_.odometry_timeout_s * 1e6) {
+  if (!odometry_fresh(in.mono_now_us, in.mono_pose_rx_us)) {
     std::snprintf(b, sizeof b, "no odometry for %.3f s (limit %.3f s)", rx_age_us * 1e-6, s_.odometry_timeout_s);
     return dark(b);
   }

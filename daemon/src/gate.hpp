@@ -40,6 +40,12 @@ class ProjectorGate {
  public:
   explicit ProjectorGate(const GateSettings& s) : s_(s) {}
   GateDecision evaluate(const GateInputs& in) const;
+  /// Odometry arrived within odometry_timeout_s of wall time (the gate's rule; STATUS.pose_valid
+  /// uses it too, so it never claims a pose the gate would call stale).
+  bool odometry_fresh(int64_t mono_now_us, int64_t mono_rx_us) const {
+    const int64_t age = mono_now_us - mono_rx_us;
+    return age >= 0 && static_cast<double>(age) <= s_.odometry_timeout_s * 1e6;
+  }
 
  private:
   GateSettings s_;
