@@ -54,3 +54,11 @@ add_subdirectory(bench)
 
 # libFuzzer targets of the daemon inputs (built with clang, see fuzz/CMakeLists.txt).
 add_subdirectory(fuzz)
+
+# The libgpiod double the process tests preload in front of the real libgpiod
+# (tests/gpio_double/gpiod_double.c says why): test-only, never linked into or installed with
+# bimprojd. Only gpiod.h is needed from libgpiod, for the exact prototypes it must match.
+pkg_check_modules(GPIOD_DOUBLE REQUIRED libgpiod>=1.6)
+add_library(bimproj_gpiod_double SHARED gpio_double/gpiod_double.c)
+target_include_directories(bimproj_gpiod_double PRIVATE ${GPIOD_DOUBLE_INCLUDE_DIRS})
+set_target_properties(bimproj_gpiod_double PROPERTIES C_STANDARD 11 C_VISIBILITY_PRESET default)
