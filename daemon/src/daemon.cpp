@@ -1174,7 +1174,10 @@ void Daemon::update_gate() {
     status_dirty_ = true;
   }
   std::string e;
-  const bool power = !shutting_down_ && (state_ == State::kRelocalizing || state_ == State::kProjecting);
+  // The lamp is powered only at a stand (warming up while re-localising), and never with the
+  // interlock open: blank alone is one line between the light and a person (DESIGN.md §5).
+  const bool power = !shutting_down_ && (state_ == State::kRelocalizing || state_ == State::kProjecting) &&
+                     in.interlock_clear;
   if (gpio_ && !gpio_->set_outputs(power, lit_, &e)) {
     lit_ = false;
     set_error(e);
