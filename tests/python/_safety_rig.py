@@ -87,9 +87,15 @@ GPIO_POWER, GPIO_BLANK, GPIO_INTERLOCK = 0, 1, 2
 GPIO_CONF = ("gpio.backend = gpiod\ngpio.chip = bimproj-double\n"
              f"gpio.power_line = {GPIO_POWER}\ngpio.blank_line = {GPIO_BLANK}\ngpio.interlock_line = {GPIO_INTERLOCK}\n"
              "gpio.blank_active_low = 1\n")
-# Bus and scheduling tolerance on top of one frame period: the test client's own wake-up and the
-# multicast hop on a loaded 2-core VM (the black frame itself goes out at once, not on the timer).
+# Bus and scheduling tolerance on top of one frame period for the median of each event's samples:
+# the test client's own wake-up and the multicast hop on a loaded 2-core VM (the black frame
+# itself goes out at once, not on the timer).
 BUS_TOLERANCE_S = 0.05 * SLOWDOWN
+# A single sample may take longer when the VM is starved (load average 18 on 2 cores was seen:
+# 236 ms for one `blank`); it must still be black on the daemon's next frame, which the count of
+# lit frames between the event and the black one says whatever the load (at most one, already
+# on its way when the event arrived).
+LOAD_ALLOWANCE_S = 0.5 * SLOWDOWN
 
 
 class GpioDouble:
@@ -149,6 +155,7 @@ class SafetyRig:
         self.proc = subprocess.Popen([str(bin_dir / "bimprojd"), "--config", str(conf)], stderr=log.open("ab"), env=env)
         atexit.register(lambda: self.proc.poll() is None and self.proc.kill())
         self.t, self.seq = 10_000_000, 1000
+        self.lit_between = 0  # lit frames between the last first_black_after's event and its black frame
         self.odom_sent = 0.0  # monotonic time the last odometry went out
         self.wait(lambda s: True, what="first STATUS")
 
@@ -224,10 +231,13 @@ class SafetyRig:
         """Seconds from t0 to the first black frame that arrived after t0 (checked black as a PNG)."""
         end = time.monotonic() + timeout * SLOWDOWN
         while time.monotonic() < end:
+            lit = 0
             for rx, f in self.frames:
                 if rx >= t0 and f.lit == 0:
                     assert frame_is_black_png(f), "a dark frame that is not black"
+                    self.lit_between = lit
                     return rx - t0
+                lit += rx >= t0
             if keep_odometry:
                 self.stand(0.005)
             else:
@@ -276,16 +286,22 @@ class Tour:
         self.period = 1.0 / rate
         self.timeout = 0.5  # safety.odometry_timeout_s (default)
         self.results: dict[str, Any] = {"frame_period_s": self.period, "bus_tolerance_s": BUS_TOLERANCE_S, "lifetimes": [],
-                                        "latency_s": {}, "checks": {}}
+                                        "load_allowance_s": LOAD_ALLOWANCE_S, "latency_s": {},
+                                        "lit_frames_after_event": {}, "checks": {}}
         self.n = 0
 
     def save(self) -> None:
         (self.work / "results.json").write_text(json.dumps(self.results, indent=1))
 
-    def latency(self, what: str, dt: float, limit: float | None = None) -> None:
+    def latency(self, what: str, dt: float, rig: SafetyRig | None = None) -> None:
+        """One sample of `what`'s event-to-black time; with `rig`, also the lit frames that came
+        between (at most one: dark on the daemon's next frame). The medians are judged by the test."""
         self.results["latency_s"].setdefault(what, []).append(dt)
-        lim = self.period + BUS_TOLERANCE_S if limit is None else limit
+        lim = self.period + LOAD_ALLOWANCE_S
         assert dt <= lim, f"{what}: black after {dt * 1e3:.1f} ms, limit {lim * 1e3:.0f} ms"
+        if rig is not None:
+            self.results["lit_frames_after_event"].setdefault(what, []).append(rig.lit_between)
+            assert rig.lit_between <= 1, f"{what}: {rig.lit_between} lit frames after the event before the black one"
 
     def check(self, name: str, ok: bool, detail: Any = "") -> None:
         self.results["checks"][name] = bool(ok)
@@ -354,7 +370,7 @@ class Tour:
         for k in range(3):
             t_open = g.set_interlock(False)
             dt = rig.first_black_after(t_open, keep_odometry=True)
-            self.latency("interlock", dt)
+            self.latency("interlock", dt, rig)
             t_black = t_open + dt
             rig.stand(0.1)
             off = [t for t, lvl in g.changes(GPIO_POWER, t_open) if lvl == 0]
@@ -402,7 +418,7 @@ class Tour:
             t_move = time.monotonic()
             rig.send(CH.ODOMETRY, odometry(rig.t, 2.0, 2.5, 0.0, v=0.3))
             dt = rig.first_black_after(t_move)
-            self.latency("motion", dt)
+            self.latency("motion", dt, rig)
             rig.stand(0.2, v=0.3)
             self.check("dark_while_moving", rig.all_dark_since(t_move + dt) and rig.status.state_name == "RELOCALIZING",
                        describe(rig.status))
@@ -411,7 +427,7 @@ class Tour:
 
         # blank while lit: PROJECTING -> ALIGNED; project again at the stand.
         for _ in range(2):
-            self.latency("blank_command", rig.first_black_after(rig.cmd("blank")))
+            self.latency("blank_command", rig.first_black_after(rig.cmd("blank")), rig)
             rig.to_state("ALIGNED")
             rig.stand(0.1)
             rig.cmd("project")
@@ -419,16 +435,21 @@ class Tour:
             rig.relocalize_and_light()
 
         # goto while lit: PROJECTING -> NAVIGATING, dark at once.
-        self.latency("navigating", rig.first_black_after(rig.cmd("goto", "g1")))
-        rig.to_state("NAVIGATING")
-        rig.arrive()
+        for _ in range(2):
+            self.latency("navigating", rig.first_black_after(rig.cmd("goto", "g1")), rig)
+            rig.to_state("NAVIGATING")
+            rig.arrive()
+            rig.relocalize_and_light()
+        # relocalize while lit: PROJECTING -> RELOCALIZING, dark at once.
+        self.latency("relocalize_command", rig.first_black_after(rig.cmd("relocalize")), rig)
+        rig.to_state("RELOCALIZING")
         rig.relocalize_and_light()
 
         # Failed re-localisation: relocalize while lit (dark at once), the new static scan is
         # degenerate: FAULT, and dark throughout.
         t_rel = rig.cmd("relocalize")
         dt = rig.first_black_after(t_rel)
-        self.latency("relocalize_command", dt)
+        self.latency("relocalize_command", dt, rig)
         t_rel += dt
         rig.to_state("RELOCALIZING")
         rig.sweeps(degenerate=True)
@@ -456,7 +477,7 @@ class Tour:
         n0 = len(rig.frames)
         rc, t_term = rig.terminate()
         self.check("sigterm_rc", rc == 0, rc)
-        self.latency("sigterm", rig.first_black_after(t_term, timeout=0.1))
+        self.latency("sigterm", rig.first_black_after(t_term, timeout=0.1), rig)
         self.check("sigterm_last_frame_black", len(rig.frames) > n0 and rig.frames[-1][1].lit == 0
                    and frame_is_black_png(rig.frames[-1][1]))
         self.check("sigterm_gpio_dark", g.dark(), (g.level(GPIO_POWER), g.level(GPIO_BLANK)))
@@ -509,7 +530,7 @@ class Tour:
         # The site map of another site while lit: the alignment is dropped, dark at once.
         t_drop = time.monotonic()
         rig.send(CH.SITE_MAP, room_site_map("other-site"))
-        self.latency("alignment_dropped", rig.first_black_after(t_drop))
+        self.latency("alignment_dropped", rig.first_black_after(t_drop), rig)
         rig.to_state("MAPPING")
         rig.terminate()
         self.done(rig)

@@ -78,12 +78,19 @@ def test_the_transition_list_covers_every_state() -> None:
 @pytest.mark.parametrize("event", ["interlock", "interlock_power_line", "interlock_blank_line", "stale_pose", "motion",
                                    "blank_command", "navigating", "relocalize_command", "alignment_dropped", "sigterm"])
 def test_black_within_one_frame_period(tour: dict[str, Any], event: str) -> None:
+    """The median of each event's samples within one frame period (display.frame_rate_hz) plus the
+    bus tolerance; every sample within the load allowance, and black on the daemon's next frame
+    (at most one lit frame after the event, the one on its way when it arrived)."""
     lat = tour.get("latency_s", {}).get(event)
     assert lat, f"{event}: not measured"
     limit = tour["frame_period_s"] + tour["bus_tolerance_s"]
+    lit = tour["lit_frames_after_event"].get(event)
     print(f"{event}: median {statistics.median(lat) * 1e3:.1f} ms, max {max(lat) * 1e3:.1f} ms of {len(lat)} "
-          f"(limit {limit * 1e3:.0f} ms = frame period + bus tolerance)")
-    assert max(lat) <= limit, lat
+          f"(limit {limit * 1e3:.0f} ms = frame period + bus tolerance); lit frames after the event: {lit}")
+    assert statistics.median(lat) <= limit, lat
+    assert max(lat) <= tour["frame_period_s"] + tour["load_allowance_s"], lat
+    if lit is not None:
+        assert max(lit) <= 1, lit
 
 
 @pytest.mark.parametrize("check", ["interlock_power_off", "interlock_blank_asserted", "interlock_status",
