@@ -196,6 +196,15 @@ class SafetyRig:
             self.odom_sent = time.monotonic()
             self.pump(0.02)
 
+    def stand_until_lit(self, timeout: float = 3.0) -> bool:
+        """Odometry at the goal until STATUS and the newest frame say lit (a loaded VM may take a while)."""
+        end = time.monotonic() + timeout * SLOWDOWN
+        while time.monotonic() < end:
+            self.stand(0.05)
+            if self.status.projector_lit == 1 and self.frames and self.frames[-1][1].lit == 1:
+                return True
+        return False
+
     def to_state(self, name: str, what: str = "", timeout: float = 5.0) -> Any:
         return self.wait(lambda s: s.state_name == name, timeout, what or name)
 
@@ -379,7 +388,7 @@ class Tour:
             self.check("interlock_blank_asserted", bool(blank) and g.level(GPIO_BLANK) == 0, g.changes(GPIO_BLANK))
             self.latency("interlock_power_line", off[0] - t_open)
             self.latency("interlock_blank_line", blank[0] - t_open)
-            s = rig.status
+            s = rig.wait(lambda s: s.interlock_clear == 0, what="interlock open on STATUS")
             self.check("interlock_status", s.projector_lit == 0 and s.interlock_clear == 0 and s.state_name == "PROJECTING",
                        describe(s))
             # Open: stays dark however long everything else holds.
@@ -389,17 +398,16 @@ class Tour:
                 # Closed again while the pose is stale (odometry stopped): still dark, until the
                 # odometry is back and every rule holds again.
                 rig.pump(self.timeout + 0.2)
-                t_close = g.set_interlock(True)
+                g.set_interlock(True)
+                rig.wait(lambda s: s.interlock_clear == 1, what="interlock clear on STATUS")
                 rig.pump(0.3)
                 self.check("dark_after_close_while_stale", rig.all_dark_since(t_black) and rig.status.interlock_clear == 1,
                            describe(rig.status))
                 self.check("power_back_after_close", g.level(GPIO_POWER) == 1 and g.level(GPIO_BLANK) == 0)
             else:
-                t_close = g.set_interlock(True)
-            rig.stand(0.3)
-            self.check("lit_again_when_rules_hold", rig.status.projector_lit == 1 and rig.frames[-1][1].lit == 1
-                       and g.level(GPIO_BLANK) == 1, describe(rig.status))
-            del t_close
+                g.set_interlock(True)
+            self.check("lit_again_when_rules_hold", rig.stand_until_lit() and g.level(GPIO_BLANK) == 1
+                       and g.level(GPIO_POWER) == 1, describe(rig.status))
 
         # Stale pose: the odometry stops. Dark once safety.odometry_timeout_s has passed, within a frame period.
         for _ in range(3):
@@ -407,10 +415,9 @@ class Tour:
             t_last = rig.odom_sent
             dt = rig.first_black_after(t_last, timeout=self.timeout + 1.0)
             self.latency("stale_pose", dt - self.timeout)
-            rig.pump(0.1)
-            self.check("stale_status", rig.status.projector_lit == 0 and rig.status.pose_valid == 0, describe(rig.status))
-            rig.stand(0.3)
-            self.check("lit_after_stale", rig.status.projector_lit == 1, describe(rig.status))
+            s = rig.wait(lambda s: s.pose_valid == 0, what="pose not valid on STATUS")
+            self.check("stale_status", s.projector_lit == 0 and s.pose_valid == 0, describe(s))
+            self.check("lit_after_stale", rig.stand_until_lit(), describe(rig.status))
 
         # Motion: the first moving odometry darkens at once; PROJECTING -> RELOCALIZING.
         for _ in range(3):
