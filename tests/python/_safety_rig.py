@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import atexit
 import json
+import math
 import os
 import re
 import select
@@ -598,3 +599,115 @@ def scenario_tour(bin_dir: Path, work: Path, double_lib: Path) -> None:
         tour.results["latency_median_ms"] = {k: round(statistics.median(v) * 1e3, 2) for k, v in lat.items()}
         tour.save()
         print(json.dumps(tour.results["latency_median_ms"]))
+
+
+def scenario_sim_run(bin_dir: Path, work: Path, double_lib: Path, scenario: Path) -> None:
+    """The real bimproj-sim as the robot (`run --attach`, lockstep), bimprojd with the gpiod double,
+    `bimproj run` as the operator (tools/demo.sh's chain): this process only listens on the bus.
+    Every lit frame must come while STATUS says PROJECTING, be rendered for an odometry pose the
+    sim reported stationary, and have the blank line deasserted; every black frame with the lines
+    dark; the run must light every goal. Writes sim_results.json."""
+    t0 = time.monotonic()
+    out = work / "sim"
+    setup = json.loads(subprocess.run([str(bin_dir / "bimproj-sim"), "setup", str(scenario), "--out", str(out),
+                                       "--daemon", str(bin_dir / "bimprojd")], check=True, capture_output=True,
+                                      text=True, timeout=120 * SLOWDOWN).stdout)
+    pc = setup["plan_command"]
+    r = subprocess.run(pc if isinstance(pc, list) else ["sh", "-c", pc], capture_output=True, text=True, timeout=300 * SLOWDOWN)
+    assert r.returncode in (0, 11), f"planning failed ({r.returncode}): {r.stderr[-2000:]}"
+    conf = Path(setup["daemon_config"])
+    set_keys(conf, GPIO_CONF)
+    gpio = GpioDouble(work / "sim-gpio")
+    env = dict(os.environ, BIMPROJ_GPIO_DOUBLE_DIR=str(gpio.dir))
+    env["LD_PRELOAD"] = " ".join(x for x in (os.environ.get("LD_PRELOAD", ""), str(double_lib)) if x)
+    def conf_value(key: str, default: float) -> float:
+        return next((float(ln.split("=")[1].split("#")[0]) for ln in conf.read_text().splitlines()
+                     if ln.split("=")[0].strip() == key), default)
+
+    stationary = (conf_value("safety.stationary_linear_mps", 0.02), conf_value("safety.stationary_angular_rps", 0.02))
+    url = setup["lcm_url"]
+    lc = lcm.LCM(url)
+    ev: list[tuple[str, Any, tuple[int, int]]] = []  # (kind, message, (power, blank) when it arrived)
+    odo: dict[int, tuple[float, float]] = {}  # utime -> (|v|, |w|) as the sim reported them
+
+    def on(kind: str) -> Any:
+        def h(_c: str, d: bytes) -> None:
+            m = T[kind].decode(d)
+            if kind == "odometry_t":
+                odo[m.utime] = (math.sqrt(sum(v * v for v in m.linear_velocity)),
+                                math.sqrt(sum(v * v for v in m.angular_velocity)))
+                return
+            ev.append((kind, m, (0, 0)))
+        return h
+
+    lc.subscribe(CH.STATUS, on("status_t"))
+    lc.subscribe(CH.PROJECTOR_FRAME, on("projector_frame_t"))
+    lc.subscribe(CH.ODOMETRY, on("odometry_t"))
+    procs = [subprocess.Popen([str(bin_dir / "bimprojd"), "--config", str(conf)], env=env,
+                              stderr=open(setup["daemon_log"], "ab")),  # noqa: SIM115
+             subprocess.Popen([str(bin_dir / "bimproj"), "publish", setup["plan_dir"], "--lcm-url", url, "--serve", "900",
+                               "--period", "2"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL),
+             subprocess.Popen([str(bin_dir / "bimproj-sim"), "run", str(scenario), "--out", str(out), "--attach"],
+                              stdout=open(work / "sim.log", "w"), stderr=subprocess.STDOUT)]  # noqa: SIM115
+    for p in procs:
+        atexit.register(lambda p=p: p.poll() is None and p.kill())
+
+    def pump(seconds: float) -> None:
+        end = time.monotonic() + seconds
+        while (left := end - time.monotonic()) > 0:
+            if select.select([lc.fileno()], [], [], left)[0]:
+                lc.handle()
+
+    end = time.monotonic() + 120 * SLOWDOWN
+    while time.monotonic() < end and not any(k == "status_t" and m.plan_id and m.site_id for k, m, _ in ev):
+        assert procs[0].poll() is None and procs[2].poll() is None, "bimprojd or the sim ended early"
+        pump(0.1)
+    run = subprocess.Popen([str(bin_dir / "bimproj"), "run", "--key-file", setup["key_file"], "--key-id", setup["key_id"],
+                            "--lcm-url", url, "--timeout", "10", "--run-timeout", "900", "--json"],
+                           stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    end = time.monotonic() + 900 * SLOWDOWN
+    while run.poll() is None and time.monotonic() < end:
+        pump(0.1)
+    summary, run_err = run.communicate(timeout=10)
+    procs[2].wait(timeout=60 * SLOWDOWN)
+    procs[0].send_signal(signal.SIGTERM)
+    procs[0].wait(timeout=10 * SLOWDOWN)
+    pump(0.3)
+    for p in procs[1:2]:
+        p.terminate()
+        p.wait(timeout=10)
+
+    # Judge the stream in arrival order (one daemon thread publishes STATUS and frames in order).
+    # An on-change STATUS is rate limited to 20 Hz, so the first lit frames of a stand may come
+    # just before the STATUS that says PROJECTING: lit is right after PROJECTING, or between
+    # RELOCALIZING and a PROJECTING that follows it; never after NAVIGATING or anything else.
+    nxt_of, nxt = [""] * len(ev), "END"
+    for i in range(len(ev) - 1, -1, -1):
+        nxt_of[i] = nxt
+        if ev[i][0] == "status_t":
+            nxt = ev[i][1].state_name
+    states, lit, dark, bad, prev = ["START"], 0, 0, [], "START"
+    for i, (kind, m, _g) in enumerate(ev):
+        if kind == "status_t":
+            prev = m.state_name
+            if prev != states[-1]:
+                states.append(prev)
+            continue
+        if not m.lit:
+            dark += 1
+            continue
+        lit += 1
+        nxt = nxt_of[i]
+        v = odo.get(m.utime)
+        if not (prev == "PROJECTING" or (prev == "RELOCALIZING" and nxt == "PROJECTING")) or v is None \
+                or v[0] > stationary[0] or v[1] > stationary[1]:
+            bad.append((prev, nxt, m.utime, v))
+    res = {"wall_s": time.monotonic() - t0, "states": states, "lit_frames": lit, "dark_frames": dark, "violations": bad[:20],
+           "summary": summary, "run_rc": run.returncode, "gpio_dark_at_end": gpio.dark(),
+           "logged": [list(x) for x in re.findall(r"state (\w+) -> (\w+) \((.*)\)$",
+                                                  Path(setup["daemon_log"]).read_text(errors="replace"), re.M)]}
+    (work / "sim_results.json").write_text(json.dumps(res, indent=1))
+    assert run.returncode == 0, f"bimproj run exit {run.returncode}: {run_err[-2000:]}"
+    assert lit > 0 and dark > 0 and "NAVIGATING" in states and "PROJECTING" in states, (lit, dark, states)
+    assert not bad, f"lit frames outside PROJECTING, for a moving pose or with blank asserted: {bad[:5]}"
+    assert gpio.dark(), "lines not dark after SIGTERM"

@@ -101,3 +101,33 @@ def test_black_within_one_frame_period(tour: dict[str, Any], event: str) -> None
                                    "dark_after_restart", "lit_only_after_fresh_reloc"])
 def test_safety_check(tour: dict[str, Any], check: str) -> None:
     assert tour.get("checks", {}).get(check) is True, f"{check}: {'failed' if check in tour.get('checks', {}) else 'not reached'}"
+
+
+@pytest.fixture(scope="module")
+def sim_run(netns: str, bin_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
+    assert DOUBLE.is_file(), f"build first: {DOUBLE} missing"
+    work = tmp_path_factory.mktemp("safety-sim")
+    scenario = ROOT / "config" / "scenarios" / "symmetric_room.yaml"  # two stands, a generated model: ~1.5 min
+    code = (f"import sys; sys.path.insert(0, {str(HERE)!r}); import _safety_rig as r; from pathlib import Path; "
+            f"r.scenario_sim_run(Path({str(bin_dir)!r}), Path({str(work)!r}), Path({str(DOUBLE)!r}), Path({str(scenario)!r}))")
+    r = subprocess.run(["unshare", "--net", "sh", "-c", netns + f"exec {sys.executable} -c \"$0\"", code],
+                       capture_output=True, text=True, timeout=600 * SLOWDOWN, env=dict(os.environ))
+    p = work / "sim_results.json"
+    res = json.loads(p.read_text()) if p.exists() else {}
+    res["rc"], res["out"], res["err"] = r.returncode, r.stdout, r.stderr
+    return res
+
+
+def test_with_the_real_sim_lit_only_when_projecting_and_stationary(sim_run: dict[str, Any]) -> None:
+    """bimproj-sim as the robot (lockstep), `bimproj run` as the operator: every lit frame while
+    PROJECTING and for a pose the sim reported stationary, dark while navigating; the lines dark after."""
+    assert sim_run["rc"] == 0, f"{sim_run['out']}\n{sim_run['err'][-6000:]}"
+    print(f"sim run {sim_run['wall_s']:.0f} s: {sim_run['lit_frames']} lit and {sim_run['dark_frames']} black frames, "
+          f"states {sim_run['states']}")
+    assert not sim_run["violations"] and sim_run["gpio_dark_at_end"]
+
+
+def test_with_the_real_sim_every_transition_is_listed(sim_run: dict[str, Any]) -> None:
+    logged = {(a, b) for a, b, why in sim_run.get("logged", []) if why != "resumed from saved state"}
+    assert logged, "no transitions in the daemon's log"
+    assert logged <= set(sr.TRANSITIONS), sorted(logged - set(sr.TRANSITIONS))
