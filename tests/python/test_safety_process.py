@@ -42,7 +42,8 @@ def tour(netns: str, bin_dir: Path, tmp_path_factory: pytest.TempPathFactory) ->
 
 def test_tour_passes_every_step(tour: dict[str, Any]) -> None:
     assert tour["rc"] == 0, f"{tour['out']}\n{tour['err'][-6000:]}"
-    print(f"tour {tour['wall_s']:.1f} s; event to first black frame, medians [ms]: {tour['latency_median_ms']}")
+    print(f"tour {tour['wall_s']:.1f} s; event to first black frame, medians [ms]: {tour['latency_median_ms']}; "
+          f"SIGKILL to --safe-state done {tour['sigkill_to_safe_state_s']:.2f} s")
 
 
 def _seen(tour: dict[str, Any]) -> set[tuple[str, str]]:
