@@ -9,7 +9,9 @@ EGL renderer draws).
 One tour walks the daemon's state machine through every transition of TRANSITIONS, and
 measures on the way the time from each event that must darken the projector to the first black
 frame on the bus. It writes what it saw to results.json (states on STATUS, the daemon's logged
-transitions, the latencies); the tests then judge it.
+transitions, the latencies); the tests then judge it. scenario_sim_run puts the real bimproj-sim
+in the robot's place (attached, lockstep) with `bimproj run` as the operator and judges every
+frame on the bus.
 """
 
 from __future__ import annotations

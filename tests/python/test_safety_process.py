@@ -3,7 +3,8 @@
 bimprojd over real LCM in a private network namespace, its real gpiod back end over the libgpiod
 test double (tests/gpio_double/), one tour of the state machine (_safety_rig.py) shared by every
 test here. The tour asserts as it goes; these tests judge what it recorded: every transition
-seen on STATUS, and the time from each darkening event to the first black frame."""
+seen on STATUS, and the time from each darkening event to the first black frame. A second
+fixture runs the real bimproj-sim as the robot and judges every frame it saw lit."""
 
 from __future__ import annotations
 
