@@ -33,3 +33,34 @@ target_link_libraries(bimproj_lcmtypes INTERFACE PkgConfig::LCM)
 
 install(DIRECTORY ${GEN_PY}/bimproj/ DESTINATION ${CMAKE_INSTALL_LIBDIR}/bimproj/python/bimproj FILES_MATCHING PATTERN "*.py")
 install(DIRECTORY ${CMAKE_CURRENT_SOURCE_DIR}/ DESTINATION ${CMAKE_INSTALL_DATADIR}/bimproj/lcmtypes FILES_MATCHING PATTERN "*.lcm" PATTERN "channels.txt")
+
+# Optional: the Java types jar lcm-spy decodes the channels with (docs/lcm-spy.md). Built when a
+# JDK and LCM's own lcm.jar (Debian liblcm-java) are found; without them the C++/Python build is
+# unchanged. lcm-spy finds a type by the fingerprint each message starts with, not by channel
+# name, so one jar serves every robot's prefixed channels.
+find_package(Java 1.8 COMPONENTS Development QUIET)
+find_file(BIMPROJ_LCM_JAR lcm.jar PATHS /usr/share/java /usr/local/share/java NO_DEFAULT_PATH)
+if(Java_FOUND AND BIMPROJ_LCM_JAR)
+  set(GEN_JAVA ${CMAKE_BINARY_DIR}/gen/java)
+  set(BIMPROJ_TYPES_JAR ${CMAKE_BINARY_DIR}/java/bimproj-lcmtypes.jar CACHE INTERNAL "lcm-spy types jar")
+  set(_java_src)
+  foreach(f IN LISTS BIMPROJ_LCM_FILES)
+    get_filename_component(n ${f} NAME_WE)  # one struct per file, named as the file
+    list(APPEND _java_src ${GEN_JAVA}/src/bimproj/${n}.java)
+  endforeach()
+  add_custom_command(
+    OUTPUT ${BIMPROJ_TYPES_JAR}
+    COMMAND ${CMAKE_COMMAND} -E rm -rf ${GEN_JAVA}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${GEN_JAVA}/classes ${CMAKE_BINARY_DIR}/java
+    COMMAND ${LCM_GEN} --java --jpath ${GEN_JAVA}/src ${BIMPROJ_LCM_FILES}
+    COMMAND ${Java_JAVAC_EXECUTABLE} -nowarn -encoding UTF-8 -cp ${BIMPROJ_LCM_JAR} -d ${GEN_JAVA}/classes ${_java_src}
+    COMMAND ${Java_JAR_EXECUTABLE} cf ${BIMPROJ_TYPES_JAR} -C ${GEN_JAVA}/classes .
+    DEPENDS ${BIMPROJ_LCM_FILES}
+    COMMENT "Generating the LCM types jar for lcm-spy"
+    VERBATIM)
+  add_custom_target(bimproj_lcmtypes_java ALL DEPENDS ${BIMPROJ_TYPES_JAR})
+  install(FILES ${BIMPROJ_TYPES_JAR} DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
+  message(STATUS "lcm-spy types jar: ${BIMPROJ_TYPES_JAR} (javac ${Java_JAVAC_EXECUTABLE}, ${BIMPROJ_LCM_JAR})")
+else()
+  message(STATUS "lcm-spy types jar: not built (needs a JDK and lcm.jar: apt-get install default-jdk-headless liblcm-java)")
+endif()

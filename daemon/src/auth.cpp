@@ -105,12 +105,16 @@ const std::vector<uint8_t>* KeyStore::find(const std::string& key_id) const {
   return it == keys_.end() ? nullptr : &it->second;
 }
 
-std::vector<uint8_t> canonical_command_bytes(const bimproj::command_t& cmd) {
+std::vector<uint8_t> canonical_command_bytes(const bimproj::command_t& cmd, const std::string& robot_id) {
   bimproj::command_t c = cmd;
   std::memset(c.mac, 0, sizeof c.mac);
   c.num_args = static_cast<int32_t>(c.args.size());
-  std::vector<uint8_t> out(static_cast<size_t>(c.getEncodedSize()));
-  c.encode(out.data(), 0, static_cast<int>(out.size()));
+  // The robot binding goes in front: the encoded message starts with command_t's 8-byte
+  // fingerprint, which is not "bimproj-", so no robot's bytes equal another's or the bare form.
+  const std::string head = robot_id.empty() ? std::string() : "bimproj-robot:" + robot_id + "\n";
+  std::vector<uint8_t> out(head.size() + static_cast<size_t>(c.getEncodedSize()));
+  std::memcpy(out.data(), head.data(), head.size());
+  c.encode(out.data() + head.size(), 0, static_cast<int>(out.size() - head.size()));
   return out;
 }
 
@@ -140,9 +144,18 @@ AuthResult CommandAuthenticator::verify(const bimproj::command_t& cmd, int64_t n
     *why = "unknown key id '" + cmd.key_id.substr(0, 64) + "'";
     return AuthResult::kUnknownKey;
   }
-  const std::vector<uint8_t> expected = hmac_sha256(*key, canonical_command_bytes(cmd));
-  if (expected.size() != sizeof cmd.mac || CRYPTO_memcmp(expected.data(), cmd.mac, sizeof cmd.mac) != 0) {
+  auto mac_ok = [&](const std::string& robot) {
+    const std::vector<uint8_t> expected = hmac_sha256(*key, canonical_command_bytes(cmd, robot));
+    return expected.size() == sizeof cmd.mac && CRYPTO_memcmp(expected.data(), cmd.mac, sizeof cmd.mac) == 0;
+  };
+  if (!mac_ok(robot_id_)) {
     *why = "bad MAC (key id '" + cmd.key_id + "')";
+    // Only to say why (the command is refused either way): signed without a robot id, or for
+    // another robot (whose id the MAC does not reveal).
+    if (robot_id_.empty()) *why += ": another key, or signed for a robot id (this daemon has none)";
+    else
+      *why += mac_ok("") ? ": signed for no robot id, this is robot '" + robot_id_ + "'"
+                         : ": another key, or signed for a robot other than '" + robot_id_ + "'";
     return AuthResult::kBadMac;
   }
   // Overflow-safe |auth_utime - now| <= window.

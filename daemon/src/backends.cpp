@@ -18,7 +18,9 @@ namespace {
 
 class OffscreenDisplay final : public Display {
  public:
-  OffscreenDisplay(const Config& c, lcm::LCM* lcm) : lcm_(lcm), w_(int(c.display_width)), h_(int(c.display_height)) {
+  OffscreenDisplay(const Config& c, lcm::LCM* lcm)
+      : lcm_(lcm), channel_(bimproj::channels::for_robot(c.lcm_robot_id).PROJECTOR_FRAME), w_(int(c.display_width)),
+        h_(int(c.display_height)) {
     const auto& k = c.projector_fx_fy_cx_cy;
     const double K[9] = {k[0], 0, k[2], 0, k[1], k[3], 0, 0, 1};
     std::memcpy(K_, K, sizeof K_);
@@ -50,12 +52,13 @@ class OffscreenDisplay final : public Display {
     m.data = lit ? encode_png_gray8(f.gray.data(), w_, h_) : black_png_;
     if (m.data.empty()) { *error = "PNG encoding failed"; return false; }
     m.num_bytes = static_cast<int32_t>(m.data.size());
-    if (lcm_->publish(bimproj::channels::PROJECTOR_FRAME, &m) != 0) { *error = "LCM publish of the frame failed"; return false; }
+    if (lcm_->publish(channel_, &m) != 0) { *error = "LCM publish of the frame failed"; return false; }
     return true;
   }
 
  private:
   lcm::LCM* lcm_;
+  std::string channel_;  // this robot's PROJECTOR_FRAME
   int w_, h_;
   double K_[9];
   double dist_[5];

@@ -14,6 +14,8 @@
 
 #include <sys/stat.h>
 
+#include <bimproj/channels.hpp>
+
 namespace bimprojd {
 
 bool backend_built(const std::string& kind, const std::string& name) {
@@ -223,6 +225,11 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"lcm.url", [&](const std::string& v, std::string* e) {
          if (v.rfind("udpm://", 0) != 0 && v.rfind("memq://", 0) != 0) { *e = "only udpm:// and memq:// LCM URLs are allowed"; return false; }
          c.lcm_url = v;
+         return true;
+       }},
+      {"lcm.robot_id", [&](const std::string& v, std::string* e) {
+         if (!bimproj::channels::valid_robot_id(v, e)) return false;
+         c.lcm_robot_id = v;
          return true;
        }},
       {"lcm.allow_network", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.lcm_allow_network, e); }},

@@ -12,6 +12,10 @@ namespace bimprojd {
 
 struct Config {
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";  ///< ttl=0: never leaves the host; 4 MiB receive buffer for fragmented sweeps
+  /// Several robots on one site network: a non-empty id puts "ID/" in front of every channel this
+  /// daemon uses and is bound into every command's MAC (lcmtypes/channels.txt, DESIGN.md §3).
+  /// "" = the bare channel names.
+  std::string lcm_robot_id;
   bool lcm_allow_network = false;   ///< 1: a udpm:// TTL above 0 (traffic off this host) is meant
   double status_period_s = 1.0;        ///< STATUS publication period [s]
 

@@ -138,6 +138,7 @@ const char* state_name(State s) {
 
 Daemon::Daemon(const Config& config, std::unique_ptr<Localizer> localizer)
     : cfg_(config),
+      ch_(bimproj::channels::for_robot(config.lcm_robot_id)),
       limits_(limits_from_config(config)),
       loc_(std::move(localizer)),
       gate_(GateSettings{config.pose_max_age_s, config.odometry_timeout_s}),
@@ -158,7 +159,7 @@ Daemon::~Daemon() {
 
 bool Daemon::start(const std::string& key_file, std::string* error) {
   if (!keys_.load(key_file, error)) return false;
-  auth_ = std::make_unique<CommandAuthenticator>(&keys_, cfg_.replay_window_s);
+  auth_ = std::make_unique<CommandAuthenticator>(&keys_, cfg_.replay_window_s, 65536, cfg_.lcm_robot_id);
   // GPIO first: the outputs are requested dark, before anything could light them.
   gpio_ = make_gpio(cfg_, error);
   if (!gpio_) return false;
@@ -205,16 +206,16 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   }
   if (!worker_.start(error)) return false;
 
-  using namespace bimproj::channels;
-  lcm_->subscribe(LIDAR_SCAN, &Daemon::on_lidar, this)->setQueueCapacity(8);
-  lcm_->subscribe(ODOMETRY, &Daemon::on_odometry, this)->setQueueCapacity(64);
-  lcm_->subscribe(SITE_MAP, &Daemon::on_site_map, this)->setQueueCapacity(2);
-  lcm_->subscribe(PLAN, &Daemon::on_plan, this)->setQueueCapacity(2);
-  lcm_->subscribe(COMMAND, &Daemon::on_command, this)->setQueueCapacity(16);
+  // Exact channel names, never a regex: another robot's channels ("B/...") are not even received.
+  lcm_->subscribe(ch_.LIDAR_SCAN, &Daemon::on_lidar, this)->setQueueCapacity(8);
+  lcm_->subscribe(ch_.ODOMETRY, &Daemon::on_odometry, this)->setQueueCapacity(64);
+  lcm_->subscribe(ch_.SITE_MAP, &Daemon::on_site_map, this)->setQueueCapacity(2);
+  lcm_->subscribe(ch_.PLAN, &Daemon::on_plan, this)->setQueueCapacity(2);
+  lcm_->subscribe(ch_.COMMAND, &Daemon::on_command, this)->setQueueCapacity(16);
   std::string ge;
   if (!gpio_->set_outputs(false, false, &ge)) { *error = ge; return false; }
-  logf(SD_INFO, "started: lcm %s, display %s (%lldx%lld, renderer %s), gpio %s, camera %s, localizer %s, %zu key(s), state %s",
-       cfg_.lcm_url.c_str(), display_->name(), (long long)cfg_.display_width, (long long)cfg_.display_height,
+  logf(SD_INFO, "started: lcm %s%s%s, display %s (%lldx%lld, renderer %s), gpio %s, camera %s, localizer %s, %zu key(s), state %s",
+       cfg_.lcm_url.c_str(), ch_.robot_id.empty() ? "" : ", robot ", ch_.robot_id.c_str(), display_->name(), (long long)cfg_.display_width, (long long)cfg_.display_height,
        renderer_->gl_renderer(), gpio_->name(), camera_->name(), loc_->name(), keys_.size(), state_name(state_));
   if (!check_)
     logf(SD_NOTICE, "camera.backend none: lit frames are not checked by camera (STATUS.check_worst_error_mm stays -1)");
@@ -538,7 +539,7 @@ void Daemon::publish_ack(const bimproj::command_t& c, int8_t result, const std::
   a.reason = reason.substr(0, 1000);
   a.state_name = state_name(state_);
   a.run_id = run_id;
-  lcm_->publish(bimproj::channels::COMMAND_ACK, &a);
+  lcm_->publish(ch_.COMMAND_ACK, &a);
 }
 
 bool Daemon::cmd_align(std::string* why) {
@@ -648,7 +649,7 @@ void Daemon::on_job_done() {
     bytes.swap(deferred_site_map_);
     lcm::ReceiveBuffer rb{bytes.data(), static_cast<uint32_t>(bytes.size()), 0};
     --msgs_received_;  // counted when it arrived
-    on_site_map(&rb, bimproj::channels::SITE_MAP);
+    on_site_map(&rb, ch_.SITE_MAP);
   }
   status_dirty_ = true;
 }
@@ -813,7 +814,7 @@ void Daemon::end_run(int outcome, const std::string& reason) {
          x.reason.c_str(), x.attempts, x.arrival_to_light_s, x.compute_s, x.lit_s);
   logf(SD_NOTICE, "run %lld %s: %d of %d goals projected%s%s", (long long)s.run_id, run_outcome_name(s.outcome),
        s.goals_projected, s.num_goals, s.reason.empty() ? "" : "; ", s.reason.c_str());
-  lcm_->publish(bimproj::channels::RUN_SUMMARY, &s);
+  lcm_->publish(ch_.RUN_SUMMARY, &s);
   // The run's goal ends with it, whatever ended the run: no goal of a finished run is left
   // navigating or lit.
   if (state_ == State::kNavigating) publish_nav_goal(true);
@@ -1099,7 +1100,7 @@ void Daemon::publish_relocalization(const RelocResult& r, double collect_s, bool
   m.matches = wire_matches(r.matches);
   m.num_matches = static_cast<int32_t>(m.matches.size());
   copy_table1(r, &m);
-  lcm_->publish(bimproj::channels::RELOCALIZATION, &m);
+  lcm_->publish(ch_.RELOCALIZATION, &m);
 }
 
 void Daemon::accept_alignment(const double T[16], double score, double runner_up, int detected, int matched, const char* how) {
@@ -1393,7 +1394,7 @@ void Daemon::finish_check() {
   logf(SD_INFO, "camera check #%lld at %s: %d passed, %d failed, %d not found/in view, worst %.2f mm, %.1f ms%s%s",
        (long long)checks_run_, job_goal_.c_str(), m.passed, m.failed, m.not_found, m.worst_error_mm, m.check_time * 1e3,
        m.refined ? "" : ", not refined", same_items ? "" : " (the goal's items changed since: nothing blanked)");
-  lcm_->publish(bimproj::channels::LAYOUT_CHECK, &m);
+  lcm_->publish(ch_.LAYOUT_CHECK, &m);
   status_dirty_ = true;
 }
 
@@ -1408,7 +1409,7 @@ void Daemon::publish_nav_goal(bool cancel) {
   to_pose(T, &m.pose);
   m.position_tolerance = cfg_.nav_position_tolerance_m;
   m.yaw_tolerance = cfg_.nav_yaw_tolerance_rad;
-  lcm_->publish(bimproj::channels::NAV_GOAL, &m);
+  lcm_->publish(ch_.NAV_GOAL, &m);
   logf(SD_INFO, "NAV_GOAL %s: map (%.3f, %.3f) yaw %.4f", cancel ? "cancel" : goal_id_.c_str(), goal_map_x_, goal_map_y_,
        goal_map_yaw_);
 }
@@ -1492,7 +1493,7 @@ void Daemon::publish_alignment(const AlignmentResult& r, int8_t trigger, bool ac
   m.matches = wire_matches(r.matches);
   m.num_matches = static_cast<int32_t>(m.matches.size());
   copy_table1(r, &m);
-  lcm_->publish(bimproj::channels::ALIGNMENT, &m);
+  lcm_->publish(ch_.ALIGNMENT, &m);
 }
 
 void Daemon::publish_status() {
@@ -1527,7 +1528,7 @@ void Daemon::publish_status() {
   s.cmds_rejected_auth = cmds_rejected_auth_;
   s.last_error = last_error_;
   s.check_worst_error_mm = !goal_id_.empty() && check_goal_ == goal_id_ ? check_worst_mm_ : -1;
-  lcm_->publish(bimproj::channels::STATUS, &s);
+  lcm_->publish(ch_.STATUS, &s);
   status_dirty_ = false;
   last_status_mono_us_ = mono_us();
 }

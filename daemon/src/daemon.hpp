@@ -13,6 +13,7 @@
 
 #include <bimproj/command_t.hpp>
 #include <bimproj/plan_t.hpp>
+#include <bimproj/channels.hpp>
 #include <lcm/lcm-cpp.hpp>
 
 #include "auth.hpp"
@@ -111,6 +112,7 @@ class Daemon {
   void T_bim_base(double out[16]) const;
 
   Config cfg_;
+  bimproj::channels::Set ch_;  // this robot's channel names (lcm.robot_id)
   InputLimits limits_;
   std::unique_ptr<Localizer> loc_;
   std::unique_ptr<lcm::LCM> lcm_;

@@ -36,7 +36,7 @@ class LcmCamera final : public Camera {
       const double xyz[3] = {x[0], x[1], x[2]}, rpy[3] = {x[3], x[4], x[5]};
       mount_override_ = bimproj_transform_from_xyz_rpy(xyz, rpy, mount_) == BIMPROJ_OK;
     }
-    sub_ = lcm->subscribe(bimproj::channels::CAMERA_FRAME, &LcmCamera::on_frame, this);
+    sub_ = lcm->subscribe(bimproj::channels::for_robot(c.lcm_robot_id).CAMERA_FRAME, &LcmCamera::on_frame, this);
     sub_->setQueueCapacity(2);  // only the newest frame matters
   }
   ~LcmCamera() override { lcm_->unsubscribe(sub_); }

@@ -23,6 +23,9 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--operator", choices=["sim", "run"], default="sim",
                    help="with --daemon: who drives the goals: the sim (a goto per goal, default) or the daemon "
                         "itself after one signed `run` command")
+    r.add_argument("--in-netns", action="store_true",
+                   help="with --daemon: the caller already made a private network namespace (several robots side "
+                        "by side on one bus): run in it instead of in a fresh one of this run's own")
     r.add_argument("--attach", action="store_true",
                    help="the daemon, planner and operator are someone else's (tools/demo.sh): use the set-up "
                         "`bimproj-sim setup` wrote to --out and the plan in OUT/plan, start and send nothing, "
@@ -32,6 +35,14 @@ def main(argv: list[str] | None = None) -> int:
     su.add_argument("scenario", type=Path)
     su.add_argument("--out", type=Path, required=True)
     su.add_argument("--daemon", type=Path, required=True, metavar="BIMPROJD", help="bimprojd that checks the config")
+    for q in (r, su):
+        q.add_argument("--robot", metavar="ID", help="the robot's id: its channels are ID/BIMPROJ_*, the daemon gets "
+                                                   "lcm.robot_id and commands are signed for it (default: the "
+                                                   "scenario's robot_id, else none)")
+        q.add_argument("--key-file", type=Path, metavar="FILE",
+                       help="with --daemon: the operator's key file ('KEY_ID HEX_KEY', mode 0600) instead of a fresh "
+                            "random key; robots on one site share it")
+        q.add_argument("--key-id", metavar="ID", help="with --key-file: which of its keys")
     tb = sub.add_parser("tables", help="print a report.json's Table 1 and IoU table beside the paper's numbers")
     tb.add_argument("report", type=Path)
     c = sub.add_parser("check", help="only load and check a scenario")
@@ -62,11 +73,34 @@ def main(argv: list[str] | None = None) -> int:
     except scenario.ScenarioError as e:
         print(f"bimproj-sim: invalid scenario: {e}", file=sys.stderr)
         return 2
+    key = None
+    if a.cmd in ("run", "setup"):
+        if a.robot is not None:
+            try:
+                sc.robot_id = scenario.check_robot_id(a.robot, "--robot")
+            except scenario.ScenarioError as e:
+                print(f"bimproj-sim: {e}", file=sys.stderr)
+                return 2
+        if (a.key_file is None) != (a.key_id is None):
+            print("bimproj-sim: --key-file and --key-id go together", file=sys.stderr)
+            return 2
+        if a.key_file is not None:
+            from bimproj import auth
+
+            try:
+                keys = auth.load_key_file(a.key_file)
+            except auth.KeyFileError as e:
+                print(f"bimproj-sim: --key-file: {e}", file=sys.stderr)
+                return 2
+            if a.key_id not in keys:
+                print(f"bimproj-sim: --key-id: '{a.key_id}' is not in {a.key_file}", file=sys.stderr)
+                return 2
+            key = (a.key_id, keys[a.key_id])
     if a.cmd in ("run", "setup") and a.daemon is not None:
         if not os.access(a.daemon, os.X_OK):
             print(f"bimproj-sim: --daemon: not an executable: {a.daemon}", file=sys.stderr)
             return 2
-        if a.cmd == "run" and os.environ.get("BIMPROJ_SIM_NETNS") != "1":
+        if a.cmd == "run" and os.environ.get("BIMPROJ_SIM_NETNS") != "1" and not a.in_netns:
             from .mission import reexec_in_netns
 
             return reexec_in_netns(list(argv if argv is not None else sys.argv[1:]))
@@ -89,7 +123,7 @@ def main(argv: list[str] | None = None) -> int:
         from .mission import Mission
 
         try:
-            info = Mission(sc, a.out, a.daemon.resolve(), Path(w.model_path).resolve()).write_setup()
+            info = Mission(sc, a.out, a.daemon.resolve(), Path(w.model_path).resolve(), key=key).write_setup()
         except (RuntimeError, OSError) as e:
             print(f"bimproj-sim: setup: {e}", file=sys.stderr)
             return 2
@@ -102,7 +136,7 @@ def main(argv: list[str] | None = None) -> int:
             # An external daemon: the name is only reported, nothing is started.
             rc = runner.run(sc, a.out, w=w, daemon=Path("bimprojd"), operator="external")
         else:
-            rc = runner.run(sc, a.out, w=w, daemon=a.daemon.resolve() if a.daemon else None, operator=a.operator)
+            rc = runner.run(sc, a.out, w=w, daemon=a.daemon.resolve() if a.daemon else None, operator=a.operator, key=key)
     except ifcworld.WorldError as e:  # the start does not fit the model (no floor under it)
         print(f"bimproj-sim: invalid scenario: {e}", file=sys.stderr)
         return 2

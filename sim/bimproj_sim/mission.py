@@ -49,15 +49,22 @@ OPERATORS = ("sim", "run", "external")
 
 
 class Mission:
-    def __init__(self, sc: Any, out: Path, daemon: Path, model_path: Path, operator: str = "sim") -> None:
+    def __init__(self, sc: Any, out: Path, daemon: Path, model_path: Path, operator: str = "sim",
+                 key: tuple[str, bytes] | None = None) -> None:
+        """`key`: (key id, key) the operator signs with and the daemon trusts; None = a fresh random
+        one. Robots on one site share the operator's key, and only the robot id in the MAC keeps a
+        command for one from being taken by another (lcm.robot_id)."""
         if operator not in OPERATORS:
             raise ValueError(f"operator must be one of {', '.join(OPERATORS)}")
         self.sc, self.out, self.daemon, self.model_path = sc, out, daemon, model_path
         self.operator = operator
         self.bin = daemon.parent
         self.dir = out / "daemon"
-        self.key = secrets.token_bytes(32)
+        self.key_id, self.key = key if key is not None else (KEY_ID, secrets.token_bytes(32))
+        self.robot_id: str = getattr(sc, "robot_id", "")
+        self.ch = msgs.channels.for_robot(self.robot_id)
         self.sent_run = False
+        self.run_nonce: int | None = None  # of the `run` this operator sent: only its answer counts
         self.summary: Any = None  # run_summary_t, operator run / external
         self.run_refused: str | None = None
         self.goals: list[str] = []
@@ -80,6 +87,7 @@ class Mission:
         K = sc.projector.K
         lines = [
             f"lcm.url = {sc.lcm_url}",
+            *([f"lcm.robot_id = {self.robot_id}"] if self.robot_id else []),
             # Lockstep waits for a STATUS at each step: a short period keeps the waits short.
             f"status.period_s = {0.05 if sc.lockstep else 0.5}",
             f"auth.key_file = {self.dir / 'keys'}",
@@ -149,7 +157,7 @@ class Mission:
         keys = self.dir / "keys"
         fd = os.open(keys, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
         with os.fdopen(fd, "w") as fh:
-            fh.write(f"{KEY_ID} {self.key.hex()}\n")
+            fh.write(f"{self.key_id} {self.key.hex()}\n")
         conf = self.dir / "bimprojd.conf"
         conf.write_text(self.config_text())
         chk = subprocess.run([str(self.daemon), "--config", str(conf), "--check-config"], capture_output=True, text=True)
@@ -157,7 +165,8 @@ class Mission:
             raise RuntimeError(f"bimprojd --check-config: {(chk.stderr.strip().splitlines() or ['?'])[-1]}")
         return {"out": str(self.out), "model": str(self.model_path), "plan_dir": str(self.out / "plan"),
                 "plan_command": self.plan_command(), "planner_config": str(self.out / "planner.yaml"),
-                "daemon_config": str(conf), "key_file": str(keys), "key_id": KEY_ID, "lcm_url": self.sc.lcm_url,
+                "daemon_config": str(conf), "key_file": str(keys), "key_id": self.key_id, "lcm_url": self.sc.lcm_url,
+                "robot_id": self.robot_id,
                 "daemon_log": str(self.dir / "bimprojd.log")}
 
     def load_plan(self) -> None:
@@ -198,7 +207,8 @@ class Mission:
         plog = (self.out / "publish.log").open("ab")
         self.procs.append(subprocess.Popen(
             [str(self.bin / "bimproj"), "publish", str(self.out / "plan"), "--lcm-url", self.sc.lcm_url,
-             "--serve", str(int(self.sc.time_limit_s * 2 + 600)), "--period", "2"], stdout=plog, stderr=plog))
+             "--serve", str(int(self.sc.time_limit_s * 2 + 600)), "--period", "2",
+             *(["--robot", self.robot_id] if self.robot_id else [])], stdout=plog, stderr=plog))
 
     def stop(self) -> None:
         for p in self.procs:
@@ -218,9 +228,10 @@ class Mission:
         return None
 
     # ------------------------------------------------------------------ operator
-    def command(self, lc: Any, verb: str, goal: str = "") -> None:
-        cmd = auth.make_command(verb, [], key=self.key, key_id=KEY_ID, goal_id=goal)
-        lc.publish(msgs.channels.COMMAND, cmd.encode())
+    def command(self, lc: Any, verb: str, goal: str = "") -> Any:
+        cmd = auth.make_command(verb, [], key=self.key, key_id=self.key_id, goal_id=goal, robot_id=self.robot_id)
+        lc.publish(self.ch.COMMAND, cmd.encode())
+        return cmd
 
     def on_summary(self, m: Any, projected: set[str]) -> None:
         """RUN_SUMMARY (operator run / external): the daemon's outcome per goal, with the sim's own
@@ -251,7 +262,7 @@ class Mission:
         if self.operator == "run":
             # One `run` once the daemon holds the site map and the plan; it does the rest.
             if not self.sent_run and m.site_id and m.plan_id and m.state in (S.STATE_MAPPING, S.STATE_ALIGNED):
-                self.command(lc, "run")
+                self.run_nonce = int(self.command(lc, "run").nonce)
                 self.sent_run, self.sent_at = True, sim_s
             return
         if self.current >= 0:
@@ -289,8 +300,11 @@ class Mission:
             self.over = True
 
     def on_ack(self, m: Any) -> None:
-        """COMMAND_ACK: a refused `run` ends the mission (nothing else will happen)."""
-        if self.operator == "run" and m.verb == "run" and m.result != m.RESULT_ACCEPTED and self.run_refused is None:
+        """COMMAND_ACK: a refused `run` ends the mission (nothing else will happen). Only the answer to
+        this operator's own `run` (its nonce) counts: someone else's command refused on this robot's
+        channel (a replay, another operator) says nothing about ours."""
+        if (self.operator == "run" and m.verb == "run" and m.nonce == self.run_nonce and m.result != m.RESULT_ACCEPTED
+                and self.run_refused is None):
             self.run_refused = m.reason
             self.errors.append(f"run refused by bimprojd: {m.reason}")
             self.over = True
@@ -298,7 +312,7 @@ class Mission:
     def report(self) -> dict[str, Any]:
         from bimproj import triggers
 
-        return {"daemon": str(self.daemon), "operator": self.operator, "plan_dir": str(self.out / "plan"),
+        return {"daemon": str(self.daemon), "operator": self.operator, "robot_id": self.robot_id, "plan_dir": str(self.out / "plan"),
                 "goals": self.goals, "plan_exit": self.plan_rc, "not_served": self.rejected,
                 "outcomes": self.outcomes, "daemon_log": str(self.dir / "bimprojd.log"),
                 "run_summary": triggers.summary_to_dict(self.summary) if self.summary is not None else None,

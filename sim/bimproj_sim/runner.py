@@ -167,6 +167,7 @@ class SimRun:
             camera_K=sc.camera.K, camera_distortion=sc.camera.distortion, T_projector_camera=sc.T_projector_camera,
             supersample=sc.supersample)
         self.counters = Counters()
+        self.ch = msgs.channels.for_robot(sc.robot_id)  # this robot's channel names
         self.plan: Any = None
         self.status_first: dict[str, float] = {}
         self.alignment: dict[str, Any] | None = None  # STATUS-based fallback figures
@@ -528,7 +529,7 @@ class SimRun:
         utime, after LCM's 8-byte fingerprint) instead of handling it now."""
         def h(channel: str, data: bytes) -> None:
             utime = int.from_bytes(data[8:16], "big", signed=True) if len(data) >= 16 else 0
-            if channel == msgs.channels.STATUS and len(data) >= 16:
+            if channel == self.ch.STATUS and len(data) >= 16:
                 m = self._decode("status_t", data)
                 if m is not None:
                     self.daemon_now = max(self.daemon_now, int(m.utime))
@@ -570,7 +571,7 @@ class SimRun:
         m.angular_velocity = [0.0, 0.0, math.atan2(D[1, 0], D[0, 0]) / dt]
         m.pose_covariance = [0.0] * 36
         m.twist_covariance = [0.0] * 36
-        self.publish(msgs.channels.ODOMETRY, "odometry_t", m.encode())
+        self.publish(self.ch.ODOMETRY, "odometry_t", m.encode())
 
     def publish_camera(self, cam8: np.ndarray, utime: int) -> None:
         sc = self.sc
@@ -583,7 +584,7 @@ class SimRun:
         m.encoding = m.ENCODING_GRAY8
         m.data = cam8.tobytes()
         m.num_bytes = len(m.data)
-        self.publish(msgs.channels.CAMERA_FRAME, "camera_frame_t", m.encode())
+        self.publish(self.ch.CAMERA_FRAME, "camera_frame_t", m.encode())
 
     def _guard(self, handler: Any, name: str) -> Any:
         """A message that breaks a handler is counted and reported, never fatal (DESIGN.md §5)."""
@@ -608,7 +609,7 @@ class SimRun:
 
     def subscribe(self) -> None:
         """The daemon's messages (held in lockstep mode, see _hold) and the planner's PLAN."""
-        ch = msgs.channels
+        ch = self.ch
         hold = self._hold if self.lockstep else (lambda h: h)
         for channel, handler, name in ((ch.NAV_GOAL, self.on_nav_goal, "nav_goal_t"), (ch.STATUS, self.on_status, "status_t"),
                                        (ch.PROJECTOR_FRAME, self.on_projector_frame, "projector_frame_t")):
@@ -672,7 +673,7 @@ class SimRun:
         if result == "no_daemon":
             self.errors.append(
                 f"nothing answered: no STATUS, PLAN, NAV_GOAL or PROJECTOR_FRAME in {self.sim_s():.1f} s of sim time "
-                f"(is bimprojd running on {sc.lcm_url}?)")
+                f"(is bimprojd{' with lcm.robot_id = ' + sc.robot_id if sc.robot_id else ''} running on {sc.lcm_url}?)")
         elif result == "timeout":
             self.errors.append(f"time limit {sc.time_limit_s:.0f} s reached before every plan goal was projected and scored")
         elif result == "incomplete":
@@ -720,7 +721,7 @@ class SimRun:
                 scan = self.lidar.scan(self.caster, T_lidar_start, T_lidar_end, seed=sc.seed * 1_000_003 + seq)
                 self.scan_ms.append((time.perf_counter() - w0) * 1e3)
                 np.add.at(self.seen_hits, scan.element[scan.element < len(self.seen_hits)], 1)
-                self.publish(msgs.channels.LIDAR_SCAN, "lidar_scan_t", encode_scan(sweep_start, seq, sc.lidar_profile, scan))
+                self.publish(self.ch.LIDAR_SCAN, "lidar_scan_t", encode_scan(sweep_start, seq, sc.lidar_profile, scan))
                 seq += 1
                 sweep_start, T_lidar_start = self.t_us, T_lidar_end
             if (self.t_us - START_UTIME) % odom_every == 0:
@@ -763,7 +764,7 @@ class SimRun:
 
 
 def run(sc: Scenario, out: Path, lc: Any = None, w: world.World | None = None, daemon: Path | None = None,
-        operator: str = "sim") -> int:
+        operator: str = "sim", key: tuple[str, bytes] | None = None) -> int:
     if w is None:
         out.mkdir(parents=True, exist_ok=True)  # build_world writes the generated model there
     r = SimRun(sc, out, w)  # before anything is written: a start that does not fit the model is refused
@@ -771,7 +772,7 @@ def run(sc: Scenario, out: Path, lc: Any = None, w: world.World | None = None, d
     if daemon is not None:
         from .mission import Mission
 
-        r.mission = Mission(sc, out, daemon, Path(r.world.model_path), operator)
+        r.mission = Mission(sc, out, daemon, Path(r.world.model_path), operator, key=key)
     return r.run(lc)
 
 

@@ -150,6 +150,9 @@ class Scenario:
     # Extra bimprojd.conf lines for `--daemon` runs (key, value), after the sim's own.
     daemon_config: list[tuple[str, str]] = field(default_factory=list)
     lockstep: bool = True  # --daemon runs: sim time waits for the daemon (deterministic for a seed)
+    # The robot's id on a site network shared with other robots: every channel is "ID/BIMPROJ_*"
+    # (lcmtypes/channels.txt) and the daemon gets lcm.robot_id; "" = the bare names.
+    robot_id: str = ""
     # `thresholds`: report block -> key -> {"min": x} and/or {"max": x}; report.json says pass or fail.
     thresholds: dict[str, dict[str, dict[str, float]]] = field(default_factory=dict)
 
@@ -354,6 +357,16 @@ def _check_lens(cam: Pinhole, key: str) -> None:
         raise ScenarioError(f"{key}: {why} (the lens model folds over inside the image)") from None
 
 
+def check_robot_id(v: Any, where: str) -> str:
+    """A robot id as lcmtypes/channels.txt defines it, else ScenarioError naming `where`."""
+    from bimproj import msgs
+
+    try:
+        return str(msgs.channels.validate_robot_id(v))
+    except ValueError as e:
+        raise ScenarioError(f"{where}: {e}") from None
+
+
 def load(path: str | os.PathLike[str]) -> Scenario:
     p = Path(path)
     if not p.is_file():
@@ -374,7 +387,7 @@ def load(path: str | os.PathLike[str]) -> Scenario:
     if not isinstance(raw, dict):
         raise ScenarioError(f"{p}: expected a mapping at the top level")
     top = {"name", "model", "date", "guids", "robot", "lidar", "odometry", "projector", "camera", "deviations",
-           "seed", "time_limit_s", "time_scale", "lcm_url", "light", "answer_timeout_s", "daemon", "thresholds"}
+           "seed", "time_limit_s", "time_scale", "lcm_url", "light", "answer_timeout_s", "daemon", "thresholds", "robot_id"}
     unknown = set(raw) - top
     if unknown:
         raise ScenarioError(f"unknown top-level key(s): {', '.join(sorted(unknown))}")
@@ -420,6 +433,7 @@ def load(path: str | os.PathLike[str]) -> Scenario:
     lcm_url = raw.get("lcm_url", "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304")
     if not isinstance(lcm_url, str) or ("ttl=0" not in lcm_url and lcm_url.startswith("udpm")):
         raise ScenarioError("lcm_url: a udpm URL must keep ttl=0 (host only, DESIGN.md §5)")
+    robot_id = check_robot_id(raw.get("robot_id", ""), "robot_id")
 
     # RealSense D435 colour stream at 1280x720 (~69 x 42 deg).
     camera = _pinhole({k: v for k, v in (raw.get("camera") or {}).items() if k != "T_projector_camera"}, "camera",
@@ -457,5 +471,6 @@ def load(path: str | os.PathLike[str]) -> Scenario:
         supersample=ss,
         deviations=devs, raw=raw, daemon_config=_daemon_config(daemon.get("config")),
         lockstep=_flag(daemon, "lockstep", True, "daemon"),
+        robot_id=robot_id,
         thresholds=_thresholds(raw.get("thresholds")),
     )

@@ -1,7 +1,10 @@
 # SPDX-License-Identifier: Apache-2.0
 """Signing of bimprojd commands (lcmtypes/command_t.lcm, DESIGN.md §5).
 
-``mac = HMAC-SHA256(key[key_id], command LCM-encoded with mac = 32 zero bytes)``; the
+``mac = HMAC-SHA256(key[key_id], command LCM-encoded with mac = 32 zero bytes)``; a command
+for a robot with an id (``lcm.robot_id``, channels ``ID/BIMPROJ_*``) has ``b"bimproj-robot:" ID
+b"\n"`` in front of those bytes, so a command captured on robot A's channels and replayed on robot
+B's is refused there (and one signed without a robot id works only on a daemon without one). The
 daemon checks ``auth_utime`` against its wall clock (replay window) and refuses a nonce it
 has seen within the window. Key files hold lines ``KEY_ID HEX_KEY`` and must be readable by
 their owner only, exactly as the daemon requires.
@@ -64,19 +67,23 @@ def load_key_file(path: str | os.PathLike[str]) -> dict[str, bytes]:
     return keys
 
 
-def canonical_bytes(cmd: Any) -> bytes:
-    """The bytes the MAC covers: ``cmd`` encoded with ``mac`` set to zeros."""
+def canonical_bytes(cmd: Any, robot_id: str = "") -> bytes:
+    """The bytes the MAC covers: ``cmd`` encoded with ``mac`` set to zeros, for ``robot_id`` ("" =
+    a daemon without a robot id). The encoding starts with command_t's fingerprint, never
+    ``b"bimproj-"``, so the robot forms cannot equal each other or the bare one."""
+    head = f"bimproj-robot:{msgs.channels.validate_robot_id(robot_id)}\n".encode() if robot_id else b""
     saved = cmd.mac
     try:
         cmd.mac = [0] * MAC_BYTES
-        return bytes(cmd.encode())
+        return head + bytes(cmd.encode())
     finally:
         cmd.mac = saved
 
 
-def sign(cmd: Any, key: bytes) -> Any:
-    """Sets ``cmd.mac`` in place (auth fields must already be set) and returns ``cmd``."""
-    digest = hmac.new(key, canonical_bytes(cmd), hashlib.sha256).digest()
+def sign(cmd: Any, key: bytes, robot_id: str = "") -> Any:
+    """Sets ``cmd.mac`` in place for the robot ``robot_id`` (auth fields must already be set) and
+    returns ``cmd``."""
+    digest = hmac.new(key, canonical_bytes(cmd, robot_id), hashlib.sha256).digest()
     # LCM int8_t arrays are signed in Python.
     cmd.mac = [b - 256 if b > 127 else b for b in digest]
     return cmd
@@ -91,9 +98,10 @@ def make_command(
     goal_id: str = "",
     now_us: int | None = None,
     nonce: int | None = None,
+    robot_id: str = "",
 ) -> Any:
-    """A signed ``command_t``: ``utime`` and ``auth_utime`` are the wall clock [us] unless
-    given, ``nonce`` a random int64 unless given."""
+    """A ``command_t`` signed for ``robot_id`` ("" = a daemon without one): ``utime`` and
+    ``auth_utime`` are the wall clock [us] unless given, ``nonce`` a random int64 unless given."""
     cmd = msgs.TYPES["command_t"]()
     now = int(time.time() * 1e6) if now_us is None else int(now_us)
     cmd.utime = now
@@ -104,11 +112,12 @@ def make_command(
     cmd.key_id = key_id
     cmd.auth_utime = now
     cmd.nonce = secrets.randbits(63) if nonce is None else int(nonce)
-    return sign(cmd, key)
+    return sign(cmd, key, robot_id)
 
 
-def verify(cmd: Any, key: bytes) -> bool:
-    """True when ``cmd.mac`` is the MAC of ``cmd`` under ``key`` (time and nonce not checked)."""
-    want = hmac.new(key, canonical_bytes(cmd), hashlib.sha256).digest()
+def verify(cmd: Any, key: bytes, robot_id: str = "") -> bool:
+    """True when ``cmd.mac`` is the MAC of ``cmd`` under ``key`` for ``robot_id`` (time and nonce
+    not checked)."""
+    want = hmac.new(key, canonical_bytes(cmd, robot_id), hashlib.sha256).digest()
     got = bytes((b + 256) % 256 for b in cmd.mac)
     return hmac.compare_digest(want, got)

@@ -62,6 +62,37 @@ def _cmd_sitemap_info(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _robot_id(text: str) -> str:
+    """--robot: a robot id as lcmtypes/channels.txt defines it (its channels are ID/BIMPROJ_*)."""
+    from . import msgs
+
+    try:
+        return msgs.channels.validate_robot_id(text)
+    except ValueError as e:
+        raise argparse.ArgumentTypeError(str(e)) from None
+
+
+def _add_robot(p: argparse.ArgumentParser, what: str) -> None:
+    p.add_argument("--robot", type=_robot_id, default=None, metavar="ID",
+                   help=f"{what} the robot with this id (lcm.robot_id; channels ID/BIMPROJ_*; default "
+                        "$BIMPROJ_ROBOT_ID, else none: the bare channel names)")
+
+
+def _robot(args: argparse.Namespace) -> str:
+    """--robot, else $BIMPROJ_ROBOT_ID (checked like --robot), else ""."""
+    if args.robot is not None:
+        return str(args.robot)
+    env = os.environ.get("BIMPROJ_ROBOT_ID", "")
+    try:
+        return _robot_id(env)
+    except argparse.ArgumentTypeError as e:
+        raise _UsageError(f"$BIMPROJ_ROBOT_ID: {e}") from None
+
+
+class _UsageError(Exception):
+    """A bad option value found after parsing (exit 2, one line)."""
+
+
 def _date(text: str) -> dt.date:
     try:
         return dt.date.fromisoformat(text)
@@ -172,7 +203,7 @@ def _cmd_publish(args: argparse.Namespace) -> int:
         print("bimproj: error: --period and --timeout must be > 0, --serve >= 0", file=sys.stderr)
         return EXIT_USAGE
     opts = PublishOptions(Path(args.dir), args.lcm_url, args.repeat_until_acked, args.serve, args.period,
-                          args.timeout, args.no_mesh, args.max_mesh_bytes)
+                          args.timeout, args.no_mesh, args.max_mesh_bytes, robot_id=_robot(args))
     report = publish(opts)
     print(json.dumps(report, indent=2))
     return EXIT_OK
@@ -267,6 +298,7 @@ def _cmd_cmd(args: argparse.Namespace) -> int:
     if args.key_id not in keys:
         print(f"bimproj: error: key id '{args.key_id}' not in {args.key_file}", file=sys.stderr)
         return EXIT_FAILED
+    robot = _robot(args)
     rest = list(args.args)
     goal = args.goal or ""
     if args.verb == "goto" and not goal:
@@ -274,8 +306,8 @@ def _cmd_cmd(args: argparse.Namespace) -> int:
             print("bimproj: error: goto needs a GOAL", file=sys.stderr)
             return EXIT_USAGE
         goal = rest.pop(0)
-    cmd = auth.make_command(args.verb, rest, key=keys[args.key_id], key_id=args.key_id, goal_id=goal)
-    lcm.LCM(args.lcm_url).publish(msgs.channels.COMMAND, cmd.encode())
+    cmd = auth.make_command(args.verb, rest, key=keys[args.key_id], key_id=args.key_id, goal_id=goal, robot_id=robot)
+    lcm.LCM(args.lcm_url).publish(msgs.channels.for_robot(robot).COMMAND, cmd.encode())
     return EXIT_OK
 
 
@@ -313,15 +345,17 @@ def _cmd_trigger(args: argparse.Namespace) -> int:
     if not (args.timeout > 0) or (verb == "run" and not (args.run_timeout > 0)):
         print("bimproj: error: --timeout and --run-timeout must be > 0", file=sys.stderr)
         return EXIT_USAGE
+    robot = _robot(args)
     k = _trigger_key(args)
     if isinstance(k, int):
         return k
     ans = triggers.send(args.lcm_url, verb, key=k[1], key_id=k[0], goal_id=goal, timeout_s=args.timeout,
-                        summary_timeout_s=args.run_timeout if verb == "run" else None)
+                        summary_timeout_s=args.run_timeout if verb == "run" else None, robot_id=robot)
     what = f"{verb} {goal}".strip()
     out: dict[str, object] = {"verb": verb, "goal_id": goal, "nonce": ans.nonce, "waited_s": round(ans.waited_s, 3)}
     if ans.ack is None:
-        out.update(result="timeout", reason=f"no answer from bimprojd within {args.timeout} s on {args.lcm_url}")
+        out.update(result="timeout", reason=f"no answer from bimprojd{f' {robot}' if robot else ''} within {args.timeout} s "
+                                            f"on {args.lcm_url}")
         code = EXIT_TIMEOUT
     else:
         a = ans.ack
@@ -370,6 +404,7 @@ def _cmd_status(args: argparse.Namespace) -> int:
 
     from . import msgs
 
+    robot = _robot(args)
     if args.watch:
         from . import triggers
 
@@ -377,7 +412,7 @@ def _cmd_status(args: argparse.Namespace) -> int:
             print(json.dumps(status_to_dict(m)), flush=True)
 
         try:
-            n = triggers.watch_status(args.lcm_url, args.timeout or 0.0, show)
+            n = triggers.watch_status(args.lcm_url, args.timeout or 0.0, show, robot_id=robot)
         except KeyboardInterrupt:
             return EXIT_OK
         if n == 0:
@@ -388,7 +423,7 @@ def _cmd_status(args: argparse.Namespace) -> int:
         args.timeout = 5.0
     lc = lcm.LCM(args.lcm_url)
     got: list[object] = []
-    lc.subscribe(msgs.channels.STATUS, lambda _c, data: got.append(msgs.TYPES["status_t"].decode(data)))
+    lc.subscribe(msgs.channels.for_robot(robot).STATUS, lambda _c, data: got.append(msgs.TYPES["status_t"].decode(data)))
     deadline = time.monotonic() + args.timeout
     while not got and time.monotonic() < deadline:
         r, _, _ = select.select([lc.fileno()], [], [], max(0.0, deadline - time.monotonic()))
@@ -405,7 +440,8 @@ def _cmd_record(args: argparse.Namespace) -> int:
     from . import replay
 
     try:
-        return replay.record(args.out, args.lcm_url, regex=args.channels, duration_s=args.duration, force=args.force)
+        return replay.record(args.out, args.lcm_url, regex=args.channels, duration_s=args.duration, force=args.force,
+                             robot_id=_robot(args))
     except replay.ReplayError as e:
         print(f"bimproj: error: {e}", file=sys.stderr)
         return e.code
@@ -428,7 +464,7 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     progress = (lambda s: print(f"bimproj replay: {s}", file=sys.stderr)) if args.verbose else None
     try:
         st = replay.replay(args.log, args.lcm_url, key=key, speed=args.speed, step_s=args.step,
-                           timeout_s=args.timeout, progress=progress)
+                           timeout_s=args.timeout, progress=progress, robot_id=_robot(args))
     except replay.ReplayError as e:
         print(f"bimproj: error: {e}", file=sys.stderr)
         return e.code
@@ -497,6 +533,7 @@ def build_parser() -> argparse.ArgumentParser:
     pb.add_argument("--no-mesh", action="store_true", help="send the site map without its triangle mesh")
     pb.add_argument("--max-mesh-bytes", type=int, default=8 << 20,
                     help="leave the mesh out (and say so) when it would exceed this encoded size [bytes]")
+    _add_robot(pb, "address the plan to")
     pb.set_defaults(func=_cmd_publish)
     cmd = sub.add_parser("cmd", help="send a signed command to bimprojd")
     cmd.add_argument("verb", choices=["align", "goto", "relocalize", "project", "stop", "blank", "next", "reset", "run",
@@ -506,6 +543,7 @@ def build_parser() -> argparse.ArgumentParser:
     cmd.add_argument("--key-file", required=True, help="file of 'KEY_ID HEX_KEY' lines, mode 0600")
     cmd.add_argument("--key-id", required=True)
     cmd.add_argument("--lcm-url", default=DEFAULT_LCM_URL)
+    _add_robot(cmd, "sign for and send to")
     cmd.set_defaults(func=_cmd_cmd)
     st = sub.add_parser("status", help="print one bimprojd STATUS as JSON (--watch: one JSON line per change)")
     st.add_argument("--lcm-url", default=DEFAULT_LCM_URL)
@@ -513,6 +551,7 @@ def build_parser() -> argparse.ArgumentParser:
                     help="seconds to wait for a STATUS (default 5); with --watch: stop after this long (default: never)")
     st.add_argument("--watch", action="store_true", help="keep printing STATUS whenever state, goal, light or error change")
     st.add_argument("--json", action="store_true", help="JSON output (the default; accepted for symmetry with the triggers)")
+    _add_robot(st, "listen to")
     st.set_defaults(func=_cmd_status)
     trig = {
         "align": "align the local map to the BIM now", "goto": "navigate to plan goal GOAL",
@@ -533,6 +572,7 @@ def build_parser() -> argparse.ArgumentParser:
             t.add_argument("--run-timeout", type=float, default=3600.0,
                            help="seconds to wait for the run summary once the run is accepted (default 3600)")
         t.add_argument("--json", action="store_true", help="print the answer (and the run summary) as JSON")
+        _add_robot(t, "sign for and send to")
         t.set_defaults(func=_cmd_trigger)
     rd = sub.add_parser("render", help="render the projector frame of a plan from a pose -> PNG (docs/render.md)")
     rd.add_argument("--plan", required=True, metavar="DIR", help="plan directory written by `bimproj plan`")
@@ -547,7 +587,9 @@ def build_parser() -> argparse.ArgumentParser:
                                        "(docs/record-replay.md)")
     rc.add_argument("--out", required=True, metavar="LOG", help="LCM log file to write")
     rc.add_argument("--lcm-url", default=DEFAULT_LCM_URL)
-    rc.add_argument("--channels", metavar="REGEX", help="channels to record (default BIMPROJ_.*: inputs and answers)")
+    rc.add_argument("--channels", metavar="REGEX", help="channels to record (default BIMPROJ_.*, with --robot "
+                    "ID/BIMPROJ_.*: inputs and answers)")
+    _add_robot(rc, "record")
     rc.add_argument("--duration", type=float, metavar="SECONDS", help="stop after this long")
     rc.add_argument("--force", action="store_true", help="overwrite LOG")
     rc.set_defaults(func=_cmd_record)
@@ -563,6 +605,7 @@ def build_parser() -> argparse.ArgumentParser:
     rp.add_argument("--key-id", help="which key re-signs (default $BIMPROJ_KEY_ID)")
     rp.add_argument("--json", action="store_true", help="print the replay's figures as JSON")
     rp.add_argument("-v", "--verbose", action="store_true", help="say each re-signed command on stderr")
+    _add_robot(rp, "replay the recorded channels of (and re-sign for)")
     rp.set_defaults(func=_cmd_replay)
     return p
 
@@ -580,6 +623,9 @@ def main(argv: Sequence[str] | None = None) -> int:
         # planning errors carry their own exit code (bimproj.planning.errors)
         print(f"bimproj: error: {e}", file=sys.stderr)
         return int(getattr(e, "exit_code", EXIT_FAILED))
+    except _UsageError as e:
+        print(f"bimproj: error: {e}", file=sys.stderr)
+        return EXIT_USAGE
     except KeyboardInterrupt:
         print("bimproj: interrupted", file=sys.stderr)
         return 130

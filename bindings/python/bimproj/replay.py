@@ -60,10 +60,11 @@ class ReplayError(Exception):
         self.code = code
 
 
-def input_channels() -> list[str]:
+def input_channels(robot_id: str = "") -> list[str]:
+    """The daemon's inputs on the channels of the robot ``robot_id``."""
     from . import msgs
 
-    c = msgs.channels
+    c = msgs.channels.for_robot(robot_id)
     return [c.LIDAR_SCAN, c.ODOMETRY, c.SITE_MAP, c.PLAN, c.CAMERA_FRAME]
 
 
@@ -121,14 +122,14 @@ class ReplayStats:
 class _Daemon:
     """The replayed daemon as seen through its STATUS."""
 
-    def __init__(self, lc: Any) -> None:
+    def __init__(self, lc: Any, robot_id: str = "") -> None:
         from . import msgs
 
         self.lc = lc
         self.utime = -1
         self.state = ""
         self.status_t = msgs.TYPES["status_t"]
-        lc.subscribe(msgs.channels.STATUS, self._on_status)
+        lc.subscribe(msgs.channels.for_robot(robot_id).STATUS, self._on_status)
 
     def _on_status(self, _channel: str, data: bytes) -> None:
         try:
@@ -156,7 +157,7 @@ class _Daemon:
         return True
 
 
-def _authentic_nonces(path: str | os.PathLike[str]) -> set[int]:
+def _authentic_nonces(path: str | os.PathLike[str], robot_id: str = "") -> set[int]:
     """Nonces of the commands the recorded daemon authenticated (COMMAND_ACK accepted or
     refused); a separate pass, since an answer is logged after its command."""
     from . import msgs
@@ -165,7 +166,7 @@ def _authentic_nonces(path: str | os.PathLike[str]) -> set[int]:
     out: set[int] = set()
     log = open_log(path)
     while (e := _read(log)) is not None:
-        if e.channel == msgs.channels.COMMAND_ACK:
+        if e.channel == msgs.channels.for_robot(robot_id).COMMAND_ACK:
             try:
                 a = ack_t.decode(e.data)
             except Exception:
@@ -190,8 +191,11 @@ def _utime(data: bytes) -> int:
 
 def replay(path: str | os.PathLike[str], url: str, *, key: tuple[str, bytes] | None = None,
            speed: float | None = None, step_s: float = 0.1, timeout_s: float = 30.0,
-           channels: list[str] | None = None, progress: Callable[[str], None] | None = None) -> ReplayStats:
-    """Publish the inputs recorded in `path` on `url` (see the module docstring). Raises
+           channels: list[str] | None = None, progress: Callable[[str], None] | None = None,
+           robot_id: str = "") -> ReplayStats:
+    """Publish the inputs recorded in `path` on `url` (see the module docstring), for the robot
+    ``robot_id``: the log's channels of that robot go out as recorded (the same names), and its
+    commands are re-signed for it. Raises
     ReplayError (with its exit code) on a bad log, a daemon that does not keep up (13) or one
     that does not reach the state a recorded command was sent in (EXIT_DIVERGED)."""
     import lcm
@@ -199,17 +203,18 @@ def replay(path: str | os.PathLike[str], url: str, *, key: tuple[str, bytes] | N
     from . import auth, msgs
 
     check_local_url(url)
+    c = msgs.channels.for_robot(robot_id)  # a bad id fails before the log or the bus is touched
     log = open_log(path)
     size = log.size()
     # The first event before any socket is opened: a file with no complete event never touches the bus.
     pending = _read(log)
     if pending is None:
         raise ReplayError(EXIT_NOT_A_LOG, f"{path}: not an LCM log (no complete event)")
-    chans = set(channels if channels is not None else input_channels())
-    authentic = _authentic_nonces(path) if key is not None else set()
-    clock = {msgs.channels.LIDAR_SCAN, msgs.channels.ODOMETRY}
+    chans = set(channels if channels is not None else input_channels(robot_id))
+    authentic = _authentic_nonces(path, robot_id) if key is not None else set()
+    clock = {c.LIDAR_SCAN, c.ODOMETRY}
     lc = lcm.LCM(url)
-    d = _Daemon(lc)
+    d = _Daemon(lc, robot_id)
     st = ReplayStats()
     t0 = time.monotonic()
     first_ts: int | None = None
@@ -234,20 +239,20 @@ def replay(path: str | os.PathLike[str], url: str, *, key: tuple[str, bytes] | N
         end_of_last = log.tell()
         st.events += 1
         ch, data = e.channel, bytes(e.data)
-        if ch == msgs.channels.STATUS:
+        if ch == c.STATUS:
             try:
                 recorded_state = msgs.TYPES["status_t"].decode(data).state_name
             except Exception:
                 pass
             continue
-        if ch != msgs.channels.COMMAND and ch not in chans:
+        if ch != c.COMMAND and ch not in chans:
             continue
         if speed is not None:
             first_ts = e.timestamp if first_ts is None else first_ts
             lag = (e.timestamp - first_ts) * 1e-6 / speed - (time.monotonic() - t0)
             if lag > 0:
                 d.pump(lag)
-        if ch == msgs.channels.COMMAND:
+        if ch == c.COMMAND:
             try:
                 rec = msgs.TYPES["command_t"].decode(data)
             except Exception:
@@ -275,7 +280,8 @@ def replay(path: str | os.PathLike[str], url: str, *, key: tuple[str, bytes] | N
                     raise ReplayError(EXIT_DIVERGED, f"replay diverged: the recorded '{what}' "
                                       f"was sent in state {recorded_state}; the replayed daemon is {d.state or 'silent'} "
                                       f"after {timeout_s:g} s")
-            cmd = auth.make_command(rec.verb, list(rec.args), key=key[1], key_id=key[0], goal_id=rec.goal_id)
+            cmd = auth.make_command(rec.verb, list(rec.args), key=key[1], key_id=key[0], goal_id=rec.goal_id,
+                                    robot_id=robot_id)
             lc.publish(ch, cmd.encode())
             st.commands_resigned += 1
             say(f"command '{rec.verb}' re-signed and sent")
@@ -286,7 +292,7 @@ def replay(path: str | os.PathLike[str], url: str, *, key: tuple[str, bytes] | N
             u = _utime(data)
             st.first_utime = st.first_utime or u
             st.last_utime = max(st.last_utime, u)
-            if ch == msgs.channels.ODOMETRY:
+            if ch == c.ODOMETRY:
                 last_odom = u
                 if speed is None and (last_wait_utime < 0 or u - last_wait_utime >= step_s * 1e6):
                     last_wait_utime = u
@@ -309,14 +315,17 @@ def replay(path: str | os.PathLike[str], url: str, *, key: tuple[str, bytes] | N
 # ------------------------------------------------------------------------------ record
 
 
-def default_record_regex() -> str:
-    """Everything bimproj says on the bus: the inputs a replay needs and the daemon's answers
-    (STATUS, ALIGNMENT, ...) to compare the replay against. LCM's own LCM_SELF_TEST is left out."""
-    return "BIMPROJ_.*"
+def default_record_regex(robot_id: str = "") -> str:
+    """Everything bimproj says on the bus for the robot ``robot_id``: the inputs a replay needs and
+    the daemon's answers (STATUS, ALIGNMENT, ...) to compare the replay against. LCM's own
+    LCM_SELF_TEST and other robots' channels are left out (lcm-logger matches the whole name)."""
+    from . import msgs
+
+    return msgs.channels.for_robot(robot_id).prefix + "BIMPROJ_.*"
 
 
 def record(out: str | os.PathLike[str], url: str, *, regex: str | None = None, duration_s: float | None = None,
-           force: bool = False, logger: str = "lcm-logger") -> int:
+           force: bool = False, logger: str = "lcm-logger", robot_id: str = "") -> int:
     """Run lcm-logger on `url` into `out` until SIGINT/SIGTERM or `duration_s`; 0, or 1 when it failed.
     lcm-logger 1.4.0 (Debian 12) has no short `-l`: the URL goes as --lcm-url=."""
     exe = shutil.which(logger)
@@ -327,7 +336,11 @@ def record(out: str | os.PathLike[str], url: str, *, regex: str | None = None, d
         raise ReplayError(1, f"{p}: exists (pass --force to overwrite)")
     if not p.parent.is_dir():
         raise ReplayError(1, f"{p.parent}: no such directory")
-    argv = [exe, "-q", "-f", f"--lcm-url={url}", f"--channel={regex or default_record_regex()}", str(p)]
+    try:
+        default = default_record_regex(robot_id)
+    except ValueError as e:
+        raise ReplayError(2, str(e)) from None
+    argv = [exe, "-q", "-f", f"--lcm-url={url}", f"--channel={regex or default}", str(p)]
     proc = subprocess.Popen(argv)
 
     def stop(_sig: int, _frame: Any) -> None:
@@ -353,13 +366,13 @@ def record(out: str | os.PathLike[str], url: str, *, regex: str | None = None, d
 # ------------------------------------------------------------------------------ compare
 
 
-def decisions(path: str | os.PathLike[str]) -> dict[str, Any]:
+def decisions(path: str | os.PathLike[str], robot_id: str = "") -> dict[str, Any]:
     """The daemon's decisions in a recorded log, to compare a replay with its recording: the state
     sequence (each change with the STATUS utime it was first reported at, i.e. message time), every
     ALIGNMENT attempt (outcome, acceptance, T_bim_map), the NAV_GOALs and the COMMAND_ACK results."""
     from . import msgs
 
-    T, c = msgs.TYPES, msgs.channels
+    T, c = msgs.TYPES, msgs.channels.for_robot(robot_id)
     out: dict[str, Any] = {"states": [], "alignments": [], "nav_goals": [], "acks": []}
     log = open_log(path)
     while True:

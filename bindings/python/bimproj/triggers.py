@@ -38,14 +38,14 @@ class Answer:
 class _Bus:
     """One LCM handle with the daemon's answers collected as they arrive."""
 
-    def __init__(self, lcm_url: str) -> None:
+    def __init__(self, lcm_url: str, robot_id: str = "") -> None:
         import lcm
 
+        self.ch = ch = msgs.channels.for_robot(robot_id)  # before LCM: a bad id changes nothing
         self.lc = lcm.LCM(lcm_url)
         self.acks: list[Any] = []
         self.summaries: list[Any] = []
         self.status: Any = None
-        ch = msgs.channels
         self.lc.subscribe(ch.COMMAND_ACK, lambda _c, d: self._add(self.acks, "command_ack_t", d))
         self.lc.subscribe(ch.RUN_SUMMARY, lambda _c, d: self._add(self.summaries, "run_summary_t", d))
         self.lc.subscribe(ch.STATUS, lambda _c, d: setattr(self, "status", self._decode("status_t", d) or self.status))
@@ -75,13 +75,14 @@ class _Bus:
 
 
 def send(lcm_url: str, verb: str, *, key: bytes, key_id: str, goal_id: str = "", args: list[str] | None = None,
-         timeout_s: float = 5.0, summary_timeout_s: float | None = None) -> Answer:
-    """Sends ``verb`` signed with ``key`` and waits up to ``timeout_s`` for its COMMAND_ACK. For an
-    accepted ``run`` and ``summary_timeout_s`` not None, also waits that long for its RUN_SUMMARY."""
-    bus = _Bus(lcm_url)
-    cmd = auth.make_command(verb, args or [], key=key, key_id=key_id, goal_id=goal_id)
+         timeout_s: float = 5.0, summary_timeout_s: float | None = None, robot_id: str = "") -> Answer:
+    """Sends ``verb`` signed with ``key`` for the robot ``robot_id`` ("" = a daemon without one) on
+    that robot's COMMAND and waits up to ``timeout_s`` for its COMMAND_ACK. For an accepted ``run``
+    and ``summary_timeout_s`` not None, also waits that long for its RUN_SUMMARY."""
+    bus = _Bus(lcm_url, robot_id)
+    cmd = auth.make_command(verb, args or [], key=key, key_id=key_id, goal_id=goal_id, robot_id=robot_id)
     t0 = time.monotonic()
-    bus.lc.publish(msgs.channels.COMMAND, cmd.encode())
+    bus.lc.publish(bus.ch.COMMAND, cmd.encode())
     ans = Answer(verb, int(cmd.nonce))
     deadline = t0 + timeout_s
     while ans.ack is None and time.monotonic() < deadline:
@@ -99,11 +100,11 @@ def send(lcm_url: str, verb: str, *, key: bytes, key_id: str, goal_id: str = "",
     return ans
 
 
-def watch_status(lcm_url: str, timeout_s: float, on_status: Any, changes_only: bool = True) -> int:
-    """Calls ``on_status(status_t)`` for each STATUS (only those that differ from the previous one
-    in more than time and counters when ``changes_only``) until ``timeout_s`` (<= 0: forever).
-    Returns how many STATUS messages arrived."""
-    bus = _Bus(lcm_url)
+def watch_status(lcm_url: str, timeout_s: float, on_status: Any, changes_only: bool = True, robot_id: str = "") -> int:
+    """Calls ``on_status(status_t)`` for each STATUS of the robot ``robot_id`` (only those that
+    differ from the previous one in more than time and counters when ``changes_only``) until
+    ``timeout_s`` (<= 0: forever). Returns how many STATUS messages arrived."""
+    bus = _Bus(lcm_url, robot_id)
     seen, last_key = 0, None
     end = time.monotonic() + timeout_s if timeout_s > 0 else float("inf")
     last = None

@@ -43,6 +43,7 @@ class PublishOptions:
     timeout: float = 30.0  #: --repeat-until-acked gives up after this [s]
     no_mesh: bool = False
     max_mesh_bytes: int = 8 << 20
+    robot_id: str = ""  #: the robot the plan is for: its channels ID/BIMPROJ_* ("" = the bare names)
 
 
 def load_plan_dir(d: Path) -> tuple[dict[str, Any], SiteMap]:
@@ -166,6 +167,7 @@ class Publisher:
         from .. import msgs
 
         self.opts = opts
+        self.channels = msgs.channels.for_robot(opts.robot_id)  # a bad id fails before anything is read or sent
         self.data, site = load_plan_dir(opts.dir)
         self.site_msg = site_map_message(site, with_mesh=not opts.no_mesh)
         self.mesh = "omitted (--no-mesh)" if opts.no_mesh else "included"
@@ -179,7 +181,6 @@ class Publisher:
         self.plan_msg = plan_message(self.data)
         self.site_bytes = len(self.site_msg.encode())
         self.plan_bytes = len(self.plan_msg.encode())
-        self.channels = msgs.channels
         self.command_t, self.status_t = msgs.TYPES["command_t"], msgs.TYPES["status_t"]
         self.lc = lcm.LCM(opts.lcm_url)
         self.sends = 0
@@ -248,7 +249,7 @@ class Publisher:
 
     def report(self) -> dict[str, Any]:
         return {
-            "dir": str(self.opts.dir), "lcm_url": self.opts.lcm_url, "site_id": self.site_msg.site_id,
+            "dir": str(self.opts.dir), "lcm_url": self.opts.lcm_url, "robot_id": self.opts.robot_id, "site_id": self.site_msg.site_id,
             "plan_id": self.plan_msg.plan_id, "site_map_bytes": self.site_bytes, "plan_bytes": self.plan_bytes,
             "surfaces": self.site_msg.num_surfaces, "mesh": self.mesh, "mesh_triangles": self.site_msg.mesh.num_triangles,
             "goals": self.plan_msg.num_goals, "items": self.plan_msg.num_items, "sends": self.sends,
@@ -264,6 +265,7 @@ def publish(opts: PublishOptions) -> dict[str, Any]:
     pub.run()
     rep = pub.report()
     if opts.repeat_until_acked and not pub.acked:
-        raise NotAckedError(f"no STATUS with site {rep['site_id']} and plan {rep['plan_id']} within {opts.timeout:g} s "
+        who = f" from robot {opts.robot_id}" if opts.robot_id else ""
+        raise NotAckedError(f"no STATUS{who} with site {rep['site_id']} and plan {rep['plan_id']} within {opts.timeout:g} s "
                             f"on {opts.lcm_url} ({pub.sends} sends)")
     return rep
