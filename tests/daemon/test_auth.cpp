@@ -128,3 +128,37 @@ TEST(Auth, KeyFilePermissionsAndFormat) {
   EXPECT_FALSE(k2.load("/nonexistent/keys", &err));
   EXPECT_EQ(k2.size(), 0u);
 }
+
+// Several robots on one site network (lcm.robot_id): the MAC covers the robot id, so a command
+// signed for robot A (and captured on A's channel) is refused by robot B with the same key, and
+// the bare form (no robot id) stays what signers computed before robot ids existed.
+TEST(Auth, RobotIdIsBoundIntoTheMac) {
+  KeyStore keys;
+  ASSERT_TRUE(keys.add("ops", kKey));
+  auto for_robot = [](const std::string& robot, int64_t nonce) {
+    bimproj::command_t c = signed_cmd("run", kNow, nonce);
+    const auto mac = bimprojd::hmac_sha256(kKey, bimprojd::canonical_command_bytes(c, robot));
+    std::memcpy(c.mac, mac.data(), 32);
+    return c;
+  };
+  // The bare bytes are unchanged: the encoded message, nothing in front.
+  const auto bare = bimprojd::canonical_command_bytes(signed_cmd("run", kNow, 1));
+  const auto robot_a = bimprojd::canonical_command_bytes(signed_cmd("run", kNow, 1), "A");
+  ASSERT_EQ(robot_a.size(), bare.size() + std::strlen("bimproj-robot:A\n"));
+  EXPECT_EQ(0, std::memcmp(robot_a.data(), "bimproj-robot:A\n", 16));
+  EXPECT_EQ(0, std::memcmp(robot_a.data() + 16, bare.data(), bare.size()));
+  // The bare form cannot look like a robot form: it starts with command_t's fingerprint.
+  EXPECT_NE(0, std::memcmp(bare.data(), "bimproj-", 8));
+
+  CommandAuthenticator a(&keys, 5.0, 65536, "A"), b(&keys, 5.0, 65536, "B"), none(&keys, 5.0);
+  std::string why;
+  EXPECT_EQ(a.verify(for_robot("A", 10), kNow, &why), AuthResult::kOk) << why;
+  EXPECT_EQ(b.verify(for_robot("A", 10), kNow, &why), AuthResult::kBadMac);  // A's command replayed on B
+  EXPECT_NE(why.find("signed for a robot other than 'B'"), std::string::npos) << why;
+  EXPECT_EQ(b.verify(for_robot("", 11), kNow, &why), AuthResult::kBadMac);
+  EXPECT_NE(why.find("signed for no robot id, this is robot 'B'"), std::string::npos) << why;
+  EXPECT_EQ(none.verify(for_robot("A", 12), kNow, &why), AuthResult::kBadMac);
+  EXPECT_NE(why.find("this daemon has none"), std::string::npos) << why;
+  EXPECT_EQ(none.verify(for_robot("", 13), kNow, &why), AuthResult::kOk) << why;
+  EXPECT_EQ(b.verify(for_robot("B", 10), kNow, &why), AuthResult::kOk) << why;  // B's own, same nonce as A's: fine
+}

@@ -107,3 +107,20 @@ TEST(DaemonConfig, TrafficOffTheHostMustBeMeant) {
   EXPECT_EQ(err, "lcm.url: ttl must be an integer in [0, 255]");
   EXPECT_FALSE(bimprojd::parse_safe_state_config("lcm.url = udpm://239.255.76.67:7667?ttl=3\n", &c, &err));
 }
+
+TEST(DaemonConfig, RobotIdIsChecked) {
+  Config c;
+  std::string err;
+  EXPECT_EQ(c.lcm_robot_id, "");  // default: the bare channel names, as before robot ids
+  ASSERT_TRUE(parse_config("lcm.robot_id = site3-arm_2\n", &c, &err)) << err;
+  EXPECT_EQ(c.lcm_robot_id, "site3-arm_2");
+  ASSERT_TRUE(parse_config("lcm.robot_id =\n", &c, &err)) << err;
+  EXPECT_EQ(c.lcm_robot_id, "");
+  c.lcm_robot_id = "keep";
+  EXPECT_FALSE(parse_config("lcm.robot_id = a/b\n", &c, &err));
+  EXPECT_EQ(err, "line 1: lcm.robot_id: robot id 'a/b' may only hold A-Z a-z 0-9 _ -");
+  EXPECT_FALSE(parse_config("lcm.robot_id = r2 d2\n", &c, &err));
+  EXPECT_FALSE(parse_config("lcm.robot_id = abcdefghijklmnopq\n", &c, &err));  // 17
+  EXPECT_NE(err.find("longer than 16"), std::string::npos) << err;
+  EXPECT_EQ(c.lcm_robot_id, "keep");  // a refused file changes nothing
+}
