@@ -14,7 +14,7 @@ from pathlib import Path
 
 import pytest
 import yaml
-from conftest import BUILD, ROOT, SLOWDOWN
+from conftest import ROOT, SLOWDOWN
 
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(ROOT / "sim"))  # bimproj_sim, as test_sim.py does
