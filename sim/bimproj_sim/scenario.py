@@ -63,7 +63,8 @@ def _num(d: dict[str, Any], key: str, default: float, path: str, lo: float | Non
 
 
 # Set by the sim itself for a --daemon run: overriding them would cut the daemon off the run.
-_SIM_OWNED_DAEMON_KEYS = {"lcm.url", "auth.key_file", "state.dir"}
+# lcm.robot_id too: the daemon must use the channels the sim uses (the scenario's robot_id / --robot).
+_SIM_OWNED_DAEMON_KEYS = {"lcm.url", "lcm.robot_id", "auth.key_file", "state.dir"}
 
 
 def _daemon_config(cfg: Any) -> list[tuple[str, str]]:
