@@ -54,6 +54,7 @@ def scenario_two_robots(bin_dir: Path, work: Path, scenarios: dict[str, Path], t
             stdout=log, stderr=subprocess.STDOUT)
     replayed_nonce = None
     cli_status: dict[str, Any] = {}
+    cli_trigger: dict[str, Any] = {}
     end = time.monotonic() + timeout_s
     while any(p.poll() is None for p in sims.values()) and time.monotonic() < end:
         if select.select([lc.fileno()], [], [], 0.05)[0]:
@@ -62,11 +63,20 @@ def scenario_two_robots(bin_dir: Path, work: Path, scenarios: dict[str, Path], t
         if replayed_nonce is None and "A" in captured and "B" in status:
             lc.publish(ch["B"].COMMAND, captured["A"])
             replayed_nonce = int(msgs.TYPES["command_t"].decode(captured["A"]).nonce)
-        # The CLI addresses one robot: `bimproj status --robot A` sees A's daemon only.
-        if not cli_status and "A" in status and status["A"].plan_id:
+        # The CLI addresses one robot (after B's answer to the replay is in: while a command line
+        # runs, this process does not read the bus). `bimproj status --robot A` sees A's daemon;
+        # `bimproj relocalize --robot A` during A's run is signed for A, answered by A, and refused
+        # (a run is in progress), which changes nothing.
+        replay_answered = replayed_nonce is not None and any(a.nonce == replayed_nonce for a in acks["B"])
+        a_running = any(a.verb == "run" and a.result == a.RESULT_ACCEPTED for a in acks["A"])
+        if replay_answered and a_running and not cli_status:
             r = subprocess.run([str(bin_dir / "bimproj"), "status", "--robot", "A", "--lcm-url", URL, "--timeout", "10"],
                                capture_output=True, text=True, timeout=60)
             cli_status = {"rc": r.returncode, "stdout": r.stdout, "stderr": r.stderr[-500:]}
+            r = subprocess.run([str(bin_dir / "bimproj"), "relocalize", "--robot", "A", "--key-file", str(key_file),
+                                "--key-id", "ops", "--lcm-url", URL, "--timeout", "10", "--json"],
+                               capture_output=True, text=True, timeout=60)
+            cli_trigger = {"rc": r.returncode, "stdout": r.stdout, "stderr": r.stderr[-500:]}
     for p in sims.values():
         if p.poll() is None:
             p.terminate()
@@ -77,7 +87,7 @@ def scenario_two_robots(bin_dir: Path, work: Path, scenarios: dict[str, Path], t
             lc.handle()
     replay_ack = next(({"result": int(a.result), "reason": a.reason} for a in acks["B"] if a.nonce == replayed_nonce), None)
     print(json.dumps({"rc": {r: p.returncode for r, p in sims.items()}, "replayed_nonce": replayed_nonce,
-                      "replay_ack_on_B": replay_ack, "cli_status": cli_status,
+                      "replay_ack_on_B": replay_ack, "cli_status": cli_status, "cli_trigger": cli_trigger,
                       "acks": {r: [(a.verb, int(a.result), int(a.nonce)) for a in v] for r, v in acks.items()},
                       "captured": sorted(captured)}))
     sys.stdout.flush()

@@ -67,11 +67,15 @@ def test_two_robots_side_by_side_without_cross_talk(netns: str, bin_dir: Path, t
     assert ack is not None and ack["result"] == 2, seen  # RESULT_REJECTED
     assert "signed for a robot other than 'B'" in ack["reason"], ack
     assert reps["B"]["messages"]["daemon_last_status"]["cmds_rejected_auth"] == 1
-    assert reps["A"]["messages"]["daemon_last_status"]["cmds_rejected_auth"] == 0
     assert all(n != seen["replayed_nonce"] for v, _res, n in seen["acks"]["A"] if v != "run"), seen
-    # `bimproj status --robot A` answered with A's STATUS.
+    # `bimproj status --robot A` answered with A's STATUS; `bimproj relocalize --robot A` was signed
+    # for A and answered by A: refused (exit 11) since A's run was in progress.
     cs = seen["cli_status"]
     assert cs and cs["rc"] == 0 and json.loads(cs["stdout"])["plan_id"], cs
+    ct = seen["cli_trigger"]
+    assert ct and ct["rc"] == 11 and json.loads(ct["stdout"])["result"] == "refused", ct
+    assert "is in progress; send stop first" in json.loads(ct["stdout"])["reason"], ct
+    assert reps["A"]["messages"]["daemon_last_status"]["cmds_rejected_auth"] == 0  # it authenticated
 
 
 # --------------------------------------------------------------------------- without a bus
