@@ -157,3 +157,39 @@ def test_sim_mission_configures_and_signs_for_its_robot(tmp_path: Path) -> None:
     own.verb, own.result, own.nonce, own.reason = "run", A.RESULT_REFUSED, sent[0][1].nonce, "no plan"
     m.on_ack(own)
     assert m.over and m.run_refused == "no plan"
+
+
+def test_record_and_replay_take_one_robot_of_a_shared_bus(bin_dir: Path, netns: str, tmp_path: Path) -> None:
+    import lcm
+    from bimproj import msgs, replay
+
+    assert replay.default_record_regex() == "BIMPROJ_.*" and replay.default_record_regex("A") == "A/BIMPROJ_.*"
+    assert replay.input_channels("A") == [f"A/{c}" for c in replay.input_channels()]
+    p = tmp_path / "shared.lcmlog"
+    w = lcm.EventLog(str(p), "w")
+    for i, ch in enumerate(("A/BIMPROJ_PLAN", "BIMPROJ_PLAN", "B/BIMPROJ_PLAN", "A/BIMPROJ_SITE_MAP")):
+        w.write_event(i, ch, msgs.TYPES[msgs.channels.TYPES[ch.split("/")[-1]]]().encode())
+    w.close()
+    url = "udpm://239.255.76.67:7667?ttl=0"
+    r = subprocess.run(["unshare", "--net", "sh", "-c", netns + f"{bin_dir / 'bimproj'} replay {p} --lcm-url '{url}' "
+                        "--robot A --speed 100 --json"], capture_output=True, text=True, timeout=120)
+    assert r.returncode == 0, r.stderr
+    assert json.loads(r.stdout)["published"] == {"A/BIMPROJ_PLAN": 1, "A/BIMPROJ_SITE_MAP": 1}, r.stdout
+
+
+def test_programs_use_their_robots_channel_set() -> None:
+    """The daemon, the package and the sim name channels through their robot's set (ch_.STATUS,
+    self.ch.STATUS, for_robot(id)), never the bare constants: a bare name ignores lcm.robot_id and
+    talks to the robot without an id (or to nobody). Catches code merged from before robot ids."""
+    import re
+
+    bare_cpp = re.compile(r"bimproj::channels::(?!for_robot\b|valid_robot_id\b|Set\b|ROBOT_)[A-Z][A-Z_]+")
+    bare_py = re.compile(r"msgs\.channels\.(?!for_robot\b|validate_robot_id\b|TYPES\b|ROBOT_|NAMES\b)[A-Z][A-Z_]+")
+    found = []
+    for pat, files in ((bare_cpp, [*(ROOT / "daemon" / "src").glob("*.cpp"), *(ROOT / "daemon" / "src").glob("*.hpp")]),
+                       (bare_py, [*(ROOT / "bindings" / "python" / "bimproj").rglob("*.py"), *(ROOT / "sim").rglob("*.py")])):
+        for f in files:
+            for n, line in enumerate(f.read_text().splitlines(), 1):
+                if pat.search(line.split("#")[0] if f.suffix == ".py" else line.split("//")[0]):
+                    found.append(f"{f.relative_to(ROOT)}:{n}: {line.strip()}")
+    assert not found, "\n".join(found)
