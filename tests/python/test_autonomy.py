@@ -74,15 +74,18 @@ def test_sim_operator_run_takes_the_lab_through_every_goal(netns: str, bin_dir: 
 def test_demo_script_runs_the_lab_as_separate_processes(netns: str, bin_dir: Path, tmp_path: Path) -> None:
     """tools/demo.sh (`make demo`) with the lab at full speed: plan, publish, bimprojd, the sim
     attached and `bimproj run`, each its own process; Table 1 and the IoU table printed beside the
-    paper's figures, report.json in the sim's format under OUT."""
+    paper's figures, report.json in the sim's format under OUT. With ROBOT=lab-1 every program
+    addresses that robot id (channels lab-1/BIMPROJ_*, `bimproj run --robot lab-1`, docs/robots.md);
+    the bare names are the other lab runs' (test_sim_operator_run_...)."""
     out = tmp_path / "demo"
-    env = dict(os.environ, BUILD=str(BUILD), OUT=str(out))
+    env = dict(os.environ, BUILD=str(BUILD), OUT=str(out), ROBOT="lab-1")
     r = subprocess.run([str(ROOT / "tools" / "demo.sh"), str(_fast_lab(tmp_path))], capture_output=True, text=True,
                        timeout=400 * SLOWDOWN, env=env)
     assert r.returncode == 0, (r.returncode, r.stdout[-3000:], r.stderr[-3000:])
     rep = json.loads((out / "report.json").read_text())
     _check_lab_run(rep, "external")
     assert (out / "report.md").is_file() and (out / "plan" / "plan.json").is_file()
+    assert "lcm.robot_id = lab-1\n" in (out / "daemon" / "bimprojd.conf").read_text()
     assert json.loads((out / "run_summary.json").read_text())["summary"]["outcome_name"] == "complete"
     assert "Table 1" in r.stdout and "89.45 %" in r.stdout and "12.51 cm" in r.stdout and "98.98 %" in r.stdout, r.stdout
     assert "matched ratio" in r.stdout and "Grille" in r.stdout, r.stdout
