@@ -416,7 +416,8 @@ def _cmd_status(args: argparse.Namespace) -> int:
         except KeyboardInterrupt:
             return EXIT_OK
         if n == 0:
-            print(f"bimproj: error: no STATUS within {args.timeout} s on {args.lcm_url}", file=sys.stderr)
+            print(f"bimproj: error: no STATUS on {msgs.channels.for_robot(robot).STATUS} within {args.timeout} s on "
+                  f"{args.lcm_url}", file=sys.stderr)
             return EXIT_TIMEOUT
         return EXIT_OK
     if args.timeout is None:
@@ -430,7 +431,8 @@ def _cmd_status(args: argparse.Namespace) -> int:
         if r:
             lc.handle()
     if not got:
-        print(f"bimproj: error: no STATUS within {args.timeout} s on {args.lcm_url}", file=sys.stderr)
+        print(f"bimproj: error: no STATUS on {msgs.channels.for_robot(robot).STATUS} within {args.timeout} s on "
+              f"{args.lcm_url}", file=sys.stderr)
         return EXIT_FAILED
     print(json.dumps(status_to_dict(got[0]), indent=2))
     return EXIT_OK
