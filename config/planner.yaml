@@ -60,3 +60,10 @@ search:
   los_end_margin: 0.02       # line-of-sight segments stop this short of the target [m]
   los_points: 16             # outline points checked for line of sight per object
   start: null                # [x, y] bim [m]: order goals by travel from here; null = set-cover order
+
+zone:
+  # The plan's work zone (docs/plan.md "Work zone", DESIGN.md §4.3): the spaces its goals stand
+  # in and its items are in, per storey and floor height, each footprint (convex hull) grown by
+  # `margin`; a goal in no space gives its storey's footprint. bimprojd (align.zone = plan)
+  # discards alignment hypotheses that put the robot outside it. The robot must start inside.
+  margin: 1.0                # [m]

@@ -315,6 +315,13 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"align.min_support", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_support, e); }},
       {"align.ambiguity_area_m2", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.align_ambiguity_area_m2, e); }},
       {"align.refine_robust_scale_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_refine_robust_scale_m, e); }},
+      {"align.zone", [&](const std::string& v, std::string* e) { return parse_choice(v, {"plan", "site"}, &c.align_zone, e); }},
+      {"align.hint_yaw_tolerance_deg", [&](const std::string& v, std::string* e) {
+         double d = 0;
+         if (!parse_double(v, 1, 180, &d, e)) return false;
+         c.align_hint_yaw_tolerance_rad = d * 3.14159265358979323846 / 180.0;
+         return true;
+       }},
       {"align.auto", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.align_auto, e); }},
       {"align.auto_retry_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 3600, &c.align_auto_retry_s, e); }},
       {"align.auto_min_walls", [&](const std::string& v, std::string* e) { return parse_int(v, 2, 100, &c.align_auto_min_walls, e); }},

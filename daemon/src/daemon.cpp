@@ -29,6 +29,8 @@
 #include <cstdio>
 #include <cstring>
 
+#include "coverage.hpp"
+#include "zone.hpp"
 #include "validate.hpp"
 
 namespace bimprojd {
@@ -489,7 +491,7 @@ void Daemon::handle_command(const bimproj::command_t& c) {
   } else if (run_.active() && manual) {
     ok = false;
     why = "run " + std::to_string(run_.run_id()) + " is in progress; send stop first";
-  } else if (c.verb == "align") ok = cmd_align(&why);
+  } else if (c.verb == "align") ok = cmd_align(c.args, &why);
   else if (c.verb == "goto") ok = cmd_goto(goal, &why);
   else if (c.verb == "project") ok = cmd_project(&why);
   else if (c.verb == "relocalize") ok = cmd_relocalize(&why);
@@ -541,18 +543,34 @@ void Daemon::publish_ack(const bimproj::command_t& c, int8_t result, const std::
   lcm_->publish(bimproj::channels::COMMAND_ACK, &a);
 }
 
-bool Daemon::cmd_align(std::string* why) {
+bool Daemon::cmd_align(const std::vector<std::string>& args, std::string* why) {
+  AlignHint hint;
+  if (!parse_align_hint(args, &hint, why)) return false;
   if (!site_map_) { *why = "no site map received yet"; return false; }
   if (state_ == State::kNavigating || state_ == State::kRelocalizing || state_ == State::kProjecting) {
     *why = std::string("busy in ") + state_name(state_) + "; send stop first";
     return false;
   }
   if (worker_.busy()) { *why = job_ == Job::kCheck ? "a camera check is running" : "a re-localisation is running"; return false; }
-  start_alignment(bimproj::alignment_t::TRIGGER_COMMAND);
+  // The hint replaces any earlier one (an `align` without near= drops it) and stays for the
+  // automatic attempts that follow, until an alignment is accepted.
+  const AlignHint before = hint_;
+  hint_ = hint;
+  if (!start_alignment(bimproj::alignment_t::TRIGGER_COMMAND, why)) {
+    hint_ = before;
+    return false;
+  }
   return true;
 }
 
-void Daemon::start_alignment(int8_t trigger) {
+bool Daemon::start_alignment(int8_t trigger, std::string* why) {
+  AlignZone zone;
+  const bimproj::plan_t* plan = have_plan_ && plan_.site_id == site_id_ ? &plan_ : nullptr;
+  if (!build_align_zone(cfg_.align_zone == "plan", plan, hint_, cfg_.align_hint_yaw_tolerance_rad, have_odom_, T_map_base_,
+                        &zone, why))
+    return false;
+  loc_->set_zone(zone);
+  job_zone_text_ = zone.text;
   job_ = Job::kAlign;
   job_trigger_ = trigger;
   job_start_us_ = now_us_;
@@ -561,6 +579,7 @@ void Daemon::start_alignment(int8_t trigger) {
     job_align_ = loc_->align();
     job_s_ = (mono_us() - t0) * 1e-6;
   });
+  return true;
 }
 
 void Daemon::finish_alignment() {
@@ -575,16 +594,22 @@ void Daemon::finish_alignment() {
     r.message = "alignment returned a non-rigid T_bim_map";
   }
   const double took = job_s_;
+  // The attempt saw the map as of its start: its coverage is the newest check.
+  coverage_ = r.coverage;
+  coverage_us_ = job_start_us_;
   publish_alignment(r, trigger, r.ok);
   const char* how = trigger == bimproj::alignment_t::TRIGGER_AUTO ? "automatic alignment" : "alignment";
+  const std::string zone = job_zone_text_.empty() ? "whole site" : job_zone_text_ + ", " + std::to_string(r.zone_discarded) + " hypotheses outside";
   if (r.ok) {
     accept_alignment(r.T_bim_map, r.score, r.runner_up, r.planes_detected, r.planes_matched, "aligned");
-    logf(SD_INFO, "%s #%lld: %d of %d planes matched, distance mean %.3f m, runner-up %.2f, %zu map points, %.3f s",
+    hint_ = AlignHint{};  // served its purpose; a later `align` starts from the plan's zone again
+    logf(SD_INFO, "%s #%lld: %d of %d planes matched, distance mean %.3f m, runner-up %.2f, %zu map points, %.3f s (%s)",
          how, (long long)align_attempts_, r.planes_matched, r.planes_detected, r.distance_mean, r.runner_up,
-         (size_t)r.map_points, took);
+         (size_t)r.map_points, took, zone.c_str());
   } else {
-    logf(SD_NOTICE, "%s #%lld %s: %s (%zu map points, %.3f s)", how, (long long)align_attempts_,
-         align_outcome_name(r.outcome), r.message.c_str(), (size_t)r.map_points, took);
+    logf(SD_NOTICE, "%s #%lld %s: %s (%zu map points, %.3f s; %s; coverage %s)", how, (long long)align_attempts_,
+         align_outcome_name(r.outcome), r.message.c_str(), (size_t)r.map_points, took, zone.c_str(),
+         coverage_summary(r.coverage, cfg_).c_str());
     if (trigger == bimproj::alignment_t::TRIGGER_AUTO)
       set_error(std::string("automatic alignment ") + align_outcome_name(r.outcome) + ": " + r.message);
   }
@@ -655,15 +680,34 @@ void Daemon::on_job_done() {
 
 // DESIGN.md §4.3 "automatically when the map covers enough of the site map": in MAPPING
 // only, at most once per align.auto_retry_s of message time (segmenting costs O(map)).
+// The coverage is checked at that pace even with align.auto = 0, so STATUS always says what
+// the map has and what the rule still wants.
 void Daemon::maybe_auto_align() {
-  // A run aligns the same way even with align.auto = 0: it was asked to take the plan from here.
-  if (!(cfg_.align_auto || run_.active()) || state_ != State::kMapping || aligned_ || !site_map_ || worker_.busy()) return;
+  if (state_ != State::kMapping || aligned_ || !site_map_ || worker_.busy()) return;
   if (auto_tried_ && static_cast<double>(now_us_ - auto_tried_us_) < cfg_.align_auto_retry_s * 1e6) return;
   auto_tried_ = true;
   auto_tried_us_ = now_us_;
-  const Coverage c = loc_->coverage();
-  if (!c.ready) return;
-  start_alignment(bimproj::alignment_t::TRIGGER_AUTO);
+  coverage_ = loc_->coverage();
+  coverage_us_ = now_us_;
+  status_dirty_ = true;
+  // A run aligns the same way even with align.auto = 0: it was asked to take the plan from here.
+  const bool automatic = cfg_.align_auto || run_.active();
+  if (!coverage_.ready) {
+    // Throttled (message time, so a replay logs the same lines): the first wait, then every 30 s.
+    constexpr int64_t kLogEveryUs = 30'000'000;
+    if (coverage_logged_us_ == 0 || now_us_ - coverage_logged_us_ >= kLogEveryUs) {
+      coverage_logged_us_ = now_us_;
+      logf(SD_INFO, "%s on coverage: %s", automatic ? "automatic alignment waits" : "coverage (align.auto = 0)",
+           coverage_summary(coverage_, cfg_).c_str());
+    }
+    return;
+  }
+  if (!automatic) return;
+  std::string why;
+  if (!start_alignment(bimproj::alignment_t::TRIGGER_AUTO, &why)) {
+    set_error("automatic alignment not started: " + why);
+    logf(SD_WARNING, "%s", last_error_.c_str());
+  }
 }
 
 void Daemon::local_map_problem(const std::string& problem) {
@@ -1492,6 +1536,9 @@ void Daemon::publish_alignment(const AlignmentResult& r, int8_t trigger, bool ac
   m.matches = wire_matches(r.matches);
   m.num_matches = static_cast<int32_t>(m.matches.size());
   copy_table1(r, &m);
+  m.coverage = coverage_to_wire(r.coverage, cfg_, job_start_us_);
+  m.zone = job_zone_text_.substr(0, 300);
+  m.zone_discarded = r.zone_discarded;
   lcm_->publish(bimproj::channels::ALIGNMENT, &m);
 }
 
@@ -1527,6 +1574,7 @@ void Daemon::publish_status() {
   s.cmds_rejected_auth = cmds_rejected_auth_;
   s.last_error = last_error_;
   s.check_worst_error_mm = !goal_id_.empty() && check_goal_ == goal_id_ ? check_worst_mm_ : -1;
+  s.coverage = coverage_to_wire(coverage_, cfg_, coverage_us_);
   lcm_->publish(bimproj::channels::STATUS, &s);
   status_dirty_ = false;
   last_status_mono_us_ = mono_us();

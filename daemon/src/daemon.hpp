@@ -24,6 +24,7 @@
 #include "localizer.hpp"
 #include "run.hpp"
 #include "worker.hpp"
+#include "zone.hpp"
 #include "state_store.hpp"
 #include "wire_check.hpp"
 
@@ -54,10 +55,11 @@ class Daemon {
 
   void handle_command(const bimproj::command_t& cmd);
   void publish_ack(const bimproj::command_t& cmd, int8_t result, const std::string& reason, int64_t run_id);
-  bool cmd_align(std::string* why);
+  bool cmd_align(const std::vector<std::string>& args, std::string* why);
   // One alignment attempt on the worker thread (`trigger` is alignment_t.TRIGGER_*);
   // finish_alignment() publishes ALIGNMENT and takes T_bim_map when it is trustworthy.
-  void start_alignment(int8_t trigger);
+  // Holds the attempt to the work zone (zone.hpp); false + why when the zone cannot be built.
+  bool start_alignment(int8_t trigger, std::string* why);
   void finish_alignment();
   void finish_relocalize();
   void on_job_done();
@@ -152,6 +154,11 @@ class Daemon {
   int64_t align_attempts_ = 0;
   bool auto_tried_ = false;
   int64_t auto_tried_us_ = 0;     // message time of the last automatic attempt
+  AlignHint hint_;                // the operator's `align near=...`, kept until an alignment is accepted
+  std::string job_zone_text_;     // the zone the running attempt is held to ("" = whole site)
+  Coverage coverage_;             // newest coverage check (STATUS.coverage) ...
+  int64_t coverage_us_ = 0;       // ... at this message time (0 = never)
+  int64_t coverage_logged_us_ = 0;  // message time of the last "waiting on coverage" log line
   int32_t planes_detected_ = 0, planes_matched_ = 0;
 
   std::string goal_id_;

@@ -65,6 +65,26 @@ struct PlaneMatch {
   bool semantic = false;            ///< labels / openings agree
 };
 
+/// Whether the map covers enough of the site to try aligning unasked (DESIGN.md §4.3):
+/// at least align.auto_min_walls wall planes of align.auto_min_wall_area_m2 each, two of
+/// them non-parallel (>= 30 deg apart), a floor, and (when align.min_wall_fill > 0) walls
+/// filled at least that densely. The fill is reported either way; libcore's aligner itself
+/// refuses to claim a pose the openings it saw cannot tell from its mirror image.
+struct Coverage {
+  bool ready = false;
+  int walls = 0;                   ///< wall planes large enough
+  int directions = 0;              ///< 0, 1, or 2 = at least one non-parallel pair among them
+  bool floor = false;
+  double wall_fill = 0;            ///< occupied voxel area / extent area over those walls [0, 1]
+  double wall_area = 0;            ///< extent area of those walls [m^2]
+  double max_angle = 0;            ///< widest angle between two of their normals, 0..pi/2 [rad]
+  int64_t map_points = 0;          ///< voxels in the local map when checked
+  std::string why;                 ///< what is missing, "" when ready
+};
+
+/// The non-parallel pair the coverage rule wants: the aligner's min_pair_angle (30 deg).
+constexpr double kCoverageMinPairAngle = 0.5236;
+
 struct AlignmentResult {
   bool ok = false;                 ///< a trustworthy, unambiguous alignment (outcome kAlignOk)
   int outcome = kAlignFailed;      ///< AlignOutcome
@@ -87,21 +107,10 @@ struct AlignmentResult {
   std::vector<PlaneMatch> matches;
   int64_t map_points = 0;          ///< voxels in the local map when segmented
   double segment_s = 0, align_s = 0;  ///< compute time of segmentation and alignment [s]
+  Coverage coverage;               ///< the coverage rule on the map this attempt ran on
+  int32_t zone_discarded = 0;      ///< hypotheses discarded by the zone / hint
 };
 
-/// Whether the map covers enough of the site to try aligning unasked (DESIGN.md §4.3):
-/// at least align.auto_min_walls wall planes of align.auto_min_wall_area_m2 each, two of
-/// them non-parallel (>= 30 deg apart), a floor, and (when align.min_wall_fill > 0) walls
-/// filled at least that densely. The fill is reported either way; libcore's aligner itself
-/// refuses to claim a pose the openings it saw cannot tell from its mirror image.
-struct Coverage {
-  bool ready = false;
-  int walls = 0;                   ///< wall planes large enough
-  int directions = 0;              ///< 0, 1, or 2 = at least one non-parallel pair among them
-  bool floor = false;
-  double wall_fill = 0;            ///< occupied voxel area / extent area over those walls [0, 1]
-  std::string why;                 ///< what is missing, "" when ready
-};
 
 /// Several sweeps collected by the loop while the robot stood still at a goal.
 struct StaticScan {
@@ -161,6 +170,25 @@ struct RelocResult {
   double normal_mean = 0, normal_rmse = 0, normal_max = 0;
 };
 
+/// The prior on where the robot is for one attempt (DESIGN.md §4.3 "Work zone"): the plan's
+/// regions (align.zone = plan) and an operator's hint (`align near=... radius=...`); libcore
+/// discards hypotheses that put the robot outside them. Empty work and hint: the whole site.
+struct AlignZone {
+  struct Region {
+    double floor_z = 0;        ///< [m, bim]
+    bool any_floor = false;    ///< a hint at x,y names no floor
+    std::vector<double> xy;    ///< polygon, x y pairs, bim [m]
+  };
+  std::vector<Region> work, hint;
+  bool has_yaw = false;        ///< heading hint [rad, bim] within yaw_tolerance
+  double yaw = 0, yaw_tolerance = 0;
+  bool has_robot = false;      ///< the robot at the attempt, map frame
+  double robot_map[3] = {0, 0, 0};
+  double robot_yaw_map = 0;
+  std::string text;            ///< "plan zone (2 regions) + hint near Kitchen r 2.0 m", "" = whole site
+  bool active() const { return !work.empty() || !hint.empty() || has_yaw; }
+};
+
 class Localizer {
  public:
   virtual ~Localizer() = default;
@@ -175,6 +203,8 @@ class Localizer {
   virtual std::string add_scan(int64_t utime, const float* points_lidar, size_t n, const int32_t* time_offset_us) = 0;
   /// Segments the map (cached until the map changes) and checks the coverage criterion.
   virtual Coverage coverage() = 0;
+  /// The zone the next align() holds its hypotheses to (kept until replaced).
+  virtual void set_zone(const AlignZone& zone) = 0;
   virtual AlignmentResult align() = 0;
   /// Registers the static scan to the site map from T_bim_map_prior * scan.T_map_base.
   virtual RelocResult relocalize(const StaticScan& scan, const double T_bim_map_prior[16]) = 0;

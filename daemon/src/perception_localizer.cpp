@@ -22,9 +22,6 @@ std::string fmt_s(int64_t utime) {
   return b;
 }
 
-// Walls whose normals are closer than this to (anti-)parallel give no yaw + translation
-// fix together; the same 30 deg as the aligner's min_pair_angle.
-constexpr double kMinPairAngle = 0.5236;
 
 }  // namespace
 
@@ -247,6 +244,7 @@ bool PerceptionLocalizer::segment(std::string* why) {
 
 Coverage PerceptionLocalizer::coverage() {
   Coverage c;
+  c.map_points = static_cast<int64_t>(map_points());
   std::string why;
   if (!segment(&why)) {
     c.why = why;
@@ -274,18 +272,27 @@ Coverage PerceptionLocalizer::coverage() {
   }
   // One map voxel on a wall covers about voxel_size^2 of it.
   if (wall_area > 0) c.wall_fill = std::min(1.0, wall_voxels * cfg_.map_voxel_size_m * cfg_.map_voxel_size_m / wall_area);
-  // Two directions suffice for a fix: look for any non-parallel pair.
+  c.wall_area = wall_area;
+  // Two directions suffice for a fix: a pair at least kCoverageMinPairAngle from parallel.
+  // Walls whose normals are closer than that to (anti-)parallel give no yaw + translation fix
+  // together. The widest pair is reported so an operator sees how close the map is.
   c.directions = dirs.empty() ? 0 : 1;
-  for (size_t i = 0; i < dirs.size() && c.directions < 2; ++i)
-    for (size_t j = i + 1; j < dirs.size(); ++j) {
-      const double s = std::fabs(dirs[i].first * dirs[j].second - dirs[i].second * dirs[j].first);
-      if (s >= std::sin(kMinPairAngle)) { c.directions = 2; break; }
-    }
+  double widest = 0;  // |sin| of the widest pair
+  for (size_t i = 0; i < dirs.size(); ++i)
+    for (size_t j = i + 1; j < dirs.size(); ++j)
+      widest = std::max(widest, std::fabs(dirs[i].first * dirs[j].second - dirs[i].second * dirs[j].first));
+  c.max_angle = std::asin(std::min(1.0, widest));
+  if (widest >= std::sin(kCoverageMinPairAngle)) c.directions = 2;
   if (c.walls < cfg_.align_auto_min_walls)
-    c.why = std::to_string(c.walls) + " of " + std::to_string(cfg_.align_auto_min_walls) + " wall planes of >= " +
-            std::to_string(cfg_.align_auto_min_wall_area_m2) + " m^2";
+  {
+    char b[160];
+    std::snprintf(b, sizeof b, "%d of %lld wall planes of >= %.1f m^2 (align.auto_min_walls)", c.walls,
+                  (long long)cfg_.align_auto_min_walls, cfg_.align_auto_min_wall_area_m2);
+    c.why = b;
+  }
   else if (c.directions < 2)
-    c.why = "all walls are parallel";
+    c.why = "all walls are parallel (widest pair " + std::to_string(int(std::lround(c.max_angle * 180 / M_PI))) +
+            " deg, 30 deg wanted)";
   else if (!c.floor)
     c.why = "no floor plane";
   else if (cfg_.align_min_wall_fill > 0 && c.wall_fill < cfg_.align_min_wall_fill)
@@ -319,8 +326,34 @@ std::vector<MapPlane> PerceptionLocalizer::read_planes(const bimproj_plane_set* 
   return planes;
 }
 
+void PerceptionLocalizer::set_zone(const AlignZone& zone) {
+  zone_ok_ = true;
+  zone_error_.clear();
+  bimproj_alignment_zone_clear(aligner_);
+  if (!zone.active()) return;
+  // Every call is checked: a zone that did not reach the aligner must fail the attempt, never
+  // silently widen it to the whole site.
+  auto check = [&](bimproj_status st) {
+    if (st != BIMPROJ_OK && zone_ok_) {
+      zone_ok_ = false;
+      zone_error_ = std::string("work zone: ") + bimproj_alignment_last_error(aligner_);
+    }
+  };
+  for (const auto* list : {&zone.work, &zone.hint})
+    for (const AlignZone::Region& g : *list)
+      check(bimproj_alignment_zone_add(aligner_, list == &zone.work ? BIMPROJ_ZONE_WORK : BIMPROJ_ZONE_HINT,
+                                       g.any_floor ? std::nan("") : g.floor_z, g.xy.data(), g.xy.size() / 2));
+  if (zone.has_yaw) check(bimproj_alignment_zone_yaw(aligner_, zone.yaw, zone.yaw_tolerance));
+  if (zone.has_robot) check(bimproj_alignment_set_robot(aligner_, zone.robot_map, zone.robot_yaw_map));
+}
+
 AlignmentResult PerceptionLocalizer::align() {
   AlignmentResult r;
+  if (!zone_ok_) {
+    r.outcome = kAlignFailed;
+    r.message = zone_error_;
+    return r;
+  }
   r.map_points = static_cast<int64_t>(map_points());
   if (!site_) {
     r.outcome = kAlignFailed;
@@ -334,6 +367,7 @@ AlignmentResult PerceptionLocalizer::align() {
     return r;
   }
   r.segment_s = segment_s_;
+  r.coverage = coverage();  // the segmentation is cached: this only walks the planes
   r.planes = read_planes(planes_);
   const double t0 = mono_s();
   int outcome = -1;
@@ -364,6 +398,7 @@ AlignmentResult PerceptionLocalizer::align() {
   r.normal_rmse = m[BIMPROJ_METRIC_NORMAL_RMSE];
   r.normal_max = m[BIMPROJ_METRIC_NORMAL_MAX];
   r.hypotheses = int32_t(m[BIMPROJ_METRIC_HYPOTHESES]);
+  r.zone_discarded = int32_t(m[BIMPROJ_METRIC_ZONE_DISCARDED]);
   size_t nm = 0;
   bimproj_alignment_match_count(aligner_, &nm);
   for (size_t i = 0; i < nm; ++i) {
@@ -388,7 +423,7 @@ AlignmentResult PerceptionLocalizer::align() {
   // point evidence and reports sparse maps that hide the openings as ambiguous itself
   // (tests/bench/bench_align_quality.py measures it), so this only adds caution on request.
   if (r.ok && cfg_.align_min_wall_fill > 0) {
-    const Coverage c = coverage();
+    const Coverage& c = r.coverage;
     if (c.wall_fill < cfg_.align_min_wall_fill) {
       r.ok = false;
       r.outcome = kAlignInsufficient;

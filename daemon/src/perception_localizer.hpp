@@ -46,6 +46,7 @@ class PerceptionLocalizer final : public Localizer {
   std::string add_odometry(int64_t utime, const double T_map_base[16]) override;
   std::string add_scan(int64_t utime, const float* points_lidar, size_t n, const int32_t* time_offset_us) override;
   Coverage coverage() override;
+  void set_zone(const AlignZone& zone) override;
   AlignmentResult align() override;
   RelocResult relocalize(const StaticScan& scan, const double T_bim_map_prior[16]) override;
   void reset() override;
@@ -82,6 +83,8 @@ class PerceptionLocalizer final : public Localizer {
   int64_t odom_utime_ = 0;
   uint64_t map_version_ = 0, planes_version_ = ~uint64_t(0);
   double segment_s_ = 0;
+  bool zone_ok_ = true;      // the last set_zone reached the aligner whole ...
+  std::string zone_error_;   // ... else why not (align() then fails)
   LocalizerStats stats_;
 };
 

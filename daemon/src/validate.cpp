@@ -155,6 +155,16 @@ bool validate_plan(const bimproj::plan_t& m, std::string* why) {
     const double xyz[5] = {g.x, g.y, g.yaw, g.score, g.floor_z};
     if (!finite_all(xyz, 5)) { *why = at + "non-finite x, y, yaw, score or floor_z"; return false; }
   }
+  if (!std::isfinite(m.zone_margin) || m.zone_margin < 0) { *why = "zone_margin is not a finite length >= 0"; return false; }
+  for (int32_t i = 0; i < m.num_zone; ++i) {
+    const auto& z = m.zone[i];
+    const std::string at = "zone region " + std::to_string(i) + ": ";
+    if (z.kind != "space" && z.kind != "storey") { *why = at + "kind '" + z.kind.substr(0, 32) + "' is neither space nor storey"; return false; }
+    if (!std::isfinite(z.floor_z)) { *why = at + "non-finite floor_z"; return false; }
+    if (z.num_vertices < 3) { *why = at + "fewer than 3 vertices"; return false; }
+    for (const auto& p : z.xy)
+      if (!finite_all(p.data(), 2)) { *why = at + "non-finite vertex"; return false; }
+  }
   for (int32_t i = 0; i < m.num_items; ++i) {
     const auto& it = m.items[i];
     const std::string at = "item " + std::to_string(i) + ": ";

@@ -22,6 +22,9 @@ constexpr size_t kMinOutline = kMinString + 4 * 8 + 4 + 4;                   // 
 constexpr size_t kMinMark = 1 + 7 * 8 + kMinString;                          // mark_t
 constexpr size_t kMinItem = 3 * kMinString + 4 + 4;                          // layout_item_t
 constexpr size_t kPose = 7 * 8;                                              // pose3d_t
+constexpr size_t kMinZoneRegion = 4 * kMinString + 8 + 4;                    // zone_region_t
+// A plan's work zone: regions (spaces of its goals) and the vertices of each grown hull.
+constexpr int64_t kMaxZoneRegions = 1000, kMaxZoneVertices = 10000;
 
 class Reader {
  public:
@@ -259,6 +262,18 @@ bool check_plan(const void* data, size_t size, const InputLimits& L, std::string
     for (int32_t i = 0; i < ng && r.ok(); ++i) goal(r, L);
   if (r.count(&ni, "num_items", L.max_plan_items, kMinItem))
     for (int32_t i = 0; i < ni && r.ok(); ++i) item(r, L);
+  r.skip(8, "zone_margin");
+  int32_t nz = 0;
+  if (r.count(&nz, "num_zone", kMaxZoneRegions, kMinZoneRegion))
+    for (int32_t i = 0; i < nz && r.ok(); ++i) {
+      r.string("zone.kind", 64);
+      r.string("zone.guid", L.max_string_bytes);
+      r.string("zone.name", L.max_string_bytes);
+      r.string("zone.storey_guid", L.max_string_bytes);
+      r.skip(8, "zone.floor_z");
+      int32_t nv = 0;
+      if (r.count(&nv, "zone.num_vertices", kMaxZoneVertices, 16)) r.array(nv, 16, "zone.xy");
+    }
   return finish(r, "plan_t", why);
 }
 

@@ -193,6 +193,43 @@ TEST(CApiPerception, ScanSegmentAlign) {
   // The runner-up is ranked by verified evidence, not by S: its S may even be higher.
   if (bimproj_alignment_hypothesis(h.al, 1, nullptr, &score2, nullptr, nullptr) == BIMPROJ_OK) EXPECT_GT(score2, 0.0);
   EXPECT_EQ(bimproj_alignment_hypothesis(h.al, 2, nullptr, nullptr, nullptr, nullptr), BIMPROJ_E_OUT_OF_RANGE);
+  EXPECT_EQ(m[BIMPROJ_METRIC_ZONE_DISCARDED], 0.0);  // no zone: the whole site
+
+  // Work zone (DESIGN.md §4.3): a zone far from where the truth puts the robot refuses; a zone
+  // around it aligns as before. The robot is the map origin (the lidar at t0).
+  const double far[8] = {T_bim_lidar[3] + 50, T_bim_lidar[7] + 50, T_bim_lidar[3] + 52, T_bim_lidar[7] + 50,
+                         T_bim_lidar[3] + 52, T_bim_lidar[7] + 52, T_bim_lidar[3] + 50, T_bim_lidar[7] + 52};
+  ASSERT_EQ(bimproj_alignment_zone_add(h.al, BIMPROJ_ZONE_WORK, std::nan(""), far, 4), BIMPROJ_OK);
+  EXPECT_EQ(bimproj_alignment_run(h.al, h.ps, h.site, &outcome), BIMPROJ_E_STATE);  // no robot position given
+  EXPECT_NE(std::string(bimproj_alignment_last_error(h.al)).find("robot"), std::string::npos);
+  const double origin[3] = {0, 0, 0};
+  ASSERT_EQ(bimproj_alignment_set_robot(h.al, origin, 0.0), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_alignment_run(h.al, h.ps, h.site, &outcome), BIMPROJ_OK);
+  EXPECT_EQ(outcome, BIMPROJ_ALIGN_REFUSED);
+  ASSERT_EQ(bimproj_alignment_metrics(h.al, m, BIMPROJ_METRIC_COUNT, nullptr), BIMPROJ_OK);
+  EXPECT_GT(m[BIMPROJ_METRIC_ZONE_DISCARDED], 0.0);
+  EXPECT_EQ(bimproj_alignment_transform(h.al, T), BIMPROJ_E_STATE);
+  ASSERT_EQ(bimproj_alignment_zone_clear(h.al), BIMPROJ_OK);
+  const double near[8] = {T_bim_lidar[3] - 1, T_bim_lidar[7] - 1, T_bim_lidar[3] + 1, T_bim_lidar[7] - 1,
+                          T_bim_lidar[3] + 1, T_bim_lidar[7] + 1, T_bim_lidar[3] - 1, T_bim_lidar[7] + 1};
+  ASSERT_EQ(bimproj_alignment_zone_add(h.al, BIMPROJ_ZONE_HINT, std::nan(""), near, 4), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_alignment_set_robot(h.al, origin, 0.0), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_alignment_run(h.al, h.ps, h.site, &outcome), BIMPROJ_OK);
+  EXPECT_EQ(outcome, BIMPROJ_ALIGN_OK);
+  // Bad zone input: one clear error, nothing added.
+  const double inf = std::numeric_limits<double>::infinity();
+  const double bad[6] = {0, 0, 1, std::nan(""), 1, 1};
+  EXPECT_EQ(bimproj_alignment_zone_add(h.al, 7, 0.0, near, 4), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_alignment_zone_add(h.al, BIMPROJ_ZONE_WORK, 0.0, near, 2), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_alignment_zone_add(h.al, BIMPROJ_ZONE_WORK, 0.0, nullptr, 4), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_alignment_zone_add(h.al, BIMPROJ_ZONE_WORK, inf, near, 4), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_alignment_zone_add(h.al, BIMPROJ_ZONE_WORK, 0.0, bad, 3), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_NE(std::string(bimproj_alignment_last_error(h.al)).find("vertex 1"), std::string::npos);
+  const double nanpos[3] = {0, std::nan(""), 0};
+  EXPECT_EQ(bimproj_alignment_set_robot(h.al, nanpos, 0.0), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_alignment_zone_yaw(h.al, 0.0, -1.0), BIMPROJ_E_INVALID_ARGUMENT);
+  ASSERT_EQ(bimproj_alignment_run(h.al, h.ps, h.site, &outcome), BIMPROJ_OK);
+  EXPECT_EQ(outcome, BIMPROJ_ALIGN_OK);  // the refused inputs changed nothing
 }
 
 TEST(CApiPerception, LocalMapErrors) {

@@ -274,3 +274,40 @@ TEST(Validate, SiteMapThroughLibcore) {
   EXPECT_FALSE(build_site_map(m, &map, &why));
   EXPECT_EQ(why, "mesh: triangle vertex index out of range");
 }
+
+// The plan's work zone (appended to plan_t): a well-formed zone passes and decodes; a hostile
+// vertex count is refused before the walk; validate_plan refuses bad regions in one line.
+TEST(WireCheck, PlanZone) {
+  bimproj::plan_t p{};
+  p.plan_id = "p";
+  p.site_id = "s";
+  p.zone_margin = 1.0;
+  bimproj::zone_region_t z{};
+  z.kind = "space";
+  z.guid = "G";
+  z.name = "Room 1";
+  z.floor_z = 3.2;
+  z.xy = {{0, 0}, {4, 0}, {4, 3}};
+  z.num_vertices = 3;
+  p.zone = {z};
+  p.num_zone = 1;
+  auto b = enc(p);
+  std::string why;
+  bimproj::plan_t out{};
+  ASSERT_TRUE(checked_decode(check_plan, b.data(), b.size(), kLimits, &out, &why)) << why;
+  ASSERT_EQ(out.num_zone, 1);
+  EXPECT_EQ(out.zone[0].name, "Room 1");
+  EXPECT_TRUE(validate_plan(out, &why)) << why;
+  // num_vertices is the int32 right before the 3 x 16 bytes of xy at the end.
+  put_be32(b, b.size() - 3 * 16 - 4, 1 << 30);
+  EXPECT_FALSE(check_plan(b.data(), b.size(), kLimits, &why));
+  EXPECT_NE(why.find("zone.num_vertices"), std::string::npos) << why;
+  for (int k = 0; k < 3; ++k) {
+    bimproj::plan_t q = out;
+    if (k == 0) q.zone[0].kind = "building";
+    if (k == 1) q.zone[0].xy[1][0] = std::nan("");
+    if (k == 2) q.zone_margin = -1;
+    EXPECT_FALSE(validate_plan(q, &why)) << k;
+    EXPECT_EQ(why.find('\n'), std::string::npos);
+  }
+}

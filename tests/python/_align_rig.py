@@ -18,7 +18,7 @@ from typing import Any
 
 import _room_synth as rs
 import numpy as np
-from _daemon_rig import CH, SLOWDOWN, Rig, T, command, describe, set_keys, write_setup
+from _daemon_rig import CH, KEY, SLOWDOWN, Rig, T, auth, command, describe, set_keys, write_setup
 
 SIGMA = 0.02  # [m] LiDAR range noise
 SWEEP_POINTS = 15000  # per sweep
@@ -104,6 +104,11 @@ def align_and_wait(rig: AlignRig) -> tuple[Any, float]:
     rig.send(CH.COMMAND, command("align"))
     a = rig.wait_alignment(n)
     return a, time.monotonic() - t0
+
+
+def align_cmd(*args: str) -> Any:
+    """A signed `align` with key=value arguments (the operator's hint: near=, radius=)."""
+    return auth.make_command("align", list(args), key=KEY, key_id="ops")
 
 
 def pose_matrix(p: Any) -> Any:
@@ -269,4 +274,128 @@ def scenario_sparse_map_right_or_not_claimed(bin_dir: Path, work: Path) -> None:
         s = rig.wait(lambda s: "refused: alignment" in s.last_error, what="refused in STATUS")
         assert s.state_name == "MAPPING" and s.pose_valid == 0, describe(s)
         print(f"sparse sweep: not claimed ({a.reason})")
+    assert rig.terminate()[0] == 0
+
+
+def scenario_coverage_in_status(bin_dir: Path, work: Path) -> None:
+    """Issue 12 item 1: while the map misses the coverage rule, STATUS.coverage says what it has and
+    what the rule wants, and the log says the robot waits on it (once, throttled); the attempt that
+    follows carries the coverage it ran on in ALIGNMENT."""
+    room = rs.lab_room()
+    sm = rs.site_map([room])
+    rig = AlignRig(bin_dir, setup(work, "align.auto = 1\nalign.auto_retry_s = 0.2\n"), work / "log")
+    s = rig.wait(lambda s: s.state_name == "IDLE", what="IDLE")
+    c = s.coverage
+    assert c.utime == 0 and c.ready == 0 and c.missing == "not checked yet", describe(s)
+    assert c.walls_wanted == 3 and c.min_wall_area_m2 == 1.0 and abs(c.max_angle_wanted_deg - 30.0) < 0.01
+    rig.send(CH.SITE_MAP, rs.site_map_message(sm))
+    rig.wait(lambda s: s.state_name == "MAPPING", what="MAPPING")
+    # One wall and the floor only: walls 1 of 3, and nothing to pair it with.
+    t = drive(rig, room, random_T_bim_map(31, room.origin), seed=32, guids={"lab-wall0", "lab-floor"}, sweeps=2)
+    s = rig.wait(lambda s: s.coverage.utime > 0 and s.coverage.map_points > 0, what="a coverage check")
+    c = s.coverage
+    assert c.ready == 0 and s.state_name == "MAPPING", describe(s)
+    assert c.walls <= 1 and c.walls_wanted == 3 and c.floor == 1 and c.wall_area_m2 >= 0
+    assert "of 3 wall planes" in c.missing and "align.auto_min_walls" in c.missing, c.missing
+    assert not rig.alignments, "no attempt while the rule does not hold"
+    log = rig.log.read_text()
+    assert log.count("automatic alignment waits on coverage") == 1, log  # throttled: once in 30 s
+    assert "walls 1/3" in log or "walls 0/3" in log, log
+    # The whole room: the rule holds, an automatic attempt runs and carries its coverage.
+    drive(rig, room, random_T_bim_map(31, room.origin), seed=33, t0=t, seq0=10)
+    a = rig.wait_alignment(1)
+    assert a.trigger == a.TRIGGER_AUTO and a.coverage.ready == 1 and a.coverage.missing == ""
+    assert a.coverage.walls >= 3 and a.coverage.max_angle_deg >= 30 and a.coverage.floor == 1
+    assert a.coverage.map_points == a.map_points
+    s = rig.wait(lambda s: s.coverage.ready == 1, what="coverage ready in STATUS")
+    assert rig.terminate()[0] == 0
+
+
+def _stack(n: int = 3, pitch: float = 3.2) -> list[rs.Room]:
+    base = rs.lab_room()
+    return [rs.Room(origin=base.origin, yaw=base.yaw, floor_z=pitch * k, holes=list(base.holes), prefix=f"st{k}")
+            for k in range(n)]
+
+
+def _zone_plan(site_id: str, room: rs.Room, margin: float = 1.0) -> Any:
+    """A plan with one goal in `room` and its work zone: the room grown by `margin` on its floor."""
+    p = T["plan_t"]()
+    p.plan_id, p.site_id, p.date = "plan-zone", site_id, "2026-12-16"
+    g = T["goal_t"]()
+    g.id, g.score, g.yaw = "g1", 1.0, room.yaw
+    g.x, g.y, _ = room.to_bim(room.length / 2, room.width / 2, 0)
+    g.storey_guid, g.floor_z = f"{room.prefix}-storey", room.floor_z
+    p.goals, p.num_goals = [g], 1
+    z = T["zone_region_t"]()
+    z.kind, z.guid, z.name, z.storey_guid, z.floor_z = "space", f"{room.prefix}-space", "Room 1", g.storey_guid, room.floor_z
+    m = margin
+    z.xy = [list(room.to_bim(x, y, 0)[:2]) for x, y in [(-m, -m), (room.length + m, -m), (room.length + m, room.width + m),
+                                                          (-m, room.width + m)]]
+    z.num_vertices = 4
+    p.zone, p.num_zone, p.zone_margin = [z], 1, margin
+    return p
+
+
+def scenario_zone_resolves_stacked_storeys(bin_dir: Path, work: Path) -> None:
+    """Issue 12 item 3: three identical storeys; the robot maps the middle one. Over the whole site
+    (align.zone = site) it is ambiguous; with the plan's zone on the middle storey it is claimed,
+    on the right storey; an operator hint that names no space of the plan is refused in one line."""
+    rooms = _stack()
+    sm = rs.site_map(rooms)
+    truth = random_T_bim_map(41, rooms[1].origin)
+    truth[2, 3] += rooms[1].floor_z
+    for zone, want in (("site", "ambiguous"), ("plan", "aligned")):
+        wdir = work / zone
+        wdir.mkdir()
+        rig = AlignRig(bin_dir, setup(wdir, f"align.auto = 0\nalign.zone = {zone}\n"), wdir / "log")
+        rig.send(CH.SITE_MAP, rs.site_map_message(sm))
+        rig.wait(lambda s: s.state_name == "MAPPING", what="MAPPING")
+        rig.send(CH.PLAN, _zone_plan(sm.site_id, rooms[1]))
+        rig.wait(lambda s: s.plan_id == "plan-zone", what="plan")
+        drive(rig, rooms[1], truth, seed=42)
+        if zone == "plan":
+            n = len(rig.alignments)
+            rig.send(CH.COMMAND, align_cmd("near=Kitchen"))
+            s = rig.wait(lambda s: "no space or storey" in s.last_error, what="hint refused")
+            assert "near=Kitchen" in s.last_error and len(rig.alignments) == n, s.last_error
+            rig.send(CH.COMMAND, align_cmd("radius=2"))
+            rig.wait(lambda s: "radius= needs near=" in s.last_error, what="radius alone refused")
+        a, _ = align_and_wait(rig)
+        print(f"stacked, align.zone = {zone}: {a.reason or 'aligned'} (zone '{a.zone}', {a.zone_discarded} discarded)")
+        if want == "ambiguous":
+            assert a.outcome == a.OUTCOME_AMBIGUOUS and a.accepted == 0 and "identical storeys" in a.reason, a.reason
+            assert a.zone == "" and a.zone_discarded == 0
+        else:
+            assert a.outcome == a.OUTCOME_ALIGNED and a.accepted == 1, a.reason
+            assert a.zone.startswith("plan zone (1 region") and a.zone_discarded > 0, (a.zone, a.zone_discarded)
+            dist, ang = rs.transform_error(pose_matrix(a.T_bim_map), truth)
+            assert dist < 0.05 and ang < math.radians(0.5), (dist, math.degrees(ang))
+            assert a.matched_ratio >= 0.95, (a.planes_matched, a.planes_detected)
+        assert rig.terminate()[0] == 0
+
+
+def scenario_hint_resolves_symmetric_room(bin_dir: Path, work: Path) -> None:
+    """`align near=x,y radius=R`: the operator says where the robot stands; the symmetric room's
+    180-degree twin puts it elsewhere and is discarded."""
+    room = rs.Room(origin=(40.0, 12.0), yaw=0.7, prefix="sym")
+    rig = AlignRig(bin_dir, setup(work), work / "log")
+    rig.send(CH.SITE_MAP, rs.site_map_message(rs.site_map([room])))
+    rig.wait(lambda s: s.state_name == "MAPPING", what="MAPPING")
+    drive(rig, room, random_T_bim_map(3, room.origin), seed=5)
+    a, _ = align_and_wait(rig)
+    assert a.outcome == a.OUTCOME_AMBIGUOUS, a.reason
+    # drive() walks from 40 % of the room's length along its middle; the last pose is 0.45 m further,
+    # heading room yaw + 0.4 + 3 x 0.08 rad. The twin puts the robot 0.7 m away (mirrored about the
+    # centre), so a 1 m radius alone keeps it: the heading it reports turned by 180 deg does not.
+    x, y, _ = room.to_bim(room.length * 0.4 + 0.45, room.width * 0.5, 0)
+    yaw = math.degrees(room.yaw + 0.4 + 3 * 0.08)
+    n = len(rig.alignments) + 1
+    rig.send(CH.COMMAND, align_cmd(f"near={x:.2f},{y:.2f}", "radius=1.0"))
+    a = rig.wait_alignment(n)
+    assert a.outcome == a.OUTCOME_AMBIGUOUS and "hint near" in a.zone, (a.reason, a.zone)
+    n += 1
+    rig.send(CH.COMMAND, align_cmd(f"near={x:.2f},{y:.2f},{yaw + 10:.1f}", "radius=1.0"))
+    a = rig.wait_alignment(n)
+    assert a.outcome == a.OUTCOME_ALIGNED and a.accepted == 1, a.reason
+    assert "hint near" in a.zone and a.zone_discarded > 0, a.zone
     assert rig.terminate()[0] == 0

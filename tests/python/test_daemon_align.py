@@ -21,6 +21,9 @@ SCENARIOS = [
     "aligns_automatically",
     "bad_input",
     "sparse_map_right_or_not_claimed",
+    "coverage_in_status",
+    "zone_resolves_stacked_storeys",
+    "hint_resolves_symmetric_room",
 ]
 
 

@@ -228,6 +228,172 @@ TEST(Alignment, StoreysThatDifferAreResolvedByTheEvidence) {
   EXPECT_LT(dist, 0.05);
 }
 
+// ----------------------------------------------------------------- work zone (DESIGN.md §4.3) ---
+
+namespace {
+
+// The room's footprint in bim, grown by `margin` (an axis-aligned rectangle in room coordinates).
+ZoneRegion room_region(const synth::RoomSpec& r, double margin, bool any_floor = false) {
+  ZoneRegion z;
+  z.floor_z = r.floor_z;
+  z.any_floor = any_floor;
+  for (const auto& [x, y] : {std::pair{-margin, -margin}, {r.length + margin, -margin}, {r.length + margin, r.width + margin},
+                             {-margin, r.width + margin}})
+    z.polygon.push_back(synth::to_bim(r, x, y, 0).head<2>());
+  return z;
+}
+
+// The robot stands at room coordinates (x, y), its base 0.4 m above the floor, heading `yaw`
+// in bim; returned in the map frame of T_bim_map.
+void place_robot(const synth::RoomSpec& r, double x, double y, double yaw, const Eigen::Isometry3d& T_bim_map,
+                 AlignmentZone* z) {
+  z->has_robot = true;
+  z->robot_map = T_bim_map.inverse() * synth::to_bim(r, x, y, 0.4);
+  const Eigen::Matrix3d R = T_bim_map.linear();
+  z->robot_yaw_map = yaw - std::atan2(R(1, 0), R(0, 0));
+}
+
+AlignmentResult align_in_zone(const SiteMap& site, const SiteMap& scanned, const Eigen::Isometry3d& T_bim_map, uint32_t seed,
+                              const AlignmentZone& zone, Error* err = nullptr) {
+  const auto pts = synth::sample(scanned, T_bim_map.inverse(), 150, 0.02, seed);
+  const auto planes = segment(pts);
+  AlignmentResult r;
+  AlignmentSettings s;
+  const Error e = align_planes(planes, site, s, &r, &zone);
+  if (err) *err = e;
+  else EXPECT_FALSE(e) << e.message;
+  return r;
+}
+
+struct Stack {
+  SiteMap site, seen;
+  std::vector<synth::RoomSpec> rooms;
+};
+Stack identical_stack() {
+  Stack st;
+  for (int level = 0; level < 3; ++level) {
+    synth::RoomSpec r = synth::lab_room();
+    r.floor_z = 3.2 * level;
+    r.prefix = "storey" + std::to_string(level);
+    synth::add_room(&st.site, r);
+    st.rooms.push_back(r);
+  }
+  synth::add_room(&st.seen, st.rooms[1]);
+  return st;
+}
+
+}  // namespace
+
+// The stack that is ambiguous over the whole site (IdenticalStackedStoreysAreAmbiguous) is
+// served with the plan's zone on the middle storey: the other storeys' hypotheses are dropped.
+TEST(AlignmentZone, ZoneOnOneStoreyResolvesIdenticalStoreys) {
+  const Stack st = identical_stack();
+  const Eigen::Isometry3d T_bim_map = synth::pose_xyz_yaw(1252, -828, 3.2 + 0.4, 0.9);
+  AlignmentZone zone;
+  zone.work.push_back(room_region(st.rooms[1], 1.0));
+  place_robot(st.rooms[1], 3.0, 2.0, 0.2, T_bim_map, &zone);
+  const AlignmentResult res = align_in_zone(st.site, st.seen, T_bim_map, 21, zone);
+  ASSERT_EQ(res.outcome, kAligned) << res.reason;
+  double ang, dist;
+  transform_distance(res.best.T_bim_map, T_bim_map, &ang, &dist);
+  EXPECT_LT(dist, 0.05);
+  EXPECT_LT(ang, 0.5 * kDeg);
+  EXPECT_GT(res.zone_discarded, 0u);
+  // No runner-up on another storey survived the zone.
+  if (res.second.valid) EXPECT_LT(std::abs(res.second.T_bim_map.translation().z() - T_bim_map.translation().z()), 0.5);
+}
+
+// A zone on the wrong storey never makes the aligner claim that storey: the map's floor lands
+// on the zone's floor only for a hypothesis that also puts the walls there, and none does.
+TEST(AlignmentZone, ZoneOnAnotherStoreyIsNeverClaimed) {
+  Stack st;
+  // Only storeys 0 and 1 in the site map, each with a door the other lacks, so that neither
+  // fits the other; the robot maps storey 1, the zone says storey 0.
+  for (int level = 0; level < 2; ++level) {
+    synth::RoomSpec r = synth::lab_room();
+    r.floor_z = 3.2 * level;
+    r.prefix = "storey" + std::to_string(level);
+    if (level == 0) r.holes.push_back({2, {2.0, 1.0, 0.0, 2.1}});
+    synth::add_room(&st.site, r);
+    st.rooms.push_back(r);
+  }
+  synth::add_room(&st.seen, st.rooms[1]);
+  const Eigen::Isometry3d T_bim_map = synth::pose_xyz_yaw(1252, -828, 3.2 + 0.4, 0.9);
+  AlignmentZone zone;
+  zone.work.push_back(room_region(st.rooms[0], 1.0));
+  place_robot(st.rooms[1], 3.0, 2.0, 0.2, T_bim_map, &zone);
+  const AlignmentResult res = align_in_zone(st.site, st.seen, T_bim_map, 23, zone);
+  EXPECT_NE(res.outcome, kAligned) << res.reason;
+  if (res.best.valid) EXPECT_GT(std::abs(res.best.T_bim_map.translation().z() - T_bim_map.translation().z()), 1.0);
+}
+
+// A zone that holds the robot xy on no storey refuses with a reason naming the zone.
+TEST(AlignmentZone, RobotOutsideTheZoneIsRefused) {
+  const Stack st = identical_stack();
+  const Eigen::Isometry3d T_bim_map = synth::pose_xyz_yaw(1252, -828, 3.2 + 0.4, 0.9);
+  AlignmentZone zone;
+  synth::RoomSpec far = st.rooms[1];
+  far.origin += Eigen::Vector2d(50, 0);
+  zone.work.push_back(room_region(far, 1.0));
+  place_robot(st.rooms[1], 3.0, 2.0, 0.2, T_bim_map, &zone);
+  const AlignmentResult res = align_in_zone(st.site, st.seen, T_bim_map, 21, zone);
+  EXPECT_EQ(res.outcome, kRefusedLowScore) << res.reason;
+  EXPECT_NE(res.reason.find("outside the work zone"), std::string::npos) << res.reason;
+}
+
+// A symmetric room (its 180-degree twin explains the scan alike) with the robot off centre:
+// a hint of where it stands, or of its heading, removes the twin.
+TEST(AlignmentZone, HintResolvesASymmetricRoom) {
+  SiteMap site;
+  synth::RoomSpec r;
+  r.origin = {40, 12};
+  r.yaw = 0.7;
+  synth::add_room(&site, r);
+  const Eigen::Isometry3d T_bim_map = synth::pose_xyz_yaw(35, 20, 0.3, -2.0);
+  {
+    AlignmentZone zone;  // the whole room: both twins put the robot in it
+    zone.work.push_back(room_region(r, 0.5));
+    place_robot(r, 2.0, 1.5, 0.0, T_bim_map, &zone);
+    EXPECT_EQ(align_in_zone(site, site, T_bim_map, 9, zone).outcome, kAmbiguous);
+  }
+  {
+    AlignmentZone zone;  // --near x,y --radius 1.5: the twin puts the robot 4.7 m away
+    zone.work.push_back(room_region(r, 0.5));
+    ZoneRegion disc;
+    disc.any_floor = true;
+    const Eigen::Vector3d c = synth::to_bim(r, 2.0, 1.5, 0);
+    for (int k = 0; k < 16; ++k) disc.polygon.emplace_back(c.x() + 1.5 * std::cos(k * M_PI / 8), c.y() + 1.5 * std::sin(k * M_PI / 8));
+    zone.hint.push_back(disc);
+    place_robot(r, 2.0, 1.5, 0.0, T_bim_map, &zone);
+    const AlignmentResult res = align_in_zone(site, site, T_bim_map, 9, zone);
+    ASSERT_EQ(res.outcome, kAligned) << res.reason;
+    double ang, dist;
+    transform_distance(res.best.T_bim_map, T_bim_map, &ang, &dist);
+    EXPECT_LT(dist, 0.05);
+  }
+  {
+    AlignmentZone zone;  // --near x,y,yaw: heading alone, the twin is turned by 180 degrees
+    zone.has_yaw = true;
+    zone.yaw = 0.3;
+    zone.yaw_tolerance = 0.5;
+    place_robot(r, 4.0, 2.5, 0.3, T_bim_map, &zone);  // at the centre: only the heading tells
+    const AlignmentResult res = align_in_zone(site, site, T_bim_map, 9, zone);
+    ASSERT_EQ(res.outcome, kAligned) << res.reason;
+    double ang, dist;
+    transform_distance(res.best.T_bim_map, T_bim_map, &ang, &dist);
+    EXPECT_LT(ang, 0.5 * kDeg);
+  }
+}
+
+TEST(AlignmentZone, ZoneWithoutRobotIsAnError) {
+  const Stack st = identical_stack();
+  AlignmentZone zone;
+  zone.work.push_back(room_region(st.rooms[1], 1.0));
+  Error e;
+  align_in_zone(st.site, st.seen, synth::pose_xyz_yaw(1252, -828, 3.6, 0.9), 21, zone, &e);
+  EXPECT_EQ(e.status, BIMPROJ_E_STATE);
+}
+
 TEST(Alignment, DifferentBuildingIsRefused) {
   SiteMap site, other;
   synth::add_room(&site, synth::lab_room());

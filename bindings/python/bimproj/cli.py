@@ -22,6 +22,7 @@ from __future__ import annotations
 import argparse
 import datetime as dt
 import json
+import math
 import os
 import sys
 from collections.abc import Sequence
@@ -313,10 +314,25 @@ def _cmd_trigger(args: argparse.Namespace) -> int:
     if not (args.timeout > 0) or (verb == "run" and not (args.run_timeout > 0)):
         print("bimproj: error: --timeout and --run-timeout must be > 0", file=sys.stderr)
         return EXIT_USAGE
+    cmd_args: list[str] = []
+    if verb == "align":
+        if args.radius is not None and args.near is None:
+            print("bimproj: error: --radius needs --near", file=sys.stderr)
+            return EXIT_USAGE
+        if args.radius is not None and not (math.isfinite(args.radius) and args.radius >= 0):
+            print("bimproj: error: --radius must be a length >= 0 [m]", file=sys.stderr)
+            return EXIT_USAGE
+        if args.near is not None:
+            if not args.near.strip() or "=" in args.near:
+                print("bimproj: error: --near needs a space (guid or name) or x,y[,yaw_deg]", file=sys.stderr)
+                return EXIT_USAGE
+            cmd_args.append(f"near={args.near.strip()}")
+        if args.radius is not None:
+            cmd_args.append(f"radius={args.radius:g}")
     k = _trigger_key(args)
     if isinstance(k, int):
         return k
-    ans = triggers.send(args.lcm_url, verb, key=k[1], key_id=k[0], goal_id=goal, timeout_s=args.timeout,
+    ans = triggers.send(args.lcm_url, verb, key=k[1], key_id=k[0], goal_id=goal, args=cmd_args, timeout_s=args.timeout,
                         summary_timeout_s=args.run_timeout if verb == "run" else None)
     what = f"{verb} {goal}".strip()
     out: dict[str, object] = {"verb": verb, "goal_id": goal, "nonce": ans.nonce, "waited_s": round(ans.waited_s, 3)}
@@ -358,6 +374,8 @@ def status_to_dict(s: object) -> dict[str, object]:
         v = getattr(s, name)
         if hasattr(v, "position"):
             v = {"position": list(v.position), "orientation": list(v.orientation)}
+        elif hasattr(v, "__slots__"):  # a nested struct (coverage_t): its fields
+            v = status_to_dict(v)
         out[name] = v
     return out
 
@@ -525,6 +543,12 @@ def build_parser() -> argparse.ArgumentParser:
         t = sub.add_parser(verb, help=f"{text} (signed; waits for bimprojd's answer)")
         if verb == "goto":
             t.add_argument("goal", help="plan goal id")
+        if verb == "align":
+            t.add_argument("--near", metavar="SPACE|X,Y[,YAW]",
+                           help="operator hint: the robot is in this space of the plan's work zone (guid or name), "
+                                "or near bim x,y [m] (and heading yaw [deg]); kept until an alignment is accepted")
+            t.add_argument("--radius", type=float, metavar="R",
+                           help="with --near: how far from the point / beyond the space it may be [m] (default 2)")
         t.add_argument("--key-file", help="file of 'KEY_ID HEX_KEY' lines, mode 0600 (default $BIMPROJ_KEY_FILE)")
         t.add_argument("--key-id", help="which key signs (default $BIMPROJ_KEY_ID)")
         t.add_argument("--lcm-url", default=DEFAULT_LCM_URL)

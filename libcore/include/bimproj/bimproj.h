@@ -754,7 +754,8 @@ BIMPROJ_API const char* bimproj_alignment_last_error(const bimproj_alignment* al
  * last refinement round, 0 = plain least squares) · vertical_tolerance (0.1745 rad) · door_floor_tolerance (0.2 m) ·
  * verify (1; 0 = decide on S and ambiguity_margin alone, as the paper) · verify_distance (0.06 m) ·
  * verify_edge (0.1 m) · verify_cell (0.2 m) · verify_max_samples (1500 per plane) ·
- * min_support (0.75; replaces min_match_ratio) · ambiguity_area (0.5 m^2) · ambiguity_ratio (0.005).
+ * min_support (0.75; replaces min_match_ratio) · ambiguity_area (0.5 m^2) · ambiguity_ratio (0.005) ·
+ * zone_floor_tolerance (0.5 m) · zone_max_base_height (2.5 m) (bimproj_alignment_zone_add).
  * Verification: each hypothesis moves the map planes' observed area (the occupied cells of
  * their inliers; a hand-added plane's hull, filled) into bim; area within verify_distance of
  * a site-map surface of compatible normal (cos >= min_cos) and inside its polygon (holes
@@ -776,6 +777,38 @@ BIMPROJ_API bimproj_status bimproj_alignment_get_param(const bimproj_alignment* 
  */
 BIMPROJ_API bimproj_status bimproj_alignment_run(bimproj_alignment* al, const bimproj_plane_set* planes,
                                                  const bimproj_site_map* site, int* outcome);
+
+/** Kinds of bimproj_alignment_zone_add regions. Values pinned. */
+typedef enum bimproj_zone_kind {
+    BIMPROJ_ZONE_WORK = 0,  /**< the plan's work zone: the robot is assumed to start inside one of these */
+    BIMPROJ_ZONE_HINT = 1   /**< an operator's hint: the robot is inside one of these too */
+} bimproj_zone_kind;
+
+/**
+ * Work-zone prior (DESIGN.md §4.3 "Work zone"). A hypothesis whose robot position — @p robot_map
+ * of bimproj_alignment_set_robot moved into bim by its T_bim_map — is outside the zone is
+ * discarded before the best and the runner-up are chosen, so a copy of the room elsewhere in the
+ * building (another unit, another storey) no longer makes the work zone ambiguous. A region is
+ * a simple polygon in bim xy (@p xy: @p n >= 3 x y pairs, either orientation, already grown by
+ * any margin) on the floor at @p floor_z [m, bim] (NaN: any floor). The robot is on a region's
+ * floor when the map's floor plane under it lands within the setting zone_floor_tolerance (0.5 m)
+ * of floor_z (with no floor plane under the robot: its base lies between floor_z and floor_z +
+ * zone_max_base_height, 2.5 m). With no ::BIMPROJ_ZONE_WORK region the whole site is searched
+ * (the paper); ::BIMPROJ_ZONE_HINT regions, when given, must hold the robot as well. Regions stay
+ * until bimproj_alignment_zone_clear. ::BIMPROJ_E_INVALID_ARGUMENT on non-finite or too few vertices.
+ */
+BIMPROJ_API bimproj_status bimproj_alignment_zone_add(bimproj_alignment* al, int kind, double floor_z, const double* xy,
+                                                      size_t n);
+/** Forget every zone and hint region, the yaw hint and the robot position (whole-site search again). */
+BIMPROJ_API bimproj_status bimproj_alignment_zone_clear(bimproj_alignment* al);
+/**
+ * The robot at the attempt, map frame: base position @p robot_map [m] and heading @p yaw_map
+ * [rad] (base x axis about z). Needed for any zone region; without it the zone is not applied
+ * (bimproj_alignment_run fails with ::BIMPROJ_E_STATE, so a configured zone is never silently off).
+ */
+BIMPROJ_API bimproj_status bimproj_alignment_set_robot(bimproj_alignment* al, const double robot_map[3], double yaw_map);
+/** An operator's heading hint: the robot's yaw in bim within @p tolerance [rad] of @p yaw. */
+BIMPROJ_API bimproj_status bimproj_alignment_zone_yaw(bimproj_alignment* al, double yaw, double tolerance);
 
 /** Verdict of the last run and why (borrowed text, "" when aligned). ::BIMPROJ_E_STATE before any run. */
 BIMPROJ_API bimproj_status bimproj_alignment_verdict(const bimproj_alignment* al, int* outcome, const char** reason);
@@ -818,7 +851,8 @@ enum {
     BIMPROJ_METRIC_CONFLICT = 12,       /**< area in free space / openings under the best hypothesis [m^2] */
     BIMPROJ_METRIC_RUNNER_UP_SUPPORT = 13,   /**< the same for the runner-up [m^2] (0 without one) */
     BIMPROJ_METRIC_RUNNER_UP_CONFLICT = 14,
-    BIMPROJ_METRIC_COUNT = 15
+    BIMPROJ_METRIC_ZONE_DISCARDED = 15,      /**< hypotheses discarded for putting the robot outside the zone / hint */
+    BIMPROJ_METRIC_COUNT = 16
 };
 
 /** Copy up to @p cap metrics of the last run into @p out; @p count (may be NULL) gets BIMPROJ_METRIC_COUNT. */

@@ -39,6 +39,7 @@ struct bimproj_plane_set : bimproj::HandleBase {
 
 struct bimproj_alignment : bimproj::HandleBase {
   bimproj::AlignmentSettings settings;
+  bimproj::AlignmentZone zone;
   bool ran = false;
   bimproj::AlignmentResult result;
 };
@@ -379,12 +380,59 @@ bimproj_status bimproj_alignment_run(bimproj_alignment* al, const bimproj_plane_
   return guarded(al, [&] {
     if (auto s = need(al, planes && site, "planes and site map must not be NULL")) return s;
     bimproj::AlignmentResult r;
-    if (auto e = bimproj::align_planes(planes->planes, site->map, al->settings, &r)) return al->fail(e);
+    if (auto e = bimproj::align_planes(planes->planes, site->map, al->settings, &r, &al->zone)) return al->fail(e);
     al->result = std::move(r);
     al->ran = true;
     if (outcome) *outcome = al->result.outcome;
     return BIMPROJ_OK;
   });
+}
+
+bimproj_status bimproj_alignment_zone_add(bimproj_alignment* al, int kind, double floor_z, const double* xy, size_t n) {
+  if (!al) return BIMPROJ_E_INVALID_ARGUMENT;
+  return guarded(al, [&] {
+    if (kind != BIMPROJ_ZONE_WORK && kind != BIMPROJ_ZONE_HINT)
+      return al->fail(BIMPROJ_E_INVALID_ARGUMENT, "zone kind " + std::to_string(kind) + " is neither WORK (0) nor HINT (1)");
+    if (!xy || n < 3) return al->fail(BIMPROJ_E_INVALID_ARGUMENT, "a zone region needs at least 3 vertices");
+    if (std::isinf(floor_z)) return al->fail(BIMPROJ_E_INVALID_ARGUMENT, "zone floor_z must be finite (or NaN for any floor)");
+    bimproj::ZoneRegion r;
+    r.any_floor = std::isnan(floor_z);
+    r.floor_z = r.any_floor ? 0.0 : floor_z;
+    for (size_t i = 0; i < n; ++i) {
+      if (!std::isfinite(xy[2 * i]) || !std::isfinite(xy[2 * i + 1]))
+        return al->fail(BIMPROJ_E_INVALID_ARGUMENT, "zone vertex " + std::to_string(i) + " is not finite");
+      r.polygon.emplace_back(xy[2 * i], xy[2 * i + 1]);
+    }
+    (kind == BIMPROJ_ZONE_WORK ? al->zone.work : al->zone.hint).push_back(std::move(r));
+    return BIMPROJ_OK;
+  });
+}
+
+bimproj_status bimproj_alignment_zone_clear(bimproj_alignment* al) {
+  if (!al) return BIMPROJ_E_INVALID_ARGUMENT;
+  al->zone = bimproj::AlignmentZone{};
+  return BIMPROJ_OK;
+}
+
+bimproj_status bimproj_alignment_set_robot(bimproj_alignment* al, const double robot_map[3], double yaw_map) {
+  if (!al) return BIMPROJ_E_INVALID_ARGUMENT;
+  if (!robot_map || !std::isfinite(robot_map[0]) || !std::isfinite(robot_map[1]) || !std::isfinite(robot_map[2]) ||
+      !std::isfinite(yaw_map))
+    return al->fail(BIMPROJ_E_INVALID_ARGUMENT, "robot position and yaw must be finite");
+  al->zone.has_robot = true;
+  al->zone.robot_map = Eigen::Vector3d(robot_map[0], robot_map[1], robot_map[2]);
+  al->zone.robot_yaw_map = yaw_map;
+  return BIMPROJ_OK;
+}
+
+bimproj_status bimproj_alignment_zone_yaw(bimproj_alignment* al, double yaw, double tolerance) {
+  if (!al) return BIMPROJ_E_INVALID_ARGUMENT;
+  if (!std::isfinite(yaw) || !std::isfinite(tolerance) || tolerance < 0 || tolerance > 3.15)
+    return al->fail(BIMPROJ_E_INVALID_ARGUMENT, "yaw hint and tolerance must be finite, tolerance in [0, pi]");
+  al->zone.has_yaw = true;
+  al->zone.yaw = yaw;
+  al->zone.yaw_tolerance = tolerance;
+  return BIMPROJ_OK;
 }
 
 bimproj_status bimproj_alignment_verdict(const bimproj_alignment* al, int* outcome, const char** reason) {
@@ -450,7 +498,8 @@ bimproj_status bimproj_alignment_metrics(const bimproj_alignment* al, double* ou
                                           M.dist_rmse,        M.dist_max,        M.normal_mean, M.normal_rmse,
                                           M.normal_max,       double(al->result.hypotheses),
                                           al->result.observed_area, al->result.best.support, al->result.best.conflict,
-                                          al->result.second.support, al->result.second.conflict};
+                                          al->result.second.support, al->result.second.conflict,
+                                          double(al->result.zone_discarded)};
   for (size_t i = 0; i < cap && i < BIMPROJ_METRIC_COUNT; ++i) out[i] = v[i];
   if (count) *count = BIMPROJ_METRIC_COUNT;
   return BIMPROJ_OK;

@@ -44,6 +44,8 @@ std::vector<SettingEntry> AlignmentSettings::table() {
       {"semantic_area", &semantic_area, 0.0, 100.0, false},
       {"verify_coarse_samples", &verify_coarse_samples, 1, 1e6, true},
       {"verify_full", &verify_full, 2, 1000, true},
+      {"zone_floor_tolerance", &zone_floor_tolerance, 0.01, 10.0, false},
+      {"zone_max_base_height", &zone_max_base_height, 0.1, 20.0, false},
   };
 }
 
@@ -148,6 +150,15 @@ bool in_rings(const std::vector<std::vector<Eigen::Vector2d>>& rings, size_t nri
   return false;
 }
 
+bool in_polygon(const std::vector<Eigen::Vector2d>& r, const Eigen::Vector2d& p) {
+  bool in = false;
+  for (size_t i = 0, j = r.size() - 1; i < r.size(); j = i++) {
+    const Eigen::Vector2d &a = r[i], &b = r[j];
+    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
+  }
+  return in;
+}
+
 struct Eval {
   double score = 0;
   size_t n_geom = 0, n_sem = 0, walls_matched = 0;
@@ -156,8 +167,9 @@ struct Eval {
 
 class Aligner {
  public:
-  Aligner(const std::vector<DetectedPlane>& planes, const SiteMap& site, const AlignmentSettings& s)
-      : P_(planes), site_(site), s_(s) {}
+  Aligner(const std::vector<DetectedPlane>& planes, const SiteMap& site, const AlignmentSettings& s,
+          const AlignmentZone* zone)
+      : P_(planes), site_(site), s_(s), zone_(zone && zone->active() ? zone : nullptr) {}
 
   Error run(AlignmentResult* out);
 
@@ -168,6 +180,11 @@ class Aligner {
   void refine(Pose* p, const std::vector<PlaneMatch>& m, double robust_scale) const;
   void prepare_verification();
   Evidence verify(const Pose& p, size_t max_per_plane) const;
+  // The work-zone prior: where a hypothesis puts the robot. The xy test needs only yaw and
+  // translation (applied to every pair hypothesis, so copies outside the zone cannot crowd the
+  // zone's own out of max_hypotheses); the floor test needs the height as well.
+  bool zone_xy_ok(const Pose& p) const;
+  bool zone_ok(const Pose& p) const;
   bool distinct(const Pose& a, const Pose& b) const {
     return std::abs(wrap(a.th - b.th)) > s_.distinct_yaw || (a.t - b.t).head<2>().norm() > s_.distinct_translation ||
            std::abs(a.t.z() - b.t.z()) > s_.distinct_translation;
@@ -176,6 +193,8 @@ class Aligner {
   const std::vector<DetectedPlane>& P_;
   const SiteMap& site_;
   const AlignmentSettings& s_;
+  const AlignmentZone* zone_;  // null: the whole site
+  double robot_floor_map_ = std::numeric_limits<double>::quiet_NaN();  // map floor plane under the robot (NaN: none)
   std::vector<BimWall> bw_;
   std::vector<BimFlat> bf_;
   // The BIM walls by azimuth bin, and inside a bin by exactly equal normal (BIM walls share a
@@ -583,10 +602,65 @@ void Aligner::refine(Pose* p, const std::vector<PlaneMatch>& matches, double rob
   }
 }
 
+namespace {
+// Whether `p` (robot position in bim) lies in one of `regions`; `floor_ok` judges a region's floor.
+template <class F>
+bool in_regions(const std::vector<ZoneRegion>& regions, const Eigen::Vector2d& p, F floor_ok) {
+  for (const ZoneRegion& r : regions)
+    if ((r.any_floor || floor_ok(r.floor_z)) && in_polygon(r.polygon, p)) return true;
+  return false;
+}
+}  // namespace
+
+bool Aligner::zone_xy_ok(const Pose& p) const {
+  if (!zone_) return true;
+  const Eigen::Vector2d xy = rot(p.th, zone_->robot_map.head<2>()) + p.t.head<2>();
+  auto any = [](double) { return true; };
+  if (!zone_->work.empty() && !in_regions(zone_->work, xy, any)) return false;
+  if (!zone_->hint.empty() && !in_regions(zone_->hint, xy, any)) return false;
+  if (zone_->has_yaw && std::abs(wrap(p.th + zone_->robot_yaw_map - zone_->yaw)) > zone_->yaw_tolerance) return false;
+  return true;
+}
+
+bool Aligner::zone_ok(const Pose& p) const {
+  if (!zone_) return true;
+  if (!zone_xy_ok(p)) return false;
+  const Eigen::Vector2d xy = rot(p.th, zone_->robot_map.head<2>()) + p.t.head<2>();
+  // The map's floor under the robot lands at robot_floor_map_ + tz in bim (the rotation is about z).
+  const double base_z = zone_->robot_map.z() + p.t.z();
+  const bool have_floor = std::isfinite(robot_floor_map_);
+  const double floor_bim = robot_floor_map_ + p.t.z();
+  auto floor_ok = [&](double fz) {
+    if (have_floor) return std::abs(floor_bim - fz) <= s_.zone_floor_tolerance;
+    return base_z >= fz - s_.zone_floor_tolerance && base_z <= fz + s_.zone_max_base_height;
+  };
+  if (!zone_->work.empty() && !in_regions(zone_->work, xy, floor_ok)) return false;
+  if (!zone_->hint.empty() && !in_regions(zone_->hint, xy, floor_ok)) return false;
+  return true;
+}
+
 Error Aligner::run(AlignmentResult* out) {
   AlignmentResult res;
+  if (zone_ && !zone_->has_robot)
+    return make_error(BIMPROJ_E_STATE, "a work zone is set but not the robot's position (bimproj_alignment_set_robot)");
   prepare_site();
   prepare_map();
+  if (zone_) {
+    // The robot's floor: the highest map floor plane below its base whose extent is around it
+    // (the floor it stands on, not a landing beside it), else the highest below it at all.
+    const Eigen::Vector3d& r = zone_->robot_map;
+    double best_near = -std::numeric_limits<double>::infinity(), best_any = best_near;
+    for (const MapFlat& f : mf_) {
+      if (!f.up || f.h > r.z() + 0.05) continue;
+      best_any = std::max(best_any, f.h);
+      const DetectedPlane& dp = P_[f.idx];
+      std::vector<Eigen::Vector2d> hull;
+      for (const auto& h : dp.hull) hull.push_back(h.head<2>());
+      if (hull.size() >= 3 && in_polygon(hull, r.head<2>())) best_near = std::max(best_near, f.h);
+    }
+    const double h = std::isfinite(best_near) ? best_near : best_any;
+    if (std::isfinite(h)) robot_floor_map_ = h;
+  }
   auto finish = [&](int outcome, std::string why) {
     res.outcome = outcome;
     res.reason = std::move(why);
@@ -633,6 +707,7 @@ Error Aligner::run(AlignmentResult* out) {
   struct Cand {
     Pose pose;
     double score;
+    bool in_zone;  // its robot xy is in the zone (true without one)
   };
   std::vector<Cand> cands;
   std::unordered_set<uint64_t> seen;
@@ -666,55 +741,73 @@ Error Aligner::run(AlignmentResult* out) {
                              (uint64_t(int64_t(std::lround(t.x() / 0.05)) & 0xFFFFFF) << 24) ^
                              uint64_t(int64_t(std::lround(t.y() / 0.05)) & 0xFFFFFF);
         if (!seen.insert(key).second) continue;
-        cands.push_back({ps, evaluate(ps, false, P, false).score});
+        cands.push_back({ps, evaluate(ps, false, P, false).score, zone_xy_ok(ps)});
       }
     }
   if (cands.empty()) return finish(kRefusedLowScore, "no pair of map walls matches a pair of site-map walls");
   // Best distinct hypotheses by the cheap score (largest walls only, no z), then full scoring.
+  // With a zone, up to max_hypotheses inside it and as many outside: copies elsewhere in the
+  // building cannot crowd out the zone's own, and the best outside stays known (see below).
   std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) { return a.score > b.score; });
   std::vector<Pose> kept;
+  std::vector<bool> kept_in;
+  size_t n_in = 0, n_out = 0;
   for (const Cand& c : cands) {
-    if (kept.size() >= s_.max_hypotheses) break;
+    size_t& n = c.in_zone ? n_in : n_out;
+    if (n >= s_.max_hypotheses) continue;
     bool dup = false;
     for (const Pose& k : kept)
       if (!distinct(k, c.pose)) { dup = true; break; }
-    if (!dup) kept.push_back(c.pose);
+    if (dup) continue;
+    kept.push_back(c.pose);
+    kept_in.push_back(c.in_zone);
+    ++n;
   }
   struct Full {
     Pose pose;
     Eval eval;
     Evidence ev;
+    bool in_zone = true;
   };
   std::vector<Full> full;
-  for (const Pose& p0 : kept) {
+  for (size_t ki = 0; ki < kept.size(); ++ki) {
+    const Pose& p0 = kept[ki];
     // Every height the map's floor/ceiling can take against a site-map floor/ceiling is scored.
     // Stacked identical storeys score the same at each of their heights: every height within
     // the ambiguity margin of the best stays a hypothesis of its own, so the evidence (and the
     // ambiguity rule) decides between storeys instead of the first height that scored best.
-    std::vector<std::pair<double, double>> zs;  // (score, z)
+    // With a zone the heights on its floors and the others are chosen apart, so that another
+    // storey cannot push the zone's own out of the kMaxHeightsPerHypothesis kept.
+    std::vector<std::pair<double, double>> zs[2];  // (score, z), [0] outside the zone, [1] inside
     for (double z : tz) {
       Pose q = p0;
       q.t.z() = z;
-      zs.emplace_back(evaluate(q, true, mw_.size(), false).score, z);
+      zs[kept_in[ki] && zone_ok(q) ? 1 : 0].emplace_back(evaluate(q, true, mw_.size(), false).score, z);
     }
-    std::stable_sort(zs.begin(), zs.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
-    std::vector<double> heights;
-    for (const auto& [score, z] : zs) {
-      if (score < zs.front().first - s_.ambiguity_margin || heights.size() >= kMaxHeightsPerHypothesis) break;
-      bool near = false;
-      for (double h : heights) near = near || std::abs(h - z) <= s_.distinct_translation;
-      if (!near) heights.push_back(z);
-    }
-    for (double z : heights) {
-      Pose p = p0;
-      p.t.z() = z;
-      for (int round = 0; round < 2; ++round) {
-        Eval e = evaluate(p, true, mw_.size(), true);
-        // Plain least squares first (the hypothesis may be centimetres off everywhere), the
-        // robust weights once every true match sits near its surface.
-        refine(&p, e.matches, round == 0 ? 0.0 : s_.refine_robust_scale);
+    for (int side = 0; side < 2; ++side) {
+      auto& zl = zs[side];
+      if (zl.empty()) continue;
+      std::stable_sort(zl.begin(), zl.end(), [](const auto& a, const auto& b) { return a.first > b.first; });
+      std::vector<double> heights;
+      for (const auto& [score, z] : zl) {
+        if (score < zl.front().first - s_.ambiguity_margin || heights.size() >= kMaxHeightsPerHypothesis) break;
+        bool near = false;
+        for (double h : heights) near = near || std::abs(h - z) <= s_.distinct_translation;
+        if (!near) heights.push_back(z);
       }
-      full.push_back({p, evaluate(p, true, mw_.size(), true), {}});
+      for (double z : heights) {
+        Pose p = p0;
+        p.t.z() = z;
+        for (int round = 0; round < 2; ++round) {
+          Eval e = evaluate(p, true, mw_.size(), true);
+          // Plain least squares first (the hypothesis may be centimetres off everywhere), the
+          // robust weights once every true match sits near its surface.
+          refine(&p, e.matches, round == 0 ? 0.0 : s_.refine_robust_scale);
+        }
+        // Judged after refinement (it moves the pose by centimetres): where it really puts the robot.
+        const bool in = side == 1 && zone_ok(p);
+        full.push_back({p, evaluate(p, true, mw_.size(), true), {}, in});
+      }
     }
   }
   const bool verified = s_.verify > 0.5;
@@ -726,8 +819,13 @@ Error Aligner::run(AlignmentResult* out) {
     const size_t coarse = static_cast<size_t>(s_.verify_coarse_samples);
     for (Full& f : full) f.ev = verify(f.pose, coarse);
     std::stable_sort(full.begin(), full.end(), [](const Full& a, const Full& b) { return a.ev.support > b.ev.support; });
-    for (size_t k = 0; k < full.size() && k < static_cast<size_t>(s_.verify_full); ++k)
-      full[k].ev = verify(full[k].pose, std::numeric_limits<size_t>::max());
+    // With a zone the strongest few inside it as well: they decide, the best outside only warns.
+    const size_t nfull = static_cast<size_t>(s_.verify_full);
+    for (size_t k = 0, in = 0; k < full.size(); ++k) {
+      const bool top = k < nfull, top_in = full[k].in_zone && in < nfull;
+      if (full[k].in_zone) ++in;
+      if (top || top_in) full[k].ev = verify(full[k].pose, std::numeric_limits<size_t>::max());
+    }
     // A plane given by hand says where its openings are only through its mask: a wall whose
     // mask disagrees with the BIM wall it lands on contradicts the hypothesis by one opening.
     for (Full& f : full)
@@ -744,6 +842,51 @@ Error Aligner::run(AlignmentResult* out) {
     }
     return a.eval.score > b.eval.score;
   });
+  auto fmt = [](double a) {
+    char b[32];
+    std::snprintf(b, sizeof b, "%.2f", a);
+    return std::string(b);
+  };
+  auto m2 = [&](double a) { return fmt(a) + " m^2"; };
+  if (zone_) {
+    // The zone is a prior, not a licence: it drops copies of the room elsewhere that explain the
+    // map as well as the zone's own, never a place that explains it clearly better. If the best
+    // hypothesis is outside the zone by the ambiguity rule's margin, the robot is probably not
+    // where the plan assumes: refuse rather than claim the best fit inside.
+    std::vector<Full> in;
+    for (Full& f : full)
+      if (f.in_zone) in.push_back(std::move(f));
+      else ++res.zone_discarded;
+    const Full* outside = full.front().in_zone ? nullptr : &full.front();
+    if (in.empty())
+      return finish(kRefusedLowScore, "every hypothesis (" + std::to_string(res.zone_discarded) +
+                                          ") puts the robot outside the work zone / hint (position or floor): is it in the plan's zone?");
+    if (outside) {
+      const Full& zb = in.front();
+      bool clearly = false;
+      std::string by;
+      if (verified) {
+        const double need = std::max(s_.ambiguity_area, s_.ambiguity_ratio * observed_area_);
+        const double gap = (outside->ev.support - outside->ev.conflict) - (zb.ev.support - zb.ev.conflict);
+        clearly = gap >= need;
+        by = m2(gap) + " more net observed area";
+      } else {
+        clearly = outside->eval.score - zb.eval.score >= s_.ambiguity_margin;
+        by = "S " + fmt(outside->eval.score) + " vs " + fmt(zb.eval.score);
+      }
+      if (clearly) {
+        const Eigen::Vector3d p = outside->pose.iso() * zone_->robot_map;
+        char at[96];
+        std::snprintf(at, sizeof at, "(%.2f, %.2f, %.2f)", p.x(), p.y(), p.z());
+        res.best = AlignmentHypothesis{true, outside->pose.iso(), outside->eval.score, outside->eval.n_geom, outside->eval.n_sem};
+        res.best.support = outside->ev.support;
+        res.best.conflict = outside->ev.conflict;
+        return finish(kRefusedLowScore, "the map fits the site clearly better (" + by + ") with the robot outside the work zone, at " +
+                                            at + " in bim: is the robot in the plan's zone?");
+      }
+    }
+    full = std::move(in);
+  }
   const Full& B = full.front();
   auto hyp = [](const Full& f) {
     AlignmentHypothesis h{true, f.pose.iso(), f.eval.score, f.eval.n_geom, f.eval.n_sem};
@@ -776,12 +919,6 @@ Error Aligner::run(AlignmentResult* out) {
     M.normal_rmse = std::sqrt(M.normal_rmse / M.matched);
   }
   const double wall_ratio = double(B.eval.walls_matched) / double(mw_.size());
-  auto fmt = [](double a) {
-    char b[32];
-    std::snprintf(b, sizeof b, "%.2f", a);
-    return std::string(b);
-  };
-  auto m2 = [&](double a) { return fmt(a) + " m^2"; };
   if (B.eval.score < s_.min_score)
     return finish(kRefusedLowScore, "best score " + std::to_string(B.eval.score) + " is below min_score " + std::to_string(s_.min_score));
   // Verified runs weigh the match by area (min_support below): furniture and fragments are many
@@ -828,8 +965,8 @@ Error Aligner::run(AlignmentResult* out) {
 }  // namespace
 
 Error align_planes(const std::vector<DetectedPlane>& planes, const SiteMap& site, const AlignmentSettings& s,
-                   AlignmentResult* out) {
-  Aligner a(planes, site, s);
+                   AlignmentResult* out, const AlignmentZone* zone) {
+  Aligner a(planes, site, s, zone);
   return a.run(out);
 }
 

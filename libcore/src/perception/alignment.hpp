@@ -48,8 +48,31 @@ struct AlignmentSettings {
   double min_support = 0.75;          ///< verified share of the observed area below this = refused (replaces min_match_ratio)
   double ambiguity_area = 0.5;        ///< runner-up must be contradicted by this much more area than the best [m^2]
   double ambiguity_ratio = 0.005;     ///< ... and by at least this share of the observed area
+  // Work-zone prior (AlignmentZone): when the robot's floor counts as a region's floor.
+  double zone_floor_tolerance = 0.5;  ///< map floor under the robot within this of the region's floor_z [m]
+  double zone_max_base_height = 2.5;  ///< no floor plane under the robot: base at most this above floor_z [m]
 
   std::vector<SettingEntry> table();
+};
+
+/// One region of a work zone or hint: a simple polygon in bim xy on one floor.
+struct ZoneRegion {
+  double floor_z = 0;                    ///< [m, bim]
+  bool any_floor = false;                ///< floor_z not given: any height
+  std::vector<Eigen::Vector2d> polygon;  ///< >= 3 vertices, either orientation
+};
+
+/// The prior on where the robot is (DESIGN.md §4.3 "Work zone"): hypotheses whose robot
+/// position is outside it are discarded before the best and runner-up are chosen.
+struct AlignmentZone {
+  std::vector<ZoneRegion> work;  ///< the plan's work zone; empty = the whole site
+  std::vector<ZoneRegion> hint;  ///< an operator's hint; empty = none
+  bool has_yaw = false;          ///< heading hint: robot yaw in bim within yaw_tolerance of yaw
+  double yaw = 0, yaw_tolerance = 0;
+  bool has_robot = false;        ///< the robot at the attempt, map frame
+  Eigen::Vector3d robot_map = Eigen::Vector3d::Zero();
+  double robot_yaw_map = 0;
+  bool active() const { return !work.empty() || !hint.empty() || has_yaw; }
 };
 
 enum AlignmentOutcome { kAligned = 0, kAmbiguous = 1, kRefusedLowScore = 2, kInsufficient = 3 };
@@ -86,9 +109,12 @@ struct AlignmentResult {
   AlignmentMetrics metrics;
   double observed_area = 0;         ///< map wall/floor/ceiling area the verification weighed [m^2]
   size_t hypotheses = 0;            ///< pair hypotheses generated
+  size_t zone_discarded = 0;        ///< hypotheses discarded by the zone / hint (distinct poses and heights)
 };
 
+/// `zone` may be null (or inactive): the whole site is searched, as the paper does. An active
+/// zone without has_robot is an error (a configured prior is never silently off).
 Error align_planes(const std::vector<DetectedPlane>& planes, const SiteMap& site, const AlignmentSettings& s,
-                   AlignmentResult* out);
+                   AlignmentResult* out, const AlignmentZone* zone = nullptr);
 
 }  // namespace bimproj

@@ -289,6 +289,7 @@ def load_config(path: str | os.PathLike[str] | None = None) -> PlannerConfig:
             raise ConfigError(f"{sect}.{k}: expected a list of IFC class names")
     for k in ("storey_tolerance", "stack_gap", "probe_offset"):
         _num(raw["floors"], k, "floors", lo=0.0)
+    _num(raw["zone"], "margin", "zone", lo=0.0)
     proj = load_projector(str(raw["projector"]), cfg_dir)
     cfg = PlannerConfig(raw, proj, tuple(sources))
     cfg.plan_settings()  # validate now, with one clear line, not in the middle of planning

@@ -60,6 +60,7 @@ from .plan_png import Goal as PngGoal
 from .plan_png import render_plan
 from .schedule import ProductRef, Schedule, Selection, Task, product_in, read_schedule, schedule_json
 from .sitemap_build import STRUCTURAL_CLASSES, SiteMapSettings, SurfaceRecord, build_site_map, label_face
+from .zone import work_zone
 
 PLAN_FORMAT = "bimproj-plan"
 PLAN_VERSION = 1
@@ -726,10 +727,12 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
         outcome = "none_served"
     else:
         outcome = "no_targets"
+    zone = work_zone(model, goals, items, float(cfg.raw["zone"]["margin"]))
     body = {
         "site_id": site.site_map.site_id,
         "date": req.date.isoformat() if req.date else None,
         "items": items, "goals": goals,
+        "zone": zone,  # the daemon holds its alignment to it: another zone is another plan
     }
     plan_id = hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:16]
     return {
@@ -745,7 +748,7 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
         "message": "; ".join(f"{_where(r.storey, r.floor)}: {r.gp.message}" for r in runs) if len(runs) > 1
         else runs[0].gp.message,
         "floor_z": runs[0].floor.z, "floors": floors_json,
-        "items": items, "goals": goals,
+        "items": items, "goals": goals, "zone": zone,
         "rejected_objects": rejected_objects,
         "samples": {"count": len(samples), "by_status": counts, "list": samples},
         "region": region,

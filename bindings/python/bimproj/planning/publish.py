@@ -154,6 +154,18 @@ def plan_message(data: dict[str, Any]) -> Any:
         li.marks, li.num_marks = marks, len(marks)
         items.append(li)
     p.items, p.num_items = items, len(items)
+    # plans written before the work zone have none: the daemon then searches the whole site
+    zone = data.get("zone") or {}
+    p.zone_margin = float(zone.get("margin", 0.0))
+    regions = []
+    for r in zone.get("regions", []):
+        z = T["zone_region_t"]()
+        z.kind, z.guid, z.name, z.storey_guid = r["kind"], r["guid"], r["name"], r["storey_guid"]
+        z.floor_z = float(r["floor_z"])
+        z.xy = [[float(x), float(y)] for x, y in r["polygon"]]
+        z.num_vertices = len(z.xy)
+        regions.append(z)
+    p.zone, p.num_zone = regions, len(regions)
     return p
 
 
