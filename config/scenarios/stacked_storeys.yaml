@@ -17,14 +17,26 @@ odometry: {rate_hz: 50, scale_error: 0.01, yaw_drift_deg_per_m: 0.2}
 seed: 3
 daemon:
   config: {projector.line_width_mm: 8}
-time_limit_s: 120
 time_scale: 1.0
-# What passes is that no alignment is claimed: every storey explains what the robot sees alike,
-# and a wrong storey puts the layout 3.2 m off (measured before the aligner kept a hypothesis
-# per storey height: claimed one storey too low, projector error 3.2 m at the items, IoU 0).
-# Measured on the commit that landed these lines (seed as above): PASS, every automatic attempt
-# refused as ambiguous ("the same place 3.20 m higher: identical storeys?"). Resolving it needs
-# a prior (the plan's work zone, issue 12), not a guess.
+time_limit_s: 300
+# The plan's items are all on the middle storey, so its work zone (docs/plan.md "Work zone": the
+# room's IfcSpace grown by zone.margin, on that storey's floor) holds the robot's start; with
+# align.zone = plan (the default) the daemon discards the hypotheses on the other storeys before
+# the ambiguity decision, and must claim the right one and light the layout. issue 12's targets:
+# matched ratio >= 95 %, error where the robot mapped <= 3 cm, no plane on a wrong surface, and
+# the whole-loop re-localisation targets of lab.yaml at every goal. stacked_storeys_site.yaml
+# keeps the whole-building search, which must still refuse to claim.
+# Measured on the commit that landed these lines (lockstep, seed as above, shared 2-core VM):
+# PASS. Automatic attempt #1 at 5.1 s sim time aligned on the middle storey, 22 hypotheses
+# outside the zone discarded; 8 of 8 planes matched, error where the robot mapped 1.7 mm, pose
+# 1.4 mm; two stands: dist max 0.88 / 0.59 mm, projector error 0.32 / 0.44 mm; IoU 99.3 / 99.9 %.
 thresholds:
   alignment:
-    accepted: {max: 0}
+    accepted: {min: 1}
+    ratio: {min: 0.95}
+    map_centre_err_m: {max: 0.03}
+    matched_wrong: {max: 0}
+  relocalization:
+    dist_mean_m: {max: 0.002}
+    dist_max_m: {max: 0.005}
+    projector_err_mm_max: {max: 2.0}

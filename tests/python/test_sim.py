@@ -682,7 +682,7 @@ def test_missing_scenario_file(tmp_path: Path, bin_dir: Path) -> None:
 def test_shipped_scenarios_load() -> None:
     names = {scenario.load(f).name for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
     assert {"lab", "hall_far_oblique", "lab_cluttered", "lab_moved_wall", "symmetric_room", "corridor",
-            "lab_upper_storey", "stacked_storeys"} <= names
+            "lab_upper_storey", "stacked_storeys", "stacked_storeys_site"} <= names
 
 
 def test_fast_scan_encoder_is_byte_identical(lab: world.World) -> None:
@@ -1353,7 +1353,8 @@ def test_invalid_thresholds_one_line(tmp_path: Path, body: str, needle: str) -> 
 def test_shipped_scenarios_carry_relocalization_thresholds() -> None:
     """Every shipped scenario the robot can re-localise in has issue 8's targets as thresholds; the lab's
     are the issue's numbers exactly; the stacked identical storeys instead require that nothing was
-    accepted, the corridor that every stand is refused as degenerate; the symmetric room (the door
+    accepted over the whole building (stacked_storeys_site) and be served inside the plan's work zone,
+    the corridor that every stand is refused as degenerate; the symmetric room (the door
     decides) that a claim is the right one."""
     sc = {f.stem: scenario.load(f) for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
     assert sc["lab"].thresholds["relocalization"] == {"dist_mean_m": {"max": 0.002}, "dist_max_m": {"max": 0.005},
@@ -1362,8 +1363,13 @@ def test_shipped_scenarios_carry_relocalization_thresholds() -> None:
         if name == "symmetric_room":
             assert s.thresholds["alignment"] == {"matched_wrong": {"max": 0}, "pose_err_m": {"max": 0.03}}
             assert s.thresholds["relocalization"] == sc["lab"].thresholds["relocalization"]
-        elif name == "stacked_storeys":
+        elif name == "stacked_storeys_site":  # the whole-building search: identical storeys, nothing claimed
             assert "relocalization" not in s.thresholds and s.thresholds["alignment"] == {"accepted": {"max": 0}}
+            assert ("align.zone", "site") in s.daemon_config
+        elif name == "stacked_storeys":  # the plan's work zone holds the middle storey: served (issue 12)
+            assert s.thresholds["alignment"] == {"accepted": {"min": 1}, "ratio": {"min": 0.95},
+                                                 "map_centre_err_m": {"max": 0.03}, "matched_wrong": {"max": 0}}
+            assert s.thresholds["relocalization"] == sc["lab"].thresholds["relocalization"]
         elif name == "corridor":  # no end wall in view: every stand must be refused, never projected from
             assert s.thresholds["relocalization"] == {"refused": "degenerate"}
         else:
