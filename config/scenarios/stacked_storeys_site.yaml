@@ -24,8 +24,9 @@ time_scale: 1.0
 # What passes is that no alignment is claimed: every storey explains what the robot sees alike,
 # and a wrong storey puts the layout 3.2 m off (measured before the aligner kept a hypothesis
 # per storey height: claimed one storey too low, projector error 3.2 m at the items, IoU 0).
-# Measured (seed as above): PASS, all 23 automatic attempts in 120 s refused as ambiguous ("the same place 3.20 m higher: identical storeys?"). With the plan's work
-# zone (stacked_storeys.yaml) the same building is served.
+# Measured (seed as above): PASS, all 23 automatic attempts in 120 s refused as ambiguous
+# ("the same place 3.20 m higher: identical storeys?"). With the plan's work zone
+# (stacked_storeys.yaml) the same building is served.
 thresholds:
   alignment:
     accepted: {max: 0}

@@ -56,3 +56,26 @@ def test_sitemap_info(bin_dir: Path, tmp_path: Path) -> None:
     assert r.stderr.startswith("bimproj: error: malformed or truncated data:") and "Traceback" not in r.stderr
     r = run(str(bin_dir / "bimproj"))
     assert r.returncode == 2
+
+
+def test_align_hint_usage_errors(bin_dir: Path, tmp_path: Path) -> None:
+    """`bimproj align --near ... --radius R` (issue 12): bad hints are one line and exit 2, before any key
+    is read or anything is sent; `align --help` names them."""
+    r = run(str(bin_dir / "bimproj"), "align", "--help")
+    assert r.returncode == 0 and "--near" in r.stdout and "--radius" in r.stdout
+    for args, needle in ((["--radius", "1"], "--radius needs --near"), (["--near", "1,2", "--radius", "-1"], "--radius must be"),
+                         (["--near", "a=b"], "--near needs"), (["--near", " "], "--near needs")):
+        r = run(str(bin_dir / "bimproj"), "align", *args, "--key-file", str(tmp_path / "none"), "--key-id", "ops")
+        assert r.returncode == 2 and needle in r.stderr and len(r.stderr.strip().splitlines()) == 1, (args, r.stderr)
+
+
+def test_status_to_dict_expands_the_coverage() -> None:
+    """`bimproj status` prints STATUS.coverage (what the map has and the rule wants) as an object."""
+    from bimproj import msgs
+    from bimproj.cli import status_to_dict
+
+    s = msgs.TYPES["status_t"]()
+    s.state_name, s.coverage.walls, s.coverage.walls_wanted, s.coverage.missing = "MAPPING", 1, 3, "1 of 3 wall planes"
+    d = json.loads(json.dumps(status_to_dict(msgs.TYPES["status_t"].decode(s.encode()))))
+    assert d["coverage"]["walls"] == 1 and d["coverage"]["walls_wanted"] == 3 and d["coverage"]["missing"].startswith("1 of 3")
+    assert d["T_bim_base"]["position"] == [0.0, 0.0, 0.0]

@@ -18,7 +18,7 @@ SELFTEST_TYPES = [
     "outline_t", "layout_item_t", "goal_t", "plan_t", "nav_goal_t", "command_t", "status_t",
     "projector_frame_t", "camera_frame_t", "alignment_t", "map_plane_t", "plane_match_t", "plane_opening_t",
     "relocalization_t", "surface_residual_t", "command_ack_t", "run_summary_t", "run_goal_t",
-    "layout_check_t", "layout_check_item_t",
+    "layout_check_t", "layout_check_item_t", "coverage_t", "zone_region_t",
 ]
 
 
@@ -61,6 +61,9 @@ def test_cpp_to_python_to_cpp_byte_identical(tmp_path: Path, bin_dir: Path) -> N
     assert al.outcome == al.OUTCOME_AMBIGUOUS and al.planes[0].openings[0].width == 0.9
     assert al.matches[0].surface_guid == "2O2Fr$t4X7Zf8NOew3FLOH" and al.planes[1].num_hull == 0
     assert status.check_worst_error_mm == 1.25
+    assert status.coverage.walls == 1 and status.coverage.walls_wanted == 3 and status.coverage.missing.startswith("1 of 3")
+    assert al.coverage.ready == 1 and al.zone.startswith("plan zone") and al.zone_discarded == 12
+    assert plan.zone_margin == 1.0 and plan.zone[0].name == "Room 1" and [list(v) for v in plan.zone[0].xy][2] == [7.0, 6.0]
     lc = msgs.TYPES["layout_check_t"].decode((cpp / "layout_check_t.bin").read_bytes())
     assert lc.items[0].guid == "socket-1" and lc.items[0].outcome == lc.items[0].OUTCOME_FAILED
     assert lc.items[2].reason.startswith("light found") and list(lc.unconstrained[0]) == [0, 0, 1, 0, 0, 0]

@@ -36,6 +36,8 @@
 #include "bimproj/status_t.hpp"
 #include "bimproj/layout_check_t.hpp"
 #include "bimproj/layout_check_item_t.hpp"
+#include "bimproj/coverage_t.hpp"
+#include "bimproj/zone_region_t.hpp"
 
 namespace {
 
@@ -108,7 +110,20 @@ bimproj::plan_t plan() {
   lab.kind = bimproj::mark_t::KIND_LABEL; lab.text = "Socket A \xc3\xa9";  // UTF-8 survives
   it.num_marks = 2; it.marks = {mk, lab};
   p.num_items = 1; p.items = {it};
+  p.zone_margin = 1.0;
+  bimproj::zone_region_t z;
+  z.kind = "space"; z.guid = "3KqJ1bW1n9vP0A2zXx7yQe"; z.name = "Room 1"; z.storey_guid = "273g3wqLzDtfYIl7qqkgcO";
+  z.floor_z = 2.7; z.num_vertices = 3; z.xy = {{-1.0, -1.0}, {7.0, -1.0}, {7.0, 6.0}};
+  p.num_zone = 1; p.zone = {z};
   return p;
+}
+
+bimproj::coverage_t coverage0() {
+  bimproj::coverage_t c;
+  c.utime = 27; c.ready = 0; c.missing = "1 of 3 wall planes of >= 1.0 m^2 (align.auto_min_walls)";
+  c.walls = 1; c.walls_wanted = 3; c.min_wall_area_m2 = 1.0; c.wall_area_m2 = 9.5; c.max_angle_deg = 0.0;
+  c.max_angle_wanted_deg = 30.0; c.floor = 1; c.wall_fill = 0.625; c.wall_fill_wanted = 0.0; c.map_points = 12345;
+  return c;
 }
 
 bimproj::nav_goal_t nav_goal() {
@@ -135,6 +150,7 @@ bimproj::status_t status() {
   s.projector_lit = 1; s.interlock_clear = 1;
   s.msgs_received = 123456789; s.msgs_dropped = 3; s.msgs_rejected = 2; s.cmds_rejected_auth = 1;
   s.last_error = "none"; s.check_worst_error_mm = 1.25;
+  s.coverage = coverage0();
   return s;
 }
 
@@ -187,6 +203,8 @@ bimproj::alignment_t alignment() {
   a.planes_detected = 2; a.planes_matched = 1; a.matched_ratio = 0.5;
   a.distance_mean = 0.012; a.distance_rmse = 0.012; a.distance_max = 0.012;
   a.normal_error_mean = 0.004; a.normal_error_rmse = 0.004; a.normal_error_max = 0.004;
+  a.coverage = coverage0(); a.coverage.ready = 1; a.coverage.missing = "";
+  a.zone = "plan zone (1 region, margin 1.0 m)"; a.zone_discarded = 12;
   return a;
 }
 
@@ -296,6 +314,7 @@ bimproj::layout_check_t layout_check() {
 bimproj::layout_check_item_t layout_check_item0() { return layout_check().items[0]; }
 
 bimproj::plane_match_t plane_match0() { return alignment().matches[0]; }
+bimproj::zone_region_t zone_region0() { return plan().zone[0]; }
 bimproj::plane_opening_t plane_opening0() { return alignment().planes[0].openings[0]; }
 bimproj::surface_residual_t surface_residual0() { return relocalization().surfaces[0]; }
 
@@ -315,6 +334,7 @@ const std::map<std::string, Codec>& codecs() {
       {"command_ack_t", codec(&command_ack)}, {"run_summary_t", codec(&run_summary)},
       {"run_goal_t", codec(&run_goal0)},   {"layout_check_t", codec(&layout_check)},
       {"layout_check_item_t", codec(&layout_check_item0)},
+      {"coverage_t", codec(&coverage0)},   {"zone_region_t", codec(&zone_region0)},
   };
   return c;
 }

@@ -303,8 +303,9 @@ TEST(AlignmentZone, ZoneOnOneStoreyResolvesIdenticalStoreys) {
   if (res.second.valid) EXPECT_LT(std::abs(res.second.T_bim_map.translation().z() - T_bim_map.translation().z()), 0.5);
 }
 
-// A zone on the wrong storey never makes the aligner claim that storey: the map's floor lands
-// on the zone's floor only for a hypothesis that also puts the walls there, and none does.
+// A zone on the wrong storey never makes the aligner claim that storey: the storey the robot is
+// really on explains the map clearly better (the zone's storey has a door where the map has
+// wall), so the attempt is refused as "robot outside the zone" instead of taking the best inside.
 TEST(AlignmentZone, ZoneOnAnotherStoreyIsNeverClaimed) {
   Stack st;
   // Only storeys 0 and 1 in the site map, each with a door the other lacks, so that neither
@@ -323,8 +324,12 @@ TEST(AlignmentZone, ZoneOnAnotherStoreyIsNeverClaimed) {
   zone.work.push_back(room_region(st.rooms[0], 1.0));
   place_robot(st.rooms[1], 3.0, 2.0, 0.2, T_bim_map, &zone);
   const AlignmentResult res = align_in_zone(st.site, st.seen, T_bim_map, 23, zone);
-  EXPECT_NE(res.outcome, kAligned) << res.reason;
-  if (res.best.valid) EXPECT_GT(std::abs(res.best.T_bim_map.translation().z() - T_bim_map.translation().z()), 1.0);
+  EXPECT_EQ(res.outcome, kRefusedLowScore) << res.reason;
+  EXPECT_NE(res.reason.find("clearly better"), std::string::npos) << res.reason;
+  EXPECT_NE(res.reason.find("outside the work zone"), std::string::npos) << res.reason;
+  // The best hypothesis it reports is the fit outside the zone (where the robot really is), not a claim.
+  ASSERT_TRUE(res.best.valid);
+  EXPECT_LT(std::abs(res.best.T_bim_map.translation().z() - T_bim_map.translation().z()), 0.05);
 }
 
 // A zone that holds the robot xy on no storey refuses with a reason naming the zone.
