@@ -315,6 +315,25 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"align.min_support", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_support, e); }},
       {"align.ambiguity_area_m2", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.align_ambiguity_area_m2, e); }},
       {"align.refine_robust_scale_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_refine_robust_scale_m, e); }},
+      {"explore.enable", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.explore.enable, e); }},
+      {"explore.wait_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 3600, &c.explore.wait_s, e); }},
+      {"explore.turn_step_deg", [&](const std::string& v, std::string* e) {
+         double d = 0;
+         if (!parse_double(v, 10, 180, &d, e)) return false;
+         c.explore.turn_step_rad = d * 3.14159265358979323846 / 180.0;
+         return true;
+       }},
+      {"explore.max_turn_deg", [&](const std::string& v, std::string* e) {
+         double d = 0;
+         if (!parse_double(v, 0, 720, &d, e)) return false;
+         c.explore.max_turn_rad = d * 3.14159265358979323846 / 180.0;
+         return true;
+       }},
+      {"explore.step_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 5, &c.explore.step_m, e); }},
+      {"explore.max_radius_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 50, &c.explore.max_radius_m, e); }},
+      {"explore.max_moves", [&](const std::string& v, std::string* e) { return parse_int(v, 0, 100, &c.explore.max_moves, e); }},
+      {"explore.clearance_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 5, &c.explore.clearance_m, e); }},
+      {"explore.goal_timeout_s", [&](const std::string& v, std::string* e) { return parse_double(v, 1, 600, &c.explore.goal_timeout_s, e); }},
       {"align.zone", [&](const std::string& v, std::string* e) { return parse_choice(v, {"plan", "site"}, &c.align_zone, e); }},
       {"align.hint_yaw_tolerance_deg", [&](const std::string& v, std::string* e) {
          double d = 0;

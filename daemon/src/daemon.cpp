@@ -143,13 +143,17 @@ Daemon::Daemon(const Config& config, std::unique_ptr<Localizer> localizer)
       limits_(limits_from_config(config)),
       loc_(std::move(localizer)),
       gate_(GateSettings{config.pose_max_age_s, config.odometry_timeout_s}),
-      store_(config.state_dir) {
+      store_(config.state_dir),
+      explorer_(config.explore) {
   identity(T_map_base_);
   identity(T_bim_map_);
   identity(static_scan_.T_map_base);
   const double xyz[3] = {cfg_.T_base_projector_xyzrpy[0], cfg_.T_base_projector_xyzrpy[1], cfg_.T_base_projector_xyzrpy[2]};
   const double rpy[3] = {cfg_.T_base_projector_xyzrpy[3], cfg_.T_base_projector_xyzrpy[4], cfg_.T_base_projector_xyzrpy[5]};
   bimproj_transform_from_xyz_rpy(xyz, rpy, T_base_projector_);
+  const auto& l = cfg_.T_base_lidar_xyzrpy;
+  const double lxyz[3] = {l[0], l[1], l[2]}, lrpy[3] = {l[3], l[4], l[5]};
+  bimproj_transform_from_xyz_rpy(lxyz, lrpy, T_base_lidar_);
 }
 
 Daemon::~Daemon() {
@@ -375,7 +379,13 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
   now_us_ = std::max(now_us_, m.utime);
   if (worker_.busy()) return defer_input(true, m.utime, &pts, &toff, nullptr);
   local_map_problem(loc_->add_scan(m.utime, pts.data(), pts.size() / 3, toff.empty() ? nullptr : toff.data()));
+  if (cfg_.explore.enable && state_ == State::kMapping && have_odom_) {
+    double T_map_lidar[16];
+    bimproj_transform_compose(T_map_base_, T_base_lidar_, T_map_lidar);
+    explorer_.set_scan(pts.data(), pts.size() / 3, T_map_lidar, T_map_base_);
+  }
   maybe_auto_align();
+  step_explore();
   if (!worker_.busy() && state_ == State::kRelocalizing && have_odom_ && stationary()) collect_static_sweep(m.utime, pts, toff);
 }
 
@@ -546,6 +556,7 @@ void Daemon::publish_ack(const bimproj::command_t& c, int8_t result, const std::
 bool Daemon::cmd_align(const std::vector<std::string>& args, std::string* why) {
   AlignHint hint;
   if (!parse_align_hint(args, &hint, why)) return false;
+  explorer_.rearm();  // an operator asking to align may let the robot explore again
   if (!site_map_) { *why = "no site map received yet"; return false; }
   if (state_ == State::kNavigating || state_ == State::kRelocalizing || state_ == State::kProjecting) {
     *why = std::string("busy in ") + state_name(state_) + "; send stop first";
@@ -680,6 +691,55 @@ void Daemon::on_job_done() {
 
 // DESIGN.md §4.3 "automatically when the map covers enough of the site map": in MAPPING
 // only, at most once per align.auto_retry_s of message time (segmenting costs O(map)).
+// Issue 12 item 2: once the coverage rule has been lacking for explore.wait_s in MAPPING, the
+// robot turns in place, then steps into seen free space (explore.hpp), each goal a NAV_GOAL; it
+// ends as soon as the rule holds (an attempt is possible), on an alignment, a state change or
+// COMMAND stop. The state stays MAPPING throughout, so the projector gate keeps it dark.
+void Daemon::step_explore() {
+  if (!cfg_.explore.enable) return;
+  const bool mapping = state_ == State::kMapping && !aligned_ && site_map_ && have_odom_;
+  if (!mapping || coverage_.ready) {
+    if (explorer_.active()) end_explore(coverage_.ready ? "the coverage rule holds" : std::string("state ") + state_name(state_));
+    if (!mapping || aligned_) lacking_since_us_ = 0;
+    if (aligned_ && (explorer_.turns() || explorer_.moves())) explorer_.reset();
+    return;
+  }
+  if (lacking_since_us_ == 0 || static_cast<double>(now_us_ - lacking_since_us_) < cfg_.explore.wait_s * 1e6) return;
+  Explorer::Goal g;
+  std::string note;
+  const bool was_done = explorer_.done();
+  if (explorer_.step(now_us_, T_map_base_, stationary(), &g, &note)) {
+    bimproj::nav_goal_t m{};
+    m.utime = now_us_;
+    m.goal_id = g.id;
+    double T[16];
+    const double xyz[3] = {g.x, g.y, T_map_base_[11]}, rpy[3] = {0, 0, g.yaw};
+    bimproj_transform_from_xyz_rpy(xyz, rpy, T);
+    to_pose(T, &m.pose);
+    m.position_tolerance = cfg_.nav_position_tolerance_m;
+    m.yaw_tolerance = cfg_.nav_yaw_tolerance_rad;
+    lcm_->publish(bimproj::channels::NAV_GOAL, &m);
+    logf(SD_INFO, "exploring (%s): NAV_GOAL %s %s to map (%.2f, %.2f) yaw %.2f", coverage_.why.c_str(), g.id.c_str(),
+         g.turn ? "turn in place" : "move", g.x, g.y, g.yaw);
+  } else if (!note.empty() && (!was_done || !explorer_.done())) {
+    logf(SD_NOTICE, "exploring: %s", note.c_str());
+    if (explorer_.done()) set_error("exploration ended without enough coverage: " + note);
+  }
+}
+
+void Daemon::end_explore(const std::string& why) {
+  if (!explorer_.active()) return;
+  bimproj::nav_goal_t m{};
+  m.utime = now_us_;
+  m.cancel = 1;
+  to_pose(T_map_base_, &m.pose);
+  lcm_->publish(bimproj::channels::NAV_GOAL, &m);
+  logf(SD_INFO, "exploring ends (%s): NAV_GOAL %s cancelled after %d turns, %d moves", why.c_str(),
+       explorer_.goal().id.c_str(), explorer_.turns(), explorer_.moves());
+  explorer_.stop();
+  if (why != "stop command") explorer_.rearm();
+}
+
 // The coverage is checked at that pace even with align.auto = 0, so STATUS always says what
 // the map has and what the rule still wants.
 void Daemon::maybe_auto_align() {
@@ -692,6 +752,7 @@ void Daemon::maybe_auto_align() {
   status_dirty_ = true;
   // A run aligns the same way even with align.auto = 0: it was asked to take the plan from here.
   const bool automatic = cfg_.align_auto || run_.active();
+  if (!coverage_.ready && lacking_since_us_ == 0) lacking_since_us_ = now_us_;
   if (!coverage_.ready) {
     // Throttled (message time, so a replay logs the same lines): the first wait, then every 30 s.
     constexpr int64_t kLogEveryUs = 30'000'000;
@@ -763,6 +824,10 @@ bool Daemon::cmd_project(std::string* why) {
 
 void Daemon::cmd_stop() {
   if (state_ == State::kNavigating) publish_nav_goal(true);
+  if (explorer_.active() || cfg_.explore.enable) {
+    end_explore("stop command");
+    explorer_.stop();  // until an `align` or `reset` command
+  }
   goal_id_.clear();
   reloc_ok_ = false;
   set_state(resting_state(), "stop command");
@@ -788,6 +853,7 @@ bool Daemon::cmd_relocalize(std::string* why) {
 // Leaves FAULT (and any run or goal) for the resting state and clears the last error: what an
 // operator does once the cause of a fault is dealt with.
 void Daemon::cmd_reset() {
+  explorer_.rearm();
   if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "reset command");
   if (state_ == State::kNavigating) publish_nav_goal(true);
   goal_id_.clear();

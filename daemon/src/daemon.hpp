@@ -24,6 +24,7 @@
 #include "localizer.hpp"
 #include "run.hpp"
 #include "worker.hpp"
+#include "explore.hpp"
 #include "zone.hpp"
 #include "state_store.hpp"
 #include "wire_check.hpp"
@@ -125,6 +126,7 @@ class Daemon {
   ProjectorGate gate_;
   StateStore store_;
   double T_base_projector_[16];
+  double T_base_lidar_[16];        // robot.T_base_lidar, for exploration's free space
 
   int signal_fd_ = -1, status_fd_ = -1, frame_fd_ = -1, watchdog_fd_ = -1;
   bool stop_ = false;
@@ -154,6 +156,12 @@ class Daemon {
   int64_t align_attempts_ = 0;
   bool auto_tried_ = false;
   int64_t auto_tried_us_ = 0;     // message time of the last automatic attempt
+  // Exploration while MAPPING with too little coverage (explore.hpp): its goals go out as
+  // NAV_GOAL in MAPPING; step_explore() runs on each pose.
+  void step_explore();
+  void end_explore(const std::string& why);
+  Explorer explorer_{ExploreLimits{}};
+  int64_t lacking_since_us_ = 0;  // message time the coverage was first seen lacking in this MAPPING (0 = not)
   AlignHint hint_;                // the operator's `align near=...`, kept until an alignment is accepted
   std::string job_zone_text_;     // the zone the running attempt is held to ("" = whole site)
   Coverage coverage_;             // newest coverage check (STATUS.coverage) ...

@@ -399,3 +399,76 @@ def scenario_hint_resolves_symmetric_room(bin_dir: Path, work: Path) -> None:
     assert a.outcome == a.OUTCOME_ALIGNED and a.accepted == 1, a.reason
     assert "hint near" in a.zone and a.zone_discarded > 0, a.zone
     assert rig.terminate()[0] == 0
+
+
+def _emulate_robot(rig: AlignRig, room: rs.Room, truth: Any, T_map_base: Any, t: int, seq: int, seed: int,
+                   guids: set[str] | None) -> tuple[Any, int, int]:
+    """The robot stands at T_map_base: one sweep of `guids` of `room` from there, with odometry."""
+    rng = np.random.default_rng(seed)
+    pts_bim = rs.surface_points(rs.site_map([room]), 400.0, rng, guids)
+    rig.send(CH.ODOMETRY, odometry(t, T_map_base))
+    pts = rs.sweep(pts_bim, truth @ T_map_base @ T_BASE_LIDAR, SWEEP_POINTS, SIGMA, rng)
+    rig.send(CH.LIDAR_SCAN, scan_msg(seq, t, pts))
+    rig.send(CH.ODOMETRY, odometry(t + 50_000, T_map_base))
+    rig.pump(0.05)
+    return T_map_base, t + 100_000, seq + 1
+
+
+def scenario_explores_to_coverage(bin_dir: Path, work: Path) -> None:
+    """Issue 12 item 2: the robot starts seeing one wall and the floor (too little to try); once
+    the coverage rule has lacked for explore.wait_s it turns in place, a NAV_GOAL at its own
+    position, while MAPPING with the projector dark. Here (a narrow view, as the rig emulates it)
+    the turn brings the rest of the room into view: the rule holds, exploring ends with the goal
+    cancelled, and the automatic alignment is accepted. A second daemon gets COMMAND stop after
+    its first goal: the goal is cancelled and no other follows."""
+    room = rs.lab_room()
+    sm = rs.site_map([room])
+    truth = random_T_bim_map(51, room.origin)
+    T_map_bim = np.linalg.inv(truth)
+    conf_extra = "align.auto = 1\nalign.auto_retry_s = 0.2\nexplore.enable = 1\nexplore.wait_s = 0.5\n"
+    for stop in (False, True):
+        wdir = work / ("stop" if stop else "explore")
+        wdir.mkdir()
+        rig = AlignRig(bin_dir, setup(wdir, conf_extra), wdir / "log")
+        rig.send(CH.SITE_MAP, rs.site_map_message(sm))
+        rig.wait(lambda s: s.state_name == "MAPPING", what="MAPPING")
+        T_mb = T_map_bim @ rs.pose(*room.to_bim(2.0, 1.0, 0.0)[:2], room.floor_z, room.yaw - math.pi / 2)
+        start = T_mb.copy()
+        t, seq, lit, handled, turned, stopped_at = 1_000_000, 1, 0, 0, False, -1
+        for step in range(150):
+            T_mb, t, seq = _emulate_robot(rig, room, truth, T_mb, t, seq, 60 + step,
+                                          None if turned else {"lab-wall0", "lab-floor"})
+            lit = max(lit, rig.status.projector_lit if rig.status else 0)
+            while handled < len(rig.nav_goals):
+                g = rig.nav_goals[handled]
+                handled += 1
+                if g.cancel:
+                    continue
+                assert g.goal_id.startswith("explore-"), g.goal_id
+                assert rig.status.state_name == "MAPPING", describe(rig.status)
+                if stop:
+                    rig.send(CH.COMMAND, command("stop"))
+                    stopped_at = step
+                    continue
+                G = pose_matrix(g.pose)
+                assert np.linalg.norm(G[:2, 3] - T_mb[:2, 3]) < 1e-6, "the first goals turn in place"
+                T_mb, turned = G, True  # the robot turns there and sees the rest of the room
+            if rig.alignments or (stop and stopped_at >= 0 and step > stopped_at + 30):
+                break
+        log = rig.log.read_text()
+        assert lit == 0, "the projector lit while exploring"
+        goals = [g for g in rig.nav_goals if not g.cancel]
+        if not stop:
+            assert goals and "NAV_GOAL explore-1 turn in place" in log, log
+            a = rig.wait_alignment(1)
+            assert a.coverage.ready == 1 and a.outcome == a.OUTCOME_ALIGNED, a.reason
+            dist, _ = rs.transform_error(pose_matrix(a.T_bim_map), truth)
+            assert dist < 0.05, dist
+            assert "exploring ends (the coverage rule holds)" in log, log
+            assert np.linalg.norm(pose_matrix(goals[0].pose)[:2, 3] - start[:2, 3]) < 1e-6
+            print(f"explore: {len(goals)} goal(s) before the alignment (attempt {a.attempt})")
+        else:
+            assert len(goals) == 1 and any(g.cancel for g in rig.nav_goals), [(g.goal_id, g.cancel) for g in rig.nav_goals]
+            assert "exploring ends (stop command)" in log, log
+            assert not rig.alignments
+        assert rig.terminate()[0] == 0

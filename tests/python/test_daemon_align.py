@@ -24,6 +24,7 @@ SCENARIOS = [
     "coverage_in_status",
     "zone_resolves_stacked_storeys",
     "hint_resolves_symmetric_room",
+    "explores_to_coverage",
 ]
 
 

@@ -1,0 +1,80 @@
+// SPDX-License-Identifier: Apache-2.0
+// Exploration while MAPPING with too little coverage (issue 12 item 2, DESIGN.md §4.3): turn
+// in place first, then short moves into free space the LiDAR saw, bounded by explore.* limits,
+// stopping once the coverage rule holds (an attempt is possible) or on COMMAND stop. The daemon
+// sends each goal as NAV_GOAL like any other motion; the state stays MAPPING, so the projector
+// gate stays dark throughout. This unit only decides where to go (no I/O, no clock of its own).
+#pragma once
+
+#include <array>
+#include <cstddef>
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace bimprojd {
+
+struct ExploreLimits {
+  bool enable = false;            ///< explore.enable: moving unasked is a deployment decision
+  double wait_s = 10.0;           ///< coverage lacking this long in MAPPING before the first goal [s]
+  double turn_step_rad = 1.5708;  ///< each turn in place [rad]
+  double max_turn_rad = 6.2832;   ///< total turning before moves [rad]
+  double step_m = 1.0;            ///< each move [m]
+  double max_radius_m = 3.0;      ///< no goal farther than this from where exploring began [m]
+  int64_t max_moves = 6;          ///< moves before giving up
+  double clearance_m = 0.5;       ///< free space needed beyond a move's end and to its sides [m]
+  double goal_timeout_s = 30.0;   ///< a goal not reached in this long is given up [s]
+  double arrive_m = 0.15, arrive_rad = 0.15;  ///< a goal is reached within these, standing still
+};
+
+class Explorer {
+ public:
+  static constexpr int kBins = 72;  ///< azimuth bins of the free-space view (5 deg)
+
+  struct Goal {
+    std::string id;               ///< "explore-1", ...
+    double x = 0, y = 0, yaw = 0; ///< map frame [m, rad]
+    bool turn = false;            ///< a turn in place (else a move)
+  };
+
+  explicit Explorer(const ExploreLimits& limits) : lim_(limits) {}
+
+  /// Forget everything: a new local map, an accepted alignment, a reset.
+  void reset();
+  /// COMMAND stop: no more goals until rearm() (an `align` or `reset` command).
+  void stop() { stopped_ = true; active_ = false; }
+  void rearm() { stopped_ = false; }
+  bool stopped() const { return stopped_; }
+  /// A goal is out (the daemon cancels it when exploring ends).
+  bool active() const { return active_; }
+  const Goal& goal() const { return goal_; }
+  bool done() const { return done_; }
+  int turns() const { return turns_; }
+  int moves() const { return moves_; }
+
+  /// The free space of the newest sweep: points in the lidar frame, `T_map_lidar` and the
+  /// robot's `T_map_base` at its time. Returns at body height (0.15-1.5 m above the base) bound
+  /// each azimuth; an azimuth with no return is unknown, never free.
+  void set_scan(const float* pts_lidar, size_t n, const double T_map_lidar[16], const double T_map_base[16]);
+  /// The nearest return per azimuth bin [m] (0 = none), around the robot at the newest sweep.
+  const std::array<double, kBins>& free_range() const { return range_; }
+
+  /// One decision at message time `now_us` with the robot at `T_map_base`: true and `*out` when
+  /// a new goal is due; `*note` (may be null) says why exploring ended when it ends.
+  bool step(int64_t now_us, const double T_map_base[16], bool stationary, Goal* out, std::string* note);
+
+ private:
+  ExploreLimits lim_;
+  bool started_ = false, active_ = false, stopped_ = false, done_ = false;
+  double start_x_ = 0, start_y_ = 0;
+  int turns_ = 0, moves_ = 0, next_id_ = 1;
+  double turned_ = 0;
+  int64_t goal_since_us_ = 0;
+  Goal goal_;
+  std::array<double, kBins> range_{};
+  bool have_scan_ = false;
+  double scan_x_ = 0, scan_y_ = 0;
+  std::vector<std::array<double, 2>> visited_;
+};
+
+}  // namespace bimprojd
