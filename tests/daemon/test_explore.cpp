@@ -128,7 +128,9 @@ TEST(Explorer, StaysWithinTheRadiusAndTheMoveLimitAndStops) {
   ex2.reset();  // a new map does not lift a stop
   EXPECT_FALSE(ex2.step(2'000'000, T, true, &g, &note));
   ex2.rearm();
-  EXPECT_TRUE(ex2.step(3'000'000, T, true, &g, &note));
+  ex2.set_scan(open.data(), open.size() / 3, T, T);  // the reset forgot the sweep: a new one from here
+  note.clear();
+  EXPECT_TRUE(ex2.step(3'000'000, T, true, &g, &note)) << note;
   // A goal never reached is given up after explore.goal_timeout_s and the next one follows.
   EXPECT_FALSE(ex2.step(3'000'000 + 29'000'000, T, true, &g, &note));
   EXPECT_TRUE(ex2.step(3'000'000 + 31'000'000, T, true, &g, &note));
