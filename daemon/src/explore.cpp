@@ -27,20 +27,28 @@ void Explorer::reset() {
 }
 
 void Explorer::set_scan(const float* pts, size_t n, const double T_map_lidar[16], const double T_map_base[16]) {
-  range_.fill(0);
+  // Free space is what the sweep saw: floor returns out to some distance with no return at body
+  // height nearer. Per bin: the farthest floor return, cut at the nearest body-height return.
+  std::array<double, kBins> obstacle, floor_seen;
+  obstacle.fill(std::numeric_limits<double>::infinity());
+  floor_seen.fill(0);
   const double bx = T_map_base[3], by = T_map_base[7], bz = T_map_base[11];
   for (size_t i = 0; i < n; ++i) {
     const double p[3] = {pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]};
     double q[3];
     for (int r = 0; r < 3; ++r) q[r] = T_map_lidar[4 * r] * p[0] + T_map_lidar[4 * r + 1] * p[1] + T_map_lidar[4 * r + 2] * p[2] + T_map_lidar[4 * r + 3];
-    // Body height only: the floor is free, a ceiling or overhang above the body does not block.
+    // The base stands on the floor: returns within 10 cm of its height are floor, 0.15-1.5 m
+    // above it block the body; a ceiling or overhang above the body does not.
     const double h = q[2] - bz;
-    if (h < 0.15 || h > 1.5) continue;
+    const bool floor = std::fabs(h) <= 0.1, body = h >= 0.15 && h <= 1.5;
+    if (!floor && !body) continue;
     const double dx = q[0] - bx, dy = q[1] - by, d = std::hypot(dx, dy);
     if (d < 0.05) continue;
     const int b = std::clamp(static_cast<int>((std::atan2(dy, dx) + kPi) / (2 * kPi) * kBins), 0, kBins - 1);
-    if (range_[b] == 0 || d < range_[b]) range_[b] = d;
+    if (body) obstacle[b] = std::min(obstacle[b], d);
+    else floor_seen[b] = std::max(floor_seen[b], d);
   }
+  for (int b = 0; b < kBins; ++b) range_[b] = std::min(floor_seen[b], obstacle[b]);
   have_scan_ = true;
   scan_x_ = bx, scan_y_ = by;
 }
@@ -80,9 +88,11 @@ bool Explorer::step(int64_t now_us, const double T[16], bool stationary, Goal* o
     double best = -1;
     for (int b = 0; b < kBins; ++b) {
       bool clear = true;
-      for (int k = -half; k <= half && clear; ++k) {
+      double open = 0;  // seen free space around the heading: the way into the room, not along a wall
+      for (int k = -2 * half; k <= 2 * half; ++k) {
         const double r = range_[(b + k + kBins) % kBins];
-        clear = r >= need;
+        if (std::abs(k) <= half) clear = clear && r >= need;
+        open += std::min(r, 5.0);
       }
       if (!clear) continue;
       const double a = -kPi + (b + 0.5) * 2 * kPi / kBins;
@@ -90,8 +100,10 @@ bool Explorer::step(int64_t now_us, const double T[16], bool stationary, Goal* o
       if (std::hypot(tx - start_x_, ty - start_y_) > lim_.max_radius_m) continue;
       double fresh = std::hypot(tx - start_x_, ty - start_y_);
       for (const auto& v : visited_) fresh = std::min(fresh, std::hypot(tx - v[0], ty - v[1]));
-      if (fresh > best) {
-        best = fresh;
+      // New ground first (to a quarter metre), then the most open heading.
+      const double score = std::round(fresh / 0.25) * 1000.0 + open;
+      if (score > best) {
+        best = score;
         g.x = tx, g.y = ty, g.yaw = a;
       }
     }

@@ -53,10 +53,11 @@ class Explorer {
   int moves() const { return moves_; }
 
   /// The free space of the newest sweep: points in the lidar frame, `T_map_lidar` and the
-  /// robot's `T_map_base` at its time. Returns at body height (0.15-1.5 m above the base) bound
-  /// each azimuth; an azimuth with no return is unknown, never free.
+  /// robot's `T_map_base` at its time (the base on the floor). Per azimuth, free out to the
+  /// farthest floor return, cut at the nearest return at body height (0.15-1.5 m above the
+  /// floor); an azimuth where no floor was seen is unknown, never free.
   void set_scan(const float* pts_lidar, size_t n, const double T_map_lidar[16], const double T_map_base[16]);
-  /// The nearest return per azimuth bin [m] (0 = none), around the robot at the newest sweep.
+  /// Seen free distance per azimuth bin [m] (0 = unknown), around the robot at the newest sweep.
   const std::array<double, kBins>& free_range() const { return range_; }
 
   /// One decision at message time `now_us` with the robot at `T_map_base`: true and `*out` when

@@ -21,13 +21,15 @@ void pose(double x, double y, double yaw, double T[16]) {
   std::copy(M, M + 16, T);
 }
 
-// A sweep from the robot at (x, y): returns at 0.8 m above the base on a circle of radius r(a)
-// (every azimuth, 1 deg apart), in the lidar frame = the base frame here.
-std::vector<float> ring(double (*r)(double)) {
+// A sweep from the robot: walls (returns 0.8 m above the base) on a circle of radius r(a), and
+// the floor seen from 1.1 m out to them (every azimuth, 1 deg apart), in the lidar frame = the
+// base frame here.
+std::vector<float> ring(double (*r)(double), bool with_floor = true) {
   std::vector<float> p;
   for (int k = 0; k < 360; ++k) {
     const double a = -kPi + (k + 0.5) * kPi / 180;
     p.insert(p.end(), {float(r(a) * std::cos(a)), float(r(a) * std::sin(a)), 0.8f});
+    for (double d = 1.1; with_floor && d < r(a); d += 0.25) p.insert(p.end(), {float(d * std::cos(a)), float(d * std::sin(a)), 0.0f});
   }
   return p;
 }
@@ -85,10 +87,15 @@ TEST(Explorer, NothingFreeEndsAndUnknownIsNotFree) {
   }
   EXPECT_TRUE(ex.done());
   EXPECT_NE(note.find("no free space"), std::string::npos) << note;
-  // No returns at all (a sweep of only floor points): unknown everywhere, so nowhere to go.
+  // Walls far off but no floor seen (a dark floor, a sensor that cannot see down): unknown
+  // everywhere, so nowhere to go; a floor seen beyond a near obstacle is not free either.
   Explorer ex2(limits());
-  std::vector<float> floor = {1.0f, 0.0f, -0.4f, 0.0f, 1.0f, -0.4f};
-  ex2.set_scan(floor.data(), 2, T, T);
+  const auto blind = ring([](double) { return 5.0; }, false);
+  ex2.set_scan(blind.data(), blind.size() / 3, T, T);
+  for (double r : ex2.free_range()) EXPECT_EQ(r, 0.0);
+  std::vector<float> behind = {0.8f, 0.0f, 0.8f, 3.0f, 0.0f, 0.0f};  // a box 0.8 m ahead, floor 3 m ahead
+  ex2.set_scan(behind.data(), 2, T, T);
+  EXPECT_NEAR(ex2.free_range()[Explorer::kBins / 2], 0.8, 1e-6);
   note.clear();
   while (ex2.step(t, T, true, &g, &note)) pose(0, 0, g.yaw, T), t += 1'000'000;
   EXPECT_TRUE(ex2.done());

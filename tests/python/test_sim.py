@@ -682,7 +682,7 @@ def test_missing_scenario_file(tmp_path: Path, bin_dir: Path) -> None:
 def test_shipped_scenarios_load() -> None:
     names = {scenario.load(f).name for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
     assert {"lab", "hall_far_oblique", "lab_cluttered", "lab_moved_wall", "symmetric_room", "corridor",
-            "lab_upper_storey", "stacked_storeys", "stacked_storeys_site"} <= names
+            "lab_upper_storey", "stacked_storeys", "stacked_storeys_site", "explore_from_wall"} <= names
 
 
 def test_fast_scan_encoder_is_byte_identical(lab: world.World) -> None:
