@@ -25,6 +25,8 @@
 #include "localizer.hpp"
 #include "run.hpp"
 #include "worker.hpp"
+#include "explore.hpp"
+#include "zone.hpp"
 #include "state_store.hpp"
 #include "wire_check.hpp"
 
@@ -55,10 +57,11 @@ class Daemon {
 
   void handle_command(const bimproj::command_t& cmd);
   void publish_ack(const bimproj::command_t& cmd, int8_t result, const std::string& reason, int64_t run_id);
-  bool cmd_align(std::string* why);
+  bool cmd_align(const std::vector<std::string>& args, std::string* why);
   // One alignment attempt on the worker thread (`trigger` is alignment_t.TRIGGER_*);
   // finish_alignment() publishes ALIGNMENT and takes T_bim_map when it is trustworthy.
-  void start_alignment(int8_t trigger);
+  // Holds the attempt to the work zone (zone.hpp); false + why when the zone cannot be built.
+  bool start_alignment(int8_t trigger, std::string* why);
   void finish_alignment();
   void finish_relocalize();
   void on_job_done();
@@ -125,6 +128,7 @@ class Daemon {
   ProjectorGate gate_;
   StateStore store_;
   double T_base_projector_[16];
+  double T_base_lidar_[16];        // robot.T_base_lidar, for exploration's free space
 
   int signal_fd_ = -1, status_fd_ = -1, frame_fd_ = -1, watchdog_fd_ = -1;
   bool stop_ = false;
@@ -154,6 +158,17 @@ class Daemon {
   int64_t align_attempts_ = 0;
   bool auto_tried_ = false;
   int64_t auto_tried_us_ = 0;     // message time of the last automatic attempt
+  // Exploration while MAPPING with too little coverage (explore.hpp): its goals go out as
+  // NAV_GOAL in MAPPING; step_explore() runs on each pose.
+  void step_explore();
+  void end_explore(const std::string& why);
+  Explorer explorer_{ExploreLimits{}};
+  int64_t lacking_since_us_ = 0;  // message time the coverage was first seen lacking in this MAPPING (0 = not)
+  AlignHint hint_;                // the operator's `align near=...`, kept until an alignment is accepted
+  std::string job_zone_text_;     // the zone the running attempt is held to ("" = whole site)
+  Coverage coverage_;             // newest coverage check (STATUS.coverage) ...
+  int64_t coverage_us_ = 0;       // ... at this message time (0 = never)
+  int64_t coverage_logged_us_ = 0;  // message time of the last "waiting on coverage" log line
   int32_t planes_detected_ = 0, planes_matched_ = 0;
 
   std::string goal_id_;
