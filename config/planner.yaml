@@ -16,7 +16,11 @@ robot:
   projector_mount:
     xyz: [0.15, 0.0, 0.55]   # [m]
     yaw_deg: 0.0             # optical axis about base z, left positive
-    pitch_up_deg: 15.0       # optical axis above the horizontal
+    pitch_up_deg: 15.0       # optical axis above the horizontal (with the body level)
+  # The stand pose's body pitch [deg], chosen per goal (docs/plan.md "Tilt"): rotation of the body
+  # about base y, positive = nose down (right-handed; REP-103). Unitree/Spot-class legged bases
+  # pitch about +-20 deg standing; the projector and the LiDAR pitch with the body. [0, 0] = level.
+  body_pitch_range_deg: [-20.0, 20.0]
 
 bases:
   # Elements that may carry a projection (IFC class or any subtype).
@@ -57,6 +61,10 @@ search:
   floor_z: null              # floor height [m] for every goal; null = each item's own floor (floors)
   max_distance: null         # projector to target [m]; null = the projector profile's max_throw
   max_incidence_deg: 60.0    # angle between the line of sight and the base normal
+  # The same for bases facing up (slab tops, floor coverings); null = max_incidence_deg. From a lens
+  # ~0.5 m above the floor it stands on, any floor line longer than ~1 m is seen grazing.
+  max_incidence_floor_deg: 80.0
+  pitch_step_deg: 5.0        # body pitch candidates over robot.body_pitch_range_deg at most this apart
   los_end_margin: 0.02       # line-of-sight segments stop this short of the target [m]
   los_points: 16             # outline points checked for line of sight per object
   start: null                # [x, y] bim [m]: order goals by travel from here; null = set-cover order

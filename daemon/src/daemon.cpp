@@ -93,6 +93,9 @@ void drain(int fd) {
 }
 
 double yaw_of(const double T[16]) { return std::atan2(T[4], T[0]); }
+// Body pitch of R = Rz(yaw) · Ry(pitch) · (small roll): -R[2][0] = sin(pitch), about base y,
+// positive = nose down; meaningful in a gravity-aligned parent (map, bim).
+double pitch_of(const double T[16]) { return std::asin(std::clamp(-T[8], -1.0, 1.0)); }
 double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
 
 // The paper's Table 1, which ALIGNMENT and RELOCALIZATION carry under the same field names.
@@ -696,7 +699,9 @@ bool Daemon::cmd_goto(const std::string& goal_id, std::string* why) {
   goal_map_x_ = T_map_goal[3];
   goal_map_y_ = T_map_goal[7];
   goal_map_yaw_ = yaw_of(T_map_goal);
-  // Only x, y, yaw bind the nav stack; keep the body height the robot has.
+  // The body pitch is against gravity: map and bim are both z up, so the plan's pitch holds in map.
+  goal_pitch_ = g->pitch;
+  // x, y, yaw and pitch bind the nav stack; keep the body height the robot has.
   goal_map_z_ = have_odom_ ? T_map_base_[11] : T_map_goal[11];
   arrival_since_us_ = -1;
   reloc_ok_ = false;
@@ -909,8 +914,10 @@ bool Daemon::stationary() const {
 void Daemon::step_motion() {
   if (state_ == State::kNavigating) {
     const double dx = T_map_base_[3] - goal_map_x_, dy = T_map_base_[7] - goal_map_y_;
+    // The tilt is part of the stand pose: a goal is reached only with the body at its pitch.
     const bool within = std::hypot(dx, dy) <= cfg_.nav_position_tolerance_m &&
-                        std::fabs(wrap(yaw_of(T_map_base_) - goal_map_yaw_)) <= cfg_.nav_yaw_tolerance_rad;
+                        std::fabs(wrap(yaw_of(T_map_base_) - goal_map_yaw_)) <= cfg_.nav_yaw_tolerance_rad &&
+                        std::fabs(pitch_of(T_map_base_) - goal_pitch_) <= cfg_.nav_yaw_tolerance_rad;
     if (!within || !stationary()) {
       arrival_since_us_ = -1;
     } else if (arrival_since_us_ < 0) {
@@ -1403,14 +1410,16 @@ void Daemon::publish_nav_goal(bool cancel) {
   m.goal_id = cancel ? "" : goal_id_;
   m.cancel = cancel ? 1 : 0;
   double T[16];
-  const double xyz[3] = {goal_map_x_, goal_map_y_, goal_map_z_}, rpy[3] = {0, 0, goal_map_yaw_};
+  // from_xyz_rpy composes Rz(yaw) · Ry(pitch) · Rx(roll): the stand pose's convention.
+  const double xyz[3] = {goal_map_x_, goal_map_y_, goal_map_z_}, rpy[3] = {0, goal_pitch_, goal_map_yaw_};
   bimproj_transform_from_xyz_rpy(xyz, rpy, T);
   to_pose(T, &m.pose);
   m.position_tolerance = cfg_.nav_position_tolerance_m;
   m.yaw_tolerance = cfg_.nav_yaw_tolerance_rad;
+  m.pitch_tolerance = cfg_.nav_yaw_tolerance_rad;  // the stand's one angular tolerance
   lcm_->publish(bimproj::channels::NAV_GOAL, &m);
-  logf(SD_INFO, "NAV_GOAL %s: map (%.3f, %.3f) yaw %.4f", cancel ? "cancel" : goal_id_.c_str(), goal_map_x_, goal_map_y_,
-       goal_map_yaw_);
+  logf(SD_INFO, "NAV_GOAL %s: map (%.3f, %.3f) yaw %.4f pitch %.4f", cancel ? "cancel" : goal_id_.c_str(), goal_map_x_,
+       goal_map_y_, goal_map_yaw_, goal_pitch_);
 }
 
 namespace {

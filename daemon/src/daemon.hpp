@@ -156,6 +156,7 @@ class Daemon {
 
   std::string goal_id_;
   double goal_map_x_ = 0, goal_map_y_ = 0, goal_map_yaw_ = 0, goal_map_z_ = 0;
+  double goal_pitch_ = 0;  ///< body pitch of the goal (plan goal_t.pitch) [rad]
   int64_t arrival_since_us_ = -1;
 
   StaticScan static_scan_;

@@ -154,6 +154,11 @@ bool validate_plan(const bimproj::plan_t& m, std::string* why) {
     if (!ids.insert(g.id).second) { *why = at + "duplicate id '" + g.id + "'"; return false; }
     const double xyz[5] = {g.x, g.y, g.yaw, g.score, g.floor_z};
     if (!finite_all(xyz, 5)) { *why = at + "non-finite x, y, yaw, score or floor_z"; return false; }
+    // The planner's body pitch range is bounded by +-60 deg; beyond that no standing base goes.
+    if (!std::isfinite(g.pitch) || std::fabs(g.pitch) > 60.0 * 3.14159265358979323846 / 180.0) {
+      *why = at + "pitch " + std::to_string(g.pitch) + " rad is not within +-60 deg";
+      return false;
+    }
   }
   for (int32_t i = 0; i < m.num_items; ++i) {
     const auto& it = m.items[i];

@@ -17,7 +17,7 @@ namespace {
 // refused before the walk instead of by exhausting the buffer one element at a time.
 constexpr size_t kMinString = 5;                                             // int32 length + NUL
 constexpr size_t kMinSurface = 2 * kMinString + 1 + 4 * 8 + 4 + 4;           // surface_t
-constexpr size_t kMinGoal = 2 * kMinString + 5 * 8 + 4;                      // goal_t
+constexpr size_t kMinGoal = 2 * kMinString + 6 * 8 + 4;                      // goal_t
 constexpr size_t kMinOutline = kMinString + 4 * 8 + 4 + 4;                   // outline_t
 constexpr size_t kMinMark = 1 + 7 * 8 + kMinString;                          // mark_t
 constexpr size_t kMinItem = 3 * kMinString + 4 + 4;                          // layout_item_t
@@ -157,6 +157,7 @@ void goal(Reader& r, const InputLimits& L) {
   if (r.count(&n, "goal.num_items", L.max_plan_items, kMinString)) r.strings(n, "goal.item_guids", L.max_string_bytes);
   r.string("goal.storey_guid", L.max_string_bytes);
   r.skip(8, "goal.floor_z");
+  r.skip(8, "goal.pitch");
 }
 
 void item(Reader& r, const InputLimits& L) {

@@ -1,6 +1,8 @@
 # SPDX-License-Identifier: Apache-2.0
 """The legged base: drives to NAV_GOALs (given in its own odometry `map` frame) under speed and
-yaw-rate limits, along a grid path around the as-built obstacles, and stops with an error.
+yaw-rate limits, along a grid path around the as-built obstacles, and stops with an error. At the
+goal it pitches its body to the goal's pitch (the projector's tilt, docs/plan.md "Tilt"): the
+LiDAR and the projector, fixed to the body, pitch with it. It walks level.
 
 The controller closes the loop on the drifting odometry, as a real navigation stack does, so the
 true pose ends where the odometry *believes* the goal is, plus the stop error.
@@ -29,6 +31,18 @@ def pose_T(x: float, y: float, yaw: float, z: float = 0.0) -> F:
 
 def T_xy_yaw(T: F) -> tuple[float, float, float]:
     return float(T[0, 3]), float(T[1, 3]), math.atan2(T[1, 0], T[0, 0])
+
+
+def T_pitch(T: F) -> float:
+    """Body pitch of R = Rz(yaw) Ry(pitch) (about base y, positive = nose down) in a z-up parent."""
+    return math.asin(max(-1.0, min(1.0, -float(T[2, 0]))))
+
+
+def Ry(pitch: float) -> F:
+    c, s = math.cos(pitch), math.sin(pitch)
+    R = np.eye(4)
+    R[:3, :3] = [[c, 0, s], [0, 1, 0], [-s, 0, c]]
+    return R
 
 
 def wrap(a: float) -> float:
@@ -149,6 +163,7 @@ class Goal:
     goal_id: str
     waypoints_map: list[F]  # xy in map
     yaw_map: float
+    pitch: float = 0.0  # body pitch to hold at the goal [rad] (map is gravity aligned: the same in bim)
     reached: bool = False
 
 
@@ -174,10 +189,15 @@ class Robot:
     yaw_tol: float = math.radians(0.3)
     z: float = 0.0  # feet: the floor under the base, kept by `floor` as it walks
     floor: Callable[[float, float, float], float | None] | None = None  # FloorProbe.height
+    # Body pitch about base y through the base origin (positive = nose down): what the legs hold.
+    pitch: float = 0.0
+    max_pitch_rate: float = math.radians(20.0)  # [rad/s]
+    pitch_tol: float = math.radians(0.05)  # attitude control settles this close (IMU-levelled)
+    pitch_rate: float = 0.0  # deliberate pitch rate of the last step [rad/s] (odometry reports it)
 
     def T_bim_base(self, t_s: float) -> F:
         """True body pose (base frame at the feet, on the floor), with the standing sway when not walking."""
-        T = pose_T(self.x, self.y, self.yaw, self.z)
+        T = pose_T(self.x, self.y, self.yaw, self.z) @ Ry(self.pitch)
         if (self.sway_rad or self.sway_m) and not self.moving:
             w = 2 * math.pi * self.sway_hz * t_s
             roll, pitch, dz = self.sway_rad * math.sin(w), self.sway_rad * math.sin(0.7 * w + 1.0), self.sway_m * math.sin(1.3 * w)
@@ -189,7 +209,7 @@ class Robot:
         return T
 
     def set_goal(self, goal_id: str, x_map: float, y_map: float, yaw_map: float, T_map_bim: F,
-                 grid: OccupancyGrid | None) -> bool:
+                 grid: OccupancyGrid | None, pitch: float = 0.0) -> bool:
         """Plan in bim with the current map<->bim relation, follow in map. False if no path exists."""
         # The stop error: the base settles this far from the goal (drawn per goal, uniform in a disc).
         r = self.stop_error_m * math.sqrt(self.rng.uniform())
@@ -205,8 +225,16 @@ class Robot:
                 return False
             wps_bim = p[1:]
         wps_map = [T_map_bim[:2, :2] @ w + T_map_bim[:2, 3] for w in wps_bim]
-        self.goal = Goal(goal_id, wps_map, wrap(yaw_map + dyaw))
+        self.goal = Goal(goal_id, wps_map, wrap(yaw_map + dyaw), pitch)
         return True
+
+    def _pitch_towards(self, target: float, dt: float) -> bool:
+        """One step of the body's pitch towards ``target`` under the rate limit; True once there."""
+        err = target - self.pitch
+        step = float(np.clip(err, -self.max_pitch_rate * dt, self.max_pitch_rate * dt))
+        self.pitch += step
+        self.pitch_rate = step / dt
+        return abs(target - self.pitch) <= self.pitch_tol
 
     def cancel(self) -> None:
         self.goal = None
@@ -214,6 +242,7 @@ class Robot:
 
     def step(self, dt: float, odom_xy_yaw: tuple[float, float, float]) -> None:
         """Advance the true pose by one control step; the command comes from the odometry pose."""
+        self.pitch_rate = 0.0
         if self.goal is None or self.goal.reached:
             self.moving = False
             return
@@ -225,6 +254,11 @@ class Robot:
         tx, ty = g.waypoints_map[0]
         dist = math.hypot(tx - ox, ty - oy)
         final = len(g.waypoints_map) == 1
+        if (not final or dist > self.pos_tol) and abs(self.pitch) > self.pitch_tol:
+            # Level the body before walking: a legged base walks level.
+            self._pitch_towards(0.0, dt)
+            self.moving = True
+            return
         if not final or dist > self.pos_tol:
             heading = math.atan2(ty - oy, tx - ox)
             err = wrap(heading - oyaw)
@@ -238,6 +272,10 @@ class Robot:
         else:
             err = wrap(g.yaw_map - oyaw)
             if abs(err) <= self.yaw_tol:
+                # Then the body's pitch (the attitude is measured by the IMU: no drift in pitch).
+                if not self._pitch_towards(g.pitch, dt):
+                    self.moving = True
+                    return
                 g.reached = True
                 self.moving = False
                 self.arrived_ids.append(g.goal_id)

@@ -23,7 +23,7 @@ import numpy as np
 from bimproj import Label, msgs, simcore, transform
 
 from . import ifcworld, report, scoring, world
-from .robot import FloorProbe, OccupancyGrid, Robot, T_xy_yaw
+from .robot import FloorProbe, OccupancyGrid, Robot, T_pitch, T_xy_yaw
 from .scenario import Scenario
 
 START_UTIME = 1_700_000_000_000_000  # fixed: runs are reproducible for a seed
@@ -239,7 +239,8 @@ class SimRun:
             self.counters.bump(self.counters.rejected, "nav_goal_t")
             return
         x, y, yaw = T_xy_yaw(T)
-        if not self.robot.set_goal(m.goal_id, x, y, yaw, np.linalg.inv(self.T_bim_map_now()), self.grid):
+        # The body pitch is binding too (nav_goal_t): the projector's tilt at this stand.
+        if not self.robot.set_goal(m.goal_id, x, y, yaw, np.linalg.inv(self.T_bim_map_now()), self.grid, T_pitch(T)):
             self.errors.append(f"nav goal {m.goal_id}: no collision-free path at t={self.sim_s():.1f} s")
 
     def on_status(self, channel: str, data: bytes) -> None:
@@ -567,7 +568,9 @@ class SimRun:
         m.pose = pose_msg(self.T_map_base)
         D = np.linalg.inv(T_prev_map) @ self.T_map_base
         m.linear_velocity = [float(x) for x in D[:3, 3] / dt]
-        m.angular_velocity = [0.0, 0.0, math.atan2(D[1, 0], D[0, 0]) / dt]
+        # Yaw rate and the body's deliberate pitch rate; the standing sway stays out, as an
+        # IMU-filtered legged odometry reports the commanded motion.
+        m.angular_velocity = [0.0, float(self.robot.pitch_rate), math.atan2(D[1, 0], D[0, 0]) / dt]
         m.pose_covariance = [0.0] * 36
         m.twist_covariance = [0.0] * 36
         self.publish(msgs.channels.ODOMETRY, "odometry_t", m.encode())

@@ -55,6 +55,9 @@ def test_cpp_to_python_to_cpp_byte_identical(tmp_path: Path, bin_dir: Path) -> N
     assert plan.items[0].marks[1].text == "Socket A \u00e9"
     assert plan.goals[0].item_guids == ["socket-1", "grille-1"]
     assert (plan.goals[0].storey_guid, plan.goals[0].floor_z) == ("273g3wqLzDtfYIl7qqkgcO", 2.7)
+    assert plan.goals[0].pitch == -0.25
+    nav = msgs.TYPES["nav_goal_t"].decode((cpp / "nav_goal_t.bin").read_bytes())
+    assert (nav.yaw_tolerance, nav.pitch_tolerance) == (0.05, 0.0125)
     status = msgs.TYPES["status_t"].decode((cpp / "status_t.bin").read_bytes())
     assert status.state == msgs.TYPES["status_t"].STATE_PROJECTING and status.planes_matched == 18
     al = msgs.TYPES["alignment_t"].decode((cpp / "alignment_t.bin").read_bytes())

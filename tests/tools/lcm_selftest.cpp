@@ -92,7 +92,7 @@ bimproj::plan_t plan() {
   bimproj::goal_t g;
   g.id = "g1"; g.x = 2.5; g.y = 1.75; g.yaw = 1.5707963267948966; g.score = 0.3125;
   g.num_items = 2; g.item_guids = {"socket-1", "grille-1"};
-  g.storey_guid = "273g3wqLzDtfYIl7qqkgcO"; g.floor_z = 2.7;
+  g.storey_guid = "273g3wqLzDtfYIl7qqkgcO"; g.floor_z = 2.7; g.pitch = -0.25;
   p.num_goals = 1; p.goals = {g};
   bimproj::layout_item_t it;
   it.guid = "socket-1"; it.name = "Socket A"; it.ifc_class = "IfcOutlet";
@@ -114,6 +114,7 @@ bimproj::plan_t plan() {
 bimproj::nav_goal_t nav_goal() {
   bimproj::nav_goal_t g;
   g.utime = 19; g.goal_id = "g1"; g.cancel = 0; g.pose = pose(2); g.position_tolerance = 0.1; g.yaw_tolerance = 0.05;
+  g.pitch_tolerance = 0.0125;
   return g;
 }
 

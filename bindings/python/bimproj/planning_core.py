@@ -118,6 +118,7 @@ _sc_goals = n.declare("bimproj_scene_plan_goals", _c, _ScP, _SP)
 _sc_outcome = n.declare("bimproj_scene_goals_outcome", _c, _ScP, _intp, _cpp, _dp)
 _sc_gcount = n.declare("bimproj_scene_goal_count", _c, _ScP, _szp)
 _sc_gget = n.declare("bimproj_scene_goal_get", _c, _ScP, _sz, _dp, _dp, _dp, _dp, _u32pp, _szp)
+_sc_gpitch = n.declare("bimproj_scene_goal_pitch", _c, _ScP, _sz, _dp)
 _sc_gobj = n.declare("bimproj_scene_goal_object", _c, _ScP, _sz, _intp, _intp)
 _sc_samples = n.declare("bimproj_scene_samples", _c, _ScP, _dpp, _i32pp, _i32pp, _i32pp, _szp, _szp)
 _sc_region = n.declare("bimproj_scene_region", _c, _ScP, _dpp, _szp, _u32pp, _szp)
@@ -261,6 +262,7 @@ class Goal:
     yaw: float  # [rad], base frame x axis
     score: float  # lower is better
     objects: tuple[int, ...]  # object indices served
+    pitch: float = 0.0  # [rad] body pitch about base y (positive = nose down): T_bim_base = T(x, y, z) Rz(yaw) Ry(pitch)
 
 
 @dataclass(frozen=True)
@@ -373,7 +375,10 @@ class Scene(n.OwnedHandle):
             op, no = n.c_uint32_p(), ctypes.c_size_t()
             self._check(_sc_gget(self._h, g, ctypes.byref(x), ctypes.byref(y), ctypes.byref(yaw), ctypes.byref(sc),
                                  ctypes.byref(op), ctypes.byref(no)))
-            goals.append(Goal(x.value, y.value, yaw.value, sc.value, tuple(int(op[i]) for i in range(no.value))))
+            pitch = ctypes.c_double()
+            self._check(_sc_gpitch(self._h, g, ctypes.byref(pitch)))
+            goals.append(Goal(x.value, y.value, yaw.value, sc.value, tuple(int(op[i]) for i in range(no.value)),
+                              pitch.value))
         xyy, st, sg, so = n.c_double_p(), _i32p(), _i32p(), _i32p()
         ns, no = ctypes.c_size_t(), ctypes.c_size_t()
         self._check(_sc_samples(self._h, ctypes.byref(xyy), ctypes.byref(st), ctypes.byref(sg), ctypes.byref(so),

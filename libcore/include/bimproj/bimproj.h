@@ -335,7 +335,10 @@ typedef struct bimproj_plan_settings bimproj_plan_settings;
  *  min_contact_area 1e-6 m², mark_offset 0.03 m, region_margin 2.0 m, grid_resolution 0.5 m,
  *  yaw_step 5° (rad), max_samples 100000, floor_z NaN (= the first candidate below the
  *  objects), robot_clearance 0.05 m, robot_height 0.6 m (robot body height band above the floor),
- *  max_distance 5.0 m, max_incidence 60° (rad), los_end_margin 0.02 m, los_points 16,
+ *  max_distance 5.0 m, max_incidence 60° (rad), max_incidence_floor NaN (= max_incidence; for
+ *  bases facing up within 10° of +z), pitch_min 0, pitch_max 0 (rad: the stand pose's body
+ *  pitch range about base y, positive = nose down; 0, 0 = level only), pitch_step 5° (rad),
+ *  los_end_margin 0.02 m, los_points 16,
  *  start_x / start_y NaN (no start: goals in set-cover order);
  *  footprint 0.7 x 0.4 m rectangle centred on the base origin (Go1-like);
  *  T_base_projector: 0.15 m ahead, 0.55 m up, optical axis forward pitched up 15°;
@@ -351,8 +354,8 @@ BIMPROJ_API const char* bimproj_plan_settings_last_error(const bimproj_plan_sett
 
 /**
  * Set a scalar setting by name (list above; angles in rad, lengths in m).
- * Unknown name ::BIMPROJ_E_NOT_FOUND; NaN where not allowed (only floor_z, start_x, start_y
- * accept NaN) or Inf ::BIMPROJ_E_NOT_FINITE; outside its range ::BIMPROJ_E_OUT_OF_RANGE
+ * Unknown name ::BIMPROJ_E_NOT_FOUND; NaN where not allowed (only floor_z, start_x, start_y,
+ * max_incidence_floor accept NaN) or Inf ::BIMPROJ_E_NOT_FINITE; outside its range ::BIMPROJ_E_OUT_OF_RANGE
  * (also robot_clearance >= robot_height). A failed set changes nothing.
  */
 BIMPROJ_API bimproj_status bimproj_plan_settings_set(bimproj_plan_settings* settings, const char* name, double value);
@@ -508,6 +511,13 @@ BIMPROJ_API bimproj_status bimproj_scene_goal_count(const bimproj_scene* scene, 
 BIMPROJ_API bimproj_status bimproj_scene_goal_get(const bimproj_scene* scene, size_t g, double* x, double* y,
                                                   double* yaw, double* score, const uint32_t** objects,
                                                   size_t* num_objects);
+/**
+ * Body pitch of goal @p g [rad]: rotation about the base y axis (positive = nose down), within
+ * [pitch_min, pitch_max]; the stand pose is T_bim_base = Trans(x, y, floor_z) · Rz(yaw) · Ry(pitch),
+ * so the projector is at T_bim_base · T_base_projector. The most central pose over yaw and pitch
+ * is chosen, the pitch nearest to level among equals.
+ */
+BIMPROJ_API bimproj_status bimproj_scene_goal_pitch(const bimproj_scene* scene, size_t g, double* pitch);
 /**
  * Per object after plan_goals: ::bimproj_reason (OK when served, else the furthest check it
  * passed at any sample, NO_BASE without base) and the serving goal index or -1.

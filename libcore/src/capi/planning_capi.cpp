@@ -398,6 +398,16 @@ bimproj_status bimproj_scene_goal_count(const bimproj_scene* sc, size_t* count) 
   return BIMPROJ_OK;
 }
 
+bimproj_status bimproj_scene_goal_pitch(const bimproj_scene* sc, size_t g, double* pitch) {
+  if (!sc || !pitch) return BIMPROJ_E_INVALID_ARGUMENT;
+  if (auto s = check_goals(sc)) return s;
+  if (g >= sc->plan.goals.size())
+    return const_cast<bimproj_scene*>(sc)->fail(BIMPROJ_E_OUT_OF_RANGE, "goal index " + std::to_string(g) + " >= count " +
+                                                                           std::to_string(sc->plan.goals.size()));
+  *pitch = sc->plan.goals[g].pitch;
+  return BIMPROJ_OK;
+}
+
 bimproj_status bimproj_scene_goal_get(const bimproj_scene* sc, size_t g, double* x, double* y, double* yaw, double* score,
                                       const uint32_t** objects, size_t* num_objects) {
   if (!sc) return BIMPROJ_E_INVALID_ARGUMENT;

@@ -35,6 +35,7 @@ int rank(int32_t r) {
 
 struct TargetBase {
   Eigen::Vector3d centroid, normal;
+  bool floor = false;  // faces up (a slab top, a floor covering): max_incidence_floor applies
   std::vector<Eigen::Vector3d> los_points;
 };
 
@@ -71,9 +72,13 @@ class Planner {
 
  private:
   Error find_floor(double* floor_local);
+  // A stand pose index j runs over yaw x body pitch: yaw index j / npitch_, pitch index j % npitch_.
+  int yaw_index(int j) const { return j / npitch_; }
+  double yaw_of(int j) const { return yaw_index(j) * yaw_step_; }
+  double pitch_of(int j) const { return pitches_[size_t(j % npitch_)]; }
   bool colliding(size_t si, int j);
   bool all_yaws_collide(size_t si);
-  double cost(size_t si, size_t ti, int j) const { return cost_[(si * targets_.size() + ti) * nyaw_ + j]; }
+  double cost(size_t si, size_t ti, int j) const { return cost_[(si * targets_.size() + ti) * npose_ + j]; }
   int32_t check_geometry(size_t si, size_t ti, int j, double* dist, double* inc);
   Eigen::Isometry3d projector_pose(size_t si, int j) const;
 
@@ -83,18 +88,27 @@ class Planner {
   std::vector<Target> targets_;
   std::vector<Eigen::Vector2d> samples_;  // scene-local xy
   double floor_ = 0;                      // scene-local z
-  int nyaw_ = 0;
+  int nyaw_ = 0;     // yaw candidates
+  int npitch_ = 1;   // body pitch candidates
+  int npose_ = 0;    // nyaw_ * npitch_
   double yaw_step_ = 0;
-  std::vector<double> cost_;              // samples x targets x yaws
+  std::vector<double> pitches_;  // body pitch candidates [rad], nearest to level first on ties
+  // float: with the pitch candidates this is the largest table of the search.
+  std::vector<float> cost_;               // samples x targets x poses
   std::vector<int8_t> collide_;           // samples x yaws: -1 unknown, 0 free, 1 colliding
   std::vector<int8_t> all_collide_;       // per sample: -1 unknown
   std::unique_ptr<fcl::CollisionObjectd> prism_, inner_, outer_;
+  double max_incidence_floor_ = 0;
   bool have_inner_ = false;
 };
 
+// The body pitches about the base frame's y axis through its origin (on the floor under the
+// robot centre): T_local_base = Trans · Rz(yaw) · Ry(pitch), the same composition the robot's
+// odometry reports and the daemon's T_bim_projector uses (DESIGN.md §2).
 Eigen::Isometry3d Planner::projector_pose(size_t si, int j) const {
   Eigen::Isometry3d T_local_base = Eigen::Isometry3d::Identity();
-  T_local_base.linear() = Eigen::AngleAxisd(j * yaw_step_, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  T_local_base.linear() = (Eigen::AngleAxisd(yaw_of(j), Eigen::Vector3d::UnitZ()) *
+                           Eigen::AngleAxisd(pitch_of(j), Eigen::Vector3d::UnitY())).toRotationMatrix();
   T_local_base.translation() = Eigen::Vector3d(samples_[si].x(), samples_[si].y(), floor_);
   return T_local_base * s_.T_base_projector;
 }
@@ -123,11 +137,14 @@ Error Planner::find_floor(double* floor_local) {
   return Error::ok();
 }
 
+// The body band is checked level: a standing pitch of up to ~20° moves its ends by a few cm
+// (0.35 m · sin 20° ≈ 0.12 m up or down at the ends), within the band's margins above the floor.
 bool Planner::colliding(size_t si, int j) {
-  int8_t& c = collide_[si * nyaw_ + j];
+  const int yi = yaw_index(j);
+  int8_t& c = collide_[si * nyaw_ + yi];
   if (c >= 0) return c == 1;
   fcl::Transform3d tf = fcl::Transform3d::Identity();
-  tf.linear() = Eigen::AngleAxisd(j * yaw_step_, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  tf.linear() = Eigen::AngleAxisd(yi * yaw_step_, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   tf.translation() = Eigen::Vector3d(samples_[si].x(), samples_[si].y(), floor_);
   prism_->setTransform(tf);
   c = scene_.collides(prism_.get(), kRoleObstacle) ? 1 : 0;
@@ -155,8 +172,8 @@ bool Planner::all_yaws_collide(size_t si) {
     return (a = 0) == 1;
   }
   a = 1;
-  for (int j = 0; j < nyaw_; ++j)
-    if (!colliding(si, j)) { a = 0; break; }
+  for (int yi = 0; yi < nyaw_; ++yi)
+    if (!colliding(si, yi * npitch_)) { a = 0; break; }
   return a == 1;
 }
 
@@ -170,7 +187,7 @@ int32_t Planner::check_geometry(size_t si, size_t ti, int j, double* dist, doubl
     const double cosang = b.normal.dot(r) / std::max(d, 1e-12);
     if (cosang <= 0.0) return kReasonTooOblique;  // projector behind the surface
     const double ang = std::acos(std::min(1.0, cosang));
-    if (ang > s_.max_incidence) return kReasonTooOblique;
+    if (ang > (b.floor ? max_incidence_floor_ : s_.max_incidence)) return kReasonTooOblique;
     dsum += d;
     imax = std::max(imax, ang);
   }
@@ -202,6 +219,7 @@ Error Planner::run(GoalPlan* out) {
       TargetBase tb;
       tb.centroid = b.face.to3(b.outline.centroid());
       tb.normal = b.face.normal;
+      tb.floor = tb.normal.z() >= std::cos(10.0 * kPi / 180.0);
       tb.los_points.push_back(tb.centroid);
       const size_t np = b.outline.points.size();
       const size_t want = size_t(s_.los_points);
@@ -221,6 +239,9 @@ Error Planner::run(GoalPlan* out) {
     *out = std::move(plan);
     return Error::ok();
   }
+  // Checked here, not when set: the two ends are set one after the other.
+  if (!(s_.pitch_min <= s_.pitch_max))
+    return make_error(BIMPROJ_E_OUT_OF_RANGE, "pitch_min must not be above pitch_max");
   if (auto e = find_floor(&floor_)) return e;
   plan.floor_z = floor_ + o.z();
 
@@ -252,6 +273,18 @@ Error Planner::run(GoalPlan* out) {
 
   nyaw_ = std::max(1, int(std::lround(2 * kPi / s_.yaw_step)));
   yaw_step_ = 2 * kPi / nyaw_;
+  // Body pitch candidates over [pitch_min, pitch_max] at most pitch_step apart, ordered by
+  // |pitch| so that equal costs keep the body nearest to level.
+  {
+    const double span = s_.pitch_max - s_.pitch_min;
+    const int steps = span > 0 ? std::max(1, int(std::ceil(span / s_.pitch_step - 1e-9))) : 0;
+    pitches_.clear();
+    for (int k = 0; k <= steps; ++k) pitches_.push_back(steps ? s_.pitch_min + span * k / steps : s_.pitch_min);
+    std::stable_sort(pitches_.begin(), pitches_.end(), [](double a, double b) { return std::abs(a) < std::abs(b); });
+    npitch_ = int(pitches_.size());
+  }
+  npose_ = nyaw_ * npitch_;
+  max_incidence_floor_ = std::isnan(s_.max_incidence_floor) ? s_.max_incidence : s_.max_incidence_floor;
   const size_t ns = samples_.size(), nt = targets_.size();
   collide_.assign(ns * nyaw_, int8_t(-1));
   all_collide_.assign(ns, int8_t(-1));
@@ -279,9 +312,9 @@ Error Planner::run(GoalPlan* out) {
   // margin to the image border.
   const double cx = 0.5 * (s_.tan_x_min + s_.tan_x_max), hx = 0.5 * (s_.tan_x_max - s_.tan_x_min);
   const double cy = 0.5 * (s_.tan_y_min + s_.tan_y_max), hy = 0.5 * (s_.tan_y_max - s_.tan_y_min);
-  cost_.assign(ns * nt * nyaw_, kInf);
+  cost_.assign(ns * nt * npose_, std::numeric_limits<float>::infinity());
   for (size_t si = 0; si < ns; ++si)
-    for (int j = 0; j < nyaw_; ++j) {
+    for (int j = 0; j < npose_; ++j) {
       const Eigen::Isometry3d T_proj_local = projector_pose(si, j).inverse();
       for (size_t ti = 0; ti < nt; ++ti) {
         double c = 0;
@@ -290,7 +323,7 @@ Error Planner::run(GoalPlan* out) {
           if (q.z() < 1e-3) { c = kInf; break; }
           c = std::max({c, std::abs(q.x() / q.z() - cx) / hx, std::abs(q.y() / q.z() - cy) / hy});
         }
-        cost_[(si * nt + ti) * nyaw_ + j] = c;
+        cost_[(si * nt + ti) * npose_ + j] = float(c);
       }
     }
 
@@ -298,7 +331,7 @@ Error Planner::run(GoalPlan* out) {
   // then distance, incidence and line of sight there.
   plan.sample_object.assign(ns * nobj, kReasonNoBase);
   std::vector<int32_t> single(ns * nt, kReasonOutOfView);
-  std::vector<int> yaw_order(nyaw_);
+  std::vector<int> yaw_order(npose_);
   for (size_t si = 0; si < ns; ++si) {
     if (all_yaws_collide(si)) {  // disc tests first: cheap, and decisive for most samples
       std::fill(single.begin() + si * nt, single.begin() + (si + 1) * nt, int32_t(kReasonColliding));
@@ -306,7 +339,8 @@ Error Planner::run(GoalPlan* out) {
     }
     for (size_t ti = 0; ti < nt; ++ti) {
       std::iota(yaw_order.begin(), yaw_order.end(), 0);
-      std::sort(yaw_order.begin(), yaw_order.end(), [&](int a, int b) { return cost(si, ti, a) < cost(si, ti, b); });
+      // stable: equal costs keep the pose order, whose pitch runs nearest-to-level first.
+      std::stable_sort(yaw_order.begin(), yaw_order.end(), [&](int a, int b) { return cost(si, ti, a) < cost(si, ti, b); });
       int32_t r = kReasonOutOfView;
       for (int j : yaw_order) {
         if (cost(si, ti, j) > 1.0) break;
@@ -332,7 +366,7 @@ Error Planner::run(GoalPlan* out) {
     for (size_t si = 0; si < ns; ++si) {
       struct Y { int j; size_t n; double central; };
       std::vector<Y> ys;
-      for (int j = 0; j < nyaw_; ++j) {
+      for (int j = 0; j < npose_; ++j) {
         size_t n = 0;
         double central = 0;
         for (size_t ti = 0; ti < nt; ++ti)
@@ -342,7 +376,7 @@ Error Planner::run(GoalPlan* out) {
           }
         if (n) ys.push_back({j, n, central});
       }
-      std::sort(ys.begin(), ys.end(), [](const Y& a, const Y& b) { return a.n != b.n ? a.n > b.n : a.central < b.central; });
+      std::stable_sort(ys.begin(), ys.end(), [](const Y& a, const Y& b) { return a.n != b.n ? a.n > b.n : a.central < b.central; });
       Cand local;
       for (const Y& y : ys) {
         if (y.n <= local.n || y.n < best.n) break;
@@ -363,7 +397,7 @@ Error Planner::run(GoalPlan* out) {
         local = {set.size(), score, si, y.j, set};  // most central yaw of the largest set here
       }
       if (local.n == 0) continue;
-      if (first_round) sample_yaw[si] = local.j * yaw_step_;
+      if (first_round) sample_yaw[si] = yaw_of(local.j);
       if (local.n > best.n || (local.n == best.n && local.score < best.score)) best = std::move(local);
     }
     first_round = false;
@@ -371,7 +405,8 @@ Error Planner::run(GoalPlan* out) {
     Goal g;
     g.x = samples_[best.si].x() + o.x();
     g.y = samples_[best.si].y() + o.y();
-    g.yaw = std::remainder(best.j * yaw_step_, 2 * kPi);
+    g.yaw = std::remainder(yaw_of(best.j), 2 * kPi);
+    g.pitch = pitch_of(best.j);
     g.score = best.score;
     g.sample = best.si;
     for (uint32_t ti : best.set) {

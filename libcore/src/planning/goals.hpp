@@ -40,6 +40,9 @@ enum Outcome : int32_t {
 
 struct Goal {
   double x = 0, y = 0, yaw = 0;  ///< bim frame [m, rad] (base frame on the floor)
+  /// Body pitch about the base y axis [rad] (right-handed: positive = nose down), within
+  /// [pitch_min, pitch_max]: T_bim_base = Trans(x, y, floor) · Rz(yaw) · Ry(pitch).
+  double pitch = 0;
   double score = 0;              ///< 0.5 mean distance / max_distance + 0.5 mean incidence / max_incidence; lower is better
   std::vector<uint32_t> objects; ///< indices into the base-search object list
   size_t sample = 0;             ///< the sample it came from

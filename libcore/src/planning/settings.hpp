@@ -37,6 +37,13 @@ struct GoalSettings {
   double robot_height = 0.6;           ///< top of the robot body above the floor [m]
   double max_distance = 5.0;           ///< farthest allowed projector-to-target distance [m]
   double max_incidence = 60.0 * kDeg;  ///< largest angle between surface normal and view ray [rad]
+  /// The same for bases facing up (within 10° of +z: slab tops, floor coverings) [rad]; NaN =
+  /// max_incidence. A projector 0.5 m above the floor it stands on sees any floor line grazing.
+  double max_incidence_floor = std::numeric_limits<double>::quiet_NaN();
+  /// Body pitch range of the stand pose [rad] (about base y, positive = nose down; a legged
+  /// base pitches ~±20° standing) and the largest step between candidates. 0, 0 = level only.
+  double pitch_min = 0.0, pitch_max = 0.0;
+  double pitch_step = 5.0 * kDeg;
   double los_end_margin = 0.02;        ///< line of sight stops this short of the surface [m]
   double los_points = 16;              ///< outline points tested for line of sight per base
   double start_x = std::numeric_limits<double>::quiet_NaN();  ///< robot start, bim [m]; NaN = none

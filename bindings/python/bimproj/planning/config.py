@@ -180,6 +180,8 @@ _YAML_KEY = {
     "yaw_step": "search.yaw_step_deg", "max_samples": "search.max_samples", "floor_z": "search.floor_z",
     "robot_clearance": "robot.clearance", "robot_height": "robot.height", "max_distance": "search.max_distance",
     "max_incidence": "search.max_incidence_deg", "los_end_margin": "search.los_end_margin",
+    "max_incidence_floor": "search.max_incidence_floor_deg", "pitch_min": "robot.body_pitch_range_deg",
+    "pitch_max": "robot.body_pitch_range_deg", "pitch_step": "search.pitch_step_deg",
     "los_points": "search.los_points", "start_x": "search.start", "start_y": "search.start",
 }
 
@@ -229,6 +231,9 @@ class PlannerConfig:
             "floor_z": math.nan if s["floor_z"] is None else s["floor_z"],
             "robot_clearance": rb["clearance"], "robot_height": rb["height"], "max_distance": self.max_distance,
             "max_incidence": rad(s["max_incidence_deg"]), "los_end_margin": s["los_end_margin"],
+            "max_incidence_floor": math.nan if s["max_incidence_floor_deg"] is None else rad(s["max_incidence_floor_deg"]),
+            "pitch_min": rad(rb["body_pitch_range_deg"][0]), "pitch_max": rad(rb["body_pitch_range_deg"][1]),
+            "pitch_step": rad(s["pitch_step_deg"]),
             "los_points": s["los_points"],
             "start_x": math.nan if s["start"] is None else s["start"][0],
             "start_y": math.nan if s["start"] is None else s["start"][1],
@@ -279,6 +284,10 @@ def load_config(path: str | os.PathLike[str] | None = None) -> PlannerConfig:
     fp = raw["robot"]["footprint"]
     if not (isinstance(fp, list) and len(fp) >= 3 and all(isinstance(q, list) and len(q) == 2 for q in fp)):
         raise ConfigError("robot.footprint: expected a list of >= 3 [x, y] points [m]")
+    pr = raw["robot"]["body_pitch_range_deg"]
+    if not (isinstance(pr, list) and len(pr) == 2 and all(isinstance(q, (int, float)) and not isinstance(q, bool)
+                                                          and math.isfinite(q) for q in pr) and pr[0] <= pr[1]):
+        raise ConfigError(f"robot.body_pitch_range_deg = {pr!r}: expected [min, max] degrees with min <= max")
     st = raw["search"]["start"]
     if st is not None and not (isinstance(st, list) and len(st) == 2):
         raise ConfigError("search.start: expected [x, y] or null")

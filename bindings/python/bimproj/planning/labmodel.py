@@ -54,6 +54,12 @@ class LabParams:
     grille_size: tuple[float, float, float] = (0.6, 0.3, 0.03)  #: width, height, depth [m]
     task_date: dt.date = dt.date(2026, 12, 14)  #: the layout task's day
     task_name: str = "Layout sockets and grille"
+    #: optional, in the layout task too: a 0.6 x 0.6 x 0.06 m ceiling light (IfcLightFixture) under the
+    #: ceiling, centred at (x, y) [m] — a target only a tilted projector serves from close by
+    ceiling_light: tuple[float, float] | None = None
+    #: optional, in the layout task too: a partition to build (IfcWall), the box (x0, y0, x1, y1, top)
+    #: from the floor up to ``top`` [m]; reaching a wall face or the ceiling, it is laid out there too
+    partition: tuple[float, float, float, float, float] | None = None
 
 
 @dataclass(frozen=True)
@@ -247,6 +253,18 @@ def generate_lab(path: str | os.PathLike[str] | None = None, params: LabParams |
                             (W, p.grille_y + gw / 2, p.grille_z + gh / 2), predefined="GRILLE")
     objects.append(LabObject("Grille", str(el.GlobalId), "IfcAirTerminal", box, "east", walls["east"][0], walls["east"][2]))
     obj_ents.append(el)
+    extra: list[Any] = []  # optional task items; not in LabTruth.objects (wall-mounted, scored as such)
+    if p.ceiling_light is not None:
+        lx, ly = p.ceiling_light
+        el, _ = b.box_element("IfcLightFixture", "ceiling-light", "Ceiling light", (lx - 0.3, ly - 0.3, H - 0.06),
+                              (lx + 0.3, ly + 0.3, H), predefined="DIRECTIONSOURCE")
+        extra.append(el)
+    if p.partition is not None:
+        x0, y0, x1, y1, top = p.partition
+        if not (x1 > x0 and y1 > y0 and 0 < top <= H):
+            raise ValueError("partition: expected x0 < x1, y0 < y1 and 0 < top <= height")
+        el, _ = b.box_element("IfcWall", "partition", "Partition", (x0, y0, 0.0), (x1, y1, top), predefined="PARTITIONING")
+        extra.append(el)
     typ.assign_type(f, related_objects=obj_ents[:2], relating_type=outlet_type, should_map_representations=False)
     typ.assign_type(f, related_objects=[obj_ents[2]], relating_type=grille_type, should_map_representations=False)
 
@@ -264,7 +282,7 @@ def generate_lab(path: str | os.PathLike[str] | None = None, params: LabParams |
     # set as IfcDateTime strings: edit_task_time would shift naive times by the local time zone
     tt.ScheduleStart = f"{d0.isoformat()}T08:00:00"
     tt.ScheduleFinish = f"{d0.isoformat()}T16:00:00"
-    for el in obj_ents[:2]:
+    for el in obj_ents[:2] + extra:
         seq.assign_product(f, relating_product=el, related_object=task)
     seq.assign_process(f, relating_process=task, related_object=obj_ents[2])
     d1 = d0 + dt.timedelta(days=1)

@@ -689,7 +689,8 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
             ids.append(ident)
             goals.append({"id": ident, "x": g.x, "y": g.y, "yaw": g.yaw, "z": fl.z, "floor_z": fl.z,
                           "storey": sn, "storey_guid": sg, "items": mine, "score": g.score,
-                          "T_bim_projector": _T_bim_projector(g.x, g.y, fl.z, g.yaw, cfg).round(9).tolist()})
+                          "T_bim_projector": _T_bim_projector(g.x, g.y, fl.z, g.yaw, cfg, g.pitch).round(9).tolist(),
+                          "pitch": g.pitch})
         floors_json.append({"storey": sn, "storey_guid": sg,
                             "elevation": r.storey.elevation if r.storey is not None else None,
                             "floor_z": fl.z, "source": fl.source, "guid": fl.guid,
@@ -761,11 +762,23 @@ _OUTCOME = {Outcome.COMPLETE: "complete", Outcome.PARTIAL: "partial", Outcome.NO
             Outcome.NO_FREE_SAMPLE: "no_free_sample", Outcome.NO_TARGETS: "no_targets"}
 
 
-def _T_bim_projector(x: float, y: float, z: float, yaw: float, cfg: PlannerConfig) -> npt.NDArray[np.float64]:
-    """Paper eq. 1 at the planned pose: T_bim_projector = T_bim_base * T_base_projector."""
+def T_bim_base(x: float, y: float, z: float, yaw: float, pitch: float = 0.0) -> npt.NDArray[np.float64]:
+    """The stand pose: T(x, y, z) · Rz(yaw) · Ry(pitch), the body pitched about base y through the
+    base origin (positive = nose down), as libbimproj's goal search and the robot's odometry have it."""
     c, s = math.cos(yaw), math.sin(yaw)
-    T_bim_base = np.array([[c, -s, 0, x], [s, c, 0, y], [0, 0, 1, z], [0, 0, 0, 1]], float)
-    return T_bim_base @ cfg.T_base_projector
+    cp, sp = math.cos(pitch), math.sin(pitch)
+    Rz = np.array([[c, -s, 0], [s, c, 0], [0, 0, 1]], float)
+    Ry = np.array([[cp, 0, sp], [0, 1, 0], [-sp, 0, cp]], float)
+    T = np.eye(4)
+    T[:3, :3] = Rz @ Ry
+    T[:3, 3] = [x, y, z]
+    return T
+
+
+def _T_bim_projector(x: float, y: float, z: float, yaw: float, cfg: PlannerConfig,
+                     pitch: float = 0.0) -> npt.NDArray[np.float64]:
+    """Paper eq. 1 at the planned pose: T_bim_projector = T_bim_base * T_base_projector."""
+    return T_bim_base(x, y, z, yaw, pitch) @ cfg.T_base_projector
 
 
 def write_png(path: Path, surfaces: list[SurfaceRecord], objects: list[Element], runs: list[FloorRun],

@@ -119,6 +119,7 @@ def plan_message(data: dict[str, Any]) -> Any:
         m.num_items = len(m.item_guids)
         # plans written before goals carried their storey stood on one floor, "z"
         m.storey_guid, m.floor_z = str(g.get("storey_guid") or ""), float(g.get("floor_z", g.get("z", 0.0)))
+        m.pitch = float(g.get("pitch", 0.0))  # plans written before the tilt stood level
         goals.append(m)
     p.goals, p.num_goals = goals, len(goals)
     items = []
