@@ -68,7 +68,9 @@ def _check_goals(d: dict[str, Any]) -> None:
             assert it["goal_id"] == g["id"] and it["floor"]["z"] == pytest.approx(g["floor_z"], abs=1e-9)
             assert it["floor"]["storey_guid"] == g["storey_guid"]
             assert _in_view(d, it, g), (g["id"], it["name"])
-        assert abs(g["T_bim_projector"][2][3] - (g["floor_z"] + 0.55)) < 1e-6  # the mount height above its floor
+        # the mount (0.15 m ahead, 0.55 m up) above its floor, the body pitched about base y by the goal's pitch
+        lens_z = g["floor_z"] - 0.15 * math.sin(g["pitch"]) + 0.55 * math.cos(g["pitch"])
+        assert abs(g["T_bim_projector"][2][3] - lens_z) < 1e-6
         if not seen or seen[-1] != g["storey_guid"]:
             assert g["storey_guid"] not in seen, "a storey's goals must come together"
             seen.append(g["storey_guid"])
