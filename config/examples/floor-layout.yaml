@@ -1,9 +1,9 @@
 # SPDX-License-Identifier: Apache-2.0
 # Partition lines on slabs (e.g. construction_scheduling_task.ifc, "Wall #1" on 2010-09-21):
 #   bimproj plan MODEL.ifc --date 2010-09-21 --out DIR --config config/examples/floor-layout.yaml
-# With the default mount (0.55 m high, pitched up 15 deg) a floor target is outside the FOV
-# nearer than ~2.2 m and beyond 60 deg incidence farther than ~1 m, so floor work needs the
-# projector tilted down, grazing incidence accepted (a line on the floor stays a line), the
+# The defaults serve floor lines of a few metres by pitching the body nose down (up to 20 deg,
+# docs/plan.md "Tilt") at up to 80 deg of floor incidence. Long lines need more: the projector
+# tilted down on its mount, grazing incidence up to 85 deg (a line on the floor stays a line), the
 # slab as the only base (the wall's mitred ends also touch its neighbours) and a wider region
 # (a 5 m line fits a 90 deg FOV only from >= 2.5 m).
 robot:

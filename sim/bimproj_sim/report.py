@@ -70,12 +70,14 @@ def build_report(run: SimRun, result: str, wall_s: float) -> dict[str, Any]:
         reloc.append(e)
     scans = sorted(run.scan_ms)
     goals = run.mission.goals if run.mission is not None else [g.id for g in run.plan.goals] if run.plan is not None else []
-    thresholds = check_thresholds(sc.thresholds, align, reloc, goals) if sc.thresholds else None
+    projection = [run.projection[k] for k in sorted(run.projection)]
+    items = [(g.id, guid) for g in (run.plan.goals if run.plan is not None else []) if g.id in goals for guid in g.item_guids]
+    thresholds = check_thresholds(sc.thresholds, align, reloc, goals, projection, items) if sc.thresholds else None
     return _clean({
         "scenario": sc.name, "seed": sc.seed, "result": result, "errors": run.errors,
         "alignment": align, "alignment_attempts": attempts, "relocalization": reloc,
         "thresholds": thresholds,
-        "projection": [run.projection[k] for k in sorted(run.projection)],
+        "projection": projection,
         "layout_checks": {g: run.layout_checks[g] for g in sorted(run.layout_checks)},
         "status_check_worst_mm": dict(sorted(run.status_check_worst.items())),
         "timing": {"sim_time_s": run.sim_s(), "wall_time_s": wall_s,
@@ -117,12 +119,15 @@ def _bound_text(k: str, lim: dict[str, float]) -> str:
 
 
 def check_thresholds(thresholds: dict[str, dict[str, dict[str, float]]], align: dict[str, Any] | None,
-                     reloc: list[dict[str, Any]], goals: list[str]) -> dict[str, Any]:
+                     reloc: list[dict[str, Any]], goals: list[str], projection: list[dict[str, Any]] | None = None,
+                     items: list[tuple[str, str]] | None = None) -> dict[str, Any]:
     """The scenario's thresholds against the report's figures: a figure nothing measured fails.
 
     ``alignment``: the alignment block. ``relocalization``: per plan goal, every attempt the daemon
     accepted (it projects from each of them) must meet every bound, and a goal without an accepted
-    attempt fails: a goal that never re-localises, or a run with no goals at all, is never a pass."""
+    attempt fails: a goal that never re-localises, or a run with no goals at all, is never a pass.
+    ``projection``: per (goal, item GUID) of the run's goals, every scored projection must meet every
+    bound, and an item never scored fails."""
     checks: list[dict[str, Any]] = []
     failed: list[str] = []
 
@@ -165,6 +170,20 @@ def check_thresholds(thresholds: dict[str, dict[str, dict[str, float]]], align: 
             for e in acc:
                 for k, lim in rl.items():
                     check("relocalization", k, lim, e.get(k), goal=g, attempt=e.get("attempt"))
+    pj = thresholds.get("projection", {})
+    if pj:
+        if not items:
+            failed.append("projection: no plan items in the run's goals, so nothing was projected")
+        for g, guid in items or []:
+            scored = [p for p in projection or [] if p.get("goal") == g and p.get("guid") == guid]
+            if not scored:
+                failed.append(f"projection goal {g} item {guid}: never scored")
+                checks.append({"block": "projection", "goal": g, "item": guid, "key": "scored", "min": 1, "value": 0,
+                               "passed": False})
+                continue
+            for p in scored:
+                for k, lim in pj.items():
+                    check("projection", k, lim, p.get(k), goal=g, item=p.get("name") or guid)
     return {"passed": not failed, "failed": failed, "checks": checks}
 
 

@@ -35,6 +35,8 @@ THRESHOLD_KEYS = {
                   "accepted"),
     "relocalization": (*TABLE1_KEYS, "pose_err_m", "yaw_err_deg", "rot_err_deg", "map_centre_err_m", "matched_wrong",
                        "projector_err_mm_mean", "projector_err_mm_max", "projector_surface_err_mm_max"),
+    # per plan item of the run's goals: every scored projection of it (report.json `projection`)
+    "projection": ("iou", "max_outline_err_mm", "visible_fraction"),
 }
 
 

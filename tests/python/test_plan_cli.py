@@ -29,7 +29,6 @@ from bimproj.planning.errors import (
     EXIT_NOT_SERVED,
     EXIT_PARTIAL,
     EXIT_SELECTION,
-    NotServedError,
 )
 from bimproj.planning.labmodel import LabParams, LabTruth, generate_lab
 from bimproj.planning.plan import PlanRequest, PlanResult, plan
@@ -167,7 +166,12 @@ def test_lab_plan_matches_the_analytic_answer(lab_plans: Any, key: str) -> None:
     assert (corners > 0).all() and (corners[:, 0] < P.width).all() and (corners[:, 1] < P.depth).all(), corners
     assert g["z"] == pytest.approx(o[2], abs=1e-6)
     T_bp = np.asarray(g["T_bim_projector"])
-    T_bim_base = np.array([[c, -s, 0, g["x"]], [s, c, 0, g["y"]], [0, 0, 1, g["z"]], [0, 0, 0, 1]])
+    # the stand pose pitched about base y by the goal's pitch (docs/plan.md "Tilt")
+    lo, hi = cfg.raw["robot"]["body_pitch_range_deg"]
+    assert math.radians(lo) <= g["pitch"] <= math.radians(hi)
+    cp, sp = math.cos(g["pitch"]), math.sin(g["pitch"])
+    T_bim_base = np.array([[c, -s, 0, g["x"]], [s, c, 0, g["y"]], [0, 0, 1, g["z"]], [0, 0, 0, 1]]) @ np.array(
+        [[cp, 0, sp, 0], [0, 1, 0, 0], [-sp, 0, cp, 0], [0, 0, 0, 1]])
     np.testing.assert_allclose(T_bp, T_bim_base @ cfg.T_base_projector, atol=1e-6)
     for item in d["items"]:
         poly = np.asarray(item["outlines"][0]["polygon"])
@@ -321,13 +325,13 @@ def test_fzk_haus_plan_writes_a_labelled_site_map(shared_ifc: Path, pcache: Path
 
     path = shared_ifc / "AC20-FZK-Haus.ifc"
     stair = str(ifcopenshell.open(str(path)).by_type("IfcStair")[0].GlobalId)
-    # the stair's footprint lies on the ground slab: a floor target, out of reach of the default
-    # (pitched-up) projector — the plan directory is still written and says why
-    with pytest.raises(NotServedError):
-        plan(PlanRequest(path, tmp_path / "fzk", guids=(stair,), cache_dir=pcache))
+    # the stair's footprint lies on the ground slab: a floor target, beyond 60 deg of incidence from
+    # any stand; floor bases take up to 80 deg (docs/plan.md "Tilt"), within the pitch range
+    plan(PlanRequest(path, tmp_path / "fzk", guids=(stair,), cache_dir=pcache))
     d = json.loads((tmp_path / "fzk" / "plan.json").read_text())
     assert d["items"][0]["bases"][0]["label"] == "floor" and d["items"][0]["bases"][0]["name"] == "Bodenplatte"
-    assert d["rejected_objects"][0]["guid"] == stair and d["rejected_objects"][0]["explanation"]
+    assert d["items"][0]["status"] == "ok" and not d["rejected_objects"]
+    assert abs(d["goals"][0]["pitch"]) <= math.radians(20) + 1e-9
     m = bimproj.SiteMap.load(tmp_path / "fzk" / "site.bpmap")
     labels = {s.label for s in m}
     assert {Label.WALL, Label.FLOOR, Label.CEILING, Label.DOOR, Label.WINDOW, Label.SLAB} <= labels
@@ -388,7 +392,9 @@ EXIT_INCOMPLETE_STRICT = 9
 
 
 def _lab_door(truth: LabTruth) -> str:
-    # the door (in the south wall's opening) is "too oblique" from every stand the robot fits at
+    # the door (in the south wall's opening) is "occluded" from every stand the robot fits at: its
+    # floor base, the opening's sill inside the wall, only the wall itself sees (at up to 80 deg of
+    # floor incidence the search gets that far; at 60 deg it stopped at "too oblique")
     return truth.door[0]
 
 
@@ -402,11 +408,11 @@ def test_partial_plan_is_written_and_publishable(bin_dir: Path, lab_plans: Any, 
     assert r.returncode == EXIT_PARTIAL == 11, r.stderr
     (line,) = r.stderr.strip().splitlines()
     n_goals = len(full.data["goals"])
-    assert line == (f"bimproj: partial plan: 1 of 4 object(s) not served ({door}: too oblique); "
+    assert line == (f"bimproj: partial plan: 1 of 4 object(s) not served ({door}: occluded); "
                     f"the {n_goals} goal(s) serve the rest")
     d = json.loads((tmp_path / "p" / "plan.json").read_text())
     assert d["outcome"] == "partial" and d["strict"] is False
-    assert [(o["guid"], o["reason"]) for o in d["rejected_objects"]] == [(door, "too oblique")]
+    assert [(o["guid"], o["reason"]) for o in d["rejected_objects"]] == [(door, "occluded")]
     assert d["rejected_objects"][0]["explanation"]
     served = sorted(g for gl in d["goals"] for g in gl["items"])
     assert served == sorted(o.guid for o in truth.objects)  # the other three
@@ -416,7 +422,7 @@ def test_partial_plan_is_written_and_publishable(bin_dir: Path, lab_plans: Any, 
     # --strict: all or nothing — the plan is written for diagnosis, exit 9, and publish refuses it
     r = cli(bin_dir, *args, "--out", str(tmp_path / "s"), "--strict", cache=pcache)
     assert r.returncode == EXIT_INCOMPLETE_STRICT, r.stderr
-    assert f"plan incomplete (--strict): 1 of 4 object(s) not served ({door}: too oblique)" in one_error_line(r)
+    assert f"plan incomplete (--strict): 1 of 4 object(s) not served ({door}: occluded)" in one_error_line(r)
     assert json.loads((tmp_path / "s" / "plan.json").read_text())["strict"] is True
     r = cli(bin_dir, "publish", str(tmp_path / "s"))
     assert r.returncode == EXIT_MODEL_MISSING
@@ -441,6 +447,7 @@ def test_partial_plan_runs_in_the_sim(netns: str, bin_dir: Path, lab_plans: Any,
     rep = json.loads((tmp_path / "run" / "report.json").read_text())
     m = rep["mission"]
     assert m["plan_exit"] == EXIT_PARTIAL
+    # planned for the sim's own (narrower) lens, the door gets no further than "too oblique"
     assert [(o["guid"], o["reason"]) for o in m["not_served"]] == [(_lab_door(truth), "too oblique")]
     assert len(m["goals"]) == 2 and {o["result"] for o in m["outcomes"].values()} == {"projected"}
     assert "thresholds PASS" in r.stderr
