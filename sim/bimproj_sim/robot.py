@@ -41,7 +41,7 @@ def T_pitch(T: F) -> float:
 def Ry(pitch: float) -> F:
     c, s = math.cos(pitch), math.sin(pitch)
     R = np.eye(4)
-    R[:3, :3] = [[c, 0, s], [0, 1, 0], [-s, 0, c]]
+    R[:3, :3] = np.array([[c, 0.0, s], [0.0, 1.0, 0.0], [-s, 0.0, c]])
     return R
 
 

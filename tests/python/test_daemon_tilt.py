@@ -11,6 +11,7 @@ import os
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
 
 from conftest import SLOWDOWN
 
@@ -22,9 +23,9 @@ def scenario_goal_pitch_is_binding(bin_dir: Path, work: Path) -> None:
 
     import _daemon_rig as r
 
-    T, CH = r.T, r.CH
+    CH = r.CH
 
-    def odometry(utime: int, x: float, y: float, yaw: float, pitch: float) -> object:
+    def odometry(utime: int, x: float, y: float, yaw: float, pitch: float) -> Any:
         m = r.odometry(utime, x, y, yaw)
         cz, sz, cy, sy = math.cos(yaw / 2), math.sin(yaw / 2), math.cos(pitch / 2), math.sin(pitch / 2)
         m.pose.orientation = [cz * cy, -sz * sy, cz * sy, sz * cy]  # Rz(yaw) * Ry(pitch)
