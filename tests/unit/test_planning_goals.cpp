@@ -228,3 +228,52 @@ TEST(PlanningSettings, NamedAccessAndValidation) {
   EXPECT_NEAR(s.goals.tan_y_min, -0.54, 1e-12);
   EXPECT_EQ(pl::set_intrinsics(&s.goals, 1000, 1000, 2000, 540, 1920, 1080).status, BIMPROJ_E_OUT_OF_RANGE);
 }
+
+// The stand pose's body pitch (docs/plan.md "Tilt"): a 0.6 m ceiling light in the middle of the
+// 4 x 3 x 2.7 m room is above the level projector's image from every stand in the room (its top
+// edge is 15° + 25.8° up: the light's near edge needs >= 2.4 m of floor distance), and in it
+// once the body may pitch 20° nose up.
+TEST(PlanningGoals, CeilingLightNeedsTheBodyPitch) {
+  std::vector<MeshData> room;
+  for (auto& m : planning_test::lab_room())
+    if (m.role != planning_test::kProj) room.push_back(std::move(m));
+  room.push_back(box("light", "IfcLightFixture", planning_test::kProj, {1.7, 1.2, 2.64}, {2.3, 1.8, 2.7}));
+  Lab level(room);
+  EXPECT_FALSE(pl::set_fov(&level.settings, 1.2, 0.9));
+  const pl::GoalPlan p0 = level.plan();
+  EXPECT_EQ(p0.outcome, pl::kOutcomeNoneServed) << p0.message;
+  EXPECT_EQ(p0.object_reason[0], pl::kReasonOutOfView);
+
+  Lab tilt(room);
+  EXPECT_FALSE(pl::set_fov(&tilt.settings, 1.2, 0.9));
+  tilt.settings.pitch_min = -20 * pl::kDeg;
+  tilt.settings.pitch_max = 20 * pl::kDeg;
+  const pl::GoalPlan p = tilt.plan();
+  ASSERT_EQ(p.outcome, pl::kOutcomeComplete) << p.message;
+  ASSERT_EQ(p.goals.size(), 1u);
+  const pl::Goal& g = p.goals[0];
+  EXPECT_LT(g.pitch, -1 * pl::kDeg);  // nose up
+  EXPECT_GE(g.pitch, -20 * pl::kDeg - 1e-12);
+  // Independently: the light's outline is in the image at Trans · Rz(yaw) · Ry(pitch) · mount.
+  Eigen::Isometry3d T_bim_base = Eigen::Isometry3d::Identity();
+  T_bim_base.linear() = (Eigen::AngleAxisd(g.yaw, Eigen::Vector3d::UnitZ()) *
+                         Eigen::AngleAxisd(g.pitch, Eigen::Vector3d::UnitY())).toRotationMatrix();
+  T_bim_base.translation() = Eigen::Vector3d(g.x, g.y, 0.0);
+  const Eigen::Isometry3d T_proj_bim = (T_bim_base * tilt.settings.T_base_projector).inverse();
+  size_t n = 0;
+  for (const auto& b : tilt.objects[0].bases)
+    for (size_t i = 0; i < b.outline_bim.size(); i += 3, ++n) {
+      const Eigen::Vector3d q = T_proj_bim * Eigen::Vector3d(b.outline_bim[i], b.outline_bim[i + 1], b.outline_bim[i + 2]);
+      ASSERT_GT(q.z(), 0.0);
+      EXPECT_LE(std::abs(q.x() / q.z()), tilt.settings.tan_x_max + 1e-9);
+      EXPECT_LE(std::abs(q.y() / q.z()), tilt.settings.tan_y_max + 1e-9);
+    }
+  EXPECT_GE(n, 4u);
+
+  // The two ends are checked when the search runs (they are set one after the other).
+  tilt.settings.pitch_min = 0.2;
+  tilt.settings.pitch_max = 0.1;
+  pl::GoalPlan bad;
+  const auto e = pl::plan_goals(tilt.scene, tilt.objects, tilt.settings, &bad);
+  EXPECT_EQ(e.status, BIMPROJ_E_OUT_OF_RANGE) << e.message;
+}
