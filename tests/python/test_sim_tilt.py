@@ -10,12 +10,15 @@ from __future__ import annotations
 import json
 import math
 import subprocess
+import sys
 from pathlib import Path
 
+import pytest
 import yaml
 from conftest import SLOWDOWN
 
 ROOT = Path(__file__).resolve().parents[2]
+sys.path.insert(0, str(ROOT / "sim"))
 
 
 def test_ceiling_light_is_lit_from_a_pitched_stand(netns: str, bin_dir: Path, tmp_path: Path) -> None:
@@ -46,3 +49,44 @@ def test_ceiling_light_is_lit_from_a_pitched_stand(netns: str, bin_dir: Path, tm
         for key in ("T_bim_base", "T_bim_base_daemon"):
             pitch = math.asin(-x[key][2][0])  # R = Rz(yaw) Ry(pitch) (+ the standing sway, 0.3 deg)
             assert abs(pitch - goal["pitch"]) < math.radians(0.5), (key, math.degrees(pitch))
+
+
+def test_sim_robot_pitches_at_the_goal_and_walks_level() -> None:
+    """The legged base reaches the goal's position and yaw, then pitches its body (rate-limited,
+    reporting the pitch rate); the goal is reached only at the pitch; it levels before walking on."""
+    import numpy as np
+    from bimproj import simcore, transform
+    from bimproj_sim.robot import Robot, T_pitch
+
+    rob = Robot(1.0, 1.0, 0.0, 0.6, math.radians(60), 0.0, 0.0, 0, 0, 1, np.random.default_rng(1))
+    odo = simcore.Odometry(transform.from_xyz_rpy([1.0, 1.0, 0], [0, 0, 0]), 0.0, 0.0)
+    T_map = rob.T_bim_base(0)
+
+    def drive(steps: int) -> list[float]:
+        nonlocal T_map
+        T_prev, rates = rob.T_bim_base(0), []
+        for _ in range(steps):
+            rob.step(0.01, (T_map[0, 3], T_map[1, 3], math.atan2(T_map[1, 0], T_map[0, 0])))
+            rates.append(rob.pitch_rate)
+            T_cur = rob.T_bim_base(0)
+            T_map = odo.update(T_prev, T_cur)
+            T_prev = T_cur
+            if rob.goal is not None and rob.goal.reached:
+                break
+        return rates
+
+    assert rob.set_goal("g1", 2.0, 1.0, 0.0, np.eye(4), None, pitch=-0.3)
+    rates = drive(2000)
+    assert rob.goal.reached and abs(rob.pitch + 0.3) <= math.radians(0.05)
+    # the odometry pose carries the pitch: the base pitched about its own y axis
+    assert abs(T_pitch(T_map) + 0.3) <= math.radians(0.05) and abs(T_pitch(rob.T_bim_base(0)) + 0.3) < 1e-9
+    assert min(rates) == pytest.approx(-rob.max_pitch_rate) and max(abs(r) for r in rates) <= rob.max_pitch_rate + 1e-9
+    # not reached while still pitching: it needed >= 0.3 rad / 20 deg/s of steps at the goal
+    assert sum(1 for r in rates if r != 0) >= int(0.3 / rob.max_pitch_rate / 0.01)
+    # next goal: level first (no walking while pitched), then walk, then its own pitch (0)
+    x0 = rob.x
+    assert rob.set_goal("g2", 3.0, 1.0, 0.0, np.eye(4), None)
+    drive(int(0.3 / rob.max_pitch_rate / 0.01) - 2)
+    assert rob.x == x0 and rob.pitch < 0  # still levelling, not moved
+    drive(3000)
+    assert rob.goal.reached and abs(rob.pitch) <= rob.pitch_tol and abs(rob.x - 3.0) <= 0.011
