@@ -137,8 +137,9 @@ Error Planner::find_floor(double* floor_local) {
   return Error::ok();
 }
 
-// The body band is checked level: a standing pitch of up to ~20° moves its ends by a few cm
-// (0.35 m · sin 20° ≈ 0.12 m up or down at the ends), within the band's margins above the floor.
+// The body band is checked level, whatever the pose's pitch: pitched 20° its ends move about
+// 0.35 m · sin 20° ≈ 0.12 m up or down, which this check does not see (an obstacle just above or
+// below the band at the body's ends). Pitch changes neither the footprint's reach nor its yaw.
 bool Planner::colliding(size_t si, int j) {
   const int yi = yaw_index(j);
   int8_t& c = collide_[si * nyaw_ + yi];
