@@ -152,7 +152,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         "out": str(res.out_dir), "plan_id": d["plan_id"], "site_id": d["site_id"], "outcome": d["outcome"],
         "items": [{"guid": i["guid"], "name": i["name"], "status": i["status"], "goal_id": i["goal_id"],
                    "bases": [f"{b['label']} {b['guid']}" for b in i["bases"]]} for i in d["items"]],
-        "goals": [{k: g[k] for k in ("id", "x", "y", "yaw", "storey", "floor_z", "items", "score")} for g in d["goals"]],
+        "goals": [{k: g[k] for k in ("id", "x", "y", "yaw", "pitch", "storey", "floor_z", "items", "score")} for g in d["goals"]],
         "rejected_objects": len(d["rejected_objects"]), "samples": d["samples"]["by_status"],
         "timing_s": {k: round(v, 4) for k, v in res.timing.items()},
     }
