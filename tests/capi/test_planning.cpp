@@ -97,6 +97,12 @@ TEST_F(SceneFixture, LabRoomEndToEnd) {
   EXPECT_LT(gx - sx, 4.0);
   EXPECT_GT(gy - sy, 0.0);
   EXPECT_LT(gy - sy, 3.0);
+  // Default settings plan a level body; the pitch getter checks its index like goal_get.
+  double pitch = -1;
+  ASSERT_EQ(bimproj_scene_goal_pitch(sc, 0, &pitch), BIMPROJ_OK);
+  EXPECT_EQ(pitch, 0.0);
+  EXPECT_EQ(bimproj_scene_goal_pitch(sc, 1, &pitch), BIMPROJ_E_OUT_OF_RANGE);
+  EXPECT_EQ(bimproj_scene_goal_pitch(sc, 0, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
   const double* xyy = nullptr;
   const int32_t *sstat = nullptr, *sgoal = nullptr, *sobj = nullptr;
   size_t ns = 0, no = 0;
