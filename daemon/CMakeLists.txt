@@ -6,7 +6,7 @@ pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=1.6)
 
 add_library(bimprojd_lib STATIC
   src/auth.cpp src/backends.cpp src/config.cpp src/daemon.cpp src/gate.cpp src/run.cpp src/worker.cpp src/layout.cpp
-  src/frame_check.cpp src/lcm_camera.cpp src/perception_localizer.cpp src/png.cpp src/state_store.cpp src/validate.cpp src/wire_check.cpp)
+  src/frame_check.cpp src/refinement.cpp src/lcm_camera.cpp src/perception_localizer.cpp src/png.cpp src/state_store.cpp src/validate.cpp src/wire_check.cpp)
 target_include_directories(bimprojd_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bimprojd_lib PUBLIC bimproj bimproj_lcmtypes OpenSSL::Crypto PkgConfig::SYSTEMD PkgConfig::GPIOD ZLIB::ZLIB)
 

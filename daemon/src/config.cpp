@@ -260,6 +260,9 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"check.search_px", [&](const std::string& v, std::string* e) { return parse_double(v, 2, 100, &c.check_search_px, e); }},
       {"check.min_interval_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 3600, &c.check_min_interval_s, e); }},
       {"check.blank_failed", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.check_blank_failed, e); }},
+      {"check.refine_apply", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.check_refine_apply, e); }},
+      {"check.refine_max_mm", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.check_refine_max_mm, e); }},
+      {"check.refine_max_deg", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 3, &c.check_refine_max_deg, e); }},
       {"auth.replay_window_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 300, &c.replay_window_s, e); }},
       {"state.dir", [&](const std::string& v, std::string* e) {
          if (v.empty() || v[0] != '/') { *e = "must be an absolute path"; return false; }

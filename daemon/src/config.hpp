@@ -109,6 +109,9 @@ struct Config {
   double check_search_px = 12;         ///< half-length of the profile across each predicted line [px]
   double check_min_interval_s = 1.0;   ///< at most one check per this much message time [s]
   bool check_blank_failed = true;      ///< hide an item whose outline failed (issue #9 item 5); 0 = report only
+  bool check_refine_apply = true;      ///< once per goal, render at a well-conditioned refined pose and check again (refinement.hpp)
+  double check_refine_max_mm = 20;     ///< a refinement moving the projector farther is refused (a wrong match) [mm]
+  double check_refine_max_deg = 1.0;   ///< ... or turning it more [deg]
   std::string key_file = "/etc/bimproj/keys";  ///< HMAC deployment keys (root-only)
   double replay_window_s = 5.0;        ///< accepted clock skew of signed commands [s]
   std::string state_dir = "/var/lib/bimproj";  ///< last good alignment is kept here

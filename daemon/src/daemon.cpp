@@ -175,7 +175,9 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   if (!renderer_->open(cfg_, error)) { *error = "display: " + *error; return false; }
   if (cfg_.camera != "none") {
     check_ = std::make_unique<FrameCheck>();
-    if (!check_->open(cfg_.check_max_error_mm, cfg_.check_search_px, error)) return false;
+    if (!check_->open(cfg_.check_max_error_mm, cfg_.check_search_px, cfg_.check_refine_max_mm, cfg_.check_refine_max_deg,
+                      error))
+      return false;
   }
 
   SavedAlignment saved;
@@ -1208,8 +1210,10 @@ bool Daemon::frame_for_current_pose() {
     auto outlines = std::make_shared<std::vector<CheckOutline>>();
     items_loaded_ = renderer_->set_goal_items(plan_, goal_id_, &n, &e, outlines.get());
     check_outlines_ = std::move(outlines);
-    // Fresh items are all visible: what an earlier check blanked was of other items.
+    // Fresh items are all visible: what an earlier check blanked was of other items. So is the
+    // projector correction an earlier check refined: it was fitted to other items.
     hidden_items_.clear();
+    corr_.reset();
     ++items_epoch_;
     items_plan_ = plan_.plan_id;
     items_goal_ = goal_id_;
@@ -1224,6 +1228,13 @@ bool Daemon::frame_for_current_pose() {
   if (!items_loaded_) return false;
   double T[16];
   current_T_bim_projector(T);
+  if (corr_.phase() != ProjectorCorrection::Phase::kNone) {
+    // The camera check's refinement of this goal (refinement.hpp): the projector where the
+    // check found it, relative to where its mount says.
+    double Tc[16];
+    bimproj_transform_compose(T, corr_.C(), Tc);
+    std::memcpy(T, Tc, sizeof T);
+  }
   // Exactly this pose: any change of odometry or T_bim_map is a new frame, so what is lit
   // is always what the current pose says.
   if ((have_frame_ || render_failed_) && std::memcmp(T, frame_T_, sizeof T) == 0) return have_frame_;
@@ -1257,7 +1268,8 @@ void Daemon::show_frame() {
     if (!display_->show(frame_, &e)) { set_error("display: " + e); return; }
     LitFrame* back = lit_frames_.empty() ? nullptr : &lit_frames_.back();
     if (!back || back->until_us != INT64_MAX || back->utime != frame_.utime || back->epoch != items_epoch_ ||
-        back->hidden != hidden_items_ || std::memcmp(back->T, frame_.T_bim_projector, sizeof back->T) != 0) {
+        back->hidden != hidden_items_ || back->corr_epoch != corr_.epoch() ||
+        std::memcmp(back->T, frame_.T_bim_projector, sizeof back->T) != 0) {
       if (back && back->until_us == INT64_MAX) back->until_us = now_us_;
       LitFrame lf;
       lf.utime = frame_.utime;
@@ -1267,6 +1279,9 @@ void Daemon::show_frame() {
       lf.epoch = items_epoch_;
       lf.outlines = check_outlines_;
       lf.hidden = hidden_items_;
+      lf.corrected = corr_.phase() != ProjectorCorrection::Phase::kNone;
+      std::memcpy(lf.C, corr_.C(), sizeof lf.C);
+      lf.corr_epoch = corr_.epoch();
       lit_frames_.push_back(std::move(lf));
       if (lit_frames_.size() > 256) lit_frames_.pop_front();  // seconds of re-renders at the odometry rate
     }
@@ -1305,7 +1320,11 @@ void Daemon::maybe_check() {
   bool any_visible = false;
   for (const CheckOutline& o : *lf->outlines) any_visible = any_visible || !lf->hidden.count(o.item);
   if (!any_visible) return;  // every item was blanked: no light to look for
-  if (lf->goal == last_check_goal_ &&
+  // The first image of a frame at a freshly applied correction is checked at once: what stays
+  // lit at the refined pose waits for it.
+  const bool verify = corr_.phase() == ProjectorCorrection::Phase::kApplied && lf->corrected &&
+                      lf->corr_epoch == corr_.epoch() && lf->epoch == items_epoch_;
+  if (!verify && lf->goal == last_check_goal_ &&
       static_cast<double>(f->utime - last_check_exposure_us_) < cfg_.check_min_interval_s * 1e6)
     return;
   if (!f->has_intrinsics || !f->has_T_projector_camera) {
@@ -1328,13 +1347,17 @@ void Daemon::maybe_check() {
   job_hidden_ = lf->hidden;
   job_goal_ = lf->goal;
   job_items_epoch_ = lf->epoch;
+  job_corrected_ = lf->corrected;
+  std::memcpy(job_C_, lf->C, sizeof job_C_);
+  job_corr_epoch_ = lf->corr_epoch;
   job_check_ = bimproj::layout_check_t{};
   job_ = Job::kCheck;
   job_start_us_ = now_us_;
   // On the worker: a check of a 1280x720 frame takes 1-2 ms median but tens of ms at p90 on
   // a loaded machine (docs/camera-check.md), more than the poll loop should be held.
   worker_.submit([this] {
-    job_check_ok_ = check_->run(job_cam_, job_check_T_, *job_outlines_, job_hidden_, &job_check_, &job_check_error_);
+    job_check_ok_ = check_->run(job_cam_, job_check_T_, job_corrected_ ? job_C_ : nullptr, *job_outlines_, job_hidden_,
+                                &job_check_, &job_check_error_);
   });
 }
 
@@ -1352,20 +1375,50 @@ void Daemon::finish_check() {
   // showed (a `stop` since leaves them loaded; serving the goal again shows them without the
   // blanked ones, another goal loads others).
   const bool same_items = items_epoch_ == job_items_epoch_;
+  // Acting on a check needs it to be of the goal's current rendering: the same items and the same
+  // projector correction (an image of the frame before a correction says nothing of the one after).
+  const bool current = same_items && job_corr_epoch_ == corr_.epoch();
   m.utime = job_cam_.utime;
   m.camera_seq = job_cam_.seq;
   m.frame_utime = job_frame_utime_;
   m.site_id = site_id_;
   m.plan_id = have_plan_ ? plan_.plan_id : "";
   m.goal_id = job_goal_;
+  // The refinement, applied once per goal (refinement.hpp): failed items the refined pose is
+  // predicted to put right are drawn again at it instead of being blanked, and the first check
+  // of that frame decides what stays lit. Everything else that failed is blanked as ever.
+  std::set<uint32_t> reshow;
+  bool verifying = false;
+  if (current && cfg_.check_refine_apply) {
+    if (corr_.phase() == ProjectorCorrection::Phase::kNone && !job_corrected_ && m.failed > 0) {
+      const ProjectorCorrection::Decision d = ProjectorCorrection::decide(m, cfg_.check_max_error_mm);
+      m.refinement_note = d.note.substr(0, 500);
+      if (d.apply) {
+        corr_.apply(job_check_T_, check_->refined_T());
+        m.refinement_applied = 1;
+        reshow = d.reshow;
+        have_frame_ = false;  // the next frame is rendered at the refined pose
+        render_failed_ = false;
+        logf(SD_NOTICE, "camera check at %s: refinement %s; %zu failed item(s) drawn at the refined pose and checked again",
+             job_goal_.c_str(), d.note.c_str(), reshow.size());
+      } else {
+        logf(SD_WARNING, "camera check at %s: refinement not applied: %s", job_goal_.c_str(), d.note.c_str());
+      }
+    } else if (corr_.phase() == ProjectorCorrection::Phase::kApplied && job_corrected_) {
+      corr_.verified();
+      verifying = true;
+      m.refinement_note = m.failed ? "checked at the refined pose: what failed is blanked" : "checked at the refined pose";
+    }
+  }
   std::string blanked;
   std::set<uint32_t> now_hidden;
   for (auto& it : m.items) {
     if (it.outcome != bimproj::layout_check_item_t::OUTCOME_FAILED) continue;
     const uint32_t item = static_cast<uint32_t>(it.item_index);
+    if (verifying) it.reason = ("failed at the refined pose: " + it.reason).substr(0, 500);
     logf(SD_WARNING, "camera check at %s: item %s outline %d failed: %s", job_goal_.c_str(), it.guid.c_str(),
          it.outline_index, it.reason.c_str());
-    if (!cfg_.check_blank_failed || !same_items) continue;
+    if (!cfg_.check_blank_failed || !current || reshow.count(item)) continue;
     it.blanked = 1;
     if (hidden_items_.count(item) || now_hidden.count(item)) continue;
     std::string e;
@@ -1392,7 +1445,9 @@ void Daemon::finish_check() {
   check_worst_mm_ = m.worst_error_mm;
   logf(SD_INFO, "camera check #%lld at %s: %d passed, %d failed, %d not found/in view, worst %.2f mm, %.1f ms%s%s",
        (long long)checks_run_, job_goal_.c_str(), m.passed, m.failed, m.not_found, m.worst_error_mm, m.check_time * 1e3,
-       m.refined ? "" : ", not refined", same_items ? "" : " (the goal's items changed since: nothing blanked)");
+       m.refined ? "" : ", not refined",
+       current ? "" : same_items ? " (the goal's projector correction changed since: nothing blanked)"
+                                 : " (the goal's items changed since: nothing blanked)");
   lcm_->publish(bimproj::channels::LAYOUT_CHECK, &m);
   status_dirty_ = true;
 }

@@ -20,6 +20,7 @@
 #include "config.hpp"
 #include "gate.hpp"
 #include "frame_check.hpp"
+#include "refinement.hpp"
 #include "layout.hpp"
 #include "localizer.hpp"
 #include "run.hpp"
@@ -225,6 +226,9 @@ class Daemon {
     int64_t epoch;                 // items_epoch_ it was drawn with
     std::shared_ptr<const std::vector<CheckOutline>> outlines;
     std::set<uint32_t> hidden;
+    bool corrected;                // rendered with the projector correction C below
+    double C[16];
+    int64_t corr_epoch;            // corr_.epoch() it was drawn with
   };
   std::deque<LitFrame> lit_frames_;
   std::unique_ptr<FrameCheck> check_;       // null with camera.backend none
@@ -248,6 +252,10 @@ class Daemon {
   bool job_check_ok_ = false;
   std::string job_check_error_;
   int64_t job_items_epoch_ = 0;
+  bool job_corrected_ = false;
+  double job_C_[16];
+  int64_t job_corr_epoch_ = 0;
+  ProjectorCorrection corr_;                // the served goal's projector correction (check.refine_apply)
 
   RunBook run_;
   enum class RunPhase { kAligning, kNextGoal, kAtGoal } run_phase_ = RunPhase::kAligning;

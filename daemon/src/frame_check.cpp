@@ -24,24 +24,43 @@ bool FrameCheck::fail(bimproj_status st, const std::string& what, std::string* e
   return false;
 }
 
-bool FrameCheck::open(double max_error_mm, double search_px, std::string* error) {
+bool FrameCheck::open(double max_error_mm, double search_px, double max_correction_mm, double max_correction_deg,
+                      std::string* error) {
   bimproj_status st = bimproj_camera_check_new(&cc_);
   if (st != BIMPROJ_OK) return fail(st, "camera check", error);
   if ((st = bimproj_camera_check_set_param(cc_, "max_error_mm", max_error_mm)) != BIMPROJ_OK)
     return fail(st, "check.max_error_mm", error);
   if ((st = bimproj_camera_check_set_param(cc_, "search_px", search_px)) != BIMPROJ_OK)
     return fail(st, "check.search_px", error);
+  if ((st = bimproj_camera_check_set_param(cc_, "max_correction_m", 1e-3 * max_correction_mm)) != BIMPROJ_OK)
+    return fail(st, "check.refine_max_mm", error);
+  if ((st = bimproj_camera_check_set_param(cc_, "max_correction_deg", max_correction_deg)) != BIMPROJ_OK)
+    return fail(st, "check.refine_max_deg", error);
   max_error_mm_ = max_error_mm;
   return true;
 }
 
-bool FrameCheck::run(const CameraFrame& cam, const double T[16], const std::vector<CheckOutline>& outlines,
-                     const std::set<uint32_t>& hidden, bimproj::layout_check_t* out, std::string* error) {
+bool FrameCheck::run(const CameraFrame& cam, const double T[16], const double* C,
+                     const std::vector<CheckOutline>& outlines, const std::set<uint32_t>& hidden,
+                     bimproj::layout_check_t* out, std::string* error) {
   // An uncalibrated camera would place the light wherever its guessed lens says: no figure
   // from it could be trusted, so there is none.
   if (!cam.has_intrinsics) { *error = "the check camera has no intrinsics (not calibrated)"; return false; }
   if (!cam.has_T_projector_camera) { *error = "the check camera's mount T_projector_camera is unknown"; return false; }
-  bimproj_status st = bimproj_camera_check_set_camera(cc_, cam.width, cam.height, cam.K, cam.distortion, cam.T_projector_camera);
+  // A corrected frame leaves from the corrected projector, but the camera did not move: relative
+  // to the frame's pose it sits at C^-1 * T_projector_camera.
+  double T_pc[16], C_inv[16];
+  std::copy(cam.T_projector_camera, cam.T_projector_camera + 16, T_pc);
+  double I[16];
+  bimproj_transform_identity(I);
+  const double* Cc = C ? C : I;
+  if (C) {
+    bimproj_transform_inverse(C, C_inv);
+    bimproj_transform_compose(C_inv, cam.T_projector_camera, T_pc);
+  }
+  out->frame_corrected = C ? 1 : 0;
+  to_pose(Cc, &out->T_projector_correction);
+  bimproj_status st = bimproj_camera_check_set_camera(cc_, cam.width, cam.height, cam.K, cam.distortion, T_pc);
   if (st != BIMPROJ_OK) return fail(st, "check camera model", error);
   if ((st = bimproj_camera_check_clear_outlines(cc_)) != BIMPROJ_OK) return fail(st, "clearing the check", error);
   size_t added = 0;
@@ -91,6 +110,8 @@ bool FrameCheck::run(const CameraFrame& cam, const double T[16], const std::vect
     size_t samples = 0, in_view = 0, found = 0, used = 0;
     bimproj_camera_check_outline_samples(cc_, i, &samples, &in_view, &found, &used);
     it.samples_used = static_cast<int32_t>(used);
+    double pred = -1;
+    it.predicted_mm = bimproj_camera_check_outline_refined(cc_, i, &pred, nullptr) == BIMPROJ_OK ? pred : -1;
     if (outcome == BIMPROJ_CHECK_PASSED) ++out->passed;
     else if (outcome == BIMPROJ_CHECK_FAILED) ++out->failed;
     else ++out->not_found;
@@ -103,6 +124,7 @@ bool FrameCheck::run(const CameraFrame& cam, const double T[16], const std::vect
   const char* why = "";
   st = bimproj_camera_check_refined(cc_, R, &observable, &why);
   out->refined = st == BIMPROJ_OK ? 1 : 0;
+  if (out->refined) std::copy(R, R + 16, refined_T_);
   out->observable = static_cast<int8_t>(observable);
   out->refine_reason = std::string(why ? why : "").substr(0, 500);
   to_pose(out->refined ? R : T, &out->T_bim_projector_refined);
@@ -122,6 +144,7 @@ bool FrameCheck::run(const CameraFrame& cam, const double T[16], const std::vect
   out->rms_before_mm = m[BIMPROJ_CHECK_METRIC_RMS_BEFORE];
   out->rms_after_mm = m[BIMPROJ_CHECK_METRIC_RMS_AFTER];
   out->check_time = m[BIMPROJ_CHECK_METRIC_TIME];
+  out->worst_after_mm = out->refined ? m[BIMPROJ_CHECK_METRIC_WORST_AFTER] : 0;
   return true;
 }
 

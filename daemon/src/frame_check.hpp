@@ -35,18 +35,27 @@ class FrameCheck {
   FrameCheck& operator=(const FrameCheck&) = delete;
 
   /// The checker with its verdict limit [mm] and search half-length [px]. False with a message.
-  bool open(double max_error_mm, double search_px, std::string* error);
+  /// `max_correction_mm` / `_deg`: libcore's limits on a refinement (larger ones are refused).
+  bool open(double max_error_mm, double search_px, double max_correction_mm, double max_correction_deg,
+            std::string* error);
   /// Checks `cam` (its K, distortion and mount) of a frame rendered at `T_bim_projector`
-  /// for the outlines of the items not in `hidden`. Fills every field of `out` it knows
-  /// (results, refinement, metrics); the caller sets the ids and times. False with a message
-  /// when the check could not run (no calibration, nothing to check, a bad input).
-  bool run(const CameraFrame& cam, const double T_bim_projector[16], const std::vector<CheckOutline>& outlines,
-           const std::set<uint32_t>& hidden, bimproj::layout_check_t* out, std::string* error);
+  /// for the outlines of the items not in `hidden`. `C` (may be null = none) is the projector
+  /// correction the frame was rendered with (refinement.hpp): the frame's projector sits at
+  /// T_bim_projector but the camera where the uncorrected one put it, T_bim_projector * C^-1 *
+  /// T_projector_camera. Fills every field of `out` it knows (results, refinement, metrics);
+  /// the caller sets the ids and times. False with a message when the check could not run (no
+  /// calibration, nothing to check, a bad input).
+  bool run(const CameraFrame& cam, const double T_bim_projector[16], const double* C,
+           const std::vector<CheckOutline>& outlines, const std::set<uint32_t>& hidden, bimproj::layout_check_t* out,
+           std::string* error);
+  /// The last run's refined T_bim_projector in full precision (valid when out->refined).
+  const double* refined_T() const { return refined_T_; }
 
  private:
   bool fail(bimproj_status st, const std::string& what, std::string* error) const;
   bimproj_camera_check* cc_ = nullptr;
   double max_error_mm_ = 2.0;
+  double refined_T_[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
 };
 
 }  // namespace bimprojd

@@ -297,7 +297,8 @@ class SimRun:
                   "reason": it.reason, "measured": bool(it.measured), "offset_mm": [float(x) for x in it.offset_mm],
                   "rotation_deg": float(it.rotation_deg), "max_error_mm": float(it.max_error_mm),
                   "rms_mm": float(it.rms_mm), "samples_used": int(it.samples_used), "blanked": bool(it.blanked),
-                  "axis_u": [float(x) for x in it.axis_u], "axis_v": [float(x) for x in it.axis_v]}
+                  "axis_u": [float(x) for x in it.axis_u], "axis_v": [float(x) for x in it.axis_v],
+                  "predicted_mm": float(it.predicted_mm)}
                  for it in m.items]
         self.layout_checks.setdefault(m.goal_id, []).append({
             "t_s": self.sim_s(), "utime": int(m.utime), "camera_seq": int(m.camera_seq), "frame_utime": int(m.frame_utime),
@@ -308,7 +309,10 @@ class SimRun:
             "items_blanked": int(m.items_blanked), "refined": bool(m.refined), "observable": bool(m.observable),
             "refine_reason": m.refine_reason, "correction_m": float(m.correction_m),
             "correction_deg": float(m.correction_deg), "rms_before_mm": float(m.rms_before_mm),
-            "rms_after_mm": float(m.rms_after_mm), "check_time_s": float(m.check_time), "items": items})
+            "rms_after_mm": float(m.rms_after_mm), "check_time_s": float(m.check_time),
+            "worst_after_mm": float(m.worst_after_mm), "frame_corrected": bool(m.frame_corrected),
+            "T_projector_correction": msg_pose(m.T_projector_correction).tolist(),
+            "refinement_applied": bool(m.refinement_applied), "refinement_note": m.refinement_note, "items": items})
 
     def score_relocalization(self, r: dict[str, Any]) -> dict[str, Any]:
         """One re-localisation attempt against the truth at its utime (the robot stands): Table 1 of

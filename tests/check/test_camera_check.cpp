@@ -229,6 +229,24 @@ TEST_F(CameraCheck, MeasuresAndRemovesAnInjectedProjectorError) {
   const double after = worst_landing_mm(T_ref, T_true);
   std::printf("worst landing error: %.2f mm before, %.2f mm after refinement\n", worst_landing_mm(T_bel_, T_true), after);
   EXPECT_LT(after, 1.0);
+  // What the refined pose predicts per outline is what it does: every outline's residual at it
+  // small, and the worst one reported as a metric.
+  double m0[BIMPROJ_CHECK_METRIC_COUNT];
+  ASSERT_EQ(bimproj_camera_check_metrics(cc_, m0, BIMPROJ_CHECK_METRIC_COUNT, nullptr), BIMPROJ_OK);
+  EXPECT_GT(m0[BIMPROJ_CHECK_METRIC_WORST_AFTER], 0.0);
+  EXPECT_LT(m0[BIMPROJ_CHECK_METRIC_WORST_AFTER], 1.0);
+  for (size_t i = 0; i < n; ++i) {
+    double pmax = -1, prms = -1;
+    ASSERT_EQ(bimproj_camera_check_outline_refined(cc_, i, &pmax, &prms), BIMPROJ_OK) << bimproj_camera_check_last_error(cc_);
+    EXPECT_GE(pmax, prms);
+    EXPECT_LE(pmax, m0[BIMPROJ_CHECK_METRIC_WORST_AFTER] + 1e-9);
+  }
+  // The pose itself: with six outlines over 2 m of wall, the injected 5 mm / 0.2 deg comes back.
+  double ang = 0, dist = 0;
+  ASSERT_EQ(bimproj_transform_distance(arr(T_ref).data(), arr(T_true).data(), &ang, &dist), BIMPROJ_OK);
+  std::printf("refined pose vs truth: %.2f mm, %.3f deg\n", 1e3 * dist, ang * 180.0 / M_PI);
+  EXPECT_LT(1e3 * dist, 1.0);
+  EXPECT_LT(ang * 180.0 / M_PI, 0.05);
   // Closing the loop: re-rendered at the refined pose, every outline passes the camera check.
   run(shoot(T_ref, T_true, T_bel_ * T_pc_), T_bel_);
   double m[BIMPROJ_CHECK_METRIC_COUNT];
@@ -327,6 +345,10 @@ TEST_F(CameraCheck, BlankImageIsNotFound) {
   }
   std::array<double, 16> Tr;
   EXPECT_EQ(bimproj_camera_check_refined(cc_, Tr.data(), nullptr, nullptr), BIMPROJ_E_STATE);
+  double pmax = -1;
+  EXPECT_EQ(bimproj_camera_check_outline_refined(cc_, 0, &pmax, nullptr), BIMPROJ_E_STATE);
+  EXPECT_EQ(pmax, -1);
+  EXPECT_EQ(bimproj_camera_check_outline_refined(cc_, kItems.size(), &pmax, nullptr), BIMPROJ_E_NOT_FOUND);
   // The camera turned away from the wall: "not in view".
   const Isometry3d away = T_bel_ * Isometry3d(Eigen::AngleAxisd(M_PI, Vector3d::UnitY()));
   ASSERT_EQ(bimproj_camera_check_run(cc_, img.data(), kW, kH, 0, arr(away).data(), nullptr), BIMPROJ_OK);

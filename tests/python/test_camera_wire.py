@@ -37,12 +37,15 @@ LAB_GUIDS = 3  # two sockets and a grille (config/scenarios/lab.yaml)
 CHECK = {"camera.backend": "lcm", "check.search_px": "6"}
 
 
-def _run_lab(tmp_path: Path, bin_dir: Path, netns: str, daemon_config: dict[str, Any]) -> tuple[dict, str]:
+def _run_lab(tmp_path: Path, bin_dir: Path, netns: str, daemon_config: dict[str, Any],
+             operator: str = "") -> tuple[dict, str]:
     sc = yaml.safe_load((ROOT / "config" / "scenarios" / "lab.yaml").read_text())
     sc.update(time_scale=0, time_limit_s=60)
     sc["daemon"]["config"].update(daemon_config)
     (tmp_path / "s.yaml").write_text(yaml.safe_dump(sc))
     cmd = netns + f"{bin_dir / 'bimproj-sim'} run {tmp_path / 's.yaml'} --out {tmp_path / 'o'} --daemon {bin_dir / 'bimprojd'}"
+    if operator:
+        cmd += f" --operator {operator}"
     r = subprocess.run(["unshare", "--net", "sh", "-c", cmd], capture_output=True, text=True, timeout=300 * SLOWDOWN)
     rep = json.loads((tmp_path / "o" / "report.json").read_text())
     log = (tmp_path / "o" / "daemon" / "bimprojd.log").read_text(errors="replace")
@@ -94,19 +97,37 @@ def _expected_offsets_mm(plan: dict, guid: str, k: int, P_frame: np.ndarray, P_l
     return np.array([D @ u, D @ v]) * 1e3
 
 
-def test_projector_mount_error_is_measured_within_1mm_and_blanked(tmp_path: Path, bin_dir: Path, netns: str) -> None:
+def _mount_error_config() -> tuple[np.ndarray, dict[str, str]]:
+    """The injected error: Delta in the projector's frame (x right, z along the optical axis), 5 mm
+    sideways and 0.2 deg about the optical axis. Not about y: that would move the light 12 mm more
+    at 3.5 m, beyond what check.search_px 6 (above) can find."""
     sc = scenario.load(ROOT / "config" / "scenarios" / "lab.yaml")
-    # Delta in the projector's frame (x right, z along the optical axis): 5 mm sideways and 0.2 deg
-    # about the optical axis. Not about y: that would move the light 12 mm more at 3.5 m, beyond
-    # what check.search_px 6 (above) can find.
     Delta = transform.from_xyz_rpy([0.005, 0.0, 0.0], [0.0, 0.0, math.radians(0.2)])
     T_bp_daemon = sc.T_base_projector @ Delta                        # the daemon's (wrong) projector mount
     T_pc_daemon = np.linalg.inv(Delta) @ sc.T_projector_camera      # so that its camera stays where it truly is
     assert np.allclose(T_bp_daemon @ T_pc_daemon, sc.T_base_projector @ sc.T_projector_camera)
-    conf = {**CHECK,
-            "robot.T_base_projector": " ".join(f"{x:.12g}" for x in xyz_rpy(T_bp_daemon)),
-            "camera.T_projector_camera": " ".join(f"{x:.12g}" for x in xyz_rpy(T_pc_daemon))}
-    rep, log = _run_lab(tmp_path, bin_dir, netns, conf)
+    return Delta, {**CHECK,
+                   "robot.T_base_projector": " ".join(f"{x:.12g}" for x in xyz_rpy(T_bp_daemon)),
+                   "camera.T_projector_camera": " ".join(f"{x:.12g}" for x in xyz_rpy(T_pc_daemon))}
+
+
+def _landing_max_mm(plan: dict, guid: str, k: int, P_frame: np.ndarray, P_light: np.ndarray) -> float:
+    """The worst distance of an outline's vertices from where the frame rendered for P_frame puts
+    their light when cast from P_light [mm]."""
+    it = next(i for i in plan["items"] if i["guid"] == guid)
+    o = it["outlines"][k]
+    pl = next(b["plane"] for b in it["bases"] if b["guid"] == o["base_guid"])
+    n, d = np.asarray(pl["normal"], float), float(pl["offset"])
+    V = np.asarray(o["polygon"], float)
+    rays = (P_light[:3, :3] @ (P_frame[:3, :3].T @ (V - P_frame[:3, 3]).T)).T
+    s = (d - n @ P_light[:3, 3]) / (rays @ n)
+    return float(np.linalg.norm(P_light[:3, 3] + s[:, None] * rays - V, axis=1).max() * 1e3)
+
+
+def test_projector_mount_error_is_measured_within_1mm_and_blanked(tmp_path: Path, bin_dir: Path, netns: str) -> None:
+    Delta, conf = _mount_error_config()
+    # Only measured and blanked: the refinement is published, not applied (the next test applies it).
+    rep, log = _run_lab(tmp_path, bin_dir, netns, {**conf, "check.refine_apply": "0"})
     plan = json.loads((tmp_path / "o" / "plan" / "plan.json").read_text())
     checks = _first_checks(rep)
     assert len(checks) == len(rep["mission"]["outcomes"]) >= 1, rep["layout_checks"]
@@ -128,9 +149,64 @@ def test_projector_mount_error_is_measured_within_1mm_and_blanked(tmp_path: Path
             assert np.linalg.norm(exp) > 1.5, (it, exp)
             assert np.linalg.norm(got - exp) < 1.0, (it["guid"], got, exp)
             seen.add(it["guid"])
-        assert c["refined"], c
+        assert c["refined"] and not c["refinement_applied"], c
     assert len(seen) == LAB_GUIDS, seen
     assert re.search(r"camera check at \S+ blanked \d item", log), log[-3000:]
+
+
+def test_projector_mount_error_is_refined_away_and_the_items_pass(tmp_path: Path, bin_dir: Path, netns: str) -> None:
+    """check.refine_apply (default 1): the first check of each goal measures the injected error, its
+    refinement becomes the goal's projector correction C, the frame is drawn again at
+    T_bim_base * T_base_projector * C, and the check of that frame passes every item. The daemon's
+    own `run` (run.hold_s 3 s at each goal): the sim's operator moves on at the first scored frame,
+    before the frame at the refined pose has been filmed."""
+    Delta, conf = _mount_error_config()
+    rep, log = _run_lab(tmp_path, bin_dir, netns, conf, operator="run")
+    plan = json.loads((tmp_path / "o" / "plan" / "plan.json").read_text())
+    assert set(rep["layout_checks"]) == set(rep["mission"]["outcomes"]), rep["layout_checks"].keys()
+    seen, figures = set(), []
+    for g, checks in sorted(rep["layout_checks"].items()):
+        first = checks[0]
+        assert not first["frame_corrected"] and first["failed"] == len(first["items"]) >= 1, first
+        assert first["refinement_applied"] and first["refinement_note"].startswith("applied"), first
+        assert first["worst_after_mm"] <= 1.0, first
+        # Drawn again at the refined pose rather than blanked.
+        assert first["items_blanked"] == 0 and not any(it["blanked"] for it in first["items"]), first
+        for it in first["items"]:
+            assert 0 <= it["predicted_mm"] <= 1.0, it
+        after = [c for c in checks if c["frame_corrected"]]
+        assert after, (g, [(c["frame_corrected"], c["passed"], c["failed"]) for c in checks])
+        c = after[0]
+        C = np.asarray(c["T_projector_correction"], float)
+        P_frame = np.asarray(c["T_bim_projector"], float)
+        # The light leaves the true projector: the frame's pose without C, with the mount's error.
+        P_light = P_frame @ np.linalg.inv(C) @ np.linalg.inv(Delta)
+        assert c["passed"] == len(c["items"]) >= 1 and c["failed"] == 0 and c["not_found"] == 0, c
+        assert 0 <= c["worst_error_mm"] <= 1.0, c
+        assert "checked at the refined pose" in c["refinement_note"] and not c["refinement_applied"], c
+        for it in c["items"]:
+            assert it["outcome"] == "passed" and not it["blanked"], it
+            got = np.asarray(it["offset_mm"])
+            # The geometry's own figure: where the refined frame's light lands, against the outline.
+            exp = _expected_offsets_mm(plan, it["guid"], it["outline_index"], P_frame, P_light,
+                                       np.asarray(it["axis_u"]), np.asarray(it["axis_v"]))
+            assert np.linalg.norm(got) <= 1.0 and np.linalg.norm(exp) <= 1.0, (it, exp)
+            assert np.linalg.norm(got - exp) < 1.0, (it["guid"], got, exp)
+            before = _landing_max_mm(plan, it["guid"], it["outline_index"], P_frame @ np.linalg.inv(C), P_light)
+            landing = _landing_max_mm(plan, it["guid"], it["outline_index"], P_frame, P_light)
+            assert before > 2.0 and landing <= 1.0, (it["guid"], before, landing)
+            seen.add(it["guid"])
+            figures.append((g, it["guid"], round(before, 2), round(landing, 2), round(float(np.linalg.norm(got)), 2),
+                            round(it["max_error_mm"], 2)))
+        # What the correction recovered of the injected error: C against Delta^-1, the truth.
+        E = C @ Delta
+        figures.append((g, "pose residual mm / deg", round(float(np.linalg.norm(E[:3, 3]) * 1e3), 2),
+                        round(float(np.degrees(np.arccos(np.clip((np.trace(E[:3, :3]) - 1) / 2, -1, 1)))), 3)))
+        assert not any(it["blanked"] for cc in checks for it in cc["items"]), checks
+    print("refinement (goal, item, worst vertex landing mm before -> after, measured offset mm, worst point mm):",
+          figures)
+    assert len(seen) == LAB_GUIDS, seen
+    assert "drawn at the refined pose and checked again" in log and not re.search(r"blanked \d item", log), log[-3000:]
 
 
 def test_camera_none_runs_no_check_and_says_so(tmp_path: Path, bin_dir: Path, netns: str) -> None:

@@ -66,7 +66,7 @@ _metrics = n.declare("bimproj_camera_check_metrics", _i, _CCp, _dp, _sz, _szp)
 
 METRIC_NAMES = (
     "passed", "failed", "not_found", "worst_error_mm", "rms_before_mm", "rms_after_mm", "correction_m",
-    "correction_deg", "samples_used", "lever_arm_m", "time",
+    "correction_deg", "samples_used", "lever_arm_m", "time", "worst_after_mm",
 )
 
 

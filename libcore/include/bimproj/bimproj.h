@@ -1103,6 +1103,15 @@ BIMPROJ_API bimproj_status bimproj_camera_check_outline_samples(const bimproj_ca
  */
 BIMPROJ_API bimproj_status bimproj_camera_check_refined(const bimproj_camera_check* cc, double T_bim_projector[16],
                                                         int* observable, const char** reason);
+/**
+ * What the refined pose predicts for outline @p i: the worst and RMS distance across the line of
+ * its samples once the projector is where bimproj_camera_check_refined says [mm] (the residuals
+ * the refinement leaves; the daemon re-shows a failed item at the refined pose only when this is
+ * well within max_error_mm, then checks it again). Not refined, or the outline not measured:
+ * ::BIMPROJ_E_STATE. Outputs may be NULL.
+ */
+BIMPROJ_API bimproj_status bimproj_camera_check_outline_refined(const bimproj_camera_check* cc, size_t i,
+                                                                double* max_error_mm, double* rms_mm);
 /** Number of pose directions the last run's measurements did not constrain. */
 BIMPROJ_API bimproj_status bimproj_camera_check_unconstrained_count(const bimproj_camera_check* cc, size_t* count);
 /**
@@ -1126,7 +1135,8 @@ enum {
     BIMPROJ_CHECK_METRIC_SAMPLES_USED = 8,    /**< samples the refinement used */
     BIMPROJ_CHECK_METRIC_LEVER_ARM = 9,       /**< RMS projector-to-sample distance [m] */
     BIMPROJ_CHECK_METRIC_TIME = 10,           /**< compute time of the run [s] */
-    BIMPROJ_CHECK_METRIC_COUNT = 11
+    BIMPROJ_CHECK_METRIC_WORST_AFTER = 11,    /**< worst residual of the refinement's samples after refining [mm]; 0 if not refined */
+    BIMPROJ_CHECK_METRIC_COUNT = 12
 };
 
 /** Copy up to @p cap metrics of the last run into @p out; @p count (may be NULL) gets BIMPROJ_CHECK_METRIC_COUNT. */

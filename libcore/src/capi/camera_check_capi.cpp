@@ -203,6 +203,20 @@ bimproj_status bimproj_camera_check_outline_samples(const bimproj_camera_check* 
   return BIMPROJ_OK;
 }
 
+bimproj_status bimproj_camera_check_outline_refined(const bimproj_camera_check* ccc, size_t i, double* max_error_mm,
+                                                    double* rms_mm) {
+  if (!ccc) return BIMPROJ_E_INVALID_ARGUMENT;
+  auto* cc = const_cast<bimproj_camera_check*>(ccc);
+  if (auto s = need_outline(cc, i)) return s;
+  const auto& o = cc->result.outlines[i];
+  if (!cc->result.refined) return cc->fail(BIMPROJ_E_STATE, "no refined pose: " + cc->result.refine_reason);
+  if (o.refined_max_mm < 0)
+    return cc->fail(BIMPROJ_E_STATE, "outline " + std::to_string(i) + " was not measured, so the refinement predicts nothing for it");
+  if (max_error_mm) *max_error_mm = o.refined_max_mm;
+  if (rms_mm) *rms_mm = o.refined_rms_mm;
+  return BIMPROJ_OK;
+}
+
 bimproj_status bimproj_camera_check_refined(const bimproj_camera_check* ccc, double T_bim_projector[16],
                                             int* observable, const char** reason) {
   if (!ccc) return BIMPROJ_E_INVALID_ARGUMENT;
@@ -245,7 +259,7 @@ bimproj_status bimproj_camera_check_metrics(const bimproj_camera_check* ccc, dou
   const double m[BIMPROJ_CHECK_METRIC_COUNT] = {
       static_cast<double>(r.passed), static_cast<double>(r.failed), static_cast<double>(r.not_found),
       r.worst_error_mm, r.rms_before_mm, r.rms_after_mm, r.correction_m, r.correction_deg,
-      static_cast<double>(r.samples_used), r.lever_arm_m, r.time_s};
+      static_cast<double>(r.samples_used), r.lever_arm_m, r.time_s, r.refined ? r.worst_after_mm : 0.0};
   for (size_t i = 0; i < cap && i < BIMPROJ_CHECK_METRIC_COUNT; ++i) out[i] = m[i];
   if (count) *count = BIMPROJ_CHECK_METRIC_COUNT;
   return BIMPROJ_OK;

@@ -408,6 +408,7 @@ void refine_pose(const std::vector<CheckOutline>& outlines, const std::vector<Sa
 
   Eigen::Matrix3d R = R0;
   Eigen::Vector3d t = Eigen::Vector3d::Zero();  // relative to t0
+  std::vector<double> resid(use.size(), 0.0);  // each sample's residual at the last linearisation [m]
   auto linearise = [&](Eigen::Matrix<double, 6, 6>* H, Eigen::Matrix<double, 6, 1>* g, double* ss) {
     H->setZero();
     g->setZero();
@@ -421,6 +422,7 @@ void refine_pose(const std::vector<CheckOutline>& outlines, const std::vector<Sa
       const double sc = n.dot(x.X - t0 - t) / nw;
       const Eigen::Vector3d Y = t + sc * w;  // relative to t0
       const double e = x.m.dot(x.q - t0 - Y);
+      resid[i] = e;
       const Eigen::Matrix3d P = Eigen::Matrix3d::Identity() - w * n.transpose() / nw;
       Eigen::Matrix<double, 1, 6> J;
       J.leftCols<3>() = -x.m.transpose() * P;
@@ -488,6 +490,22 @@ void refine_pose(const std::vector<CheckOutline>& outlines, const std::vector<Sa
                              1e3 * dist, res->correction_deg, 1e3 * s.max_correction_m);
     return;
   }
+  // What the refined pose predicts for each outline: its samples' residuals once the projector
+  // is where the refinement puts it (the daemon re-shows a failed item only if this is small).
+  std::vector<double> worst_after(outlines.size(), 0.0), ss_after(outlines.size(), 0.0);
+  std::vector<size_t> n_after(outlines.size(), 0);
+  for (size_t i = 0; i < use.size(); ++i) {
+    const size_t k = use[i]->outline;
+    worst_after[k] = std::max(worst_after[k], std::fabs(resid[i]));
+    ss_after[k] += resid[i] * resid[i];
+    ++n_after[k];
+    res->worst_after_mm = std::max(res->worst_after_mm, 1e3 * std::fabs(resid[i]));
+  }
+  for (size_t k = 0; k < outlines.size() && k < res->outlines.size(); ++k)
+    if (n_after[k]) {
+      res->outlines[k].refined_max_mm = 1e3 * worst_after[k];
+      res->outlines[k].refined_rms_mm = 1e3 * std::sqrt(ss_after[k] / n_after[k]);
+    }
   res->refined = true;
   res->observable = res->unconstrained.empty();
   res->T_bim_projector = T;

@@ -98,6 +98,9 @@ struct OutlineCheck {
   double max_error_mm = 0;       ///< worst sample's distance from the expected line [mm]
   double rms_mm = 0;             ///< RMS of those distances [mm]
   size_t samples = 0, in_view = 0, found = 0, used = 0;
+  /// Predicted at the refined pose: its inliers' worst and RMS residual across the line once the
+  /// projector is where the refinement says [mm]; -1 when not refined or not measured.
+  double refined_max_mm = -1, refined_rms_mm = -1;
 };
 
 /// A direction of the projector pose the measurements do not pin down: (translation [m],
@@ -118,6 +121,7 @@ struct CameraCheckResult {
   Eigen::Isometry3d T_bim_projector = Eigen::Isometry3d::Identity();  ///< refined (the input when not refined)
   std::vector<UnconstrainedDirection> unconstrained;
   double rms_before_mm = 0, rms_after_mm = 0;  ///< of the refinement's samples [mm]
+  double worst_after_mm = 0;     ///< their worst residual at the refined pose [mm]
   double correction_m = 0, correction_deg = 0;
   double lever_arm_m = 0;        ///< RMS projector-to-sample distance: rotation's scale in the observability test
   size_t samples_used = 0;
