@@ -162,14 +162,19 @@ Result run(const double dist[5], int reps, const Present& present = {}) {
   return res;
 }
 
+constexpr double kTargetMs = 10.0;  // issue #9: <= 10 ms median, read-back included
+
+// Each path says whether its wall-clock median meets the target; on a shared machine that is a
+// statement about this run, so the CPU time per frame is beside it.
 void print(const char* name, const Result& r, bool last) {
   if (!r.error.empty() && r.median_ms == 0) {
     std::printf(" \"%s\": {\"error\": \"%s\"}%s\n", name, r.error.c_str(), last ? "" : ",");
     return;
   }
   std::printf(" \"%s\": {\"median_ms\": %.3f, \"p90_ms\": %.3f, \"cpu_median_ms\": %.3f, \"ideal_image\": [%d, %d], "
-              "\"quads\": %zu, \"ok\": %s}%s\n",
-              name, r.median_ms, r.p90_ms, r.cpu_ms, r.rw, r.rh, r.quads, r.ok ? "true" : "false", last ? "" : ",");
+              "\"quads\": %zu, \"target_ms\": %.0f, \"meets_target\": %s, \"ok\": %s}%s\n",
+              name, r.median_ms, r.p90_ms, r.cpu_ms, r.rw, r.rh, r.quads, kTargetMs,
+              r.median_ms <= kTargetMs ? "true" : "false", r.ok ? "true" : "false", last ? "" : ",");
 }
 
 // The kms entry: timings, or {"skipped": why}.
@@ -223,10 +228,14 @@ int main() {
   const double none[5] = {0, 0, 0, 0, 0};
   const double barrel[5] = {-0.05, 0.01, 0.0005, -0.0005, 0.0};
   const Result a = run(none, reps), b = run(barrel, reps);
-  std::printf("{\"width\": 1920, \"height\": 1080, \"items\": 50, \"repetitions\": %d, \"target_ms\": 10,\n", reps);
+  std::printf("{\"width\": 1920, \"height\": 1080, \"items\": 50, \"repetitions\": %d, \"target_ms\": %.0f,\n", reps, kTargetMs);
   std::printf(" \"gl_renderer\": \"%s\", \"includes_readback\": true,\n", a.gl.c_str());
   print("ideal_lens", a, false);
   print("distorted_lens", b, false);
+  // Measured in the same run, so the load the two saw is about the same: the cost of the lens.
+  if (a.median_ms > 0 && a.cpu_ms > 0)
+    std::printf(" \"distorted_over_ideal\": {\"median\": %.3f, \"cpu_median\": %.3f},\n", b.median_ms / a.median_ms,
+                b.cpu_ms / a.cpu_ms);
   print_kms(reps, none);
   std::printf("}\n");
   if (!a.ok || !b.ok) {

@@ -47,6 +47,18 @@ TEST(DaemonConfig, CameraCheckKeys) {
   EXPECT_FALSE(parse_config("check.max_error_mm = 0\n", &c, &err));
   EXPECT_FALSE(parse_config("check.search_px = 1\n", &c, &err));
   EXPECT_FALSE(parse_config("check.max_error_mm = nan\n", &c, &err));
+  // Applying the refinement: on by default, its limits in mm and degrees.
+  Config d;
+  EXPECT_TRUE(d.check_refine_apply);
+  EXPECT_DOUBLE_EQ(d.check_refine_max_mm, 20);
+  EXPECT_DOUBLE_EQ(d.check_refine_max_deg, 1.0);
+  ASSERT_TRUE(parse_config("check.refine_apply = 0\ncheck.refine_max_mm = 5\ncheck.refine_max_deg = 0.5\n", &d, &err)) << err;
+  EXPECT_FALSE(d.check_refine_apply);
+  EXPECT_DOUBLE_EQ(d.check_refine_max_mm, 5);
+  EXPECT_DOUBLE_EQ(d.check_refine_max_deg, 0.5);
+  EXPECT_FALSE(parse_config("check.refine_max_deg = 4\n", &d, &err));
+  EXPECT_FALSE(parse_config("check.refine_max_mm = 0\n", &d, &err));
+  EXPECT_FALSE(parse_config("check.refine_apply = 2\n", &d, &err));
 }
 
 TEST(DaemonConfig, ShippedDefaultFileParses) {
