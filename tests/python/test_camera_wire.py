@@ -216,3 +216,17 @@ def test_camera_none_runs_no_check_and_says_so(tmp_path: Path, bin_dir: Path, ne
     assert "camera.backend none: lit frames are not checked by camera" in log, log[:3000]
     assert "without a camera check: camera.backend none" in log, log[-3000:]
     assert log.count("without a camera check") == 1, "said once, not per goal or frame"
+
+
+def test_a_refinement_beyond_its_limits_is_not_applied_and_says_why(tmp_path: Path, bin_dir: Path, netns: str) -> None:
+    """The same mount error with check.refine_max_mm 1: the 3.5-5 mm refinement is refused, nothing is
+    drawn at it, the failed items are blanked and LAYOUT_CHECK says why."""
+    _Delta, conf = _mount_error_config()
+    rep, log = _run_lab(tmp_path, bin_dir, netns, {**conf, "check.refine_max_mm": "1"})
+    for c in _first_checks(rep):
+        assert c["failed"] == len(c["items"]) >= 1 and not c["refined"] and not c["refinement_applied"], c
+        assert c["refinement_note"].startswith("no refined pose (the refinement would move the projector"), c
+        assert "beyond its limits" in c["refinement_note"] and c["items_blanked"] >= 1, c
+        assert all(it["blanked"] and it["predicted_mm"] == -1 for it in c["items"]), c["items"]
+    assert not any(c["frame_corrected"] for cs in rep["layout_checks"].values() for c in cs), rep["layout_checks"]
+    assert "refinement not applied: no refined pose" in log and re.search(r"blanked \d item", log), log[-3000:]
