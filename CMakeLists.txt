@@ -40,16 +40,40 @@ find_package(PkgConfig REQUIRED)
 find_package(Eigen3 3.3 REQUIRED NO_MODULE)
 find_package(ZLIB REQUIRED)
 find_package(fcl 0.7 REQUIRED)
-find_package(benchmark REQUIRED)
 pkg_check_modules(LCM REQUIRED IMPORTED_TARGET lcm)
 find_program(LCM_GEN lcm-gen REQUIRED)
+
+# Configuration files go to <prefix>/etc/bimproj, except for the /usr prefix, whose
+# configuration lives in /etc (GNUInstallDirs' rule), or to an absolute CMAKE_INSTALL_SYSCONFDIR
+# (the Debian build). Decided at install time, as `cmake --install --prefix` may change the
+# prefix; BIMPROJ_ETC_CODE sets `_etc` in install code (the unit names the same directory).
+set(BIMPROJ_ETC_CODE "
+  if(IS_ABSOLUTE \"${CMAKE_INSTALL_SYSCONFDIR}\")
+    set(_etc \"${CMAKE_INSTALL_SYSCONFDIR}\")
+  elseif(\"\${CMAKE_INSTALL_PREFIX}\" STREQUAL \"/usr\")
+    set(_etc /etc)
+  else()
+    set(_etc \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_SYSCONFDIR}\")
+  endif()
+")
+function(bimproj_install_config)
+  install(CODE "${BIMPROJ_ETC_CODE}
+    file(INSTALL ${ARGN} DESTINATION \"\${_etc}/bimproj\")")
+endfunction()
 
 add_subdirectory(lcmtypes)
 add_subdirectory(libcore)
 add_subdirectory(daemon)
 add_subdirectory(bindings)
 add_subdirectory(sim)
+# The tests (and the benchmark programs under tests/bench) need GoogleTest, which `make test`
+# and `make bench` install (tools/deps/test.txt); a plain `make` or `make demo` does not.
 if(BIMPROJ_BUILD_TESTS)
-  enable_testing()
-  add_subdirectory(tests)
+  find_package(GTest QUIET)
+  if(GTest_FOUND)
+    enable_testing()
+    add_subdirectory(tests)
+  else()
+    message(STATUS "GoogleTest not found: tests and benchmarks not built (make test installs libgtest-dev)")
+  endif()
 endif()

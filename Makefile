@@ -1,6 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
-# bimproj front door. Every target first installs what is missing (Debian packages,
-# the Python venv), then drives CMake. `make help` lists the targets.
+# bimproj front door. Every target first installs what is missing (the Debian packages of its
+# role, tools/deps/*.txt, and the Python venv), then drives CMake. `make help` lists the targets.
 
 SANITIZE ?= 0
 JOBS ?= $(shell nproc)
@@ -16,9 +16,9 @@ VENV := .venv
 BENCH_VENV := .venv-bench
 PY := $(CURDIR)/$(VENV)/bin/python
 REQS := bindings/python/requirements.txt
-DEPS_STAMP := $(BUILD)/.deps-ok
+DEPS_STAMP := $(BUILD)/.deps-build-ok
 
-.PHONY: all help setup build test demo install bench clean
+.PHONY: all help setup build test demo install bench deb package-test clean
 
 all: build
 
@@ -29,13 +29,17 @@ help:
 	@echo "                (plan -> publish -> bimprojd + sim -> bimproj run); Table 1 + IoU, report in $(BUILD)/demo/"
 	@echo "                SCENARIO=config/scenarios/X.yaml runs another scenario"
 	@echo "make bench      run the benchmarks; JSON results in $(BUILD)/bench/results.json"
-	@echo "make install    install into PREFIX (default /usr/local)"
+	@echo "make install    install into PREFIX (default /usr/local), with the host's private Python venv"
+	@echo "                (from PyPI, hash-pinned); systemd, sysusers and udev files go where pkg-config says"
+	@echo "make deb        Debian packages (payload, host, library, -dev) in $(BUILD)/deb/, judged by lintian"
+	@echo "make package-test  install those packages into a fresh Debian 12 minbase chroot and use them (root)"
 	@echo "make setup      only install missing Debian packages and the Python venv"
 	@echo "make clean      remove build directories and the venv"
 
-# Debian packages: checked every time (fast), installed when missing.
-$(DEPS_STAMP): tools/debian-packages.txt tools/setup-deps.sh
-	@tools/setup-deps.sh
+# Debian packages per role (tools/deps/ROLE.txt): checked when the list changes, installed
+# when missing. `make` needs the build set; test, bench and deb add their own.
+$(BUILD)/.deps-%-ok: tools/deps/%.txt tools/setup-deps.sh
+	@tools/setup-deps.sh $*
 	@mkdir -p $(BUILD) && touch $@
 
 $(VENV)/.ok: $(REQS) | $(DEPS_STAMP)
@@ -51,7 +55,11 @@ $(BUILD)/build.ninja: CMakeLists.txt | setup
 build: setup $(BUILD)/build.ninja
 	cmake --build $(BUILD) -j $(JOBS)
 
-test: build
+# Configured again after the test set is in place, so a tree first built without GoogleTest
+# gets its tests.
+test: setup $(BUILD)/.deps-test-ok $(BUILD)/build.ninja
+	@cmake $(BUILD) >/dev/null
+	cmake --build $(BUILD) -j $(JOBS)
 	@BIMPROJ_BUILD_DIR=$(CURDIR)/$(BUILD) tools/run-tests.sh $(PY)
 
 SCENARIO ?= config/scenarios/lab.yaml
@@ -63,11 +71,20 @@ demo: build
 $(BENCH_VENV)/.ok: tools/bench-requirements.txt tools/setup-bench-venv.sh | setup
 	@tools/setup-bench-venv.sh $(BENCH_VENV) tools/bench-requirements.txt
 
-bench: build $(BENCH_VENV)/.ok
+# PCL (the bench set) is looked for at configure time: configure again once it is there.
+bench: setup $(BUILD)/.deps-test-ok $(BUILD)/.deps-bench-ok $(BUILD)/build.ninja $(BENCH_VENV)/.ok
+	@cmake $(BUILD) >/dev/null && cmake --build $(BUILD) -j $(JOBS)
 	@BIMPROJ_BUILD_DIR=$(CURDIR)/$(BUILD) BIMPROJ_BENCH_VENV=$(CURDIR)/$(BENCH_VENV) tools/run-bench.sh $(PY)
 
 install: build
 	cmake --install $(BUILD) --prefix $(PREFIX)
+	cmake --install $(BUILD) --prefix $(PREFIX) --component host-venv
+
+deb: $(DEPS_STAMP) $(BUILD)/.deps-package-ok
+	@tools/make-deb.sh $(BUILD)/deb
+
+package-test: deb
+	@tools/package-test.sh $(BUILD)/deb
 
 clean:
 	rm -rf build build-asan $(VENV) $(BENCH_VENV)

@@ -3,6 +3,11 @@
 find_package(OpenSSL REQUIRED)
 pkg_check_modules(SYSTEMD REQUIRED IMPORTED_TARGET libsystemd)
 pkg_check_modules(GPIOD REQUIRED IMPORTED_TARGET libgpiod>=1.6)
+# libgpiod 2 replaced the line API the GPIO back end is written against (gpiod_line_*).
+if(GPIOD_VERSION VERSION_GREATER_EQUAL 2)
+  message(FATAL_ERROR "libgpiod ${GPIOD_VERSION} found, but bimprojd's GPIO back end uses the libgpiod 1.x API "
+                      "(Debian 12: libgpiod-dev 1.6); libgpiod 2.x is not supported yet")
+endif()
 
 add_library(bimprojd_lib STATIC
   src/auth.cpp src/backends.cpp src/config.cpp src/daemon.cpp src/gate.cpp src/run.cpp src/worker.cpp src/layout.cpp
@@ -11,7 +16,7 @@ target_include_directories(bimprojd_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bimprojd_lib PUBLIC bimproj bimproj_lcmtypes OpenSSL::Crypto PkgConfig::SYSTEMD PkgConfig::GPIOD ZLIB::ZLIB)
 
 # Hardware back ends that need headers a build machine may lack. AUTO builds each one whose
-# headers are found (tools/debian-packages.txt lists them, so they normally are); ON makes a
+# headers are found (tools/deps/build.txt lists them, so they normally are); ON makes a
 # missing one a configure error; OFF leaves it out. A back end that is not built is refused
 # by the config parser (and so by --check-config), never accepted and failed at start.
 set(BIMPROJ_WITH_KMS AUTO CACHE STRING "display.backend = kms (DRM/KMS + GBM + EGL): AUTO, ON or OFF")
@@ -54,20 +59,38 @@ endif()
 add_executable(bimprojd src/main.cpp)
 target_link_libraries(bimprojd PRIVATE bimprojd_lib)
 install(TARGETS bimprojd RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR})
-install(FILES ${PROJECT_SOURCE_DIR}/config/bimprojd.conf DESTINATION ${CMAKE_INSTALL_SYSCONFDIR}/bimproj)
+bimproj_install_config(${PROJECT_SOURCE_DIR}/config/bimprojd.conf)
 # The unit names the installed binary, so it is written at install time for the prefix
 # actually used (`cmake --install --prefix` may differ from the configure-time prefix).
-set(BIMPROJ_SYSTEMD_UNITDIR "lib/systemd/system" CACHE STRING "where `make install` puts bimprojd.service (relative to the prefix)")
+# systemd, systemd-sysusers and udev only look in their own directories, whatever the prefix:
+# ask their pkg-config files where those are (an /opt prefix still puts the unit where systemd
+# reads it). Without the .pc files, Debian 12's paths. Each can be overridden on the command line.
+pkg_get_variable(_pc_unitdir systemd systemdsystemunitdir)
+pkg_get_variable(_pc_sysusersdir systemd sysusersdir)
+pkg_get_variable(_pc_udevdir udev udevdir)
+if(NOT _pc_unitdir)
+  set(_pc_unitdir /lib/systemd/system)
+endif()
+if(NOT _pc_sysusersdir)
+  set(_pc_sysusersdir /usr/lib/sysusers.d)
+endif()
+if(NOT _pc_udevdir)
+  set(_pc_udevdir /lib/udev)
+endif()
+set(BIMPROJ_SYSTEMD_UNITDIR "${_pc_unitdir}" CACHE PATH "where `make install` puts bimprojd.service (systemd.pc systemdsystemunitdir)")
+set(BIMPROJ_SYSUSERSDIR "${_pc_sysusersdir}" CACHE PATH "where `make install` puts the bimproj sysusers.d file (systemd.pc sysusersdir)")
+set(BIMPROJ_UDEVRULESDIR "${_pc_udevdir}/rules.d" CACHE PATH "where `make install` puts the GPIO udev rule (udev.pc udevdir)")
 set(_unit_in ${PROJECT_SOURCE_DIR}/config/systemd/bimprojd.service.in)
 install(CODE "
   set(BIMPROJ_BINDIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_BINDIR}\")
-  if(\"\${CMAKE_INSTALL_PREFIX}\" STREQUAL \"/usr\")
-    set(BIMPROJ_SYSCONFDIR /etc)
-  else()
-    set(BIMPROJ_SYSCONFDIR \"\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_SYSCONFDIR}\")
+  ${BIMPROJ_ETC_CODE}
+  set(BIMPROJ_SYSCONFDIR \"\${_etc}\")
+  set(_unitdir \"${BIMPROJ_SYSTEMD_UNITDIR}\")
+  if(NOT IS_ABSOLUTE \"\${_unitdir}\")
+    set(_unitdir \"\${CMAKE_INSTALL_PREFIX}/\${_unitdir}\")
   endif()
-  configure_file(${_unit_in} \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${BIMPROJ_SYSTEMD_UNITDIR}/bimprojd.service\" @ONLY)
-  message(STATUS \"Installing: \$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${BIMPROJ_SYSTEMD_UNITDIR}/bimprojd.service\")
+  configure_file(${_unit_in} \"\$ENV{DESTDIR}\${_unitdir}/bimprojd.service\" @ONLY)
+  message(STATUS \"Installing: \$ENV{DESTDIR}\${_unitdir}/bimprojd.service\")
 ")
-install(FILES ${PROJECT_SOURCE_DIR}/config/systemd/bimproj.sysusers DESTINATION lib/sysusers.d RENAME bimproj.conf)
-install(FILES ${PROJECT_SOURCE_DIR}/config/systemd/60-bimproj-gpio.rules DESTINATION lib/udev/rules.d)
+install(FILES ${PROJECT_SOURCE_DIR}/config/systemd/bimproj.sysusers DESTINATION ${BIMPROJ_SYSUSERSDIR} RENAME bimproj.conf)
+install(FILES ${PROJECT_SOURCE_DIR}/config/systemd/60-bimproj-gpio.rules DESTINATION ${BIMPROJ_UDEVRULESDIR})

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-find_package(GTest REQUIRED)
+find_package(GTest REQUIRED)  # found already by the top level, which adds this directory only then
 include(GoogleTest)
 
 # Unit tests: one file per module under tests/unit/, all in one binary.

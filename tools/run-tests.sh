@@ -15,6 +15,6 @@ if grep -q 'BIMPROJ_SANITIZE:BOOL=ON' "$BUILD/CMakeCache.txt"; then
   export ASAN_OPTIONS="detect_leaks=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
 fi
 rc=0
-(cd "$BUILD" && env -u LD_PRELOAD ctest --output-on-failure -j "$(nproc)") || rc=1
+(cd "$BUILD" && env -u LD_PRELOAD ctest --output-on-failure --no-tests=error -j "$(nproc)") || rc=1
 "$PY" -m pytest -q -ra "$root/tests/python" || rc=1
 exit $rc

@@ -1,10 +1,18 @@
 #!/usr/bin/env bash
 # SPDX-License-Identifier: Apache-2.0
-# Installs the Debian packages in tools/debian-packages.txt that are missing.
-# A no-op (one dpkg-query) when everything is there.
+# Installs the missing Debian packages of the given roles, each listed in tools/deps/ROLE.txt
+# (build, test, bench, package; payload-runtime and host-runtime document what a machine of
+# that role needs at run time). A no-op (one dpkg-query per package) when all are there.
+# Usage: tools/setup-deps.sh ROLE...
 set -euo pipefail
 here=$(cd "$(dirname "$0")" && pwd)
-mapfile -t wanted < <(grep -v '^\s*#' "$here/debian-packages.txt" | sed '/^\s*$/d')
+[ $# -gt 0 ] || { echo "usage: setup-deps.sh ROLE... (roles: $(cd "$here/deps" && ls | sed 's/\.txt$//' | tr '\n' ' '))" >&2; exit 2; }
+wanted=()
+for role in "$@"; do
+  list=$here/deps/$role.txt
+  [ -f "$list" ] || { echo "setup: error: no package list for role '$role' ($list)" >&2; exit 2; }
+  mapfile -t -O "${#wanted[@]}" wanted < <(sed 's/#.*//; s/^\s*//; s/\s*$//; /^$/d' "$list")
+done
 missing=()
 for p in "${wanted[@]}"; do
   if ! dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q 'install ok installed'; then

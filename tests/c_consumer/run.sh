@@ -7,7 +7,10 @@ build=$1
 src=$2
 work=$(mktemp -d)
 trap 'rm -rf "$work"' EXIT
-cmake --install "$build" --prefix "$work/prefix" >/dev/null
+# Staged (DESTDIR): the systemd, sysusers and udev files go to the absolute directories
+# pkg-config names, which must not be this machine's own.
+DESTDIR="$work/stage" cmake --install "$build" --prefix /opt/bimproj >/dev/null
+mv "$work/stage/opt/bimproj" "$work/prefix"   # relocatable: the .pc and CMake package follow
 pcdir=$(dirname "$(find "$work/prefix" -name bimproj.pc | head -n1)")
 export PKG_CONFIG_PATH="$pcdir"
 flags=$(pkg-config --cflags --libs bimproj)

@@ -29,9 +29,13 @@ def test_package_version_is_the_library_version() -> None:
 
 def test_pip_install_runs_against_an_installed_library(bin_dir: Path, tmp_path: Path) -> None:
     prefix, site, src = tmp_path / "prefix", tmp_path / "site", tmp_path / "src"
-    r = subprocess.run(["cmake", "--install", str(bin_dir.parent), "--prefix", str(prefix)], capture_output=True,
-                       text=True, timeout=120)
+    # Staged (DESTDIR), then moved: the systemd/udev files go to absolute directories, and the
+    # installed tree must work wherever it lands.
+    stage = tmp_path / "stage"
+    r = subprocess.run(["cmake", "--install", str(bin_dir.parent), "--prefix", "/opt/bimproj"], capture_output=True,
+                       text=True, timeout=120, env={**os.environ, "DESTDIR": str(stage)})
     assert r.returncode == 0, r.stderr
+    (stage / "opt/bimproj").rename(prefix)
     shutil.copytree(ROOT / "bindings/python", src, ignore=shutil.ignore_patterns("__pycache__", "build", "*.egg-info"))
     # No build isolation: the venv's own setuptools and wheel, so no network is needed.
     r = subprocess.run([sys.executable, "-m", "pip", "install", "-q", "--no-deps", "--no-build-isolation",

@@ -5,6 +5,7 @@ systemd itself judges it, as `systemd-analyze` would on the payload computer."""
 from __future__ import annotations
 
 import configparser
+import os
 import shutil
 import subprocess
 from pathlib import Path
@@ -16,24 +17,49 @@ pytestmark = pytest.mark.skipif(ANALYZE is None, reason="systemd-analyze not ins
 
 
 @pytest.fixture(scope="module")
-def unit(bin_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
-    prefix = tmp_path_factory.mktemp("prefix")
-    r = subprocess.run(["cmake", "--install", str(bin_dir.parent), "--prefix", str(prefix)],
-                       capture_output=True, text=True, timeout=120)
+def staged(bin_dir: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """`make install PREFIX=/usr` staged into a scratch root (DESTDIR), as the payload package is."""
+    root = tmp_path_factory.mktemp("root")
+    r = subprocess.run(["cmake", "--install", str(bin_dir.parent), "--prefix", "/usr"],
+                       capture_output=True, text=True, timeout=120, env={**os.environ, "DESTDIR": str(root)})
     assert r.returncode == 0, r.stderr
-    units = list(prefix.rglob("bimprojd.service"))
+    return root
+
+
+@pytest.fixture(scope="module")
+def unit(staged: Path) -> Path:
+    units = list(staged.rglob("bimprojd.service"))
     assert len(units) == 1, units
     return units[0]
 
 
-def test_unit_verifies_and_runs_the_installed_binary(unit: Path) -> None:
-    r = subprocess.run([ANALYZE, "verify", str(unit)], capture_output=True, text=True, timeout=60)
+def _pkg_dir(pc: str, var: str, fallback: str) -> str:
+    r = subprocess.run(["pkg-config", f"--variable={var}", pc], capture_output=True, text=True)
+    return r.stdout.strip() or fallback
+
+
+def test_install_puts_unit_sysusers_and_udev_rule_where_systemd_and_udev_look(staged: Path) -> None:
+    """Whatever the prefix, the directories are the ones systemd's and udev's pkg-config files
+    name (an /opt prefix used to hide the unit from systemd)."""
+    unitdir = _pkg_dir("systemd", "systemdsystemunitdir", "/lib/systemd/system")
+    sysusers = _pkg_dir("systemd", "sysusersdir", "/usr/lib/sysusers.d")
+    udev = _pkg_dir("udev", "udevdir", "/lib/udev")
+    for f in (f"{unitdir}/bimprojd.service", f"{sysusers}/bimproj.conf", f"{udev}/rules.d/60-bimproj-gpio.rules"):
+        assert (staged / f.lstrip("/")).is_file(), f
+
+
+def test_unit_verifies_and_runs_the_installed_binary(staged: Path, unit: Path) -> None:
+    r = subprocess.run([ANALYZE, "verify", f"--root={staged}", "/" + str(unit.relative_to(staged))],
+                       capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stdout + r.stderr
     svc = configparser.ConfigParser(strict=False, interpolation=None)
     svc.read_string(unit.read_text())
     start = svc["Service"]["ExecStart"].split()
-    assert Path(start[0]).is_file() and Path(start[0]).name == "bimprojd", start
+    assert start[0] == "/usr/bin/bimprojd" and (staged / start[0].lstrip("/")).is_file(), start
+    assert start[start.index("--config") + 1] == "/etc/bimproj/bimprojd.conf", start
     assert "--safe-state" in svc["Service"]["ExecStopPost"]
+    # Without deployment keys the unit is skipped, not failed (no restart loop on a fresh install).
+    assert svc["Unit"]["ConditionPathExists"] == "/etc/bimproj/keys"
 
 
 def test_unit_never_runs_as_root_and_its_exposure_is_at_most_2_5(unit: Path) -> None:
