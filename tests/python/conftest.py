@@ -13,7 +13,10 @@ import pytest
 ROOT = Path(__file__).resolve().parents[2]
 BUILD = Path(os.environ.get("BIMPROJ_BUILD_DIR", ROOT / "build"))
 BIN = BUILD / "bin"
-SHARED_IFC = ROOT.parent / "shared" / "data" / "ifc"
+# Real IFC models from authoring tools (third-party files with their own terms, not in the
+# repository): BIMPROJ_IFC_DIR, else the folder beside the checkout. Without them the tests that
+# use them skip, and the run's summary says how many and why (pytest_terminal_summary below).
+SHARED_IFC = Path(os.environ.get("BIMPROJ_IFC_DIR", ROOT.parent / "shared" / "data" / "ifc"))
 
 # Under `make test SANITIZE=1` every native call runs several times slower; process tests
 # scale their wall-clock budgets by this factor instead of failing on time.
@@ -44,8 +47,22 @@ def netns() -> str:
     return NETNS_PRELUDE
 
 
+_REAL_MODEL_SKIP = "real IFC models not found at"
+
+
 @pytest.fixture(scope="session")
 def shared_ifc() -> Path:
     if not SHARED_IFC.is_dir():
-        pytest.skip(f"shared IFC models not found at {SHARED_IFC}")
+        pytest.skip(f"{_REAL_MODEL_SKIP} {SHARED_IFC} (set BIMPROJ_IFC_DIR)")
     return SHARED_IFC
+
+
+def pytest_terminal_summary(terminalreporter: pytest.TerminalReporter) -> None:
+    """One line at the end of the run when real-model tests did not run, so a green run on a
+    machine without the models does not read as if they had passed."""
+    skipped = [r for r in terminalreporter.stats.get("skipped", [])
+               if isinstance(r.longrepr, tuple) and _REAL_MODEL_SKIP in str(r.longrepr[2])]
+    if skipped:
+        terminalreporter.write_line(
+            f"real-model tests: {len(skipped)} skipped, {_REAL_MODEL_SKIP} {SHARED_IFC} "
+            "(set BIMPROJ_IFC_DIR)", yellow=True, bold=True)
