@@ -21,5 +21,11 @@ rm -rf "$venv"
 # console scripts name the staging path, and the wrappers never use them.
 "$venv/bin/python3" -m pip uninstall -q -y --disable-pip-version-check pip setuptools
 find "$venv/bin" -mindepth 1 ! -name 'python*' -exec rm -rf {} +
+# The lcm wheel also unpacks LCM's C SDK and Java tools into site-packages (bin/, include/, lib/,
+# share/); its Python module is self-contained, and the host package runs none of them.
+site=$(echo "$venv"/lib/python3*/site-packages)
+rm -rf "$site/bin" "$site/include" "$site/lib" "$site/share"
+"$venv/bin/python3" -c 'import lcm, numpy, ifcopenshell, yaml, PIL' ||
+  { echo "install-venv: error: the venv does not import its packages" >&2; exit 1; }
 sed -i '/^command = /d' "$venv/pyvenv.cfg"
 find "$venv" -name __pycache__ -type d -prune -exec rm -rf {} +
