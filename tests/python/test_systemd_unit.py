@@ -49,6 +49,11 @@ def test_install_puts_unit_sysusers_and_udev_rule_where_systemd_and_udev_look(st
 
 
 def test_unit_verifies_and_runs_the_installed_binary(staged: Path, unit: Path) -> None:
+    # systemd judges the unit inside the staged root (so ExecStart must exist there), which needs
+    # the targets and slices every unit depends on: this machine's own, copied in.
+    for f in [*Path("/lib/systemd/system").glob("*.target"), *Path("/lib/systemd/system").glob("*.slice")]:
+        if not (unit.parent / f.name).exists():
+            shutil.copyfile(f, unit.parent / f.name)
     r = subprocess.run([ANALYZE, "verify", f"--root={staged}", "/" + str(unit.relative_to(staged))],
                        capture_output=True, text=True, timeout=60)
     assert r.returncode == 0, r.stdout + r.stderr
