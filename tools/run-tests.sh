@@ -13,6 +13,11 @@ if grep -q 'BIMPROJ_SANITIZE:BOOL=ON' "$BUILD/CMakeCache.txt"; then
   # Python is not built with ASan: preload the runtime so the instrumented library loads.
   export LD_PRELOAD="$(gcc -print-file-name=libasan.so) $(gcc -print-file-name=libubsan.so)"
   export ASAN_OPTIONS="detect_leaks=0${ASAN_OPTIONS:+:$ASAN_OPTIONS}"
+  # what the tests read to skip or shrink timing-only work (tests/python/conftest.py SANITIZED)
+  export BIMPROJ_SANITIZE=1
+  # where the time goes: the sanitizer suite must stay bounded
+  PYTEST_ADDOPTS="--durations=25${PYTEST_ADDOPTS:+ $PYTEST_ADDOPTS}"
+  export PYTEST_ADDOPTS
 fi
 rc=0
 (cd "$BUILD" && env -u LD_PRELOAD ctest --output-on-failure -j "$(nproc)") || rc=1

@@ -25,7 +25,7 @@ from bimproj import auth, msgs
 
 # Under `make test SANITIZE=1` (conftest.SLOWDOWN, read the same way: this runs in its own
 # process) every wall-clock wait here is this many times longer.
-SLOWDOWN = 6 if "libasan" in os.environ.get("LD_PRELOAD", "") else 1
+SLOWDOWN = 6 if os.environ.get("BIMPROJ_SANITIZE") == "1" or "libasan" in os.environ.get("LD_PRELOAD", "") else 1
 
 URL = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304"
 KEY = bytes(range(32))

@@ -5,7 +5,9 @@ from __future__ import annotations
 
 import os
 import shutil
+import signal
 import subprocess
+from collections.abc import Iterator
 from pathlib import Path
 
 import pytest
@@ -15,9 +17,15 @@ BUILD = Path(os.environ.get("BIMPROJ_BUILD_DIR", ROOT / "build"))
 BIN = BUILD / "bin"
 SHARED_IFC = ROOT.parent / "shared" / "data" / "ifc"
 
-# Under `make test SANITIZE=1` every native call runs several times slower; process tests
-# scale their wall-clock budgets by this factor instead of failing on time.
-SLOWDOWN = 6 if "libasan" in os.environ.get("LD_PRELOAD", "") else 1
+# `make test SANITIZE=1`: tools/run-tests.sh sets BIMPROJ_SANITIZE=1 (and preloads libasan, which
+# also marks a run started by hand). Every native call is then several times slower: process
+# tests scale their wall-clock budgets by SLOWDOWN instead of failing on time, and tests whose
+# only point is time or statistics over many repetitions are skipped or shrunk (each says why).
+SANITIZED = os.environ.get("BIMPROJ_SANITIZE") == "1" or "libasan" in os.environ.get("LD_PRELOAD", "")
+SLOWDOWN = 6 if SANITIZED else 1
+#: Under the sanitizer no single test may take longer than this [s] ($BIMPROJ_TEST_TIMEOUT):
+#: one hung process test must not hold the whole suite (issue 13: it had not ended after 48 min).
+SANITIZED_TEST_LIMIT_S = int(os.environ.get("BIMPROJ_TEST_TIMEOUT", "900"))
 
 # Run a shell snippet in a fresh network namespace whose only interface is a multicast-capable
 # loopback: LCM traffic of the test can never leave the machine (DESIGN.md §7).
@@ -49,3 +57,24 @@ def shared_ifc() -> Path:
     if not SHARED_IFC.is_dir():
         pytest.skip(f"shared IFC models not found at {SHARED_IFC}")
     return SHARED_IFC
+
+
+@pytest.fixture(autouse=True)
+def _sanitized_time_limit(request: pytest.FixtureRequest) -> Iterator[None]:
+    """Under the sanitizer, fail a test that runs past SANITIZED_TEST_LIMIT_S (SIGALRM; the
+    exception unwinds through subprocess.run, which kills its child)."""
+    if not SANITIZED or SANITIZED_TEST_LIMIT_S <= 0:
+        yield
+        return
+
+    def expired(signum: int, frame: object) -> None:
+        pytest.fail(f"{request.node.nodeid}: over {SANITIZED_TEST_LIMIT_S} s under the sanitizer "
+                    "($BIMPROJ_TEST_TIMEOUT)", pytrace=False)
+
+    old = signal.signal(signal.SIGALRM, expired)
+    signal.alarm(SANITIZED_TEST_LIMIT_S)
+    try:
+        yield
+    finally:
+        signal.alarm(0)
+        signal.signal(signal.SIGALRM, old)

@@ -10,7 +10,13 @@ import subprocess
 import sys
 
 import pytest
-from conftest import BUILD, ROOT, SLOWDOWN
+from conftest import BUILD, ROOT, SANITIZED, SLOWDOWN
+
+# Benchmarks measure time, which means nothing under ASan, and their brute-force peers (ray
+# casting, relocalisation peers) ran past 300 s there (issue 13). The code they drive is covered
+# by the unit and process tests, which do run under the sanitizer; the plain suite keeps the
+# benchmark scripts runnable.
+pytestmark = pytest.mark.skipif(SANITIZED, reason="timing-only: benchmarks are not run under the sanitizer")
 
 
 def test_bench_sim_runs_and_prints_one_json_object() -> None:
@@ -21,7 +27,6 @@ def test_bench_sim_runs_and_prints_one_json_object() -> None:
     d = json.loads(r.stdout)
     assert d["quick"] is True and d["lab_scan_points"] > 20000 and d["bvh_matches_bruteforce_on_sample"] is True
     assert d["fine_lab_triangles"] > d["lab_triangles"] and d["light_1280x720_ss3_ms_median"] > 0
-
 
 
 def test_bench_relocalization_quick_writes_one_entry_per_method_and_case(tmp_path) -> None:

@@ -16,10 +16,12 @@ from typing import Any
 
 import pytest
 import yaml
-from conftest import SLOWDOWN
+from conftest import SANITIZED, SLOWDOWN
 
 ROOT = Path(__file__).resolve().parents[2]
-SEEDS = [2, 3, 4, 5]
+# Under the sanitizer one seed: the others run the same code with other noise (statistics, not
+# memory safety), and each run takes minutes there.
+SEEDS = [2] if SANITIZED else [2, 3, 4, 5]
 _runs: dict[int, dict[str, Any]] = {}
 
 

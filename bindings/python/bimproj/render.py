@@ -149,16 +149,10 @@ def profile_from_dict(d: Any, where: str = "profile") -> ProjectorProfile:
 
 
 def load_projector_profile(path: str | os.PathLike[str]) -> ProjectorProfile:
-    import yaml
+    from .yamlfile import read_yaml
 
     p = Path(path)
-    try:
-        data = yaml.safe_load(p.read_text())
-    except OSError as e:
-        raise ProfileError(f"{p}: cannot read: {e.strerror or e}") from None
-    except yaml.YAMLError as e:
-        raise ProfileError(f"{p}: not valid YAML: {str(e).splitlines()[0]}") from None
-    return profile_from_dict(data, str(p))
+    return profile_from_dict(read_yaml(p, ProfileError), str(p))
 
 
 def pose_from_json(data: Any, where: str = "pose") -> npt.NDArray[np.float64]:

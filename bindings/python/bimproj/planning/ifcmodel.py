@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import ModelFormatError, ModelNotFoundError, UnknownGuidError
+from .ifccheck import header_schema, problems
 
 SUPPORTED_SCHEMAS = ("IFC2X3", "IFC4", "IFC4X3")
 CACHE_FORMAT = 2  #: 2: elements carry space_guid; the model carries its IfcSpaces (floors.py)
@@ -89,11 +90,10 @@ def open_ifc(path: str | os.PathLike[str]) -> Any:
     if not status:
         code = status.value()
         if code == w.file_open_status.UNSUPPORTED_SCHEMA:
-            try:
-                ids = ",".join(raw.header().file_schema().schema_identifiers())
-            except Exception:
-                ids = "?"
-            why = f"unsupported schema {ids}"
+            # read from the text: the wrapper's header object has no schema accessor in 0.8
+            name = header_schema(p)
+            why = (f"unsupported schema {name!r} (supported: {', '.join(SUPPORTED_SCHEMAS)})" if name
+                   else "no FILE_SCHEMA in the header")
         else:
             why = {
                 w.file_open_status.READ_ERROR: "cannot read the file",
@@ -105,6 +105,9 @@ def open_ifc(path: str | os.PathLike[str]) -> Any:
     schema = str(f.schema).upper()
     if schema not in SUPPORTED_SCHEMAS:
         raise ModelFormatError(f"{p}: IFC schema {f.schema} is not supported ({', '.join(SUPPORTED_SCHEMAS)})")
+    bad = problems(p, f.wrapped_data.entity_names())
+    if bad is not None:  # refuse rather than plan part of a building without a word
+        raise ModelFormatError(f"{p}: {bad}")
     if not f.by_type("IfcProject"):
         raise ModelFormatError(f"{p}: no IfcProject: not a complete IFC model")
     return f

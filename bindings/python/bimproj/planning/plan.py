@@ -57,6 +57,7 @@ from .errors import (
 from .floors import Floor, FloorIndex
 from .ifcmodel import Element, IfcModel, Storey, class_is, load_model
 from .plan_png import Goal as PngGoal
+from .plandir import PlanOutputError, check_target, write_plan_dir
 from .plan_png import render_plan
 from .schedule import ProductRef, Schedule, Selection, Task, product_in, read_schedule, schedule_json
 from .sitemap_build import STRUCTURAL_CLASSES, SiteMapSettings, SurfaceRecord, build_site_map, label_face
@@ -403,6 +404,7 @@ def plan(req: PlanRequest) -> PlanResult:
     t0 = time.perf_counter()
     cfg = load_config(req.config)
     timing["config"] = time.perf_counter() - t0
+    check_target(req.out_dir)  # before minutes of tessellation, not after: --out is a file, read-only, ...
 
     t = time.perf_counter()
     model = load_model(req.model, cache_dir=req.cache_dir, progress=req.progress)
@@ -542,24 +544,23 @@ def plan(req: PlanRequest) -> PlanResult:
     t = time.perf_counter()
     data = plan_json(model, cfg, sel, req, runs, floor_of, by_guid, rejected_objects, site, skipped, idx, st)
     out = req.out_dir
-    try:
-        out.mkdir(parents=True, exist_ok=True)
-        _atomic_write(out / "plan.json", (json.dumps(data, indent=1) + "\n").encode())
+
+    def fill(tmp: Path) -> None:
+        (tmp / "plan.json").write_bytes((json.dumps(data, indent=1) + "\n").encode())
         if site.path is not None:
-            shutil.copyfile(site.path, out / f".site.bpmap.{os.getpid()}.tmp")
-            os.replace(out / f".site.bpmap.{os.getpid()}.tmp", out / "site.bpmap")
+            shutil.copyfile(site.path, tmp / "site.bpmap")
         else:
-            site.site_map.save(out / "site.bpmap")
-    except OSError as err:
-        raise PlanningError(f"{out}: cannot write the plan directory: {err.strerror or err}") from None
-    timing["write"] = time.perf_counter() - t
-    if req.png:
-        t = time.perf_counter()
-        try:
-            write_png(out / "plan.png", site.surfaces, objects, runs, cfg)
-        except OSError as err:
-            raise PlanningError(f"{out / 'plan.png'}: cannot write: {err.strerror or err}") from None
-        timing["png"] = time.perf_counter() - t
+            try:
+                site.site_map.save(tmp / "site.bpmap")
+            except BimprojError as err:
+                raise PlanOutputError(f"{out / 'site.bpmap'}: cannot write: {library_detail(err)}") from None
+        timing["write"] = time.perf_counter() - t
+        if req.png:
+            t_png = time.perf_counter()
+            write_png(tmp / "plan.png", site.surfaces, objects, runs, cfg)
+            timing["png"] = time.perf_counter() - t_png
+
+    write_plan_dir(out, fill)  # the whole directory or nothing: the previous plan stays on any failure
     timing["total"] = time.perf_counter() - t0
     res = PlanResult(data, out, timing)
 
