@@ -371,6 +371,8 @@ def load(path: str | os.PathLike[str]) -> Scenario:
         raise ScenarioError(f"{p}: not valid YAML ({first})") from None
     except ValueError as e:  # YAML's own date type: 2026-02-30 parses as a date, then fails
         raise ScenarioError(f"{p}: an impossible value ({e}); dates are YYYY-MM-DD") from None
+    except RecursionError:  # [[[[...: the parser recurses once per level
+        raise ScenarioError(f"{p}: nested too deeply to be a scenario") from None
     if not isinstance(raw, dict):
         raise ScenarioError(f"{p}: expected a mapping at the top level")
     top = {"name", "model", "date", "guids", "robot", "lidar", "odometry", "projector", "camera", "deviations",

@@ -166,6 +166,9 @@ TEST_F(SceneFixture, BadInputGetsExactStatusAndChangesNothing) {
   EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 3, v.data(), 8, b.t.data(), 12, nullptr), BIMPROJ_E_NOT_FINITE);
   v[7] = INFINITY;
   EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 3, v.data(), 8, b.t.data(), 12, nullptr), BIMPROJ_E_NOT_FINITE);
+  v[7] = 1e300;  // finite but absurd: it crashed the base search (issue 13, a damaged IFC)
+  EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 3, v.data(), 8, b.t.data(), 12, nullptr), BIMPROJ_E_OUT_OF_RANGE);
+  EXPECT_NE(std::string(bimproj_scene_last_error(sc)).find("beyond 1e9 m"), std::string::npos);
   auto t = b.t;
   t[0] = 8;
   EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 3, b.v.data(), 8, t.data(), 12, nullptr), BIMPROJ_E_OUT_OF_RANGE);

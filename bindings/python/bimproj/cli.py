@@ -583,6 +583,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyboardInterrupt:
         print("bimproj: interrupted", file=sys.stderr)
         return 130
+    except Exception as e:  # a bug, not bad input: still one line; BIMPROJ_DEBUG=1 shows where
+        if os.environ.get("BIMPROJ_DEBUG") == "1":
+            raise
+        text = " ".join(str(e).split())[:300]
+        print(f"bimproj: internal error: {type(e).__name__}{': ' + text if text else ''} "
+              "(a bug: please report it with the command line; BIMPROJ_DEBUG=1 shows the traceback)", file=sys.stderr)
+        return EXIT_FAILED
 
 
 if __name__ == "__main__":

@@ -402,7 +402,8 @@ BIMPROJ_API const char* bimproj_scene_last_error(const bimproj_scene* scene);
  * @param guid non-empty, unique in the scene (a repeat is ::BIMPROJ_E_INVALID_ARGUMENT)
  * @param label IFC class or label text, e.g. "IfcWall" (not NULL, may be "")
  * @param role BIMPROJ_ROLE_* mask: CANDIDATE and/or OBSTACLE, or PROJECTION alone
- * @param vertices 3 * @p num_vertices doubles, bim [m]; NaN/Inf ::BIMPROJ_E_NOT_FINITE
+ * @param vertices 3 * @p num_vertices doubles, bim [m]; NaN/Inf ::BIMPROJ_E_NOT_FINITE, a
+ *        coordinate beyond +-1e9 m ::BIMPROJ_E_OUT_OF_RANGE (a damaged model, not a building)
  * @param triangles 3 * @p num_triangles vertex indices; >= num_vertices ::BIMPROJ_E_OUT_OF_RANGE
  * @param[out] index the element's index (may be NULL)
  * Fewer than 3 vertices or no triangle (empty mesh) is ::BIMPROJ_E_INVALID_ARGUMENT; a mesh

@@ -17,6 +17,9 @@ namespace bimproj::planning {
 
 using Model = fcl::BVHModel<fcl::OBBRSSd>;
 
+/// Largest |coordinate| an element vertex may have [m] (bimproj.h, bimproj_scene_add_element).
+constexpr double kMaxCoordinate = 1e9;
+
 Element::Element() = default;
 Element::~Element() = default;
 Element::Element(Element&&) noexcept = default;
@@ -46,9 +49,15 @@ Error Scene::add_element(const std::string& guid, const std::string& label, uint
                           std::to_string(role) + ")");
   if (!vertices || !triangles || num_vertices < 3 || num_triangles < 1)
     return make_error(BIMPROJ_E_INVALID_ARGUMENT, "element " + guid + ": empty mesh (needs >= 3 vertices and >= 1 triangle)");
-  for (size_t i = 0; i < 3 * num_vertices; ++i)
+  for (size_t i = 0; i < 3 * num_vertices; ++i) {
     if (!std::isfinite(vertices[i]))
       return make_error(BIMPROJ_E_NOT_FINITE, "element " + guid + ": vertex " + std::to_string(i / 3) + " is NaN or infinite");
+    // Finite but absurd (1e300 m: a damaged file) overflows the squared norms below and FCL's
+    // bounding volumes, which then crashed; no building lies a million km from its origin.
+    if (std::abs(vertices[i]) > kMaxCoordinate)
+      return make_error(BIMPROJ_E_OUT_OF_RANGE, "element " + guid + ": vertex " + std::to_string(i / 3) +
+                                                    " lies beyond 1e9 m from the origin");
+  }
   for (size_t i = 0; i < 3 * num_triangles; ++i)
     if (triangles[i] >= num_vertices)
       return make_error(BIMPROJ_E_OUT_OF_RANGE, "element " + guid + ": triangle " + std::to_string(i / 3) + " uses vertex " +

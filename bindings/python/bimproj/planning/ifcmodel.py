@@ -105,12 +105,26 @@ def open_ifc(path: str | os.PathLike[str]) -> Any:
     schema = str(f.schema).upper()
     if schema not in SUPPORTED_SCHEMAS:
         raise ModelFormatError(f"{p}: IFC schema {f.schema} is not supported ({', '.join(SUPPORTED_SCHEMAS)})")
-    bad = problems(p, f.wrapped_data.entity_names())
+    length_unit = _length_unit(f)
+    bad = problems(p, f.wrapped_data.entity_names(), unit_scale(f) if length_unit is not None else None)
     if bad is not None:  # refuse rather than plan part of a building without a word
         raise ModelFormatError(f"{p}: {bad}")
     if not f.by_type("IfcProject"):
         raise ModelFormatError(f"{p}: no IfcProject: not a complete IFC model")
+    if length_unit is None:  # IFC defines no default: metres would be a guess, 1000x off for a mm model
+        raise ModelFormatError(f"{p}: no length unit (the IfcProject's UnitsInContext has no LENGTHUNIT): "
+                               "the scale of every coordinate would be a guess")
     return f
+
+
+def _length_unit(f: Any) -> Any:
+    """The project's length unit entity, or None when the file declares none."""
+    for proj in f.by_type("IfcProject"):
+        ua = getattr(proj, "UnitsInContext", None)
+        for u in (getattr(ua, "Units", None) or ()) if ua is not None else ():
+            if getattr(u, "UnitType", None) == "LENGTHUNIT":
+                return u
+    return None
 
 
 def unit_scale(f: Any) -> float:

@@ -57,8 +57,8 @@ from .errors import (
 from .floors import Floor, FloorIndex
 from .ifcmodel import Element, IfcModel, Storey, class_is, load_model
 from .plan_png import Goal as PngGoal
-from .plandir import PlanOutputError, check_target, write_plan_dir
 from .plan_png import render_plan
+from .plandir import PlanOutputError, check_target, write_plan_dir
 from .schedule import ProductRef, Schedule, Selection, Task, product_in, read_schedule, schedule_json
 from .sitemap_build import STRUCTURAL_CLASSES, SiteMapSettings, SurfaceRecord, build_site_map, label_face
 
