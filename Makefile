@@ -18,7 +18,7 @@ PY := $(CURDIR)/$(VENV)/bin/python
 REQS := bindings/python/requirements.txt
 DEPS_STAMP := $(BUILD)/.deps-ok
 
-.PHONY: all help setup build test demo install bench clean
+.PHONY: all help setup build test demo install bench reliability clean
 
 all: build
 
@@ -29,6 +29,8 @@ help:
 	@echo "                (plan -> publish -> bimprojd + sim -> bimproj run); Table 1 + IoU, report in $(BUILD)/demo/"
 	@echo "                SCENARIO=config/scenarios/X.yaml runs another scenario"
 	@echo "make bench      run the benchmarks; JSON results in $(BUILD)/bench/results.json"
+	@echo "make reliability  fuzz targets + the bad-files corpus, measured: $(BUILD)/reliability/report.json, report.md"
+	@echo "                (FUZZ_RUNS=N executions per fuzz target, default 20000)"
 	@echo "make install    install into PREFIX (default /usr/local)"
 	@echo "make setup      only install missing Debian packages and the Python venv"
 	@echo "make clean      remove build directories and the venv"
@@ -65,6 +67,11 @@ $(BENCH_VENV)/.ok: tools/bench-requirements.txt tools/setup-bench-venv.sh | setu
 
 bench: build $(BENCH_VENV)/.ok
 	@BIMPROJ_BUILD_DIR=$(CURDIR)/$(BUILD) BIMPROJ_BENCH_VENV=$(CURDIR)/$(BENCH_VENV) tools/run-bench.sh $(PY)
+
+FUZZ_RUNS ?= 20000
+reliability: build
+	@BIMPROJ_LIBRARY=$(CURDIR)/$(BUILD)/lib/libbimproj.so.0 BIMPROJ_LCMTYPES_DIR=$(CURDIR)/$(BUILD)/python/bimproj \
+	  PYTHONPATH=$(CURDIR)/bindings/python $(PY) tools/reliability.py $(BUILD) --fuzz-runs $(FUZZ_RUNS)
 
 install: build
 	cmake --install $(BUILD) --prefix $(PREFIX)
