@@ -18,7 +18,7 @@ PY := $(CURDIR)/$(VENV)/bin/python
 REQS := bindings/python/requirements.txt
 DEPS_STAMP := $(BUILD)/.deps-build-ok
 
-.PHONY: all help setup build test demo install bench deb package-test clean
+.PHONY: all help setup build test demo install bench reliability deb package-test clean
 
 all: build
 
@@ -29,6 +29,8 @@ help:
 	@echo "                (plan -> publish -> bimprojd + sim -> bimproj run); Table 1 + IoU, report in $(BUILD)/demo/"
 	@echo "                SCENARIO=config/scenarios/X.yaml runs another scenario"
 	@echo "make bench      run the benchmarks; JSON results in $(BUILD)/bench/results.json"
+	@echo "make reliability  fuzz targets + the bad-files corpus, measured: $(BUILD)/reliability/report.json, report.md"
+	@echo "                (FUZZ_RUNS=N executions per fuzz target, default 20000)"
 	@echo "make install    install into PREFIX (default /usr/local), with the host's private Python venv"
 	@echo "                (from PyPI, hash-pinned); systemd, sysusers and udev files go where pkg-config says"
 	@echo "make deb        Debian packages (payload, host, library, -dev) in $(BUILD)/deb/, judged by lintian"
@@ -75,6 +77,11 @@ $(BENCH_VENV)/.ok: tools/bench-requirements.txt tools/setup-bench-venv.sh | setu
 bench: setup $(BUILD)/.deps-test-ok $(BUILD)/.deps-bench-ok $(BUILD)/build.ninja $(BENCH_VENV)/.ok
 	@cmake $(BUILD) >/dev/null && cmake --build $(BUILD) -j $(JOBS)
 	@BIMPROJ_BUILD_DIR=$(CURDIR)/$(BUILD) BIMPROJ_BENCH_VENV=$(CURDIR)/$(BENCH_VENV) tools/run-bench.sh $(PY)
+
+FUZZ_RUNS ?= 20000
+reliability: build
+	@BIMPROJ_LIBRARY=$(CURDIR)/$(BUILD)/lib/libbimproj.so.0 BIMPROJ_LCMTYPES_DIR=$(CURDIR)/$(BUILD)/python/bimproj \
+	  PYTHONPATH=$(CURDIR)/bindings/python $(PY) tools/reliability.py $(BUILD) --fuzz-runs $(FUZZ_RUNS)
 
 install: build
 	cmake --install $(BUILD) --prefix $(PREFIX)

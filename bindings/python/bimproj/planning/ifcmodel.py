@@ -27,6 +27,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import ModelFormatError, ModelNotFoundError, UnknownGuidError
+from .ifccheck import header_schema, problems
 
 SUPPORTED_SCHEMAS = ("IFC2X3", "IFC4", "IFC4X3")
 CACHE_FORMAT = 2  #: 2: elements carry space_guid; the model carries its IfcSpaces (floors.py)
@@ -89,11 +90,10 @@ def open_ifc(path: str | os.PathLike[str]) -> Any:
     if not status:
         code = status.value()
         if code == w.file_open_status.UNSUPPORTED_SCHEMA:
-            try:
-                ids = ",".join(raw.header().file_schema().schema_identifiers())
-            except Exception:
-                ids = "?"
-            why = f"unsupported schema {ids}"
+            # read from the text: the wrapper's header object has no schema accessor in 0.8
+            name = header_schema(p)
+            why = (f"unsupported schema {name!r} (supported: {', '.join(SUPPORTED_SCHEMAS)})" if name
+                   else "no FILE_SCHEMA in the header")
         else:
             why = {
                 w.file_open_status.READ_ERROR: "cannot read the file",
@@ -105,9 +105,26 @@ def open_ifc(path: str | os.PathLike[str]) -> Any:
     schema = str(f.schema).upper()
     if schema not in SUPPORTED_SCHEMAS:
         raise ModelFormatError(f"{p}: IFC schema {f.schema} is not supported ({', '.join(SUPPORTED_SCHEMAS)})")
+    length_unit = _length_unit(f)
+    bad = problems(p, f.wrapped_data.entity_names(), unit_scale(f) if length_unit is not None else None)
+    if bad is not None:  # refuse rather than plan part of a building without a word
+        raise ModelFormatError(f"{p}: {bad}")
     if not f.by_type("IfcProject"):
         raise ModelFormatError(f"{p}: no IfcProject: not a complete IFC model")
+    if length_unit is None:  # IFC defines no default: metres would be a guess, 1000x off for a mm model
+        raise ModelFormatError(f"{p}: no length unit (the IfcProject's UnitsInContext has no LENGTHUNIT): "
+                               "the scale of every coordinate would be a guess")
     return f
+
+
+def _length_unit(f: Any) -> Any:
+    """The project's length unit entity, or None when the file declares none."""
+    for proj in f.by_type("IfcProject"):
+        ua = getattr(proj, "UnitsInContext", None)
+        for u in (getattr(ua, "Units", None) or ()) if ua is not None else ():
+            if getattr(u, "UnitType", None) == "LENGTHUNIT":
+                return u
+    return None
 
 
 def unit_scale(f: Any) -> float:
