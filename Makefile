@@ -79,7 +79,9 @@ bench: setup $(BUILD)/.deps-test-ok $(BUILD)/.deps-bench-ok $(BUILD)/build.ninja
 	@BIMPROJ_BUILD_DIR=$(CURDIR)/$(BUILD) BIMPROJ_BENCH_VENV=$(CURDIR)/$(BENCH_VENV) tools/run-bench.sh $(PY)
 
 FUZZ_RUNS ?= 20000
-reliability: build
+# The fuzz targets need the test set (clang, libFuzzer): configured again once it is there.
+reliability: setup $(BUILD)/.deps-test-ok $(BUILD)/build.ninja
+	@cmake $(BUILD) >/dev/null && cmake --build $(BUILD) -j $(JOBS)
 	@BIMPROJ_LIBRARY=$(CURDIR)/$(BUILD)/lib/libbimproj.so.0 BIMPROJ_LCMTYPES_DIR=$(CURDIR)/$(BUILD)/python/bimproj \
 	  PYTHONPATH=$(CURDIR)/bindings/python $(PY) tools/reliability.py $(BUILD) --fuzz-runs $(FUZZ_RUNS)
 
