@@ -50,3 +50,33 @@ def test_every_source_file_carries_the_licence() -> None:
                 missing.append(f)
     assert not missing, missing
     assert "Apache License" in (ROOT / "LICENSE").read_text()[:200]
+
+
+def test_every_design_section_a_file_cites_exists() -> None:
+    """Code and docs cite the design as "DESIGN.md §n" or "§n.m" (section n, its numbered item m):
+    each cited place must exist in docs/DESIGN.md, the copy that ships with the repository."""
+    import re
+
+    out = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True)
+    if out.returncode != 0:
+        import pytest
+
+        pytest.skip("not a git checkout: the tracked-file list is git's")
+    design = (ROOT / "docs" / "DESIGN.md").read_text()
+    places: set[str] = set()
+    section = ""
+    for line in design.splitlines():
+        if m := re.match(r"## (\d+)\.", line):
+            section = m.group(1)
+            places.add(section)
+        elif section and (m := re.match(r"(\d+)\. ", line)):
+            places.add(f"{section}.{m.group(1)}")
+    missing = []
+    for f in out.stdout.split():
+        p = ROOT / f
+        if not p.is_file() or p.suffix in {".ifc", ".png", ".bpmap", ".whl"}:
+            continue
+        for cite in re.findall(r"DESIGN\.md §(\d+(?:\.\d+)?)", p.read_text(errors="replace")):
+            if cite not in places:
+                missing.append(f"{f}: §{cite}")
+    assert not missing, missing
