@@ -2,7 +2,7 @@
 // Layout renderer: a 1920x1080 frame with 50 items (outline with a hole, centre cross, label,
 // element id) on the three visible walls and the ceiling of a room, offscreen on whatever EGL
 // gives (llvmpipe here), read-back included. Median over repetitions, for the ideal lens and
-// for a distorted one (the remap pass). Target (issue #9): <= 10 ms median.
+// for a distorted one (per-vertex distortion, one pass; BIMPROJ_RENDER_DISTORT=remap: the remap pass). Target (issue #9): <= 10 ms median.
 // "kms": the same frames shown through bimprojd's kms display back end (texture upload, draw,
 // swap, page flip queued), timed the same way, plus the wait for the flip's vblank; skipped
 // with the reason when the binary has no kms back end or there is no usable DRM device
@@ -223,8 +223,9 @@ void print_kms(int reps, const double dist[5]) {
 
 }  // namespace
 
-int main() {
-  const int reps = 30;
+int main(int argc, char** argv) {
+  // Frames per lens (default 30): `bench_render 300` for a steadier median on a busy machine.
+  const int reps = argc > 1 ? std::max(5, std::atoi(argv[1])) : 30;
   const double none[5] = {0, 0, 0, 0, 0};
   const double barrel[5] = {-0.05, 0.01, 0.0005, -0.0005, 0.0};
   const Result a = run(none, reps), b = run(barrel, reps);

@@ -12,6 +12,7 @@
 
 #include <array>
 #include <cmath>
+#include <cstdlib>
 #include <string>
 #include <vector>
 
@@ -186,10 +187,30 @@ TEST(Renderer, CornersMatchOpenCvFarFromTheOrigin) {
   corner_test(cam(1280, 800, 800, {0.08, -0.02, 0, 0, 0}), {500000.0, 5300000.0, 250.0});
 }
 
+// The remap pass (ideal image + warp) is the fallback for lenses the vertex shader cannot
+// model monotonically over the image; BIMPROJ_RENDER_DISTORT=remap forces it.
+struct RemapPath {
+  RemapPath() { setenv("BIMPROJ_RENDER_DISTORT", "remap", 1); }
+  ~RemapPath() { unsetenv("BIMPROJ_RENDER_DISTORT"); }
+};
+
+TEST(Renderer, CornersMatchOpenCvWithDistortionOnTheRemapPath) {
+  RemapPath remap;
+  corner_test(cam(1280, 800, 800, {-0.18, 0.05, 0.0015, -0.002, -0.004}), {0, 0, 0});
+}
+
 TEST(Renderer, RemapCoversTheDistortedField) {
-  R r(cam(1280, 800, 800, {-0.18, 0.05, 0.0015, -0.002, -0.004}));
+  const Cam c = cam(1280, 800, 800, {-0.18, 0.05, 0.0015, -0.002, -0.004});
   int w = 0, h = 0, rw = 0, rh = 0;
   const char* name = nullptr;
+  {
+    R r(c);  // per-vertex distortion: one pass straight into the output image
+    ASSERT_EQ(bimproj_renderer_info(r.r, &w, &h, &rw, &rh, &name), BIMPROJ_OK);
+    EXPECT_EQ(rw, 1280);
+    EXPECT_EQ(rh, 800);
+  }
+  RemapPath remap;
+  R r(c);
   ASSERT_EQ(bimproj_renderer_info(r.r, &w, &h, &rw, &rh, &name), BIMPROJ_OK);
   EXPECT_EQ(w, 1280);
   EXPECT_EQ(h, 800);
@@ -199,8 +220,9 @@ TEST(Renderer, RemapCoversTheDistortedField) {
   EXPECT_GT(std::string(name).size(), 0u);
 }
 
-TEST(Renderer, MarkBehindACornerIsHidden) {
-  const Cam c = cam(960, 600, 600);
+namespace {
+
+void hidden_mark_test(const Cam& c) {
   R r(c);
   // Back wall y = 3 facing the projector; a panel y = 2, x in [0.2, 2.5] in front of its right half.
   r.mesh({{-3, 3, -1}, {3, 3, -1}, {3, 3, 4}, {-3, 3, 4}, {0.2, 2, -1}, {2.5, 2, -1}, {2.5, 2, 4}, {0.2, 2, 4}},
@@ -229,6 +251,13 @@ TEST(Renderer, MarkBehindACornerIsHidden) {
   EXPECT_EQ(lit_in(img, c.w, c.h, pts[0], 25), 0.0);
   EXPECT_GT(lit_in(img, c.w, c.h, pts[1], 12), 5.0);
 }
+
+}  // namespace
+
+TEST(Renderer, MarkBehindACornerIsHidden) { hidden_mark_test(cam(960, 600, 600)); }
+
+// The occluder is distorted per vertex too: tessellated, so its silhouette bends with the marks.
+TEST(Renderer, MarkBehindACornerIsHiddenWithDistortion) { hidden_mark_test(cam(960, 600, 600, {-0.12, 0.03, 0.001, -0.001, 0})); }
 
 TEST(Renderer, TwoWallsAndACeilingInOneFrame) {
   const Cam c = cam(1280, 800, 640, {-0.05, 0.01, 0, 0, 0});

@@ -9,6 +9,7 @@
 #include <array>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 
 namespace bimproj::render {
@@ -38,6 +39,14 @@ struct GlState {
   size_t quads = 0;
   GLuint fbo_ideal = 0, tex_ideal = 0, rb_depth = 0, fbo_out = 0, rb_out = 0;
   bool distorted = false;
+  bool vertex_distort = false;  // distortion in the vertex shader, one pass (else the remap pass)
+  float r2max = 0;              // largest normalised r^2 the output image needs (with a margin)
+  GLint u_item_clip[7] = {-1, -1, -1, -1, -1, -1, -1}, u_depth_clip[7] = {-1, -1, -1, -1, -1, -1, -1};
+  std::vector<Eigen::Vector3d> mesh_local;  // occluder vertices relative to origin (CPU clipping)
+  GLuint vao_clip = 0, vbo_clip = 0;        // per-frame clipped, tessellated occluder (vertex_distort)
+  const std::vector<uint32_t>* mesh_t_ref = nullptr;  // the renderer's triangles
+  std::vector<float> clip_soup;             // projector frame [m], 3 floats per vertex
+  std::vector<std::array<GLint, 2>> clip_ranges;  // per item rectangle: first vertex, count
   int rw = 0, rh = 0;                      // ideal image size [px]
   double rfx = 0, rfy = 0, rcx = 0, rcy = 0;  // ideal camera
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
@@ -45,6 +54,10 @@ struct GlState {
 };
 
 namespace {
+
+// Per-vertex distortion: longest straight piece of a stroke and longest edge of an occluder
+// sub-triangle [ideal px] (a stroke piece is 13-20 px at the sim projector's 2.5-3.7 mm per pixel).
+constexpr double kStrokePiece = 0.05, kMeshPiecePx = 32.0;
 
 std::string hex(unsigned v) {
   char b[16];
@@ -116,9 +129,10 @@ Error compile(GLenum type, const char* src, GLuint* out) {
   return Error::ok();
 }
 
-Error program(const char* vs, const char* fs, GLuint* out) {
+Error program(const char* vs, const char* fs, GLuint* out, const char* vs_prefix = nullptr) {
   GLuint v = 0, f = 0;
-  if (auto e = compile(GL_VERTEX_SHADER, vs, &v)) return e;
+  const std::string vsrc = vs_prefix ? std::string(vs_prefix) + vs : std::string(vs);
+  if (auto e = compile(GL_VERTEX_SHADER, vsrc.c_str(), &v)) return e;
   if (auto e = compile(GL_FRAGMENT_SHADER, fs, &f)) {
     glDeleteShader(v);
     return e;
@@ -141,13 +155,54 @@ Error program(const char* vs, const char* fs, GLuint* out) {
   return Error::ok();
 }
 
-const char* kItemVs = R"(#version 300 es
+// Projection to clip space. Ideal lens: u_mvp. Distorted lens (DISTORT): the vertex goes to
+// its exact distorted pixel, as cv::projectPoints (k1 k2 p1 p2 k3 on the normalised
+// coordinates), with w = its camera depth so that varyings stay perspective-correct; straight
+// pieces between vertices are chords, so strokes and occluder are tessellated finely enough.
+// Beyond the largest radius the output image needs (u_r2max) the radial model is extended by
+// scaling, so that a far-off vertex cannot fold back into the image.
+const char* kClipGlsl = R"(
+uniform mat4 u_mvp;
+#ifdef DISTORT
+uniform mat4 u_mv;
+uniform vec4 u_K;      // fx fy cx cy
+uniform vec4 u_d;      // k1 k2 p1 p2
+uniform float u_k3;
+uniform float u_r2max;
+uniform vec2 u_size;   // W H
+uniform vec2 u_depth;  // z_clip = u_depth.x * z + u_depth.y
+vec4 clip(vec3 p) {
+  vec3 pc = (u_mv * vec4(p, 1.0)).xyz;
+  vec2 U;  // pixel times depth
+  if (pc.z > 1e-3) {
+    vec2 x = pc.xy / pc.z;
+    float r2 = dot(x, x), sc = 1.0;
+    if (r2 > u_r2max) {
+      sc = sqrt(r2 / u_r2max);
+      x /= sc;
+      r2 = u_r2max;
+    }
+    float rad = 1.0 + r2 * (u_d.x + r2 * (u_d.y + r2 * u_k3));
+    vec2 xd = x * rad + vec2(2.0 * u_d.z * x.x * x.y + u_d.w * (r2 + 2.0 * x.x * x.x),
+                             u_d.z * (r2 + 2.0 * x.y * x.y) + 2.0 * u_d.w * x.x * x.y);
+    U = (u_K.xy * xd * sc + u_K.zw) * pc.z;
+  } else {
+    U = u_K.xy * pc.xy + u_K.zw * pc.z;  // at or behind the projector: pinhole, clipped anyway
+  }
+  // +0.5: OpenCV pixel centres are integers, GL's half-integers.
+  return vec4(2.0 * (U + 0.5 * pc.z) / u_size - pc.z, u_depth.x * pc.z + u_depth.y, pc.z);
+}
+#else
+vec4 clip(vec3 p) { return u_mvp * vec4(p, 1.0); }
+#endif
+)";
+const char* kItemVs = R"(
 layout(location = 0) in vec3 a_pos;
 layout(location = 1) in vec3 a_normal;
 layout(location = 2) in vec3 a_side;
 layout(location = 3) in vec3 a_along;
-layout(location = 4) in vec3 a_edge;  // side -1/+1, end -1/+1, cap-extended length [half widths]
-uniform mat4 u_mvp;
+layout(location = 4) in vec3 a_edge;  // side -1/+1, end -1/+1 (0 on inner joints), cap-extended length [half widths]
+layout(location = 5) in float a_u;    // along the stroke from the cap at a [half widths]
 uniform vec3 u_eye;
 uniform float u_lift;
 uniform vec2 u_half_viewport;
@@ -161,7 +216,7 @@ void main() {
   // thinner than a pixel would break into dashes under pixel-centre sampling (far throws).
   // The half width that counts is the side offset's distance from the stroke's centre line
   // on screen, not its length: an oblique surface shears the two apart.
-  vec4 c0 = u_mvp * vec4(a_pos, 1.0), c1 = u_mvp * vec4(a_pos + a_side, 1.0), c2 = u_mvp * vec4(a_pos + a_along, 1.0);
+  vec4 c0 = clip(a_pos), c1 = clip(a_pos + a_side), c2 = clip(a_pos + a_along);
   float k = 1.0, es = 0.0, ea = 0.0;
   if (c0.w > 0.0 && c1.w > 0.0 && c2.w > 0.0) {
     vec2 s0 = c0.xy / c0.w * u_half_viewport;
@@ -178,7 +233,7 @@ void main() {
   }
   vec3 p = a_pos + a_side * (k + es) + a_along * (a_edge.y * ea);
   v_s = a_edge.x * (k + es) / k;
-  v_u = a_edge.y < 0.0 ? -ea : a_edge.z + ea;
+  v_u = a_u + a_edge.y * ea;
   v_len = a_edge.z;
   vec3 to_eye = u_eye - p;
   v_facing = dot(a_normal, to_eye);
@@ -188,7 +243,7 @@ void main() {
   // the distance from the surface is u_lift at every angle.
   vec3 ray = normalize(to_eye);
   float c = max(dot(ray, a_normal), 0.05);
-  gl_Position = u_mvp * vec4(p + ray * (u_lift / c), 1.0);
+  gl_Position = clip(p + ray * (u_lift / c));
 })";
 // A mark on a surface turned away from the projector cannot be lit: drop it (the occluder
 // would usually hide it, but the mesh may be missing or open).
@@ -217,10 +272,9 @@ void main() {
   if (cov <= 0.0) discard;
   o = vec4(mix(u_background, u_value, cov), 0.0, 0.0, 1.0);
 })";
-const char* kDepthVs = R"(#version 300 es
+const char* kDepthVs = R"(
 layout(location = 0) in vec3 a_pos;
-uniform mat4 u_mvp;
-void main() { gl_Position = u_mvp * vec4(a_pos, 1.0); })";
+void main() { gl_Position = clip(a_pos); })";
 const char* kDepthFs = R"(#version 300 es
 precision mediump float;
 out vec4 o;
@@ -257,6 +311,64 @@ Eigen::Matrix4d projection(double fx, double fy, double cx, double cy, int W, in
   return P;
 }
 
+
+// The largest normalised r^2 any output pixel's ray has (undistorted image border, 5 % margin),
+// and whether the lens is monotone out to it (the vertex shader's model must not fold over
+// inside the image). False: use the remap pass.
+bool vertex_distort_radius(const Lens& l, float* r2max) {
+  double m = 0;
+  const int N = 32;
+  for (int i = 0; i <= N; ++i)
+    for (int side = 0; side < 4; ++side) {
+      const double f = static_cast<double>(i) / N;
+      double u = side < 2 ? -0.5 + f * l.width : (side == 2 ? -0.5 : l.width - 0.5);
+      double v = side < 2 ? (side == 0 ? -0.5 : l.height - 0.5) : -0.5 + f * l.height;
+      double x, y;
+      if (!undistort(l, (u - l.cx) / l.fx, (v - l.cy) / l.fy, &x, &y)) return false;
+      m = std::max(m, x * x + y * y);
+    }
+  m *= 1.1025;
+  // Radial monotonicity up to the limit: d/dr (r (1 + k1 r^2 + k2 r^4 + k3 r^6)) > 0.
+  for (int i = 0; i <= 1000; ++i) {
+    const double r2 = m * i / 1000.0;
+    if (1 + 3 * l.dist[0] * r2 + 5 * l.dist[1] * r2 * r2 + 7 * l.dist[4] * r2 * r2 * r2 <= 0.05) return false;
+  }
+  *r2max = static_cast<float>(m);
+  return true;
+}
+
+void set_clip_uniforms(const GlState& s, const GLint* loc, const Lens& l, const Eigen::Matrix4f& mv) {
+  if (!s.vertex_distort) return;
+  const double n = 0.05, f = 500.0;  // as projection()
+  glUniformMatrix4fv(loc[0], 1, GL_FALSE, mv.data());
+  glUniform4f(loc[1], static_cast<float>(l.fx), static_cast<float>(l.fy), static_cast<float>(l.cx), static_cast<float>(l.cy));
+  glUniform4f(loc[2], static_cast<float>(l.dist[0]), static_cast<float>(l.dist[1]), static_cast<float>(l.dist[2]),
+              static_cast<float>(l.dist[3]));
+  glUniform1f(loc[3], static_cast<float>(l.dist[4]));
+  glUniform1f(loc[4], s.r2max);
+  glUniform2f(loc[5], static_cast<float>(l.width), static_cast<float>(l.height));
+  glUniform2f(loc[6], static_cast<float>((f + n) / (f - n)), static_cast<float>(-2.0 * f * n / (f - n)));
+}
+
+// Pixel of a projector-frame point: distorted when the renderer distorts per vertex.
+bool to_pixel(const GlState& s, const Lens& l, const Eigen::Vector3d& pc, double* u, double* v) {
+  if (pc.z() < 0.05) return false;
+  double x = pc.x() / pc.z(), y = pc.y() / pc.z();
+  if (s.vertex_distort) {
+    const double r2 = x * x + y * y;
+    double sc = 1.0;
+    if (r2 > s.r2max) {
+      sc = std::sqrt(r2 / s.r2max);
+      x /= sc, y /= sc;
+    }
+    double xd, yd;
+    distort(l, x, y, &xd, &yd);
+    x = xd * sc, y = yd * sc;
+  }
+  *u = s.rfx * x + s.rcx;
+  *v = s.rfy * y + s.rcy;
+  return true;
+}
 }  // namespace
 
 namespace {
@@ -271,10 +383,10 @@ void release(std::unique_ptr<GlState>& st) {
       const GLuint progs[3] = {s.prog_item, s.prog_depth, s.prog_remap};
       for (GLuint p : progs)
         if (p) glDeleteProgram(p);
-      const GLuint bufs[5] = {s.vbo_item, s.vbo_mesh, s.ibo_mesh, s.vbo_warp, s.ibo_warp};
-      glDeleteBuffers(5, bufs);
-      const GLuint vaos[3] = {s.vao_item, s.vao_mesh, s.vao_warp};
-      glDeleteVertexArrays(3, vaos);
+      const GLuint bufs[6] = {s.vbo_item, s.vbo_mesh, s.ibo_mesh, s.vbo_warp, s.ibo_warp, s.vbo_clip};
+      glDeleteBuffers(6, bufs);
+      const GLuint vaos[4] = {s.vao_item, s.vao_mesh, s.vao_warp, s.vao_clip};
+      glDeleteVertexArrays(4, vaos);
       const GLuint fbos[2] = {s.fbo_ideal, s.fbo_out};
       glDeleteFramebuffers(2, fbos);
       const GLuint rbs[2] = {s.rb_depth, s.rb_out};
@@ -370,11 +482,11 @@ void item_rects(const GlState& s, const GlRenderer& r, const Eigen::Isometry3d& 
     bool full = false;
     for (size_t q = q0; q < q1 && q < s.quad_corners.size(); ++q) {
       const Eigen::Vector3d pc = T_proj_local * s.quad_corners[q];
-      if (pc.z() < 0.05) {
+      double u, v;
+      if (!to_pixel(s, r.lens(), pc, &u, &v)) {
         full = true;
         break;
       }
-      const double u = s.rfx * pc.x() / pc.z() + s.rcx, v = s.rfy * pc.y() / pc.z() + s.rcy;
       u0 = std::min(u0, u), u1 = std::max(u1, u), v0 = std::min(v0, v), v1 = std::max(v1, v);
     }
     if (full) {
@@ -387,6 +499,88 @@ void item_rects(const GlState& s, const GlRenderer& r, const Eigen::Isometry3d& 
     const int x1 = std::min(s.rw, static_cast<int>(std::ceil(std::min(u1, 1e6))) + margin + 1);
     const int y1 = std::min(s.rh, static_cast<int>(std::ceil(std::min(v1, 1e6))) + margin + 1);
     if (x1 > x0 && y1 > y0) out->push_back({x0, y0, x1 - x0, y1 - y0});
+  }
+}
+
+}  // namespace
+
+namespace {
+
+// Per item rectangle (s.rects, output pixels): the occluder clipped to the frustum of the
+// rectangle's undistorted bounds (plus the near plane) and cut into sub-triangles whose
+// projected edges are <= kMeshPiecePx ideal pixels, in the projector frame.
+void occluder_pieces(GlState& s, const Lens& l, const Eigen::Isometry3d& T_proj_local) {
+  s.clip_soup.clear();
+  s.clip_ranges.assign(s.rects.size(), {0, 0});
+  std::vector<Eigen::Vector3d> cam(s.mesh_local.size());
+  for (size_t i = 0; i < cam.size(); ++i) cam[i] = T_proj_local * s.mesh_local[i];
+  const double fpx = std::max(l.fx, l.fy);
+  for (size_t r = 0; r < s.rects.size(); ++r) {
+    const auto& rc = s.rects[r];
+    // Undistorted bounds of the rectangle's border (2 px margin); a border point without a
+    // ray: the whole field (the frustum planes are then only the near plane).
+    double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
+    bool all = false;
+    const double u0 = rc[0] - 2.5, u1 = rc[0] + rc[2] + 1.5, v0 = rc[1] - 2.5, v1 = rc[1] + rc[3] + 1.5;
+    const int N = 8;
+    for (int i = 0; i <= N && !all; ++i)
+      for (int e = 0; e < 4; ++e) {
+        const double f = static_cast<double>(i) / N;
+        const double u = e < 2 ? u0 + f * (u1 - u0) : (e == 2 ? u0 : u1), v = e < 2 ? (e == 0 ? v0 : v1) : v0 + f * (v1 - v0);
+        double x, y;
+        if (!undistort(l, (u - l.cx) / l.fx, (v - l.cy) / l.fy, &x, &y)) {
+          all = true;
+          break;
+        }
+        x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
+      }
+    // Half-spaces a.p >= 0 (through the projector centre) and z >= near.
+    std::vector<Eigen::Vector4d> planes = {Eigen::Vector4d(0, 0, 1, -0.05)};
+    if (!all) {
+      planes.emplace_back(1, 0, -x0, 0);
+      planes.emplace_back(-1, 0, x1, 0);
+      planes.emplace_back(0, 1, -y0, 0);
+      planes.emplace_back(0, -1, y1, 0);
+    }
+    const GLint first = static_cast<GLint>(s.clip_soup.size() / 3);
+    std::vector<Eigen::Vector3d> poly, next;
+    for (size_t t = 0; t + 2 < s.mesh_t_ref->size(); t += 3) {
+      const uint32_t* tri = s.mesh_t_ref->data() + t;
+      if (tri[0] >= cam.size() || tri[1] >= cam.size() || tri[2] >= cam.size()) continue;
+      poly = {cam[tri[0]], cam[tri[1]], cam[tri[2]]};
+      for (const auto& pl : planes) {
+        next.clear();
+        for (size_t i = 0; i < poly.size(); ++i) {
+          const Eigen::Vector3d &a = poly[i], &b = poly[(i + 1) % poly.size()];
+          const double da = pl.head<3>().dot(a) + pl[3], db = pl.head<3>().dot(b) + pl[3];
+          if (da >= 0) next.push_back(a);
+          if ((da >= 0) != (db >= 0)) next.push_back(a + (b - a) * (da / (da - db)));
+        }
+        poly.swap(next);
+        if (poly.size() < 3) break;
+      }
+      if (poly.size() < 3) continue;
+      auto px = [&](const Eigen::Vector3d& p) { return Eigen::Vector2d(p.x() / p.z(), p.y() / p.z()) * fpx; };
+      for (size_t i = 1; i + 1 < poly.size(); ++i) {
+        const Eigen::Vector3d &A = poly[0], &B = poly[i], &C = poly[i + 1];
+        const double e = std::max({(px(B) - px(A)).norm(), (px(C) - px(A)).norm(), (px(C) - px(B)).norm()});
+        const int m = std::max(1, std::min(256, static_cast<int>(std::ceil(e / kMeshPiecePx))));
+        auto G = [&](int a, int b) {
+          return Eigen::Vector3d(A + (B - A) * (static_cast<double>(a) / m) + (C - A) * (static_cast<double>(b) / m));
+        };
+        auto emit = [&](const Eigen::Vector3d& q) {
+          s.clip_soup.push_back(static_cast<float>(q.x()));
+          s.clip_soup.push_back(static_cast<float>(q.y()));
+          s.clip_soup.push_back(static_cast<float>(q.z()));
+        };
+        for (int a = 0; a < m; ++a)
+          for (int b = 0; a + b < m; ++b) {
+            emit(G(a, b)), emit(G(a + 1, b)), emit(G(a, b + 1));
+            if (a + b < m - 1) emit(G(a + 1, b)), emit(G(a + 1, b + 1)), emit(G(a, b + 1));
+          }
+      }
+    }
+    s.clip_ranges[r] = {first, static_cast<GLint>(s.clip_soup.size() / 3) - first};
   }
 }
 
@@ -462,8 +656,22 @@ Error GlRenderer::open(void* display, const Lens& lens) {
         const int max_size = std::min(max_tex, max_rb);
         if (lens.width > max_size || lens.height > max_size)
           return make_error(BIMPROJ_E_UNSUPPORTED, "image larger than the GL limit " + std::to_string(max_size));
-        if (auto e = program(kItemVs, kItemFs, &s.prog_item)) return e;
-        if (auto e = program(kDepthVs, kDepthFs, &s.prog_depth)) return e;
+        s.distorted = lens.distorted();
+        s.vertex_distort = false;
+        if (s.distorted) {
+          const char* mode = std::getenv("BIMPROJ_RENDER_DISTORT");
+          const bool want_remap = mode && std::strcmp(mode, "remap") == 0;
+          if (!want_remap) s.vertex_distort = vertex_distort_radius(lens, &s.r2max);
+        }
+        const std::string prefix =
+            std::string("#version 300 es\n") + (s.vertex_distort ? "#define DISTORT 1\n" : "") + kClipGlsl;
+        if (auto e = program(kItemVs, kItemFs, &s.prog_item, prefix.c_str())) return e;
+        if (auto e = program(kDepthVs, kDepthFs, &s.prog_depth, prefix.c_str())) return e;
+        const char* names[7] = {"u_mv", "u_K", "u_d", "u_k3", "u_r2max", "u_size", "u_depth"};
+        for (int i = 0; i < 7; ++i) {
+          s.u_item_clip[i] = glGetUniformLocation(s.prog_item, names[i]);
+          s.u_depth_clip[i] = glGetUniformLocation(s.prog_depth, names[i]);
+        }
         if (auto e = program(kRemapVs, kRemapFs, &s.prog_remap)) return e;
         s.u_item_mvp = glGetUniformLocation(s.prog_item, "u_mvp");
         s.u_item_eye = glGetUniformLocation(s.prog_item, "u_eye");
@@ -475,9 +683,8 @@ Error GlRenderer::open(void* display, const Lens& lens) {
         s.u_depth_mvp = glGetUniformLocation(s.prog_depth, "u_mvp");
         s.u_remap_img = glGetUniformLocation(s.prog_remap, "u_img");
 
-        s.distorted = lens.distorted();
         Remap rm;
-        if (s.distorted) {
+        if (s.distorted && !s.vertex_distort) {
           if (auto e = compute_remap(lens, std::min(max_size, 8192), &rm)) return e;
         } else {
           rm.width = lens.width;
@@ -510,7 +717,7 @@ Error GlRenderer::open(void* display, const Lens& lens) {
         glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, s.rb_depth);
         if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
           return make_error(BIMPROJ_E_UNSUPPORTED, "ideal-image framebuffer (R8 + depth24) incomplete");
-        if (s.distorted) {
+        if (s.distorted && !s.vertex_distort) {
           glGenVertexArrays(1, &s.vao_warp);
           glGenBuffers(1, &s.vbo_warp);
           glGenBuffers(1, &s.ibo_warp);
@@ -545,6 +752,15 @@ Error GlRenderer::open(void* display, const Lens& lens) {
         glGenBuffers(1, &s.vbo_item);
         glGenBuffers(1, &s.vbo_mesh);
         glGenBuffers(1, &s.ibo_mesh);
+        if (s.vertex_distort) {
+          glGenVertexArrays(1, &s.vao_clip);
+          glGenBuffers(1, &s.vbo_clip);
+          glBindVertexArray(s.vao_clip);
+          glBindBuffer(GL_ARRAY_BUFFER, s.vbo_clip);
+          glEnableVertexAttribArray(0);
+          glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), reinterpret_cast<void*>(0));
+          glBindVertexArray(0);
+        }
         glBindFramebuffer(GL_FRAMEBUFFER, 0);
         return gl_check("renderer setup");
       }();
@@ -586,7 +802,7 @@ Error GlRenderer::upload() {
   s.quads = 0;
   for (const auto& kv : items) {
     const GLint first = static_cast<GLint>(verts.size());
-    for (const Stroke& st : kv.second.strokes) stroke_quads(st, line_width, s.origin, &verts);
+    for (const Stroke& st : kv.second.strokes) stroke_quads(st, line_width, s.origin, &verts, s.vertex_distort ? kStrokePiece : 0.0);
     s.quads += kv.second.strokes.size();
     s.ranges.push_back({kv.first, first, static_cast<GLsizei>(verts.size() - first)});
   }
@@ -609,9 +825,15 @@ Error GlRenderer::upload() {
   glVertexAttribPointer(3, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(9 * sizeof(float)));
   glEnableVertexAttribArray(4);
   glVertexAttribPointer(4, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(12 * sizeof(float)));
+  glEnableVertexAttribArray(5);
+  glVertexAttribPointer(5, 1, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(15 * sizeof(float)));
 
   std::vector<float> mv(mesh_v_.size());
   for (size_t i = 0; i < mesh_v_.size(); ++i) mv[i] = static_cast<float>(mesh_v_[i] - s.origin[i % 3]);
+  s.mesh_local.clear();
+  s.mesh_t_ref = &mesh_t_;
+  for (size_t i = 0; i + 2 < mesh_v_.size(); i += 3)
+    s.mesh_local.emplace_back(mesh_v_[i] - s.origin.x(), mesh_v_[i + 1] - s.origin.y(), mesh_v_[i + 2] - s.origin.z());
   glBindVertexArray(s.vao_mesh);
   glBindBuffer(GL_ARRAY_BUFFER, s.vbo_mesh);
   glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(mv.size() * sizeof(float)), mv.data(), GL_STATIC_DRAW);
@@ -637,6 +859,7 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
   Eigen::Isometry3d T_proj_local = T_bim_projector.inverse() * Eigen::Translation3d(s.origin);
   const Eigen::Matrix4f mvp = (projection(s.rfx, s.rfy, s.rcx, s.rcy, s.rw, s.rh) * T_proj_local.matrix()).cast<float>();
   const Eigen::Vector3f eye = (T_bim_projector.translation() - s.origin).cast<float>();
+  const Eigen::Matrix4f mv = T_proj_local.matrix().cast<float>();
 
   glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_ideal);
   glViewport(0, 0, s.rw, s.rh);
@@ -654,6 +877,7 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
     // Occluder: depth only, pushed slightly back so marks lying on the very surface win.
     glUseProgram(s.prog_depth);
     glUniformMatrix4fv(s.u_depth_mvp, 1, GL_FALSE, mvp.data());
+    set_clip_uniforms(s, s.u_depth_clip, lens_, mv);
     glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
     glDepthFunc(GL_LESS);
     glEnable(GL_POLYGON_OFFSET_FILL);
@@ -663,9 +887,29 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
     // to the item's screen rectangle (a full-frame depth pass was the largest cost of a frame).
     item_rects(s, *this, T_proj_local, &s.rects);
     if (!s.rects.empty()) glEnable(GL_SCISSOR_TEST);
-    for (const auto& rc : s.rects) {
-      glScissor(rc[0], rc[1], rc[2], rc[3]);
-      glDrawElements(GL_TRIANGLES, s.mesh_indices, GL_UNSIGNED_INT, nullptr);
+    if (s.vertex_distort) {
+      // The occluder's depth matters only inside the item rectangles: each mesh triangle is
+      // clipped to each rectangle's frustum (its undistorted bounds) on the CPU and cut into
+      // sub-triangles of <= kMeshPiecePx ideal pixels, so that per-vertex distortion bends it
+      // like the marks; drawn in the projector frame (u_mv = identity).
+      occluder_pieces(s, lens_, T_proj_local);
+      const Eigen::Matrix4f id = Eigen::Matrix4f::Identity();
+      set_clip_uniforms(s, s.u_depth_clip, lens_, id);
+      glBindVertexArray(s.vao_clip);
+      glBindBuffer(GL_ARRAY_BUFFER, s.vbo_clip);
+      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(s.clip_soup.size() * sizeof(float)), s.clip_soup.data(),
+                   GL_STREAM_DRAW);
+      for (size_t i = 0; i < s.rects.size(); ++i) {
+        const auto& rc = s.rects[i];
+        if (s.clip_ranges[i][1] == 0) continue;
+        glScissor(rc[0], rc[1], rc[2], rc[3]);
+        glDrawArrays(GL_TRIANGLES, s.clip_ranges[i][0], s.clip_ranges[i][1]);
+      }
+    } else {
+      for (const auto& rc : s.rects) {
+        glScissor(rc[0], rc[1], rc[2], rc[3]);
+        glDrawElements(GL_TRIANGLES, s.mesh_indices, GL_UNSIGNED_INT, nullptr);
+      }
     }
     glDisable(GL_SCISSOR_TEST);
     glDisable(GL_POLYGON_OFFSET_FILL);
@@ -673,6 +917,7 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
   }
   glUseProgram(s.prog_item);
   glUniformMatrix4fv(s.u_item_mvp, 1, GL_FALSE, mvp.data());
+  set_clip_uniforms(s, s.u_item_clip, lens_, mv);
   glUniform3f(s.u_item_eye, eye.x(), eye.y(), eye.z());
   glUniform1f(s.u_item_lift, static_cast<float>(lift));
   glUniform2f(s.u_item_half_vp, 0.5f * s.rw, 0.5f * s.rh);
@@ -705,7 +950,7 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
   glDisable(GL_DEPTH_TEST);
   glBindVertexArray(0);
 
-  if (s.distorted) {
+  if (s.distorted && !s.vertex_distort) {
     glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_out);
     glViewport(0, 0, lens_.width, lens_.height);
     // Cells without a valid ray are not drawn: they keep the background.
@@ -740,7 +985,7 @@ Error GlRenderer::read_gray8(uint8_t* out) {
   Current cur(s);
   if (!cur.ok()) return egl_fail("eglMakeCurrent");
   const int W = lens_.width, H = lens_.height;
-  glBindFramebuffer(GL_READ_FRAMEBUFFER, s.distorted ? s.fbo_out : s.fbo_ideal);
+  glBindFramebuffer(GL_READ_FRAMEBUFFER, s.distorted && !s.vertex_distort ? s.fbo_out : s.fbo_ideal);
   glPixelStorei(GL_PACK_ALIGNMENT, 1);
   GLint fmt = 0, type = 0;
   glGetIntegerv(GL_IMPLEMENTATION_COLOR_READ_FORMAT, &fmt);

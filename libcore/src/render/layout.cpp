@@ -1,4 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
+#include <algorithm>
+#include <cmath>
 #include "render/layout.hpp"
 
 #include <cctype>
@@ -175,7 +177,8 @@ Error mark_strokes(int kind, const double* position, const double* direction, co
   return Error::ok();
 }
 
-void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& origin, std::vector<GpuVertex>* out) {
+void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& origin, std::vector<GpuVertex>* out,
+                  double max_piece) {
   const double w = s.width > 0 ? s.width : default_width;
   const double h = 0.5 * w;
   Eigen::Vector3d t = s.b - s.a;
@@ -190,22 +193,32 @@ void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& 
   }
   // Square caps (extend by half the width) so that corners of outlines close without gaps.
   const Eigen::Vector3d a = s.a - h * t - origin, b = s.b + h * t - origin;
-  const Eigen::Vector3d centre[4] = {a, a, b, b}, off[4] = {-h * side, h * side, h * side, -h * side};
-  const float side_sign[4] = {-1, 1, 1, -1}, end_sign[4] = {-1, -1, 1, 1};
   const float len_h = static_cast<float>((len + w) / h);
-  const int idx[6] = {0, 1, 2, 0, 2, 3};
-  for (int k : idx) {
-    GpuVertex v;
-    for (int j = 0; j < 3; ++j) {
-      v.p[j] = static_cast<float>(centre[k][j]);
-      v.n[j] = static_cast<float>(s.n[j]);
-      v.side[j] = static_cast<float>(off[k][j]);
-      v.along[j] = static_cast<float>(h * t[j]);
+  const int n = max_piece > 0 ? std::max(1, std::min(4096, static_cast<int>(std::ceil((len + w) / max_piece)))) : 1;
+  for (int i = 0; i < n; ++i) {
+    const double f0 = static_cast<double>(i) / n, f1 = static_cast<double>(i + 1) / n;
+    const Eigen::Vector3d c0 = a + f0 * (b - a), c1 = a + f1 * (b - a);
+    const Eigen::Vector3d centre[4] = {c0, c0, c1, c1}, off[4] = {-h * side, h * side, h * side, -h * side};
+    const float side_sign[4] = {-1, 1, 1, -1};
+    const float end_sign[4] = {i == 0 ? -1.0f : 0.0f, i == 0 ? -1.0f : 0.0f, i == n - 1 ? 1.0f : 0.0f,
+                               i == n - 1 ? 1.0f : 0.0f};
+    const float us[4] = {static_cast<float>(f0 * len_h), static_cast<float>(f0 * len_h), static_cast<float>(f1 * len_h),
+                         static_cast<float>(f1 * len_h)};
+    const int idx[6] = {0, 1, 2, 0, 2, 3};
+    for (int k : idx) {
+      GpuVertex v;
+      for (int j = 0; j < 3; ++j) {
+        v.p[j] = static_cast<float>(centre[k][j]);
+        v.n[j] = static_cast<float>(s.n[j]);
+        v.side[j] = static_cast<float>(off[k][j]);
+        v.along[j] = static_cast<float>(h * t[j]);
+      }
+      v.edge[0] = side_sign[k];
+      v.edge[1] = end_sign[k];
+      v.edge[2] = len_h;
+      v.u = (i == n - 1 && k >= 2) ? len_h : us[k];
+      out->push_back(v);
     }
-    v.edge[0] = side_sign[k];
-    v.edge[1] = end_sign[k];
-    v.edge[2] = len_h;
-    out->push_back(v);
   }
 }
 

@@ -48,10 +48,14 @@ struct GpuVertex {
   float n[3];
   float side[3];
   float along[3];
-  float edge[3];
+  float edge[3];  ///< end is 0 on the pieces' inner joints (no cap extension there)
+  float u;        ///< position along the stroke from the cap at a [half widths]: 0 at a, edge[2] at b
 };
 
-/// Two triangles per stroke.
-void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& origin, std::vector<GpuVertex>* out);
+/// Two triangles per stroke, or per piece when `max_piece` > 0: the stroke is then cut into
+/// pieces no longer than `max_piece` [m] (for per-vertex lens distortion, which bends a line
+/// only at its vertices).
+void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& origin, std::vector<GpuVertex>* out,
+                  double max_piece = 0.0);
 
 }  // namespace bimproj::render
