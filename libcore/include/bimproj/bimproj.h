@@ -1447,7 +1447,8 @@ BIMPROJ_API void bimproj_renderer_free(bimproj_renderer* r);
 /** @return the last error message (borrowed; "" if none). */
 BIMPROJ_API const char* bimproj_renderer_last_error(const bimproj_renderer* r);
 /**
- * Image size, the ideal (undistorted) render target size [px] and the GL renderer string
+ * Image size, the render target size [px] (the output's; the larger ideal image's on the
+ * remap fallback for a lens that folds inside the image) and the GL renderer string
  * (borrowed, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"). Outputs may be NULL.
  */
 BIMPROJ_API bimproj_status bimproj_renderer_info(const bimproj_renderer* r, int* width, int* height,

@@ -1,7 +1,9 @@
 // SPDX-License-Identifier: Apache-2.0
 // The layout renderer on OpenGL ES 3 through EGL (offscreen: surfaceless Mesa or a display
-// the caller owns). Pass 1 draws the site mesh depth-only, then the layout quads, into an
-// ideal pinhole image; with lens distortion, pass 2 remaps it into the projector image.
+// the caller owns). One pass draws the site mesh depth-only, then the layout quads, with the
+// lens distortion applied per vertex (geometry cut finely enough); for a lens the vertex model
+// cannot follow (folds inside the image) pass 1 draws an ideal pinhole image and pass 2 remaps
+// it into the projector image.
 #pragma once
 
 #include <cstdint>
