@@ -60,6 +60,13 @@ class LabParams:
     #: optional, in the layout task too: a partition to build (IfcWall), the box (x0, y0, x1, y1, top)
     #: from the floor up to ``top`` [m]; reaching a wall face or the ceiling, it is laid out there too
     partition: tuple[float, float, float, float, float] | None = None
+    #: the file's length unit (every other field stays in metres): "METRE", "MILLIMETRE" or "INCH",
+    #: the units authoring tools write, so unit handling is tested without a third-party model
+    length_unit: str = "METRE"
+
+
+#: metres per unit of each length unit the generator can write
+LENGTH_UNITS = {"METRE": 1.0, "MILLIMETRE": 0.001, "INCH": 0.0254}
 
 
 @dataclass(frozen=True)
@@ -118,11 +125,19 @@ class _Builder:
         import ifcopenshell.api.unit
 
         self.p = p
+        if p.length_unit not in LENGTH_UNITS:
+            raise ValueError(f"length_unit {p.length_unit!r}: one of {', '.join(LENGTH_UNITS)}")
+        self.k = 1.0 / LENGTH_UNITS[p.length_unit]  # file units per metre
         self.f = ifcopenshell.api.project.create_file(version="IFC4")
         f = self.f
         self.owner = None
         self.project = self.entity("IfcProject", "Project", "bimproj lab")
-        units = [f.createIfcSIUnit(None, "LENGTHUNIT", None, "METRE"),
+        if p.length_unit == "INCH":
+            length = ifcopenshell.api.unit.add_conversion_based_unit(f, name="inch")
+        else:
+            length = f.createIfcSIUnit(None, "LENGTHUNIT", "MILLI" if p.length_unit == "MILLIMETRE" else None,
+                                       "METRE")
+        units = [length,
                  f.createIfcSIUnit(None, "AREAUNIT", None, "SQUARE_METRE"),
                  f.createIfcSIUnit(None, "VOLUMEUNIT", None, "CUBIC_METRE"),
                  f.createIfcSIUnit(None, "PLANEANGLEUNIT", None, "RADIAN")]
@@ -153,12 +168,13 @@ class _Builder:
 
     def placement(self, rel_to: Any, xyz: tuple[float, float, float] | npt.NDArray[np.float64]) -> Any:
         f = self.f
-        axis = f.createIfcAxis2Placement3D(f.createIfcCartesianPoint([float(v) for v in xyz]), None, None)
+        axis = f.createIfcAxis2Placement3D(f.createIfcCartesianPoint([float(v) * self.k for v in xyz]), None, None)
         return f.createIfcLocalPlacement(rel_to, axis)
 
     def box_rep(self, size: npt.NDArray[np.float64]) -> Any:
         """Body: a box [0, size] in the element's local frame (rectangle profile, extruded +z)."""
         f = self.f
+        size = np.asarray(size, float) * self.k
         pos2 = f.createIfcAxis2Placement2D(f.createIfcCartesianPoint([float(size[0]) / 2, float(size[1]) / 2]), None)
         prof = f.createIfcRectangleProfileDef("AREA", None, pos2, float(size[0]), float(size[1]))
         pos3 = f.createIfcAxis2Placement3D(f.createIfcCartesianPoint([0.0, 0.0, 0.0]), None, None)
@@ -224,7 +240,7 @@ def generate_lab(path: str | os.PathLike[str] | None = None, params: LabParams |
         feat.add_feature(f, feature=opening, element=wall_e)
         el, box = b.box_element(kind, key, key.capitalize(), panel_lo, panel_hi,
                                 predefined="DOOR" if kind == "IfcDoor" else "WINDOW")
-        el.OverallWidth, el.OverallHeight = (p.door_size if kind == "IfcDoor" else p.window_size)
+        el.OverallWidth, el.OverallHeight = (v * b.k for v in (p.door_size if kind == "IfcDoor" else p.window_size))
         feat.add_filling(f, opening=opening, element=el)
         return str(el.GlobalId), box
 
