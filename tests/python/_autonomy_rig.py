@@ -240,7 +240,7 @@ def scenario_alignment_runs_off_the_loop(bin_dir: Path, work: Path) -> None:
     align = command("align")
     t_sent = time.monotonic()
     rig.send(CH.COMMAND, align)
-    rig.pump(0.02)
+    rig.pump(0.005)
     other = command("resend")
     t_other = time.monotonic()
     rig.send(CH.COMMAND, other)
@@ -255,13 +255,16 @@ def scenario_alignment_runs_off_the_loop(bin_dir: Path, work: Path) -> None:
     took = a.segment_time + a.align_time
     gaps = np.diff([ts for ts in status_times if t_sent - 0.2 <= ts <= t_align_ack + 0.05])
     max_gap = float(gaps.max()) if len(gaps) else float("inf")
-    print(f"alignment of {a.map_points} map points: {took:.3f} s (segment {a.segment_time:.3f} s); "
+    print(f"alignment of {a.map_points} map points (outcome {a.outcome}, {a.num_planes} planes): {took:.3f} s (segment {a.segment_time:.3f} s); "
           f"align answered after {t_align_ack - t_sent:.3f} s, resend after {t_other_ack - t_other:.3f} s; "
           f"largest STATUS gap meanwhile {max_gap:.3f} s (period 0.1 s)")
     assert a.map_points >= 500_000, a.map_points
-    # The loop did not wait: STATUS kept its 0.1 s period and the other command was answered while
-    # the alignment (long enough to tell) was still running.
-    assert took >= 0.15, f"alignment took only {took:.3f} s: nothing to measure"
+    # The loop did not wait: the other command, sent while the alignment ran, was answered before
+    # it ended (a blocked loop answers commands in order), and STATUS kept its 0.1 s period. The
+    # order tells only if the alignment outlasts the resend's round trip (~1 ms on loopback) by a
+    # wide margin; how long it takes beyond that depends on the machine (0.14-0.4 s seen on the
+    # 2-core CI VM), so the margin asked for is the resend's own send delay plus 40 ms.
+    assert took >= (t_other - t_sent) + 0.04, f"alignment took only {took:.3f} s: nothing to measure"
     assert t_other_ack < t_align_ack and t_other_ack - t_other < 0.1 + 0.05 * SLOWDOWN, (t_other_ack - t_other, took)
     assert max_gap < 0.1 + 0.1 * SLOWDOWN, (max_gap, took)
     assert t_align_ack - t_sent >= 0.9 * took, (t_align_ack - t_sent, took)

@@ -8,6 +8,7 @@ AssertionError on failure; the test runs it with ``python -c`` under ``unshare -
 
 from __future__ import annotations
 
+import atexit
 import io
 import math
 import os
@@ -73,7 +74,15 @@ class Rig:
         self.lc.subscribe(CH.NAV_GOAL, lambda _c, d: self.nav_goals.append(T["nav_goal_t"].decode(d)))
         self.log = log
         self.proc = subprocess.Popen([str(bin_dir / "bimprojd"), "--config", str(conf)], stderr=log.open("ab"))
+        # A scenario that fails leaves its daemon running, and the daemon holds the test's stdout
+        # pipe: without this the test would wait for its timeout instead of reporting the failure.
+        atexit.register(self._kill_if_running)
         self.wait(lambda s: True, what="first STATUS")
+
+    def _kill_if_running(self) -> None:
+        if self.proc.poll() is None:
+            self.proc.kill()
+            self.proc.wait()
 
     def pump(self, seconds: float) -> None:
         end = time.monotonic() + seconds
