@@ -63,13 +63,9 @@ def test_lab_targets_hold_for_the_seed(seed: int, lab_run: Any) -> None:
         assert x["iou"] >= 0.95 and x["max_outline_err_mm"] <= 2.0, (name, x)
 
 
-@pytest.mark.parametrize("seed", [
-    *SEEDS[:-1],
-    # Measured: 8 of 9 detected planes matched (88.9 %, the paper's 89.45 %): the ninth lies on no
-    # BIM surface (matchable 8), every matchable plane is matched; the segmentation keeps a plane
-    # that is not structure. Strict: the day it passes, this mark must go.
-    pytest.param(5, marks=pytest.mark.xfail(strict=True, reason="a 9th detected plane on no BIM surface (issue 12)")),
-])
+# Seed 5 was 8 of 9 (a corner sliver across the door jamb, 22 deg off the wall, on no BIM
+# surface); the segmentation now drops slivers its larger neighbours explain.
+@pytest.mark.parametrize("seed", SEEDS)
 def test_lab_matched_ratio_is_95_percent_for_the_seed(seed: int, lab_run: Any) -> None:
     a = lab_run(seed)["alignment"]
     assert a["ratio"] >= 0.95, (a["matched"], a["detected"], a["matchable"])

@@ -15,6 +15,12 @@
 
 namespace bimproj {
 
+namespace {
+// Share of a plane's points lying on a larger non-parallel neighbour (within the distance
+// threshold, beside its support) from which the plane is a corner sliver, not a surface.
+constexpr double kSliverExplainedShare = 0.8;
+}  // namespace
+
 std::vector<SettingEntry> PlaneSegmentationSettings::table() {
   return {
       {"voxel_size", &voxel_size, 0.01, 5.0, false},
@@ -584,9 +590,59 @@ Error segment_planes(const float* points, const float* view_dirs, size_t n, cons
   std::iota(rank.begin(), rank.end(), 0);
   std::sort(rank.begin(), rank.end(), [&](size_t a, size_t b) { return planes[a].num_inliers > planes[b].num_inliers; });
   if (rank.size() > s.max_planes) rank.resize(static_cast<size_t>(s.max_planes));
+  // Corner slivers: where a surface steps back by less than two distance thresholds (a door
+  // leaf set a few cm into its frame, a reveal, a pilaster) the 3x3x3 normal field blends the
+  // faces, and the voxels along the step grow into a plane tilted between them that lies on no
+  // surface (lab seed 5: 22 deg off the wall, across a door jamb, 210 points, 0.57 m^2). Such a
+  // plane is explained by its larger neighbours: nearly all of its points lie within the
+  // distance threshold of a larger, non-parallel plane and beside that plane's own support. A
+  // real face is not: only its strip within the threshold of the edge it shares is, which for
+  // a face above min_area is a minority. Largest first, so a plane is only tested against
+  // planes already kept.
+  const double cos_parallel = std::cos(s.normal_angle);
+  const double near2 = s.cluster_tolerance * s.cluster_tolerance;
   std::vector<DetectedPlane> out;
   std::vector<std::vector<uint32_t>> out_pts;
   for (size_t k : rank) {
+    const DetectedPlane& cp = planes[k];
+    const auto& pts = plane_pts[k];
+    Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), hi = -lo;
+    for (const auto& h : cp.hull) lo = lo.cwiseMin(h), hi = hi.cwiseMax(h);
+    std::vector<const DetectedPlane*> nbs;
+    for (const DetectedPlane& q : out) {
+      if (std::abs(q.normal.dot(cp.normal)) >= cos_parallel) continue;
+      Eigen::Vector3d qlo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), qhi = -qlo;
+      for (const auto& h : q.hull) qlo = qlo.cwiseMin(h), qhi = qhi.cwiseMax(h);
+      if (((qlo.array() - s.cluster_tolerance) > hi.array()).any() || ((qhi.array() + s.cluster_tolerance) < lo.array()).any())
+        continue;
+      nbs.push_back(&q);
+    }
+    size_t explained = 0;
+    if (!nbs.empty()) {
+      // Stops once too many points are unexplained: a real face is decided after a fraction of its points.
+      const double max_unexplained = (1.0 - kSliverExplainedShare) * double(pts.size());
+      size_t unexplained = 0;
+      for (uint32_t i : pts) {
+        if (double(unexplained) > max_unexplained) break;
+        const Eigen::Vector3d p(points[3 * i], points[3 * i + 1], points[3 * i + 2]);
+        bool ok = false;
+        for (const DetectedPlane* q : nbs) {
+          if (std::abs(q->normal.dot(p) - q->offset) > s.distance_threshold) continue;
+          for (const auto& c : q->support)
+            if ((c - p).squaredNorm() <= near2) {
+              ok = true;
+              break;
+            }
+          if (ok) break;
+        }
+        explained += ok;
+        unexplained += !ok;
+      }
+    }
+    if (!nbs.empty() && double(explained) >= kSliverExplainedShare * double(pts.size())) {
+      ++st.slivers_dropped;
+      continue;
+    }
     out.push_back(std::move(planes[k]));
     out_pts.push_back(std::move(plane_pts[k]));
   }

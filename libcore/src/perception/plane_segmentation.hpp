@@ -78,6 +78,7 @@ struct PlaneSegmentationSettings {
 
 struct SegmentationStats {
   size_t points_in = 0, points_non_finite = 0, points_assigned = 0, voxels = 0, regions = 0;
+  size_t slivers_dropped = 0;  ///< corner slivers explained by larger neighbours (not planes)
 };
 
 /// Segments `n` points (xyz floats, map frame). `view_dirs` (3n floats, point->sensor
