@@ -198,6 +198,20 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
     site_id_ = saved.site_id;
     accept_alignment(saved.T_bim_map, saved.score, 0, 0, 0, "resumed from saved state");
   }
+  std::string run_text;
+  const int rr = store_.load_run(&run_text, &e);
+  if (rr < 0) logf(SD_WARNING, "ignoring the saved run: %s", e.c_str());
+  if (rr > 0) {
+    if (RunBook::parse(run_text, &pending_run_, &e)) {
+      have_pending_run_ = true;
+      const std::string g = pending_run_.interrupted_goal();
+      logf(SD_NOTICE, "run %lld of plan %s was interrupted%s%s: it resumes when the plan arrives again",
+           (long long)pending_run_.run_id(), pending_run_.plan_id().c_str(), g.empty() ? "" : " at goal ", g.c_str());
+    } else {
+      // Left in place for inspection; a new run overwrites it.
+      logf(SD_WARNING, "ignoring the saved run %s: %s", store_.run_path().c_str(), e.c_str());
+    }
+  }
 
   sigset_t mask;
   sigemptyset(&mask);
@@ -472,7 +486,43 @@ void Daemon::on_plan(const lcm::ReceiveBuffer* rb, const std::string& channel) {
   have_frame_ = false;
   logf(SD_INFO, "plan %s for site %s: %d goals, %d items", plan_.plan_id.c_str(), plan_.site_id.c_str(), plan_.num_goals,
        plan_.num_items);
+  if (have_pending_run_) {
+    // The same plan id with other goals is not the plan the run was made from.
+    bool same = pending_run_.plan_id() == plan_.plan_id && pending_run_.num_goals() == plan_.goals.size();
+    for (size_t i = 0; same && i < plan_.goals.size(); ++i) same = pending_run_.goal(i).id == plan_.goals[i].id;
+    if (same && state_ != State::kFault) {
+      have_pending_run_ = false;
+      run_ = std::move(pending_run_);
+      pending_run_ = RunBook{};
+      const std::string g = run_.interrupted_goal();
+      run_.resume();
+      run_phase_ = RunPhase::kAligning;
+      auto_tried_ = false;
+      logf(SD_NOTICE, "run %lld resumed after a restart (%d so far)%s%s", (long long)run_.run_id(), run_.restarts(),
+           g.empty() ? "" : ": goal again: ", g.c_str());
+      save_run();
+    } else {
+      resolve_pending_run(same ? "in FAULT when its plan arrived again (" + last_error_ + ")"
+                               : "plan " + plan_.plan_id + " arrived instead of the interrupted run's plan " +
+                                     pending_run_.plan_id());
+    }
+  }
   status_dirty_ = true;
+}
+
+void Daemon::resolve_pending_run(const std::string& why_not) {
+  if (!have_pending_run_) return;
+  have_pending_run_ = false;
+  run_ = std::move(pending_run_);
+  pending_run_ = RunBook{};
+  run_.resume();  // the cut attempt is not counted in the summary either
+  end_run(bimproj::run_summary_t::OUTCOME_ABORTED, "not resumed after a restart: " + why_not);
+}
+
+void Daemon::save_run() {
+  std::string e;
+  const bool ok = run_.active() ? store_.save_run(run_.serialize(), &e) : store_.remove_run(&e);
+  if (!ok) logf(SD_WARNING, "run book: %s (a restart would not resume this run)", e.c_str());
 }
 
 void Daemon::on_command(const lcm::ReceiveBuffer* rb, const std::string& channel) {
@@ -515,6 +565,7 @@ void Daemon::handle_command(const bimproj::command_t& c) {
   else if (c.verb == "next") ok = cmd_next(&why);
   else if (c.verb == "reset") cmd_reset();
   else if (c.verb == "stop") {
+    resolve_pending_run("stop command");
     if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "stop command");
     cmd_stop();
   } else if (c.verb == "blank") {
@@ -862,6 +913,7 @@ bool Daemon::cmd_relocalize(std::string* why) {
 // operator does once the cause of a fault is dealt with.
 void Daemon::cmd_reset() {
   explorer_.rearm();
+  resolve_pending_run("reset command");
   if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "reset command");
   if (state_ == State::kNavigating) publish_nav_goal(true);
   goal_id_.clear();
@@ -883,6 +935,7 @@ bool Daemon::cmd_run(int64_t run_id, std::string* why) {
   }
   if (aligned_ && plan_.site_id != site_id_) { *why = "plan is for site " + plan_.site_id + ", aligned to " + site_id_; return false; }
   run_.start(run_id, plan_, now_us_);
+  save_run();
   run_phase_ = RunPhase::kAligning;
   // A fresh automatic attempt now rather than after align.auto_retry_s.
   auto_tried_ = false;
@@ -914,6 +967,7 @@ void Daemon::end_goal(int8_t outcome, const std::string& reason) {
   reloc_ok_ = false;
   set_state(resting_state(), "run: goal " + id + " " + run_goal_outcome_name(outcome));
   run_phase_ = RunPhase::kNextGoal;
+  save_run();
 }
 
 void Daemon::end_run(int outcome, const std::string& reason) {
@@ -929,9 +983,11 @@ void Daemon::end_run(int outcome, const std::string& reason) {
     logf(SD_INFO, "run %lld: goal %s: %s%s%s (attempts %d, arrival to light %.3f s, computation %.3f s, lit %.1f s)",
          (long long)s.run_id, x.goal_id.c_str(), run_goal_outcome_name(x.outcome), x.reason.empty() ? "" : ": ",
          x.reason.c_str(), x.attempts, x.arrival_to_light_s, x.compute_s, x.lit_s);
-  logf(SD_NOTICE, "run %lld %s: %d of %d goals projected%s%s", (long long)s.run_id, run_outcome_name(s.outcome),
-       s.goals_projected, s.num_goals, s.reason.empty() ? "" : "; ", s.reason.c_str());
+  const std::string resumed = s.restarts ? "; resumed across " + std::to_string(s.restarts) + " restart(s)" : "";
+  logf(SD_NOTICE, "run %lld %s: %d of %d goals projected%s%s%s", (long long)s.run_id, run_outcome_name(s.outcome),
+       s.goals_projected, s.num_goals, s.reason.empty() ? "" : "; ", s.reason.c_str(), resumed.c_str());
   lcm_->publish(ch_.RUN_SUMMARY, &s);
+  save_run();  // the run has ended: nothing to resume
   // The run's goal ends with it, whatever ended the run: no goal of a finished run is left
   // navigating or lit.
   if (state_ == State::kNavigating) publish_nav_goal(true);
@@ -973,6 +1029,7 @@ void Daemon::step_run() {
     if (cmd_goto(g->id, &why)) {
       logf(SD_INFO, "run %lld: goal %s (attempt %d)", (long long)run_.run_id(), g->id.c_str(), g->attempts);
       run_phase_ = RunPhase::kAtGoal;
+      save_run();
     } else {
       end_goal(G::OUTCOME_FAILED, "goto refused: " + why);
     }

@@ -85,6 +85,12 @@ class Daemon {
   void step_run();
   void end_goal(int8_t outcome, const std::string& reason);
   void end_run(int outcome, const std::string& reason);
+  /// Keeps the run book on disk while a run is on, removes it when none is (a warning if the
+  /// disk refuses: the run goes on, only its resumption after a crash is lost).
+  void save_run();
+  /// A run interrupted by a restart: resumed when its plan arrives again, ended (summary
+  /// published) when another plan arrives or the operator stops it.
+  void resolve_pending_run(const std::string& why_not);
 
   void step_motion();            // arrival, motion while projecting
   void collect_static_sweep(int64_t utime, const std::vector<float>& pts, const std::vector<int32_t>& toff);
@@ -276,6 +282,8 @@ class Daemon {
   ProjectorCorrection corr_;                // the served goal's projector correction (check.refine_apply)
 
   RunBook run_;
+  RunBook pending_run_;  // loaded from state_dir at start; waits for its plan
+  bool have_pending_run_ = false;
   enum class RunPhase { kAligning, kNextGoal, kAtGoal } run_phase_ = RunPhase::kAligning;
   double last_render_s_ = 0;        // the newest render call [s, monotonic]
 };

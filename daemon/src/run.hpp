@@ -2,6 +2,8 @@
 // The book of one autonomous run (the `run` command, daemon/README.md "Runs"): the order the plan's
 // goals are taken in (plan order, then each failed goal once more), what happened at each, and the
 // summary published at the end. Pure bookkeeping: the Daemon drives the robot and tells it events.
+// The book is kept on disk (serialize / parse, DESIGN.md §5) so that a run cut by a crash or a
+// restart goes on where it was once the daemon is back and has the same plan again.
 #pragma once
 
 #include <cstdint>
@@ -53,6 +55,21 @@ class RunBook {
   /// PARTIAL from the goals. Returns the summary to publish.
   bimproj::run_summary_t finish(int outcome, const std::string& reason, const std::string& site_id, int64_t now_us);
 
+  /// The book as text (one line per field, strings length-prefixed), for the state file.
+  std::string serialize() const;
+  /// Reads what serialize wrote; false with a message when the text is not a run book (the
+  /// book is left unchanged).
+  static bool parse(const std::string& text, RunBook* out, std::string* error);
+  /// After a restart: the attempt that was cut short does not count (its goal goes back to the
+  /// front of the queue with its earlier attempts); the run is active again.
+  void resume();
+  /// Restarts this run has been resumed across.
+  int restarts() const { return restarts_; }
+  /// The goal the interrupted attempt was on ("" = none), as resume() will take it again.
+  std::string interrupted_goal() const;
+  size_t num_goals() const { return goals_.size(); }
+  const RunGoal& goal(size_t i) const { return goals_[i]; }
+
  private:
   bool active_ = false;
   bool retry_pass_ = false;
@@ -61,6 +78,7 @@ class RunBook {
   std::vector<RunGoal> goals_;
   std::deque<int> queue_;
   int current_ = -1;
+  int restarts_ = 0;
 };
 
 const char* run_goal_outcome_name(int8_t outcome);

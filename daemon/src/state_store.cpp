@@ -40,14 +40,19 @@ bool StateStore::save(const SavedAlignment& a, std::string* error) const {
   o << kMagic << "\nsite_id " << a.site_id << "\nscore " << a.score << "\nutime " << a.utime << "\nT_bim_map";
   for (double v : a.T_bim_map) o << ' ' << v;
   o << "\n";
-  std::string tmpl = dir_ + "/.alignment.state.XXXXXX";
+  return write_atomically(path(), o.str(), error);
+}
+
+bool StateStore::write_atomically(const std::string& path, const std::string& text, std::string* error) const {
+  const std::string base = path.substr(path.find_last_of('/') + 1);
+  std::string tmpl = dir_ + "/." + base + ".XXXXXX";
   const int fd = ::mkstemp(tmpl.data());
   if (fd < 0) { *error = "cannot create a temporary file in " + dir_ + ": " + std::strerror(errno); return false; }
-  const bool ok = write_all(fd, o.str()) && ::fsync(fd) == 0;
+  const bool ok = write_all(fd, text) && ::fsync(fd) == 0;
   const int saved_errno = errno;
   ::close(fd);
-  if (!ok || ::rename(tmpl.c_str(), path().c_str()) != 0) {
-    *error = "cannot write " + path() + ": " + std::strerror(ok ? errno : saved_errno);
+  if (!ok || ::rename(tmpl.c_str(), path.c_str()) != 0) {
+    *error = "cannot write " + path + ": " + std::strerror(ok ? errno : saved_errno);
     ::unlink(tmpl.c_str());
     return false;
   }
@@ -58,6 +63,29 @@ bool StateStore::save(const SavedAlignment& a, std::string* error) const {
     ::close(dfd);
   }
   return true;
+}
+
+bool StateStore::save_run(const std::string& text, std::string* error) const {
+  return write_atomically(run_path(), text, error);
+}
+
+int StateStore::load_run(std::string* text, std::string* error) const {
+  std::ifstream f(run_path(), std::ios::binary);
+  if (!f) {
+    if (errno == ENOENT) return 0;
+    *error = "cannot read " + run_path() + ": " + std::strerror(errno);
+    return -1;
+  }
+  std::ostringstream o;
+  o << f.rdbuf();
+  *text = o.str();
+  return 1;
+}
+
+bool StateStore::remove_run(std::string* error) const {
+  if (::unlink(run_path().c_str()) == 0 || errno == ENOENT) return true;
+  *error = "cannot remove " + run_path() + ": " + std::strerror(errno);
+  return false;
 }
 
 int StateStore::load(SavedAlignment* out, std::string* error) const {

@@ -55,6 +55,23 @@ TEST(StateStore, RoundTripAndCorruption) {
   EXPECT_NE(err.find("cannot create a temporary file"), std::string::npos) << err;
 }
 
+TEST(StateStore, RunBookSavedWholeAndRemoved) {
+  const std::string dir = make_tmpdir();
+  StateStore st(dir);
+  std::string text, err;
+  EXPECT_EQ(st.load_run(&text, &err), 0);
+  ASSERT_TRUE(st.save_run("bimprojd-run 1\nfirst\n", &err)) << err;
+  ASSERT_TRUE(st.save_run("bimprojd-run 1\nsecond\n", &err)) << err;  // replaced whole
+  ASSERT_EQ(st.load_run(&text, &err), 1) << err;
+  EXPECT_EQ(text, "bimprojd-run 1\nsecond\n");
+  ASSERT_TRUE(st.remove_run(&err)) << err;
+  EXPECT_EQ(st.load_run(&text, &err), 0);
+  EXPECT_TRUE(st.remove_run(&err)) << err;  // nothing to remove is not an error
+  StateStore nowhere(dir + "/missing");
+  EXPECT_FALSE(nowhere.save_run("x", &err));
+  EXPECT_NE(err.find("cannot create a temporary file"), std::string::npos) << err;
+}
+
 TEST(Gpio, NoneBackendHasNoInterlockAndAcceptsOutputs) {
   auto g = make_none_gpio();
   std::string err;

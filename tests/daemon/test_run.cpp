@@ -91,4 +91,98 @@ TEST(RunBook, CompleteWhenEveryGoalProjectedAndStoppedKeepsTheRestNotRun) {
   EXPECT_EQ(s.goals_projected, 0);
 }
 
+// The book on disk: what serialize writes, parse reads back to the same run; resume takes the
+// goal that a restart cut short again, without counting the cut attempt.
+TEST(RunBook, SerializeParseResumeTakesTheCutGoalAgain) {
+  bimprojd::RunBook b;
+  b.start(9, plan_of({"g1", "g2", "g3"}), 100);
+  b.set_aligned(150);
+  bimprojd::RunGoal* g = b.begin_next(200);
+  g->arrival_us = 220;
+  g->lit_us = 250;
+  g->compute_s = 0.125;
+  b.end_current(G::OUTCOME_PROJECTED, "", 300);
+  g = b.begin_next(400);
+  g->reason = "odd \n reason with 12:colons";
+  b.end_current(G::OUTCOME_FAILED, "not lit\nwithin: 1.5 s", 500);
+  b.begin_next(600);  // g3, cut by the restart
+  const std::string text = b.serialize();
+
+  bimprojd::RunBook r;
+  std::string e;
+  ASSERT_TRUE(bimprojd::RunBook::parse(text, &r, &e)) << e;
+  EXPECT_EQ(r.serialize(), text);
+  EXPECT_TRUE(r.active());
+  EXPECT_EQ(r.run_id(), 9);
+  EXPECT_EQ(r.plan_id(), "p1");
+  EXPECT_EQ(r.interrupted_goal(), "g3");
+  r.resume();
+  EXPECT_EQ(r.restarts(), 1);
+  EXPECT_EQ(r.interrupted_goal(), "");
+  g = r.begin_next(700);
+  ASSERT_NE(g, nullptr);
+  EXPECT_EQ(g->id, "g3");
+  EXPECT_EQ(g->attempts, 1);  // the cut attempt is not counted
+  r.end_current(G::OUTCOME_PROJECTED, "", 800);
+  g = r.begin_next(900);  // the retry pass: g2 failed once
+  ASSERT_NE(g, nullptr);
+  EXPECT_EQ(g->id, "g2");
+  EXPECT_EQ(g->attempts, 2);
+  r.end_current(G::OUTCOME_FAILED, "again", 1000);
+  EXPECT_EQ(r.begin_next(1100), nullptr);
+  const S s = r.finish(-1, "", "site", 1200);
+  EXPECT_EQ(s.restarts, 1);
+  EXPECT_EQ(s.aligned_utime, 150);
+  EXPECT_EQ(s.start_utime, 100);
+  ASSERT_EQ(s.num_goals, 3);
+  EXPECT_EQ(s.goals[0].outcome, +G::OUTCOME_PROJECTED);
+  EXPECT_DOUBLE_EQ(s.goals[0].compute_s, 0.125);
+  EXPECT_EQ(s.goals[1].outcome, +G::OUTCOME_FAILED);
+  EXPECT_EQ(s.goals[2].outcome, +G::OUTCOME_PROJECTED);
+}
+
+TEST(RunBook, ResumeOnTheRetryKeepsTheFirstAttemptFailed) {
+  bimprojd::RunBook b;
+  b.start(3, plan_of({"g1"}), 100);
+  b.begin_next(200);
+  b.end_current(G::OUTCOME_FAILED, "timeout", 300);
+  bimprojd::RunGoal* g = b.begin_next(400);  // its retry, cut by the restart
+  ASSERT_EQ(g->attempts, 2);
+  bimprojd::RunBook r;
+  std::string e;
+  ASSERT_TRUE(bimprojd::RunBook::parse(b.serialize(), &r, &e)) << e;
+  r.resume();
+  // Stopped here, the summary says what is true: one failed attempt.
+  S s = bimprojd::RunBook(r).finish(-1, "", "site", 500);
+  EXPECT_EQ(s.goals[0].outcome, +G::OUTCOME_FAILED);
+  EXPECT_EQ(s.goals[0].attempts, 1);
+  g = r.begin_next(600);
+  ASSERT_NE(g, nullptr);
+  EXPECT_EQ(g->attempts, 2);
+  r.end_current(G::OUTCOME_PROJECTED, "", 700);
+  EXPECT_EQ(r.begin_next(800), nullptr);
+}
+
+TEST(RunBook, ParseRefusesWhatIsNotAWholeBook) {
+  bimprojd::RunBook b;
+  b.start(4, plan_of({"g1", "g2"}), 100);
+  b.begin_next(200);
+  const std::string text = b.serialize();
+  bimprojd::RunBook r;
+  std::string e;
+  EXPECT_FALSE(bimprojd::RunBook::parse("", &r, &e));
+  EXPECT_EQ(e, "not a bimprojd run file");
+  EXPECT_FALSE(bimprojd::RunBook::parse("bimprojd-alignment 1\n", &r, &e));
+  // Every cut of the file short of its end line is refused (a torn write, if rename failed us).
+  for (size_t n = 0; n + 4 < text.size(); ++n) {
+    EXPECT_FALSE(bimprojd::RunBook::parse(text.substr(0, n), &r, &e)) << n;
+    EXPECT_FALSE(e.empty());
+  }
+  std::string bad = text;
+  bad.replace(bad.find("queue 1 1"), 9, "queue 1 7");
+  EXPECT_FALSE(bimprojd::RunBook::parse(bad, &r, &e));
+  EXPECT_EQ(e, "queue index out of range");
+  EXPECT_FALSE(r.active());  // left unchanged
+}
+
 }  // namespace

@@ -269,3 +269,89 @@ def scenario_alignment_runs_off_the_loop(bin_dir: Path, work: Path) -> None:
     assert max_gap < 0.1 + 0.1 * SLOWDOWN, (max_gap, took)
     assert t_align_ack - t_sent >= 0.9 * took, (t_align_ack - t_sent, took)
     assert rig.terminate()[0] == 0
+
+
+def scenario_run_resumes_after_sigkill(bin_dir: Path, work: Path) -> None:
+    """A run cut by SIGKILL goes on in the restarted daemon once its plan is back (the planner's
+    `publish --serve` re-sends it): the goals done before the kill keep their outcome, the goal cut
+    short is taken again without counting the cut attempt, RUN_SUMMARY has the same run id and says
+    one restart. A second kill followed by another plan ends the saved run as aborted, with why."""
+    import signal
+
+    conf = write_setup(work)
+    set_keys(conf, "display.width = 64\ndisplay.height = 48\nprojector.intrinsics = 40 40 31.5 23.5\n"
+                   "robot.T_base_projector = 0 0 0.5 -1.5707963267948966 0 -1.5707963267948966\n"
+                   "run.hold_s = 0.5\nrun.goal_timeout_s = 1.5\n")
+    write_saved_alignment(work, "room-1", 0.0, 0.0, 0.0)
+    run_state = work / "state" / "run.state"
+
+    def start() -> tuple[Rig, list[Any], list[Any]]:
+        rig = Rig(bin_dir, conf, work / "log")
+        summaries: list[Any] = []
+        acks: list[Any] = []
+        rig.lc.subscribe(CH.RUN_SUMMARY, lambda _c, d: summaries.append(T["run_summary_t"].decode(d)))
+        rig.lc.subscribe(CH.COMMAND_ACK, lambda _c, d: acks.append(T["command_ack_t"].decode(d)))
+        rig.send(CH.SITE_MAP, room_site_map("room-1"))
+        rig.send(CH.PLAN, two_goal_plan())
+        rig.wait(lambda s: s.state_name == "ALIGNED" and s.plan_id == "plan-run", what="ALIGNED with the plan")
+        return rig, summaries, acks
+
+    rig, summaries, acks = start()
+    robot = Robot(rig)
+    robot.step(0.2)
+    run = command("run")
+    rig.send(CH.COMMAND, run)
+    deadline = time.monotonic() + 30 * SLOWDOWN
+    # g1 is projected for run.hold_s, then the robot is sent to g2 (which it never reaches).
+    while not (rig.status and rig.status.goal_id == "g2" and rig.status.state_name == "NAVIGATING"):
+        assert time.monotonic() < deadline, f"never went on to g2; {describe(rig.status)}\n{(work / 'log').read_text()}"
+        robot.step(0.05)
+    ack = next(a for a in acks if a.nonce == run.nonce)
+    assert ack.result == ack.RESULT_ACCEPTED and ack.run_id > 0, ack
+    assert run_state.is_file() and not summaries
+    rig.proc.send_signal(signal.SIGKILL)
+    rig.proc.wait(timeout=10 * SLOWDOWN)
+
+    rig, summaries, acks = start()  # the planner's publisher re-sends site map and plan
+    robot.rig = rig
+    deadline = time.monotonic() + 60 * SLOWDOWN
+    while not summaries:
+        assert time.monotonic() < deadline, f"no RUN_SUMMARY after the restart; {describe(rig.status)}\n{(work / 'log').read_text()}"
+        robot.step(0.1)
+    s = summaries[0]
+    G = T["run_goal_t"]
+    log = (work / "log").read_text()
+    assert f"run {ack.run_id} of plan plan-run was interrupted at goal g2" in log, log[-3000:]
+    assert f"run {ack.run_id} resumed after a restart (1 so far): goal again: g2" in log, log[-3000:]
+    assert s.run_id == ack.run_id and s.restarts == 1 and s.outcome == s.OUTCOME_PARTIAL, s
+    g1, g2 = s.goals
+    assert g1.goal_id == "g1" and g1.outcome == G.OUTCOME_PROJECTED and g1.attempts == 1 and g1.lit_s >= 0.5, g1
+    # g2's attempt cut by the kill does not count: two full attempts after the restart.
+    assert g2.goal_id == "g2" and g2.outcome == G.OUTCOME_FAILED and g2.attempts == 2, g2
+    assert not run_state.exists(), "the ended run's book is still on disk"
+
+    # Killed again in a new run; this time another plan arrives: the saved run is ended, not mixed.
+    run2 = command("run")
+    rig.send(CH.COMMAND, run2)
+    deadline = time.monotonic() + 30 * SLOWDOWN
+    while not run_state.is_file():
+        assert time.monotonic() < deadline, "the second run wrote no run book"
+        robot.step(0.05)
+    robot.step(0.3)
+    rig.proc.send_signal(signal.SIGKILL)
+    rig.proc.wait(timeout=10 * SLOWDOWN)
+    rig = Rig(bin_dir, conf, work / "log")
+    summaries = []
+    rig.lc.subscribe(CH.RUN_SUMMARY, lambda _c, d: summaries.append(T["run_summary_t"].decode(d)))
+    other = room_plan("room-1")
+    other.plan_id = "plan-other"
+    rig.send(CH.SITE_MAP, room_site_map("room-1"))
+    rig.send(CH.PLAN, other)
+    rig.wait(lambda st: st.plan_id == "plan-other", what="the other plan")
+    rig.pump(0.3)
+    assert len(summaries) == 1, summaries
+    s = summaries[0]
+    assert s.run_id != ack.run_id and s.plan_id == "plan-run" and s.outcome == s.OUTCOME_ABORTED, s
+    assert s.reason == "not resumed after a restart: plan plan-other arrived instead of the interrupted run's plan plan-run", s.reason
+    assert not run_state.exists()
+    assert rig.terminate()[0] == 0

@@ -71,11 +71,25 @@ def scenario_subscriber(bin_dir: Path, plan_dir: Path) -> None:
     ls.lc.publish(CH.COMMAND, req.encode())
     ls.wait(lambda: len(ls.got["plan"]) > n, 1.0, "re-send on request")
     assert ls.got["plan"][n][0] - t_req < 0.5 and ls.got["plan"][n][0] - t_first < 1.4
+    # a STATUS from a daemon with another plan changes nothing; one from a daemon with no plan
+    # (restarted) is answered at once (at most one per RESEND_MIN_INTERVAL = 0.5 s)
+    ls.pump(0.55)
+    n = len(ls.got["plan"])
+    st = T["status_t"]()
+    st.plan_id, st.site_id, st.state_name = "someone-else", "x", "ALIGNED"
+    ls.lc.publish(CH.STATUS, st.encode())  # not counted in status_resends (checked below)
+    ls.pump(0.1)
+    n = len(ls.got["plan"])
+    st.plan_id = ""
+    t_req = time.monotonic()
+    ls.lc.publish(CH.STATUS, st.encode())
+    ls.wait(lambda: len(ls.got["plan"]) > n, 1.0, "re-send to a daemon without a plan")
+    assert ls.got["plan"][n][0] - t_req < 0.5
     # periodic re-sends while serving (a daemon that starts late still gets them)
     out, err = proc.communicate(timeout=15)
     assert proc.returncode == 0, err
     rep = json.loads(out)
-    assert rep["resend_requests"] == 1 and rep["sends"] >= 3 and rep["mesh"] == "included", rep
+    assert rep["resend_requests"] == 1 and rep["status_resends"] == 1 and rep["sends"] >= 4 and rep["mesh"] == "included", rep
     ls.pump(0.1)
     assert len(ls.got["plan"]) == rep["sends"] and len(ls.got["site"]) == rep["sends"], (len(ls.got["plan"]), rep)
 

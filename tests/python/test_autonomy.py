@@ -138,3 +138,11 @@ def test_sim_run_operator_sends_one_signed_run_and_ends_at_the_summary() -> None
     m2 = mission.Mission(sc, Path("/nonexistent"), Path("/bin/true"), Path("/nonexistent"), operator="run")
     m2.on_summary(s, set())
     assert m2.outcomes["g1"]["result"] == "projected, but no lit frame scored"
+
+
+def test_run_resumes_after_sigkill(netns: str, bin_dir: Path, tmp_path: Path) -> None:
+    code = (f"import sys; sys.path.insert(0, {str(HERE)!r}); import _autonomy_rig as r; from pathlib import Path; "
+            f"r.scenario_run_resumes_after_sigkill(Path({str(bin_dir)!r}), Path({str(tmp_path)!r}))")
+    r = subprocess.run(["unshare", "--net", "sh", "-c", netns + f"exec {sys.executable} -c \"$0\"", code],
+                       capture_output=True, text=True, timeout=240 * SLOWDOWN, env=dict(os.environ))
+    assert r.returncode == 0, f"{r.stdout}\n{r.stderr}"

@@ -153,7 +153,8 @@ def summary_to_dict(s: Any) -> dict[str, Any]:
 def summary_table(s: Any) -> str:
     """The run summary as a text table for people."""
     lines = [f"run {s.run_id}: {RUN_OUTCOMES.get(s.outcome, '?')}, {s.goals_projected} of {s.num_goals} goals projected"
-             + (f" ({s.reason})" if s.reason else ""),
+             + (f" ({s.reason})" if s.reason else "")
+             + (f"; resumed across {s.restarts} daemon restart(s)" if s.restarts else ""),
              f"{'goal':<8} {'outcome':<10} {'tries':>5} {'arrive s':>9} {'lit s':>7} {'arr->lit s':>10} "
              f"{'compute s':>9} {'reloc RMS mm':>12}  reason"]
     t0 = s.start_utime

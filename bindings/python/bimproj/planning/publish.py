@@ -3,7 +3,9 @@
 
 A daemon may start after the planner, so the two messages are re-sent: periodically while
 serving (``--serve SECONDS``) or until bimprojd's STATUS reports both ids
-(``--repeat-until-acked``), and whenever a ``resend`` command_t arrives on COMMAND. A resend
+(``--repeat-until-acked``), and whenever a ``resend`` command_t arrives on COMMAND or, while
+serving, a STATUS shows the daemon without this plan (a daemon that restarted: its interrupted
+run resumes once the plan is back, daemon/README.md "Runs"). A resend
 request is not authenticated (it only repeats public data the daemon checks anyway) but is
 rate-limited to one re-send per ``RESEND_MIN_INTERVAL``.
 
@@ -198,6 +200,7 @@ class Publisher:
         self.lc = lcm.LCM(opts.lcm_url)
         self.sends = 0
         self.resend_requests = 0
+        self.status_resends = 0
         self.bad_commands = 0
         self.acked = False
         self._last_resend = -math.inf
@@ -229,11 +232,16 @@ class Publisher:
             return
         if s.site_id == self.site_msg.site_id and s.plan_id == self.plan_msg.plan_id:
             self.acked = True
+        elif self.opts.serve and not s.plan_id:
+            # A daemon with no plan at all (just started): only that, so that serving never
+            # fights a plan someone else gave the daemon since.
+            self.status_resends += 1
+            self._want_resend = True
 
     def run(self) -> None:
         o = self.opts
         self.lc.subscribe(self.channels.COMMAND, self._on_command)
-        if o.repeat_until_acked:
+        if o.repeat_until_acked or o.serve:
             self.lc.subscribe(self.channels.STATUS, self._on_status)
         self.send()
         if not o.repeat_until_acked and not o.serve:
@@ -266,7 +274,7 @@ class Publisher:
             "plan_id": self.plan_msg.plan_id, "site_map_bytes": self.site_bytes, "plan_bytes": self.plan_bytes,
             "surfaces": self.site_msg.num_surfaces, "mesh": self.mesh, "mesh_triangles": self.site_msg.mesh.num_triangles,
             "goals": self.plan_msg.num_goals, "items": self.plan_msg.num_items, "sends": self.sends,
-            "resend_requests": self.resend_requests, "bad_commands": self.bad_commands,
+            "resend_requests": self.resend_requests, "status_resends": self.status_resends, "bad_commands": self.bad_commands,
             **({"acked": self.acked} if self.opts.repeat_until_acked else {}),
         }
 
