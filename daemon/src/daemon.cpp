@@ -196,7 +196,7 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   if (r < 0) logf(SD_WARNING, "ignoring saved state: %s", e.c_str());
   if (r > 0) {
     site_id_ = saved.site_id;
-    accept_alignment(saved.T_bim_map, saved.score, 0, 0, 0, "resumed from saved state");
+    accept_alignment(saved.T_bim_map, saved.score, 0, 0, 0, AlignmentSource::kSaved);
   }
   std::string run_text;
   const int rr = store_.load_run(&run_text, &e);
@@ -669,7 +669,7 @@ void Daemon::finish_alignment() {
   const char* how = trigger == bimproj::alignment_t::TRIGGER_AUTO ? "automatic alignment" : "alignment";
   const std::string zone = job_zone_text_.empty() ? "whole site" : job_zone_text_ + ", " + std::to_string(r.zone_discarded) + " hypotheses outside";
   if (r.ok) {
-    accept_alignment(r.T_bim_map, r.score, r.runner_up, r.planes_detected, r.planes_matched, "aligned");
+    accept_alignment(r.T_bim_map, r.score, r.runner_up, r.planes_detected, r.planes_matched, AlignmentSource::kAligned);
     hint_ = AlignHint{};  // served its purpose; a later `align` starts from the plan's zone again
     logf(SD_INFO, "%s #%lld: %d of %d planes matched, distance mean %.3f m, runner-up %.2f, %zu map points, %.3f s (%s)",
          how, (long long)align_attempts_, r.planes_matched, r.planes_detected, r.distance_mean, r.runner_up,
@@ -1207,7 +1207,8 @@ void Daemon::finish_relocalize() {
     if (x.flagged)
       logf(SD_NOTICE, "as-built: surface %s is %+.1f mm off the BIM (%lld points)", x.surface_guid.c_str(), x.mean * 1e3,
            (long long)x.points);
-  accept_alignment(r.T_bim_map, align_score_, align_runner_up_, planes_detected_, planes_matched_, "re-localised");
+  accept_alignment(r.T_bim_map, align_score_, align_runner_up_, planes_detected_, planes_matched_,
+                   AlignmentSource::kRelocalized);
   reloc_ok_ = true;
   if (rg && !rg->lit_us) {
     rg->relocalized_us = now_us_;
@@ -1279,7 +1280,11 @@ void Daemon::publish_relocalization(const RelocResult& r, double collect_s, bool
   lcm_->publish(ch_.RELOCALIZATION, &m);
 }
 
-void Daemon::accept_alignment(const double T[16], double score, double runner_up, int detected, int matched, const char* how) {
+void Daemon::accept_alignment(const double T[16], double score, double runner_up, int detected, int matched,
+                              AlignmentSource source) {
+  const char* how = source == AlignmentSource::kSaved ? "resumed from saved state"
+                    : source == AlignmentSource::kAligned ? "aligned"
+                                                          : "re-localised";
   std::copy(T, T + 16, T_bim_map_);
   aligned_ = true;
   align_score_ = score;
@@ -1288,7 +1293,7 @@ void Daemon::accept_alignment(const double T[16], double score, double runner_up
   planes_matched_ = matched;
   logf(SD_INFO, "%s: site %s, T_bim_map t = (%.3f, %.3f, %.3f), yaw %.4f rad, score %.2f", how, site_id_.c_str(), T[3],
        T[7], T[11], yaw_of(T), score);
-  if (std::strcmp(how, "resumed from saved state") != 0) {
+  if (source != AlignmentSource::kSaved) {
     SavedAlignment s;
     s.site_id = site_id_;
     std::copy(T, T + 16, s.T_bim_map);

@@ -100,8 +100,10 @@ class Daemon {
   void set_error(const std::string& e);
   void reject(const std::string& channel, const std::string& why);
   void log_rejection(const std::string& what);
+  // Where a T_bim_map comes from: only a fresh one is worth saving (the saved one is on disk).
+  enum class AlignmentSource { kSaved, kAligned, kRelocalized };
   void accept_alignment(const double T_bim_map[16], double score, double runner_up, int planes_detected,
-                        int planes_matched, const char* how);
+                        int planes_matched, AlignmentSource source);
   void drop_alignment(const std::string& why);
   State resting_state() const;   // where stop/blank/faults return to
 
