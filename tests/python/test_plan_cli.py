@@ -278,6 +278,92 @@ def test_3rooms_air_terminals_on_the_ceiling_heaters_on_walls(shared_ifc: Path, 
     assert d["floor_z"] == pytest.approx(top, abs=1e-9)
 
 
+def test_generated_twin_of_3rooms_diffusers_on_the_roof_heaters_on_brackets(pcache: Path, tmp_path: Path) -> None:
+    """What test_3rooms... checks on the shared model, on a generated one that always runs: ceiling
+    diffusers hang from a ROOF slab, radiators stand 5 cm off their walls, and the one floor is the
+    BASESLAB's top, not the roof the diffusers hang from."""
+    path = tmp_path / "rooms.ifc"
+    params = LabParams(slab_types=("BASESLAB", "ROOF"), ceiling_diffusers=((1.5, 3.5), (4.5, 1.5)),
+                       heaters=(("west", 3.5, 0.05), ("north", 4.5, 0.05)))
+    _, truth = generate_lab(path, params)
+    guids = [truth.guids[k] for k in ("diffuser-1", "diffuser-2", "heater-1", "heater-2")]
+    res = plan(PlanRequest(path, tmp_path / "p", guids=tuple(guids), cache_dir=pcache))
+    d = res.data
+    assert d["outcome"] == "complete", d["rejected_objects"]
+    by = {i["guid"]: i for i in d["items"]}
+    for g in guids[:2]:
+        assert [b["label"] for b in by[g]["bases"]] == ["ceiling"] and by[g]["status"] == "ok"
+        b = by[g]["bases"][0]
+        assert b["guid"] == truth.ceiling[0]
+        assert b["plane"]["normal"][2] == pytest.approx(-1.0) and -b["plane"]["offset"] == pytest.approx(3.0, abs=1e-3)
+        assert all(abs(p[2] - 3.0) < 1e-3 for p in by[g]["outlines"][0]["polygon"])
+    for g, wall in zip(guids[2:], ("west", "north"), strict=True):
+        bases = by[g]["bases"]
+        assert [b["label"] for b in bases] == ["wall"] and by[g]["status"] == "ok"
+        assert bases[0]["guid"] == truth.walls[wall][0]
+        assert bases[0]["distance"] == pytest.approx(0.05, abs=2e-3)  # across the bracket gap
+    assert {gi for gl in d["goals"] for gi in gl["items"]} == set(guids)
+    floors = {(i["floor"]["guid"], i["floor"]["source"], round(i["floor"]["z"], 6)) for i in d["items"]}
+    assert floors == {(truth.floor[0], "slab", 0.0)} and len(d["floors"]) == 1
+    assert {g["floor_z"] for g in d["goals"]} == {0.0}
+
+
+def test_generated_twin_of_elektro_ifc2x3_outlets_without_walls(bin_dir: Path, tmp_path: Path,
+                                                                 monkeypatch: pytest.MonkeyPatch) -> None:
+    """What test_elektro_outlets_have_no_base checks on the shared model, on a generated one: an
+    IFC2X3 services model of outlets (IfcFlowTerminal typed IfcOutletType) and nothing to host them
+    is refused with the no-base exit code, naming the objects and their type."""
+    import ifcopenshell
+    import ifcopenshell.api.aggregate
+    import ifcopenshell.api.context
+    import ifcopenshell.api.geometry
+    import ifcopenshell.api.owner.settings
+    import ifcopenshell.api.project
+    import ifcopenshell.api.root
+    import ifcopenshell.api.spatial
+    import ifcopenshell.api.type
+    import ifcopenshell.api.unit
+
+    f = ifcopenshell.api.project.create_file(version="IFC2X3")
+    # IFC2X3 requires an owner history on every rooted entity: an authoring user and application.
+    org = f.createIfcOrganization(None, "bimproj")
+    user = f.createIfcPersonAndOrganization(f.createIfcPerson(None, "Test", None), org)
+    app = f.createIfcApplication(org, "1", "bimproj tests", "bimproj-tests")
+    monkeypatch.setattr(ifcopenshell.api.owner.settings, "get_user", lambda _f: user)
+    monkeypatch.setattr(ifcopenshell.api.owner.settings, "get_application", lambda _f: app)
+    root = ifcopenshell.api.root
+    project = root.create_entity(f, ifc_class="IfcProject", name="services")
+    ifcopenshell.api.unit.assign_unit(f, units=[f.createIfcSIUnit(None, "LENGTHUNIT", "MILLI", "METRE")])
+    body = ifcopenshell.api.context.add_context(f, context_type="Model")
+    body = ifcopenshell.api.context.add_context(f, context_type="Model", context_identifier="Body",
+                                                target_view="MODEL_VIEW", parent=body)
+    site = root.create_entity(f, ifc_class="IfcSite", name="Site")
+    building = root.create_entity(f, ifc_class="IfcBuilding", name="Building")
+    storey = root.create_entity(f, ifc_class="IfcBuildingStorey", name="EG")
+    ifcopenshell.api.aggregate.assign_object(f, products=[site], relating_object=project)
+    ifcopenshell.api.aggregate.assign_object(f, products=[building], relating_object=site)
+    ifcopenshell.api.aggregate.assign_object(f, products=[storey], relating_object=building)
+    otype = root.create_entity(f, ifc_class="IfcOutletType", name="Steckdose", predefined_type="POWEROUTLET")
+    outlets = []
+    for i in range(3):
+        e = root.create_entity(f, ifc_class="IfcFlowTerminal", name=f"Steckdose {i + 1}")
+        axis = f.createIfcAxis2Placement3D(f.createIfcCartesianPoint([1000.0 * i, 0.0, 300.0]), None, None)
+        e.ObjectPlacement = f.createIfcLocalPlacement(None, axis)
+        rep = ifcopenshell.api.geometry.add_wall_representation(f, context=body, length=86.0, height=86.0, thickness=40.0)
+        ifcopenshell.api.geometry.assign_representation(f, product=e, representation=rep)
+        ifcopenshell.api.spatial.assign_container(f, products=[e], relating_structure=storey)
+        outlets.append(e)
+    ifcopenshell.api.type.assign_type(f, related_objects=outlets, relating_type=otype, should_map_representations=False)
+    model = tmp_path / "services.ifc"
+    f.write(str(model))
+    args = [a for e in outlets for a in ("--guid", str(e.GlobalId))]
+    r = cli(bin_dir, "plan", str(model), *args, "--out", str(tmp_path / "e"), cache=tmp_path / "cache")
+    assert r.returncode == EXIT_NO_BASE, r.stderr
+    line = one_error_line(r)
+    assert "no base surface for any of the 3 selected object(s): the model has no candidate base element" in line
+    assert str(outlets[0].GlobalId) in line and "IfcOutletType" in line
+
+
 def test_inches_model_plans_the_day_in_metres(bin_dir: Path, shared_ifc: Path, pcache: Path, tmp_path: Path) -> None:
     model = shared_ifc / "construction_scheduling_task.ifc"
     # default robot: the partition line on the floor is out of view -> its own exit code, plan.json explains

@@ -63,6 +63,16 @@ class LabParams:
     #: the file's length unit (every other field stays in metres): "METRE", "MILLIMETRE" or "INCH",
     #: the units authoring tools write, so unit handling is tested without a third-party model
     length_unit: str = "METRE"
+    #: PredefinedType of the floor and the ceiling slab: ("BASESLAB", "ROOF") is how authoring tools
+    #: write a one-storey building whose ceiling is the roof (the floor must still be the base slab)
+    slab_types: tuple[str, str] = ("FLOOR", "FLOOR")
+    #: optional, in the layout task too: 0.6 x 0.6 x 0.05 m ceiling diffusers (IfcAirTerminal,
+    #: DIFFUSER) hanging from the ceiling, centred at each (x, y) [m]
+    ceiling_diffusers: tuple[tuple[float, float], ...] = ()
+    #: optional, in the layout task too: 1.0 x 0.6 x 0.1 m radiators (IfcSpaceHeater) on brackets,
+    #: (wall, centre along the wall from its west/south end, gap to the wall face) [-, m, m], 0.15 m
+    #: above the floor: a layout base found across a real gap (the planner's standoff pass)
+    heaters: tuple[tuple[str, float, float], ...] = ()
 
 
 #: metres per unit of each length unit the generator can write
@@ -229,8 +239,10 @@ def generate_lab(path: str | os.PathLike[str] | None = None, params: LabParams |
         e, box = b.box_element("IfcWall", f"wall-{k}", f"Wall {k}", lo, hi, predefined="SOLIDWALL")
         wall_ents[k] = e
         walls[k] = (str(e.GlobalId), box, plane(n, pt))
-    fl, flbox = b.box_element("IfcSlab", "floor", "Floor slab", (-t, -t, -s), (W + t, D + t, 0), predefined="FLOOR")
-    ce, cebox = b.box_element("IfcSlab", "ceiling", "Ceiling slab", (-t, -t, H), (W + t, D + t, H + s), predefined="FLOOR")
+    fl, flbox = b.box_element("IfcSlab", "floor", "Floor slab", (-t, -t, -s), (W + t, D + t, 0),
+                              predefined=p.slab_types[0])
+    ce, cebox = b.box_element("IfcSlab", "ceiling", "Ceiling slab", (-t, -t, H), (W + t, D + t, H + s),
+                              predefined=p.slab_types[1])
 
     def hosted(kind: str, key: str, wall: str, lo: list[float], hi: list[float], panel_lo: list[float],
                panel_hi: list[float]) -> tuple[str, Box]:
@@ -280,6 +292,22 @@ def generate_lab(path: str | os.PathLike[str] | None = None, params: LabParams |
         if not (x1 > x0 and y1 > y0 and 0 < top <= H):
             raise ValueError("partition: expected x0 < x1, y0 < y1 and 0 < top <= height")
         el, _ = b.box_element("IfcWall", "partition", "Partition", (x0, y0, 0.0), (x1, y1, top), predefined="PARTITIONING")
+        extra.append(el)
+    for i, (dx, dy) in enumerate(p.ceiling_diffusers):
+        el, _ = b.box_element("IfcAirTerminal", f"diffuser-{i + 1}", f"Diffuser {i + 1}", (dx - 0.3, dy - 0.3, H - 0.05),
+                              (dx + 0.3, dy + 0.3, H), predefined="DIFFUSER")
+        extra.append(el)
+    for i, (wall, along, gap) in enumerate(p.heaters):
+        # (lo, hi) of a 1.0 m wide, 0.6 m high, 0.1 m deep body, `gap` off the wall's inner face
+        lo_hi = {"north": ((along - 0.5, D - gap - 0.1), (along + 0.5, D - gap)),
+                 "south": ((along - 0.5, gap), (along + 0.5, gap + 0.1)),
+                 "west": ((gap, along - 0.5), (gap + 0.1, along + 0.5)),
+                 "east": ((W - gap - 0.1, along - 0.5), (W - gap, along + 0.5))}
+        if wall not in lo_hi or not 0 <= gap < 0.5:
+            raise ValueError("heaters: (north|south|west|east, along, gap) with 0 <= gap < 0.5 m")
+        (x0, y0), (x1, y1) = lo_hi[wall]
+        el, _ = b.box_element("IfcSpaceHeater", f"heater-{i + 1}", f"Radiator {i + 1}", (x0, y0, 0.15), (x1, y1, 0.75),
+                              predefined="RADIATOR")
         extra.append(el)
     typ.assign_type(f, related_objects=obj_ents[:2], relating_type=outlet_type, should_map_representations=False)
     typ.assign_type(f, related_objects=[obj_ents[2]], relating_type=grille_type, should_map_representations=False)
