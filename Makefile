@@ -18,7 +18,7 @@ PY := $(CURDIR)/$(VENV)/bin/python
 REQS := bindings/python/requirements.txt
 DEPS_STAMP := $(BUILD)/.deps-build-ok
 
-.PHONY: all help setup build test demo install bench reliability deb package-test clean
+.PHONY: all help setup build test demo scenarios install bench reliability deb package-test clean
 
 all: build
 
@@ -28,6 +28,8 @@ help:
 	@echo "make demo       build, then run the paper's lab experiment end to end in a private network namespace"
 	@echo "                (plan -> publish -> bimprojd + sim -> bimproj run); Table 1 + IoU, report in $(BUILD)/demo/"
 	@echo "                SCENARIO=config/scenarios/X.yaml runs another scenario"
+	@echo "make scenarios  build, then run every shipped scenario (config/scenarios/) against bimprojd and judge each"
+	@echo "                by the thresholds in its file: $(BUILD)/scenarios/summary.md (SCENARIOS=\"a.yaml b.yaml\" for some)"
 	@echo "make bench      run the benchmarks; JSON results in $(BUILD)/bench/results.json"
 	@echo "make reliability  fuzz targets + the bad-files corpus, measured: $(BUILD)/reliability/report.json, report.md"
 	@echo "                (FUZZ_RUNS=N executions per fuzz target, default 20000)"
@@ -67,6 +69,11 @@ test: setup $(BUILD)/.deps-test-ok $(BUILD)/build.ninja
 SCENARIO ?= config/scenarios/lab.yaml
 demo: build
 	@BUILD=$(BUILD) tools/demo.sh $(SCENARIO)
+
+# Minutes (about a minute per scenario on 2 cores): not part of `make test`, which runs the lab.
+scenarios: build
+	@BIMPROJ_LIBRARY=$(CURDIR)/$(BUILD)/lib/libbimproj.so.0 BIMPROJ_LCMTYPES_DIR=$(CURDIR)/$(BUILD)/python/bimproj \
+	  PYTHONPATH=$(CURDIR)/bindings/python $(PY) tools/run-scenarios.py $(BUILD) $(SCENARIOS)
 
 # Optional peers of the benchmarks (Open3D): their own venv, a failed install is reported
 # by the benchmark as skipped rather than failing `make bench`.

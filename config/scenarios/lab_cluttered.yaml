@@ -16,14 +16,18 @@ deviations:
       - {center: [5.5, 2.6], size: [0.5, 0.8, 0.6], yaw_deg: 20}
       - {center: [0.5, 1.2], size: [0.6, 0.8, 0.9]}
       - {center: [1.2, 1.9], size: [0.7, 0.7, 1.2], yaw_deg: 35}
-      - {center: [3.2, 3.3], size: [0.6, 0.6, 0.7], yaw_deg: 60}
+      - {center: [4.4, 2.0], size: [0.6, 0.6, 0.7], yaw_deg: 60}
   - {type: door, role: door, state: open}
 seed: 3
 time_limit_s: 900
 # Clutter is not in the BIM, so its planes must stay unmatched and out of the fit. The random
-# twelve boxes of earlier revisions blocked every path to g1; these are placed by hand.
-# Measured on the commit that landed these lines (lockstep, seed as above): PASS. Two stands:
-# dist max 1.44 / 0.50 mm, pose 0.61 / 0.38 mm, projector error 0.77 / 1.55 mm.
+# twelve boxes of earlier revisions blocked every path to g1; these are placed by hand (the one at
+# (4.4, 2.0) stood at (3.2, 3.3) until the planner's stand for the sockets moved onto it with the
+# body pitch of issue 11). The stack at (2.0, 4.5) hides Socket 1 from every stand: no light
+# reaches it (IoU 0), which is what a real site does; the thresholds are the re-localisation's.
+# Measured on the commit that landed these lines (lockstep, seed as above, `make scenarios`):
+# PASS. Two stands: dist max 1.49 / 1.27 mm, pose 1.01 / 1.01 mm, projector error 1.60 /
+# 1.34 mm; IoU Socket 2 95.7 %, Grille 99.0 %, Socket 1 0 % (hidden).
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}

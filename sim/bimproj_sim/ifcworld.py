@@ -31,7 +31,7 @@ F = np.ndarray
 
 GLASS_CLASSES = ("IfcWindow",)
 BASE_LABELS = (Label.WALL, Label.FLOOR, Label.CEILING, Label.SLAB, Label.COLUMN, Label.COVERING)
-GENERATED = ("lab", "hall", "symmetric", "corridor", "stacked")
+GENERATED = ("lab", "hall", "symmetric", "corridor", "stacked", "mirrored")
 
 
 class WorldError(ValueError):

@@ -53,6 +53,23 @@ class Room:
     slab_thickness: float = 0.2
     storeys: int = 1  # identical storeys stacked, one slab between each two
     object_storey: int = 0  # the storey (0 = lowest) whose copy of `objects` is laid out
+    x0: float = 0.0  # where its interior corner is along x in a house of several units [m]
+    space: bool = False  # an IfcSpace fills it (what the plan's work zone is made from)
+    layout: bool = True  # its objects are in the layout task (one unit of a house holds the day's work)
+
+
+def mirrored(r: Room, name: str, x0: float, *, layout: bool) -> Room:
+    """``r`` reflected across a vertical plane along y (west and east swap; positions along the
+    south and north walls count from the other end): the twin unit of a semi-detached house."""
+    def u(wall: str, u0: float, width: float) -> tuple[str, float]:
+        w = {"west": "east", "east": "west"}.get(wall, wall)
+        return w, (r.width - u0 - width if wall in ("south", "north") else u0)
+
+    holes = tuple(Hole(h.kind, *u(h.wall, h.u, h.width), h.width, h.sill, h.height) for h in r.holes)
+    objs = tuple(Obj(o.ifc_class, o.name, *u(o.wall, o.u, 0.0), o.z, o.size) for o in r.objects)
+    cols = tuple((r.width - cx, cy, sx, sy) for cx, cy, sx, sy in r.columns)
+    return Room(name, r.width, r.depth, r.height, holes, cols, objs, r.wall_thickness, r.slab_thickness, r.storeys,
+                r.object_storey, x0, r.space, layout)
 
 
 SOCKET = (0.086, 0.086, 0.04)
@@ -83,13 +100,28 @@ ROOMS = {
                               Obj("IfcAirTerminal", "Grille", "north", 12.5, 2.2, GRILLE))),
 }
 
+# A semi-detached house: two units of 6 x 5 x 2.7 m, each the other's mirror image across the
+# party wall (two 0.2 m leaves), each with its entrance door south, a window in its outer gable
+# and one north, an IfcSpace and the same socket and grille. The day's layout is in the east unit
+# only. Seen from inside, a unit is its twin reflected — no rigid motion maps one onto the other
+# except through where the openings are, so it is the plan's work zone (the east unit's space)
+# and the openings that must tell them apart.
+_UNIT = Room("unit-w", 6.0, 5.0, 2.7, holes=(Hole("door", "south", 1.0, 1.0, 0.0, 2.1),
+                                             Hole("window", "west", 1.5, 1.2, 0.9, 1.2),
+                                             Hole("window", "north", 3.5, 1.2, 0.9, 1.2)),
+             objects=(Obj("IfcOutlet", "Socket", "north", 2.0, 0.3, SOCKET),
+                      Obj("IfcAirTerminal", "Grille", "east", 2.5, 2.2, GRILLE)),
+             space=True, layout=False)
+HOUSES = {"mirrored": (_UNIT, mirrored(_UNIT, "unit-e", 6.0 + 2 * 0.2, layout=True))}
+
 
 def write(kind: str, path: Path) -> None:
-    """Write room ``kind`` (a key of ROOMS) as IFC4 to ``path``."""
+    """Write room or house ``kind`` (a key of ROOMS or HOUSES) as IFC4 to ``path``."""
     import ifcopenshell.api.aggregate as agg
     from bimproj.planning import labmodel
 
-    r = ROOMS[kind]
+    units = HOUSES.get(kind) or (ROOMS[kind],)
+    r = units[0]
     b = labmodel._Builder(labmodel.LabParams(width=r.width, depth=r.depth, height=r.height))
     f = b.f
     objs: list[Any] = []
@@ -104,7 +136,8 @@ def write(kind: str, path: Path) -> None:
             agg.assign_object(f, products=[st], relating_object=b.building)
             st.ObjectPlacement = b.placement(b.building.ObjectPlacement, (0.0, 0.0, z))
             b.storey = st
-        objs += _storey(b, r, f"{r.name}-s{level}" if r.storeys > 1 else r.name, level)
+        for u in units:
+            objs += _storey(b, u, f"{u.name}-s{level}" if u.storeys > 1 else u.name, level)
     b.storey = first_storey
     _schedule(f, objs)
     f.write(str(path))
@@ -112,17 +145,23 @@ def write(kind: str, path: Path) -> None:
 
 def _storey(b: Any, r: Room, n: str, level: int) -> list[Any]:
     """One storey's room in ``b.storey``; returns its layout objects (those of ``r.object_storey``)."""
+    import ifcopenshell.api.aggregate as agg
     import ifcopenshell.api.feature as feat
 
     f = b.f
     W, D, H, t, s = r.width, r.depth, r.height, r.wall_thickness, r.slab_thickness
+
+    def box_element(cls: str, key: str, name: str, lo: Any, hi: Any, **kw: Any) -> tuple[Any, Any]:
+        """b.box_element with the unit's corner at (x0, 0) of the storey."""
+        return b.box_element(cls, key, name, (lo[0] + r.x0, *lo[1:]), (hi[0] + r.x0, *hi[1:]), **kw)
+
     spans = {"south": ((-t, -t, 0), (W + t, 0, H)), "north": ((-t, D, 0), (W + t, D + t, H)),
              "west": ((-t, 0, 0), (0, D, H)), "east": ((W, 0, 0), (W + t, D, H))}
-    walls = {k: b.box_element("IfcWall", f"{n}-wall-{k}", f"Wall {k}", lo, hi, predefined="SOLIDWALL")[0]
+    walls = {k: box_element("IfcWall", f"{n}-wall-{k}", f"Wall {k}", lo, hi, predefined="SOLIDWALL")[0]
              for k, (lo, hi) in spans.items()}
     if level == 0:
-        b.box_element("IfcSlab", f"{n}-floor", "Floor slab", (-t, -t, -s), (W + t, D + t, 0), predefined="FLOOR")
-    b.box_element("IfcSlab", f"{n}-ceiling", "Ceiling slab" if level + 1 < r.storeys or r.storeys == 1 else "Roof slab",
+        box_element("IfcSlab", f"{n}-floor", "Floor slab", (-t, -t, -s), (W + t, D + t, 0), predefined="FLOOR")
+    box_element("IfcSlab", f"{n}-ceiling", "Ceiling slab" if level + 1 < r.storeys or r.storeys == 1 else "Roof slab",
                   (-t, -t, H), (W + t, D + t, H + s), predefined="FLOOR")
 
     def across(wall: str, u0: float, u1: float, d0: float, d1: float, z0: float, z1: float) -> tuple[list[float], list[float]]:
@@ -139,27 +178,31 @@ def _storey(b: Any, r: Room, n: str, level: int) -> list[Any]:
     for k, h in enumerate(r.holes):
         key = f"{n}-{h.kind}-{k + 1}"
         lo, hi = across(h.wall, h.u, h.u + h.width, -e, t + e, h.sill, h.sill + h.height)
-        opening, _ = b.box_element("IfcOpeningElement", f"{key}-opening", f"{key} opening", lo, hi,
+        opening, _ = box_element("IfcOpeningElement", f"{key}-opening", f"{key} opening", lo, hi,
                                    predefined="OPENING", contained=False)
         feat.add_feature(f, feature=opening, element=walls[h.wall])
         half = 0.02 if h.kind == "door" else 0.01
         plo, phi = across(h.wall, h.u, h.u + h.width, t / 2 - half, t / 2 + half, h.sill, h.sill + h.height)
         cls = "IfcDoor" if h.kind == "door" else "IfcWindow"
-        el, _ = b.box_element(cls, key, f"{h.kind.capitalize()} {k + 1}", plo, phi,
+        el, _ = box_element(cls, key, f"{h.kind.capitalize()} {k + 1}", plo, phi,
                               predefined="DOOR" if h.kind == "door" else "WINDOW")
         el.OverallWidth, el.OverallHeight = h.width, h.height
         feat.add_filling(f, opening=opening, element=el)
     for k, (cx, cy, sx, sy) in enumerate(r.columns):
-        b.box_element("IfcColumn", f"{n}-column-{k + 1}", f"Column {k + 1}", (cx - sx / 2, cy - sy / 2, 0),
+        box_element("IfcColumn", f"{n}-column-{k + 1}", f"Column {k + 1}", (cx - sx / 2, cy - sy / 2, 0),
                       (cx + sx / 2, cy + sy / 2, H), predefined="COLUMN")
     objs: list[Any] = []
     for k, o in enumerate(r.objects):
         w, hh, dep = o.size
         lo, hi = across(o.wall, o.u - w / 2, o.u + w / 2, -dep, 0.0, o.z - hh / 2, o.z + hh / 2)
-        el, _ = b.box_element(o.ifc_class, f"{n}-object-{k + 1}", o.name, lo, hi,
+        el, _ = box_element(o.ifc_class, f"{n}-object-{k + 1}", o.name, lo, hi,
                               predefined="POWEROUTLET" if o.ifc_class == "IfcOutlet" else "GRILLE")
-        if level == r.object_storey:
+        if level == r.object_storey and r.layout:
             objs.append(el)
+    if r.space:
+        space, _ = box_element("IfcSpace", f"{n}-space", f"Unit {n}", (0, 0, 0), (W, D, H), predefined="INTERNAL",
+                               contained=False)
+        agg.assign_object(f, products=[space], relating_object=b.storey)
     return objs
 
 

@@ -18,12 +18,13 @@ import numpy as np
 import yaml
 
 LIDAR_PROFILES = ("os1-32", "os1-64", "os1-128")
-DEVIATIONS = ("wall_moved", "wall_missing", "clutter", "door")
-GENERATED_MODELS = ("lab", "hall", "symmetric", "corridor", "stacked")
+DEVIATIONS = ("wall_moved", "wall_missing", "clutter", "door", "walls_jitter")
+GENERATED_MODELS = ("lab", "hall", "symmetric", "corridor", "stacked", "mirrored")
 # Keys each deviation type takes; an element is named by exactly one of guid, name or role.
 _REF = {"guid", "name", "role"}
 _DEVIATION_KEYS = {"wall_moved": {"type", "offset_m"} | _REF, "wall_missing": {"type"} | _REF,
-                   "door": {"type", "state"} | _REF, "clutter": {"type", "count", "boxes"}}
+                   "door": {"type", "state"} | _REF, "clutter": {"type", "count", "boxes"},
+                   "walls_jitter": {"type", "few_cm_m", "large_count", "large_m"}}
 
 
 class ScenarioError(ValueError):
@@ -298,6 +299,15 @@ def _deviations(devs: Any) -> list[dict[str, Any]]:
             _num(d, "offset_m", 0, f"deviations[{i}]", lo=-1.0, hi=1.0)
         if d["type"] == "door" and d.get("state") not in ("open", "closed"):
             raise ScenarioError(f"deviations[{i}]: door state must be open or closed")
+        if d["type"] == "walls_jitter":
+            where = f"deviations[{i}]"
+            _num(d, "few_cm_m", 0.02, where, lo=0.0, hi=0.2)
+            c = d.get("large_count", 0)
+            if isinstance(c, bool) or not isinstance(c, int) or not 0 <= c <= 50:
+                raise ScenarioError(f"{where}.large_count: expected an integer 0-50, got {c!r}")
+            lm = _vec(d.get("large_m", [0.05, 0.10]), 2, f"{where}.large_m")
+            if not 0 <= lm[0] <= lm[1] <= 1.0:
+                raise ScenarioError(f"{where}.large_m: expected [min, max] with 0 <= min <= max <= 1 m")
         if d["type"] == "clutter":
             c = d.get("count", 0)
             if isinstance(c, bool) or not isinstance(c, int):

@@ -154,6 +154,28 @@ def apply_deviations(world: World, deviations: list[dict[str, Any]], rng: np.ran
             k = world.element_index(guid)
             world.elements[k].vertices = world.elements[k].vertices + off
             world.true_offsets[guid] = world.true_offsets.get(guid, np.zeros(3)) + off
+        elif kind == "walls_jitter":
+            # As built, no wall is quite where it was drawn: each one moved along its normal by a
+            # random amount up to `few_cm_m`, `large_count` of them (at random) by `large_m`.
+            walls = sorted({srf.guid for srf in world.site_map if srf.label == Label.WALL} &
+                           {e.guid for e in world.elements})
+            few = float(d.get("few_cm_m", 0.02))
+            lo_l, hi_l = (float(v) for v in d.get("large_m", (0.05, 0.10)))
+            n_large = min(int(d.get("large_count", 0)), len(walls))
+            large = {int(k) for k in rng.choice(len(walls), size=n_large, replace=False)} if n_large else set()
+            offsets: dict[str, float] = {}
+            for k, guid in enumerate(walls):
+                mag = rng.uniform(lo_l, hi_l) if k in large else rng.uniform(0.0, few)
+                off_m = float(mag * rng.choice([-1.0, 1.0]))
+                n = world.inward.get(guid)
+                if n is None:
+                    n = world.site_map.find(guid).normal
+                off = np.asarray(n, float) * off_m
+                e = world.elements[world.element_index(guid)]
+                e.vertices = e.vertices + off
+                world.true_offsets[guid] = world.true_offsets.get(guid, np.zeros(3)) + off
+                offsets[guid] = round(off_m, 4)
+            d = {**d, "offsets_m": offsets}
         elif kind == "wall_missing":
             k = world.element_index(d["guid"])
             world.removed.add(d["guid"])

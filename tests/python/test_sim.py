@@ -446,6 +446,56 @@ def test_scorer_sees_a_pose_error_of_stroked_outlines(lab: world.World, lab_ifc)
 # ----------------------------------------------------------------------------- world, robot
 
 
+def test_walls_jitter_moves_every_wall_and_a_few_far(lab: world.World) -> None:
+    """As built, no wall is where it was drawn: each moves along its normal by up to few_cm_m,
+    large_count of them by large_m; the design (site map) is untouched; the same seed, the same
+    building."""
+    from bimproj import Label
+
+    before = [(s.guid, s.offset) for s in lab.site_map]
+    walls = {s.guid for s in lab.site_map if s.label == Label.WALL}
+    dev = {"type": "walls_jitter", "few_cm_m": 0.02, "large_count": 1, "large_m": [0.05, 0.10]}
+    world.apply_deviations(lab, [dev], np.random.default_rng(4))
+    assert [(s.guid, s.offset) for s in lab.site_map] == before
+    offs = lab.deviations[-1]["offsets_m"]
+    assert set(offs) == walls and len(walls) == 4
+    mags = sorted(abs(v) for v in offs.values())
+    assert all(m <= 0.02 for m in mags[:-1]) and 0.05 <= mags[-1] <= 0.10, offs
+    assert {math.copysign(1, v) for v in offs.values()} == {-1.0, 1.0} or len(walls) < 3  # both ways
+    for g, v in offs.items():
+        n = lab.inward[g]
+        assert np.allclose(lab.true_offsets[g], n * v, atol=1e-4)
+        e = lab.elements[lab.element_index(g)]
+        assert e.vertices is not None
+    again = ifcworld.from_ifc(lab.model_path, "lab", None, LAB_DATE)
+    world.apply_deviations(again, [dev], np.random.default_rng(4))
+    assert again.deviations[-1]["offsets_m"] == offs
+
+
+def test_mirrored_house_units_are_each_others_mirror_image(tmp_path: Path) -> None:
+    """rooms.HOUSES["mirrored"]: two units, one the reflection of the other across the party wall,
+    each with its IfcSpace; only the east unit's objects are in the day's task."""
+    from bimproj.planning.ifcmodel import load_model
+    from bimproj.planning.schedule import read_schedule
+    from bimproj_sim import rooms
+
+    path = tmp_path / "house.ifc"
+    rooms.write("mirrored", path)
+    m = load_model(path)
+    spaces = sorted(str(s.Name) for s in m.file.by_type("IfcSpace"))
+    assert spaces == ["Unit unit-e", "Unit unit-w"]
+    assert all(s.Decomposes[0].RelatingObject.is_a("IfcBuildingStorey") for s in m.file.by_type("IfcSpace"))
+    axis = (6.0 + 6.4) / 2  # the party wall's middle
+    def xs(cls: str) -> list[tuple[float, float]]:
+        return sorted((round(float(e.bounds[0][0]), 3), round(float(e.bounds[1][0]), 3)) for e in m if e.ifc_class == cls)
+    for cls in ("IfcDoor", "IfcWindow", "IfcWall", "IfcOutlet", "IfcAirTerminal"):
+        spans = xs(cls)
+        mirrored = sorted((round(2 * axis - hi, 3), round(2 * axis - lo, 3)) for lo, hi in spans)
+        assert spans == mirrored, (cls, spans)
+    sel = read_schedule(m.file).select(rooms.TASK_DATE)
+    assert len(sel.products) == 2 and all(m.element(p.guid).bounds[0][0] >= 6.4 - 1e-9 for p in sel.products)
+
+
 def test_deviations_on_the_ifc_lab_change_only_the_as_built_mesh(lab: world.World, lab_ifc) -> None:
     truth = lab_ifc[2]
     before = [(s.guid, s.offset) for s in lab.site_map]
@@ -601,6 +651,10 @@ def _write(tmp: Path, text: str) -> Path:
     ("model: MODEL\ndeviations: [{type: door, role: door, state: ajar}]\n", "door state must be open or closed"),
     ("model: MODEL\ndeviations: [{type: clutter, count: 2, colour: red}]\n", "unknown key(s) colour for clutter"),
     ("model: MODEL\ndeviations: [{type: wall_missing, role: window}]\n", "has no as-built geometry"),
+    ("model: MODEL\ndeviations: [{type: walls_jitter, few_cm_m: 0.5}]\n", "deviations[0].few_cm_m: must be <= 0.2"),
+    ("model: MODEL\ndeviations: [{type: walls_jitter, large_count: 1.5}]\n", "deviations[0].large_count: expected an integer 0-50"),
+    ("model: MODEL\ndeviations: [{type: walls_jitter, large_m: [0.1, 0.05]}]\n", "deviations[0].large_m: expected [min, max]"),
+    ("model: MODEL\ndeviations: [{type: walls_jitter, guid: X}]\n", "unknown key(s) guid for walls_jitter"),
     ("model: MODEL\nodometry: {random_map_frame: maybe}\n", "odometry.random_map_frame: expected true or false"),
     ("model: MODEL\ndaemon: {cfg: {}}\n", "daemon: unknown key(s) cfg"),
     ("model: MODEL\ndaemon: {config: {icp: 1}}\n", "daemon.config: 'icp' is not a bimprojd.conf key"),
@@ -682,7 +736,8 @@ def test_missing_scenario_file(tmp_path: Path, bin_dir: Path) -> None:
 def test_shipped_scenarios_load() -> None:
     names = {scenario.load(f).name for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
     assert {"lab", "hall_far_oblique", "lab_cluttered", "lab_moved_wall", "symmetric_room", "corridor",
-            "lab_upper_storey", "stacked_storeys", "stacked_storeys_site", "explore_from_wall"} <= names
+            "lab_upper_storey", "stacked_storeys", "stacked_storeys_site", "explore_from_wall", "mirrored_house",
+            "mirrored_house_off_plan"} <= names
 
 
 def test_fast_scan_encoder_is_byte_identical(lab: world.World) -> None:
@@ -1372,6 +1427,13 @@ def test_shipped_scenarios_carry_relocalization_thresholds() -> None:
             assert s.thresholds["relocalization"] == sc["lab"].thresholds["relocalization"]
         elif name == "corridor":  # no end wall in view: every stand must be refused, never projected from
             assert s.thresholds["relocalization"] == {"refused": "degenerate"}
+        elif name == "mirrored_house_off_plan":  # walls 5-10 cm off in view: refuse rather than light off
+            assert s.thresholds["relocalization"] == {"refused": "poor_fit"}
+            assert s.thresholds["alignment"]["matched_wrong"] == {"max": 0}
+        elif name == "mirrored_house":  # every wall up to 2 cm off: the as-built tolerance's targets
+            assert s.thresholds["relocalization"] == {"dist_mean_m": {"max": 0.005}, "dist_max_m": {"max": 0.010},
+                                                      "projector_err_mm_max": {"max": 6.0}}
+            assert s.thresholds["alignment"]["matched_wrong"] == {"max": 0}
         else:
             assert set(s.thresholds["relocalization"]) >= {"dist_mean_m", "dist_max_m", "projector_err_mm_max"}, name
 
