@@ -296,6 +296,7 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"reloc.sweeps", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 100, &c.reloc_sweeps, e); }},
       {"reloc.max_attempts", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 100, &c.reloc_max_attempts, e); }},
       {"reloc.max_motion_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 1, &c.reloc_max_motion_m, e); }},
+      {"reloc.max_creep_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.002, 1, &c.reloc_max_creep_m, e); }},
       {"reloc.voxel_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 0.3, &c.reloc_voxel_m, e); }},
       {"reloc.inlier_distance_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.005, 0.5, &c.reloc_inlier_distance_m, e); }},
       {"reloc.min_inlier_ratio", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.reloc_min_inlier_ratio, e); }},

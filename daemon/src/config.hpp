@@ -39,6 +39,10 @@ struct Config {
   int64_t reloc_sweeps = 3;                ///< static-scan sweeps collected before re-localising
   int64_t reloc_max_attempts = 2;          ///< static scans tried per stand before FAULT
   double reloc_max_motion_m = 0.01;        ///< odometry motion during collection that restarts it [m]
+  /// Odometry pose change since the accepted re-localisation (m, plus rad at 1 m) that voids it
+  /// while projecting, whatever the twist says. Above a legged base's settling creep (~1 cm),
+  /// below a push or an odometry jump; within it the odometry carries the small motion.
+  double reloc_max_creep_m = 0.03;
   double reloc_voxel_m = 0.07;             ///< finest registration voxel [m]
   double reloc_inlier_distance_m = 0.045;  ///< |point-to-plane| of an inlier [m]
   double reloc_min_inlier_ratio = 0.4;     ///< fewer inliers: poor fit

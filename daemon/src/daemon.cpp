@@ -1103,13 +1103,35 @@ void Daemon::step_motion() {
       static_scan_ = StaticScan{};
       static_sweeps_ = 0;
     }
-  } else if (state_ == State::kProjecting && !stationary()) {
-    // Any motion voids the re-localisation of this stand; collect a new static scan.
-    reloc_ok_ = false;
-    static_scan_ = StaticScan{};
-    static_sweeps_ = 0;
-    set_state(State::kRelocalizing, "robot moved while projecting");
+  } else if (state_ == State::kProjecting) {
+    // Any motion voids the re-localisation of this stand; collect a new static scan. Motion is
+    // what the twist says and also what the pose did: one fast message lost or rejected (out of
+    // order) hides a push from the twist, and an odometry that jumps moves the pose the layout
+    // is drawn for without any twist at all.
+    double dist = 0, angle = 0;
+    const bool moved = moved_since_reloc(&dist, &angle);
+    if (!stationary() || moved) {
+      reloc_ok_ = false;
+      static_scan_ = StaticScan{};
+      static_sweeps_ = 0;
+      if (moved) {
+        logf(SD_NOTICE, "odometry pose moved %.1f mm / %.3f deg since the re-localisation at %s: re-localising",
+             dist * 1e3, angle * 180 / M_PI, goal_id_.c_str());
+        set_state(State::kRelocalizing, "pose moved while projecting");
+      } else {
+        set_state(State::kRelocalizing, "robot moved while projecting");
+      }
+    }
   }
+}
+
+bool Daemon::moved_since_reloc(double* dist_m, double* angle_rad) const {
+  double inv[16], D[16];
+  bimproj_transform_inverse(T_map_base_reloc_, inv);
+  bimproj_transform_compose(inv, T_map_base_, D);
+  const double I[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  bimproj_transform_distance(I, D, angle_rad, dist_m);
+  return *dist_m + *angle_rad > cfg_.reloc_max_creep_m;
 }
 
 // One sweep of the static scan. The loop only calls this while the odometry says stationary;
@@ -1210,6 +1232,7 @@ void Daemon::finish_relocalize() {
   accept_alignment(r.T_bim_map, align_score_, align_runner_up_, planes_detected_, planes_matched_,
                    AlignmentSource::kRelocalized);
   reloc_ok_ = true;
+  std::copy(T_map_base_, T_map_base_ + 16, T_map_base_reloc_);
   if (rg && !rg->lit_us) {
     rg->relocalized_us = now_us_;
     rg->relocalize_s = reloc_s;

@@ -193,6 +193,11 @@ class Daemon {
   int64_t reloc_attempts_ = 0;    // since start (RELOCALIZATION.attempt)
   int64_t stand_attempts_ = 0;    // at this stand
   bool reloc_ok_ = false;
+  // The odometry pose when the stand was re-localised: a pose that has since moved more than
+  // reloc.max_creep_m voids it even when no odometry twist said so (a push whose one fast
+  // message was lost, an odometry that jumped).
+  double T_map_base_reloc_[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  bool moved_since_reloc(double* dist_m, double* angle_rad) const;
   double reloc_rmse_ = 0, reloc_inlier_ratio_ = 0;
 
   std::unique_ptr<LayoutRenderer> renderer_;

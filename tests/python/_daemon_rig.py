@@ -595,6 +595,33 @@ def light_up(bin_dir: Path, work: Path, extra_conf: str = "") -> tuple[Rig, Call
     return rig, stand, relocalize
 
 
+def scenario_pose_jump_without_twist_voids_the_stand(bin_dir: Path, work: Path) -> None:
+    """An odometry pose that moves while its twist says stationary (a push whose one fast message
+    was lost, an odometry jump): beyond reloc.max_creep_m (3 cm) it voids the re-localisation,
+    the projector goes dark and a new static scan is collected; a settling creep below it does not."""
+    rig, stand, relocalize = light_up(bin_dir, work)
+    t = {"t": 0}
+
+    def hold(seconds: float, x: float, y: float) -> None:
+        end = time.monotonic() + seconds
+        while time.monotonic() < end:
+            t["t"] = max(t["t"], rig.status.utime) + 20_000
+            rig.send(CH.ODOMETRY, odometry(t["t"], x, y, 0.0, v=0.0))
+            rig.pump(0.02)
+
+    # Creep: 1 cm in small steps, the twist zero: stays lit.
+    for k in range(1, 6):
+        hold(0.1, 2.0, 2.5 + 0.002 * k)
+    assert rig.status.state_name == "PROJECTING" and rig.status.projector_lit == 1, describe(rig.status)
+    # A 5 cm jump with a zero twist: dark, re-localising, and why in the log.
+    n0 = len(rig.frames)
+    hold(0.3, 2.0, 2.56)
+    assert rig.status.state_name == "RELOCALIZING" and rig.status.projector_lit == 0, describe(rig.status)
+    assert all(f.lit == 0 for f in rig.frames[n0 + 1:]), "lit after the pose jumped"
+    assert "odometry pose moved" in rig.log.read_text() and "pose moved while projecting" in rig.log.read_text()
+    assert rig.terminate()[0] == 0
+
+
 def scenario_blank_command_and_sigterm_black_at_once_lcm_camera(bin_dir: Path, work: Path) -> None:
     """The gate's other closing paths with a lit projector: the `blank` command and SIGTERM each put a
     black frame out within one frame period (50 ms at 20 Hz). On the way, camera.backend = lcm takes

@@ -24,6 +24,7 @@ SCENARIOS = [
     "pose_valid_needs_accepted_odometry",
     "lit_only_projecting_then_black_at_once",
     "blank_command_and_sigterm_black_at_once_lcm_camera",
+    "pose_jump_without_twist_voids_the_stand",
 ]
 
 
