@@ -23,6 +23,7 @@ from .errors import (
     NotFoundError,
     OutOfRangeError,
     StateError,
+    Status,
     UnsupportedError,
 )
 from .sitemap import Label, Mesh, SiteMap, Surface
@@ -49,5 +50,6 @@ __all__ = [
     "NotFoundError",
     "OutOfRangeError",
     "StateError",
+    "Status",
     "UnsupportedError",
 ]

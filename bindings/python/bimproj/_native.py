@@ -15,7 +15,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
-from .errors import BimprojError, error_for
+from .errors import BimprojError, Status, error_for
 
 ABI_VERSION = 0
 
@@ -96,7 +96,7 @@ def library_path() -> Path | None:
 
 def check(status: int, detail: str = "") -> None:
     """Raise the matching :class:`BimprojError` for a non-zero status."""
-    if status == 0:
+    if status == Status.OK:
         return
     what = status_str(status).decode()
     raise error_for(status, f"{what}: {detail}" if detail else what)
@@ -109,7 +109,7 @@ def as_double_array(a: Any, shape_tail: tuple[int, ...], name: str) -> Any:
     arr = np.ascontiguousarray(a, dtype=np.float64)
     if arr.ndim != 1 + len(shape_tail) or tuple(arr.shape[1:]) != shape_tail:
         want = "(N, " + ", ".join(map(str, shape_tail)) + ")"
-        raise error_for(1, f"invalid argument: {name} must have shape {want}, got {arr.shape}")
+        raise error_for(Status.INVALID_ARGUMENT, f"invalid argument: {name} must have shape {want}, got {arr.shape}")
     return arr
 
 
@@ -136,4 +136,4 @@ class OwnedHandle:
             check(status, (type(self)._last_error(self._h) or b"").decode(errors="replace"))
 
 
-__all__ = ["lib", "declare", "check", "version", "BimprojError", "OwnedHandle"]
+__all__ = ["lib", "declare", "check", "version", "BimprojError", "Status", "OwnedHandle"]

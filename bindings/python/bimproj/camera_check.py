@@ -133,15 +133,15 @@ class CameraCheck(n.OwnedHandle):
     def set_camera(self, width: int, height: int, K: Any, distortion: Any, T_projector_camera: Any) -> None:
         Km = np.ascontiguousarray(K, dtype=np.float64)
         if Km.shape != (3, 3):
-            n.check(1, f"K must have shape (3, 3), got {Km.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"K must have shape (3, 3), got {Km.shape}")
         dist = None
         if distortion is not None:
             dist = np.ascontiguousarray(distortion, dtype=np.float64).reshape(-1)
             if dist.shape != (5,):
-                n.check(1, "distortion must have 5 elements (k1 k2 p1 p2 k3)")
+                n.check(n.Status.INVALID_ARGUMENT, "distortion must have 5 elements (k1 k2 p1 p2 k3)")
         T = np.ascontiguousarray(T_projector_camera, dtype=np.float64)
         if T.shape != (4, 4):
-            n.check(1, f"T_projector_camera must have shape (4, 4), got {T.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"T_projector_camera must have shape (4, 4), got {T.shape}")
         self._check(_cam(self._h, int(width), int(height), Km.ctypes.data_as(_dp),
                          None if dist is None else dist.ctypes.data_as(_dp), T.ctypes.data_as(_dp)))
         self._size = (int(width), int(height))
@@ -152,7 +152,7 @@ class CameraCheck(n.OwnedHandle):
     def add_outline(self, item: int, guid: str, normal: Any, vertices: Any, ring_start: Any = None) -> None:
         nv = np.ascontiguousarray(normal, dtype=np.float64).reshape(-1)
         if nv.shape != (3,):
-            n.check(1, "normal must have 3 elements")
+            n.check(n.Status.INVALID_ARGUMENT, "normal must have 3 elements")
         v = np.ascontiguousarray(vertices, dtype=np.float64).reshape(-1, 3) if len(vertices) else np.empty((0, 3))
         rings = None if ring_start is None else np.ascontiguousarray(ring_start, dtype=np.uint32).reshape(-1)
         self._check(_add(self._h, int(item), guid.encode(), nv.ctypes.data_as(_dp), v.ctypes.data_as(_dp), v.shape[0],
@@ -162,10 +162,10 @@ class CameraCheck(n.OwnedHandle):
         """``gray``: (H, W) uint8 camera image of the frame rendered at ``T_bim_projector``."""
         img = np.ascontiguousarray(gray, dtype=np.uint8)
         if img.ndim != 2:
-            n.check(1, f"the camera image must be 2-D (H, W), got shape {img.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"the camera image must be 2-D (H, W), got shape {img.shape}")
         T = np.ascontiguousarray(T_bim_projector, dtype=np.float64)
         if T.shape != (4, 4):
-            n.check(1, f"T_bim_projector must have shape (4, 4), got {T.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"T_bim_projector must have shape (4, 4), got {T.shape}")
         self._check(_run(self._h, img.ctypes.data_as(_u8p), img.shape[1], img.shape[0], img.strides[0],
                          T.ctypes.data_as(_dp), None))
         return self._result()

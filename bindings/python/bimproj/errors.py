@@ -7,6 +7,26 @@ carries the numeric ``status`` and the handle's error text.
 
 from __future__ import annotations
 
+import enum
+
+
+class Status(enum.IntEnum):
+    """``bimproj_status`` of bimproj.h: the one Python copy of the codes (tests/python/test_abi_drift.py)."""
+
+    OK = 0
+    INVALID_ARGUMENT = 1
+    NOT_FINITE = 2
+    OUT_OF_RANGE = 3
+    IO = 4
+    FORMAT = 5
+    NOT_FOUND = 6
+    GEOMETRY = 7
+    BUFFER_TOO_SMALL = 8
+    NO_MEMORY = 9
+    STATE = 10
+    UNSUPPORTED = 11
+    INTERNAL = 12
+
 
 class BimprojError(Exception):
     """A libbimproj call failed. ``status`` is the C ``bimproj_status`` value."""
@@ -20,51 +40,51 @@ class BimprojError(Exception):
 
 
 class InvalidArgumentError(BimprojError, ValueError):
-    status = 1
+    status = Status.INVALID_ARGUMENT
 
 
 class NotFiniteError(BimprojError, ValueError):
-    status = 2
+    status = Status.NOT_FINITE
 
 
 class OutOfRangeError(BimprojError, IndexError):
-    status = 3
+    status = Status.OUT_OF_RANGE
 
 
 class IOFailure(BimprojError, OSError):
-    status = 4
+    status = Status.IO
 
 
 class FormatError(BimprojError, ValueError):
-    status = 5
+    status = Status.FORMAT
 
 
 class NotFoundError(BimprojError, LookupError):
-    status = 6
+    status = Status.NOT_FOUND
 
 
 class GeometryError(BimprojError, ValueError):
-    status = 7
+    status = Status.GEOMETRY
 
 
 class BufferTooSmallError(BimprojError):
-    status = 8
+    status = Status.BUFFER_TOO_SMALL
 
 
 class NoMemoryError(BimprojError, MemoryError):
-    status = 9
+    status = Status.NO_MEMORY
 
 
 class StateError(BimprojError, RuntimeError):
-    status = 10
+    status = Status.STATE
 
 
 class UnsupportedError(BimprojError, NotImplementedError):
-    status = 11
+    status = Status.UNSUPPORTED
 
 
 class InternalError(BimprojError, RuntimeError):
-    status = 12
+    status = Status.INTERNAL
 
 
 _BY_STATUS: dict[int, type[BimprojError]] = {

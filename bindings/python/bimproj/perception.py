@@ -124,14 +124,14 @@ METRIC_NAMES = (
 def _mat(T: Any) -> Any:
     a = np.ascontiguousarray(T, dtype=np.float64)
     if a.shape != (4, 4):
-        n.check(1, f"a transform must have shape (4, 4), got {a.shape}")
+        n.check(n.Status.INVALID_ARGUMENT, f"a transform must have shape (4, 4), got {a.shape}")
     return a
 
 
 def _points(a: Any, name: str) -> Any:
     arr = np.ascontiguousarray(a, dtype=np.float32)
     if arr.ndim != 2 or arr.shape[1] != 3:
-        n.check(1, f"{name} must have shape (N, 3), got {arr.shape}")
+        n.check(n.Status.INVALID_ARGUMENT, f"{name} must have shape (N, 3), got {arr.shape}")
     return arr
 
 
@@ -174,7 +174,7 @@ class LocalMap(_Wrapped):
         if time_offsets is not None:
             t = np.ascontiguousarray(time_offsets, dtype=np.float32)
             if t.shape != (p.shape[0],):
-                n.check(1, f"time_offsets must have shape ({p.shape[0]},), got {t.shape}")
+                n.check(n.Status.INVALID_ARGUMENT, f"time_offsets must have shape ({p.shape[0]},), got {t.shape}")
             t_p = t.ctypes.data_as(_fp)
         self._check(_lm_scan(self._h, int(utime), p.ctypes.data_as(_fp), p.shape[0], t_p))
 
@@ -250,7 +250,7 @@ class PlaneSet(_Wrapped):
         if view_dirs is not None:
             v = _points(view_dirs, "view_dirs")
             if v.shape != p.shape:
-                n.check(1, "view_dirs must have the shape of points_map")
+                n.check(n.Status.INVALID_ARGUMENT, "view_dirs must have the shape of points_map")
             v_p = v.ctypes.data_as(_fp)
         self._check(_ps_seg(self._h, p.ctypes.data_as(_fp), v_p, p.shape[0]))
 
@@ -275,7 +275,7 @@ class PlaneSet(_Wrapped):
         if i < 0:
             i += len(self)
         if i < 0:
-            n.check(3, "plane index is negative")
+            n.check(n.Status.OUT_OF_RANGE, "plane index is negative")
         c, nn, off = (ctypes.c_double * 3)(), (ctypes.c_double * 3)(), ctypes.c_double()
         ori, lab, inl, rms, area, mask = _i(), _i(), ctypes.c_size_t(), ctypes.c_double(), ctypes.c_double(), ctypes.c_uint32()
         self._check(_ps_get(self._h, i, c, nn, ctypes.byref(off), ctypes.byref(ori), ctypes.byref(lab), ctypes.byref(inl),

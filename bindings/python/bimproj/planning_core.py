@@ -128,7 +128,7 @@ def reason_str(reason: int) -> str:
     """"ok", "colliding", "out of view", ... for a :class:`Reason` value."""
     s = _reason_str(int(reason))
     if s is None:
-        n.check(3, f"reason {reason} out of range")
+        n.check(n.Status.OUT_OF_RANGE, f"reason {reason} out of range")
     return s.decode()
 
 
@@ -192,7 +192,7 @@ class PlanSettings(n.OwnedHandle):
     def T_base_projector(self, T: Any) -> None:
         a = np.ascontiguousarray(T, dtype=np.float64)
         if a.shape != (4, 4):
-            n.check(1, f"T_base_projector must be 4x4, got {a.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"T_base_projector must be 4x4, got {a.shape}")
         self._check(_st_set_T(self._h, a.ctypes.data_as(_dp)))
 
     def set_fov(self, hfov_rad: float, vfov_rad: float) -> None:
@@ -296,9 +296,9 @@ class Scene(n.OwnedHandle):
         v = n.as_double_array(vertices, (3,), "vertices")
         t = np.asarray(triangles)
         if t.ndim != 2 or t.shape[1] != 3:
-            n.check(1, f"triangles must have shape (M, 3), got {t.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"triangles must have shape (M, 3), got {t.shape}")
         if t.size and (t.min() < 0 or t.max() > 0xFFFFFFFF):
-            n.check(3, "triangle indices must be in [0, 2^32)")
+            n.check(n.Status.OUT_OF_RANGE, "triangle indices must be in [0, 2^32)")
         t = np.ascontiguousarray(t, dtype=np.uint32)
         idx = ctypes.c_size_t()
         self._check(_sc_add(self._h, guid.encode(), label.encode(), int(role), v.ctypes.data_as(_dp), v.shape[0],
@@ -314,7 +314,7 @@ class Scene(n.OwnedHandle):
         """(guid, label, role) of element ``i``."""
         g, lab, r = ctypes.c_char_p(), ctypes.c_char_p(), ctypes.c_uint32()
         if i < 0:
-            n.check(3, "element index is negative")
+            n.check(n.Status.OUT_OF_RANGE, "element index is negative")
         self._check(_sc_get(self._h, i, ctypes.byref(g), ctypes.byref(lab), ctypes.byref(r)))
         return (g.value or b"").decode(), (lab.value or b"").decode(), Role(r.value)
 

@@ -123,10 +123,10 @@ class Relocalizer(n.OwnedHandle):
     def run(self, points_base: Any, T_bim_base_prior: Any) -> RelocResult:
         p = np.ascontiguousarray(points_base, dtype=np.float32)
         if p.ndim != 2 or p.shape[1] != 3:
-            n.check(1, f"points_base must have shape (N, 3), got {p.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"points_base must have shape (N, 3), got {p.shape}")
         T = np.ascontiguousarray(T_bim_base_prior, dtype=np.float64)
         if T.shape != (4, 4):
-            n.check(1, f"T_bim_base_prior must have shape (4, 4), got {T.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"T_bim_base_prior must have shape (4, 4), got {T.shape}")
         out = _i()
         self._check(_run(self._h, p.ctypes.data_as(_fp), p.shape[0], T.ctypes.data_as(_dp), ctypes.byref(out)))
         return self._result()

@@ -73,7 +73,7 @@ _read = n.declare("bimproj_renderer_read_gray8", _i, _RHp, ctypes.POINTER(ctypes
 def _vec3(v: Any, name: str) -> npt.NDArray[np.float64]:
     a = np.ascontiguousarray(v, dtype=np.float64)
     if a.shape != (3,):
-        n.check(1, f"{name} must be 3 numbers, got shape {a.shape}")
+        n.check(n.Status.INVALID_ARGUMENT, f"{name} must be 3 numbers, got shape {a.shape}")
     return a
 
 
@@ -183,10 +183,10 @@ class Renderer(n.OwnedHandle):
         self._h = h
         Km = np.ascontiguousarray(K, dtype=np.float64)
         if Km.shape != (3, 3):
-            n.check(1, f"K must be 3x3, got shape {Km.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"K must be 3x3, got shape {Km.shape}")
         D = None if dist is None else np.ascontiguousarray(dist, dtype=np.float64)
         if D is not None and D.shape != (5,):
-            n.check(1, f"dist must be 5 numbers k1 k2 p1 p2 k3, got shape {D.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"dist must be 5 numbers k1 k2 p1 p2 k3, got shape {D.shape}")
         self._check(_open(self._h, int(width), int(height), Km.ctypes.data_as(_dp),
                           None if D is None else D.ctypes.data_as(_dp)))
         self.width, self.height = int(width), int(height)
@@ -254,7 +254,7 @@ class Renderer(n.OwnedHandle):
         """Render and read back: (height, width) uint8, top row first."""
         T = np.ascontiguousarray(T_bim_projector, dtype=np.float64)
         if T.shape != (4, 4):
-            n.check(1, f"T_bim_projector must be 4x4, got shape {T.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"T_bim_projector must be 4x4, got shape {T.shape}")
         self._check(_render(self._h, T.ctypes.data_as(_dp)))
         img = np.empty((self.height, self.width), dtype=np.uint8)
         self._check(_read(self._h, img.ctypes.data_as(ctypes.POINTER(ctypes.c_uint8)), img.size))

@@ -98,14 +98,14 @@ def _p(a: Any, ct: Any) -> Any:
 def _mat4(T: Any, name: str) -> F64:
     a = np.ascontiguousarray(T, dtype=np.float64)
     if a.shape != (4, 4):
-        n.check(1, f"{name} must be a 4x4 matrix, got shape {a.shape}")
+        n.check(n.Status.INVALID_ARGUMENT, f"{name} must be a 4x4 matrix, got shape {a.shape}")
     return a
 
 
 def _mat3(K: Any, name: str) -> F64:
     a = np.ascontiguousarray(K, dtype=np.float64)
     if a.shape != (3, 3):
-        n.check(1, f"{name} must be a 3x3 matrix, got shape {a.shape}")
+        n.check(n.Status.INVALID_ARGUMENT, f"{name} must be a 3x3 matrix, got shape {a.shape}")
     return a
 
 
@@ -138,15 +138,15 @@ class Raycaster(_Handle):
         v = n.as_double_array(vertices, (3,), "vertices")
         t = np.asarray(triangles)
         if t.ndim != 2 or t.shape[1] != 3:
-            n.check(1, f"triangles must have shape (T, 3), got {t.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"triangles must have shape (T, 3), got {t.shape}")
         if t.size and t.min() < 0:
-            n.check(3, "triangle indices must be >= 0")
+            n.check(n.Status.OUT_OF_RANGE, "triangle indices must be >= 0")
         t = np.ascontiguousarray(t, dtype=np.uint32)
         te = None
         if triangle_element is not None:
             te = np.ascontiguousarray(triangle_element, dtype=np.uint32)
             if te.shape != (t.shape[0],):
-                n.check(1, f"triangle_element must have shape ({t.shape[0]},), got {te.shape}")
+                n.check(n.Status.INVALID_ARGUMENT, f"triangle_element must have shape ({t.shape[0]},), got {te.shape}")
         h = _RCp()
         n.check(_rc_new(_p(v, _dp), v.shape[0], _p(t, _u32p), t.shape[0], _p(te, _u32p), ctypes.byref(h)),
                 "cannot build the ray caster (empty, degenerate or invalid mesh)")
@@ -158,7 +158,7 @@ class Raycaster(_Handle):
         self = cls.__new__(cls)
         h = _RCp()
         status = _rc_new_map(ctypes.cast(site_map._h, ctypes.c_void_p), ctypes.byref(h))
-        if status == 10:
+        if status == n.Status.STATE:
             n.check(status, "the site map has no mesh to cast rays against")
         n.check(status, "cannot build the ray caster from the site map's mesh")
         _Handle.__init__(self, h)
@@ -177,10 +177,10 @@ class Raycaster(_Handle):
         """First hits of rays from one ``origin`` (3,) along ``directions`` (N, 3), float32 or float64."""
         o = np.ascontiguousarray(origin, dtype=np.float64).reshape(-1)
         if o.shape != (3,):
-            n.check(1, "origin must have 3 elements")
+            n.check(n.Status.INVALID_ARGUMENT, "origin must have 3 elements")
         d = np.asarray(directions)
         if d.ndim != 2 or d.shape[1] != 3:
-            n.check(1, f"directions must have shape (N, 3), got {d.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"directions must have shape (N, 3), got {d.shape}")
         N = d.shape[0]
         t = np.empty(N)
         tri = np.empty(N, dtype=np.uint32)
@@ -200,7 +200,7 @@ class Raycaster(_Handle):
         a = n.as_double_array(start, (3,), "start")
         b = n.as_double_array(end, (3,), "end")
         if a.shape != b.shape:
-            n.check(1, "start and end must have the same shape")
+            n.check(n.Status.INVALID_ARGUMENT, "start and end must have the same shape")
         out = np.empty(a.shape[0], dtype=np.uint8)
         self._check(_rc_blocked(self._h, _p(a, _dp), _p(b, _dp), a.shape[0], end_tol, _p(out, _u8p)))
         return out.astype(bool)
@@ -328,7 +328,7 @@ class LightModel(_Handle):
         if projector_distortion is not None:
             dist = np.ascontiguousarray(projector_distortion, dtype=np.float64).reshape(-1)
             if dist.shape != (5,):
-                n.check(1, "projector_distortion must have 5 elements (k1 k2 p1 p2 k3)")
+                n.check(n.Status.INVALID_ARGUMENT, "projector_distortion must have 5 elements (k1 k2 p1 p2 k3)")
         self._check(_lm_proj(self._h, int(projector_size[0]), int(projector_size[1]), _p(Kp, _dp), _p(dist, _dp)))
         Kc = _mat3(camera_K, "camera_K")
         T = _mat4(T_projector_camera, "T_projector_camera")
@@ -336,7 +336,7 @@ class LightModel(_Handle):
         if camera_distortion is not None:
             cd = np.ascontiguousarray(camera_distortion, dtype=np.float64).reshape(-1)
             if cd.shape != (5,):
-                n.check(1, "camera_distortion must have 5 elements (k1 k2 p1 p2 k3)")
+                n.check(n.Status.INVALID_ARGUMENT, "camera_distortion must have 5 elements (k1 k2 p1 p2 k3)")
             self._check(_lm_cam_dist(self._h, _p(cd, _dp)))
         self._check(_lm_ss(self._h, int(supersample)))
         self._check(_lm_amb(self._h, float(ambient)))
@@ -351,7 +351,7 @@ class LightModel(_Handle):
         img = np.ascontiguousarray(projector_image, dtype=np.uint8)
         pw, ph = self.projector_size
         if img.shape != (ph, pw):
-            n.check(1, f"projector image must have shape ({ph}, {pw}), got {img.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"projector image must have shape ({ph}, {pw}), got {img.shape}")
         cw, chh = self.camera_size
         out = np.empty((chh, cw), dtype=np.float32)
         hits = np.empty((chh, cw, 3)) if with_geometry else None

@@ -181,7 +181,7 @@ class SiteMap(n.OwnedHandle):
         if i < 0:
             i += len(self)
         if i < 0:
-            n.check(3, "surface index is negative")
+            n.check(n.Status.OUT_OF_RANGE, "surface index is negative")
         g, c, lab = ctypes.c_char_p(), ctypes.c_char_p(), ctypes.c_int()
         nrm, off, area = (ctypes.c_double * 3)(), ctypes.c_double(), ctypes.c_double()
         self._check(_surface_get(self._h, i, ctypes.byref(g), ctypes.byref(c), ctypes.byref(lab), nrm,
@@ -207,11 +207,11 @@ class SiteMap(n.OwnedHandle):
         """Nearest surface to point ``p`` (bim [m]) among ``labels`` (all if empty)."""
         q = np.ascontiguousarray(p, dtype=np.float64).reshape(-1)
         if q.shape != (3,):
-            n.check(1, "p must have 3 elements")
+            n.check(n.Status.INVALID_ARGUMENT, "p must have 3 elements")
         mask = 0
         for lab in labels:
             if not 0 <= int(lab) < 32:
-                n.check(3, f"label {lab} out of range")
+                n.check(n.Status.OUT_OF_RANGE, f"label {lab} out of range")
             mask |= 1 << int(lab)
         idx, dist = ctypes.c_size_t(), ctypes.c_double()
         self._check(_nearest(self._h, q.ctypes.data_as(n.c_double_p), mask, ctypes.byref(idx),
@@ -221,21 +221,21 @@ class SiteMap(n.OwnedHandle):
     def set_mesh(self, vertices: Any, triangles: Any, triangle_element: Any = None,
                  element_guids: Sequence[str] = ()) -> None:
         if len(self._views):
-            n.check(10, "numpy views of the current mesh are alive; drop them before set_mesh")
+            n.check(n.Status.STATE, "numpy views of the current mesh are alive; drop them before set_mesh")
         v = n.as_double_array(vertices, (3,), "vertices")
         t = np.asarray(triangles)
         if t.ndim != 2 or t.shape[1] != 3:
-            n.check(1, f"triangles must have shape (T, 3), got {t.shape}")
+            n.check(n.Status.INVALID_ARGUMENT, f"triangles must have shape (T, 3), got {t.shape}")
         if t.size and (t.min() < 0 or t.max() > 0xFFFFFFFF):
-            n.check(3, "triangle indices must be in [0, 2^32)")
+            n.check(n.Status.OUT_OF_RANGE, "triangle indices must be in [0, 2^32)")
         t = np.ascontiguousarray(t, dtype=np.uint32)
         te_p = None
         if triangle_element is not None:
             te = np.asarray(triangle_element)
             if te.shape != (t.shape[0],):
-                n.check(1, f"triangle_element must have shape ({t.shape[0]},), got {te.shape}")
+                n.check(n.Status.INVALID_ARGUMENT, f"triangle_element must have shape ({t.shape[0]},), got {te.shape}")
             if te.size and te.min() < 0:
-                n.check(3, "triangle_element indices must be >= 0")
+                n.check(n.Status.OUT_OF_RANGE, "triangle_element indices must be >= 0")
             te = np.ascontiguousarray(te, dtype=np.uint32)
             te_p = te.ctypes.data_as(n.c_uint32_p)
         guids = (ctypes.c_char_p * max(1, len(element_guids)))(*[g.encode() for g in element_guids])

@@ -38,14 +38,14 @@ def _ptr(a: Array) -> Any:
 def _mat(T: Any, name: str = "T") -> Array:
     a = np.ascontiguousarray(T, dtype=np.float64)
     if a.shape != (4, 4):
-        n.check(1, f"{name} must be a 4x4 matrix, got shape {a.shape}")
+        n.check(n.Status.INVALID_ARGUMENT, f"{name} must be a 4x4 matrix, got shape {a.shape}")
     return a
 
 
 def _vec(v: Any, k: int, name: str) -> Array:
     a = np.ascontiguousarray(v, dtype=np.float64).reshape(-1)
     if a.shape != (k,):
-        n.check(1, f"{name} must have {k} elements, got {a.size}")
+        n.check(n.Status.INVALID_ARGUMENT, f"{name} must have {k} elements, got {a.size}")
     return a
 
 

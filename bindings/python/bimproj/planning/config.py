@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
+from ..errors import Status
 from ..planning_core import PlanSettings
 from .errors import PlanningError, library_detail
 from .floors import FloorSettings
@@ -29,7 +30,7 @@ EXIT_CONFIG = 2  #: a bad config is a usage error
 class ConfigError(PlanningError):
     """The planner config or projector profile is missing, unreadable or invalid."""
 
-    status = 3  # BIMPROJ_E_OUT_OF_RANGE-like: bad value
+    status = Status.OUT_OF_RANGE  # a bad value
     exit_code = EXIT_CONFIG
 
 

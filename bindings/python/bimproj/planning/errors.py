@@ -7,7 +7,7 @@ failures alike; the message is one line meant for a person (the CLI prints it as
 
 from __future__ import annotations
 
-from ..errors import BimprojError
+from ..errors import BimprojError, Status
 
 #: Exit codes of the ``bimproj`` planning commands (also listed in bindings/python/README.md).
 EXIT_FAILED = 1  #: any other failure (e.g. a site map that cannot be written)
@@ -26,21 +26,21 @@ class PlanningError(BimprojError):
 class ModelNotFoundError(PlanningError, FileNotFoundError):
     """The model path does not exist, is not a regular file, or cannot be read."""
 
-    status = 4  # BIMPROJ_E_IO
+    status = Status.IO
     exit_code = EXIT_MODEL_MISSING
 
 
 class ModelFormatError(PlanningError):
     """The file is not an IFC STEP file, is truncated, or its schema is not supported."""
 
-    status = 5  # BIMPROJ_E_FORMAT
+    status = Status.FORMAT
     exit_code = EXIT_MODEL_FORMAT
 
 
 class SelectionError(PlanningError, LookupError):
     """The requested tasks/products are not in the model."""
 
-    status = 6  # BIMPROJ_E_NOT_FOUND
+    status = Status.NOT_FOUND
     exit_code = EXIT_SELECTION
 
 
@@ -68,21 +68,21 @@ EXIT_PARTIAL = 11  #: plan written and publishable, serving some objects; the re
 class NoBaseError(PlanningError):
     """None of the selected objects touches a candidate base element (e.g. MEP-only models)."""
 
-    status = 7  # BIMPROJ_E_GEOMETRY
+    status = Status.GEOMETRY
     exit_code = EXIT_NO_BASE
 
 
 class NoFreePoseError(PlanningError):
     """The robot footprint collides at every sample of the feasible region."""
 
-    status = 7
+    status = Status.GEOMETRY
     exit_code = EXIT_NO_POSE
 
 
 class NotServedError(PlanningError):
     """No collision-free stand pose serves any object."""
 
-    status = 7
+    status = Status.GEOMETRY
     exit_code = EXIT_NOT_SERVED
 
 
@@ -90,21 +90,21 @@ class PlanIncompleteError(PlanningError):
     """``plan --strict``: some objects are not served; the plan is written for diagnosis only
     (``publish`` refuses it)."""
 
-    status = 7
+    status = Status.GEOMETRY
     exit_code = EXIT_INCOMPLETE
 
 
 class PlanDirError(PlanningError, FileNotFoundError):
     """A plan directory lacks plan.json or site.bpmap, or they cannot be read."""
 
-    status = 4  # BIMPROJ_E_IO
+    status = Status.IO
     exit_code = EXIT_MODEL_MISSING
 
 
 class NotAckedError(PlanningError):
     """The daemon did not report the published site map and plan in its STATUS in time."""
 
-    status = 10  # BIMPROJ_E_STATE
+    status = Status.STATE
     exit_code = EXIT_NOT_ACKED
 
 

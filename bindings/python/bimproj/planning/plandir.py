@@ -24,6 +24,7 @@ import shutil
 from collections.abc import Callable, Iterator
 from pathlib import Path
 
+from ..errors import Status
 from .errors import PlanningError
 
 #: What ``bimproj plan`` writes; only a directory holding nothing else may be replaced. The
@@ -35,7 +36,7 @@ class PlanOutputError(PlanningError):
     """``--out`` cannot become the plan directory (a file, under a file, not writable, full,
     or a directory with other files in it). Exit code 1, as documented in docs/plan.md."""
 
-    status = 4  # BIMPROJ_E_IO
+    status = Status.IO
 
 
 def _why(err: OSError) -> str:
