@@ -55,8 +55,19 @@ def _load() -> ctypes.CDLL:
 lib = _load()
 
 
+#: Every prototype declared through :func:`declare`: C name -> (restype, argtypes). The ABI drift
+#: test (tests/python/test_abi_drift.py) checks each against bimproj.h, as clang parses it.
+DECLARED: dict[str, tuple[Any, tuple[Any, ...]]] = {}
+
+
 def declare(name: str, restype: Any, *argtypes: Any) -> Callable[..., Any]:
-    """Declare a C function's prototype and return it."""
+    """Declare a C function's prototype and return it.
+
+    ctypes keeps one function object per name, so a second declaration with another prototype
+    would silently change the first module's calls: that is refused."""
+    proto = (restype, tuple(argtypes))
+    if DECLARED.setdefault(name, proto) != proto:
+        raise TypeError(f"{name} declared again with another prototype: {DECLARED[name]} vs {proto}")
     fn = getattr(lib, name)
     fn.restype = restype
     fn.argtypes = list(argtypes)
@@ -136,4 +147,4 @@ class OwnedHandle:
             check(status, (type(self)._last_error(self._h) or b"").decode(errors="replace"))
 
 
-__all__ = ["lib", "declare", "check", "version", "BimprojError", "Status", "OwnedHandle"]
+__all__ = ["lib", "declare", "DECLARED", "check", "version", "BimprojError", "Status", "OwnedHandle"]
