@@ -117,7 +117,7 @@ STAT_NAMES = (
 METRIC_NAMES = (
     "detected", "matched", "ratio", "distance_mean", "distance_rmse", "distance_max", "normal_mean",
     "normal_rmse", "normal_max", "hypotheses", "observed_area", "support", "conflict", "runner_up_support",
-    "runner_up_conflict",
+    "runner_up_conflict", "zone_discarded",
 )
 
 
