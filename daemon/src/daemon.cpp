@@ -36,6 +36,24 @@
 namespace bimprojd {
 namespace {
 
+// The daemon's verdicts go on the wire as they are: each must equal its LCM constant (and, through
+// localizer.hpp, the header's enum; tests/python/test_abi_drift.py checks the .lcm files against it).
+using AlignMsg = bimproj::alignment_t;
+using RelocMsg = bimproj::relocalization_t;
+static_assert(AlignMsg::OUTCOME_ALIGNED == kAlignOk && AlignMsg::OUTCOME_AMBIGUOUS == kAlignAmbiguous &&
+              AlignMsg::OUTCOME_REFUSED == kAlignRefused && AlignMsg::OUTCOME_INSUFFICIENT == kAlignInsufficient &&
+              AlignMsg::OUTCOME_FAILED == kAlignFailed, "AlignOutcome drifted from alignment_t.OUTCOME_*");
+static_assert(RelocMsg::OUTCOME_OK == kRelocOk && RelocMsg::OUTCOME_DEGENERATE == kRelocDegenerate &&
+              RelocMsg::OUTCOME_POOR_FIT == kRelocPoorFit && RelocMsg::OUTCOME_NO_DATA == kRelocNoData &&
+              RelocMsg::OUTCOME_FAILED == kRelocFailed, "RelocOutcome drifted from relocalization_t.OUTCOME_*");
+static_assert(bimproj::status_t::STATE_IDLE == static_cast<int>(State::kIdle) &&
+              bimproj::status_t::STATE_MAPPING == static_cast<int>(State::kMapping) &&
+              bimproj::status_t::STATE_ALIGNED == static_cast<int>(State::kAligned) &&
+              bimproj::status_t::STATE_NAVIGATING == static_cast<int>(State::kNavigating) &&
+              bimproj::status_t::STATE_RELOCALIZING == static_cast<int>(State::kRelocalizing) &&
+              bimproj::status_t::STATE_PROJECTING == static_cast<int>(State::kProjecting) &&
+              bimproj::status_t::STATE_FAULT == static_cast<int>(State::kFault), "State drifted from status_t.STATE_*");
+
 // Odometry kept for deskewing static-scan sweeps [us]: longer than reloc.sweeps sweeps take.
 constexpr int64_t kOdomHistoryUs = 3000000;
 

@@ -23,15 +23,16 @@ namespace bimprojd {
 
 struct Config;
 
-/// Verdict of one alignment attempt; values equal alignment_t.OUTCOME_* (and, for 0-3,
-/// ::bimproj_alignment_outcome).
+/// Verdict of one alignment attempt: ::bimproj_alignment_outcome, plus kAlignFailed of the daemon's
+/// own; values equal alignment_t.OUTCOME_* (static_asserts in daemon.cpp).
 enum AlignOutcome : int8_t {
-  kAlignOk = 0,            ///< T_bim_map is trustworthy
-  kAlignAmbiguous = 1,     ///< runner-up within the ambiguity margin (symmetric room)
-  kAlignRefused = 2,       ///< score or matched-wall ratio too low (another building?)
-  kAlignInsufficient = 3,  ///< too little map to try (empty map, one wall, no floor ...)
-  kAlignFailed = 4,        ///< could not run (no site map, a library error): see message
+  kAlignOk = BIMPROJ_ALIGN_OK,                      ///< T_bim_map is trustworthy
+  kAlignAmbiguous = BIMPROJ_ALIGN_AMBIGUOUS,        ///< runner-up within the ambiguity margin (symmetric room)
+  kAlignRefused = BIMPROJ_ALIGN_REFUSED,            ///< score or matched-wall ratio too low (another building?)
+  kAlignInsufficient = BIMPROJ_ALIGN_INSUFFICIENT,  ///< too little map to try (empty map, one wall, no floor ...)
+  kAlignFailed = 4,  ///< could not run (no site map, a library error): see message
 };
+static_assert(kAlignFailed > kAlignInsufficient, "kAlignFailed must not take a bimproj_alignment_outcome value");
 const char* align_outcome_name(int outcome);
 
 /// One plane of the local map, map frame [m].
@@ -124,15 +125,16 @@ struct StaticScan {
   double T_map_base[16];             ///< odometry pose of the stand (the last sweep's)
 };
 
-/// Verdict of one re-localisation; values equal relocalization_t.OUTCOME_* (and, for 0-3,
-/// ::bimproj_reloc_outcome).
+/// Verdict of one re-localisation: ::bimproj_reloc_outcome, plus kRelocFailed of the daemon's own;
+/// values equal relocalization_t.OUTCOME_* (static_asserts in daemon.cpp).
 enum RelocOutcome : int8_t {
-  kRelocOk = 0,
-  kRelocDegenerate = 1,
-  kRelocPoorFit = 2,
-  kRelocNoData = 3,
+  kRelocOk = BIMPROJ_RELOC_OK,
+  kRelocDegenerate = BIMPROJ_RELOC_DEGENERATE,
+  kRelocPoorFit = BIMPROJ_RELOC_POOR_FIT,
+  kRelocNoData = BIMPROJ_RELOC_NO_DATA,
   kRelocFailed = 4,  ///< could not run (no site map, a library error)
 };
+static_assert(kRelocFailed > kRelocNoData, "kRelocFailed must not take a bimproj_reloc_outcome value");
 const char* reloc_outcome_name(int outcome);
 
 struct SurfaceResidual {
