@@ -510,8 +510,18 @@ def _boundary(region: np.ndarray) -> np.ndarray:
 
 # ----------------------------------------------------------------------------- ALIGNMENT message
 
-OUTCOMES = {0: "aligned", 1: "ambiguous", 2: "refused", 3: "insufficient", 4: "failed"}
-STRUCTURAL_LABELS = (1, 2, 3)  # surface_t.LABEL_WALL, FLOOR, CEILING: what the daemon counts as detected
+def _outcome_name(type_name: str, value: Any) -> str:
+    """alignment_t / relocalization_t OUTCOME_* by name ("aligned", "poor_fit", ...), from the LCM type."""
+    from bimproj import msgs
+
+    return msgs.constant_names(type_name, "OUTCOME_").get(int(value), str(value))
+
+
+def _structural_labels() -> tuple[int, ...]:
+    """Wall, floor, ceiling: what the daemon counts as detected."""
+    from bimproj import Label
+
+    return (Label.WALL, Label.FLOOR, Label.CEILING)
 
 
 def _pose(p: Any) -> F:
@@ -566,17 +576,13 @@ def alignment_from_msg(m: Any) -> dict[str, Any]:
     planes, dropped = _planes_from_msg(m)
     T = _pose_or_none(m.T_bim_map) if m.has_best else None
     return {
-        "utime": int(m.utime), "attempt": int(m.attempt), "outcome": OUTCOMES.get(int(m.outcome), str(m.outcome)),
+        "utime": int(m.utime), "attempt": int(m.attempt), "outcome": _outcome_name("alignment_t", m.outcome),
         "accepted": bool(m.accepted), "reason": str(m.reason), "T_bim_map": T, "score": float(m.score),
         "runner_up_score": float(m.runner_up_score) if m.has_runner_up else None,
         "planes": planes, "planes_dropped": dropped, "matches": _matches_from_msg(m),
         "daemon": {**_daemon_table1(m), "segment_time_s": float(m.segment_time), "align_time_s": float(m.align_time),
                    "map_points": int(m.map_points)},
     }
-
-
-# relocalization_t.OUTCOME_*
-RELOC_OUTCOMES = {0: "ok", 1: "degenerate", 2: "poor_fit", 3: "no_data", 4: "failed"}
 
 
 def relocalization_from_msg(m: Any) -> dict[str, Any]:
@@ -587,7 +593,7 @@ def relocalization_from_msg(m: Any) -> dict[str, Any]:
     n_deg = max(0, min(int(m.num_degenerate), len(m.degenerate_directions), len(m.degenerate_kinds)))
     return {
         "utime": int(m.utime), "attempt": int(m.attempt), "goal": str(m.goal_id), "site_id": str(m.site_id),
-        "outcome": RELOC_OUTCOMES.get(int(m.outcome), str(m.outcome)), "reason": str(m.reason),
+        "outcome": _outcome_name("relocalization_t", m.outcome), "reason": str(m.reason),
         "accepted": bool(m.accepted),
         "T_bim_base": _pose_or_none(m.T_bim_base) if est else None,
         "T_bim_projector": _pose_or_none(m.T_bim_projector) if est else None,
@@ -715,7 +721,7 @@ def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map
             est_a.append(row["est_normal_deg"])
         rows.append(row)
     # Planes that do lie on some real surface (by truth): what a perfect matcher could have matched.
-    structural = [k for k, p in enumerate(planes) if p is not None and p["label"] in STRUCTURAL_LABELS]
+    structural = [k for k, p in enumerate(planes) if p is not None and p["label"] in _structural_labels()]
     matchable = 0
     for k in structural:
         p = planes[k]

@@ -203,12 +203,12 @@ class _Matcher:
         if fp:  # a callback
             if not isinstance(py, _CFUNC):
                 return f"expected a CFUNCTYPE for {c}, got {_name(py)}"
-            c_args = _split_top(fp.group(2))
-            if len(c_args) != len(py._argtypes_):
-                return f"callback {c}: {len(py._argtypes_)} argtypes, C has {len(c_args)}"
-            why = self.check(fp.group(1), py._restype_, restype=True)
-            for i, a in enumerate(c_args):
-                why = why or self.check(a, py._argtypes_[i])
+            c_args, py_args = _split_top(fp.group(2)), getattr(py, "_argtypes_", ())
+            if len(c_args) != len(py_args):
+                return f"callback {c}: {len(py_args)} argtypes, C has {len(c_args)}"
+            why = self.check(fp.group(1), getattr(py, "_restype_", None), restype=True)
+            for a, pa in zip(c_args, py_args, strict=True):
+                why = why or self.check(a, pa)
             return None if why is None else f"callback {c}: {why}"
         arr = re.fullmatch(r"(.*?)\s*\[(\d+)\]", c)
         if arr:  # a struct field of array type
@@ -312,14 +312,15 @@ def binding_coverage(h: Header, declared: Iterable[str], not_bound: Mapping[str,
     return problems
 
 
-def _import_binding_modules() -> list[str]:
-    """Import every module that declares a prototype, so that all declarations have run."""
+def _import_binding_modules(markers: tuple[str, ...] = ("declare(",)) -> list[str]:
+    """Import every module whose text has one of ``markers`` (by default: that declares a prototype,
+    so that all declarations have run); return their names."""
     if str(PY_ROOTS["bimproj_sim"].parent) not in sys.path:
         sys.path.insert(0, str(PY_ROOTS["bimproj_sim"].parent))
     names = []
     for pkg, root in PY_ROOTS.items():
         for f in sorted(root.rglob("*.py")):
-            if "declare(" in f.read_text():
+            if any(m in f.read_text() for m in markers):
                 rel = f.relative_to(root).with_suffix("")
                 names.append(".".join([pkg, *rel.parts]).removesuffix(".__init__"))
     for mod in names:
@@ -395,7 +396,7 @@ def _strip(consts: Mapping[str, int], prefix: str) -> dict[str, int]:
 
 
 def _members(e: type[enum.Enum]) -> dict[str, int]:
-    return {m.name: int(m.value) for m in e}  # type: ignore[call-overload]
+    return {m.name: int(m.value) for m in e}
 
 
 @dataclass(frozen=True)
@@ -581,7 +582,23 @@ def _binding_enums(modules: Iterable[str]) -> list[str]:
 
 
 def test_every_enum_and_lcm_constant_is_accounted_for(header: Header, native: Any) -> None:
-    assert unmirrored(header, _binding_enums(_import_binding_modules()), lcm_constants()) == []
+    found = _binding_enums(_import_binding_modules(("enum.Int",)))
+    assert "bimproj.errors:Status" in found and "bimproj.sitemap:Label" in found, found
+    assert unmirrored(header, found, lcm_constants()) == []
+
+
+def test_generated_lcm_python_carries_the_lcm_constants() -> None:
+    """The generated classes the Python code names wire numbers from (msgs.constant_names) hold the
+    .lcm files' constants: a stale BIMPROJ_LCMTYPES_DIR cannot hide a drift."""
+    try:
+        from bimproj import msgs
+    except ImportError as e:
+        pytest.skip(f"generated LCM types not found ({e})")
+    for name, consts in lcm_constants().items():
+        cls = msgs.TYPES[name]
+        assert {k: getattr(cls, k, None) for k in consts} == consts, name
+    assert msgs.constant_names("alignment_t", "OUTCOME_") == {0: "aligned", 1: "ambiguous", 2: "refused",
+                                                              3: "insufficient", 4: "failed"}
 
 
 # ======================================================================================== ABI ===

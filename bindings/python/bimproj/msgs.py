@@ -53,5 +53,13 @@ for _f in sorted(_dir.glob("*_t.py")):
 channels = importlib.import_module("bimproj.channels")
 
 
+def constant_names(type_name: str, prefix: str, sep: str = "_") -> dict[int, str]:
+    """Value -> name of an LCM type's ``PREFIX_*`` constants, in lower case without the prefix (``sep``
+    between words): the wire's numbers named from the .lcm file, never typed again by hand.
+    E.g. ``constant_names("alignment_t", "OUTCOME_")[4] == "failed"``."""
+    return {int(v): k.removeprefix(prefix).lower().replace("_", sep)
+            for k, v in vars(TYPES[type_name]).items() if k.startswith(prefix) and isinstance(v, int)}
+
+
 def __getattr__(name: str) -> Any:  # for type checkers: names are bound dynamically above
     raise AttributeError(name)

@@ -133,8 +133,8 @@ def msg_to_dict(m: Any) -> Any:
     return m
 
 
-GOAL_OUTCOMES = {0: "projected", 1: "failed", 2: "skipped", 3: "not run"}
-RUN_OUTCOMES = {0: "complete", 1: "partial", 2: "stopped", 3: "aborted"}
+GOAL_OUTCOMES = msgs.constant_names("run_goal_t", "OUTCOME_", " ")  # projected, failed, skipped, not run
+RUN_OUTCOMES = msgs.constant_names("run_summary_t", "OUTCOME_")  # complete, partial, stopped, aborted
 
 
 def summary_to_dict(s: Any) -> dict[str, Any]:
