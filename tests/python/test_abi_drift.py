@@ -550,6 +550,41 @@ def test_every_index_enum_has_its_python_names(header: Header, native: Any) -> N
     assert problems == []
 
 
+#: The library's own names of enum values (its *_str functions) and the Python enum they name:
+#: equal to the member name in lower case, words joined by the given separator.
+C_NAMES = (
+    ("bimproj_label_str", "bimproj.sitemap:Label", "_"),
+    ("bimproj_check_outcome_str", "bimproj.camera_check:CheckOutcome", "_"),
+    ("bimproj_reloc_outcome_str", "bimproj.relocalization:RelocOutcome", "_"),
+    ("bimproj_reason_str", "bimproj.planning_core:Reason", " "),
+)
+
+
+def c_name_drift(lib: ctypes.CDLL, table: Iterable[tuple[str, Any, str]]) -> list[str]:
+    """The library's value names (read through a private prototype: some are NOT_BOUND) against the
+    Python members' names; one past the last member it must have none, so neither has a value more."""
+    problems = []
+    for fn, py_enum, sep in table:
+        c_str = ctypes.CFUNCTYPE(ctypes.c_char_p, ctypes.c_int)((fn, lib))
+        members = list(py_enum)
+        for m in members:
+            want = m.name.lower().replace("_", sep)
+            if (c_str(int(m)) or b"").decode() != want:
+                problems.append(f"{fn}({int(m)}) = {c_str(int(m))!r}, {py_enum.__name__}.{m.name} says {want!r}")
+        if c_str(max(int(m) for m in members) + 1) is not None:
+            problems.append(f"{fn} names a value past {py_enum.__name__}'s last")
+    return problems
+
+
+def test_the_c_names_of_enum_values_are_the_python_names(native: Any) -> None:
+    problems = c_name_drift(native.lib, [(fn, _py_object(spec), sep) for fn, spec, sep in C_NAMES])
+    status = _py_object("bimproj.errors:Status")
+    for st in status:
+        if native.status_str(int(st)) == native.status_str(max(status) + 1):
+            problems.append(f"bimproj_status_str({int(st)}) is the unknown status's text")
+    assert problems == []
+
+
 def unmirrored(h: Header, py_enums: Iterable[str], lcm: Mapping[str, Mapping[str, int]]) -> list[str]:
     """Header enums without a mirror, Python enums and LCM constant groups that are neither a listed
     mirror nor their own concept: each new one is a decision to write down here."""
@@ -758,6 +793,10 @@ def test_the_checks_see_drift(header: Header, native: Any, tmp_path: Path) -> No
     names[1], names[2] = names[2], names[1]
     report = "\n".join(index_drift(header, "BIMPROJ_CHECK_METRIC_", tuple(names)))
     assert "index 1 is 'not_found', the header's is FAILED" in report, report
+    Label = enum.IntEnum("Label", {"OTHER": 0, "WALL": 1, "CEILING": 2})  # FLOOR = 2 lost
+    report = "\n".join(c_name_drift(native.lib, [("bimproj_label_str", Label, "_")]))
+    for want in ("bimproj_label_str(2) = b'floor', Label.CEILING says 'ceiling'", "names a value past Label's last"):
+        assert want in report, report
     report = "\n".join(abi_drift(header, 0, "libbimproj.so.1", "0.1.1", 0x000101))
     for want in ("soname is libbimproj.so.1", "bimproj_version() = 0.1.1", "bimproj_version_number() = 0x101"):
         assert want in report, report
