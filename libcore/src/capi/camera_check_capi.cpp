@@ -8,6 +8,12 @@
 #include "check/camera_check.hpp"
 #include "geometry/transform.hpp"
 
+// The internal outcomes are passed out as the header's values: a drifting copy does not compile.
+static_assert(bimproj::check::kCheckPassed == int{BIMPROJ_CHECK_PASSED} && bimproj::check::kCheckFailed == int{BIMPROJ_CHECK_FAILED} &&
+                  bimproj::check::kCheckNotFound == int{BIMPROJ_CHECK_NOT_FOUND} &&
+                  bimproj::check::kCheckNotInView == int{BIMPROJ_CHECK_NOT_IN_VIEW},
+              "CheckOutcome drifted from bimproj_check_outcome");
+
 struct bimproj_camera_check : bimproj::HandleBase {
   bimproj::check::CameraCheckSettings settings;
   bool has_camera = false;

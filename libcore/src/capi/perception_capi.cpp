@@ -14,6 +14,17 @@
 #include "perception/plane_segmentation.hpp"
 #include "sitemap/site_map.hpp"
 
+// The internal enums are passed out as the header's values: a drifting copy does not compile
+// (int{} on the C side: the two are different enum types).
+static_assert(bimproj::kAligned == int{BIMPROJ_ALIGN_OK} && bimproj::kAmbiguous == int{BIMPROJ_ALIGN_AMBIGUOUS} &&
+                  bimproj::kRefusedLowScore == int{BIMPROJ_ALIGN_REFUSED} && bimproj::kInsufficient == int{BIMPROJ_ALIGN_INSUFFICIENT},
+              "AlignmentOutcome drifted from bimproj_alignment_outcome");
+static_assert(bimproj::kPlaneOther == int{BIMPROJ_PLANE_OTHER} && bimproj::kPlaneHorizontal == int{BIMPROJ_PLANE_HORIZONTAL} &&
+                  bimproj::kPlaneVertical == int{BIMPROJ_PLANE_VERTICAL},
+              "PlaneOrientation drifted from bimproj_plane_orientation");
+static_assert(bimproj::kOpeningDoor == int{BIMPROJ_OPENING_DOOR} && bimproj::kOpeningWindow == int{BIMPROJ_OPENING_WINDOW},
+              "OpeningType drifted from bimproj_opening");
+
 
 struct bimproj_local_map : bimproj::HandleBase {
   bimproj::LocalMap map;

@@ -14,6 +14,24 @@
 #include "planning/settings.hpp"
 
 namespace pl = bimproj::planning;
+
+// The internal enums are passed out as the header's values: a drifting copy does not compile
+// (int{} on the C side: the two are different enum types).
+static_assert(pl::kRoleCandidate == BIMPROJ_ROLE_CANDIDATE && pl::kRoleObstacle == BIMPROJ_ROLE_OBSTACLE &&
+                  pl::kRoleProjection == BIMPROJ_ROLE_PROJECTION,
+              "Role drifted from BIMPROJ_ROLE_*");
+static_assert(pl::kObjectOk == int{BIMPROJ_OBJECT_OK} && pl::kObjectNoBase == int{BIMPROJ_OBJECT_NO_BASE},
+              "ObjectStatus drifted from bimproj_object_status");
+static_assert(pl::kReasonOk == int{BIMPROJ_REASON_OK} && pl::kReasonColliding == int{BIMPROJ_REASON_COLLIDING} &&
+                  pl::kReasonOutOfView == int{BIMPROJ_REASON_OUT_OF_VIEW} && pl::kReasonOccluded == int{BIMPROJ_REASON_OCCLUDED} &&
+                  pl::kReasonTooOblique == int{BIMPROJ_REASON_TOO_OBLIQUE} && pl::kReasonTooFar == int{BIMPROJ_REASON_TOO_FAR} &&
+                  pl::kReasonNoBase == int{BIMPROJ_REASON_NO_BASE} && pl::kReasonCount == int{BIMPROJ_REASON_NO_BASE} + 1,
+              "Reason drifted from bimproj_reason");
+static_assert(pl::kOutcomeComplete == int{BIMPROJ_GOALS_COMPLETE} && pl::kOutcomePartial == int{BIMPROJ_GOALS_PARTIAL} &&
+                  pl::kOutcomeNoneServed == int{BIMPROJ_GOALS_NONE_SERVED} &&
+                  pl::kOutcomeNoFreeSample == int{BIMPROJ_GOALS_NO_FREE_SAMPLE} &&
+                  pl::kOutcomeNoTargets == int{BIMPROJ_GOALS_NO_TARGETS},
+              "Outcome drifted from bimproj_goals_outcome");
 using bimproj::guarded;
 
 struct bimproj_plan_settings : bimproj::HandleBase {

@@ -10,6 +10,11 @@
 #include "geometry/transform.hpp"
 #include "perception/relocalization.hpp"
 
+// The internal verdicts are passed out as the header's values: a drifting copy does not compile.
+static_assert(bimproj::kRelocOk == int{BIMPROJ_RELOC_OK} && bimproj::kRelocDegenerate == int{BIMPROJ_RELOC_DEGENERATE} &&
+                  bimproj::kRelocPoorFit == int{BIMPROJ_RELOC_POOR_FIT} && bimproj::kRelocNoData == int{BIMPROJ_RELOC_NO_DATA},
+              "RelocOutcome drifted from bimproj_reloc_outcome");
+
 struct bimproj_relocalizer : bimproj::HandleBase {
   bimproj::RelocalizationSettings settings;
   bimproj::SurfaceIndex index;
