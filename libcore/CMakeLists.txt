@@ -13,6 +13,10 @@ target_compile_definitions(bimproj_core PRIVATE BIMPROJ_BUILDING_LIBRARY)
 # Clipper (libpolyclipping): exact integer polygon union for layout outlines (planning/planar.cpp).
 pkg_check_modules(POLYCLIPPING REQUIRED IMPORTED_TARGET polyclipping)
 target_link_libraries(bimproj_core PUBLIC Eigen3::Eigen ZLIB::ZLIB fcl PkgConfig::POLYCLIPPING)
+# Worker threads inside calls that take a thread count (the hidden-face test), joined before
+# they return: the library still has no threads of its own between calls.
+find_package(Threads REQUIRED)
+target_link_libraries(bimproj_core PUBLIC Threads::Threads)
 # EGL + OpenGL ES 3 for the layout renderer (render/): offscreen through Mesa's surfaceless
 # platform, or on a display the daemon hands in. Through glvnd (libegl-dev, libgles-dev).
 pkg_check_modules(BIMPROJ_EGL REQUIRED IMPORTED_TARGET egl)

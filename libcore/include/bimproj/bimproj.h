@@ -280,6 +280,123 @@ BIMPROJ_API bimproj_status bimproj_site_map_element_guid(const bimproj_site_map*
 BIMPROJ_API bimproj_status bimproj_site_map_bounds(const bimproj_site_map* map, double min_xyz[3],
                                                    double max_xyz[3]);
 
+/*
+ * Planar faces of tessellated elements, for the site map (docs/plan.md "Site map"): per
+ * element, vertices welded (@p weld_tol), triangles grouped greedily by coplanarity (largest
+ * first; normals within @p normal_tol_rad, vertices within @p plane_tol of the group's plane),
+ * split into edge-connected components; each component's boundary (T-junctions split,
+ * collinear vertices dropped) chained into rings: the counter-clockwise ring of largest area
+ * about the normal is the outer boundary, clockwise rings inside it are holes. Components and
+ * faces below @p min_area [m^2] are dropped.
+ */
+typedef struct bimproj_faces bimproj_faces;
+
+/** A new, empty face set; free with bimproj_faces_free. */
+BIMPROJ_API bimproj_status bimproj_faces_new(bimproj_faces** out);
+
+/** Free a face set. NULL is a no-op. */
+BIMPROJ_API void bimproj_faces_free(bimproj_faces* faces);
+
+/** @return the last error message of @p faces (borrowed; "" if none). */
+BIMPROJ_API const char* bimproj_faces_last_error(const bimproj_faces* faces);
+
+/**
+ * Extract the faces of @p num_elements elements, replacing the previous result.
+ * @param vertices 3 * @p num_vertices doubles, bim [m], every element's vertices in turn
+ * @param triangles 3 * @p num_triangles indices, each relative to its element's first vertex
+ * @param element_vertex_start, element_triangle_start @p num_elements + 1 entries each:
+ *        element e owns vertices [vs[e], vs[e+1]) and triangles [ts[e], ts[e+1])
+ *        (non-decreasing, from 0 to the totals)
+ * @param num_threads worker threads for this call (0 = the machine's cores), joined before it
+ *        returns; the result does not depend on it
+ * Faces come element by element in element order. A non-finite vertex is
+ * ::BIMPROJ_E_NOT_FINITE, a bad start or index ::BIMPROJ_E_OUT_OF_RANGE, a tolerance that is
+ * not positive and finite ::BIMPROJ_E_INVALID_ARGUMENT; then the previous result is cleared.
+ */
+BIMPROJ_API bimproj_status bimproj_faces_extract(bimproj_faces* faces, const double* vertices, size_t num_vertices,
+                                                 const uint32_t* triangles, size_t num_triangles,
+                                                 const uint32_t* element_vertex_start,
+                                                 const uint32_t* element_triangle_start, size_t num_elements,
+                                                 double weld_tol, double normal_tol_rad, double plane_tol,
+                                                 double min_area, uint32_t num_threads);
+
+/**
+ * Borrow the last result (valid until the next non-const call on @p faces): @p num_faces faces,
+ * per face @p face_element (its element index) and @p face_data (5 doubles: unit normal x, y, z,
+ * offset with normal . p = offset [m], area [m^2]); face f's rings are
+ * [face_ring_start[f], face_ring_start[f+1]) (num_faces + 1 entries; the outer ring first, CCW
+ * about the normal, then holes), ring r's points [ring_start[r], ring_start[r+1])
+ * (num_rings + 1 entries) in @p points (3 doubles each, bim [m]).
+ */
+BIMPROJ_API bimproj_status bimproj_faces_result(const bimproj_faces* faces, size_t* num_faces,
+                                                const uint32_t** face_element, const double** face_data,
+                                                const uint32_t** face_ring_start, size_t* num_rings,
+                                                const uint32_t** ring_start, size_t* num_points,
+                                                const double** points);
+
+/*
+ * Hidden faces of the site-map extraction (docs/plan.md "Site map"): faces no sensor can see
+ * (a wall end buried in its neighbour, a face coincident with another element's face) are
+ * left out of the map. A face's probes are up to grid x grid points over its polygon (outer
+ * ring minus holes; the ring's vertices pulled 10 % towards its centroid when no grid point
+ * falls inside), @p offset in front of it along its normal. A probe is inside a solid when it
+ * lies in the solid's bounding box (1e-9 m slack) and the generalised winding number of the
+ * solid's triangles there exceeds 0.5. The caller decides from the counts (share = inside /
+ * probes against its threshold).
+ */
+typedef struct bimproj_occluders bimproj_occluders;
+
+/**
+ * The structural solids as occluders (copied).
+ * @param vertices 3 * @p num_vertices doubles, bim [m]
+ * @param triangles 3 * @p num_triangles vertex indices (< num_vertices)
+ * @param triangle_solid per triangle its solid (< num_solids)
+ * @param solid_key per solid a key (e.g. its element's GUID index): a face is never tested
+ *        against solids carrying its own key
+ * @param[out] out the new handle; free with bimproj_occluders_free. NULL on failure.
+ * A bad index is ::BIMPROJ_E_OUT_OF_RANGE, a non-finite vertex ::BIMPROJ_E_NOT_FINITE.
+ * A solid with no triangles holds nothing; no solids at all is allowed (nothing is hidden).
+ */
+BIMPROJ_API bimproj_status bimproj_occluders_new(const double* vertices, size_t num_vertices,
+                                                 const uint32_t* triangles, size_t num_triangles,
+                                                 const uint32_t* triangle_solid, const uint32_t* solid_key,
+                                                 size_t num_solids, bimproj_occluders** out);
+
+/** Free an occluder set. NULL is a no-op. */
+BIMPROJ_API void bimproj_occluders_free(bimproj_occluders* occ);
+
+/** @return the last error message of @p occ (borrowed; "" if none). */
+BIMPROJ_API const char* bimproj_occluders_last_error(const bimproj_occluders* occ);
+
+/**
+ * Test @p num_faces faces.
+ * @param normals 3 per face: its outward normal (unit; it also spans the probe grid's plane)
+ * @param face_key per face the key of its own element (BIMPROJ_NO_ELEMENT: none)
+ * @param points 3 * @p num_points doubles: every ring's vertices, bim [m]
+ * @param ring_start @p num_rings + 1 indices into @p points (ring r is
+ *        [ring_start[r], ring_start[r+1]), non-decreasing, ring_start[num_rings] = num_points)
+ * @param face_ring_start @p num_faces + 1 indices into the rings (face f's rings are
+ *        [face_ring_start[f], face_ring_start[f+1]), the first its outer ring, then holes)
+ * @param grid probe grid per side, 1..64
+ * @param offset probe distance in front of the face [m], finite
+ * @param num_threads worker threads for this call (0 = the machine's cores); joined before
+ *        the call returns
+ * @param[out] probes, inside per face: probe count and how many lie inside another solid
+ * @param[out] by_solid per face the lowest-index solid holding any probe, or
+ *        BIMPROJ_NO_ELEMENT
+ * A face without rings or an outer ring of fewer than 3 points is ::BIMPROJ_E_INVALID_ARGUMENT,
+ * bad starts ::BIMPROJ_E_OUT_OF_RANGE, a non-finite input ::BIMPROJ_E_NOT_FINITE, a zero normal
+ * ::BIMPROJ_E_GEOMETRY; then nothing is written.
+ */
+BIMPROJ_API bimproj_status bimproj_occluders_hidden_faces(bimproj_occluders* occ, const double* normals,
+                                                          const uint32_t* face_key, size_t num_faces,
+                                                          const double* points, size_t num_points,
+                                                          const uint32_t* ring_start, size_t num_rings,
+                                                          const uint32_t* face_ring_start, uint32_t grid,
+                                                          double offset, uint32_t num_threads,
+                                                          uint32_t* probes, uint32_t* inside,
+                                                          uint32_t* by_solid);
+
 /* ============================================================== planning === */
 /*
  * Planning geometry (DESIGN.md §3.2–3.4, paper §3.1): a scene of BIM elements as triangle
