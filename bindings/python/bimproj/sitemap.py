@@ -284,3 +284,156 @@ class _Keep:
         self.__array_interface__ = arr.__array_interface__
         self.array = np.asarray(self)
         self.array.flags.writeable = False
+
+
+# --------------------------------------------------------------------------------------------
+# Hidden faces (bimproj_occluders_*, docs/plan.md "Site map")
+
+
+class _OccHandle(ctypes.Structure):
+    pass
+
+
+_OH = ctypes.POINTER(_OccHandle)
+_u32p = n.c_uint32_p
+_occ_new = n.declare("bimproj_occluders_new", ctypes.c_int, n.c_double_p, ctypes.c_size_t, _u32p, ctypes.c_size_t,
+                     _u32p, _u32p, ctypes.c_size_t, ctypes.POINTER(_OH))
+_occ_free = n.declare("bimproj_occluders_free", None, _OH)
+_occ_err = n.declare("bimproj_occluders_last_error", _cp, _OH)
+_occ_hidden = n.declare(
+    "bimproj_occluders_hidden_faces", ctypes.c_int, _OH, n.c_double_p, _u32p, ctypes.c_size_t, n.c_double_p,
+    ctypes.c_size_t, _u32p, ctypes.c_size_t, _u32p, ctypes.c_uint32, ctypes.c_double, ctypes.c_uint32,
+    _u32p, _u32p, _u32p,
+)
+
+NO_SOLID = 0xFFFFFFFF  #: BIMPROJ_NO_ELEMENT: no solid / no key
+
+
+def _u32(a: Any) -> npt.NDArray[np.uint32]:
+    return np.ascontiguousarray(a, dtype=np.uint32)
+
+
+@dataclass(frozen=True)
+class HiddenFaces:
+    """Per face: probes placed, probes inside another solid, the lowest-index solid holding one."""
+
+    probes: npt.NDArray[np.uint32]
+    inside: npt.NDArray[np.uint32]
+    by: npt.NDArray[np.uint32]  #: solid index, or NO_SOLID
+
+    def share(self) -> npt.NDArray[np.float64]:
+        """inside / probes per face (0 for a face without probes)."""
+        p = self.probes.astype(np.float64)
+        return np.divide(self.inside.astype(np.float64), p, out=np.zeros_like(p), where=p > 0)
+
+
+class Occluders(n.OwnedHandle):
+    """Structural solids for the hidden-face test, held by libbimproj.
+
+    ``vertices`` (V, 3) and ``triangles`` (T, 3) of every solid concatenated, ``triangle_solid``
+    (T,) the solid of each triangle, ``solid_key`` (S,) a key per solid: a face is never tested
+    against solids with its own key (its own element)."""
+
+    _free = staticmethod(_occ_free)
+    _last_error = staticmethod(_occ_err)
+
+    def __init__(self, vertices: Any, triangles: Any, triangle_solid: Any, solid_key: Any) -> None:
+        v = n.as_double_array(vertices, (3,), "vertices") if len(vertices) else np.zeros((0, 3))
+        t = _u32(triangles).reshape(-1, 3)
+        ts, key = _u32(triangle_solid), _u32(solid_key)
+        if len(ts) != len(t):
+            n.check(1, f"triangle_solid has {len(ts)} entries for {len(t)} triangles")
+        h = _OH()
+        n.check(_occ_new(v.ctypes.data_as(n.c_double_p), len(v), t.ctypes.data_as(_u32p), len(t),
+                         ts.ctypes.data_as(_u32p), key.ctypes.data_as(_u32p), len(key), ctypes.byref(h)))
+        self._h = h
+
+    def hidden_faces(self, normals: Any, face_key: Any, faces: Sequence[Sequence[Any]], *, grid: int,
+                     offset: float, num_threads: int = 0) -> HiddenFaces:
+        """Test faces: ``normals`` (F, 3), ``face_key`` (F,), ``faces[f]`` its rings ((K, 3) each,
+        outer ring first, then holes). ``num_threads`` 0 = the machine's cores."""
+        nf = len(faces)
+        nrm = n.as_double_array(normals, (3,), "normals") if nf else np.zeros((0, 3))
+        fk = _u32(face_key)
+        rings = [np.asarray(r, dtype=np.float64).reshape(-1, 3) for f in faces for r in f]
+        pts = np.ascontiguousarray(np.concatenate(rings)) if rings else np.zeros((0, 3))
+        ring_start = _u32(np.cumsum([0] + [len(r) for r in rings]))
+        face_ring = _u32(np.cumsum([0] + [len(f) for f in faces]))
+        probes, inside, by = (np.zeros(nf, dtype=np.uint32) for _ in range(3))
+        self._check(_occ_hidden(self._h, nrm.ctypes.data_as(n.c_double_p), fk.ctypes.data_as(_u32p), nf,
+                                pts.ctypes.data_as(n.c_double_p), len(pts), ring_start.ctypes.data_as(_u32p),
+                                len(rings), face_ring.ctypes.data_as(_u32p), grid, offset, num_threads,
+                                probes.ctypes.data_as(_u32p), inside.ctypes.data_as(_u32p),
+                                by.ctypes.data_as(_u32p)))
+        return HiddenFaces(probes, inside, by)
+
+
+# --------------------------------------------------------------------------------------------
+# Planar faces of tessellated elements (bimproj_faces_*, docs/plan.md "Site map")
+
+
+class _FacesHandle(ctypes.Structure):
+    pass
+
+
+_FH = ctypes.POINTER(_FacesHandle)
+_u32pp = ctypes.POINTER(_u32p)
+_dpp = ctypes.POINTER(n.c_double_p)
+_faces_new = n.declare("bimproj_faces_new", ctypes.c_int, ctypes.POINTER(_FH))
+_faces_free = n.declare("bimproj_faces_free", None, _FH)
+_faces_err = n.declare("bimproj_faces_last_error", _cp, _FH)
+_faces_extract = n.declare(
+    "bimproj_faces_extract", ctypes.c_int, _FH, n.c_double_p, ctypes.c_size_t, _u32p, ctypes.c_size_t, _u32p, _u32p,
+    ctypes.c_size_t, ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_double, ctypes.c_uint32,
+)
+_faces_result = n.declare(
+    "bimproj_faces_result", ctypes.c_int, _FH, n.c_size_t_p, _u32pp, _dpp, _u32pp, n.c_size_t_p, _u32pp,
+    n.c_size_t_p, _dpp,
+)
+
+#: one face: (outward unit normal, offset, rings [outer, holes...] (K, 3) bim [m], area [m^2])
+PlanarFace = tuple[npt.NDArray[np.float64], float, list[npt.NDArray[np.float64]], float]
+
+
+class _Faces(n.OwnedHandle):
+    _free = staticmethod(_faces_free)
+    _last_error = staticmethod(_faces_err)
+
+    def __init__(self) -> None:
+        h = _FH()
+        n.check(_faces_new(ctypes.byref(h)))
+        self._h = h
+
+
+def extract_planar_faces(meshes: Sequence[tuple[Any, Any]], *, weld_tol: float, normal_tol_rad: float,
+                         plane_tol: float, min_area: float, num_threads: int = 0) -> list[list[PlanarFace]]:
+    """The planar faces of every (vertices (V, 3), triangles (T, 3)) mesh, one list per mesh, in
+    libbimproj (see bimproj_faces_extract). ``num_threads`` 0 = the machine's cores."""
+    vs = [np.asarray(v, dtype=np.float64).reshape(-1, 3) for v, _ in meshes]
+    ts = [np.asarray(t, dtype=np.uint32).reshape(-1, 3) for _, t in meshes]
+    verts = np.ascontiguousarray(np.concatenate(vs)) if vs else np.zeros((0, 3))
+    tris = np.ascontiguousarray(np.concatenate(ts)) if ts else np.zeros((0, 3), dtype=np.uint32)
+    evs = _u32(np.cumsum([0] + [len(v) for v in vs]))
+    ets = _u32(np.cumsum([0] + [len(t) for t in ts]))
+    h = _Faces()
+    h._check(_faces_extract(h._h, verts.ctypes.data_as(n.c_double_p), len(verts), tris.ctypes.data_as(_u32p), len(tris),
+                            evs.ctypes.data_as(_u32p), ets.ctypes.data_as(_u32p), len(meshes), weld_tol,
+                            normal_tol_rad, plane_tol, min_area, num_threads))
+    nf, nr, npt_ = ctypes.c_size_t(), ctypes.c_size_t(), ctypes.c_size_t()
+    fe, fr, rs = _u32p(), _u32p(), _u32p()
+    fd, pts = n.c_double_p(), n.c_double_p()
+    h._check(_faces_result(h._h, ctypes.byref(nf), ctypes.byref(fe), ctypes.byref(fd), ctypes.byref(fr),
+                           ctypes.byref(nr), ctypes.byref(rs), ctypes.byref(npt_), ctypes.byref(pts)))
+    out: list[list[PlanarFace]] = [[] for _ in meshes]
+    if nf.value == 0:
+        return out
+    # copies: the handle's memory goes with it
+    face_el = np.ctypeslib.as_array(fe, (nf.value,)).copy()
+    data = np.ctypeslib.as_array(fd, (nf.value, 5)).copy()
+    face_ring = np.ctypeslib.as_array(fr, (nf.value + 1,)).copy()
+    ring_start = np.ctypeslib.as_array(rs, (nr.value + 1,)).copy()
+    points = np.ctypeslib.as_array(pts, (npt_.value, 3)).copy()
+    for f in range(nf.value):
+        rings = [points[ring_start[r]:ring_start[r + 1]] for r in range(face_ring[f], face_ring[f + 1])]
+        out[int(face_el[f])].append((data[f, :3].copy(), float(data[f, 3]), rings, float(data[f, 4])))
+    return out
