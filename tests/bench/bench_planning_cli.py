@@ -1,9 +1,15 @@
 # SPDX-License-Identifier: Apache-2.0
 """Benchmark of `bimproj plan` (bimproj.planning.plan.plan, in process): re-planning from the
 cached tessellation + site map + schedule, against the un-cached run (fresh cache directory:
-IFC parse, tessellation, site-map extraction) measured in the same run. Prints one JSON object
-with medians [s]. Targets (DESIGN.md §6): cached <= 1 s for the lab and the largest shared model;
+IFC parse, tessellation, site-map extraction) measured in the same run, and against the peer
+that bounds it: IfcOpenShell's geometry iterator over the same file (ifcopenshell.open, then
+geom.iterator with the planner's tessellation settings, exclusions and thread count, every
+shape's vertices and faces read), its runs interleaved with the uncached plans. Prints one JSON
+object with medians [s]. Targets (DESIGN.md §6): cached <= 1 s; an uncached plan of the
+~1,000-element multi-storey model within 1.3x of the iterator (``uncached_over_iterator``);
 full planning including tessellation of a real IFC <= 15 s.
+
+``--quick``: the lab and a 10-storey model, one rep each (a smoke test, not a measurement).
 """
 
 from __future__ import annotations
@@ -18,11 +24,37 @@ from pathlib import Path
 from typing import Any
 
 from bimproj.planning.errors import PlanningError
+from bimproj.planning.ifcmodel import TessellationSettings, _geom_settings, _schema_has
 from bimproj.planning.labmodel import LabParams, generate_lab
 from bimproj.planning.plan import PlanRequest, plan
+from bimproj.planning.storeymodel import StoreyParams, generate_storeys
 
 ROOT = Path(__file__).resolve().parents[2]
-SHARED = ROOT.parent / "shared" / "data" / "ifc"
+# Optional real models (not in the repository): $BIMPROJ_IFC_DIR, else the folder beside the checkout.
+SHARED = Path(os.environ.get("BIMPROJ_IFC_DIR", ROOT.parent / "shared" / "data" / "ifc"))
+TARGET_RATIO = 1.3  #: uncached plan / geometry iterator, on the multi-storey model
+TOWER_STOREYS = 125  #: 8 elements a storey + the roof: 1,001 tessellated elements
+
+
+def iterator_run(model: Path) -> float:
+    """The peer: what tessellating the file costs IfcOpenShell alone, as the planner calls it."""
+    import ifcopenshell
+    import ifcopenshell.geom as geom
+
+    settings = TessellationSettings()
+    threads = settings.num_threads or os.cpu_count() or 1
+    t = time.perf_counter()
+    f = ifcopenshell.open(str(model))
+    excl = [c for c in settings.exclude_classes if _schema_has(f, c)]
+    it = geom.iterator(_geom_settings(settings), f, threads, exclude=excl)
+    n = 0
+    if it.initialize():
+        while True:
+            sh = it.get()
+            n += len(sh.geometry.verts) + len(sh.geometry.faces)
+            if not it.next():
+                break
+    return time.perf_counter() - t
 
 
 def _run(req: PlanRequest) -> tuple[float, str]:
@@ -36,29 +68,53 @@ def _run(req: PlanRequest) -> tuple[float, str]:
 
 
 def case(name: str, model: Path, tmp: Path, reps_cold: int, reps_warm: int, **sel: Any) -> dict[str, Any]:
-    cold = []
+    cold, peer = [], []
+    timing: dict[str, list[float]] = {}
     for k in range(reps_cold):
+        peer.append(iterator_run(model))  # interleaved: both see the same machine load
         cache = tmp / f"{name}-cold-{k}"  # a new cache every time: parse + tessellate + site map
-        cold.append(_run(PlanRequest(model, tmp / f"{name}-out", cache_dir=cache, **sel))[0])
+        t = time.perf_counter()
+        try:
+            res = plan(PlanRequest(model, tmp / f"{name}-out", cache_dir=cache, **sel))
+            for step, dt in res.timing.items():
+                timing.setdefault(step, []).append(dt)
+        except PlanningError:
+            pass
+        cold.append(time.perf_counter() - t)
     warm_cache = tmp / f"{name}-warm"
     _run(PlanRequest(model, tmp / f"{name}-out", cache_dir=warm_cache, **sel))  # fill
     warm, outcome = [], ""
     for _ in range(reps_warm):
         dt, outcome = _run(PlanRequest(model, tmp / f"{name}-out", cache_dir=warm_cache, **sel))
         warm.append(dt)
-    return {"model": model.name, "outcome": outcome, "cached_median_s": statistics.median(warm),
-            "uncached_median_s": statistics.median(cold), "reps_cached": reps_warm, "reps_uncached": reps_cold,
-            "speedup": statistics.median(cold) / statistics.median(warm)}
+    med = statistics.median
+    return {"model": model.name, "outcome": outcome, "cached_median_s": med(warm),
+            "uncached_median_s": med(cold), "iterator_median_s": med(peer),
+            "uncached_over_iterator": med(cold) / med(peer), "reps_cached": reps_warm, "reps_uncached": reps_cold,
+            "speedup": med(cold) / med(warm),
+            "uncached_steps_median_s": {k: round(med(v), 4) for k, v in timing.items()},
+            "threads": TessellationSettings().num_threads or os.cpu_count()}
 
 
 def main() -> int:
-    out: dict[str, Any] = {"machine_cores": os.cpu_count(), "targets_s": {"cached": 1.0, "uncached_real": 15.0}}
+    quick = "--quick" in sys.argv[1:]
+    out: dict[str, Any] = {"machine_cores": os.cpu_count(), "load_avg_start": os.getloadavg(),
+                           "targets_s": {"cached": 1.0, "uncached_real": 15.0},
+                           "target_uncached_over_iterator": TARGET_RATIO}
+    cold, warm = (1, 1) if quick else (3, 7)
     with tempfile.TemporaryDirectory(prefix="bench-plan-") as td:
         tmp = Path(td)
         lab = tmp / "lab.ifc"
         _, truth = generate_lab(lab, LabParams(origin=(500000.0, 5300000.0, 0.0)))
-        out["lab"] = case("lab", lab, tmp, 3, 7, date=truth.params.task_date)
-        if SHARED.is_dir():
+        out["lab"] = case("lab", lab, tmp, cold, warm, date=truth.params.task_date)
+        tower = tmp / "tower.ifc"
+        n = 10 if quick else TOWER_STOREYS
+        _, st = generate_storeys(tower, StoreyParams(storeys=n, name=f"tower{n}", origin=(500000.0, 5300000.0, 0.0)))
+        r = case("tower", tower, tmp, cold, 3 if quick else warm, guids=tuple(st.items[0].values()))
+        r["storeys"] = n
+        r["meets_target"] = r["uncached_over_iterator"] <= TARGET_RATIO and r["cached_median_s"] <= 1.0
+        out["multi_storey"] = r
+        if not quick and SHARED.is_dir():
             import ifcopenshell
 
             fzk = SHARED / "AC20-FZK-Haus.ifc"  # the largest shared model (2.6 MB, 82 elements, 10k triangles)
@@ -70,8 +126,9 @@ def main() -> int:
             f = ifcopenshell.open(str(rooms))
             g = tuple(str(e.GlobalId) for e in f.by_type("IfcAirTerminal") + f.by_type("IfcSpaceHeater"))
             out["3rooms"] = case("3rooms", rooms, tmp, 3, 7, guids=g)
-        else:
+        elif not quick:
             out["fzk_haus"] = f"skipped: {SHARED} not found"
+    out["load_avg_end"] = os.getloadavg()
     json.dump(out, sys.stdout, indent=2)
     print()
     return 0
