@@ -469,6 +469,47 @@ def tessellate_spaces(f: Any, settings: TessellationSettings) -> list[Space]:
     return out
 
 
+def tessellate_all(f: Any, settings: TessellationSettings, progress: bool | None = None,
+                   label: str = "tessellating") -> tuple[list[Element], list[Space]]:
+    """The elements (as :func:`tessellate`) and the IfcSpaces (as :func:`tessellate_spaces`) in
+    one pass of the geometry iterator: both use the same geometry settings, and a second pass
+    over the spaces cost a tenth of an uncached plan of a 125-storey model (its own start-up,
+    its own threads). Falls back to the two passes when the joint one fails: a model whose
+    spaces do not tessellate still plans."""
+    import ifcopenshell.geom as geom
+
+    excl = [c for c in settings.exclude_classes if _schema_has(f, c)]
+    if "IfcSpace" not in excl or not _schema_has(f, "IfcSpace"):
+        return tessellate(f, settings, progress, label), tessellate_spaces(f, settings)
+    excl = [c for c in excl if c != "IfcSpace"]
+    threads = settings.num_threads or os.cpu_count() or 1
+    total = sum(1 for p in f.by_type("IfcProduct")
+                if p.Representation is not None and not any(p.is_a(c) for c in excl))
+    if total == 0:
+        return [], []
+    bar = Progress(label, total, progress)
+    out: list[Element] = []
+    spaces: list[Space] = []
+    try:
+        it = geom.iterator(_geom_settings(settings), f, threads, exclude=excl) if excl else \
+            geom.iterator(_geom_settings(settings), f, threads)
+        ok = bool(it.initialize())
+        for el, v, t in _meshes(it, f) if ok else ():
+            if el.is_a("IfcSpace"):
+                st = _storey_of(el)
+                spaces.append(Space(str(el.GlobalId), str(el.Name or ""), str(st.GlobalId) if st is not None else "", v, t))
+            else:
+                out.append(Element(vertices=v, triangles=t, **element_meta(el)))
+            bar.update(len(out) + len(spaces))
+    except Exception:
+        bar.close()
+        return tessellate(f, settings, progress, label), tessellate_spaces(f, settings)
+    bar.close()
+    out.sort(key=lambda e: e.guid)  # thread completion order is not deterministic
+    spaces.sort(key=lambda sp: sp.guid)
+    return out, spaces
+
+
 def _schema_has(f: Any, cls: str) -> bool:
     try:
         f.wrapped_data.schema.declaration_by_name(cls)
@@ -583,11 +624,10 @@ def load_model(path: str | os.PathLike[str], *, settings: TessellationSettings |
     scale = unit_scale(f)
     t0 = time.perf_counter()
     try:
-        elements = tessellate(f, settings, progress, label=f"tessellating {p.name}")
+        elements, spaces = tessellate_all(f, settings, progress, label=f"tessellating {p.name}")
     except ModelFormatError as e:  # the iterator's own words, with the file they are about
         raise ModelFormatError(f"{p}: {e}") from None
     dt = time.perf_counter() - t0
-    spaces = tessellate_spaces(f, settings)
     model = IfcModel(p, sha, str(f.schema).upper(), scale, storeys_of(f, scale), elements, settings, False, dt, f,
                      spaces=spaces)
     if stem is not None:
