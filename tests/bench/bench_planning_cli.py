@@ -4,8 +4,9 @@ cached tessellation + site map + schedule, against the un-cached run (fresh cach
 IFC parse, tessellation, site-map extraction) measured in the same run, and against the peer
 that bounds it: IfcOpenShell's geometry iterator over the same file (ifcopenshell.open, then
 geom.iterator with the planner's tessellation settings, exclusions and thread count, every
-shape's vertices and faces read), its runs interleaved with the uncached plans. Prints one JSON
-object with medians [s]. Targets (DESIGN.md §6): cached <= 1 s; an uncached plan of the
+shape's vertices and faces read), its runs interleaved with the uncached plans; the iterator
+also over the elements and the IfcSpaces (which the planner tessellates in the same pass) for
+reference. Prints one JSON object with medians [s]. Targets (DESIGN.md §6): cached <= 1 s; an uncached plan of the
 ~1,000-element multi-storey model within 1.3x of the iterator (``uncached_over_iterator``);
 full planning including tessellation of a real IFC <= 15 s.
 
@@ -36,8 +37,10 @@ TARGET_RATIO = 1.3  #: uncached plan / geometry iterator, on the multi-storey mo
 TOWER_STOREYS = 125  #: 8 elements a storey + the roof: 1,001 tessellated elements
 
 
-def iterator_run(model: Path) -> float:
-    """The peer: what tessellating the file costs IfcOpenShell alone, as the planner calls it."""
+def iterator_run(model: Path, with_spaces: bool = False) -> float:
+    """The peer: what tessellating the file costs IfcOpenShell alone, as the planner calls it —
+    its elements (the planner's exclusions, which include IfcSpace) or, ``with_spaces``, also the
+    IfcSpaces, which the planner tessellates in the same pass for its floors and work zone."""
     import ifcopenshell
     import ifcopenshell.geom as geom
 
@@ -45,7 +48,7 @@ def iterator_run(model: Path) -> float:
     threads = settings.num_threads or os.cpu_count() or 1
     t = time.perf_counter()
     f = ifcopenshell.open(str(model))
-    excl = [c for c in settings.exclude_classes if _schema_has(f, c)]
+    excl = [c for c in settings.exclude_classes if _schema_has(f, c) and not (with_spaces and c == "IfcSpace")]
     it = geom.iterator(_geom_settings(settings), f, threads, exclude=excl)
     n = 0
     if it.initialize():
@@ -68,10 +71,11 @@ def _run(req: PlanRequest) -> tuple[float, str]:
 
 
 def case(name: str, model: Path, tmp: Path, reps_cold: int, reps_warm: int, **sel: Any) -> dict[str, Any]:
-    cold, peer = [], []
+    cold, peer, peer_sp = [], [], []
     timing: dict[str, list[float]] = {}
     for k in range(reps_cold):
-        peer.append(iterator_run(model))  # interleaved: both see the same machine load
+        peer.append(iterator_run(model))  # interleaved: all three see the same machine load
+        peer_sp.append(iterator_run(model, with_spaces=True))
         cache = tmp / f"{name}-cold-{k}"  # a new cache every time: parse + tessellate + site map
         t = time.perf_counter()
         try:
@@ -90,7 +94,10 @@ def case(name: str, model: Path, tmp: Path, reps_cold: int, reps_warm: int, **se
     med = statistics.median
     return {"model": model.name, "outcome": outcome, "cached_median_s": med(warm),
             "uncached_median_s": med(cold), "iterator_median_s": med(peer),
-            "uncached_over_iterator": med(cold) / med(peer), "reps_cached": reps_warm, "reps_uncached": reps_cold,
+            "uncached_over_iterator": med(cold) / med(peer),
+            "iterator_with_spaces_median_s": med(peer_sp),
+            "uncached_over_iterator_with_spaces": med(cold) / med(peer_sp),
+            "reps_cached": reps_warm, "reps_uncached": reps_cold,
             "speedup": med(cold) / med(warm),
             "uncached_steps_median_s": {k: round(med(v), 4) for k, v in timing.items()},
             "threads": TessellationSettings().num_threads or os.cpu_count()}
