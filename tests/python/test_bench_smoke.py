@@ -50,3 +50,19 @@ def test_bench_relocalization_quick_writes_one_entry_per_method_and_case(tmp_pat
     if "skipped" in by["small_gicp"]:
         pytest.skip(f"small_gicp peer not measured: {by['small_gicp']['skipped']}")
     assert by["small_gicp"]["n_trials"] == 2 and by["small_gicp"]["median_ms"] > 0
+
+
+def test_bench_planning_cli_quick_measures_plans_beside_the_iterator() -> None:
+    """--quick: the lab and a 10-storey model once each; every case has the plan's medians, the
+    geometry iterator's beside them and their ratio (the figures themselves are make bench's)."""
+    r = subprocess.run([sys.executable, str(ROOT / "tests" / "bench" / "bench_planning_cli.py"), "--quick"],
+                       capture_output=True, text=True, timeout=120 * SLOWDOWN)
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["target_uncached_over_iterator"] == 1.3
+    for case in ("lab", "multi_storey"):
+        c = d[case]
+        assert c["outcome"] == "complete" and c["iterator_median_s"] > 0 and c["cached_median_s"] > 0
+        assert c["uncached_over_iterator"] == pytest.approx(c["uncached_median_s"] / c["iterator_median_s"])
+        assert c["uncached_steps_median_s"]["site_map"] > 0
+    assert d["multi_storey"]["storeys"] == 10 and isinstance(d["multi_storey"]["meets_target"], bool)
