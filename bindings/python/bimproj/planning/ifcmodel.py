@@ -275,16 +275,20 @@ class Space:
         return {"guid": self.guid, "name": self.name, "storey_guid": self.storey_guid}
 
 
-def _storey_of(el: Any) -> Any:
+_UNSET = object()
+
+
+def _storey_of(el: Any, container: Any = _UNSET) -> Any:
+    """The storey of ``el``; ``container``: its ue.get_container when the caller has it already."""
     import ifcopenshell.util.element as ue
 
     cur = el
-    for _ in range(16):  # containment/aggregation chains are short; the bound guards cycles
+    for step in range(16):  # containment/aggregation chains are short; the bound guards cycles
         if cur is None:
             return None
         if cur.is_a("IfcBuildingStorey"):
             return cur
-        nxt = ue.get_container(cur)
+        nxt = container if step == 0 and container is not _UNSET else ue.get_container(cur)
         if nxt is None:
             nxt = ue.get_aggregate(cur)
         if nxt is None and cur.is_a("IfcElement"):
@@ -308,9 +312,10 @@ def element_meta(el: Any) -> dict[str, str]:
     import ifcopenshell.util.element as ue
 
     t = ue.get_type(el)
-    st = _storey_of(el)
+    c = ue.get_container(el)  # once: both the storey walk and the space start from it
+    st = _storey_of(el, c)
     pt = ue.get_predefined_type(el)
-    sp = _space_of(el)
+    sp = c if c is not None and c.is_a("IfcSpace") else None  # _space_of
     return {
         "guid": str(el.GlobalId),
         "ifc_class": el.is_a(),
