@@ -300,13 +300,6 @@ def _storey_of(el: Any, container: Any = _UNSET) -> Any:
     return None
 
 
-def _space_of(el: Any) -> Any:
-    import ifcopenshell.util.element as ue
-
-    c = ue.get_container(el)
-    return c if c is not None and c.is_a("IfcSpace") else None
-
-
 def element_meta(el: Any) -> dict[str, str]:
     """GUID, class, name, predefined type, type object, storey and space of an IFC product."""
     import ifcopenshell.util.element as ue
@@ -315,7 +308,7 @@ def element_meta(el: Any) -> dict[str, str]:
     c = ue.get_container(el)  # once: both the storey walk and the space start from it
     st = _storey_of(el, c)
     pt = ue.get_predefined_type(el)
-    sp = c if c is not None and c.is_a("IfcSpace") else None  # _space_of
+    sp = c if c is not None and c.is_a("IfcSpace") else None  # the IfcSpace it is contained in
     return {
         "guid": str(el.GlobalId),
         "ifc_class": el.is_a(),
