@@ -117,7 +117,8 @@ def main() -> int:
         tower = tmp / "tower.ifc"
         n = 10 if quick else TOWER_STOREYS
         _, st = generate_storeys(tower, StoreyParams(storeys=n, name=f"tower{n}", origin=(500000.0, 5300000.0, 0.0)))
-        r = case("tower", tower, tmp, cold, 3 if quick else warm, guids=tuple(st.items[0].values()))
+        # 5 uncached reps: the ratio is the target here, and one run of a loaded 2-core VM moves it by 0.2
+        r = case("tower", tower, tmp, 1 if quick else 5, 3 if quick else warm, guids=tuple(st.items[0].values()))
         r["storeys"] = n
         r["meets_target"] = r["uncached_over_iterator"] <= TARGET_RATIO and r["cached_median_s"] <= 1.0
         out["multi_storey"] = r
