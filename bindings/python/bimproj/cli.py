@@ -94,6 +94,17 @@ class _UsageError(Exception):
     """A bad option value found after parsing (exit 2, one line)."""
 
 
+def _area(text: str) -> float:
+    """A face area [m^2]: finite and >= 0 (libbimproj refuses NaN; it used to keep every face)."""
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from None
+    if not math.isfinite(v) or v < 0:
+        raise argparse.ArgumentTypeError(f"{text!r}: an area must be finite and >= 0 m^2")
+    return v
+
+
 def _date(text: str) -> dt.date:
     try:
         return dt.date.fromisoformat(text)
@@ -513,7 +524,7 @@ def build_parser() -> argparse.ArgumentParser:
     bld = smsub.add_parser("build", help="extract the structural surfaces of an IFC model into a site map")
     bld.add_argument("model", help="IFC file (IFC2X3, IFC4, IFC4X3)")
     bld.add_argument("--out", required=True, help="site-map file to write (atomically)")
-    bld.add_argument("--min-area", type=float, default=0.2, help="smallest face kept [m^2] (default 0.2)")
+    bld.add_argument("--min-area", type=_area, default=0.2, help="smallest face kept [m^2] (default 0.2)")
     bld.add_argument("--cache-dir", help="tessellation cache (default $BIMPROJ_CACHE_DIR or ~/.cache/bimproj)")
     bld.add_argument("--no-cache", action="store_true", help="always tessellate, write no cache")
     bld.add_argument("--progress", action="store_true", help="progress bar on stderr even when not a terminal")

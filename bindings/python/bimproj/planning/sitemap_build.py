@@ -240,8 +240,8 @@ def build_site_map(model: IfcModel, settings: SiteMapSettings | None = None, pro
         for j, fi in enumerate(test_ids):
             if share[j] >= s.hidden_fraction:
                 e, lab, _, _, _, area = kept[fi]
-                fate[fi] = f"{lab.name.lower()} face ({area:.2f} m^2) {share[j]:.0%} inside or against " \
-                    f"{solids[int(res.by[j])].guid}"
+                by = solids[int(res.by[j])].guid if res.by[j] != NO_SOLID else ""  # none: hidden_fraction 0
+                fate[fi] = f"{lab.name.lower()} face ({area:.2f} m^2) {share[j]:.0%} inside or against {by}"
     for (e, lab, nrm, off, rings, area), why in zip(kept, fate, strict=True):
         if why is not None:
             hidden.append((e.guid, why))
