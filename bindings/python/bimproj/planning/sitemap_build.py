@@ -127,7 +127,7 @@ def planar_faces(e: Element, s: SiteMapSettings) -> list[PlanarFace]:
 # Doors and windows never hide other faces (their frames sit in openings, not in front of walls).
 # Rule (a) runs in libbimproj (bimproj_occluders_hidden_faces: a box tree over the solids, the
 # winding number in C++, faces spread over threads): in Python it was most of an uncached plan
-# (67 of 92 s on a 1,000-element tower). tests/python/hidden_reference.py keeps the numpy
+# (67 of 92 s on a 1,000-element tower). tests/python/sitemap_reference.py keeps the numpy
 # version the C++ one is tested against.
 
 #: one face to test: (its element's GUID, outward unit normal, rings [outer, holes...] (K, 3) bim)
