@@ -45,6 +45,11 @@ gtest_discover_tests(bimprojd_tests DISCOVERY_TIMEOUT 60)
 add_executable(bimproj-lcm-selftest tools/lcm_selftest.cpp)
 target_link_libraries(bimproj-lcm-selftest PRIVATE bimproj_lcmtypes)
 
+# Golden dump of plane segmentation (issue 15), for byte-identical refactors of the segmenter:
+# run before and after, diff the outputs (tests/tools/segmentation_golden.cpp says how).
+add_executable(segmentation_golden tools/segmentation_golden.cpp)
+target_link_libraries(segmentation_golden PRIVATE bimproj_core_internal)
+
 # The installed C API used from plain C with nothing but pkg-config.
 add_test(NAME c_consumer_pkgconfig
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/c_consumer/run.sh ${CMAKE_BINARY_DIR} ${CMAKE_CURRENT_SOURCE_DIR}/c_consumer)
