@@ -4,7 +4,8 @@
 // region's voxel centroids), inliers collected at full resolution, least-squares refit,
 // split into Euclidean clusters inside the plane (two coplanar walls either side of a
 // door are two planes), labelled by gravity (the map is z-up) and, for walls, classified
-// solid / door / window from the voids of their inliers.
+// solid / door / window from the voids of their inliers. Each of these stages is a unit of
+// its own under perception/segmentation/; segment_planes composes them.
 #pragma once
 
 #include <cstdint>
@@ -87,11 +88,6 @@ struct SegmentationStats {
 Error segment_planes(const float* points, const float* view_dirs, size_t n, const PlaneSegmentationSettings& s,
                      std::vector<DetectedPlane>* planes, std::vector<std::vector<uint32_t>>* inliers,
                      SegmentationStats* stats);
-
-/// Void detection on one vertical plane's inliers (exposed for tests). `floor_z` is the
-/// floor height [m] (NaN: the plane's own lowest inlier).
-void classify_openings(const float* points, const std::vector<uint32_t>& inliers, double floor_z,
-                       const PlaneSegmentationSettings& s, DetectedPlane* plane);
 
 /// 2-D convex hull (Andrew's monotone chain), counter-clockwise, no collinear points.
 std::vector<Eigen::Vector2d> convex_hull_2d(std::vector<Eigen::Vector2d> pts);
