@@ -18,6 +18,7 @@
 #include "perception/segmentation/sliver_filter.hpp"
 #include "perception/segmentation/surface_labels.hpp"
 #include "perception/segmentation/voxel_grid.hpp"
+#include "perception/segmentation/wall_openings.hpp"
 
 using namespace bimproj;
 using namespace bimproj::segmentation;
@@ -321,4 +322,43 @@ TEST(SegmentationSurfaceLabels, LowestUpFacingIsFloorHighestDownFacingIsCeiling)
   EXPECT_EQ(p[6].label, BIMPROJ_LABEL_OTHER);
   std::vector<DetectedPlane> walls = {plane(kPlaneVertical, 0, 1)};
   EXPECT_TRUE(std::isinf(label_surfaces(&walls, 0.3)));
+}
+
+TEST(SegmentationWallOpenings, DoorAtTheFloorWindowAboveTheSill) {
+  // A 6 m x 2.6 m wall at y = 0 on a 2 cm grid, minus a 0.9 x 2.1 m door from the floor at
+  // x = 1 and a 1.2 x 1.1 m window with a 0.9 m sill at x = 3.5.
+  std::vector<float> pts;
+  for (double x = 0.01; x < 6.0; x += 0.02)
+    for (double z = 0.01; z < 2.6; z += 0.02) {
+      if (x > 1.0 && x < 1.9 && z < 2.1) continue;
+      if (x > 3.5 && x < 4.7 && z > 0.9 && z < 2.0) continue;
+      pts.insert(pts.end(), {float(x), 0.0f, float(z)});
+    }
+  PlaneSegmentationSettings s;
+  DetectedPlane wall = plane_of(pts, 0, static_cast<uint32_t>(pts.size() / 3), s);
+  std::vector<uint32_t> idx(pts.size() / 3);
+  for (uint32_t i = 0; i < idx.size(); ++i) idx[i] = i;
+  classify_openings(pts.data(), idx, 0.0, s, &wall);
+  EXPECT_EQ(wall.opening_mask, opening_bit(kOpeningDoor) | opening_bit(kOpeningWindow));
+  ASSERT_EQ(wall.openings.size(), 2u);
+  for (const auto& o : wall.openings) {
+    if (o.type == kOpeningDoor) {
+      EXPECT_NEAR(o.width, 0.9, 0.2);
+      EXPECT_NEAR(o.height, 2.1, 0.2);
+      EXPECT_LT(o.sill, 0.2);
+    } else {
+      EXPECT_NEAR(o.width, 1.2, 0.2);
+      EXPECT_NEAR(o.height, 1.1, 0.2);
+      EXPECT_NEAR(o.sill, 0.9, 0.15);
+    }
+  }
+  // A solid wall has none.
+  std::vector<float> solid;
+  patch(&solid, {0, 0, 0}, {6, 0, 0}, {0, 0, 2.6}, 0.02);
+  DetectedPlane w2 = plane_of(solid, 0, static_cast<uint32_t>(solid.size() / 3), s);
+  std::vector<uint32_t> all(solid.size() / 3);
+  for (uint32_t i = 0; i < all.size(); ++i) all[i] = i;
+  classify_openings(solid.data(), all, 0.0, s, &w2);
+  EXPECT_EQ(w2.opening_mask, 0u);
+  EXPECT_TRUE(w2.openings.empty());
 }
