@@ -283,6 +283,7 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"input.max_plan_bytes", [&](const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_plan_bytes, e); }},
       {"input.max_plan_goals", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 20, &c.max_plan_goals, e); }},
       {"input.max_camera_bytes", [&](const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_camera_bytes, e); }},
+      {"input.max_queued_scans", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1000, &c.max_queued_scans, e); }},
       {"input.max_plan_items", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 20, &c.max_plan_items, e); }},
       {"safety.odometry_timeout_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 10, &c.odometry_timeout_s, e); }},
       {"safety.stationary_linear_mps", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.stationary_linear_mps, e); }},

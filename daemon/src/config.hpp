@@ -134,6 +134,9 @@ struct Config {
   int64_t max_plan_goals = 1000;
   int64_t max_plan_items = 10000;
   int64_t max_camera_bytes = 64 << 20; ///< camera_frame_t pixel data [bytes]
+  /// Load shedding (input_queue.hpp): at most this many LIDAR_SCAN sweeps wait in the loop's
+  /// inbox; one more sheds the oldest waiting. Commands and odometry are never shed.
+  int64_t max_queued_scans = 4;
 };
 
 /// Whether a back end of this name is compiled into this binary (daemon/CMakeLists.txt

@@ -28,6 +28,7 @@
 #include <cstdarg>
 #include <cstdio>
 #include <cstring>
+#include <iterator>
 
 #include "coverage.hpp"
 #include "zone.hpp"
@@ -218,11 +219,19 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   if (!worker_.start(error)) return false;
 
   // Exact channel names, never a regex: another robot's channels ("B/...") are not even received.
-  lcm_->subscribe(ch_.LIDAR_SCAN, &Daemon::on_lidar, this)->setQueueCapacity(8);
-  lcm_->subscribe(ch_.ODOMETRY, &Daemon::on_odometry, this)->setQueueCapacity(64);
-  lcm_->subscribe(ch_.SITE_MAP, &Daemon::on_site_map, this)->setQueueCapacity(2);
-  lcm_->subscribe(ch_.PLAN, &Daemon::on_plan, this)->setQueueCapacity(2);
-  lcm_->subscribe(ch_.COMMAND, &Daemon::on_command, this)->setQueueCapacity(16);
+  // Every message goes through the inbox (enqueue, handle_inputs). LCM's own queues only hold
+  // what arrives while one loop iteration runs, or while the process is not scheduled at all:
+  // when one is full LCM drops that channel's *newest* message, so the small, never-shed kinds
+  // get room for seconds of a stalled process (odometry at 200 Hz: 5 s), and the sweeps (1.4 MB
+  // each for an OS1-64) at least 16, so that after a stall of up to 0.4 s at 40 Hz it is still
+  // the inbox's rule, oldest first, that sheds them.
+  inbox_ = InputQueue(static_cast<size_t>(cfg_.max_queued_scans));
+  lcm_->subscribe(ch_.LIDAR_SCAN, &Daemon::enqueue, this)
+      ->setQueueCapacity(static_cast<int>(std::max<int64_t>(16, cfg_.max_queued_scans)));
+  lcm_->subscribe(ch_.ODOMETRY, &Daemon::enqueue, this)->setQueueCapacity(1024);
+  lcm_->subscribe(ch_.SITE_MAP, &Daemon::enqueue, this)->setQueueCapacity(2);
+  lcm_->subscribe(ch_.PLAN, &Daemon::enqueue, this)->setQueueCapacity(2);
+  lcm_->subscribe(ch_.COMMAND, &Daemon::enqueue, this)->setQueueCapacity(256);
   std::string ge;
   if (!gpio_->set_outputs(false, false, &ge)) { *error = ge; return false; }
   logf(SD_INFO, "started: lcm %s%s%s, display %s (%lldx%lld, renderer %s), gpio %s, camera %s, localizer %s, %zu key(s), state %s",
@@ -260,8 +269,9 @@ int Daemon::run() {
     if (gpio_->fd() >= 0) { i_gpio = n; fds[n++] = {gpio_->fd(), POLLIN, 0}; }
     if (camera_->fd() >= 0) { i_cam = n; fds[n++] = {camera_->fd(), POLLIN, 0}; }
     if (display_->fd() >= 0) { i_disp = n; fds[n++] = {display_->fd(), POLLIN, 0}; }
-    // A pending on-change STATUS is rate limited to 20 Hz; otherwise sleep until an fd.
-    const int timeout_ms = status_dirty_ ? 50 : -1;
+    // Queued input is handled without sleeping; a pending on-change STATUS is rate limited to
+    // 20 Hz; otherwise sleep until an fd.
+    const int timeout_ms = !inbox_.empty() ? 0 : status_dirty_ ? 50 : -1;
     const int r = ::poll(fds, static_cast<nfds_t>(n), timeout_ms);
     if (r < 0) {
       if (errno == EINTR) continue;
@@ -284,6 +294,7 @@ int Daemon::run() {
       for (int k = 0; k < 256 && lcm_->handleTimeout(0) > 0; ++k) {
       }
     }
+    handle_inputs();
     if (fds[i_job].revents & POLLIN) on_job_done();
     if (i_gpio >= 0 && (fds[i_gpio].revents & POLLIN)) {
       std::string e;
@@ -363,6 +374,61 @@ void Daemon::log_rejection(const std::string& what) {
   }
 }
 
+void Daemon::enqueue(const lcm::ReceiveBuffer* rb, const std::string& channel) {
+  Input kind = Input::kCommand;
+  if (channel == ch_.LIDAR_SCAN) kind = Input::kScan;
+  else if (channel == ch_.ODOMETRY) kind = Input::kOdometry;
+  else if (channel == ch_.SITE_MAP) kind = Input::kSiteMap;
+  else if (channel == ch_.PLAN) kind = Input::kPlan;
+  InputQueue::Item shed;
+  if (inbox_.push(kind, rb->data, rb->data_size, &shed)) count_shed_scan(&shed.bytes, "input.max_queued_scans");
+}
+
+void Daemon::handle_inputs() {
+  InputQueue::Item it;
+  while (inbox_.pop(&it)) {
+    lcm::ReceiveBuffer rb{it.bytes.data(), static_cast<uint32_t>(it.bytes.size()), 0};
+    switch (it.kind) {
+      case Input::kScan:
+        on_lidar(&rb, ch_.LIDAR_SCAN);
+        // One sweep per loop iteration: the loop takes what LCM received meanwhile (and the gate,
+        // STATUS and frames have their turn) before the next, and sheds by the rule if behind.
+        return;
+      case Input::kOdometry: on_odometry(&rb, ch_.ODOMETRY); break;
+      case Input::kSiteMap: on_site_map(&rb, ch_.SITE_MAP); break;
+      case Input::kPlan: on_plan(&rb, ch_.PLAN); break;
+      case Input::kCommand: on_command(&rb, ch_.COMMAND); break;
+    }
+  }
+}
+
+// A sweep shed by a load rule: received, and dropped here on purpose (STATUS.scans_shed, also
+// in msgs_dropped as status_t.lcm has it). `bytes` is the undecoded message when the inbox shed
+// it (its seq, if it has one, is then no gap in the sensor's sequence), null when it was decoded.
+void Daemon::count_shed_scan(const std::vector<uint8_t>* bytes, const char* rule) {
+  ++scans_shed_;
+  ++msgs_dropped_;
+  if (bytes) {
+    ++msgs_received_;  // on_lidar, which counts the others, never sees it
+    int64_t seq = 0;
+    if (peek_scan_seq(bytes->data(), bytes->size(), &seq)) {
+      shed_seqs_.insert(seq);
+      if (shed_seqs_.size() > 4096) shed_seqs_.erase(shed_seqs_.begin());  // bounded whatever the seqs say
+    }
+  }
+  status_dirty_ = true;
+  const int64_t now = mono_us();
+  if (now - shed_logged_mono_us_ >= 5000000) {
+    logf(SD_WARNING, "load: shedding the oldest LIDAR_SCAN sweeps (%s): %lld shed since the last report, %lld in all; "
+         "commands and odometry are never shed", rule, static_cast<long long>(scans_shed_unlogged_ + 1),
+         static_cast<long long>(scans_shed_));
+    shed_logged_mono_us_ = now;
+    scans_shed_unlogged_ = 0;
+  } else {
+    ++scans_shed_unlogged_;
+  }
+}
+
 void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) {
   ++msgs_received_;
   bimproj::lidar_scan_t m{};
@@ -377,9 +443,16 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
     if (m.seq == last_seq_) return reject(channel, "duplicate seq " + std::to_string(m.seq));
     // Gaps are drops; a backward or huge jump is a sensor restart, not a billion drops.
     const int64_t gap = m.seq > last_seq_ ? m.seq - last_seq_ - 1 : -1;
-    if (gap >= 0 && gap <= 100000) msgs_dropped_ += gap;
-    else logf(SD_NOTICE, "lidar seq jumped from %lld to %lld: sensor restart?", (long long)last_seq_, (long long)m.seq);
+    if (gap >= 0 && gap <= 100000) {
+      // The sweeps in the gap that the inbox shed were counted when it shed them.
+      const auto own = std::distance(shed_seqs_.upper_bound(last_seq_), shed_seqs_.lower_bound(m.seq));
+      msgs_dropped_ += gap - static_cast<int64_t>(own);
+    } else {
+      logf(SD_NOTICE, "lidar seq jumped from %lld to %lld: sensor restart?", (long long)last_seq_, (long long)m.seq);
+      shed_seqs_.clear();
+    }
   }
+  shed_seqs_.erase(shed_seqs_.begin(), shed_seqs_.upper_bound(m.seq));
   have_seq_ = true;
   last_seq_ = m.seq;
   now_us_ = std::max(now_us_, m.utime);
@@ -659,7 +732,7 @@ void Daemon::defer_input(bool scan, int64_t utime, const std::vector<float>* pts
         if (it->scan) {
           deferred_.erase(it);
           --deferred_scans_;
-          ++msgs_dropped_;
+          count_shed_scan(nullptr, "more than 100 sweeps waiting for the worker");
           break;
         }
     }
@@ -1704,6 +1777,7 @@ void Daemon::publish_status() {
   s.interlock_clear = gpio_ && gpio_->interlock_clear() ? 1 : 0;
   s.msgs_received = msgs_received_;
   s.msgs_dropped = msgs_dropped_;
+  s.scans_shed = scans_shed_;
   s.msgs_rejected = msgs_rejected_;
   s.cmds_rejected_auth = cmds_rejected_auth_;
   s.last_error = last_error_;

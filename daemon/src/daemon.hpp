@@ -21,6 +21,7 @@
 #include "config.hpp"
 #include "gate.hpp"
 #include "frame_check.hpp"
+#include "input_queue.hpp"
 #include "refinement.hpp"
 #include "layout.hpp"
 #include "localizer.hpp"
@@ -49,6 +50,12 @@ class Daemon {
   int run();
 
  private:
+  // The LCM handler of every subscription: copies the message into inbox_ (input_queue.hpp),
+  // shedding the oldest waiting sweep when too many wait; handle_inputs() then gives the queued
+  // messages to the handlers below in arrival order, at most one sweep per loop iteration.
+  void enqueue(const lcm::ReceiveBuffer* rb, const std::string& channel);
+  void handle_inputs();
+  void count_shed_scan(const std::vector<uint8_t>* bytes, const char* rule);
   // message handlers (raw: checked before the generated decoders run)
   void on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel);
   void on_odometry(const lcm::ReceiveBuffer* rb, const std::string& channel);
@@ -138,6 +145,12 @@ class Daemon {
   std::string last_error_;
   int64_t msgs_received_ = 0, msgs_dropped_ = 0, msgs_rejected_ = 0, cmds_rejected_auth_ = 0;
   int64_t points_dropped_ = 0;
+  // Load shedding (input_queue.hpp): sweeps shed by the inbox's or the job deferral's rule
+  // (STATUS.scans_shed; also in msgs_dropped), and the seqs of those shed unread, so that the
+  // sequence-gap count (sweeps lost before the daemon) does not count them again.
+  InputQueue inbox_{4};  // re-made with input.max_queued_scans at start
+  int64_t scans_shed_ = 0, scans_shed_unlogged_ = 0, shed_logged_mono_us_ = 0;
+  std::set<int64_t> shed_seqs_;
   int64_t rejects_logged_mono_us_ = 0, rejects_unlogged_ = 0;
 
   int64_t now_us_ = 0;            // message time: newest odometry/scan utime

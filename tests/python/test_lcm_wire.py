@@ -64,6 +64,7 @@ def test_cpp_to_python_to_cpp_byte_identical(tmp_path: Path, bin_dir: Path) -> N
     assert al.outcome == al.OUTCOME_AMBIGUOUS and al.planes[0].openings[0].width == 0.9
     assert al.matches[0].surface_guid == "2O2Fr$t4X7Zf8NOew3FLOH" and al.planes[1].num_hull == 0
     assert status.check_worst_error_mm == 1.25
+    assert status.scans_shed == 77
     assert status.coverage.walls == 1 and status.coverage.walls_wanted == 3 and status.coverage.missing.startswith("1 of 3")
     assert al.coverage.ready == 1 and al.zone.startswith("plan zone") and al.zone_discarded == 12
     assert plan.zone_margin == 1.0 and plan.zone[0].name == "Room 1" and [list(v) for v in plan.zone[0].xy][2] == [7.0, 6.0]

@@ -152,6 +152,7 @@ bimproj::status_t status() {
   s.msgs_received = 123456789; s.msgs_dropped = 3; s.msgs_rejected = 2; s.cmds_rejected_auth = 1;
   s.last_error = "none"; s.check_worst_error_mm = 1.25;
   s.coverage = coverage0();
+  s.scans_shed = 77;
   return s;
 }
 
