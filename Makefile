@@ -30,7 +30,8 @@ help:
 	@echo "                SCENARIO=config/scenarios/X.yaml runs another scenario"
 	@echo "make bench      run the benchmarks; JSON results in $(BUILD)/bench/results.json"
 	@echo "make reliability  fuzz targets + the bad-files corpus, measured: $(BUILD)/reliability/report.json, report.md"
-	@echo "                (FUZZ_RUNS=N executions per fuzz target, default 20000)"
+	@echo "                (FUZZ_RUNS=N executions per fuzz target, default 20000), bimprojd under OS1-64 load"
+	@echo "                (LOAD_SECONDS=S per load run, default 120), bad commands, KILLS=N SIGKILLs (default 50)"
 	@echo "make install    install into PREFIX (default /usr/local), with the host's private Python venv"
 	@echo "                (from PyPI, hash-pinned); systemd, sysusers and udev files go where pkg-config says"
 	@echo "make deb        Debian packages (payload, host, library, -dev) in $(BUILD)/deb/, judged by lintian"
@@ -79,11 +80,16 @@ bench: setup $(BUILD)/.deps-test-ok $(BUILD)/.deps-bench-ok $(BUILD)/build.ninja
 	@BIMPROJ_BUILD_DIR=$(CURDIR)/$(BUILD) BIMPROJ_BENCH_VENV=$(CURDIR)/$(BENCH_VENV) tools/run-bench.sh $(PY)
 
 FUZZ_RUNS ?= 20000
+# The daemon under load (each load run LOAD_SECONDS; the issue's 10 minutes: LOAD_SECONDS=600),
+# the bad-command probe and KILLS supervised SIGKILLs, in private network namespaces.
+LOAD_SECONDS ?= 120
+KILLS ?= 50
 # The fuzz targets need the test set (clang, libFuzzer): configured again once it is there.
 reliability: setup $(BUILD)/.deps-test-ok $(BUILD)/build.ninja
 	@cmake $(BUILD) >/dev/null && cmake --build $(BUILD) -j $(JOBS)
 	@BIMPROJ_LIBRARY=$(CURDIR)/$(BUILD)/lib/libbimproj.so.0 BIMPROJ_LCMTYPES_DIR=$(CURDIR)/$(BUILD)/python/bimproj \
-	  PYTHONPATH=$(CURDIR)/bindings/python $(PY) tools/reliability.py $(BUILD) --fuzz-runs $(FUZZ_RUNS)
+	  PYTHONPATH=$(CURDIR)/bindings/python $(PY) tools/reliability.py $(BUILD) --fuzz-runs $(FUZZ_RUNS) \
+	  --load-seconds $(LOAD_SECONDS) --kills $(KILLS)
 
 install: build
 	cmake --install $(BUILD) --prefix $(PREFIX)

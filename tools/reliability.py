@@ -12,7 +12,16 @@ Measured here:
   must end with one line and a documented exit code; a signal, a traceback, an
   ``internal error`` or an undocumented exit code counts as a crash. Peak RSS of those runs.
 
-Usage: reliability.py BUILD_DIR [--fuzz-runs N]
+- the real bimprojd over LCM in a private network namespace (tools/daemon_reliability.py):
+  nominal load (20 Hz OS1-64 sweeps of 65,536 points + 100 Hz odometry + 2 Hz signed commands,
+  ``--load-seconds``, default 120; the issue's 10 minutes is ``--load-seconds 600``): messages
+  published against received, peak RSS, CPU per thread; the same at twice the rate (scans shed
+  by the load rule, commands lost), and at twice the rate with a map that makes each sweep cost
+  more (1 cm voxels, scan-to-map ICP), so the loop falls behind and the rule has work;
+  the bad-command probe (``accepted_bad_commands``); ``--kills`` SIGKILLs under a supervisor
+  doing what the systemd unit does (``recovery_after_sigkill_s``).
+
+Usage: reliability.py BUILD_DIR [--fuzz-runs N] [--load-seconds S] [--kills N] [--no-daemon]
 """
 
 from __future__ import annotations
@@ -36,10 +45,13 @@ FUZZ = [  # target, seed writer, what it covers
 ]
 NOT_MEASURED = {
     "stale_pose_frames": "needs the sim run with injected faults (scan loss, odometry gaps, SIGKILL): not built yet",
-    "lost_messages": "needs the nominal-load run (20 Hz OS1-64 + 100 Hz odometry): not built yet",
-    "accepted_bad_commands": "needs the command probe against a running bimprojd: not built yet",
-    "recovery_after_sigkill_s": "needs the supervised SIGKILL loop: not built yet",
 }
+DAEMON_KEYS = {  # measured by the daemon runs; listed as not measured when those are skipped
+    "lost_messages": "the nominal-load run (20 Hz OS1-64 + 100 Hz odometry)",
+    "accepted_bad_commands": "the command probe against a running bimprojd",
+    "recovery_after_sigkill_s": "the supervised SIGKILL loop",
+}
+NETNS = "ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && "
 
 
 def run_fuzz(bin_dir: Path, work: Path, runs: int) -> list[dict[str, object]]:
@@ -102,10 +114,57 @@ def run_corpus(bin_dir: Path, work: Path) -> dict[str, object]:
     return {"inputs": len(inputs), "crashes": crashes, "peak_rss_mb": round(rss_kb / 1024, 1), "results": results}
 
 
+def daemon_run(bin_dir: Path, work: Path, what: str, *args: str, timeout: float) -> dict[str, object]:
+    """One tools/daemon_reliability.py run inside its own private network namespace: its LCM
+    traffic stays on that namespace's loopback."""
+    cmd = [sys.executable, str(ROOT / "tools" / "daemon_reliability.py"), what, str(bin_dir), str(work), *args]
+    r = subprocess.run(["unshare", "--net", "sh", "-c", NETNS + 'exec "$@"', "sh", *cmd], capture_output=True, text=True,
+                       timeout=timeout)
+    if r.returncode != 0:
+        return {"error": f"{what} run failed (exit {r.returncode}): " + (r.stderr.strip().splitlines() or ["?"])[-1]}
+    return json.loads(r.stdout.strip().splitlines()[-1])  # type: ignore[no-any-return]
+
+
+def run_daemon(bin_dir: Path, work: Path, load_s: float, kills: int) -> dict[str, object] | str:
+    """The daemon runs, or why they cannot run here."""
+    r = subprocess.run(["unshare", "--net", "sh", "-c", NETNS + "true"], capture_output=True, text=True)
+    if r.returncode != 0:
+        return "no private network namespace here (needs root or user namespaces, and iproute2): " + r.stderr.strip()[:200]
+    out: dict[str, object] = {}
+    t = load_s + 300
+    out["load"] = daemon_run(bin_dir, work / "load-1x", "load", "--seconds", str(load_s), "--rate", "1", timeout=t)
+    out["load_2x"] = daemon_run(bin_dir, work / "load-2x", "load", "--seconds", str(load_s), "--rate", "2", timeout=t)
+    out["load_2x_heavy"] = daemon_run(bin_dir, work / "load-2x-heavy", "load", "--seconds", str(min(load_s, 60.0)),
+                                      "--rate", "2", "--conf", "map.icp = 1;map.voxel_size_m = 0.01", timeout=t)
+    out["probe"] = daemon_run(bin_dir, work / "probe", "probe", timeout=300)
+    out["sigkill"] = daemon_run(bin_dir, work / "sigkill", "sigkill", "--kills", str(kills), timeout=60 + 30 * kills)
+    return out
+
+
+def _load_summary(nom: dict[str, object], x2: dict[str, object], heavy: dict[str, object]) -> dict[str, object]:
+    if "error" in nom:
+        return {"error": nom["error"]}
+    keys = ("duration_s", "rates_hz", "scans_sent", "scans_received", "odometry_sent", "odometry_received",
+            "commands_sent", "commands_lost", "command_ack_latency_s", "shed_scans", "dropped_at_daemon", "kernel_udp_drops", "status_gap_max_s",
+            "peak_rss_mb", "cpu_per_core")
+    two = ("rates_hz", "scans_sent", "scans_received", "shed_scans", "dropped_at_daemon", "scans_lost_before_daemon", "odometry_sent",
+           "odometry_received", "commands_sent", "commands_lost", "command_ack_latency_s", "lost_messages",
+           "kernel_udp_drops", "status_gap_max_s", "peak_rss_mb", "cpu_per_core")
+    out = {k: nom.get(k) for k in keys}
+    out["scan_points"] = nom.get("scan_points")
+    out["at_2x"] = x2 if "error" in x2 else {k: x2.get(k) for k in two}
+    out["at_2x_heavy_map"] = heavy if "error" in heavy else dict({k: heavy.get(k) for k in two},
+                                                               config="map.icp = 1, map.voxel_size_m = 0.01")
+    return out
+
+
 def main() -> int:
     ap = argparse.ArgumentParser()
     ap.add_argument("build", type=Path)
     ap.add_argument("--fuzz-runs", type=int, default=20000)
+    ap.add_argument("--load-seconds", type=float, default=120.0, help="each load run [s] (the issue's: 600)")
+    ap.add_argument("--kills", type=int, default=50, help="SIGKILLs of the supervised daemon")
+    ap.add_argument("--no-daemon", action="store_true", help="skip the daemon runs (load, probe, SIGKILL)")
     a = ap.parse_args()
     bin_dir = a.build / "bin"
     out_dir = a.build / "reliability"
@@ -115,6 +174,7 @@ def main() -> int:
         fuzz = run_fuzz(bin_dir, work / "fuzz", a.fuzz_runs)
         (work / "corpus").mkdir()
         corpus = run_corpus(bin_dir, work / "corpus")
+        daemon = "skipped (--no-daemon)" if a.no_daemon else run_daemon(bin_dir, work / "daemon", a.load_seconds, a.kills)
     fuzz_done = [f for f in fuzz if "executions" in f]
     rss = [float(f["peak_rss_mb"]) for f in fuzz_done if f.get("peak_rss_mb") is not None]  # type: ignore[arg-type]
     report = {
@@ -124,8 +184,39 @@ def main() -> int:
         "crashes": sum(int(f["findings"]) for f in fuzz_done) + int(corpus["crashes"]),  # type: ignore[call-overload]
         "peak_rss_mb": {"fuzz": max(rss) if rss else None, "bimproj_plan": corpus["peak_rss_mb"]},
         "fuzz": fuzz, "bad_files": corpus,
-        "not_measured": NOT_MEASURED,
     }
+    not_measured = dict(NOT_MEASURED)
+    figures: list[tuple[str, object, str]] = []
+    if isinstance(daemon, str):
+        not_measured.update({k: f"needs {v}: {daemon}" for k, v in DAEMON_KEYS.items()})
+    else:
+        nom, probe, kill = daemon["load"], daemon["probe"], daemon["sigkill"]
+        assert isinstance(nom, dict) and isinstance(probe, dict) and isinstance(kill, dict)
+        for key, run, value in (("lost_messages", nom, lambda: nom["lost_messages"]),
+                                ("accepted_bad_commands", probe, lambda: probe["accepted_bad_commands"]),
+                                ("recovery_after_sigkill_s", kill, lambda: {"p50": kill["kill_to_back_s"]["p50"],  # type: ignore[index]
+                                                                            "max": kill["kill_to_back_s"]["max"]})):  # type: ignore[index]
+            if "error" in run:
+                not_measured[key] = f"{DAEMON_KEYS[key]} failed: {run['error']}"
+            else:
+                report[key] = value()
+        report["load"] = _load_summary(nom, daemon["load_2x"], daemon["load_2x_heavy"])  # type: ignore[arg-type]
+        report["command_probe"] = probe
+        report["sigkill"] = kill
+        report["machine_load"] = os.getloadavg()
+        figures = [
+            ("lost_messages", report.get("lost_messages"),
+             "nominal load: sent - STATUS.msgs_received (never seen by the daemon; shed sweeps are in the table below)"),
+            ("accepted_bad_commands", report.get("accepted_bad_commands"),
+             f"{probe.get('probes')} bad commands, COMMAND_ACK ACCEPTED"),
+            ("recovery_after_sigkill_s", report.get("recovery_after_sigkill_s"),
+             f"{kill.get('kills')} SIGKILLs, kill -> ALIGNED + pose valid again (RestartSec {kill.get('restart_sec')} s)"),
+        ]
+        bad = [r for r in (nom, probe, kill) if "error" in r]
+        report["crashes"] = int(report["crashes"]) + sum(1 for r in (probe, kill) if r.get("daemon_exit") not in (0, None))  # type: ignore[call-overload]
+        if bad:
+            report["daemon_errors"] = [r["error"] for r in bad]
+    report["not_measured"] = not_measured
     (out_dir / "report.json").write_text(json.dumps(report, indent=1) + "\n")
     md = ["# bimproj reliability", "", "| key | value | from |", "|---|---|---|",
           f"| inputs_tried | {report['inputs_tried']} | fuzz executions + bad files |",
@@ -135,10 +226,38 @@ def main() -> int:
           "", "| fuzz target | executions | findings | peak RSS [MB] |", "|---|---|---|---|"]
     for f in fuzz:
         md.append(f"| {f['target']} | {f.get('executions', 'skipped')} | {f.get('findings', '-')} | {f.get('peak_rss_mb', '-')} |")
-    md += ["", "Not measured (left out, not zero):", ""] + [f"- `{k}`: {v}" for k, v in NOT_MEASURED.items()]
+    if figures:
+        md += ["", "| daemon figure | value | from |", "|---|---|---|"]
+        md += [f"| {k} | {json.dumps(v)} | {w} |" for k, v, w in figures]
+        ld = report["load"]
+        assert isinstance(ld, dict)
+        if "error" not in ld:
+            md += ["", f"Load runs of {ld.get('duration_s')} s, {ld.get('scan_points')}-point sweeps; CPU = CPU seconds "
+                       "per wall second of the daemon's poll() loop thread (1.0 = one core); longest STATUS gap "
+                       "(period 0.1 s) = how long the loop stalled.", "",
+                   "| load run | scans sent / received / shed | odometry sent / received | commands lost | "
+                   "command answer p50 / max [s] | longest STATUS gap [s] | peak RSS [MB] | CPU main loop [cores] |",
+                   "|---|---|---|---|---|---|---|---|"]
+            for name, r in (("nominal", ld), ("2x", ld["at_2x"]), ("2x, heavy map", ld["at_2x_heavy_map"])):
+                if not isinstance(r, dict) or "error" in r:
+                    md.append(f"| {name} | {r.get('error') if isinstance(r, dict) else r} | | | | | | |")
+                    continue
+                cpu = r.get("cpu_per_core") or {}
+                lat = r.get("command_ack_latency_s") or {}
+                md.append(f"| {name} | {r.get('scans_sent')} / {r.get('scans_received')} / {r.get('shed_scans')} | "
+                          f"{r.get('odometry_sent')} / {r.get('odometry_received')} | {r.get('commands_lost')} | "
+                          f"{lat.get('p50')} / {lat.get('max')} | {r.get('status_gap_max_s')} | "  # type: ignore[union-attr]
+                          f"{r.get('peak_rss_mb')} | {cpu.get('threads', {}).get('main')} |")  # type: ignore[union-attr]
+        md += ["", f"Machine load average (1, 5, 15 min) at the end: {report['machine_load']}"]
+    md += ["", "Not measured (left out, not zero):", ""] + [f"- `{k}`: {v}" for k, v in not_measured.items()]
     (out_dir / "report.md").write_text("\n".join(md) + "\n")
     print("\n".join(md))
-    return 1 if report["crashes"] else 0
+    # Invariants fail the run; figures that depend on the machine (lost_messages) are only reported.
+    ld = report.get("load") if isinstance(report.get("load"), dict) else {}
+    cmds_lost = sum(int(r.get("commands_lost") or 0) for r in (ld, ld.get("at_2x"), ld.get("at_2x_heavy_map"))  # type: ignore[union-attr]
+                    if isinstance(r, dict))
+    failed = report["crashes"] or report.get("accepted_bad_commands") or cmds_lost or report.get("daemon_errors")
+    return 1 if failed else 0
 
 
 if __name__ == "__main__":
