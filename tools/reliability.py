@@ -21,7 +21,12 @@ Measured here:
   the bad-command probe (``accepted_bad_commands``); ``--kills`` SIGKILLs under a supervisor
   doing what the systemd unit does (``recovery_after_sigkill_s``).
 
-Usage: reliability.py BUILD_DIR [--fuzz-runs N] [--load-seconds S] [--kills N] [--no-daemon]
+- the lab with injected faults (config/scenarios/lab_faults.yaml through bimproj-sim and the real
+  bimprojd: scans lost, NaN points, duplicated and reordered messages, odometry gaps and jumps, a
+  clock step back, the robot pushed while projecting): every lit frame audited
+  (``stale_pose_frames``, moving and misplaced lit frames, ``faults_injected``).
+
+Usage: reliability.py BUILD_DIR [--fuzz-runs N] [--load-seconds S] [--kills N] [--no-daemon] [--no-faults]
 """
 
 from __future__ import annotations
@@ -36,6 +41,7 @@ import sys
 import tempfile
 import time
 from pathlib import Path
+from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAN_EXITS = set(range(0, 12))  # docs/plan.md: 0-11
@@ -43,15 +49,34 @@ FUZZ = [  # target, seed writer, what it covers
     ("bimprojd_fuzz_inputs", "bimprojd_fuzz_seeds", "every bimprojd LCM input: decode + validate + authenticate"),
     ("bimproj_fuzz_site_map", "bimproj_fuzz_site_map_seeds", "the site-map (.bpmap) loader"),
 ]
-NOT_MEASURED = {
-    "stale_pose_frames": "needs the sim run with injected faults (scan loss, odometry gaps, SIGKILL): not built yet",
-}
+NOT_MEASURED: dict[str, str] = {}
+ROOT = Path(__file__).resolve().parents[1]
+FAULTS_SCENARIO = ROOT / "config" / "scenarios" / "lab_faults.yaml"
 DAEMON_KEYS = {  # measured by the daemon runs; listed as not measured when those are skipped
     "lost_messages": "the nominal-load run (20 Hz OS1-64 + 100 Hz odometry)",
     "accepted_bad_commands": "the command probe against a running bimprojd",
     "recovery_after_sigkill_s": "the supervised SIGKILL loop",
 }
 NETNS = "ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo && "
+
+
+def run_faults(bin_dir: Path, out: Path) -> dict[str, Any]:
+    """lab_faults.yaml through bimproj-sim against the real bimprojd (its own network namespace):
+    the report's ``faults`` block (what was injected, the lit frames' invariants)."""
+    r = subprocess.run([str(bin_dir / "bimproj-sim"), "run", str(FAULTS_SCENARIO), "--out", str(out),
+                        "--daemon", str(bin_dir / "bimprojd")], capture_output=True, text=True)
+    rep = out / "report.json"
+    if not rep.is_file():
+        return {"error": f"bimproj-sim exit {r.returncode}: {(r.stderr.strip().splitlines() or ['no output'])[-1]}"}
+    d = json.loads(rep.read_text())
+    f = d.get("faults")
+    if not isinstance(f, dict):
+        return {"error": "the sim's report has no faults block"}
+    import yaml
+
+    misplaced = (yaml.safe_load(FAULTS_SCENARIO.read_text()).get("faults") or {}).get("misplaced_mm", 10.0)
+    return {**f, "misplaced_mm": misplaced, "result": d.get("result"), "errors": d.get("errors", []),
+            "thresholds_passed": (d.get("thresholds") or {}).get("passed"), "report": str(rep)}
 
 
 def run_fuzz(bin_dir: Path, work: Path, runs: int) -> list[dict[str, object]]:
@@ -165,6 +190,7 @@ def main() -> int:
     ap.add_argument("--load-seconds", type=float, default=120.0, help="each load run [s] (the issue's: 600)")
     ap.add_argument("--kills", type=int, default=50, help="SIGKILLs of the supervised daemon")
     ap.add_argument("--no-daemon", action="store_true", help="skip the daemon runs (load, probe, SIGKILL)")
+    ap.add_argument("--no-faults", action="store_true", help="skip the fault-injection sim run (lab_faults.yaml)")
     a = ap.parse_args()
     bin_dir = a.build / "bin"
     out_dir = a.build / "reliability"
@@ -175,6 +201,7 @@ def main() -> int:
         (work / "corpus").mkdir()
         corpus = run_corpus(bin_dir, work / "corpus")
         daemon = "skipped (--no-daemon)" if a.no_daemon else run_daemon(bin_dir, work / "daemon", a.load_seconds, a.kills)
+        flt = {"error": "skipped (--no-faults)"} if a.no_faults else run_faults(bin_dir, out_dir / "faults")
     fuzz_done = [f for f in fuzz if "executions" in f]
     rss = [float(f["peak_rss_mb"]) for f in fuzz_done if f.get("peak_rss_mb") is not None]  # type: ignore[arg-type]
     report = {
@@ -216,6 +243,16 @@ def main() -> int:
         report["crashes"] = int(report["crashes"]) + sum(1 for r in (probe, kill) if r.get("daemon_exit") not in (0, None))  # type: ignore[call-overload]
         if bad:
             report["daemon_errors"] = [r["error"] for r in bad]
+    if "error" in flt:
+        not_measured["stale_pose_frames"] = f"the fault-injection run: {flt['error']}"
+    else:
+        report["faults_injected"] = sum(int(v) for v in flt["injected"].values())
+        report["stale_pose_frames"] = flt["stale_pose_frames"]
+        report["fault_run"] = flt
+        figures.append(("stale_pose_frames", flt["stale_pose_frames"],
+                        f"{FAULTS_SCENARIO.name}: {flt['lit_frames']} lit frames audited, {flt['moving_lit_frames']} "
+                        f"while moving, {flt['misplaced_lit_frames']} misplaced (> {flt['misplaced_mm']} mm); "
+                        f"{report['faults_injected']} faults injected ({', '.join(f'{k} {v}' for k, v in flt['injected'].items())})"))
     report["not_measured"] = not_measured
     (out_dir / "report.json").write_text(json.dumps(report, indent=1) + "\n")
     md = ["# bimproj reliability", "", "| key | value | from |", "|---|---|---|",
@@ -260,7 +297,8 @@ def main() -> int:
     ld = report.get("load") if isinstance(report.get("load"), dict) else {}
     cmds_lost = sum(int(r.get("commands_lost") or 0) for r in (ld, ld.get("at_2x"), ld.get("at_2x_heavy_map"))  # type: ignore[union-attr]
                     if isinstance(r, dict) and not r.get("kernel_udp_drops"))
-    failed = report["crashes"] or report.get("accepted_bad_commands") or cmds_lost or report.get("daemon_errors")
+    flt_bad = 0 if "error" in flt else flt["stale_pose_frames"] + flt["moving_lit_frames"] + flt["misplaced_lit_frames"]
+    failed = report["crashes"] or report.get("accepted_bad_commands") or cmds_lost or report.get("daemon_errors") or flt_bad
     return 1 if failed else 0
 
 

@@ -20,9 +20,9 @@ def main(argv: list[str] | None = None) -> int:
     r.add_argument("--daemon", type=Path, metavar="BIMPROJD",
                    help="also plan the model, start this bimprojd with a test config and act as the operator, "
                         "all inside a private network namespace (sim/README.md)")
-    r.add_argument("--operator", choices=["sim", "run"], default="sim",
-                   help="with --daemon: who drives the goals: the sim (a goto per goal, default) or the daemon "
-                        "itself after one signed `run` command")
+    r.add_argument("--operator", choices=["sim", "run"], default=None,
+                   help="with --daemon: who drives the goals: the sim (a goto per goal) or the daemon "
+                        "itself after one signed `run` command (default: the scenario's daemon.operator, else sim)")
     r.add_argument("--in-netns", action="store_true",
                    help="with --daemon: the caller already made a private network namespace (several robots side "
                         "by side on one bus): run in it instead of in a fresh one of this run's own")
@@ -63,7 +63,7 @@ def main(argv: list[str] | None = None) -> int:
     if a.cmd == "run" and a.attach and a.daemon is not None:
         print("bimproj-sim: --attach and --daemon exclude each other", file=sys.stderr)
         return 2
-    if a.cmd == "run" and a.operator != "sim" and a.daemon is None:
+    if a.cmd == "run" and a.operator not in (None, "sim") and a.daemon is None:
         print("bimproj-sim: --operator needs --daemon", file=sys.stderr)
         return 2
     from . import scenario
@@ -136,7 +136,8 @@ def main(argv: list[str] | None = None) -> int:
             # An external daemon: the name is only reported, nothing is started.
             rc = runner.run(sc, a.out, w=w, daemon=Path("bimprojd"), operator="external")
         else:
-            rc = runner.run(sc, a.out, w=w, daemon=a.daemon.resolve() if a.daemon else None, operator=a.operator, key=key)
+            rc = runner.run(sc, a.out, w=w, daemon=a.daemon.resolve() if a.daemon else None,
+                            operator=a.operator or sc.operator, key=key)
     except ifcworld.WorldError as e:  # the start does not fit the model (no floor under it)
         print(f"bimproj-sim: invalid scenario: {e}", file=sys.stderr)
         return 2

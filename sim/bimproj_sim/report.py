@@ -72,11 +72,13 @@ def build_report(run: SimRun, result: str, wall_s: float) -> dict[str, Any]:
     goals = run.mission.goals if run.mission is not None else [g.id for g in run.plan.goals] if run.plan is not None else []
     projection = [run.projection[k] for k in sorted(run.projection)]
     items = [(g.id, guid) for g in (run.plan.goals if run.plan is not None else []) if g.id in goals for guid in g.item_guids]
-    thresholds = check_thresholds(sc.thresholds, align, reloc, goals, projection, items) if sc.thresholds else None
+    flt = run.audit.report(run.inj.injected) if sc.faults.any else None
+    thresholds = check_thresholds(sc.thresholds, align, reloc, goals, projection, items, flt) if sc.thresholds else None
     return _clean({
         "scenario": sc.name, "seed": sc.seed, "result": result, "errors": run.errors,
         "alignment": align, "alignment_attempts": attempts, "relocalization": reloc,
         "thresholds": thresholds,
+        "faults": flt,
         "projection": projection,
         "layout_checks": {g: run.layout_checks[g] for g in sorted(run.layout_checks)},
         "status_check_worst_mm": dict(sorted(run.status_check_worst.items())),
@@ -120,7 +122,7 @@ def _bound_text(k: str, lim: dict[str, float]) -> str:
 
 def check_thresholds(thresholds: dict[str, dict[str, dict[str, float]]], align: dict[str, Any] | None,
                      reloc: list[dict[str, Any]], goals: list[str], projection: list[dict[str, Any]] | None = None,
-                     items: list[tuple[str, str]] | None = None) -> dict[str, Any]:
+                     items: list[tuple[str, str]] | None = None, flt: dict[str, Any] | None = None) -> dict[str, Any]:
     """The scenario's thresholds against the report's figures: a figure nothing measured fails.
 
     ``alignment``: the alignment block. ``relocalization``: per plan goal, every attempt the daemon
@@ -141,6 +143,8 @@ def check_thresholds(thresholds: dict[str, dict[str, dict[str, float]]], align: 
 
     for k, lim in thresholds.get("alignment", {}).items():
         check("alignment", k, lim, None if align is None else align.get(k))
+    for k, lim in thresholds.get("faults", {}).items():
+        check("faults", k, lim, None if flt is None else flt.get(k))
     rl = dict(thresholds.get("relocalization", {}))
     refused = rl.pop("refused", None)
     if refused:
@@ -301,6 +305,14 @@ def reloc_markdown(rep: dict[str, Any]) -> list[str]:
                  f"{deg} | {1000 * d['register_time_s']:.1f} ms |")
     if not rows:
         L.append("| — |" + " — |" * 13)
+    fl = rep.get("faults")
+    if fl is not None:
+        L += ["", "## Faults injected and the lit frames' invariants (sim/README.md \"Faults\")", "",
+              "injected: " + (", ".join(f"{k} {v}" for k, v in fl["injected"].items()) or "nothing"), "",
+              f"{fl['lit_frames']} lit frames: {fl['stale_pose_frames']} with a stale pose, {fl['moving_lit_frames']} "
+              f"while the robot moved, {fl['misplaced_lit_frames']} misplaced; oldest pose {fl['worst_lit_age_s']:.3f} s, "
+              f"worst projector error {fl['worst_lit_error_mm']:.1f} mm"]
+        L += [f"- {x}" for x in fl["examples"]]
     t = rep.get("thresholds")
     if t is not None:
         L += ["", f"## Thresholds of the scenario: **{'PASS' if t['passed'] else 'FAIL'}**", ""]

@@ -22,7 +22,7 @@ from typing import Any
 import numpy as np
 from bimproj import Label, msgs, simcore, transform
 
-from . import ifcworld, report, scoring, world
+from . import faults, ifcworld, report, scoring, world
 from .robot import FloorProbe, OccupancyGrid, Robot, T_pitch, T_xy_yaw
 from .scenario import Scenario
 
@@ -203,6 +203,11 @@ class SimRun:
         self.arrivals_held = 0  # arrival counter: orders held messages of equal utime
         self.daemon_now = -1  # the newest STATUS utime: the daemon's "now"
         self.daemon_ids = ("", "")  # (site_id, plan_id) of that STATUS
+        # Fault injection (scenario `faults`): its own random stream, so a scenario without faults
+        # draws exactly what it drew before; every lit frame is audited against the invariants.
+        self.inj = faults.Injector(sc.faults, np.random.default_rng(sc.seed * 7919 + 17))
+        self.audit = faults.FrameAudit(sc.faults)
+        self.first_lit_s: dict[str, float] = {}  # goal -> sim time of its first lit frame
 
     # ------------------------------------------------------------------ truth helpers
     def _start_pose(self) -> tuple[float, float, float]:
@@ -213,8 +218,9 @@ class SimRun:
                 float(self.rng.uniform(-math.pi, math.pi)))
 
     def T_bim_map_now(self) -> np.ndarray:
-        """The effective truth now: odometry drift makes T_bim_map drift with the distance walked."""
-        return self.T_bim_base @ np.linalg.inv(self.T_map_base)
+        """The effective truth now: odometry drift makes T_bim_map drift with the distance walked, and
+        an odometry jump (faults) moves the map frame the robot and the daemon both see."""
+        return self.T_bim_base @ np.linalg.inv(self.inj.jump_T @ self.T_map_base)
 
     def sim_s(self) -> float:
         return (self.t_us - START_UTIME) * 1e-6
@@ -390,6 +396,7 @@ class SimRun:
         if not m.lit:
             self.counters.bump(self.counters.received, "projector_frame_dark")
             return
+        self._audit_lit(m)
         if self.mission is not None and self.mission.operator != "sim":
             # The daemon keeps a stand lit for run.hold_s while its frame timer runs on the wall
             # clock: casting every lit frame (seconds each, sim time standing still) would let the
@@ -407,6 +414,43 @@ class SimRun:
         self.last_lit[m.goal_id] = digest
         self.last_lit_pose[m.goal_id] = self.T_bim_base.copy()
         self.pending_frames.append((m, data))
+
+    def _frame_truth_us(self, utime: int) -> int:
+        """A daemon message time in the sim's own clock: after a clock_back step every message
+        the daemon sends is stamped in the stepped clock (one rendered just before the step and
+        handed over just after is taken as stepped too: off by the step for at most a frame)."""
+        return utime - self.inj.clock_offset_us
+
+    def _audit_lit(self, m: Any) -> None:
+        """The invariants of a lit frame (faults.FrameAudit): its pose's age, the robot at rest,
+        the projector where the frame says it is."""
+        now = self.inj.clock(self.t_us, self.sim_s())
+        u = self._frame_truth_us(int(m.utime))
+        T_true = self._base_truth_at(u) @ self.sc.T_base_projector
+        T_frame = msg_pose(m.T_bim_projector)
+        # Where the light lands against where it should: the projector error at the goal's items
+        # (as the re-localisation is scored); a goal without items: at 3 m down the lens axis.
+        items = [(g, n, o, nrm) for g, n, o, nrm, _src in self._items_for_goal(m.goal_id)]
+        err = scoring.projector_error(T_frame, T_true, items).get("projector_err_mm_max") if items else None
+        if err is None:
+            probe = np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 3.0, 1.0]]).T
+            err = float(np.max(np.linalg.norm((T_true @ probe - T_frame @ probe)[:3], axis=0))) * 1e3
+        err_mm = float(err)
+        moved = float(np.linalg.norm(self._base_truth_at(u)[:3, 3] - self._base_truth_at(u - 200_000)[:3, 3]))
+        self.first_lit_s.setdefault(m.goal_id, self.sim_s())
+        self.audit.check(m.goal_id, (now - int(m.utime)) * 1e-6, moved, err_mm, self.sim_s(), (u - START_UTIME) * 1e-6)
+
+    def _maybe_push(self) -> None:
+        """faults.push: the robot shoved sideways once per goal, push_after_lit_s after it first lit."""
+        f = self.sc.faults
+        if not f.push_m:
+            return
+        for goal, t_lit in self.first_lit_s.items():
+            if goal not in self.inj.pushed and self.sim_s() >= t_lit + f.push_after_lit_s:
+                self.inj.pushed.add(goal)
+                self.robot.x -= f.push_m * math.sin(self.robot.yaw)
+                self.robot.y += f.push_m * math.cos(self.robot.yaw)
+                self.inj.bump("pushes")
 
     def _alignment_metrics(self, T_est: np.ndarray, status: Any) -> dict[str, Any]:
         """Table-1 figures of T_est against the truth. The daemon publishes counts, not its planes, so the
@@ -473,7 +517,7 @@ class SimRun:
         # The light leaves the projector from where the robot truly stood at the pose time the frame
         # was rendered for (its utime): lockstep hands frames over up to a step late, and the standing
         # sway would otherwise score that hand-over delay (not a property of the daemon) as an error.
-        T_bim_projector = self._base_truth_at(int(m.utime)) @ sc.T_base_projector
+        T_bim_projector = self._base_truth_at(self._frame_truth_us(int(m.utime))) @ sc.T_base_projector
         view = self.light.render(self.caster, T_bim_projector, img)
         cam8 = np.clip(np.rint(view.image * 255), 0, 255).astype(np.uint8)
         # Exposed at the instant the light left the projector (the truth at the frame's utime, as
@@ -525,7 +569,10 @@ class SimRun:
 
     # ------------------------------------------------------------------ publishing
     def publish(self, channel: str, name: str, data: bytes) -> None:
-        self.lc.publish(channel, data)
+        if name in ("lidar_scan_t", "odometry_t") and self.sc.faults.message_faults:
+            self.inj.send(self.lc.publish, channel, data)  # duplicate / reorder
+        else:
+            self.lc.publish(channel, data)
         self.counters.bump(self.counters.published, name)
 
     # ------------------------------------------------------------------ lockstep
@@ -568,9 +615,11 @@ class SimRun:
         return None
 
     def publish_odometry(self, T_prev_map: np.ndarray, dt: float) -> None:
+        if self.inj.odometry_gap(self.sim_s()):
+            return
         m = msgs.TYPES["odometry_t"]()
-        m.utime, m.frame, m.child_frame = self.t_us, "map", "base"
-        m.pose = pose_msg(self.T_map_base)
+        m.utime, m.frame, m.child_frame = self.inj.clock(self.t_us, self.sim_s()), "map", "base"
+        m.pose = pose_msg(self.inj.jump_T @ self.T_map_base)
         D = np.linalg.inv(T_prev_map) @ self.T_map_base
         m.linear_velocity = [float(x) for x in D[:3, 3] / dt]
         # Yaw rate and the body's deliberate pitch rate; the standing sway stays out, as an
@@ -712,9 +761,11 @@ class SimRun:
             while self.pending_frames:
                 self._guard(lambda _c, fr: self.handle_frame(*fr), "projector_frame_t")("", self.pending_frames.pop(0))
             T_prev = self.T_bim_base
-            ox, oy, oyaw = T_xy_yaw(self.T_map_base)
+            self.inj.advance(self.sim_s())  # odometry jumps: the robot's own controller sees them too
+            ox, oy, oyaw = T_xy_yaw(self.inj.jump_T @ self.T_map_base)
             was_goal = self.robot.goal is not None and not self.robot.goal.reached
             self.robot.step(STEP_US * 1e-6, (ox, oy, oyaw))
+            self._maybe_push()
             self.t_us += STEP_US
             self.T_bim_base = self.robot.T_bim_base(self.sim_s())
             self.T_map_base = self.odo.update(T_prev, self.T_bim_base)
@@ -728,8 +779,14 @@ class SimRun:
                 scan = self.lidar.scan(self.caster, T_lidar_start, T_lidar_end, seed=sc.seed * 1_000_003 + seq)
                 self.scan_ms.append((time.perf_counter() - w0) * 1e3)
                 np.add.at(self.seen_hits, scan.element[scan.element < len(self.seen_hits)], 1)
-                self.publish(self.ch.LIDAR_SCAN, "lidar_scan_t", encode_scan(sweep_start, seq, sc.lidar_profile, scan))
-                seq += 1
+                if not self.inj.drop_scan():
+                    if sc.faults.nan_points:
+                        import dataclasses
+
+                        scan = dataclasses.replace(scan, points=self.inj.spoil_points(scan.points))
+                    self.publish(self.ch.LIDAR_SCAN, "lidar_scan_t",
+                                 encode_scan(self.inj.clock(sweep_start, self.sim_s()), seq, sc.lidar_profile, scan))
+                seq += 1  # a lost sweep leaves a gap in the sequence, as on the wire
                 sweep_start, T_lidar_start = self.t_us, T_lidar_end
             if (self.t_us - START_UTIME) % odom_every == 0:
                 self.publish_odometry(T_prev_odom_pub, (self.t_us - last_pub) * 1e-6)

@@ -17,6 +17,9 @@ from typing import Any
 import numpy as np
 import yaml
 
+from .faults import Faults
+from .faults import parse as parse_faults
+
 LIDAR_PROFILES = ("os1-32", "os1-64", "os1-128")
 DEVIATIONS = ("wall_moved", "wall_missing", "clutter", "door", "walls_jitter")
 GENERATED_MODELS = ("lab", "hall", "symmetric", "corridor", "stacked", "mirrored")
@@ -157,6 +160,8 @@ class Scenario:
     robot_id: str = ""
     # `thresholds`: report block -> key -> {"min": x} and/or {"max": x}; report.json says pass or fail.
     thresholds: dict[str, dict[str, dict[str, float]]] = field(default_factory=dict)
+    faults: Faults = field(default_factory=Faults)  # scenario `faults` (sim/README.md "Faults")
+    operator: str = "sim"  # daemon.operator: who drives the goals with --daemon unless --operator says
 
 
 def _flag(d: dict[str, Any], key: str, default: bool, path: str) -> bool:
@@ -400,7 +405,8 @@ def load(path: str | os.PathLike[str]) -> Scenario:
     if not isinstance(raw, dict):
         raise ScenarioError(f"{p}: expected a mapping at the top level")
     top = {"name", "model", "date", "guids", "robot", "lidar", "odometry", "projector", "camera", "deviations",
-           "seed", "time_limit_s", "time_scale", "lcm_url", "light", "answer_timeout_s", "daemon", "thresholds", "robot_id"}
+           "seed", "time_limit_s", "time_scale", "lcm_url", "light", "answer_timeout_s", "daemon", "thresholds", "robot_id",
+           "faults"}
     unknown = set(raw) - top
     if unknown:
         raise ScenarioError(f"unknown top-level key(s): {', '.join(sorted(unknown))}")
@@ -438,7 +444,13 @@ def load(path: str | os.PathLike[str]) -> Scenario:
     if not isinstance(ss, int) or not 1 <= ss <= 16:
         raise ScenarioError("light.supersample: must be an integer in [1, 16]")
 
-    daemon = _section(raw, "daemon", {"config", "lockstep"})
+    daemon = _section(raw, "daemon", {"config", "lockstep", "operator"})
+    if daemon.get("operator", "sim") not in ("sim", "run"):
+        raise ScenarioError(f"daemon.operator: expected sim or run, got {daemon.get('operator')!r}")
+    flt = parse_faults(raw.get("faults"), ScenarioError)
+    if flt.message_faults and _flag(daemon, "lockstep", True, "daemon"):
+        raise ScenarioError("faults: lost, spoilt, reordered or back-dated messages need daemon: {lockstep: false} "
+                            "(lockstep waits for the daemon to reach each step's time)")
     devs = _deviations(raw.get("deviations"))
     seed = raw.get("seed", 1)
     if not isinstance(seed, int) or seed < 0:
@@ -486,4 +498,6 @@ def load(path: str | os.PathLike[str]) -> Scenario:
         lockstep=_flag(daemon, "lockstep", True, "daemon"),
         robot_id=robot_id,
         thresholds=_thresholds(raw.get("thresholds")),
+        faults=flt,
+        operator=str(daemon.get("operator", "sim")),
     )

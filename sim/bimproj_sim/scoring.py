@@ -37,6 +37,9 @@ THRESHOLD_KEYS = {
                        "projector_err_mm_mean", "projector_err_mm_max", "projector_surface_err_mm_max"),
     # per plan item of the run's goals: every scored projection of it (report.json `projection`)
     "projection": ("iou", "max_outline_err_mm", "visible_fraction"),
+    # report.json `faults` (scenario `faults`): the invariants of every lit frame
+    "faults": ("lit_frames", "stale_pose_frames", "moving_lit_frames", "misplaced_lit_frames", "worst_lit_age_s",
+               "worst_lit_error_mm"),
 }
 
 
