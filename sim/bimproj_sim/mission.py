@@ -21,6 +21,7 @@ from __future__ import annotations
 import math
 import os
 import secrets
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -153,6 +154,9 @@ class Mission:
         directory, under the output directory (``bimproj-sim setup`` prints the result). Raises
         RuntimeError when bimprojd refuses the config."""
         (self.out / "planner.yaml").write_text(self.planner_config_text())
+        # A run starts from nothing: an --out directory used before must not hand this daemon the
+        # last run's saved alignment or run book (another site map, another plan).
+        shutil.rmtree(self.dir / "state", ignore_errors=True)
         (self.dir / "state").mkdir(parents=True, exist_ok=True)
         keys = self.dir / "keys"
         fd = os.open(keys, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o600)
@@ -202,9 +206,9 @@ class Mission:
             raise RuntimeError(f"bimproj plan failed ({r.returncode}): {last}")
         self.load_plan()
         conf = self.dir / "bimprojd.conf"
-        log = (self.dir / "bimprojd.log").open("ab")
+        log = (self.dir / "bimprojd.log").open("wb")  # this run's log only
         self.procs.append(subprocess.Popen([str(self.daemon), "--config", str(conf)], stderr=log, stdout=log))
-        plog = (self.out / "publish.log").open("ab")
+        plog = (self.out / "publish.log").open("wb")
         self.procs.append(subprocess.Popen(
             [str(self.bin / "bimproj"), "publish", str(self.out / "plan"), "--lcm-url", self.sc.lcm_url,
              "--serve", str(int(self.sc.time_limit_s * 2 + 600)), "--period", "2",

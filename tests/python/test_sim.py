@@ -701,6 +701,20 @@ def test_binary_scenario_file_is_one_line_exit_2(tmp_path: Path, capsys: pytest.
     assert len(lines) == 1 and "not a UTF-8 text file (byte 7)" in lines[0], lines
 
 
+def test_a_run_into_a_used_out_dir_starts_with_an_empty_state_dir(tmp_path: Path, bin_dir: Path) -> None:
+    """The daemon of a --daemon run starts from nothing: the last run's saved alignment and run
+    book in OUT/daemon/state (another site map, another plan) are gone before it starts."""
+    from bimproj_sim import mission
+
+    sc = scenario.load(_write(tmp_path, "model: {generate: lab}\n"))
+    m = mission.Mission(sc, tmp_path / "o", bin_dir / "bimprojd", tmp_path / "model.ifc")
+    (m.dir / "state").mkdir(parents=True)
+    for f in ("alignment.state", "run.state"):
+        (m.dir / "state" / f).write_text("from the last run\n")
+    m.write_setup()
+    assert (m.dir / "state").is_dir() and not any((m.dir / "state").iterdir())
+
+
 def test_scenario_daemon_config_reaches_bimprojd_conf(tmp_path: Path, bin_dir: Path) -> None:
     """`daemon.config` lines go after the sim's own, and bimprojd itself judges them."""
     from bimproj_sim import mission
