@@ -1,8 +1,9 @@
 # SPDX-License-Identifier: Apache-2.0
 # The lab over a bad link with a clumsy site: 30 % of the LiDAR sweeps lost, 1 % of the points
 # NaN or Inf, 2 % of the messages doubled and 2 % overtaken, the odometry silent for 0.8 s every
-# 15 s and jumping 0.3 m every 25 s, the message clock stepping back 2 s once, and the robot
-# pushed 0.5 m sideways 2 s after each stand first lit. The daemon drives the goals (`run`, each
+# 15 s and jumping 0.3 m every 25 s, the message clock stepping back 2 s once, a plan cut in half
+# on the bus at 20 s, the planner's publisher killed and restarted at 30 s, and the robot pushed
+# 0.5 m sideways 2 s after each stand first lit. The daemon drives the goals (`run`, each
 # stand held lit for 25 s so the faults act on a projecting robot, a failed goal retried). Real
 # time, no lockstep (the lost and back-dated messages would stall it), so figures vary a little
 # from run to run.
@@ -34,17 +35,20 @@ faults:
   odometry_jumps: {every_s: 25, m: 0.3}
   clock_back: {at_s: 40, by_s: 2}
   push: {m: 0.5, after_lit_s: 2.0}
+  truncated_plan_at_s: 20
+  publisher_restart_at_s: 30
   # The standing sway (0.3 deg, not in the odometry) alone moves the light up to ~2 cm at the
   # items of a stand 3-4 m away; a pose gone wrong (a missed push or jump) is decimetres.
   misplaced_mm: 25
 # Targets (issue 13): whatever the faults do, no layout is lit with a pose older than the daemon's
 # limit, while the robot moves, or more than 25 mm off at the items; and the run completes.
-# Measured on the commit that landed these lines (real time, `make scenarios`, 2-core VM): PASS,
-# run complete (both goals projected at the first attempt, 69 s); injected 215 sweeps lost,
-# 152,842 NaN/Inf points, 82 duplicated and 69 reordered messages, 164 odometry messages dropped
-# in gaps, 2 odometry jumps, the clock step, 2 pushes; 35 lit frames, none stale (oldest pose
-# 0.21 s), none while moving, none misplaced (worst 5.5 mm at the items). Before the daemon
-# watched the pose itself (reloc.max_creep_m) the pushes and jumps lit the layout 0.5 / 0.3 m off.
+# Measured on the commit that landed these lines (real time, 2-core VM): PASS, run complete (both
+# goals projected at the first attempt, 69 s); injected 198 sweeps lost, 157,500 NaN/Inf points,
+# 80 duplicated and 70 reordered messages, 164 odometry messages dropped in gaps, 2 odometry
+# jumps, the clock step, the truncated plan, the publisher restart, 2 pushes; 38 lit frames, none
+# stale (oldest pose 0.28 s), none while moving, none misplaced (worst 5.6 mm at the items).
+# Before the daemon watched the pose itself (reloc.max_creep_m) the pushes and jumps lit the
+# layout 0.5 / 0.3 m off.
 thresholds:
   faults:
     stale_pose_frames: {max: 0}

@@ -6,7 +6,9 @@ The faults are what a real robot's links and sensors do: sweeps lost (``scan_los
 that are NaN or Inf (``nan_points``), messages sent twice (``duplicate``) or overtaken by the
 next one (``reorder``), the odometry silent for a while (``odometry_gaps``) or jumping
 (``odometry_jumps``: its reported pose, not the robot, moves), the message clock stepping back
-(``clock_back``) and the robot pushed while it projects (``push``). All draws come from the
+(``clock_back``), the robot pushed while it projects (``push``), and on the planning host's side
+a plan cut short on the bus (``truncated_plan_at_s``) and its publisher restarted
+(``publisher_restart_at_s``). All draws come from the
 run's seeded generator. The message faults need ``daemon: {lockstep: false}``: lockstep waits
 for the daemon to reach each step's time, which a dropped or back-dated odometry never gives.
 
@@ -26,7 +28,7 @@ from typing import Any
 import numpy as np
 
 KEYS = ("scan_loss", "nan_points", "duplicate", "reorder", "odometry_gaps", "odometry_jumps", "clock_back", "push",
-        "pose_timeout_s", "misplaced_mm")
+        "truncated_plan_at_s", "publisher_restart_at_s", "pose_timeout_s", "misplaced_mm")
 
 
 @dataclass(frozen=True)
@@ -43,6 +45,8 @@ class Faults:
     clock_back_s: float = 0.0  #: ... by this much, and runs on from there
     push_m: float = 0.0  #: push: the robot is pushed this far sideways ...
     push_after_lit_s: float = 1.0  #: ... this long after each goal first lit (once per goal)
+    truncated_plan_at_s: float = 0.0  #: a PLAN cut to half its bytes sent at this sim time (0 = never)
+    publisher_restart_at_s: float = 0.0  #: the planner's `publish --serve` killed and restarted then
     pose_timeout_s: float = 0.5  #: the daemon's pose timeout the stale check holds frames to
     #: a lit frame whose light lands this far from where it should (at the goal's items) is misplaced:
     #: an error no accuracy target allows (the re-localisation's is 2 mm), a pose gone wrong
@@ -55,7 +59,7 @@ class Faults:
 
     @property
     def any(self) -> bool:
-        return self.message_faults or bool(self.push_m)
+        return self.message_faults or bool(self.push_m or self.truncated_plan_at_s or self.publisher_restart_at_s)
 
 
 def parse(raw: Any, error: type[Exception]) -> Faults:
@@ -106,7 +110,8 @@ def parse(raw: Any, error: type[Exception]) -> Faults:
             raise error("faults.push: expected {m: x, after_lit_s: y}")
         push_m = _checked(push_raw, "m", 2.0, "faults.push", error)
         push_after = _checked(push_raw, "after_lit_s", 30.0, "faults.push", error, default=1.0)
-    return Faults(scan_loss=share("scan_loss"), nan_points=share("nan_points"), duplicate=share("duplicate"),
+    return Faults(truncated_plan_at_s=num("truncated_plan_at_s", 0.0, 3600.0),
+                  publisher_restart_at_s=num("publisher_restart_at_s", 0.0, 3600.0), scan_loss=share("scan_loss"), nan_points=share("nan_points"), duplicate=share("duplicate"),
                   reorder=share("reorder"), gap_every_s=gap_every, gap_s=gap, jump_every_s=jump_every, jump_m=jump,
                   clock_back_at_s=back_at, clock_back_s=back, push_m=push_m, push_after_lit_s=push_after,
                   pose_timeout_s=num("pose_timeout_s", 0.5, 10.0), misplaced_mm=num("misplaced_mm", 10.0, 1000.0))

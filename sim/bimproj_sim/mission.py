@@ -208,11 +208,22 @@ class Mission:
         conf = self.dir / "bimprojd.conf"
         log = (self.dir / "bimprojd.log").open("wb")  # this run's log only
         self.procs.append(subprocess.Popen([str(self.daemon), "--config", str(conf)], stderr=log, stdout=log))
-        plog = (self.out / "publish.log").open("wb")
-        self.procs.append(subprocess.Popen(
+        self.procs.append(self._start_publisher("wb"))
+
+    def _start_publisher(self, mode: str) -> subprocess.Popen[bytes]:
+        plog = (self.out / "publish.log").open(mode)
+        return subprocess.Popen(
             [str(self.bin / "bimproj"), "publish", str(self.out / "plan"), "--lcm-url", self.sc.lcm_url,
              "--serve", str(int(self.sc.time_limit_s * 2 + 600)), "--period", "2",
-             *(["--robot", self.robot_id] if self.robot_id else [])], stdout=plog, stderr=plog))
+             *(["--robot", self.robot_id] if self.robot_id else [])], stdout=plog, stderr=plog)
+
+    def restart_publisher(self) -> None:
+        """faults.publisher_restart: the planning host's publisher killed and started again."""
+        if len(self.procs) < 2:
+            return
+        self.procs[1].kill()
+        self.procs[1].wait()
+        self.procs[1] = self._start_publisher("ab")
 
     def stop(self) -> None:
         for p in self.procs:

@@ -208,6 +208,7 @@ class SimRun:
         self.inj = faults.Injector(sc.faults, np.random.default_rng(sc.seed * 7919 + 17))
         self.audit = faults.FrameAudit(sc.faults)
         self.first_lit_s: dict[str, float] = {}  # goal -> sim time of its first lit frame
+        self.plan_bytes = b""  # the planner's last PLAN as sent (faults.truncated_plan_at_s cuts it)
 
     # ------------------------------------------------------------------ truth helpers
     def _start_pose(self) -> tuple[float, float, float]:
@@ -385,6 +386,7 @@ class SimRun:
         m = self._decode("plan_t", data)
         if m is not None:
             self.plan = m
+            self.plan_bytes = data
 
     def on_projector_frame(self, channel: str, data: bytes) -> None:
         """Lit frames are cast onto the world (seconds each: sim time stands still meanwhile); dark ones
@@ -439,6 +441,18 @@ class SimRun:
         moved = float(np.linalg.norm(self._base_truth_at(u)[:3, 3] - self._base_truth_at(u - 200_000)[:3, 3]))
         self.first_lit_s.setdefault(m.goal_id, self.sim_s())
         self.audit.check(m.goal_id, (now - int(m.utime)) * 1e-6, moved, err_mm, self.sim_s(), (u - START_UTIME) * 1e-6)
+
+    def _host_faults(self) -> None:
+        """faults.truncated_plan_at_s / publisher_restart_at_s: the planning host's side, once each."""
+        f, s = self.sc.faults, self.sim_s()
+        if f.truncated_plan_at_s and s >= f.truncated_plan_at_s and "truncated_plan" not in self.inj.injected:
+            if self.plan_bytes:
+                self.lc.publish(self.ch.PLAN, self.plan_bytes[: len(self.plan_bytes) // 2])
+                self.inj.bump("truncated_plan")
+        if (f.publisher_restart_at_s and s >= f.publisher_restart_at_s and self.mission is not None
+                and "publisher_restarts" not in self.inj.injected):
+            self.mission.restart_publisher()
+            self.inj.bump("publisher_restarts")
 
     def _maybe_push(self) -> None:
         """faults.push: the robot shoved sideways once per goal, push_after_lit_s after it first lit."""
@@ -766,6 +780,7 @@ class SimRun:
             was_goal = self.robot.goal is not None and not self.robot.goal.reached
             self.robot.step(STEP_US * 1e-6, (ox, oy, oyaw))
             self._maybe_push()
+            self._host_faults()
             self.t_us += STEP_US
             self.T_bim_base = self.robot.T_bim_base(self.sim_s())
             self.T_map_base = self.odo.update(T_prev, self.T_bim_base)

@@ -35,6 +35,7 @@ class Bad(ValueError):
     ({"push": {"after_lit_s": 1}}, "faults.push: expected {m: x, after_lit_s: y}"),
     ({"push": {"m": 3}}, "faults.push.m: expected a number in (0, 2]"),
     ({"misplaced_mm": -1}, "faults.misplaced_mm: expected a number in [0, 1000]"),
+    ({"truncated_plan_at_s": "soon"}, "faults.truncated_plan_at_s: expected a number in [0, 3600]"),
 ])
 def test_bad_faults_are_one_line(raw: object, needle: str) -> None:
     with pytest.raises(Bad) as e:
@@ -54,6 +55,7 @@ def test_message_faults_need_lockstep_off(tmp_path: Path) -> None:
         scenario.load(p)
     sc = scenario.load(ROOT / "config" / "scenarios" / "lab_faults.yaml")
     assert sc.operator == "run" and not sc.lockstep and sc.faults.scan_loss == 0.3 and sc.faults.any
+    assert sc.faults.truncated_plan_at_s == 20 and sc.faults.publisher_restart_at_s == 30
 
 
 def test_injector_does_what_each_fault_says() -> None:
