@@ -26,8 +26,8 @@ time_limit_s: 900
 # body pitch of issue 11). The stack at (2.0, 4.5) hides Socket 1 from every stand: no light
 # reaches it (IoU 0), which is what a real site does; the thresholds are the re-localisation's.
 # Measured on the commit that landed these lines (lockstep, seed as above, `make scenarios`):
-# PASS. Two stands: dist max 1.49 / 1.27 mm, pose 1.01 / 1.01 mm, projector error 1.60 /
-# 1.34 mm; IoU Socket 2 95.7 %, Grille 99.0 %, Socket 1 0 % (hidden).
+# PASS. Two stands: dist max 1.49 / 0.50 mm, pose 1.01 / 0.55 mm, projector error 1.60 /
+# 0.48 mm; IoU Socket 2 95.7 %, Grille 99.7 %, Socket 1 0 % (hidden).
 thresholds:
   relocalization:
     dist_mean_m: {max: 0.002}
