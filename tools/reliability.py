@@ -51,7 +51,7 @@ FUZZ = [  # target, seed writer, what it covers
 ]
 NOT_MEASURED: dict[str, str] = {}
 ROOT = Path(__file__).resolve().parents[1]
-FAULTS_SCENARIO = ROOT / "config" / "scenarios" / "lab_faults.yaml"
+FAULTS_SCENARIOS = [ROOT / "config" / "scenarios" / n for n in ("lab_faults.yaml", "lab_sigkills.yaml")]
 DAEMON_KEYS = {  # measured by the daemon runs; listed as not measured when those are skipped
     "lost_messages": "the nominal-load run (20 Hz OS1-64 + 100 Hz odometry)",
     "accepted_bad_commands": "the command probe against a running bimprojd",
@@ -61,22 +61,37 @@ NETNS = "ip link set lo up && ip link set lo multicast on && ip route add 224.0.
 
 
 def run_faults(bin_dir: Path, out: Path) -> dict[str, Any]:
-    """lab_faults.yaml through bimproj-sim against the real bimprojd (its own network namespace):
-    the report's ``faults`` block (what was injected, the lit frames' invariants)."""
-    r = subprocess.run([str(bin_dir / "bimproj-sim"), "run", str(FAULTS_SCENARIO), "--out", str(out),
-                        "--daemon", str(bin_dir / "bimprojd")], capture_output=True, text=True)
-    rep = out / "report.json"
-    if not rep.is_file():
-        return {"error": f"bimproj-sim exit {r.returncode}: {(r.stderr.strip().splitlines() or ['no output'])[-1]}"}
-    d = json.loads(rep.read_text())
-    f = d.get("faults")
-    if not isinstance(f, dict):
-        return {"error": "the sim's report has no faults block"}
+    """The fault scenarios (lab_faults.yaml: every message and host fault; lab_sigkills.yaml: 50
+    SIGKILLs in one run) through bimproj-sim against the real bimprojd, each in its own network
+    namespace: their report's ``faults`` blocks summed (what was injected, the lit frames'
+    invariants), each run's own figures under ``runs``."""
     import yaml
 
-    misplaced = (yaml.safe_load(FAULTS_SCENARIO.read_text()).get("faults") or {}).get("misplaced_mm", 10.0)
-    return {**f, "misplaced_mm": misplaced, "result": d.get("result"), "errors": d.get("errors", []),
-            "thresholds_passed": (d.get("thresholds") or {}).get("passed"), "report": str(rep)}
+    runs: list[dict[str, Any]] = []
+    for sc in FAULTS_SCENARIOS:
+        o = out / sc.stem
+        r = subprocess.run([str(bin_dir / "bimproj-sim"), "run", str(sc), "--out", str(o),
+                            "--daemon", str(bin_dir / "bimprojd")], capture_output=True, text=True)
+        rep = o / "report.json"
+        if not rep.is_file():
+            return {"error": f"{sc.name}: bimproj-sim exit {r.returncode}: {(r.stderr.strip().splitlines() or ['no output'])[-1]}"}
+        d = json.loads(rep.read_text())
+        f = d.get("faults")
+        if not isinstance(f, dict):
+            return {"error": f"{sc.name}: the sim's report has no faults block"}
+        summary = (d.get("mission") or {}).get("run_summary") or {}
+        runs.append({**f, "scenario": sc.name, "misplaced_mm": (yaml.safe_load(sc.read_text()).get("faults") or {}).get("misplaced_mm", 10.0),
+                     "result": d.get("result"), "run_outcome": summary.get("outcome_name"), "restarts": summary.get("restarts"),
+                     "errors": d.get("errors", []), "thresholds_passed": (d.get("thresholds") or {}).get("passed"),
+                     "report": str(rep)})
+    injected: dict[str, int] = {}
+    for x in runs:
+        for k, v in x["injected"].items():
+            injected[k] = injected.get(k, 0) + int(v)
+    return {"injected": injected, "runs": runs,
+            **{k: sum(int(x[k]) for x in runs) for k in ("lit_frames", "stale_pose_frames", "moving_lit_frames",
+                                                         "misplaced_lit_frames")},
+            "misplaced_mm": max(float(x["misplaced_mm"]) for x in runs)}
 
 
 def run_fuzz(bin_dir: Path, work: Path, runs: int) -> list[dict[str, object]]:
@@ -250,7 +265,7 @@ def main() -> int:
         report["stale_pose_frames"] = flt["stale_pose_frames"]
         report["fault_run"] = flt
         figures.append(("stale_pose_frames", flt["stale_pose_frames"],
-                        f"{FAULTS_SCENARIO.name}: {flt['lit_frames']} lit frames audited, {flt['moving_lit_frames']} "
+                        f"{', '.join(x['scenario'] for x in flt['runs'])}: {flt['lit_frames']} lit frames audited, {flt['moving_lit_frames']} "
                         f"while moving, {flt['misplaced_lit_frames']} misplaced (> {flt['misplaced_mm']} mm); "
                         f"{report['faults_injected']} faults injected ({', '.join(f'{k} {v}' for k, v in flt['injected'].items())})"))
     report["not_measured"] = not_measured

@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 KEYS = ("scan_loss", "nan_points", "duplicate", "reorder", "odometry_gaps", "odometry_jumps", "clock_back", "push",
-        "truncated_plan_at_s", "publisher_restart_at_s", "pose_timeout_s", "misplaced_mm")
+        "truncated_plan_at_s", "publisher_restart_at_s", "sigkill", "pose_timeout_s", "misplaced_mm")
 
 
 @dataclass(frozen=True)
@@ -47,6 +47,9 @@ class Faults:
     push_after_lit_s: float = 1.0  #: ... this long after each goal first lit (once per goal)
     truncated_plan_at_s: float = 0.0  #: a PLAN cut to half its bytes sent at this sim time (0 = never)
     publisher_restart_at_s: float = 0.0  #: the planner's `publish --serve` killed and restarted then
+    sigkill_count: int = 0  #: sigkill: bimprojd SIGKILLed this many times (then --safe-state and restarted) ...
+    sigkill_from_s: float = 0.0  #: ... at random times from this sim time ...
+    sigkill_gap_s: tuple[float, float] = (3.0, 8.0)  #: ... with a random gap in this range between kills
     pose_timeout_s: float = 0.5  #: the daemon's pose timeout the stale check holds frames to
     #: a lit frame whose light lands this far from where it should (at the goal's items) is misplaced:
     #: an error no accuracy target allows (the re-localisation's is 2 mm), a pose gone wrong
@@ -59,7 +62,8 @@ class Faults:
 
     @property
     def any(self) -> bool:
-        return self.message_faults or bool(self.push_m or self.truncated_plan_at_s or self.publisher_restart_at_s)
+        return self.message_faults or bool(self.push_m or self.truncated_plan_at_s or self.publisher_restart_at_s
+                                           or self.sigkill_count)
 
 
 def parse(raw: Any, error: type[Exception]) -> Faults:
@@ -110,7 +114,23 @@ def parse(raw: Any, error: type[Exception]) -> Faults:
             raise error("faults.push: expected {m: x, after_lit_s: y}")
         push_m = _checked(push_raw, "m", 2.0, "faults.push", error)
         push_after = _checked(push_raw, "after_lit_s", 30.0, "faults.push", error, default=1.0)
-    return Faults(truncated_plan_at_s=num("truncated_plan_at_s", 0.0, 3600.0),
+    kill_raw = raw.get("sigkill")
+    kills, kill_from, kill_gap = 0, 0.0, (3.0, 8.0)
+    if kill_raw is not None:
+        if not isinstance(kill_raw, dict) or not {"count"} <= set(kill_raw) <= {"count", "from_s", "gap_s"}:
+            raise error("faults.sigkill: expected {count: n, from_s: t, gap_s: [min, max]}")
+        c = kill_raw["count"]
+        if isinstance(c, bool) or not isinstance(c, int) or not 1 <= c <= 500:
+            raise error(f"faults.sigkill.count: expected an integer 1-500, got {c!r}")
+        kills = c
+        kill_from = _checked(kill_raw, "from_s", 3600.0, "faults.sigkill", error, default=10.0)
+        g = kill_raw.get("gap_s", [3.0, 8.0])
+        if (not isinstance(g, list) or len(g) != 2 or any(isinstance(x, bool) or not isinstance(x, (int, float)) for x in g)
+                or not 0.5 <= g[0] <= g[1] <= 3600):
+            raise error("faults.sigkill.gap_s: expected [min, max] seconds with 0.5 <= min <= max")
+        kill_gap = (float(g[0]), float(g[1]))
+    return Faults(sigkill_count=kills, sigkill_from_s=kill_from, sigkill_gap_s=kill_gap,
+                  truncated_plan_at_s=num("truncated_plan_at_s", 0.0, 3600.0),
                   publisher_restart_at_s=num("publisher_restart_at_s", 0.0, 3600.0), scan_loss=share("scan_loss"), nan_points=share("nan_points"), duplicate=share("duplicate"),
                   reorder=share("reorder"), gap_every_s=gap_every, gap_s=gap, jump_every_s=jump_every, jump_m=jump,
                   clock_back_at_s=back_at, clock_back_s=back, push_m=push_m, push_after_lit_s=push_after,

@@ -217,6 +217,20 @@ class Mission:
              "--serve", str(int(self.sc.time_limit_s * 2 + 600)), "--period", "2",
              *(["--robot", self.robot_id] if self.robot_id else [])], stdout=plog, stderr=plog)
 
+    def kill_daemon(self) -> None:
+        """faults.sigkill: SIGKILL bimprojd, then what its systemd unit does: ExecStopPost
+        (`bimprojd --safe-state`: outputs dark, a black frame) and Restart=always (a new daemon on
+        the same config and state directory, which resumes the saved alignment and run)."""
+        conf = self.dir / "bimprojd.conf"
+        self.procs[0].kill()
+        self.procs[0].wait()
+        with (self.dir / "bimprojd.log").open("ab") as log:
+            log.write(b"--- sim: SIGKILL, bimprojd --safe-state, restart ---\n")
+            log.flush()
+            subprocess.run([str(self.daemon), "--config", str(conf), "--safe-state"], stdout=log, stderr=log, timeout=30)
+        log = (self.dir / "bimprojd.log").open("ab")
+        self.procs[0] = subprocess.Popen([str(self.daemon), "--config", str(conf)], stderr=log, stdout=log)
+
     def restart_publisher(self) -> None:
         """faults.publisher_restart: the planning host's publisher killed and started again."""
         if len(self.procs) < 2:

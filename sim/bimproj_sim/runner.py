@@ -209,6 +209,7 @@ class SimRun:
         self.audit = faults.FrameAudit(sc.faults)
         self.first_lit_s: dict[str, float] = {}  # goal -> sim time of its first lit frame
         self.plan_bytes = b""  # the planner's last PLAN as sent (faults.truncated_plan_at_s cuts it)
+        self.next_kill_s: float | None = None  # faults.sigkill: sim time of the next SIGKILL
 
     # ------------------------------------------------------------------ truth helpers
     def _start_pose(self) -> tuple[float, float, float]:
@@ -453,6 +454,13 @@ class SimRun:
                 and "publisher_restarts" not in self.inj.injected):
             self.mission.restart_publisher()
             self.inj.bump("publisher_restarts")
+        if f.sigkill_count and self.mission is not None and self.inj.injected.get("sigkills", 0) < f.sigkill_count:
+            if self.next_kill_s is None:
+                self.next_kill_s = f.sigkill_from_s
+            if s >= self.next_kill_s:
+                self.mission.kill_daemon()
+                self.inj.bump("sigkills")
+                self.next_kill_s = s + float(self.inj.rng.uniform(*f.sigkill_gap_s))
 
     def _maybe_push(self) -> None:
         """faults.push: the robot shoved sideways once per goal, push_after_lit_s after it first lit."""

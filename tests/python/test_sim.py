@@ -751,7 +751,7 @@ def test_shipped_scenarios_load() -> None:
     names = {scenario.load(f).name for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
     assert {"lab", "hall_far_oblique", "lab_cluttered", "lab_moved_wall", "symmetric_room", "corridor",
             "lab_upper_storey", "stacked_storeys", "stacked_storeys_site", "explore_from_wall", "mirrored_house",
-            "mirrored_house_off_plan", "lab_faults"} <= names
+            "mirrored_house_off_plan", "lab_faults", "lab_sigkills"} <= names
 
 
 def test_fast_scan_encoder_is_byte_identical(lab: world.World) -> None:
@@ -1441,7 +1441,7 @@ def test_shipped_scenarios_carry_relocalization_thresholds() -> None:
             assert s.thresholds["relocalization"] == sc["lab"].thresholds["relocalization"]
         elif name == "corridor":  # no end wall in view: every stand must be refused, never projected from
             assert s.thresholds["relocalization"] == {"refused": "degenerate"}
-        elif name == "lab_faults":  # the lit frames' invariants under injected faults (issue 13)
+        elif name in ("lab_faults", "lab_sigkills"):  # the lit frames' invariants under injected faults (issue 13)
             assert s.thresholds == {"faults": {"stale_pose_frames": {"max": 0}, "moving_lit_frames": {"max": 0},
                                                "misplaced_lit_frames": {"max": 0}}}
         elif name == "mirrored_house_off_plan":  # walls 5-10 cm off in view: refuse rather than light off

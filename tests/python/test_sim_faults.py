@@ -36,6 +36,9 @@ class Bad(ValueError):
     ({"push": {"m": 3}}, "faults.push.m: expected a number in (0, 2]"),
     ({"misplaced_mm": -1}, "faults.misplaced_mm: expected a number in [0, 1000]"),
     ({"truncated_plan_at_s": "soon"}, "faults.truncated_plan_at_s: expected a number in [0, 3600]"),
+    ({"sigkill": {"count": 0}}, "faults.sigkill.count: expected an integer 1-500"),
+    ({"sigkill": {"count": 5, "gap_s": [0.1, 2]}}, "faults.sigkill.gap_s: expected [min, max] seconds"),
+    ({"sigkill": {"every_s": 5}}, "faults.sigkill: expected {count: n, from_s: t, gap_s: [min, max]}"),
 ])
 def test_bad_faults_are_one_line(raw: object, needle: str) -> None:
     with pytest.raises(Bad) as e:
