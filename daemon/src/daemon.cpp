@@ -1534,7 +1534,13 @@ bool Daemon::frame_for_current_pose() {
   }
   // Exactly this pose: any change of odometry or T_bim_map is a new frame, so what is lit
   // is always what the current pose says.
-  if ((have_frame_ || render_failed_) && std::memcmp(T, frame_T_, sizeof T) == 0) return have_frame_;
+  if ((have_frame_ || render_failed_) && std::memcmp(T, frame_T_, sizeof T) == 0) {
+    // The same image is the frame of the newest pose too: stamped with it, so that a frame's
+    // utime always says how old the pose behind it is (a robot standing still for seconds does
+    // not publish a lit frame that looks seconds old).
+    if (have_frame_) frame_.utime = odom_utime_;
+    return have_frame_;
+  }
   std::memcpy(frame_T_, T, sizeof T);
   have_frame_ = false;
   const int64_t t0 = mono_us();

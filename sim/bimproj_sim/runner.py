@@ -419,15 +419,17 @@ class SimRun:
         self.pending_frames.append((m, data))
 
     def _frame_truth_us(self, utime: int) -> int:
-        """A daemon message time in the sim's own clock: after a clock_back step every message
-        the daemon sends is stamped in the stepped clock (one rendered just before the step and
-        handed over just after is taken as stepped too: off by the step for at most a frame)."""
-        return utime - self.inj.clock_offset_us
+        """A daemon message time in the sim's own clock. After a clock_back step a stamp may be in
+        either clock (a pose from before the step, held while the stepped odometry is refused as
+        going backwards, or one from after): the later reading that is not in the future."""
+        if not self.inj.clock_offset_us:
+            return utime
+        shifted = utime - self.inj.clock_offset_us
+        return shifted if shifted <= self.t_us + LOCKSTEP_US else utime
 
     def _audit_lit(self, m: Any) -> None:
         """The invariants of a lit frame (faults.FrameAudit): its pose's age, the robot at rest,
         the projector where the frame says it is."""
-        now = self.inj.clock(self.t_us, self.sim_s())
         u = self._frame_truth_us(int(m.utime))
         T_true = self._base_truth_at(u) @ self.sc.T_base_projector
         T_frame = msg_pose(m.T_bim_projector)
@@ -441,7 +443,7 @@ class SimRun:
         err_mm = float(err)
         moved = float(np.linalg.norm(self._base_truth_at(u)[:3, 3] - self._base_truth_at(u - 200_000)[:3, 3]))
         self.first_lit_s.setdefault(m.goal_id, self.sim_s())
-        self.audit.check(m.goal_id, (now - int(m.utime)) * 1e-6, moved, err_mm, self.sim_s(), (u - START_UTIME) * 1e-6)
+        self.audit.check(m.goal_id, (self.t_us - u) * 1e-6, moved, err_mm, self.sim_s(), (u - START_UTIME) * 1e-6)
 
     def _host_faults(self) -> None:
         """faults.truncated_plan_at_s / publisher_restart_at_s: the planning host's side, once each."""
