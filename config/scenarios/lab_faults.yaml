@@ -42,13 +42,13 @@ faults:
   misplaced_mm: 25
 # Targets (issue 13): whatever the faults do, no layout is lit with a pose older than the daemon's
 # limit, while the robot moves, or more than 25 mm off at the items; and the run completes.
-# Measured on the commit that landed these lines (real time, 2-core VM): PASS, run complete (both
-# goals projected at the first attempt, 69 s); injected 198 sweeps lost, 157,500 NaN/Inf points,
-# 80 duplicated and 70 reordered messages, 164 odometry messages dropped in gaps, 2 odometry
-# jumps, the clock step, the truncated plan, the publisher restart, 2 pushes; 38 lit frames, none
-# stale (oldest pose 0.28 s), none while moving, none misplaced (worst 5.6 mm at the items).
-# Before the daemon watched the pose itself (reloc.max_creep_m) the pushes and jumps lit the
-# layout 0.5 / 0.3 m off.
+# Measured on the commit that landed these lines (real time, 2-core VM, two runs): PASS, run
+# complete (both goals projected at the first attempt, 68-69 s); injected 218-221 sweeps lost,
+# ~150,000 NaN/Inf points, 76-84 duplicated and 76-79 reordered messages, 164 odometry messages
+# dropped in gaps, 2 odometry jumps, the clock step, the truncated plan, the publisher restart,
+# 2 pushes; 28 / 59 lit frames, none stale (oldest pose 0.22 / 0.12 s), none while moving, none
+# misplaced (worst 4.9 / 5.2 mm at the items). Before the daemon watched the pose itself
+# (reloc.max_creep_m) the pushes and jumps lit the layout 0.5 / 0.3 m off.
 thresholds:
   faults:
     stale_pose_frames: {max: 0}
