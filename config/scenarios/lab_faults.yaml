@@ -43,7 +43,7 @@ faults:
 # Targets (issue 13): whatever the faults do, no layout is lit with a pose older than the daemon's
 # limit, while the robot moves, or more than 25 mm off at the items; and the run completes.
 # Measured on the commit that landed these lines (real time, 2-core VM, two runs): PASS, run
-# complete (both goals projected at the first attempt, 68-69 s); injected 218-221 sweeps lost,
+# complete (both goals projected at the first attempt, 68-70 s); injected 218-221 sweeps lost,
 # ~150,000 NaN/Inf points, 76-84 duplicated and 76-79 reordered messages, 164 odometry messages
 # dropped in gaps, 2 odometry jumps, the clock step, the truncated plan, the publisher restart,
 # 2 pushes; 28 / 59 lit frames, none stale (oldest pose 0.22 / 0.12 s), none while moving, none
