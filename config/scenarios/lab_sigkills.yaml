@@ -26,10 +26,12 @@ time_scale: 1.0
 faults:
   sigkill: {count: 50, from_s: 8, gap_s: [2, 8]}
 # Targets: no lit frame with a stale pose, while moving or misplaced, through every kill.
-# Measured on the commit that landed these lines (real time, 2-core VM): PASS. 50 SIGKILLs, the
-# run resumed across all 50 restarts (RUN_SUMMARY.restarts = 50) and completed: both goals
-# projected, each counted as one attempt; 324 s; 42 lit frames, none stale (oldest pose 0.32 s),
-# none while moving, none misplaced (worst 1.5 mm at the items).
+# Measured on the commit that landed these lines (real time, 2-core VM, `make scenarios`): PASS.
+# 50 SIGKILLs, the run resumed across all 50 restarts (RUN_SUMMARY.restarts = 50) and completed:
+# both goals projected, each counted as one attempt; 325 s; 32 lit frames, none stale (oldest pose
+# 0.50 s, the limit 0.5 s + the 0.1 s hand-over), none while moving, none misplaced (worst 2.0 mm
+# at the items). An earlier run, before lit frames of an unchanged pose were re-stamped: 42 lit
+# frames, oldest 0.32 s, worst 1.5 mm.
 thresholds:
   faults:
     stale_pose_frames: {max: 0}
