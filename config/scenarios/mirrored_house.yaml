@@ -37,7 +37,7 @@ time_limit_s: 300
 # Measured on the commit that landed these lines (lockstep, seed as above, `make scenarios`):
 # PASS. Aligned at 5.1 s in the east unit, 0 planes matched wrongly, 4.5 mm where the robot
 # mapped; two stands: dist mean 1.39 / 1.75 mm (max 3.15 / 2.74), projector error 4.27 / 2.60 mm;
-# IoU socket 92.2 %, grille 99.4 %.
+# IoU socket 92.4 %, grille 99.2 %.
 thresholds:
   alignment:
     accepted: {min: 1}
