@@ -222,7 +222,6 @@ def main() -> int:
     report = {
         "format": "bimproj-reliability", "version": 1,
         "inputs_tried": sum(int(f["executions"] or 0) for f in fuzz_done) + int(corpus["inputs"]),  # type: ignore[call-overload]
-        "faults_injected": 0,
         "crashes": sum(int(f["findings"]) for f in fuzz_done) + int(corpus["crashes"]),  # type: ignore[call-overload]
         "peak_rss_mb": {"fuzz": max(rss) if rss else None, "bimproj_plan": corpus["peak_rss_mb"]},
         "fuzz": fuzz, "bad_files": corpus,
@@ -259,7 +258,8 @@ def main() -> int:
         if bad:
             report["daemon_errors"] = [r["error"] for r in bad]
     if "error" in flt:
-        not_measured["stale_pose_frames"] = f"the fault-injection run: {flt['error']}"
+        for key in ("stale_pose_frames", "faults_injected"):
+            not_measured[key] = f"the fault-injection runs: {flt['error']}"
     else:
         report["faults_injected"] = sum(int(v) for v in flt["injected"].values())
         report["stale_pose_frames"] = flt["stale_pose_frames"]

@@ -17,20 +17,22 @@ HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(ROOT / "sim"))  # bimproj_sim, as test_sim.py does
 
 
-def test_run_retries_a_failed_goal_and_the_triggers_exit_codes(netns: str, bin_dir: Path, tmp_path: Path) -> None:
+def _scenario(netns: str, name: str, bin_dir: Path, work: Path, timeout: float = 180) -> subprocess.CompletedProcess[str]:
+    """Runs _autonomy_rig.scenario_<name> in a private network namespace; fails with its output."""
     code = (f"import sys; sys.path.insert(0, {str(HERE)!r}); import _autonomy_rig as r; from pathlib import Path; "
-            f"r.scenario_run_retries_a_failed_goal_and_cli_exit_codes(Path({str(bin_dir)!r}), Path({str(tmp_path)!r}))")
+            f"r.scenario_{name}(Path({str(bin_dir)!r}), Path({str(work)!r}))")
     r = subprocess.run(["unshare", "--net", "sh", "-c", netns + f"exec {sys.executable} -c \"$0\"", code],
-                       capture_output=True, text=True, timeout=180 * SLOWDOWN, env=dict(os.environ))
+                       capture_output=True, text=True, timeout=timeout * SLOWDOWN, env=dict(os.environ))
     assert r.returncode == 0, f"{r.stdout}\n{r.stderr}"
+    return r
+
+
+def test_run_retries_a_failed_goal_and_the_triggers_exit_codes(netns: str, bin_dir: Path, tmp_path: Path) -> None:
+    _scenario(netns, "run_retries_a_failed_goal_and_cli_exit_codes", bin_dir, tmp_path)
 
 
 def test_alignment_runs_off_the_poll_loop(netns: str, bin_dir: Path, tmp_path: Path) -> None:
-    code = (f"import sys; sys.path.insert(0, {str(HERE)!r}); import _autonomy_rig as r; from pathlib import Path; "
-            f"r.scenario_alignment_runs_off_the_loop(Path({str(bin_dir)!r}), Path({str(tmp_path)!r}))")
-    r = subprocess.run(["unshare", "--net", "sh", "-c", netns + f"exec {sys.executable} -c \"$0\"", code],
-                       capture_output=True, text=True, timeout=180 * SLOWDOWN, env=dict(os.environ))
-    assert r.returncode == 0, f"{r.stdout}\n{r.stderr}"
+    r = _scenario(netns, "alignment_runs_off_the_loop", bin_dir, tmp_path)
     print(r.stdout)
 
 
@@ -141,8 +143,4 @@ def test_sim_run_operator_sends_one_signed_run_and_ends_at_the_summary() -> None
 
 
 def test_run_resumes_after_sigkill(netns: str, bin_dir: Path, tmp_path: Path) -> None:
-    code = (f"import sys; sys.path.insert(0, {str(HERE)!r}); import _autonomy_rig as r; from pathlib import Path; "
-            f"r.scenario_run_resumes_after_sigkill(Path({str(bin_dir)!r}), Path({str(tmp_path)!r}))")
-    r = subprocess.run(["unshare", "--net", "sh", "-c", netns + f"exec {sys.executable} -c \"$0\"", code],
-                       capture_output=True, text=True, timeout=240 * SLOWDOWN, env=dict(os.environ))
-    assert r.returncode == 0, f"{r.stdout}\n{r.stderr}"
+    _scenario(netns, "run_resumes_after_sigkill", bin_dir, tmp_path, timeout=240)

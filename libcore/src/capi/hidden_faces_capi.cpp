@@ -19,6 +19,38 @@ struct bimproj_occluders : bimproj::HandleBase {
   bimproj::sitemap::Occluders occ;
 };
 
+namespace {
+
+// Runs fn(i) for i in [0, n) on up to `threads` workers (0 = the machine's cores), the calling
+// thread among them; false when an item threw (only allocation can).
+template <class Fn>
+bool parallel_for(size_t n, uint32_t threads, Fn&& fn) {
+  std::atomic<size_t> next{0};
+  std::atomic<bool> failed{false};
+  auto work = [&]() {
+    try {
+      for (size_t i; !failed.load(std::memory_order_relaxed) && (i = next.fetch_add(1)) < n;) fn(i);
+    } catch (...) {
+      failed = true;
+    }
+  };
+  unsigned nt = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
+  nt = static_cast<unsigned>(std::min<size_t>(nt, n));
+  std::vector<std::thread> pool;
+  for (unsigned i = 1; i < nt; ++i) {
+    try {
+      pool.emplace_back(work);
+    } catch (const std::system_error&) {
+      break;  // fewer threads than asked: the calling thread still does the rest
+    }
+  }
+  work();
+  for (auto& th : pool) th.join();
+  return !failed;
+}
+
+}  // namespace
+
 using bimproj::guarded;
 
 extern "C" {
@@ -79,38 +111,17 @@ bimproj_status bimproj_occluders_hidden_faces(bimproj_occluders* h, const double
     // Faces are independent: workers take the next face from a shared counter and write only
     // their own face's outputs, so the result does not depend on the thread count.
     std::vector<bimproj::sitemap::FaceAnswer> ans(nf);
-    std::atomic<size_t> next{0};
-    std::atomic<bool> failed{false};
-    auto work = [&]() {
-      try {
-        std::vector<std::vector<Eigen::Vector3d>> rings;
-        for (size_t f; !failed.load(std::memory_order_relaxed) && (f = next.fetch_add(1)) < nf;) {
-          rings.clear();
-          for (uint32_t r = face_ring[f]; r < face_ring[f + 1]; ++r) {
-            rings.emplace_back();
-            for (uint32_t k = ring_start[r]; k < ring_start[r + 1]; ++k)
-              rings.back().emplace_back(points[3 * k], points[3 * k + 1], points[3 * k + 2]);
-          }
-          const Eigen::Vector3d n(normals[3 * f], normals[3 * f + 1], normals[3 * f + 2]);
-          ans[f] = h->occ.test_face(n, face_key[f], rings, static_cast<int>(grid), offset);
-        }
-      } catch (...) {
-        failed = true;  // only allocation can throw here; reported below
+    const bool ok = parallel_for(nf, num_threads, [&](size_t f) {
+      std::vector<std::vector<Eigen::Vector3d>> rings;
+      for (uint32_t r = face_ring[f]; r < face_ring[f + 1]; ++r) {
+        rings.emplace_back();
+        for (uint32_t k = ring_start[r]; k < ring_start[r + 1]; ++k)
+          rings.back().emplace_back(points[3 * k], points[3 * k + 1], points[3 * k + 2]);
       }
-    };
-    unsigned nt = num_threads ? num_threads : std::max(1u, std::thread::hardware_concurrency());
-    nt = static_cast<unsigned>(std::min<size_t>(nt, nf));
-    std::vector<std::thread> pool;
-    for (unsigned i = 1; i < nt; ++i) {
-      try {
-        pool.emplace_back(work);
-      } catch (const std::system_error&) {
-        break;  // fewer threads than asked: the calling thread still does the rest
-      }
-    }
-    work();
-    for (auto& th : pool) th.join();
-    if (failed) return h->fail(BIMPROJ_E_NO_MEMORY, "out of memory while testing faces");
+      const Eigen::Vector3d n(normals[3 * f], normals[3 * f + 1], normals[3 * f + 2]);
+      ans[f] = h->occ.test_face(n, face_key[f], rings, static_cast<int>(grid), offset);
+    });
+    if (!ok) return h->fail(BIMPROJ_E_NO_MEMORY, "out of memory while testing faces");
     for (size_t f = 0; f < nf; ++f) {
       probes[f] = ans[f].probes;
       inside[f] = ans[f].inside;
@@ -136,37 +147,6 @@ struct bimproj_faces : bimproj::HandleBase {
   }
 };
 
-namespace {
-
-// Runs fn(i) for i in [0, n) on up to `threads` workers (0 = the machine's cores), the calling
-// thread among them; false when an item threw (only allocation can).
-template <class Fn>
-bool parallel_for(size_t n, uint32_t threads, Fn&& fn) {
-  std::atomic<size_t> next{0};
-  std::atomic<bool> failed{false};
-  auto work = [&]() {
-    try {
-      for (size_t i; !failed.load(std::memory_order_relaxed) && (i = next.fetch_add(1)) < n;) fn(i);
-    } catch (...) {
-      failed = true;
-    }
-  };
-  unsigned nt = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
-  nt = static_cast<unsigned>(std::min<size_t>(nt, n));
-  std::vector<std::thread> pool;
-  for (unsigned i = 1; i < nt; ++i) {
-    try {
-      pool.emplace_back(work);
-    } catch (const std::system_error&) {
-      break;  // fewer threads than asked: the calling thread still does the rest
-    }
-  }
-  work();
-  for (auto& th : pool) th.join();
-  return !failed;
-}
-
-}  // namespace
 
 extern "C" {
 
