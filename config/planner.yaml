@@ -21,6 +21,13 @@ robot:
   # about base y, positive = nose down (right-handed; REP-103). Unitree/Spot-class legged bases
   # pitch about +-20 deg standing; the projector and the LiDAR pitch with the body. [0, 0] = level.
   body_pitch_range_deg: [-20.0, 20.0]
+  # How far off its goal the robot may stop and still count as arrived: bimprojd's
+  # nav.position_tolerance_m and nav.yaw_tolerance_rad (2.9 deg; also the body pitch's). An
+  # outline is "in view" only if it stays inside the projector's frame over that error, so a
+  # real stop never clips an object the plan put at the border. Keep these >= the daemon's.
+  stop_tolerance:
+    position: 0.10           # [m]
+    yaw_deg: 2.9             # heading and body pitch [deg]
 
 bases:
   # Elements that may carry a projection (IFC class or any subtype).

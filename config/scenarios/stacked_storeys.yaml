@@ -27,9 +27,11 @@ time_limit_s: 300
 # the whole-loop re-localisation targets of lab.yaml at every goal. stacked_storeys_site.yaml
 # keeps the whole-building search, which must still refuse to claim.
 # Measured on the commit that landed these lines (lockstep, seed as above, shared 2-core VM):
-# PASS. Automatic attempt #1 at 5.1 s sim time aligned on the middle storey, 22 hypotheses
-# outside the zone discarded; 8 of 8 planes matched, error where the robot mapped 1.7 mm, pose
-# 1.4 mm; two stands: dist max 0.88 / 0.59 mm, projector error 0.32 / 0.44 mm; IoU 99.3 / 99.9 %.
+# PASS. Automatic attempt #1 at 5.1 s sim time aligned on the middle storey; 8 of 8 planes
+# matched, error where the robot mapped 1.7 mm, pose 1.4 mm; two stands (the plan keeps every
+# outline in the frame over the robot's stopping error, docs/plan.md): dist max 0.51 / 1.38 mm,
+# projector error 0.63 / 0.64 mm; IoU socket 98.3 %, grille 99.6 %. Before that rule one stand
+# served both, the socket 0.9 deg inside the frame's edge, and the real stop clipped it (49 %).
 thresholds:
   alignment:
     accepted: {min: 1}
@@ -40,3 +42,6 @@ thresholds:
     dist_mean_m: {max: 0.002}
     dist_max_m: {max: 0.005}
     projector_err_mm_max: {max: 2.0}
+  projection:
+    iou: {min: 0.95}
+    max_outline_err_mm: {max: 2.0}

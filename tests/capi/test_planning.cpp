@@ -116,6 +116,12 @@ TEST_F(SceneFixture, LabRoomEndToEnd) {
   ASSERT_EQ(bimproj_scene_goal_object(sc, 2, &reason, &goal), BIMPROJ_OK);
   EXPECT_EQ(reason, BIMPROJ_REASON_OK);
   EXPECT_EQ(goal, 0);
+  int at_edge = -1;
+  ASSERT_EQ(bimproj_scene_goal_object_at_edge(sc, 2, &at_edge), BIMPROJ_OK);
+  EXPECT_EQ(at_edge, 0);  // a socket seen from metres away keeps the stopping margin easily
+  EXPECT_EQ(bimproj_scene_goal_object_at_edge(sc, 3, &at_edge), BIMPROJ_E_OUT_OF_RANGE);
+  EXPECT_EQ(bimproj_scene_goal_object_at_edge(sc, 2, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_scene_goal_object_at_edge(nullptr, 2, &at_edge), BIMPROJ_E_INVALID_ARGUMENT);
   const double* rxy = nullptr;
   ASSERT_EQ(bimproj_scene_region(sc, &rxy, &nv, &rings, &nr), BIMPROJ_OK);
   EXPECT_GE(nv, 4u);

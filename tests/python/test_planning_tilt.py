@@ -66,12 +66,28 @@ def _served_checked(model: Path, d: dict[str, Any], guid: str) -> tuple[dict[str
         assert (q[:, 2] > 0).all()
         u, v = fx * q[:, 0] / q[:, 2] + cx, fy * q[:, 1] / q[:, 2] + cy
         assert ((u >= 0) & (u <= w) & (v >= 0) & (v <= h)).all(), (o["base_guid"], u.min(), u.max(), v.min(), v.max())
+        if not item["at_frame_edge"]:
+            # ... and stays inside when the robot stops off the goal by the stopping tolerance:
+            # every point's bearing keeps the heading tolerance plus the position tolerance's
+            # bearing change at its distance from the frame's edges (docs/plan.md).
+            _assert_in_frame_over_stop(q, prof, d["settings"]["planner"]["robot"]["stop_tolerance"])
         # sight lines end 2 cm short of the surface the outline lies on (it is hit there, by design)
         r = P - pts
         ends = pts + r * (0.02 / np.linalg.norm(r, axis=1))[:, None]
         blocked = caster.segments_blocked(np.repeat(P[None], len(ends), 0), ends)
         assert not blocked.any(), (o["base_guid"], int(blocked.sum()))
     return item, goal
+
+
+def _assert_in_frame_over_stop(q: np.ndarray, prof: dict[str, Any], tol: dict[str, float]) -> None:
+    fx, fy, cx, cy = prof["K"]
+    w, h = prof["resolution"]
+    m = math.radians(tol["yaw_deg"]) + np.arctan(tol["position"] / np.linalg.norm(q, axis=1))
+    ax, ay = np.arctan2(q[:, 0], q[:, 2]), np.arctan2(q[:, 1], q[:, 2])
+    ax0, ax1 = math.atan(-cx / fx), math.atan((w - cx) / fx)
+    ay0, ay1 = math.atan(-cy / fy), math.atan((h - cy) / fy)
+    assert (ax - m >= ax0 - 1e-9).all() and (ax + m <= ax1 + 1e-9).all(), (np.degrees(ax).min(), np.degrees(ax).max())
+    assert (ay - m >= ay0 - 1e-9).all() and (ay + m <= ay1 + 1e-9).all(), (np.degrees(ay).min(), np.degrees(ay).max())
 
 
 def _labels(item: dict[str, Any]) -> set[str]:
@@ -113,6 +129,9 @@ def test_partition_on_floor_ceiling_and_wall_is_served_from_one_stand(tmp_path: 
     model, d, guid = _plan(tmp_path, tcache, p, "partition")
     item, _goal = _served_checked(model, d, guid)
     assert _labels(item) == {"floor", "ceiling", "wall"}, [b["name"] for b in item["bases"]]
+    # The strip fills the frame's height: no stand keeps it inside over the stopping tolerance,
+    # so it is served at the exact goal pose and flagged as such rather than refused.
+    assert item["at_frame_edge"] is True
 
 
 def test_body_pitch_range_is_checked(tmp_path: Path) -> None:
@@ -125,3 +144,53 @@ def test_body_pitch_range_is_checked(tmp_path: Path) -> None:
     cfg.write_text("robot:\n  body_pitch_range_deg: [-70.0, 0.0]\n")
     with pytest.raises(ConfigError, match="robot.body_pitch_range_deg"):
         load_config(cfg)
+
+
+def test_stop_tolerance_keeps_outlines_off_the_frame_edge(tmp_path: Path, tcache: Path) -> None:
+    # The stacked-storeys room: from one stand the socket (north wall, low) and the grille (east
+    # wall, high) can share a stand only with an outline close to the frame's edge; a robot that
+    # stops within the nav tolerance turned the other way clips it (measured in the sim: 49 %
+    # IoU). With `stop_tolerance` 0, 0 (the paper's exact-pose test) some outline is inside the
+    # frame but not by the margin; with the shipped tolerance every outline keeps it.
+    import datetime as dt
+
+    from bimproj_sim import rooms
+
+    model = tmp_path / "stacked.ifc"
+    rooms.write("stacked", model)
+    date = dt.date(2026, 12, 14)
+
+    def run(out: str, config: Path | None) -> dict[str, Any]:
+        res = plan(PlanRequest(model, tmp_path / out, date=date, config=config, cache_dir=tcache, png=False))
+        return json.loads((res.out_dir / "plan.json").read_text())
+
+    exact_cfg = tmp_path / "exact.yaml"
+    exact_cfg.write_text("robot:\n  stop_tolerance: {position: 0.0, yaw_deg: 0.0}\n")
+    exact = run("exact", exact_cfg)
+    assert len(exact["items"]) == 2 and all(i["status"] == "ok" for i in exact["items"])
+    tol = load_config().raw["robot"]["stop_tolerance"]
+    clipped = 0
+    for item in exact["items"]:
+        T = np.asarray(next(g for g in exact["goals"] if g["id"] == item["goal_id"])["T_bim_projector"])
+        for o in item["outlines"]:
+            pts = np.asarray(o["polygon"])
+            q = (np.linalg.inv(T) @ np.column_stack([pts, np.ones(len(pts))]).T).T[:, :3]
+            try:
+                _assert_in_frame_over_stop(q, exact["settings"]["projector"], tol)
+            except AssertionError:
+                clipped += 1
+    assert clipped >= 1, "the exact-pose plan keeps the margin anyway: this room no longer tests it"
+    d = run("margin", None)
+    assert all(i["status"] == "ok" and not i["at_frame_edge"] for i in d["items"]), d["rejected_objects"]
+    for item in d["items"]:
+        _served_checked(model, d, item["guid"])  # in the frame, and in it over the stopping tolerance
+
+
+def test_stop_tolerance_is_checked(tmp_path: Path) -> None:
+    from bimproj.planning.config import ConfigError
+
+    cfg = tmp_path / "bad.yaml"
+    for bad in ("{position: -0.1, yaw_deg: 2.0}", "{position: 0.1, yaw_deg: two}", "{position: 2.0, yaw_deg: 2.0}"):
+        cfg.write_text(f"robot:\n  stop_tolerance: {bad}\n")
+        with pytest.raises(ConfigError, match="stop_tolerance"):
+            load_config(cfg)

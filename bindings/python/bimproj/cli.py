@@ -200,6 +200,10 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         "timing_s": {k: round(v, 4) for k, v in res.timing.items()},
     }
     print(json.dumps(summary, indent=2))
+    edge = [f"{i['name'] or i['ifc_class']} [{i['guid']}]" for i in d["items"] if i.get("at_frame_edge")]
+    if edge:  # served, but only at the exact goal pose: a stop within the nav tolerance may clip them
+        print(f"bimproj: warning: {len(edge)} object(s) fit the projector's frame only at the exact goal pose "
+              f"(robot.stop_tolerance; a real stop may clip them): {', '.join(edge)}", file=sys.stderr)
     if isinstance(res.exit_error, PlanPartialWarning):  # not an error: the plan is good for what it serves
         print(f"bimproj: {res.exit_error}", file=sys.stderr)
         return res.exit_error.exit_code

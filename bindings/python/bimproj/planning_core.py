@@ -13,7 +13,7 @@ from __future__ import annotations
 import ctypes
 import enum
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -120,6 +120,7 @@ _sc_gcount = n.declare("bimproj_scene_goal_count", _c, _ScP, _szp)
 _sc_gget = n.declare("bimproj_scene_goal_get", _c, _ScP, _sz, _dp, _dp, _dp, _dp, _u32pp, _szp)
 _sc_gpitch = n.declare("bimproj_scene_goal_pitch", _c, _ScP, _sz, _dp)
 _sc_gobj = n.declare("bimproj_scene_goal_object", _c, _ScP, _sz, _intp, _intp)
+_sc_gedge = n.declare("bimproj_scene_goal_object_at_edge", _c, _ScP, _sz, _intp)
 _sc_samples = n.declare("bimproj_scene_samples", _c, _ScP, _dpp, _i32pp, _i32pp, _i32pp, _szp, _szp)
 _sc_region = n.declare("bimproj_scene_region", _c, _ScP, _dpp, _szp, _u32pp, _szp)
 
@@ -278,6 +279,8 @@ class GoalPlan:
     object_reason: I32  # (O,) OK if served, else furthest reason
     object_goal: I32  # (O,) goal index or -1
     region: Polygon  # feasible region (vertices with z = floor_z)
+    #: (O,) 1 when served only at the exact goal pose (a real stop within the tolerance may clip it)
+    object_at_edge: I32 = field(default_factory=lambda: np.zeros(0, np.int32))
 
 
 class Scene(n.OwnedHandle):
@@ -384,11 +387,12 @@ class Scene(n.OwnedHandle):
         self._check(_sc_samples(self._h, ctypes.byref(xyy), ctypes.byref(st), ctypes.byref(sg), ctypes.byref(so),
                                 ctypes.byref(ns), ctypes.byref(no)))
         n_s, n_o = ns.value, no.value
-        reasons, goal_of = np.empty(n_o, np.int32), np.empty(n_o, np.int32)
+        reasons, goal_of, edge = np.empty(n_o, np.int32), np.empty(n_o, np.int32), np.empty(n_o, np.int32)
         for k in range(n_o):
-            r, gi = ctypes.c_int(), ctypes.c_int()
+            r, gi, e = ctypes.c_int(), ctypes.c_int(), ctypes.c_int()
             self._check(_sc_gobj(self._h, k, ctypes.byref(r), ctypes.byref(gi)))
-            reasons[k], goal_of[k] = r.value, gi.value
+            self._check(_sc_gedge(self._h, k, ctypes.byref(e)))
+            reasons[k], goal_of[k], edge[k] = r.value, gi.value, e.value
         rp, npts, rsp, nr = n.c_double_p(), ctypes.c_size_t(), n.c_uint32_p(), ctypes.c_size_t()
         self._check(_sc_region(self._h, ctypes.byref(rp), ctypes.byref(npts), ctypes.byref(rsp), ctypes.byref(nr)))
         xy = _copy(rp, (npts.value, 2), np.float64)
@@ -398,7 +402,7 @@ class Scene(n.OwnedHandle):
             Outcome(oc.value), (msg.value or b"").decode(), fz.value, tuple(goals),
             _copy(xyy, (n_s, 3), np.float64), _copy(st, (n_s,), np.int32), _copy(sg, (n_s,), np.int32),
             _copy(so, (n_s, n_o), np.int32) if n_s and n_o else np.zeros((n_s, n_o), np.int32), reasons, goal_of,
-            region,
+            region, edge,
         )
 
 

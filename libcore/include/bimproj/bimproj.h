@@ -455,7 +455,8 @@ typedef struct bimproj_plan_settings bimproj_plan_settings;
  *  max_distance 5.0 m, max_incidence 60° (rad), max_incidence_floor NaN (= max_incidence; for
  *  bases facing up within 10° of +z), pitch_min 0, pitch_max 0 (rad: the stand pose's body
  *  pitch range about base y, positive = nose down; 0, 0 = level only), pitch_step 5° (rad),
- *  los_end_margin 0.02 m, los_points 16,
+ *  los_end_margin 0.02 m, los_points 16, stop_position_tolerance 0.10 m and stop_yaw_tolerance
+ *  0.05 rad (an outline is in view only if it stays in the frame over that arrival error),
  *  start_x / start_y NaN (no start: goals in set-cover order);
  *  footprint 0.7 x 0.4 m rectangle centred on the base origin (Go1-like);
  *  T_base_projector: 0.15 m ahead, 0.55 m up, optical axis forward pitched up 15°;
@@ -642,6 +643,12 @@ BIMPROJ_API bimproj_status bimproj_scene_goal_pitch(const bimproj_scene* scene, 
  */
 BIMPROJ_API bimproj_status bimproj_scene_goal_object(const bimproj_scene* scene, size_t k, int* reason,
                                                      int* goal);
+/**
+ * Per served object after plan_goals: @p at_edge 1 when no stand keeps its outline inside the
+ * frame over the stopping tolerance (stop_position_tolerance, stop_yaw_tolerance), so it is
+ * served at the exact goal pose only and a real stop may clip it; 0 otherwise (and when not served).
+ */
+BIMPROJ_API bimproj_status bimproj_scene_goal_object_at_edge(const bimproj_scene* scene, size_t k, int* at_edge);
 /**
  * Borrow every sample: @p xy_yaw 3 doubles per sample (bim x, y [m]; yaw [rad] or NaN when
  * it serves nothing), @p status one ::bimproj_reason each (OK = serves >= 1 object alone),

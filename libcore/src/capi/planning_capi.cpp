@@ -454,6 +454,16 @@ bimproj_status bimproj_scene_goal_object(const bimproj_scene* sc, size_t k, int*
   return BIMPROJ_OK;
 }
 
+bimproj_status bimproj_scene_goal_object_at_edge(const bimproj_scene* sc, size_t k, int* at_edge) {
+  if (!sc || !at_edge) return BIMPROJ_E_INVALID_ARGUMENT;
+  if (auto s = check_goals(sc)) return s;
+  if (k >= sc->plan.object_at_edge.size())
+    return const_cast<bimproj_scene*>(sc)->fail(BIMPROJ_E_OUT_OF_RANGE, "object index " + std::to_string(k) + " >= count " +
+                                                                           std::to_string(sc->plan.object_at_edge.size()));
+  *at_edge = sc->plan.object_at_edge[k];
+  return BIMPROJ_OK;
+}
+
 bimproj_status bimproj_scene_samples(const bimproj_scene* sc, const double** xy_yaw, const int32_t** status,
                                      const int32_t** goal, const int32_t** object_reason, size_t* num_samples,
                                      size_t* num_objects) {

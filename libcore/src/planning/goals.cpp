@@ -210,6 +210,7 @@ Error Planner::run(GoalPlan* out) {
   const size_t nobj = objects_.size();
   plan.object_reason.assign(nobj, kReasonNoBase);
   plan.object_goal.assign(nobj, -1);
+  plan.object_at_edge.assign(nobj, 0);
 
   for (uint32_t k = 0; k < nobj; ++k) {
     const ObjectBases& ob = objects_[k];
@@ -308,37 +309,44 @@ Error Planner::run(GoalPlan* out) {
   have_inner_ = origin_inside && r_in > 1e-3;
   if (have_inner_) inner_ = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Cylinderd>(r_in * 0.999, h));
 
-  // Field-of-view cost: the largest normalised image offset of any outline point (<= 1
-  // means every point is inside). Minimising it is "most central": it keeps the widest
-  // margin to the image border.
-  const double cx = 0.5 * (s_.tan_x_min + s_.tan_x_max), hx = 0.5 * (s_.tan_x_max - s_.tan_x_min);
-  const double cy = 0.5 * (s_.tan_y_min + s_.tan_y_max), hy = 0.5 * (s_.tan_y_max - s_.tan_y_min);
+  // Field-of-view cost: the largest normalised angular offset of any outline point from the
+  // frame's centre, each point's offset grown by how far the robot may stop off the goal (the
+  // heading / pitch tolerance, plus the bearing change of the position tolerance at that
+  // point's distance): <= 1 means every point stays inside the frame wherever the robot stops
+  // within its arrival tolerance. Without that margin an object planned at the border is
+  // clipped by the first real stop. Minimising it is "most central": the widest margin left.
+  const double ax0 = std::atan(s_.tan_x_min), ax1 = std::atan(s_.tan_x_max);
+  const double ay0 = std::atan(s_.tan_y_min), ay1 = std::atan(s_.tan_y_max);
+  const double cx = 0.5 * (ax0 + ax1), hx = 0.5 * (ax1 - ax0);
+  const double cy = 0.5 * (ay0 + ay1), hy = 0.5 * (ay1 - ay0);
   cost_.assign(ns * nt * npose_, std::numeric_limits<float>::infinity());
-  for (size_t si = 0; si < ns; ++si)
-    for (int j = 0; j < npose_; ++j) {
-      const Eigen::Isometry3d T_proj_local = projector_pose(si, j).inverse();
-      for (size_t ti = 0; ti < nt; ++ti) {
+  // `margin` scales the stopping margin: 1 = the full tolerance, 0 = the exact goal pose.
+  auto fill_cost = [&](size_t ti, double margin) {
+    for (size_t si = 0; si < ns; ++si)
+      for (int j = 0; j < npose_; ++j) {
+        const Eigen::Isometry3d T_proj_local = projector_pose(si, j).inverse();
         double c = 0;
         for (const auto& p : targets_[ti].points) {
           const Eigen::Vector3d q = T_proj_local * p;
           if (q.z() < 1e-3) { c = kInf; break; }
-          c = std::max({c, std::abs(q.x() / q.z() - cx) / hx, std::abs(q.y() / q.z() - cy) / hy});
+          const double m = margin * (s_.stop_yaw_tolerance + std::atan(s_.stop_position_tolerance / q.norm()));
+          c = std::max({c, (std::abs(std::atan2(q.x(), q.z()) - cx) + m) / hx,
+                        (std::abs(std::atan2(q.y(), q.z()) - cy) + m) / hy});
         }
         cost_[(si * nt + ti) * npose_ + j] = float(c);
       }
-    }
+  };
 
   // Each target on its own, per sample: most central in-view yaw that is collision-free,
   // then distance, incidence and line of sight there.
   plan.sample_object.assign(ns * nobj, kReasonNoBase);
   std::vector<int32_t> single(ns * nt, kReasonOutOfView);
+  std::vector<char> blocked(ns, 0);
+  for (size_t si = 0; si < ns; ++si) blocked[si] = all_yaws_collide(si);  // disc tests first: cheap, decisive for most
   std::vector<int> yaw_order(npose_);
-  for (size_t si = 0; si < ns; ++si) {
-    if (all_yaws_collide(si)) {  // disc tests first: cheap, and decisive for most samples
-      std::fill(single.begin() + si * nt, single.begin() + (si + 1) * nt, int32_t(kReasonColliding));
-      continue;
-    }
-    for (size_t ti = 0; ti < nt; ++ti) {
+  auto fill_single = [&](size_t ti) {
+    for (size_t si = 0; si < ns; ++si) {
+      if (blocked[si]) { single[si * nt + ti] = kReasonColliding; continue; }
       std::iota(yaw_order.begin(), yaw_order.end(), 0);
       // stable: equal costs keep the pose order, whose pitch runs nearest-to-level first.
       std::stable_sort(yaw_order.begin(), yaw_order.end(), [&](int a, int b) { return cost(si, ti, a) < cost(si, ti, b); });
@@ -351,6 +359,21 @@ Error Planner::run(GoalPlan* out) {
         break;
       }
       single[si * nt + ti] = r;
+    }
+  };
+  // A target no stand serves with the stopping margin is planned at the exact goal pose
+  // instead (and flagged: a real stop may clip it) rather than refused; a partition from floor
+  // to ceiling, for one, fills the frame's height.
+  std::vector<char> at_edge(nt, 0);
+  for (size_t ti = 0; ti < nt; ++ti) {
+    fill_cost(ti, 1.0);
+    fill_single(ti);
+    bool ok = false;
+    for (size_t si = 0; si < ns && !ok; ++si) ok = single[si * nt + ti] == kReasonOk;
+    if (!ok && (s_.stop_yaw_tolerance > 0 || s_.stop_position_tolerance > 0)) {
+      fill_cost(ti, 0.0);
+      fill_single(ti);
+      at_edge[ti] = 1;
     }
   }
 
@@ -481,7 +504,11 @@ Error Planner::run(GoalPlan* out) {
       const int32_t sr = plan.sample_object[si * nobj + k];
       if (rank(sr) > rank(r)) r = sr;
     }
-    if (plan.object_goal[k] >= 0) { r = kReasonOk; ++served; }
+    if (plan.object_goal[k] >= 0) {
+      r = kReasonOk;
+      ++served;
+      if (at_edge[ti]) plan.object_at_edge[k] = 1;
+    }
     else if (r == kReasonOk) r = kReasonOutOfView;  // seen alone only at yaws that also see objects failing there
     plan.object_reason[k] = r;
   }

@@ -66,6 +66,9 @@ struct GoalPlan {
   std::vector<int32_t> sample_object;   ///< samples x objects reasons, row-major
   std::vector<int32_t> object_reason;   ///< per object: OK if served, else the furthest stage it reached
   std::vector<int32_t> object_goal;     ///< per object: goal index or -1
+  /// per object: 1 when served only at the exact goal pose (no stand keeps it in the frame over
+  /// the stopping tolerance: a real stop may clip it), else 0
+  std::vector<uint8_t> object_at_edge;
 };
 
 /// Plans goals for `objects` (from find_bases on the same scene). Errors: OUT_OF_RANGE when

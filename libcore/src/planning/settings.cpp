@@ -37,6 +37,8 @@ const std::vector<Entry>& table() {
       {"pitch_step", 0.1 * kDeg, 60.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.pitch_step; }},
       {"los_end_margin", 0.0, 1.0, false, [](PlanningSettings& s) -> double& { return s.goals.los_end_margin; }},
       {"los_points", 1.0, 1e4, false, [](PlanningSettings& s) -> double& { return s.goals.los_points; }},
+      {"stop_position_tolerance", 0.0, 1.0, false, [](PlanningSettings& s) -> double& { return s.goals.stop_position_tolerance; }},
+      {"stop_yaw_tolerance", 0.0, 10.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.stop_yaw_tolerance; }},
       {"start_x", -1e9, 1e9, true, [](PlanningSettings& s) -> double& { return s.goals.start_x; }},
       {"start_y", -1e9, 1e9, true, [](PlanningSettings& s) -> double& { return s.goals.start_y; }},
   };

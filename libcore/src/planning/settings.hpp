@@ -46,6 +46,12 @@ struct GoalSettings {
   double pitch_step = 5.0 * kDeg;
   double los_end_margin = 0.02;        ///< line of sight stops this short of the surface [m]
   double los_points = 16;              ///< outline points tested for line of sight per base
+  /// How far from the goal the robot may stop and still count as arrived (the daemon's nav
+  /// tolerances): an outline is in view only if it stays inside the projector's frame when the
+  /// stand is off by this much in position [m] and in heading and pitch [rad]. 0, 0 = the exact
+  /// goal pose only (the paper's test; a real stop then clips objects planned at the border).
+  double stop_position_tolerance = 0.10;
+  double stop_yaw_tolerance = 0.05;
   double start_x = std::numeric_limits<double>::quiet_NaN();  ///< robot start, bim [m]; NaN = none
   double start_y = std::numeric_limits<double>::quiet_NaN();
 

@@ -179,6 +179,7 @@ _YAML_KEY = {
     "max_incidence_floor": "search.max_incidence_floor_deg", "pitch_min": "robot.body_pitch_range_deg",
     "pitch_max": "robot.body_pitch_range_deg", "pitch_step": "search.pitch_step_deg",
     "los_points": "search.los_points", "start_x": "search.start", "start_y": "search.start",
+    "stop_position_tolerance": "robot.stop_tolerance.position", "stop_yaw_tolerance": "robot.stop_tolerance.yaw_deg",
 }
 
 
@@ -231,6 +232,8 @@ class PlannerConfig:
             "pitch_min": rad(rb["body_pitch_range_deg"][0]), "pitch_max": rad(rb["body_pitch_range_deg"][1]),
             "pitch_step": rad(s["pitch_step_deg"]),
             "los_points": s["los_points"],
+            "stop_position_tolerance": rb["stop_tolerance"]["position"],
+            "stop_yaw_tolerance": rad(rb["stop_tolerance"]["yaw_deg"]),
             "start_x": math.nan if s["start"] is None else s["start"][0],
             "start_y": math.nan if s["start"] is None else s["start"][1],
         }
@@ -295,6 +298,8 @@ def load_config(path: str | os.PathLike[str] | None = None) -> PlannerConfig:
     for k in ("storey_tolerance", "stack_gap", "probe_offset"):
         _num(raw["floors"], k, "floors", lo=0.0)
     _num(raw["zone"], "margin", "zone", lo=0.0)
+    for k in ("position", "yaw_deg"):
+        _num(raw["robot"]["stop_tolerance"], k, "robot.stop_tolerance", lo=0.0)
     proj = load_projector(str(raw["projector"]), cfg_dir)
     cfg = PlannerConfig(raw, proj, tuple(sources))
     cfg.plan_settings()  # validate now, with one clear line, not in the middle of planning

@@ -634,7 +634,7 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
             "guid": p.guid, "name": p.name, "ifc_class": p.ifc_class, "type_class": p.type_class,
             "type_name": p.type_name, "storey": p.storey, "status": "ok", "goal_id": None,
             "floor": fl.as_json() if fl is not None else None,
-            "bases": [], "outlines": [], "marks": [],
+            "bases": [], "outlines": [], "marks": [], "at_frame_edge": False,
         }
         if o is None:
             item["status"] = "no_geometry"
@@ -645,6 +645,8 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
         else:
             r = runs[run_of[p.guid]]
             item["goal_id"] = served_by.get(p.guid)
+            if item["goal_id"] is not None and o.index < len(r.gp.object_at_edge):
+                item["at_frame_edge"] = bool(r.gp.object_at_edge[o.index])
             if item["goal_id"] is None:
                 reason = int(r.gp.object_reason[o.index]) if o.index < len(r.gp.object_reason) else int(Reason.OK)
                 item["status"] = reason_str(reason).replace(" ", "_") if reason != Reason.OK else "not_selected"
