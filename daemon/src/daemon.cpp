@@ -31,6 +31,7 @@
 #include <iterator>
 
 #include "coverage.hpp"
+#include "log.hpp"
 #include "zone.hpp"
 #include "validate.hpp"
 
@@ -47,53 +48,9 @@ static_assert(AlignMsg::OUTCOME_ALIGNED == kAlignOk && AlignMsg::OUTCOME_AMBIGUO
 static_assert(RelocMsg::OUTCOME_OK == kRelocOk && RelocMsg::OUTCOME_DEGENERATE == kRelocDegenerate &&
               RelocMsg::OUTCOME_POOR_FIT == kRelocPoorFit && RelocMsg::OUTCOME_NO_DATA == kRelocNoData &&
               RelocMsg::OUTCOME_FAILED == kRelocFailed, "RelocOutcome drifted from relocalization_t.OUTCOME_*");
-static_assert(bimproj::status_t::STATE_IDLE == static_cast<int>(State::kIdle) &&
-              bimproj::status_t::STATE_MAPPING == static_cast<int>(State::kMapping) &&
-              bimproj::status_t::STATE_ALIGNED == static_cast<int>(State::kAligned) &&
-              bimproj::status_t::STATE_NAVIGATING == static_cast<int>(State::kNavigating) &&
-              bimproj::status_t::STATE_RELOCALIZING == static_cast<int>(State::kRelocalizing) &&
-              bimproj::status_t::STATE_PROJECTING == static_cast<int>(State::kProjecting) &&
-              bimproj::status_t::STATE_FAULT == static_cast<int>(State::kFault), "State drifted from status_t.STATE_*");
 
 // Odometry kept for deskewing static-scan sweeps [us]: longer than reloc.sweeps sweeps take.
 constexpr int64_t kOdomHistoryUs = 3000000;
-
-// One line per event on stderr with a syslog level prefix that journald understands.
-void logf(const char* level, const char* fmt, ...) __attribute__((format(printf, 2, 3)));
-void logf(const char* level, const char* fmt, ...) {
-  char msg[1024];
-  va_list ap;
-  va_start(ap, fmt);
-  std::vsnprintf(msg, sizeof msg, fmt, ap);
-  va_end(ap);
-  // Log lines carry text from the bus (verbs, key ids, goal and site ids): a newline there would
-  // start a new journal line with a priority prefix of the sender's choosing ("\n<0>..."), so
-  // every control byte is written as \xNN and one call is always exactly one line.
-  std::string out;
-  out.reserve(std::strlen(msg) + 16);
-  for (const char* p = msg; *p; ++p) {
-    const unsigned char ch = static_cast<unsigned char>(*p);
-    if (ch < 0x20 || ch == 0x7f) {
-      char esc[5];
-      std::snprintf(esc, sizeof esc, "\\x%02x", ch);
-      out += esc;
-    } else {
-      out += static_cast<char>(ch);
-    }
-  }
-  std::fprintf(stderr, "%sbimprojd: %s\n", level, out.c_str());
-}
-
-int64_t mono_us() {
-  timespec ts;
-  clock_gettime(CLOCK_MONOTONIC, &ts);
-  return int64_t(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
-int64_t wall_us() {
-  timespec ts;
-  clock_gettime(CLOCK_REALTIME, &ts);
-  return int64_t(ts.tv_sec) * 1000000 + ts.tv_nsec / 1000;
-}
 
 int make_timer(double period_s) {
   const int fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
@@ -146,19 +103,6 @@ void to_pose(const double T[16], bimproj::pose3d_t* p) {
 void identity(double T[16]) { bimproj_transform_identity(T); }
 
 }  // namespace
-
-const char* state_name(State s) {
-  switch (s) {
-    case State::kIdle: return "IDLE";
-    case State::kMapping: return "MAPPING";
-    case State::kAligned: return "ALIGNED";
-    case State::kNavigating: return "NAVIGATING";
-    case State::kRelocalizing: return "RELOCALIZING";
-    case State::kProjecting: return "PROJECTING";
-    case State::kFault: return "FAULT";
-  }
-  return "?";
-}
 
 Daemon::Daemon(const Config& config, std::unique_ptr<Localizer> localizer)
     : cfg_(config),
@@ -1143,10 +1087,7 @@ void Daemon::step_run() {
 
 // -------------------------------------------------------------- state machine ---
 
-State Daemon::resting_state() const {
-  if (aligned_) return State::kAligned;
-  return site_map_ ? State::kMapping : State::kIdle;
-}
+State Daemon::resting_state() const { return bimprojd::resting_state(aligned_, site_map_ != nullptr); }
 
 void Daemon::set_state(State s, const std::string& why) {
   if (s == state_) return;

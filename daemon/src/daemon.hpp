@@ -26,6 +26,7 @@
 #include "layout.hpp"
 #include "localizer.hpp"
 #include "run.hpp"
+#include "state.hpp"
 #include "worker.hpp"
 #include "explore.hpp"
 #include "zone.hpp"
@@ -34,8 +35,6 @@
 
 namespace bimprojd {
 
-enum class State : int8_t { kIdle = 0, kMapping = 1, kAligned = 2, kNavigating = 3, kRelocalizing = 4, kProjecting = 5, kFault = 6 };
-const char* state_name(State s);
 
 class Daemon {
  public:

@@ -48,7 +48,7 @@ from _daemon_rig import (
     write_setup,
 )
 
-# The state machine's transitions (daemon/src/daemon.cpp set_state, lcmtypes/status_t.lcm), as
+# The state machine's transitions (daemon/src/state.hpp, the Daemon::set_state calls, lcmtypes/status_t.lcm), as
 # (from, to) with the cause the tour uses. START is the process start: the first STATUS.
 # Every one must be seen on STATUS; every transition the daemon logs must be listed here, so a
 # new state or a new edge without a test fails.

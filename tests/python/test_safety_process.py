@@ -69,7 +69,7 @@ def test_the_transition_list_covers_every_state() -> None:
     from bimproj import msgs
 
     wire = {k[len("STATE_"):] for k in dir(msgs.TYPES["status_t"]) if k.startswith("STATE_")}
-    src = (ROOT / "daemon" / "src" / "daemon.cpp").read_text()
+    src = (ROOT / "daemon" / "src" / "state.cpp").read_text()
     named = set(re.findall(r'case State::k\w+: return "(\w+)";', src))
     listed = {s for pair in list(sr.TRANSITIONS) + list(sr.UNREACHABLE) for s in pair} - {"START"}
     assert wire == named == listed, (wire, named, listed)
