@@ -32,22 +32,12 @@
 
 #include "coverage.hpp"
 #include "log.hpp"
+#include "publisher.hpp"
 #include "zone.hpp"
 #include "validate.hpp"
 
 namespace bimprojd {
 namespace {
-
-// The daemon's verdicts go on the wire as they are: each must equal its LCM constant (and, through
-// localizer.hpp, the header's enum; tests/python/test_abi_drift.py checks the .lcm files against it).
-using AlignMsg = bimproj::alignment_t;
-using RelocMsg = bimproj::relocalization_t;
-static_assert(AlignMsg::OUTCOME_ALIGNED == kAlignOk && AlignMsg::OUTCOME_AMBIGUOUS == kAlignAmbiguous &&
-              AlignMsg::OUTCOME_REFUSED == kAlignRefused && AlignMsg::OUTCOME_INSUFFICIENT == kAlignInsufficient &&
-              AlignMsg::OUTCOME_FAILED == kAlignFailed, "AlignOutcome drifted from alignment_t.OUTCOME_*");
-static_assert(RelocMsg::OUTCOME_OK == kRelocOk && RelocMsg::OUTCOME_DEGENERATE == kRelocDegenerate &&
-              RelocMsg::OUTCOME_POOR_FIT == kRelocPoorFit && RelocMsg::OUTCOME_NO_DATA == kRelocNoData &&
-              RelocMsg::OUTCOME_FAILED == kRelocFailed, "RelocOutcome drifted from relocalization_t.OUTCOME_*");
 
 // Odometry kept for deskewing static-scan sweeps [us]: longer than reloc.sweeps sweeps take.
 constexpr int64_t kOdomHistoryUs = 3000000;
@@ -75,30 +65,6 @@ double yaw_of(const double T[16]) { return std::atan2(T[4], T[0]); }
 // positive = nose down; meaningful in a gravity-aligned parent (map, bim).
 double pitch_of(const double T[16]) { return std::asin(std::clamp(-T[8], -1.0, 1.0)); }
 double wrap(double a) { return std::atan2(std::sin(a), std::cos(a)); }
-
-// The paper's Table 1, which ALIGNMENT and RELOCALIZATION carry under the same field names.
-template <class Result, class Msg>
-void copy_table1(const Result& r, Msg* m) {
-  m->planes_detected = r.planes_detected;
-  m->planes_matched = r.planes_matched;
-  m->matched_ratio = r.matched_ratio;
-  m->distance_mean = r.distance_mean;
-  m->distance_rmse = r.distance_rmse;
-  m->distance_max = r.distance_max;
-  m->normal_error_mean = r.normal_mean;
-  m->normal_error_rmse = r.normal_rmse;
-  m->normal_error_max = r.normal_max;
-}
-
-std::vector<bimproj::map_plane_t> wire_planes(const std::vector<MapPlane>& planes);
-std::vector<bimproj::plane_match_t> wire_matches(const std::vector<PlaneMatch>& matches);
-
-void to_pose(const double T[16], bimproj::pose3d_t* p) {
-  if (bimproj_transform_to_quaternion(T, p->position, p->orientation) != BIMPROJ_OK) {
-    p->position[0] = p->position[1] = p->position[2] = 0;
-    p->orientation[0] = 1, p->orientation[1] = p->orientation[2] = p->orientation[3] = 0;
-  }
-}
 
 void identity(double T[16]) { bimproj_transform_identity(T); }
 
@@ -137,6 +103,7 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   if (!gpio_) return false;
   lcm_ = std::make_unique<lcm::LCM>(cfg_.lcm_url);
   if (!lcm_->good()) { *error = "cannot open LCM at " + cfg_.lcm_url; return false; }
+  out_ = std::make_unique<Publisher>(lcm_.get(), ch_);
   // After LCM: camera.backend = lcm subscribes CAMERA_FRAME on it.
   camera_ = make_camera(cfg_, lcm_.get(), [this](const std::string& ch, const std::string& why) { reject(ch, why); }, error);
   if (!camera_) return false;
@@ -633,16 +600,7 @@ void Daemon::handle_command(const bimproj::command_t& c) {
 }
 
 void Daemon::publish_ack(const bimproj::command_t& c, int8_t result, const std::string& reason, int64_t run_id) {
-  bimproj::command_ack_t a{};
-  a.utime = now_us_;
-  a.nonce = c.nonce;
-  a.verb = c.verb.substr(0, 64);
-  a.goal_id = c.goal_id.substr(0, 256);
-  a.result = result;
-  a.reason = reason.substr(0, 1000);
-  a.state_name = state_name(state_);
-  a.run_id = run_id;
-  lcm_->publish(ch_.COMMAND_ACK, &a);
+  out_->ack(ack_message(c, now_us_, result, reason, state_name(state_), run_id));
 }
 
 bool Daemon::cmd_align(const std::vector<std::string>& args, std::string* why) {
@@ -801,16 +759,14 @@ void Daemon::step_explore() {
   std::string note;
   const bool was_done = explorer_.done();
   if (explorer_.step(now_us_, T_map_base_, stationary(), &g, &note)) {
-    bimproj::nav_goal_t m{};
+    NavGoal m;
     m.utime = now_us_;
     m.goal_id = g.id;
-    double T[16];
     const double xyz[3] = {g.x, g.y, T_map_base_[11]}, rpy[3] = {0, 0, g.yaw};
-    bimproj_transform_from_xyz_rpy(xyz, rpy, T);
-    to_pose(T, &m.pose);
+    bimproj_transform_from_xyz_rpy(xyz, rpy, m.T_map_goal);
     m.position_tolerance = cfg_.nav_position_tolerance_m;
     m.yaw_tolerance = cfg_.nav_yaw_tolerance_rad;
-    lcm_->publish(ch_.NAV_GOAL, &m);
+    out_->nav_goal(m);
     logf(SD_INFO, "exploring (%s): NAV_GOAL %s %s to map (%.2f, %.2f) yaw %.2f", coverage_.why.c_str(), g.id.c_str(),
          g.turn ? "turn in place" : "move", g.x, g.y, g.yaw);
   } else if (!note.empty() && (!was_done || !explorer_.done())) {
@@ -821,11 +777,11 @@ void Daemon::step_explore() {
 
 void Daemon::end_explore(const std::string& why) {
   if (!explorer_.active()) return;
-  bimproj::nav_goal_t m{};
+  NavGoal m;
   m.utime = now_us_;
-  m.cancel = 1;
-  to_pose(T_map_base_, &m.pose);
-  lcm_->publish(ch_.NAV_GOAL, &m);
+  m.cancel = true;
+  std::copy(T_map_base_, T_map_base_ + 16, m.T_map_goal);
+  out_->nav_goal(m);
   logf(SD_INFO, "exploring ends (%s): NAV_GOAL %s cancelled after %d turns, %d moves", why.c_str(),
        explorer_.goal().id.c_str(), explorer_.turns(), explorer_.moves());
   explorer_.stop();
@@ -1021,7 +977,7 @@ void Daemon::end_run(int outcome, const std::string& reason) {
   const std::string resumed = s.restarts ? "; resumed across " + std::to_string(s.restarts) + " restart(s)" : "";
   logf(SD_NOTICE, "run %lld %s: %d of %d goals projected%s%s%s", (long long)s.run_id, run_outcome_name(s.outcome),
        s.goals_projected, s.num_goals, s.reason.empty() ? "" : "; ", s.reason.c_str(), resumed.c_str());
-  lcm_->publish(ch_.RUN_SUMMARY, &s);
+  out_->run_summary(s);
   save_run();  // the run has ended: nothing to resume
   // The run's goal ends with it, whatever ended the run: no goal of a finished run is left
   // navigating or lit.
@@ -1279,60 +1235,15 @@ void Daemon::finish_relocalize() {
 }
 
 void Daemon::publish_relocalization(const RelocResult& r, double collect_s, bool accepted) {
-  bimproj::relocalization_t m{};
-  m.utime = job_start_us_;  // the message time of the static scan it was computed from
-  m.attempt = reloc_attempts_;
-  m.site_id = site_id_;
-  m.goal_id = goal_id_;
-  m.outcome = static_cast<int8_t>(r.outcome);
-  m.reason = r.message.substr(0, 1000);
-  m.accepted = accepted ? 1 : 0;
-  m.has_estimate = r.has_estimate ? 1 : 0;
-  to_pose(r.T_bim_base_prior, &m.T_bim_base_prior);
-  double I[16];
-  identity(I);
-  to_pose(r.has_estimate ? r.T_bim_base : I, &m.T_bim_base);
-  double T_bp[16];
-  bimproj_transform_compose(r.has_estimate ? r.T_bim_base : I, T_base_projector_, T_bp);
-  to_pose(T_bp, &m.T_bim_projector);
-  to_pose(r.has_estimate ? r.T_bim_map : I, &m.T_bim_map);
-  // LCM doubles travel as IEEE 754: infinities (a singular Hessian) arrive as such.
-  std::copy(r.covariance, r.covariance + 36, m.covariance);
-  std::copy(r.eigenvalues, r.eigenvalues + 6, m.eigenvalues);
-  for (size_t i = 0; i < r.degenerate_directions.size(); ++i) {
-    m.degenerate_directions.push_back({r.degenerate_directions[i][0], r.degenerate_directions[i][1],
-                                       r.degenerate_directions[i][2]});
-    m.degenerate_kinds.push_back(r.degenerate_kinds[i]);
-  }
-  m.num_degenerate = static_cast<int32_t>(m.degenerate_kinds.size());
-  m.sweeps = r.sweeps;
-  m.points_in = r.points_in;
-  m.points_used = r.points_used;
-  m.inliers = r.inliers;
-  m.inlier_ratio = r.inlier_ratio;
-  m.rms = r.rmse;
-  m.iterations = r.iterations;
-  m.collect_time = collect_s;
-  m.register_time = r.register_s;
-  m.planes_time = r.planes_s;
-  for (const auto& x : r.surfaces) {
-    bimproj::surface_residual_t q{};
-    q.surface_index = static_cast<int32_t>(x.surface_index);
-    q.surface_guid = x.surface_guid;
-    q.surface_label = static_cast<int8_t>(x.surface_label);
-    q.num_points = static_cast<int32_t>(std::min<int64_t>(x.points, INT32_MAX));
-    q.mean = x.mean;
-    q.rms = x.rms;
-    q.flagged = x.flagged ? 1 : 0;
-    m.surfaces.push_back(std::move(q));
-  }
-  m.num_surfaces = static_cast<int32_t>(m.surfaces.size());
-  m.planes = wire_planes(r.planes);
-  m.num_planes = static_cast<int32_t>(m.planes.size());
-  m.matches = wire_matches(r.matches);
-  m.num_matches = static_cast<int32_t>(m.matches.size());
-  copy_table1(r, &m);
-  lcm_->publish(ch_.RELOCALIZATION, &m);
+  RelocContext c;
+  c.utime = job_start_us_;  // the message time of the static scan it was computed from
+  c.attempt = reloc_attempts_;
+  c.site_id = site_id_;
+  c.goal_id = goal_id_;
+  c.accepted = accepted;
+  c.collect_s = collect_s;
+  c.T_base_projector = T_base_projector_;
+  out_->relocalization(relocalization_message(r, c));
 }
 
 void Daemon::accept_alignment(const double T[16], double score, double runner_up, int detected, int matched,
@@ -1692,111 +1603,35 @@ void Daemon::finish_check() {
        m.refined ? "" : ", not refined",
        current ? "" : same_items ? " (the goal's projector correction changed since: nothing blanked)"
                                  : " (the goal's items changed since: nothing blanked)");
-  lcm_->publish(ch_.LAYOUT_CHECK, &m);
+  out_->layout_check(m);
   status_dirty_ = true;
 }
 
 void Daemon::publish_nav_goal(bool cancel) {
-  bimproj::nav_goal_t m{};
-  m.utime = now_us_;
-  m.goal_id = cancel ? "" : goal_id_;
-  m.cancel = cancel ? 1 : 0;
-  double T[16];
+  NavGoal g;
+  g.utime = now_us_;
+  g.goal_id = cancel ? "" : goal_id_;
+  g.cancel = cancel;
   // from_xyz_rpy composes Rz(yaw) · Ry(pitch) · Rx(roll): the stand pose's convention.
   const double xyz[3] = {goal_map_x_, goal_map_y_, goal_map_z_}, rpy[3] = {0, goal_pitch_, goal_map_yaw_};
-  bimproj_transform_from_xyz_rpy(xyz, rpy, T);
-  to_pose(T, &m.pose);
-  m.position_tolerance = cfg_.nav_position_tolerance_m;
-  m.yaw_tolerance = cfg_.nav_yaw_tolerance_rad;
-  m.pitch_tolerance = cfg_.nav_yaw_tolerance_rad;  // the stand's one angular tolerance
-  lcm_->publish(ch_.NAV_GOAL, &m);
+  bimproj_transform_from_xyz_rpy(xyz, rpy, g.T_map_goal);
+  g.position_tolerance = cfg_.nav_position_tolerance_m;
+  g.yaw_tolerance = cfg_.nav_yaw_tolerance_rad;
+  g.pitch_tolerance = cfg_.nav_yaw_tolerance_rad;  // the stand's one angular tolerance
+  out_->nav_goal(g);
   logf(SD_INFO, "NAV_GOAL %s: map (%.3f, %.3f) yaw %.4f pitch %.4f", cancel ? "cancel" : goal_id_.c_str(), goal_map_x_,
        goal_map_y_, goal_map_yaw_, goal_pitch_);
 }
 
-namespace {
-
-std::vector<bimproj::map_plane_t> wire_planes(const std::vector<MapPlane>& planes) {
-  std::vector<bimproj::map_plane_t> out;
-  out.reserve(planes.size());
-  for (const MapPlane& p : planes) {
-    bimproj::map_plane_t q{};
-    std::copy(p.centroid, p.centroid + 3, q.centroid);
-    std::copy(p.normal, p.normal + 3, q.normal);
-    q.offset = p.offset;
-    q.orientation = static_cast<int8_t>(p.orientation);
-    q.label = static_cast<int8_t>(p.label);
-    q.num_inliers = static_cast<int32_t>(std::min<uint64_t>(p.num_inliers, INT32_MAX));
-    q.rms = p.rms;
-    q.area = p.area;
-    for (size_t k = 0; k + 2 < p.hull.size(); k += 3) q.hull.push_back({p.hull[k], p.hull[k + 1], p.hull[k + 2]});
-    q.num_hull = static_cast<int32_t>(q.hull.size());
-    for (const auto& o : p.openings) {
-      bimproj::plane_opening_t w{};
-      w.type = static_cast<int8_t>(o.type);
-      std::copy(o.corner_min, o.corner_min + 3, w.corner_min);
-      std::copy(o.corner_max, o.corner_max + 3, w.corner_max);
-      w.width = o.width;
-      w.height = o.height;
-      w.sill = o.sill;
-      q.openings.push_back(w);
-    }
-    q.num_openings = static_cast<int32_t>(q.openings.size());
-    out.push_back(std::move(q));
-  }
-  return out;
-}
-
-std::vector<bimproj::plane_match_t> wire_matches(const std::vector<PlaneMatch>& matches) {
-  std::vector<bimproj::plane_match_t> out;
-  for (const PlaneMatch& x : matches) {
-    bimproj::plane_match_t q{};
-    q.plane_index = static_cast<int32_t>(x.plane_index);
-    q.surface_index = static_cast<int32_t>(x.surface_index);
-    q.surface_guid = x.surface_guid;
-    q.surface_label = static_cast<int8_t>(x.surface_label);
-    q.distance = x.distance;
-    q.angle = x.angle;
-    q.semantic = x.semantic ? 1 : 0;
-    out.push_back(std::move(q));
-  }
-  return out;
-}
-
-}  // namespace
-
 void Daemon::publish_alignment(const AlignmentResult& r, int8_t trigger, bool accepted) {
-  bimproj::alignment_t m{};
-  m.utime = job_start_us_;  // the message time of the map it was computed from
-  m.attempt = align_attempts_;
-  m.trigger = trigger;
-  m.site_id = site_id_;
-  m.outcome = static_cast<int8_t>(r.outcome);
-  m.reason = r.message.substr(0, 1000);
-  m.accepted = accepted ? 1 : 0;
-  m.has_best = r.has_best ? 1 : 0;
-  double I[16];
-  identity(I);
-  to_pose(r.has_best ? r.T_bim_map : I, &m.T_bim_map);
-  m.score = r.score;
-  m.n_geom = r.n_geom;
-  m.n_sem = r.n_sem;
-  m.has_runner_up = r.has_runner_up ? 1 : 0;
-  to_pose(r.has_runner_up ? r.T_bim_map_runner_up : I, &m.T_bim_map_runner_up);
-  m.runner_up_score = r.runner_up;
-  m.hypotheses = r.hypotheses;
-  m.map_points = r.map_points;
-  m.segment_time = r.segment_s;
-  m.align_time = r.align_s;
-  m.planes = wire_planes(r.planes);
-  m.num_planes = static_cast<int32_t>(m.planes.size());
-  m.matches = wire_matches(r.matches);
-  m.num_matches = static_cast<int32_t>(m.matches.size());
-  copy_table1(r, &m);
-  m.coverage = coverage_to_wire(r.coverage, cfg_, job_start_us_);
-  m.zone = job_zone_text_.substr(0, 300);
-  m.zone_discarded = r.zone_discarded;
-  lcm_->publish(ch_.ALIGNMENT, &m);
+  AlignmentContext c;
+  c.utime = job_start_us_;  // the message time of the map it was computed from
+  c.attempt = align_attempts_;
+  c.trigger = trigger;
+  c.site_id = site_id_;
+  c.accepted = accepted;
+  c.zone = job_zone_text_;
+  out_->alignment(alignment_message(r, c, cfg_));
 }
 
 void Daemon::publish_status() {
@@ -1833,7 +1668,7 @@ void Daemon::publish_status() {
   s.last_error = last_error_;
   s.check_worst_error_mm = !goal_id_.empty() && check_goal_ == goal_id_ ? check_worst_mm_ : -1;
   s.coverage = coverage_to_wire(coverage_, cfg_, coverage_us_);
-  lcm_->publish(ch_.STATUS, &s);
+  out_->status(s);
   status_dirty_ = false;
   last_status_mono_us_ = mono_us();
 }

@@ -25,6 +25,7 @@
 #include "refinement.hpp"
 #include "layout.hpp"
 #include "localizer.hpp"
+#include "publisher.hpp"
 #include "run.hpp"
 #include "state.hpp"
 #include "worker.hpp"
@@ -134,6 +135,7 @@ class Daemon {
   InputLimits limits_;
   std::unique_ptr<Localizer> loc_;
   std::unique_ptr<lcm::LCM> lcm_;
+  std::unique_ptr<Publisher> out_;  // every message the daemon sends (publisher.hpp); frames go through display_
   std::unique_ptr<Display> display_;
   std::unique_ptr<Gpio> gpio_;
   std::unique_ptr<Camera> camera_;
