@@ -42,24 +42,6 @@ namespace {
 // Odometry kept for deskewing static-scan sweeps [us]: longer than reloc.sweeps sweeps take.
 constexpr int64_t kOdomHistoryUs = 3000000;
 
-int make_timer(double period_s) {
-  const int fd = timerfd_create(CLOCK_MONOTONIC, TFD_NONBLOCK | TFD_CLOEXEC);
-  if (fd < 0) return -1;
-  itimerspec its{};
-  const int64_t ns = static_cast<int64_t>(period_s * 1e9);
-  its.it_interval.tv_sec = ns / 1000000000;
-  its.it_interval.tv_nsec = ns % 1000000000;
-  its.it_value = its.it_interval;
-  timerfd_settime(fd, 0, &its, nullptr);
-  return fd;
-}
-
-void drain(int fd) {
-  uint64_t n;
-  while (::read(fd, &n, sizeof n) > 0) {
-  }
-}
-
 double yaw_of(const double T[16]) { return std::atan2(T[4], T[0]); }
 // Body pitch of R = Rz(yaw) · Ry(pitch) · (small roll): -R[2][0] = sin(pitch), about base y,
 // positive = nose down; meaningful in a gravity-aligned parent (map, bim).
@@ -90,8 +72,6 @@ Daemon::Daemon(const Config& config, std::unique_ptr<Localizer> localizer)
 }
 
 Daemon::~Daemon() {
-  for (int fd : {signal_fd_, status_fd_, frame_fd_, watchdog_fd_})
-    if (fd >= 0) ::close(fd);
   bimproj_site_map_free(site_map_);
 }
 
@@ -143,22 +123,11 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
     }
   }
 
-  sigset_t mask;
-  sigemptyset(&mask);
-  sigaddset(&mask, SIGTERM);
-  sigaddset(&mask, SIGINT);
-  sigaddset(&mask, SIGHUP);
-  sigprocmask(SIG_BLOCK, &mask, nullptr);
-  signal(SIGPIPE, SIG_IGN);
-  signal_fd_ = signalfd(-1, &mask, SFD_NONBLOCK | SFD_CLOEXEC);
-  status_fd_ = make_timer(cfg_.status_period_s);
-  frame_fd_ = make_timer(1.0 / cfg_.display_frame_rate_hz);
   uint64_t wd_usec = 0;
-  if (sd_watchdog_enabled(0, &wd_usec) > 0 && wd_usec > 0) watchdog_fd_ = make_timer(wd_usec * 1e-6 / 3);
-  if (signal_fd_ < 0 || status_fd_ < 0 || frame_fd_ < 0 || (wd_usec > 0 && watchdog_fd_ < 0)) {
-    *error = std::string("cannot create signal/timer fds: ") + std::strerror(errno);
+  const bool watchdog = sd_watchdog_enabled(0, &wd_usec) > 0 && wd_usec > 0;
+  // Three pings per watchdog period: one late loop iteration is not yet a missed ping.
+  if (!fds_.open(cfg_.status_period_s, 1.0 / cfg_.display_frame_rate_hz, watchdog ? wd_usec * 1e-6 / 3 : 0, error))
     return false;
-  }
   if (!worker_.start(error)) return false;
 
   // Exact channel names, never a regex: another robot's channels ("B/...") are not even received.
@@ -194,92 +163,92 @@ int Daemon::run() {
   sd_notify(0, "READY=1");
   show_frame();
   publish_status();
-  while (!stop_) {
-    pollfd fds[16];  // every fd below (9 at most) with room: an fd added later must not overrun it
-    int n = 0;
-    const int i_lcm = n;
-    fds[n++] = {lcm_->getFileno(), POLLIN, 0};
-    const int i_sig = n;
-    fds[n++] = {signal_fd_, POLLIN, 0};
-    const int i_status = n;
-    fds[n++] = {status_fd_, POLLIN, 0};
-    const int i_frame = n;
-    fds[n++] = {frame_fd_, POLLIN, 0};
-    const int i_job = n;
-    fds[n++] = {worker_.fd(), POLLIN, 0};
-    int i_wd = -1, i_gpio = -1, i_cam = -1, i_disp = -1;
-    if (watchdog_fd_ >= 0) { i_wd = n; fds[n++] = {watchdog_fd_, POLLIN, 0}; }
-    if (gpio_->fd() >= 0) { i_gpio = n; fds[n++] = {gpio_->fd(), POLLIN, 0}; }
-    if (camera_->fd() >= 0) { i_cam = n; fds[n++] = {camera_->fd(), POLLIN, 0}; }
-    if (display_->fd() >= 0) { i_disp = n; fds[n++] = {display_->fd(), POLLIN, 0}; }
-    // Queued input is handled without sleeping; a pending on-change STATUS is rate limited to
-    // 20 Hz; otherwise sleep until an fd.
-    const int timeout_ms = !inbox_.empty() ? 0 : status_dirty_ ? 50 : -1;
-    const int r = ::poll(fds, static_cast<nfds_t>(n), timeout_ms);
-    if (r < 0) {
-      if (errno == EINTR) continue;
-      logf(SD_ERR, "poll failed: %s", std::strerror(errno));
-      break;
-    }
-    if (fds[i_sig].revents & POLLIN) {
-      signalfd_siginfo si;
-      while (::read(signal_fd_, &si, sizeof si) == static_cast<ssize_t>(sizeof si)) {
-        if (si.ssi_signo == SIGHUP) {
-          logf(SD_NOTICE, "SIGHUP ignored: restart the service to reload the configuration");
-        } else {
-          logf(SD_NOTICE, "signal %u: shutting down", si.ssi_signo);
-          stop_ = true;
-        }
-      }
-    }
-    if (fds[i_lcm].revents & POLLIN) {
-      // Handle what is queued without blocking; one poll wake-up may carry many messages.
-      for (int k = 0; k < 256 && lcm_->handleTimeout(0) > 0; ++k) {
-      }
-    }
-    handle_inputs();
-    if (fds[i_job].revents & POLLIN) on_job_done();
-    if (i_gpio >= 0 && (fds[i_gpio].revents & POLLIN)) {
-      std::string e;
-      if (!gpio_->on_readable(&e)) set_error(e);
-    }
-    if (i_cam >= 0 && (fds[i_cam].revents & POLLIN)) {
-      std::string e;
-      if (!camera_->on_readable(&e)) set_error(e);
-    }
-    // camera_->latest() is there for the closed-loop check; say once that frames arrive.
-    if (!camera_seen_ && camera_->latest()) {
-      camera_seen_ = true;
-      const CameraFrame& f = *camera_->latest();
-      logf(SD_INFO, "camera %s: first frame %dx%d%s", camera_->name(), f.width, f.height,
-           f.has_intrinsics ? "" : " (no intrinsics: not calibrated)");
-    }
-    // The gate is re-evaluated on every iteration, whatever woke us.
-    update_gate();
-    step_run();
-    if (fds[i_frame].revents & POLLIN) {
-      drain(frame_fd_);
-      show_frame();
-    }
-    maybe_check();
-    // After show_frame: a flip that completed lets the newest frame (black, if the gate
-    // just closed) go to the screen at the next vblank.
-    if (i_disp >= 0 && (fds[i_disp].revents & POLLIN)) {
-      std::string e;
-      if (!display_->on_readable(&e)) set_error("display: " + e);
-    }
-    const int64_t now = mono_us();
-    if (fds[i_status].revents & POLLIN) {
-      drain(status_fd_);
-      publish_status();
-    } else if (status_dirty_ && now - last_status_mono_us_ >= 50000) {
-      publish_status();
-    }
-    if (i_wd >= 0 && (fds[i_wd].revents & POLLIN)) {
-      drain(watchdog_fd_);
-      sd_notify(0, "WATCHDOG=1");
+  while (!stop_ && loop_once()) {
+  }
+  shut_down();
+  return 0;
+}
+
+bool Daemon::loop_once() {
+  PollSet p;
+  const int i_lcm = p.add(lcm_->getFileno());
+  const int i_sig = p.add(fds_.signal_fd());
+  const int i_status = p.add(fds_.status_fd());
+  const int i_frame = p.add(fds_.frame_fd());
+  const int i_job = p.add(worker_.fd());
+  const int i_wd = p.add(fds_.watchdog_fd());
+  const int i_gpio = p.add(gpio_->fd());
+  const int i_cam = p.add(camera_->fd());
+  const int i_disp = p.add(display_->fd());
+  // Queued input is handled without sleeping; a pending on-change STATUS is rate limited to
+  // 20 Hz; otherwise sleep until an fd.
+  const int timeout_ms = !inbox_.empty() ? 0 : status_dirty_ ? 50 : -1;
+  if (p.wait(timeout_ms) < 0) {
+    if (errno == EINTR) return true;
+    logf(SD_ERR, "poll failed: %s", std::strerror(errno));
+    return false;
+  }
+  if (p.readable(i_sig)) on_signals();
+  if (p.readable(i_lcm)) {
+    // Handle what is queued without blocking; one poll wake-up may carry many messages.
+    for (int k = 0; k < 256 && lcm_->handleTimeout(0) > 0; ++k) {
     }
   }
+  handle_inputs();
+  if (p.readable(i_job)) on_job_done();
+  serve_devices(p.readable(i_gpio), p.readable(i_cam));
+  // The gate is re-evaluated on every iteration, whatever woke us.
+  update_gate();
+  step_run();
+  if (p.readable(i_frame)) {
+    LoopFds::drain(fds_.frame_fd());
+    show_frame();
+  }
+  maybe_check();
+  // After show_frame: a flip that completed lets the newest frame (black, if the gate
+  // just closed) go to the screen at the next vblank.
+  if (p.readable(i_disp)) {
+    std::string e;
+    if (!display_->on_readable(&e)) set_error("display: " + e);
+  }
+  if (p.readable(i_status)) {
+    LoopFds::drain(fds_.status_fd());
+    publish_status();
+  } else if (status_dirty_ && mono_us() - last_status_mono_us_ >= 50000) {
+    publish_status();
+  }
+  if (p.readable(i_wd)) {
+    LoopFds::drain(fds_.watchdog_fd());
+    sd_notify(0, "WATCHDOG=1");
+  }
+  return true;
+}
+
+void Daemon::on_signals() {
+  for (const uint32_t sig : fds_.read_signals()) {
+    if (sig == SIGHUP) {
+      logf(SD_NOTICE, "SIGHUP ignored: restart the service to reload the configuration");
+    } else {
+      logf(SD_NOTICE, "signal %u: shutting down", sig);
+      stop_ = true;
+    }
+  }
+}
+
+void Daemon::serve_devices(bool gpio_readable, bool camera_readable) {
+  std::string e, ce;
+  if (gpio_readable && !gpio_->on_readable(&e)) set_error(e);
+  if (camera_readable && !camera_->on_readable(&ce)) set_error(ce);
+  // camera_->latest() is there for the closed-loop check; say once that frames arrive.
+  if (!camera_seen_ && camera_->latest()) {
+    camera_seen_ = true;
+    const CameraFrame& f = *camera_->latest();
+    logf(SD_INFO, "camera %s: first frame %dx%d%s", camera_->name(), f.width, f.height,
+         f.has_intrinsics ? "" : " (no intrinsics: not calibrated)");
+  }
+}
+
+void Daemon::shut_down() {
   // Dark first, then tell systemd and the bus.
   shutting_down_ = true;
   update_gate();
@@ -291,7 +260,6 @@ int Daemon::run() {
   set_state(resting_state(), "shutting down");
   publish_status();
   logf(SD_INFO, "stopped");
-  return 0;
 }
 
 // --------------------------------------------------------------------- inputs ---

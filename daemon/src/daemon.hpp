@@ -25,6 +25,7 @@
 #include "refinement.hpp"
 #include "layout.hpp"
 #include "localizer.hpp"
+#include "loop_fds.hpp"
 #include "publisher.hpp"
 #include "run.hpp"
 #include "state.hpp"
@@ -50,6 +51,14 @@ class Daemon {
   int run();
 
  private:
+  // The loop (daemon_loop.cpp): one poll() over every fd, then each part in a fixed order.
+  // False when poll() itself fails (the loop ends as on SIGTERM).
+  bool loop_once();
+  void on_signals();
+  void serve_devices(bool gpio_readable, bool camera_readable);
+  // Dark first, then systemd and the bus are told; a running job's result is dropped.
+  void shut_down();
+
   // The LCM handler of every subscription: copies the message into inbox_ (input_queue.hpp),
   // shedding the oldest waiting sweep when too many wait; handle_inputs() then gives the queued
   // messages to the handlers below in arrival order, at most one sweep per loop iteration.
@@ -147,7 +156,7 @@ class Daemon {
   double T_base_projector_[16];
   double T_base_lidar_[16];        // robot.T_base_lidar, for exploration's free space
 
-  int signal_fd_ = -1, status_fd_ = -1, frame_fd_ = -1, watchdog_fd_ = -1;
+  LoopFds fds_;  // signals and timers (loop_fds.hpp)
   bool stop_ = false;
 
   State state_ = State::kIdle;
