@@ -322,10 +322,7 @@ void Daemon::count_shed_scan(const std::vector<uint8_t>* bytes, const char* rule
   if (bytes) {
     ++msgs_received_;  // on_lidar, which counts the others, never sees it
     int64_t seq = 0;
-    if (peek_scan_seq(bytes->data(), bytes->size(), &seq)) {
-      shed_seqs_.insert(seq);
-      if (shed_seqs_.size() > 4096) shed_seqs_.erase(shed_seqs_.begin());  // bounded whatever the seqs say
-    }
+    if (peek_scan_seq(bytes->data(), bytes->size(), &seq)) scan_seq_.shed(seq);
   }
   status_dirty_ = true;
   const int64_t now = mono_us();
@@ -350,22 +347,16 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
   size_t dropped = 0;
   if (!finite_scan_points(m, &pts, &toff, &dropped, &why)) return reject(channel, why);
   points_dropped_ += static_cast<int64_t>(dropped);
-  if (have_seq_) {
-    if (m.seq == last_seq_) return reject(channel, "duplicate seq " + std::to_string(m.seq));
-    // Gaps are drops; a backward or huge jump is a sensor restart, not a billion drops.
-    const int64_t gap = m.seq > last_seq_ ? m.seq - last_seq_ - 1 : -1;
-    if (gap >= 0 && gap <= 100000) {
-      // The sweeps in the gap that the inbox shed were counted when it shed them.
-      const auto own = std::distance(shed_seqs_.upper_bound(last_seq_), shed_seqs_.lower_bound(m.seq));
-      msgs_dropped_ += gap - static_cast<int64_t>(own);
-    } else {
-      logf(SD_NOTICE, "lidar seq jumped from %lld to %lld: sensor restart?", (long long)last_seq_, (long long)m.seq);
-      shed_seqs_.clear();
-    }
+  const int64_t prev_seq = scan_seq_.last();
+  int64_t lost = 0;
+  switch (scan_seq_.take(m.seq, &lost)) {
+    case ScanSequence::Step::kDuplicate: return reject(channel, "duplicate seq " + std::to_string(m.seq));
+    case ScanSequence::Step::kRestart:
+      logf(SD_NOTICE, "lidar seq jumped from %lld to %lld: sensor restart?", (long long)prev_seq, (long long)m.seq);
+      break;
+    case ScanSequence::Step::kFirst:
+    case ScanSequence::Step::kNext: msgs_dropped_ += lost; break;
   }
-  shed_seqs_.erase(shed_seqs_.begin(), shed_seqs_.upper_bound(m.seq));
-  have_seq_ = true;
-  last_seq_ = m.seq;
   now_us_ = std::max(now_us_, m.utime);
   if (worker_.busy()) return defer_input(true, m.utime, &pts, &toff, nullptr);
   local_map_problem(loc_->add_scan(m.utime, pts.data(), pts.size() / 3, toff.empty() ? nullptr : toff.data()));

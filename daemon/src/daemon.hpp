@@ -28,6 +28,7 @@
 #include "loop_fds.hpp"
 #include "publisher.hpp"
 #include "run.hpp"
+#include "scan_sequence.hpp"
 #include "state.hpp"
 #include "worker.hpp"
 #include "explore.hpp"
@@ -164,11 +165,11 @@ class Daemon {
   int64_t msgs_received_ = 0, msgs_dropped_ = 0, msgs_rejected_ = 0, cmds_rejected_auth_ = 0;
   int64_t points_dropped_ = 0;
   // Load shedding (input_queue.hpp): sweeps shed by the inbox's or the job deferral's rule
-  // (STATUS.scans_shed; also in msgs_dropped), and the seqs of those shed unread, so that the
-  // sequence-gap count (sweeps lost before the daemon) does not count them again.
+  // (STATUS.scans_shed; also in msgs_dropped); scan_seq_ counts the sweeps lost before the
+  // daemon from the sensor's seq, without those shed unread here (scan_sequence.hpp).
   InputQueue inbox_{4};  // re-made with input.max_queued_scans at start
   int64_t scans_shed_ = 0, scans_shed_unlogged_ = 0, shed_logged_mono_us_ = 0;
-  std::set<int64_t> shed_seqs_;
+  ScanSequence scan_seq_;
   int64_t rejects_logged_mono_us_ = 0, rejects_unlogged_ = 0;
 
   int64_t now_us_ = 0;            // message time: newest odometry/scan utime
@@ -176,8 +177,6 @@ class Daemon {
   int64_t odom_utime_ = 0, odom_rx_mono_us_ = 0;
   double T_map_base_[16];
   double v_lin_ = 0, v_ang_ = 0;
-  bool have_seq_ = false;
-  int64_t last_seq_ = 0;
 
   bimproj_site_map* site_map_ = nullptr;
   std::string site_id_;           // of the received site map, or of the saved alignment
