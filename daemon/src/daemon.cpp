@@ -30,6 +30,7 @@
 #include <cstring>
 #include <iterator>
 
+#include "commands.hpp"
 #include "coverage.hpp"
 #include "log.hpp"
 #include "publisher.hpp"
@@ -505,41 +506,11 @@ void Daemon::on_command(const lcm::ReceiveBuffer* rb, const std::string& channel
 // ------------------------------------------------------------------- commands ---
 
 void Daemon::handle_command(const bimproj::command_t& c) {
-  std::string why;
-  bool ok = true;
-  std::string goal = c.goal_id;
-  if (goal.empty() && !c.args.empty() && c.args[0].find('=') == std::string::npos) goal = c.args[0];
-  // During a run the daemon drives the robot: the manual steps would fight it. stop, blank and
-  // reset end the run; next, status-like verbs and resend keep it going.
-  const bool manual = c.verb == "align" || c.verb == "goto" || c.verb == "project" || c.verb == "relocalize";
-  if (job_ == Job::kAlign && (manual || c.verb == "run")) {
-    ok = false;
-    why = "an alignment is running; try again when it has ended";
-  } else if (run_.active() && manual) {
-    ok = false;
-    why = "run " + std::to_string(run_.run_id()) + " is in progress; send stop first";
-  } else if (c.verb == "align") ok = cmd_align(c.args, &why);
-  else if (c.verb == "goto") ok = cmd_goto(goal, &why);
-  else if (c.verb == "project") ok = cmd_project(&why);
-  else if (c.verb == "relocalize") ok = cmd_relocalize(&why);
-  else if (c.verb == "run") ok = cmd_run(c.nonce, &why);
-  else if (c.verb == "next") ok = cmd_next(&why);
-  else if (c.verb == "reset") cmd_reset();
-  else if (c.verb == "stop") {
-    resolve_pending_run("stop command");
-    if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "stop command");
-    cmd_stop();
-  } else if (c.verb == "blank") {
-    if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "blank command");
-    if (state_ == State::kProjecting || state_ == State::kRelocalizing) set_state(resting_state(), "blank command");
-  } else if (c.verb == "resend") {
-    if (state_ == State::kNavigating) publish_nav_goal(false);
-    status_dirty_ = true;
-  } else {
-    ok = false;
-    why = "unknown verb";
-  }
-  if (ok && c.verb == "align" && job_ == Job::kAlign) {
+  const Verb verb = parse_verb(c.verb);
+  const std::string goal = command_goal(c);
+  std::string why = admission_refusal(verb, command_facts());
+  const bool ok = why.empty() && run_verb(verb, c, goal, &why);
+  if (ok && verb == Verb::kAlign && job_ == Job::kAlign) {
     // Answered when the alignment ends (finish_alignment), with its outcome.
     job_cmd_ = c;
     job_cmd_pending_ = true;
@@ -554,8 +525,57 @@ void Daemon::handle_command(const bimproj::command_t& c) {
          c.key_id.c_str(), state_name(state_));
   }
   publish_ack(c, ok ? bimproj::command_ack_t::RESULT_ACCEPTED : bimproj::command_ack_t::RESULT_REFUSED, why,
-              ok && c.verb == "run" ? run_.run_id() : 0);
+              ok && verb == Verb::kRun ? run_.run_id() : 0);
   status_dirty_ = true;
+}
+
+bool Daemon::run_verb(Verb verb, const bimproj::command_t& c, const std::string& goal, std::string* why) {
+  switch (verb) {
+    case Verb::kAlign: return cmd_align(c.args, why);
+    case Verb::kGoto: return cmd_goto(goal, why);
+    case Verb::kProject: return cmd_project(why);
+    case Verb::kRelocalize: return cmd_relocalize(why);
+    case Verb::kRun: return cmd_run(c.nonce, why);
+    case Verb::kNext: return cmd_next(why);
+    case Verb::kReset: cmd_reset(); return true;
+    case Verb::kStop:
+      resolve_pending_run("stop command");
+      if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "stop command");
+      cmd_stop();
+      return true;
+    case Verb::kBlank:
+      if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "blank command");
+      if (at_stand(state_)) set_state(resting_state(), "blank command");
+      return true;
+    case Verb::kResend:
+      if (state_ == State::kNavigating) publish_nav_goal(false);
+      status_dirty_ = true;
+      return true;
+    case Verb::kUnknown: break;
+  }
+  *why = precondition_refusal(verb, goal, command_facts());
+  return false;
+}
+
+CommandFacts Daemon::command_facts() const {
+  CommandFacts f;
+  f.state = state_;
+  f.aligned = aligned_;
+  f.have_site_map = site_map_ != nullptr;
+  f.site_id = site_id_;
+  f.have_plan = have_plan_;
+  f.plan_id = plan_.plan_id;
+  f.plan_site_id = plan_.site_id;
+  f.plan_goals = plan_.goals.size();
+  f.aligning = job_ == Job::kAlign;
+  f.worker_busy = worker_.busy();
+  f.checking = job_ == Job::kCheck;
+  f.goal_id = goal_id_;
+  f.run_active = run_.active();
+  f.run_id = run_.run_id();
+  f.run_at_goal = run_phase_ == RunPhase::kAtGoal && run_.current();
+  f.last_error = last_error_;
+  return f;
 }
 
 void Daemon::publish_ack(const bimproj::command_t& c, int8_t result, const std::string& reason, int64_t run_id) {
@@ -566,12 +586,8 @@ bool Daemon::cmd_align(const std::vector<std::string>& args, std::string* why) {
   AlignHint hint;
   if (!parse_align_hint(args, &hint, why)) return false;
   explorer_.rearm();  // an operator asking to align may let the robot explore again
-  if (!site_map_) { *why = "no site map received yet"; return false; }
-  if (state_ == State::kNavigating || state_ == State::kRelocalizing || state_ == State::kProjecting) {
-    *why = std::string("busy in ") + state_name(state_) + "; send stop first";
-    return false;
-  }
-  if (worker_.busy()) { *why = job_ == Job::kCheck ? "a camera check is running" : "a re-localisation is running"; return false; }
+  *why = precondition_refusal(Verb::kAlign, "", command_facts());
+  if (!why->empty()) return false;
   // The hint replaces any earlier one (an `align` without near= drops it) and stays for the
   // automatic attempts that follow, until an alignment is accepted.
   const AlignHint before = hint_;
@@ -708,7 +724,8 @@ void Daemon::step_explore() {
   if (!cfg_.explore.enable) return;
   const bool mapping = state_ == State::kMapping && !aligned_ && site_map_ && have_odom_;
   if (!mapping || coverage_.ready) {
-    if (explorer_.active()) end_explore(coverage_.ready ? "the coverage rule holds" : std::string("state ") + state_name(state_));
+    if (explorer_.active()) end_explore(coverage_.ready ? "the coverage rule holds" : std::string("state ") + state_name(state_),
+                                         ExploreEnd::kMayResume);
     if (!mapping || aligned_) lacking_since_us_ = 0;
     if (aligned_ && (explorer_.turns() || explorer_.moves())) explorer_.reset();
     return;
@@ -734,7 +751,7 @@ void Daemon::step_explore() {
   }
 }
 
-void Daemon::end_explore(const std::string& why) {
+void Daemon::end_explore(const std::string& why, ExploreEnd how) {
   if (!explorer_.active()) return;
   NavGoal m;
   m.utime = now_us_;
@@ -744,7 +761,7 @@ void Daemon::end_explore(const std::string& why) {
   logf(SD_INFO, "exploring ends (%s): NAV_GOAL %s cancelled after %d turns, %d moves", why.c_str(),
        explorer_.goal().id.c_str(), explorer_.turns(), explorer_.moves());
   explorer_.stop();
-  if (why != "stop command") explorer_.rearm();
+  if (how == ExploreEnd::kMayResume) explorer_.rearm();
 }
 
 // The coverage is checked at that pace even with align.auto = 0, so STATUS always says what
@@ -787,10 +804,8 @@ void Daemon::local_map_problem(const std::string& problem) {
 }
 
 bool Daemon::cmd_goto(const std::string& goal_id, std::string* why) {
-  if (goal_id.empty()) { *why = "no goal given"; return false; }
-  if (!aligned_) { *why = std::string("not aligned to the BIM yet (state ") + state_name(state_) + "); send align first"; return false; }
-  if (!have_plan_) { *why = "no plan received yet"; return false; }
-  if (plan_.site_id != site_id_) { *why = "plan is for site " + plan_.site_id + ", aligned to " + site_id_; return false; }
+  *why = precondition_refusal(Verb::kGoto, goal_id, command_facts());
+  if (!why->empty()) return false;
   const bimproj::goal_t* g = nullptr;
   for (const auto& x : plan_.goals)
     if (x.id == goal_id) g = &x;
@@ -820,10 +835,9 @@ bool Daemon::cmd_goto(const std::string& goal_id, std::string* why) {
 }
 
 bool Daemon::cmd_project(std::string* why) {
-  if (state_ == State::kProjecting || state_ == State::kRelocalizing) return true;
-  if (!aligned_) { *why = "not aligned to the BIM yet"; return false; }
-  if (state_ == State::kNavigating) { *why = "still navigating to " + goal_id_; return false; }
-  if (goal_id_.empty()) { *why = "no goal reached yet; send goto first"; return false; }
+  *why = precondition_refusal(Verb::kProject, "", command_facts());
+  if (!why->empty()) return false;
+  if (at_stand(state_)) return true;  // already there
   static_scan_ = StaticScan{};
   static_sweeps_ = 0;
   arrival_since_us_ = odom_utime_;
@@ -834,7 +848,7 @@ bool Daemon::cmd_project(std::string* why) {
 void Daemon::cmd_stop() {
   if (state_ == State::kNavigating) publish_nav_goal(true);
   if (explorer_.active() || cfg_.explore.enable) {
-    end_explore("stop command");
+    end_explore("stop command", ExploreEnd::kOperatorStop);
     explorer_.stop();  // until an `align` or `reset` command
   }
   goal_id_.clear();
@@ -845,11 +859,8 @@ void Daemon::cmd_stop() {
 // A fresh static scan and registration at the stand the robot is at (after an as-built change
 // or a bump), without navigating again.
 bool Daemon::cmd_relocalize(std::string* why) {
-  if (!aligned_) { *why = "not aligned to the BIM yet"; return false; }
-  if (state_ != State::kProjecting && state_ != State::kRelocalizing) {
-    *why = std::string("not at a stand (state ") + state_name(state_) + "); send goto first";
-    return false;
-  }
+  *why = precondition_refusal(Verb::kRelocalize, "", command_facts());
+  if (!why->empty()) return false;
   static_scan_ = StaticScan{};
   static_sweeps_ = 0;
   arrival_since_us_ = odom_utime_;
@@ -874,16 +885,8 @@ void Daemon::cmd_reset() {
 }
 
 bool Daemon::cmd_run(int64_t run_id, std::string* why) {
-  if (run_.active()) { *why = "run " + std::to_string(run_.run_id()) + " is already in progress"; return false; }
-  if (!have_plan_) { *why = "no plan received yet"; return false; }
-  if (plan_.goals.empty()) { *why = "plan " + plan_.plan_id + " has no goals"; return false; }
-  if (!site_map_ && !aligned_) { *why = "no site map received yet"; return false; }
-  if (state_ == State::kFault) { *why = "in FAULT (" + last_error_ + "); send reset first"; return false; }
-  if (state_ == State::kNavigating || state_ == State::kRelocalizing || state_ == State::kProjecting) {
-    *why = std::string("busy in ") + state_name(state_) + "; send stop first";
-    return false;
-  }
-  if (aligned_ && plan_.site_id != site_id_) { *why = "plan is for site " + plan_.site_id + ", aligned to " + site_id_; return false; }
+  *why = precondition_refusal(Verb::kRun, "", command_facts());
+  if (!why->empty()) return false;
   run_.start(run_id, plan_, now_us_);
   save_run();
   run_phase_ = RunPhase::kAligning;
@@ -895,8 +898,8 @@ bool Daemon::cmd_run(int64_t run_id, std::string* why) {
 }
 
 bool Daemon::cmd_next(std::string* why) {
-  if (!run_.active()) { *why = "no run in progress"; return false; }
-  if (run_phase_ != RunPhase::kAtGoal || !run_.current()) { *why = "the run is not at a goal yet"; return false; }
+  *why = precondition_refusal(Verb::kNext, "", command_facts());
+  if (!why->empty()) return false;
   const RunGoal* g = run_.current();
   if (g->lit_us) end_goal(bimproj::run_goal_t::OUTCOME_PROJECTED, "");
   else end_goal(bimproj::run_goal_t::OUTCOME_SKIPPED, "next command before the layout was lit");

@@ -18,6 +18,7 @@
 
 #include "auth.hpp"
 #include "backends.hpp"
+#include "commands.hpp"
 #include "config.hpp"
 #include "gate.hpp"
 #include "frame_check.hpp"
@@ -73,7 +74,11 @@ class Daemon {
   void on_plan(const lcm::ReceiveBuffer* rb, const std::string& channel);
   void on_command(const lcm::ReceiveBuffer* rb, const std::string& channel);
 
+  // The command handler (daemon_commands.cpp): the rules of commands.hpp decide, the cmd_*
+  // below carry out what they let through.
   void handle_command(const bimproj::command_t& cmd);
+  bool run_verb(Verb verb, const bimproj::command_t& cmd, const std::string& goal, std::string* why);
+  CommandFacts command_facts() const;
   void publish_ack(const bimproj::command_t& cmd, int8_t result, const std::string& reason, int64_t run_id);
   bool cmd_align(const std::vector<std::string>& args, std::string* why);
   // One alignment attempt on the worker thread (`trigger` is alignment_t.TRIGGER_*);
@@ -192,7 +197,9 @@ class Daemon {
   // Exploration while MAPPING with too little coverage (explore.hpp): its goals go out as
   // NAV_GOAL in MAPPING; step_explore() runs on each pose.
   void step_explore();
-  void end_explore(const std::string& why);
+  // An operator's stop keeps exploration off until `align` or `reset`; any other end lets it resume.
+  enum class ExploreEnd { kMayResume, kOperatorStop };
+  void end_explore(const std::string& why, ExploreEnd how);
   Explorer explorer_{ExploreLimits{}};
   int64_t lacking_since_us_ = 0;  // message time the coverage was first seen lacking in this MAPPING (0 = not)
   AlignHint hint_;                // the operator's `align near=...`, kept until an alignment is accepted

@@ -48,6 +48,7 @@ class RunBook {
   RunGoal* begin_next(int64_t now_us);
   /// The goal being attempted, or nullptr.
   RunGoal* current() { return current_ < 0 ? nullptr : &goals_[static_cast<size_t>(current_)]; }
+  const RunGoal* current() const { return current_ < 0 ? nullptr : &goals_[static_cast<size_t>(current_)]; }
   /// Ends the current attempt with `outcome` (run_goal_t.OUTCOME_*).
   void end_current(int8_t outcome, const std::string& reason, int64_t now_us);
 
