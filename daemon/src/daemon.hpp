@@ -1,6 +1,14 @@
 // SPDX-License-Identifier: Apache-2.0
 // bimprojd's service: one poll() loop over LCM, timers, signals and the hardware fds,
 // the state machine of lcmtypes/status_t.lcm, and the projector gate (DESIGN.md §4, §5).
+//
+// One object holds the service's state; its methods are split by concern: daemon.cpp (start),
+// daemon_loop.cpp (the poll loop), daemon_inputs.cpp (messages in), daemon_commands.cpp (verbs),
+// daemon_run.cpp (the autonomous run), daemon_jobs.cpp (alignment, exploration, re-localisation on
+// the worker), daemon_state.cpp (transitions, motion, the static scan, T_bim_map),
+// daemon_outputs.cpp (gate, frames, messages out), daemon_check.cpp (the camera check). The parts
+// with logic of their own that needs none of that state are their own units: commands.hpp (the
+// command rules), publisher.hpp (wire messages), scan_sequence.hpp, loop_fds.hpp, state.hpp.
 #pragma once
 
 #include <array>
