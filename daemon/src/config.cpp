@@ -218,10 +218,12 @@ bool safe_state_key(const std::string& key) {
   return key.rfind("lcm.", 0) == 0 || key.rfind("gpio.", 0) == 0 || key.rfind("display.", 0) == 0;
 }
 
-bool parse(const std::string& text, bool safe_state_only, Config* out, std::string* error) {
-  Config c;
-  using Setter = std::function<bool(const std::string&, std::string*)>;
-  const std::map<std::string, Setter> keys = {
+using Setter = std::function<bool(const std::string&, std::string*)>;
+using Keys = std::map<std::string, Setter>;
+
+// The bus, the outputs the daemon drives (display, GPIO, projector) and its own files.
+void add_output_keys(Config& c, Keys* keys) {
+  keys->insert({
       {"lcm.url", [&](const std::string& v, std::string* e) {
          if (v.rfind("udpm://", 0) != 0 && v.rfind("memq://", 0) != 0) { *e = "only udpm:// and memq:// LCM URLs are allowed"; return false; }
          c.lcm_url = v;
@@ -234,7 +236,6 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
        }},
       {"lcm.allow_network", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.lcm_allow_network, e); }},
       {"status.period_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 60, &c.status_period_s, e); }},
-      {"safety.pose_max_age_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 10, &c.pose_max_age_s, e); }},
       {"display.backend", [&](const std::string& v, std::string* e) { return parse_backend("display", v, {"offscreen", "kms"}, &c.display, e); }},
       {"display.device", [&](const std::string& v, std::string* e) { return parse_path(v, &c.display_device, e); }},
       {"display.connector", [&](const std::string& v, std::string* e) {
@@ -244,6 +245,40 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
        }},
       {"display.mode", [&](const std::string& v, std::string* e) { return parse_mode(v, &c.display_mode, e); }},
       {"gpio.backend", [&](const std::string& v, std::string* e) { return parse_backend("gpio", v, {"none", "gpiod"}, &c.gpio, e); }},
+      {"auth.key_file", [&](const std::string& v, std::string* e) {
+         if (v.empty() || v[0] != '/') { *e = "must be an absolute path"; return false; }
+         c.key_file = v;
+         return true;
+       }},
+      {"auth.replay_window_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 300, &c.replay_window_s, e); }},
+      {"state.dir", [&](const std::string& v, std::string* e) {
+         if (v.empty() || v[0] != '/') { *e = "must be an absolute path"; return false; }
+         c.state_dir = v;
+         return true;
+       }},
+      {"display.width", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 8192, &c.display_width, e); }},
+      {"display.height", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 8192, &c.display_height, e); }},
+      {"display.frame_rate_hz", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 240, &c.display_frame_rate_hz, e); }},
+      {"projector.intrinsics", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_fx_fy_cx_cy, e); }},
+      {"projector.distortion", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_distortion, e); }},
+      {"projector.line_width_mm", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.projector_line_width_mm, e); }},
+      {"gpio.chip", [&](const std::string& v, std::string* e) {
+         if (v.empty()) { *e = "must not be empty"; return false; }
+         c.gpio_chip = v;
+         return true;
+       }},
+      {"gpio.power_line", [&](const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_power_line, e); }},
+      {"gpio.blank_line", [&](const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_blank_line, e); }},
+      {"gpio.interlock_line", [&](const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_interlock_line, e); }},
+      {"gpio.power_active_low", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_power_active_low, e); }},
+      {"gpio.blank_active_low", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_blank_active_low, e); }},
+      {"gpio.interlock_active_low", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_interlock_active_low, e); }},
+  });
+}
+
+// The camera and its closed-loop check of lit frames (docs/camera-check.md).
+void add_camera_keys(Config& c, Keys* keys) {
+  keys->insert({
       {"camera.backend", [&](const std::string& v, std::string* e) { return parse_backend("camera", v, {"none", "v4l2", "lcm"}, &c.camera, e); }},
       {"camera.device", [&](const std::string& v, std::string* e) { return parse_path(v, &c.camera_device, e); }},
       {"camera.format", [&](const std::string& v, std::string* e) { return parse_choice(v, {"GREY", "YUYV", "UYVY", "NV12"}, &c.camera_format, e); }},
@@ -258,11 +293,6 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
          c.camera_T_projector_camera_known = true;
          return true;
        }},
-      {"auth.key_file", [&](const std::string& v, std::string* e) {
-         if (v.empty() || v[0] != '/') { *e = "must be an absolute path"; return false; }
-         c.key_file = v;
-         return true;
-       }},
       {"check.max_error_mm", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.check_max_error_mm, e); }},
       {"check.search_px", [&](const std::string& v, std::string* e) { return parse_double(v, 2, 100, &c.check_search_px, e); }},
       {"check.min_interval_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 3600, &c.check_min_interval_s, e); }},
@@ -270,12 +300,13 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"check.refine_apply", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.check_refine_apply, e); }},
       {"check.refine_max_mm", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.check_refine_max_mm, e); }},
       {"check.refine_max_deg", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 3, &c.check_refine_max_deg, e); }},
-      {"auth.replay_window_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 300, &c.replay_window_s, e); }},
-      {"state.dir", [&](const std::string& v, std::string* e) {
-         if (v.empty() || v[0] != '/') { *e = "must be an absolute path"; return false; }
-         c.state_dir = v;
-         return true;
-       }},
+  });
+}
+
+// Input limits, the safety gate, navigation, runs and the robot's mounts.
+void add_motion_keys(Config& c, Keys* keys) {
+  keys->insert({
+      {"safety.pose_max_age_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 10, &c.pose_max_age_s, e); }},
       {"input.max_scan_points", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 4 << 20, &c.max_scan_points, e); }},
       {"input.max_site_map_bytes", [&](const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_site_map_bytes, e); }},
       {"input.max_site_surfaces", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 22, &c.max_site_surfaces, e); }},
@@ -294,6 +325,14 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"run.hold_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 86400, &c.run_hold_s, e); }},
       {"run.goal_timeout_s", [&](const std::string& v, std::string* e) { return parse_double(v, 1, 86400, &c.run_goal_timeout_s, e); }},
       {"run.align_timeout_s", [&](const std::string& v, std::string* e) { return parse_double(v, 1, 86400, &c.run_align_timeout_s, e); }},
+      {"robot.T_base_lidar", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_lidar_xyzrpy, e); }},
+      {"robot.T_base_projector", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_projector_xyzrpy, e); }},
+  });
+}
+
+// Local map, planes, alignment, exploration and re-localisation.
+void add_perception_keys(Config& c, Keys* keys) {
+  keys->insert({
       {"reloc.sweeps", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 100, &c.reloc_sweeps, e); }},
       {"reloc.max_attempts", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 100, &c.reloc_max_attempts, e); }},
       {"reloc.max_motion_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 1, &c.reloc_max_motion_m, e); }},
@@ -306,8 +345,6 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"reloc.max_prior_translation_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 10, &c.reloc_max_prior_translation_m, e); }},
       {"reloc.max_prior_rotation_rad", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 3.14, &c.reloc_max_prior_rotation_rad, e); }},
       {"reloc.deviation_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 1, &c.reloc_deviation_m, e); }},
-      {"robot.T_base_lidar", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_lidar_xyzrpy, e); }},
-      {"robot.T_base_projector", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_projector_xyzrpy, e); }},
       {"map.voxel_size_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 1, &c.map_voxel_size_m, e); }},
       {"map.max_points", [&](const std::string& v, std::string* e) { return parse_int(v, 10000, 20000000, &c.map_max_points, e); }},
       {"map.keep_radius_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.map_keep_radius_m, e); }},
@@ -358,24 +395,17 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"align.auto_min_walls", [&](const std::string& v, std::string* e) { return parse_int(v, 2, 100, &c.align_auto_min_walls, e); }},
       {"align.min_wall_fill", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_wall_fill, e); }},
       {"align.auto_min_wall_area_m2", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 1000, &c.align_auto_min_wall_area_m2, e); }},
-      {"display.width", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 8192, &c.display_width, e); }},
-      {"display.height", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 8192, &c.display_height, e); }},
-      {"display.frame_rate_hz", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 240, &c.display_frame_rate_hz, e); }},
-      {"projector.intrinsics", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_fx_fy_cx_cy, e); }},
-      {"projector.distortion", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_distortion, e); }},
-      {"projector.line_width_mm", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.projector_line_width_mm, e); }},
-      {"gpio.chip", [&](const std::string& v, std::string* e) {
-         if (v.empty()) { *e = "must not be empty"; return false; }
-         c.gpio_chip = v;
-         return true;
-       }},
-      {"gpio.power_line", [&](const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_power_line, e); }},
-      {"gpio.blank_line", [&](const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_blank_line, e); }},
-      {"gpio.interlock_line", [&](const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_interlock_line, e); }},
-      {"gpio.power_active_low", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_power_active_low, e); }},
-      {"gpio.blank_active_low", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_blank_active_low, e); }},
-      {"gpio.interlock_active_low", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_interlock_active_low, e); }},
-  };
+  });
+}
+
+bool parse(const std::string& text, bool safe_state_only, Config* out, std::string* error) {
+  Config c;
+  // Every key with its setter into c, which checks the value's range (daemon/README.md, Configuration).
+  Keys keys;
+  add_output_keys(c, &keys);
+  add_camera_keys(c, &keys);
+  add_motion_keys(c, &keys);
+  add_perception_keys(c, &keys);
   std::istringstream in(text);
   std::string line;
   int n = 0;
