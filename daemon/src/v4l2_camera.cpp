@@ -59,7 +59,36 @@ class V4l2Camera final : public Camera {
   int fd() const override { return fd_; }
 
   bool open(const Config& c, std::string* error) {
-    const std::string& dev = c.camera_device;
+    if (!open_device(c.camera_device, error) || !set_format(c, error) || !set_frame_rate(c, error) ||
+        !start_streaming(c, error))
+      return false;
+    describe(c);
+    return true;
+  }
+
+  bool on_readable(std::string* error) override {
+    // Drain: under load several buffers may be ready; only the newest is kept.
+    for (;;) {
+      v4l2_buffer b{};
+      b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
+      b.memory = V4L2_MEMORY_MMAP;
+      if (xioctl(fd_, VIDIOC_DQBUF, &b) != 0) {
+        if (errno == EAGAIN) return true;
+        *error = "camera: v4l2: " + card_ + ": VIDIOC_DQBUF: " + std::strerror(errno);
+        return false;
+      }
+      const bool whole = b.index < bufs_.size() && !(b.flags & V4L2_BUF_FLAG_ERROR) && b.bytesused >= min_bytes_;
+      if (whole) take(static_cast<const uint8_t*>(bufs_[b.index].p), b);
+      if (xioctl(fd_, VIDIOC_QBUF, &b) != 0) {
+        *error = "camera: v4l2: " + card_ + ": VIDIOC_QBUF: " + std::strerror(errno);
+        return false;
+      }
+    }
+  }
+
+ private:
+  // A V4L2 single-planar capture node with streaming I/O.
+  bool open_device(const std::string& dev, std::string* error) {
     struct stat st {};
     if (::stat(dev.c_str(), &st) != 0) {
       *error = "camera: v4l2: no device " + dev + " (" + std::strerror(errno) + "): camera unplugged, or camera.device is wrong";
@@ -81,7 +110,11 @@ class V4l2Camera final : public Camera {
     }
     if (!(caps & V4L2_CAP_STREAMING)) { *error = "camera: v4l2: " + dev + " does not support streaming I/O"; return false; }
     card_ = reinterpret_cast<const char*>(cap.card);
+    return true;
+  }
 
+  bool set_format(const Config& c, std::string* error) {
+    const std::string& dev = c.camera_device;
     // The format must be one the driver lists: S_FMT would silently substitute another.
     const uint32_t want = fourcc_of(c.camera_format);
     std::string offered;
@@ -127,7 +160,12 @@ class V4l2Camera final : public Camera {
     const size_t bpp = (want == V4L2_PIX_FMT_YUYV || want == V4L2_PIX_FMT_UYVY) ? 2 : 1;
     if (stride_ < size_t(w_) * bpp) stride_ = size_t(w_) * bpp;
     min_bytes_ = stride_ * size_t(h_);  // the luma plane is all that is read
+    return true;
+  }
 
+  // Only where the driver lets the rate be set (V4L2_CAP_TIMEPERFRAME); otherwise it is the driver's.
+  bool set_frame_rate(const Config& c, std::string* error) {
+    const std::string& dev = c.camera_device;
     v4l2_streamparm parm{};
     parm.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     if (xioctl(fd_, VIDIOC_G_PARM, &parm) == 0 && (parm.parm.capture.capability & V4L2_CAP_TIMEPERFRAME)) {
@@ -146,7 +184,11 @@ class V4l2Camera final : public Camera {
         return false;
       }
     }
+    return true;
+  }
 
+  bool start_streaming(const Config& c, std::string* error) {
+    const std::string& dev = c.camera_device;
     v4l2_requestbuffers rb{};
     rb.count = static_cast<uint32_t>(c.camera_buffers);
     rb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
@@ -170,7 +212,11 @@ class V4l2Camera final : public Camera {
     v4l2_buf_type t = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     if (xioctl(fd_, VIDIOC_STREAMON, &t) != 0) { *error = std::string("camera: v4l2: VIDIOC_STREAMON: ") + std::strerror(errno); return false; }
     streaming_ = true;
+    return true;
+  }
 
+  // What every frame carries beside its pixels: size, calibration, mount.
+  void describe(const Config& c) {
     latest_.width = w_;
     latest_.height = h_;
     const auto& k = c.camera_fx_fy_cx_cy;
@@ -182,30 +228,8 @@ class V4l2Camera final : public Camera {
     const auto& x = c.camera_T_projector_camera_xyzrpy;
     const double xyz[3] = {x[0], x[1], x[2]}, rpy[3] = {x[3], x[4], x[5]};
     bimproj_transform_from_xyz_rpy(xyz, rpy, latest_.T_projector_camera);
-    return true;
   }
 
-  bool on_readable(std::string* error) override {
-    // Drain: under load several buffers may be ready; only the newest is kept.
-    for (;;) {
-      v4l2_buffer b{};
-      b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-      b.memory = V4L2_MEMORY_MMAP;
-      if (xioctl(fd_, VIDIOC_DQBUF, &b) != 0) {
-        if (errno == EAGAIN) return true;
-        *error = "camera: v4l2: " + card_ + ": VIDIOC_DQBUF: " + std::strerror(errno);
-        return false;
-      }
-      const bool whole = b.index < bufs_.size() && !(b.flags & V4L2_BUF_FLAG_ERROR) && b.bytesused >= min_bytes_;
-      if (whole) take(static_cast<const uint8_t*>(bufs_[b.index].p), b);
-      if (xioctl(fd_, VIDIOC_QBUF, &b) != 0) {
-        *error = "camera: v4l2: " + card_ + ": VIDIOC_QBUF: " + std::strerror(errno);
-        return false;
-      }
-    }
-  }
-
- private:
   void take(const uint8_t* src, const v4l2_buffer& b) {
     latest_.gray.resize(size_t(w_) * h_);
     uint8_t* dst = latest_.gray.data();
