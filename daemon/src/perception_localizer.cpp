@@ -493,6 +493,100 @@ void odometry_at(const std::vector<int64_t>& ut, const std::vector<double>& T, i
   bimproj_transform_from_quaternion(tt, q, out);
 }
 
+// The static scan's points in the stand's base frame (that of its last sweep, scan.T_map_base):
+// each sweep with the odometry of its firing time, so that a creeping body (below the stationary
+// thresholds) does not smear the cloud.
+std::vector<float> deskew_to_stand(const StaticScan& scan, const double T_base_lidar[16]) {
+  double T_base_map[16];
+  bimproj_transform_inverse(scan.T_map_base, T_base_map);
+  const size_t n = scan.points_lidar.size() / 3;
+  std::vector<float> pts(scan.points_lidar.size());
+  const bool per_point = scan.time_offset_us.size() == n && !scan.odom_utime.empty() &&
+                         scan.odom_T_map_base.size() == 16 * scan.odom_utime.size();
+  for (size_t k = 0; k < scan.sweep_start.size(); ++k) {
+    const size_t b = scan.sweep_start[k], e = k + 1 < scan.sweep_start.size() ? scan.sweep_start[k + 1] : n;
+    // Poses over the sweep in kSlots slots of its firing time, from the odometry around it (a
+    // standing legged body sways 2 deg/s; one pose per 100 ms sweep tilted the lab's scan by
+    // 0.05 deg). Without per-point times or odometry history: the sweep's arrival pose.
+    constexpr int kSlots = 32;
+    int32_t t0 = 0, t1 = 0;
+    if (per_point && e > b) {
+      t0 = *std::min_element(scan.time_offset_us.begin() + long(b), scan.time_offset_us.begin() + long(e));
+      t1 = *std::max_element(scan.time_offset_us.begin() + long(b), scan.time_offset_us.begin() + long(e));
+    }
+    const int slots = per_point && t1 > t0 ? kSlots : 1;
+    std::vector<std::array<double, 16>> T_stand_lidar(static_cast<size_t>(slots));
+    for (int q = 0; q < slots; ++q) {
+      double T_map_base_t[16];
+      if (slots > 1) {
+        const int64_t t = scan.sweep_utime[k] + t0 + int64_t((t1 - t0) * (q + 0.5) / slots);
+        odometry_at(scan.odom_utime, scan.odom_T_map_base, t, T_map_base_t);
+      } else if (scan.sweep_T_map_base.size() >= 16 * (k + 1)) {
+        std::copy(&scan.sweep_T_map_base[16 * k], &scan.sweep_T_map_base[16 * k] + 16, T_map_base_t);
+      } else {
+        std::copy(scan.T_map_base, scan.T_map_base + 16, T_map_base_t);
+      }
+      double T_stand_t[16];
+      bimproj_transform_compose(T_base_map, T_map_base_t, T_stand_t);
+      bimproj_transform_compose(T_stand_t, T_base_lidar, T_stand_lidar[size_t(q)].data());
+    }
+    for (size_t i = b; i < e && i < n; ++i) {
+      int q = 0;
+      if (slots > 1) q = std::min(slots - 1, int(int64_t(scan.time_offset_us[i] - t0) * slots / std::max(1, t1 - t0)));
+      const double p[3] = {scan.points_lidar[3 * i], scan.points_lidar[3 * i + 1], scan.points_lidar[3 * i + 2]};
+      double v[3];
+      apply(T_stand_lidar[size_t(q)].data(), p, v);
+      for (int a = 0; a < 3; ++a) pts[3 * i + a] = float(v[a]);
+    }
+  }
+  return pts;
+}
+
+// What a finished registration says: verdict, estimate, covariance, degenerate directions, the
+// per-surface as-built residuals and the metrics. `run_outcome` is bimproj_relocalizer_run's.
+void read_registration(bimproj_relocalizer* reloc, const bimproj_site_map* site, int run_outcome, RelocResult* r) {
+  const char* reason = "";
+  int outcome = run_outcome;
+  bimproj_relocalizer_verdict(reloc, &outcome, &reason);
+  r->outcome = outcome;
+  r->message = reason ? reason : "";
+  r->has_estimate = bimproj_relocalizer_estimate(reloc, r->T_bim_base) == BIMPROJ_OK;
+  bimproj_relocalizer_covariance(reloc, r->covariance, r->eigenvalues);
+  size_t nd = 0;
+  bimproj_relocalizer_degenerate_count(reloc, &nd);
+  for (size_t i = 0; i < nd; ++i) {
+    std::array<double, 3> d{};
+    int kind = 0;
+    if (bimproj_relocalizer_degenerate_get(reloc, i, d.data(), &kind) != BIMPROJ_OK) continue;
+    r->degenerate_directions.push_back(d);
+    r->degenerate_kinds.push_back(int8_t(kind));
+  }
+  size_t ns = 0;
+  bimproj_relocalizer_surface_count(reloc, &ns);
+  for (size_t i = 0; i < ns; ++i) {
+    SurfaceResidual x;
+    size_t si = 0, np = 0;
+    int fl = 0;
+    if (bimproj_relocalizer_surface_get(reloc, i, &si, &np, &x.mean, &x.rms, &fl) != BIMPROJ_OK) continue;
+    x.surface_index = uint32_t(si);
+    x.points = int64_t(np);
+    x.flagged = fl != 0;
+    const char* guid = nullptr;
+    bimproj_site_map_surface_get(site, si, &guid, nullptr, &x.surface_label, nullptr, nullptr, nullptr);
+    x.surface_guid = guid ? guid : "";
+    r->surfaces.push_back(std::move(x));
+  }
+  double m[BIMPROJ_RELOC_METRIC_COUNT] = {0};
+  bimproj_relocalizer_metrics(reloc, m, BIMPROJ_RELOC_METRIC_COUNT, nullptr);
+  r->points_in = int32_t(m[BIMPROJ_RELOC_METRIC_POINTS_IN]);
+  r->points_used = int32_t(m[BIMPROJ_RELOC_METRIC_POINTS_USED]);
+  r->inliers = int32_t(m[BIMPROJ_RELOC_METRIC_INLIERS]);
+  r->inlier_ratio = m[BIMPROJ_RELOC_METRIC_INLIER_RATIO];
+  r->rmse = m[BIMPROJ_RELOC_METRIC_RMS];
+  r->iterations = int32_t(m[BIMPROJ_RELOC_METRIC_ITERATIONS]);
+  r->register_s = m[BIMPROJ_RELOC_METRIC_TIME];
+}
+
 }  // namespace
 
 // Table-1 figures after re-localisation: the static scan segmented into planes (in bim, so
@@ -591,100 +685,21 @@ RelocResult PerceptionLocalizer::relocalize(const StaticScan& scan, const double
     }
     reloc_site_ = site_;
   }
-  // Each sweep into the stand's base frame with the odometry of its arrival, so that a
-  // creeping body (below the stationary thresholds) does not smear the cloud.
-  double T_base_lidar[16], T_base_map[16];
+  double T_base_lidar[16];
   {
     const auto& x = cfg_.T_base_lidar_xyzrpy;
     const double xyz[3] = {x[0], x[1], x[2]}, rpy[3] = {x[3], x[4], x[5]};
     bimproj_transform_from_xyz_rpy(xyz, rpy, T_base_lidar);
   }
-  bimproj_transform_inverse(scan.T_map_base, T_base_map);
-  const size_t n = scan.points_lidar.size() / 3;
-  std::vector<float> pts(scan.points_lidar.size());
-  const bool per_point = scan.time_offset_us.size() == n && !scan.odom_utime.empty() &&
-                         scan.odom_T_map_base.size() == 16 * scan.odom_utime.size();
-  for (size_t k = 0; k < scan.sweep_start.size(); ++k) {
-    const size_t b = scan.sweep_start[k], e = k + 1 < scan.sweep_start.size() ? scan.sweep_start[k + 1] : n;
-    // Poses over the sweep in kSlots slots of its firing time, from the odometry around it (a
-    // standing legged body sways 2 deg/s; one pose per 100 ms sweep tilted the lab's scan by
-    // 0.05 deg). Without per-point times or odometry history: the sweep's arrival pose.
-    constexpr int kSlots = 32;
-    int32_t t0 = 0, t1 = 0;
-    if (per_point && e > b) {
-      t0 = *std::min_element(scan.time_offset_us.begin() + long(b), scan.time_offset_us.begin() + long(e));
-      t1 = *std::max_element(scan.time_offset_us.begin() + long(b), scan.time_offset_us.begin() + long(e));
-    }
-    const int slots = per_point && t1 > t0 ? kSlots : 1;
-    std::vector<std::array<double, 16>> T_stand_lidar(static_cast<size_t>(slots));
-    for (int q = 0; q < slots; ++q) {
-      double T_map_base_t[16];
-      if (slots > 1) {
-        const int64_t t = scan.sweep_utime[k] + t0 + int64_t((t1 - t0) * (q + 0.5) / slots);
-        odometry_at(scan.odom_utime, scan.odom_T_map_base, t, T_map_base_t);
-      } else if (scan.sweep_T_map_base.size() >= 16 * (k + 1)) {
-        std::copy(&scan.sweep_T_map_base[16 * k], &scan.sweep_T_map_base[16 * k] + 16, T_map_base_t);
-      } else {
-        std::copy(scan.T_map_base, scan.T_map_base + 16, T_map_base_t);
-      }
-      double T_stand_t[16];
-      bimproj_transform_compose(T_base_map, T_map_base_t, T_stand_t);
-      bimproj_transform_compose(T_stand_t, T_base_lidar, T_stand_lidar[size_t(q)].data());
-    }
-    for (size_t i = b; i < e && i < n; ++i) {
-      int q = 0;
-      if (slots > 1) q = std::min(slots - 1, int(int64_t(scan.time_offset_us[i] - t0) * slots / std::max(1, t1 - t0)));
-      const double p[3] = {scan.points_lidar[3 * i], scan.points_lidar[3 * i + 1], scan.points_lidar[3 * i + 2]};
-      double v[3];
-      apply(T_stand_lidar[size_t(q)].data(), p, v);
-      for (int a = 0; a < 3; ++a) pts[3 * i + a] = float(v[a]);
-    }
-  }
+  const std::vector<float> pts = deskew_to_stand(scan, T_base_lidar);
+  const size_t n = pts.size() / 3;
   bimproj_transform_compose(T_bim_map_prior, scan.T_map_base, r.T_bim_base_prior);
   int outcome = -1;
   if (bimproj_relocalizer_run(reloc_, pts.data(), n, r.T_bim_base_prior, &outcome) != BIMPROJ_OK) {
     r.message = std::string("re-localisation failed: ") + bimproj_relocalizer_last_error(reloc_);
     return r;
   }
-  const char* reason = "";
-  bimproj_relocalizer_verdict(reloc_, &outcome, &reason);
-  r.outcome = outcome;
-  r.message = reason ? reason : "";
-  r.has_estimate = bimproj_relocalizer_estimate(reloc_, r.T_bim_base) == BIMPROJ_OK;
-  bimproj_relocalizer_covariance(reloc_, r.covariance, r.eigenvalues);
-  size_t nd = 0;
-  bimproj_relocalizer_degenerate_count(reloc_, &nd);
-  for (size_t i = 0; i < nd; ++i) {
-    std::array<double, 3> d{};
-    int kind = 0;
-    if (bimproj_relocalizer_degenerate_get(reloc_, i, d.data(), &kind) != BIMPROJ_OK) continue;
-    r.degenerate_directions.push_back(d);
-    r.degenerate_kinds.push_back(int8_t(kind));
-  }
-  size_t ns = 0;
-  bimproj_relocalizer_surface_count(reloc_, &ns);
-  for (size_t i = 0; i < ns; ++i) {
-    SurfaceResidual x;
-    size_t si = 0, np = 0;
-    int fl = 0;
-    if (bimproj_relocalizer_surface_get(reloc_, i, &si, &np, &x.mean, &x.rms, &fl) != BIMPROJ_OK) continue;
-    x.surface_index = uint32_t(si);
-    x.points = int64_t(np);
-    x.flagged = fl != 0;
-    const char* guid = nullptr;
-    bimproj_site_map_surface_get(site_, si, &guid, nullptr, &x.surface_label, nullptr, nullptr, nullptr);
-    x.surface_guid = guid ? guid : "";
-    r.surfaces.push_back(std::move(x));
-  }
-  double m[BIMPROJ_RELOC_METRIC_COUNT] = {0};
-  bimproj_relocalizer_metrics(reloc_, m, BIMPROJ_RELOC_METRIC_COUNT, nullptr);
-  r.points_in = int32_t(m[BIMPROJ_RELOC_METRIC_POINTS_IN]);
-  r.points_used = int32_t(m[BIMPROJ_RELOC_METRIC_POINTS_USED]);
-  r.inliers = int32_t(m[BIMPROJ_RELOC_METRIC_INLIERS]);
-  r.inlier_ratio = m[BIMPROJ_RELOC_METRIC_INLIER_RATIO];
-  r.rmse = m[BIMPROJ_RELOC_METRIC_RMS];
-  r.iterations = int32_t(m[BIMPROJ_RELOC_METRIC_ITERATIONS]);
-  r.register_s = m[BIMPROJ_RELOC_METRIC_TIME];
+  read_registration(reloc_, site_, outcome, &r);
   if (r.has_estimate) {
     double T_base_map2[16];
     bimproj_transform_inverse(scan.T_map_base, T_base_map2);
