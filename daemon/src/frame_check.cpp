@@ -47,6 +47,21 @@ bool FrameCheck::run(const CameraFrame& cam, const double T[16], const double* C
   // from it could be trusted, so there is none.
   if (!cam.has_intrinsics) { *error = "the check camera has no intrinsics (not calibrated)"; return false; }
   if (!cam.has_T_projector_camera) { *error = "the check camera's mount T_projector_camera is unknown"; return false; }
+  if (!load(cam, C, outlines, hidden, out, error)) return false;
+  size_t num_failed = 0;
+  bimproj_status st = bimproj_camera_check_run(cc_, cam.gray.data(), cam.width, cam.height, 0, T, &num_failed);
+  if (st != BIMPROJ_OK) return fail(st, "camera check", error);
+
+  to_pose(T, &out->T_bim_projector);
+  out->threshold_mm = max_error_mm_;
+  if (!read_outlines(out, error)) return false;
+  read_refinement(T, out);
+  return true;
+}
+
+// The camera's model (at the frame's correction) and the outlines still lit, into the check.
+bool FrameCheck::load(const CameraFrame& cam, const double* C, const std::vector<CheckOutline>& outlines,
+                      const std::set<uint32_t>& hidden, bimproj::layout_check_t* out, std::string* error) {
   // A corrected frame leaves from the corrected projector, but the camera did not move: relative
   // to the frame's pose it sits at C^-1 * T_projector_camera.
   double T_pc[16], C_inv[16];
@@ -72,12 +87,12 @@ bool FrameCheck::run(const CameraFrame& cam, const double T[16], const double* C
     ++added;
   }
   if (!added) { *error = "no visible outline to check"; return false; }
-  size_t num_failed = 0;
-  st = bimproj_camera_check_run(cc_, cam.gray.data(), cam.width, cam.height, 0, T, &num_failed);
-  if (st != BIMPROJ_OK) return fail(st, "camera check", error);
+  return true;
+}
 
-  to_pose(T, &out->T_bim_projector);
-  out->threshold_mm = max_error_mm_;
+// Each outline's verdict, offset, samples and predicted error after refinement, and the counts.
+bool FrameCheck::read_outlines(bimproj::layout_check_t* out, std::string* error) {
+  bimproj_status st = BIMPROJ_OK;
   size_t n = 0;
   bimproj_camera_check_count(cc_, &n);
   out->items.clear();
@@ -118,7 +133,12 @@ bool FrameCheck::run(const CameraFrame& cam, const double T[16], const double* C
     out->items.push_back(std::move(it));
   }
   out->num_items = static_cast<int32_t>(out->items.size());
+  return true;
+}
 
+// The refined projector pose, what it leaves unconstrained, and the check's metrics.
+void FrameCheck::read_refinement(const double T[16], bimproj::layout_check_t* out) {
+  bimproj_status st = BIMPROJ_OK;
   double R[16];
   int observable = 0;
   const char* why = "";
@@ -145,7 +165,6 @@ bool FrameCheck::run(const CameraFrame& cam, const double T[16], const double* C
   out->rms_after_mm = m[BIMPROJ_CHECK_METRIC_RMS_AFTER];
   out->check_time = m[BIMPROJ_CHECK_METRIC_TIME];
   out->worst_after_mm = out->refined ? m[BIMPROJ_CHECK_METRIC_WORST_AFTER] : 0;
-  return true;
 }
 
 }  // namespace bimprojd

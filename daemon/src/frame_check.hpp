@@ -53,6 +53,11 @@ class FrameCheck {
 
  private:
   bool fail(bimproj_status st, const std::string& what, std::string* error) const;
+  // The steps of run().
+  bool load(const CameraFrame& cam, const double* C, const std::vector<CheckOutline>& outlines,
+            const std::set<uint32_t>& hidden, bimproj::layout_check_t* out, std::string* error);
+  bool read_outlines(bimproj::layout_check_t* out, std::string* error);
+  void read_refinement(const double T[16], bimproj::layout_check_t* out);
   bimproj_camera_check* cc_ = nullptr;
   double max_error_mm_ = 2.0;
   double refined_T_[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
