@@ -24,7 +24,7 @@ namespace bimprojd {
 struct Config;
 
 /// Verdict of one alignment attempt: ::bimproj_alignment_outcome, plus kAlignFailed of the daemon's
-/// own; values equal alignment_t.OUTCOME_* (static_asserts in daemon.cpp).
+/// own; values equal alignment_t.OUTCOME_* (static_asserts in publisher.cpp).
 enum AlignOutcome : int8_t {
   kAlignOk = BIMPROJ_ALIGN_OK,                      ///< T_bim_map is trustworthy
   kAlignAmbiguous = BIMPROJ_ALIGN_AMBIGUOUS,        ///< runner-up within the ambiguity margin (symmetric room)
@@ -126,7 +126,7 @@ struct StaticScan {
 };
 
 /// Verdict of one re-localisation: ::bimproj_reloc_outcome, plus kRelocFailed of the daemon's own;
-/// values equal relocalization_t.OUTCOME_* (static_asserts in daemon.cpp).
+/// values equal relocalization_t.OUTCOME_* (static_asserts in publisher.cpp).
 enum RelocOutcome : int8_t {
   kRelocOk = BIMPROJ_RELOC_OK,
   kRelocDegenerate = BIMPROJ_RELOC_DEGENERATE,

@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// bimprojd: entry point. Command line, config, then the service loop (daemon.cpp).
+// bimprojd: entry point. Command line, config, then the service loop (daemon.hpp).
 #include <sys/stat.h>
 
 #include <cstdio>

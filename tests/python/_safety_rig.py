@@ -79,7 +79,7 @@ TRANSITIONS: dict[tuple[str, str], str] = {
 }
 # In the code but not reachable from outside the process: the camera check's blanking of a
 # failed item fails only for an item index the renderer does not have, which the daemon never
-# hands it (daemon.cpp finish_check). Listed so the coverage test knows it is not forgotten.
+# hands it (daemon_check.cpp finish_check). Listed so the coverage test knows it is not forgotten.
 UNREACHABLE: dict[tuple[str, str], str] = {
     ("PROJECTING", "FAULT"): "camera check could not blank a failed item (renderer refused a valid index)",
 }
