@@ -1,6 +1,14 @@
 // SPDX-License-Identifier: Apache-2.0
 // bimprojd's service: one poll() loop over LCM, timers, signals and the hardware fds,
 // the state machine of lcmtypes/status_t.lcm, and the projector gate (DESIGN.md §4, §5).
+//
+// One object holds the service's state; its methods are split by concern: daemon.cpp (start),
+// daemon_loop.cpp (the poll loop), daemon_inputs.cpp (messages in), daemon_commands.cpp (verbs),
+// daemon_run.cpp (the autonomous run), daemon_jobs.cpp (alignment, exploration, re-localisation on
+// the worker), daemon_state.cpp (transitions, motion, the static scan, T_bim_map),
+// daemon_outputs.cpp (gate, frames, messages out), daemon_check.cpp (the camera check). The parts
+// with logic of their own that needs none of that state are their own units: commands.hpp (the
+// command rules), publisher.hpp (wire messages), scan_sequence.hpp, loop_fds.hpp, state.hpp.
 #pragma once
 
 #include <array>
@@ -18,6 +26,7 @@
 
 #include "auth.hpp"
 #include "backends.hpp"
+#include "commands.hpp"
 #include "config.hpp"
 #include "gate.hpp"
 #include "frame_check.hpp"
@@ -25,7 +34,11 @@
 #include "refinement.hpp"
 #include "layout.hpp"
 #include "localizer.hpp"
+#include "loop_fds.hpp"
+#include "publisher.hpp"
 #include "run.hpp"
+#include "scan_sequence.hpp"
+#include "state.hpp"
 #include "worker.hpp"
 #include "explore.hpp"
 #include "zone.hpp"
@@ -34,8 +47,6 @@
 
 namespace bimprojd {
 
-enum class State : int8_t { kIdle = 0, kMapping = 1, kAligned = 2, kNavigating = 3, kRelocalizing = 4, kProjecting = 5, kFault = 6 };
-const char* state_name(State s);
 
 class Daemon {
  public:
@@ -50,6 +61,14 @@ class Daemon {
   int run();
 
  private:
+  // The loop (daemon_loop.cpp): one poll() over every fd, then each part in a fixed order.
+  // False when poll() itself fails (the loop ends as on SIGTERM).
+  bool loop_once();
+  void on_signals();
+  void serve_devices(bool gpio_readable, bool camera_readable);
+  // Dark first, then systemd and the bus are told; a running job's result is dropped.
+  void shut_down();
+
   // The LCM handler of every subscription: copies the message into inbox_ (input_queue.hpp),
   // shedding the oldest waiting sweep when too many wait; handle_inputs() then gives the queued
   // messages to the handlers below in arrival order, at most one sweep per loop iteration.
@@ -63,7 +82,11 @@ class Daemon {
   void on_plan(const lcm::ReceiveBuffer* rb, const std::string& channel);
   void on_command(const lcm::ReceiveBuffer* rb, const std::string& channel);
 
+  // The command handler (daemon_commands.cpp): the rules of commands.hpp decide, the cmd_*
+  // below carry out what they let through.
   void handle_command(const bimproj::command_t& cmd);
+  bool run_verb(Verb verb, const bimproj::command_t& cmd, const std::string& goal, std::string* why);
+  CommandFacts command_facts() const;
   void publish_ack(const bimproj::command_t& cmd, int8_t result, const std::string& reason, int64_t run_id);
   bool cmd_align(const std::vector<std::string>& args, std::string* why);
   // One alignment attempt on the worker thread (`trigger` is alignment_t.TRIGGER_*);
@@ -135,6 +158,7 @@ class Daemon {
   InputLimits limits_;
   std::unique_ptr<Localizer> loc_;
   std::unique_ptr<lcm::LCM> lcm_;
+  std::unique_ptr<Publisher> out_;  // every message the daemon sends (publisher.hpp); frames go through display_
   std::unique_ptr<Display> display_;
   std::unique_ptr<Gpio> gpio_;
   std::unique_ptr<Camera> camera_;
@@ -146,7 +170,7 @@ class Daemon {
   double T_base_projector_[16];
   double T_base_lidar_[16];        // robot.T_base_lidar, for exploration's free space
 
-  int signal_fd_ = -1, status_fd_ = -1, frame_fd_ = -1, watchdog_fd_ = -1;
+  LoopFds fds_;  // signals and timers (loop_fds.hpp)
   bool stop_ = false;
 
   State state_ = State::kIdle;
@@ -154,11 +178,11 @@ class Daemon {
   int64_t msgs_received_ = 0, msgs_dropped_ = 0, msgs_rejected_ = 0, cmds_rejected_auth_ = 0;
   int64_t points_dropped_ = 0;
   // Load shedding (input_queue.hpp): sweeps shed by the inbox's or the job deferral's rule
-  // (STATUS.scans_shed; also in msgs_dropped), and the seqs of those shed unread, so that the
-  // sequence-gap count (sweeps lost before the daemon) does not count them again.
+  // (STATUS.scans_shed; also in msgs_dropped); scan_seq_ counts the sweeps lost before the
+  // daemon from the sensor's seq, without those shed unread here (scan_sequence.hpp).
   InputQueue inbox_{4};  // re-made with input.max_queued_scans at start
   int64_t scans_shed_ = 0, scans_shed_unlogged_ = 0, shed_logged_mono_us_ = 0;
-  std::set<int64_t> shed_seqs_;
+  ScanSequence scan_seq_;
   int64_t rejects_logged_mono_us_ = 0, rejects_unlogged_ = 0;
 
   int64_t now_us_ = 0;            // message time: newest odometry/scan utime
@@ -166,8 +190,6 @@ class Daemon {
   int64_t odom_utime_ = 0, odom_rx_mono_us_ = 0;
   double T_map_base_[16];
   double v_lin_ = 0, v_ang_ = 0;
-  bool have_seq_ = false;
-  int64_t last_seq_ = 0;
 
   bimproj_site_map* site_map_ = nullptr;
   std::string site_id_;           // of the received site map, or of the saved alignment
@@ -183,7 +205,9 @@ class Daemon {
   // Exploration while MAPPING with too little coverage (explore.hpp): its goals go out as
   // NAV_GOAL in MAPPING; step_explore() runs on each pose.
   void step_explore();
-  void end_explore(const std::string& why);
+  // An operator's stop keeps exploration off until `align` or `reset`; any other end lets it resume.
+  enum class ExploreEnd { kMayResume, kOperatorStop };
+  void end_explore(const std::string& why, ExploreEnd how);
   Explorer explorer_{ExploreLimits{}};
   int64_t lacking_since_us_ = 0;  // message time the coverage was first seen lacking in this MAPPING (0 = not)
   AlignHint hint_;                // the operator's `align near=...`, kept until an alignment is accepted

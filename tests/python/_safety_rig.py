@@ -48,7 +48,7 @@ from _daemon_rig import (
     write_setup,
 )
 
-# The state machine's transitions (daemon/src/daemon.cpp set_state, lcmtypes/status_t.lcm), as
+# The state machine's transitions (daemon/src/state.hpp, the Daemon::set_state calls, lcmtypes/status_t.lcm), as
 # (from, to) with the cause the tour uses. START is the process start: the first STATUS.
 # Every one must be seen on STATUS; every transition the daemon logs must be listed here, so a
 # new state or a new edge without a test fails.
@@ -79,7 +79,7 @@ TRANSITIONS: dict[tuple[str, str], str] = {
 }
 # In the code but not reachable from outside the process: the camera check's blanking of a
 # failed item fails only for an item index the renderer does not have, which the daemon never
-# hands it (daemon.cpp finish_check). Listed so the coverage test knows it is not forgotten.
+# hands it (daemon_check.cpp finish_check). Listed so the coverage test knows it is not forgotten.
 UNREACHABLE: dict[tuple[str, str], str] = {
     ("PROJECTING", "FAULT"): "camera check could not blank a failed item (renderer refused a valid index)",
 }
