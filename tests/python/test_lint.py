@@ -80,3 +80,32 @@ def test_every_design_section_a_file_cites_exists() -> None:
             if cite not in places:
                 missing.append(f"{f}: §{cite}")
     assert not missing, missing
+
+
+# libcore's functions still over 100 lines, each with the reason it is not split yet (issue 15):
+# the list may only shrink. A new long function, or one of these growing past its bound, fails.
+_LONG_LIBCORE = {
+    "Aligner::run": (340, "the alignment's stages (hypotheses, scoring, verdict) are still one function"),
+    "Planner::run": (330, "the goal search's stages (grid, costs, set cover, reasons) are still one function"),
+    "GlRenderer::open": (190, "EGL/GLES set-up: a linear sequence of API calls with their error paths"),
+    "refine_pose": (150, "the camera check's pose refinement loop, not split yet"),
+    "relocalize": (150, "the static-scan re-localisation's stages, not split yet"),
+    "GlRenderer::render": (140, "one GL draw pass: state, uniforms, draws, read-back in order"),
+    "resolve_deviations": (115, "as-built deviation handling, not split yet"),
+    "check_registration": (115, "registration checks, not split yet"),
+}
+
+
+def test_no_function_over_100_lines_in_daemon_or_new_in_libcore() -> None:
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("function_lengths", ROOT / "tools" / "function_lengths.py")
+    assert spec is not None and spec.loader is not None
+    fl = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(fl)
+    daemon = [f for f in fl.functions([ROOT / "daemon" / "src"]) if f[0] > 100]
+    assert not daemon, f"daemon functions over 100 lines (split them into named steps): {daemon}"
+    libcore = [f for f in fl.functions([ROOT / "libcore"]) if f[0] > 100]
+    assert libcore, "tools/function_lengths.py found nothing in libcore: ctags output changed?"
+    bad = [(n, p, line, q) for n, p, line, q in libcore if q not in _LONG_LIBCORE or n > _LONG_LIBCORE[q][0]]
+    assert not bad, f"libcore functions over 100 lines not on the list (or longer than listed): {bad}"
