@@ -80,6 +80,17 @@ def _merge(base: dict[str, Any], over: dict[str, Any], where: str) -> dict[str, 
     return out
 
 
+def _radians(v: Any) -> Any:
+    """Degrees to radians for a number; anything else as it is, so that the type check of
+    plan_settings names the key (math.radians(None) would be a TypeError without it)."""
+    if isinstance(v, bool) or not isinstance(v, (int, float)):
+        return v
+    try:
+        return math.radians(v)
+    except OverflowError:  # an integer beyond the float range: the library's range check refuses inf
+        return math.inf
+
+
 def _num(d: dict[str, Any], key: str, where: str, *, lo: float | None = None, allow_none: bool = False) -> float | None:
     v = d.get(key)
     if v is None and allow_none:
@@ -219,14 +230,16 @@ class PlannerConfig:
         r = self.raw
         b, s, rb, mk = r["bases"], r["search"], r["robot"], r["marks"]
         st = PlanSettings()
-        rad = math.radians
+        rad = _radians
         values = {
             "contact_tolerance": b["contact_tolerance"], "coplanar_angle": rad(b["coplanar_angle_deg"]),
             "coplanar_distance": b["coplanar_distance"], "min_contact_area": b["min_contact_area"],
             "mark_offset": mk["offset"], "region_margin": s["region_margin"], "grid_resolution": s["grid_resolution"],
             "yaw_step": rad(s["yaw_step_deg"]), "max_samples": s["max_samples"],
             "floor_z": math.nan if s["floor_z"] is None else s["floor_z"],
-            "robot_clearance": rb["clearance"], "robot_height": rb["height"], "max_distance": self.max_distance,
+            "robot_clearance": rb["clearance"], "robot_height": rb["height"],
+            # The raw value, so that a wrong type is reported below with its key, not as a float() traceback.
+            "max_distance": self.projector.max_throw if s["max_distance"] is None else s["max_distance"],
             "max_incidence": rad(s["max_incidence_deg"]), "los_end_margin": s["los_end_margin"],
             "max_incidence_floor": math.nan if s["max_incidence_floor_deg"] is None else rad(s["max_incidence_floor_deg"]),
             "pitch_min": rad(rb["body_pitch_range_deg"][0]), "pitch_max": rad(rb["body_pitch_range_deg"][1]),
