@@ -173,9 +173,13 @@ bimproj_status bimproj_faces_extract(bimproj_faces* h, const double* v, size_t n
     if (!std::isfinite(min_area)) return h->fail(BIMPROJ_E_INVALID_ARGUMENT, "min_area must be finite");
     if (evs[0] != 0 || evs[ne] != nv || ets[0] != 0 || ets[ne] != nt)
       return h->fail(BIMPROJ_E_OUT_OF_RANGE, "element starts must run from 0 to the vertex and triangle counts");
-    for (size_t e = 0; e < ne; ++e) {
+    // Every start first: only non-decreasing starts ending at the totals keep each element's
+    // triangle range inside the caller's array (a start beyond nt in the middle would otherwise
+    // be read through before the element after it showed the decrease).
+    for (size_t e = 0; e < ne; ++e)
       if (evs[e + 1] < evs[e] || ets[e + 1] < ets[e])
         return h->fail(BIMPROJ_E_OUT_OF_RANGE, "element starts decrease at element " + std::to_string(e));
+    for (size_t e = 0; e < ne; ++e) {
       const uint32_t n = evs[e + 1] - evs[e];
       for (size_t i = 3 * size_t{ets[e]}; i < 3 * size_t{ets[e + 1]}; ++i)
         if (t[i] >= n)

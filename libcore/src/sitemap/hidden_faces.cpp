@@ -92,7 +92,8 @@ double winding_number(const Eigen::Vector3d& q, const double* t, size_t nt) {
 
 Error Occluders::build(const double* v, size_t nv, const uint32_t* t, size_t nt, const uint32_t* ts,
                        const uint32_t* key, size_t ns, Occluders* out) {
-  if (nt > 0 && (!v || !t || !ts)) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "mesh arrays are NULL");
+  // The vertices are read (finiteness, bounds) whether or not a triangle uses them.
+  if ((nv > 0 && !v) || (nt > 0 && (!v || !t || !ts))) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "mesh arrays are NULL");
   if (ns > 0 && !key) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "solid_key is NULL");
   if (ns >= kNoSolid) return make_error(BIMPROJ_E_OUT_OF_RANGE, "too many solids");
   for (size_t i = 0; i < 3 * nv; ++i)
@@ -132,7 +133,9 @@ Error Occluders::build(const double* v, size_t nv, const uint32_t* t, size_t nt,
     so.key = key[s];
     so.lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
     so.hi = -so.lo;
-    const double* d = &o.tri_[9 * so.first];
+    // data() + offset, not &tri_[offset]: a solid without triangles starts at the end (or in an
+    // empty array), where operator[] would be out of range.
+    const double* d = o.tri_.data() + 9 * so.first;
     for (size_t k = 0; k < 3 * so.count; ++k) {
       const Eigen::Vector3d p(d[3 * k], d[3 * k + 1], d[3 * k + 2]);
       so.lo = so.lo.cwiseMin(p);
