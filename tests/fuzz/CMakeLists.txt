@@ -24,7 +24,8 @@ if(BIMPROJ_CLANGXX AND NOT BIMPROJ_SANITIZE)
 endif()
 
 add_test(NAME bimprojd_fuzz_inputs
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${_fuzz} $<TARGET_FILE:bimprojd_fuzz_seeds> ${CMAKE_BINARY_DIR}/fuzz)
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${_fuzz} ${CMAKE_BINARY_DIR}/fuzz $<TARGET_FILE:bimprojd_fuzz_seeds>
+          ${CMAKE_CURRENT_SOURCE_DIR}/regressions/bimprojd_fuzz_inputs)
 set_tests_properties(bimprojd_fuzz_inputs PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
 # The site-map parser, compiled from the libcore sources it needs.
@@ -46,5 +47,90 @@ if(BIMPROJ_CLANGXX AND NOT BIMPROJ_SANITIZE)
   add_custom_target(bimproj_fuzz_site_map ALL DEPENDS ${_fuzz_sm})
 endif()
 add_test(NAME bimproj_fuzz_site_map
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${_fuzz_sm} $<TARGET_FILE:bimproj_fuzz_site_map_seeds> ${CMAKE_BINARY_DIR}/fuzz-site-map)
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${_fuzz_sm} ${CMAKE_BINARY_DIR}/fuzz-site-map
+          $<TARGET_FILE:bimproj_fuzz_site_map_seeds> ${CMAKE_CURRENT_SOURCE_DIR}/regressions/bimproj_fuzz_site_map)
 set_tests_properties(bimproj_fuzz_site_map PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+
+# Every target below follows the same pattern. Its ctest runs run_fuzz.sh: the seeds (a seed
+# writer, shipped files) plus regressions/TARGET/ (every input that once crashed, replayed first),
+# then a short deterministic run. `make fuzz` (tools/fuzz.py) runs the same targets for long.
+set(_fuzz_flags -std=c++17 -g -O1 -fsanitize=address,undefined -fno-sanitize-recover=undefined)
+set(_gen ${CMAKE_BINARY_DIR}/gen/cpp)
+get_target_property(_daemon_defs bimprojd_lib INTERFACE_COMPILE_DEFINITIONS)
+set(_daemon_d)
+foreach(_d IN LISTS _daemon_defs)
+  list(APPEND _daemon_d -D${_d})  # the back ends this bimprojd has, so the parser sees what the daemon sees
+endforeach()
+
+# The daemon config parser (daemon/src/config.cpp parse_config, what load_config reads every file with).
+set(_fuzz_cfg ${CMAKE_BINARY_DIR}/bin/bimprojd_fuzz_config)
+set(_fuzz_cfg_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_config.cpp ${_src}/config.cpp)
+# The PLAN message: decode + validate + apply (work zone, aligner, layout items), libbimproj behind it.
+set(_fuzz_plan ${CMAKE_BINARY_DIR}/bin/bimprojd_fuzz_plan)
+set(_fuzz_plan_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_plan.cpp ${_src}/wire_check.cpp ${_src}/validate.cpp ${_src}/zone.cpp
+    ${_src}/layout.cpp ${_src}/config.cpp ${_src}/perception_localizer.cpp)
+# The C API's buffer-taking entry points. The capi/ translation units (where every argument is
+# checked), the site map and geometry are compiled here, instrumented; the algorithms behind them
+# are linked from the build's libbimproj_core.a (an instrumented copy of all of libcore would take
+# several minutes more to build on a 2-core machine).
+set(_fuzz_capi ${CMAKE_BINARY_DIR}/bin/bimproj_fuzz_capi)
+set(_fuzz_capi_objs)
+set(_fuzz_capi_tus capi/transform_capi.cpp capi/site_map_capi.cpp capi/perception_capi.cpp capi/planning_capi.cpp
+    capi/sim_capi.cpp capi/hidden_faces_capi.cpp capi/camera_check_capi.cpp sitemap/site_map.cpp sitemap/site_map_io.cpp
+    sitemap/hidden_faces.cpp geometry/polygon.cpp geometry/transform.cpp core/status.cpp)
+if(BIMPROJ_CLANGXX AND NOT BIMPROJ_SANITIZE)
+  add_custom_command(
+    OUTPUT ${_fuzz_cfg}
+    COMMAND ${BIMPROJ_CLANGXX} ${_fuzz_flags} -fsanitize=fuzzer ${_daemon_d} -I${_src} -I${_gen} ${_fuzz_cfg_sources} -o ${_fuzz_cfg}
+    DEPENDS ${_fuzz_cfg_sources} ${_src}/config.hpp bimproj_lcmtypes_gen
+    COMMENT "Building the libFuzzer target bimprojd_fuzz_config with clang++"
+    VERBATIM)
+  add_custom_target(bimprojd_fuzz_config_target ALL DEPENDS ${_fuzz_cfg})
+  add_custom_command(
+    OUTPUT ${_fuzz_plan}
+    COMMAND ${BIMPROJ_CLANGXX} ${_fuzz_flags} -fsanitize=fuzzer ${_daemon_d} -I${_src} -I${PROJECT_SOURCE_DIR}/libcore/include -I${_gen}
+            ${_fuzz_plan_sources} -L${CMAKE_BINARY_DIR}/lib -lbimproj -Wl,-rpath,${CMAKE_BINARY_DIR}/lib -o ${_fuzz_plan}
+    DEPENDS ${_fuzz_plan_sources} ${_src}/wire_check.hpp ${_src}/validate.hpp ${_src}/zone.hpp ${_src}/layout.hpp
+            ${_src}/perception_localizer.hpp ${_src}/localizer.hpp ${_src}/config.hpp bimproj bimproj_lcmtypes_gen
+    COMMENT "Building the libFuzzer target bimprojd_fuzz_plan with clang++"
+    VERBATIM)
+  add_custom_target(bimprojd_fuzz_plan_target ALL DEPENDS ${_fuzz_plan})
+  get_target_property(_eigen_inc2 Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
+  # One object per translation unit, so that editing the target does not rebuild the library part.
+  foreach(_f IN LISTS _fuzz_capi_tus)
+    string(REPLACE "/" "_" _o ${_f})
+    set(_o ${CMAKE_BINARY_DIR}/fuzz-obj/${_o}.o)
+    add_custom_command(
+      OUTPUT ${_o}
+      COMMAND ${CMAKE_COMMAND} -E make_directory ${CMAKE_BINARY_DIR}/fuzz-obj
+      COMMAND ${BIMPROJ_CLANGXX} ${_fuzz_flags} -fsanitize=fuzzer-no-link -DBIMPROJ_BUILDING_LIBRARY
+              "-I$<JOIN:$<TARGET_PROPERTY:bimproj_core,INCLUDE_DIRECTORIES>,;-I>" -isystem ${_eigen_inc2} -isystem /usr/include/polyclipping
+              -MD -MF ${_o}.d -c ${_core}/${_f} -o ${_o}
+      DEPENDS ${_core}/${_f}
+      DEPFILE ${_o}.d
+      COMMENT "Compiling libcore/src/${_f} for bimproj_fuzz_capi with clang++"
+      COMMAND_EXPAND_LISTS
+      VERBATIM)
+    list(APPEND _fuzz_capi_objs ${_o})
+  endforeach()
+  add_custom_command(
+    OUTPUT ${_fuzz_capi}
+    COMMAND ${BIMPROJ_CLANGXX} ${_fuzz_flags} -fsanitize=fuzzer -I${PROJECT_SOURCE_DIR}/libcore/include
+            ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_capi.cpp ${_fuzz_capi_objs} $<TARGET_FILE:bimproj_core> -lfcl -lpolyclipping
+            -lopencv_calib3d -lopencv_imgproc -lopencv_core -lEGL -lGLESv2 -lz -lpthread -o ${_fuzz_capi}
+    DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_capi.cpp ${_fuzz_capi_objs} bimproj_core
+    COMMENT "Building the libFuzzer target bimproj_fuzz_capi with clang++ (a few minutes)"
+    VERBATIM)
+  add_custom_target(bimproj_fuzz_capi_target ALL DEPENDS ${_fuzz_capi})
+endif()
+add_test(NAME bimprojd_fuzz_config
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${_fuzz_cfg} ${CMAKE_BINARY_DIR}/fuzz-config
+          ${PROJECT_SOURCE_DIR}/config/bimprojd.conf ${CMAKE_CURRENT_SOURCE_DIR}/seeds/config
+          ${CMAKE_CURRENT_SOURCE_DIR}/regressions/bimprojd_fuzz_config)
+add_test(NAME bimprojd_fuzz_plan
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${_fuzz_plan} ${CMAKE_BINARY_DIR}/fuzz-plan
+          ${CMAKE_CURRENT_SOURCE_DIR}/seeds/plan ${CMAKE_CURRENT_SOURCE_DIR}/regressions/bimprojd_fuzz_plan)
+add_test(NAME bimproj_fuzz_capi
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${_fuzz_capi} ${CMAKE_BINARY_DIR}/fuzz-capi
+          ${CMAKE_CURRENT_SOURCE_DIR}/regressions/bimproj_fuzz_capi)
+set_tests_properties(bimprojd_fuzz_config bimprojd_fuzz_plan bimproj_fuzz_capi PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
