@@ -8,7 +8,6 @@
 #include <array>
 #include <cstring>
 #include <fstream>
-#include <functional>
 #include <map>
 #include <sstream>
 
@@ -218,194 +217,200 @@ bool safe_state_key(const std::string& key) {
   return key.rfind("lcm.", 0) == 0 || key.rfind("gpio.", 0) == 0 || key.rfind("display.", 0) == 0;
 }
 
-using Setter = std::function<bool(const std::string&, std::string*)>;
+// Built once (parse's static table): the table is the same for every call, and a parse that
+// rebuilt its 110 closures each time spent most of its time on that. Each setter fills the Config
+// it is given.
+using Setter = bool (*)(Config& c, const std::string& v, std::string* e);
 using Keys = std::map<std::string, Setter>;
 
 // The bus, the outputs the daemon drives (display, GPIO, projector) and its own files.
-void add_output_keys(Config& c, Keys* keys) {
+void add_output_keys(Keys* keys) {
   keys->insert({
-      {"lcm.url", [&](const std::string& v, std::string* e) {
+      {"lcm.url", [](Config& c, const std::string& v, std::string* e) {
          if (v.rfind("udpm://", 0) != 0 && v.rfind("memq://", 0) != 0) { *e = "only udpm:// and memq:// LCM URLs are allowed"; return false; }
          c.lcm_url = v;
          return true;
        }},
-      {"lcm.robot_id", [&](const std::string& v, std::string* e) {
+      {"lcm.robot_id", [](Config& c, const std::string& v, std::string* e) {
          if (!bimproj::channels::valid_robot_id(v, e)) return false;
          c.lcm_robot_id = v;
          return true;
        }},
-      {"lcm.allow_network", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.lcm_allow_network, e); }},
-      {"status.period_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 60, &c.status_period_s, e); }},
-      {"display.backend", [&](const std::string& v, std::string* e) { return parse_backend("display", v, {"offscreen", "kms"}, &c.display, e); }},
-      {"display.device", [&](const std::string& v, std::string* e) { return parse_path(v, &c.display_device, e); }},
-      {"display.connector", [&](const std::string& v, std::string* e) {
+      {"lcm.allow_network", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.lcm_allow_network, e); }},
+      {"status.period_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 60, &c.status_period_s, e); }},
+      {"display.backend", [](Config& c, const std::string& v, std::string* e) { return parse_backend("display", v, {"offscreen", "kms"}, &c.display, e); }},
+      {"display.device", [](Config& c, const std::string& v, std::string* e) { return parse_path(v, &c.display_device, e); }},
+      {"display.connector", [](Config& c, const std::string& v, std::string* e) {
          if (v.empty() || v.size() > 32) { *e = "must be auto or a connector name such as HDMI-A-1"; return false; }
          c.display_connector = v;
          return true;
        }},
-      {"display.mode", [&](const std::string& v, std::string* e) { return parse_mode(v, &c.display_mode, e); }},
-      {"gpio.backend", [&](const std::string& v, std::string* e) { return parse_backend("gpio", v, {"none", "gpiod"}, &c.gpio, e); }},
-      {"auth.key_file", [&](const std::string& v, std::string* e) {
+      {"display.mode", [](Config& c, const std::string& v, std::string* e) { return parse_mode(v, &c.display_mode, e); }},
+      {"gpio.backend", [](Config& c, const std::string& v, std::string* e) { return parse_backend("gpio", v, {"none", "gpiod"}, &c.gpio, e); }},
+      {"auth.key_file", [](Config& c, const std::string& v, std::string* e) {
          if (v.empty() || v[0] != '/') { *e = "must be an absolute path"; return false; }
          c.key_file = v;
          return true;
        }},
-      {"auth.replay_window_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 300, &c.replay_window_s, e); }},
-      {"state.dir", [&](const std::string& v, std::string* e) {
+      {"auth.replay_window_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 300, &c.replay_window_s, e); }},
+      {"state.dir", [](Config& c, const std::string& v, std::string* e) {
          if (v.empty() || v[0] != '/') { *e = "must be an absolute path"; return false; }
          c.state_dir = v;
          return true;
        }},
-      {"display.width", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 8192, &c.display_width, e); }},
-      {"display.height", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 8192, &c.display_height, e); }},
-      {"display.frame_rate_hz", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 240, &c.display_frame_rate_hz, e); }},
-      {"projector.intrinsics", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_fx_fy_cx_cy, e); }},
-      {"projector.distortion", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_distortion, e); }},
-      {"projector.line_width_mm", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.projector_line_width_mm, e); }},
-      {"gpio.chip", [&](const std::string& v, std::string* e) {
+      {"display.width", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 8192, &c.display_width, e); }},
+      {"display.height", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 8192, &c.display_height, e); }},
+      {"display.frame_rate_hz", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 240, &c.display_frame_rate_hz, e); }},
+      {"projector.intrinsics", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_fx_fy_cx_cy, e); }},
+      {"projector.distortion", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_distortion, e); }},
+      {"projector.line_width_mm", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.projector_line_width_mm, e); }},
+      {"gpio.chip", [](Config& c, const std::string& v, std::string* e) {
          if (v.empty()) { *e = "must not be empty"; return false; }
          c.gpio_chip = v;
          return true;
        }},
-      {"gpio.power_line", [&](const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_power_line, e); }},
-      {"gpio.blank_line", [&](const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_blank_line, e); }},
-      {"gpio.interlock_line", [&](const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_interlock_line, e); }},
-      {"gpio.power_active_low", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_power_active_low, e); }},
-      {"gpio.blank_active_low", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_blank_active_low, e); }},
-      {"gpio.interlock_active_low", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_interlock_active_low, e); }},
+      {"gpio.power_line", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_power_line, e); }},
+      {"gpio.blank_line", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_blank_line, e); }},
+      {"gpio.interlock_line", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_interlock_line, e); }},
+      {"gpio.power_active_low", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_power_active_low, e); }},
+      {"gpio.blank_active_low", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_blank_active_low, e); }},
+      {"gpio.interlock_active_low", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_interlock_active_low, e); }},
   });
 }
 
 // The camera and its closed-loop check of lit frames (docs/camera-check.md).
-void add_camera_keys(Config& c, Keys* keys) {
+void add_camera_keys(Keys* keys) {
   keys->insert({
-      {"camera.backend", [&](const std::string& v, std::string* e) { return parse_backend("camera", v, {"none", "v4l2", "lcm"}, &c.camera, e); }},
-      {"camera.device", [&](const std::string& v, std::string* e) { return parse_path(v, &c.camera_device, e); }},
-      {"camera.format", [&](const std::string& v, std::string* e) { return parse_choice(v, {"GREY", "YUYV", "UYVY", "NV12"}, &c.camera_format, e); }},
-      {"camera.width", [&](const std::string& v, std::string* e) { return parse_int(v, 16, 16384, &c.camera_width, e); }},
-      {"camera.height", [&](const std::string& v, std::string* e) { return parse_int(v, 16, 16384, &c.camera_height, e); }},
-      {"camera.frame_rate_hz", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 1000, &c.camera_frame_rate_hz, e); }},
-      {"camera.buffers", [&](const std::string& v, std::string* e) { return parse_int(v, 2, 32, &c.camera_buffers, e); }},
-      {"camera.intrinsics", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.camera_fx_fy_cx_cy, e); }},
-      {"camera.distortion", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.camera_distortion, e); }},
-      {"camera.T_projector_camera", [&](const std::string& v, std::string* e) {
+      {"camera.backend", [](Config& c, const std::string& v, std::string* e) { return parse_backend("camera", v, {"none", "v4l2", "lcm"}, &c.camera, e); }},
+      {"camera.device", [](Config& c, const std::string& v, std::string* e) { return parse_path(v, &c.camera_device, e); }},
+      {"camera.format", [](Config& c, const std::string& v, std::string* e) { return parse_choice(v, {"GREY", "YUYV", "UYVY", "NV12"}, &c.camera_format, e); }},
+      {"camera.width", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 16, 16384, &c.camera_width, e); }},
+      {"camera.height", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 16, 16384, &c.camera_height, e); }},
+      {"camera.frame_rate_hz", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 1000, &c.camera_frame_rate_hz, e); }},
+      {"camera.buffers", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 2, 32, &c.camera_buffers, e); }},
+      {"camera.intrinsics", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.camera_fx_fy_cx_cy, e); }},
+      {"camera.distortion", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.camera_distortion, e); }},
+      {"camera.T_projector_camera", [](Config& c, const std::string& v, std::string* e) {
          if (!parse_doubles(v, &c.camera_T_projector_camera_xyzrpy, e)) return false;
          c.camera_T_projector_camera_known = true;
          return true;
        }},
-      {"check.max_error_mm", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.check_max_error_mm, e); }},
-      {"check.search_px", [&](const std::string& v, std::string* e) { return parse_double(v, 2, 100, &c.check_search_px, e); }},
-      {"check.min_interval_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 3600, &c.check_min_interval_s, e); }},
-      {"check.blank_failed", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.check_blank_failed, e); }},
-      {"check.refine_apply", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.check_refine_apply, e); }},
-      {"check.refine_max_mm", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.check_refine_max_mm, e); }},
-      {"check.refine_max_deg", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 3, &c.check_refine_max_deg, e); }},
+      {"check.max_error_mm", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.check_max_error_mm, e); }},
+      {"check.search_px", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 2, 100, &c.check_search_px, e); }},
+      {"check.min_interval_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 3600, &c.check_min_interval_s, e); }},
+      {"check.blank_failed", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.check_blank_failed, e); }},
+      {"check.refine_apply", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.check_refine_apply, e); }},
+      {"check.refine_max_mm", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.check_refine_max_mm, e); }},
+      {"check.refine_max_deg", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 3, &c.check_refine_max_deg, e); }},
   });
 }
 
 // Input limits, the safety gate, navigation, runs and the robot's mounts.
-void add_motion_keys(Config& c, Keys* keys) {
+void add_motion_keys(Keys* keys) {
   keys->insert({
-      {"safety.pose_max_age_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 10, &c.pose_max_age_s, e); }},
-      {"input.max_scan_points", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 4 << 20, &c.max_scan_points, e); }},
-      {"input.max_site_map_bytes", [&](const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_site_map_bytes, e); }},
-      {"input.max_site_surfaces", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 22, &c.max_site_surfaces, e); }},
-      {"input.max_mesh_triangles", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 26, &c.max_mesh_triangles, e); }},
-      {"input.max_plan_bytes", [&](const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_plan_bytes, e); }},
-      {"input.max_plan_goals", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 20, &c.max_plan_goals, e); }},
-      {"input.max_camera_bytes", [&](const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_camera_bytes, e); }},
-      {"input.max_queued_scans", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1000, &c.max_queued_scans, e); }},
-      {"input.max_plan_items", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 20, &c.max_plan_items, e); }},
-      {"safety.odometry_timeout_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 10, &c.odometry_timeout_s, e); }},
-      {"safety.stationary_linear_mps", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.stationary_linear_mps, e); }},
-      {"safety.stationary_angular_rps", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.stationary_angular_rps, e); }},
-      {"nav.position_tolerance_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 5, &c.nav_position_tolerance_m, e); }},
-      {"nav.yaw_tolerance_rad", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 3.2, &c.nav_yaw_tolerance_rad, e); }},
-      {"nav.arrival_hold_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 60, &c.nav_arrival_hold_s, e); }},
-      {"run.hold_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 86400, &c.run_hold_s, e); }},
-      {"run.goal_timeout_s", [&](const std::string& v, std::string* e) { return parse_double(v, 1, 86400, &c.run_goal_timeout_s, e); }},
-      {"run.align_timeout_s", [&](const std::string& v, std::string* e) { return parse_double(v, 1, 86400, &c.run_align_timeout_s, e); }},
-      {"robot.T_base_lidar", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_lidar_xyzrpy, e); }},
-      {"robot.T_base_projector", [&](const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_projector_xyzrpy, e); }},
+      {"safety.pose_max_age_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 10, &c.pose_max_age_s, e); }},
+      {"input.max_scan_points", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 4 << 20, &c.max_scan_points, e); }},
+      {"input.max_site_map_bytes", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_site_map_bytes, e); }},
+      {"input.max_site_surfaces", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 22, &c.max_site_surfaces, e); }},
+      {"input.max_mesh_triangles", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 26, &c.max_mesh_triangles, e); }},
+      {"input.max_plan_bytes", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_plan_bytes, e); }},
+      {"input.max_plan_goals", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 20, &c.max_plan_goals, e); }},
+      {"input.max_camera_bytes", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_camera_bytes, e); }},
+      {"input.max_queued_scans", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 1000, &c.max_queued_scans, e); }},
+      {"input.max_plan_items", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 20, &c.max_plan_items, e); }},
+      {"safety.odometry_timeout_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 10, &c.odometry_timeout_s, e); }},
+      {"safety.stationary_linear_mps", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.stationary_linear_mps, e); }},
+      {"safety.stationary_angular_rps", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.stationary_angular_rps, e); }},
+      {"nav.position_tolerance_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 5, &c.nav_position_tolerance_m, e); }},
+      {"nav.yaw_tolerance_rad", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 3.2, &c.nav_yaw_tolerance_rad, e); }},
+      {"nav.arrival_hold_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 60, &c.nav_arrival_hold_s, e); }},
+      {"run.hold_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 86400, &c.run_hold_s, e); }},
+      {"run.goal_timeout_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 1, 86400, &c.run_goal_timeout_s, e); }},
+      {"run.align_timeout_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 1, 86400, &c.run_align_timeout_s, e); }},
+      {"robot.T_base_lidar", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_lidar_xyzrpy, e); }},
+      {"robot.T_base_projector", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_projector_xyzrpy, e); }},
   });
 }
 
 // Local map, planes, alignment, exploration and re-localisation.
-void add_perception_keys(Config& c, Keys* keys) {
+void add_perception_keys(Keys* keys) {
   keys->insert({
-      {"reloc.sweeps", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 100, &c.reloc_sweeps, e); }},
-      {"reloc.max_attempts", [&](const std::string& v, std::string* e) { return parse_int(v, 1, 100, &c.reloc_max_attempts, e); }},
-      {"reloc.max_motion_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 1, &c.reloc_max_motion_m, e); }},
-      {"reloc.max_creep_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.002, 1, &c.reloc_max_creep_m, e); }},
-      {"reloc.voxel_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 0.3, &c.reloc_voxel_m, e); }},
-      {"reloc.inlier_distance_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.005, 0.5, &c.reloc_inlier_distance_m, e); }},
-      {"reloc.min_inlier_ratio", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.reloc_min_inlier_ratio, e); }},
-      {"reloc.max_rms_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 0.5, &c.reloc_max_rms_m, e); }},
-      {"reloc.min_constraint", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.reloc_min_constraint, e); }},
-      {"reloc.max_prior_translation_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 10, &c.reloc_max_prior_translation_m, e); }},
-      {"reloc.max_prior_rotation_rad", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 3.14, &c.reloc_max_prior_rotation_rad, e); }},
-      {"reloc.deviation_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.001, 1, &c.reloc_deviation_m, e); }},
-      {"map.voxel_size_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 1, &c.map_voxel_size_m, e); }},
-      {"map.max_points", [&](const std::string& v, std::string* e) { return parse_int(v, 10000, 20000000, &c.map_max_points, e); }},
-      {"map.keep_radius_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.map_keep_radius_m, e); }},
-      {"map.min_range_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 10, &c.map_min_range_m, e); }},
-      {"map.max_range_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.5, 300, &c.map_max_range_m, e); }},
-      {"map.max_linear_speed_mps", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 20, &c.map_max_linear_speed_mps, e); }},
-      {"map.max_angular_speed_rps", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 20, &c.map_max_angular_speed_rps, e); }},
-      {"map.icp", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.map_icp, e); }},
-      {"planes.distance_threshold_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.005, 0.5, &c.planes_distance_threshold_m, e); }},
-      {"planes.min_inliers", [&](const std::string& v, std::string* e) { return parse_int(v, 10, 1000000, &c.planes_min_inliers, e); }},
-      {"planes.min_area_m2", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 100, &c.planes_min_area_m2, e); }},
-      {"align.max_distance_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.01, 2, &c.align_max_distance_m, e); }},
-      {"align.min_score", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.align_min_score, e); }},
-      {"align.ambiguity_margin", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.align_ambiguity_margin, e); }},
-      {"align.min_match_ratio", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_match_ratio, e); }},
-      {"align.verify", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.align_verify, e); }},
-      {"align.min_support", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_support, e); }},
-      {"align.ambiguity_area_m2", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.align_ambiguity_area_m2, e); }},
-      {"align.refine_robust_scale_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_refine_robust_scale_m, e); }},
-      {"explore.enable", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.explore.enable, e); }},
-      {"explore.wait_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 3600, &c.explore.wait_s, e); }},
-      {"explore.turn_step_deg", [&](const std::string& v, std::string* e) {
+      {"reloc.sweeps", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 100, &c.reloc_sweeps, e); }},
+      {"reloc.max_attempts", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 100, &c.reloc_max_attempts, e); }},
+      {"reloc.max_motion_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 1, &c.reloc_max_motion_m, e); }},
+      {"reloc.max_creep_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.002, 1, &c.reloc_max_creep_m, e); }},
+      {"reloc.voxel_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 0.3, &c.reloc_voxel_m, e); }},
+      {"reloc.inlier_distance_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.005, 0.5, &c.reloc_inlier_distance_m, e); }},
+      {"reloc.min_inlier_ratio", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.reloc_min_inlier_ratio, e); }},
+      {"reloc.max_rms_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 0.5, &c.reloc_max_rms_m, e); }},
+      {"reloc.min_constraint", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.reloc_min_constraint, e); }},
+      {"reloc.max_prior_translation_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 10, &c.reloc_max_prior_translation_m, e); }},
+      {"reloc.max_prior_rotation_rad", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 3.14, &c.reloc_max_prior_rotation_rad, e); }},
+      {"reloc.deviation_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 1, &c.reloc_deviation_m, e); }},
+      {"map.voxel_size_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 1, &c.map_voxel_size_m, e); }},
+      {"map.max_points", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 10000, 20000000, &c.map_max_points, e); }},
+      {"map.keep_radius_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.map_keep_radius_m, e); }},
+      {"map.min_range_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 10, &c.map_min_range_m, e); }},
+      {"map.max_range_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.5, 300, &c.map_max_range_m, e); }},
+      {"map.max_linear_speed_mps", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 20, &c.map_max_linear_speed_mps, e); }},
+      {"map.max_angular_speed_rps", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 20, &c.map_max_angular_speed_rps, e); }},
+      {"map.icp", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.map_icp, e); }},
+      {"planes.distance_threshold_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.005, 0.5, &c.planes_distance_threshold_m, e); }},
+      {"planes.min_inliers", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 10, 1000000, &c.planes_min_inliers, e); }},
+      {"planes.min_area_m2", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 100, &c.planes_min_area_m2, e); }},
+      {"align.max_distance_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 2, &c.align_max_distance_m, e); }},
+      {"align.min_score", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.align_min_score, e); }},
+      {"align.ambiguity_margin", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.align_ambiguity_margin, e); }},
+      {"align.min_match_ratio", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_match_ratio, e); }},
+      {"align.verify", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.align_verify, e); }},
+      {"align.min_support", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_support, e); }},
+      {"align.ambiguity_area_m2", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.align_ambiguity_area_m2, e); }},
+      {"align.refine_robust_scale_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_refine_robust_scale_m, e); }},
+      {"explore.enable", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.explore.enable, e); }},
+      {"explore.wait_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 3600, &c.explore.wait_s, e); }},
+      {"explore.turn_step_deg", [](Config& c, const std::string& v, std::string* e) {
          double d = 0;
          if (!parse_double(v, 10, 180, &d, e)) return false;
          c.explore.turn_step_rad = d * 3.14159265358979323846 / 180.0;
          return true;
        }},
-      {"explore.max_turn_deg", [&](const std::string& v, std::string* e) {
+      {"explore.max_turn_deg", [](Config& c, const std::string& v, std::string* e) {
          double d = 0;
          if (!parse_double(v, 0, 720, &d, e)) return false;
          c.explore.max_turn_rad = d * 3.14159265358979323846 / 180.0;
          return true;
        }},
-      {"explore.step_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 5, &c.explore.step_m, e); }},
-      {"explore.max_radius_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 50, &c.explore.max_radius_m, e); }},
-      {"explore.max_moves", [&](const std::string& v, std::string* e) { return parse_int(v, 0, 100, &c.explore.max_moves, e); }},
-      {"explore.clearance_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 5, &c.explore.clearance_m, e); }},
-      {"explore.goal_timeout_s", [&](const std::string& v, std::string* e) { return parse_double(v, 1, 600, &c.explore.goal_timeout_s, e); }},
-      {"align.zone", [&](const std::string& v, std::string* e) { return parse_choice(v, {"plan", "site"}, &c.align_zone, e); }},
-      {"align.hint_yaw_tolerance_deg", [&](const std::string& v, std::string* e) {
+      {"explore.step_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 5, &c.explore.step_m, e); }},
+      {"explore.max_radius_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 50, &c.explore.max_radius_m, e); }},
+      {"explore.max_moves", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 0, 100, &c.explore.max_moves, e); }},
+      {"explore.clearance_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 5, &c.explore.clearance_m, e); }},
+      {"explore.goal_timeout_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 1, 600, &c.explore.goal_timeout_s, e); }},
+      {"align.zone", [](Config& c, const std::string& v, std::string* e) { return parse_choice(v, {"plan", "site"}, &c.align_zone, e); }},
+      {"align.hint_yaw_tolerance_deg", [](Config& c, const std::string& v, std::string* e) {
          double d = 0;
          if (!parse_double(v, 1, 180, &d, e)) return false;
          c.align_hint_yaw_tolerance_rad = d * 3.14159265358979323846 / 180.0;
          return true;
        }},
-      {"align.auto", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.align_auto, e); }},
-      {"align.auto_retry_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 3600, &c.align_auto_retry_s, e); }},
-      {"align.auto_min_walls", [&](const std::string& v, std::string* e) { return parse_int(v, 2, 100, &c.align_auto_min_walls, e); }},
-      {"align.min_wall_fill", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_wall_fill, e); }},
-      {"align.auto_min_wall_area_m2", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 1000, &c.align_auto_min_wall_area_m2, e); }},
+      {"align.auto", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.align_auto, e); }},
+      {"align.auto_retry_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 3600, &c.align_auto_retry_s, e); }},
+      {"align.auto_min_walls", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 2, 100, &c.align_auto_min_walls, e); }},
+      {"align.min_wall_fill", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_wall_fill, e); }},
+      {"align.auto_min_wall_area_m2", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 1000, &c.align_auto_min_wall_area_m2, e); }},
   });
 }
 
 bool parse(const std::string& text, bool safe_state_only, Config* out, std::string* error) {
   Config c;
   // Every key with its setter into c, which checks the value's range (daemon/README.md, Configuration).
-  Keys keys;
-  add_output_keys(c, &keys);
-  add_camera_keys(c, &keys);
-  add_motion_keys(c, &keys);
-  add_perception_keys(c, &keys);
+  static const Keys keys = [] {
+    Keys k;
+    add_output_keys(&k);
+    add_camera_keys(&k);
+    add_motion_keys(&k);
+    add_perception_keys(&k);
+    return k;
+  }();
   std::istringstream in(text);
   std::string line;
   int n = 0;
@@ -441,7 +446,7 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       return false;
     }
     std::string e;
-    if (!it->second(value, &e)) { *error = "line " + std::to_string(n) + ": " + key + ": " + e; return false; }
+    if (!it->second(c, value, &e)) { *error = "line " + std::to_string(n) + ": " + key + ": " + e; return false; }
   }
   std::string e;
   if (!(safe_state_only ? gpio_check(c, &e) && lcm_check(c, &e) : cross_check(c, &e))) { *error = e; return false; }
