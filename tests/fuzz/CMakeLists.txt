@@ -24,7 +24,7 @@ if(BIMPROJ_CLANGXX AND NOT BIMPROJ_SANITIZE)
 endif()
 
 add_test(NAME bimprojd_fuzz_inputs
-  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${_fuzz} ${CMAKE_BINARY_DIR}/fuzz $<TARGET_FILE:bimprojd_fuzz_seeds>
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${_fuzz} ${CMAKE_BINARY_DIR}/fuzz-inputs $<TARGET_FILE:bimprojd_fuzz_seeds>
           ${CMAKE_CURRENT_SOURCE_DIR}/regressions/bimprojd_fuzz_inputs)
 set_tests_properties(bimprojd_fuzz_inputs PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
 
