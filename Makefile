@@ -18,7 +18,7 @@ PY := $(CURDIR)/$(VENV)/bin/python
 REQS := bindings/python/requirements.txt
 DEPS_STAMP := $(BUILD)/.deps-build-ok
 
-.PHONY: all help setup build test demo scenarios install bench reliability deb package-test clean
+.PHONY: all help setup build test demo scenarios install bench reliability fuzz deb package-test clean
 
 all: build
 
@@ -34,6 +34,8 @@ help:
 	@echo "make reliability  fuzz targets + the bad-files corpus, measured: $(BUILD)/reliability/report.json, report.md"
 	@echo "                (FUZZ_RUNS=N executions per fuzz target, default 20000), bimprojd under OS1-64 load"
 	@echo "                (LOAD_SECONDS=S per load run, default 120), bad commands, KILLS=N SIGKILLs (default 50)"
+	@echo "make fuzz       every libFuzzer target (tests/fuzz) for FUZZ_RUNS executions each (default 1000000), then"
+	@echo "                the Hypothesis loader tests with HYPOTHESIS_EXAMPLES each (default 5000): $(BUILD)/fuzz/report.json, report.md"
 	@echo "make install    install into PREFIX (default /usr/local), with the host's private Python venv"
 	@echo "                (from PyPI, hash-pinned); systemd, sysusers and udev files go where pkg-config says"
 	@echo "make deb        Debian packages (payload, host, library, -dev) in $(BUILD)/deb/, judged by lintian"
@@ -86,7 +88,9 @@ bench: setup $(BUILD)/.deps-test-ok $(BUILD)/.deps-bench-ok $(BUILD)/build.ninja
 	@cmake $(BUILD) >/dev/null && cmake --build $(BUILD) -j $(JOBS)
 	@BIMPROJ_BUILD_DIR=$(CURDIR)/$(BUILD) BIMPROJ_BENCH_VENV=$(CURDIR)/$(BENCH_VENV) tools/run-bench.sh $(PY)
 
-FUZZ_RUNS ?= 20000
+# Executions per fuzz target: `make reliability` 20,000 by default, `make fuzz` 10^6.
+FUZZ_RUNS ?=
+HYPOTHESIS_EXAMPLES ?= 5000
 # The daemon under load (each load run LOAD_SECONDS; the issue's 10 minutes: LOAD_SECONDS=600),
 # the bad-command probe and KILLS supervised SIGKILLs, in private network namespaces.
 LOAD_SECONDS ?= 120
@@ -95,8 +99,14 @@ KILLS ?= 50
 reliability: setup $(BUILD)/.deps-test-ok $(BUILD)/build.ninja
 	@cmake $(BUILD) >/dev/null && cmake --build $(BUILD) -j $(JOBS)
 	@BIMPROJ_LIBRARY=$(CURDIR)/$(BUILD)/lib/libbimproj.so.0 BIMPROJ_LCMTYPES_DIR=$(CURDIR)/$(BUILD)/python/bimproj \
-	  PYTHONPATH=$(CURDIR)/bindings/python $(PY) tools/reliability.py $(BUILD) --fuzz-runs $(FUZZ_RUNS) \
+	  PYTHONPATH=$(CURDIR)/bindings/python $(PY) tools/reliability.py $(BUILD) --fuzz-runs $(or $(FUZZ_RUNS),20000) \
 	  --load-seconds $(LOAD_SECONDS) --kills $(KILLS)
+
+# Long fuzz runs (docs/reliability.md "Fuzzing"); `make test` runs each target 20,000 times.
+fuzz: setup $(BUILD)/.deps-test-ok $(BUILD)/build.ninja
+	@cmake $(BUILD) >/dev/null && cmake --build $(BUILD) -j $(JOBS)
+	@BIMPROJ_LIBRARY=$(CURDIR)/$(BUILD)/lib/libbimproj.so.0 BIMPROJ_LCMTYPES_DIR=$(CURDIR)/$(BUILD)/python/bimproj \
+	  $(PY) tools/fuzz.py $(BUILD) --runs $(or $(FUZZ_RUNS),1000000) --examples $(HYPOTHESIS_EXAMPLES)
 
 install: build
 	cmake --install $(BUILD) --prefix $(PREFIX)

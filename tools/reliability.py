@@ -45,10 +45,10 @@ from typing import Any
 
 ROOT = Path(__file__).resolve().parents[1]
 PLAN_EXITS = set(range(0, 12))  # docs/plan.md: 0-11
-FUZZ = [  # target, seed writer, what it covers
-    ("bimprojd_fuzz_inputs", "bimprojd_fuzz_seeds", "every bimprojd LCM input: decode + validate + authenticate"),
-    ("bimproj_fuzz_site_map", "bimproj_fuzz_site_map_seeds", "the site-map (.bpmap) loader"),
-]
+sys.path.insert(0, str(Path(__file__).resolve().parent))
+from fuzz import TARGETS as FUZZ  # noqa: E402  (the one list of fuzz targets and their seeds, tools/fuzz.py)
+from fuzz import fill_corpus  # noqa: E402
+
 NOT_MEASURED: dict[str, str] = {}
 ROOT = Path(__file__).resolve().parents[1]
 FAULTS_SCENARIOS = [ROOT / "config" / "scenarios" / n for n in ("lab_faults.yaml", "lab_sigkills.yaml")]
@@ -97,15 +97,14 @@ def run_faults(bin_dir: Path, out: Path) -> dict[str, Any]:
 def run_fuzz(bin_dir: Path, work: Path, runs: int) -> list[dict[str, object]]:
     out = []
     for target, seeds, what in FUZZ:
-        exe, seed = bin_dir / target, bin_dir / seeds
+        exe = bin_dir / target
         entry: dict[str, object] = {"target": target, "covers": what}
-        if not exe.is_file() or not seed.is_file():
+        if not exe.is_file() or any(s.startswith("bin:") and not (bin_dir / s[4:]).is_file() for s in seeds):
             entry["skipped"] = f"{exe.name} not built (needs clang++, and not a sanitizer build of the main tree)"
             out.append(entry)
             continue
         corpus = work / f"{target}-corpus"
-        corpus.mkdir(parents=True, exist_ok=True)
-        subprocess.run([str(seed), str(corpus)], check=True, capture_output=True)
+        fill_corpus(bin_dir, target, seeds, corpus)
         t0 = time.monotonic()
         r = subprocess.run([str(exe), f"-runs={runs}", "-seed=1", "-max_len=16384", "-malloc_limit_mb=64",
                             "-rss_limit_mb=1024", f"-artifact_prefix={work}/", str(corpus)],
