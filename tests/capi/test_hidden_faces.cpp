@@ -228,6 +228,25 @@ TEST(HiddenFaces, Errors) {
   EXPECT_STREQ(bimproj_occluders_last_error(nullptr), "");
 }
 
+// The inputs bimproj_fuzz_capi found crashing (tests/fuzz/regressions/bimproj_fuzz_capi/); the
+// out-of-bounds reads show under `make test SANITIZE=1`, the statuses everywhere.
+TEST(HiddenFaces, FuzzFindings) {
+  bimproj_occluders* occ = nullptr;
+  // occluders-null-vertices: vertices NULL with a vertex count and no triangles.
+  EXPECT_EQ(bimproj_occluders_new(nullptr, 3, nullptr, 0, nullptr, nullptr, 0, &occ), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(occ, nullptr);
+  // occluders-solid-without-triangles: a solid holding no triangle, alone and after a box.
+  const uint32_t key[1] = {7};
+  ASSERT_EQ(bimproj_occluders_new(nullptr, 0, nullptr, 0, nullptr, key, 1, &occ), BIMPROJ_OK);
+  bimproj_occluders_free(occ);
+  Solids s;
+  const double lo[3] = {0, 0, 0}, hi[3] = {1, 1, 1};
+  s.box(lo, hi, 1);
+  s.key.push_back(2);  // solid 1: no triangles, at the end of the triangle array
+  ASSERT_EQ(bimproj_occluders_new(s.v.data(), 8, s.t.data(), 12, s.ts.data(), s.key.data(), 2, &occ), BIMPROJ_OK);
+  bimproj_occluders_free(occ);
+}
+
 // ------------------------------------------------------------------------------ planar faces
 
 namespace {
@@ -322,6 +341,11 @@ TEST(PlanarFaces, Errors) {
   EXPECT_EQ(bimproj_faces_extract(f, s.v.data(), 8, bad_t.data(), 12, vs, ts, 1, 1e-5, 0.01, 0.005, 0.2, 1),
             BIMPROJ_E_OUT_OF_RANGE);
   EXPECT_NE(std::strlen(bimproj_faces_last_error(f)), 0u);
+  // faces-extract-starts-beyond-triangles (bimproj_fuzz_capi): element 0 claims triangles [0, 40)
+  // of 12, element 1 then decreases; refused before element 0's triangles are read.
+  const uint32_t vs2[3] = {0, 8, 8}, ts2[3] = {0, 40, 12};
+  EXPECT_EQ(bimproj_faces_extract(f, s.v.data(), 8, s.t.data(), 12, vs2, ts2, 2, 1e-5, 0.01, 0.005, 0.2, 1),
+            BIMPROJ_E_OUT_OF_RANGE);
   std::vector<double> bad_v = s.v;
   bad_v[0] = INFINITY;
   EXPECT_EQ(bimproj_faces_extract(f, bad_v.data(), 8, s.t.data(), 12, vs, ts, 1, 1e-5, 0.01, 0.005, 0.2, 1),
