@@ -26,10 +26,8 @@ from typing import Any
 
 import pytest
 import yaml
-
-hypothesis = pytest.importorskip("hypothesis")  # bindings/python/requirements.txt installs it
-from hypothesis import HealthCheck, example, given, settings  # noqa: E402
-from hypothesis import strategies as st  # noqa: E402
+from hypothesis import HealthCheck, example, given, settings  # bindings/python/requirements.txt
+from hypothesis import strategies as st
 
 ROOT = Path(__file__).resolve().parents[2]
 EXAMPLES = int(os.environ.get("BIMPROJ_HYPOTHESIS_EXAMPLES", "100"))
