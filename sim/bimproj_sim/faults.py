@@ -66,6 +66,13 @@ class Faults:
                                            or self.sigkill_count)
 
 
+def key_names(keys: Any) -> str:
+    """Keys of a YAML mapping for a one-line message: sorted, any key that is not a printable
+    string (1, a newline, null) as its repr, so that neither a TypeError nor a second line
+    comes out."""
+    return ", ".join(sorted(k if isinstance(k, str) and k.isprintable() else repr(k) for k in keys))
+
+
 def parse(raw: Any, error: type[Exception]) -> Faults:
     """``faults:`` of a scenario; ``error`` (ScenarioError) with one line on bad input."""
     if raw is None:
@@ -74,7 +81,7 @@ def parse(raw: Any, error: type[Exception]) -> Faults:
         raise error("faults: expected a mapping")
     unknown = set(raw) - set(KEYS)
     if unknown:
-        raise error(f"faults: unknown key(s) {', '.join(sorted(unknown))} (known: {', '.join(KEYS)})")
+        raise error(f"faults: unknown key(s) {key_names(unknown)} (known: {', '.join(KEYS)})")
 
     def share(k: str) -> float:
         v = raw.get(k, 0.0)

@@ -17,7 +17,7 @@ from typing import Any
 import numpy as np
 import yaml
 
-from .faults import Faults
+from .faults import Faults, key_names
 from .faults import parse as parse_faults
 
 LIDAR_PROFILES = ("os1-32", "os1-64", "os1-128")
@@ -97,7 +97,7 @@ def _section(raw: dict[str, Any], key: str, known: set[str]) -> dict[str, Any]:
         raise ScenarioError(f"{key}: expected a mapping")
     unknown = set(d) - known
     if unknown:
-        raise ScenarioError(f"{key}: unknown key(s) {', '.join(sorted(unknown))}")
+        raise ScenarioError(f"{key}: unknown key(s) {key_names(unknown)}")
     return d
 
 
@@ -179,7 +179,7 @@ def _keys(d: Any, key: str, known: set[str]) -> dict[str, Any]:
         raise ScenarioError(f"{key}: expected a mapping")
     unknown = set(d) - known
     if unknown:
-        raise ScenarioError(f"{key}: unknown key(s) {', '.join(sorted(unknown))}")
+        raise ScenarioError(f"{key}: unknown key(s) {key_names(unknown)}")
     return d
 
 
@@ -223,7 +223,7 @@ def _model(m: Any, p: Path) -> dict[str, Any]:
         raise ScenarioError("model: expected a path or a mapping")
     unknown = set(m) - {"ifc", "cache_dir", "generate", "params", "site_map"}
     if unknown:
-        raise ScenarioError(f"model: unknown key(s) {', '.join(sorted(unknown))}")
+        raise ScenarioError(f"model: unknown key(s) {key_names(unknown)}")
     kinds = [k for k in ("ifc", "generate", "site_map") if k in m]
     if len(kinds) != 1:
         raise ScenarioError("model: give exactly one of ifc, generate or site_map")
@@ -293,7 +293,7 @@ def _deviations(devs: Any) -> list[dict[str, Any]]:
             raise ScenarioError(f"deviations[{i}]: type must be one of {', '.join(DEVIATIONS)}")
         unknown = set(d) - _DEVIATION_KEYS[d["type"]]
         if unknown:
-            raise ScenarioError(f"deviations[{i}]: unknown key(s) {', '.join(sorted(unknown))} for {d['type']}")
+            raise ScenarioError(f"deviations[{i}]: unknown key(s) {key_names(unknown)} for {d['type']}")
         if d["type"] in ("wall_moved", "wall_missing", "door"):
             refs = [k for k in ("guid", "name", "role") if k in d]
             if len(refs) != 1 or not isinstance(d[refs[0]], str) or not d[refs[0]]:
@@ -409,7 +409,7 @@ def load(path: str | os.PathLike[str]) -> Scenario:
            "faults"}
     unknown = set(raw) - top
     if unknown:
-        raise ScenarioError(f"unknown top-level key(s): {', '.join(sorted(unknown))}")
+        raise ScenarioError(f"unknown top-level key(s): {key_names(unknown)}")
 
     model = _model(raw.get("model"), p)
     day, guids = _selection(raw)

@@ -42,7 +42,9 @@ SCENARIO_BASES = sorted((ROOT / "config" / "scenarios").glob("*.yaml"))
 SCALARS = (st.none() | st.booleans() | st.integers(min_value=-(2**70), max_value=2**70)
            | st.floats(allow_nan=True, allow_infinity=True) | st.text(max_size=24) | st.dates()
            | st.sampled_from([0, 1, -1, 0.0, 1e308, -1e-308, "", "nan", "2026-02-30", "wall", "lab", "ifc"]))
-VALUES = st.recursive(SCALARS, lambda c: st.lists(c, max_size=4) | st.dictionaries(st.text(max_size=12), c, max_size=3),
+# Mapping keys: mostly text, but YAML also has integer, boolean and null keys.
+KEYS = st.text(max_size=12) | st.integers(-3, 3) | st.booleans() | st.none()
+VALUES = st.recursive(SCALARS, lambda c: st.lists(c, max_size=4) | st.dictionaries(KEYS, c, max_size=3),
                       max_leaves=10)
 
 
@@ -81,10 +83,10 @@ def mutated(draw: st.DrawFn, bases: list[Path]) -> bytes:
         elif op == "delete":
             del parent[key]
         elif op == "add" and isinstance(parent, dict):
-            parent[draw(st.text(max_size=12) | st.sampled_from(sorted(map(str, parent))))] = draw(VALUES)
+            parent[draw(KEYS | st.sampled_from(sorted(map(str, parent))))] = draw(VALUES)
         else:
             parent[key] = [parent[key]]
-    text = yaml.safe_dump(doc, allow_unicode=draw(st.booleans()))
+    text = yaml.safe_dump(doc, allow_unicode=draw(st.booleans()), sort_keys=False)  # keys of mixed types
     return text.encode()
 
 
@@ -144,6 +146,12 @@ def test_planner_config_loader(work: Path, body: bytes) -> None:
 @example(body=b"name: x\ndate: 2026-02-30\n")
 @example(body=b"- 1\n")
 @example(body=b"name: lab\nmodel: {generate: lab}\nseed: .inf\n")
+# Found by this test (make fuzz, 5000 examples): a key with a newline made a two-line message.
+# Then, from reading the same code: a non-string key (1:) was a TypeError from str.join.
+@example(body=b'"\\n": null\nname: lab\nmodel: {generate: lab}\n')
+@example(body=b"1: 2\nname: lab\nmodel: {generate: lab}\n")
+@example(body=b"name: lab\nmodel: {generate: lab}\nrobot: {1: 2, x: 3}\n")
+@example(body=b"name: lab\nmodel: {generate: lab}\nfaults: {null: 1}\n")
 def test_scenario_loader(work: Path, body: bytes) -> None:
     from bimproj_sim import scenario
 
