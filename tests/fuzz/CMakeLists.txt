@@ -71,8 +71,9 @@ set(_fuzz_plan_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_plan.cpp ${_src}/wire_ch
     ${_src}/layout.cpp ${_src}/config.cpp ${_src}/perception_localizer.cpp)
 # The C API's buffer-taking entry points. The capi/ translation units (where every argument is
 # checked), the site map and geometry are compiled here, instrumented; the algorithms behind them
-# are linked from the build's libbimproj_core.a (an instrumented copy of all of libcore would take
-# several minutes more to build on a 2-core machine).
+# are linked from the build's libbimproj_core.a. An instrumented copy of all of libcore would cost
+# every build minutes more: its perception/relocalization.cpp alone took 45 s of CPU with these
+# flags on the shared 2-core VM.
 set(_fuzz_capi ${CMAKE_BINARY_DIR}/bin/bimproj_fuzz_capi)
 set(_fuzz_capi_objs)
 set(_fuzz_capi_tus capi/transform_capi.cpp capi/site_map_capi.cpp capi/perception_capi.cpp capi/planning_capi.cpp
