@@ -92,7 +92,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!checked_decode(check_plan, p, n, limits, plan.get(), &why)) return 0;
   if (!validate_plan(*plan, &why)) return 0;
 
-  // The work zone of an `align` attempt with this plan (daemon.cpp start_align).
+  // The work zone of an `align` attempt with this plan (daemon.cpp cmd_align, start_alignment).
   AlignHint hint;
   if (parse_align_hint(args, &hint, &why)) {
     const double T_map_base[16] = {1, 0, 0, 0.5, 0, 1, 0, 0.5, 0, 0, 1, 0, 0, 0, 0, 1};
@@ -109,7 +109,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
   }
 
-  // Each goal's layout as the daemon loads it before the first frame (daemon.cpp update_frame).
+  // Each goal's layout as the daemon loads it before the first frame (daemon.cpp frame_for_current_pose).
   for (size_t g = 0; g < plan->goals.size() && g < 8; ++g) {
     size_t items = 0;
     std::vector<CheckOutline> outlines;
