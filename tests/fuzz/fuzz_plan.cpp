@@ -1,5 +1,5 @@
 // SPDX-License-Identifier: Apache-2.0
-// libFuzzer target: a PLAN message the way bimprojd takes it (daemon.cpp on_plan and what uses
+// libFuzzer target: a PLAN message the way bimprojd takes it (daemon_inputs.cpp on_plan and what uses
 // the plan afterwards), without a running daemon: the pre-decode wire check and the generated
 // decoder (checked_decode, check_plan), the range checks (validate_plan), then what applying
 // the plan does with it: the work zone of an alignment attempt from the plan's zone regions and
@@ -92,7 +92,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!checked_decode(check_plan, p, n, limits, plan.get(), &why)) return 0;
   if (!validate_plan(*plan, &why)) return 0;
 
-  // The work zone of an `align` attempt with this plan (daemon.cpp cmd_align, start_alignment).
+  // The work zone of an `align` attempt with this plan (daemon_commands.cpp cmd_align, daemon_jobs.cpp start_alignment).
   AlignHint hint;
   if (parse_align_hint(args, &hint, &why)) {
     const double T_map_base[16] = {1, 0, 0, 0.5, 0, 1, 0, 0.5, 0, 0, 1, 0, 0, 0, 0, 1};
@@ -109,7 +109,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     }
   }
 
-  // Each goal's layout as the daemon loads it before the first frame (daemon.cpp frame_for_current_pose).
+  // Each goal's layout as the daemon loads it before the first frame (daemon_outputs.cpp frame_for_current_pose).
   for (size_t g = 0; g < plan->goals.size() && g < 8; ++g) {
     size_t items = 0;
     std::vector<CheckOutline> outlines;
