@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -41,7 +42,7 @@ def test_every_source_file_carries_the_licence() -> None:
 
         pytest.skip("not a git checkout: the tracked-file list is git's")
     exts = {".cpp", ".hpp", ".h", ".c", ".lcm", ".py", ".sh", ".cmake", ".yaml", ".yml", ".conf", ".toml", ".rules",
-            ".sysusers", ".txt", ".in", ".map"}
+            ".sysusers", ".txt", ".in", ".map", ".h2m"}
     missing = []
     for f in out.stdout.split():
         p = ROOT / f
@@ -52,11 +53,47 @@ def test_every_source_file_carries_the_licence() -> None:
     assert "Apache License" in (ROOT / "LICENSE").read_text()[:200]
 
 
-def test_every_design_section_a_file_cites_exists() -> None:
-    """Code and docs cite the design as "DESIGN.md §n" or "§n.m" (section n, its numbered item m):
-    each cited place must exist in docs/DESIGN.md, the copy that ships with the repository."""
-    import re
+_CITE = re.compile(r"§(\d+(?:\.\d+)*)(?:-(\d+(?:\.\d+)*))?")
 
+
+def section_citations(text: str, default: str = "") -> list[tuple[int, str, str, list[str]]]:
+    """(line, qualifier, as written, places) of every "§" citation in text. The qualifier is the
+    word before it, "DESIGN.md" or "paper", also for the rest of a list ("DESIGN.md §1, §5") or
+    range ("DESIGN.md §4.1-4.3", "DESIGN.md §7.2-3" = 7.2 and 7.3); else `default` ("" = bare)."""
+    found = []
+    qualifier, prev_end = "", -1
+    for m in _CITE.finditer(text):
+        before = text[max(0, m.start() - 16):m.start()]
+        if q := re.search(r"(DESIGN\.md|paper)\s+$", before):
+            qualifier = q.group(1)
+        elif not (prev_end >= 0 and re.fullmatch(r"(?:'s)?[\s,;]*(?:(?:and|or)\s+)?", text[prev_end:m.start()])):
+            qualifier = default
+        prev_end = m.end()
+        first, last = m.group(1), m.group(2)
+        places = [first]
+        if last:
+            head, _, lo = first.rpartition(".")
+            last_head, _, hi = last.rpartition(".") if "." in last else (head, "", last)
+            places = ([f"{head}.{i}" if head else str(i) for i in range(int(lo), int(hi) + 1)]
+                      if head == last_head else [first, last])
+        found.append((text.count("\n", 0, m.start()) + 1, qualifier, m.group(0), places))
+    return found
+
+
+def test_section_citations_are_read_as_written() -> None:
+    # The bare one is escaped so that this file passes its own check.
+    got = section_citations("see DESIGN.md §1, §5 and §7.2-3; paper §3.1.2 (\u00a74.1)\nalso DESIGN.md §4.1-4.3")
+    assert [(q, p) for _, q, _, p in got] == [
+        ("DESIGN.md", ["1"]), ("DESIGN.md", ["5"]), ("DESIGN.md", ["7.2", "7.3"]), ("paper", ["3.1.2"]),
+        ("", ["4.1"]), ("DESIGN.md", ["4.1", "4.2", "4.3"])]
+    assert got[-1][0] == 2
+
+
+def test_every_design_section_a_file_cites_exists() -> None:
+    """Code and docs cite the design as "DESIGN.md §n" or "DESIGN.md §n.m" (section n, its
+    numbered item m), the paper as "paper §n" (section_citations above). Each cited place of the
+    design must exist in docs/DESIGN.md, the copy that ships with the repository; a bare "§n"
+    outside DESIGN.md itself is an error, as a reader could not tell which document it means."""
     out = subprocess.run(["git", "ls-files"], cwd=ROOT, capture_output=True, text=True)
     if out.returncode != 0:
         import pytest
@@ -71,12 +108,16 @@ def test_every_design_section_a_file_cites_exists() -> None:
             places.add(section)
         elif section and (m := re.match(r"(\d+)\. ", line)):
             places.add(f"{section}.{m.group(1)}")
-    missing = []
+    missing, bare = [], []
     for f in out.stdout.split():
         p = ROOT / f
         if not p.is_file() or p.suffix in {".ifc", ".png", ".bpmap", ".whl"}:
             continue
-        for cite in re.findall(r"DESIGN\.md §(\d+(?:\.\d+)?)", p.read_text(errors="replace")):
-            if cite not in places:
-                missing.append(f"{f}: §{cite}")
-    assert not missing, missing
+        default = "DESIGN.md" if f == "docs/DESIGN.md" else ""
+        for line, qualifier, written, cited in section_citations(p.read_text(errors="replace"), default):
+            if not qualifier:
+                bare.append(f"{f}:{line}: {written}")
+            elif qualifier == "DESIGN.md":
+                missing += [f"{f}:{line}: §{c}" for c in cited if c not in places]
+    assert not missing, f"cited but not in docs/DESIGN.md: {missing}"
+    assert not bare, f'say "DESIGN.md §n" or "paper §n": {bare}'

@@ -402,7 +402,7 @@ BIMPROJ_API bimproj_status bimproj_occluders_hidden_faces(bimproj_occluders* occ
  * Planning geometry (DESIGN.md §3.2–3.4, paper §3.1): a scene of BIM elements as triangle
  * meshes; for each projection object its base surfaces (contact with candidate elements,
  * FCL on the meshes), its layout outline on each base (eq. 2 projection + exact 2-D
- * union) with marks; then navigation goals on the floor (§3.1.2).
+ * union) with marks; then navigation goals on the floor (paper §3.1.2).
  *
  * Coordinates in and out are bim [m]; inside, the scene works relative to the bounding-box
  * centre of its first element, so models 1e5 m from the origin keep sub-micrometre detail.

@@ -17,7 +17,7 @@ namespace bimproj::planning {
 
 constexpr double kDeg = 3.14159265358979323846 / 180.0;
 
-/// Base-object search and layout geometry (§3.1.1, eq. 2).
+/// Base-object search and layout geometry (paper §3.1.1, eq. 2).
 struct ContactSettings {
   double contact_tolerance = 0.003;   ///< object-to-base gap still counted as contact [m]
   double coplanar_angle = 1.0 * kDeg; ///< triangles within this normal angle form one face [rad]
@@ -26,7 +26,7 @@ struct ContactSettings {
   double mark_offset = 0.03;          ///< gap between outline and label / id anchors [m]
 };
 
-/// Navigation-goal search (§3.1.2).
+/// Navigation-goal search (paper §3.1.2).
 struct GoalSettings {
   double region_margin = 2.0;          ///< footprint bounding boxes grow by this [m]
   double grid_resolution = 0.5;        ///< sample spacing [m] (paper: 0.5 m)

@@ -1,5 +1,5 @@
 # SPDX-License-Identifier: Apache-2.0
-"""The paper's lab experiment (§4.1) as a real IFC4 model, generated so that it can be varied.
+"""The paper's lab experiment (paper §4.1) as a real IFC4 model, generated so that it can be varied.
 
 A rectangular room (interior ``width`` x ``depth`` x ``height``) closed by four extruded IfcWalls
 of real thickness, a floor slab and a ceiling slab; a door (south wall) and a window (west wall)
