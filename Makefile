@@ -103,7 +103,7 @@ install: build
 	cmake --install $(BUILD) --prefix $(PREFIX) --component host-venv
 
 deb: $(DEPS_STAMP) $(BUILD)/.deps-package-ok
-	@tools/make-deb.sh $(BUILD)/deb
+	@JOBS=$(JOBS) tools/make-deb.sh $(BUILD)/deb
 
 package-test: deb
 	@tools/package-test.sh $(BUILD)/deb

@@ -24,7 +24,16 @@ mkdir -p "$src"
    case "$f" in .venv|.venv-bench) continue ;; esac
    mkdir -p "$src/$(dirname "$f")"; cp -a "$f" "$src/$f"
  done)
-jobs=$(nproc)
+jobs=${JOBS:-$(nproc)}
+# A rebuild recompiles only what changed when ccache is there (the copy's path is the same each
+# time); the packages do not depend on it.
+# debhelper gives the build a HOME of its own inside the copy (deleted each time): the cache is
+# named here so that it outlives the copy.
+if command -v ccache >/dev/null 2>&1; then
+  export CCACHE_DIR=${CCACHE_DIR:-$(ccache -k cache_dir)}
+  export CMAKE_C_COMPILER_LAUNCHER=${CMAKE_C_COMPILER_LAUNCHER:-ccache}
+  export CMAKE_CXX_COMPILER_LAUNCHER=${CMAKE_CXX_COMPILER_LAUNCHER:-ccache}
+fi
 echo "deb: building bimproj $version in $src" >&2
 (cd "$src" && DEB_BUILD_OPTIONS="parallel=$jobs nocheck" dpkg-buildpackage -b -us -uc > "$out/build.log" 2>&1) || {
   tail -30 "$out/build.log" >&2; echo "deb: error: dpkg-buildpackage failed (log: $out/build.log)" >&2; exit 1; }
