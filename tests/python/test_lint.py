@@ -121,3 +121,13 @@ def test_every_design_section_a_file_cites_exists() -> None:
                 missing += [f"{f}:{line}: §{c}" for c in cited if c not in places]
     assert not missing, f"cited but not in docs/DESIGN.md: {missing}"
     assert not bare, f'say "DESIGN.md §n" or "paper §n": {bare}'
+
+
+def test_the_product_names_nothing_beside_the_checkout() -> None:
+    """Issue #14: the product and its docs stand alone. Nothing in them points at a folder beside
+    the checkout (the test suite's optional third-party IFC files are found through
+    $BIMPROJ_IFC_DIR, tests/python/conftest.py)."""
+    dirs = ["README.md", "docs", "daemon", "libcore", "bindings", "sim", "config", "lcmtypes", "debian", "tools"]
+    r = subprocess.run(["grep", "-rnI", "--exclude-dir=__pycache__", r"\.\./shared", *dirs], cwd=ROOT,
+                       capture_output=True, text=True)
+    assert r.returncode == 1 and not r.stdout, r.stdout + r.stderr
