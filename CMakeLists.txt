@@ -66,6 +66,7 @@ add_subdirectory(libcore)
 add_subdirectory(daemon)
 add_subdirectory(bindings)
 add_subdirectory(sim)
+add_subdirectory(docs/man)
 # The tests (and the benchmark programs under tests/bench) need GoogleTest, which `make test`
 # and `make bench` install (tools/deps/test.txt); a plain `make` or `make demo` does not.
 if(BIMPROJ_BUILD_TESTS)

@@ -100,3 +100,23 @@ def test_host_lock_pins_every_runtime_dependency_with_a_hash() -> None:
     for d in deps:
         name = re.split(r"[<>=!~ ]", d)[0].lower()
         assert lock.get(name) == pins.get(name), (name, lock.get(name), pins.get(name))
+
+
+def test_every_lintian_override_is_explained_and_no_program_lacks_a_man_page() -> None:
+    """Each override sits under a comment that says why (a run of overrides may share one); none
+    excuses a missing man page any more: the build makes them (docs/man/, test_man_pages.py)."""
+    unexplained, manpage = [], []
+    for f in sorted(DEB.glob("*.lintian-overrides")):
+        explained = False
+        for n, ln in enumerate(f.read_text().splitlines(), 1):
+            if ln.startswith("#"):
+                explained = True
+            elif not ln.strip():
+                explained = False
+            else:
+                if not explained:
+                    unexplained.append(f"{f.name}:{n}")
+                if "no-manual-page" in ln:
+                    manpage.append(f"{f.name}:{n}")
+    assert not unexplained, unexplained
+    assert not manpage, manpage

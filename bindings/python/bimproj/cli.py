@@ -512,8 +512,16 @@ def _cmd_replay(args: argparse.Namespace) -> int:
     return EXIT_OK
 
 
+def _exit_status_help() -> str:
+    """The exit codes of this module's docstring, for --help (bimproj(1) is made from --help, so
+    the codes have one home)."""
+    doc = __doc__ or ""
+    i = doc.find("Exit codes:")
+    return " ".join(doc[i:].replace("``", "").split()) if i >= 0 else ""
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(prog="bimproj", description="bimproj planning host tools")
+    p = argparse.ArgumentParser(prog="bimproj", description="bimproj planning host tools", epilog=_exit_status_help())
     p.add_argument("--version", action="version", version=f"bimproj {bimproj.__version__}")
     sub = p.add_subparsers(dest="command", metavar="COMMAND")
     sm = sub.add_parser("sitemap", help="inspect site-map files")

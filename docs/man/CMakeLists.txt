@@ -1,0 +1,68 @@
+# SPDX-License-Identifier: Apache-2.0
+# Man pages, made at build time from the programs themselves so they cannot drift from them:
+# bimprojd(8), bimproj(1) and bimproj-sim(1) by help2man from each program's --help (and each
+# subcommand's; tools/gen-man.py, the .h2m files here add files, environment, see also), and
+# bimprojd.conf(5) from the shipped config/bimprojd.conf and its comments (tools/gen-conf-man.py).
+# help2man is in the build set (tools/deps/build.txt); without it there are no pages.
+find_program(HELP2MAN help2man)
+if(HELP2MAN)
+  set(_man_default ON)
+else()
+  set(_man_default OFF)
+  message(STATUS "help2man not found: no man pages (make installs it, tools/deps/build.txt)")
+endif()
+# OFF still defines the `man` target when help2man is there, out of the default build: the
+# Debian build makes the pages after the host venv is installed (debian/rules), because
+# `bimproj --help` needs the host's Python packages.
+option(BIMPROJ_MANPAGES "Make the man pages in the default build (help2man)" ${_man_default})
+if(NOT HELP2MAN)
+  return()
+endif()
+
+set(_dir ${CMAKE_BINARY_DIR}/man)
+set(_tools ${PROJECT_SOURCE_DIR}/tools)
+file(GLOB _bimproj_py CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bindings/python/bimproj/cli.py
+     ${PROJECT_SOURCE_DIR}/bindings/python/bimproj/__init__.py)
+file(GLOB _sim_py CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/sim/bimproj_sim/__main__.py)
+set(_pages)
+# The programs as the build tree runs them; the wrappers use $BIMPROJ_PYTHON when it is set.
+foreach(_p bimprojd:8 bimproj:1 bimproj-sim:1)
+  string(REPLACE ":" ";" _p "${_p}")
+  list(GET _p 0 _name)
+  list(GET _p 1 _sec)
+  if(_name STREQUAL "bimprojd")
+    set(_exe $<TARGET_FILE:bimprojd>)
+    set(_deps bimprojd)
+  elseif(_name STREQUAL "bimproj")
+    set(_exe ${CMAKE_BINARY_DIR}/bin/bimproj)
+    set(_deps bimproj bimproj_lcmtypes_gen ${_bimproj_py})
+  else()
+    set(_exe ${CMAKE_BINARY_DIR}/bin/bimproj-sim)
+    set(_deps bimproj bimproj_lcmtypes_gen ${_sim_py} ${_bimproj_py})
+  endif()
+  add_custom_command(
+    OUTPUT ${_dir}/${_name}.${_sec}
+    COMMAND ${CMAKE_COMMAND} -E make_directory ${_dir}
+    COMMAND ${BIMPROJ_PYTHON} ${_tools}/gen-man.py --help2man ${HELP2MAN}
+            --include ${CMAKE_CURRENT_SOURCE_DIR}/${_name}.h2m --out ${_dir}/${_name}.${_sec} ${_exe}
+    DEPENDS ${_deps} ${CMAKE_CURRENT_SOURCE_DIR}/${_name}.h2m ${_tools}/gen-man.py
+    COMMENT "Man page ${_name}(${_sec}) from ${_name} --help"
+    VERBATIM)
+  list(APPEND _pages ${_dir}/${_name}.${_sec})
+  install(FILES ${_dir}/${_name}.${_sec} DESTINATION ${CMAKE_INSTALL_MANDIR}/man${_sec} COMPONENT man OPTIONAL)
+endforeach()
+add_custom_command(
+  OUTPUT ${_dir}/bimprojd.conf.5
+  COMMAND ${CMAKE_COMMAND} -E make_directory ${_dir}
+  COMMAND ${BIMPROJ_PYTHON} ${_tools}/gen-conf-man.py --version ${PROJECT_VERSION}
+          --out ${_dir}/bimprojd.conf.5 ${PROJECT_SOURCE_DIR}/config/bimprojd.conf
+  DEPENDS ${PROJECT_SOURCE_DIR}/config/bimprojd.conf ${_tools}/gen-conf-man.py
+  COMMENT "Man page bimprojd.conf(5) from config/bimprojd.conf"
+  VERBATIM)
+list(APPEND _pages ${_dir}/bimprojd.conf.5)
+install(FILES ${_dir}/bimprojd.conf.5 DESTINATION ${CMAKE_INSTALL_MANDIR}/man5 COMPONENT man OPTIONAL)
+if(BIMPROJ_MANPAGES)
+  add_custom_target(man ALL DEPENDS ${_pages})
+else()
+  add_custom_target(man DEPENDS ${_pages})
+endif()
