@@ -59,7 +59,15 @@ if(Java_FOUND AND BIMPROJ_LCM_JAR)
     COMMENT "Generating the LCM types jar for lcm-spy"
     VERBATIM)
   add_custom_target(bimproj_lcmtypes_java ALL DEPENDS ${BIMPROJ_TYPES_JAR})
-  install(FILES ${BIMPROJ_TYPES_JAR} DESTINATION ${CMAKE_INSTALL_DATADIR}/java)
+  # Debian's Java policy: a public jar carries its version, and the plain name is a symlink to it
+  # (what CLASSPATH names, so it survives upgrades).
+  set(_jar bimproj-lcmtypes-${PROJECT_VERSION}.jar)
+  install(FILES ${BIMPROJ_TYPES_JAR} DESTINATION ${CMAKE_INSTALL_DATADIR}/java RENAME ${_jar})
+  install(CODE "
+    set(_dir \"\$ENV{DESTDIR}\${CMAKE_INSTALL_PREFIX}/${CMAKE_INSTALL_DATADIR}/java\")
+    file(CREATE_LINK ${_jar} \"\${_dir}/bimproj-lcmtypes.jar\" SYMBOLIC)
+    message(STATUS \"Installing: \${_dir}/bimproj-lcmtypes.jar -> ${_jar}\")
+  ")
   message(STATUS "lcm-spy types jar: ${BIMPROJ_TYPES_JAR} (javac ${Java_JAVAC_EXECUTABLE}, ${BIMPROJ_LCM_JAR})")
 else()
   message(STATUS "lcm-spy types jar: not built (needs a JDK and lcm.jar: apt-get install default-jdk-headless liblcm-java)")
