@@ -8,7 +8,8 @@
 #            in a chroot), `bimprojd --config ... --check-config` accepts the installed conffile;
 #   host:    apt install ./bimproj-host -> `bimproj-sim setup` + `bimproj plan` on the shipped
 #            lab scenario's model write a plan;
-#   dev:     apt install ./libbimproj-dev -> pkg-config finds the library.
+#   dev:     apt install ./libbimproj-dev -> pkg-config finds the library;
+#   and each package's man pages are installed.
 # Needs root (chroot, mounts) and the Debian mirror; takes minutes. The minbase tarball is
 # cached in $1/bookworm-minbase.tar.gz.
 set -euo pipefail
@@ -62,6 +63,10 @@ in_root /usr/bin/bimprojd --config /etc/bimproj/bimprojd.conf --check-config ||
 in_root dpkg-query -W -f='${Conffiles}\n' bimproj-payload | grep -q /etc/bimproj/bimprojd.conf ||
   { say "FAIL: /etc/bimproj/bimprojd.conf is not a conffile"; exit 1; }
 
+for page in man8/bimprojd.8 man5/bimprojd.conf.5; do
+  in_root test -s /usr/share/man/$page.gz || { say "FAIL: no /usr/share/man/$page.gz"; exit 1; }
+done
+
 say "host: apt install bimproj-host"
 in_root apt-get install -y -q --no-install-recommends "$(deb bimproj-host)" >> "$debs/package-test.log" 2>&1 ||
   { tail -30 "$debs/package-test.log" >&2; exit 1; }
@@ -72,9 +77,12 @@ mapfile -t plan < <(python3 -c 'import json,sys; print("\n".join(json.load(open(
 [ "${plan[0]}" = /usr/bin/bimproj ] || { say "FAIL: the plan command runs ${plan[0]}, not the installed bimproj"; exit 1; }
 in_root "${plan[@]}" > "$debs/package-test-plan.json" || { say "FAIL: bimproj plan on the lab model"; exit 1; }
 in_root test -s /tmp/lab/plan/plan.json || { say "FAIL: no plan.json written"; exit 1; }
+for page in man1/bimproj.1 man1/bimproj-sim.1; do
+  in_root test -s /usr/share/man/$page.gz || { say "FAIL: no /usr/share/man/$page.gz"; exit 1; }
+done
 
 say "dev: apt install libbimproj-dev"
 in_root apt-get install -y -q --no-install-recommends pkg-config "$(deb libbimproj-dev)" \
   >> "$debs/package-test.log" 2>&1 || { tail -30 "$debs/package-test.log" >&2; exit 1; }
 in_root pkg-config --exists --print-errors bimproj || { say "FAIL: pkg-config does not find bimproj"; exit 1; }
-say "OK: payload, host and dev packages install and work in a fresh Debian 12 minbase system"
+say "OK: payload, host and dev packages install and work in a fresh Debian 12 minbase system (${SECONDS} s)"
