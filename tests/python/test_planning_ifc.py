@@ -210,6 +210,48 @@ def test_lab_parameters_vary_the_model(tmp_path: Path) -> None:
 # ------------------------------------------------------------------------------------ cache
 
 
+@pytest.mark.parametrize("variant", ["lab", "rooms", "storeys", "in_space"])
+def test_bulk_metadata_is_element_meta(variant: str, tmp_path: Path) -> None:
+    """MetaReader (the relations read once, by type) answers what element_meta (IfcOpenShell's
+    per-element lookups) does for every product, and finds each space's storey as _storey_of."""
+    import ifcopenshell
+    from bimproj.planning.ifcmodel import MetaReader, _storey_of, element_meta
+    from bimproj.planning.storeymodel import StoreyParams, generate_storeys
+
+    path = tmp_path / f"{variant}.ifc"
+    if variant == "lab":
+        generate_lab(path, LabParams())  # a door and a window in openings, typed sockets
+    elif variant == "rooms":
+        generate_lab(path, LabParams(slab_types=("BASESLAB", "ROOF"), ceiling_diffusers=((1.5, 3.5),),
+                                     heaters=(("west", 3.5, 0.05),)))
+    else:
+        generate_storeys(path, StoreyParams(storeys=3, items_in_space=variant == "in_space", suspended_ceiling=True,
+                                            name=variant))
+    f = ifcopenshell.open(str(path))
+    r = MetaReader(f)
+    products = f.by_type("IfcProduct")
+    got = [r.meta(p) for p in products]
+    assert got == [element_meta(p) for p in products]
+    if variant == "in_space":
+        assert any(m["space_guid"] for m in got)  # the case the container's space is for
+    spaces = f.by_type("IfcSpace")
+    assert [r.storey_of(s) for s in spaces] == [_storey_of(s) for s in spaces]
+    assert variant in ("lab", "rooms") or all(r.storey_of(s) is not None for s in spaces)
+
+
+def test_bulk_metadata_of_the_shared_models(shared_ifc: Path) -> None:
+    """The same on the shared real models: IFC2X3 among them, where a port listed in a
+    containment has no ContainedInStructure, and typed and aggregated elements."""
+    import ifcopenshell
+    from bimproj.planning.ifcmodel import MetaReader, element_meta
+
+    for name in ("AC20-FZK-Haus.ifc", "3rooms_Heater_AirTerminal_Table_with_SB.ifc", "Elektro_080729.Ifc"):
+        f = ifcopenshell.open(str(shared_ifc / name))
+        r = MetaReader(f)
+        products = f.by_type("IfcProduct")
+        assert [r.meta(p) for p in products] == [element_meta(p) for p in products], name
+
+
 def test_tessellation_cache_is_reused_and_keyed_by_content(tmp_path: Path) -> None:
     path = tmp_path / "lab.ifc"
     generate_lab(path)

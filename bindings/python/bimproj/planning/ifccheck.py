@@ -125,10 +125,12 @@ def _ids(ids: list[int]) -> str:
     return s + (f" and {len(ids) - SHOWN} more" if len(ids) > SHOWN else "")
 
 
-def problems(path: Path, parsed_ids: tuple[int, ...], unit_scale: float | None = None) -> str | None:
+def problems(path: Path, parsed_ids: tuple[int, ...], unit_scale: float | None = None,
+             scanned: StepScan | None = None) -> str | None:
     """One line naming what is cut, missing or absurd, or None when the file is whole.
-    ``unit_scale`` (m per file unit) bounds the coordinates; None checks them in metres."""
-    s = scan(path)
+    ``unit_scale`` (m per file unit) bounds the coordinates; None checks them in metres.
+    ``scanned``: ``scan(path)`` when the caller has it already (it scans while the file parses)."""
+    s = scanned if scanned is not None else scan(path)
     parts = []
     if s.nonfinite:
         cls = _classes(s.data, set(s.nonfinite[:SHOWN]))

@@ -18,7 +18,8 @@ import json
 import os
 import sys
 import time
-from collections.abc import Iterable, Iterator
+from collections.abc import Iterable, Iterator, Sequence
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
@@ -27,7 +28,7 @@ import numpy as np
 import numpy.typing as npt
 
 from .errors import ModelFormatError, ModelNotFoundError, UnknownGuidError
-from .ifccheck import header_schema, problems
+from .ifccheck import header_schema, problems, scan
 
 SUPPORTED_SCHEMAS = ("IFC2X3", "IFC4", "IFC4X3")
 CACHE_FORMAT = 2  #: 2: elements carry space_guid; the model carries its IfcSpaces (floors.py)
@@ -81,11 +82,17 @@ def open_ifc(path: str | os.PathLike[str]) -> Any:
     w = ios.ifcopenshell_wrapper
     # Parse through the wrapper and check good() ourselves: ifcopenshell.open() raises from inside
     # file.__init__, and the half-built object's __del__ then prints a KeyError at exit (0.8.4).
-    try:
-        raw = w.open(str(p.absolute()))
-    except Exception as e:
-        msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-        raise ModelFormatError(f"{p}: cannot parse IFC: {msg}") from None
+    # The file's own checks (ifccheck.scan: its text once over) run on a second thread while
+    # IfcOpenShell parses, which releases the GIL: on the bench's tower the scan took 0.2 s of
+    # an uncached plan on this 2-core VM, and the parse leaves the other core idle.
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        scanned = pool.submit(scan, p)
+        try:
+            raw = w.open(str(p.absolute()))
+        except Exception as e:
+            msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+            raise ModelFormatError(f"{p}: cannot parse IFC: {msg}") from None
+        text_scan = scanned.result()
     status = raw.good()
     if not status:
         code = status.value()
@@ -106,7 +113,7 @@ def open_ifc(path: str | os.PathLike[str]) -> Any:
     if schema not in SUPPORTED_SCHEMAS:
         raise ModelFormatError(f"{p}: IFC schema {f.schema} is not supported ({', '.join(SUPPORTED_SCHEMAS)})")
     length_unit = _length_unit(f)
-    bad = problems(p, f.wrapped_data.entity_names(), unit_scale(f) if length_unit is not None else None)
+    bad = problems(p, f.wrapped_data.entity_names(), unit_scale(f) if length_unit is not None else None, text_scan)
     if bad is not None:  # refuse rather than plan part of a building without a word
         raise ModelFormatError(f"{p}: {bad}")
     if not f.by_type("IfcProject"):
@@ -278,17 +285,19 @@ class Space:
 _UNSET = object()
 
 
-def _storey_of(el: Any, container: Any = _UNSET) -> Any:
-    """The storey of ``el``; ``container``: its ue.get_container when the caller has it already."""
+def _storey_of(el: Any, container: Any = _UNSET, container_of: Any = None) -> Any:
+    """The storey of ``el``; ``container``: its ue.get_container when the caller has it already;
+    ``container_of``: a stand-in for ue.get_container (the bulk reader's, same answers)."""
     import ifcopenshell.util.element as ue
 
+    get_container = container_of or ue.get_container
     cur = el
     for step in range(16):  # containment/aggregation chains are short; the bound guards cycles
         if cur is None:
             return None
         if cur.is_a("IfcBuildingStorey"):
             return cur
-        nxt = container if step == 0 and container is not _UNSET else ue.get_container(cur)
+        nxt = container if step == 0 and container is not _UNSET else get_container(cur)
         if nxt is None:
             nxt = ue.get_aggregate(cur)
         if nxt is None and cur.is_a("IfcElement"):
@@ -322,13 +331,154 @@ def element_meta(el: Any) -> dict[str, str]:
     }
 
 
-def storeys_of(f: Any, scale: float) -> list[Storey]:
+def _type_predefined(t: Any) -> Any:
+    """What ue.get_predefined_type takes from an element's type object ``t`` (it comes first):
+    its PredefinedType, USERDEFINED meaning its custom ElementType / ProcessType; None when the
+    type gives none (or NOTDEFINED) and the element's own PredefinedType / ObjectType decide."""
+    pt = getattr(t, "PredefinedType", None)
+    if pt == "USERDEFINED" or not pt:
+        pt = getattr(t, "ElementType", ...)
+        if pt is ...:
+            pt = getattr(t, "ProcessType", None)
+    return pt if pt and pt != "NOTDEFINED" else None
+
+
+class MetaReader:
+    """:func:`element_meta` for every element of one file, with the same answers.
+
+    element_meta asks IfcOpenShell per element for its type (an inverse lookup, twice: once more
+    for the predefined type) and its container (another), then walks to the storey: 0.96 s for
+    the 1,253 products of the bench's 125-storey tower on this 2-core VM (shared, load ~10),
+    against 0.21 s here. Here the containment and type relations are read once, by type
+    (``file.by_type``), and each container's storey and each type object's class, name and
+    predefined type are worked out once, not once per element."""
+
+    def __init__(self, f: Any) -> None:
+        self._schema = str(f.schema).upper()
+        # ContainedInStructure[0] / IsTypedBy[0] (IFC2X3: the first IfcRelDefinesByType of
+        # IsDefinedBy): the first relation naming the element, in file order, as the inverses list them
+        self._contained: dict[int, Any] = {}
+        for rel in f.by_type("IfcRelContainedInSpatialStructure"):
+            st = rel.RelatingStructure
+            for e in rel.RelatedElements or ():
+                self._contained.setdefault(e.id(), st)
+        self._typed: dict[int, Any] = {}
+        self._typed_by = "IsDefinedBy" if self._schema == "IFC2X3" else "IsTypedBy"
+        for rel in f.by_type("IfcRelDefinesByType"):
+            t = rel.RelatingType
+            for o in rel.RelatedObjects or ():
+                self._typed.setdefault(o.id(), t)
+        self._inverses: dict[str, frozenset[str]] = {}  # class -> names of its inverse attributes
+        self._container: dict[int, Any] = {}  # id -> ue.get_container
+        self._storey: dict[int, tuple[str, str, str]] = {}  # container id -> storey GlobalId, Name; space GlobalId
+        self._type: dict[int, tuple[str, str, Any]] = {}  # type id -> class, Name, _type_predefined
+
+    def _has_inverse(self, cls: str, name: str) -> bool:
+        """Whether ``cls`` has the inverse attribute ``name``: ue reads relations through them
+        (an IFC2X3 IfcPort may be listed in a containment yet has no ContainedInStructure)."""
+        inv = self._inverses.get(cls)
+        if inv is None:
+            try:
+                decl = _ifcopenshell().ifcopenshell_wrapper.schema_by_name(self._schema).declaration_by_name(cls)
+                inv = frozenset(a.name() for a in decl.all_inverse_attributes())
+            except Exception:
+                inv = frozenset()
+            self._inverses[cls] = inv
+        return name in inv
+
+    def container(self, el: Any) -> Any:
+        """ue.get_container(el): the direct spatial container, else that of its parent
+        (aggregate, nest, filled opening, voided element)."""
+        i = el.id()
+        if i in self._container:
+            return self._container[i]
+        c = self._contained.get(i, _UNSET) if self._has_inverse(el.is_a(), "ContainedInStructure") else _UNSET
+        if c is _UNSET:
+            import ifcopenshell.util.element as ue
+
+            self._container[i] = None  # a cycle of parents ends here instead of recursing forever
+            parent = ue.get_aggregate(el) or ue.get_nest(el) or ue.get_filled_void(el) or ue.get_voided_element(el)
+            c = self.container(parent) if parent else None
+        self._container[i] = c
+        return c
+
+    def storey_of(self, el: Any) -> Any:
+        """:func:`_storey_of` with this reader's containers."""
+        return _storey_of(el, container_of=self.container)
+
+    def meta(self, el: Any) -> dict[str, str]:
+        """element_meta(el)."""
+        cls = el.is_a()
+        schema = self._schema
+        if class_is(schema, cls, "IfcTypeObject"):  # as ue.get_type
+            t = el
+        else:
+            t = self._typed.get(el.id()) if self._has_inverse(cls, self._typed_by) else None
+        c = self.container(el)
+        if c is None or class_is(schema, cls, "IfcBuildingStorey"):
+            st = _storey_of(el, c, self.container)
+            sg, sn = (str(st.GlobalId), str(st.Name or "")) if st is not None else ("", "")
+            sp = str(c.GlobalId) if c is not None and c.is_a("IfcSpace") else ""
+        else:
+            # walked from the container on (el is no storey): the same for every element in it
+            hit = self._storey.get(c.id())
+            if hit is None:
+                st = _storey_of(el, c, self.container)
+                sg, sn = (str(st.GlobalId), str(st.Name or "")) if st is not None else ("", "")
+                hit = self._storey[c.id()] = (sg, sn, str(c.GlobalId) if c.is_a("IfcSpace") else "")
+            sg, sn, sp = hit
+        if t is not None:
+            ti = self._type.get(t.id())
+            if ti is None:
+                ti = self._type[t.id()] = (t.is_a(), str(t.Name or ""), _type_predefined(t))
+            tcls, tname, pt = ti
+        else:
+            tcls, tname, pt = "", "", None
+        if pt is None:  # none from the type: the element's own
+            pt = getattr(el, "PredefinedType", None)
+            if pt == "USERDEFINED" or not pt:
+                pt = getattr(el, "ObjectType", None)
+        return {
+            "guid": str(el.GlobalId),
+            "ifc_class": cls,
+            "name": str(el.Name or ""),
+            "predefined_type": str(pt or ""),
+            "type_class": tcls,
+            "type_name": tname,
+            "storey_guid": sg,
+            "storey": sn,
+            "space_guid": sp,
+        }
+
+
+def _local_placements() -> Any:
+    """ifcopenshell.util.placement.get_local_placement with each placement's matrix computed once:
+    every storey sits in the building's placement, which sits in the site's, and the library
+    walks that chain again for each of them (0.19 s for the 125 storeys of the bench's tower on
+    this 2-core VM under load, 0.06 s with the memo)."""
     import ifcopenshell.util.placement as up
 
+    memo: dict[int, Any] = {}
+
+    def get(pl: Any) -> Any:
+        if pl is None:
+            return np.eye(4)
+        hit = memo.get(pl.id())
+        if hit is None:
+            rel_to = pl.PlacementRelTo
+            parent = np.eye(4) if rel_to is None else get(rel_to)
+            hit = memo[pl.id()] = np.dot(parent, up.get_axis2placement(pl.RelativePlacement))
+        return hit
+
+    return get
+
+
+def storeys_of(f: Any, scale: float) -> list[Storey]:
+    placement = _local_placements()
     out = []
     for st in f.by_type("IfcBuildingStorey"):
         if st.ObjectPlacement is not None:
-            z = float(up.get_local_placement(st.ObjectPlacement)[2, 3]) * scale
+            z = float(placement(st.ObjectPlacement)[2, 3]) * scale
         else:
             z = float(st.Elevation or 0.0) * scale
         out.append(Storey(str(st.GlobalId), str(st.Name or ""), z))
@@ -415,6 +565,18 @@ def _meshes(it: Any, f: Any) -> Iterator[tuple[Any, npt.NDArray[np.float64], npt
             return
 
 
+def _has_shapes(f: Any, excl: Sequence[str], bar: Progress) -> bool:
+    """Whether any product not of the classes ``excl`` has a representation; when ``bar`` is
+    shown, it is given their count as its total. Only the bar needs the count: testing every
+    product's representation cost 0.13 s of an uncached plan of the bench's 1,001-element tower
+    (this 2-core VM, under load), so without a bar the test stops at the first product found."""
+    shaped = (p for p in f.by_type("IfcProduct") if p.Representation is not None and not any(p.is_a(c) for c in excl))
+    if bar.enabled:
+        bar.total = sum(1 for _ in shaped)
+        return bar.total > 0
+    return next(shaped, None) is not None
+
+
 def tessellate(f: Any, settings: TessellationSettings, progress: bool | None = None,
                label: str = "tessellating") -> list[Element]:
     """Run the multi-core geometry iterator once over every product not excluded."""
@@ -422,11 +584,9 @@ def tessellate(f: Any, settings: TessellationSettings, progress: bool | None = N
 
     threads = settings.num_threads or os.cpu_count() or 1
     excl = [c for c in settings.exclude_classes if _schema_has(f, c)]
-    total = sum(1 for p in f.by_type("IfcProduct")
-                if p.Representation is not None and not any(p.is_a(c) for c in excl))
-    bar = Progress(label, total, progress)
+    bar = Progress(label, 0, progress)
     out: list[Element] = []
-    if total == 0:
+    if not _has_shapes(f, excl, bar):
         bar.close()
         return out
     it = geom.iterator(_geom_settings(settings), f, threads, exclude=excl) if excl else \
@@ -435,8 +595,9 @@ def tessellate(f: Any, settings: TessellationSettings, progress: bool | None = N
         ok = bool(it.initialize())
     except Exception as e:
         raise ModelFormatError(f"geometry iterator failed: {str(e).strip().splitlines()[0] if str(e).strip() else e}") from None
+    meta = MetaReader(f)
     for el, v, t in _meshes(it, f) if ok else ():
-        out.append(Element(vertices=v, triangles=t, **element_meta(el)))
+        out.append(Element(vertices=v, triangles=t, **meta.meta(el)))
         bar.update(len(out))
     bar.close()
     out.sort(key=lambda e: e.guid)  # thread completion order is not deterministic
@@ -460,8 +621,9 @@ def tessellate_spaces(f: Any, settings: TessellationSettings) -> list[Space]:
         ok = bool(it.initialize())
     except Exception:
         return []  # spaces only refine floors; a model whose spaces do not tessellate still plans
+    meta = MetaReader(f)
     for sp, v, t in _meshes(it, f) if ok else ():
-        st = _storey_of(sp)
+        st = meta.storey_of(sp)
         out.append(Space(str(sp.GlobalId), str(sp.Name or ""), str(st.GlobalId) if st is not None else "", v, t))
     out.sort(key=lambda s: s.guid)
     return out
@@ -481,23 +643,22 @@ def tessellate_all(f: Any, settings: TessellationSettings, progress: bool | None
         return tessellate(f, settings, progress, label), tessellate_spaces(f, settings)
     excl = [c for c in excl if c != "IfcSpace"]
     threads = settings.num_threads or os.cpu_count() or 1
-    total = sum(1 for p in f.by_type("IfcProduct")
-                if p.Representation is not None and not any(p.is_a(c) for c in excl))
-    if total == 0:
+    bar = Progress(label, 0, progress)
+    if not _has_shapes(f, excl, bar):
         return [], []
-    bar = Progress(label, total, progress)
     out: list[Element] = []
     spaces: list[Space] = []
     try:
         it = geom.iterator(_geom_settings(settings), f, threads, exclude=excl) if excl else \
             geom.iterator(_geom_settings(settings), f, threads)
         ok = bool(it.initialize())
+        meta = MetaReader(f)
         for el, v, t in _meshes(it, f) if ok else ():
             if el.is_a("IfcSpace"):
-                st = _storey_of(el)
+                st = meta.storey_of(el)
                 spaces.append(Space(str(el.GlobalId), str(el.Name or ""), str(st.GlobalId) if st is not None else "", v, t))
             else:
-                out.append(Element(vertices=v, triangles=t, **element_meta(el)))
+                out.append(Element(vertices=v, triangles=t, **meta.meta(el)))
             bar.update(len(out) + len(spaces))
     except Exception:
         bar.close()
