@@ -38,3 +38,35 @@ def test_lab_plan_picture(tmp_path: Path) -> None:
     assert Image.open(tmp_path / "plan.png").size == img.image.size
     with pytest.raises(ValueError):
         render_plan([], [])
+
+
+def test_overdrawn_segments_are_drawn_once_with_the_same_picture(tmp_path: Path) -> None:
+    """render_plan draws each distinct wall segment once (the last copy): stacked storeys repeat
+    every segment, and the picture must be the one drawing every copy in order gives — here with
+    door and window segments drawn between copies of the walls they overlap."""
+    import dataclasses
+
+    import numpy as np
+    from bimproj import Label
+    from PIL import Image, ImageDraw
+
+    _, truth = generate_lab(tmp_path / "lab.ifc", LabParams())
+    b = build_site_map(load_model(tmp_path / "lab.ifc"))
+    lifted = [dataclasses.replace(s, rings=tuple(r + [0.0, 0.0, 3.2] for r in s.rings)) for s in b.surfaces]
+    # the doors and windows, storeys 0 and 1 (whose walls cover them), the doors and windows
+    # again: drawing only the first copy of each would leave the walls on top
+    openings = [s for s in b.surfaces if s.label in (Label.DOOR, Label.WINDOW)]
+    surfaces = openings + list(b.surfaces) + lifted + openings
+    img = render_plan(surfaces, [])
+    ref = Image.new("RGB", img.image.size, (255, 255, 255))
+    d = ImageDraw.Draw(ref)
+    colour = {Label.DOOR: DOOR, Label.WINDOW: WINDOW}
+    for s in surfaces:  # every copy, in order: what render_plan drew before it skipped any
+        if abs(s.normal[2]) >= 0.2:
+            continue
+        ring = s.rings[0][:, :2]
+        t = ring @ np.array([-s.normal[1], s.normal[0]])
+        a, c = ring[int(np.argmin(t))], ring[int(np.argmax(t))]
+        d.line([img.pixel(*a), img.pixel(*c)], fill=colour.get(s.label, WALL), width=max(1, int(img.px_per_m * 0.05)))
+    assert np.array_equal(np.asarray(img.image), np.asarray(ref))
+    assert (np.asarray(img.image) == DOOR).all(axis=2).any() and (np.asarray(img.image) == WINDOW).all(axis=2).any()

@@ -88,13 +88,27 @@ def render_plan(surfaces: Sequence[SurfaceRecord], objects: Iterable[Element] = 
     if region is not None:
         d.polygon([img.pixel(float(x), float(y)) for x, y in np.asarray(region, float)[:, :2]], fill=REGION)
     colour = {Label.DOOR: DOOR, Label.WINDOW: WINDOW}
+    # Each face's segment, drawn once: the faces of identical storeys fall on the same segments
+    # (125 times over in the bench's tower), and a segment drawn again later covers every pixel
+    # the earlier copy did, so only the last copy of each is drawn — the same picture.
+    seg_of: dict[tuple[bytes, bytes], tuple[tuple[int, int], tuple[int, int]]] = {}
+    segments: dict[tuple[tuple[int, int], tuple[int, int], tuple[int, int, int]], None] = {}
     for s in vertical:
         ring = s.rings[0][:, :2]
-        # a vertical face seen from above is a segment: its two extreme points along the face
-        axis = np.array([-s.normal[1], s.normal[0]])
-        t = ring @ axis
-        a, b = ring[int(np.argmin(t))], ring[int(np.argmax(t))]
-        d.line([img.pixel(*a), img.pixel(*b)], fill=colour.get(s.label, WALL), width=max(1, int(scale * 0.05)))
+        key = (ring.tobytes(), s.normal[:2].tobytes())
+        seg = seg_of.get(key)
+        if seg is None:
+            # a vertical face seen from above is a segment: its two extreme points along the face
+            axis = np.array([-s.normal[1], s.normal[0]])
+            t = ring @ axis
+            a, b = ring[int(np.argmin(t))], ring[int(np.argmax(t))]
+            seg = seg_of[key] = (img.pixel(*a), img.pixel(*b))
+        k = (*seg, colour.get(s.label, WALL))
+        segments.pop(k, None)  # moved to the end: drawn where its last copy was
+        segments[k] = None
+    width = max(1, int(scale * 0.05))
+    for a_px, b_px, fill in segments:
+        d.line([a_px, b_px], fill=fill, width=width)
     for e in objs:
         (x0, y0), (x1, y1) = e.vertices[:, :2].min(axis=0), e.vertices[:, :2].max(axis=0)
         p0, p1 = img.pixel(x0, y1), img.pixel(x1, y0)
