@@ -42,6 +42,8 @@ WALKABLE_TILT_DEG = 10.0
 _COS_WALKABLE = math.cos(math.radians(WALKABLE_TILT_DEG))
 #: An item resting on the floor has its bottom on the surface: this much above still counts [m].
 _ON_SURFACE = 0.02
+#: Heights interpolated over a triangle stay within its corners' to far better than this [m].
+_Z_MARGIN = 1e-6
 
 
 @dataclass(frozen=True)
@@ -127,19 +129,33 @@ class FloorIndex:
         self.s = settings or FloorSettings()
         self.storeys: list[Storey] = sorted(model.storeys, key=lambda st: st.elevation)
         self._storey = {st.guid: st for st in self.storeys}
-        self._walk: list[_Surfaces] = []
+        # The walkable elements and the spaces with their height ranges; their faces are sorted
+        # out (_Surfaces.of) only when a query's height band reaches them: a plan asks for the
+        # floors of a few storeys, and building every face of the bench's 125-storey tower took
+        # longer than the queries themselves.
+        self._walk: list[tuple[Element, str, float, float]] = []
         for e in model.elements:
             src = walkable_source(e, is_a)
-            if src is not None:
-                s = _Surfaces.of(e.guid, src, e.vertices, e.triangles, up=True)
-                if s is not None:
-                    self._walk.append(s)
-        self._spaces: list[tuple[Space, _Surfaces, float, float]] = []
-        for sp in model.spaces:
-            s = _Surfaces.of(sp.guid, "space", sp.vertices, sp.triangles, up=False)
-            if s is not None:
-                self._spaces.append((sp, s, float(sp.vertices[:, 2].min()), float(sp.vertices[:, 2].max())))
+            if src is not None and len(e.vertices):
+                self._walk.append((e, src, float(e.vertices[:, 2].min()), float(e.vertices[:, 2].max())))
+        self._walk_surf: dict[int, _Surfaces | None] = {}
+        self._spaces: list[tuple[Space, float, float]] = [
+            (sp, float(sp.vertices[:, 2].min()), float(sp.vertices[:, 2].max())) for sp in model.spaces if len(sp.vertices)]
+        self._space_surf: dict[int, _Surfaces | None] = {}
         self._space_by_guid = {sp.guid: i for i, (sp, *_rest) in enumerate(self._spaces)}
+
+    def _walk_surfaces(self, i: int) -> _Surfaces | None:
+        if i not in self._walk_surf:
+            e, src, _, _ = self._walk[i]
+            self._walk_surf[i] = _Surfaces.of(e.guid, src, e.vertices, e.triangles, up=True)
+        return self._walk_surf[i]
+
+    def _space_surfaces(self, i: int) -> _Surfaces | None:
+        """The downward faces of space ``i``; None when it has none (such a space is no floor)."""
+        if i not in self._space_surf:
+            sp = self._spaces[i][0]
+            self._space_surf[i] = _Surfaces.of(sp.guid, "space", sp.vertices, sp.triangles, up=False)
+        return self._space_surf[i]
 
     def storey_of(self, e: Element) -> Storey | None:
         """The item's storey: its container, else the one whose elevation range holds its middle."""
@@ -175,8 +191,12 @@ class FloorIndex:
         x, y = self.probe(e, base_normals)
         top = float(hi[2]) + _ON_SURFACE
         band = self._band(st) if st is not None else (-math.inf, math.inf)
-        tops = sorted((float(z), s.guid, s.source) for s in self._walk for z in s.z_at(x, y)
-                      if band[0] <= z < band[1] and z <= top)
+        hi_z = min(band[1], top)
+        # a face's heights lie within its corners': an element wholly outside the band has none
+        # in it (the margin covers the interpolation's rounding)
+        near = [i for i, (_, _, zlo, zhi) in enumerate(self._walk) if zhi >= band[0] - _Z_MARGIN and zlo <= hi_z + _Z_MARGIN]
+        tops = sorted((float(z), s.guid, s.source) for i in near if (s := self._walk_surfaces(i)) is not None
+                      for z in s.z_at(x, y) if band[0] <= z < band[1] and z <= top)
         if tops:
             if st is None:
                 z, g, src = tops[-1]
@@ -198,14 +218,19 @@ class FloorIndex:
         lo, hi = e.bounds
         tol = 0.05  # items touch their room's boundary (a socket on the wall, a light on the ceiling)
         own = self._space_by_guid.get(e.space_guid)
+        if own is not None and self._space_surfaces(own) is None:
+            own = None  # a space with no downward face is no one's floor
         order = ([own] if own is not None else []) + [i for i in range(len(self._spaces)) if i != own]
         for i in order:
-            sp, surf, zmin, zmax = self._spaces[i]
+            sp, zmin, zmax = self._spaces[i]
             if i != own:
                 if st is not None and sp.storey_guid and sp.storey_guid != st.guid:
                     continue
                 if zmax < float(lo[2]) - tol or zmin > float(hi[2]) + tol:
                     continue
+            surf = self._space_surfaces(i)
+            if surf is None:
+                continue
             zs = surf.z_at(x, y)
             if len(zs):
                 return float(zs.min()), sp.guid
