@@ -105,6 +105,18 @@ def library_path() -> Path | None:
     return None
 
 
+def pointer(arr: Any, ctype: Any) -> Any:
+    """A C-contiguous numpy array's data as an argument for a ``POINTER(ctype)`` parameter.
+
+    ``arr.ctypes.data_as`` builds numpy's ctypes helper on every call, 17 us on this 2-core VM
+    against 2-3 us for a ctypes array over the same memory: the difference mattered for calls
+    made once per surface or element (thousands in a site map). A read-only or empty array
+    (``from_buffer`` takes neither) goes the first way."""
+    if arr.size and arr.flags.writeable and arr.flags.c_contiguous:
+        return (ctype * arr.size).from_buffer(arr)
+    return arr.ctypes.data_as(ctypes.POINTER(ctype))
+
+
 def check(status: int, detail: str = "") -> None:
     """Raise the matching :class:`BimprojError` for a non-zero status."""
     if status == Status.OK:

@@ -297,12 +297,12 @@ class Scene(n.OwnedHandle):
         t = np.asarray(triangles)
         if t.ndim != 2 or t.shape[1] != 3:
             n.check(n.Status.INVALID_ARGUMENT, f"triangles must have shape (M, 3), got {t.shape}")
-        if t.size and (t.min() < 0 or t.max() > 0xFFFFFFFF):
+        if t.size and t.dtype != np.uint32 and (t.min() < 0 or t.max() > 0xFFFFFFFF):  # uint32 is in range
             n.check(n.Status.OUT_OF_RANGE, "triangle indices must be in [0, 2^32)")
         t = np.ascontiguousarray(t, dtype=np.uint32)
         idx = ctypes.c_size_t()
-        self._check(_sc_add(self._h, guid.encode(), label.encode(), int(role), v.ctypes.data_as(_dp), v.shape[0],
-                            t.ctypes.data_as(n.c_uint32_p), t.shape[0], ctypes.byref(idx)))
+        self._check(_sc_add(self._h, guid.encode(), label.encode(), int(role), n.pointer(v, ctypes.c_double), v.shape[0],
+                            n.pointer(t, ctypes.c_uint32), t.shape[0], ctypes.byref(idx)))
         return idx.value
 
     def __len__(self) -> int:

@@ -162,11 +162,11 @@ class SiteMap(n.OwnedHandle):
         nr = 0
         if ring_start is not None:
             rs = np.ascontiguousarray(ring_start, dtype=np.uint32)
-            rings, nr = rs.ctypes.data_as(n.c_uint32_p), rs.size
+            rings, nr = n.pointer(rs, ctypes.c_uint32), rs.size
         idx = ctypes.c_size_t()
         self._check(
             _add_surface(
-                self._h, guid.encode(), ifc_class.encode(), int(label), v.ctypes.data_as(n.c_double_p),
+                self._h, guid.encode(), ifc_class.encode(), int(label), n.pointer(v, ctypes.c_double),
                 v.shape[0], rings, nr, float(plane_tol), ctypes.byref(idx),
             )
         )
@@ -433,7 +433,11 @@ def extract_planar_faces(meshes: Sequence[tuple[Any, Any]], *, weld_tol: float, 
     face_ring = np.ctypeslib.as_array(fr, (nf.value + 1,)).copy()
     ring_start = np.ctypeslib.as_array(rs, (nr.value + 1,)).copy()
     points = np.ctypeslib.as_array(pts, (npt_.value, 3)).copy()
+    # Python ints and floats for the per-face loop: numpy scalar indexing cost more than the
+    # extraction itself on a site map of thousands of faces
+    rs, fr, el = ring_start.tolist(), face_ring.tolist(), face_el.tolist()
+    offset, area = data[:, 3].tolist(), data[:, 4].tolist()
     for f in range(nf.value):
-        rings = [points[ring_start[r]:ring_start[r + 1]] for r in range(face_ring[f], face_ring[f + 1])]
-        out[int(face_el[f])].append((data[f, :3].copy(), float(data[f, 3]), rings, float(data[f, 4])))
+        rings = [points[rs[r]:rs[r + 1]] for r in range(fr[f], fr[f + 1])]
+        out[el[f]].append((data[f, :3].copy(), offset[f], rings, area[f]))
     return out

@@ -730,15 +730,16 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
     else:
         outcome = "no_targets"
     zone = work_zone(model, goals, items, float(cfg.raw["zone"]["margin"]))
+    site_id = site.site_map.site_id  # once: libbimproj hashes the whole map for it
     body = {
-        "site_id": site.site_map.site_id,
+        "site_id": site_id,
         "date": req.date.isoformat() if req.date else None,
         "items": items, "goals": goals,
         "zone": zone,  # the daemon holds its alignment to it: another zone is another plan
     }
     plan_id = hashlib.sha256(json.dumps(body, sort_keys=True).encode()).hexdigest()[:16]
     return {
-        "format": PLAN_FORMAT, "version": PLAN_VERSION, "plan_id": plan_id, "site_id": site.site_map.site_id,
+        "format": PLAN_FORMAT, "version": PLAN_VERSION, "plan_id": plan_id, "site_id": site_id,
         "frame": "bim", "units": {"length": "m", "angle": "rad"},
         "created": dt.datetime.now(dt.UTC).isoformat(timespec="seconds"),
         "model": {"file": model.path.name, "path": str(model.path.resolve()), "sha256": model.sha256,

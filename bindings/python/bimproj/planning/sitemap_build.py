@@ -222,7 +222,7 @@ def build_site_map(model: IfcModel, settings: SiteMapSettings | None = None, pro
     all_faces = planar_faces_of([e for e, _ in structural], s, num_threads)
     for i, (e, kind) in enumerate(structural):
         for nrm, off, rings, area in all_faces[i]:
-            z = float(np.mean(rings[0][:, 2]))
+            z = float(rings[0][:, 2].sum() / len(rings[0]))  # np.mean's sum and division, without its overhead
             lab = label_face(kind, e, nrm, z, storey_z, s)
             if lab == Label.OTHER and not s.keep_other:
                 continue
@@ -246,8 +246,10 @@ def build_site_map(model: IfcModel, settings: SiteMapSettings | None = None, pro
         if why is not None:
             hidden.append((e.guid, why))
             continue
-        verts = np.concatenate(rings)
-        starts = [int(x) for x in np.cumsum([0] + [len(r) for r in rings[:-1]])]
+        verts = np.concatenate(rings) if len(rings) > 1 else rings[0]
+        starts = [0]
+        for r in rings[:-1]:  # a list sum, not np.cumsum: 30 us a call on tiny lists, 2,255 calls on the tower
+            starts.append(starts[-1] + len(r))
         try:
             m.add_surface(e.guid, lab, verts, ifc_class=e.ifc_class, ring_start=starts,
                           plane_tol=max(0.01, 2 * s.plane_tol))
