@@ -74,8 +74,11 @@ def case(name: str, model: Path, tmp: Path, reps_cold: int, reps_warm: int, **se
     cold, peer, peer_sp = [], [], []
     timing: dict[str, list[float]] = {}
     for k in range(reps_cold):
-        peer.append(iterator_run(model))  # interleaved: all three see the same machine load
-        peer_sp.append(iterator_run(model, with_spaces=True))
+        # interleaved, so all three see the same machine load, and in turn first and last, so
+        # neither side always runs after the other (page cache, a load that builds up)
+        if k % 2 == 0:
+            peer.append(iterator_run(model))
+            peer_sp.append(iterator_run(model, with_spaces=True))
         cache = tmp / f"{name}-cold-{k}"  # a new cache every time: parse + tessellate + site map
         t = time.perf_counter()
         try:
@@ -85,6 +88,9 @@ def case(name: str, model: Path, tmp: Path, reps_cold: int, reps_warm: int, **se
         except PlanningError:
             pass
         cold.append(time.perf_counter() - t)
+        if k % 2 == 1:
+            peer_sp.append(iterator_run(model, with_spaces=True))
+            peer.append(iterator_run(model))
     warm_cache = tmp / f"{name}-warm"
     _run(PlanRequest(model, tmp / f"{name}-out", cache_dir=warm_cache, **sel))  # fill
     warm, outcome = [], ""
