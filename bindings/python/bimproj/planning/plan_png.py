@@ -103,9 +103,9 @@ def render_plan(surfaces: Sequence[SurfaceRecord], objects: Iterable[Element] = 
             t = ring @ axis
             a, b = ring[int(np.argmin(t))], ring[int(np.argmax(t))]
             seg = seg_of[key] = (img.pixel(*a), img.pixel(*b))
-        k = (*seg, colour.get(s.label, WALL))
-        segments.pop(k, None)  # moved to the end: drawn where its last copy was
-        segments[k] = None
+        drawn = (*seg, colour.get(s.label, WALL))
+        segments.pop(drawn, None)  # moved to the end: drawn where its last copy was
+        segments[drawn] = None
     width = max(1, int(scale * 0.05))
     for a_px, b_px, fill in segments:
         d.line([a_px, b_px], fill=fill, width=width)
