@@ -369,6 +369,7 @@ class MetaReader:
             for o in rel.RelatedObjects or ():
                 self._typed.setdefault(o.id(), t)
         self._inverses: dict[str, frozenset[str]] = {}  # class -> names of its inverse attributes
+        self._arg: dict[tuple[str, str], Any] = {}  # (class, attribute) -> its index, None if it has none
         self._container: dict[int, Any] = {}  # id -> ue.get_container
         self._storey: dict[int, tuple[str, str, str]] = {}  # container id -> storey GlobalId, Name; space GlobalId
         self._type: dict[int, tuple[str, str, Any]] = {}  # type id -> class, Name, _type_predefined
@@ -401,6 +402,21 @@ class MetaReader:
             c = self.container(parent) if parent else None
         self._container[i] = c
         return c
+
+    def _attr(self, el: Any, cls: str, name: str) -> Any:
+        """getattr(el, name, None) for an attribute holding a string or an enumeration, read by
+        its index: entity_instance.__getattr__ looks the name up on every call (23 us for three
+        attributes on this VM, 3 us by index)."""
+        idx = self._arg.get((cls, name), _UNSET)
+        if idx is _UNSET:
+            try:
+                idx = el.wrapped_data.get_argument_index(name)
+            except Exception:
+                idx = None
+            if idx is not None and not 0 <= idx < len(el.wrapped_data):
+                idx = None  # the class has no such attribute (the index is then 255)
+            self._arg[(cls, name)] = idx
+        return None if idx is None else el.wrapped_data.get_argument(idx)
 
     def storey_of(self, el: Any) -> Any:
         """:func:`_storey_of` with this reader's containers."""
@@ -435,13 +451,13 @@ class MetaReader:
         else:
             tcls, tname, pt = "", "", None
         if pt is None:  # none from the type: the element's own
-            pt = getattr(el, "PredefinedType", None)
+            pt = self._attr(el, cls, "PredefinedType")
             if pt == "USERDEFINED" or not pt:
-                pt = getattr(el, "ObjectType", None)
+                pt = self._attr(el, cls, "ObjectType")
         return {
-            "guid": str(el.GlobalId),
+            "guid": str(self._attr(el, cls, "GlobalId")),
             "ifc_class": cls,
-            "name": str(el.Name or ""),
+            "name": str(self._attr(el, cls, "Name") or ""),
             "predefined_type": str(pt or ""),
             "type_class": tcls,
             "type_name": tname,
