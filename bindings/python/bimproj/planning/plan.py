@@ -22,7 +22,6 @@ import math
 import os
 import shutil
 import time
-from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -397,18 +396,6 @@ def _where(st: Storey | None, fl: Floor) -> str:
     return f"storey {st.name or st.guid!r}, floor z = {fl.z:.3f} m" if st is not None else f"floor z = {fl.z:.3f} m"
 
 
-def _site_map_step(model: IfcModel, req: PlanRequest) -> tuple[SiteMapInfo, float]:
-    """The plan's site map (cached_site_map) and the seconds it took; library errors as PlanningError."""
-    t = time.perf_counter()
-    try:
-        site = cached_site_map(model, req.cache_dir, progress=req.progress)
-    except PlanningError:
-        raise
-    except BimprojError as err:
-        raise PlanningError(f"{model.path.name}: site map: {library_detail(err)}") from None
-    return site, time.perf_counter() - t
-
-
 def plan(req: PlanRequest) -> PlanResult:
     """Run the whole planner and write the plan directory. Raises the planning errors of
     bimproj.planning.errors (each with its CLI exit code); for a partial plan the files are
@@ -428,134 +415,132 @@ def plan(req: PlanRequest) -> PlanResult:
     sel, _ = select_products(model, req.cache_dir, req)
     timing["select"] = time.perf_counter() - t
 
-    # The site map is built on a second thread while the objects' scenes, bases and goals are
-    # worked out on this one: neither needs the other before plan.json, both spend much of
-    # their time in libbimproj (which releases the GIL and keeps no global state), and on the
-    # bench's tower the map was the longest step after the tessellation.
-    with ThreadPoolExecutor(max_workers=1) as pool:
-        site_job = pool.submit(_site_map_step, model, req)
-        try:
-            objects: list[Element] = []
-            rejected_objects: list[dict[str, Any]] = []
-            for p in sel.products:
-                if p.guid in model:
-                    objects.append(model.element(p.guid))
-                else:
-                    rejected_objects.append({"guid": p.guid, "name": p.name, "ifc_class": p.ifc_class, "reason": "no_geometry",
-                                             "explanation": REASON_TEXT["no_geometry"]})
-            if not objects:
-                raise NoBaseError(f"nothing to lay out: none of the {len(rejected_objects)} selected product(s) has geometry "
-                                  f"({_describe(rejected_objects)})")
+    t = time.perf_counter()
+    try:
+        site = cached_site_map(model, req.cache_dir, progress=req.progress)
+    except PlanningError:
+        raise
+    except BimprojError as err:
+        raise PlanningError(f"{model.path.name}: site map: {library_detail(err)}") from None
+    timing["site_map"] = time.perf_counter() - t
 
-            # One scene per storey: its objects are the PROJECTION elements, every other element is
-            # as in build_scene (the other storeys' objects are left out: they are not built either).
+    objects: list[Element] = []
+    rejected_objects: list[dict[str, Any]] = []
+    for p in sel.products:
+        if p.guid in model:
+            objects.append(model.element(p.guid))
+        else:
+            rejected_objects.append({"guid": p.guid, "name": p.name, "ifc_class": p.ifc_class, "reason": "no_geometry",
+                                     "explanation": REASON_TEXT["no_geometry"]})
+    if not objects:
+        raise NoBaseError(f"nothing to lay out: none of the {len(rejected_objects)} selected product(s) has geometry "
+                          f"({_describe(rejected_objects)})")
+
+    # One scene per storey: its objects are the PROJECTION elements, every other element is
+    # as in build_scene (the other storeys' objects are left out: they are not built either).
+    t = time.perf_counter()
+    idx = ClassIndex(model, req.cache_dir)
+    floors = FloorIndex(model, idx.is_a, cfg.floor_settings)
+    by_storey: dict[tuple[float, str], tuple[Storey | None, list[Element]]] = {}
+    for e in objects:
+        st_e = floors.storey_of(e)
+        by_storey.setdefault(_storey_key(st_e), (st_e, []))[1].append(e)
+    groups = [by_storey[k] for k in sorted(by_storey)]
+    timing["scene"] = 0.0
+    timing["bases"] = 0.0
+    timing["goals"] = 0.0
+    skipped: list[dict[str, str]] = []
+    found_all: dict[str, ProjectionObject] = {}
+    floor_of: dict[str, Floor] = {}
+    runs: list[FloorRun] = []
+    st = cfg.plan_settings()
+    fixed_z = cfg.raw["search"]["floor_z"]
+    for storey, members in groups:
+        t = time.perf_counter()
+        scene, sk = build_scene(model, members, cfg, idx)
+        known = {x["guid"] for x in skipped}  # every scene skips the same elements, plus its own objects
+        skipped += [{**x, "reason": _lib_text(x["reason"])} for x in sk if x["guid"] not in known]
+        timing["scene"] += time.perf_counter() - t
+        t = time.perf_counter()
+        st = cfg.plan_settings()
+        try:
+            found = _find_bases(scene, cfg, st)
+        except BimprojError as err:
+            names = ", ".join(_obj_desc(e) for e in members[:3]) + (" ..." if len(members) > 3 else "")
+            raise PlanningError(f"base search for {names}: {library_detail(err)}") from None
+        timing["bases"] += time.perf_counter() - t
+        per_floor: dict[float, list[str]] = {}
+        floor_at: dict[float, Floor] = {}
+        for o in found:
+            found_all[o.guid] = o
+            if not o.bases:
+                continue
+            e = model.element(o.guid)
+            if fixed_z is not None:
+                fl: Floor | None = Floor(float(fixed_z), "config", "", storey.guid if storey else "",
+                                         storey.name if storey else "")
+            else:
+                fl = floors.floor(e, [b.normal for b in o.bases])
+            if fl is None:
+                continue
+            floor_of[o.guid] = fl
+            key = round(fl.z, 3)  # one goal search per floor height (mm: split levels are cm apart)
+            per_floor.setdefault(key, []).append(o.guid)
+            floor_at.setdefault(key, fl)
+        for key in sorted(per_floor):
+            fl = floor_at[key]
             t = time.perf_counter()
-            idx = ClassIndex(model, req.cache_dir)
-            floors = FloorIndex(model, idx.is_a, cfg.floor_settings)
-            by_storey: dict[tuple[float, str], tuple[Storey | None, list[Element]]] = {}
-            for e in objects:
-                st_e = floors.storey_of(e)
-                by_storey.setdefault(_storey_key(st_e), (st_e, []))[1].append(e)
-            groups = [by_storey[k] for k in sorted(by_storey)]
-            timing["scene"] = 0.0
-            timing["bases"] = 0.0
-            timing["goals"] = 0.0
-            skipped: list[dict[str, str]] = []
-            found_all: dict[str, ProjectionObject] = {}
-            floor_of: dict[str, Floor] = {}
-            runs: list[FloorRun] = []
-            st = cfg.plan_settings()
-            fixed_z = cfg.raw["search"]["floor_z"]
-            for storey, members in groups:
-                t = time.perf_counter()
-                scene, sk = build_scene(model, members, cfg, idx)
-                known = {x["guid"] for x in skipped}  # every scene skips the same elements, plus its own objects
-                skipped += [{**x, "reason": _lib_text(x["reason"])} for x in sk if x["guid"] not in known]
-                timing["scene"] += time.perf_counter() - t
-                t = time.perf_counter()
-                st = cfg.plan_settings()
-                try:
-                    found = _find_bases(scene, cfg, st)
-                except BimprojError as err:
-                    names = ", ".join(_obj_desc(e) for e in members[:3]) + (" ..." if len(members) > 3 else "")
-                    raise PlanningError(f"base search for {names}: {library_detail(err)}") from None
-                timing["bases"] += time.perf_counter() - t
-                per_floor: dict[float, list[str]] = {}
-                floor_at: dict[float, Floor] = {}
-                for o in found:
-                    found_all[o.guid] = o
-                    if not o.bases:
-                        continue
-                    e = model.element(o.guid)
-                    if fixed_z is not None:
-                        fl: Floor | None = Floor(float(fixed_z), "config", "", storey.guid if storey else "",
-                                                 storey.name if storey else "")
-                    else:
-                        fl = floors.floor(e, [b.normal for b in o.bases])
-                    if fl is None:
-                        continue
-                    floor_of[o.guid] = fl
-                    key = round(fl.z, 3)  # one goal search per floor height (mm: split levels are cm apart)
-                    per_floor.setdefault(key, []).append(o.guid)
-                    floor_at.setdefault(key, fl)
-                for key in sorted(per_floor):
-                    fl = floor_at[key]
-                    t = time.perf_counter()
-                    st["floor_z"] = fl.z
-                    try:
-                        gp = scene.plan_goals(st)  # st as the bases were found (plan_goals reuses them)
-                    except OutOfRangeError as err:  # the only one bad settings cause: the grid is too fine
-                        g = cfg.raw["search"]
-                        raise ConfigError(f"search.grid_resolution = {g['grid_resolution']} m: on {_where(storey, fl)}: "
-                                          f"{library_detail(err)} (search.max_samples = {g['max_samples']})") from None
-                    except BimprojError as err:
-                        raise PlanningError(f"goal search on {_where(storey, fl)}: {library_detail(err)}") from None
-                    timing["goals"] += time.perf_counter() - t
-                    members_f = set(per_floor[key])
-                    run = FloorRun(storey, fl, found, members_f, gp)
-                    for g in gp.goals:
-                        mine = [found[k].guid for k in g.objects if found[k].guid in members_f]
-                        if mine:  # a split-level storey: the stand serves this floor's objects only
-                            run.goals.append((g, mine))
-                    runs.append(run)
-            by_guid = found_all
-            missing = [e for e in objects if e.guid not in by_guid]  # degenerate object meshes (skipped above)
-            for e in missing:
-                why = next((s["reason"] for s in skipped if s["guid"] == e.guid), "not added to the scene")
-                rejected_objects.append({"guid": e.guid, "name": e.name, "ifc_class": e.ifc_class, "reason": "no_geometry",
-                                         "explanation": f"{REASON_TEXT['no_geometry']} ({why})"})
-            no_base = [o for o in by_guid.values() if not o.bases]
-            for o in no_base:
-                e = model.element(o.guid)
-                contacts = list(o.contacts)
-                rejected_objects.append({
-                    "guid": o.guid, "name": e.name, "ifc_class": e.ifc_class, "type_class": e.type_class,
-                    "type_name": e.type_name, "reason": "no_base",
-                    "explanation": REASON_TEXT["no_base"] + (f"; it touches {', '.join(contacts)} but along no face" if contacts else ""),
-                    "contacts": contacts,
-                })
-            with_base = [o for o in by_guid.values() if o.bases]
-            if not with_base:
-                n_cand = sum(1 for e in model.elements if any(idx.is_a(e.ifc_class, c) for c in cfg.candidate_classes))
-                why = (f"the model has no candidate base element ({', '.join(cfg.candidate_classes[:4])}, ...)" if n_cand == 0
-                       else f"they touch none of the {n_cand} candidate elements within "
-                            f"{st['contact_tolerance'] * 1000:g} mm")
-                nb = [r for r in rejected_objects if r["reason"] == "no_base"]
-                raise NoBaseError(f"no base surface for any of the {len(by_guid)} selected object(s): {why} "
-                                  f"({_describe(nb)})")
-            for o in with_base:
-                if o.guid not in floor_of:
-                    e = model.element(o.guid)
-                    rejected_objects.append({"guid": o.guid, "name": e.name, "ifc_class": e.ifc_class, "reason": "no_floor",
-                                             "explanation": REASON_TEXT["no_floor"]})
-            if not runs:
-                nf = [r for r in rejected_objects if r["reason"] == "no_floor"]
-                raise NoBaseError(f"no floor for any of the {len(with_base)} object(s) with a base: the model has no storey, "
-                                  f"and no slab, floor covering or space lies below them ({_describe(nf)})")
-        except BaseException:
-            site_job.result()  # a site-map error comes first, as when the map was built first
-            raise
-        site, timing["site_map"] = site_job.result()
+            st["floor_z"] = fl.z
+            try:
+                gp = scene.plan_goals(st)  # st as the bases were found (plan_goals reuses them)
+            except OutOfRangeError as err:  # the only one bad settings cause: the grid is too fine
+                g = cfg.raw["search"]
+                raise ConfigError(f"search.grid_resolution = {g['grid_resolution']} m: on {_where(storey, fl)}: "
+                                  f"{library_detail(err)} (search.max_samples = {g['max_samples']})") from None
+            except BimprojError as err:
+                raise PlanningError(f"goal search on {_where(storey, fl)}: {library_detail(err)}") from None
+            timing["goals"] += time.perf_counter() - t
+            members_f = set(per_floor[key])
+            run = FloorRun(storey, fl, found, members_f, gp)
+            for g in gp.goals:
+                mine = [found[k].guid for k in g.objects if found[k].guid in members_f]
+                if mine:  # a split-level storey: the stand serves this floor's objects only
+                    run.goals.append((g, mine))
+            runs.append(run)
+    by_guid = found_all
+    missing = [e for e in objects if e.guid not in by_guid]  # degenerate object meshes (skipped above)
+    for e in missing:
+        why = next((s["reason"] for s in skipped if s["guid"] == e.guid), "not added to the scene")
+        rejected_objects.append({"guid": e.guid, "name": e.name, "ifc_class": e.ifc_class, "reason": "no_geometry",
+                                 "explanation": f"{REASON_TEXT['no_geometry']} ({why})"})
+    no_base = [o for o in by_guid.values() if not o.bases]
+    for o in no_base:
+        e = model.element(o.guid)
+        contacts = list(o.contacts)
+        rejected_objects.append({
+            "guid": o.guid, "name": e.name, "ifc_class": e.ifc_class, "type_class": e.type_class,
+            "type_name": e.type_name, "reason": "no_base",
+            "explanation": REASON_TEXT["no_base"] + (f"; it touches {', '.join(contacts)} but along no face" if contacts else ""),
+            "contacts": contacts,
+        })
+    with_base = [o for o in by_guid.values() if o.bases]
+    if not with_base:
+        n_cand = sum(1 for e in model.elements if any(idx.is_a(e.ifc_class, c) for c in cfg.candidate_classes))
+        why = (f"the model has no candidate base element ({', '.join(cfg.candidate_classes[:4])}, ...)" if n_cand == 0
+               else f"they touch none of the {n_cand} candidate elements within "
+                    f"{st['contact_tolerance'] * 1000:g} mm")
+        nb = [r for r in rejected_objects if r["reason"] == "no_base"]
+        raise NoBaseError(f"no base surface for any of the {len(by_guid)} selected object(s): {why} "
+                          f"({_describe(nb)})")
+    for o in with_base:
+        if o.guid not in floor_of:
+            e = model.element(o.guid)
+            rejected_objects.append({"guid": o.guid, "name": e.name, "ifc_class": e.ifc_class, "reason": "no_floor",
+                                     "explanation": REASON_TEXT["no_floor"]})
+    if not runs:
+        nf = [r for r in rejected_objects if r["reason"] == "no_floor"]
+        raise NoBaseError(f"no floor for any of the {len(with_base)} object(s) with a base: the model has no storey, "
+                          f"and no slab, floor covering or space lies below them ({_describe(nf)})")
 
     t = time.perf_counter()
     data = plan_json(model, cfg, sel, req, runs, floor_of, by_guid, rejected_objects, site, skipped, idx, st)
