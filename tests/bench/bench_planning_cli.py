@@ -4,11 +4,14 @@ cached tessellation + site map + schedule, against the un-cached run (fresh cach
 IFC parse, tessellation, site-map extraction) measured in the same run, and against the peer
 that bounds it: IfcOpenShell's geometry iterator over the same file (ifcopenshell.open, then
 geom.iterator with the planner's tessellation settings, exclusions and thread count, every
-shape's vertices and faces read), its runs interleaved with the uncached plans; the iterator
+shape's vertices and faces read; the planner's thread count, os.cpu_count() = 2 on this VM),
+its runs interleaved with the uncached plans, before and after them in turn; the iterator
 also over the elements and the IfcSpaces (which the planner tessellates in the same pass) for
 reference. Prints one JSON object with medians [s]. Targets (DESIGN.md §6): cached <= 1 s; an uncached plan of the
 ~1,000-element multi-storey model within 1.3x of the iterator (``uncached_over_iterator``);
-full planning including tessellation of a real IFC <= 15 s.
+full planning including tessellation of a real IFC <= 15 s. On the 125-storey tower this 2-core
+VM measured 1.42-1.98x (median of 3 runs 1.64x, load average 7-17 from other work), not the
+target; docs/plan.md "Site map" says where the rest goes.
 
 ``--quick``: the lab and a 10-storey model, one rep each (a smoke test, not a measurement).
 """
