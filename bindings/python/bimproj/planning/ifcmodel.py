@@ -347,11 +347,11 @@ class MetaReader:
     """:func:`element_meta` for every element of one file, with the same answers.
 
     element_meta asks IfcOpenShell per element for its type (an inverse lookup, twice: once more
-    for the predefined type) and its container (another), then walks to the storey: 0.96 s for
-    the 1,253 products of the bench's 125-storey tower on this 2-core VM (shared, load ~10),
-    against 0.21 s here. Here the containment and type relations are read once, by type
-    (``file.by_type``), and each container's storey and each type object's class, name and
-    predefined type are worked out once, not once per element."""
+    for the predefined type) and its container (another), then walks to the storey: 0.59-0.96 s
+    for the 1,253 products of the bench's 125-storey tower on this 2-core VM (shared, load ~10),
+    against 0.11 s here. Here the containment and type relations are read once, by type
+    (``file.by_type``), each container's storey and each type object's class, name and
+    predefined type are worked out once, not once per element, and attributes are read by index."""
 
     def __init__(self, f: Any) -> None:
         self._schema = str(f.schema).upper()
