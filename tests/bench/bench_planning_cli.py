@@ -4,11 +4,14 @@ cached tessellation + site map + schedule, against the un-cached run (fresh cach
 IFC parse, tessellation, site-map extraction) measured in the same run, and against the peer
 that bounds it: IfcOpenShell's geometry iterator over the same file (ifcopenshell.open, then
 geom.iterator with the planner's tessellation settings, exclusions and thread count, every
-shape's vertices and faces read), its runs interleaved with the uncached plans; the iterator
+shape's vertices and faces read; the planner's thread count, os.cpu_count() = 2 on this VM),
+its runs interleaved with the uncached plans, before and after them in turn; the iterator
 also over the elements and the IfcSpaces (which the planner tessellates in the same pass) for
 reference. Prints one JSON object with medians [s]. Targets (DESIGN.md §6): cached <= 1 s; an uncached plan of the
 ~1,000-element multi-storey model within 1.3x of the iterator (``uncached_over_iterator``);
-full planning including tessellation of a real IFC <= 15 s.
+full planning including tessellation of a real IFC <= 15 s. On the 125-storey tower this 2-core
+VM measured 1.42-1.98x (median of 3 runs 1.64x, load average 7-17 from other work), not the
+target; docs/plan.md "Site map" says where the rest goes.
 
 ``--quick``: the lab and a 10-storey model, one rep each (a smoke test, not a measurement).
 """
@@ -74,8 +77,11 @@ def case(name: str, model: Path, tmp: Path, reps_cold: int, reps_warm: int, **se
     cold, peer, peer_sp = [], [], []
     timing: dict[str, list[float]] = {}
     for k in range(reps_cold):
-        peer.append(iterator_run(model))  # interleaved: all three see the same machine load
-        peer_sp.append(iterator_run(model, with_spaces=True))
+        # interleaved, so all three see the same machine load, and in turn first and last, so
+        # neither side always runs after the other (page cache, a load that builds up)
+        if k % 2 == 0:
+            peer.append(iterator_run(model))
+            peer_sp.append(iterator_run(model, with_spaces=True))
         cache = tmp / f"{name}-cold-{k}"  # a new cache every time: parse + tessellate + site map
         t = time.perf_counter()
         try:
@@ -85,6 +91,9 @@ def case(name: str, model: Path, tmp: Path, reps_cold: int, reps_warm: int, **se
         except PlanningError:
             pass
         cold.append(time.perf_counter() - t)
+        if k % 2 == 1:
+            peer_sp.append(iterator_run(model, with_spaces=True))
+            peer.append(iterator_run(model))
     warm_cache = tmp / f"{name}-warm"
     _run(PlanRequest(model, tmp / f"{name}-out", cache_dir=warm_cache, **sel))  # fill
     warm, outcome = [], ""
