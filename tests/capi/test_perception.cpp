@@ -192,7 +192,9 @@ TEST(CApiPerception, ScanSegmentAlign) {
   EXPECT_NEAR(score, ng + 0.6 * ns, 1e-9);
   // The runner-up is ranked by verified evidence, not by S: its S may even be higher.
   if (bimproj_alignment_hypothesis(h.al, 1, nullptr, &score2, nullptr, nullptr) == BIMPROJ_OK) EXPECT_GT(score2, 0.0);
-  EXPECT_EQ(bimproj_alignment_hypothesis(h.al, 2, nullptr, nullptr, nullptr, nullptr), BIMPROJ_E_OUT_OF_RANGE);
+  // Ranks past the runner-up exist only after an ambiguous verdict.
+  EXPECT_EQ(bimproj_alignment_hypothesis(h.al, 2, nullptr, nullptr, nullptr, nullptr), BIMPROJ_E_NOT_FOUND);
+  EXPECT_EQ(bimproj_alignment_hypothesis(h.al, -1, nullptr, nullptr, nullptr, nullptr), BIMPROJ_E_OUT_OF_RANGE);
   EXPECT_EQ(m[BIMPROJ_METRIC_ZONE_DISCARDED], 0.0);  // no zone: the whole site
 
   // Work zone (DESIGN.md §4.3): a zone far from where the truth puts the robot refuses; a zone

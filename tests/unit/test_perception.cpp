@@ -3,6 +3,7 @@
 // plane segmentation, opening classification, BIM-SLAM alignment and their bad inputs.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <limits>
 #include <random>
@@ -198,11 +199,23 @@ TEST(Alignment, IdenticalStackedStoreysAreAmbiguous) {
   mid.floor_z = 3.2;
   SiteMap seen;
   synth::add_room(&seen, mid);
-  const AlignmentResult res = align_room(site, seen, synth::pose_xyz_yaw(1252, -828, 3.2 + 0.4, 0.9), 21);
+  const Eigen::Isometry3d T_true = synth::pose_xyz_yaw(1252, -828, 3.2 + 0.4, 0.9);
+  const double T_bim_map_mid_z = T_true.translation().z();
+  const AlignmentResult res = align_room(site, seen, T_true, 21);
   EXPECT_EQ(res.outcome, kAmbiguous) << res.reason;
   ASSERT_TRUE(res.second.valid);
   EXPECT_NEAR(std::abs(res.second.T_bim_map.translation().z() - res.best.T_bim_map.translation().z()), 3.2, 0.05);
   EXPECT_NE(res.reason.find("identical storeys?"), std::string::npos) << res.reason;
+  // Every storey stays a contender (active disambiguation must tell all three apart), best first.
+  ASSERT_EQ(res.contenders.size(), 3u);
+  EXPECT_TRUE(res.contenders[0].T_bim_map.isApprox(res.best.T_bim_map));
+  EXPECT_TRUE(res.contenders[1].T_bim_map.isApprox(res.second.T_bim_map));
+  std::vector<double> z;
+  for (const auto& c : res.contenders) z.push_back(c.T_bim_map.translation().z() - T_bim_map_mid_z);
+  std::sort(z.begin(), z.end());
+  EXPECT_NEAR(z[0], -3.2, 0.05);
+  EXPECT_NEAR(z[1], 0.0, 0.05);
+  EXPECT_NEAR(z[2], 3.2, 0.05);
 }
 
 // The same stack, but the other storeys have a door where the mapped one has a wall: the wall's

@@ -946,7 +946,10 @@ BIMPROJ_API bimproj_status bimproj_alignment_transform(const bimproj_alignment* 
 
 /**
  * Hypothesis @p rank (0 = best, 1 = runner-up distinct from it) of the last run, whatever the
- * verdict: T_bim_map, score S, N_geom, N_sem (outputs may be NULL). ::BIMPROJ_E_NOT_FOUND if absent.
+ * verdict: T_bim_map, score S, N_geom, N_sem (outputs may be NULL). Ranks 2, 3 exist only after an
+ * ::BIMPROJ_ALIGN_AMBIGUOUS verdict: further distinct hypotheses the evidence does not rule out
+ * either (the rule that kept the runner-up), best first. ::BIMPROJ_E_NOT_FOUND if absent,
+ * ::BIMPROJ_E_OUT_OF_RANGE for a negative rank.
  */
 BIMPROJ_API bimproj_status bimproj_alignment_hypothesis(const bimproj_alignment* al, int rank, double T_bim_map[16],
                                                         double* score, size_t* n_geom, size_t* n_sem);

@@ -469,8 +469,11 @@ bimproj_status bimproj_alignment_hypothesis(const bimproj_alignment* al, int ran
   if (!al) return BIMPROJ_E_INVALID_ARGUMENT;
   auto* m = const_cast<bimproj_alignment*>(al);
   if (!al->ran) return m->fail(BIMPROJ_E_STATE, "no alignment has run");
-  if (rank != 0 && rank != 1) return m->fail(BIMPROJ_E_OUT_OF_RANGE, "rank must be 0 (best) or 1 (runner-up)");
-  const auto& h = rank == 0 ? al->result.best : al->result.second;
+  if (rank < 0) return m->fail(BIMPROJ_E_OUT_OF_RANGE, "rank must be >= 0");
+  const auto& c = al->result.contenders;
+  if (rank >= 2 && size_t(rank) >= c.size())
+    return m->fail(BIMPROJ_E_NOT_FOUND, "no further hypothesis the evidence leaves standing");
+  const auto& h = rank == 0 ? al->result.best : rank == 1 ? al->result.second : c[size_t(rank)];
   if (!h.valid) return m->fail(BIMPROJ_E_NOT_FOUND, rank == 0 ? "no hypothesis" : "no distinct runner-up hypothesis");
   if (T_bim_map) bimproj::transform_to_array(h.T_bim_map, T_bim_map);
   if (score) *score = h.score;

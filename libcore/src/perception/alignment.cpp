@@ -768,6 +768,7 @@ Error Aligner::run(AlignmentResult* out) {
     Eval eval;
     Evidence ev;
     bool in_zone = true;
+    bool full_verified = false;  // verified with every sample (a contender must be)
   };
   std::vector<Full> full;
   for (size_t ki = 0; ki < kept.size(); ++ki) {
@@ -824,7 +825,10 @@ Error Aligner::run(AlignmentResult* out) {
     for (size_t k = 0, in = 0; k < full.size(); ++k) {
       const bool top = k < nfull, top_in = full[k].in_zone && in < nfull;
       if (full[k].in_zone) ++in;
-      if (top || top_in) full[k].ev = verify(full[k].pose, std::numeric_limits<size_t>::max());
+      if (top || top_in) {
+        full[k].ev = verify(full[k].pose, std::numeric_limits<size_t>::max());
+        full[k].full_verified = true;
+      }
     }
     // A plane given by hand says where its openings are only through its mask: a wall whose
     // mask disagrees with the BIM wall it lands on contradicts the hypothesis by one opening.
@@ -926,10 +930,26 @@ Error Aligner::run(AlignmentResult* out) {
   if (!verified && wall_ratio < s_.min_match_ratio)
     return finish(kRefusedLowScore, "only " + std::to_string(B.eval.walls_matched) + " of " + std::to_string(mw_.size()) +
                                         " walls match the site map (a different building?)");
+  // The hypotheses an ambiguous verdict leaves standing: best, runner-up, then any other distinct
+  // one `still` keeps (the same rule that kept the runner-up).
+  auto contenders = [&](auto still) {
+    res.contenders = {res.best, res.second};
+    std::vector<const Pose*> taken{&B.pose};
+    for (size_t k = 1; k < full.size() && res.contenders.size() < AlignmentResult::kMaxContenders; ++k) {
+      bool dup = false;
+      for (const Pose* t : taken) dup = dup || !distinct(*t, full[k].pose);
+      if (dup) continue;
+      taken.push_back(&full[k].pose);
+      if (taken.size() == 2) continue;  // the runner-up, already in
+      if (still(full[k])) res.contenders.push_back(hyp(full[k]));
+    }
+  };
   if (!verified) {
-    if (res.second.valid && B.eval.score - res.second.score < s_.ambiguity_margin)
+    if (res.second.valid && B.eval.score - res.second.score < s_.ambiguity_margin) {
+      contenders([&](const Full& f) { return B.eval.score - f.eval.score < s_.ambiguity_margin; });
       return finish(kAmbiguous, "runner-up hypothesis scores " + std::to_string(res.second.score) + " against " +
                                     std::to_string(B.eval.score) + " (symmetric room?)");
+    }
     return finish(kAligned, "");
   }
   const double share = observed_area_ > 0 ? B.ev.support / observed_area_ : 0.0;
@@ -954,6 +974,7 @@ Error Aligner::run(AlignmentResult* out) {
       char why[96];
       if (storey) std::snprintf(why, sizeof why, "the same place %.2f m %s: identical storeys?", std::abs(d.z()), d.z() > 0 ? "higher" : "lower");
       else std::snprintf(why, sizeof why, "symmetric room, or openings not seen?");
+      contenders([&](const Full& f) { return f.full_verified && f.ev.conflict - B.ev.conflict < need; });
       return finish(kAmbiguous, "runner-up (S " + fmt(res.second.score) + " vs " + fmt(B.eval.score) +
                                     ") is contradicted by only " + m2(std::max(0.0, excess)) + " more observed area than the best (" +
                                     m2(need) + " needed; " + why + ")");

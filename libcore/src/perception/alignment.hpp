@@ -105,6 +105,12 @@ struct AlignmentResult {
   int outcome = kInsufficient;
   std::string reason;
   AlignmentHypothesis best, second;
+  /// On kAmbiguous only: best, runner-up and every further distinct hypothesis the evidence does
+  /// not rule out either (verified like the best, contradicted by less than the ambiguity rule's
+  /// margin more than it; verify = 0: S within ambiguity_margin), best first, at most
+  /// kMaxContenders. What active disambiguation has to tell apart.
+  std::vector<AlignmentHypothesis> contenders;
+  static constexpr size_t kMaxContenders = 4;
   std::vector<PlaneMatch> matches;  ///< of the best hypothesis
   AlignmentMetrics metrics;
   double observed_area = 0;         ///< map wall/floor/ceiling area the verification weighed [m^2]
