@@ -10,7 +10,7 @@ if(GPIOD_VERSION VERSION_GREATER_EQUAL 2)
 endif()
 
 add_library(bimprojd_lib STATIC
-  src/auth.cpp src/backends.cpp src/config.cpp src/coverage.cpp src/daemon.cpp src/explore.cpp src/zone.cpp src/gate.cpp src/input_queue.cpp src/run.cpp src/worker.cpp src/layout.cpp
+  src/auth.cpp src/backends.cpp src/config.cpp src/coverage.cpp src/daemon.cpp src/explore.cpp src/disambiguate.cpp src/zone.cpp src/gate.cpp src/input_queue.cpp src/run.cpp src/worker.cpp src/layout.cpp
   src/frame_check.cpp src/refinement.cpp src/lcm_camera.cpp src/perception_localizer.cpp src/png.cpp src/state_store.cpp src/validate.cpp src/wire_check.cpp)
 target_include_directories(bimprojd_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bimprojd_lib PUBLIC bimproj bimproj_lcmtypes OpenSSL::Crypto PkgConfig::SYSTEMD PkgConfig::GPIOD ZLIB::ZLIB)

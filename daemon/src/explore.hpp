@@ -59,6 +59,11 @@ class Explorer {
   void set_scan(const float* pts_lidar, size_t n, const double T_map_lidar[16], const double T_map_base[16]);
   /// Seen free distance per azimuth bin [m] (0 = unknown), around the robot at the newest sweep.
   const std::array<double, kBins>& free_range() const { return range_; }
+  /// Where the newest sweep's free space was seen from (map [m]); false before any sweep.
+  bool scan_at(double* x, double* y) const {
+    *x = scan_x_, *y = scan_y_;
+    return have_scan_;
+  }
 
   /// One decision at message time `now_us` with the robot at `T_map_base`: true and `*out` when
   /// a new goal is due; `*note` (may be null) says why exploring ended when it ends.

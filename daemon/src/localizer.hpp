@@ -86,6 +86,12 @@ struct Coverage {
 /// The non-parallel pair the coverage rule wants: the aligner's min_pair_angle (30 deg).
 constexpr double kCoverageMinPairAngle = 0.5236;
 
+/// One hypothesis of T_bim_map an attempt left standing.
+struct AlignHypothesis {
+  double T_bim_map[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
+  double score = 0;  ///< S
+};
+
 struct AlignmentResult {
   bool ok = false;                 ///< a trustworthy, unambiguous alignment (outcome kAlignOk)
   int outcome = kAlignFailed;      ///< AlignOutcome
@@ -110,6 +116,9 @@ struct AlignmentResult {
   double segment_s = 0, align_s = 0;  ///< compute time of segmentation and alignment [s]
   Coverage coverage;               ///< the coverage rule on the map this attempt ran on
   int32_t zone_discarded = 0;      ///< hypotheses discarded by the zone / hint
+  /// Ambiguous only: best, runner-up and any further hypothesis the evidence leaves standing
+  /// (libcore's ranks 0..3), what active disambiguation tells apart (disambiguate.hpp).
+  std::vector<AlignHypothesis> contenders;
 };
 
 

@@ -386,6 +386,12 @@ AlignmentResult PerceptionLocalizer::align() {
   r.has_best = bimproj_alignment_hypothesis(aligner_, 0, r.T_bim_map, &r.score, &ng, &ns) == BIMPROJ_OK;
   r.n_geom = int32_t(ng), r.n_sem = int32_t(ns);
   r.has_runner_up = bimproj_alignment_hypothesis(aligner_, 1, r.T_bim_map_runner_up, &r.runner_up, nullptr, nullptr) == BIMPROJ_OK;
+  if (r.outcome == kAlignAmbiguous)
+    for (int rank = 0; rank < 4; ++rank) {
+      AlignHypothesis h;
+      if (bimproj_alignment_hypothesis(aligner_, rank, h.T_bim_map, &h.score, nullptr, nullptr) != BIMPROJ_OK) break;
+      r.contenders.push_back(h);
+    }
   double m[BIMPROJ_METRIC_COUNT] = {0};
   bimproj_alignment_metrics(aligner_, m, BIMPROJ_METRIC_COUNT, nullptr);
   r.planes_detected = int32_t(m[BIMPROJ_METRIC_DETECTED]);
