@@ -346,6 +346,10 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       {"explore.max_moves", [&](const std::string& v, std::string* e) { return parse_int(v, 0, 100, &c.explore.max_moves, e); }},
       {"explore.clearance_m", [&](const std::string& v, std::string* e) { return parse_double(v, 0.1, 5, &c.explore.clearance_m, e); }},
       {"explore.goal_timeout_s", [&](const std::string& v, std::string* e) { return parse_double(v, 1, 600, &c.explore.goal_timeout_s, e); }},
+      {"disambiguate.enable", [&](const std::string& v, std::string* e) { return parse_bool(v, &c.disambiguate.enable, e); }},
+      {"disambiguate.max_moves", [&](const std::string& v, std::string* e) { return parse_int(v, 0, 20, &c.disambiguate.max_moves, e); }},
+      {"disambiguate.settle_s", [&](const std::string& v, std::string* e) { return parse_double(v, 0, 60, &c.disambiguate.settle_s, e); }},
+      {"disambiguate.min_separation", [&](const std::string& v, std::string* e) { return parse_double(v, 0.005, 1, &c.disambiguate.min_separation, e); }},
       {"align.zone", [&](const std::string& v, std::string* e) { return parse_choice(v, {"plan", "site"}, &c.align_zone, e); }},
       {"align.hint_yaw_tolerance_deg", [&](const std::string& v, std::string* e) {
          double d = 0;

@@ -8,6 +8,7 @@
 #include <cstdint>
 #include <string>
 
+#include "disambiguate.hpp"
 #include "explore.hpp"
 
 namespace bimprojd {
@@ -81,6 +82,7 @@ struct Config {
   int64_t align_auto_min_walls = 3;        ///< coverage: wall planes needed ...
   double align_auto_min_wall_area_m2 = 1.0;///< ... each at least this large [m^2]
   ExploreLimits explore;                   ///< explore.*: moving to map while coverage is lacking (explore.hpp)
+  DisambiguateLimits disambiguate;         ///< disambiguate.*: driving to tell ambiguous hypotheses apart (disambiguate.hpp)
   std::string align_zone = "plan";         ///< plan: hypotheses outside the plan's work zone are discarded; site: whole building
   double align_hint_yaw_tolerance_rad = 0.5236;  ///< an `align near=x,y,yaw` hint's heading tolerance [rad]
   double align_min_wall_fill = 0.0;        ///< occupied share of the walls' extent needed to claim an alignment (0 = off:

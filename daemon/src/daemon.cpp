@@ -167,7 +167,8 @@ Daemon::Daemon(const Config& config, std::unique_ptr<Localizer> localizer)
       loc_(std::move(localizer)),
       gate_(GateSettings{config.pose_max_age_s, config.odometry_timeout_s}),
       store_(config.state_dir),
-      explorer_(config.explore) {
+      explorer_(config.explore),
+      disamb_(limits_for_range(config.disambiguate, config.map_max_range_m), config.explore) {
   identity(T_map_base_);
   identity(T_bim_map_);
   identity(static_scan_.T_map_base);
@@ -490,13 +491,14 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
   now_us_ = std::max(now_us_, m.utime);
   if (worker_.busy()) return defer_input(true, m.utime, &pts, &toff, nullptr);
   local_map_problem(loc_->add_scan(m.utime, pts.data(), pts.size() / 3, toff.empty() ? nullptr : toff.data()));
-  if (cfg_.explore.enable && state_ == State::kMapping && have_odom_) {
+  if ((cfg_.explore.enable || cfg_.disambiguate.enable) && state_ == State::kMapping && have_odom_) {
     double T_map_lidar[16];
     bimproj_transform_compose(T_map_base_, T_base_lidar_, T_map_lidar);
     explorer_.set_scan(pts.data(), pts.size() / 3, T_map_lidar, T_map_base_);
   }
   maybe_auto_align();
   step_explore();
+  step_disambiguate();
   if (!worker_.busy() && state_ == State::kRelocalizing && have_odom_ && stationary()) collect_static_sweep(m.utime, pts, toff);
 }
 
@@ -548,6 +550,10 @@ void Daemon::on_site_map(const lcm::ReceiveBuffer* rb, const std::string& channe
   if (aligned_ && m.site_id != site_id_) drop_alignment("site map changed from " + site_id_ + " to " + m.site_id);
   loc_->reset();
   loc_->set_site_map(map);
+  if (cfg_.disambiguate.enable) {
+    const std::string e = disamb_.set_site_map(map);
+    if (!e.empty()) logf(SD_WARNING, "site map %s: disambiguation off: %s", m.site_id.c_str(), e.c_str());
+  }
   bimproj_site_map_free(site_map_);
   site_map_ = map;
   site_id_ = m.site_id;
@@ -705,6 +711,7 @@ bool Daemon::cmd_align(const std::vector<std::string>& args, std::string* why) {
   AlignHint hint;
   if (!parse_align_hint(args, &hint, why)) return false;
   explorer_.rearm();  // an operator asking to align may let the robot explore again
+  disamb_.rearm();
   if (!site_map_) { *why = "no site map received yet"; return false; }
   if (state_ == State::kNavigating || state_ == State::kRelocalizing || state_ == State::kProjecting) {
     *why = std::string("busy in ") + state_name(state_) + "; send stop first";
@@ -756,6 +763,7 @@ void Daemon::finish_alignment() {
   // The attempt saw the map as of its start: its coverage is the newest check.
   coverage_ = r.coverage;
   coverage_us_ = job_start_us_;
+  disambiguate_verdict(&r);  // may hold back a claim the map cannot support (disambiguate.enable only)
   publish_alignment(r, trigger, r.ok);
   const char* how = trigger == bimproj::alignment_t::TRIGGER_AUTO ? "automatic alignment" : "alignment";
   const std::string zone = job_zone_text_.empty() ? "whole site" : job_zone_text_ + ", " + std::to_string(r.zone_discarded) + " hypotheses outside";
@@ -888,6 +896,122 @@ void Daemon::end_explore(const std::string& why) {
   if (why != "stop command") explorer_.rearm();
 }
 
+// Issue 12 point 4 (disambiguate.hpp): after an ambiguous attempt in MAPPING, drive to the
+// viewpoint (in seen free space, within explore.* limits) where the hypotheses predict different
+// observations, map there for disambiguate.settle_s, attempt again; the aligner's verified
+// evidence decides. No distinguishing viewpoint, or disambiguate.max_moves used: stay ambiguous
+// and say which hypotheses remain (log and STATUS last_error). The state stays MAPPING, so the
+// projector gate keeps it dark; COMMAND stop ends it until `align` or `reset`.
+void Daemon::step_disambiguate() {
+  if (!cfg_.disambiguate.enable) return;
+  if (state_ != State::kMapping || aligned_ || !site_map_ || !have_odom_) {
+    end_disambiguate(aligned_ ? "aligned" : std::string("state ") + state_name(state_));
+    if (aligned_) disamb_.reset();
+    return;
+  }
+  double T_map_lidar[16], sx = 0, sy = 0;
+  bimproj_transform_compose(T_map_base_, T_base_lidar_, T_map_lidar);
+  const bool have_scan = explorer_.scan_at(&sx, &sy);
+  Explorer::Goal g;
+  std::string note;
+  switch (disamb_.step(now_us_, T_map_base_, stationary(), explorer_.free_range(), have_scan, sx, sy, T_map_lidar[11], &g,
+                       &note)) {
+    case Disambiguator::Action::kNone:
+      if (!note.empty()) logf(SD_NOTICE, "disambiguating: %s", note.c_str());
+      return;
+    case Disambiguator::Action::kGoal: {
+      bimproj::nav_goal_t m{};
+      m.utime = now_us_;
+      m.goal_id = g.id;
+      double T[16];
+      const double xyz[3] = {g.x, g.y, T_map_base_[11]}, rpy[3] = {0, 0, g.yaw};
+      bimproj_transform_from_xyz_rpy(xyz, rpy, T);
+      to_pose(T, &m.pose);
+      m.position_tolerance = cfg_.nav_position_tolerance_m;
+      m.yaw_tolerance = cfg_.nav_yaw_tolerance_rad;
+      lcm_->publish(ch_.NAV_GOAL, &m);
+      logf(SD_INFO, "disambiguating %zu hypotheses: NAV_GOAL %s to map (%.2f, %.2f) yaw %.2f, where they differ (%s)",
+           disamb_.hypotheses().size(), g.id.c_str(), g.x, g.y, g.yaw, note.c_str());
+      return;
+    }
+    case Disambiguator::Action::kAttempt: {
+      // The attempt must see the map made at the viewpoint: one already running started before.
+      if (worker_.busy()) return disamb_.defer_attempt();
+      std::string why;
+      if (!start_alignment(bimproj::alignment_t::TRIGGER_AUTO, &why)) {
+        logf(SD_WARNING, "disambiguating: attempt not started: %s", why.c_str());
+        disamb_.defer_attempt();
+      }
+      return;
+    }
+    case Disambiguator::Action::kGaveUp: {
+      const auto region = [this](double x, double y) -> std::string {
+        if (!have_plan_ || plan_.site_id != site_id_) return "";
+        for (const auto& z : plan_.zone) {
+          std::vector<double> xy;
+          for (const auto& v : z.xy) xy.insert(xy.end(), {v[0], v[1]});
+          if (in_polygon(xy, x, y)) return z.name.empty() ? z.guid : z.name;
+        }
+        return "outside the plan's spaces";
+      };
+      const std::string which = describe_hypotheses(disamb_.hypotheses(), T_map_base_, region);
+      logf(SD_WARNING, "disambiguation ends, still ambiguous (%s): %zu hypotheses remain: %s", note.c_str(),
+           disamb_.hypotheses().size(), which.c_str());
+      set_error("ambiguous: " + which);
+      return;
+    }
+  }
+}
+
+void Daemon::disambiguate_verdict(AlignmentResult* rp) {
+  if (!cfg_.disambiguate.enable) return;
+  AlignmentResult& r = *rp;
+  if (r.ok) {
+    // After ambiguity, a claim must rest on a difference the robot could have seen: with every
+    // viewpoint it mapped from predicting the same for the claim and a rival, the aligner's margin
+    // is noise (sway, as-built deviations), and a wrong unit would put the layout on a wrong wall.
+    double T_map_lidar[16];
+    bimproj_transform_compose(T_map_base_, T_base_lidar_, T_map_lidar);
+    AlignHypothesis ru;
+    std::copy(r.T_bim_map_runner_up, r.T_bim_map_runner_up + 16, ru.T_bim_map);
+    ru.score = r.runner_up;
+    std::string why;
+    if (!disamb_.vet_claim(r.T_bim_map, r.has_runner_up ? &ru : nullptr, T_map_base_, T_map_lidar[11], &why)) {
+      logf(SD_NOTICE, "disambiguation: the aligner's claim is not taken: %s", why.c_str());
+      r.ok = false;
+      r.outcome = kAlignAmbiguous;
+      r.message = "not claimed after ambiguity: " + why;
+      AlignHypothesis claimed;
+      std::copy(r.T_bim_map, r.T_bim_map + 16, claimed.T_bim_map);
+      claimed.score = r.score;
+      r.contenders = {claimed};
+      if (r.has_runner_up) r.contenders.push_back(ru);
+      disamb_.on_vetoed(r.contenders);
+      return;
+    }
+    if (disamb_.moves() > 0)
+      logf(SD_INFO, "disambiguation: aligned after %d viewpoint(s), %zu hypotheses told apart", disamb_.moves(),
+           disamb_.hypotheses().size());
+    end_disambiguate("aligned");
+    disamb_.reset();
+    return;
+  }
+  disamb_.on_verdict(r.outcome == kAlignAmbiguous, r.contenders);
+}
+
+void Daemon::end_disambiguate(const std::string& why) {
+  if (!disamb_.driving()) return;
+  bimproj::nav_goal_t m{};
+  m.utime = now_us_;
+  m.cancel = 1;
+  to_pose(T_map_base_, &m.pose);
+  lcm_->publish(ch_.NAV_GOAL, &m);
+  logf(SD_INFO, "disambiguation ends (%s): NAV_GOAL %s cancelled after %d viewpoint(s)", why.c_str(),
+       disamb_.goal().id.c_str(), disamb_.moves());
+  disamb_.stop();
+  if (why != "stop command") disamb_.rearm();
+}
+
 // The coverage is checked at that pace even with align.auto = 0, so STATUS always says what
 // the map has and what the rule still wants.
 void Daemon::maybe_auto_align() {
@@ -974,6 +1098,8 @@ bool Daemon::cmd_project(std::string* why) {
 
 void Daemon::cmd_stop() {
   if (state_ == State::kNavigating) publish_nav_goal(true);
+  end_disambiguate("stop command");
+  disamb_.stop();  // until an `align` or `reset` command
   if (explorer_.active() || cfg_.explore.enable) {
     end_explore("stop command");
     explorer_.stop();  // until an `align` or `reset` command
@@ -1004,6 +1130,7 @@ bool Daemon::cmd_relocalize(std::string* why) {
 // operator does once the cause of a fault is dealt with.
 void Daemon::cmd_reset() {
   explorer_.rearm();
+  disamb_.rearm();
   resolve_pending_run("reset command");
   if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "reset command");
   if (state_ == State::kNavigating) publish_nav_goal(true);

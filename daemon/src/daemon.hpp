@@ -27,6 +27,7 @@
 #include "localizer.hpp"
 #include "run.hpp"
 #include "worker.hpp"
+#include "disambiguate.hpp"
 #include "explore.hpp"
 #include "zone.hpp"
 #include "state_store.hpp"
@@ -185,6 +186,13 @@ class Daemon {
   void step_explore();
   void end_explore(const std::string& why);
   Explorer explorer_{ExploreLimits{}};
+  // Active disambiguation after an ambiguous attempt (disambiguate.hpp; issue 12 point 4): its
+  // goals go out as NAV_GOAL in MAPPING like exploration's. One hook per event, all below
+  // step_disambiguate() in daemon.cpp.
+  void step_disambiguate();
+  void disambiguate_verdict(AlignmentResult* r);
+  void end_disambiguate(const std::string& why);
+  Disambiguator disamb_{DisambiguateLimits{}, ExploreLimits{}};
   int64_t lacking_since_us_ = 0;  // message time the coverage was first seen lacking in this MAPPING (0 = not)
   AlignHint hint_;                // the operator's `align near=...`, kept until an alignment is accepted
   std::string job_zone_text_;     // the zone the running attempt is held to ("" = whole site)

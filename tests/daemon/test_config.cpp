@@ -61,6 +61,24 @@ TEST(DaemonConfig, CameraCheckKeys) {
   EXPECT_FALSE(parse_config("check.refine_apply = 2\n", &d, &err));
 }
 
+TEST(DaemonConfig, DisambiguateKeys) {
+  Config d;
+  std::string err;
+  EXPECT_FALSE(d.disambiguate.enable);  // driving unasked is a deployment decision
+  ASSERT_TRUE(parse_config("disambiguate.enable = 1\ndisambiguate.max_moves = 5\ndisambiguate.settle_s = 1.5\n"
+                           "disambiguate.min_separation = 0.02\n", &d, &err)) << err;
+  EXPECT_TRUE(d.disambiguate.enable);
+  EXPECT_EQ(d.disambiguate.max_moves, 5);
+  EXPECT_DOUBLE_EQ(d.disambiguate.settle_s, 1.5);
+  EXPECT_DOUBLE_EQ(d.disambiguate.min_separation, 0.02);
+  Config e;
+  EXPECT_FALSE(parse_config("disambiguate.min_separation = 0\n", &e, &err));  // every viewpoint would do
+  EXPECT_FALSE(parse_config("disambiguate.max_moves = 21\n", &e, &err));
+  // The rays reach no farther than the map does.
+  EXPECT_DOUBLE_EQ(bimprojd::limits_for_range(d.disambiguate, 3.0).max_range_m, 3.0);
+  EXPECT_DOUBLE_EQ(bimprojd::limits_for_range(d.disambiguate, 80.0).max_range_m, 12.0);
+}
+
 TEST(DaemonConfig, ShippedDefaultFileParses) {
   Config c;
   std::string err;
