@@ -472,3 +472,95 @@ def scenario_explores_to_coverage(bin_dir: Path, work: Path) -> None:
             assert "exploring ends (stop command)" in log, log
             assert not rig.alignments
         assert rig.terminate()[0] == 0
+
+
+def _box_mesh(m: Any, room: rs.Room, boxes: list[tuple[float, ...]]) -> None:
+    """Boxes (x0, y0, z0, x1, y1, z1) in `room`'s own frame into site-map message `m`'s mesh."""
+    faces = ((0, 1, 3), (0, 3, 2), (4, 6, 7), (4, 7, 5), (0, 4, 5), (0, 5, 1),
+             (2, 3, 7), (2, 7, 6), (0, 2, 6), (0, 6, 4), (1, 5, 7), (1, 7, 3))
+    verts, tris = [], []
+    for x0, y0, z0, x1, y1, z1 in boxes:
+        b = len(verts)
+        verts += [room.to_bim(x1 if k & 1 else x0, y1 if k & 2 else y0, z1 if k & 4 else z0) for k in range(8)]
+        tris += [(b + i, b + j, b + k) for i, j, k in faces]
+    m.mesh.vertices, m.mesh.num_vertices = [tuple(float(c) for c in v) for v in verts], len(verts)
+    m.mesh.triangles, m.mesh.num_triangles = tris, len(tris)
+    m.mesh.triangle_element, m.mesh.num_triangle_element = [], 0
+
+
+def scenario_disambiguates_or_stops(bin_dir: Path, work: Path) -> None:
+    """Issue 12 point 4: an 8 x 5 m room whose only asymmetry is a 4 m glazed opening in its east
+    end wall (wall 1). The rig's sweeps leave out the west wall (wall 3, as if hidden): the room's
+    180-degree twin then explains them alike (it puts the seen east wall, opening and all, on the
+    solid west wall), so the automatic attempts are ambiguous. Ray-cast under the two hypotheses,
+    a viewpoint in the free space seen predicts the opening in different places: the daemon sends
+    NAV_GOAL disambiguate-1 there, in MAPPING with the projector dark. Driven there (the rig then
+    shows the west wall too), the next attempt claims the true pose. A second daemon gets COMMAND
+    stop once its goal is out: the goal is cancelled, no other follows and nothing is claimed."""
+    room = rs.Room(origin=(40.0, 12.0), yaw=0.7, prefix="gl", holes=[rs.Hole(1, 0.5, 4.0, 0.5, 2.0)])
+    sm = rs.site_map([room])
+    msg = rs.site_map_message(sm)
+    t_w, L, W, H = 0.2, room.length, room.width, room.height
+    _box_mesh(msg, room, [(-t_w, -t_w, -t_w, L + t_w, W + t_w, 0), (-t_w, -t_w, H, L + t_w, W + t_w, H + t_w),
+                          (-t_w, -t_w, 0, L + t_w, 0, H), (-t_w, W, 0, L + t_w, W + t_w, H), (-t_w, 0, 0, 0, W, H),
+                          # the east wall around its opening (y 0.5..4.5, z 0.5..2.5)
+                          (L, 0, 0, L + t_w, 0.5, H), (L, 4.5, 0, L + t_w, W, H),
+                          (L, 0.5, 0, L + t_w, 4.5, 0.5), (L, 0.5, 2.5, L + t_w, 4.5, H)])
+    truth = random_T_bim_map(61, room.origin)
+    T_map_bim = np.linalg.inv(truth)
+    seen = {"gl-wall0", "gl-wall1", "gl-wall2", "gl-floor", "gl-ceiling"}
+    conf_extra = ("align.auto = 1\nalign.auto_retry_s = 0.2\nalign.zone = site\ndisambiguate.enable = 1\n"
+                  "disambiguate.settle_s = 0.5\n")
+    for stop in (False, True):
+        wdir = work / ("stop" if stop else "drive")
+        wdir.mkdir()
+        rig = AlignRig(bin_dir, setup(wdir, conf_extra), wdir / "log")
+        rig.send(CH.SITE_MAP, msg)
+        rig.wait(lambda s: s.state_name == "MAPPING", what="MAPPING")
+        T_mb = T_map_bim @ rs.pose(*room.to_bim(3.0, 2.0, 0.0)[:2], room.floor_z, room.yaw + 0.3)
+        t, seq, lit, handled, arrived, stopped_at = 1_000_000, 1, 0, 0, False, -1
+        path: list[Any] = []  # poses still to walk through, within the odometry's speed limits
+        for step in range(200):
+            if path:
+                T_mb = path.pop(0)
+                arrived = not path
+            T_mb, t, seq = _emulate_robot(rig, room, truth, T_mb, t, seq, 90 + step, None if arrived else seen)
+            lit = max(lit, rig.status.projector_lit if rig.status else 0)
+            while handled < len(rig.nav_goals):
+                g = rig.nav_goals[handled]
+                handled += 1
+                if g.cancel:
+                    continue
+                assert g.goal_id.startswith("disambiguate-"), g.goal_id
+                assert rig.status.state_name == "MAPPING", describe(rig.status)
+                assert any(a.outcome == a.OUTCOME_AMBIGUOUS for a in rig.alignments), "a goal before any ambiguity"
+                if stop:
+                    rig.send(CH.COMMAND, command("stop"))
+                    stopped_at = step
+                    continue
+                # The robot walks there (0.1 m, 0.1 rad per 0.1 s sweep) and then sees the west wall.
+                G = pose_matrix(g.pose)
+                yaw0, yaw1 = math.atan2(T_mb[1, 0], T_mb[0, 0]), math.atan2(G[1, 0], G[0, 0])
+                dyaw = math.atan2(math.sin(yaw1 - yaw0), math.cos(yaw1 - yaw0))
+                n = max(1, math.ceil(max(np.linalg.norm(G[:2, 3] - T_mb[:2, 3]) / 0.1, abs(dyaw) / 0.1)))
+                path = [rs.pose(*(T_mb[:3, 3] + (G[:3, 3] - T_mb[:3, 3]) * (k / n)), yaw0 + dyaw * k / n)
+                        for k in range(1, n + 1)]
+            if any(a.accepted for a in rig.alignments) or (stop and stopped_at >= 0 and step > stopped_at + 30):
+                break
+        log = rig.log.read_text()
+        assert lit == 0, "the projector lit while disambiguating"
+        goals = [g for g in rig.nav_goals if not g.cancel]
+        assert goals and "NAV_GOAL disambiguate-1 to map" in log, log
+        if not stop:
+            a = next(a for a in rig.alignments if a.accepted)
+            assert a.outcome == a.OUTCOME_ALIGNED, a.reason
+            dist, ang = rs.transform_error(pose_matrix(a.T_bim_map), truth)
+            assert dist < 0.05 and ang < math.radians(1), (dist, ang)
+            assert "disambiguation: aligned after 1 viewpoint(s)" in log, log
+            print(f"disambiguate: goal {goals[0].goal_id}, aligned at attempt {a.attempt}, {dist * 1000:.1f} mm")
+        else:
+            assert len(goals) == 1 and any(g.cancel for g in rig.nav_goals), [(g.goal_id, g.cancel) for g in rig.nav_goals]
+            assert "disambiguation ends (stop command)" in log, log
+            assert not any(a.accepted for a in rig.alignments)
+            assert rig.status.state_name == "MAPPING", describe(rig.status)
+        assert rig.terminate()[0] == 0

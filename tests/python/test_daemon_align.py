@@ -25,6 +25,7 @@ SCENARIOS = [
     "zone_resolves_stacked_storeys",
     "hint_resolves_symmetric_room",
     "explores_to_coverage",
+    "disambiguates_or_stops",
 ]
 
 
