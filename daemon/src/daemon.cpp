@@ -986,7 +986,7 @@ void Daemon::disambiguate_verdict(AlignmentResult* rp) {
       claimed.score = r.score;
       r.contenders = {claimed};
       if (r.has_runner_up) r.contenders.push_back(ru);
-      disamb_.on_vetoed(r.contenders);
+      disamb_.on_vetoed(r.contenders, T_map_base_);
       return;
     }
     if (disamb_.moves() > 0)

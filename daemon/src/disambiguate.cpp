@@ -19,13 +19,25 @@ double wrap(double a) {
 double yaw_of(const double T[16]) { return std::atan2(T[4], T[0]); }
 
 // The fan cast from each viewpoint: 5 deg around (the Explorer's bins), six elevations across an
-// OS1's +-22.5 deg, 432 rays. Each ray at 3 m covers about 0.07 m^2 of wall, so the default
-// min_separation (3 % = 13 rays) is about 0.9 m^2 of area on each side — above the aligner's
-// ambiguity_area (0.5 m^2) that must contradict the wrong hypothesis.
+// OS1's +-22.5 deg, 432 rays. It is a sparse proxy for where the hypotheses differ, not the
+// evidence itself: the dense sweeps taken there are, weighed by the aligner. The default
+// min_separation (1 %, 4-5 rays, about 0.2 m^2 of wall per ray cell set at 2 m) is what the
+// mirrored-house scenario needed: at 3 % none of its 81 reachable viewpoints counted (best 0.7 %).
 const std::vector<double>& default_fan() {
   static const std::vector<double> fan =
       ray_fan(2 * kPi / Explorer::kBins, {-0.35, -0.21, -0.07, 0.07, 0.21, 0.35});
   return fan;
+}
+
+// Two hypotheses are the same pose when they put the robot within 0.5 m and 5 deg of each other
+// (refined a little differently between attempts, or drifted with the odometry): judged at the
+// robot, not by T_bim_map's translation, which a small yaw difference swings by metres when the
+// map frame's origin is far away.
+bool same_pose(const double A[16], const double B[16], const double robot_map[2]) {
+  const double ax = A[0] * robot_map[0] + A[1] * robot_map[1] + A[3], ay = A[4] * robot_map[0] + A[5] * robot_map[1] + A[7];
+  const double bx = B[0] * robot_map[0] + B[1] * robot_map[1] + B[3], by = B[4] * robot_map[0] + B[5] * robot_map[1] + B[7];
+  return std::hypot(ax - bx, ay - by) < 0.5 && std::fabs(A[11] - B[11]) < 0.5 &&
+         std::fabs(wrap(std::atan2(A[4], A[0]) - std::atan2(B[4], B[0]))) < 0.0873;
 }
 
 }  // namespace
@@ -229,13 +241,8 @@ bool claim_told_apart(bimproj_raycaster* rc, const double claimed[16], const std
     *why = "no site map to predict observations with";
     return false;
   }
-  const double cyaw = std::atan2(claimed[4], claimed[0]);
   for (const AlignHypothesis& o : others) {
-    // The same pose (refined a little differently between attempts) is no rival.
-    const double dyaw = std::fabs(wrap(std::atan2(o.T_bim_map[4], o.T_bim_map[0]) - cyaw));
-    if (std::hypot(o.T_bim_map[3] - claimed[3], o.T_bim_map[7] - claimed[7]) < 0.5 &&
-        std::fabs(o.T_bim_map[11] - claimed[11]) < 0.5 && dyaw < 0.0873)
-      continue;
+    if (same_pose(o.T_bim_map, claimed, robot_map)) continue;  // no rival
     std::vector<AlignHypothesis> pair(2);
     std::copy(claimed, claimed + 16, pair[0].T_bim_map);
     pair[1] = o;
@@ -376,13 +383,11 @@ Disambiguator::Action Disambiguator::step(int64_t now_us, const double T[16], bo
   return Action::kGoal;
 }
 
-void Disambiguator::on_vetoed(const std::vector<AlignHypothesis>& add) {
+void Disambiguator::on_vetoed(const std::vector<AlignHypothesis>& add, const double T_map_base[16]) {
+  const double robot[2] = {T_map_base[3], T_map_base[7]};
   for (const AlignHypothesis& h : add) {
     bool known = false;
-    for (const AlignHypothesis& k : hyps_)
-      known = known || (std::hypot(k.T_bim_map[3] - h.T_bim_map[3], k.T_bim_map[7] - h.T_bim_map[7]) < 0.5 &&
-                        std::fabs(k.T_bim_map[11] - h.T_bim_map[11]) < 0.5 &&
-                        std::fabs(wrap(std::atan2(k.T_bim_map[4], k.T_bim_map[0]) - std::atan2(h.T_bim_map[4], h.T_bim_map[0]))) < 0.0873);
+    for (const AlignHypothesis& k : hyps_) known = known || same_pose(k.T_bim_map, h.T_bim_map, robot);
     if (!known && hyps_.size() < 4) hyps_.push_back(h);
   }
   on_verdict(true, {});

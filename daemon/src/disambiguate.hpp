@@ -38,7 +38,7 @@ struct DisambiguateLimits {
   bool enable = false;               ///< disambiguate.enable: driving unasked is a deployment decision
   int64_t max_moves = 3;             ///< disambiguate.max_moves: viewpoints driven to before giving up
   double settle_s = 3.0;             ///< disambiguate.settle_s: mapping at a viewpoint before the attempt [s]
-  double min_separation = 0.03;      ///< disambiguate.min_separation: share of rays each side must contradict
+  double min_separation = 0.01;      ///< disambiguate.min_separation: share of rays each side must contradict
   double disagree_m = 0.3;           ///< predicted ranges this far apart disagree [m]
   double max_range_m = 12.0;         ///< rays are cast this far [m]: the map's useful range, capped ...
 };
@@ -81,7 +81,8 @@ bool choose_viewpoint(bimproj_raycaster* rc, const std::vector<AlignHypothesis>&
 /// Whether the map can hold the evidence for `claimed` over each of `others`: from some of
 /// `viewpoints` (map xy, sensor at `sensor_z`), `claimed` predicts a surface the other lacks on at
 /// least dl.min_separation of the rays (what, were `claimed` true, the map then shows against the
-/// other). Rivals within 0.5 m and 5 deg of `claimed` are the same pose. false with `*why`.
+/// other). A rival putting the robot (`robot_map`) within 0.5 m and 5 deg of where `claimed`
+/// does is the same pose. false with `*why`.
 bool claim_told_apart(bimproj_raycaster* rc, const double claimed[16], const std::vector<AlignHypothesis>& others,
                       const std::vector<std::array<double, 2>>& viewpoints, double sensor_z, const double robot_map[2],
                       const DisambiguateLimits& dl, std::string* why);
@@ -138,7 +139,7 @@ class Disambiguator {
 
   /// vet_claim said no: the claim and its runner-up join the known hypotheses (at most 4), and the
   /// verdict counts as ambiguous.
-  void on_vetoed(const std::vector<AlignHypothesis>& add);
+  void on_vetoed(const std::vector<AlignHypothesis>& add, const double T_map_base[16]);
 
   /// One decision with the robot at `T_map_base`: kGoal with `*goal`, kAttempt (map settled at
   /// the viewpoint: align now), kGaveUp once with `*note` (no distinguishing viewpoint, limits).
