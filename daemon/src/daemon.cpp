@@ -945,9 +945,11 @@ void Daemon::step_disambiguate() {
       return;
     }
     case Disambiguator::Action::kGaveUp: {
-      const auto region = [this](double x, double y) -> std::string {
+      const auto region = [this](double x, double y, double base_z) -> std::string {
         if (!have_plan_ || plan_.site_id != site_id_) return "";
         for (const auto& z : plan_.zone) {
+          // On the region's floor, as libcore's zone test counts it (zone_floor_tolerance 0.5 m).
+          if (std::fabs(base_z - z.floor_z) > 0.5) continue;
           std::vector<double> xy;
           for (const auto& v : z.xy) xy.insert(xy.end(), {v[0], v[1]});
           if (in_polygon(xy, x, y)) return z.name.empty() ? z.guid : z.name;

@@ -256,14 +256,17 @@ bool claim_told_apart(bimproj_raycaster* rc, const double claimed[16], const std
       }
       best = std::max(best, sh[0][0]);  // claimed sees a surface the rival lacks: evidence against the rival
     }
-    if (best < dl.min_separation) {
+    // Not a threshold: the fan is coarse and the aligner weighs the dense map. What is refused is
+    // a claim over a rival that predicts exactly what the claim does from everywhere the robot
+    // mapped from (not one ray apart) — there the map cannot hold evidence, only noise.
+    if (best <= 0) {
       char b[200];
       const double* T = o.T_bim_map;
       std::snprintf(b, sizeof b,
                     "no viewpoint mapped from shows where it and the hypothesis with the robot at bim (%.2f, %.2f) differ "
-                    "(best %.1f %% of the rays, %.1f %% needed)",
+                    "(on none of the %d rays from each)",
                     T[0] * robot_map[0] + T[1] * robot_map[1] + T[3], T[4] * robot_map[0] + T[5] * robot_map[1] + T[7],
-                    100 * best, 100 * dl.min_separation);
+                    int(default_fan().size() / 3));
       *why = b;
       return false;
     }
@@ -405,12 +408,12 @@ bool Disambiguator::vet_claim(const double claimed[16], const AlignHypothesis* r
 }
 
 std::string describe_hypotheses(const std::vector<AlignHypothesis>& hyps, const double T_map_base[16],
-                                const std::function<std::string(double, double)>& region_name) {
+                                const std::function<std::string(double, double, double)>& region_name) {
   std::string s;
   for (size_t i = 0; i < hyps.size(); ++i) {
     double T[16];
     bimproj_transform_compose(hyps[i].T_bim_map, T_map_base, T);
-    const std::string where = region_name ? region_name(T[3], T[7]) : "";
+    const std::string where = region_name ? region_name(T[3], T[7], T[11]) : "";
     char b[200];
     std::snprintf(b, sizeof b, "%s#%zu S %.1f: robot at bim (%.2f, %.2f, %.2f) yaw %.0f deg%s%s%s", i ? "; " : "", i + 1,
                   hyps[i].score, T[3], T[7], T[11], yaw_of(T) * 180 / kPi, where.empty() ? "" : " in '",

@@ -80,8 +80,7 @@ bool choose_viewpoint(bimproj_raycaster* rc, const std::vector<AlignHypothesis>&
 
 /// Whether the map can hold the evidence for `claimed` over each of `others`: from some of
 /// `viewpoints` (map xy, sensor at `sensor_z`), `claimed` predicts a surface the other lacks on at
-/// least dl.min_separation of the rays (what, were `claimed` true, the map then shows against the
-/// other). A rival putting the robot (`robot_map`) within 0.5 m and 5 deg of where `claimed`
+/// least one ray (what, were `claimed` true, the map then shows against the other). A rival putting the robot (`robot_map`) within 0.5 m and 5 deg of where `claimed`
 /// does is the same pose. false with `*why`.
 bool claim_told_apart(bimproj_raycaster* rc, const double claimed[16], const std::vector<AlignHypothesis>& others,
                       const std::vector<std::array<double, 2>>& viewpoints, double sensor_z, const double robot_map[2],
@@ -165,10 +164,10 @@ class Disambiguator {
 };
 
 /// Where each hypothesis puts the robot at `robot_map` (map frame): "#1 S 12.4 at bim (10.62,
-/// 2.81) yaw 160 deg in 'unit-e'; #2 ...". `region_name(x, y)` names the plan region holding a bim
-/// point ("" = none).
+/// 2.81) yaw 160 deg in 'unit-e'; #2 ...". `region_name(x, y, z)` names the plan region holding the
+/// robot's bim position, base height z ("" = none).
 std::string describe_hypotheses(const std::vector<AlignHypothesis>& hyps, const double T_map_base[16],
-                                const std::function<std::string(double, double)>& region_name);
+                                const std::function<std::string(double, double, double)>& region_name);
 
 /// Whether (x, y) is inside the polygon `xy` (x y pairs, either orientation).
 bool in_polygon(const std::vector<double>& xy, double x, double y);

@@ -250,7 +250,7 @@ TEST(Disambiguate, DrivesSettlesAttemptsAndGivesUpAtItsLimits) {
   EXPECT_EQ(e.step(7'000'000, G, true, fr, true, g.x, g.y, 1.0, &g, &note), Disambiguator::Action::kNone);  // once
   // Where the hypotheses put the robot, named by region.
   pose(6, 2, 0, T);
-  const std::string s = describe_hypotheses(twins(), T, [](double x, double) { return x > 5 ? "east" : "west"; });
+  const std::string s = describe_hypotheses(twins(), T, [](double x, double, double) { return x > 5 ? "east" : "west"; });
   EXPECT_EQ(s, "#1 S 10.0: robot at bim (6.00, 2.00, 0.00) yaw 0 deg in 'east'; "
                "#2 S 10.0: robot at bim (4.00, 2.00, 0.00) yaw 180 deg in 'west'");
 }
@@ -266,8 +266,8 @@ TEST(Disambiguate, AClaimStandsOnlyWhereTheMapCouldShowTheDifference) {
   std::string why;
   // Mapped only from the centre, where both predict the same: a claim of either rests on noise.
   EXPECT_FALSE(claim_told_apart(rc, h[0].T_bim_map, {h[1]}, {{5, 2}}, 1.0, robot, dl, &why));
-  EXPECT_NE(why.find("no viewpoint mapped from shows where it and the hypothesis with the robot at bim (5.00, 2.00)"),
-            std::string::npos) << why;
+  EXPECT_EQ(why, "no viewpoint mapped from shows where it and the hypothesis with the robot at bim (5.00, 2.00) differ "
+                 "(on none of the 432 rays from each)");
   EXPECT_FALSE(claim_told_apart(rc, h[1].T_bim_map, {h[0]}, {{5, 2}}, 1.0, robot, dl, &why));
   // Once mapped from 1 m before the pillar, the truth's claim has its evidence, and the twin's too
   // (from there the twin predicts the west wall 2 m off where the truth has the pillar at 1 m).
