@@ -128,6 +128,18 @@ std::string shares_at(bimproj_raycaster* rc, const std::vector<AlignHypothesis>&
   return "";
 }
 
+// Completing the separation beats progress towards it; then more progress, more gain; ties go to
+// the nearer viewpoint (less driving, less odometry drift). best_joint < 0: nothing yet.
+bool better_viewpoint(double joint, int progress, double gain, double d, double best_joint, int best_progress,
+                      double best_gain, double best_d, double thr) {
+  if (best_joint < 0) return true;
+  const bool done = joint >= thr, best_done = best_joint >= thr;
+  if (done != best_done) return done;
+  if (done) return joint > best_joint + 1e-9 || (std::fabs(joint - best_joint) <= 1e-9 && d < best_d);
+  if (progress != best_progress) return progress > best_progress;
+  return gain > best_gain + 1e-9 || (std::fabs(gain - best_gain) <= 1e-9 && d < best_d);
+}
+
 }  // namespace
 
 bool choose_viewpoint(bimproj_raycaster* rc, const std::vector<AlignHypothesis>& hyps,
@@ -198,16 +210,7 @@ bool choose_viewpoint(bimproj_raycaster* rc, const std::vector<AlignHypothesis>&
           if (h0 < thr && c >= thr) ++progress;
           gain += std::min(c, thr) - std::min(h0, thr);
         }
-      // Completing beats progress; then more progress, more gain; ties to the nearer (less
-      // driving, less odometry drift).
-      const bool done = joint >= thr, best_done = best.joint >= thr;
-      bool better;
-      if (done != best_done) better = done;
-      else if (done) better = joint > best.joint + 1e-9 || (std::fabs(joint - best.joint) <= 1e-9 && d < best.dist);
-      else if (progress != best.progress) better = progress > best.progress;
-      else better = gain > best.gain + 1e-9 || (std::fabs(gain - best.gain) <= 1e-9 && d < best.dist && best.joint >= 0);
-      if (best.joint < 0) better = true;
-      if (better) {
+      if (better_viewpoint(joint, progress, gain, d, best.joint, best.progress, best.gain, best.dist, thr)) {
         best.joint = joint, best.progress = progress, best.gain = gain, best.dist = d;
         best.v.x = x, best.v.y = y, best.v.yaw = a;
         best.v.separation = joint;

@@ -825,10 +825,8 @@ Error Aligner::run(AlignmentResult* out) {
     for (size_t k = 0, in = 0; k < full.size(); ++k) {
       const bool top = k < nfull, top_in = full[k].in_zone && in < nfull;
       if (full[k].in_zone) ++in;
-      if (top || top_in) {
-        full[k].ev = verify(full[k].pose, std::numeric_limits<size_t>::max());
-        full[k].full_verified = true;
-      }
+      full[k].full_verified = top || top_in;
+      if (full[k].full_verified) full[k].ev = verify(full[k].pose, std::numeric_limits<size_t>::max());
     }
     // A plane given by hand says where its openings are only through its mask: a wall whose
     // mask disagrees with the BIM wall it lands on contradicts the hypothesis by one opening.
@@ -936,12 +934,9 @@ Error Aligner::run(AlignmentResult* out) {
     res.contenders = {res.best, res.second};
     std::vector<const Pose*> taken{&B.pose};
     for (size_t k = 1; k < full.size() && res.contenders.size() < AlignmentResult::kMaxContenders; ++k) {
-      bool dup = false;
-      for (const Pose* t : taken) dup = dup || !distinct(*t, full[k].pose);
-      if (dup) continue;
+      if (std::any_of(taken.begin(), taken.end(), [&](const Pose* t) { return !distinct(*t, full[k].pose); })) continue;
       taken.push_back(&full[k].pose);
-      if (taken.size() == 2) continue;  // the runner-up, already in
-      if (still(full[k])) res.contenders.push_back(hyp(full[k]));
+      if (taken.size() > 2 && still(full[k])) res.contenders.push_back(hyp(full[k]));  // [1]: the runner-up, in
     }
   };
   if (!verified) {
