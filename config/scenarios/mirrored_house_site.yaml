@@ -36,8 +36,8 @@ time_scale: 1.0
 # Targets: the alignment claimed in the right unit (no plane matched to a wrong surface, within
 # 3 cm where the robot mapped) — a wrong claim is the failure that puts a layout on the wrong wall.
 # Re-localisation: mirrored_house.yaml's as-built plane targets (5 / 10 mm); the projector bound is
-# 7 mm, not that file's 6: with a 3 m LiDAR the static scan sees fewer surfaces (measured 6.35 /
-# 6.03 mm at the two stands, below).
+# 7 mm, not that file's 6: with a 3 m LiDAR the static scan sees fewer surfaces (measured up to
+# 6.35 mm, below).
 # Measured on this 2-core VM (lockstep, seed 2), with disambiguate.enable 0: attempts #1-#3
 # ambiguous (runner-up contradicted by only 0.48 / 0.40 / 0.40 m^2 more than the best), then #4 at
 # 60.1 s CLAIMED, standing still, the east unit turned 180 degrees (yaw error 179.8 deg, 4 planes
@@ -46,8 +46,11 @@ time_scale: 1.0
 # ambiguous at 15.1 s (2 hypotheses: the robot at bim (8.20, 2.20) yaw -20 deg in the east unit,
 # at (4.20, 2.80) yaw 160 deg outside the plan's spaces); NAV_GOAL disambiguate-1 1 m away; #2 at
 # 20.1 s aligned in the east unit: 0 planes matched wrongly, 5.1 mm where the robot mapped, yaw
-# error 0.07 deg; stands: dist mean 3.1 / 3.0 mm (max 5.5 / 4.8), projector error 6.35 / 6.03 mm;
-# IoU socket 91.9 %, grille 98.3 %. An earlier version of the unit (min_separation 3 %) found no
+# error 0.07 deg; stands: dist mean 3.1 / 2.5 mm (max 5.5 / 4.9), projector error 6.35 / 4.47 mm
+# (on the final commit; an earlier run of the same seed and alignment had 3.0 / 4.8 / 6.03 mm at
+# the second stand); IoU socket 92.0 %, grille 98.3 %. PASS. Seed 3: the coverage rule never held
+# (2 of 3 walls in 3 m) in 300 s, so no attempt and nothing claimed; explore.enable would be the
+# pairing for that start, not measured here. An earlier version of the unit (min_separation 3 %) found no
 # viewpoint and drove nowhere; it then held back the standing-still wrong claim and every one
 # after it: 24 attempts in 300 s, all ambiguous, 8 of them claims refused ("not claimed after
 # ambiguity"), nothing accepted.
