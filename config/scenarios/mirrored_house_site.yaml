@@ -48,7 +48,7 @@ time_scale: 1.0
 # 20.1 s aligned in the east unit: 0 planes matched wrongly, 5.1 mm where the robot mapped, yaw
 # error 0.07 deg; stands: dist mean 3.1 / 2.5 mm (max 5.5 / 4.9), projector error 6.35 / 4.47 mm
 # (on the final commit; an earlier run of the same seed and alignment had 3.0 / 4.8 / 6.03 mm at
-# the second stand); IoU socket 92.0 %, grille 98.3 %. PASS. Seed 3: the coverage rule never held
+# the second stand); IoU socket 92.1 %, grille 98.7 %. PASS. Seed 3: the coverage rule never held
 # (2 of 3 walls in 3 m) in 300 s, so no attempt and nothing claimed; explore.enable would be the
 # pairing for that start, not measured here. An earlier version of the unit (min_separation 3 %) found no
 # viewpoint and drove nowhere; it then held back the standing-still wrong claim and every one
