@@ -385,6 +385,10 @@ void add_perception_keys(Keys* keys) {
       {"explore.max_moves", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 0, 100, &c.explore.max_moves, e); }},
       {"explore.clearance_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 5, &c.explore.clearance_m, e); }},
       {"explore.goal_timeout_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 1, 600, &c.explore.goal_timeout_s, e); }},
+      {"disambiguate.enable", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.disambiguate.enable, e); }},
+      {"disambiguate.max_moves", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 0, 20, &c.disambiguate.max_moves, e); }},
+      {"disambiguate.settle_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 60, &c.disambiguate.settle_s, e); }},
+      {"disambiguate.min_separation", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.005, 1, &c.disambiguate.min_separation, e); }},
       {"align.zone", [](Config& c, const std::string& v, std::string* e) { return parse_choice(v, {"plan", "site"}, &c.align_zone, e); }},
       {"align.hint_yaw_tolerance_deg", [](Config& c, const std::string& v, std::string* e) {
          double d = 0;

@@ -19,7 +19,8 @@ Daemon::Daemon(const Config& config, std::unique_ptr<Localizer> localizer)
       loc_(std::move(localizer)),
       gate_(GateSettings{config.pose_max_age_s, config.odometry_timeout_s}),
       store_(config.state_dir),
-      explorer_(config.explore) {
+      explorer_(config.explore),
+      disamb_(limits_for_range(config.disambiguate, config.map_max_range_m), config.explore) {
   bimproj_transform_identity(T_map_base_);
   bimproj_transform_identity(T_bim_map_);
   bimproj_transform_identity(static_scan_.T_map_base);

@@ -40,6 +40,7 @@
 #include "scan_sequence.hpp"
 #include "state.hpp"
 #include "worker.hpp"
+#include "disambiguate.hpp"
 #include "explore.hpp"
 #include "zone.hpp"
 #include "state_store.hpp"
@@ -209,6 +210,13 @@ class Daemon {
   enum class ExploreEnd { kMayResume, kOperatorStop };
   void end_explore(const std::string& why, ExploreEnd how);
   Explorer explorer_{ExploreLimits{}};
+  // Active disambiguation after an ambiguous attempt (disambiguate.hpp; issue 12 point 4): its
+  // goals go out as NAV_GOAL in MAPPING like exploration's. One hook per event, all below
+  // step_disambiguate() in daemon_disambiguate.cpp.
+  void step_disambiguate();
+  void disambiguate_verdict(AlignmentResult* r);
+  void end_disambiguate(const std::string& why, ExploreEnd how);
+  Disambiguator disamb_{DisambiguateLimits{}, ExploreLimits{}};
   int64_t lacking_since_us_ = 0;  // message time the coverage was first seen lacking in this MAPPING (0 = not)
   AlignHint hint_;                // the operator's `align near=...`, kept until an alignment is accepted
   std::string job_zone_text_;     // the zone the running attempt is held to ("" = whole site)

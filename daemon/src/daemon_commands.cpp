@@ -91,6 +91,7 @@ bool Daemon::cmd_align(const std::vector<std::string>& args, std::string* why) {
   AlignHint hint;
   if (!parse_align_hint(args, &hint, why)) return false;
   explorer_.rearm();  // an operator asking to align may let the robot explore again
+  disamb_.rearm();
   *why = precondition_refusal(Verb::kAlign, "", command_facts());
   if (!why->empty()) return false;
   // The hint replaces any earlier one (an `align` without near= drops it) and stays for the
@@ -148,6 +149,8 @@ bool Daemon::cmd_project(std::string* why) {
 
 void Daemon::cmd_stop() {
   if (state_ == State::kNavigating) publish_nav_goal(true);
+  end_disambiguate("stop command", ExploreEnd::kOperatorStop);
+  disamb_.stop();  // until an `align` or `reset` command
   if (explorer_.active() || cfg_.explore.enable) {
     end_explore("stop command", ExploreEnd::kOperatorStop);
     explorer_.stop();  // until an `align` or `reset` command
@@ -175,6 +178,7 @@ bool Daemon::cmd_relocalize(std::string* why) {
 // operator does once the cause of a fault is dealt with.
 void Daemon::cmd_reset() {
   explorer_.rearm();
+  disamb_.rearm();
   resolve_pending_run("reset command");
   if (run_.active()) end_run(bimproj::run_summary_t::OUTCOME_STOPPED, "reset command");
   if (state_ == State::kNavigating) publish_nav_goal(true);

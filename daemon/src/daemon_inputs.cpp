@@ -121,13 +121,14 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
   now_us_ = std::max(now_us_, m.utime);
   if (worker_.busy()) return defer_input(true, m.utime, &pts, &toff, nullptr);
   local_map_problem(loc_->add_scan(m.utime, pts.data(), pts.size() / 3, toff.empty() ? nullptr : toff.data()));
-  if (cfg_.explore.enable && state_ == State::kMapping && have_odom_) {
+  if ((cfg_.explore.enable || cfg_.disambiguate.enable) && state_ == State::kMapping && have_odom_) {
     double T_map_lidar[16];
     bimproj_transform_compose(T_map_base_, T_base_lidar_, T_map_lidar);
     explorer_.set_scan(pts.data(), pts.size() / 3, T_map_lidar, T_map_base_);
   }
   maybe_auto_align();
   step_explore();
+  step_disambiguate();
   if (!worker_.busy() && state_ == State::kRelocalizing && have_odom_ && stationary()) collect_static_sweep(m.utime, pts, toff);
 }
 
@@ -179,6 +180,10 @@ void Daemon::on_site_map(const lcm::ReceiveBuffer* rb, const std::string& channe
   if (aligned_ && m.site_id != site_id_) drop_alignment("site map changed from " + site_id_ + " to " + m.site_id);
   loc_->reset();
   loc_->set_site_map(map);
+  if (cfg_.disambiguate.enable) {
+    const std::string e = disamb_.set_site_map(map);
+    if (!e.empty()) logf(SD_WARNING, "site map %s: disambiguation off: %s", m.site_id.c_str(), e.c_str());
+  }
   bimproj_site_map_free(site_map_);
   site_map_ = map;
   site_id_ = m.site_id;

@@ -49,6 +49,7 @@ void Daemon::finish_alignment() {
   // The attempt saw the map as of its start: its coverage is the newest check.
   coverage_ = r.coverage;
   coverage_us_ = job_start_us_;
+  disambiguate_verdict(&r);  // may hold back a claim the map cannot support (disambiguate.enable only)
   publish_alignment(r, trigger, r.ok);
   const char* how = trigger == bimproj::alignment_t::TRIGGER_AUTO ? "automatic alignment" : "alignment";
   const std::string zone = job_zone_text_.empty() ? "whole site" : job_zone_text_ + ", " + std::to_string(r.zone_discarded) + " hypotheses outside";

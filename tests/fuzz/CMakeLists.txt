@@ -82,8 +82,9 @@ set(_fuzz_capi_tus capi/transform_capi.cpp capi/site_map_capi.cpp capi/perceptio
 if(BIMPROJ_CLANGXX AND NOT BIMPROJ_SANITIZE)
   add_custom_command(
     OUTPUT ${_fuzz_cfg}
-    COMMAND ${BIMPROJ_CLANGXX} ${_fuzz_flags} -fsanitize=fuzzer ${_daemon_d} -I${_src} -I${_gen} ${_fuzz_cfg_sources} -o ${_fuzz_cfg}
-    DEPENDS ${_fuzz_cfg_sources} ${_src}/config.hpp bimproj_lcmtypes_gen
+    COMMAND ${BIMPROJ_CLANGXX} ${_fuzz_flags} -fsanitize=fuzzer ${_daemon_d} -I${_src} -I${PROJECT_SOURCE_DIR}/libcore/include -I${_gen}
+            ${_fuzz_cfg_sources} -o ${_fuzz_cfg}
+    DEPENDS ${_fuzz_cfg_sources} ${_src}/config.hpp ${_src}/disambiguate.hpp ${_src}/explore.hpp bimproj_lcmtypes_gen
     COMMENT "Building the libFuzzer target bimprojd_fuzz_config with clang++"
     VERBATIM)
   add_custom_target(bimprojd_fuzz_config_target ALL DEPENDS ${_fuzz_cfg})
