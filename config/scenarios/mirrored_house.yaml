@@ -47,3 +47,8 @@ thresholds:
     dist_mean_m: {max: 0.005}
     dist_max_m: {max: 0.010}
     projector_err_mm_max: {max: 6.0}
+  # The light itself, judged by the camera, at the as-built tolerance: `make scenarios` on the
+  # commit that landed these lines measured socket 94.1 % (outline within 2.66 mm), grille 99.7 %.
+  projection:
+    iou: {min: 0.90}
+    max_outline_err_mm: {max: 4.0}
