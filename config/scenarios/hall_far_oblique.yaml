@@ -22,7 +22,7 @@ thresholds:
     projector_err_mm_max: {max: 2.0}
   # The light itself, judged by the camera (docs/DESIGN.md targets: IoU >= 95 %, outline <= 2 mm):
   # a scenario whose alignment and re-localisation pass can still light a clipped outline.
-  # `make scenarios` on the commit that landed these lines: 97.96 % / 99.57 % / 98.23 %, outline within 1.47 mm.
+  # `make scenarios` on the commit that landed these lines: 97.96 % / 99.57 % / 98.23 % (a second run: far socket 99.04 %), outline within 1.47 mm.
   projection:
     iou: {min: 0.95}
     max_outline_err_mm: {max: 2.0}

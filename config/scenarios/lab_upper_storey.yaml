@@ -40,7 +40,7 @@ thresholds:
     projector_err_mm_max: {max: 2.0}
   # The light itself, judged by the camera (docs/DESIGN.md targets: IoU >= 95 %, outline <= 2 mm):
   # a scenario whose alignment and re-localisation pass can still light a clipped outline.
-  # `make scenarios` on the commit that landed these lines: 98.8 / 98.9 % sockets, 99.5 % grille, outline within 1.01 mm.
+  # `make scenarios` on the commit that landed these lines: sockets 98.8-99.0 %, grille 99.5-99.6 % over two runs, outline within 1.04 mm.
   projection:
     iou: {min: 0.95}
     max_outline_err_mm: {max: 2.0}

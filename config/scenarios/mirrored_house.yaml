@@ -48,7 +48,7 @@ thresholds:
     dist_max_m: {max: 0.010}
     projector_err_mm_max: {max: 6.0}
   # The light itself, judged by the camera, at the as-built tolerance: `make scenarios` on the
-  # commit that landed these lines measured socket 94.1 % (outline within 2.66 mm), grille 99.7 %.
+  # commit that landed these lines measured socket 94.1 / 94.2 % (outline within 2.66 mm), grille 99.7 % in two runs.
   projection:
     iou: {min: 0.90}
     max_outline_err_mm: {max: 4.0}

@@ -30,8 +30,8 @@ time_limit_s: 300
 # PASS. Automatic attempt #1 at 5.1 s sim time aligned on the middle storey; 8 of 8 planes
 # matched, error where the robot mapped 1.7 mm, pose 1.4 mm; two stands (the plan keeps every
 # outline in the frame over the robot's stopping error, docs/plan.md): dist max 0.51 / 0.32 mm,
-# projector error 0.63 / 0.29 mm; IoU socket 98.2 %, grille 99.8 % (`make scenarios`; another run:
-# dist max 0.51 / 1.38 mm, IoU 98.3 / 99.6 %). Before that rule one stand
+# projector error 0.63 / 0.29 mm; IoU socket 98.2 %, grille 99.8 % (`make scenarios`; other runs:
+# dist max 0.51 / 1.38 mm, IoU 98.3 / 99.6 % and 97.9 / 99.6 %). Before that rule one stand
 # served both, the socket 0.9 deg inside the frame's edge, and the real stop clipped it (49 %).
 thresholds:
   alignment:

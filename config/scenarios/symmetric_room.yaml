@@ -27,7 +27,7 @@ thresholds:
     projector_err_mm_max: {max: 2.0}
   # The light itself, judged by the camera (docs/DESIGN.md targets: IoU >= 95 %, outline <= 2 mm):
   # a scenario whose alignment and re-localisation pass can still light a clipped outline.
-  # `make scenarios` on the commit that landed these lines: 99.5 % socket, 99.8 % grille, outline within 0.80 mm.
+  # `make scenarios` on the commit that landed these lines: socket 99.5 %, grille 99.8-99.98 % over two runs, outline within 0.80 mm.
   projection:
     iou: {min: 0.95}
     max_outline_err_mm: {max: 2.0}
