@@ -1,6 +1,6 @@
 // SPDX-License-Identifier: Apache-2.0
 // The daemon's hardware edges, each a small interface with the back ends chosen by
-// config (STYLE.md "a daemon that is boring to operate"): display, GPIO, camera.
+// config (a daemon that is boring to operate): display, GPIO, camera.
 // Every back end exposes an fd (or -1) for the one poll() loop.
 #pragma once
 
