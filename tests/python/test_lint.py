@@ -1,5 +1,6 @@
 # SPDX-License-Identifier: Apache-2.0
-"""The Python code is ruff-clean (the rules in bindings/python/pyproject.toml) and type-checks (mypy): a failure fails `make test`."""
+"""The Python code is ruff-clean (the rules in bindings/python/pyproject.toml) and type-checks
+(mypy): a failure fails `make test`."""
 
 from __future__ import annotations
 
