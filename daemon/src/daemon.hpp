@@ -209,6 +209,8 @@ class Daemon {
   // An operator's stop keeps exploration off until `align` or `reset`; any other end lets it resume.
   enum class ExploreEnd { kMayResume, kOperatorStop };
   void end_explore(const std::string& why, ExploreEnd how);
+  void send_map_goal(const Explorer::Goal& g);  // NAV_GOAL of exploration and disambiguation
+  void cancel_map_goal();
   Explorer explorer_{ExploreLimits{}};
   // Active disambiguation after an ambiguous attempt (disambiguate.hpp; issue 12 point 4): its
   // goals go out as NAV_GOAL in MAPPING like exploration's. One hook per event, all below

@@ -35,14 +35,7 @@ void Daemon::step_disambiguate() {
       if (!note.empty()) logf(SD_NOTICE, "disambiguating: %s", note.c_str());
       return;
     case Disambiguator::Action::kGoal: {
-      NavGoal m;
-      m.utime = now_us_;
-      m.goal_id = g.id;
-      const double xyz[3] = {g.x, g.y, T_map_base_[11]}, rpy[3] = {0, 0, g.yaw};
-      bimproj_transform_from_xyz_rpy(xyz, rpy, m.T_map_goal);
-      m.position_tolerance = cfg_.nav_position_tolerance_m;
-      m.yaw_tolerance = cfg_.nav_yaw_tolerance_rad;
-      out_->nav_goal(m);
+      send_map_goal(g);
       logf(SD_INFO, "disambiguating %zu hypotheses: NAV_GOAL %s to map (%.2f, %.2f) yaw %.2f, where they differ (%s)",
            disamb_.hypotheses().size(), g.id.c_str(), g.x, g.y, g.yaw, note.c_str());
       return;
@@ -113,11 +106,7 @@ void Daemon::disambiguate_verdict(AlignmentResult* rp) {
 
 void Daemon::end_disambiguate(const std::string& why, ExploreEnd how) {
   if (!disamb_.driving()) return;
-  NavGoal m;
-  m.utime = now_us_;
-  m.cancel = true;
-  std::copy(T_map_base_, T_map_base_ + 16, m.T_map_goal);
-  out_->nav_goal(m);
+  cancel_map_goal();
   logf(SD_INFO, "disambiguation ends (%s): NAV_GOAL %s cancelled after %d viewpoint(s)", why.c_str(),
        disamb_.goal().id.c_str(), disamb_.moves());
   disamb_.stop();

@@ -129,14 +129,7 @@ void Daemon::step_explore() {
   std::string note;
   const bool was_done = explorer_.done();
   if (explorer_.step(now_us_, T_map_base_, stationary(), &g, &note)) {
-    NavGoal m;
-    m.utime = now_us_;
-    m.goal_id = g.id;
-    const double xyz[3] = {g.x, g.y, T_map_base_[11]}, rpy[3] = {0, 0, g.yaw};
-    bimproj_transform_from_xyz_rpy(xyz, rpy, m.T_map_goal);
-    m.position_tolerance = cfg_.nav_position_tolerance_m;
-    m.yaw_tolerance = cfg_.nav_yaw_tolerance_rad;
-    out_->nav_goal(m);
+    send_map_goal(g);
     logf(SD_INFO, "exploring (%s): NAV_GOAL %s %s to map (%.2f, %.2f) yaw %.2f", coverage_.why.c_str(), g.id.c_str(),
          g.turn ? "turn in place" : "move", g.x, g.y, g.yaw);
   } else if (!note.empty() && (!was_done || !explorer_.done())) {
@@ -145,13 +138,30 @@ void Daemon::step_explore() {
   }
 }
 
-void Daemon::end_explore(const std::string& why, ExploreEnd how) {
-  if (!explorer_.active()) return;
+// Exploration's and disambiguation's goals: a pose in the map frame at the robot's own height,
+// with the nav tolerances; cancelled at the robot's current pose.
+void Daemon::send_map_goal(const Explorer::Goal& g) {
+  NavGoal m;
+  m.utime = now_us_;
+  m.goal_id = g.id;
+  const double xyz[3] = {g.x, g.y, T_map_base_[11]}, rpy[3] = {0, 0, g.yaw};
+  bimproj_transform_from_xyz_rpy(xyz, rpy, m.T_map_goal);
+  m.position_tolerance = cfg_.nav_position_tolerance_m;
+  m.yaw_tolerance = cfg_.nav_yaw_tolerance_rad;
+  out_->nav_goal(m);
+}
+
+void Daemon::cancel_map_goal() {
   NavGoal m;
   m.utime = now_us_;
   m.cancel = true;
   std::copy(T_map_base_, T_map_base_ + 16, m.T_map_goal);
   out_->nav_goal(m);
+}
+
+void Daemon::end_explore(const std::string& why, ExploreEnd how) {
+  if (!explorer_.active()) return;
+  cancel_map_goal();
   logf(SD_INFO, "exploring ends (%s): NAV_GOAL %s cancelled after %d turns, %d moves", why.c_str(),
        explorer_.goal().id.c_str(), explorer_.turns(), explorer_.moves());
   explorer_.stop();

@@ -6,17 +6,13 @@
 #include <cstdio>
 #include <limits>
 
+#include "pose_math.hpp"
+
 namespace bimprojd {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-double wrap(double a) {
-  while (a > kPi) a -= 2 * kPi;
-  while (a < -kPi) a += 2 * kPi;
-  return a;
-}
-double yaw_of(const double T[16]) { return std::atan2(T[4], T[0]); }
 
 // The fan cast from each viewpoint: 5 deg around (the Explorer's bins), six elevations across an
 // OS1's +-22.5 deg, 432 rays. It is a sparse proxy for where the hypotheses differ, not the
@@ -172,7 +168,7 @@ bool choose_viewpoint(bimproj_raycaster* rc, const std::vector<AlignHypothesis>&
   }
   constexpr int kBins = Explorer::kBins;
   // The body's width as bins, as the Explorer counts it for a move of step_m.
-  const int half = std::max(1, static_cast<int>(std::ceil(std::atan2(lim.clearance_m, lim.step_m) / (2 * kPi / kBins))));
+  const int half = Explorer::body_half_bins(lim);
   // Per candidate: joint = min over pairs and directions of the share with it added (>= thr:
   // this viewpoint completes the separation); progress = pair-directions it brings to thr that
   // the map lacks (a step towards it when no single viewpoint completes it).
@@ -186,7 +182,7 @@ bool choose_viewpoint(bimproj_raycaster* rc, const std::vector<AlignHypothesis>&
   for (int b = 0; b < kBins; ++b) {
     double free = std::numeric_limits<double>::infinity();
     for (int k = -half; k <= half; ++k) free = std::min(free, range[size_t((b + k + kBins) % kBins)]);
-    const double a = -kPi + (b + 0.5) * 2 * kPi / kBins;
+    const double a = Explorer::bin_azimuth(b);
     // Viewpoints every step_m out along the bin while the seen free space holds the body.
     for (double d = lim.step_m; d + lim.clearance_m <= free + 1e-9; d += lim.step_m) {
       const double x = rx + d * std::cos(a), y = ry + d * std::sin(a);

@@ -6,19 +6,18 @@
 #include <cstdio>
 #include <limits>
 
+#include "pose_math.hpp"
+
 namespace bimprojd {
 namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-double wrap(double a) {
-  while (a > kPi) a -= 2 * kPi;
-  while (a < -kPi) a += 2 * kPi;
-  return a;
-}
-double yaw_of(const double T[16]) { return std::atan2(T[4], T[0]); }
-
 }  // namespace
+
+int Explorer::body_half_bins(const ExploreLimits& lim) {
+  return std::max(1, static_cast<int>(std::ceil(std::atan2(lim.clearance_m, lim.step_m) / (2 * kPi / kBins))));
+}
 
 void Explorer::reset() {
   const bool stopped = stopped_;
@@ -84,7 +83,7 @@ bool Explorer::step(int64_t now_us, const double T[16], bool stationary, Goal* o
     // whose end is farthest from where the robot has been (new ground to see).
     if (!have_scan_ || std::hypot(x - scan_x_, y - scan_y_) > 0.3) return false;  // wait for a sweep from here
     const double need = lim_.step_m + lim_.clearance_m;
-    const int half = std::max(1, static_cast<int>(std::ceil(std::atan2(lim_.clearance_m, lim_.step_m) / (2 * kPi / kBins))));
+    const int half = body_half_bins(lim_);
     double best = -1;
     for (int b = 0; b < kBins; ++b) {
       bool clear = true;
@@ -95,7 +94,7 @@ bool Explorer::step(int64_t now_us, const double T[16], bool stationary, Goal* o
         open += std::min(r, 5.0);
       }
       if (!clear) continue;
-      const double a = -kPi + (b + 0.5) * 2 * kPi / kBins;
+      const double a = bin_azimuth(b);
       const double tx = x + lim_.step_m * std::cos(a), ty = y + lim_.step_m * std::sin(a);
       if (std::hypot(tx - start_x_, ty - start_y_) > lim_.max_radius_m) continue;
       double fresh = std::hypot(tx - start_x_, ty - start_y_);

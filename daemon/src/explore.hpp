@@ -30,6 +30,10 @@ struct ExploreLimits {
 class Explorer {
  public:
   static constexpr int kBins = 72;  ///< azimuth bins of the free-space view (5 deg)
+  /// Centre azimuth of bin b, map frame [rad]: bin 0 starts at -pi.
+  static double bin_azimuth(int b) { return -3.14159265358979323846 + (b + 0.5) * 2 * 3.14159265358979323846 / kBins; }
+  /// The body's half width in bins either side of a heading, for a move of lim.step_m (at least 1).
+  static int body_half_bins(const ExploreLimits& lim);
 
   struct Goal {
     std::string id;               ///< "explore-1", ...
