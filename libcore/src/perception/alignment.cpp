@@ -162,6 +162,7 @@ bool in_polygon(const std::vector<Eigen::Vector2d>& r, const Eigen::Vector2d& p)
 struct Eval {
   double score = 0;
   size_t n_geom = 0, n_sem = 0, walls_matched = 0;
+  double wall_area = 0;  // area of the matched map walls [m^2]
   std::vector<PlaneMatch> matches;
 };
 
@@ -521,6 +522,7 @@ Eval Aligner::evaluate(const Pose& p, bool use_z, size_t n_walls, bool collect) 
     if (best < 0) continue;
     ++e.n_geom;
     ++e.walls_matched;
+    e.wall_area += m.area;
     if (best_sem) ++e.n_sem;
     if (collect) {
       const DetectedPlane& dp = P_[m.idx];
@@ -707,6 +709,7 @@ Error Aligner::run(AlignmentResult* out) {
   struct Cand {
     Pose pose;
     double score;
+    double area;   // matched map wall area [m^2]
     bool in_zone;  // its robot xy is in the zone (true without one)
   };
   std::vector<Cand> cands;
@@ -741,28 +744,43 @@ Error Aligner::run(AlignmentResult* out) {
                              (uint64_t(int64_t(std::lround(t.x() / 0.05)) & 0xFFFFFF) << 24) ^
                              uint64_t(int64_t(std::lround(t.y() / 0.05)) & 0xFFFFFF);
         if (!seen.insert(key).second) continue;
-        cands.push_back({ps, evaluate(ps, false, P, false).score, zone_xy_ok(ps)});
+        const Eval e = evaluate(ps, false, P, false);
+        cands.push_back({ps, e.score, e.wall_area, zone_xy_ok(ps)});
       }
     }
   if (cands.empty()) return finish(kRefusedLowScore, "no pair of map walls matches a pair of site-map walls");
   // Best distinct hypotheses by the cheap score (largest walls only, no z), then full scoring.
   // With a zone, up to max_hypotheses inside it and as many outside: copies elsewhere in the
   // building cannot crowd out the zone's own, and the best outside stays known (see below).
+  // S counts matched walls, not what they cover: in a building of repeated units, dozens of
+  // turned and mirrored copies match as many (small: furniture, reveals, fragments) walls as the
+  // true pose and the true pose can rank below max_hypotheses of them, to be lost before the
+  // evidence that would pick it is weighed (issue 12: the mirrored house at a 3 m LiDAR range,
+  // true pose 33rd-48th by S; the verdict then stood between two wrong units). So as many again
+  // are kept by the matched wall area (the cheap stand-in for the verified support): up to
+  // max_hypotheses more, each distinct from every one kept.
   std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) { return a.score > b.score; });
   std::vector<Pose> kept;
   std::vector<bool> kept_in;
-  size_t n_in = 0, n_out = 0;
-  for (const Cand& c : cands) {
-    size_t& n = c.in_zone ? n_in : n_out;
-    if (n >= s_.max_hypotheses) continue;
-    bool dup = false;
-    for (const Pose& k : kept)
-      if (!distinct(k, c.pose)) { dup = true; break; }
-    if (dup) continue;
-    kept.push_back(c.pose);
-    kept_in.push_back(c.in_zone);
-    ++n;
-  }
+  auto keep_best = [&](const std::vector<const Cand*>& order) {
+    size_t n_in = 0, n_out = 0;
+    for (const Cand* c : order) {
+      size_t& n = c->in_zone ? n_in : n_out;
+      if (n >= s_.max_hypotheses) continue;
+      bool dup = false;
+      for (const Pose& k : kept)
+        if (!distinct(k, c->pose)) { dup = true; break; }
+      if (dup) continue;
+      kept.push_back(c->pose);
+      kept_in.push_back(c->in_zone);
+      ++n;
+    }
+  };
+  std::vector<const Cand*> order;
+  for (const Cand& c : cands) order.push_back(&c);
+  keep_best(order);
+  std::stable_sort(order.begin(), order.end(), [](const Cand* a, const Cand* b) { return a->area > b->area; });
+  keep_best(order);
   struct Full {
     Pose pose;
     Eval eval;
