@@ -30,6 +30,7 @@ help:
 	@echo "                SCENARIO=config/scenarios/X.yaml runs another scenario"
 	@echo "make scenarios  build, then run every shipped scenario (config/scenarios/) against bimprojd and judge each"
 	@echo "                by the thresholds in its file: $(BUILD)/scenarios/summary.md (SCENARIOS=\"a.yaml b.yaml\" for some)"
+	@echo "                SEEDS=\"1 2 3\" runs each once per seed and counts confident wrong alignments"
 	@echo "make bench      run the benchmarks; JSON results in $(BUILD)/bench/results.json"
 	@echo "make reliability  fuzz targets + the bad-files corpus, measured: $(BUILD)/reliability/report.json, report.md"
 	@echo "                (FUZZ_RUNS=N executions per fuzz target, default 20000), bimprojd under OS1-64 load"
@@ -76,7 +77,7 @@ demo: build
 # Minutes (about a minute per scenario on 2 cores): not part of `make test`, which runs the lab.
 scenarios: build
 	@BIMPROJ_LIBRARY=$(CURDIR)/$(BUILD)/lib/libbimproj.so.0 BIMPROJ_LCMTYPES_DIR=$(CURDIR)/$(BUILD)/python/bimproj \
-	  PYTHONPATH=$(CURDIR)/bindings/python $(PY) tools/run-scenarios.py $(BUILD) $(SCENARIOS)
+	  PYTHONPATH=$(CURDIR)/bindings/python $(PY) tools/run-scenarios.py $(BUILD) $(if $(SEEDS),--seeds "$(SEEDS)") $(SCENARIOS)
 
 # Optional peers of the benchmarks (Open3D): their own venv, a failed install is reported
 # by the benchmark as skipped rather than failing `make bench`.

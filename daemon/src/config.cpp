@@ -385,6 +385,7 @@ void add_perception_keys(Keys* keys) {
       {"explore.max_moves", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 0, 100, &c.explore.max_moves, e); }},
       {"explore.clearance_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 5, &c.explore.clearance_m, e); }},
       {"explore.goal_timeout_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 1, 600, &c.explore.goal_timeout_s, e); }},
+      {"align.claim_guard", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.disambiguate.guard, e); }},
       {"disambiguate.enable", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.disambiguate.enable, e); }},
       {"disambiguate.max_moves", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 0, 20, &c.disambiguate.max_moves, e); }},
       {"disambiguate.settle_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 60, &c.disambiguate.settle_s, e); }},

@@ -217,6 +217,7 @@ class Daemon {
   // step_disambiguate() in daemon_disambiguate.cpp.
   void step_disambiguate();
   void disambiguate_verdict(AlignmentResult* r);
+  std::string remaining_hypotheses() const;  // describe_hypotheses of the held ones, by plan region
   void end_disambiguate(const std::string& why, ExploreEnd how);
   Disambiguator disamb_{DisambiguateLimits{}, ExploreLimits{}};
   int64_t lacking_since_us_ = 0;  // message time the coverage was first seen lacking in this MAPPING (0 = not)
@@ -269,6 +270,7 @@ class Daemon {
   Worker worker_;
   enum class Job { kNone, kAlign, kReloc, kCheck } job_ = Job::kNone;
   int64_t job_start_us_ = 0;      // message time the job's input is from
+  double job_T_map_base_[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  // the robot then (claim guard)
   double job_s_ = 0;              // its duration [s, monotonic]
   int8_t job_trigger_ = 0;
   bool job_cmd_pending_ = false;  // an `align` command waits for this job's answer

@@ -18,6 +18,10 @@
 namespace bimprojd {
 
 void Daemon::step_disambiguate() {
+  // The claim guard (align.claim_guard) needs where the robot has been since an ambiguous attempt,
+  // whoever drives it; an accepted alignment ends what it holds.
+  if (aligned_ && !cfg_.disambiguate.enable) disamb_.reset();
+  else if (state_ == State::kMapping && have_odom_) disamb_.observe(T_map_base_);
   if (!cfg_.disambiguate.enable) return;
   if (state_ != State::kMapping || aligned_ || !site_map_ || !have_odom_) {
     end_disambiguate(aligned_ ? "aligned" : std::string("state ") + state_name(state_), ExploreEnd::kMayResume);
@@ -51,18 +55,7 @@ void Daemon::step_disambiguate() {
       return;
     }
     case Disambiguator::Action::kGaveUp: {
-      const auto region = [this](double x, double y, double base_z) -> std::string {
-        if (!have_plan_ || plan_.site_id != site_id_) return "";
-        for (const auto& z : plan_.zone) {
-          // On the region's floor, as libcore's zone test counts it (zone_floor_tolerance 0.5 m).
-          if (std::fabs(base_z - z.floor_z) > 0.5) continue;
-          std::vector<double> xy;
-          for (const auto& v : z.xy) xy.insert(xy.end(), {v[0], v[1]});
-          if (in_polygon(xy, x, y)) return z.name.empty() ? z.guid : z.name;
-        }
-        return "outside the plan's spaces";
-      };
-      const std::string which = describe_hypotheses(disamb_.hypotheses(), T_map_base_, region);
+      const std::string which = remaining_hypotheses();
       logf(SD_WARNING, "disambiguation ends, still ambiguous (%s): %zu hypotheses remain: %s", note.c_str(),
            disamb_.hypotheses().size(), which.c_str());
       set_error("ambiguous: " + which);
@@ -71,10 +64,25 @@ void Daemon::step_disambiguate() {
   }
 }
 
+std::string Daemon::remaining_hypotheses() const {
+  const auto region = [this](double x, double y, double base_z) -> std::string {
+    if (!have_plan_ || plan_.site_id != site_id_) return "";
+    for (const auto& z : plan_.zone) {
+      // On the region's floor, as libcore's zone test counts it (zone_floor_tolerance 0.5 m).
+      if (std::fabs(base_z - z.floor_z) > 0.5) continue;
+      std::vector<double> xy;
+      for (const auto& v : z.xy) xy.insert(xy.end(), {v[0], v[1]});
+      if (in_polygon(xy, x, y)) return z.name.empty() ? z.guid : z.name;
+    }
+    return "outside the plan's spaces";
+  };
+  return describe_hypotheses(disamb_.hypotheses(), T_map_base_, region);
+}
+
 void Daemon::disambiguate_verdict(AlignmentResult* rp) {
-  if (!cfg_.disambiguate.enable) return;
+  if (!cfg_.disambiguate.enable && !cfg_.disambiguate.guard) return;
   AlignmentResult& r = *rp;
-  if (!r.ok) return disamb_.on_verdict(r.outcome == kAlignAmbiguous, r.contenders);
+  if (!r.ok) return disamb_.on_verdict(r.outcome == kAlignAmbiguous, r.contenders, job_T_map_base_);
   // After ambiguity, a claim must rest on a difference the robot could have seen: with every
   // viewpoint it mapped from predicting the same for the claim and a rival, the aligner's margin
   // is noise (sway, as-built deviations), and a wrong unit would put the layout on a wrong wall.
@@ -85,16 +93,17 @@ void Daemon::disambiguate_verdict(AlignmentResult* rp) {
   ru.score = r.runner_up;
   std::string why;
   if (!disamb_.vet_claim(r.T_bim_map, r.has_runner_up ? &ru : nullptr, T_map_base_, T_map_lidar[11], &why)) {
-    logf(SD_NOTICE, "disambiguation: the aligner's claim is not taken: %s", why.c_str());
     r.ok = false;
     r.outcome = kAlignAmbiguous;
-    r.message = "not claimed after ambiguity: " + why;
     AlignHypothesis claimed;
     std::copy(r.T_bim_map, r.T_bim_map + 16, claimed.T_bim_map);
     claimed.score = r.score;
     r.contenders = {claimed};
     if (r.has_runner_up) r.contenders.push_back(ru);
-    disamb_.on_vetoed(r.contenders, T_map_base_);
+    disamb_.on_vetoed(r.contenders, job_T_map_base_);
+    // STATUS last_error (automatic attempts) and the log say which hypotheses remain.
+    r.message = "not claimed after ambiguity: " + why + "; hypotheses remaining: " + remaining_hypotheses();
+    logf(SD_NOTICE, "claim guard: the aligner's claim is not taken: %s", why.c_str());
     return;
   }
   if (disamb_.moves() > 0)

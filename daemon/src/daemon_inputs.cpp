@@ -180,9 +180,10 @@ void Daemon::on_site_map(const lcm::ReceiveBuffer* rb, const std::string& channe
   if (aligned_ && m.site_id != site_id_) drop_alignment("site map changed from " + site_id_ + " to " + m.site_id);
   loc_->reset();
   loc_->set_site_map(map);
-  if (cfg_.disambiguate.enable) {
+  if (cfg_.disambiguate.enable || cfg_.disambiguate.guard) {
+    // The claim guard predicts with it too: without a mesh no claim after ambiguity stands.
     const std::string e = disamb_.set_site_map(map);
-    if (!e.empty()) logf(SD_WARNING, "site map %s: disambiguation off: %s", m.site_id.c_str(), e.c_str());
+    if (!e.empty()) logf(SD_WARNING, "site map %s: disambiguation and the claim guard cannot predict: %s", m.site_id.c_str(), e.c_str());
   }
   bimproj_site_map_free(site_map_);
   site_map_ = map;

@@ -26,6 +26,7 @@ bool Daemon::start_alignment(int8_t trigger, std::string* why) {
   job_ = Job::kAlign;
   job_trigger_ = trigger;
   job_start_us_ = now_us_;
+  std::copy(T_map_base_, T_map_base_ + 16, job_T_map_base_);
   worker_.submit([this] {
     const int64_t t0 = mono_us();
     job_align_ = loc_->align();
@@ -49,7 +50,7 @@ void Daemon::finish_alignment() {
   // The attempt saw the map as of its start: its coverage is the newest check.
   coverage_ = r.coverage;
   coverage_us_ = job_start_us_;
-  disambiguate_verdict(&r);  // may hold back a claim the map cannot support (disambiguate.enable only)
+  disambiguate_verdict(&r);  // may hold back a claim the map cannot support (align.claim_guard, disambiguate.enable)
   publish_alignment(r, trigger, r.ok);
   const char* how = trigger == bimproj::alignment_t::TRIGGER_AUTO ? "automatic alignment" : "alignment";
   const std::string zone = job_zone_text_.empty() ? "whole site" : job_zone_text_ + ", " + std::to_string(r.zone_discarded) + " hypotheses outside";

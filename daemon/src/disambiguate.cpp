@@ -294,6 +294,8 @@ void Disambiguator::reset() {
   moves_ = 0;
   hyps_.clear();
   visited_.clear();
+  have_amb_ = false;
+  fresh_.clear();
 }
 
 void Disambiguator::stop() {
@@ -301,9 +303,16 @@ void Disambiguator::stop() {
   if (phase_ == Phase::kDriving || phase_ == Phase::kSettling) phase_ = Phase::kPlan;  // resumes only when rearmed
 }
 
-void Disambiguator::on_verdict(bool ambiguous, const std::vector<AlignHypothesis>& hyps) {
-  if (!dl_.enable) return;
+void Disambiguator::on_verdict(bool ambiguous, const std::vector<AlignHypothesis>& hyps, const double* T) {
+  if (!dl_.enable && !dl_.guard) return;
   if (ambiguous && hyps.size() >= 2) hyps_ = hyps;
+  if (ambiguous && T && !hyps_.empty() && phase_ != Phase::kDriving && phase_ != Phase::kSettling) {
+    // The evidence of this place is spent: what a later claim rests on must be seen elsewhere.
+    have_amb_ = true;
+    amb_xy_ = {T[3], T[7]};
+    fresh_.clear();
+  }
+  if (!dl_.enable) return;
   switch (phase_) {
     case Phase::kIdle:
       if (ambiguous && hyps.size() >= 2) phase_ = Phase::kPlan;
@@ -385,6 +394,16 @@ Disambiguator::Action Disambiguator::step(int64_t now_us, const double T[16], bo
   return Action::kGoal;
 }
 
+void Disambiguator::observe(const double T[16]) {
+  if (!dl_.guard || hyps_.empty() || !have_amb_) return;
+  const double x = T[3], y = T[7];
+  if (std::hypot(x - amb_xy_[0], y - amb_xy_[1]) < kFreshViewpointM) return;
+  for (const auto& v : fresh_)
+    if (std::hypot(x - v[0], y - v[1]) < kFreshViewpointM) return;
+  constexpr size_t kMaxFresh = 64;  // ray casts per claim stay bounded on a long drive
+  if (fresh_.size() < kMaxFresh) fresh_.push_back({x, y});
+}
+
 void Disambiguator::on_vetoed(const std::vector<AlignHypothesis>& add, const double T_map_base[16]) {
   const double robot[2] = {T_map_base[3], T_map_base[7]};
   for (const AlignHypothesis& h : add) {
@@ -392,17 +411,35 @@ void Disambiguator::on_vetoed(const std::vector<AlignHypothesis>& add, const dou
     for (const AlignHypothesis& k : hyps_) known = known || same_pose(k.T_bim_map, h.T_bim_map, robot);
     if (!known && hyps_.size() < 4) hyps_.push_back(h);
   }
-  on_verdict(true, {});
+  on_verdict(true, {}, T_map_base);
 }
 
 bool Disambiguator::vet_claim(const double claimed[16], const AlignHypothesis* runner_up, const double T[16],
                               double sensor_z, std::string* why) {
-  if (!dl_.enable || hyps_.empty()) return true;  // no ambiguity seen: the aligner's verdict stands alone
+  if (!holds_ambiguity()) return true;  // no ambiguity seen: the aligner's verdict stands alone
   std::vector<AlignHypothesis> others = hyps_;
   if (runner_up) others.push_back(*runner_up);
-  std::vector<std::array<double, 2>> views = visited_;
-  views.push_back({T[3], T[7]});
   const double robot[2] = {T[3], T[7]};
+  std::vector<std::array<double, 2>> views;
+  if (dl_.guard) {
+    // Only what was seen since the ambiguous attempt can have told the hypotheses apart: the
+    // margin of a claim made where the robot stood then grows from sway and as-built noise (the
+    // mirrored house at 60 s claimed the wrong unit so, standing still).
+    views = fresh_;
+    if (!have_amb_ || std::hypot(robot[0] - amb_xy_[0], robot[1] - amb_xy_[1]) >= kFreshViewpointM) views.push_back({robot[0], robot[1]});
+    if (views.empty()) {
+      char b[200];
+      std::snprintf(b, sizeof b,
+                    "no viewpoint mapped from since the ambiguous attempt: the robot is within %.1f m of where it was "
+                    "ambiguous, so the margin rests on the same evidence",
+                    kFreshViewpointM);
+      *why = b;
+      return false;
+    }
+  } else {
+    views = visited_;
+    views.push_back({robot[0], robot[1]});
+  }
   return claim_told_apart(rc_, claimed, others, views, sensor_z, robot, dl_, why);
 }
 

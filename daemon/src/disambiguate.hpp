@@ -36,6 +36,11 @@ namespace bimprojd {
 
 struct DisambiguateLimits {
   bool enable = false;               ///< disambiguate.enable: driving unasked is a deployment decision
+  /// align.claim_guard: once an attempt was ambiguous, a claim stands only on evidence from a
+  /// viewpoint the robot mapped from since (not within kFreshViewpointM of where the ambiguous
+  /// attempt mapped) that can show the claim against every known rival; with or without
+  /// `enable` (then the robot is moved by someone else, or stays ambiguous).
+  bool guard = true;
   int64_t max_moves = 3;             ///< disambiguate.max_moves: viewpoints driven to before giving up
   double settle_s = 3.0;             ///< disambiguate.settle_s: mapping at a viewpoint before the attempt [s]
   double min_separation = 0.01;      ///< disambiguate.min_separation: share of rays each side must contradict
@@ -86,6 +91,9 @@ bool claim_told_apart(bimproj_raycaster* rc, const double claimed[16], const std
                       const std::vector<std::array<double, 2>>& viewpoints, double sensor_z, const double robot_map[2],
                       const DisambiguateLimits& dl, std::string* why);
 
+/// A viewpoint this far [m] from where an ambiguous attempt mapped is new evidence for the claim guard.
+constexpr double kFreshViewpointM = 0.5;
+
 /// Per pair (i < j, in order) of `ranges`: {share of rays where i sees a surface j lacks, the reverse}.
 std::vector<std::array<double, 2>> pair_shares(const std::vector<std::vector<double>>& ranges, double disagree_m);
 
@@ -126,19 +134,33 @@ class Disambiguator {
   /// An attempt's verdict. Ambiguous with >= 2 `hyps`: the episode starts (or goes on with these
   /// hypotheses); a verdict awaited after a viewpoint makes the next one due. Other non-aligned
   /// verdicts after a viewpoint count as still ambiguous with the hypotheses known.
-  void on_verdict(bool ambiguous, const std::vector<AlignHypothesis>& hyps);
+  /// `T_map_base` (may be null): where the robot was when the attempt's map was taken; an
+  /// ambiguous verdict there (not one on the way to or settling at a viewpoint, whose own attempt
+  /// weighs it) makes the claim guard wait for a viewpoint away from it.
+  void on_verdict(bool ambiguous, const std::vector<AlignHypothesis>& hyps, const double* T_map_base = nullptr);
+
+  /// The robot's pose now (every step while mapping): with hypotheses known, places at least
+  /// kFreshViewpointM from where the last ambiguous attempt mapped (and from each other) become the
+  /// viewpoints the claim guard weighs.
+  void observe(const double T_map_base[16]);
+  const std::vector<std::array<double, 2>>& fresh_viewpoints() const { return fresh_; }
 
   /// An aligned verdict while an episode is on (hypotheses known from an ambiguous attempt): the
   /// claim stands only if the viewpoints mapped from (visited and the robot's, `T_map_base`) can
   /// have told it apart from every known hypothesis and the attempt's `runner_up` (may be null);
   /// else false and `*why` — the aligner's margin then rests on noise, not on a difference seen.
-  /// Without an episode: true.
+  /// Without an episode: true. With `guard` the viewpoints are those mapped from since the last
+  /// ambiguous attempt (fresh_viewpoints() and the robot's, if away from it): standing where it
+  /// was ambiguous, no claim stands, whatever the margin.
   bool vet_claim(const double claimed[16], const AlignHypothesis* runner_up, const double T_map_base[16], double sensor_z,
                  std::string* why);
 
   /// vet_claim said no: the claim and its runner-up join the known hypotheses (at most 4), and the
   /// verdict counts as ambiguous.
   void on_vetoed(const std::vector<AlignHypothesis>& add, const double T_map_base[16]);
+
+  /// The claim guard or the episode holds hypotheses from an ambiguous attempt.
+  bool holds_ambiguity() const { return (dl_.enable || dl_.guard) && !hyps_.empty(); }
 
   /// One decision with the robot at `T_map_base`: kGoal with `*goal`, kAttempt (map settled at
   /// the viewpoint: align now), kGaveUp once with `*note` (no distinguishing viewpoint, limits).
@@ -161,6 +183,9 @@ class Disambiguator {
   Explorer::Goal goal_;
   std::vector<AlignHypothesis> hyps_;
   std::vector<std::array<double, 2>> visited_;
+  bool have_amb_ = false;                      // amb_xy_ is set
+  std::array<double, 2> amb_xy_{};             // where the last ambiguous attempt's map was taken
+  std::vector<std::array<double, 2>> fresh_;   // viewpoints since, kFreshViewpointM apart
 };
 
 /// Where each hypothesis puts the robot at `robot_map` (map frame): "#1 S 12.4 at bim (10.62,

@@ -278,3 +278,55 @@ TEST(Disambiguate, AClaimStandsOnlyWhereTheMapCouldShowTheDifference) {
   EXPECT_TRUE(claim_told_apart(rc, h[0].T_bim_map, {same}, {{5, 2}}, 1.0, robot, dl, &why)) << why;
   bimproj_raycaster_free(rc);
 }
+
+// The claim guard (align.claim_guard, on by default) with disambiguation off: after an ambiguous
+// attempt, a claim made where the robot stood then rests on the same evidence and is held back,
+// however the aligner's margin grew; once the robot has mapped from a place where the claim shows
+// against the rival, it stands; a place where they predict alike does not count.
+TEST(Disambiguate, TheClaimGuardHoldsAClaimMadeStandingStill) {
+  const Mesh m = room(true);
+  DisambiguateLimits dl;
+  ASSERT_FALSE(dl.enable);
+  ASSERT_TRUE(dl.guard);
+  dl.max_range_m = 2.8;
+  Disambiguator d(dl, limits());
+  d.set_raycaster_for_test(m.caster());
+  const auto h = twins();
+  double T[16], at[16];
+  pose(5, 2, 0, T);
+  std::string why;
+  EXPECT_TRUE(d.vet_claim(h[1].T_bim_map, nullptr, T, 1.0, &why)) << why;  // nothing ambiguous yet
+  d.on_verdict(true, h, T);
+  EXPECT_TRUE(d.holds_ambiguity());
+  // Standing still (sway of centimetres): refused, the hypotheses are still known.
+  pose(5.03, 2.01, 0.01, at);
+  d.observe(at);
+  EXPECT_FALSE(d.vet_claim(h[1].T_bim_map, &h[0], at, 1.0, &why));
+  EXPECT_NE(why.find("no viewpoint mapped from since the ambiguous attempt"), std::string::npos) << why;
+  EXPECT_EQ(d.hypotheses().size(), 2u);
+  // 1 m to the north: a new place, but there the twins predict alike (the pillar and the west wall
+  // are out of range): no evidence, refused.
+  pose(5, 3, 0, at);
+  d.observe(at);
+  EXPECT_EQ(d.fresh_viewpoints().size(), 1u);
+  EXPECT_FALSE(d.vet_claim(h[0].T_bim_map, &h[1], at, 1.0, &why));
+  EXPECT_NE(why.find("no viewpoint mapped from shows where"), std::string::npos) << why;
+  // 1 m before the pillar: the truth's claim has its evidence there, and stands.
+  pose(8, 2, 0, at);
+  d.observe(at);
+  EXPECT_TRUE(d.vet_claim(h[0].T_bim_map, &h[1], at, 1.0, &why)) << why;
+  // Another ambiguous attempt there spends that place too.
+  d.on_verdict(true, h, at);
+  EXPECT_TRUE(d.fresh_viewpoints().empty());
+  EXPECT_FALSE(d.vet_claim(h[0].T_bim_map, &h[1], at, 1.0, &why));
+  // An accepted alignment (reset) ends it; with the guard off nothing is held at all.
+  d.reset();
+  EXPECT_TRUE(d.vet_claim(h[1].T_bim_map, &h[0], at, 1.0, &why));
+  DisambiguateLimits off = dl;
+  off.guard = false;
+  Disambiguator e(off, limits());
+  e.set_raycaster_for_test(m.caster());
+  e.on_verdict(true, h, T);
+  EXPECT_FALSE(e.holds_ambiguity());
+  EXPECT_TRUE(e.vet_claim(h[1].T_bim_map, &h[0], T, 1.0, &why));
+}

@@ -412,6 +412,69 @@ TEST(AlignmentZone, ZoneWithoutRobotIsAnError) {
   EXPECT_EQ(e.status, BIMPROJ_E_STATE);
 }
 
+// A plane given by hand: the rectangle centre +- hu along `u`, z0..z1 (vertical) or +- hv along
+// `v` (horizontal), in the bim frame, placed in the map by T_map_bim.
+DetectedPlane hand_plane(const Eigen::Isometry3d& T_map_bim, const Eigen::Vector3d& c, const Eigen::Vector3d& n,
+                         const Eigen::Vector3d& u, double hu, const Eigen::Vector3d& v, double hv, int label) {
+  DetectedPlane p;
+  p.normal = T_map_bim.linear() * n;
+  p.centroid = T_map_bim * c;
+  p.offset = p.normal.dot(p.centroid);
+  for (const auto& [a, b] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) p.hull.push_back(T_map_bim * (c + a * hu * u + b * hv * v));
+  p.area = 4 * hu * hv;
+  p.orientation = std::abs(n.z()) > 0.9 ? kPlaneHorizontal : kPlaneVertical;
+  p.label = label;
+  return p;
+}
+
+// Issue 12, the mirrored house at a 3 m LiDAR: the true pose explained the most observed area but
+// ranked 33rd-48th by S among turned and mirrored copies, below the max_hypotheses cut, so the
+// evidence never weighed it. In small: the map holds two large walls and the floor of an 8 x 5 m
+// room (door in its south wall) and four cabinet faces the BIM does not have; two copies of those
+// faces stand elsewhere in the BIM (decoys). Each decoy matches four planes (S 6.4), the truth
+// two (S 3.2): with max_hypotheses 2 the S ranking alone keeps only decoys, whose evidence then
+// covers 4 % of the observed area, and the attempt is refused though the truth is plain.
+TEST(Alignment, TruePoseKeptByAreaWhenCopiesOutscoreItByS) {
+  SiteMap site;
+  synth::RoomSpec room;
+  room.length = 8, room.width = 5, room.height = 2.8;
+  room.holes = {{0, {2.0, 1.0, 0.0, 2.1}}};  // door in the south wall: the 180-degree twin is contradicted
+  synth::add_room(&site, room);
+  const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY(), Z = Eigen::Vector3d::UnitZ();
+  struct Face {
+    Eigen::Vector3d c, n, u;
+  };
+  const Face faces[4] = {{{3.0, 1.9, 0.4}, X, Y}, {{5.0, 2.9, 0.4}, -X, Y}, {{4.4, 1.2, 0.4}, -Y, X}, {{2.4, 3.8, 0.4}, Y, X}};
+  const Eigen::Isometry3d decoy[2] = {synth::pose_xyz_yaw(40, 10, 0, 1.0), synth::pose_xyz_yaw(-30, 25, 0, -2.0)};
+  for (int d = 0; d < 2; ++d)
+    for (int k = 0; k < 4; ++k) {
+      const Face& f = faces[k];
+      std::vector<Eigen::Vector3d> q;
+      for (const auto& [a, b] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) q.push_back(decoy[d] * (f.c + a * 0.4 * f.u + b * 0.4 * Z));
+      synth::add_poly(&site, "decoy" + std::to_string(d) + "-" + std::to_string(k), BIMPROJ_LABEL_WALL, q, {}, decoy[d].linear() * f.n);
+    }
+  const Eigen::Isometry3d T_bim_map = synth::pose_xyz_yaw(3, -2, 0.1, 0.4);
+  const Eigen::Isometry3d T_map_bim = T_bim_map.inverse();
+  std::vector<DetectedPlane> planes = {
+      hand_plane(T_map_bim, {4.0, 5.0, 1.35}, -Y, X, 3.7, Z, 1.25, BIMPROJ_LABEL_WALL),  // north
+      hand_plane(T_map_bim, {8.0, 2.5, 1.35}, -X, Y, 2.2, Z, 1.25, BIMPROJ_LABEL_WALL),  // east
+      hand_plane(T_map_bim, {4.0, 2.5, 0.0}, Z, X, 3.5, Y, 2.0, BIMPROJ_LABEL_FLOOR),
+  };
+  for (const Face& f : faces) planes.push_back(hand_plane(T_map_bim, f.c, f.n, f.u, 0.4, Z, 0.4, BIMPROJ_LABEL_WALL));
+  AlignmentSettings s;
+  s.max_hypotheses = 2;
+  AlignmentResult r;
+  ASSERT_FALSE(align_planes(planes, site, s, &r));
+  ASSERT_EQ(r.outcome, kAligned) << r.reason;
+  double ang, dist;
+  transform_distance(r.best.T_bim_map, T_bim_map, &ang, &dist);
+  EXPECT_LT(dist, 0.01);
+  EXPECT_LT(ang, 0.1 * kDeg);
+  // S of the truth: north, east and floor, each geometric and semantic (a decoy's: four walls, 6.4).
+  EXPECT_NEAR(r.best.score, 3 + 0.6 * 3, 1e-9);
+  EXPECT_GT(r.best.support, 0.9 * r.observed_area);
+}
+
 TEST(Alignment, DifferentBuildingIsRefused) {
   SiteMap site, other;
   synth::add_room(&site, synth::lab_room());
