@@ -23,6 +23,7 @@ decides) as the peer, so the two decision rules are compared on identical input.
 from __future__ import annotations
 
 import math
+import sys
 import tempfile
 import time
 from collections.abc import Iterable
@@ -78,10 +79,39 @@ CLUTTER: tuple[tuple[tuple[float, float, float], tuple[float, float, float]], ..
 #: Conditions of the harness: LiDAR noise and dropouts, whether the clutter is in the scanned world.
 #: "symmetric" is a bare 6 x 5 x 3 m box (no door, no window): every alignment there has a 180-degree
 #: twin no scan can tell apart, so the only right answers are AMBIGUOUS (or not claimed at all).
+#: The scenario families (issue 12) are "family" conditions: the sim's own generated models
+#: (sim/bimproj_sim/rooms.py, the planner's lab) with its as-built deviations, walked from poses in
+#: the room coordinates of `origin` (interior floor corner, bim [m]), the whole site searched (no
+#: work zone: the hardest case). "clutter" above is the furniture-and-people family.
 CONDITIONS: dict[str, dict[str, Any]] = {
     "clean": {"sigma": 0.015, "dropout": 0.01, "clutter": False},
     "clutter": {"sigma": 0.02, "dropout": 0.05, "clutter": True},
     "symmetric": {"sigma": 0.015, "dropout": 0.01, "clutter": False, "symmetric": True},
+    # A semi-detached house of two mirrored units, the robot in the east one, a 3 m LiDAR (the
+    # range at which mirrored_house_site.yaml is ambiguous), walls up to 2 cm off their drawn place.
+    "mirrored": {"sigma": 0.015, "dropout": 0.01, "clutter": False, "family": "mirrored"},
+    # Three identical storeys, the robot on the middle one: only the height tells them apart.
+    "stacked": {"sigma": 0.015, "dropout": 0.01, "clutter": False, "family": "stacked"},
+    # The lab with its floor 6 m above z = 0 (an upper storey, or a model at its site elevation).
+    "upper": {"sigma": 0.015, "dropout": 0.01, "clutter": False, "family": "upper"},
+    # The lab as built: every wall up to 3 cm off its drawn place, two of them 5-10 cm.
+    "asbuilt": {"sigma": 0.015, "dropout": 0.01, "clutter": False, "family": "asbuilt"},
+}
+
+#: Per family: the generated model, its as-built deviations (sim world.apply_deviations), the
+#: LiDAR range [m] (None: the profile's), the walked room's interior corner and start poses.
+FAMILIES: dict[str, dict[str, Any]] = {
+    "mirrored": {"model": "mirrored", "origin": (6.4, 0.0, 0.0), "range_max": 3.0,
+                 "deviations": ({"type": "walls_jitter", "few_cm_m": 0.02},),
+                 "poses": {"scenario-start": (4.2, 2.8, math.radians(160.0)), "centre": (3.0, 2.5, 0.3),
+                           "near-door": (4.5, 0.8, 1.9)}},
+    "stacked": {"model": "stacked", "origin": (0.0, 0.0, 3.2), "range_max": None, "deviations": (),
+                "poses": {"scenario-start": (3.5, 2.0, math.radians(20.0)), "centre": (3.0, 2.5, 0.3),
+                          "corner-ne": (5.0, 4.0, -2.4)}},
+    "upper": {"model": "lab", "params": {"origin": (0.0, 0.0, 6.0)}, "range_max": None, "deviations": (), "poses": POSES},
+    "asbuilt": {"model": "lab", "params": {}, "range_max": None,
+                "deviations": ({"type": "walls_jitter", "few_cm_m": 0.03, "large_count": 2, "large_m": (0.05, 0.10)},),
+                "poses": POSES},
 }
 
 
@@ -165,6 +195,34 @@ def build_lab(work: Path | None = None, origin: tuple[float, float, float] = (0.
     return Lab(b.site_map, caster, np.asarray(truth.origin, float), time.perf_counter() - t0)
 
 
+def build_family(name: str, seed: int = 0) -> Lab:
+    """A FAMILIES model as the sim builds it (site map from the planner's import, as-built mesh with
+    its deviations drawn from `seed`; glass and open door leaves see-through) and its ray caster."""
+    try:
+        from bimproj_sim import ifcworld
+        from bimproj_sim import world as simworld
+    except ImportError:  # run from a checkout without the sim on the path
+        sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "sim"))
+        from bimproj_sim import ifcworld
+        from bimproj_sim import world as simworld
+    f = FAMILIES[name]
+    t0 = time.perf_counter()
+    with tempfile.TemporaryDirectory(prefix="bimproj-alignq-") as tmp:
+        if f["model"] == "lab":
+            from bimproj.planning.labmodel import LabParams, generate_lab
+
+            path = Path(tmp) / "model.ifc"
+            _, truth = generate_lab(path, LabParams(**f.get("params", {})))
+            origin = np.asarray(truth.origin, float)
+        else:
+            path = ifcworld.generate(f["model"], Path(tmp))
+            origin = np.asarray(f["origin"], float)
+        w = ifcworld.from_ifc(path, name, None)
+    simworld.apply_deviations(w, [dict(d) for d in f["deviations"]], np.random.default_rng(seed))
+    v, t, te, _ = w.mesh_arrays()
+    return Lab(w.site_map, Raycaster(v, t, te), origin, time.perf_counter() - t0)
+
+
 def random_T_bim_map(rng: np.random.Generator, near: F) -> F:
     """The unknown start: any yaw, +-20 m around the room, a small vertical offset."""
     return pose(near[0] + rng.uniform(-20, 20), near[1] + rng.uniform(-20, 20), rng.uniform(-0.5, 0.5),
@@ -238,14 +296,15 @@ def wall_fill(ps: PlaneSet, voxel: float = 0.05, min_area: float = 1.0) -> float
 
 def run_case(lab: Lab, start: tuple[float, float, float], seed: int, sweeps: Iterable[int] = SWEEPS, *,
              sigma: float = 0.015, dropout: float = 0.01, scale_error: float = 0.01,
-             yaw_drift_deg_per_m: float = 0.2, align_params: dict[str, float] | None = None) -> list[Attempt]:
+             yaw_drift_deg_per_m: float = 0.2, align_params: dict[str, float] | None = None,
+             range_max: float | None = None) -> list[Attempt]:
     """One robot walk from `start` with a random T_bim_map drawn from `seed`; aligns after each
     count in `sweeps`. Returns one Attempt per count."""
     rng = np.random.default_rng(seed)
     T_bim_map = random_T_bim_map(rng, lab.origin)
     T_map_bim = np.linalg.inv(T_bim_map)
     T_base_lidar = pose(*T_BASE_LIDAR_XYZ, 0.0)
-    lidar = Lidar("os1-32", range_noise_m=sigma, dropout=dropout)
+    lidar = Lidar("os1-32", range_noise_m=sigma, dropout=dropout, **({} if range_max is None else {"range_max": range_max}))
     o = lab.origin
 
     def T_bim_base(s: float) -> F:  # s in sweeps since the start
@@ -369,12 +428,17 @@ def run_harness(seeds: Iterable[int], conditions: Iterable[str] = tuple(CONDITIO
     sweeps = tuple(sweeps)
     for cond in conditions:
         c = CONDITIONS[cond]
-        lab = build_symmetric_box() if c.get("symmetric") else build_lab(clutter=c["clutter"])
+        fam = FAMILIES.get(c.get("family", ""))
+        if fam is not None:
+            lab = build_family(c["family"])
+        else:
+            lab = build_symmetric_box() if c.get("symmetric") else build_lab(clutter=c["clutter"])
         build_s += lab.build_s
-        for name, start in poses.items():
+        extra = {} if fam is None else {"range_max": fam["range_max"]}
+        for name, start in (fam["poses"] if fam is not None else poses).items():
             by_k: dict[int, Row] = {}
             for seed in seeds:
-                for att in run_case(lab, start, seed, sweeps, sigma=c["sigma"], dropout=c["dropout"], **kw):
+                for att in run_case(lab, start, seed, sweeps, sigma=c["sigma"], dropout=c["dropout"], **extra, **kw):
                     by_k.setdefault(att.sweeps, Row(cond, name, att.sweeps)).attempts.append(att)
             rows.extend(by_k[k] for k in sorted(by_k))
     return rows, build_s
@@ -399,5 +463,6 @@ def markdown(rows: list[Row]) -> str:
     return "\n".join(lines)
 
 
-__all__ = ["POSES", "SWEEPS", "CONDITIONS", "CLUTTER", "Lab", "Attempt", "Row", "build_lab", "run_case", "run_harness",
+__all__ = ["POSES", "SWEEPS", "CONDITIONS", "FAMILIES", "CLUTTER", "Lab", "Attempt", "Row", "build_lab", "build_family",
+           "run_case", "run_harness",
            "markdown"]

@@ -1,7 +1,9 @@
 # SPDX-License-Identifier: Apache-2.0
 """Alignment quality on realistic scans (issue #5, DESIGN.md §6): OS1-32 sweeps ray-cast with the
 sim's LiDAR model on the lab site map from labmodel -> sitemap_build, drifting odometry, an unknown
-random T_bim_map, 1/2/5/10 sweeps from three robot poses. Prints ONE JSON object (per-config rows,
+random T_bim_map, 1/2/5/10 sweeps from three robot poses; and the scenario families (mirrored units,
+stacked identical storeys, an upper storey, as-built wall offsets; align_quality.FAMILIES), with the
+confident wrong alignments of each condition in ``by_condition``. Prints ONE JSON object (per-config rows,
 totals for ours and for the peer: the same planes decided by the S margin alone, verify = 0);
 ``--table`` also prints the Markdown table to stderr.
 
@@ -45,12 +47,19 @@ def main() -> int:
         "min_matched_ratio_aligned": min((x.matched_ratio for x in claimed), default=None),
         "max_dist_mean_cm_aligned": max((100 * x.dist_mean_m for x in claimed), default=None),
     }
+    # Confident wrong alignments per condition / scenario family (issue 12: zero in every family).
+    by_condition: dict[str, dict[str, int]] = {}
+    for r in rows_s:
+        b = by_condition.setdefault(r["condition"], {"runs": 0, "aligned": 0, "ambiguous": 0, "false_confident": 0,
+                                                     "peer_false_confident": 0})
+        for k in b:
+            b[k] += r[k]
     out = {
         "what": "BIM-SLAM alignment on OS1-32 sim scans of the lab (labmodel IFC -> sitemap_build)",
         "conditions": {k: aq.CONDITIONS[k] for k in a.conditions.split(",")},
         "odometry": {"scale_error": 0.01, "yaw_drift_deg_per_m": 0.2},
         "seeds": a.seeds, "site_map_build_s": build_s, "wall_s": time.perf_counter() - t0,
-        "wrong_if": {"m": aq.WRONG_M, "deg": aq.WRONG_DEG}, "total": total, "rows": rows_s,
+        "wrong_if": {"m": aq.WRONG_M, "deg": aq.WRONG_DEG}, "total": total, "by_condition": by_condition, "rows": rows_s,
     }
     print(json.dumps(out))
     if a.table:
