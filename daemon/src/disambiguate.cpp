@@ -411,7 +411,9 @@ void Disambiguator::on_vetoed(const std::vector<AlignHypothesis>& add, const dou
     for (const AlignHypothesis& k : hyps_) known = known || same_pose(k.T_bim_map, h.T_bim_map, robot);
     if (!known && hyps_.size() < 4) hyps_.push_back(h);
   }
-  on_verdict(true, {}, T_map_base);
+  // Not where the ambiguity was found: the guard's own refusal moves no baseline (else a claim
+  // refused on the way would spend each place the robot passes and no viewpoint would count).
+  on_verdict(true, {});
 }
 
 bool Disambiguator::vet_claim(const double claimed[16], const AlignHypothesis* runner_up, const double T[16],

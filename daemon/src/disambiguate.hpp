@@ -156,7 +156,8 @@ class Disambiguator {
                  std::string* why);
 
   /// vet_claim said no: the claim and its runner-up join the known hypotheses (at most 4), and the
-  /// verdict counts as ambiguous.
+  /// verdict counts as ambiguous (for the episode; the claim guard's baseline stays where the
+  /// aligner was last ambiguous).
   void on_vetoed(const std::vector<AlignHypothesis>& add, const double T_map_base[16]);
 
   /// The claim guard or the episode holds hypotheses from an ambiguous attempt.

@@ -564,3 +564,63 @@ def scenario_disambiguates_or_stops(bin_dir: Path, work: Path) -> None:
             assert not any(a.accepted for a in rig.alignments)
             assert rig.status.state_name == "MAPPING", describe(rig.status)
         assert rig.terminate()[0] == 0
+
+
+def _glazed_room() -> tuple[rs.Room, Any]:
+    """The room of scenario_disambiguates_or_stops (its only asymmetry a 4 m glazed opening in the
+    east end wall) and its SITE_MAP message with the as-built mesh around the opening."""
+    room = rs.Room(origin=(40.0, 12.0), yaw=0.7, prefix="gl", holes=[rs.Hole(1, 0.5, 4.0, 0.5, 2.0)])
+    msg = rs.site_map_message(rs.site_map([room]))
+    t_w, L, W, H = 0.2, room.length, room.width, room.height
+    _box_mesh(msg, room, [(-t_w, -t_w, -t_w, L + t_w, W + t_w, 0), (-t_w, -t_w, H, L + t_w, W + t_w, H + t_w),
+                          (-t_w, -t_w, 0, L + t_w, 0, H), (-t_w, W, 0, L + t_w, W + t_w, H), (-t_w, 0, 0, 0, W, H),
+                          (L, 0, 0, L + t_w, 0.5, H), (L, 4.5, 0, L + t_w, W, H),
+                          (L, 0.5, 0, L + t_w, 4.5, 0.5), (L, 0.5, 2.5, L + t_w, 4.5, H)])
+    return room, msg
+
+
+def scenario_claim_guard_standing_still(bin_dir: Path, work: Path) -> None:
+    """Issue 12, the confident wrong claim: with the default configuration (disambiguate.enable 0,
+    align.claim_guard 1) the robot stands in the glazed room with its west wall hidden, and the
+    automatic attempts are ambiguous between the truth and its 180-degree twin. Then the west wall
+    shows while the robot still stands there (an occluder gone): the aligner would claim now, but
+    the evidence comes from where the attempts were ambiguous, and the guard holds the claim back,
+    naming the hypotheses in the log and STATUS last_error. Moved 1 m, the robot maps from a new
+    viewpoint where the claim shows against the twin, and the next claim is accepted, right."""
+    room, msg = _glazed_room()
+    truth = random_T_bim_map(61, room.origin)
+    T_map_bim = np.linalg.inv(truth)
+    hidden = {"gl-wall0", "gl-wall1", "gl-wall2", "gl-floor", "gl-ceiling"}
+    rig = AlignRig(bin_dir, setup(work, "align.auto = 1\nalign.auto_retry_s = 0.2\nalign.zone = site\n"), work / "log")
+    rig.send(CH.SITE_MAP, msg)
+    rig.wait(lambda s: s.state_name == "MAPPING", what="MAPPING")
+    T_mb = T_map_bim @ rs.pose(*room.to_bim(3.0, 2.0, 0.0)[:2], room.floor_z, room.yaw + 0.3)
+    t, seq = 1_000_000, 1
+    refused = ""
+    for step in range(120):
+        ambiguous = any(a.outcome == a.OUTCOME_AMBIGUOUS for a in rig.alignments)
+        _, t, seq = _emulate_robot(rig, room, truth, T_mb, t, seq, 300 + step, None if ambiguous else hidden)
+        assert not any(a.accepted for a in rig.alignments), "claimed standing where it was ambiguous"
+        if "claim guard: the aligner's claim is not taken" in rig.log.read_text() and rig.status:
+            refused = rig.status.last_error
+            if "hypotheses remaining: #1" in refused:
+                break
+    log = rig.log.read_text()
+    assert "claim guard: the aligner's claim is not taken: no viewpoint mapped from since the ambiguous attempt" in log, log
+    assert "not claimed after ambiguity" in refused and "hypotheses remaining: #1" in refused and "#2" in refused, refused
+    assert not rig.nav_goals, "the robot was driven with disambiguate.enable 0"
+    # 1 m along the room (0.1 m per sweep, as a robot moves): a new viewpoint, and the claim stands.
+    for k in range(1, 11):
+        T_k = T_mb @ rs.pose(0.1 * k, 0.0, 0.0, 0.0)
+        _, t, seq = _emulate_robot(rig, room, truth, T_k, t, seq, 500 + k, None)
+    for k in range(60):
+        if any(a.accepted for a in rig.alignments):
+            break
+        _, t, seq = _emulate_robot(rig, room, truth, T_k, t, seq, 600 + k, None)
+    a = next((a for a in rig.alignments if a.accepted), None)
+    assert a is not None, rig.log.read_text()[-3000:]
+    dist, ang = rs.transform_error(pose_matrix(a.T_bim_map), truth)
+    assert dist < 0.05 and ang < math.radians(1), (dist, ang)
+    print(f"claim guard: held back standing still; aligned after 1 m at attempt {a.attempt}, {dist * 1000:.1f} mm")
+    rc = rig.terminate()[0]
+    assert rc == 0, (rc, rig.log.read_text()[-2000:])

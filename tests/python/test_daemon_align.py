@@ -26,6 +26,7 @@ SCENARIOS = [
     "hint_resolves_symmetric_room",
     "explores_to_coverage",
     "disambiguates_or_stops",
+    "claim_guard_standing_still",
 ]
 
 
