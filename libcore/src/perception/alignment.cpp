@@ -159,6 +159,27 @@ bool in_polygon(const std::vector<Eigen::Vector2d>& r, const Eigen::Vector2d& p)
   return in;
 }
 
+// Table 1's distance and angle statistics of the matches.
+void fill_match_metrics(AlignmentMetrics* out, const std::vector<PlaneMatch>& matches) {
+  AlignmentMetrics& M = *out;
+  M.matched = matches.size();
+  M.ratio = M.detected ? double(M.matched) / double(M.detected) : 0.0;
+  for (const PlaneMatch& m : matches) {
+    M.dist_mean += m.distance;
+    M.dist_rmse += m.distance * m.distance;
+    M.dist_max = std::max(M.dist_max, m.distance);
+    M.normal_mean += m.angle;
+    M.normal_rmse += m.angle * m.angle;
+    M.normal_max = std::max(M.normal_max, m.angle);
+  }
+  if (M.matched) {
+    M.dist_mean /= M.matched;
+    M.normal_mean /= M.matched;
+    M.dist_rmse = std::sqrt(M.dist_rmse / M.matched);
+    M.normal_rmse = std::sqrt(M.normal_rmse / M.matched);
+  }
+}
+
 struct Eval {
   double score = 0;
   size_t n_geom = 0, n_sem = 0, walls_matched = 0;
@@ -186,6 +207,17 @@ class Aligner {
   // zone's own out of max_hypotheses); the floor test needs the height as well.
   bool zone_xy_ok(const Pose& p) const;
   bool zone_ok(const Pose& p) const;
+  // The map floor plane the robot stands on, for zone_ok (robot_floor_map_).
+  void find_robot_floor();
+  // A wall-pair hypothesis with its cheap score (largest walls only, no z).
+  struct Cand {
+    Pose pose;
+    double score;
+    double area;   // matched map wall area [m^2]
+    bool in_zone;  // its robot xy is in the zone (true without one)
+  };
+  // The distinct hypotheses carried to full scoring (sorts `cands`); `kept_in`: each in the zone.
+  std::vector<Pose> select_hypotheses(std::vector<Cand>* cands, std::vector<bool>* kept_in) const;
   bool distinct(const Pose& a, const Pose& b) const {
     return std::abs(wrap(a.th - b.th)) > s_.distinct_yaw || (a.t - b.t).head<2>().norm() > s_.distinct_translation ||
            std::abs(a.t.z() - b.t.z()) > s_.distinct_translation;
@@ -641,28 +673,66 @@ bool Aligner::zone_ok(const Pose& p) const {
   return true;
 }
 
+void Aligner::find_robot_floor() {
+  if (!zone_) return;
+  // The robot's floor: the highest map floor plane below its base whose extent is around it
+  // (the floor it stands on, not a landing beside it), else the highest below it at all.
+  const Eigen::Vector3d& r = zone_->robot_map;
+  double best_near = -std::numeric_limits<double>::infinity(), best_any = best_near;
+  for (const MapFlat& f : mf_) {
+    if (!f.up || f.h > r.z() + 0.05) continue;
+    best_any = std::max(best_any, f.h);
+    const DetectedPlane& dp = P_[f.idx];
+    std::vector<Eigen::Vector2d> hull;
+    for (const auto& h : dp.hull) hull.push_back(h.head<2>());
+    if (hull.size() >= 3 && in_polygon(hull, r.head<2>())) best_near = std::max(best_near, f.h);
+  }
+  const double h = std::isfinite(best_near) ? best_near : best_any;
+  if (std::isfinite(h)) robot_floor_map_ = h;
+}
+
+std::vector<Pose> Aligner::select_hypotheses(std::vector<Cand>* cands, std::vector<bool>* kept_in) const {
+  // Best distinct hypotheses by the cheap score (largest walls only, no z), then full scoring.
+  // With a zone, up to max_hypotheses inside it and as many outside: copies elsewhere in the
+  // building cannot crowd out the zone's own, and the best outside stays known (see below).
+  // S counts matched walls, not what they cover: in a building of repeated units, dozens of
+  // turned and mirrored copies match as many (small: furniture, reveals, fragments) walls as the
+  // true pose and the true pose can rank below max_hypotheses of them, to be lost before the
+  // evidence that would pick it is weighed (issue 12: the mirrored house at a 3 m LiDAR range,
+  // true pose 33rd-48th by S; the verdict then stood between two wrong units). So as many again
+  // are kept by the matched wall area (the cheap stand-in for the verified support): up to
+  // max_hypotheses more, each distinct from every one kept.
+  std::sort(cands->begin(), cands->end(), [](const Cand& a, const Cand& b) { return a.score > b.score; });
+  std::vector<Pose> kept;
+  auto keep_best = [&](const std::vector<const Cand*>& order) {
+    size_t n_in = 0, n_out = 0;
+    for (const Cand* c : order) {
+      size_t& n = c->in_zone ? n_in : n_out;
+      if (n >= s_.max_hypotheses) continue;
+      bool dup = false;
+      for (const Pose& k : kept)
+        if (!distinct(k, c->pose)) { dup = true; break; }
+      if (dup) continue;
+      kept.push_back(c->pose);
+      kept_in->push_back(c->in_zone);
+      ++n;
+    }
+  };
+  std::vector<const Cand*> order;
+  for (const Cand& c : *cands) order.push_back(&c);
+  keep_best(order);
+  std::stable_sort(order.begin(), order.end(), [](const Cand* a, const Cand* b) { return a->area > b->area; });
+  keep_best(order);
+  return kept;
+}
+
 Error Aligner::run(AlignmentResult* out) {
   AlignmentResult res;
   if (zone_ && !zone_->has_robot)
     return make_error(BIMPROJ_E_STATE, "a work zone is set but not the robot's position (bimproj_alignment_set_robot)");
   prepare_site();
   prepare_map();
-  if (zone_) {
-    // The robot's floor: the highest map floor plane below its base whose extent is around it
-    // (the floor it stands on, not a landing beside it), else the highest below it at all.
-    const Eigen::Vector3d& r = zone_->robot_map;
-    double best_near = -std::numeric_limits<double>::infinity(), best_any = best_near;
-    for (const MapFlat& f : mf_) {
-      if (!f.up || f.h > r.z() + 0.05) continue;
-      best_any = std::max(best_any, f.h);
-      const DetectedPlane& dp = P_[f.idx];
-      std::vector<Eigen::Vector2d> hull;
-      for (const auto& h : dp.hull) hull.push_back(h.head<2>());
-      if (hull.size() >= 3 && in_polygon(hull, r.head<2>())) best_near = std::max(best_near, f.h);
-    }
-    const double h = std::isfinite(best_near) ? best_near : best_any;
-    if (std::isfinite(h)) robot_floor_map_ = h;
-  }
+  find_robot_floor();
   auto finish = [&](int outcome, std::string why) {
     res.outcome = outcome;
     res.reason = std::move(why);
@@ -706,12 +776,6 @@ Error Aligner::run(AlignmentResult* out) {
   std::sort(bpairs.begin(), bpairs.end(), [](const BPair& a, const BPair& b) { return a.phi < b.phi; });
 
   const size_t P = std::min(mw_.size(), static_cast<size_t>(s_.max_pair_planes));
-  struct Cand {
-    Pose pose;
-    double score;
-    double area;   // matched map wall area [m^2]
-    bool in_zone;  // its robot xy is in the zone (true without one)
-  };
   std::vector<Cand> cands;
   std::unordered_set<uint64_t> seen;
   const double tol = s_.extent_tolerance;
@@ -749,38 +813,8 @@ Error Aligner::run(AlignmentResult* out) {
       }
     }
   if (cands.empty()) return finish(kRefusedLowScore, "no pair of map walls matches a pair of site-map walls");
-  // Best distinct hypotheses by the cheap score (largest walls only, no z), then full scoring.
-  // With a zone, up to max_hypotheses inside it and as many outside: copies elsewhere in the
-  // building cannot crowd out the zone's own, and the best outside stays known (see below).
-  // S counts matched walls, not what they cover: in a building of repeated units, dozens of
-  // turned and mirrored copies match as many (small: furniture, reveals, fragments) walls as the
-  // true pose and the true pose can rank below max_hypotheses of them, to be lost before the
-  // evidence that would pick it is weighed (issue 12: the mirrored house at a 3 m LiDAR range,
-  // true pose 33rd-48th by S; the verdict then stood between two wrong units). So as many again
-  // are kept by the matched wall area (the cheap stand-in for the verified support): up to
-  // max_hypotheses more, each distinct from every one kept.
-  std::sort(cands.begin(), cands.end(), [](const Cand& a, const Cand& b) { return a.score > b.score; });
-  std::vector<Pose> kept;
   std::vector<bool> kept_in;
-  auto keep_best = [&](const std::vector<const Cand*>& order) {
-    size_t n_in = 0, n_out = 0;
-    for (const Cand* c : order) {
-      size_t& n = c->in_zone ? n_in : n_out;
-      if (n >= s_.max_hypotheses) continue;
-      bool dup = false;
-      for (const Pose& k : kept)
-        if (!distinct(k, c->pose)) { dup = true; break; }
-      if (dup) continue;
-      kept.push_back(c->pose);
-      kept_in.push_back(c->in_zone);
-      ++n;
-    }
-  };
-  std::vector<const Cand*> order;
-  for (const Cand& c : cands) order.push_back(&c);
-  keep_best(order);
-  std::stable_sort(order.begin(), order.end(), [](const Cand* a, const Cand* b) { return a->area > b->area; });
-  keep_best(order);
+  const std::vector<Pose> kept = select_hypotheses(&cands, &kept_in);
   struct Full {
     Pose pose;
     Eval eval;
@@ -921,23 +955,7 @@ Error Aligner::run(AlignmentResult* out) {
       break;
     }
   res.matches = B.eval.matches;
-  AlignmentMetrics& M = res.metrics;
-  M.matched = res.matches.size();
-  M.ratio = M.detected ? double(M.matched) / double(M.detected) : 0.0;
-  for (const PlaneMatch& m : res.matches) {
-    M.dist_mean += m.distance;
-    M.dist_rmse += m.distance * m.distance;
-    M.dist_max = std::max(M.dist_max, m.distance);
-    M.normal_mean += m.angle;
-    M.normal_rmse += m.angle * m.angle;
-    M.normal_max = std::max(M.normal_max, m.angle);
-  }
-  if (M.matched) {
-    M.dist_mean /= M.matched;
-    M.normal_mean /= M.matched;
-    M.dist_rmse = std::sqrt(M.dist_rmse / M.matched);
-    M.normal_rmse = std::sqrt(M.normal_rmse / M.matched);
-  }
+  fill_match_metrics(&res.metrics, res.matches);
   const double wall_ratio = double(B.eval.walls_matched) / double(mw_.size());
   if (B.eval.score < s_.min_score)
     return finish(kRefusedLowScore, "best score " + std::to_string(B.eval.score) + " is below min_score " + std::to_string(s_.min_score));
