@@ -65,6 +65,11 @@ TEST(DaemonConfig, DisambiguateKeys) {
   Config d;
   std::string err;
   EXPECT_FALSE(d.disambiguate.enable);  // driving unasked is a deployment decision
+  EXPECT_TRUE(d.disambiguate.guard);    // a claim made standing still after ambiguity is never taken
+  Config g;
+  ASSERT_TRUE(parse_config("align.claim_guard = 0\n", &g, &err)) << err;
+  EXPECT_FALSE(g.disambiguate.guard);
+  EXPECT_FALSE(parse_config("align.claim_guard = 2\n", &g, &err));
   ASSERT_TRUE(parse_config("disambiguate.enable = 1\ndisambiguate.max_moves = 5\ndisambiguate.settle_s = 1.5\n"
                            "disambiguate.min_separation = 0.02\n", &d, &err)) << err;
   EXPECT_TRUE(d.disambiguate.enable);

@@ -429,22 +429,23 @@ DetectedPlane hand_plane(const Eigen::Isometry3d& T_map_bim, const Eigen::Vector
 
 // Issue 12, the mirrored house at a 3 m LiDAR: the true pose explained the most observed area but
 // ranked 33rd-48th by S among turned and mirrored copies, below the max_hypotheses cut, so the
-// evidence never weighed it. In small: the map holds two large walls and the floor of an 8 x 5 m
-// room (door in its south wall) and four cabinet faces the BIM does not have; two copies of those
-// faces stand elsewhere in the BIM (decoys). Each decoy matches four planes (S 6.4), the truth
-// two (S 3.2): with max_hypotheses 2 the S ranking alone keeps only decoys, whose evidence then
-// covers 4 % of the observed area, and the attempt is refused though the truth is plain.
+// evidence never weighed it. In small: the map holds two large walls and the floor of a 10 x 4 m
+// room (door in its south wall) and the four faces of a cabinet the BIM does not have; two copies
+// of those faces stand elsewhere in the BIM (decoys). Each decoy matches four planes, in four
+// turns (S 6.4), the truth three (S 4.8): with max_hypotheses 2 the S ranking alone keeps only
+// decoys, whose evidence covers 2.56 of 60.24 m^2 observed, and the attempt is refused (measured
+// before the fix) though the truth is plain.
 TEST(Alignment, TruePoseKeptByAreaWhenCopiesOutscoreItByS) {
   SiteMap site;
   synth::RoomSpec room;
-  room.length = 8, room.width = 5, room.height = 2.8;
+  room.length = 10, room.width = 4, room.height = 2.8;
   room.holes = {{0, {2.0, 1.0, 0.0, 2.1}}};  // door in the south wall: the 180-degree twin is contradicted
   synth::add_room(&site, room);
   const Eigen::Vector3d X = Eigen::Vector3d::UnitX(), Y = Eigen::Vector3d::UnitY(), Z = Eigen::Vector3d::UnitZ();
   struct Face {
     Eigen::Vector3d c, n, u;
   };
-  const Face faces[4] = {{{3.0, 1.9, 0.4}, X, Y}, {{5.0, 2.9, 0.4}, -X, Y}, {{4.4, 1.2, 0.4}, -Y, X}, {{2.4, 3.8, 0.4}, Y, X}};
+  const Face faces[4] = {{{4.6, 2.0, 0.4}, -X, Y}, {{5.4, 2.0, 0.4}, X, Y}, {{5.0, 1.6, 0.4}, -Y, X}, {{5.0, 2.4, 0.4}, Y, X}};
   const Eigen::Isometry3d decoy[2] = {synth::pose_xyz_yaw(40, 10, 0, 1.0), synth::pose_xyz_yaw(-30, 25, 0, -2.0)};
   for (int d = 0; d < 2; ++d)
     for (int k = 0; k < 4; ++k) {
@@ -456,9 +457,9 @@ TEST(Alignment, TruePoseKeptByAreaWhenCopiesOutscoreItByS) {
   const Eigen::Isometry3d T_bim_map = synth::pose_xyz_yaw(3, -2, 0.1, 0.4);
   const Eigen::Isometry3d T_map_bim = T_bim_map.inverse();
   std::vector<DetectedPlane> planes = {
-      hand_plane(T_map_bim, {4.0, 5.0, 1.35}, -Y, X, 3.7, Z, 1.25, BIMPROJ_LABEL_WALL),  // north
-      hand_plane(T_map_bim, {8.0, 2.5, 1.35}, -X, Y, 2.2, Z, 1.25, BIMPROJ_LABEL_WALL),  // east
-      hand_plane(T_map_bim, {4.0, 2.5, 0.0}, Z, X, 3.5, Y, 2.0, BIMPROJ_LABEL_FLOOR),
+      hand_plane(T_map_bim, {5.0, 4.0, 1.35}, -Y, X, 4.7, Z, 1.25, BIMPROJ_LABEL_WALL),   // north
+      hand_plane(T_map_bim, {10.0, 2.0, 1.35}, -X, Y, 1.7, Z, 1.25, BIMPROJ_LABEL_WALL),  // east
+      hand_plane(T_map_bim, {5.0, 2.0, 0.0}, Z, X, 4.5, Y, 1.5, BIMPROJ_LABEL_FLOOR),
   };
   for (const Face& f : faces) planes.push_back(hand_plane(T_map_bim, f.c, f.n, f.u, 0.4, Z, 0.4, BIMPROJ_LABEL_WALL));
   AlignmentSettings s;
