@@ -56,6 +56,12 @@ time_scale: 1.0
 # viewpoint and drove nowhere; it then held back the standing-still wrong claim and every one
 # after it: 24 attempts in 300 s, all ambiguous, 8 of them claims refused ("not claimed after
 # ambiguity"), nothing accepted.
+# Issue 12 fix (this file with disambiguate.enable 0, seed 2, lockstep): the aligner now keeps
+# as many hypotheses again by matched wall area, and the true pose (robot at bim (10.60, 2.80) yaw
+# 161 deg) is among those kept from attempt #1 on (before, it ranked below the max_hypotheses cut by
+# S); the claim guard (align.claim_guard, on by default) held back 16 claims made standing still,
+# the aligner's best being the east unit turned 180 degrees: 24 attempts, all ambiguous, none
+# accepted in 300 s, the log naming the hypotheses that remain.
 thresholds:
   alignment:
     accepted: {min: 1}

@@ -218,11 +218,13 @@ class Daemon {
   void step_disambiguate();
   void disambiguate_verdict(AlignmentResult* r);
   std::string remaining_hypotheses() const;  // describe_hypotheses of the held ones, by plan region
+  bool vet_claim_or_hold(AlignmentResult* r);  // the claim guard's vet; false: held back as ambiguous
   void end_disambiguate(const std::string& why, ExploreEnd how);
   Disambiguator disamb_{DisambiguateLimits{}, ExploreLimits{}};
   int64_t lacking_since_us_ = 0;  // message time the coverage was first seen lacking in this MAPPING (0 = not)
   AlignHint hint_;                // the operator's `align near=...`, kept until an alignment is accepted
   std::string job_zone_text_;     // the zone the running attempt is held to ("" = whole site)
+  std::string guard_zone_text_;   // ... and the one the claim guard's last ambiguous attempt was held to
   Coverage coverage_;             // newest coverage check (STATUS.coverage) ...
   int64_t coverage_us_ = 0;       // ... at this message time (0 = never)
   int64_t coverage_logged_us_ = 0;  // message time of the last "waiting on coverage" log line

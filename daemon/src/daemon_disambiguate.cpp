@@ -82,7 +82,28 @@ std::string Daemon::remaining_hypotheses() const {
 void Daemon::disambiguate_verdict(AlignmentResult* rp) {
   if (!cfg_.disambiguate.enable && !cfg_.disambiguate.guard) return;
   AlignmentResult& r = *rp;
-  if (!r.ok) return disamb_.on_verdict(r.outcome == kAlignAmbiguous, r.contenders, job_T_map_base_);
+  if (!r.ok) {
+    if (r.outcome == kAlignAmbiguous) guard_zone_text_ = job_zone_text_;
+    return disamb_.on_verdict(r.outcome == kAlignAmbiguous, r.contenders, job_T_map_base_);
+  }
+  if (disamb_.holds_ambiguity() && job_zone_text_ != guard_zone_text_) {
+    // A prior the ambiguous attempt did not have (an operator's `align --near` hint, a plan's
+    // work zone) is new evidence of its own: the aligner discarded the rivals it rules out.
+    logf(SD_INFO, "claim guard: the claim is held to a new zone (%s; the ambiguous attempt: %s): taken",
+         job_zone_text_.empty() ? "whole site" : job_zone_text_.c_str(),
+         guard_zone_text_.empty() ? "whole site" : guard_zone_text_.c_str());
+  } else if (!vet_claim_or_hold(&r)) {
+    return;
+  }
+  if (disamb_.moves() > 0)
+    logf(SD_INFO, "disambiguation: aligned after %d viewpoint(s), %zu hypotheses told apart", disamb_.moves(),
+         disamb_.hypotheses().size());
+  end_disambiguate("aligned", ExploreEnd::kMayResume);
+  disamb_.reset();
+}
+
+bool Daemon::vet_claim_or_hold(AlignmentResult* rp) {
+  AlignmentResult& r = *rp;
   // After ambiguity, a claim must rest on a difference the robot could have seen: with every
   // viewpoint it mapped from predicting the same for the claim and a rival, the aligner's margin
   // is noise (sway, as-built deviations), and a wrong unit would put the layout on a wrong wall.
@@ -92,25 +113,19 @@ void Daemon::disambiguate_verdict(AlignmentResult* rp) {
   std::copy(r.T_bim_map_runner_up, r.T_bim_map_runner_up + 16, ru.T_bim_map);
   ru.score = r.runner_up;
   std::string why;
-  if (!disamb_.vet_claim(r.T_bim_map, r.has_runner_up ? &ru : nullptr, T_map_base_, T_map_lidar[11], &why)) {
-    r.ok = false;
-    r.outcome = kAlignAmbiguous;
-    AlignHypothesis claimed;
-    std::copy(r.T_bim_map, r.T_bim_map + 16, claimed.T_bim_map);
-    claimed.score = r.score;
-    r.contenders = {claimed};
-    if (r.has_runner_up) r.contenders.push_back(ru);
-    disamb_.on_vetoed(r.contenders, job_T_map_base_);
-    // STATUS last_error (automatic attempts) and the log say which hypotheses remain.
-    r.message = "not claimed after ambiguity: " + why + "; hypotheses remaining: " + remaining_hypotheses();
-    logf(SD_NOTICE, "claim guard: the aligner's claim is not taken: %s", why.c_str());
-    return;
-  }
-  if (disamb_.moves() > 0)
-    logf(SD_INFO, "disambiguation: aligned after %d viewpoint(s), %zu hypotheses told apart", disamb_.moves(),
-         disamb_.hypotheses().size());
-  end_disambiguate("aligned", ExploreEnd::kMayResume);
-  disamb_.reset();
+  if (disamb_.vet_claim(r.T_bim_map, r.has_runner_up ? &ru : nullptr, T_map_base_, T_map_lidar[11], &why)) return true;
+  r.ok = false;
+  r.outcome = kAlignAmbiguous;
+  AlignHypothesis claimed;
+  std::copy(r.T_bim_map, r.T_bim_map + 16, claimed.T_bim_map);
+  claimed.score = r.score;
+  r.contenders = {claimed};
+  if (r.has_runner_up) r.contenders.push_back(ru);
+  disamb_.on_vetoed(r.contenders, job_T_map_base_);
+  // STATUS last_error (automatic attempts) and the log say which hypotheses remain.
+  r.message = "not claimed after ambiguity: " + why + "; hypotheses remaining: " + remaining_hypotheses();
+  logf(SD_NOTICE, "claim guard: the aligner's claim is not taken: %s", why.c_str());
+  return false;
 }
 
 void Daemon::end_disambiguate(const std::string& why, ExploreEnd how) {

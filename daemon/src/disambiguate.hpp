@@ -35,7 +35,10 @@
 namespace bimprojd {
 
 struct DisambiguateLimits {
-  bool enable = false;               ///< disambiguate.enable: driving unasked is a deployment decision
+  /// disambiguate.enable: on by default since the claim guard (below) holds every claim made
+  /// standing still after ambiguity: without a move the robot would stay unaligned. The moves
+  /// stay in seen free space within the explore.* limits, in MAPPING with the projector dark.
+  bool enable = true;
   /// align.claim_guard: once an attempt was ambiguous, a claim stands only on evidence from a
   /// viewpoint the robot mapped from since (not within kFreshViewpointM of where the ambiguous
   /// attempt mapped) that can show the claim against every known rival; with or without

@@ -64,7 +64,7 @@ TEST(DaemonConfig, CameraCheckKeys) {
 TEST(DaemonConfig, DisambiguateKeys) {
   Config d;
   std::string err;
-  EXPECT_FALSE(d.disambiguate.enable);  // driving unasked is a deployment decision
+  EXPECT_TRUE(d.disambiguate.enable);  // the claim guard holds a standing claim: an ambiguous robot must move
   EXPECT_TRUE(d.disambiguate.guard);    // a claim made standing still after ambiguity is never taken
   Config g;
   ASSERT_TRUE(parse_config("align.claim_guard = 0\n", &g, &err)) << err;

@@ -286,7 +286,7 @@ TEST(Disambiguate, AClaimStandsOnlyWhereTheMapCouldShowTheDifference) {
 TEST(Disambiguate, TheClaimGuardHoldsAClaimMadeStandingStill) {
   const Mesh m = room(true);
   DisambiguateLimits dl;
-  ASSERT_FALSE(dl.enable);
+  dl.enable = false;  // the guard on its own
   ASSERT_TRUE(dl.guard);
   dl.max_range_m = 2.8;
   Disambiguator d(dl, limits());

@@ -580,8 +580,8 @@ def _glazed_room() -> tuple[rs.Room, Any]:
 
 
 def scenario_claim_guard_standing_still(bin_dir: Path, work: Path) -> None:
-    """Issue 12, the confident wrong claim: with the default configuration (disambiguate.enable 0,
-    align.claim_guard 1) the robot stands in the glazed room with its west wall hidden, and the
+    """Issue 12, the confident wrong claim: with disambiguation off (disambiguate.enable 0; the
+    claim guard, align.claim_guard, on by default) the robot stands in the glazed room with its west wall hidden, and the
     automatic attempts are ambiguous between the truth and its 180-degree twin. Then the west wall
     shows while the robot still stands there (an occluder gone): the aligner would claim now, but
     the evidence comes from where the attempts were ambiguous, and the guard holds the claim back,
@@ -591,7 +591,8 @@ def scenario_claim_guard_standing_still(bin_dir: Path, work: Path) -> None:
     truth = random_T_bim_map(61, room.origin)
     T_map_bim = np.linalg.inv(truth)
     hidden = {"gl-wall0", "gl-wall1", "gl-wall2", "gl-floor", "gl-ceiling"}
-    rig = AlignRig(bin_dir, setup(work, "align.auto = 1\nalign.auto_retry_s = 0.2\nalign.zone = site\n"), work / "log")
+    rig = AlignRig(bin_dir, setup(work, "align.auto = 1\nalign.auto_retry_s = 0.2\nalign.zone = site\n"
+                                        "disambiguate.enable = 0\n"), work / "log")
     rig.send(CH.SITE_MAP, msg)
     rig.wait(lambda s: s.state_name == "MAPPING", what="MAPPING")
     T_mb = T_map_bim @ rs.pose(*room.to_bim(3.0, 2.0, 0.0)[:2], room.floor_z, room.yaw + 0.3)
