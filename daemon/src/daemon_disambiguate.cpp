@@ -86,9 +86,10 @@ void Daemon::disambiguate_verdict(AlignmentResult* rp) {
     if (r.outcome == kAlignAmbiguous) guard_zone_text_ = job_zone_text_;
     return disamb_.on_verdict(r.outcome == kAlignAmbiguous, r.contenders, job_T_map_base_);
   }
-  if (disamb_.holds_ambiguity() && job_zone_text_ != guard_zone_text_) {
-    // A prior the ambiguous attempt did not have (an operator's `align --near` hint, a plan's
-    // work zone) is new evidence of its own: the aligner discarded the rivals it rules out.
+  if (disamb_.holds_ambiguity() && job_zone_text_ != guard_zone_text_ && job_zone_text_.find("hint near") != std::string::npos) {
+    // An operator's `align --near` hint the ambiguous attempt did not have is evidence of its own:
+    // the aligner discarded the rivals it rules out. (A plan's zone arriving later is not: it may
+    // hold the rival too, and the margin would rest on the same map.)
     logf(SD_INFO, "claim guard: the claim is held to a new zone (%s; the ambiguous attempt: %s): taken",
          job_zone_text_.empty() ? "whole site" : job_zone_text_.c_str(),
          guard_zone_text_.empty() ? "whole site" : guard_zone_text_.c_str());
