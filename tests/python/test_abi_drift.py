@@ -433,6 +433,8 @@ MIRRORS = (
     Mirror("bimproj_check_outcome", "BIMPROJ_CHECK_", "lcm:layout_check_item_t:OUTCOME_"),
     Mirror("bimproj_mark_kind", "BIMPROJ_MARK_", "bimproj.render:MarkKind"),
     Mirror("bimproj_mark_kind", "BIMPROJ_MARK_", "lcm:mark_t:KIND_"),
+    Mirror("bimproj_settings_component", "BIMPROJ_SETTINGS_", "bimproj.settings:Component"),
+    Mirror("bimproj_setting_type", "BIMPROJ_SETTING_", "bimproj.settings:SettingType"),
 )
 
 #: Index enums (the stats / metrics arrays) and the Python tuple naming each index.

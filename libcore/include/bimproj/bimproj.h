@@ -71,6 +71,41 @@ BIMPROJ_API const char* bimproj_version(void);
 /** @return (major << 16) | (minor << 8) | patch of the library at run time. */
 BIMPROJ_API uint32_t bimproj_version_number(void);
 
+/**
+ * Components whose scalar settings are set by name (`*_set_param`, bimproj_plan_settings_set).
+ * Values pinned.
+ */
+typedef enum bimproj_settings_component {
+    BIMPROJ_SETTINGS_ALIGNMENT = 0,       /**< bimproj_alignment_set_param */
+    BIMPROJ_SETTINGS_RELOCALIZATION = 1,  /**< bimproj_relocalizer_set_param */
+    BIMPROJ_SETTINGS_LOCAL_MAP = 2,       /**< bimproj_local_map_set_param */
+    BIMPROJ_SETTINGS_SEGMENTATION = 3,    /**< bimproj_plane_set_set_param */
+    BIMPROJ_SETTINGS_CAMERA_CHECK = 4,    /**< bimproj_camera_check_set_param */
+    BIMPROJ_SETTINGS_PLANNING = 5         /**< bimproj_plan_settings_set */
+} bimproj_settings_component;
+
+/** How a setting's value is read. Values pinned. */
+typedef enum bimproj_setting_type {
+    BIMPROJ_SETTING_REAL = 0,      /**< any finite value in [min, max] */
+    BIMPROJ_SETTING_INTEGER = 1,   /**< a whole number in [min, max] (0/1 for a flag) */
+    BIMPROJ_SETTING_OPTIONAL = 2   /**< finite in [min, max], or NaN = automatic / unset */
+} bimproj_setting_type;
+
+/** Number of scalar settings of @p component (::bimproj_settings_component), into @p count. */
+BIMPROJ_API bimproj_status bimproj_settings_count(int component, size_t* count);
+
+/**
+ * Setting @p index of @p component: the one table the component's setter validates against
+ * (so a config parser or a binding reads ranges instead of copying them). Every output may be
+ * NULL; strings are static. @p type is a ::bimproj_setting_type; @p default_value is what a new
+ * handle holds (NaN for an unset optional); @p unit is "m", "rad", "m^2", "s", "px", ... or ""
+ * (a count, a ratio, a flag); @p doc one line. Unknown component ::BIMPROJ_E_INVALID_ARGUMENT,
+ * @p index past the count ::BIMPROJ_E_NOT_FOUND.
+ */
+BIMPROJ_API bimproj_status bimproj_settings_describe(int component, size_t index, const char** name, int* type,
+                                                     double* default_value, double* min, double* max,
+                                                     const char** unit, const char** doc);
+
 /* ================================================================ transform === */
 /*
  * Rigid transforms as row-major double[16]. These functions have no handle; their
@@ -889,6 +924,8 @@ BIMPROJ_API const char* bimproj_alignment_last_error(const bimproj_alignment* al
  * last refinement round, 0 = plain least squares) · vertical_tolerance (0.1745 rad) · door_floor_tolerance (0.2 m) ·
  * verify (1; 0 = decide on S and ambiguity_margin alone, as the paper) · verify_distance (0.06 m) ·
  * verify_edge (0.1 m) · verify_cell (0.2 m) · verify_max_samples (1500 per plane) ·
+ * verify_angle (0.0524 rad) · verify_coarse_samples (64 per plane, first pass) · verify_full (6 hypotheses
+ * verified with every sample) · semantic_area (1.5 m^2) ·
  * min_support (0.75; replaces min_match_ratio) · ambiguity_area (0.5 m^2) · ambiguity_ratio (0.005) ·
  * zone_floor_tolerance (0.5 m) · zone_max_base_height (2.5 m) (bimproj_alignment_zone_add).
  * Verification: each hypothesis moves the map planes' observed area (the occupied cells of

@@ -15,24 +15,26 @@
 
 namespace bimproj::check {
 
+// search_px and max_error_mm: bimprojd's check.* ranges (2-100 px, 0.1-100 mm) won here (issue #15);
+// the daemon's keys take their range from this table.
 std::vector<SettingEntry> CameraCheckSettings::table() {
   return {
-      {"sample_step", &sample_step, 0.001, 1.0, false},
-      {"corner_margin", &corner_margin, 0.0, 1.0, false},
-      {"search_px", &search_px, 1.0, 200.0, false},
-      {"min_contrast", &min_contrast, 1.0, 255.0, false},
-      {"min_found_fraction", &min_found_fraction, 0.0, 1.0, false},
-      {"min_samples", &min_samples, 3, 1e6, true},
-      {"min_in_view", &min_in_view, 0.0, 1.0, false},
-      {"outlier_mm", &outlier_mm, 0.01, 1000.0, false},
-      {"max_error_mm", &max_error_mm, 0.01, 1000.0, false},
-      {"refine", &refine, 0, 1, true},
-      {"refine_min_samples", &refine_min_samples, 6, 1e7, true},
-      {"iterations", &iterations, 1, 100, true},
-      {"max_direction_std_mm", &max_direction_std_mm, 0.001, 1000.0, false},
-      {"noise_floor_mm", &noise_floor_mm, 0.0, 100.0, false},
-      {"max_correction_m", &max_correction_m, 0.0, 10.0, false},
-      {"max_correction_deg", &max_correction_deg, 0.0, 90.0, false},
+      {"sample_step", &sample_step, 0.001, 1.0, false, "m", "outline samples this far apart on the surface"},
+      {"corner_margin", &corner_margin, 0.0, 1.0, false, "m", "no samples this close to a vertex, where two lines meet"},
+      {"search_px", &search_px, 2.0, 100.0, false, "px", "profile half-length across the expected line"},
+      {"min_contrast", &min_contrast, 1.0, 255.0, false, "grey levels", "stripe peak above the profile's median"},
+      {"min_found_fraction", &min_found_fraction, 0.0, 1.0, false, "", "of the samples in view, found ones at least (else not found)"},
+      {"min_samples", &min_samples, 3, 1e6, true, "", "found samples of an outline at least"},
+      {"min_in_view", &min_in_view, 0.0, 1.0, false, "", "share of an outline's samples in the image at least (else not in view)"},
+      {"outlier_mm", &outlier_mm, 0.01, 1000.0, false, "mm", "smallest robust gate on a sample's residual from its outline's fit"},
+      {"max_error_mm", &max_error_mm, 0.1, 100.0, false, "mm", "an outline whose worst point is farther fails"},
+      {"refine", &refine, 0, 1, true, "", "1 = refine T_bim_projector from all found outlines"},
+      {"refine_min_samples", &refine_min_samples, 6, 1e7, true, "", "found samples needed for a refinement"},
+      {"iterations", &iterations, 1, 100, true, "", "Gauss-Newton steps at most"},
+      {"max_direction_std_mm", &max_direction_std_mm, 0.001, 1000.0, false, "mm", "a pose direction whose 1-sigma at the surfaces is larger is left alone"},
+      {"noise_floor_mm", &noise_floor_mm, 0.0, 100.0, false, "mm", "residual RMS assumed at least this for that sigma"},
+      {"max_correction_m", &max_correction_m, 0.0, 10.0, false, "m", "larger refinements are refused (a wrong match)"},
+      {"max_correction_deg", &max_correction_deg, 0.0, 90.0, false, "deg", "likewise for rotation"},
   };
 }
 

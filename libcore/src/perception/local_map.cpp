@@ -10,25 +10,27 @@
 
 namespace bimproj {
 
+// Where bimprojd's map.* keys had narrower ranges, those won here (issue #15): the daemon's keys
+// take their range from this table.
 std::vector<SettingEntry> LocalMapSettings::table() {
   return {
-      {"voxel_size", &voxel_size, 0.005, 2.0, false},
-      {"max_points", &max_points, 1000, 5e7, true},
-      {"keep_radius", &keep_radius, 0.0, 1e4, false},
-      {"min_range", &min_range, 0.0, 100.0, false},
-      {"max_range", &max_range, 0.1, 1e4, false},
-      {"max_linear_speed", &max_linear_speed, 0.01, 100.0, false},
-      {"max_angular_speed", &max_angular_speed, 0.01, 100.0, false},
-      {"max_pose_gap", &max_pose_gap, 0.001, 10.0, false},
-      {"max_extrapolation", &max_extrapolation, 0.0, 1.0, false},
-      {"max_time_offset", &max_time_offset, 0.0, 10.0, false},
-      {"max_voxel_samples", &max_voxel_samples, 1, 1e6, true},
-      {"icp_enable", &icp_enable, 0, 1, true},
-      {"icp_max_iterations", &icp_max_iterations, 1, 100, true},
-      {"icp_max_correspondence", &icp_max_correspondence, 0.01, 5.0, false},
-      {"icp_min_map_points", &icp_min_map_points, 0, 1e8, true},
-      {"icp_max_correction", &icp_max_correction, 0.0, 10.0, false},
-      {"icp_max_correction_angle", &icp_max_correction_angle, 0.0, 3.2, false},
+      {"voxel_size", &voxel_size, 0.01, 1.0, false, "m", "voxel edge; one averaged point per voxel"},
+      {"max_points", &max_points, 10000, 2e7, true, "", "memory cap in voxels; oldest (then furthest) dropped beyond it"},
+      {"keep_radius", &keep_radius, 0.0, 1000.0, false, "m", "voxels farther than this from the robot are dropped (0 = keep all)"},
+      {"min_range", &min_range, 0.0, 10.0, false, "m", "closer returns are the robot itself"},
+      {"max_range", &max_range, 0.5, 300.0, false, "m", "farther returns are dropped"},
+      {"max_linear_speed", &max_linear_speed, 0.1, 20.0, false, "m/s", "odometry faster than this between two poses is a jump: the map restarts"},
+      {"max_angular_speed", &max_angular_speed, 0.1, 20.0, false, "rad/s", "likewise for rotation"},
+      {"max_pose_gap", &max_pose_gap, 0.001, 10.0, false, "s", "poses farther apart in time are not interpolated"},
+      {"max_extrapolation", &max_extrapolation, 0.0, 1.0, false, "s", "scan time may exceed the newest pose by this much"},
+      {"max_time_offset", &max_time_offset, 0.0, 10.0, false, "s", "|per-point time offset| limit"},
+      {"max_voxel_samples", &max_voxel_samples, 1, 1e6, true, "", "a voxel's mean stops updating after this many points"},
+      {"icp_enable", &icp_enable, 0, 1, true, "", "1 = refine each scan scan-to-map (point-to-plane ICP)"},
+      {"icp_max_iterations", &icp_max_iterations, 1, 100, true, "", "ICP iterations per scan"},
+      {"icp_max_correspondence", &icp_max_correspondence, 0.01, 5.0, false, "m", "ICP correspondence gate"},
+      {"icp_min_map_points", &icp_min_map_points, 0, 1e8, true, "", "ICP runs only once the map has this many voxels"},
+      {"icp_max_correction", &icp_max_correction, 0.0, 10.0, false, "m", "a per-scan ICP correction larger than this is refused"},
+      {"icp_max_correction_angle", &icp_max_correction_angle, 0.0, 3.2, false, "rad", "likewise for rotation"},
   };
 }
 

@@ -12,6 +12,7 @@
 #include <Eigen/Geometry>
 
 #include "core/error.hpp"
+#include "perception/settings_table.hpp"
 
 namespace bimproj::planning {
 
@@ -84,6 +85,8 @@ struct PlanningSettings {
 
 /// Names of the scalar settings, in a fixed order (for listing).
 const std::vector<std::string>& setting_names();
+/// Name, type, default, range, unit and doc of every scalar setting (bimproj_settings_describe).
+const std::vector<SettingInfo>& describe_settings();
 /// Set / get a scalar setting by name. Unknown name: NOT_FOUND; NaN where not allowed:
 /// NOT_FINITE; outside its range: OUT_OF_RANGE. A failed set changes nothing.
 Error set_setting(PlanningSettings* s, const std::string& name, double value);
