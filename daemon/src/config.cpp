@@ -10,9 +10,12 @@
 #include <fstream>
 #include <map>
 #include <sstream>
+#include <stdexcept>
+#include <vector>
 
 #include <sys/stat.h>
 
+#include <bimproj/bimproj.h>
 #include <bimproj/channels.hpp>
 
 namespace bimprojd {
@@ -217,204 +220,373 @@ bool safe_state_key(const std::string& key) {
   return key.rfind("lcm.", 0) == 0 || key.rfind("gpio.", 0) == 0 || key.rfind("display.", 0) == 0;
 }
 
-// Built once (parse's static table): the table is the same for every call, and a parse that
-// rebuilt its 110 closures each time spent most of its time on that. Each setter fills the Config
-// it is given.
+// The key table. Every key is one row: its name, how its value is read (type, range, unit) and
+// where it goes in a Config. The parser checks a value against its row, `bimprojd
+// --describe-config` prints the rows, and tests/python/test_settings_tables.py checks the shipped
+// bimprojd.conf and daemon/README.md against that print-out, so the numbers live here only.
+// A key the daemon hands to libcore (align.*, reloc.*, map.*, planes.*, check.*) names its
+// libcore setting instead of a range: the range, the type and the unit come from the table
+// libcore's setter checks (bimproj_settings_describe), so the two cannot disagree.
 using Setter = bool (*)(Config& c, const std::string& v, std::string* e);
-using Keys = std::map<std::string, Setter>;
+using RealRef = double& (*)(Config&);
+using IntRef = int64_t& (*)(Config&);
+using FlagRef = bool& (*)(Config&);
+using Show = std::string (*)(const Config&);
+
+// A Config member as a reference getter: one row reaches top-level and nested members alike.
+#define BIMPROJD_FIELD(member) [](Config& c) -> auto& { return c.member; }
+
+struct Key {
+  ConfigKey info;
+  RealRef real = nullptr;
+  IntRef integer = nullptr;
+  FlagRef flag = nullptr;
+  Setter text = nullptr;
+  Show show = nullptr;
+  double scale = 1;  ///< stored = value * scale (degree keys are kept in radians)
+};
+
+std::string format_number(double v) {
+  char b[64];
+  std::snprintf(b, sizeof b, "%.12g", v);
+  return b;
+}
+
+Key row(const char* name, ConfigKeyType type, double lo, double hi, const char* unit) {
+  Key k;
+  k.info.name = name;
+  k.info.type = type;
+  k.info.min = lo;
+  k.info.max = hi;
+  k.info.unit = unit;
+  return k;
+}
+
+Key real(const char* name, double lo, double hi, const char* unit, RealRef f) {
+  Key k = row(name, ConfigKeyType::kReal, lo, hi, unit);
+  k.real = f;
+  return k;
+}
+
+// A key in degrees for a member in radians.
+Key degrees(const char* name, double lo, double hi, RealRef f) {
+  Key k = real(name, lo, hi, "deg", f);
+  k.scale = 3.14159265358979323846 / 180.0;
+  return k;
+}
+
+Key integer(const char* name, int64_t lo, int64_t hi, const char* unit, IntRef f) {
+  Key k = row(name, ConfigKeyType::kInteger, double(lo), double(hi), unit);
+  k.integer = f;
+  return k;
+}
+
+Key flag(const char* name, FlagRef f) {
+  Key k = row(name, ConfigKeyType::kFlag, 0, 1, "");
+  k.flag = f;
+  return k;
+}
+
+Key text(const char* name, Setter set, Show show) {
+  Key k = row(name, ConfigKeyType::kText, 0, 0, "");
+  k.text = set;
+  k.show = show;
+  return k;
+}
+
+// The range, type and unit of libcore setting `setting` of `component`; a missing one is a
+// build mistake (a renamed setting), reported when the table is first built.
+void from_libcore(Key* k, int component, const char* setting) {
+  const char* unit = "";
+  double lo = 0, hi = 0;
+  if (!libcore_setting(component, setting, nullptr, &lo, &hi, &unit))
+    throw std::logic_error(std::string("config key ") + k->info.name + ": libcore has no setting " + setting);
+  k->info.min = lo;
+  k->info.max = hi;
+  k->info.unit = unit;
+  k->info.libcore_component = component;
+  k->info.libcore_name = setting;
+}
+
+Key forward(const char* name, int component, const char* setting, RealRef f) {
+  Key k = real(name, 0, 0, "", f);
+  from_libcore(&k, component, setting);
+  return k;
+}
+
+Key forward(const char* name, int component, const char* setting, IntRef f) {
+  Key k = integer(name, 0, 0, "", f);
+  from_libcore(&k, component, setting);
+  return k;
+}
+
+Key forward(const char* name, int component, const char* setting, FlagRef f) {
+  Key k = flag(name, f);
+  from_libcore(&k, component, setting);
+  return k;
+}
+
+// The daemon's own default for a forwarded key, and why it is not the library's.
+Key own_default(Key k, const char* why) {
+  k.info.own_default = why;
+  return k;
+}
+
+template <size_t N>
+std::string show_numbers(const std::array<double, N>& a) {
+  std::string out;
+  for (double d : a) out += (out.empty() ? "" : " ") + format_number(d);
+  return out;
+}
+
+bool set_key(const Key& k, Config& c, const std::string& v, std::string* e) {
+  switch (k.info.type) {
+    case ConfigKeyType::kReal: {
+      double d = 0;
+      if (!parse_double(v, k.info.min, k.info.max, &d, e)) return false;
+      k.real(c) = d * k.scale;
+      return true;
+    }
+    case ConfigKeyType::kInteger:
+      return parse_int(v, int64_t(k.info.min), int64_t(k.info.max), &k.integer(c), e);
+    case ConfigKeyType::kFlag:
+      return parse_bool(v, &k.flag(c), e);
+    case ConfigKeyType::kText:
+      return k.text(c, v, e);
+  }
+  return false;
+}
+
+std::string show_default(const Key& k) {
+  Config c;
+  switch (k.info.type) {
+    case ConfigKeyType::kReal: return format_number(k.real(c) / k.scale);
+    case ConfigKeyType::kInteger: return std::to_string(k.integer(c));
+    case ConfigKeyType::kFlag: return k.flag(c) ? "1" : "0";
+    case ConfigKeyType::kText: return k.show(c);
+  }
+  return "";
+}
+
+using Keys = std::vector<Key>;
 
 // The bus, the outputs the daemon drives (display, GPIO, projector) and its own files.
 void add_output_keys(Keys* keys) {
-  keys->insert({
-      {"lcm.url", [](Config& c, const std::string& v, std::string* e) {
+  keys->insert(keys->end(), {
+      text("lcm.url", [](Config& c, const std::string& v, std::string* e) {
          if (v.rfind("udpm://", 0) != 0 && v.rfind("memq://", 0) != 0) { *e = "only udpm:// and memq:// LCM URLs are allowed"; return false; }
          c.lcm_url = v;
          return true;
-       }},
-      {"lcm.robot_id", [](Config& c, const std::string& v, std::string* e) {
+       }, [](const Config& c) { return c.lcm_url; }),
+      text("lcm.robot_id", [](Config& c, const std::string& v, std::string* e) {
          if (!bimproj::channels::valid_robot_id(v, e)) return false;
          c.lcm_robot_id = v;
          return true;
-       }},
-      {"lcm.allow_network", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.lcm_allow_network, e); }},
-      {"status.period_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 60, &c.status_period_s, e); }},
-      {"display.backend", [](Config& c, const std::string& v, std::string* e) { return parse_backend("display", v, {"offscreen", "kms"}, &c.display, e); }},
-      {"display.device", [](Config& c, const std::string& v, std::string* e) { return parse_path(v, &c.display_device, e); }},
-      {"display.connector", [](Config& c, const std::string& v, std::string* e) {
+       }, [](const Config& c) { return c.lcm_robot_id; }),
+      flag("lcm.allow_network", BIMPROJD_FIELD(lcm_allow_network)),
+      real("status.period_s", 0.01, 60, "s", BIMPROJD_FIELD(status_period_s)),
+      text("display.backend", [](Config& c, const std::string& v, std::string* e) { return parse_backend("display", v, {"offscreen", "kms"}, &c.display, e); },
+           [](const Config& c) { return c.display; }),
+      text("display.device", [](Config& c, const std::string& v, std::string* e) { return parse_path(v, &c.display_device, e); },
+           [](const Config& c) { return c.display_device; }),
+      text("display.connector", [](Config& c, const std::string& v, std::string* e) {
          if (v.empty() || v.size() > 32) { *e = "must be auto or a connector name such as HDMI-A-1"; return false; }
          c.display_connector = v;
          return true;
-       }},
-      {"display.mode", [](Config& c, const std::string& v, std::string* e) { return parse_mode(v, &c.display_mode, e); }},
-      {"gpio.backend", [](Config& c, const std::string& v, std::string* e) { return parse_backend("gpio", v, {"none", "gpiod"}, &c.gpio, e); }},
-      {"auth.key_file", [](Config& c, const std::string& v, std::string* e) {
-         if (v.empty() || v[0] != '/') { *e = "must be an absolute path"; return false; }
-         c.key_file = v;
-         return true;
-       }},
-      {"auth.replay_window_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 300, &c.replay_window_s, e); }},
-      {"state.dir", [](Config& c, const std::string& v, std::string* e) {
-         if (v.empty() || v[0] != '/') { *e = "must be an absolute path"; return false; }
-         c.state_dir = v;
-         return true;
-       }},
-      {"display.width", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 8192, &c.display_width, e); }},
-      {"display.height", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 8192, &c.display_height, e); }},
-      {"display.frame_rate_hz", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 240, &c.display_frame_rate_hz, e); }},
-      {"projector.intrinsics", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_fx_fy_cx_cy, e); }},
-      {"projector.distortion", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_distortion, e); }},
-      {"projector.line_width_mm", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.projector_line_width_mm, e); }},
-      {"gpio.chip", [](Config& c, const std::string& v, std::string* e) {
+       }, [](const Config& c) { return c.display_connector; }),
+      text("display.mode", [](Config& c, const std::string& v, std::string* e) { return parse_mode(v, &c.display_mode, e); },
+           [](const Config& c) { return c.display_mode; }),
+      text("gpio.backend", [](Config& c, const std::string& v, std::string* e) { return parse_backend("gpio", v, {"none", "gpiod"}, &c.gpio, e); },
+           [](const Config& c) { return c.gpio; }),
+      text("auth.key_file", [](Config& c, const std::string& v, std::string* e) { return parse_path(v, &c.key_file, e); },
+           [](const Config& c) { return c.key_file; }),
+      real("auth.replay_window_s", 0.1, 300, "s", BIMPROJD_FIELD(replay_window_s)),
+      text("state.dir", [](Config& c, const std::string& v, std::string* e) { return parse_path(v, &c.state_dir, e); },
+           [](const Config& c) { return c.state_dir; }),
+      integer("display.width", 1, 8192, "px", BIMPROJD_FIELD(display_width)),
+      integer("display.height", 1, 8192, "px", BIMPROJD_FIELD(display_height)),
+      real("display.frame_rate_hz", 0.1, 240, "Hz", BIMPROJD_FIELD(display_frame_rate_hz)),
+      text("projector.intrinsics", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_fx_fy_cx_cy, e); },
+           [](const Config& c) { return show_numbers(c.projector_fx_fy_cx_cy); }),
+      text("projector.distortion", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.projector_distortion, e); },
+           [](const Config& c) { return show_numbers(c.projector_distortion); }),
+      real("projector.line_width_mm", 0.1, 100, "mm", BIMPROJD_FIELD(projector_line_width_mm)),
+      text("gpio.chip", [](Config& c, const std::string& v, std::string* e) {
          if (v.empty()) { *e = "must not be empty"; return false; }
          c.gpio_chip = v;
          return true;
-       }},
-      {"gpio.power_line", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_power_line, e); }},
-      {"gpio.blank_line", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_blank_line, e); }},
-      {"gpio.interlock_line", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, -1, 4095, &c.gpio_interlock_line, e); }},
-      {"gpio.power_active_low", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_power_active_low, e); }},
-      {"gpio.blank_active_low", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_blank_active_low, e); }},
-      {"gpio.interlock_active_low", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.gpio_interlock_active_low, e); }},
+       }, [](const Config& c) { return c.gpio_chip; }),
+      integer("gpio.power_line", -1, 4095, "", BIMPROJD_FIELD(gpio_power_line)),
+      integer("gpio.blank_line", -1, 4095, "", BIMPROJD_FIELD(gpio_blank_line)),
+      integer("gpio.interlock_line", -1, 4095, "", BIMPROJD_FIELD(gpio_interlock_line)),
+      flag("gpio.power_active_low", BIMPROJD_FIELD(gpio_power_active_low)),
+      flag("gpio.blank_active_low", BIMPROJD_FIELD(gpio_blank_active_low)),
+      flag("gpio.interlock_active_low", BIMPROJD_FIELD(gpio_interlock_active_low)),
   });
 }
 
 // The camera and its closed-loop check of lit frames (docs/camera-check.md).
 void add_camera_keys(Keys* keys) {
-  keys->insert({
-      {"camera.backend", [](Config& c, const std::string& v, std::string* e) { return parse_backend("camera", v, {"none", "v4l2", "lcm"}, &c.camera, e); }},
-      {"camera.device", [](Config& c, const std::string& v, std::string* e) { return parse_path(v, &c.camera_device, e); }},
-      {"camera.format", [](Config& c, const std::string& v, std::string* e) { return parse_choice(v, {"GREY", "YUYV", "UYVY", "NV12"}, &c.camera_format, e); }},
-      {"camera.width", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 16, 16384, &c.camera_width, e); }},
-      {"camera.height", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 16, 16384, &c.camera_height, e); }},
-      {"camera.frame_rate_hz", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 1000, &c.camera_frame_rate_hz, e); }},
-      {"camera.buffers", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 2, 32, &c.camera_buffers, e); }},
-      {"camera.intrinsics", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.camera_fx_fy_cx_cy, e); }},
-      {"camera.distortion", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.camera_distortion, e); }},
-      {"camera.T_projector_camera", [](Config& c, const std::string& v, std::string* e) {
+  keys->insert(keys->end(), {
+      text("camera.backend", [](Config& c, const std::string& v, std::string* e) { return parse_backend("camera", v, {"none", "v4l2", "lcm"}, &c.camera, e); },
+           [](const Config& c) { return c.camera; }),
+      text("camera.device", [](Config& c, const std::string& v, std::string* e) { return parse_path(v, &c.camera_device, e); },
+           [](const Config& c) { return c.camera_device; }),
+      text("camera.format", [](Config& c, const std::string& v, std::string* e) { return parse_choice(v, {"GREY", "YUYV", "UYVY", "NV12"}, &c.camera_format, e); },
+           [](const Config& c) { return c.camera_format; }),
+      integer("camera.width", 16, 16384, "px", BIMPROJD_FIELD(camera_width)),
+      integer("camera.height", 16, 16384, "px", BIMPROJD_FIELD(camera_height)),
+      real("camera.frame_rate_hz", 0.1, 1000, "Hz", BIMPROJD_FIELD(camera_frame_rate_hz)),
+      integer("camera.buffers", 2, 32, "", BIMPROJD_FIELD(camera_buffers)),
+      text("camera.intrinsics", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.camera_fx_fy_cx_cy, e); },
+           [](const Config& c) { return show_numbers(c.camera_fx_fy_cx_cy); }),
+      text("camera.distortion", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.camera_distortion, e); },
+           [](const Config& c) { return show_numbers(c.camera_distortion); }),
+      // Unset by default (""): the mount is unknown until given.
+      text("camera.T_projector_camera", [](Config& c, const std::string& v, std::string* e) {
          if (!parse_doubles(v, &c.camera_T_projector_camera_xyzrpy, e)) return false;
          c.camera_T_projector_camera_known = true;
          return true;
-       }},
-      {"check.max_error_mm", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.check_max_error_mm, e); }},
-      {"check.search_px", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 2, 100, &c.check_search_px, e); }},
-      {"check.min_interval_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 3600, &c.check_min_interval_s, e); }},
-      {"check.blank_failed", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.check_blank_failed, e); }},
-      {"check.refine_apply", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.check_refine_apply, e); }},
-      {"check.refine_max_mm", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 100, &c.check_refine_max_mm, e); }},
-      {"check.refine_max_deg", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 3, &c.check_refine_max_deg, e); }},
+       }, [](const Config& c) { return c.camera_T_projector_camera_known ? show_numbers(c.camera_T_projector_camera_xyzrpy) : std::string(); }),
+      forward("check.max_error_mm", BIMPROJ_SETTINGS_CAMERA_CHECK, "max_error_mm", BIMPROJD_FIELD(check_max_error_mm)),
+      forward("check.search_px", BIMPROJ_SETTINGS_CAMERA_CHECK, "search_px", BIMPROJD_FIELD(check_search_px)),
+      real("check.min_interval_s", 0, 3600, "s", BIMPROJD_FIELD(check_min_interval_s)),
+      flag("check.blank_failed", BIMPROJD_FIELD(check_blank_failed)),
+      flag("check.refine_apply", BIMPROJD_FIELD(check_refine_apply)),
+      real("check.refine_max_mm", 0.1, 100, "mm", BIMPROJD_FIELD(check_refine_max_mm)),
+      real("check.refine_max_deg", 0.01, 3, "deg", BIMPROJD_FIELD(check_refine_max_deg)),
   });
 }
 
 // Input limits, the safety gate, navigation, runs and the robot's mounts.
 void add_motion_keys(Keys* keys) {
-  keys->insert({
-      {"safety.pose_max_age_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 10, &c.pose_max_age_s, e); }},
-      {"input.max_scan_points", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 4 << 20, &c.max_scan_points, e); }},
-      {"input.max_site_map_bytes", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_site_map_bytes, e); }},
-      {"input.max_site_surfaces", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 22, &c.max_site_surfaces, e); }},
-      {"input.max_mesh_triangles", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 26, &c.max_mesh_triangles, e); }},
-      {"input.max_plan_bytes", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_plan_bytes, e); }},
-      {"input.max_plan_goals", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 20, &c.max_plan_goals, e); }},
-      {"input.max_camera_bytes", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1024, 1 << 30, &c.max_camera_bytes, e); }},
-      {"input.max_queued_scans", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 1000, &c.max_queued_scans, e); }},
-      {"input.max_plan_items", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 1 << 20, &c.max_plan_items, e); }},
-      {"safety.odometry_timeout_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 10, &c.odometry_timeout_s, e); }},
-      {"safety.stationary_linear_mps", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.stationary_linear_mps, e); }},
-      {"safety.stationary_angular_rps", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.stationary_angular_rps, e); }},
-      {"nav.position_tolerance_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 5, &c.nav_position_tolerance_m, e); }},
-      {"nav.yaw_tolerance_rad", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 3.2, &c.nav_yaw_tolerance_rad, e); }},
-      {"nav.arrival_hold_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 60, &c.nav_arrival_hold_s, e); }},
-      {"run.hold_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 86400, &c.run_hold_s, e); }},
-      {"run.goal_timeout_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 1, 86400, &c.run_goal_timeout_s, e); }},
-      {"run.align_timeout_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 1, 86400, &c.run_align_timeout_s, e); }},
-      {"robot.T_base_lidar", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_lidar_xyzrpy, e); }},
-      {"robot.T_base_projector", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_projector_xyzrpy, e); }},
+  keys->insert(keys->end(), {
+      real("safety.pose_max_age_s", 0.001, 10, "s", BIMPROJD_FIELD(pose_max_age_s)),
+      integer("input.max_scan_points", 1, 4 << 20, "", BIMPROJD_FIELD(max_scan_points)),
+      integer("input.max_site_map_bytes", 1024, 1 << 30, "bytes", BIMPROJD_FIELD(max_site_map_bytes)),
+      integer("input.max_site_surfaces", 1, 1 << 22, "", BIMPROJD_FIELD(max_site_surfaces)),
+      integer("input.max_mesh_triangles", 1, 1 << 26, "", BIMPROJD_FIELD(max_mesh_triangles)),
+      integer("input.max_plan_bytes", 1024, 1 << 30, "bytes", BIMPROJD_FIELD(max_plan_bytes)),
+      integer("input.max_plan_goals", 1, 1 << 20, "", BIMPROJD_FIELD(max_plan_goals)),
+      integer("input.max_camera_bytes", 1024, 1 << 30, "bytes", BIMPROJD_FIELD(max_camera_bytes)),
+      integer("input.max_queued_scans", 1, 1000, "", BIMPROJD_FIELD(max_queued_scans)),
+      integer("input.max_plan_items", 1, 1 << 20, "", BIMPROJD_FIELD(max_plan_items)),
+      real("safety.odometry_timeout_s", 0.01, 10, "s", BIMPROJD_FIELD(odometry_timeout_s)),
+      real("safety.stationary_linear_mps", 0, 1, "m/s", BIMPROJD_FIELD(stationary_linear_mps)),
+      real("safety.stationary_angular_rps", 0, 1, "rad/s", BIMPROJD_FIELD(stationary_angular_rps)),
+      real("nav.position_tolerance_m", 0.001, 5, "m", BIMPROJD_FIELD(nav_position_tolerance_m)),
+      real("nav.yaw_tolerance_rad", 0.001, 3.2, "rad", BIMPROJD_FIELD(nav_yaw_tolerance_rad)),
+      real("nav.arrival_hold_s", 0, 60, "s", BIMPROJD_FIELD(nav_arrival_hold_s)),
+      real("run.hold_s", 0, 86400, "s", BIMPROJD_FIELD(run_hold_s)),
+      real("run.goal_timeout_s", 1, 86400, "s", BIMPROJD_FIELD(run_goal_timeout_s)),
+      real("run.align_timeout_s", 1, 86400, "s", BIMPROJD_FIELD(run_align_timeout_s)),
+      text("robot.T_base_lidar", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_lidar_xyzrpy, e); },
+           [](const Config& c) { return show_numbers(c.T_base_lidar_xyzrpy); }),
+      text("robot.T_base_projector", [](Config& c, const std::string& v, std::string* e) { return parse_doubles(v, &c.T_base_projector_xyzrpy, e); },
+           [](const Config& c) { return show_numbers(c.T_base_projector_xyzrpy); }),
   });
 }
 
-// Local map, planes, alignment, exploration and re-localisation.
-void add_perception_keys(Keys* keys) {
-  keys->insert({
-      {"reloc.sweeps", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 100, &c.reloc_sweeps, e); }},
-      {"reloc.max_attempts", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 1, 100, &c.reloc_max_attempts, e); }},
-      {"reloc.max_motion_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 1, &c.reloc_max_motion_m, e); }},
-      {"reloc.max_creep_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.002, 1, &c.reloc_max_creep_m, e); }},
-      {"reloc.voxel_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 0.3, &c.reloc_voxel_m, e); }},
-      {"reloc.inlier_distance_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.005, 0.5, &c.reloc_inlier_distance_m, e); }},
-      {"reloc.min_inlier_ratio", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.reloc_min_inlier_ratio, e); }},
-      {"reloc.max_rms_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 0.5, &c.reloc_max_rms_m, e); }},
-      {"reloc.min_constraint", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.reloc_min_constraint, e); }},
-      {"reloc.max_prior_translation_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 10, &c.reloc_max_prior_translation_m, e); }},
-      {"reloc.max_prior_rotation_rad", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 3.14, &c.reloc_max_prior_rotation_rad, e); }},
-      {"reloc.deviation_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.001, 1, &c.reloc_deviation_m, e); }},
-      {"map.voxel_size_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 1, &c.map_voxel_size_m, e); }},
-      {"map.max_points", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 10000, 20000000, &c.map_max_points, e); }},
-      {"map.keep_radius_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.map_keep_radius_m, e); }},
-      {"map.min_range_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 10, &c.map_min_range_m, e); }},
-      {"map.max_range_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.5, 300, &c.map_max_range_m, e); }},
-      {"map.max_linear_speed_mps", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 20, &c.map_max_linear_speed_mps, e); }},
-      {"map.max_angular_speed_rps", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 20, &c.map_max_angular_speed_rps, e); }},
-      {"map.icp", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.map_icp, e); }},
-      {"planes.distance_threshold_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.005, 0.5, &c.planes_distance_threshold_m, e); }},
-      {"planes.min_inliers", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 10, 1000000, &c.planes_min_inliers, e); }},
-      {"planes.min_area_m2", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 100, &c.planes_min_area_m2, e); }},
-      {"align.max_distance_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.01, 2, &c.align_max_distance_m, e); }},
-      {"align.min_score", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.align_min_score, e); }},
-      {"align.ambiguity_margin", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.align_ambiguity_margin, e); }},
-      {"align.min_match_ratio", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_match_ratio, e); }},
-      {"align.verify", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.align_verify, e); }},
-      {"align.min_support", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_support, e); }},
-      {"align.ambiguity_area_m2", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1000, &c.align_ambiguity_area_m2, e); }},
-      {"align.refine_robust_scale_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_refine_robust_scale_m, e); }},
-      {"explore.enable", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.explore.enable, e); }},
-      {"explore.wait_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 3600, &c.explore.wait_s, e); }},
-      {"explore.turn_step_deg", [](Config& c, const std::string& v, std::string* e) {
-         double d = 0;
-         if (!parse_double(v, 10, 180, &d, e)) return false;
-         c.explore.turn_step_rad = d * 3.14159265358979323846 / 180.0;
-         return true;
-       }},
-      {"explore.max_turn_deg", [](Config& c, const std::string& v, std::string* e) {
-         double d = 0;
-         if (!parse_double(v, 0, 720, &d, e)) return false;
-         c.explore.max_turn_rad = d * 3.14159265358979323846 / 180.0;
-         return true;
-       }},
-      {"explore.step_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 5, &c.explore.step_m, e); }},
-      {"explore.max_radius_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 50, &c.explore.max_radius_m, e); }},
-      {"explore.max_moves", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 0, 100, &c.explore.max_moves, e); }},
-      {"explore.clearance_m", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 5, &c.explore.clearance_m, e); }},
-      {"explore.goal_timeout_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 1, 600, &c.explore.goal_timeout_s, e); }},
-      {"disambiguate.enable", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.disambiguate.enable, e); }},
-      {"disambiguate.max_moves", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 0, 20, &c.disambiguate.max_moves, e); }},
-      {"disambiguate.settle_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 60, &c.disambiguate.settle_s, e); }},
-      {"disambiguate.min_separation", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.005, 1, &c.disambiguate.min_separation, e); }},
-      {"align.zone", [](Config& c, const std::string& v, std::string* e) { return parse_choice(v, {"plan", "site"}, &c.align_zone, e); }},
-      {"align.hint_yaw_tolerance_deg", [](Config& c, const std::string& v, std::string* e) {
-         double d = 0;
-         if (!parse_double(v, 1, 180, &d, e)) return false;
-         c.align_hint_yaw_tolerance_rad = d * 3.14159265358979323846 / 180.0;
-         return true;
-       }},
-      {"align.auto", [](Config& c, const std::string& v, std::string* e) { return parse_bool(v, &c.align_auto, e); }},
-      {"align.auto_retry_s", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 3600, &c.align_auto_retry_s, e); }},
-      {"align.auto_min_walls", [](Config& c, const std::string& v, std::string* e) { return parse_int(v, 2, 100, &c.align_auto_min_walls, e); }},
-      {"align.min_wall_fill", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0, 1, &c.align_min_wall_fill, e); }},
-      {"align.auto_min_wall_area_m2", [](Config& c, const std::string& v, std::string* e) { return parse_double(v, 0.1, 1000, &c.align_auto_min_wall_area_m2, e); }},
+// Re-localisation, the local map and the planes.
+void add_mapping_keys(Keys* keys) {
+  constexpr int kReloc = BIMPROJ_SETTINGS_RELOCALIZATION, kMap = BIMPROJ_SETTINGS_LOCAL_MAP,
+                kPlanes = BIMPROJ_SETTINGS_SEGMENTATION;
+  keys->insert(keys->end(), {
+      integer("reloc.sweeps", 1, 100, "", BIMPROJD_FIELD(reloc_sweeps)),
+      integer("reloc.max_attempts", 1, 100, "", BIMPROJD_FIELD(reloc_max_attempts)),
+      real("reloc.max_motion_m", 0.001, 1, "m", BIMPROJD_FIELD(reloc_max_motion_m)),
+      real("reloc.max_creep_m", 0.002, 1, "m", BIMPROJD_FIELD(reloc_max_creep_m)),
+      forward("reloc.voxel_m", kReloc, "voxel_fine", BIMPROJD_FIELD(reloc_voxel_m)),
+      forward("reloc.inlier_distance_m", kReloc, "inlier_distance", BIMPROJD_FIELD(reloc_inlier_distance_m)),
+      forward("reloc.min_inlier_ratio", kReloc, "min_inlier_ratio", BIMPROJD_FIELD(reloc_min_inlier_ratio)),
+      forward("reloc.max_rms_m", kReloc, "max_rms", BIMPROJD_FIELD(reloc_max_rms_m)),
+      forward("reloc.min_constraint", kReloc, "min_constraint", BIMPROJD_FIELD(reloc_min_constraint)),
+      own_default(forward("reloc.max_prior_translation_m", kReloc, "max_prior_translation", BIMPROJD_FIELD(reloc_max_prior_translation_m)),
+                  "the daemon's prior is the alignment it verified moments before, not a rough guess"),
+      own_default(forward("reloc.max_prior_rotation_rad", kReloc, "max_prior_rotation", BIMPROJD_FIELD(reloc_max_prior_rotation_rad)),
+                  "the daemon's prior is the alignment it verified moments before, not a rough guess"),
+      forward("reloc.deviation_m", kReloc, "deviation", BIMPROJD_FIELD(reloc_deviation_m)),
+      forward("map.voxel_size_m", kMap, "voxel_size", BIMPROJD_FIELD(map_voxel_size_m)),
+      own_default(forward("map.max_points", kMap, "max_points", BIMPROJD_FIELD(map_max_points)),
+                  "alignment time grows with the map: half the library's cap keeps an attempt short"),
+      forward("map.keep_radius_m", kMap, "keep_radius", BIMPROJD_FIELD(map_keep_radius_m)),
+      forward("map.min_range_m", kMap, "min_range", BIMPROJD_FIELD(map_min_range_m)),
+      forward("map.max_range_m", kMap, "max_range", BIMPROJD_FIELD(map_max_range_m)),
+      forward("map.max_linear_speed_mps", kMap, "max_linear_speed", BIMPROJD_FIELD(map_max_linear_speed_mps)),
+      forward("map.max_angular_speed_rps", kMap, "max_angular_speed", BIMPROJD_FIELD(map_max_angular_speed_rps)),
+      forward("map.icp", kMap, "icp_enable", BIMPROJD_FIELD(map_icp)),
+      forward("planes.distance_threshold_m", kPlanes, "distance_threshold", BIMPROJD_FIELD(planes_distance_threshold_m)),
+      forward("planes.min_inliers", kPlanes, "min_inliers", BIMPROJD_FIELD(planes_min_inliers)),
+      forward("planes.min_area_m2", kPlanes, "min_area", BIMPROJD_FIELD(planes_min_area_m2)),
   });
 }
 
-bool parse(const std::string& text, bool safe_state_only, Config* out, std::string* error) {
-  Config c;
-  // Every key with its setter into c, which checks the value's range (daemon/README.md, Configuration).
+// Alignment, exploration and disambiguation.
+void add_alignment_keys(Keys* keys) {
+  constexpr int kAlign = BIMPROJ_SETTINGS_ALIGNMENT;
+  keys->insert(keys->end(), {
+      forward("align.max_distance_m", kAlign, "max_distance", BIMPROJD_FIELD(align_max_distance_m)),
+      forward("align.min_score", kAlign, "min_score", BIMPROJD_FIELD(align_min_score)),
+      forward("align.ambiguity_margin", kAlign, "ambiguity_margin", BIMPROJD_FIELD(align_ambiguity_margin)),
+      forward("align.min_match_ratio", kAlign, "min_match_ratio", BIMPROJD_FIELD(align_min_match_ratio)),
+      forward("align.verify", kAlign, "verify", BIMPROJD_FIELD(align_verify)),
+      forward("align.min_support", kAlign, "min_support", BIMPROJD_FIELD(align_min_support)),
+      forward("align.ambiguity_area_m2", kAlign, "ambiguity_area", BIMPROJD_FIELD(align_ambiguity_area_m2)),
+      forward("align.refine_robust_scale_m", kAlign, "refine_robust_scale", BIMPROJD_FIELD(align_refine_robust_scale_m)),
+      flag("explore.enable", BIMPROJD_FIELD(explore.enable)),
+      real("explore.wait_s", 0, 3600, "s", BIMPROJD_FIELD(explore.wait_s)),
+      degrees("explore.turn_step_deg", 10, 180, BIMPROJD_FIELD(explore.turn_step_rad)),
+      degrees("explore.max_turn_deg", 0, 720, BIMPROJD_FIELD(explore.max_turn_rad)),
+      real("explore.step_m", 0.1, 5, "m", BIMPROJD_FIELD(explore.step_m)),
+      real("explore.max_radius_m", 0, 50, "m", BIMPROJD_FIELD(explore.max_radius_m)),
+      integer("explore.max_moves", 0, 100, "", BIMPROJD_FIELD(explore.max_moves)),
+      real("explore.clearance_m", 0.1, 5, "m", BIMPROJD_FIELD(explore.clearance_m)),
+      real("explore.goal_timeout_s", 1, 600, "s", BIMPROJD_FIELD(explore.goal_timeout_s)),
+      flag("disambiguate.enable", BIMPROJD_FIELD(disambiguate.enable)),
+      integer("disambiguate.max_moves", 0, 20, "", BIMPROJD_FIELD(disambiguate.max_moves)),
+      real("disambiguate.settle_s", 0, 60, "s", BIMPROJD_FIELD(disambiguate.settle_s)),
+      real("disambiguate.min_separation", 0.005, 1, "", BIMPROJD_FIELD(disambiguate.min_separation)),
+      text("align.zone", [](Config& c, const std::string& v, std::string* e) { return parse_choice(v, {"plan", "site"}, &c.align_zone, e); },
+           [](const Config& c) { return c.align_zone; }),
+      degrees("align.hint_yaw_tolerance_deg", 1, 180, BIMPROJD_FIELD(align_hint_yaw_tolerance_rad)),
+      flag("align.auto", BIMPROJD_FIELD(align_auto)),
+      real("align.auto_retry_s", 0.1, 3600, "s", BIMPROJD_FIELD(align_auto_retry_s)),
+      integer("align.auto_min_walls", 2, 100, "", BIMPROJD_FIELD(align_auto_min_walls)),
+      real("align.min_wall_fill", 0, 1, "", BIMPROJD_FIELD(align_min_wall_fill)),
+      real("align.auto_min_wall_area_m2", 0.1, 1000, "m^2", BIMPROJD_FIELD(align_auto_min_wall_area_m2)),
+  });
+}
+
+#undef BIMPROJD_FIELD
+
+// Built once: the table is the same for every call (a parse that rebuilt its closures each time
+// spent most of its time on that), and the libcore ranges are fixed at build time.
+const Keys& key_table() {
   static const Keys keys = [] {
     Keys k;
     add_output_keys(&k);
     add_camera_keys(&k);
     add_motion_keys(&k);
-    add_perception_keys(&k);
+    add_mapping_keys(&k);
+    add_alignment_keys(&k);
     return k;
   }();
+  return keys;
+}
+
+const Key* find_key(const std::string& name) {
+  static const std::map<std::string, const Key*> index = [] {
+    std::map<std::string, const Key*> m;
+    for (const Key& k : key_table())
+      if (!m.emplace(k.info.name, &k).second) throw std::logic_error("config key " + k.info.name + " is in the table twice");
+    return m;
+  }();
+  const auto it = index.find(name);
+  return it == index.end() ? nullptr : it->second;
+}
+
+bool parse(const std::string& text, bool safe_state_only, Config* out, std::string* error) {
+  Config c;
   std::istringstream in(text);
   std::string line;
   int n = 0;
@@ -440,8 +612,8 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
     }
     const std::string key = trim(line.substr(0, eq)), value = trim(line.substr(eq + 1));
     if (safe_state_only && !safe_state_key(key)) continue;
-    const auto it = keys.find(key);
-    if (it == keys.end()) { *error = "line " + std::to_string(n) + ": unknown key '" + key + "'"; return false; }
+    const Key* k = find_key(key);  // every key, with its range (daemon/README.md, Configuration)
+    if (!k) { *error = "line " + std::to_string(n) + ": unknown key '" + key + "'"; return false; }
     // A key set twice is a merge mistake (an override appended to a file): which value was meant
     // is not knowable, so neither is taken.
     const auto [prev, fresh] = seen.emplace(key, n);
@@ -450,7 +622,7 @@ bool parse(const std::string& text, bool safe_state_only, Config* out, std::stri
       return false;
     }
     std::string e;
-    if (!it->second(c, value, &e)) { *error = "line " + std::to_string(n) + ": " + key + ": " + e; return false; }
+    if (!set_key(*k, c, value, &e)) { *error = "line " + std::to_string(n) + ": " + key + ": " + e; return false; }
   }
   std::string e;
   if (!(safe_state_only ? gpio_check(c, &e) && lcm_check(c, &e) : cross_check(c, &e))) { *error = e; return false; }
@@ -475,6 +647,38 @@ bool read_file(const std::string& path, std::string* text, std::string* error) {
 }  // namespace
 
 bool parse_config(const std::string& text, Config* out, std::string* error) { return parse(text, false, out, error); }
+
+const std::vector<ConfigKey>& config_keys() {
+  static const std::vector<ConfigKey> keys = [] {
+    std::vector<ConfigKey> out;
+    for (const Key& k : key_table()) {
+      out.push_back(k.info);
+      out.back().default_value = show_default(k);
+    }
+    return out;
+  }();
+  return keys;
+}
+
+bool libcore_setting(int component, const std::string& name, double* default_value, double* min, double* max,
+                     const char** unit) {
+  size_t n = 0;
+  if (bimproj_settings_count(component, &n) != BIMPROJ_OK) return false;
+  for (size_t i = 0; i < n; ++i) {
+    const char* s = nullptr;
+    if (bimproj_settings_describe(component, i, &s, nullptr, default_value, min, max, unit, nullptr) == BIMPROJ_OK &&
+        name == s)
+      return true;
+  }
+  return false;
+}
+
+double libcore_default(int component, const char* name) {
+  double v = 0;
+  if (!libcore_setting(component, name, &v, nullptr, nullptr, nullptr))
+    throw std::logic_error(std::string("libcore has no setting ") + name);
+  return v;
+}
 
 bool parse_safe_state_config(const std::string& text, Config* out, std::string* error) {
   return parse(text, true, out, error);

@@ -7,11 +7,24 @@
 #include <array>
 #include <cstdint>
 #include <string>
+#include <vector>
+
+#include <bimproj/bimproj.h>
 
 #include "disambiguate.hpp"
 #include "explore.hpp"
 
 namespace bimprojd {
+
+/// The default of libcore setting `name` of `component` (::bimproj_settings_component), read from
+/// the table libcore's setter checks: a key the daemon forwards takes the library's default, so
+/// the number is written once (in libcore). Throws std::logic_error for an unknown setting.
+double libcore_default(int component, const char* name);
+
+/// Range and unit of a libcore setting (bimproj_settings_describe); outputs may be null. False if
+/// `component` has no setting `name`.
+bool libcore_setting(int component, const std::string& name, double* default_value, double* min, double* max,
+                     const char** unit);
 
 struct Config {
   std::string lcm_url = "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304";  ///< ttl=0: never leaves the host; 4 MiB receive buffer for fragmented sweeps
@@ -44,39 +57,41 @@ struct Config {
   /// while projecting, whatever the twist says. Above a legged base's settling creep (~1 cm),
   /// below a push or an odometry jump; within it the odometry carries the small motion.
   double reloc_max_creep_m = 0.03;
-  double reloc_voxel_m = 0.07;             ///< finest registration voxel [m]
-  double reloc_inlier_distance_m = 0.045;  ///< |point-to-plane| of an inlier [m]
-  double reloc_min_inlier_ratio = 0.4;     ///< fewer inliers: poor fit
-  double reloc_max_rms_m = 0.03;           ///< inlier RMS above this: poor fit [m]
-  double reloc_min_constraint = 0.02;      ///< scaled Hessian eigenvalue per inlier below this: degenerate
+  double reloc_voxel_m = libcore_default(BIMPROJ_SETTINGS_RELOCALIZATION, "voxel_fine");  ///< finest registration voxel [m]
+  double reloc_inlier_distance_m = libcore_default(BIMPROJ_SETTINGS_RELOCALIZATION, "inlier_distance");  ///< |point-to-plane| of an inlier [m]
+  double reloc_min_inlier_ratio = libcore_default(BIMPROJ_SETTINGS_RELOCALIZATION, "min_inlier_ratio");  ///< fewer inliers: poor fit
+  double reloc_max_rms_m = libcore_default(BIMPROJ_SETTINGS_RELOCALIZATION, "max_rms");  ///< inlier RMS above this: poor fit [m]
+  double reloc_min_constraint = libcore_default(BIMPROJ_SETTINGS_RELOCALIZATION, "min_constraint");  ///< scaled Hessian eigenvalue per inlier below this: degenerate
+  // The daemon's own defaults (config.cpp own_default: its prior is an alignment just verified).
   double reloc_max_prior_translation_m = 0.5;  ///< estimate farther from the aligned pose: poor fit [m]
   double reloc_max_prior_rotation_rad = 0.1;   ///< [rad]
-  double reloc_deviation_m = 0.02;         ///< surfaces off the BIM by more are flagged [m]
+  double reloc_deviation_m = libcore_default(BIMPROJ_SETTINGS_RELOCALIZATION, "deviation");  ///< surfaces off the BIM by more are flagged [m]
 
   // Robot geometry: x y z [m] roll pitch yaw [rad].
   std::array<double, 6> T_base_lidar_xyzrpy{0, 0, 0.3, 0, 0, 0};
   std::array<double, 6> T_base_projector_xyzrpy{0, 0, 0.5, 0, 0, 0};
 
-  // Perception (DESIGN.md §4.1-4.3): local map, plane segmentation, BIM-SLAM alignment.
-  double map_voxel_size_m = 0.05;          ///< local-map voxel edge [m]
-  int64_t map_max_points = 1000000;        ///< voxel cap; beyond it the oldest, then furthest go
-  double map_keep_radius_m = 30;           ///< keep points within this of the robot [m] (0 = all)
-  double map_min_range_m = 0.3;            ///< LiDAR returns closer than this are dropped [m]
-  double map_max_range_m = 80;             ///< ... and farther than this [m]
-  double map_max_linear_speed_mps = 3;     ///< faster odometry is a jump: the map restarts [m/s]
-  double map_max_angular_speed_rps = 3;    ///< [rad/s]
-  bool map_icp = false;                    ///< scan-to-map ICP on each sweep (cuts drift, O(map))
-  double planes_distance_threshold_m = 0.06;  ///< RANSAC inlier gate [m]
-  int64_t planes_min_inliers = 150;        ///< smallest plane, in voxels
-  double planes_min_area_m2 = 0.3;         ///< smallest plane extent [m^2]
-  double align_max_distance_m = 0.2;       ///< point-to-plane gate of a match (paper: 0.2 m) [m]
-  double align_min_score = 3.0;            ///< best S below this = refused
-  double align_ambiguity_margin = 1.0;     ///< best S - runner-up S below this = ambiguous (align.verify = 0)
-  double align_min_match_ratio = 0.6;      ///< matched / detected walls below this = refused (align.verify = 0)
-  bool align_verify = true;                ///< decide on verified point evidence (libcore verify); false = S margin alone
-  double align_min_support = 0.75;         ///< verified share of the observed plane area below this = refused
-  double align_ambiguity_area_m2 = 0.5;    ///< runner-up must be contradicted by this much more area [m^2]
-  double align_refine_robust_scale_m = 0.02;  ///< Cauchy scale of the last refinement round [m]; 0 = plain LSQ
+  // Perception (DESIGN.md §4.1-4.3): local map, plane segmentation, BIM-SLAM alignment. The keys
+  // forwarded to libcore take its defaults, except where config.cpp's table says own_default.
+  double map_voxel_size_m = libcore_default(BIMPROJ_SETTINGS_LOCAL_MAP, "voxel_size");  ///< local-map voxel edge [m]
+  int64_t map_max_points = 1000000;        ///< voxel cap; beyond it the oldest, then furthest go (own default: alignment time)
+  double map_keep_radius_m = libcore_default(BIMPROJ_SETTINGS_LOCAL_MAP, "keep_radius");  ///< keep points within this of the robot [m] (0 = all)
+  double map_min_range_m = libcore_default(BIMPROJ_SETTINGS_LOCAL_MAP, "min_range");  ///< LiDAR returns closer than this are dropped [m]
+  double map_max_range_m = libcore_default(BIMPROJ_SETTINGS_LOCAL_MAP, "max_range");  ///< ... and farther than this [m]
+  double map_max_linear_speed_mps = libcore_default(BIMPROJ_SETTINGS_LOCAL_MAP, "max_linear_speed");  ///< faster odometry is a jump: the map restarts [m/s]
+  double map_max_angular_speed_rps = libcore_default(BIMPROJ_SETTINGS_LOCAL_MAP, "max_angular_speed");  ///< [rad/s]
+  bool map_icp = libcore_default(BIMPROJ_SETTINGS_LOCAL_MAP, "icp_enable") != 0;  ///< scan-to-map ICP on each sweep (cuts drift, O(map))
+  double planes_distance_threshold_m = libcore_default(BIMPROJ_SETTINGS_SEGMENTATION, "distance_threshold");  ///< RANSAC inlier gate [m]
+  int64_t planes_min_inliers = int64_t(libcore_default(BIMPROJ_SETTINGS_SEGMENTATION, "min_inliers"));  ///< smallest plane, in voxels
+  double planes_min_area_m2 = libcore_default(BIMPROJ_SETTINGS_SEGMENTATION, "min_area");  ///< smallest plane extent [m^2]
+  double align_max_distance_m = libcore_default(BIMPROJ_SETTINGS_ALIGNMENT, "max_distance");  ///< point-to-plane gate of a match (paper: 0.2 m) [m]
+  double align_min_score = libcore_default(BIMPROJ_SETTINGS_ALIGNMENT, "min_score");  ///< best S below this = refused
+  double align_ambiguity_margin = libcore_default(BIMPROJ_SETTINGS_ALIGNMENT, "ambiguity_margin");  ///< best S - runner-up S below this = ambiguous (align.verify = 0)
+  double align_min_match_ratio = libcore_default(BIMPROJ_SETTINGS_ALIGNMENT, "min_match_ratio");  ///< matched / detected walls below this = refused (align.verify = 0)
+  bool align_verify = libcore_default(BIMPROJ_SETTINGS_ALIGNMENT, "verify") != 0;  ///< decide on verified point evidence; false = S margin alone
+  double align_min_support = libcore_default(BIMPROJ_SETTINGS_ALIGNMENT, "min_support");  ///< verified share of the observed plane area below this = refused
+  double align_ambiguity_area_m2 = libcore_default(BIMPROJ_SETTINGS_ALIGNMENT, "ambiguity_area");  ///< runner-up must be contradicted by this much more area [m^2]
+  double align_refine_robust_scale_m = libcore_default(BIMPROJ_SETTINGS_ALIGNMENT, "refine_robust_scale");  ///< Cauchy scale of the last refinement round [m]; 0 = plain LSQ
   bool align_auto = true;                  ///< align unasked once the coverage criterion holds
   double align_auto_retry_s = 5.0;         ///< at most one automatic attempt per this [s] of message time
   int64_t align_auto_min_walls = 3;        ///< coverage: wall planes needed ...
@@ -84,7 +99,7 @@ struct Config {
   ExploreLimits explore;                   ///< explore.*: moving to map while coverage is lacking (explore.hpp)
   DisambiguateLimits disambiguate;         ///< disambiguate.*: driving to tell ambiguous hypotheses apart (disambiguate.hpp)
   std::string align_zone = "plan";         ///< plan: hypotheses outside the plan's work zone are discarded; site: whole building
-  double align_hint_yaw_tolerance_rad = 0.5236;  ///< an `align near=x,y,yaw` hint's heading tolerance [rad]
+  double align_hint_yaw_tolerance_rad = 30 * 3.14159265358979323846 / 180;  ///< an `align near=x,y,yaw` hint's heading tolerance [rad] (30 deg, as the key says)
   double align_min_wall_fill = 0.0;        ///< occupied share of the walls' extent needed to claim an alignment (0 = off:
                                            ///< libcore verifies every claim on point evidence)
 
@@ -120,8 +135,8 @@ struct Config {
   bool camera_T_projector_camera_known = false;  ///< camera.T_projector_camera given
   std::array<double, 6> camera_T_projector_camera_xyzrpy{0, 0, 0, 0, 0, 0};  ///< camera mount on the projector head [m, rad]
   // The closed-loop camera check of lit frames (docs/camera-check.md); needs camera != none.
-  double check_max_error_mm = 2.0;     ///< an outline whose worst point is farther off fails (DESIGN.md §6: 2 mm) [mm]
-  double check_search_px = 12;         ///< half-length of the profile across each predicted line [px]
+  double check_max_error_mm = libcore_default(BIMPROJ_SETTINGS_CAMERA_CHECK, "max_error_mm");  ///< an outline whose worst point is farther off fails (DESIGN.md §6: 2 mm) [mm]
+  double check_search_px = libcore_default(BIMPROJ_SETTINGS_CAMERA_CHECK, "search_px");  ///< half-length of the profile across each predicted line [px]
   double check_min_interval_s = 1.0;   ///< at most one check per this much message time [s]
   bool check_blank_failed = true;      ///< hide an item whose outline failed (issue #9 item 5); 0 = report only
   bool check_refine_apply = true;      ///< once per goal, render at a well-conditioned refined pose and check again (refinement.hpp)
@@ -144,6 +159,23 @@ struct Config {
   /// inbox; one more sheds the oldest waiting. Commands and odometry are never shed.
   int64_t max_queued_scans = 4;
 };
+
+enum class ConfigKeyType { kReal, kInteger, kFlag, kText };
+
+/// One key of the config file as the parser checks it (config.cpp's table).
+struct ConfigKey {
+  std::string name;
+  ConfigKeyType type = ConfigKeyType::kText;
+  double min = 0, max = 0;  ///< kReal, kInteger: inclusive range, in the key's unit
+  std::string unit;         ///< "m", "s", "deg", ... ; "" = a count, a ratio, a flag or text
+  std::string default_value;  ///< as the config file writes it; "" for text = unset
+  int libcore_component = -1;  ///< a forwarded key: range, type and unit are libcore's setting ...
+  std::string libcore_name;    ///< ... of this name (bimproj_settings_describe)
+  std::string own_default;     ///< a forwarded key whose default is not libcore's: why
+};
+
+/// Every key, in the table's order (what `bimprojd --describe-config` prints).
+const std::vector<ConfigKey>& config_keys();
 
 /// Whether a back end of this name is compiled into this binary (daemon/CMakeLists.txt
 /// BIMPROJ_WITH_KMS / BIMPROJ_WITH_V4L2); `kind` is "display", "gpio" or "camera".

@@ -17,8 +17,8 @@ namespace bimprojd {
 struct ExploreLimits {
   bool enable = false;            ///< explore.enable: moving unasked is a deployment decision
   double wait_s = 10.0;           ///< coverage lacking this long in MAPPING before the first goal [s]
-  double turn_step_rad = 1.5708;  ///< each turn in place [rad]
-  double max_turn_rad = 6.2832;   ///< total turning before moves [rad]
+  double turn_step_rad = 3.14159265358979323846 / 2;  ///< each turn in place [rad] (explore.turn_step_deg 90)
+  double max_turn_rad = 2 * 3.14159265358979323846;  ///< total turning before moves [rad] (explore.max_turn_deg 360)
   double step_m = 1.0;            ///< each move [m]
   double max_radius_m = 3.0;      ///< no goal farther than this from where exploring began [m]
   int64_t max_moves = 6;          ///< moves before giving up

@@ -21,7 +21,8 @@ namespace {
 
 void usage(FILE* f) {
   std::fprintf(f,
-               "usage: bimprojd [--config FILE] [--check-config | --safe-state] [--version] [--help]\n"
+               "usage: bimprojd [--config FILE] [--check-config | --safe-state] [--describe-config] [--version]\n"
+               "                [--help]\n"
                "\n"
                "The bimproj payload daemon: aligns the robot to the BIM, re-localises and drives\n"
                "the projector over LCM.\n"
@@ -30,6 +31,10 @@ void usage(FILE* f) {
                "  --check-config  parse the configuration, report the first error, and exit\n"
                "  --safe-state    drive the projector outputs dark (GPIO power off, blank on, a black\n"
                "                  frame) and exit; the systemd unit runs this as ExecStopPost\n"
+               "  --describe-config\n"
+               "                  print every configuration key the parser knows, one per line, as\n"
+               "                  tab-separated key, type, default, min, max, unit, libcore setting\n"
+               "                  and why a forwarded key's default differs, then exit\n"
                "  --version       print the version and exit\n"
                "  --help          print this help and exit\n"
                "\n"
@@ -46,6 +51,36 @@ std::string key_file_path(const bimprojd::Config& c) {
     if (::stat(p.c_str(), &st) == 0) return p;
   }
   return c.key_file;
+}
+
+const char* type_name(bimprojd::ConfigKeyType t) {
+  switch (t) {
+    case bimprojd::ConfigKeyType::kReal: return "real";
+    case bimprojd::ConfigKeyType::kInteger: return "integer";
+    case bimprojd::ConfigKeyType::kFlag: return "flag";
+    case bimprojd::ConfigKeyType::kText: return "text";
+  }
+  return "?";
+}
+
+// The key table, for tests/python/test_settings_tables.py and for an operator's look-up.
+int describe_config() {
+  static const char* const kComponents[] = {"alignment", "relocalization", "local_map", "segmentation",
+                                            "camera_check", "planning"};
+  std::printf("key\ttype\tdefault\tmin\tmax\tunit\tlibcore\town_default\n");
+  for (const auto& k : bimprojd::config_keys()) {
+    const bool ranged = k.type != bimprojd::ConfigKeyType::kText;
+    const std::string lib = k.libcore_component >= 0 && k.libcore_component < 6
+                                ? std::string(kComponents[k.libcore_component]) + "." + k.libcore_name
+                                : std::string();
+    if (ranged)
+      std::printf("%s\t%s\t%s\t%.12g\t%.12g\t%s\t%s\t%s\n", k.name.c_str(), type_name(k.type), k.default_value.c_str(),
+                  k.min, k.max, k.unit.c_str(), lib.c_str(), k.own_default.c_str());
+    else
+      std::printf("%s\t%s\t%s\t\t\t%s\t%s\t%s\n", k.name.c_str(), type_name(k.type), k.default_value.c_str(),
+                  k.unit.c_str(), lib.c_str(), k.own_default.c_str());
+  }
+  return 0;
 }
 
 int safe_state(const bimprojd::Config& c) {
@@ -78,6 +113,7 @@ int main(int argc, char** argv) {
     if (a == "--help" || a == "-h") { usage(stdout); return 0; }
     if (a == "--version") { std::printf("bimprojd %s\n", bimproj_version()); return 0; }
     if (a == "--check-config") { check_only = true; continue; }
+    if (a == "--describe-config") return describe_config();
     if (a == "--safe-state") { safe = true; continue; }
     if (a == "--config") {
       if (i + 1 >= argc) { std::fprintf(stderr, "bimprojd: --config needs a file\n"); return 2; }

@@ -1,6 +1,10 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <gtest/gtest.h>
 
+#include <cmath>
+#include <cstdio>
+#include <string>
+
 #include "config.hpp"
 
 using bimprojd::Config;
@@ -153,4 +157,37 @@ TEST(DaemonConfig, RobotIdIsChecked) {
   EXPECT_FALSE(parse_config("lcm.robot_id = abcdefghijklmnopq\n", &c, &err));  // 17
   EXPECT_NE(err.find("longer than 16"), std::string::npos) << err;
   EXPECT_EQ(c.lcm_robot_id, "keep");  // a refused file changes nothing
+}
+
+// The key table (issue #15 point 4): a key forwarded to libcore has libcore's range, type and unit
+// by construction, and libcore's default unless the row says why not.
+TEST(DaemonConfig, ForwardedKeysUseTheLibcoreTable) {
+  size_t forwarded = 0;
+  const Config defaults;
+  for (const auto& k : bimprojd::config_keys()) {
+    if (k.libcore_component < 0) continue;
+    ++forwarded;
+    SCOPED_TRACE(k.name);
+    double def = 0, lo = 0, hi = 0;
+    const char* unit = nullptr;
+    ASSERT_TRUE(bimprojd::libcore_setting(k.libcore_component, k.libcore_name, &def, &lo, &hi, &unit));
+    EXPECT_EQ(k.min, lo);
+    EXPECT_EQ(k.max, hi);
+    EXPECT_EQ(k.unit, unit);
+    EXPECT_EQ(std::stod(k.default_value) == def, k.own_default.empty()) << k.default_value << " vs " << def;
+    // The bounds parse, just past them does not.
+    Config c;
+    std::string err;
+    if (k.type == bimprojd::ConfigKeyType::kFlag) continue;
+    char past[64];
+    std::snprintf(past, sizeof past, "%.17g", hi + std::max(1.0, std::fabs(hi)) * 1e-3);
+    EXPECT_FALSE(parse_config(k.name + " = " + past + "\n", &c, &err));
+    EXPECT_NE(err.find("outside"), std::string::npos) << err;
+  }
+  EXPECT_GE(forwarded, 30u);
+  EXPECT_DOUBLE_EQ(defaults.align_min_support, bimprojd::libcore_default(BIMPROJ_SETTINGS_ALIGNMENT, "min_support"));
+  Config c;
+  std::string err;
+  EXPECT_FALSE(parse_config("align.max_distance_m = 5\n", &c, &err));  // libcore's old 10 m bound is gone
+  EXPECT_NE(err.find("[0.010000, 2.000000]"), std::string::npos) << err;
 }

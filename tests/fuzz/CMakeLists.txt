@@ -62,7 +62,8 @@ foreach(_d IN LISTS _daemon_defs)
   list(APPEND _daemon_d -D${_d})  # the back ends this bimprojd has, so the parser sees what the daemon sees
 endforeach()
 
-# The daemon config parser (daemon/src/config.cpp parse_config, what load_config reads every file with).
+# The daemon config parser (daemon/src/config.cpp parse_config, what load_config reads every file with);
+# libbimproj for the ranges of the keys it forwards (bimproj_settings_describe).
 set(_fuzz_cfg ${CMAKE_BINARY_DIR}/bin/bimprojd_fuzz_config)
 set(_fuzz_cfg_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_config.cpp ${_src}/config.cpp)
 # The PLAN message: decode + validate + apply (work zone, aligner, layout items), libbimproj behind it.
@@ -83,8 +84,8 @@ if(BIMPROJ_CLANGXX AND NOT BIMPROJ_SANITIZE)
   add_custom_command(
     OUTPUT ${_fuzz_cfg}
     COMMAND ${BIMPROJ_CLANGXX} ${_fuzz_flags} -fsanitize=fuzzer ${_daemon_d} -I${_src} -I${PROJECT_SOURCE_DIR}/libcore/include -I${_gen}
-            ${_fuzz_cfg_sources} -o ${_fuzz_cfg}
-    DEPENDS ${_fuzz_cfg_sources} ${_src}/config.hpp ${_src}/disambiguate.hpp ${_src}/explore.hpp bimproj_lcmtypes_gen
+            ${_fuzz_cfg_sources} -L${CMAKE_BINARY_DIR}/lib -lbimproj -Wl,-rpath,${CMAKE_BINARY_DIR}/lib -o ${_fuzz_cfg}
+    DEPENDS ${_fuzz_cfg_sources} ${_src}/config.hpp ${_src}/disambiguate.hpp ${_src}/explore.hpp bimproj bimproj_lcmtypes_gen
     COMMENT "Building the libFuzzer target bimprojd_fuzz_config with clang++"
     VERBATIM)
   add_custom_target(bimprojd_fuzz_config_target ALL DEPENDS ${_fuzz_cfg})

@@ -21,6 +21,7 @@ import numpy.typing as npt
 
 from ..errors import Status
 from ..planning_core import PlanSettings
+from ..settings import Component, SettingType, describe
 from .errors import PlanningError, library_detail
 from .floors import FloorSettings
 
@@ -250,10 +251,14 @@ class PlannerConfig:
             "start_x": math.nan if s["start"] is None else s["start"][0],
             "start_y": math.nan if s["start"] is None else s["start"][1],
         }
+        # Counts are integers in the YAML too (libbimproj's table says which): 16.5 or 16.0 points is a typo.
+        counts = {d.name for d in describe(Component.PLANNING) if d.type == SettingType.INTEGER}
         for k, v in values.items():
             key = _YAML_KEY.get(k, k)
             if isinstance(v, bool) or not isinstance(v, (int, float)):
                 raise ConfigError(f"planner config: {key} must be a number, got {v!r}")
+            if k in counts and not isinstance(v, int):
+                raise ConfigError(f"planner config: {key} must be a whole number (an integer), got {v!r}")
             try:
                 st[k] = float(v)
             except Exception as e:  # the library's range checks, as one line naming the YAML key
