@@ -184,7 +184,7 @@ TEST(DaemonConfig, ForwardedKeysUseTheLibcoreTable) {
     EXPECT_FALSE(parse_config(k.name + " = " + past + "\n", &c, &err));
     EXPECT_NE(err.find("outside"), std::string::npos) << err;
   }
-  EXPECT_GE(forwarded, 30u);
+  EXPECT_GE(forwarded, 29u);  // align 8, reloc 8, map 8, planes 3, check 2
   EXPECT_DOUBLE_EQ(defaults.align_min_support, bimprojd::libcore_default(BIMPROJ_SETTINGS_ALIGNMENT, "min_support"));
   Config c;
   std::string err;
