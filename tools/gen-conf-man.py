@@ -2,12 +2,15 @@
 # SPDX-License-Identifier: Apache-2.0
 """Writes bimprojd.conf(5) from the shipped config/bimprojd.conf, so the page cannot drift from it.
 
-    gen-conf-man.py --version 0.1.0 --out build/man/bimprojd.conf.5 config/bimprojd.conf
+    gen-conf-man.py --version 0.1.0 --out build/man/bimprojd.conf.5 [--keys KEYS.tsv] config/bimprojd.conf
 
 The shipped file documents itself: a comment block before a group of keys, a comment after a
 key's value, indented comment lines continuing it, and `# key = value` for a key that is unset
 by default. The page lists every key with the value the file sets, under one heading per key
-prefix (lcm, safety, ...), with those comments as its text. Only the standard library.
+prefix (lcm, safety, ...), with those comments as its text. With --keys (what
+`bimprojd --describe-config` prints: the parser's key table) each key also gets its range and unit
+from that table, and a key handed to libcore the name of its libcore setting, so the page shows
+the limits the parser enforces, not a copy of them. Only the standard library.
 """
 
 from __future__ import annotations
@@ -77,7 +80,34 @@ def parse(lines: list[str]) -> tuple[list[str], list[tuple]]:
     return header, items
 
 
-def render(header: list[str], items: list[tuple], version: str, path: str) -> str:
+def read_keys(path: Path) -> dict[str, dict[str, str]]:
+    """The rows of `bimprojd --describe-config` by key name."""
+    lines = path.read_text().splitlines()
+    if not lines or lines[0].split("\t")[:5] != ["key", "type", "default", "min", "max"]:
+        sys.exit(f"gen-conf-man: error: {path} is not bimprojd --describe-config output")
+    names = lines[0].split("\t")
+    return {r[0]: dict(zip(names, r, strict=False)) for r in (ln.split("\t") for ln in lines[1:] if ln)}
+
+
+def limits(row: dict[str, str] | None) -> str:
+    """One sentence of what the parser accepts for a key."""
+    if row is None:
+        return ""
+    unit = f" {row['unit']}" if row.get("unit") else ""
+    if row["type"] == "flag":
+        text = "Accepts 0 or 1 (false or true)."
+    elif row["type"] in ("real", "integer") and row.get("min") and row.get("max"):
+        kind = "An integer" if row["type"] == "integer" else "A number"
+        text = f"{kind} from {row['min']} to {row['max']}{unit}."
+    else:
+        return ""
+    if row.get("libcore"):
+        text += f" The range is libbimproj's setting `{row['libcore']}`."
+    return text
+
+
+def render(header: list[str], items: list[tuple], version: str, path: str,
+           keys: dict[str, dict[str, str]] | None = None) -> str:
     epoch = os.environ.get("SOURCE_DATE_EPOCH")
     when = dt.datetime.fromtimestamp(int(epoch), dt.UTC) if epoch else dt.datetime.now(dt.UTC)
     out = [
@@ -112,10 +142,11 @@ def render(header: list[str], items: list[tuple], version: str, path: str) -> st
         shown = f"\\fB{name}\\fR = " + (f"\\fI{value}\\fR" if value else "(empty)")
         if unset:
             shown = f"\\fB{name}\\fR (unset; example: \\fI{value}\\fR)"
-        # A key with its own comment is a tagged paragraph; one the paragraph above explains is a line.
-        out += [".TP" if comment else ".PP", shown.replace("-", "\\-")]
-        if comment:
-            out.append(line(esc(comment)))
+        # A key with its own text is a tagged paragraph; one the paragraph above explains is a line.
+        text = [t for t in (comment, limits(keys.get(name)) if keys else "") if t]
+        out += [".TP" if text else ".PP", shown.replace("-", "\\-")]
+        for i, t in enumerate(text):
+            out += ([".br"] if i else []) + [line(esc(t))]
     out += [
         ".SH FILES",
         f".I {path}",
@@ -132,12 +163,14 @@ def main() -> int:
     ap.add_argument("--version", required=True, help="bimprojd's version, for the page footer")
     ap.add_argument("--out", required=True)
     ap.add_argument("--path", default="/etc/bimproj/bimprojd.conf", help="where the file is installed")
+    ap.add_argument("--keys", type=Path, help="bimprojd --describe-config output: ranges and units per key")
     ap.add_argument("conf", type=Path)
     a = ap.parse_args()
     header, items = parse(a.conf.read_text().splitlines())
     if not any(it[0] == "key" for it in items):
         sys.exit(f"gen-conf-man: error: no keys in {a.conf}")
-    Path(a.out).write_text(render(header, items, a.version, a.path))
+    keys = read_keys(a.keys) if a.keys else None
+    Path(a.out).write_text(render(header, items, a.version, a.path, keys))
     return 0
 
 

@@ -2,7 +2,8 @@
 # Man pages, made at build time from the programs themselves so they cannot drift from them:
 # bimprojd(8), bimproj(1) and bimproj-sim(1) by help2man from each program's --help (and each
 # subcommand's; tools/gen-man.py, the .h2m files here add files, environment, see also), and
-# bimprojd.conf(5) from the shipped config/bimprojd.conf and its comments (tools/gen-conf-man.py).
+# bimprojd.conf(5) from the shipped config/bimprojd.conf and its comments, with each key's range
+# from bimprojd --describe-config (tools/gen-conf-man.py).
 # help2man is in the build set (tools/deps/build.txt); without it there are no pages.
 find_program(HELP2MAN help2man)
 if(HELP2MAN)
@@ -51,13 +52,15 @@ foreach(_p bimprojd:8 bimproj:1 bimproj-sim:1)
   list(APPEND _pages ${_dir}/${_name}.${_sec})
   install(FILES ${_dir}/${_name}.${_sec} DESTINATION ${CMAKE_INSTALL_MANDIR}/man${_sec} COMPONENT man OPTIONAL)
 endforeach()
+# Each key's range and unit come from the parser's own table (bimprojd --describe-config).
 add_custom_command(
   OUTPUT ${_dir}/bimprojd.conf.5
   COMMAND ${CMAKE_COMMAND} -E make_directory ${_dir}
+  COMMAND sh -c "\"$1\" --describe-config > \"$2\"" sh $<TARGET_FILE:bimprojd> ${_dir}/bimprojd-keys.tsv
   COMMAND ${BIMPROJ_PYTHON} ${_tools}/gen-conf-man.py --version ${PROJECT_VERSION}
-          --out ${_dir}/bimprojd.conf.5 ${PROJECT_SOURCE_DIR}/config/bimprojd.conf
-  DEPENDS ${PROJECT_SOURCE_DIR}/config/bimprojd.conf ${_tools}/gen-conf-man.py
-  COMMENT "Man page bimprojd.conf(5) from config/bimprojd.conf"
+          --out ${_dir}/bimprojd.conf.5 --keys ${_dir}/bimprojd-keys.tsv ${PROJECT_SOURCE_DIR}/config/bimprojd.conf
+  DEPENDS ${PROJECT_SOURCE_DIR}/config/bimprojd.conf ${_tools}/gen-conf-man.py bimprojd
+  COMMENT "Man page bimprojd.conf(5) from config/bimprojd.conf and bimprojd --describe-config"
   VERBATIM)
 list(APPEND _pages ${_dir}/bimprojd.conf.5)
 install(FILES ${_dir}/bimprojd.conf.5 DESTINATION ${CMAKE_INSTALL_MANDIR}/man5 COMPONENT man OPTIONAL)

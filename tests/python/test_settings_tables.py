@@ -372,3 +372,16 @@ def test_the_checks_see_drift(keys: list[Key], libcore_tables: Tables) -> None:
     assert any("no reason given" in p for p in forwarded_drift(own, libcore_tables))
     stale = [Key(k.name, k.type, k.default, k.min, k.max, k.unit, k.libcore, "why") if x is k else x for x in keys]
     assert any("own_default given" in p for p in forwarded_drift(stale, libcore_tables))
+
+
+def test_conf_man_page_shows_the_table_ranges(bin_dir: Path, keys: list[Key]) -> None:
+    """bimprojd.conf(5) takes each key's limits from --describe-config (tools/gen-conf-man.py --keys)."""
+    page = bin_dir.parent / "man/bimprojd.conf.5"
+    if not page.is_file():
+        pytest.skip(f"{page} not built (the man target needs help2man)")
+    text = page.read_text().replace("\\-", "-").replace("\\fB", "").replace("\\fR", "").replace("\\fI", "")
+    entries = dict(re.findall(r"^([a-z]+\.[A-Za-z0-9_]+) (?:= .*|\(unset.*)\n((?:(?!\.TP|\.PP|\.SS).*\n)*)", text, re.M))
+    for k in keys:
+        if k.type not in ("real", "integer") or k.min is None or k.max is None:
+            continue
+        assert f"from {k.min:.12g} to {k.max:.12g}" in entries.get(k.name, ""), (k.name, entries.get(k.name))
