@@ -12,7 +12,10 @@ range, type and unit from libcore's. Checked against them here:
 * bimproj.h's lists of settings by name: every setting named, each ``name (default`` right;
 * forwarded keys: the daemon's range is libcore's, its default libcore's unless the row says
   why not (``own_default``);
-* ``--check-config`` names the table's range; the planner config refuses a fractional count.
+* ``--check-config`` names the table's range; the planner config refuses a fractional count;
+* the built bimprojd.conf(5) shows each key's limits from the table;
+* config/planner.yaml: each planning setting it sets is libcore's default unless PLANNER_OWN
+  says why, and its stop tolerances are at least the daemon's arrival tolerances.
 
 The comparison functions return the differences; ``test_the_checks_see_drift`` feeds them
 altered copies and asserts each alteration is reported, so the checks cannot pass by seeing
@@ -385,3 +388,38 @@ def test_conf_man_page_shows_the_table_ranges(bin_dir: Path, keys: list[Key]) ->
         if k.type not in ("real", "integer") or k.min is None or k.max is None:
             continue
         assert f"from {k.min:.12g} to {k.max:.12g}" in entries.get(k.name, ""), (k.name, entries.get(k.name))
+
+
+#: planner.yaml values that are not libbimproj's defaults, and why. Every other planning setting
+#: the shipped planner.yaml sets must equal libcore's default (one number, two files).
+PLANNER_OWN = {
+    "max_distance": "the projector profile's max_throw (search.max_distance: null)",
+    "max_incidence_floor": "80 deg: from a lens ~0.5 m above the floor every floor line is seen grazing",
+    "pitch_min": "a legged base pitches about +-20 deg standing (robot.body_pitch_range_deg)",
+    "pitch_max": "a legged base pitches about +-20 deg standing (robot.body_pitch_range_deg)",
+    "stop_yaw_tolerance": "2.9 deg: the daemon's nav.yaw_tolerance_rad (0.05 rad) rounded up, so never below it",
+}
+
+
+def planner_drift(values: dict[str, float], table: dict[str, Any]) -> list[str]:
+    problems = []
+    for name, s in table.items():
+        v = values[name]
+        same = (math.isnan(v) and math.isnan(s.default)) or math.isclose(v, s.default, rel_tol=1e-9, abs_tol=1e-12)
+        if not same and name not in PLANNER_OWN:
+            problems.append(f"planner.yaml sets {name} = {v:g}, libcore's default is {s.default:g}, and PLANNER_OWN says not why")
+    return problems
+
+
+def test_planner_yaml_against_libcore_and_the_daemon(keys: list[Key], libcore_tables: Tables) -> None:
+    from bimproj.planning.config import load_config
+
+    st = load_config().plan_settings()
+    values = {name: st[name] for name in libcore_tables["planning"]}
+    assert planner_drift(values, libcore_tables["planning"]) == []
+    assert any("los_points" in p for p in planner_drift({**values, "los_points": 12.0}, libcore_tables["planning"]))
+    # A stop the daemon counts as arrived must keep the outlines in view: the planner's stop
+    # tolerances are at least the daemon's arrival tolerances (planner.yaml robot.stop_tolerance).
+    nav = {k.name: float(k.default) for k in keys if k.name.startswith("nav.")}
+    assert st["stop_position_tolerance"] >= nav["nav.position_tolerance_m"]
+    assert st["stop_yaw_tolerance"] >= nav["nav.yaw_tolerance_rad"]
