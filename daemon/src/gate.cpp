@@ -24,6 +24,15 @@ GateDecision ProjectorGate::evaluate(const GateInputs& in) const {
     std::snprintf(b, sizeof b, "pose stale: %.3f s old in message time (limit %.3f s)", age_us * 1e-6, s_.pose_max_age_s);
     return dark(b);
   }
+  // `now` is the newest message the loop has handled. Behind a backlog (a burst of sweeps, a
+  // loaded host) the robot has already said where it is since: measured against that too.
+  // (In double: the waiting utime is read from bytes not yet checked, any int64.)
+  const double behind_us = static_cast<double>(in.waiting_odometry_utime_us) - static_cast<double>(in.pose_utime_us);
+  if (in.odometry_waiting && behind_us > s_.pose_max_age_s * 1e6) {
+    std::snprintf(b, sizeof b, "pose stale: %.3f s behind the odometry waiting in the inbox (limit %.3f s)",
+                  behind_us * 1e-6, s_.pose_max_age_s);
+    return dark(b);
+  }
   const int64_t rx_age_us = in.mono_now_us - in.mono_pose_rx_us;
   if (!odometry_fresh(in.mono_now_us, in.mono_pose_rx_us)) {
     std::snprintf(b, sizeof b, "no odometry for %.3f s (limit %.3f s)", rx_age_us * 1e-6, s_.odometry_timeout_s);

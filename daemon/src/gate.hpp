@@ -24,6 +24,10 @@ struct GateInputs {
   int64_t pose_utime_us = 0;         ///< utime of the odometry the pose comes from
   int64_t mono_now_us = 0;           ///< CLOCK_MONOTONIC now
   int64_t mono_pose_rx_us = 0;       ///< CLOCK_MONOTONIC when that odometry arrived
+  /// Odometry received but not yet handled (the loop's backlog, InputQueue::newest_waiting_odometry):
+  /// the newest utime among it. The pose is stale when this is more than pose_max_age_s newer.
+  bool odometry_waiting = false;
+  int64_t waiting_odometry_utime_us = 0;
   bool reloc_ok = false;             ///< re-localisation passed at this stand
   bool stationary = false;           ///< from the odometry twist
   bool interlock_clear = false;      ///< GPIO interlock input

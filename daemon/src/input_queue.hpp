@@ -25,6 +25,8 @@ class InputQueue {
   struct Item {
     Input kind = Input::kScan;
     std::vector<uint8_t> bytes;
+    int64_t odom_utime = 0;  ///< kOdometry: the utime read from the bytes (peek_odometry_utime), else 0
+    bool has_odom_utime = false;
   };
 
   explicit InputQueue(size_t max_scans) : max_scans_(max_scans < 1 ? 1 : max_scans) {}
@@ -39,6 +41,12 @@ class InputQueue {
   size_t size() const { return q_.size(); }
   size_t scans() const { return scans_; }
   size_t max_scans() const { return max_scans_; }
+  /// The newest utime among the odometry messages still waiting (read from their bytes, not yet
+  /// decoded or checked); false when none waits. The gate holds the pose it lights with against
+  /// this: a pose older than what the robot has already said is stale even before the loop has
+  /// worked through its backlog (issue 13: lit with a pose 1.1 s behind the waiting odometry).
+  /// Only messages still queued count, so a bad one stops counting once handled.
+  bool newest_waiting_odometry(int64_t* utime) const;
 
  private:
   std::deque<Item> q_;
@@ -49,5 +57,9 @@ class InputQueue {
 /// The `seq` of an encoded lidar_scan_t without decoding it (the fingerprint is checked);
 /// false when the bytes are too short or of another type.
 bool peek_scan_seq(const void* data, size_t size, int64_t* seq);
+
+/// The `utime` of an encoded odometry_t without decoding it (the fingerprint is checked);
+/// false when the bytes are too short or of another type.
+bool peek_odometry_utime(const void* data, size_t size, int64_t* utime);
 
 }  // namespace bimprojd

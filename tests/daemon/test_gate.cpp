@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include <gtest/gtest.h>
 
+#include <cstdint>
+
 #include "gate.hpp"
 
 using bimprojd::GateInputs;
@@ -43,6 +45,12 @@ TEST(ProjectorGate, EachConditionAloneBlanks) {
       {"no pose", [](GateInputs& i) { i.have_pose = false; }, "no pose"},
       {"stale pose", [](GateInputs& i) { i.pose_utime_us = i.now_us - 200'001; }, "pose stale"},
       {"pose from the future", [](GateInputs& i) { i.pose_utime_us = i.now_us + 1; }, "pose stale"},
+      {"odometry waiting, newer than the limit",
+       [](GateInputs& i) {
+         i.odometry_waiting = true;
+         i.waiting_odometry_utime_us = i.pose_utime_us + 200'001;
+       },
+       "pose stale"},
       {"odometry silent", [](GateInputs& i) { i.mono_pose_rx_us = i.mono_now_us - 500'001; }, "no odometry for"},
       {"moving", [](GateInputs& i) { i.stationary = false; }, "robot moving"},
       {"reloc", [](GateInputs& i) { i.reloc_ok = false; }, "re-localisation not passed"},
@@ -71,4 +79,25 @@ TEST(ProjectorGate, AgeLimitsAreInclusive) {
 
 TEST(ProjectorGate, DefaultInputsAreDark) {
   EXPECT_FALSE(gate.evaluate(GateInputs{}).lit);
+}
+
+// The loop works through a backlog one sweep per iteration; odometry that waits behind it says the
+// robot has moved on, so the pose the loop last handled is stale however fresh `now` looks.
+TEST(ProjectorGate, WaitingOdometryBeyondTheLimitDarkens) {
+  GateInputs in = all_clear();
+  in.odometry_waiting = true;
+  in.waiting_odometry_utime_us = in.pose_utime_us + 200'000;  // exactly the limit: still lit
+  EXPECT_TRUE(gate.evaluate(in).lit);
+  in.waiting_odometry_utime_us = in.pose_utime_us - 5'000'000;  // older (reordered, a clock step back)
+  EXPECT_TRUE(gate.evaluate(in).lit);
+  in.waiting_odometry_utime_us = INT64_MIN;  // from bytes nothing has checked yet: no overflow
+  EXPECT_TRUE(gate.evaluate(in).lit);
+  in.waiting_odometry_utime_us = INT64_MAX;
+  EXPECT_FALSE(gate.evaluate(in).lit);
+  in.waiting_odometry_utime_us = in.pose_utime_us + 1'120'000;  // lab_faults under load: 1.12 s behind
+  const auto d = gate.evaluate(in);
+  EXPECT_FALSE(d.lit);
+  EXPECT_NE(d.reason.find("waiting in the inbox"), std::string::npos) << d.reason;
+  in.odometry_waiting = false;  // handled: only what still waits counts
+  EXPECT_TRUE(gate.evaluate(in).lit);
 }

@@ -3,6 +3,7 @@
 #include <gtest/gtest.h>
 
 #include <bimproj/lidar_scan_t.hpp>
+#include <bimproj/odometry_t.hpp>
 #include <algorithm>
 #include <string>
 #include <vector>
@@ -104,4 +105,53 @@ TEST(InputQueue, PeekSeqNeedsALidarScan) {
   std::vector<uint8_t> other = b;
   other[0] ^= 0xff;  // another fingerprint
   EXPECT_FALSE(bimprojd::peek_scan_seq(other.data(), other.size(), &seq));
+}
+
+namespace {
+
+std::vector<uint8_t> odometry_bytes(int64_t utime) {
+  bimproj::odometry_t m{};
+  m.utime = utime;
+  m.frame = "map";
+  m.child_frame = "base";
+  m.pose.orientation[0] = 1.0;
+  std::vector<uint8_t> out(static_cast<size_t>(m.getEncodedSize()));
+  m.encode(out.data(), 0, static_cast<int>(out.size()));
+  return out;
+}
+
+}  // namespace
+
+TEST(InputQueue, PeekOdometryUtimeNeedsAnOdometry) {
+  int64_t u = 0;
+  const auto b = odometry_bytes(-123456789012);
+  ASSERT_TRUE(bimprojd::peek_odometry_utime(b.data(), b.size(), &u));
+  EXPECT_EQ(u, -123456789012);
+  EXPECT_FALSE(bimprojd::peek_odometry_utime(b.data(), 15, &u));
+  const auto scan = scan_bytes(7);
+  EXPECT_FALSE(bimprojd::peek_odometry_utime(scan.data(), scan.size(), &u));  // another fingerprint
+}
+
+// What the gate holds the pose against (gate.hpp odometry_waiting): the newest odometry still
+// queued, whatever order it came in, and nothing once it has been handled.
+TEST(InputQueue, NewestWaitingOdometry) {
+  InputQueue q(2);
+  InputQueue::Item shed, out;
+  int64_t u = 0;
+  EXPECT_FALSE(q.newest_waiting_odometry(&u));
+  const auto s1 = scan_bytes(1);
+  q.push(Input::kScan, s1.data(), s1.size(), &shed);
+  EXPECT_FALSE(q.newest_waiting_odometry(&u));
+  const std::vector<uint8_t> o1 = odometry_bytes(3'000'000), o2 = odometry_bytes(2'000'000), bad(40, 7);
+  q.push(Input::kOdometry, o1.data(), o1.size(), &shed);
+  q.push(Input::kOdometry, o2.data(), o2.size(), &shed);   // overtaken: older than the one before
+  q.push(Input::kOdometry, bad.data(), bad.size(), &shed);  // not an odometry_t: no utime
+  ASSERT_TRUE(q.newest_waiting_odometry(&u));
+  EXPECT_EQ(u, 3'000'000);
+  ASSERT_TRUE(q.pop(&out));  // the sweep
+  ASSERT_TRUE(q.pop(&out));  // the newest odometry handled
+  ASSERT_TRUE(q.newest_waiting_odometry(&u));
+  EXPECT_EQ(u, 2'000'000);
+  ASSERT_TRUE(q.pop(&out));
+  EXPECT_FALSE(q.newest_waiting_odometry(&u));  // only the undecodable one waits
 }
