@@ -261,13 +261,14 @@ def markdown(rep: dict[str, Any]) -> str:
               f"distances: {a.get('distances_source')}."]
     L += reloc_markdown(rep)
     L += ["", "## Projection (paper Fig. 4: IoU 98.98 %, 66.23 %, 53.41 %)", "",
-          "| object | goal | IoU | worst outline error | visible |", "|---|---|---|---|---|"]
+          "| object | goal | frame | IoU | worst outline error | visible |", "|---|---|---|---|---|---|"]
     for p in rep["projection"]:
         iou = "—" if p["iou"] is None else f"{100 * p['iou']:.2f} %"
         err = "—" if p["max_outline_err_mm"] is None else f"{p['max_outline_err_mm']:.1f} mm"
-        L.append(f"| {p['name']} ({p['guid']}) | {p['goal']} | {iou} | {err} | {100 * p['visible_fraction']:.0f} % |")
+        fr = f"{p.get('frame', '—')} (seq {p['seq']}, {p['t_s']:.1f} s)" if "seq" in p else "—"
+        L.append(f"| {p['name']} ({p['guid']}) | {p['goal']} | {fr} | {iou} | {err} | {100 * p['visible_fraction']:.0f} % |")
     if not rep["projection"]:
-        L.append("| — | — | — | — | — |")
+        L.append("| — | — | — | — | — | — |")
     t = rep["timing"]
     L += ["", "## Timing and messages", "", f"- sim time {t['sim_time_s']:.1f} s, wall time {t['wall_time_s']:.1f} s",
           f"- first time in each daemon state [sim s]: {json.dumps(t['first_state_s'])}",

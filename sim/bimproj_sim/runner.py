@@ -557,14 +557,19 @@ class SimRun:
         if not m.lit:
             return
         outlines = []
-        for k, (guid, name, outline, normal, source) in enumerate(self._items_for_goal(m.goal_id)):
+        bases: dict[str, int] = {}
+        for guid, name, outline, normal, source in self._items_for_goal(m.goal_id):
             s = scoring.score_projection(view.image, T_wc, sc.camera.K, self.caster, outline, normal,
                                          camera_distortion=sc.camera.distortion)
-            key = (m.goal_id, guid if (m.goal_id, guid) not in self.projection else f"{guid}#{k}")  # one per base
+            base = bases.get(guid, 0)
+            bases[guid] = base + 1
+            key = projection_key(self.projection, m.goal_id, guid, base)
             self.projection[key] = {"guid": guid, "name": name, "goal": m.goal_id, "iou": s.iou, "outline_source": source,
-                                                  "max_outline_err_mm": s.max_outline_err_mm,
-                                                  "visible_fraction": s.visible_fraction,
-                                                  "grid_step_mm": s.grid_step_mm}
+                                    "max_outline_err_mm": s.max_outline_err_mm,
+                                    "visible_fraction": s.visible_fraction,
+                                    "grid_step_mm": s.grid_step_mm,
+                                    "frame": "last" if key[1].endswith("@last") else "first", "seq": int(m.seq),
+                                    "t_s": round(self.sim_s(), 3)}
             outlines.append(outline)
         report.overlay(gdir / f"overlay_{m.seq}.png", cam8, outlines, T_wc, sc.camera.K, sc.camera.distortion)
 
@@ -850,6 +855,18 @@ class SimRun:
                 if self.mission.over:
                     return "ok" if self.done() else "incomplete"
         return result
+
+
+def projection_key(scored: dict[tuple[str, str], Any], goal: str, guid: str, base: int) -> tuple[str, str]:
+    """Where one lit frame's score of one base of an item goes in report.json ``projection``: the
+    first cast frame of each (goal, item, base) keeps its record, and every later one replaces a
+    second, the goal's last cast frame of it (``@last``, ``frame: "last"``). Base 0 is keyed by the
+    GUID, base k > 0 by GUID#k. (Before, a later frame of a one-base item was filed as GUID#k, a
+    second base it does not have: lab_faults' IoU 0 "Socket 2" record was the last frame of goal
+    g1, cast from the stand the robot had been pushed to, where the item is outside the
+    projector's image.)"""
+    b = guid if base == 0 else f"{guid}#{base}"
+    return (goal, b) if (goal, b) not in scored else (goal, f"{b}@last")
 
 
 def run(sc: Scenario, out: Path, lc: Any = None, w: world.World | None = None, daemon: Path | None = None,
