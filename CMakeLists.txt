@@ -32,7 +32,12 @@ set(CMAKE_INSTALL_RPATH "$ORIGIN/../${CMAKE_INSTALL_LIBDIR}")
 
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 if(BIMPROJ_SANITIZE)
-  add_compile_options(-fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -O1 (AddressSanitizer's own advice) on top of the Debug type `make SANITIZE=1` picks, which keeps
+  # the assertions: at -O0 the sim's ray casting, what every process test's LiDAR sweeps run, took
+  # 23.2 s for 100,000 rays against 5.2 s at -O1 and 0.45 s in a plain -O2 build (medians of 3,
+  # TriangleBvh::intersect on a 19,200-triangle room, the shared 2-core VM at load 10-13). Issue 13:
+  # the sanitizer suite had not finished after 48 minutes.
+  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 
