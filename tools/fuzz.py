@@ -39,6 +39,8 @@ TARGETS: list[tuple[str, list[str], str]] = [
     ("bimprojd_fuzz_plan", ["tests/fuzz/seeds/plan"],
      "PLAN: decode + validate + apply (work zone + align hint, aligner, layout items in the EGL renderer)"),
     ("bimproj_fuzz_capi", [], "the C API entry points that take caller buffers, counts, strings, capacities"),
+    ("bimprojd_fuzz_inbox_gate", [],
+     "ODOMETRY / LIDAR_SCAN sequences: inbox (enqueue, shedding, peeked utime) + odometry decode + validate + apply + projector gate"),
 ]
 HYPOTHESIS_TEST = ROOT / "tests" / "python" / "test_fuzz_loaders.py"
 

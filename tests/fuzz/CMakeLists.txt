@@ -69,6 +69,11 @@ set(_fuzz_cfg_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_config.cpp ${_src}/config
 set(_fuzz_plan ${CMAKE_BINARY_DIR}/bin/bimprojd_fuzz_plan)
 set(_fuzz_plan_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_plan.cpp ${_src}/wire_check.cpp ${_src}/validate.cpp ${_src}/zone.cpp
     ${_src}/layout.cpp ${_src}/config.cpp ${_src}/perception_localizer.cpp)
+# ODOMETRY and LIDAR_SCAN sequences through the inbox (enqueue, shedding, the peeked utime), the
+# odometry handler's decode + validate + apply, and the projector gate after every step.
+set(_fuzz_inbox ${CMAKE_BINARY_DIR}/bin/bimprojd_fuzz_inbox_gate)
+set(_fuzz_inbox_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_inbox_gate.cpp ${_src}/input_queue.cpp ${_src}/gate.cpp
+    ${_src}/wire_check.cpp ${_src}/validate.cpp)
 # The C API's buffer-taking entry points. The capi/ translation units (where every argument is
 # checked), the site map and geometry are compiled here, instrumented; the algorithms behind them
 # are linked from the build's libbimproj_core.a. An instrumented copy of all of libcore would cost
@@ -97,6 +102,15 @@ if(BIMPROJ_CLANGXX AND NOT BIMPROJ_SANITIZE)
     COMMENT "Building the libFuzzer target bimprojd_fuzz_plan with clang++"
     VERBATIM)
   add_custom_target(bimprojd_fuzz_plan_target ALL DEPENDS ${_fuzz_plan})
+  add_custom_command(
+    OUTPUT ${_fuzz_inbox}
+    COMMAND ${BIMPROJ_CLANGXX} ${_fuzz_flags} -fsanitize=fuzzer -I${_src} -I${PROJECT_SOURCE_DIR}/libcore/include -I${_gen}
+            ${_fuzz_inbox_sources} -L${CMAKE_BINARY_DIR}/lib -lbimproj -Wl,-rpath,${CMAKE_BINARY_DIR}/lib -o ${_fuzz_inbox}
+    DEPENDS ${_fuzz_inbox_sources} ${_src}/input_queue.hpp ${_src}/gate.hpp ${_src}/wire_check.hpp ${_src}/validate.hpp
+            bimproj bimproj_lcmtypes_gen
+    COMMENT "Building the libFuzzer target bimprojd_fuzz_inbox_gate with clang++"
+    VERBATIM)
+  add_custom_target(bimprojd_fuzz_inbox_gate_target ALL DEPENDS ${_fuzz_inbox})
   get_target_property(_eigen_inc2 Eigen3::Eigen INTERFACE_INCLUDE_DIRECTORIES)
   # One object per translation unit, so that editing the target does not rebuild the library part.
   foreach(_f IN LISTS _fuzz_capi_tus)
@@ -135,4 +149,8 @@ add_test(NAME bimprojd_fuzz_plan
 add_test(NAME bimproj_fuzz_capi
   COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${_fuzz_capi} ${CMAKE_BINARY_DIR}/fuzz-capi
           ${CMAKE_CURRENT_SOURCE_DIR}/regressions/bimproj_fuzz_capi)
-set_tests_properties(bimprojd_fuzz_config bimprojd_fuzz_plan bimproj_fuzz_capi PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
+add_test(NAME bimprojd_fuzz_inbox_gate
+  COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/run_fuzz.sh ${_fuzz_inbox} ${CMAKE_BINARY_DIR}/fuzz-inbox-gate
+          ${CMAKE_CURRENT_SOURCE_DIR}/regressions/bimprojd_fuzz_inbox_gate)
+set_tests_properties(bimprojd_fuzz_config bimprojd_fuzz_plan bimproj_fuzz_capi bimprojd_fuzz_inbox_gate
+  PROPERTIES SKIP_RETURN_CODE 77 TIMEOUT 300)
