@@ -8,6 +8,7 @@
 #include <bimproj/alignment_t.hpp>
 #include <bimproj/command_ack_t.hpp>
 #include <algorithm>
+#include <cmath>
 
 #include "coverage.hpp"
 #include "log.hpp"
@@ -225,6 +226,12 @@ void Daemon::try_relocalize() {
 void Daemon::finish_relocalize() {
   RelocResult r = std::move(job_reloc_);
   job_reloc_ = RelocResult{};
+  // The odometry pose of the stand the scan was registered at (its last sweep's): what "moved since
+  // the re-localisation" is measured from. The pose now may already differ: odometry goes on while
+  // the job runs, and a push or an odometry jump meanwhile, taken as the reference, would be
+  // composed with a T_bim_map that does not account for it and lit (lab_faults: 304 mm off).
+  double T_stand[16];
+  std::copy(job_scan_.T_map_base, job_scan_.T_map_base + 16, T_stand);
   job_scan_ = StaticScan{};
   if (state_ != State::kRelocalizing || goal_id_ != job_goal_ || reloc_epoch_ != job_epoch_) {
     // The stand changed while registering (stop, motion, a new goal): the result is not its.
@@ -264,8 +271,17 @@ void Daemon::finish_relocalize() {
            (long long)x.points);
   accept_alignment(r.T_bim_map, align_score_, align_runner_up_, planes_detected_, planes_matched_,
                    AlignmentSource::kRelocalized);
+  std::copy(T_stand, T_stand + 16, T_map_base_reloc_);
+  double dist = 0, angle = 0;
+  if (moved_since_reloc(&dist, &angle)) {
+    // Never lit, not even for the one iteration before the next odometry's motion check.
+    logf(SD_NOTICE, "re-localisation #%lld at %s not used: the odometry pose moved %.1f mm / %.3f deg since its scan",
+         (long long)reloc_attempts_, goal_id_.c_str(), dist * 1e3, angle * 180 / M_PI);
+    set_error("re-localisation not used: robot moved while registering");
+    reloc_ok_ = false;
+    return;  // still RELOCALIZING: the next static scan starts from here
+  }
   reloc_ok_ = true;
-  std::copy(T_map_base_, T_map_base_ + 16, T_map_base_reloc_);
   if (rg && !rg->lit_us) {
     rg->relocalized_us = now_us_;
     rg->relocalize_s = reloc_s;
