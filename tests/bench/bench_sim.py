@@ -1,20 +1,26 @@
 # SPDX-License-Identifier: Apache-2.0
 """Benchmark of the simulator's ray casting: one OS1-32 1024 x 10 sweep of the lab (target <= 20 ms
 on one core), against brute-force per-triangle casting of a ray sample measured in the same run
-(extrapolated to a full sweep, and labelled so). Prints one JSON object."""
+(extrapolated to a full sweep, and labelled so), and against Embree (Open3D's RaycastingScene,
+one thread, in the benchmark-peer venv: tests/bench/raycast_peer_embree.py) casting the same
+full sweeps on the same meshes, with how far the hits agree. Prints one JSON object."""
 
 from __future__ import annotations
 
 import json
 import os
 import statistics
+import subprocess
 import sys
+import tempfile
 import time
 from pathlib import Path
 
 import numpy as np
 
-sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "sim"))
+ROOT = Path(__file__).resolve().parents[2]
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(ROOT / "sim"))
 
 from bimproj import simcore, transform  # noqa: E402
 from bimproj_sim import ifcworld  # noqa: E402
@@ -32,6 +38,75 @@ def median_ms(fn, runs: int) -> tuple[float, float]:
         ts.append((time.perf_counter() - t0) * 1e3)
     ts.sort()
     return statistics.median(ts), ts[int(0.9 * (len(ts) - 1))]
+
+
+def bench_venv_python() -> tuple[Path | None, str]:
+    venv = Path(os.environ.get("BIMPROJ_BENCH_VENV") or ROOT / ".venv-bench")
+    if (venv / ".ok").is_file():
+        return venv / "bin" / "python", ""
+    why = (venv / ".failed").read_text().strip() if (venv / ".failed").is_file() else \
+        f"no benchmark-peer venv at {venv} (make bench creates it: tools/setup-bench-venv.sh)"
+    return None, why
+
+
+def sweep_rays(lidar: simcore.Lidar, columns: int, poses: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Every ray of one full sweep (all beams x all columns, no motion) from each pose: origins
+    (P, 3), unit directions (P, beams * columns, 3)."""
+    el = lidar.elevations()
+    az = -2 * np.pi * np.arange(columns) / columns
+    d = np.stack([np.cos(el)[None, :] * np.cos(az)[:, None], np.cos(el)[None, :] * np.sin(az)[:, None],
+                  np.broadcast_to(np.sin(el)[None, :], (columns, len(el)))], -1).reshape(-1, 3)
+    return np.stack([T[:3, 3] for T in poses]), np.stack([d @ T[:3, :3].T for T in poses])
+
+
+def embree_peer(rc: simcore.Raycaster, v: np.ndarray, t: np.ndarray, te: np.ndarray, origins: np.ndarray,
+                dirs: np.ndarray, repeats: int) -> dict:
+    """bimproj's BVH and Embree on the same rays and mesh: median time of casting every batch (one
+    call per origin for both), per million rays, and how far the first hits agree."""
+    ts = []
+    for _ in range(1 if QUICK else repeats):
+        t0 = time.perf_counter()
+        hits = [rc.cast(o, d) for o, d in zip(origins, dirs, strict=True)]
+        ts.append(time.perf_counter() - t0)
+    n_rays = int(dirs.shape[0] * dirs.shape[1])
+    ours_s = statistics.median(ts)
+    out: dict = {"rays": n_rays, "batches": int(len(origins)), "triangles": int(len(t)),
+                 "bimproj_median_s": round(ours_s, 5), "bimproj_runs": len(ts),
+                 "bimproj_ms_per_million_rays": round(ours_s * 1e3 * 1e6 / n_rays, 2)}
+    py, why = bench_venv_python()
+    if py is None:
+        out["embree"] = {"skipped": why}
+        return out
+    with tempfile.TemporaryDirectory(prefix="bench-sim-embree-") as td:
+        fin, fout = Path(td) / "in.npz", Path(td) / "out.npz"
+        np.savez(fin, vertices=v, triangles=t, origins=origins, directions=dirs, repeats=1 if QUICK else repeats)
+        r = subprocess.run([str(py), str(HERE / "raycast_peer_embree.py"), str(fin), str(fout)], capture_output=True,
+                           text=True)
+        if r.returncode != 0:
+            out["embree"] = {"skipped": "raycast_peer_embree.py failed: " + (r.stderr.strip().splitlines() or ["?"])[-1]}
+            return out
+        peer = json.loads(r.stdout)
+        e = np.load(fout)
+        e_t, e_tri = e["t"].astype(np.float64), e["triangle"]
+    o_t = np.stack([h.t for h in hits])
+    o_tri = np.stack([h.triangle for h in hits])
+    o_hit, e_hit = np.isfinite(o_t), np.isfinite(e_t)
+    both = o_hit & e_hit
+    dt = np.abs(o_t[both] - e_t[both])
+    same_el = te[o_tri[both]] == te[e_tri[both]]
+    out["embree"] = {
+        **peer, "median_s": round(peer["median_s"], 5),
+        "ms_per_million_rays": round(peer["median_s"] * 1e3 * 1e6 / n_rays, 2),
+        "hit_miss_agree": round(float(np.mean(o_hit == e_hit)), 6),
+        "same_triangle_of_both_hit": round(float(np.mean(o_tri[both] == e_tri[both])), 6) if both.any() else None,
+        "same_element_of_both_hit": round(float(np.mean(same_el)), 6) if both.any() else None,
+        "t_diff_m_median": float(np.median(dt)) if both.any() else None,
+        "t_diff_m_p99": float(np.percentile(dt, 99)) if both.any() else None,
+        "t_diff_m_max": float(dt.max()) if both.any() else None,
+        "note": "Embree is float32 (bimproj double): hits on the shared edge of two triangles may name either",
+    }
+    out["ratio_bimproj_over_embree"] = round(ours_s / max(peer["median_s"], 1e-12), 2)
+    return out
 
 
 def subdivide(v: np.ndarray, t: np.ndarray, te: np.ndarray, levels: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -97,6 +172,7 @@ def main() -> None:
     fine_bvh_ms, _ = median_ms(lambda i: rcf.cast(origin, dirs), 10)
     rcf.set_brute_force(True)
     fine_brute_ms, _ = median_ms(lambda i: rcf.cast(origin, dirs), 3)
+    rcf.set_brute_force(False)
 
     # A bigger world for scale: the hall with OS1-128 at 2048 columns.
     wh = generated_world("hall")
@@ -105,6 +181,13 @@ def main() -> None:
     l128 = simcore.Lidar("os1-128", columns=2048)
     Th = transform.from_xyz_rpy([4, 3, 0.45], [0, 0, 0.3])
     hall_ms, _ = median_ms(lambda i: l128.scan(rch, Th, seed=i), 5)
+
+    # Embree on the same full sweeps (all 32 x 1024 rays from each of the 25 poses; the hall's
+    # 128 x 2048 from its pose): the strongest BVH peer, one thread.
+    o25, d25 = sweep_rays(lidar, 1024, poses[:2] if QUICK else poses)
+    oh, dh = sweep_rays(l128, 2048, [Th])
+    embree = {"lab": embree_peer(rc, v, t, te, o25, d25, 5), "fine_lab": embree_peer(rcf, vf, tf, tef, o25, d25, 5),
+              "hall_os1_128": embree_peer(rch, vh, th, teh, oh, dh, 5)}
 
     # The projector-light camera: one 1280x720 frame, 3x3 rays per pixel, shadow rays on.
     KP = np.array([[1100.0, 0, 639.5], [0, 1100.0, 359.5], [0, 0, 1]])
@@ -134,6 +217,7 @@ def main() -> None:
         "fine_speedup_bvh_vs_bruteforce": round(fine_brute_ms / fine_bvh_ms, 1),
         "hall_scan_os1_128_2048x10_ms_median": round(hall_ms, 2), "hall_triangles": int(len(th)),
         "light_1280x720_ss3_ms_median": round(light_ms, 1),
+        "peer_embree_same_rays": embree,
     }))
 
 

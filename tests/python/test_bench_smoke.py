@@ -27,6 +27,17 @@ def test_bench_sim_runs_and_prints_one_json_object() -> None:
     d = json.loads(r.stdout)
     assert d["quick"] is True and d["lab_scan_points"] > 20000 and d["bvh_matches_bruteforce_on_sample"] is True
     assert d["fine_lab_triangles"] > d["lab_triangles"] and d["light_1280x720_ss3_ms_median"] > 0
+    # The Embree peer: measured when the benchmark-peer venv is there, else skipped with the reason.
+    emb = d["peer_embree_same_rays"]
+    assert set(emb) == {"lab", "fine_lab", "hall_os1_128"}
+    for e in emb.values():
+        assert e["rays"] > 0 and e["bimproj_ms_per_million_rays"] > 0
+        if "skipped" in e["embree"]:
+            assert e["embree"]["skipped"]
+            continue
+        # Same rays, same mesh: float32 Embree and the double BVH find the same first surfaces.
+        assert e["embree"]["ms_per_million_rays"] > 0 and e["embree"]["hit_miss_agree"] > 0.99, e
+        assert e["embree"]["same_element_of_both_hit"] > 0.99 and e["embree"]["t_diff_m_median"] < 1e-4, e
 
 
 def test_bench_relocalization_quick_writes_one_entry_per_method_and_case(tmp_path) -> None:
