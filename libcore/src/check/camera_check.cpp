@@ -374,42 +374,24 @@ Eigen::Matrix3d skew(const Eigen::Vector3d& w) {
   return S;
 }
 
-// Gauss-Newton over (translation, rotation about the projector centre) in bim: where the
-// projector's ray for each sample (its direction fixed by the frame rendered at T0) meets the
-// outline's plane, against where the camera saw it, across the edge.
-void refine_pose(const std::vector<CheckOutline>& outlines, const std::vector<Sample>& samples,
-                 const Eigen::Isometry3d& T0, const CameraCheckSettings& s, CameraCheckResult* res) {
-  res->T_bim_projector = T0;
-  std::vector<const Sample*> use;
-  for (const auto& x : samples)
-    if (x.found && x.inlier) use.push_back(&x);
-  res->samples_used = use.size();
-  if (!s.refine) {
-    res->refine_reason = "refinement is off";
-    return;
-  }
-  if (use.size() < static_cast<size_t>(s.refine_min_samples)) {
-    res->refine_reason = "only " + std::to_string(use.size()) + " usable samples; the refinement needs " +
-                         std::to_string(static_cast<size_t>(s.refine_min_samples));
-    return;
-  }
-  const Eigen::Matrix3d R0 = T0.linear();
-  const Eigen::Vector3d t0 = T0.translation();
-  std::vector<Eigen::Vector3d> dirs;
-  double L2 = 0;
-  for (const Sample* x : use) {
-    dirs.push_back(R0.transpose() * (x->X - t0));
-    L2 += (x->X - t0).squaredNorm();
-  }
-  const double L = std::sqrt(L2 / use.size());
-  res->lever_arm_m = L;
-  Eigen::Matrix<double, 6, 1> S;
-  S << 1, 1, 1, 1 / L, 1 / L, 1 / L;
+using Mat6 = Eigen::Matrix<double, 6, 6>;
+using Vec6 = Eigen::Matrix<double, 6, 1>;
 
-  Eigen::Matrix3d R = R0;
+// The refinement's problem: the samples in use, each one's projector ray direction (fixed by the
+// frame rendered at T0), the scaling of rotations to displacements at the lever arm, and the
+// current pose (R, t relative to t0).
+struct PoseFit {
+  const std::vector<CheckOutline>& outlines;
+  std::vector<const Sample*> use;
+  Eigen::Vector3d t0;
+  std::vector<Eigen::Vector3d> dirs;
+  Vec6 S;
+  Eigen::Matrix3d R;
   Eigen::Vector3d t = Eigen::Vector3d::Zero();  // relative to t0
-  std::vector<double> resid(use.size(), 0.0);  // each sample's residual at the last linearisation [m]
-  auto linearise = [&](Eigen::Matrix<double, 6, 6>* H, Eigen::Matrix<double, 6, 1>* g, double* ss) {
+  std::vector<double> resid;                    // each sample's residual at the last linearisation [m]
+
+  // Normal equations (scaled by S) and the sum of squared residuals at the current pose.
+  void linearise(Mat6* H, Vec6* g, double* ss) {
     H->setZero();
     g->setZero();
     *ss = 0;
@@ -432,20 +414,19 @@ void refine_pose(const std::vector<CheckOutline>& outlines, const std::vector<Sa
       *g += Jz.transpose() * e;
       *ss += e * e;
     }
-  };
-  Eigen::Matrix<double, 6, 6> H;
-  Eigen::Matrix<double, 6, 1> g;
-  double ss = 0;
-  linearise(&H, &g, &ss);
-  res->rms_before_mm = 1e3 * std::sqrt(ss / use.size());
-  // The constrained subspace from the first linearisation: the 1-sigma a direction would have
-  // at the surfaces, for the residual noise the fit shows (never assumed below a floor).
-  Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> es(H);
-  const Eigen::Matrix<double, 6, 1> z0 = es.eigenvectors().transpose() * (-g);
+  }
+};
+
+// The constrained subspace from the first linearisation: the 1-sigma a direction would have
+// at the surfaces, for the residual noise the fit shows (never assumed below a floor). The
+// others go to res->unconstrained; returns the eigenvectors kept (columns of es).
+std::vector<int> constrained_directions(const Eigen::SelfAdjointEigenSolver<Mat6>& es, const Vec6& g, double ss, size_t n,
+                                        const Vec6& S, const CameraCheckSettings& s, CameraCheckResult* res) {
+  const Vec6 z0 = es.eigenvectors().transpose() * (-g);
   double rr = 0;
   for (int k = 0; k < 6; ++k)
     if (es.eigenvalues()[k] > 0) rr += z0[k] * z0[k] / es.eigenvalues()[k];
-  const double dof = std::max(1.0, static_cast<double>(use.size()) - 6.0);
+  const double dof = std::max(1.0, static_cast<double>(n) - 6.0);
   const double sigma = std::max(std::sqrt(std::max(0.0, ss - rr) / dof), s.noise_floor_mm * 1e-3);
   std::vector<int> keep;
   for (int k = 0; k < 6; ++k) {
@@ -460,26 +441,84 @@ void refine_pose(const std::vector<CheckOutline>& outlines, const std::vector<Sa
       keep.push_back(k);
     }
   }
+  return keep;
+}
+
+// What the refined pose predicts for each outline: its samples' residuals once the projector
+// is where the refinement puts it (the daemon re-shows a failed item only if this is small).
+void report_refined_residuals(const PoseFit& f, CameraCheckResult* res) {
+  const size_t m = f.outlines.size();
+  std::vector<double> worst_after(m, 0.0), ss_after(m, 0.0);
+  std::vector<size_t> n_after(m, 0);
+  for (size_t i = 0; i < f.use.size(); ++i) {
+    const size_t k = f.use[i]->outline;
+    worst_after[k] = std::max(worst_after[k], std::fabs(f.resid[i]));
+    ss_after[k] += f.resid[i] * f.resid[i];
+    ++n_after[k];
+    res->worst_after_mm = std::max(res->worst_after_mm, 1e3 * std::fabs(f.resid[i]));
+  }
+  for (size_t k = 0; k < m && k < res->outlines.size(); ++k)
+    if (n_after[k]) {
+      res->outlines[k].refined_max_mm = 1e3 * worst_after[k];
+      res->outlines[k].refined_rms_mm = 1e3 * std::sqrt(ss_after[k] / n_after[k]);
+    }
+}
+
+// Gauss-Newton over (translation, rotation about the projector centre) in bim: where the
+// projector's ray for each sample (its direction fixed by the frame rendered at T0) meets the
+// outline's plane, against where the camera saw it, across the edge.
+void refine_pose(const std::vector<CheckOutline>& outlines, const std::vector<Sample>& samples,
+                 const Eigen::Isometry3d& T0, const CameraCheckSettings& s, CameraCheckResult* res) {
+  res->T_bim_projector = T0;
+  PoseFit f{outlines, {}, T0.translation(), {}, Vec6::Zero(), T0.linear(), Eigen::Vector3d::Zero(), {}};
+  for (const auto& x : samples)
+    if (x.found && x.inlier) f.use.push_back(&x);
+  res->samples_used = f.use.size();
+  if (!s.refine) {
+    res->refine_reason = "refinement is off";
+    return;
+  }
+  if (f.use.size() < static_cast<size_t>(s.refine_min_samples)) {
+    res->refine_reason = "only " + std::to_string(f.use.size()) + " usable samples; the refinement needs " +
+                         std::to_string(static_cast<size_t>(s.refine_min_samples));
+    return;
+  }
+  double L2 = 0;
+  for (const Sample* x : f.use) {
+    f.dirs.push_back(f.R.transpose() * (x->X - f.t0));
+    L2 += (x->X - f.t0).squaredNorm();
+  }
+  const double L = std::sqrt(L2 / f.use.size());
+  res->lever_arm_m = L;
+  f.S << 1, 1, 1, 1 / L, 1 / L, 1 / L;
+  f.resid.assign(f.use.size(), 0.0);
+  Mat6 H;
+  Vec6 g;
+  double ss = 0;
+  f.linearise(&H, &g, &ss);
+  res->rms_before_mm = 1e3 * std::sqrt(ss / f.use.size());
+  Eigen::SelfAdjointEigenSolver<Mat6> es(H);
+  const std::vector<int> keep = constrained_directions(es, g, ss, f.use.size(), f.S, s, res);
   if (keep.empty()) {
     res->refine_reason = "no direction of the projector pose is constrained by the outlines found";
     return;
   }
   const Eigen::Matrix<double, 6, Eigen::Dynamic> V = es.eigenvectors()(Eigen::all, keep);
   for (int it = 0; it < static_cast<int>(s.iterations); ++it) {
-    if (it > 0) linearise(&H, &g, &ss);
+    if (it > 0) f.linearise(&H, &g, &ss);
     const Eigen::MatrixXd Hr = V.transpose() * H * V;
     const Eigen::VectorXd dz = V * Hr.ldlt().solve(-(V.transpose() * g));
-    const Eigen::Matrix<double, 6, 1> d = dz.cwiseProduct(S);
-    t += d.head<3>();
+    const Vec6 d = dz.cwiseProduct(f.S);
+    f.t += d.head<3>();
     const Eigen::Vector3d w = d.tail<3>();
-    if (w.norm() > 0) R = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * R;
+    if (w.norm() > 0) f.R = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * f.R;
     if (d.head<3>().norm() < 1e-7 && w.norm() < 1e-8) break;
   }
-  linearise(&H, &g, &ss);
-  res->rms_after_mm = 1e3 * std::sqrt(ss / use.size());
+  f.linearise(&H, &g, &ss);
+  res->rms_after_mm = 1e3 * std::sqrt(ss / f.use.size());
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
-  T.linear() = R;
-  T.translation() = t0 + t;
+  T.linear() = f.R;
+  T.translation() = f.t0 + f.t;
   T = orthonormalized(T);
   double ang = 0, dist = 0;
   transform_distance(T0, T, &ang, &dist);
@@ -490,22 +529,7 @@ void refine_pose(const std::vector<CheckOutline>& outlines, const std::vector<Sa
                              1e3 * dist, res->correction_deg, 1e3 * s.max_correction_m);
     return;
   }
-  // What the refined pose predicts for each outline: its samples' residuals once the projector
-  // is where the refinement puts it (the daemon re-shows a failed item only if this is small).
-  std::vector<double> worst_after(outlines.size(), 0.0), ss_after(outlines.size(), 0.0);
-  std::vector<size_t> n_after(outlines.size(), 0);
-  for (size_t i = 0; i < use.size(); ++i) {
-    const size_t k = use[i]->outline;
-    worst_after[k] = std::max(worst_after[k], std::fabs(resid[i]));
-    ss_after[k] += resid[i] * resid[i];
-    ++n_after[k];
-    res->worst_after_mm = std::max(res->worst_after_mm, 1e3 * std::fabs(resid[i]));
-  }
-  for (size_t k = 0; k < outlines.size() && k < res->outlines.size(); ++k)
-    if (n_after[k]) {
-      res->outlines[k].refined_max_mm = 1e3 * worst_after[k];
-      res->outlines[k].refined_rms_mm = 1e3 * std::sqrt(ss_after[k] / n_after[k]);
-    }
+  report_refined_residuals(f, res);
   res->refined = true;
   res->observable = res->unconstrained.empty();
   res->T_bim_projector = T;

@@ -589,20 +589,25 @@ bool gauss_newton(const SurfaceIndex& index, const Cloud& pts, Eigen::Isometry3d
   return false;
 }
 
-// Trust checks at the final pose: inliers, RMS, degeneracy, covariance, per-surface residuals.
-void check_registration(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T,
-                        const RelocalizationSettings& s, RelocalizationResult* out) {
-  const Eigen::Vector3d c = centroid_at(pts, T);
-  const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
-  std::vector<int32_t> assoc(pts.size(), -1);  // one look-up pass serves the report and the Hessian
+// The residual pass of check_registration at pose T: each point's surface (for the Hessian),
+// the weighted inlier sums and each surface's residual moments within surface_gate.
+struct ResidualPass {
+  std::vector<int32_t> assoc;
+  double inliers = 0, sq = 0, radius_sq = 0, radius_w = 0;
+  std::vector<double> cnt, sum, sum_sq;
+};
+
+ResidualPass residual_pass(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T, const Eigen::Vector3d& c,
+                           const Eigen::Vector3d& sensor, const RelocalizationSettings& s) {
+  ResidualPass rp;
+  rp.assoc.assign(pts.size(), -1);  // one look-up pass serves the report and the Hessian
   SurfaceIndex::LookupCache cache;
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d t = T.translation();
   const Eigen::Vector3d o = T * sensor;
-  double inliers = 0;
-  double sq = 0, radius_sq = 0, radius_w = 0;
-  std::vector<double> cnt(index.planes().size(), 0.0);
-  std::vector<double> sum(index.planes().size(), 0.0), sum_sq(index.planes().size(), 0.0);
+  rp.cnt.assign(index.planes().size(), 0.0);
+  rp.sum.assign(index.planes().size(), 0.0);
+  rp.sum_sq.assign(index.planes().size(), 0.0);
   for (const auto& x : pts) {
     const Eigen::Vector3d q = R * x.p + t;
     const double pw = x.w;
@@ -610,29 +615,27 @@ void check_registration(const SurfaceIndex& index, const Cloud& pts, const Eigen
     const int k = correspond(index, q, o, s.visibility_margin, std::max(s.surface_gate, s.gate_fine), s.voxel_fine, &r,
                              &cache);
     if (k < 0) continue;
-    assoc[&x - pts.data()] = k;
+    rp.assoc[&x - pts.data()] = k;
     if (std::abs(r) <= s.surface_gate) {
-      cnt[k] += pw;
-      sum[k] += pw * r;
-      sum_sq[k] += pw * r * r;
+      rp.cnt[k] += pw;
+      rp.sum[k] += pw * r;
+      rp.sum_sq[k] += pw * r * r;
     }
     if (std::abs(r) <= s.inlier_distance) {
-      inliers += pw;
-      sq += pw * r * r;
-      radius_sq += pw * (q - c).squaredNorm();
-      radius_w += pw;
+      rp.inliers += pw;
+      rp.sq += pw * r * r;
+      rp.radius_sq += pw * (q - c).squaredNorm();
+      rp.radius_w += pw;
     }
   }
-  const Normal n = accumulate(index, pts, T, c, sensor, s.visibility_margin, s.voxel_fine, s.gate_fine, s.kernel_fine,
-                              false, &assoc, false);
-  const double total = total_weight(pts);
-  out->inliers = static_cast<size_t>(std::lround(inliers));
-  out->inlier_ratio = total > 0 ? inliers / total : 0.0;
-  out->rms = inliers > 0 ? std::sqrt(sq / inliers) : 0.0;
+  return rp;
+}
 
-  // Degeneracy: the Hessian with rotations scaled to displacements at the scan's RMS radius,
-  // per unit weight, so one threshold serves small rooms and halls.
-  const double L = radius_w > 0 ? std::max(0.1, std::sqrt(radius_sq / radius_w)) : 1.0;
+// Degeneracy: the Hessian with rotations scaled to displacements at the scan's RMS radius,
+// per unit weight, so one threshold serves small rooms and halls.
+void report_degeneracy(const Normal& n, const ResidualPass& rp, const RelocalizationSettings& s,
+                       RelocalizationResult* out) {
+  const double L = rp.radius_w > 0 ? std::max(0.1, std::sqrt(rp.radius_sq / rp.radius_w)) : 1.0;
   Vec6 scale;
   scale << 1, 1, 1, 1 / L, 1 / L, 1 / L;
   Mat6 Hs = scale.asDiagonal() * n.H * scale.asDiagonal();
@@ -658,9 +661,11 @@ void check_registration(const SurfaceIndex& index, const Cloud& pts, const Eigen
     if (d.direction[m] < 0) d.direction = -d.direction;
     out->degenerate.push_back(d);
   }
+}
 
-  // Covariance sigma^2 H^-1 in (t about c, w), moved to increments about the base origin:
-  // q' = q + w x (q - p0) + t' with t' = t + w x (p0 - c) = t - [p0 - c]x w.
+// Covariance sigma^2 H^-1 in (t about c, w), moved to increments about the base origin:
+// q' = q + w x (q - p0) + t' with t' = t + w x (p0 - c) = t - [p0 - c]x w.
+void report_covariance(const Normal& n, const Eigen::Vector3d& t, const Eigen::Vector3d& c, RelocalizationResult* out) {
   const double dof = n.weight - 6.0;
   const double sigma2 = dof > 0 ? n.weighted_sq / dof : std::numeric_limits<double>::infinity();
   Eigen::FullPivLU<Mat6> lu(n.H);
@@ -675,21 +680,42 @@ void check_registration(const SurfaceIndex& index, const Cloud& pts, const Eigen
   } else {
     out->covariance.setConstant(std::numeric_limits<double>::infinity());
   }
+}
 
+// Per-surface residuals of the surfaces with enough points, the furthest off first.
+void report_surfaces(const SurfaceIndex& index, const ResidualPass& rp, const RelocalizationSettings& s,
+                     RelocalizationResult* out) {
   out->surfaces.clear();
-  for (size_t k = 0; k < cnt.size(); ++k) {
-    if (cnt[k] < s.deviation_min_points) continue;
+  for (size_t k = 0; k < rp.cnt.size(); ++k) {
+    if (rp.cnt[k] < s.deviation_min_points) continue;
     SurfaceResidual r;
     r.surface_index = index.surface_of(k);
     r.local = k;
-    r.points = static_cast<size_t>(std::lround(cnt[k]));
-    r.mean = sum[k] / cnt[k];
-    r.rms = std::sqrt(sum_sq[k] / cnt[k]);
+    r.points = static_cast<size_t>(std::lround(rp.cnt[k]));
+    r.mean = rp.sum[k] / rp.cnt[k];
+    r.rms = std::sqrt(rp.sum_sq[k] / rp.cnt[k]);
     r.flagged = std::abs(r.mean) > s.deviation;
     out->surfaces.push_back(r);
   }
   std::sort(out->surfaces.begin(), out->surfaces.end(),
             [](const SurfaceResidual& a, const SurfaceResidual& b) { return std::abs(a.mean) > std::abs(b.mean); });
+}
+
+// Trust checks at the final pose: inliers, RMS, degeneracy, covariance, per-surface residuals.
+void check_registration(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T,
+                        const RelocalizationSettings& s, RelocalizationResult* out) {
+  const Eigen::Vector3d c = centroid_at(pts, T);
+  const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
+  ResidualPass rp = residual_pass(index, pts, T, c, sensor, s);
+  const Normal n = accumulate(index, pts, T, c, sensor, s.visibility_margin, s.voxel_fine, s.gate_fine, s.kernel_fine,
+                              false, &rp.assoc, false);
+  const double total = total_weight(pts);
+  out->inliers = static_cast<size_t>(std::lround(rp.inliers));
+  out->inlier_ratio = total > 0 ? rp.inliers / total : 0.0;
+  out->rms = rp.inliers > 0 ? std::sqrt(rp.sq / rp.inliers) : 0.0;
+  report_degeneracy(n, rp, s, out);
+  report_covariance(n, T.translation(), c, out);
+  report_surfaces(index, rp, s, out);
 }
 
 std::string degeneracy_text(const std::vector<DegenerateDirection>& d) {
@@ -741,21 +767,19 @@ double pose_gap(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, const Ei
   return (A * at_base - B * at_base).norm() + Eigen::AngleAxisd(D.linear()).angle() * 3.0;
 }
 
-// A surface that disagrees with the BIM may be the one that moved — or the pose may have
-// followed a moved surface and left the one facing it "off" (a rectangular room constrains each
-// axis by two opposite walls only). For each flagged surface, try the pose that makes it fit:
-// if that is also a converged, well-supported solution, the scan has two explanations. The
-// prior (the aligned pose, good to a centimetre or two) decides when it is clearly nearer one;
-// otherwise the run is marked ambiguous, never claimed.
-void resolve_deviations(const SurfaceIndex& index, const Cloud& pts, const Cloud& raw,
-                        const Eigen::Isometry3d& T_prior, const Eigen::Vector3d& sensor,
-                        const RelocalizationSettings& s, Eigen::Isometry3d* T, RelocalizationResult* out) {
-  const Eigen::Vector3d at = pts.empty() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(centroid_at(pts, Eigen::Isometry3d::Identity()));
-  struct Candidate {
-    Eigen::Isometry3d T;
-    std::string what;
-  };
-  std::vector<Candidate> cands{{*T, ""}};
+// A pose that explains the scan, and which flagged surface it makes fit ("" for the first).
+struct Candidate {
+  Eigen::Isometry3d T;
+  std::string what;
+};
+
+// For each of the (up to 3) well-supported flagged surfaces, the pose that makes it fit, when it
+// is a converged, well-supported solution distinct from those found before; appended to cands.
+// False (out marked ambiguous) when such a pose does not settle.
+bool deviation_candidates(const SurfaceIndex& index, const Cloud& pts, const Cloud& raw, const Eigen::Vector3d& sensor,
+                          const RelocalizationSettings& s, const Eigen::Vector3d& at, RelocalizationResult* out,
+                          std::vector<Candidate>* cands) {
+  const Eigen::Isometry3d T = cands->front().T;
   const size_t min_share =
       std::max(static_cast<size_t>(s.deviation_min_points), static_cast<size_t>(total_weight(pts) / 20));
   int tried = 0;
@@ -766,7 +790,7 @@ void resolve_deviations(const SurfaceIndex& index, const Cloud& pts, const Cloud
     // The pose that makes f fit, polished without the surfaces that are off at it: a wall moved
     // 4 cm is inside the biweight's 3 sigma, and near the robot it outweighs the wall facing it,
     // so a polish that kept it would slide back to the pose that follows it.
-    Eigen::Isometry3d A = Eigen::Translation3d(-f.mean * n) * *T;
+    Eigen::Isometry3d A = Eigen::Translation3d(-f.mean * n) * T;
     size_t iters = 0;
     RelocalizationResult at_a;
     check_registration(index, pts, A, s, &at_a);
@@ -781,28 +805,32 @@ void resolve_deviations(const SurfaceIndex& index, const Cloud& pts, const Cloud
       std::snprintf(buf, sizeof buf, "surface %zu is %+.0f mm off the BIM and the pose that fits it does not settle",
                     f.surface_index, f.mean * 1e3);
       out->ambiguity = buf;
-      return;
+      return false;
     }
     check_registration(index, pts, A, s, &at_a);
     if (at_a.inlier_ratio < s.min_inlier_ratio) continue;
     bool distinct = true;
-    for (const auto& c : cands) distinct = distinct && pose_gap(c.T, A, at) > 0.5 * s.deviation;
+    for (const auto& c : *cands) distinct = distinct && pose_gap(c.T, A, at) > 0.5 * s.deviation;
     if (!distinct) continue;
     char buf[160];
     std::snprintf(buf, sizeof buf, "surface %zu %+.0f mm", f.surface_index, f.mean * 1e3);
-    cands.push_back({A, buf});
+    cands->push_back({A, buf});
   }
-  if (cands.size() == 1) return;
-  // The better explanation has fewer elements off the BIM: a wall moved 5 cm disagrees alone,
-  // while the pose that follows it puts the opposite wall and the door leaf set in it off
-  // together. Only candidates tied on that count go to the prior.
-  // Evidence counts from a smaller share than the candidates came from: a door leaf is a few
-  // per cent of a scan.
+  return true;
+}
+
+// The better explanation has fewer elements off the BIM: a wall moved 5 cm disagrees alone,
+// while the pose that follows it puts the opposite wall and the door leaf set in it off
+// together. Keeps the candidates tied on that count (they go to the prior).
+// Evidence counts from a smaller share than the candidates came from: a door leaf is a few
+// per cent of a scan.
+void keep_fewest_off(const SurfaceIndex& index, const Cloud& pts, const RelocalizationSettings& s,
+                     std::vector<Candidate>* cands) {
   const size_t evidence = std::max(static_cast<size_t>(s.deviation_min_points), static_cast<size_t>(total_weight(pts) / 200));
-  std::vector<size_t> off(cands.size());
-  for (size_t i = 0; i < cands.size(); ++i) {
+  std::vector<size_t> off(cands->size());
+  for (size_t i = 0; i < cands->size(); ++i) {
     RelocalizationResult tmp;
-    check_registration(index, pts, cands[i].T, s, &tmp);
+    check_registration(index, pts, (*cands)[i].T, s, &tmp);
     std::set<uint32_t> els;
     for (const auto& r : tmp.surfaces)
       if (r.flagged && r.points >= evidence) els.insert(index.element_of(r.local));
@@ -810,20 +838,19 @@ void resolve_deviations(const SurfaceIndex& index, const Cloud& pts, const Cloud
   }
   const size_t fewest = *std::min_element(off.begin(), off.end());
   std::vector<Candidate> tied;
-  for (size_t i = 0; i < cands.size(); ++i)
-    if (off[i] == fewest) tied.push_back(cands[i]);
-  cands.swap(tied);
-  if (cands.size() == 1) {
-    if (cands[0].T.matrix() != T->matrix()) {
-      *T = cands[0].T;
-      check_registration(index, pts, *T, s, out);
-    }
-    return;
-  }
-  // Compare where each candidate and the prior put the scan's centre, along the line between
-  // candidates: the prior's own rotation error moves it off that line for every candidate
-  // alike and must not count. The prior decides when it lies in the quarter of the way
-  // nearest one candidate, for every other.
+  for (size_t i = 0; i < cands->size(); ++i)
+    if (off[i] == fewest) tied.push_back((*cands)[i]);
+  cands->swap(tied);
+}
+
+// Several candidates tied: compare where each candidate and the prior put the scan's centre,
+// along the line between candidates: the prior's own rotation error moves it off that line for
+// every candidate alike and must not count. The prior decides when it lies in the quarter of the
+// way nearest one candidate, for every other. The nearest is taken either way; the run is
+// marked ambiguous when the prior cannot decide.
+void prior_decides(const SurfaceIndex& index, const Cloud& pts, const std::vector<Candidate>& cands,
+                   const Eigen::Isometry3d& T_prior, const Eigen::Vector3d& at, const RelocalizationSettings& s,
+                   Eigen::Isometry3d* T, RelocalizationResult* out) {
   const Eigen::Vector3d p = T_prior * at;
   size_t best = 0;
   for (size_t i = 1; i < cands.size(); ++i)
@@ -851,59 +878,68 @@ void resolve_deviations(const SurfaceIndex& index, const Cloud& pts, const Cloud
   }
 }
 
-}  // namespace
+// A surface that disagrees with the BIM may be the one that moved — or the pose may have
+// followed a moved surface and left the one facing it "off" (a rectangular room constrains each
+// axis by two opposite walls only). For each flagged surface, try the pose that makes it fit:
+// if that is also a converged, well-supported solution, the scan has two explanations. The
+// prior (the aligned pose, good to a centimetre or two) decides when it is clearly nearer one;
+// otherwise the run is marked ambiguous, never claimed.
+void resolve_deviations(const SurfaceIndex& index, const Cloud& pts, const Cloud& raw,
+                        const Eigen::Isometry3d& T_prior, const Eigen::Vector3d& sensor,
+                        const RelocalizationSettings& s, Eigen::Isometry3d* T, RelocalizationResult* out) {
+  const Eigen::Vector3d at = pts.empty() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(centroid_at(pts, Eigen::Isometry3d::Identity()));
+  std::vector<Candidate> cands{{*T, ""}};
+  if (!deviation_candidates(index, pts, raw, sensor, s, at, out, &cands)) return;
+  if (cands.size() == 1) return;
+  keep_fewest_off(index, pts, s, &cands);
+  if (cands.size() == 1) {
+    if (cands[0].T.matrix() != T->matrix()) {
+      *T = cands[0].T;
+      check_registration(index, pts, *T, s, out);
+    }
+    return;
+  }
+  prior_decides(index, pts, cands, T_prior, at, s, T, out);
+}
 
-Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, const Eigen::Isometry3d& T_bim_base_prior,
-                 const RelocalizationSettings& s, RelocalizationResult* out) {
-  const auto t0 = std::chrono::steady_clock::now();
-  *out = RelocalizationResult();
-  if (index.empty()) return make_error(BIMPROJ_E_STATE, "no site map set");
-  if (s.voxel_fine > s.voxel_coarse || s.gate_fine > s.gate_coarse || s.kernel_fine > s.kernel_coarse)
-    return make_error(BIMPROJ_E_OUT_OF_RANGE, "fine voxel, gate and kernel must not exceed their coarse values");
-  if (s.gate_coarse > s.max_gate || s.surface_gate > s.max_gate)
-    return make_error(BIMPROJ_E_OUT_OF_RANGE, "gate_coarse and surface_gate must not exceed max_gate (the index's reach)");
-
-  // Work relative to the index origin (georeferenced models sit 1e5 m from zero).
-  Eigen::Isometry3d T = Eigen::Translation3d(-index.origin()) * T_bim_base_prior;
-  const Eigen::Isometry3d T_prior_rel = T;
-  const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
-  const int levels = static_cast<int>(s.levels);
-  Cloud fine = voxel_downsample_raw(points_base, n, s.min_range, s.max_range, s.voxel_fine, &out->points_in);
-  for (double v = s.voxel_fine * 1.25; fine.size() > static_cast<size_t>(s.max_points); v *= 1.25)
-    fine = voxel_downsample(fine, v);
-  const Cloud raw = strided_raw(points_base, n, s.min_range, s.max_range, std::max(static_cast<size_t>(s.polish_points), static_cast<size_t>(s.polish_share * double(n))));
-  // Fine first: the aligned pose is usually within a centimetre or two, and then the nearest
-  // minimum is the right one. Coarse levels average every surface in their wide gates, which
-  // can carry the pose to the wrong side of a bimodal problem (a wall moved 5 cm and the wall
-  // facing it: both explain the scan), so they run only when the fine level alone does not
-  // settle near the prior with most points in its gate.
+// Fine first: the aligned pose is usually within a centimetre or two, and then the nearest
+// minimum is the right one. True (T moved) when the fine level alone settles near the prior
+// with most points in its gate; the coarse levels then need not run.
+bool settle_fine(const SurfaceIndex& index, const Cloud& fine, const Eigen::Vector3d& sensor,
+                 const RelocalizationSettings& s, Eigen::Isometry3d* T, size_t* iterations) {
   const size_t max_iter = static_cast<size_t>(s.iterations);
-  bool settled = false;
   // A look at every 8th point first: from a far prior most fall outside the fine gate, and the
   // fine level is not worth a full pass.
   size_t probe = 0, probe_in = 0;
   {
-    const Eigen::Vector3d o = T * sensor;
+    const Eigen::Vector3d o = *T * sensor;
     SurfaceIndex::LookupCache cache;
     for (size_t i = 0; i < fine.size(); i += 8, ++probe) {
       double r = 0;
-      if (correspond(index, T * fine[i].p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r, &cache) >= 0) ++probe_in;
+      if (correspond(index, *T * fine[i].p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r, &cache) >= 0) ++probe_in;
     }
   }
-  if (static_cast<double>(probe_in) >= s.min_inlier_ratio * static_cast<double>(probe)) {
-    Eigen::Isometry3d Tf = T;
-    size_t used = 0;
-    const bool conv = gauss_newton(index, fine, &Tf, sensor, s, s.gate_fine, s.kernel_fine, 2 * max_iter, &used,
-                                   &out->iterations, false, s.min_inlier_ratio, 0.5 * s.gate_fine);
-    const Eigen::Isometry3d D = T.inverse() * Tf;
-    const double moved = D.translation().norm() + Eigen::AngleAxisd(D.linear()).angle() * 3.0;
-    if (conv && moved < 0.5 * s.gate_fine &&
-        static_cast<double>(used) >= s.min_inlier_ratio * static_cast<double>(fine.size())) {
-      T = Tf;
-      settled = true;
-    }
-  }
-  for (int l = 0; l < levels && !settled; ++l) {
+  if (static_cast<double>(probe_in) < s.min_inlier_ratio * static_cast<double>(probe)) return false;
+  Eigen::Isometry3d Tf = *T;
+  size_t used = 0;
+  const bool conv = gauss_newton(index, fine, &Tf, sensor, s, s.gate_fine, s.kernel_fine, 2 * max_iter, &used, iterations,
+                                 false, s.min_inlier_ratio, 0.5 * s.gate_fine);
+  const Eigen::Isometry3d D = T->inverse() * Tf;
+  const double moved = D.translation().norm() + Eigen::AngleAxisd(D.linear()).angle() * 3.0;
+  if (!(conv && moved < 0.5 * s.gate_fine && static_cast<double>(used) >= s.min_inlier_ratio * static_cast<double>(fine.size())))
+    return false;
+  *T = Tf;
+  return true;
+}
+
+// Coarse to fine Geman-McClure levels. Coarse levels average every surface in their wide gates,
+// which can carry the pose to the wrong side of a bimodal problem (a wall moved 5 cm and the
+// wall facing it: both explain the scan), so they run only when settle_fine did not settle.
+void coarse_levels(const SurfaceIndex& index, const Cloud& fine, const Eigen::Vector3d& sensor,
+                   const RelocalizationSettings& s, Eigen::Isometry3d* T, size_t* iterations) {
+  const int levels = static_cast<int>(s.levels);
+  const size_t max_iter = static_cast<size_t>(s.iterations);
+  for (int l = 0; l < levels; ++l) {
     const double f = levels == 1 ? 1.0 : static_cast<double>(l) / (levels - 1);
     auto interp = [f](double a, double b) { return a * std::pow(b / a, f); };
     const double voxel = interp(s.voxel_coarse, s.voxel_fine);
@@ -914,34 +950,27 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
     const Cloud lp = l == levels - 1 ? fine : voxel_downsample(fine, voxel);
     if (lp.size() < static_cast<size_t>(s.min_points)) continue;
     size_t used = 0;
-    gauss_newton(index, lp, &T, sensor, s, gate, kernel, max_iter, &used, &out->iterations);
+    gauss_newton(index, lp, T, sensor, s, gate, kernel, max_iter, &used, iterations);
   }
-  // Raw points in range, which the fine voxels stand for (inliers count the same way).
-  out->points_used = static_cast<size_t>(std::lround(total_weight(fine)));
-  // The biweight polish decides convergence: the Geman-McClure levels only bring it into its basin.
-  out->converged = polish(index, raw, sensor, s, &T, &out->iterations);
-  check_registration(index, fine, T, s, out);
-  resolve_deviations(index, fine, raw, T_prior_rel, sensor, s, &T, out);
-  // Surfaces now known to be off the BIM are left out of one more polish: a wall moved 4 cm sits
-  // inside the biweight's 3 sigma and still tilted the lab's pose by 0.06 deg.
-  if (!out->ambiguous) {
-    std::vector<uint8_t> skip(index.planes().size(), 0);
-    bool any = false;
-    for (const auto& r : out->surfaces)
-      if (r.flagged) skip[r.local] = 1, any = true;
-    Eigen::Isometry3d P = T;
-    if (any && polish(index, raw, sensor, s, &P, &out->iterations, &skip)) {
-      T = P;
-      check_registration(index, fine, T, s, out);
-    }
-  }
-  out->T_bim_base = Eigen::Translation3d(index.origin()) * T;
-  out->has_estimate = true;
-  const Eigen::Isometry3d D = T_prior_rel.inverse() * T;
-  out->prior_translation = D.translation().norm();
-  out->prior_rotation = Eigen::AngleAxisd(D.linear()).angle();
-  out->time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
 
+// Surfaces now known to be off the BIM are left out of one more polish: a wall moved 4 cm sits
+// inside the biweight's 3 sigma and still tilted the lab's pose by 0.06 deg.
+void polish_without_flagged(const SurfaceIndex& index, const Cloud& fine, const Cloud& raw, const Eigen::Vector3d& sensor,
+                            const RelocalizationSettings& s, Eigen::Isometry3d* T, RelocalizationResult* out) {
+  std::vector<uint8_t> skip(index.planes().size(), 0);
+  bool any = false;
+  for (const auto& r : out->surfaces)
+    if (r.flagged) skip[r.local] = 1, any = true;
+  Eigen::Isometry3d P = *T;
+  if (any && polish(index, raw, sensor, s, &P, &out->iterations, &skip)) {
+    *T = P;
+    check_registration(index, fine, *T, s, out);
+  }
+}
+
+// The outcome and its reason, from the checks in the order a user should hear them.
+void judge(const RelocalizationSettings& s, RelocalizationResult* out) {
   const size_t min_points = static_cast<size_t>(s.min_points);
   char buf[256];
   if (out->points_used < min_points) {
@@ -961,9 +990,6 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   } else if (out->ambiguous) {
     out->outcome = kRelocPoorFit;
     out->reason = "as-built ambiguous: " + out->ambiguity;
-  } else if (false) {
-    out->outcome = kRelocDegenerate;
-    out->reason = "the scan does not constrain " + degeneracy_text(out->degenerate) + " (one wall or a corridor in view)";
   } else if (out->inlier_ratio < s.min_inlier_ratio) {
     out->outcome = kRelocPoorFit;
     std::snprintf(buf, sizeof buf, "inlier ratio %.2f below %.2f", out->inlier_ratio, s.min_inlier_ratio);
@@ -984,6 +1010,43 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   } else {
     out->outcome = kRelocOk;
   }
+}
+
+}  // namespace
+
+Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, const Eigen::Isometry3d& T_bim_base_prior,
+                 const RelocalizationSettings& s, RelocalizationResult* out) {
+  const auto t0 = std::chrono::steady_clock::now();
+  *out = RelocalizationResult();
+  if (index.empty()) return make_error(BIMPROJ_E_STATE, "no site map set");
+  if (s.voxel_fine > s.voxel_coarse || s.gate_fine > s.gate_coarse || s.kernel_fine > s.kernel_coarse)
+    return make_error(BIMPROJ_E_OUT_OF_RANGE, "fine voxel, gate and kernel must not exceed their coarse values");
+  if (s.gate_coarse > s.max_gate || s.surface_gate > s.max_gate)
+    return make_error(BIMPROJ_E_OUT_OF_RANGE, "gate_coarse and surface_gate must not exceed max_gate (the index's reach)");
+
+  // Work relative to the index origin (georeferenced models sit 1e5 m from zero).
+  Eigen::Isometry3d T = Eigen::Translation3d(-index.origin()) * T_bim_base_prior;
+  const Eigen::Isometry3d T_prior_rel = T;
+  const Eigen::Vector3d sensor(s.sensor_x, s.sensor_y, s.sensor_z);
+  Cloud fine = voxel_downsample_raw(points_base, n, s.min_range, s.max_range, s.voxel_fine, &out->points_in);
+  for (double v = s.voxel_fine * 1.25; fine.size() > static_cast<size_t>(s.max_points); v *= 1.25)
+    fine = voxel_downsample(fine, v);
+  const Cloud raw = strided_raw(points_base, n, s.min_range, s.max_range, std::max(static_cast<size_t>(s.polish_points), static_cast<size_t>(s.polish_share * double(n))));
+  if (!settle_fine(index, fine, sensor, s, &T, &out->iterations)) coarse_levels(index, fine, sensor, s, &T, &out->iterations);
+  // Raw points in range, which the fine voxels stand for (inliers count the same way).
+  out->points_used = static_cast<size_t>(std::lround(total_weight(fine)));
+  // The biweight polish decides convergence: the Geman-McClure levels only bring it into its basin.
+  out->converged = polish(index, raw, sensor, s, &T, &out->iterations);
+  check_registration(index, fine, T, s, out);
+  resolve_deviations(index, fine, raw, T_prior_rel, sensor, s, &T, out);
+  if (!out->ambiguous) polish_without_flagged(index, fine, raw, sensor, s, &T, out);
+  out->T_bim_base = Eigen::Translation3d(index.origin()) * T;
+  out->has_estimate = true;
+  const Eigen::Isometry3d D = T_prior_rel.inverse() * T;
+  out->prior_translation = D.translation().norm();
+  out->prior_rotation = Eigen::AngleAxisd(D.linear()).angle();
+  out->time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+  judge(s, out);
   return Error::ok();
 }
 

@@ -599,24 +599,30 @@ size_t GlRenderer::num_quads() const {
   return n;
 }
 
-Error GlRenderer::open(void* display, const Lens& lens) {
-  auto st = std::make_unique<GlState>();
-  GlState& s = *st;
+namespace {
+
+// The EGL display: the caller's (checked to be initialised) or an own surfaceless Mesa one.
+Error open_display(void* display, GlState& s) {
   if (display) {
     s.dpy = static_cast<EGLDisplay>(display);
     if (!eglQueryString(s.dpy, EGL_VERSION))
       return make_error(BIMPROJ_E_INVALID_ARGUMENT, "the EGL display passed in is not a valid, initialised display");
-  } else {
-    const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
-    if (!has_ext(client, "EGL_MESA_platform_surfaceless") || !has_ext(client, "EGL_EXT_platform_base"))
-      return make_error(BIMPROJ_E_UNSUPPORTED, "EGL has no surfaceless platform (EGL_MESA_platform_surfaceless; install libegl-mesa0)");
-    auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
-    if (!get_display) return make_error(BIMPROJ_E_UNSUPPORTED, "eglGetPlatformDisplayEXT not found");
-    s.dpy = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-    if (s.dpy == EGL_NO_DISPLAY) return egl_fail("eglGetPlatformDisplayEXT(surfaceless)");
-    EGLint major = 0, minor = 0;
-    if (!eglInitialize(s.dpy, &major, &minor)) return egl_fail("eglInitialize(surfaceless)");
+    return Error::ok();
   }
+  const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+  if (!has_ext(client, "EGL_MESA_platform_surfaceless") || !has_ext(client, "EGL_EXT_platform_base"))
+    return make_error(BIMPROJ_E_UNSUPPORTED, "EGL has no surfaceless platform (EGL_MESA_platform_surfaceless; install libegl-mesa0)");
+  auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
+  if (!get_display) return make_error(BIMPROJ_E_UNSUPPORTED, "eglGetPlatformDisplayEXT not found");
+  s.dpy = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+  if (s.dpy == EGL_NO_DISPLAY) return egl_fail("eglGetPlatformDisplayEXT(surfaceless)");
+  EGLint major = 0, minor = 0;
+  if (!eglInitialize(s.dpy, &major, &minor)) return egl_fail("eglInitialize(surfaceless)");
+  return Error::ok();
+}
+
+// A surfaceless GLES 3.0 context on s.dpy; the caller's bound EGL API is restored.
+Error create_context(GlState& s) {
   const char* exts = eglQueryString(s.dpy, EGL_EXTENSIONS);
   if (!has_ext(exts, "EGL_KHR_surfaceless_context"))
     return make_error(BIMPROJ_E_UNSUPPORTED, "EGL display lacks EGL_KHR_surfaceless_context");
@@ -635,136 +641,166 @@ Error GlRenderer::open(void* display, const Lens& lens) {
   s.ctx = eglCreateContext(s.dpy, cfg, EGL_NO_CONTEXT, ctx_attr);
   if (prev_api != EGL_OPENGL_ES_API && prev_api != EGL_NONE) eglBindAPI(prev_api);
   if (s.ctx == EGL_NO_CONTEXT) return egl_fail("eglCreateContext(GLES 3.0)");
+  return Error::ok();
+}
+
+// The item, depth and remap programs (vertex distortion chosen here) and their uniforms.
+Error setup_programs(GlState& s, const Lens& lens) {
+  s.distorted = lens.distorted();
+  s.vertex_distort = false;
+  if (s.distorted) {
+    const char* mode = std::getenv("BIMPROJ_RENDER_DISTORT");
+    const bool want_remap = mode && std::strcmp(mode, "remap") == 0;
+    if (!want_remap) s.vertex_distort = vertex_distort_radius(lens, &s.r2max);
+  }
+  const std::string prefix = std::string("#version 300 es\n") + (s.vertex_distort ? "#define DISTORT 1\n" : "") + kClipGlsl;
+  if (auto e = program(kItemVs, kItemFs, &s.prog_item, prefix.c_str())) return e;
+  if (auto e = program(kDepthVs, kDepthFs, &s.prog_depth, prefix.c_str())) return e;
+  const char* names[7] = {"u_mv", "u_K", "u_d", "u_k3", "u_r2max", "u_size", "u_depth"};
+  for (int i = 0; i < 7; ++i) {
+    s.u_item_clip[i] = glGetUniformLocation(s.prog_item, names[i]);
+    s.u_depth_clip[i] = glGetUniformLocation(s.prog_depth, names[i]);
+  }
+  if (auto e = program(kRemapVs, kRemapFs, &s.prog_remap)) return e;
+  s.u_item_mvp = glGetUniformLocation(s.prog_item, "u_mvp");
+  s.u_item_eye = glGetUniformLocation(s.prog_item, "u_eye");
+  s.u_item_lift = glGetUniformLocation(s.prog_item, "u_lift");
+  s.u_item_half_vp = glGetUniformLocation(s.prog_item, "u_half_viewport");
+  s.u_item_min_px = glGetUniformLocation(s.prog_item, "u_min_half_px");
+  s.u_item_value = glGetUniformLocation(s.prog_item, "u_value");
+  s.u_item_background = glGetUniformLocation(s.prog_item, "u_background");
+  s.u_depth_mvp = glGetUniformLocation(s.prog_depth, "u_mvp");
+  s.u_remap_img = glGetUniformLocation(s.prog_remap, "u_img");
+  return Error::ok();
+}
+
+// The ideal image's size and intrinsics: the remap's when it warps, else the lens's own.
+Error ideal_image(GlState& s, const Lens& lens, int max_size, Remap* rm) {
+  if (s.distorted && !s.vertex_distort) {
+    if (auto e = compute_remap(lens, std::min(max_size, 8192), rm)) return e;
+  } else {
+    rm->width = lens.width;
+    rm->height = lens.height;
+    rm->fx = lens.fx;
+    rm->fy = lens.fy;
+    rm->cx = lens.cx;
+    rm->cy = lens.cy;
+  }
+  s.rw = rm->width;
+  s.rh = rm->height;
+  s.rfx = rm->fx;
+  s.rfy = rm->fy;
+  s.rcx = rm->cx;
+  s.rcy = rm->cy;
+  return Error::ok();
+}
+
+// The ideal image's framebuffer: R8 texture (the warp pass samples it) + depth24.
+Error setup_ideal_target(GlState& s) {
+  glGenTextures(1, &s.tex_ideal);
+  glBindTexture(GL_TEXTURE_2D, s.tex_ideal);
+  glTexStorage2D(GL_TEXTURE_2D, 1, GL_R8, s.rw, s.rh);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
+  glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
+  glGenRenderbuffers(1, &s.rb_depth);
+  glBindRenderbuffer(GL_RENDERBUFFER, s.rb_depth);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, s.rw, s.rh);
+  glGenFramebuffers(1, &s.fbo_ideal);
+  glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_ideal);
+  glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, s.tex_ideal, 0);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, s.rb_depth);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    return make_error(BIMPROJ_E_UNSUPPORTED, "ideal-image framebuffer (R8 + depth24) incomplete");
+  return Error::ok();
+}
+
+// The remap pass (distorted lens without vertex distortion): the warp mesh and the output
+// framebuffer at the lens's size.
+Error setup_warp(GlState& s, const Lens& lens, const Remap& rm) {
+  glGenVertexArrays(1, &s.vao_warp);
+  glGenBuffers(1, &s.vbo_warp);
+  glGenBuffers(1, &s.ibo_warp);
+  glBindVertexArray(s.vao_warp);
+  glBindBuffer(GL_ARRAY_BUFFER, s.vbo_warp);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(rm.nodes.size() * sizeof(float)), rm.nodes.data(), GL_STATIC_DRAW);
+  glEnableVertexAttribArray(0);
+  glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 4 * sizeof(float), reinterpret_cast<void*>(0));
+  glEnableVertexAttribArray(1);
+  glVertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, 4 * sizeof(float), reinterpret_cast<void*>(2 * sizeof(float)));
+  glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, s.ibo_warp);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(rm.triangles.size() * sizeof(uint32_t)),
+               rm.triangles.data(), GL_STATIC_DRAW);
+  s.warp_indices = static_cast<GLsizei>(rm.triangles.size());
+  s.cells_u = rm.cells_u;
+  s.cells_v = rm.cells_v;
+  s.step = rm.step;
+  s.cell_valid = rm.cell_valid;
+  glBindVertexArray(0);
+  glGenRenderbuffers(1, &s.rb_out);
+  glBindRenderbuffer(GL_RENDERBUFFER, s.rb_out);
+  glRenderbufferStorage(GL_RENDERBUFFER, GL_R8, lens.width, lens.height);
+  glGenFramebuffers(1, &s.fbo_out);
+  glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_out);
+  glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, s.rb_out);
+  if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
+    return make_error(BIMPROJ_E_UNSUPPORTED, "output framebuffer (R8) incomplete");
+  return Error::ok();
+}
+
+// Everything GL needs once the context is current: version and size checks, programs, render
+// targets and the vertex arrays that upload() and render() fill.
+Error setup_gl(GlState& s, const Lens& lens, std::string* renderer_name) {
+  const char* ver = reinterpret_cast<const char*>(glGetString(GL_VERSION));
+  if (!ver || std::strncmp(ver, "OpenGL ES 3", 11) != 0)
+    return make_error(BIMPROJ_E_UNSUPPORTED, std::string("need OpenGL ES 3, got ") + (ver ? ver : "nothing"));
+  const char* rn = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
+  *renderer_name = rn ? rn : "";
+  GLint max_tex = 0, max_rb = 0;
+  glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_tex);
+  glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
+  const int max_size = std::min(max_tex, max_rb);
+  if (lens.width > max_size || lens.height > max_size)
+    return make_error(BIMPROJ_E_UNSUPPORTED, "image larger than the GL limit " + std::to_string(max_size));
+  if (auto e = setup_programs(s, lens)) return e;
+  Remap rm;
+  if (auto e = ideal_image(s, lens, max_size, &rm)) return e;
+  if (auto e = setup_ideal_target(s)) return e;
+  if (s.distorted && !s.vertex_distort)
+    if (auto e = setup_warp(s, lens, rm)) return e;
+  glGenVertexArrays(1, &s.vao_item);
+  glGenVertexArrays(1, &s.vao_mesh);
+  glGenBuffers(1, &s.vbo_item);
+  glGenBuffers(1, &s.vbo_mesh);
+  glGenBuffers(1, &s.ibo_mesh);
+  if (s.vertex_distort) {
+    glGenVertexArrays(1, &s.vao_clip);
+    glGenBuffers(1, &s.vbo_clip);
+    glBindVertexArray(s.vao_clip);
+    glBindBuffer(GL_ARRAY_BUFFER, s.vbo_clip);
+    glEnableVertexAttribArray(0);
+    glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), reinterpret_cast<void*>(0));
+    glBindVertexArray(0);
+  }
+  glBindFramebuffer(GL_FRAMEBUFFER, 0);
+  return gl_check("renderer setup");
+}
+
+}  // namespace
+
+Error GlRenderer::open(void* display, const Lens& lens) {
+  auto st = std::make_unique<GlState>();
+  GlState& s = *st;
+  if (auto e = open_display(display, s)) return e;
+  if (auto e = create_context(s)) return e;
   lens_ = lens;
   // From here gl_ owns the context; a failure below releases it.
   gl_ = std::move(st);
   Error err;
   {
     Current cur(s);
-    if (!cur.ok()) {
-      err = egl_fail("eglMakeCurrent(surfaceless)");
-    } else {
-      err = [&]() -> Error {
-        const char* ver = reinterpret_cast<const char*>(glGetString(GL_VERSION));
-        if (!ver || std::strncmp(ver, "OpenGL ES 3", 11) != 0)
-          return make_error(BIMPROJ_E_UNSUPPORTED, std::string("need OpenGL ES 3, got ") + (ver ? ver : "nothing"));
-        const char* rn = reinterpret_cast<const char*>(glGetString(GL_RENDERER));
-        gl_renderer_ = rn ? rn : "";
-        GLint max_tex = 0, max_rb = 0;
-        glGetIntegerv(GL_MAX_TEXTURE_SIZE, &max_tex);
-        glGetIntegerv(GL_MAX_RENDERBUFFER_SIZE, &max_rb);
-        const int max_size = std::min(max_tex, max_rb);
-        if (lens.width > max_size || lens.height > max_size)
-          return make_error(BIMPROJ_E_UNSUPPORTED, "image larger than the GL limit " + std::to_string(max_size));
-        s.distorted = lens.distorted();
-        s.vertex_distort = false;
-        if (s.distorted) {
-          const char* mode = std::getenv("BIMPROJ_RENDER_DISTORT");
-          const bool want_remap = mode && std::strcmp(mode, "remap") == 0;
-          if (!want_remap) s.vertex_distort = vertex_distort_radius(lens, &s.r2max);
-        }
-        const std::string prefix =
-            std::string("#version 300 es\n") + (s.vertex_distort ? "#define DISTORT 1\n" : "") + kClipGlsl;
-        if (auto e = program(kItemVs, kItemFs, &s.prog_item, prefix.c_str())) return e;
-        if (auto e = program(kDepthVs, kDepthFs, &s.prog_depth, prefix.c_str())) return e;
-        const char* names[7] = {"u_mv", "u_K", "u_d", "u_k3", "u_r2max", "u_size", "u_depth"};
-        for (int i = 0; i < 7; ++i) {
-          s.u_item_clip[i] = glGetUniformLocation(s.prog_item, names[i]);
-          s.u_depth_clip[i] = glGetUniformLocation(s.prog_depth, names[i]);
-        }
-        if (auto e = program(kRemapVs, kRemapFs, &s.prog_remap)) return e;
-        s.u_item_mvp = glGetUniformLocation(s.prog_item, "u_mvp");
-        s.u_item_eye = glGetUniformLocation(s.prog_item, "u_eye");
-        s.u_item_lift = glGetUniformLocation(s.prog_item, "u_lift");
-        s.u_item_half_vp = glGetUniformLocation(s.prog_item, "u_half_viewport");
-        s.u_item_min_px = glGetUniformLocation(s.prog_item, "u_min_half_px");
-        s.u_item_value = glGetUniformLocation(s.prog_item, "u_value");
-        s.u_item_background = glGetUniformLocation(s.prog_item, "u_background");
-        s.u_depth_mvp = glGetUniformLocation(s.prog_depth, "u_mvp");
-        s.u_remap_img = glGetUniformLocation(s.prog_remap, "u_img");
-
-        Remap rm;
-        if (s.distorted && !s.vertex_distort) {
-          if (auto e = compute_remap(lens, std::min(max_size, 8192), &rm)) return e;
-        } else {
-          rm.width = lens.width;
-          rm.height = lens.height;
-          rm.fx = lens.fx;
-          rm.fy = lens.fy;
-          rm.cx = lens.cx;
-          rm.cy = lens.cy;
-        }
-        s.rw = rm.width;
-        s.rh = rm.height;
-        s.rfx = rm.fx;
-        s.rfy = rm.fy;
-        s.rcx = rm.cx;
-        s.rcy = rm.cy;
-
-        glGenTextures(1, &s.tex_ideal);
-        glBindTexture(GL_TEXTURE_2D, s.tex_ideal);
-        glTexStorage2D(GL_TEXTURE_2D, 1, GL_R8, s.rw, s.rh);
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MIN_FILTER, GL_LINEAR);
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_MAG_FILTER, GL_LINEAR);
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_S, GL_CLAMP_TO_EDGE);
-        glTexParameteri(GL_TEXTURE_2D, GL_TEXTURE_WRAP_T, GL_CLAMP_TO_EDGE);
-        glGenRenderbuffers(1, &s.rb_depth);
-        glBindRenderbuffer(GL_RENDERBUFFER, s.rb_depth);
-        glRenderbufferStorage(GL_RENDERBUFFER, GL_DEPTH_COMPONENT24, s.rw, s.rh);
-        glGenFramebuffers(1, &s.fbo_ideal);
-        glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_ideal);
-        glFramebufferTexture2D(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_TEXTURE_2D, s.tex_ideal, 0);
-        glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_DEPTH_ATTACHMENT, GL_RENDERBUFFER, s.rb_depth);
-        if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-          return make_error(BIMPROJ_E_UNSUPPORTED, "ideal-image framebuffer (R8 + depth24) incomplete");
-        if (s.distorted && !s.vertex_distort) {
-          glGenVertexArrays(1, &s.vao_warp);
-          glGenBuffers(1, &s.vbo_warp);
-          glGenBuffers(1, &s.ibo_warp);
-          glBindVertexArray(s.vao_warp);
-          glBindBuffer(GL_ARRAY_BUFFER, s.vbo_warp);
-          glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(rm.nodes.size() * sizeof(float)), rm.nodes.data(),
-                       GL_STATIC_DRAW);
-          glEnableVertexAttribArray(0);
-          glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 4 * sizeof(float), reinterpret_cast<void*>(0));
-          glEnableVertexAttribArray(1);
-          glVertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, 4 * sizeof(float), reinterpret_cast<void*>(2 * sizeof(float)));
-          glBindBuffer(GL_ELEMENT_ARRAY_BUFFER, s.ibo_warp);
-          glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(rm.triangles.size() * sizeof(uint32_t)),
-                       rm.triangles.data(), GL_STATIC_DRAW);
-          s.warp_indices = static_cast<GLsizei>(rm.triangles.size());
-          s.cells_u = rm.cells_u;
-          s.cells_v = rm.cells_v;
-          s.step = rm.step;
-          s.cell_valid = rm.cell_valid;
-          glBindVertexArray(0);
-          glGenRenderbuffers(1, &s.rb_out);
-          glBindRenderbuffer(GL_RENDERBUFFER, s.rb_out);
-          glRenderbufferStorage(GL_RENDERBUFFER, GL_R8, lens.width, lens.height);
-          glGenFramebuffers(1, &s.fbo_out);
-          glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_out);
-          glFramebufferRenderbuffer(GL_FRAMEBUFFER, GL_COLOR_ATTACHMENT0, GL_RENDERBUFFER, s.rb_out);
-          if (glCheckFramebufferStatus(GL_FRAMEBUFFER) != GL_FRAMEBUFFER_COMPLETE)
-            return make_error(BIMPROJ_E_UNSUPPORTED, "output framebuffer (R8) incomplete");
-        }
-        glGenVertexArrays(1, &s.vao_item);
-        glGenVertexArrays(1, &s.vao_mesh);
-        glGenBuffers(1, &s.vbo_item);
-        glGenBuffers(1, &s.vbo_mesh);
-        glGenBuffers(1, &s.ibo_mesh);
-        if (s.vertex_distort) {
-          glGenVertexArrays(1, &s.vao_clip);
-          glGenBuffers(1, &s.vbo_clip);
-          glBindVertexArray(s.vao_clip);
-          glBindBuffer(GL_ARRAY_BUFFER, s.vbo_clip);
-          glEnableVertexAttribArray(0);
-          glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, 3 * sizeof(float), reinterpret_cast<void*>(0));
-          glBindVertexArray(0);
-        }
-        glBindFramebuffer(GL_FRAMEBUFFER, 0);
-        return gl_check("renderer setup");
-      }();
-    }
+    err = cur.ok() ? setup_gl(s, lens, &gl_renderer_) : egl_fail("eglMakeCurrent(surfaceless)");
   }
   if (err) {
     release(gl_);
@@ -848,6 +884,117 @@ Error GlRenderer::upload() {
   return gl_check("uploading geometry");
 }
 
+namespace {
+
+// Occluder: depth only, pushed slightly back so marks lying on the very surface win.
+void draw_occluder(GlState& s, const GlRenderer& r, const Lens& lens, const Eigen::Matrix4f& mvp, const Eigen::Matrix4f& mv,
+                   const Eigen::Isometry3d& T_proj_local) {
+  glUseProgram(s.prog_depth);
+  glUniformMatrix4fv(s.u_depth_mvp, 1, GL_FALSE, mvp.data());
+  set_clip_uniforms(s, s.u_depth_clip, lens, mv);
+  glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
+  glDepthFunc(GL_LESS);
+  glEnable(GL_POLYGON_OFFSET_FILL);
+  glPolygonOffset(1.0f, 4.0f);
+  glBindVertexArray(s.vao_mesh);
+  // Depth matters only where marks are: the occluder is drawn once per visible item, scissored
+  // to the item's screen rectangle (a full-frame depth pass was the largest cost of a frame).
+  item_rects(s, r, T_proj_local, &s.rects);
+  if (!s.rects.empty()) glEnable(GL_SCISSOR_TEST);
+  if (s.vertex_distort) {
+    // The occluder's depth matters only inside the item rectangles: each mesh triangle is
+    // clipped to each rectangle's frustum (its undistorted bounds) on the CPU and cut into
+    // sub-triangles of <= kMeshPiecePx ideal pixels, so that per-vertex distortion bends it
+    // like the marks; drawn in the projector frame (u_mv = identity).
+    occluder_pieces(s, lens, T_proj_local);
+    const Eigen::Matrix4f id = Eigen::Matrix4f::Identity();
+    set_clip_uniforms(s, s.u_depth_clip, lens, id);
+    glBindVertexArray(s.vao_clip);
+    glBindBuffer(GL_ARRAY_BUFFER, s.vbo_clip);
+    glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(s.clip_soup.size() * sizeof(float)), s.clip_soup.data(),
+                 GL_STREAM_DRAW);
+    for (size_t i = 0; i < s.rects.size(); ++i) {
+      const auto& rc = s.rects[i];
+      if (s.clip_ranges[i][1] == 0) continue;
+      glScissor(rc[0], rc[1], rc[2], rc[3]);
+      glDrawArrays(GL_TRIANGLES, s.clip_ranges[i][0], s.clip_ranges[i][1]);
+    }
+  } else {
+    for (const auto& rc : s.rects) {
+      glScissor(rc[0], rc[1], rc[2], rc[3]);
+      glDrawElements(GL_TRIANGLES, s.mesh_indices, GL_UNSIGNED_INT, nullptr);
+    }
+  }
+  glDisable(GL_SCISSOR_TEST);
+  glDisable(GL_POLYGON_OFFSET_FILL);
+  glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
+}
+
+// The marks of the visible items, blended so the strongest coverage wins.
+void draw_items(GlState& s, const GlRenderer& r, const Lens& lens, const Eigen::Matrix4f& mvp, const Eigen::Matrix4f& mv,
+                const Eigen::Vector3f& eye) {
+  glUseProgram(s.prog_item);
+  glUniformMatrix4fv(s.u_item_mvp, 1, GL_FALSE, mvp.data());
+  set_clip_uniforms(s, s.u_item_clip, lens, mv);
+  glUniform3f(s.u_item_eye, eye.x(), eye.y(), eye.z());
+  glUniform1f(s.u_item_lift, static_cast<float>(r.lift));
+  glUniform2f(s.u_item_half_vp, 0.5f * s.rw, 0.5f * s.rh);
+  glUniform1f(s.u_item_min_px, static_cast<float>(0.5 * r.min_line_px));
+  glUniform1f(s.u_item_value, r.foreground / 255.0f);
+  glUniform1f(s.u_item_background, r.background / 255.0f);
+  glDepthMask(GL_FALSE);  // marks do not hide each other
+  glEnable(GL_BLEND);
+  glBlendEquation(r.foreground >= r.background ? GL_MAX : GL_MIN);  // the strongest coverage wins
+  glDepthFunc(GL_LEQUAL);
+  glBindVertexArray(s.vao_item);
+  // Consecutive visible items are one draw call.
+  GLint first = 0;
+  GLsizei count = 0;
+  for (const auto& rg : s.ranges) {
+    auto it = r.items.find(rg.item);
+    const bool vis = it != r.items.end() && it->second.visible;
+    if (vis && count > 0 && first + count == rg.first) {
+      count += rg.count;
+      continue;
+    }
+    if (count > 0) glDrawArrays(GL_TRIANGLES, first, count);
+    first = rg.first;
+    count = vis ? rg.count : 0;
+  }
+  if (count > 0) glDrawArrays(GL_TRIANGLES, first, count);
+  glDisable(GL_BLEND);
+  glBlendEquation(GL_FUNC_ADD);
+  glDepthMask(GL_TRUE);
+  glDisable(GL_DEPTH_TEST);
+  glBindVertexArray(0);
+}
+
+// The remap pass: the ideal image warped through the lens into the output framebuffer.
+void warp_pass(GlState& s, const Lens& lens, uint8_t background, const Eigen::Isometry3d& T_proj_local) {
+  glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_out);
+  glViewport(0, 0, lens.width, lens.height);
+  // Cells without a valid ray are not drawn: they keep the background.
+  glClearColor(background / 255.0f, 0, 0, 1);
+  glClear(GL_COLOR_BUFFER_BIT);
+  glUseProgram(s.prog_remap);
+  glActiveTexture(GL_TEXTURE0);
+  glBindTexture(GL_TEXTURE_2D, s.tex_ideal);
+  glUniform1i(s.u_remap_img, 0);
+  // Start pass 1 now (llvmpipe defers work to the flush): its rasteriser threads run while
+  // this thread finds the cells to warp.
+  glFlush();
+  used_cells(s, lens, T_proj_local, &s.cell_indices);
+  glBindVertexArray(s.vao_warp);
+  glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(s.cell_indices.size() * sizeof(uint32_t)),
+               s.cell_indices.data(), GL_STREAM_DRAW);
+  if (!s.cell_indices.empty())
+    glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(s.cell_indices.size()), GL_UNSIGNED_INT, nullptr);
+  glBindVertexArray(0);
+  glActiveTexture(GL_TEXTURE0);
+}
+
+}  // namespace
+
 Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
   if (!gl_) return make_error(BIMPROJ_E_STATE, "renderer not open");
   GlState& s = *gl_;
@@ -873,105 +1020,9 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
   glClearDepthf(1.0f);
   glClear(GL_COLOR_BUFFER_BIT | GL_DEPTH_BUFFER_BIT);
   glEnable(GL_DEPTH_TEST);
-  if (s.mesh_indices > 0) {
-    // Occluder: depth only, pushed slightly back so marks lying on the very surface win.
-    glUseProgram(s.prog_depth);
-    glUniformMatrix4fv(s.u_depth_mvp, 1, GL_FALSE, mvp.data());
-    set_clip_uniforms(s, s.u_depth_clip, lens_, mv);
-    glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
-    glDepthFunc(GL_LESS);
-    glEnable(GL_POLYGON_OFFSET_FILL);
-    glPolygonOffset(1.0f, 4.0f);
-    glBindVertexArray(s.vao_mesh);
-    // Depth matters only where marks are: the occluder is drawn once per visible item, scissored
-    // to the item's screen rectangle (a full-frame depth pass was the largest cost of a frame).
-    item_rects(s, *this, T_proj_local, &s.rects);
-    if (!s.rects.empty()) glEnable(GL_SCISSOR_TEST);
-    if (s.vertex_distort) {
-      // The occluder's depth matters only inside the item rectangles: each mesh triangle is
-      // clipped to each rectangle's frustum (its undistorted bounds) on the CPU and cut into
-      // sub-triangles of <= kMeshPiecePx ideal pixels, so that per-vertex distortion bends it
-      // like the marks; drawn in the projector frame (u_mv = identity).
-      occluder_pieces(s, lens_, T_proj_local);
-      const Eigen::Matrix4f id = Eigen::Matrix4f::Identity();
-      set_clip_uniforms(s, s.u_depth_clip, lens_, id);
-      glBindVertexArray(s.vao_clip);
-      glBindBuffer(GL_ARRAY_BUFFER, s.vbo_clip);
-      glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(s.clip_soup.size() * sizeof(float)), s.clip_soup.data(),
-                   GL_STREAM_DRAW);
-      for (size_t i = 0; i < s.rects.size(); ++i) {
-        const auto& rc = s.rects[i];
-        if (s.clip_ranges[i][1] == 0) continue;
-        glScissor(rc[0], rc[1], rc[2], rc[3]);
-        glDrawArrays(GL_TRIANGLES, s.clip_ranges[i][0], s.clip_ranges[i][1]);
-      }
-    } else {
-      for (const auto& rc : s.rects) {
-        glScissor(rc[0], rc[1], rc[2], rc[3]);
-        glDrawElements(GL_TRIANGLES, s.mesh_indices, GL_UNSIGNED_INT, nullptr);
-      }
-    }
-    glDisable(GL_SCISSOR_TEST);
-    glDisable(GL_POLYGON_OFFSET_FILL);
-    glColorMask(GL_TRUE, GL_TRUE, GL_TRUE, GL_TRUE);
-  }
-  glUseProgram(s.prog_item);
-  glUniformMatrix4fv(s.u_item_mvp, 1, GL_FALSE, mvp.data());
-  set_clip_uniforms(s, s.u_item_clip, lens_, mv);
-  glUniform3f(s.u_item_eye, eye.x(), eye.y(), eye.z());
-  glUniform1f(s.u_item_lift, static_cast<float>(lift));
-  glUniform2f(s.u_item_half_vp, 0.5f * s.rw, 0.5f * s.rh);
-  glUniform1f(s.u_item_min_px, static_cast<float>(0.5 * min_line_px));
-  glUniform1f(s.u_item_value, foreground / 255.0f);
-  glUniform1f(s.u_item_background, background / 255.0f);
-  glDepthMask(GL_FALSE);  // marks do not hide each other
-  glEnable(GL_BLEND);
-  glBlendEquation(foreground >= background ? GL_MAX : GL_MIN);  // the strongest coverage wins
-  glDepthFunc(GL_LEQUAL);
-  glBindVertexArray(s.vao_item);
-  // Consecutive visible items are one draw call.
-  GLint first = 0;
-  GLsizei count = 0;
-  for (const auto& r : s.ranges) {
-    auto it = items.find(r.item);
-    const bool vis = it != items.end() && it->second.visible;
-    if (vis && count > 0 && first + count == r.first) {
-      count += r.count;
-      continue;
-    }
-    if (count > 0) glDrawArrays(GL_TRIANGLES, first, count);
-    first = r.first;
-    count = vis ? r.count : 0;
-  }
-  if (count > 0) glDrawArrays(GL_TRIANGLES, first, count);
-  glDisable(GL_BLEND);
-  glBlendEquation(GL_FUNC_ADD);
-  glDepthMask(GL_TRUE);
-  glDisable(GL_DEPTH_TEST);
-  glBindVertexArray(0);
-
-  if (s.distorted && !s.vertex_distort) {
-    glBindFramebuffer(GL_FRAMEBUFFER, s.fbo_out);
-    glViewport(0, 0, lens_.width, lens_.height);
-    // Cells without a valid ray are not drawn: they keep the background.
-    glClearColor(background / 255.0f, 0, 0, 1);
-    glClear(GL_COLOR_BUFFER_BIT);
-    glUseProgram(s.prog_remap);
-    glActiveTexture(GL_TEXTURE0);
-    glBindTexture(GL_TEXTURE_2D, s.tex_ideal);
-    glUniform1i(s.u_remap_img, 0);
-    // Start pass 1 now (llvmpipe defers work to the flush): its rasteriser threads run while
-    // this thread finds the cells to warp.
-    glFlush();
-    used_cells(s, lens_, T_proj_local, &s.cell_indices);
-    glBindVertexArray(s.vao_warp);
-    glBufferData(GL_ELEMENT_ARRAY_BUFFER, static_cast<GLsizeiptr>(s.cell_indices.size() * sizeof(uint32_t)),
-                 s.cell_indices.data(), GL_STREAM_DRAW);
-    if (!s.cell_indices.empty())
-      glDrawElements(GL_TRIANGLES, static_cast<GLsizei>(s.cell_indices.size()), GL_UNSIGNED_INT, nullptr);
-    glBindVertexArray(0);
-    glActiveTexture(GL_TEXTURE0);
-  }
+  if (s.mesh_indices > 0) draw_occluder(s, *this, lens_, mvp, mv, T_proj_local);
+  draw_items(s, *this, lens_, mvp, mv, eye);
+  if (s.distorted && !s.vertex_distort) warp_pass(s, lens_, background, T_proj_local);
   glBindFramebuffer(GL_FRAMEBUFFER, 0);
   if (auto e = gl_check("render")) return e;
   has_frame_ = true;
