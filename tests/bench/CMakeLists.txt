@@ -6,9 +6,9 @@
 # Planning: contact search over 1,000 elements (vs brute force) and the lab goal search.
 add_executable(bench_planning bench_planning.cpp)
 target_link_libraries(bench_planning PRIVATE bimproj_core_internal)
-# Perception: plane segmentation (peer: PCL's plain SACSegmentation loop, PCL linked here
+# Perception: plane segmentation (peers: PCL's plain SACSegmentation loop and its RegionGrowing, PCL linked here
 # only) and BIM-SLAM alignment (peer: the same pair RANSAC on infinite planes).
-find_package(PCL 1.10 QUIET COMPONENTS common segmentation filters)
+find_package(PCL 1.10 QUIET COMPONENTS common segmentation filters features search kdtree)
 if(PCL_FOUND)
   add_executable(bench_plane_segmentation bench_plane_segmentation.cpp bench_plane_pcl.cpp)
   target_include_directories(bench_plane_segmentation PRIVATE ${PCL_INCLUDE_DIRS})

@@ -45,3 +45,44 @@ std::vector<PclPlane> pcl_sac_loop(const std::vector<float>& xyz, double thresho
   }
   return out;
 }
+
+// PCL's region growing (the strongest PCL peer: it separates coplanar surfaces of different
+// rooms, as ours does): normals from pcl::NormalEstimation over the k nearest neighbours,
+// pcl::RegionGrowing with our normal-angle and curvature thresholds and smallest plane, then one
+// least-squares plane per region (pcl::computePointNormal, the PCA fit PCL itself uses).
+#include <pcl/features/normal_3d.h>
+#include <pcl/search/kdtree.h>
+#include <pcl/segmentation/region_growing.h>
+
+std::vector<PclPlane> pcl_region_growing(const std::vector<float>& xyz, int k_normals, int k_growing, double angle_rad,
+                                         double curvature, size_t min_inliers) {
+  pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
+  cloud->resize(xyz.size() / 3);
+  for (size_t i = 0; i < cloud->size(); ++i) (*cloud)[i] = pcl::PointXYZ(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);
+  pcl::search::Search<pcl::PointXYZ>::Ptr tree(new pcl::search::KdTree<pcl::PointXYZ>);
+  pcl::PointCloud<pcl::Normal>::Ptr normals(new pcl::PointCloud<pcl::Normal>);
+  pcl::NormalEstimation<pcl::PointXYZ, pcl::Normal> ne;
+  ne.setSearchMethod(tree);
+  ne.setInputCloud(cloud);
+  ne.setKSearch(k_normals);
+  ne.compute(*normals);
+  pcl::RegionGrowing<pcl::PointXYZ, pcl::Normal> rg;
+  rg.setMinClusterSize(static_cast<pcl::uindex_t>(min_inliers));
+  rg.setMaxClusterSize(static_cast<pcl::uindex_t>(cloud->size()));
+  rg.setSearchMethod(tree);
+  rg.setNumberOfNeighbours(k_growing);
+  rg.setInputCloud(cloud);
+  rg.setInputNormals(normals);
+  rg.setSmoothnessThreshold(static_cast<float>(angle_rad));
+  rg.setCurvatureThreshold(static_cast<float>(curvature));
+  std::vector<pcl::PointIndices> clusters;
+  rg.extract(clusters);
+  std::vector<PclPlane> out;
+  for (const auto& c : clusters) {
+    Eigen::Vector4f plane;
+    float curv = 0;
+    if (!pcl::computePointNormal(*cloud, c.indices, plane, curv)) continue;
+    out.push_back({{plane[0], plane[1], plane[2]}, plane[3], c.indices.size()});
+  }
+  return out;
+}

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // Plane segmentation of a 1M-point map (3 x 3 rooms, sigma = 2 cm): ours against PCL's plain
-// SACSegmentation loop, same cloud, same run, one core. Prints one JSON object.
+// SACSegmentation loop and PCL's RegionGrowing (normals, growing, one plane fit per region), same
+// cloud, same run, one core. Prints one JSON object.
 // `--write-cloud PATH` writes the same cloud and its ground truth instead (for the Open3D peer
 // in bench_plane_open3d.py, which has no C++ package on Debian 12).
 #include <cmath>
@@ -19,12 +20,16 @@ struct PclPlane {
 };
 std::vector<PclPlane> pcl_sac_loop(const std::vector<float>& xyz, double threshold, int max_iterations, size_t min_inliers,
                                    size_t max_planes, double stop_fraction);
+std::vector<PclPlane> pcl_region_growing(const std::vector<float>& xyz, int k_normals, int k_growing, double angle_rad,
+                                         double curvature, size_t min_inliers);
 
 namespace {
 
 struct Acc {
   int recovered = 0;  // GT surfaces with a plane within 2 cm / 2 degrees
   double dist_sum = 0, ang_sum = 0;
+  int matched = 0;  // planes within 2 degrees and 2 cm (at its centroid) of some GT surface
+  size_t planes = 0;
 };
 
 // For each ground-truth surface: the plane (n, d with n.p = d) nearest to it among those
@@ -50,7 +55,33 @@ Acc accuracy(const bimproj::SiteMap& site, const Planes& planes) {
       a.ang_sum += ba;
     }
   }
+  // Precision: a plane that explains no GT surface is a false detection.
+  for (const auto& [n, d] : planes) {
+    ++a.planes;
+    for (const auto& s : site.surfaces()) {
+      Eigen::Vector3d c = Eigen::Vector3d::Zero();
+      for (size_t k = 0; k < s.polygon.ring_end(0); ++k) c += s.polygon.vertices[k];
+      c /= double(s.polygon.ring_end(0));
+      c -= Eigen::Vector3d(2000, 3000, 0);
+      if (std::abs(n.dot(s.plane.normal)) >= std::cos(2.0 * M_PI / 180) && std::abs(n.dot(c) - d) <= 0.02) {
+        ++a.matched;
+        break;
+      }
+    }
+  }
   return a;
+}
+
+// One method's JSON fields: timing and quality against the ground truth.
+std::string method_json(const std::vector<double>& t, const Acc& a, size_t gt) {
+  char buf[400];
+  std::snprintf(buf, sizeof buf,
+                "\"median_s\": %.4f, \"runs\": %zu, \"planes\": %zu, \"recovered\": %d, \"recall\": %.3f, "
+                "\"precision\": %.3f, \"mean_offset_error_m\": %.5f, \"mean_normal_error_deg\": %.4f",
+                benchsynth::median(t), t.size(), a.planes, a.recovered, double(a.recovered) / gt,
+                a.planes ? double(a.matched) / a.planes : 0.0, a.recovered ? a.dist_sum / a.recovered : 0.0,
+                a.recovered ? a.ang_sum / a.recovered * 180 / M_PI : 0.0);
+  return buf;
 }
 
 // Layout (little endian): "BPCLOUD1", u64 points, u64 surfaces, f64 distance_threshold,
@@ -123,19 +154,37 @@ int main(int argc, char** argv) {
   std::vector<std::pair<Eigen::Vector3d, double>> pcl_nd;
   for (const auto& p : pp) pcl_nd.push_back({Eigen::Vector3d(p.n[0], p.n[1], p.n[2]), -p.d});
   const Acc pcl_acc = accuracy(site, pcl_nd);
+
+  // Region growing with our thresholds: smoothness = our normal angle, curvature = our
+  // max_curvature, smallest region = our min_inliers. k = 30 neighbours for the normals (at
+  // ~3 cm spacing a ~10 cm patch, our normal-field voxel) and for the growing.
+  const int k_normals = 30, k_growing = 30;
+  std::vector<double> rg_t;
+  std::vector<PclPlane> rp;
+  for (int r = 0; r < (ours_only ? 0 : 2); ++r) {
+    auto t0 = std::chrono::steady_clock::now();
+    rp = pcl_region_growing(pts, k_normals, k_growing, s.normal_angle, s.max_curvature, static_cast<size_t>(s.min_inliers));
+    rg_t.push_back(benchsynth::seconds_since(t0));
+  }
+  std::vector<std::pair<Eigen::Vector3d, double>> rg_nd;
+  for (const auto& p : rp) rg_nd.push_back({Eigen::Vector3d(p.n[0], p.n[1], p.n[2]), -p.d});
+  const Acc rg_acc = accuracy(site, rg_nd);
+
   const size_t gt = site.surfaces().size();
+  const double ours_med = std::max(benchsynth::median(ours_t), 1e-9);
   std::printf(
       "{\"points\": %zu, \"ground_truth_surfaces\": %zu, \"noise_sigma_m\": 0.02, \"target_s\": 0.5,\n"
-      " \"bimproj\": {\"median_s\": %.4f, \"runs\": %zu, \"planes\": %zu, \"recovered\": %d, \"recall\": %.3f, "
-      "\"mean_offset_error_m\": %.5f, \"mean_normal_error_deg\": %.4f},\n"
-      " \"pcl_sac_loop\": {\"median_s\": %.4f, \"runs\": %zu, \"planes\": %zu, \"recovered\": %d, \"recall\": %.3f, "
-      "\"mean_offset_error_m\": %.5f, \"mean_normal_error_deg\": %.4f, \"max_iterations\": 200, \"note\": "
-      "\"plain loop: coplanar surfaces of different rooms come out as one plane\"}}\n",
-      n, gt, benchsynth::median(ours_t), ours_t.size(), planes.size(), ours_acc.recovered, double(ours_acc.recovered) / gt,
-      ours_acc.recovered ? ours_acc.dist_sum / ours_acc.recovered : 0.0,
-      ours_acc.recovered ? ours_acc.ang_sum / ours_acc.recovered * 180 / M_PI : 0.0, benchsynth::median(pcl_t), pcl_t.size(),
-      pp.size(), pcl_acc.recovered, double(pcl_acc.recovered) / gt,
-      pcl_acc.recovered ? pcl_acc.dist_sum / pcl_acc.recovered : 0.0,
-      pcl_acc.recovered ? pcl_acc.ang_sum / pcl_acc.recovered * 180 / M_PI : 0.0);
+      " \"quality_note\": \"recall: share of GT surfaces with a plane within 2 deg and 2 cm at the surface centroid; "
+      "precision: share of planes within 2 deg and 2 cm of some GT surface\",\n"
+      " \"bimproj\": {%s},\n"
+      " \"pcl_sac_loop\": {%s, \"max_iterations\": 200, \"note\": "
+      "\"plain loop: coplanar surfaces of different rooms come out as one plane\"},\n"
+      " \"pcl_region_growing\": {%s, \"k_normals\": %d, \"k_growing\": %d, \"smoothness_rad\": %.3f, "
+      "\"curvature_threshold\": %.3f, \"min_cluster_size\": %d, \"note\": \"NormalEstimation + RegionGrowing + one "
+      "least-squares plane per region (computePointNormal)\"},\n"
+      " \"ratio_pcl_sac_loop_over_bimproj\": %.2f, \"ratio_pcl_region_growing_over_bimproj\": %.2f}\n",
+      n, gt, method_json(ours_t, ours_acc, gt).c_str(), method_json(pcl_t, pcl_acc, gt).c_str(),
+      method_json(rg_t, rg_acc, gt).c_str(), k_normals, k_growing, s.normal_angle, s.max_curvature,
+      static_cast<int>(s.min_inliers), benchsynth::median(pcl_t) / ours_med, benchsynth::median(rg_t) / ours_med);
   return 0;
 }
