@@ -444,6 +444,22 @@ std::vector<int> constrained_directions(const Eigen::SelfAdjointEigenSolver<Mat6
   return keep;
 }
 
+// Gauss-Newton steps restricted to the constrained subspace V (columns), from the normal
+// equations H, g already at f's pose; stops when a step no longer moves the pose.
+void gauss_newton_steps(const Eigen::Matrix<double, 6, Eigen::Dynamic>& V, int iterations, PoseFit* f, Mat6* H, Vec6* g,
+                        double* ss) {
+  for (int it = 0; it < iterations; ++it) {
+    if (it > 0) f->linearise(H, g, ss);
+    const Eigen::MatrixXd Hr = V.transpose() * *H * V;
+    const Eigen::VectorXd dz = V * Hr.ldlt().solve(-(V.transpose() * *g));
+    const Vec6 d = dz.cwiseProduct(f->S);
+    f->t += d.head<3>();
+    const Eigen::Vector3d w = d.tail<3>();
+    if (w.norm() > 0) f->R = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * f->R;
+    if (d.head<3>().norm() < 1e-7 && w.norm() < 1e-8) break;
+  }
+}
+
 // What the refined pose predicts for each outline: its samples' residuals once the projector
 // is where the refinement puts it (the daemon re-shows a failed item only if this is small).
 void report_refined_residuals(const PoseFit& f, CameraCheckResult* res) {
@@ -503,17 +519,7 @@ void refine_pose(const std::vector<CheckOutline>& outlines, const std::vector<Sa
     res->refine_reason = "no direction of the projector pose is constrained by the outlines found";
     return;
   }
-  const Eigen::Matrix<double, 6, Eigen::Dynamic> V = es.eigenvectors()(Eigen::all, keep);
-  for (int it = 0; it < static_cast<int>(s.iterations); ++it) {
-    if (it > 0) f.linearise(&H, &g, &ss);
-    const Eigen::MatrixXd Hr = V.transpose() * H * V;
-    const Eigen::VectorXd dz = V * Hr.ldlt().solve(-(V.transpose() * g));
-    const Vec6 d = dz.cwiseProduct(f.S);
-    f.t += d.head<3>();
-    const Eigen::Vector3d w = d.tail<3>();
-    if (w.norm() > 0) f.R = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * f.R;
-    if (d.head<3>().norm() < 1e-7 && w.norm() < 1e-8) break;
-  }
+  gauss_newton_steps(es.eigenvectors()(Eigen::all, keep), static_cast<int>(s.iterations), &f, &H, &g, &ss);
   f.linearise(&H, &g, &ss);
   res->rms_after_mm = 1e3 * std::sqrt(ss / f.use.size());
   Eigen::Isometry3d T = Eigen::Isometry3d::Identity();
