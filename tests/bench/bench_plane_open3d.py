@@ -1,9 +1,10 @@
 # SPDX-License-Identifier: Apache-2.0
 # needs: bench-venv
-"""Plane segmentation peer: Open3D's ``segment_plane`` in the same plain loop as the PCL peer
-(segment the largest plane, remove its inliers, repeat), beside bimproj's segmentation run in
-this same process on the same 1M-point cloud (written by ``bench_plane_segmentation
---write-cloud``), both on one core. Prints one JSON object.
+"""Plane segmentation peers: Open3D's ``segment_plane`` in the same plain loop as the PCL peer
+(segment the largest plane, remove its inliers, repeat) and Open3D's ``detect_planar_patches``
+(its robust-statistics planar patch detector, normals estimated first), beside bimproj's
+segmentation run in this same process on the same 1M-point cloud (written by
+``bench_plane_segmentation --write-cloud``), all on one core. Prints one JSON object.
 
 Runs in the benchmark-peer venv (tools/setup-bench-venv.sh): Open3D has no Debian 12 package.
 """
@@ -40,7 +41,8 @@ def load_cloud(path: Path) -> tuple[np.ndarray, np.ndarray, float, float]:
 
 def accuracy(gt: np.ndarray, planes: list[tuple[np.ndarray, float]]) -> dict[str, float]:
     """Per ground-truth surface, the plane (n . p = d) nearest its centroid among those within
-    2 degrees (sign ignored); recovered within 2 cm. The C++ benchmark's measure, unchanged."""
+    2 degrees (sign ignored); recovered within 2 cm. Precision: the share of planes within 2
+    degrees and 2 cm (at its centroid) of some ground-truth surface. The C++ benchmark's measure."""
     rec, dsum, asum = 0, 0.0, 0.0
     for row in gt:
         nrm, c = row[:3], row[3:]
@@ -54,7 +56,10 @@ def accuracy(gt: np.ndarray, planes: list[tuple[np.ndarray, float]]) -> dict[str
                 best, ang = dist, float(np.arccos(min(1.0, cosang)))
         if best <= 0.02:
             rec, dsum, asum = rec + 1, dsum + best, asum + ang
+    matched = sum(1 for n, d in planes
+                  if any(abs(float(n @ row[:3])) >= np.cos(np.radians(2.0)) and abs(float(n @ row[3:]) - d) <= 0.02 for row in gt))
     return {"recovered": rec, "recall": round(rec / len(gt), 3),
+            "precision": round(matched / len(planes), 3) if planes else 0.0,
             "mean_offset_error_m": round(dsum / rec, 5) if rec else 0.0,
             "mean_normal_error_deg": round(np.degrees(asum / rec), 4) if rec else 0.0}
 
@@ -73,6 +78,30 @@ def open3d_loop(pts: np.ndarray, thr: float, min_inl: float, iterations: int, ma
         a = np.asarray(model, dtype=np.float64)
         out.append((a[:3], -float(a[3])))  # a.p + a3 = 0  ->  n . p = d
         pc = pc.select_by_index(inl, invert=True)
+    return out
+
+
+#: detect_planar_patches: Open3D's defaults (normal variance 60 deg, coplanarity 75 deg, outlier
+#: ratio 0.75), our smallest plane as its smallest patch, k = 30 neighbours for its normals and
+#: its search (Open3D's default, as the PCL region-growing peer).
+PATCH_PARAMS = {"normal_variance_threshold_deg": 60.0, "coplanarity_deg": 75.0, "outlier_ratio": 0.75,
+                "min_plane_edge_length": 0.0, "knn": 30}
+
+
+def open3d_patches(pts: np.ndarray, min_inl: float) -> list[tuple[np.ndarray, float]]:
+    import open3d as o3d
+
+    pc = o3d.geometry.PointCloud(o3d.utility.Vector3dVector(pts.astype(np.float64)))
+    knn = o3d.geometry.KDTreeSearchParamKNN(knn=PATCH_PARAMS["knn"])
+    pc.estimate_normals(search_param=knn)
+    boxes = pc.detect_planar_patches(
+        normal_variance_threshold_deg=PATCH_PARAMS["normal_variance_threshold_deg"],
+        coplanarity_deg=PATCH_PARAMS["coplanarity_deg"], outlier_ratio=PATCH_PARAMS["outlier_ratio"],
+        min_plane_edge_length=PATCH_PARAMS["min_plane_edge_length"], min_num_points=int(min_inl), search_param=knn)
+    out: list[tuple[np.ndarray, float]] = []
+    for b in boxes:  # the patch normal is R's third column; the box centre lies on the patch
+        n = np.asarray(b.R, dtype=np.float64)[:, 2]
+        out.append((n, float(n @ np.asarray(b.center, dtype=np.float64))))
     return out
 
 
@@ -109,14 +138,27 @@ def main() -> int:
         o3d_planes = open3d_loop(pts, thr, min_inl, 200, 80, 0.03)
         o3d_t.append(time.perf_counter() - t0)
 
+    patch_t: list[float] = []
+    patches: list[tuple[np.ndarray, float]] = []
+    for _ in range(2):
+        t0 = time.perf_counter()
+        patches = open3d_patches(pts, min_inl)
+        patch_t.append(time.perf_counter() - t0)
+
     res = {
         "points": len(pts), "ground_truth_surfaces": len(gt), "target_s": 0.5, "omp_num_threads": os.environ["OMP_NUM_THREADS"],
         "bimproj": {"median_s": round(median(ours_t), 4), "runs": len(ours_t), "planes": len(ours), **accuracy(gt, ours)},
         "open3d_segment_plane_loop": {"version": o3d.__version__, "median_s": round(median(o3d_t), 4), "runs": len(o3d_t),
                                       "planes": len(o3d_planes), "max_iterations": 200, **accuracy(gt, o3d_planes),
                                       "note": "plain loop: coplanar surfaces of different rooms come out as one plane"},
+        "open3d_detect_planar_patches": {"version": o3d.__version__, "median_s": round(median(patch_t), 4), "runs": len(patch_t),
+                                         "planes": len(patches), "min_num_points": int(min_inl), **PATCH_PARAMS,
+                                         **accuracy(gt, patches),
+                                         "note": "estimate_normals (timed) + detect_planar_patches; plane = patch box centre and R[:, 2]"},
     }
-    res["speedup_vs_open3d"] = round(res["open3d_segment_plane_loop"]["median_s"] / max(res["bimproj"]["median_s"], 1e-9), 1)
+    ours_s = max(res["bimproj"]["median_s"], 1e-9)
+    res["speedup_vs_open3d"] = round(res["open3d_segment_plane_loop"]["median_s"] / ours_s, 1)
+    res["ratio_open3d_detect_planar_patches_over_bimproj"] = round(res["open3d_detect_planar_patches"]["median_s"] / ours_s, 2)
     print(json.dumps(res))
     return 0
 
