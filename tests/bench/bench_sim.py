@@ -63,18 +63,31 @@ def embree_peer(rc: simcore.Raycaster, v: np.ndarray, t: np.ndarray, te: np.ndar
                 dirs: np.ndarray, repeats: int) -> dict:
     """bimproj's BVH and Embree on the same rays and mesh: median time of casting every batch (one
     call per origin for both), per million rays, and how far the first hits agree."""
-    ts = []
-    for _ in range(1 if QUICK else repeats):
-        t0 = time.perf_counter()
-        hits = [rc.cast(o, d) for o, d in zip(origins, dirs, strict=True)]
-        ts.append(time.perf_counter() - t0)
+    ts: list[float] = []
+    cpu: list[float] = []
+    hits: list[simcore.Hits] = []
+
+    def ours(k: int) -> None:  # wall and CPU time (this shared machine's load inflates the first most)
+        nonlocal hits
+        for _ in range(k):
+            t0, c0 = time.perf_counter(), time.process_time()
+            hits = [rc.cast(o, d) for o, d in zip(origins, dirs, strict=True)]
+            ts.append(time.perf_counter() - t0)
+            cpu.append(time.process_time() - c0)
+
+    # Half of our repetitions before the peer's, half after: the load drifts between the two.
+    ours(1 if QUICK else (repeats + 1) // 2)
     n_rays = int(dirs.shape[0] * dirs.shape[1])
-    ours_s = statistics.median(ts)
-    out: dict = {"rays": n_rays, "batches": int(len(origins)), "triangles": int(len(t)),
-                 "bimproj_median_s": round(ours_s, 5), "bimproj_runs": len(ts),
-                 "bimproj_ms_per_million_rays": round(ours_s * 1e3 * 1e6 / n_rays, 2)}
+    out: dict = {"rays": n_rays, "batches": int(len(origins)), "triangles": int(len(t))}
+
+    def ours_fields() -> None:
+        ours_s = statistics.median(ts)
+        out.update({"bimproj_median_s": round(ours_s, 5), "bimproj_cpu_median_s": round(statistics.median(cpu), 5),
+                    "bimproj_runs": len(ts), "bimproj_ms_per_million_rays": round(ours_s * 1e3 * 1e6 / n_rays, 2)})
+
     py, why = bench_venv_python()
     if py is None:
+        ours_fields()
         out["embree"] = {"skipped": why}
         return out
     with tempfile.TemporaryDirectory(prefix="bench-sim-embree-") as td:
@@ -83,11 +96,15 @@ def embree_peer(rc: simcore.Raycaster, v: np.ndarray, t: np.ndarray, te: np.ndar
         r = subprocess.run([str(py), str(HERE / "raycast_peer_embree.py"), str(fin), str(fout)], capture_output=True,
                            text=True)
         if r.returncode != 0:
+            ours_fields()
             out["embree"] = {"skipped": "raycast_peer_embree.py failed: " + (r.stderr.strip().splitlines() or ["?"])[-1]}
             return out
         peer = json.loads(r.stdout)
         e = np.load(fout)
         e_t, e_tri = e["t"].astype(np.float64), e["triangle"]
+    if not QUICK:
+        ours(repeats // 2)
+    ours_fields()
     o_t = np.stack([h.t for h in hits])
     o_tri = np.stack([h.triangle for h in hits])
     o_hit, e_hit = np.isfinite(o_t), np.isfinite(e_t)
@@ -95,7 +112,7 @@ def embree_peer(rc: simcore.Raycaster, v: np.ndarray, t: np.ndarray, te: np.ndar
     dt = np.abs(o_t[both] - e_t[both])
     same_el = te[o_tri[both]] == te[e_tri[both]]
     out["embree"] = {
-        **peer, "median_s": round(peer["median_s"], 5),
+        **peer, "median_s": round(peer["median_s"], 5), "cpu_median_s": round(peer["cpu_median_s"], 5),
         "ms_per_million_rays": round(peer["median_s"] * 1e3 * 1e6 / n_rays, 2),
         "hit_miss_agree": round(float(np.mean(o_hit == e_hit)), 6),
         "same_triangle_of_both_hit": round(float(np.mean(o_tri[both] == e_tri[both])), 6) if both.any() else None,
@@ -105,7 +122,8 @@ def embree_peer(rc: simcore.Raycaster, v: np.ndarray, t: np.ndarray, te: np.ndar
         "t_diff_m_max": float(dt.max()) if both.any() else None,
         "note": "Embree is float32 (bimproj double): hits on the shared edge of two triangles may name either",
     }
-    out["ratio_bimproj_over_embree"] = round(ours_s / max(peer["median_s"], 1e-12), 2)
+    out["ratio_bimproj_over_embree"] = round(out["bimproj_median_s"] / max(peer["median_s"], 1e-12), 2)
+    out["ratio_cpu_bimproj_over_embree"] = round(out["bimproj_cpu_median_s"] / max(peer["cpu_median_s"], 1e-12), 2)
     return out
 
 

@@ -7,8 +7,8 @@ benchmark-peer venv (tools/setup-bench-venv.sh); bench_sim.py starts it.
 
 IN: ``vertices`` (V, 3), ``triangles`` (T, 3), ``origins`` (P, 3), ``directions`` (P, N, 3) (unit),
 ``repeats``. OUT: ``t`` (P, N) float32 (inf on a miss) and ``triangle`` (P, N) uint32 of the
-last repetition. Prints one JSON object: the scene build and the median time of casting all P
-batches (one ``cast_rays`` call per origin, as bimproj's caster is called).
+last repetition. Prints one JSON object: the scene build and the median wall and CPU time of
+casting all P batches (one ``cast_rays`` call per origin, as bimproj's caster is called).
 """
 
 from __future__ import annotations
@@ -41,18 +41,22 @@ def main() -> int:
     rays = [np.ascontiguousarray(np.concatenate([np.broadcast_to(o, dd.shape), dd], 1), dtype=np.float32)
             for o, dd in zip(origins, dirs, strict=True)]
     ts: list[float] = []
+    cpu: list[float] = []
     out_t = np.empty(dirs.shape[:2], np.float32)
     out_tri = np.empty(dirs.shape[:2], np.uint32)
     for _ in range(repeats):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         res = [scene.cast_rays(o3d.core.Tensor(r), nthreads=1) for r in rays]
         ts.append(time.perf_counter() - t0)
+        cpu.append(time.process_time() - c0)
     for k, r in enumerate(res):
         out_t[k] = r["t_hit"].numpy()
         out_tri[k] = r["primitive_ids"].numpy()
     np.savez(sys.argv[2], t=out_t, triangle=out_tri)
     ts.sort()
+    cpu.sort()
     print(json.dumps({"open3d": o3d.__version__, "build_ms": round(build_ms, 3), "median_s": ts[len(ts) // 2],
+                      "cpu_median_s": cpu[len(cpu) // 2],
                       "runs": len(ts), "threads": 1}))
     return 0
 
