@@ -25,7 +25,7 @@ find "$venv/bin" -mindepth 1 ! -name 'python*' -exec rm -rf {} +
 # share/); its Python module is self-contained, and the host package runs none of them.
 site=$(echo "$venv"/lib/python3*/site-packages)
 rm -rf "$site/bin" "$site/include" "$site/lib" "$site/share"
-"$venv/bin/python3" -c 'import lcm, numpy, ifcopenshell, yaml, PIL' ||
+"$venv/bin/python3" -c 'import lcm, numpy, ifcopenshell, yaml, PIL, scipy, shapely' ||
   { echo "install-venv: error: the venv does not import its packages" >&2; exit 1; }
 sed -i '/^command = /d' "$venv/pyvenv.cfg"
 find "$venv" -name __pycache__ -type d -prune -exec rm -rf {} +

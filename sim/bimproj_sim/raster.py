@@ -12,7 +12,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from .scoring import _seg_dist, distort_normalised, points_in_polygon
+from .scoring import distort_normalised, points_in_polygon, ring_distance
 
 F = np.ndarray
 
@@ -58,7 +58,7 @@ def render_outlines(polygons_world: Sequence[F], T_world_projector: F, K: F, siz
         # clamp(0.5 + d) is exact for a straight edge crossing a pixel along an axis and, unlike
         # a regular sub-sample grid, unbiased for any edge position.
         inside = points_in_polygon(centres, [uv])
-        d = _seg_dist(centres, uv, np.roll(uv, -1, axis=0))
+        d = ring_distance(centres, uv)
         cov = np.clip(0.5 + np.where(inside, d, -d), 0.0, 1.0).reshape(px.shape)
         sub = img[lo[1]:hi[1] + 1, lo[0]:hi[0] + 1]
         np.maximum(sub, cov, out=sub)

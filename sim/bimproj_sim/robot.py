@@ -17,6 +17,7 @@ from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
+from scipy import ndimage
 
 F = np.ndarray
 
@@ -72,6 +73,13 @@ class FloorProbe:
         return float(o[2] - t)
 
 
+def inflate(occ: np.ndarray, r: int) -> np.ndarray:
+    """Cells within ``r`` cells (Euclidean, centre to centre) of an occupied one: the grid inflated by
+    the robot radius. Cells beyond the grid are free."""
+    di, dj = np.mgrid[-r:r + 1, -r:r + 1]
+    return np.asarray(ndimage.binary_dilation(occ, structure=di * di + dj * dj <= r * r), dtype=bool)
+
+
 class OccupancyGrid:
     """2-D obstacles from the as-built triangles between ankle and body height, inflated by the robot radius."""
 
@@ -95,13 +103,7 @@ class OccupancyGrid:
             p = p[(p[:, 2] >= z0) & (p[:, 2] <= z1)]
             ij = np.floor((p[:, :2] - lo) / res).astype(int)
             occ[ij[:, 0], ij[:, 1]] = True
-        r = int(math.ceil(radius / res))
-        inflated = occ.copy()
-        for di in range(-r, r + 1):
-            for dj in range(-r, r + 1):
-                if di * di + dj * dj <= r * r:
-                    inflated |= np.roll(np.roll(occ, di, 0), dj, 1)
-        self.occ = inflated
+        self.occ = inflate(occ, int(math.ceil(radius / res)))
 
     def cell(self, xy: F) -> tuple[int, int]:
         ij = np.floor((np.asarray(xy) - self.origin) / self.res).astype(int)

@@ -11,6 +11,9 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
+import shapely
+from scipy import ndimage
+from scipy.spatial import cKDTree
 
 F = np.ndarray
 
@@ -117,46 +120,34 @@ def plane_basis(normal: F) -> tuple[F, F]:
     return u, np.cross(n, u)
 
 
+def _polygon(rings: Sequence[F]) -> shapely.Polygon:
+    """A shapely polygon from an outer ring and holes, each (M, 2) vertices (closed implicitly)."""
+    return shapely.Polygon(np.asarray(rings[0], float), [np.asarray(r, float) for r in rings[1:]])
+
+
 def points_in_polygon(pts: F, rings: Sequence[F]) -> np.ndarray:
-    """Even-odd rule for 2-D points (N, 2) against rings (outer + holes) of (M, 2) vertices."""
-    inside = np.zeros(len(pts), dtype=bool)
-    x, y = pts[:, 0], pts[:, 1]
-    for ring in rings:
-        xj, yj = np.roll(ring[:, 0], 1), np.roll(ring[:, 1], 1)
-        for (xa, ya, xb, yb) in zip(ring[:, 0], ring[:, 1], xj, yj, strict=False):
-            cond = (ya > y) != (yb > y)
-            with np.errstate(divide="ignore", invalid="ignore"):
-                xc = (xb - xa) * (y - ya) / (yb - ya) + xa
-            inside ^= cond & (x < xc)
-    return inside
+    """Which 2-D points (N, 2) lie inside the polygon of ``rings`` (outer + holes, each (M, 2))."""
+    poly = _polygon(rings)
+    shapely.prepare(poly)
+    pts = np.asarray(pts, float)
+    return np.asarray(shapely.contains_xy(poly, pts[:, 0], pts[:, 1]), dtype=bool)
 
 
 def polygon_area(ring: F) -> float:
-    x, y = ring[:, 0], ring[:, 1]
-    return 0.5 * abs(float(x @ np.roll(y, -1) - y @ np.roll(x, -1)))
+    return float(_polygon([ring]).area)
 
 
-def polygon_iou(a: F, b: F, step: float | None = None) -> float:
-    """IoU of two simple 2-D polygons, by area sampling on a fine grid (tests use exact cases)."""
-    lo = np.minimum(a.min(0), b.min(0))
-    hi = np.maximum(a.max(0), b.max(0))
-    step = step or float((hi - lo).max() / 1000)
-    xs = np.arange(lo[0] + step / 2, hi[0], step)
-    ys = np.arange(lo[1] + step / 2, hi[1], step)
-    g = np.stack(np.meshgrid(xs, ys), -1).reshape(-1, 2)
-    ia, ib = points_in_polygon(g, [a]), points_in_polygon(g, [b])
-    u = (ia | ib).sum()
-    return float((ia & ib).sum() / u) if u else 0.0
+def polygon_iou(a: F, b: F) -> float:
+    """IoU of two simple 2-D polygons: exact areas of their intersection over their union."""
+    pa, pb = shapely.make_valid(_polygon([a])), shapely.make_valid(_polygon([b]))
+    u = float(shapely.union(pa, pb).area)
+    return float(shapely.intersection(pa, pb).area) / u if u > 0.0 else 0.0
 
 
-def _seg_dist(p: F, segs_a: F, segs_b: F) -> F:
-    """Distance of points (N, 2) to the nearest of segments a->b (M, 2)."""
-    best = np.full(len(p), np.inf)
-    for a, b in zip(segs_a, segs_b, strict=False):
-        ab = b - a
-        t = np.clip(((p - a) @ ab) / max(ab @ ab, 1e-300), 0.0, 1.0)
-        best = np.minimum(best, np.linalg.norm(p - (a + t[:, None] * ab), axis=1))
-    return best
+def ring_distance(p: F, ring: F) -> F:
+    """Distance of points (N, 2) to the nearest edge of the closed ring (M, 2)."""
+    pts = np.asarray(p, float)
+    return np.asarray(shapely.distance(shapely.LinearRing(np.asarray(ring, float)), shapely.points(pts)), float)
 
 
 # ----------------------------------------------------------------------------- projection
@@ -252,14 +243,11 @@ def score_projection(camera_image: F, T_world_camera: F, K_camera: F, caster: An
         pb = _boundary(region)
         pts_pred = np.stack([gx[pb], gy[pb]], -1)
         ra, rb = ring2, np.roll(ring2, -1, axis=0)
-        d1 = _seg_dist(pts_pred, ra, rb).max()
+        d1 = ring_distance(pts_pred, ring2).max()
         # The other direction: true outline samples to the nearest predicted boundary point.
         samples = np.concatenate([a + np.linspace(0, 1, max(2, int(np.linalg.norm(b - a) / step)))[:, None] * (b - a)
                                   for a, b in zip(ra, rb, strict=False)])
-        d2 = 0.0
-        for chunk in np.array_split(samples, max(1, len(samples) // 512)):
-            dd = np.sqrt(((chunk[:, None, :] - pts_pred[None, :, :]) ** 2).sum(-1)).min(1)
-            d2 = max(d2, float(dd.max()))
+        d2 = float(cKDTree(pts_pred).query(samples)[0].max())
         # Boundary cells sit half a cell inside the region's true edge: remove that bias.
         err = max(0.0, max(float(d1), d2) - step / 2) * 1000.0
     return ProjectionScore(iou, err, vis, step * 1000.0, float(region.sum() * cell), float(truth.sum() * cell))
@@ -398,42 +386,25 @@ def _profile_runs(p: F, dt: F, floor: float) -> tuple[F, F]:
     return c, w
 
 
-def _along_rows(out: np.ndarray, fr: np.ndarray) -> np.ndarray:
-    """Cells of ``fr`` in a row run (of ``fr`` cells) that holds a cell of ``out``."""
-    H, W = fr.shape
-    run = np.cumsum(~fr, axis=1) + np.arange(H)[:, None] * (W + 1)
-    has = np.bincount(run[out & fr], minlength=H * (W + 1)) > 0
-    return fr & has[run]
+_CROSS = ndimage.generate_binary_structure(2, 1)  # 4-neighbourhood
+_SQUARE = ndimage.generate_binary_structure(2, 2)  # 8-neighbourhood
 
 
 def _flood(seed: np.ndarray, mask: np.ndarray) -> np.ndarray:
-    """Cells of ``mask`` 4-connected to ``seed`` through ``mask`` (whole runs per pass, rows then columns)."""
-    out = seed & mask
-    while True:
-        new = _along_rows(out, mask)
-        new = _along_rows(new.T.copy(), mask.T.copy()).T
-        if (new == out).all():
-            return out
-        out = new
+    """Cells of ``mask`` 4-connected to ``seed`` through ``mask``."""
+    return ndimage.binary_propagation(seed & mask, structure=_CROSS, mask=mask)
 
 
 def _dilate4(a: np.ndarray) -> np.ndarray:
-    d = a.copy()
-    d[1:] |= a[:-1]
-    d[:-1] |= a[1:]
-    d[:, 1:] |= a[:, :-1]
-    d[:, :-1] |= a[:, 1:]
-    return d
+    """One 4-neighbour dilation; cells beyond the grid are empty."""
+    return ndimage.binary_dilation(a, structure=_CROSS)
 
 
 def _erode(a: np.ndarray, passes: int) -> np.ndarray:
-    """``passes`` erosions alternating the 4- and 8-neighbourhood (an octagon, near a disk)."""
+    """``passes`` erosions alternating the 4- and 8-neighbourhood (an octagon, near a disk); cells
+    beyond the grid count as empty, so the region also shrinks away from the grid's border."""
     for k in range(passes):
-        p = np.pad(a, 1)
-        e = p[1:-1, 1:-1] & p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:]
-        if k % 2:
-            e &= p[:-2, :-2] & p[:-2, 2:] & p[2:, :-2] & p[2:, 2:]
-        a = e
+        a = ndimage.binary_erosion(a, structure=_SQUARE if k % 2 else _CROSS, border_value=0)
     return a
 
 
@@ -486,29 +457,13 @@ def _outline_region(lit: np.ndarray, truth: np.ndarray) -> np.ndarray:
 
 
 def _fill_enclosed(lit: np.ndarray) -> np.ndarray:
-    """Lit cells plus unlit cells not connected (4-neighbour) to the grid border through unlit cells.
-
-    Flood fill by whole runs: alternately along rows and columns, a run of unlit cells becomes
-    "outside" if any cell of it is; a few passes reach the fixed point for ordinary shapes."""
-    free = ~lit
-    outside = np.zeros_like(lit)
-    outside[0, :] |= free[0, :]
-    outside[-1, :] |= free[-1, :]
-    outside[:, 0] |= free[:, 0]
-    outside[:, -1] |= free[:, -1]
-
-    while True:
-        new = _along_rows(outside, free)
-        new = _along_rows(new.T.copy(), free.T.copy()).T
-        if (new == outside).all():
-            return ~outside
-        outside = new
+    """Lit cells plus unlit cells not connected (4-neighbour) to the grid border through unlit cells."""
+    return ndimage.binary_fill_holes(lit, structure=_CROSS)
 
 
 def _boundary(region: np.ndarray) -> np.ndarray:
-    p = np.pad(region, 1)
-    inner = p[1:-1, 1:-1] & p[:-2, 1:-1] & p[2:, 1:-1] & p[1:-1, :-2] & p[1:-1, 2:]
-    return region & ~inner
+    """Cells of ``region`` with a 4-neighbour outside it (or beyond the grid)."""
+    return region & ~ndimage.binary_erosion(region, structure=_CROSS, border_value=0)
 
 
 # ----------------------------------------------------------------------------- ALIGNMENT message
