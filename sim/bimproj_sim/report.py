@@ -11,8 +11,10 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from . import raster, scoring
+from .records import RunResult
 
 if TYPE_CHECKING:
+    from .records import RelocRecord
     from .runner import SimRun
 
 METRIC_KEYS = ["detected", "matched", "ratio", "dist_mean_m", "dist_rmse_m", "dist_max_m", "normal_mean_deg",
@@ -39,14 +41,15 @@ def _pinhole(p: Any) -> dict[str, Any]:
 
 
 def build_report(run: SimRun, result: str, wall_s: float) -> dict[str, Any]:
+    """report.json of a run; ``result`` a RunResult or its value ("ok", ...), written as the value."""
     sc = run.sc
     align = None
     picked = run.scored_alignment()
     if picked is not None:
-        sc_, a = picked["score"], picked["a"]
+        sc_, a = picked.score, picked.msg
         align = {k: sc_.get(k) for k in METRIC_KEYS}
         align.update({"source": "ALIGNMENT", "attempt": a["attempt"], "outcome": a["outcome"], "accepted": a["accepted"],
-                      "reason": a["reason"], "t_s": picked["t_s"], "score": a["score"],
+                      "reason": a["reason"], "t_s": picked.t_s, "score": a["score"],
                       "runner_up_score": a["runner_up_score"],
                       **{k: sc_[k] for k in ("matched_claimed", "matched_wrong", "matchable", "rot_err_deg", "map_centre_err_m",
                                              "planes_total", "est_dist_mean_m", "est_dist_rmse_m", "est_dist_max_m",
@@ -56,11 +59,11 @@ def build_report(run: SimRun, result: str, wall_s: float) -> dict[str, Any]:
         align = {k: run.alignment.get(k) for k in METRIC_KEYS}
         align["source"] = "STATUS"
         align.update({k: run.alignment[k] for k in ("counts_source", "distances_source", "surfaces_scored", "t_s")})
-    attempts = [{"attempt": x["a"]["attempt"], "t_s": x["t_s"], "outcome": x["a"]["outcome"], "accepted": x["a"]["accepted"],
-                 "reason": x["a"]["reason"], "detected": x["score"]["detected"], "matched": x["score"]["matched"],
-                 "pose_err_m": x["score"]["pose_err_m"], "yaw_err_deg": x["score"]["yaw_err_deg"]} for x in run.alignments]
+    attempts = [{"attempt": x.msg["attempt"], "t_s": x.t_s, "outcome": x.msg["outcome"], "accepted": x.msg["accepted"],
+                 "reason": x.msg["reason"], "detected": x.score["detected"], "matched": x.score["matched"],
+                 "pose_err_m": x.score["pose_err_m"], "yaw_err_deg": x.score["yaw_err_deg"]} for x in run.alignments]
     reloc = [reloc_entry(x) for x in run.relocs]
-    seen = {x["r"]["goal"] for x in run.relocs}
+    seen = {x.msg["goal"] for x in run.relocs}
     for gid, r in sorted(run.reloc.items()):
         if gid in seen:  # the RELOCALIZATION messages say more than STATUS's summary
             continue
@@ -75,7 +78,7 @@ def build_report(run: SimRun, result: str, wall_s: float) -> dict[str, Any]:
     flt = run.audit.report(run.inj.injected) if sc.faults.any else None
     thresholds = check_thresholds(sc.thresholds, align, reloc, goals, projection, items, flt) if sc.thresholds else None
     return _clean({
-        "scenario": sc.name, "seed": sc.seed, "result": result, "errors": run.errors,
+        "scenario": sc.name, "seed": sc.seed, "result": RunResult(result).value, "errors": run.errors,
         "alignment": align, "alignment_attempts": attempts, "relocalization": reloc,
         "thresholds": thresholds,
         "faults": flt,
@@ -99,12 +102,12 @@ RELOC_SCORE_KEYS = ("pose_err_m", "yaw_err_deg", "rot_err_deg", "map_centre_err_
                     "projector_surface_err_mm_max", "true_motion_mm_max", "projector_items", "matches")
 
 
-def reloc_entry(x: dict[str, Any]) -> dict[str, Any]:
+def reloc_entry(x: RelocRecord) -> dict[str, Any]:
     """One report.json relocalization entry from SimRun.score_relocalization's record."""
-    r, sc_ = x["r"], x["score"]
-    return {"goal": r["goal"], "attempt": r["attempt"], "t_s": x["t_s"], "utime": r["utime"], "source": "RELOCALIZATION",
+    r, sc_ = x.msg, x.score
+    return {"goal": r["goal"], "attempt": r["attempt"], "t_s": x.t_s, "utime": r["utime"], "source": "RELOCALIZATION",
             "outcome": r["outcome"], "reason": r["reason"], "accepted": r["accepted"],
-            "has_estimate": r["T_bim_base"] is not None, "items": x["items"],
+            "has_estimate": r["T_bim_base"] is not None, "items": x.items,
             **{k: sc_.get(k) for k in scoring.TABLE1_KEYS}, **{k: sc_.get(k) for k in RELOC_SCORE_KEYS},
             "daemon": r["daemon"], "planes_dropped": r["planes_dropped"]}
 
@@ -206,9 +209,9 @@ def build_truth(run: SimRun) -> dict[str, Any]:
         "odometry": {"scale_error": sc.scale_error, "yaw_drift_deg_per_m": sc.yaw_drift_deg_per_m,
                      "distance_m": run.odo.distance_m},
         "deviations": run.world.deviations,
-        "relocalization": [{"goal": x["r"]["goal"], "attempt": x["r"]["attempt"], "utime": x["r"]["utime"],
-                            "T_bim_base": x["T_bim_base_true"], "T_bim_projector": x["T_bim_projector_true"],
-                            "T_bim_base_daemon": x["r"]["T_bim_base"]} for x in run.relocs],
+        "relocalization": [{"goal": x.msg["goal"], "attempt": x.msg["attempt"], "utime": x.msg["utime"],
+                            "T_bim_base": x.T_bim_base_true, "T_bim_projector": x.T_bim_projector_true,
+                            "T_bim_base_daemon": x.msg["T_bim_base"]} for x in run.relocs],
         "start_pose_bim": [run.path_true[0][0], run.path_true[0][1]] if run.path_true else None,
     })
 
@@ -364,7 +367,7 @@ def topdown(path: Path, run: SimRun) -> None:
     if len(run.path_true) > 1:
         d.line([px(p) for p in run.path_true], fill=(0, 0, 255), width=2)
     picked = run.scored_alignment()
-    T = picked["a"]["T_bim_map"] if picked is not None else (run.alignment or {}).get("T_est")
+    T = picked.msg["T_bim_map"] if picked is not None else (run.alignment or {}).get("T_est")
     if len(run.path_odom) > 1:
         if T is not None:
             pts = [(T[:2, :2] @ np.array(p) + T[:2, 3]) for p in run.path_odom]
@@ -379,8 +382,8 @@ def write(run: SimRun, result: str, wall_s: float) -> None:
     (run.out / "truth.json").write_text(json.dumps(build_truth(run), indent=2, allow_nan=False) + "\n")
     topdown(run.out / "topdown.png", run)
     picked = run.scored_alignment()
-    if picked is not None and picked["a"]["T_bim_map"] is not None:
-        slam_planes(run.out / "alignment.png", run.world.site_map, picked["a"], picked["score"])
+    if picked is not None and picked.msg["T_bim_map"] is not None:
+        slam_planes(run.out / "alignment.png", run.world.site_map, picked.msg, picked.score)
 
 
 def slam_planes(path: Path, site_map: Any, a: dict[str, Any], score: dict[str, Any], px_per_m: float = 100.0) -> None:

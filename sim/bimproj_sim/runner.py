@@ -23,6 +23,7 @@ import numpy as np
 from bimproj import Label, msgs, simcore, transform
 
 from . import faults, ifcworld, report, scoring, world
+from .records import AlignmentRecord, RelocRecord, RunResult
 from .robot import FloorProbe, OccupancyGrid, Robot, T_pitch, T_xy_yaw
 from .scenario import Scenario
 
@@ -171,10 +172,10 @@ class SimRun:
         self.plan: Any = None
         self.status_first: dict[str, float] = {}
         self.alignment: dict[str, Any] | None = None  # STATUS-based fallback figures
-        self.alignments: list[dict[str, Any]] = []  # every ALIGNMENT: {"a": message fields, "score": Table 1, "t_s"}
+        self.alignments: list[AlignmentRecord] = []  # every ALIGNMENT, scored
         self.truth_hist: list[tuple[int, np.ndarray]] = []  # (utime, effective true T_bim_map) at odometry rate
         self.reloc: dict[str, dict[str, Any]] = {}  # STATUS-based fallback per goal (no RELOCALIZATION seen)
-        self.relocs: list[dict[str, Any]] = []  # every RELOCALIZATION: {"r": message fields, "score", "t_s", truth}
+        self.relocs: list[RelocRecord] = []  # every RELOCALIZATION, scored, with the truth at its utime
         # The true T_bim_base at every sim step (utime -> pose): RELOCALIZATION is scored against the
         # robot's pose at the message's utime, and the standing sway moves it within one odometry period.
         self.base_hist: dict[int, np.ndarray] = {START_UTIME: T_bim_base0}
@@ -287,7 +288,7 @@ class SimRun:
         skip = set(self.world.removed) | {s.guid for s in self.world.site_map if s.label == Label.WINDOW}
         sm = self.mission.site_map if self.mission is not None and self.mission.site_map is not None else self.world.site_map
         score = scoring.score_alignment(a, sm, self.world.true_plane, self._truth_at(a["utime"]), skip)
-        self.alignments.append({"a": a, "score": score, "t_s": self.sim_s()})
+        self.alignments.append(AlignmentRecord(a, score, self.sim_s()))
 
     def on_relocalization(self, channel: str, data: bytes) -> None:
         m = self._decode("relocalization_t", data)
@@ -324,7 +325,7 @@ class SimRun:
             "T_projector_correction": msg_pose(m.T_projector_correction).tolist(),
             "refinement_applied": bool(m.refinement_applied), "refinement_note": m.refinement_note, "items": items})
 
-    def score_relocalization(self, r: dict[str, Any]) -> dict[str, Any]:
+    def score_relocalization(self, r: dict[str, Any]) -> RelocRecord:
         """One re-localisation attempt against the truth at its utime (the robot stands): Table 1 of
         its static-scan planes placed with the ESTIMATED T_bim_base against the as-built surfaces,
         the pose error of T_bim_base and the error its T_bim_projector would put on the goal's items."""
@@ -341,8 +342,7 @@ class SimRun:
             score.update({"projector_err_mm_mean": None, "projector_err_mm_max": None,
                           "projector_surface_err_mm_max": None, "projector_items": []})
         score["true_motion_mm_max"] = self._true_motion_mm(r, items, Tp_true)
-        return {"r": r, "score": score, "t_s": self.sim_s(), "T_bim_base_true": T_true, "T_bim_projector_true": Tp_true,
-                "items": len(items)}
+        return RelocRecord(r, score, self.sim_s(), T_true, Tp_true, len(items))
 
     def _true_motion_mm(self, r: dict[str, Any], items: list[Any], Tp_true: np.ndarray) -> float | None:
         """How far the goal's item points moved with the TRUE projector while the static scan was taken
@@ -378,9 +378,9 @@ class SimRun:
         k = min(range(len(self.truth_hist)), key=lambda i: abs(self.truth_hist[i][0] - utime))
         return self.truth_hist[k][1]
 
-    def scored_alignment(self) -> dict[str, Any] | None:
+    def scored_alignment(self) -> AlignmentRecord | None:
         """The ALIGNMENT the report scores: the first the daemon accepted, else its last attempt."""
-        acc = [x for x in self.alignments if x["a"]["accepted"]]
+        acc = [x for x in self.alignments if x.msg["accepted"]]
         return acc[0] if acc else (self.alignments[-1] if self.alignments else None)
 
     def on_plan(self, channel: str, data: bytes) -> None:
@@ -735,7 +735,7 @@ class SimRun:
             except (RuntimeError, OSError, subprocess.SubprocessError) as e:
                 self.errors.append(f"--daemon: {e}")
                 self.mission.stop()
-                report.write(self, "mission_failed", time.monotonic() - wall0)
+                report.write(self, RunResult.MISSION_FAILED, time.monotonic() - wall0)
                 return EXIT_INCOMPLETE
         try:
             result = self._loop(end_us, odom_every, scan_period, wall0)
@@ -743,25 +743,25 @@ class SimRun:
             self.errors.append(f"interrupted (SIGTERM) at {self.sim_s():.1f} s of sim time")
             if self.mission is not None:
                 self.mission.stop()
-            report.write(self, "interrupted", time.monotonic() - wall0)
+            report.write(self, RunResult.INTERRUPTED, time.monotonic() - wall0)
             raise
         finally:
             if self.mission is not None:
                 self.mission.stop()
-        if result == "timeout" and not self.answered():
-            result = "no_daemon"
-        if result == "no_daemon":
+        if result == RunResult.TIMEOUT and not self.answered():
+            result = RunResult.NO_DAEMON
+        if result == RunResult.NO_DAEMON:
             self.errors.append(
                 f"nothing answered: no STATUS, PLAN, NAV_GOAL or PROJECTOR_FRAME in {self.sim_s():.1f} s of sim time "
                 f"(is bimprojd{' with lcm.robot_id = ' + sc.robot_id if sc.robot_id else ''} running on {sc.lcm_url}?)")
-        elif result == "timeout":
+        elif result == RunResult.TIMEOUT:
             self.errors.append(f"time limit {sc.time_limit_s:.0f} s reached before every plan goal was projected and scored")
-        elif result == "incomplete":
+        elif result == RunResult.INCOMPLETE:
             self.errors.append("mission over: not every plan goal was projected and scored (see mission.outcomes)")
         report.write(self, result, time.monotonic() - wall0)
-        return {"ok": EXIT_OK, "no_daemon": EXIT_NO_ANSWER}.get(result, EXIT_INCOMPLETE)
+        return {RunResult.OK: EXIT_OK, RunResult.NO_DAEMON: EXIT_NO_ANSWER}.get(result, EXIT_INCOMPLETE)
 
-    def _loop(self, end_us: int, odom_every: int, scan_period: int, wall0: float) -> str:
+    def _loop(self, end_us: int, odom_every: int, scan_period: int, wall0: float) -> RunResult:
         sc = self.sc
         sweep_start = self.t_us
         T_lidar_start = self.T_bim_base @ sc.T_base_lidar
@@ -769,7 +769,7 @@ class SimRun:
         last_pub = self.t_us
         seq = 0
         finish_at = None
-        result = "timeout"
+        result = RunResult.TIMEOUT
         last_step = START_UTIME
         if self.lockstep:
             # Time starts once the daemon has the site map and the plan, whenever the publisher's
@@ -777,7 +777,7 @@ class SimRun:
             why = self._lockstep_wait(None, max(30.0, self.sc.answer_timeout_s), need_ids=True)
             if why:
                 self.errors.append(why)
-                return "daemon_died" if self.mission.alive() else "no_daemon"
+                return RunResult.DAEMON_DIED if self.mission.alive() else RunResult.NO_DAEMON
         while self.t_us < end_us:
             # Messages first, then one 10 ms step of the world.
             while select.select([self.lc.fileno()], [], [], 0)[0]:
@@ -826,13 +826,13 @@ class SimRun:
                     why = self._lockstep_wait(self.t_us, 30.0)
                     if why:
                         self.errors.append(why)
-                        return "daemon_died" if self.mission.alive() else "incomplete"
+                        return RunResult.DAEMON_DIED if self.mission.alive() else RunResult.INCOMPLETE
             if sc.time_scale > 0:
                 lag = (self.t_us - START_UTIME) * 1e-6 / sc.time_scale - (time.monotonic() - wall0)
                 if lag > 0:
                     time.sleep(lag)
             if not self.answered() and self.sim_s() >= self.answer_timeout_s:
-                result = "no_daemon"
+                result = RunResult.NO_DAEMON
                 break
             # With the daemon running the goals (operator run / external) the run ends at its
             # RUN_SUMMARY: stopping the world earlier would freeze the daemon's message time mid-goal.
@@ -840,15 +840,15 @@ class SimRun:
             if finish_at is None and sim_operator and self.done():
                 finish_at = self.t_us + 1_000_000
             if finish_at is not None and self.t_us >= finish_at:
-                result = "ok"
+                result = RunResult.OK
                 break
             if self.mission is not None and (self.t_us - START_UTIME) % 100_000 == 0:
                 why = self.mission.alive()
                 if why:
                     self.errors.append(why)
-                    return "daemon_died"
+                    return RunResult.DAEMON_DIED
                 if self.mission.over:
-                    return "ok" if self.done() else "incomplete"
+                    return RunResult.OK if self.done() else RunResult.INCOMPLETE
         return result
 
 
