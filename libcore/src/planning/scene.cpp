@@ -25,8 +25,7 @@ Element::~Element() = default;
 Element::Element(Element&&) noexcept = default;
 Element& Element::operator=(Element&&) noexcept = default;
 
-Scene::Scene() = default;
-Scene::~Scene() = default;
+// Scene::Scene and ~Scene are in scene_rays.cpp, where the ray cache's type is complete.
 
 Face Face::flipped() const {
   Face f = *this;
@@ -197,89 +196,6 @@ bool Scene::collides(fcl::CollisionObjectd* probe, uint32_t role_mask) const {
     return d->hit;  // true stops the broad phase
   });
   return data.hit;
-}
-
-bool ray_triangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& a,
-                  const Eigen::Vector3d& b, const Eigen::Vector3d& c, double* t) {
-  const Eigen::Vector3d e1 = b - a, e2 = c - a;
-  const Eigen::Vector3d p = d.cross(e2);
-  const double det = e1.dot(p);
-  if (std::abs(det) < 1e-14 * e1.norm() * e2.norm() * d.norm()) return false;  // parallel
-  const double inv = 1.0 / det;
-  const Eigen::Vector3d s = o - a;
-  const double u = s.dot(p) * inv;
-  if (u < 0.0 || u > 1.0) return false;
-  const Eigen::Vector3d q = s.cross(e1);
-  const double v = d.dot(q) * inv;
-  if (v < 0.0 || u + v > 1.0) return false;
-  *t = e2.dot(q) * inv;
-  return true;
-}
-
-namespace {
-
-// Slab test of the segment o + t d, t in [0, max_t], against a box.
-bool segment_hits_box(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double max_t, const Eigen::AlignedBox3d& box) {
-  double t0 = 0.0, t1 = max_t;
-  for (int k = 0; k < 3; ++k) {
-    if (std::abs(d[k]) < 1e-300) {
-      if (o[k] < box.min()[k] || o[k] > box.max()[k]) return false;
-      continue;
-    }
-    double a = (box.min()[k] - o[k]) / d[k], b = (box.max()[k] - o[k]) / d[k];
-    if (a > b) std::swap(a, b);
-    t0 = std::max(t0, a);
-    t1 = std::min(t1, b);
-    if (t0 > t1) return false;
-  }
-  return true;
-}
-
-}  // namespace
-
-bool Scene::raycast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double max_t, uint32_t role_mask, double* t_out,
-                    size_t* hit) const {
-  Eigen::AlignedBox3d box(o);
-  box.extend(o + max_t * d);
-  double best = std::numeric_limits<double>::infinity();
-  size_t best_i = 0;
-  for (size_t i : overlapping(box, role_mask)) {
-    const Element& e = *elements_[i];
-    if (!segment_hits_box(o, d, max_t, e.box)) continue;
-    for (const auto& tri : e.triangles) {
-      double t;
-      if (ray_triangle(o, d, e.vertices[tri[0]], e.vertices[tri[1]], e.vertices[tri[2]], &t) && t > 0.0 && t <= max_t &&
-          t < best) {
-        best = t;
-        best_i = i;
-      }
-    }
-  }
-  if (!std::isfinite(best)) return false;
-  if (t_out) *t_out = best;
-  if (hit) *hit = best_i;
-  return true;
-}
-
-bool Scene::segment_blocked(const Eigen::Vector3d& a, const Eigen::Vector3d& b, uint32_t role_mask, size_t* hit) const {
-  const Eigen::Vector3d d = b - a;
-  const double len = d.norm();
-  if (len <= 0.0) return false;
-  Eigen::AlignedBox3d box(a);
-  box.extend(b);
-  const Eigen::Vector3d dir = d / len;
-  for (size_t i : overlapping(box, role_mask)) {
-    const Element& e = *elements_[i];
-    if (!segment_hits_box(a, dir, len, e.box)) continue;
-    for (const auto& tri : e.triangles) {
-      double t;
-      if (ray_triangle(a, dir, e.vertices[tri[0]], e.vertices[tri[1]], e.vertices[tri[2]], &t) && t > 0.0 && t < len) {
-        if (hit) *hit = i;
-        return true;
-      }
-    }
-  }
-  return false;
 }
 
 const std::vector<Face>& Scene::faces(size_t i, double coplanar_angle, double coplanar_distance) const {

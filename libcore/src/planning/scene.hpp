@@ -26,6 +26,10 @@ template <typename S> class CollisionObject;
 template <typename S> class DynamicAABBTreeCollisionManager;
 }  // namespace fcl
 
+namespace bimproj::sim {
+class TriangleBvh;
+}  // namespace bimproj::sim
+
 namespace bimproj::planning {
 
 /// Role flags (bitmask). Values equal BIMPROJ_ROLE_* in bimproj.h.
@@ -103,16 +107,20 @@ class Scene {
   /// Does `probe` (any FCL geometry with its pose) collide with an element of `role_mask`?
   bool collides(fcl::CollisionObject<double>* probe, uint32_t role_mask) const;
 
-  /// Does the segment a-b (scene-local) cross a triangle of an element of `role_mask`?
-  /// Returns the element index in `hit` (may be NULL).
+  /// Does the open segment a-b (scene-local) cross a triangle of an element of `role_mask`?
+  /// Returns the nearest such element's index in `hit` (may be NULL). Cast on the simulator's
+  /// BVH (scene_rays.cpp), so the planner's line of sight and the sim's light agree exactly.
   bool segment_blocked(const Eigen::Vector3d& a, const Eigen::Vector3d& b, uint32_t role_mask, size_t* hit) const;
 
-  /// First hit of the ray o + t d, 0 < t <= max_t, with elements of `role_mask`.
+  /// First hit of the ray o + t d, 0 < t <= max_t, with elements of `role_mask` (same BVH).
   bool raycast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double max_t, uint32_t role_mask, double* t,
                size_t* hit) const;
 
  private:
   void ensure_broadphase() const;
+  /// The BVH over the non-projection elements of `role_mask`, built on first use and kept until
+  /// the scene changes (one per mask: the planner asks with two). NULL when no element matches.
+  const sim::TriangleBvh* rays(uint32_t role_mask) const;
 
   std::vector<std::unique_ptr<Element>> elements_;
   std::unordered_map<std::string, size_t> by_guid_;
@@ -121,10 +129,8 @@ class Scene {
   uint64_t revision_ = 0;
   mutable std::unique_ptr<fcl::DynamicAABBTreeCollisionManager<double>> broadphase_;
   mutable bool broadphase_dirty_ = true;
+  struct RayCache;  // scene_rays.cpp
+  mutable std::unique_ptr<RayCache> rays_;
 };
-
-/// Möller–Trumbore; returns t along o + t d when the ray meets the triangle.
-bool ray_triangle(const Eigen::Vector3d& o, const Eigen::Vector3d& d, const Eigen::Vector3d& a,
-                  const Eigen::Vector3d& b, const Eigen::Vector3d& c, double* t);
 
 }  // namespace bimproj::planning
