@@ -373,12 +373,18 @@ def test_inches_model_plans_the_day_in_metres(bin_dir: Path, shared_ifc: Path, p
     assert "no collision-free stand pose serves any of the 1 object(s) (out of view: IfcWallStandardCase 'Wall #1' [" in line
     d = json.loads((tmp_path / "a" / "plan.json").read_text())
     assert d["rejected_objects"][0]["reason"] == "out of view" and d["rejected_objects"][0]["explanation"]
-    # with the floor-layout example config it is planned
+    # with the floor-layout example config the line is in view, but only from outside the four
+    # walls, where there is no floor at the slab's height (the site lies 6 in lower): the stands
+    # are on the slab (docs/plan.md "Stands are on the floor"), and from there the ends of the
+    # line, under the walls crossing it, are hidden
     r = cli(bin_dir, "plan", str(model), "--date", "2010-09-21", "--out", str(tmp_path / "b"), "--config",
             str(ROOT / "config" / "examples" / "floor-layout.yaml"), cache=pcache)
-    assert r.returncode == 0, r.stderr
+    assert r.returncode == EXIT_NOT_SERVED, r.stderr
     d = json.loads((tmp_path / "b" / "plan.json").read_text())
-    assert d["outcome"] == "complete" and len(d["goals"]) == 1
+    assert d["outcome"] == "none_served" and d["floors"][0]["stand_area_triangles"] > 0
+    slab_lo, slab_hi = np.array([576, 240]) * 0.0254, np.array([864, 432]) * 0.0254  # Slab #1, xy [in]
+    xy = np.array([[s["x"], s["y"]] for s in d["samples"]["list"]])
+    assert len(xy) and (xy >= slab_lo - 1e-6).all() and (xy <= slab_hi + 1e-6).all()
     (item,) = d["items"]
     assert item["name"] == "Wall #1" and item["ifc_class"] == "IfcWallStandardCase"
     (base,) = item["bases"]

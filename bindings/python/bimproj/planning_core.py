@@ -123,6 +123,8 @@ _sc_gobj = n.declare("bimproj_scene_goal_object", _c, _ScP, _sz, _intp, _intp)
 _sc_gedge = n.declare("bimproj_scene_goal_object_at_edge", _c, _ScP, _sz, _intp)
 _sc_samples = n.declare("bimproj_scene_samples", _c, _ScP, _dpp, _i32pp, _i32pp, _i32pp, _szp, _szp)
 _sc_region = n.declare("bimproj_scene_region", _c, _ScP, _dpp, _szp, _u32pp, _szp)
+_sc_stand = n.declare("bimproj_scene_set_stand_area", _c, _ScP, _dp, _sz)
+_sc_stand_n = n.declare("bimproj_scene_stand_area_size", _c, _ScP, _szp)
 
 
 def reason_str(reason: int) -> str:
@@ -307,6 +309,24 @@ class Scene(n.OwnedHandle):
         self._check(_sc_add(self._h, guid.encode(), label.encode(), int(role), n.pointer(v, ctypes.c_double), v.shape[0],
                             n.pointer(t, ctypes.c_uint32), t.shape[0], ctypes.byref(idx)))
         return idx.value
+
+    def set_stand_area(self, triangles_xy: Any) -> None:
+        """Where the next :meth:`plan_goals` may stand the robot: (T, 3, 2) xy triangles, bim [m],
+        the walkable faces of one floor; an empty array: anywhere (the default)."""
+        t = np.ascontiguousarray(np.asarray(triangles_xy, dtype=np.float64))
+        if t.size == 0:
+            self._check(_sc_stand(self._h, None, 0))
+            return
+        if t.ndim != 3 or t.shape[1:] != (3, 2):
+            n.check(n.Status.INVALID_ARGUMENT, f"stand area triangles must have shape (T, 3, 2), got {t.shape}")
+        self._check(_sc_stand(self._h, n.pointer(t, ctypes.c_double), t.shape[0]))
+
+    @property
+    def stand_area_size(self) -> int:
+        """Triangles of the stand area (0: the robot may stand anywhere in the region)."""
+        c = ctypes.c_size_t()
+        self._check(_sc_stand_n(self._h, ctypes.byref(c)))
+        return c.value
 
     def __len__(self) -> int:
         c = ctypes.c_size_t()

@@ -659,6 +659,18 @@ BIMPROJ_API bimproj_status bimproj_scene_samples(const bimproj_scene* scene, con
                                                  const int32_t** status, const int32_t** goal,
                                                  const int32_t** object_reason, size_t* num_samples,
                                                  size_t* num_objects);
+/**
+ * The floor the next bimproj_scene_plan_goals may stand the robot on: @p num_triangles
+ * triangles, 6 doubles each (x0 y0 x1 y1 x2 y2, bim frame [m]; the walkable faces of one floor
+ * seen from above). Samples of the feasible region outside them are no stands (a region grown
+ * through an outer wall reaches outdoors). 0 triangles (@p xy may be NULL): anywhere, the
+ * default. Errors (the area is unchanged): ::BIMPROJ_E_INVALID_ARGUMENT NULL @p xy with a
+ * count, ::BIMPROJ_E_NOT_FINITE NaN/Inf, ::BIMPROJ_E_OUT_OF_RANGE beyond 1e7 m,
+ * ::BIMPROJ_E_GEOMETRY only zero-area triangles.
+ */
+BIMPROJ_API bimproj_status bimproj_scene_set_stand_area(bimproj_scene* scene, const double* xy, size_t num_triangles);
+/** Triangles of the stand area set (0: none, stands anywhere in the region). */
+BIMPROJ_API bimproj_status bimproj_scene_stand_area_size(const bimproj_scene* scene, size_t* num_triangles);
 /** Borrow the feasible region: xy pairs bim [m], rings as in bimproj_scene_base_face. */
 BIMPROJ_API bimproj_status bimproj_scene_region(const bimproj_scene* scene, const double** xy, size_t* num_points,
                                                 const uint32_t** ring_start, size_t* num_rings);

@@ -285,6 +285,21 @@ bimproj_status bimproj_scene_origin(const bimproj_scene* sc, double origin[3]) {
   return BIMPROJ_OK;
 }
 
+bimproj_status bimproj_scene_set_stand_area(bimproj_scene* sc, const double* xy, size_t num_triangles) {
+  if (!sc) return BIMPROJ_E_INVALID_ARGUMENT;
+  if (num_triangles > (size_t(1) << 26)) return sc->fail(BIMPROJ_E_OUT_OF_RANGE, "stand area: more than 2^26 triangles");
+  return guarded(sc, [&]() -> bimproj_status {
+    if (auto e = sc->scene.stand_area().set(xy, num_triangles)) return sc->fail(e);
+    return BIMPROJ_OK;
+  });
+}
+
+bimproj_status bimproj_scene_stand_area_size(const bimproj_scene* sc, size_t* num_triangles) {
+  if (!sc || !num_triangles) return BIMPROJ_E_INVALID_ARGUMENT;
+  *num_triangles = sc->scene.stand_area().size();
+  return BIMPROJ_OK;
+}
+
 bimproj_status bimproj_scene_find_bases(bimproj_scene* sc, const bimproj_plan_settings* settings) {
   if (!sc) return BIMPROJ_E_INVALID_ARGUMENT;
   return guarded(sc, [&] { return run_bases(sc, settings ? settings->s : defaults()); });

@@ -72,6 +72,10 @@ class Planner {
 
  private:
   Error find_floor(double* floor_local);
+  /// A scene-local sample over the floor the robot may stand on (the stand area is bim-frame).
+  bool on_stand_area(const Eigen::Vector2d& p_local) const {
+    return scene_.stand_area().contains(p_local + scene_.origin().head<2>());
+  }
   // A stand pose index j runs over yaw x body pitch: yaw index j / npitch_, pitch index j % npitch_.
   int yaw_index(int j) const { return j / npitch_; }
   double yaw_of(int j) const { return yaw_index(j) * yaw_step_; }
@@ -270,7 +274,7 @@ Error Planner::run(GoalPlan* out) {
   for (int iy = 0; iy < int(ny); ++iy)
     for (int ix = 0; ix < int(nx); ++ix) {
       const Eigen::Vector2d p(rb.min().x() + (ix + 0.5) * res, rb.min().y() + (iy + 0.5) * res);
-      if (region.contains(p)) samples_.push_back(p);
+      if (region.contains(p) && on_stand_area(p)) samples_.push_back(p);
     }
 
   nyaw_ = std::max(1, int(std::lround(2 * kPi / s_.yaw_step)));
@@ -513,7 +517,11 @@ Error Planner::run(GoalPlan* out) {
     plan.object_reason[k] = r;
   }
 
-  if (ns == 0 || n_free == 0) {
+  if (ns == 0 && !scene_.stand_area().empty()) {
+    plan.outcome = kOutcomeNoFreeSample;
+    plan.message = "no sample of the feasible region lies on the floor's stand area (" +
+                   std::to_string(scene_.stand_area().size()) + " triangles): no stand position on this floor";
+  } else if (ns == 0 || n_free == 0) {
     plan.outcome = kOutcomeNoFreeSample;
     plan.message = "robot footprint collides at every yaw of all " + std::to_string(ns) +
                    " samples: no stand position in the feasible region";

@@ -20,6 +20,7 @@
 
 #include "core/error.hpp"
 #include "planning/planar.hpp"
+#include "planning/stand_area.hpp"
 
 namespace fcl {
 template <typename S> class CollisionObject;
@@ -111,6 +112,10 @@ class Scene {
   bool raycast(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double max_t, uint32_t role_mask, double* t,
                size_t* hit) const;
 
+  /// The floor the goal search may stand the robot on (bim frame; empty: anywhere).
+  StandArea& stand_area() { return stand_area_; }
+  const StandArea& stand_area() const { return stand_area_; }
+
  private:
   void ensure_broadphase() const;
 
@@ -119,6 +124,7 @@ class Scene {
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   Eigen::AlignedBox3d bounds_;
   uint64_t revision_ = 0;
+  StandArea stand_area_;
   mutable std::unique_ptr<fcl::DynamicAABBTreeCollisionManager<double>> broadphase_;
   mutable bool broadphase_dirty_ = true;
 };

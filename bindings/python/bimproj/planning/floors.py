@@ -42,6 +42,9 @@ WALKABLE_TILT_DEG = 10.0
 _COS_WALKABLE = math.cos(math.radians(WALKABLE_TILT_DEG))
 #: An item resting on the floor has its bottom on the surface: this much above still counts [m].
 _ON_SURFACE = 0.02
+#: A floor's faces may lie this much below its height (and above it, beyond stack_gap) and still be
+#: walked on: tessellation rounding, a slab top a few mm uneven [m].
+_STAND_BELOW = 0.02
 #: Heights interpolated over a triangle stay within its corners' to far better than this [m].
 _Z_MARGIN = 1e-6
 
@@ -213,6 +216,37 @@ class FloorIndex:
         if st is not None:
             return Floor(st.elevation, "storey", "", sg, sn)
         return None
+
+    def stand_area(self, fl: Floor, st: Storey | None) -> F64:
+        """The faces of floor ``fl`` the robot may stand on, seen from above: (T, 3, 2) xy triangles.
+
+        The walkable surfaces of its storey lying at the floor's height (up to ``stack_gap``
+        above it: a covering laid on the slab) and the bottoms of the storey's spaces at that
+        height, so that a stand outdoors (a window or a facade item is in view through the outer
+        wall) or over a void is no stand. Empty (stand anywhere in the feasible region) for a
+        floor that is no surface: the storey's elevation or ``search.floor_z``."""
+        if fl.source not in ("slab", "covering", "space"):
+            return np.zeros((0, 3, 2))
+        lo, hi = fl.z - _STAND_BELOW, fl.z + self.s.stack_gap + _STAND_BELOW
+        tris: list[F64] = []
+
+        def take(s: _Surfaces | None) -> None:
+            if s is None:
+                return
+            z = np.stack([s.a[:, 2], s.b[:, 2], s.c[:, 2]], axis=1)
+            keep = ((z >= lo) & (z <= hi)).all(axis=1)
+            if keep.any():
+                tris.append(np.stack([s.a[keep, :2], s.b[keep, :2], s.c[keep, :2]], axis=1))
+
+        for i, (_, _, zlo, zhi) in enumerate(self._walk):
+            if zhi >= lo and zlo <= hi:
+                take(self._walk_surfaces(i))
+        for i, (sp, zlo, _) in enumerate(self._spaces):
+            if st is not None and sp.storey_guid and sp.storey_guid != st.guid:
+                continue
+            if lo <= zlo <= hi:
+                take(self._space_surfaces(i))
+        return np.concatenate(tris) if tris else np.zeros((0, 3, 2))
 
     def _space_floor(self, e: Element, x: float, y: float, st: Storey | None) -> tuple[float, str] | None:
         lo, hi = e.bounds

@@ -372,6 +372,7 @@ class FloorRun:
     found: list[ProjectionObject]  #: the storey scene's objects (all of its storey)
     members: set[str]  #: GUIDs of the objects standing on this floor
     gp: GoalPlan
+    stand_triangles: int = 0  #: faces of the floor the robot may stand on (0: anywhere in the region)
     goals: list[tuple[Goal, list[str]]] = field(default_factory=list)  #: kept goals, with their member GUIDs
 
 
@@ -491,6 +492,8 @@ def plan(req: PlanRequest) -> PlanResult:
             fl = floor_at[key]
             t = time.perf_counter()
             st["floor_z"] = fl.z
+            area = floors.stand_area(fl, storey) if fixed_z is None else np.zeros((0, 3, 2))
+            scene.set_stand_area(area)
             try:
                 gp = scene.plan_goals(st)  # st as the bases were found (plan_goals reuses them)
             except OutOfRangeError as err:  # the only one bad settings cause: the grid is too fine
@@ -501,7 +504,7 @@ def plan(req: PlanRequest) -> PlanResult:
                 raise PlanningError(f"goal search on {_where(storey, fl)}: {library_detail(err)}") from None
             timing["goals"] += time.perf_counter() - t
             members_f = set(per_floor[key])
-            run = FloorRun(storey, fl, found, members_f, gp)
+            run = FloorRun(storey, fl, found, members_f, gp, len(area))
             for g in gp.goals:
                 mine = [found[k].guid for k in g.objects if found[k].guid in members_f]
                 if mine:  # a split-level storey: the stand serves this floor's objects only
@@ -698,6 +701,7 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
         floors_json.append({"storey": sn, "storey_guid": sg,
                             "elevation": r.storey.elevation if r.storey is not None else None,
                             "floor_z": fl.z, "source": fl.source, "guid": fl.guid,
+                            "stand_area_triangles": r.stand_triangles,
                             "items": sorted(r.members), "goals": ids,
                             "outcome": _OUTCOME[r.gp.outcome], "message": r.gp.message})
         names = [o.guid for o in r.found]
