@@ -426,6 +426,14 @@ void scene(In& in) {
     ck("scene_add_element", bimproj_scene_add_element(sc, guid.c_str(), label.c_str(), in.f.ConsumeIntegral<uint32_t>(), in.maybe_null(v),
                                                       nv, in.maybe_null(t), nt, &idx));
   }
+  // The stand area: triangles of 6 doubles each, read at exactly that size (a goal search over
+  // fuzzed scenes is left out: one can take seconds, and the area's queries are tested in
+  // tests/python/test_planning_stands.py).
+  const size_t ns = in.count(16);
+  auto xy = in.doubles(6 * ns);
+  ck("scene_set_stand_area", bimproj_scene_set_stand_area(sc, in.maybe_null(xy), ns));
+  size_t nst = 0;
+  ck("scene_stand_area_size", bimproj_scene_stand_area_size(sc, &nst));
   size_t count = 0;
   ck("scene_element_count", bimproj_scene_element_count(sc, &count));
   for (size_t i = 0; i <= count; ++i) {
