@@ -16,12 +16,26 @@ Usage: run-scenarios.py BUILD_DIR [SCENARIO.yaml ...]
 from __future__ import annotations
 
 import json
+import os
+import re
 import subprocess
 import sys
 import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+# `model: {ifc: ${BIMPROJ_IFC_DIR}/x.ifc}`: a third-party model not in the repository
+_ENV_REF = re.compile(r"\$\{(\w+)\}|\$(\w+)")
+
+
+def unset_variables(scenario: Path) -> list[str]:
+    """Environment variables the scenario's paths name that are not set (comments aside)."""
+    names = []
+    for line in scenario.read_text(errors="replace").splitlines():
+        for a, b in _ENV_REF.findall(line.split("#", 1)[0]):
+            if (a or b) not in os.environ and (a or b) not in names:
+                names.append(a or b)
+    return names
 
 
 def main(argv: list[str]) -> int:
@@ -40,6 +54,12 @@ def main(argv: list[str]) -> int:
     for f in files:
         name = f.stem
         out = out_root / name
+        unset = unset_variables(f)
+        if unset:  # not a failure: the model is not the repository's to ship
+            rows.append({"scenario": name, "file": str(f), "result": "skipped", "passed": None, "failed": [],
+                         "skipped": f"needs ${', $'.join(unset)}", "wall_s": 0.0})
+            print(f"{name}: SKIP (needs ${', $'.join(unset)}: a model outside the repository)", flush=True)
+            continue
         t0 = time.monotonic()
         r = subprocess.run([str(build / "bin" / "bimproj-sim"), "run", str(f), "--out", str(out),
                             "--daemon", str(build / "bin" / "bimprojd")], capture_output=True, text=True)
@@ -60,12 +80,17 @@ def main(argv: list[str]) -> int:
     (out_root / "summary.json").write_text(json.dumps({"scenarios": rows}, indent=1) + "\n")
     md = ["# Shipped scenarios against their thresholds", "", "| scenario | thresholds | result | checks | wall s |",
           "|---|---|---|---|---|"]
-    md += [f"| {r['scenario']} | {'PASS' if r['passed'] else 'FAIL'} | {r['result']} | {r.get('checks', '-')} | {r['wall_s']} |"
+    verdict = {True: "PASS", False: "FAIL", None: "SKIP"}
+    md += [f"| {r['scenario']} | {verdict[r['passed']]} | {r['result']} | {r.get('checks', '-')} | {r['wall_s']} |"  # type: ignore[index]
            for r in rows]
     (out_root / "summary.md").write_text("\n".join(md) + "\n")
-    failed = [r["scenario"] for r in rows if not r["passed"]]
-    print(f"{len(rows) - len(failed)} of {len(rows)} scenarios pass their thresholds"
-          + (f"; failed: {', '.join(failed)}" if failed else "") + f" ({out_root / 'summary.md'})")  # type: ignore[arg-type]
+    failed = [r["scenario"] for r in rows if r["passed"] is False]
+    skipped = [r["scenario"] for r in rows if r["passed"] is None]
+    ran = len(rows) - len(skipped)
+    print(f"{ran - len(failed)} of {ran} scenarios pass their thresholds"
+          + (f"; failed: {', '.join(failed)}" if failed else "")  # type: ignore[arg-type]
+          + (f"; {len(skipped)} skipped: {', '.join(skipped)}" if skipped else "")  # type: ignore[arg-type]
+          + f" ({out_root / 'summary.md'})")
     return 1 if failed else 0
 
 

@@ -206,10 +206,18 @@ _DEFAULT_T_BASE_PROJECTOR = {"xyz": [0.15, 0.0, 0.55], "rpy_deg": [-80.0, 0.0, -
 _DEFAULT_T_PROJECTOR_CAMERA = {"xyz": [0.06, 0.0, 0.0], "rpy_deg": [0.0, 0.0, 0.0]}
 
 
+_ENV_REF = re.compile(r"\$\{(\w+)\}|\$(\w+)")
+
+
 def _rel(base: Path, v: Any, key: str) -> Path:
     if not isinstance(v, str) or not v:
         raise ScenarioError(f"{key}: expected a path")
     q = Path(os.path.expandvars(os.path.expanduser(v)))
+    unset = _ENV_REF.findall(str(q))
+    if unset:  # expandvars leaves an unset variable as written: say so, not "file not found"
+        name = unset[0][0] or unset[0][1]
+        raise ScenarioError(f"{key}: ${name} is not set (the path {v} names a folder outside the repository, "
+                            "e.g. BIMPROJ_IFC_DIR for the third-party IFC models)")
     return q if q.is_absolute() else (base.parent / q).resolve()
 
 
