@@ -23,6 +23,7 @@ Usage: run-scenarios.py BUILD_DIR [--seeds "N ..."] [SCENARIO.yaml ...]
 from __future__ import annotations
 
 import json
+import os
 import re
 import subprocess
 import sys
@@ -30,6 +31,18 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
+# `model: {ifc: ${BIMPROJ_IFC_DIR}/x.ifc}`: a third-party model not in the repository
+_ENV_REF = re.compile(r"\$\{(\w+)\}|\$(\w+)")
+
+
+def unset_variables(scenario: Path) -> list[str]:
+    """Environment variables the scenario's paths name that are not set (comments aside)."""
+    names = []
+    for line in scenario.read_text(errors="replace").splitlines():
+        for a, b in _ENV_REF.findall(line.split("#", 1)[0]):
+            if (a or b) not in os.environ and (a or b) not in names:
+                names.append(a or b)
+    return names
 
 
 WRONG_YAW_DEG, WRONG_CENTRE_M = 2.0, 0.2  # an accepted alignment farther off is a confident wrong one
@@ -92,6 +105,12 @@ def main(argv: list[str]) -> int:
     out_root.mkdir(parents=True, exist_ok=True)
     rows = []
     for f in files:
+        unset = unset_variables(f)
+        if unset:  # not a failure: the model is not the repository's to ship
+            rows.append({"scenario": f.stem, "seed": None, "file": str(f), "result": "skipped", "passed": None,
+                         "failed": [], "skipped": f"needs ${', $'.join(unset)}", "wall_s": 0.0, "alignment": "skipped"})
+            print(f"{f.stem}: SKIP (needs ${', $'.join(unset)}: a model outside the repository)", flush=True)
+            continue
         for seed in seeds:
             name = f.stem if seed is None else f"{f.stem}-seed{seed}"
             out = out_root / name
@@ -126,17 +145,21 @@ def main(argv: list[str]) -> int:
     def num(x: object, f: str) -> str:
         return "-" if x is None else format(x, f)
 
-    md += [f"| {r['scenario']} | {num(r.get('seed'), 'd')} | {'PASS' if r['passed'] else 'FAIL'} | {r['result']} | "
+    verdict = {True: "PASS", False: "FAIL", None: "SKIP"}
+    md += [f"| {r['scenario']} | {num(r.get('seed'), 'd')} | {verdict[r['passed']]} | {r['result']} | "  # type: ignore[index]
            f"{r.get('alignment')} | {num(r.get('yaw_err_deg'), '.2f')} | {num(r.get('map_centre_err_m'), '.3f')} | "
            f"{r.get('ambiguous', '-')} | {r.get('checks', '-')} | {r['wall_s']} |" for r in rows]
     md += ["", "Confident wrong alignments per scenario: " + ", ".join(f"{k} {v} of {len(seeds)}" for k, v in wrong.items())]
     (out_root / "summary.md").write_text("\n".join(md) + "\n")
     failed = [f"{r['scenario']}" + ("" if r.get("seed") is None or not sweep else f" seed {r['seed']}")
-              for r in rows if not r["passed"]]
+              for r in rows if r["passed"] is False]
+    skipped = [str(r["scenario"]) for r in rows if r["passed"] is None]
+    ran = len(rows) - len(skipped)
     n_wrong = sum(wrong.values())
-    print(f"{len(rows) - len(failed)} of {len(rows)} runs pass their thresholds"
-          + (f"; failed: {', '.join(failed)}" if failed else "") + f"; {n_wrong} confident wrong alignment(s)"
-          + f" ({out_root / 'summary.md'})")
+    print(f"{ran - len(failed)} of {ran} runs pass their thresholds"
+          + (f"; failed: {', '.join(failed)}" if failed else "")
+          + (f"; {len(skipped)} skipped: {', '.join(skipped)}" if skipped else "")
+          + f"; {n_wrong} confident wrong alignment(s) ({out_root / 'summary.md'})")
     if sweep:  # thresholds hold for the file's own seed: over other seeds only a wrong claim fails
         return 1 if n_wrong else 0
     return 1 if failed or n_wrong else 0
