@@ -542,6 +542,7 @@ void add_alignment_keys(Keys* keys) {
       integer("explore.max_moves", 0, 100, "", BIMPROJD_FIELD(explore.max_moves)),
       real("explore.clearance_m", 0.1, 5, "m", BIMPROJD_FIELD(explore.clearance_m)),
       real("explore.goal_timeout_s", 1, 600, "s", BIMPROJD_FIELD(explore.goal_timeout_s)),
+      flag("align.claim_guard", BIMPROJD_FIELD(disambiguate.guard)),
       flag("disambiguate.enable", BIMPROJD_FIELD(disambiguate.enable)),
       integer("disambiguate.max_moves", 0, 20, "", BIMPROJD_FIELD(disambiguate.max_moves)),
       real("disambiguate.settle_s", 0, 60, "s", BIMPROJD_FIELD(disambiguate.settle_s)),
