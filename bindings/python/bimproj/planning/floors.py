@@ -125,7 +125,10 @@ def walkable_source(e: Element, is_a: Callable[[str, str], bool]) -> str | None:
 class FloorIndex:
     """The walkable surfaces, spaces and storeys of a model, to find each item's floor."""
 
-    def __init__(self, model: IfcModel, is_a: Callable[[str, str], bool], settings: FloorSettings | None = None) -> None:
+    def __init__(self, model: IfcModel, is_a: Callable[[str, str], bool], settings: FloorSettings | None = None,
+                 spaces: Sequence[Space] | None = None) -> None:
+        """``spaces``: the IfcSpaces that the queries may use (IfcModel.spaces_of their storeys);
+        None: every space of the model. :meth:`storey_of` needs none of them."""
         self.s = settings or FloorSettings()
         self.storeys: list[Storey] = sorted(model.storeys, key=lambda st: st.elevation)
         self._storey = {st.guid: st for st in self.storeys}
@@ -139,8 +142,13 @@ class FloorIndex:
             if src is not None and len(e.vertices):
                 self._walk.append((e, src, float(e.vertices[:, 2].min()), float(e.vertices[:, 2].max())))
         self._walk_surf: dict[int, _Surfaces | None] = {}
+        self.use_spaces(model.spaces if spaces is None else spaces)
+
+    def use_spaces(self, spaces: Sequence[Space]) -> None:
+        """The spaces that :meth:`floor` looks in from now on: those of the storeys it is asked
+        about and those in no storey must be among them (the rest are never a floor there)."""
         self._spaces: list[tuple[Space, float, float]] = [
-            (sp, float(sp.vertices[:, 2].min()), float(sp.vertices[:, 2].max())) for sp in model.spaces if len(sp.vertices)]
+            (sp, float(sp.vertices[:, 2].min()), float(sp.vertices[:, 2].max())) for sp in spaces if len(sp.vertices)]
         self._space_surf: dict[int, _Surfaces | None] = {}
         self._space_by_guid = {sp.guid: i for i, (sp, *_rest) in enumerate(self._spaces)}
 

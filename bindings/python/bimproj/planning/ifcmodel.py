@@ -31,7 +31,7 @@ from .errors import ModelFormatError, ModelNotFoundError, UnknownGuidError
 from .ifccheck import header_schema, problems, scan
 
 SUPPORTED_SCHEMAS = ("IFC2X3", "IFC4", "IFC4X3")
-CACHE_FORMAT = 2  #: 2: elements carry space_guid; the model carries its IfcSpaces (floors.py)
+CACHE_FORMAT = 3  #: 3: the IfcSpaces' meshes apart (<stem>.spaces.npz), those that plans asked for
 
 
 def _ifcopenshell() -> Any:
@@ -511,19 +511,58 @@ class IfcModel:
 
     def __init__(self, path: Path, sha256: str, schema: str, scale: float, storeys: list[Storey],
                  elements: list[Element], settings: TessellationSettings, from_cache: bool,
-                 tessellation_seconds: float, ifc_file: Any = None, spaces: list[Space] | None = None) -> None:
+                 tessellation_seconds: float, ifc_file: Any = None, spaces: list[Space] | None = None,
+                 space_refs: list[dict[str, str]] | None = None, space_cache: Path | None = None) -> None:
         self.path = path
         self.sha256 = sha256
         self.schema = schema
         self.unit_scale = scale  #: metres per file length unit
         self.storeys = storeys
         self.elements = elements
-        self.spaces = spaces or []  #: IfcSpaces with geometry (not elements: not physical)
         self.settings = settings
         self.from_cache = from_cache  #: True when the tessellation came from the cache
         self.tessellation_seconds = tessellation_seconds  #: wall time of the tessellation itself [s]
         self._by_guid = {e.guid: e for e in elements}
         self._file = ifc_file
+        # The IfcSpaces: every one's GUID, name and storey from the element pass, their meshes
+        # only when a plan asks for them (spaces_of): a plan needs the rooms of its own storeys,
+        # and tessellating every space of the bench's 125-storey tower in the element pass made
+        # the uncached plan tessellate an eighth more shapes than the geometry iterator peer.
+        given = {sp.guid: sp for sp in spaces or ()}
+        self.space_refs = space_refs if space_refs is not None else [sp.meta() for sp in spaces or ()]
+        self._space: dict[str, Space | None] = dict(given)  #: tessellated so far (None: no mesh)
+        self._space_cache = space_cache  #: <stem>.spaces.npz, or None (no cache)
+        self._space_cache_loaded = space_cache is None
+
+    @property
+    def spaces(self) -> list[Space]:
+        """Every IfcSpace with geometry (not elements: not physical), by GUID; tessellated on first use."""
+        return self.spaces_of(None)
+
+    def spaces_of(self, storey_guids: Iterable[str] | None, guids: Iterable[str] = ()) -> list[Space]:
+        """The IfcSpaces with geometry of the storeys ``storey_guids`` (None: every storey), those
+        in no storey, and ``guids``, by GUID. Spaces not tessellated yet are, in one iterator pass
+        (parsing the file when the model came from the cache), and added to the cache."""
+        st = None if storey_guids is None else set(storey_guids)
+        extra = set(guids)
+        want = [r["guid"] for r in self.space_refs
+                if st is None or not r["storey_guid"] or r["storey_guid"] in st or r["guid"] in extra]
+        missing = [g for g in want if g not in self._space]
+        if missing and not self._space_cache_loaded:
+            self._space_cache_loaded = True
+            assert self._space_cache is not None
+            self._space.update({g: sp for g, sp in _space_cache_read(self._space_cache).items() if g not in self._space})
+            missing = [g for g in want if g not in self._space]
+        if missing:
+            got = {sp.guid: sp for sp in tessellate_spaces(self.file, self.settings, missing)}
+            for g in missing:
+                self._space[g] = got.get(g)  # None: it has no usable mesh; not asked for again
+            if self._space_cache is not None:
+                try:
+                    _space_cache_write(self._space_cache, self._space)
+                except OSError:
+                    pass  # a read-only cache only costs time on the next run
+        return [sp for g in want if (sp := self._space[g]) is not None]
 
     @property
     def file(self) -> Any:
@@ -594,8 +633,9 @@ def _has_shapes(f: Any, excl: Sequence[str], bar: Progress) -> bool:
 
 
 def tessellate(f: Any, settings: TessellationSettings, progress: bool | None = None,
-               label: str = "tessellating") -> list[Element]:
-    """Run the multi-core geometry iterator once over every product not excluded."""
+               label: str = "tessellating", meta: MetaReader | None = None) -> list[Element]:
+    """Run the multi-core geometry iterator once over every product not excluded (IfcSpace is
+    excluded by default: the spaces are tessellated apart, only those a plan needs)."""
     import ifcopenshell.geom as geom
 
     threads = settings.num_threads or os.cpu_count() or 1
@@ -611,7 +651,7 @@ def tessellate(f: Any, settings: TessellationSettings, progress: bool | None = N
         ok = bool(it.initialize())
     except Exception as e:
         raise ModelFormatError(f"geometry iterator failed: {str(e).strip().splitlines()[0] if str(e).strip() else e}") from None
-    meta = MetaReader(f)
+    meta = meta or MetaReader(f)
     for el, v, t in _meshes(it, f) if ok else ():
         out.append(Element(vertices=v, triangles=t, **meta.meta(el)))
         bar.update(len(out))
@@ -620,19 +660,36 @@ def tessellate(f: Any, settings: TessellationSettings, progress: bool | None = N
     return out
 
 
-def tessellate_spaces(f: Any, settings: TessellationSettings) -> list[Space]:
-    """The IfcSpaces with a body, tessellated apart from the elements: a space is no obstacle or
-    base, only the room an item is in, whose bottom is its floor when no slab is modelled."""
+def space_refs(f: Any, meta: MetaReader | None = None) -> list[dict[str, str]]:
+    """Space.meta() of every IfcSpace with a representation, by GUID, without its geometry."""
+    if not _schema_has(f, "IfcSpace"):
+        return []
+    meta = meta or MetaReader(f)
+    out = []
+    for sp in f.by_type("IfcSpace"):
+        if sp.Representation is not None:
+            st = meta.storey_of(sp)
+            out.append({"guid": str(sp.GlobalId), "name": str(sp.Name or ""),
+                        "storey_guid": str(st.GlobalId) if st is not None else ""})
+    out.sort(key=lambda r: r["guid"])
+    return out
+
+
+def tessellate_spaces(f: Any, settings: TessellationSettings, guids: Iterable[str] | None = None) -> list[Space]:
+    """The IfcSpaces with a body (``guids``: only these), tessellated apart from the elements: a
+    space is no obstacle or base, only the room an item is in, whose bottom is its floor when no
+    slab is modelled, and the work zone's footprint. With the geometry settings of the elements:
+    a space's mesh is the same whichever other shapes share its iterator pass."""
     import ifcopenshell.geom as geom
 
-    spaces = [s for s in f.by_type("IfcSpace") if s.Representation is not None]
+    spaces = [s for s in f.by_type("IfcSpace") if s.Representation is not None] if _schema_has(f, "IfcSpace") else []
+    if guids is not None:
+        want = set(guids)
+        spaces = [s for s in spaces if str(s.GlobalId) in want]
     if not spaces:
         return []
-    gs = geom.settings()
-    gs.set("use-world-coords", True)
-    gs.set("weld-vertices", True)
     out = []
-    it = geom.iterator(gs, f, settings.num_threads or os.cpu_count() or 1, include=spaces)
+    it = geom.iterator(_geom_settings(settings), f, settings.num_threads or os.cpu_count() or 1, include=spaces)
     try:
         ok = bool(it.initialize())
     except Exception:
@@ -643,46 +700,6 @@ def tessellate_spaces(f: Any, settings: TessellationSettings) -> list[Space]:
         out.append(Space(str(sp.GlobalId), str(sp.Name or ""), str(st.GlobalId) if st is not None else "", v, t))
     out.sort(key=lambda s: s.guid)
     return out
-
-
-def tessellate_all(f: Any, settings: TessellationSettings, progress: bool | None = None,
-                   label: str = "tessellating") -> tuple[list[Element], list[Space]]:
-    """The elements (as :func:`tessellate`) and the IfcSpaces (as :func:`tessellate_spaces`) in
-    one pass of the geometry iterator: both use the same geometry settings, and a second pass
-    over the spaces cost a tenth of an uncached plan of a 125-storey model (its own start-up,
-    its own threads). Falls back to the two passes when the joint one fails: a model whose
-    spaces do not tessellate still plans."""
-    import ifcopenshell.geom as geom
-
-    excl = [c for c in settings.exclude_classes if _schema_has(f, c)]
-    if "IfcSpace" not in excl or not _schema_has(f, "IfcSpace"):
-        return tessellate(f, settings, progress, label), tessellate_spaces(f, settings)
-    excl = [c for c in excl if c != "IfcSpace"]
-    threads = settings.num_threads or os.cpu_count() or 1
-    bar = Progress(label, 0, progress)
-    if not _has_shapes(f, excl, bar):
-        return [], []
-    out: list[Element] = []
-    spaces: list[Space] = []
-    try:
-        it = geom.iterator(_geom_settings(settings), f, threads, exclude=excl) if excl else \
-            geom.iterator(_geom_settings(settings), f, threads)
-        ok = bool(it.initialize())
-        meta = MetaReader(f)
-        for el, v, t in _meshes(it, f) if ok else ():
-            if el.is_a("IfcSpace"):
-                st = meta.storey_of(el)
-                spaces.append(Space(str(el.GlobalId), str(el.Name or ""), str(st.GlobalId) if st is not None else "", v, t))
-            else:
-                out.append(Element(vertices=v, triangles=t, **meta.meta(el)))
-            bar.update(len(out) + len(spaces))
-    except Exception:
-        bar.close()
-        return tessellate(f, settings, progress, label), tessellate_spaces(f, settings)
-    bar.close()
-    out.sort(key=lambda e: e.guid)  # thread completion order is not deterministic
-    spaces.sort(key=lambda sp: sp.guid)
-    return out, spaces
 
 
 def _schema_has(f: Any, cls: str) -> bool:
@@ -723,22 +740,56 @@ def _cache_write(stem: Path, model: IfcModel) -> None:
     verts = np.concatenate([e.vertices for e in model.elements]) if model.elements else np.zeros((0, 3))
     tris = np.concatenate([e.triangles for e in model.elements]) if model.elements else np.zeros((0, 3), np.uint32)
     tmp_npz = stem.with_name(stem.name + f".{os.getpid()}.tmp.npz")
-    snv = np.cumsum([0] + [len(sp.vertices) for sp in model.spaces])
-    snt = np.cumsum([0] + [len(sp.triangles) for sp in model.spaces])
-    sverts = np.concatenate([sp.vertices for sp in model.spaces]) if model.spaces else np.zeros((0, 3))
-    stris = np.concatenate([sp.triangles for sp in model.spaces]) if model.spaces else np.zeros((0, 3), np.uint32)
-    np.savez(tmp_npz, vertices=verts, triangles=tris, vertex_offsets=nv, triangle_offsets=nt,
-             space_vertices=sverts, space_triangles=stris, space_vertex_offsets=snv, space_triangle_offsets=snt)
+    np.savez(tmp_npz, vertices=verts, triangles=tris, vertex_offsets=nv, triangle_offsets=nt)
     os.replace(tmp_npz, stem.with_suffix(".npz"))
     index = {
         "format": CACHE_FORMAT, "sha256": model.sha256, "schema": model.schema, "unit_scale": model.unit_scale,
         "settings": model.settings.key(), "tessellation_seconds": model.tessellation_seconds,
         "storeys": [asdict(s) for s in model.storeys], "elements": [e.meta() for e in model.elements],
-        "spaces": [sp.meta() for sp in model.spaces],
+        "spaces": model.space_refs,
     }
     tmp_json = stem.with_name(stem.name + f".{os.getpid()}.tmp.json")
     tmp_json.write_text(json.dumps(index))
     os.replace(tmp_json, stem.with_suffix(".json"))
+
+
+def _space_cache_path(stem: Path) -> Path:
+    return stem.with_name(stem.name + ".spaces.npz")
+
+
+def _space_cache_write(path: Path, spaces: dict[str, Space | None]) -> None:
+    """Every space tessellated so far (None: tried, no mesh) in one file, written atomically.
+    Two plans adding spaces at once: the last one's file stays, the other's spaces are
+    tessellated again when next needed."""
+    done = sorted(spaces)
+    meshes = [sp for g in done if (sp := spaces[g]) is not None]
+    nv = np.cumsum([0] + [len(sp.vertices) for sp in meshes])
+    nt = np.cumsum([0] + [len(sp.triangles) for sp in meshes])
+    verts = np.concatenate([sp.vertices for sp in meshes]) if meshes else np.zeros((0, 3))
+    tris = np.concatenate([sp.triangles for sp in meshes]) if meshes else np.zeros((0, 3), np.uint32)
+    index = json.dumps({"done": done, "meshes": [sp.meta() for sp in meshes]})
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(path.name + f".{os.getpid()}.tmp.npz")
+    np.savez(tmp, index=np.array(index), vertices=verts, triangles=tris, vertex_offsets=nv, triangle_offsets=nt)
+    os.replace(tmp, path)
+
+
+def _space_cache_read(path: Path) -> dict[str, Space | None]:
+    """The spaces of :func:`_space_cache_write`; empty when absent or unusable."""
+    try:
+        with np.load(path) as z:
+            index = json.loads(str(z["index"]))
+            verts, tris = z["vertices"], z["triangles"]
+            nv, nt = z["vertex_offsets"], z["triangle_offsets"]
+        metas = index["meshes"]
+        if len(nv) != len(metas) + 1 or len(nt) != len(metas) + 1:
+            return {}
+        out: dict[str, Space | None] = {str(g): None for g in index["done"]}
+        for i, m in enumerate(metas):
+            out[m["guid"]] = Space(vertices=verts[nv[i]:nv[i + 1]], triangles=tris[nt[i]:nt[i + 1]], **m)
+        return out
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
 
 
 def _cache_read(stem: Path, path: Path, sha: str, settings: TessellationSettings) -> IfcModel | None:
@@ -750,14 +801,9 @@ def _cache_read(stem: Path, path: Path, sha: str, settings: TessellationSettings
         with np.load(stem.with_suffix(".npz")) as z:
             verts, tris = z["vertices"], z["triangles"]
             nv, nt = z["vertex_offsets"], z["triangle_offsets"]
-            sv, stt = z["space_vertices"], z["space_triangles"]
-            snv, snt = z["space_vertex_offsets"], z["space_triangle_offsets"]
         metas = index["elements"]
-        smetas = index["spaces"]
-        if len(snv) != len(smetas) + 1 or len(snt) != len(smetas) + 1:
-            return None
-        spaces = [Space(vertices=sv[snv[i]:snv[i + 1]], triangles=stt[snt[i]:snt[i + 1]], **m)
-                  for i, m in enumerate(smetas)]
+        refs = [{"guid": str(r["guid"]), "name": str(r["name"]), "storey_guid": str(r["storey_guid"])}
+                for r in index["spaces"]]
         if len(nv) != len(metas) + 1 or len(nt) != len(metas) + 1:
             return None
         elements = [
@@ -766,7 +812,8 @@ def _cache_read(stem: Path, path: Path, sha: str, settings: TessellationSettings
         ]
         storeys = [Storey(**s) for s in index["storeys"]]
         return IfcModel(path, sha, index["schema"], float(index["unit_scale"]), storeys, elements, settings,
-                        True, float(index["tessellation_seconds"]), spaces=spaces)
+                        True, float(index["tessellation_seconds"]), space_refs=refs,
+                        space_cache=_space_cache_path(stem))
     except (OSError, ValueError, KeyError, TypeError):
         return None
 
@@ -798,15 +845,18 @@ def load_model(path: str | os.PathLike[str], *, settings: TessellationSettings |
     f = open_ifc(p)
     scale = unit_scale(f)
     t0 = time.perf_counter()
+    meta = MetaReader(f)
     try:
-        elements, spaces = tessellate_all(f, settings, progress, label=f"tessellating {p.name}")
+        elements = tessellate(f, settings, progress, label=f"tessellating {p.name}", meta=meta)
     except ModelFormatError as e:  # the iterator's own words, with the file they are about
         raise ModelFormatError(f"{p}: {e}") from None
     dt = time.perf_counter() - t0
     model = IfcModel(p, sha, str(f.schema).upper(), scale, storeys_of(f, scale), elements, settings, False, dt, f,
-                     spaces=spaces)
+                     space_refs=space_refs(f, meta),
+                     space_cache=_space_cache_path(stem) if stem is not None else None)
     if stem is not None:
         try:
+            _space_cache_path(stem).unlink(missing_ok=True)  # of an index that did not read back
             _cache_write(stem, model)
         except OSError:
             pass  # a read-only cache only costs time on the next run

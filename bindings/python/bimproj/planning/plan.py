@@ -55,7 +55,7 @@ from .errors import (
     library_detail,
 )
 from .floors import Floor, FloorIndex
-from .ifcmodel import Element, IfcModel, Storey, class_is, load_model
+from .ifcmodel import Element, IfcModel, Space, Storey, class_is, load_model
 from .plan_png import Goal as PngGoal
 from .plan_png import render_plan
 from .plandir import PlanOutputError, check_target, write_plan_dir
@@ -440,12 +440,17 @@ def plan(req: PlanRequest) -> PlanResult:
     # as in build_scene (the other storeys' objects are left out: they are not built either).
     t = time.perf_counter()
     idx = ClassIndex(model, req.cache_dir)
-    floors = FloorIndex(model, idx.is_a, cfg.floor_settings)
+    floors = FloorIndex(model, idx.is_a, cfg.floor_settings, spaces=())
     by_storey: dict[tuple[float, str], tuple[Storey | None, list[Element]]] = {}
     for e in objects:
         st_e = floors.storey_of(e)
         by_storey.setdefault(_storey_key(st_e), (st_e, []))[1].append(e)
     groups = [by_storey[k] for k in sorted(by_storey)]
+    # The rooms that floors and the work zone look in: those of the planned storeys, those in no
+    # storey and the objects' own (every space when an object has no storey).
+    spaces = model.spaces_of(None if any(g[0] is None for g in groups) else [g[0].guid for g in groups if g[0]],
+                             [e.space_guid for e in objects if e.space_guid])
+    floors.use_spaces(spaces)
     timing["scene"] = 0.0
     timing["bases"] = 0.0
     timing["goals"] = 0.0
@@ -543,7 +548,8 @@ def plan(req: PlanRequest) -> PlanResult:
                           f"and no slab, floor covering or space lies below them ({_describe(nf)})")
 
     t = time.perf_counter()
-    data = plan_json(model, cfg, sel, req, runs, floor_of, by_guid, rejected_objects, site, skipped, idx, st)
+    data = plan_json(model, cfg, sel, req, runs, floor_of, by_guid, rejected_objects, site, skipped, idx, st,
+                     spaces=spaces)
     out = req.out_dir
 
     def fill(tmp: Path) -> None:
@@ -611,8 +617,9 @@ def _fp_size(cfg: PlannerConfig) -> str:
 
 def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequest, runs: list[FloorRun],
               floor_of: dict[str, Floor], found: dict[str, ProjectionObject], rejected_objects: list[dict[str, Any]],
-              site: SiteMapInfo, skipped: list[dict[str, str]], idx: ClassIndex, st: Any) -> dict[str, Any]:
-    """The plan.json document (schema in docs/plan.md)."""
+              site: SiteMapInfo, skipped: list[dict[str, str]], idx: ClassIndex, st: Any,
+              spaces: list[Space] | None = None) -> dict[str, Any]:
+    """The plan.json document (schema in docs/plan.md); ``spaces`` as work_zone takes them."""
     mk = cfg.raw["marks"]
     # goal ids in travel order: storey by storey (lowest first), floor by floor, libcore's order within
     goal_id: dict[tuple[int, int], str] = {}
@@ -731,7 +738,7 @@ def plan_json(model: IfcModel, cfg: PlannerConfig, sel: Selection, req: PlanRequ
         outcome = "none_served"
     else:
         outcome = "no_targets"
-    zone = work_zone(model, goals, items, float(cfg.raw["zone"]["margin"]))
+    zone = work_zone(model, goals, items, float(cfg.raw["zone"]["margin"]), spaces)
     site_id = site.site_map.site_id  # once: libbimproj hashes the whole map for it
     body = {
         "site_id": site_id,

@@ -15,12 +15,13 @@ where the robot really is, so larger is the safe side.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
-from .ifcmodel import IfcModel
+from .ifcmodel import IfcModel, Space
 
 _GROW_SEGMENTS = 16  #: the margin's disc as a polygon (circumscribed, so the growth is at least `margin`)
 
@@ -68,12 +69,15 @@ def _inside(poly: npt.NDArray[np.float64], x: float, y: float) -> bool:
     return inside
 
 
-def work_zone(model: IfcModel, goals: list[dict[str, Any]], items: list[dict[str, Any]], margin: float) -> dict[str, Any]:
+def work_zone(model: IfcModel, goals: list[dict[str, Any]], items: list[dict[str, Any]], margin: float,
+              spaces: Sequence[Space] | None = None) -> dict[str, Any]:
     """plan.json ``zone``: {``margin``, ``regions``: [{``kind`` (space | storey), ``guid``, ``name``,
-    ``storey_guid``, ``storey``, ``floor_z``, ``goals``, ``polygon`` [[x, y], ...] (grown, CCW)}]}."""
+    ``storey_guid``, ``storey``, ``floor_z``, ``goals``, ``polygon`` [[x, y], ...] (grown, CCW)}]}.
+    ``spaces``: at least those of the goals' storeys, those in no storey and the items' own
+    (IfcModel.spaces_of); None: every space of the model."""
     footprints: dict[str, npt.NDArray[np.float64]] = {}
     space_meta: dict[str, Any] = {}
-    for sp in model.spaces:
+    for sp in model.spaces if spaces is None else spaces:
         if len(sp.vertices) >= 3:
             footprints[sp.guid] = convex_hull(sp.vertices[:, :2])
             space_meta[sp.guid] = sp
