@@ -274,6 +274,40 @@ def test_tessellation_cache_is_reused_and_keyed_by_content(tmp_path: Path) -> No
     assert not load_model(path, cache_dir=cache).from_cache
 
 
+def test_spaces_tessellated_on_demand_and_cached(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """The element pass leaves the IfcSpaces out (as the bench's iterator peer does); a plan's
+    spaces are tessellated when asked for, the same meshes one by one as in an iterator pass,
+    kept beside the tessellation, and read back from there without parsing the file."""
+    import ifcopenshell
+    from bimproj.planning import ifcmodel
+    from bimproj.planning.storeymodel import StoreyParams, generate_storeys
+
+    path = tmp_path / "st.ifc"
+    _, truth = generate_storeys(path, StoreyParams(storeys=3, items_in_space=True, name="lazy"))
+    cache = tmp_path / "cache"
+    m1 = load_model(path, cache_dir=cache)
+    assert len(m1.space_refs) == 3 and not list(cache.glob("*.spaces.npz"))
+    assert {r["storey_guid"] for r in m1.space_refs} == set(truth.storey_guids)
+    one = m1.spaces_of([truth.storey_guids[1]])
+    assert [sp.storey_guid for sp in one] == [truth.storey_guids[1]] and len(list(cache.glob("*.spaces.npz"))) == 1
+    f = ifcopenshell.open(str(path))
+    settings = ifcmodel.TessellationSettings()
+    by_one = ifcmodel.tessellate_spaces(f, settings)
+    monkeypatch.setattr(ifcmodel, "SPACES_ONE_BY_ONE", 0)
+    by_iter = ifcmodel.tessellate_spaces(f, settings)
+    assert [sp.meta() for sp in by_one] == [sp.meta() for sp in by_iter] == m1.space_refs
+    for a, b in zip(by_one, by_iter, strict=True):
+        assert np.array_equal(a.vertices, b.vertices) and np.array_equal(a.triangles, b.triangles)
+    assert np.array_equal(one[0].vertices, next(sp for sp in by_one if sp.guid == one[0].guid).vertices)
+    m2 = load_model(path, cache_dir=cache)
+    again = m2.spaces_of([truth.storey_guids[1]])
+    assert m2._file is None  # from the cache: not parsed
+    assert [sp.guid for sp in again] == [sp.guid for sp in one]
+    assert np.array_equal(again[0].vertices, one[0].vertices) and np.array_equal(again[0].triangles, one[0].triangles)
+    assert [sp.meta() for sp in m2.spaces] == m1.space_refs  # the rest on demand (the file parsed now)
+    assert len(load_model(path, cache_dir=cache).spaces_of(None)) == 3 and m2._file is not None
+
+
 # ------------------------------------------------------------------------------------ real models
 
 

@@ -285,12 +285,14 @@ class Space:
 _UNSET = object()
 
 
-def _storey_of(el: Any, container: Any = _UNSET, container_of: Any = None) -> Any:
+def _storey_of(el: Any, container: Any = _UNSET, container_of: Any = None, aggregate_of: Any = None) -> Any:
     """The storey of ``el``; ``container``: its ue.get_container when the caller has it already;
-    ``container_of``: a stand-in for ue.get_container (the bulk reader's, same answers)."""
+    ``container_of``, ``aggregate_of``: stand-ins for ue.get_container and ue.get_aggregate (the
+    bulk reader's, same answers)."""
     import ifcopenshell.util.element as ue
 
     get_container = container_of or ue.get_container
+    get_aggregate = aggregate_of or ue.get_aggregate
     cur = el
     for step in range(16):  # containment/aggregation chains are short; the bound guards cycles
         if cur is None:
@@ -299,7 +301,7 @@ def _storey_of(el: Any, container: Any = _UNSET, container_of: Any = None) -> An
             return cur
         nxt = container if step == 0 and container is not _UNSET else get_container(cur)
         if nxt is None:
-            nxt = ue.get_aggregate(cur)
+            nxt = get_aggregate(cur)
         if nxt is None and cur.is_a("IfcElement"):
             # doors and windows may only be related through the opening they fill
             for rel in getattr(cur, "FillsVoids", ()) or ():
@@ -362,6 +364,14 @@ class MetaReader:
             st = rel.RelatingStructure
             for e in rel.RelatedElements or ():
                 self._contained.setdefault(e.id(), st)
+        # Decomposes[0] as ue.get_aggregate reads it: the relating object of the first
+        # decomposition naming the object (IFC2X3: aggregates and nests share that inverse, and a
+        # nest there is no aggregate); a space's storey is its aggregate, looked up for each space.
+        self._aggregate: dict[int, Any] = {}
+        for rel in f.by_type("IfcRelDecomposes" if self._schema == "IFC2X3" else "IfcRelAggregates"):
+            parent = rel.RelatingObject if rel.is_a("IfcRelAggregates") else None
+            for o in rel.RelatedObjects or ():
+                self._aggregate.setdefault(o.id(), parent)
         self._typed: dict[int, Any] = {}
         self._typed_by = "IsDefinedBy" if self._schema == "IFC2X3" else "IsTypedBy"
         for rel in f.by_type("IfcRelDefinesByType"):
@@ -398,10 +408,14 @@ class MetaReader:
             import ifcopenshell.util.element as ue
 
             self._container[i] = None  # a cycle of parents ends here instead of recursing forever
-            parent = ue.get_aggregate(el) or ue.get_nest(el) or ue.get_filled_void(el) or ue.get_voided_element(el)
+            parent = self.aggregate(el) or ue.get_nest(el) or ue.get_filled_void(el) or ue.get_voided_element(el)
             c = self.container(parent) if parent else None
         self._container[i] = c
         return c
+
+    def aggregate(self, el: Any) -> Any:
+        """ue.get_aggregate(el)."""
+        return self._aggregate.get(el.id())
 
     def _attr(self, el: Any, cls: str, name: str) -> Any:
         """getattr(el, name, None) for an attribute holding a string or an enumeration, read by
@@ -420,7 +434,7 @@ class MetaReader:
 
     def storey_of(self, el: Any) -> Any:
         """:func:`_storey_of` with this reader's containers."""
-        return _storey_of(el, container_of=self.container)
+        return _storey_of(el, container_of=self.container, aggregate_of=self.aggregate)
 
     def meta(self, el: Any) -> dict[str, str]:
         """element_meta(el)."""
@@ -432,14 +446,14 @@ class MetaReader:
             t = self._typed.get(el.id()) if self._has_inverse(cls, self._typed_by) else None
         c = self.container(el)
         if c is None or class_is(schema, cls, "IfcBuildingStorey"):
-            st = _storey_of(el, c, self.container)
+            st = _storey_of(el, c, self.container, self.aggregate)
             sg, sn = (str(st.GlobalId), str(st.Name or "")) if st is not None else ("", "")
             sp = str(c.GlobalId) if c is not None and c.is_a("IfcSpace") else ""
         else:
             # walked from the container on (el is no storey): the same for every element in it
             hit = self._storey.get(c.id())
             if hit is None:
-                st = _storey_of(el, c, self.container)
+                st = _storey_of(el, c, self.container, self.aggregate)
                 sg, sn = (str(st.GlobalId), str(st.Name or "")) if st is not None else ("", "")
                 hit = self._storey[c.id()] = (sg, sn, str(c.GlobalId) if c.is_a("IfcSpace") else "")
             sg, sn, sp = hit
@@ -554,7 +568,7 @@ class IfcModel:
             self._space.update({g: sp for g, sp in _space_cache_read(self._space_cache).items() if g not in self._space})
             missing = [g for g in want if g not in self._space]
         if missing:
-            got = {sp.guid: sp for sp in tessellate_spaces(self.file, self.settings, missing)}
+            got = {sp.guid: sp for sp in tessellate_spaces(self.file, self.settings, missing, self.space_refs)}
             for g in missing:
                 self._space[g] = got.get(g)  # None: it has no usable mesh; not asked for again
             if self._space_cache is not None:
@@ -675,29 +689,61 @@ def space_refs(f: Any, meta: MetaReader | None = None) -> list[dict[str, str]]:
     return out
 
 
-def tessellate_spaces(f: Any, settings: TessellationSettings, guids: Iterable[str] | None = None) -> list[Space]:
+#: Up to this many spaces are tessellated one by one (geom.create_shape), more in an iterator
+#: pass: the iterator's start-up alone took 0.3-0.7 s on the bench's 125-storey tower (2-core
+#: VM, load 10-15), one space 0.02 s. Both give the same meshes (test_planning_ifc).
+SPACES_ONE_BY_ONE = 16
+
+
+def _space_meshes(f: Any, settings: TessellationSettings, spaces: list[Any]
+                  ) -> Iterator[tuple[Any, npt.NDArray[np.float64], npt.NDArray[np.uint32]]]:
+    """(space, vertices, triangles) of the ``spaces`` that tessellate, as :func:`_meshes`."""
+    import ifcopenshell.geom as geom
+
+    gs = _geom_settings(settings)
+    if len(spaces) > SPACES_ONE_BY_ONE:
+        it = geom.iterator(gs, f, settings.num_threads or os.cpu_count() or 1, include=spaces)
+        try:
+            ok = bool(it.initialize())
+        except Exception:
+            return  # spaces only refine floors; a model whose spaces do not tessellate still plans
+        yield from _meshes(it, f) if ok else ()
+        return
+    for sp in spaces:
+        try:
+            sh = geom.create_shape(gs, sp)
+        except Exception:
+            continue  # as the iterator, which leaves out a shape it cannot build
+        v = np.asarray(sh.geometry.verts, dtype=np.float64).reshape(-1, 3)
+        t = np.asarray(sh.geometry.faces, dtype=np.uint32).reshape(-1, 3)
+        if v.size and t.size and np.isfinite(v).all():
+            yield sp, v, t
+
+
+def tessellate_spaces(f: Any, settings: TessellationSettings, guids: Iterable[str] | None = None,
+                      refs: Sequence[dict[str, str]] | None = None) -> list[Space]:
     """The IfcSpaces with a body (``guids``: only these), tessellated apart from the elements: a
     space is no obstacle or base, only the room an item is in, whose bottom is its floor when no
     slab is modelled, and the work zone's footprint. With the geometry settings of the elements:
-    a space's mesh is the same whichever other shapes share its iterator pass."""
-    import ifcopenshell.geom as geom
-
+    a space's mesh is the same whichever other shapes share its pass. ``refs``: the spaces'
+    :func:`space_refs` when the caller has them (their names and storeys are not read again)."""
     spaces = [s for s in f.by_type("IfcSpace") if s.Representation is not None] if _schema_has(f, "IfcSpace") else []
     if guids is not None:
         want = set(guids)
         spaces = [s for s in spaces if str(s.GlobalId) in want]
     if not spaces:
         return []
+    known = {r["guid"]: r for r in refs or ()}
+    meta = MetaReader(f) if any(str(s.GlobalId) not in known for s in spaces) else None
     out = []
-    it = geom.iterator(_geom_settings(settings), f, settings.num_threads or os.cpu_count() or 1, include=spaces)
-    try:
-        ok = bool(it.initialize())
-    except Exception:
-        return []  # spaces only refine floors; a model whose spaces do not tessellate still plans
-    meta = MetaReader(f)
-    for sp, v, t in _meshes(it, f) if ok else ():
-        st = meta.storey_of(sp)
-        out.append(Space(str(sp.GlobalId), str(sp.Name or ""), str(st.GlobalId) if st is not None else "", v, t))
+    for sp, v, t in _space_meshes(f, settings, spaces):
+        r = known.get(str(sp.GlobalId))
+        if r is None:
+            assert meta is not None
+            st = meta.storey_of(sp)
+            r = {"guid": str(sp.GlobalId), "name": str(sp.Name or ""),
+                 "storey_guid": str(st.GlobalId) if st is not None else ""}
+        out.append(Space(vertices=v, triangles=t, **r))
     out.sort(key=lambda s: s.guid)
     return out
 
@@ -719,7 +765,19 @@ def _schema_has(f: Any, cls: str) -> bool:
 
 def _ifcopenshell_version() -> str:
     """The installed IfcOpenShell version without importing it (the import alone costs ~0.3 s,
-    which a cached re-plan must not pay)."""
+    which a cached re-plan must not pay), read from its dist-info folder's name as pip writes it
+    ({name}-{version}.dist-info): importing importlib.metadata to ask took 0.13-0.25 s of every
+    plan on this 2-core VM (load 10-15)."""
+    for d in sys.path:
+        try:
+            names = os.listdir(d or ".")
+        except OSError:
+            continue
+        for n in names:
+            if n.startswith("ifcopenshell-") and n.endswith(".dist-info"):
+                return n[len("ifcopenshell-"):-len(".dist-info")]
+        if "ifcopenshell" in names:
+            break  # the package found first, without its dist-info beside it: ask importlib.metadata
     try:
         import importlib.metadata as md
 

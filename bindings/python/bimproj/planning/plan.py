@@ -321,15 +321,20 @@ def build_scene(model: IfcModel, objects: list[Element], cfg: PlannerConfig,
     order = list(objects) + [e for e in model.elements if e.guid not in proj]
     cand_cls, ign_cls = cfg.candidate_classes, cfg.ignore_classes
     idx = idx or ClassIndex(model, None)
+    role_of: dict[str, int] = {}  # per class, not per element: a model has few classes
     for e in order:
         if e.guid in proj:
             role = int(Role.PROJECTION)
         else:
-            role = 0
-            if any(idx.is_a(e.ifc_class, c) for c in cand_cls):
-                role |= int(Role.CANDIDATE)
-            if not any(idx.is_a(e.ifc_class, c) for c in ign_cls):
-                role |= int(Role.OBSTACLE)
+            hit = role_of.get(e.ifc_class)
+            if hit is None:
+                hit = 0
+                if any(idx.is_a(e.ifc_class, c) for c in cand_cls):
+                    hit |= int(Role.CANDIDATE)
+                if not any(idx.is_a(e.ifc_class, c) for c in ign_cls):
+                    hit |= int(Role.OBSTACLE)
+                role_of[e.ifc_class] = hit
+            role = hit
             if role == 0:
                 continue
         try:
