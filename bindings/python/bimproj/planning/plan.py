@@ -456,6 +456,7 @@ def plan(req: PlanRequest) -> PlanResult:
     spaces = model.spaces_of(None if any(g[0] is None for g in groups) else [g[0].guid for g in groups if g[0]],
                              [e.space_guid for e in objects if e.space_guid])
     floors.use_spaces(spaces)
+    timing["spaces"] = time.perf_counter() - t  # with the class and floor indexes
     timing["scene"] = 0.0
     timing["bases"] = 0.0
     timing["goals"] = 0.0
