@@ -6,12 +6,13 @@ that bounds it: IfcOpenShell's geometry iterator over the same file (ifcopenshel
 geom.iterator with the planner's tessellation settings, exclusions and thread count, every
 shape's vertices and faces read; the planner's thread count, os.cpu_count() = 2 on this VM),
 its runs interleaved with the uncached plans, before and after them in turn; the iterator
-also over the elements and the IfcSpaces (which the planner tessellates in the same pass) for
-reference. Prints one JSON object with medians [s]. Targets (DESIGN.md §6): cached <= 1 s; an uncached plan of the
+also over the elements and the IfcSpaces for reference. Prints one JSON object with medians [s]. Targets (DESIGN.md §6): cached <= 1 s; an uncached plan of the
 ~1,000-element multi-storey model within 1.3x of the iterator (``uncached_over_iterator``);
 full planning including tessellation of a real IFC <= 15 s. On the 125-storey tower this 2-core
-VM measured 1.42-1.98x (median of 3 runs 1.64x, load average 7-17 from other work), not the
-target; docs/plan.md "Site map" says where the rest goes.
+VM measured 1.64x and 1.38x in two runs at load average 9-19 from other work, after the
+element pass stopped tessellating the IfcSpaces; docs/plan.md "Site map" says where the rest
+goes. The ``iterator_with_spaces`` figures are for reference: the planner now tessellates only
+the few spaces a plan needs, after the element pass.
 
 ``--quick``: the lab and a 10-storey model, one rep each (a smoke test, not a measurement).
 """
@@ -42,8 +43,8 @@ TOWER_STOREYS = 125  #: 8 elements a storey + the roof: 1,001 tessellated elemen
 
 def iterator_run(model: Path, with_spaces: bool = False) -> float:
     """The peer: what tessellating the file costs IfcOpenShell alone, as the planner calls it —
-    its elements (the planner's exclusions, which include IfcSpace) or, ``with_spaces``, also the
-    IfcSpaces, which the planner tessellates in the same pass for its floors and work zone."""
+    its elements (the planner's exclusions, which include IfcSpace) or, ``with_spaces``, also
+    every IfcSpace (the planner tessellates only those of the planned storeys, apart)."""
     import ifcopenshell
     import ifcopenshell.geom as geom
 
@@ -75,15 +76,24 @@ def _run(req: PlanRequest) -> tuple[float, str]:
 
 def case(name: str, model: Path, tmp: Path, reps_cold: int, reps_warm: int, **sel: Any) -> dict[str, Any]:
     cold, peer, peer_sp = [], [], []
+    # CPU time of this process (every thread), beside the wall time: on this shared VM a load
+    # that comes and goes between the interleaved runs moves their wall-time ratio far more
+    cold_cpu, peer_cpu = [], []
     timing: dict[str, list[float]] = {}
+
+    def peer_run() -> None:
+        c = time.process_time()
+        peer.append(iterator_run(model))
+        peer_cpu.append(time.process_time() - c)
+
     for k in range(reps_cold):
         # interleaved, so all three see the same machine load, and in turn first and last, so
         # neither side always runs after the other (page cache, a load that builds up)
         if k % 2 == 0:
-            peer.append(iterator_run(model))
+            peer_run()
             peer_sp.append(iterator_run(model, with_spaces=True))
         cache = tmp / f"{name}-cold-{k}"  # a new cache every time: parse + tessellate + site map
-        t = time.perf_counter()
+        t, c = time.perf_counter(), time.process_time()
         try:
             res = plan(PlanRequest(model, tmp / f"{name}-out", cache_dir=cache, **sel))
             for step, dt in res.timing.items():
@@ -91,9 +101,10 @@ def case(name: str, model: Path, tmp: Path, reps_cold: int, reps_warm: int, **se
         except PlanningError:
             pass
         cold.append(time.perf_counter() - t)
+        cold_cpu.append(time.process_time() - c)
         if k % 2 == 1:
             peer_sp.append(iterator_run(model, with_spaces=True))
-            peer.append(iterator_run(model))
+            peer_run()
     warm_cache = tmp / f"{name}-warm"
     _run(PlanRequest(model, tmp / f"{name}-out", cache_dir=warm_cache, **sel))  # fill
     warm, outcome = [], ""
@@ -104,6 +115,8 @@ def case(name: str, model: Path, tmp: Path, reps_cold: int, reps_warm: int, **se
     return {"model": model.name, "outcome": outcome, "cached_median_s": med(warm),
             "uncached_median_s": med(cold), "iterator_median_s": med(peer),
             "uncached_over_iterator": med(cold) / med(peer),
+            "uncached_cpu_median_s": med(cold_cpu), "iterator_cpu_median_s": med(peer_cpu),
+            "uncached_over_iterator_cpu": med(cold_cpu) / med(peer_cpu),
             "iterator_with_spaces_median_s": med(peer_sp),
             "uncached_over_iterator_with_spaces": med(cold) / med(peer_sp),
             "reps_cached": reps_warm, "reps_uncached": reps_cold,
