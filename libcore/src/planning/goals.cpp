@@ -11,6 +11,9 @@
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/narrowphase/collision_object.h>
 
+#include "planning/stands.hpp"
+#include "planning/targets.hpp"
+
 namespace bimproj::planning {
 
 namespace {
@@ -32,18 +35,6 @@ int rank(int32_t r) {
     default: return 0;
   }
 }
-
-struct TargetBase {
-  Eigen::Vector3d centroid, normal;
-  bool floor = false;  // faces up (a slab top, a floor covering): max_incidence_floor applies
-  std::vector<Eigen::Vector3d> los_points;
-};
-
-struct Target {
-  uint32_t object;                      // index into the object list
-  std::vector<Eigen::Vector3d> points;  // every outline point of every base (scene-local)
-  std::vector<TargetBase> bases;
-};
 
 // The robot body as a convex prism, for the narrow phase against obstacle meshes.
 std::shared_ptr<fcl::Convexd> make_prism(const std::vector<Eigen::Vector2d>& fp, double z0, double z1) {
@@ -212,29 +203,7 @@ Error Planner::run(GoalPlan* out) {
   plan.object_goal.assign(nobj, -1);
   plan.object_at_edge.assign(nobj, 0);
 
-  for (uint32_t k = 0; k < nobj; ++k) {
-    const ObjectBases& ob = objects_[k];
-    if (ob.bases.empty()) continue;
-    Target t;
-    t.object = k;
-    for (const Base& b : ob.bases) {
-      TargetBase tb;
-      tb.centroid = b.face.to3(b.outline.centroid());
-      tb.normal = b.face.normal;
-      tb.floor = tb.normal.z() >= std::cos(10.0 * kPi / 180.0);
-      tb.los_points.push_back(tb.centroid);
-      const size_t np = b.outline.points.size();
-      const size_t want = size_t(s_.los_points);
-      const size_t stride = std::max<size_t>(1, (np + want - 1) / std::max<size_t>(want, 1));
-      for (size_t i = 0; i < np; ++i) {
-        const Eigen::Vector3d p = b.face.to3(b.outline.points[i]);
-        t.points.push_back(p);
-        if (i % stride == 0) tb.los_points.push_back(p);
-      }
-      t.bases.push_back(std::move(tb));
-    }
-    targets_.push_back(std::move(t));
-  }
+  targets_ = make_targets(objects_, s_.los_points);
   if (targets_.empty()) {
     plan.outcome = kOutcomeNoTargets;
     plan.message = nobj ? "no projection object has a base surface" : "the scene has no projection objects";
@@ -247,44 +216,17 @@ Error Planner::run(GoalPlan* out) {
   if (auto e = find_floor(&floor_)) return e;
   plan.floor_z = floor_ + o.z();
 
-  // Feasible region: each object's floor footprint (xy bounding box) grown by the margin,
-  // all united (paper §3.1.2).
-  std::vector<std::vector<Eigen::Vector2d>> boxes;
-  for (const auto& t : targets_) {
-    const Eigen::AlignedBox3d& b = scene_.element(objects_[t.object].element).box;
-    const double m = s_.region_margin;
-    const Eigen::Vector2d lo(b.min().x() - m, b.min().y() - m), hi(b.max().x() + m, b.max().y() + m);
-    boxes.push_back({lo, {hi.x(), lo.y()}, hi, {lo.x(), hi.y()}});
-  }
-  const Region2 region = union_polygons(boxes);
-  for (const auto& p : region.points) plan.region_xy.insert(plan.region_xy.end(), {p.x() + o.x(), p.y() + o.y()});
-  plan.region_rings = region.ring_start;
-
-  Eigen::AlignedBox2d rb;
-  for (const auto& p : region.points) rb.extend(p);
-  const double res = s_.grid_resolution;
-  const double nx = std::ceil(rb.sizes().x() / res), ny = std::ceil(rb.sizes().y() / res);
-  if (nx * ny > s_.max_samples)
-    return make_error(BIMPROJ_E_OUT_OF_RANGE, "goal grid would have " + std::to_string(nx * ny) + " samples, above max_samples " +
-                                                  std::to_string(s_.max_samples) + ": raise grid_resolution");
-  for (int iy = 0; iy < int(ny); ++iy)
-    for (int ix = 0; ix < int(nx); ++ix) {
-      const Eigen::Vector2d p(rb.min().x() + (ix + 0.5) * res, rb.min().y() + (iy + 0.5) * res);
-      if (region.contains(p)) samples_.push_back(p);
-    }
+  Stands stands;
+  if (auto e = stand_samples(scene_, objects_, targets_, s_.region_margin, s_.grid_resolution, s_.max_samples, &stands))
+    return e;
+  for (const auto& p : stands.region.points) plan.region_xy.insert(plan.region_xy.end(), {p.x() + o.x(), p.y() + o.y()});
+  plan.region_rings = stands.region.ring_start;
+  samples_ = std::move(stands.samples);
 
   nyaw_ = std::max(1, int(std::lround(2 * kPi / s_.yaw_step)));
   yaw_step_ = 2 * kPi / nyaw_;
-  // Body pitch candidates over [pitch_min, pitch_max] at most pitch_step apart, ordered by
-  // |pitch| so that equal costs keep the body nearest to level.
-  {
-    const double span = s_.pitch_max - s_.pitch_min;
-    const int steps = span > 0 ? std::max(1, int(std::ceil(span / s_.pitch_step - 1e-9))) : 0;
-    pitches_.clear();
-    for (int k = 0; k <= steps; ++k) pitches_.push_back(steps ? s_.pitch_min + span * k / steps : s_.pitch_min);
-    std::stable_sort(pitches_.begin(), pitches_.end(), [](double a, double b) { return std::abs(a) < std::abs(b); });
-    npitch_ = int(pitches_.size());
-  }
+  pitches_ = pitch_candidates(s_.pitch_min, s_.pitch_max, s_.pitch_step);
+  npitch_ = int(pitches_.size());
   npose_ = nyaw_ * npitch_;
   max_incidence_floor_ = std::isnan(s_.max_incidence_floor) ? s_.max_incidence : s_.max_incidence_floor;
   const size_t ns = samples_.size(), nt = targets_.size();
