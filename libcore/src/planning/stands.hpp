@@ -1,7 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
-// Goal search, second stage: the candidate stand poses. Positions: the feasible region (each
-// target's floor footprint, its element's xy bounding box grown by a margin, all united; paper
-// §3.1.2) sampled on a square grid; body pitches over the legged base's range.
+// Goal search, second stage: the candidate stand poses. Positions: the feasible region, as in
+// paper §3.1.2 (each target's floor footprint, its element's xy bounding box grown by a margin,
+// all united), sampled on a square grid; body pitches over the legged base's range.
 #pragma once
 
 #include <vector>

@@ -711,7 +711,7 @@ def _space_meshes(f: Any, settings: TessellationSettings, spaces: list[Any]
         return
     for sp in spaces:
         try:
-            sh = geom.create_shape(gs, sp)
+            sh: Any = geom.create_shape(gs, sp)  # a TriangulationElement with these settings
         except Exception:
             continue  # as the iterator, which leaves out a shape it cannot build
         v = np.asarray(sh.geometry.verts, dtype=np.float64).reshape(-1, 3)
