@@ -138,7 +138,7 @@ def test_the_product_names_nothing_beside_the_checkout() -> None:
 # the list may only shrink. A new long function, or one of these growing past its bound, fails.
 _LONG_LIBCORE = {
     "Aligner::run": (340, "the alignment's stages (hypotheses, scoring, verdict) are still one function"),
-    "Planner::run": (280, "the goal search's later stages (costs, collision, set cover, reasons) are still one function"),
+    "Planner::run": (270, "the goal search's later stages (view costs, per-target checks, set cover, reasons) are still one function"),
     "GlRenderer::open": (190, "EGL/GLES set-up: a linear sequence of API calls with their error paths"),
     "refine_pose": (150, "the camera check's pose refinement loop, not split yet"),
     "relocalize": (150, "the static-scan re-localisation's stages, not split yet"),

@@ -1,6 +1,7 @@
 // SPDX-License-Identifier: Apache-2.0
 // The goal search's stage units on their own (planning/targets.hpp, planning/stands.hpp):
-// the targets of the lab room's objects, the candidate stands around them, the pitch ladder.
+// the targets of the lab room's objects, the candidate stands around them, the pitch ladder,
+// the robot body's collision shapes (planning/body.hpp).
 #include <gtest/gtest.h>
 
 #include <algorithm>
@@ -8,6 +9,7 @@
 #include <vector>
 
 #include "planning/bases.hpp"
+#include "planning/body.hpp"
 #include "planning/scene.hpp"
 #include "planning/stands.hpp"
 #include "planning/targets.hpp"
@@ -134,4 +136,28 @@ TEST(PlanningStages, PitchCandidatesNearestToLevelFirst) {
   const auto q = pl::pitch_candidates(0, 12 * d, 5 * d);
   ASSERT_EQ(q.size(), 4u);
   for (size_t i = 0; i < 4; ++i) EXPECT_NEAR(q[i], 4.0 * double(i) * d, 1e-12);
+}
+
+TEST(PlanningStages, BodyShapesOfAFootprint) {
+  // 0.6 x 0.4 m, counter-clockwise, origin in the middle; the band 0.05-0.5 m above the floor
+  const std::vector<Eigen::Vector2d> fp = {{-0.3, -0.2}, {0.3, -0.2}, {0.3, 0.2}, {-0.3, 0.2}};
+  const pl::BodyShapes b = pl::make_body_shapes(fp, 0.05, 0.5);
+  EXPECT_NEAR(b.r_out, std::hypot(0.3, 0.2), 1e-12);
+  EXPECT_NEAR(b.r_in, 0.2, 1e-12);
+  ASSERT_TRUE(b.prism && b.outer && b.inner);
+  const fcl::AABBd& pa = b.prism->getAABB();
+  EXPECT_NEAR(pa.min_.z(), 0.05, 1e-12);
+  EXPECT_NEAR(pa.max_.z(), 0.5, 1e-12);
+  EXPECT_NEAR(pa.min_.x(), -0.3, 1e-12);
+  EXPECT_NEAR(pa.max_.y(), 0.2, 1e-12);
+  const fcl::AABBd& oa = b.outer->getAABB();  // a cylinder about the origin, the band's height
+  EXPECT_NEAR(oa.max_.x(), b.r_out, 1e-9);
+  EXPECT_NEAR(oa.max_.z() - oa.min_.z(), 0.45, 1e-9);
+  EXPECT_NEAR(b.inner->getAABB().max_.x(), 0.2 * 0.999, 1e-9);
+  // The origin outside the footprint: no inner disc, the outer one still reaches every corner.
+  std::vector<Eigen::Vector2d> off = fp;
+  for (auto& p : off) p.x() += 0.5;
+  const pl::BodyShapes o = pl::make_body_shapes(off, 0.05, 0.5);
+  EXPECT_FALSE(o.inner);
+  EXPECT_NEAR(o.r_out, std::hypot(0.8, 0.2), 1e-12);
 }

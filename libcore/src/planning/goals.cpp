@@ -11,6 +11,7 @@
 #include <fcl/geometry/shape/cylinder.h>
 #include <fcl/narrowphase/collision_object.h>
 
+#include "planning/body.hpp"
 #include "planning/stands.hpp"
 #include "planning/targets.hpp"
 
@@ -34,24 +35,6 @@ int rank(int32_t r) {
     case kReasonOk: return 6;
     default: return 0;
   }
-}
-
-// The robot body as a convex prism, for the narrow phase against obstacle meshes.
-std::shared_ptr<fcl::Convexd> make_prism(const std::vector<Eigen::Vector2d>& fp, double z0, double z1) {
-  auto verts = std::make_shared<std::vector<fcl::Vector3d>>();
-  const int n = int(fp.size());
-  for (const auto& p : fp) verts->emplace_back(p.x(), p.y(), z0);
-  for (const auto& p : fp) verts->emplace_back(p.x(), p.y(), z1);
-  auto faces = std::make_shared<std::vector<int>>();
-  faces->push_back(n);
-  for (int i = n - 1; i >= 0; --i) faces->push_back(i);  // bottom, outward = down
-  faces->push_back(n);
-  for (int i = 0; i < n; ++i) faces->push_back(n + i);
-  for (int i = 0; i < n; ++i) {
-    const int j = (i + 1) % n;
-    faces->insert(faces->end(), {4, i, j, n + j, n + i});
-  }
-  return std::make_shared<fcl::Convexd>(verts, n + 2, faces);
 }
 
 class Planner {
@@ -233,23 +216,11 @@ Error Planner::run(GoalPlan* out) {
   collide_.assign(ns * nyaw_, int8_t(-1));
   all_collide_.assign(ns, int8_t(-1));
 
-  // Collision geometry: the prism, and the discs inside / around the footprint.
-  prism_ = std::make_unique<fcl::CollisionObjectd>(
-      make_prism(s_.footprint, s_.robot_clearance, s_.robot_height), fcl::Transform3d::Identity());
-  double r_out = 0, r_in = kInf;
-  bool origin_inside = true;
-  for (size_t i = 0; i < s_.footprint.size(); ++i) {
-    const Eigen::Vector2d a = s_.footprint[i], b = s_.footprint[(i + 1) % s_.footprint.size()];
-    r_out = std::max(r_out, a.norm());
-    const Eigen::Vector2d e = b - a;
-    const double cr = e.x() * (-a.y()) - e.y() * (-a.x());  // > 0: origin left of a CCW edge
-    if (cr <= 0) origin_inside = false;
-    r_in = std::min(r_in, std::abs(cr) / e.norm());
-  }
-  const double h = s_.robot_height - s_.robot_clearance;
-  outer_ = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Cylinderd>(r_out, h));
-  have_inner_ = origin_inside && r_in > 1e-3;
-  if (have_inner_) inner_ = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Cylinderd>(r_in * 0.999, h));
+  BodyShapes body = make_body_shapes(s_.footprint, s_.robot_clearance, s_.robot_height);
+  prism_ = std::move(body.prism);
+  inner_ = std::move(body.inner);
+  outer_ = std::move(body.outer);
+  have_inner_ = inner_ != nullptr;
 
   // Field-of-view cost: the largest normalised angular offset of any outline point from the
   // frame's centre, each point's offset grown by how far the robot may stop off the goal (the
