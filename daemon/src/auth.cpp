@@ -45,7 +45,10 @@ std::string octal(unsigned m) {
 
 bool KeyStore::load(const std::string& path, std::string* error) {
   const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC | O_NOFOLLOW);
-  if (fd < 0) { *error = "auth key file " + path + ": " + std::strerror(errno); return false; }
+  if (fd < 0) {
+    *error = "auth key file " + path + ": " + std::strerror(errno);
+    return false;
+  }
   struct stat st {};
   // fstat the descriptor we read from, so the checks and the read see the same file.
   if (::fstat(fd, &st) != 0 || !S_ISREG(st.st_mode)) {
@@ -69,7 +72,10 @@ bool KeyStore::load(const std::string& path, std::string* error) {
   ssize_t n;
   while ((n = ::read(fd, buf, sizeof buf)) > 0 && text.size() < (1 << 20)) text.append(buf, static_cast<size_t>(n));
   ::close(fd);
-  if (n < 0) { *error = "auth key file " + path + ": read failed: " + std::strerror(errno); return false; }
+  if (n < 0) {
+    *error = "auth key file " + path + ": read failed: " + std::strerror(errno);
+    return false;
+  }
   std::map<std::string, std::vector<uint8_t>> keys;
   std::istringstream in(text);
   std::string line;
@@ -83,13 +89,20 @@ bool KeyStore::load(const std::string& path, std::string* error) {
     if (!(ls >> id)) continue;
     std::vector<uint8_t> key;
     if (!(ls >> hex) || (ls >> extra) || !parse_hex(hex, &key) || key.size() < 16 || key.size() > 64) {
-      *error = "auth key file " + path + ": line " + std::to_string(lineno) + ": expected 'KEY_ID HEX_KEY' with a key of 16..64 bytes";
+      *error = "auth key file " + path + ": line " + std::to_string(lineno) +
+               ": expected 'KEY_ID HEX_KEY' with a key of 16..64 bytes";
       return false;
     }
-    if (keys.count(id)) { *error = "auth key file " + path + ": line " + std::to_string(lineno) + ": duplicate key id '" + id + "'"; return false; }
+    if (keys.count(id)) {
+      *error = "auth key file " + path + ": line " + std::to_string(lineno) + ": duplicate key id '" + id + "'";
+      return false;
+    }
     keys[id] = std::move(key);
   }
-  if (keys.empty()) { *error = "auth key file " + path + ": no keys"; return false; }
+  if (keys.empty()) {
+    *error = "auth key file " + path + ": no keys";
+    return false;
+  }
   keys_ = std::move(keys);
   return true;
 }
@@ -169,7 +182,8 @@ AuthResult CommandAuthenticator::verify(const bimproj::command_t& cmd, int64_t n
     return AuthResult::kStale;
   }
   for (auto it = seen_.begin(); it != seen_.end();) {
-    if (it->second < now_wall_us - window_us_) it = seen_.erase(it); else ++it;
+    if (it->second < now_wall_us - window_us_) it = seen_.erase(it);
+    else ++it;
   }
   const auto k = std::make_pair(cmd.key_id, cmd.nonce);
   if (seen_.count(k)) {

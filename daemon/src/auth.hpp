@@ -51,7 +51,9 @@ class CommandAuthenticator {
   /// `robot_id`: the daemon's own (lcm.robot_id); a command must be signed for it.
   CommandAuthenticator(const KeyStore* keys, double replay_window_s, size_t max_nonces = 65536,
                        std::string robot_id = "")
-      : keys_(keys), window_us_(static_cast<int64_t>(replay_window_s * 1e6)), max_nonces_(max_nonces),
+      : keys_(keys),
+        window_us_(static_cast<int64_t>(replay_window_s * 1e6)),
+        max_nonces_(max_nonces),
         robot_id_(std::move(robot_id)) {}
 
   /// Checks key, MAC (constant time), time window and nonce, in that order; a nonce is

@@ -19,7 +19,9 @@ namespace {
 class OffscreenDisplay final : public Display {
  public:
   OffscreenDisplay(const Config& c, lcm::LCM* lcm)
-      : lcm_(lcm), channel_(bimproj::channels::for_robot(c.lcm_robot_id).PROJECTOR_FRAME), w_(int(c.display_width)),
+      : lcm_(lcm),
+        channel_(bimproj::channels::for_robot(c.lcm_robot_id).PROJECTOR_FRAME),
+        w_(int(c.display_width)),
         h_(int(c.display_height)) {
     const auto& k = c.projector_fx_fy_cx_cy;
     const double K[9] = {k[0], 0, k[2], 0, k[1], k[3], 0, 0, 1};
@@ -50,9 +52,15 @@ class OffscreenDisplay final : public Display {
     std::memcpy(m.distortion, dist_, sizeof dist_);  // the lens the frame was pre-distorted for
     m.encoding = bimproj::projector_frame_t::ENCODING_PNG;
     m.data = lit ? encode_png_gray8(f.gray.data(), w_, h_) : black_png_;
-    if (m.data.empty()) { *error = "PNG encoding failed"; return false; }
+    if (m.data.empty()) {
+      *error = "PNG encoding failed";
+      return false;
+    }
     m.num_bytes = static_cast<int32_t>(m.data.size());
-    if (lcm_->publish(channel_, &m) != 0) { *error = "LCM publish of the frame failed"; return false; }
+    if (lcm_->publish(channel_, &m) != 0) {
+      *error = "LCM publish of the frame failed";
+      return false;
+    }
     return true;
   }
 
@@ -88,30 +96,39 @@ class GpiodGpio final : public Gpio {
 
   bool open(const Config& c, std::string* error) {
     chip_ = gpiod_chip_open_lookup(c.gpio_chip.c_str());
-    if (!chip_) { *error = "gpio: cannot open chip '" + c.gpio_chip + "': " + std::strerror(errno); return false; }
+    if (!chip_) {
+      *error = "gpio: cannot open chip '" + c.gpio_chip + "': " + std::strerror(errno);
+      return false;
+    }
     auto line = [&](int64_t off, const char* what) -> gpiod_line* {
       gpiod_line* l = gpiod_chip_get_line(chip_, static_cast<unsigned>(off));
-      if (!l) *error = std::string("gpio: chip '") + c.gpio_chip + "' has no line " + std::to_string(off) + " (" + what + "): " + std::strerror(errno);
+      if (!l)
+        *error = std::string("gpio: chip '") + c.gpio_chip + "' has no line " + std::to_string(off) + " (" + what +
+                 "): " + std::strerror(errno);
       return l;
     };
     const char* consumer = "bimprojd";
     if (c.gpio_power_line >= 0) {
       if (!(power_ = line(c.gpio_power_line, "power"))) return false;
-      if (gpiod_line_request_output_flags(power_, consumer, c.gpio_power_active_low ? GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW : 0, 0) != 0) {
+      if (gpiod_line_request_output_flags(power_, consumer,
+                                          c.gpio_power_active_low ? GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW : 0, 0) != 0) {
         *error = "gpio: cannot request power line " + std::to_string(c.gpio_power_line) + ": " + std::strerror(errno);
         return false;
       }
     }
     if (c.gpio_blank_line >= 0) {
       if (!(blank_ = line(c.gpio_blank_line, "blank"))) return false;
-      if (gpiod_line_request_output_flags(blank_, consumer, c.gpio_blank_active_low ? GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW : 0, 1) != 0) {
+      if (gpiod_line_request_output_flags(blank_, consumer,
+                                          c.gpio_blank_active_low ? GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW : 0, 1) != 0) {
         *error = "gpio: cannot request blank line " + std::to_string(c.gpio_blank_line) + ": " + std::strerror(errno);
         return false;
       }
     }
     if (!(interlock_ = line(c.gpio_interlock_line, "interlock"))) return false;
-    if (gpiod_line_request_both_edges_events_flags(interlock_, consumer, c.gpio_interlock_active_low ? GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW : 0) != 0) {
-      *error = "gpio: cannot request interlock line " + std::to_string(c.gpio_interlock_line) + ": " + std::strerror(errno);
+    if (gpiod_line_request_both_edges_events_flags(
+            interlock_, consumer, c.gpio_interlock_active_low ? GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW : 0) != 0) {
+      *error =
+          "gpio: cannot request interlock line " + std::to_string(c.gpio_interlock_line) + ": " + std::strerror(errno);
       return false;
     }
     return read_interlock(error);
@@ -195,7 +212,10 @@ std::unique_ptr<Gpio> make_gpio(const Config& c, std::string* error) {
 std::unique_ptr<Camera> make_camera(const Config& c, lcm::LCM* lcm, RejectFn reject, std::string* error) {
   if (c.camera == "none") return make_none_camera();
   if (c.camera == "lcm") {
-    if (!lcm) { *error = "camera.backend = lcm needs the daemon's LCM"; return nullptr; }
+    if (!lcm) {
+      *error = "camera.backend = lcm needs the daemon's LCM";
+      return nullptr;
+    }
     return make_lcm_camera(c, lcm, std::move(reject));
   }
 #ifdef BIMPROJD_HAVE_V4L2

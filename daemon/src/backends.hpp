@@ -21,7 +21,7 @@ struct Config;
 /// One projector frame: `gray` is width*height bytes; ignored (black) when !lit.
 struct Frame {
   bool lit = false;
-  int64_t utime = 0;                ///< pose time the frame was rendered for [us]
+  int64_t utime = 0;  ///< pose time the frame was rendered for [us]
   std::string goal_id;
   double T_bim_projector[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
   std::vector<uint8_t> gray;
@@ -31,7 +31,7 @@ class Display {
  public:
   virtual ~Display() = default;
   virtual const char* name() const = 0;
-  virtual int fd() const { return -1; }   ///< page-flip events (kms); -1 = none
+  virtual int fd() const { return -1; }  ///< page-flip events (kms); -1 = none
   /// Handles what fd() reported (kms: a completed flip, then the frame queued behind it).
   virtual bool on_readable(std::string* error) { return true; }
   /// Shows `frame` now (black unless frame.lit). False with a message on failure. Only
@@ -56,7 +56,7 @@ class Gpio {
  public:
   virtual ~Gpio() = default;
   virtual const char* name() const = 0;
-  virtual int fd() const { return -1; }   ///< interlock edge events; -1 = none
+  virtual int fd() const { return -1; }  ///< interlock edge events; -1 = none
   /// Reads pending interlock events; false with a message on failure.
   virtual bool on_readable(std::string* error) { return true; }
   virtual bool interlock_clear() const = 0;
@@ -75,11 +75,11 @@ std::unique_ptr<Gpio> make_gpiod_gpio(const Config& c, std::string* error);
 
 /// One image of the check camera, as the closed-loop check consumes it.
 struct CameraFrame {
-  int64_t utime = 0;               ///< exposure time [us] (CLOCK_REALTIME, like the robot's utimes)
-  int64_t seq = 0;                 ///< the source's frame counter
-  int width = 0, height = 0;       ///< [px]
-  std::vector<uint8_t> gray;       ///< width*height bytes, 8-bit luma, top row first
-  bool has_intrinsics = false;     ///< K and distortion are the camera's calibration
+  int64_t utime = 0;                          ///< exposure time [us] (CLOCK_REALTIME, like the robot's utimes)
+  int64_t seq = 0;                            ///< the source's frame counter
+  int width = 0, height = 0;                  ///< [px]
+  std::vector<uint8_t> gray;                  ///< width*height bytes, 8-bit luma, top row first
+  bool has_intrinsics = false;                ///< K and distortion are the camera's calibration
   double K[9] = {0, 0, 0, 0, 0, 0, 0, 0, 1};  ///< row-major intrinsics [px]
   double distortion[5] = {0, 0, 0, 0, 0};     ///< k1 k2 p1 p2 k3 (OpenCV)
   bool has_T_projector_camera = false;        ///< the mount below is known
@@ -92,12 +92,12 @@ class Camera {
  public:
   virtual ~Camera() = default;
   virtual const char* name() const = 0;
-  virtual int fd() const { return -1; }   ///< frame ready (v4l2); -1 = none (lcm arrives on the LCM fd)
+  virtual int fd() const { return -1; }  ///< frame ready (v4l2); -1 = none (lcm arrives on the LCM fd)
   /// Takes what fd() reported. False with a message on a capture failure.
   virtual bool on_readable(std::string* error) { return true; }
   /// The newest frame, or nullptr before the first; borrowed until the next call on this camera.
   const CameraFrame* latest() const { return frames_ ? &latest_ : nullptr; }
-  int64_t frames() const { return frames_; }   ///< frames taken since start
+  int64_t frames() const { return frames_; }  ///< frames taken since start
 
  protected:
   CameraFrame latest_;

@@ -17,7 +17,9 @@ Verb parse_verb(const std::string& v) {
   return Verb::kUnknown;
 }
 
-bool is_manual(Verb v) { return v == Verb::kAlign || v == Verb::kGoto || v == Verb::kProject || v == Verb::kRelocalize; }
+bool is_manual(Verb v) {
+  return v == Verb::kAlign || v == Verb::kGoto || v == Verb::kProject || v == Verb::kRelocalize;
+}
 
 std::string command_goal(const bimproj::command_t& c) {
   if (!c.goal_id.empty() || c.args.empty() || c.args[0].find('=') != std::string::npos) return c.goal_id;
@@ -33,7 +35,9 @@ std::string admission_refusal(Verb v, const CommandFacts& f) {
 namespace {
 
 std::string busy(State s) { return std::string("busy in ") + state_name(s) + "; send stop first"; }
-std::string other_site(const CommandFacts& f) { return "plan is for site " + f.plan_site_id + ", aligned to " + f.site_id; }
+std::string other_site(const CommandFacts& f) {
+  return "plan is for site " + f.plan_site_id + ", aligned to " + f.site_id;
+}
 
 std::string align_refusal(const CommandFacts& f) {
   if (!f.have_site_map) return "no site map received yet";
@@ -44,7 +48,8 @@ std::string align_refusal(const CommandFacts& f) {
 
 std::string goto_refusal(const std::string& goal, const CommandFacts& f) {
   if (goal.empty()) return "no goal given";
-  if (!f.aligned) return std::string("not aligned to the BIM yet (state ") + state_name(f.state) + "); send align first";
+  if (!f.aligned)
+    return std::string("not aligned to the BIM yet (state ") + state_name(f.state) + "); send align first";
   if (!f.have_plan) return "no plan received yet";
   if (f.plan_site_id != f.site_id) return other_site(f);
   return "";

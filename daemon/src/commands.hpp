@@ -27,17 +27,17 @@ struct CommandFacts {
   State state = State::kIdle;
   bool aligned = false;
   bool have_site_map = false;
-  std::string site_id;            ///< of the site map, or of the saved alignment
+  std::string site_id;  ///< of the site map, or of the saved alignment
   bool have_plan = false;
   std::string plan_id, plan_site_id;
   size_t plan_goals = 0;
-  bool aligning = false;          ///< an alignment runs on the worker
-  bool worker_busy = false;       ///< any job runs on the worker (alignment, re-localisation, camera check)
-  bool checking = false;          ///< ... and it is a camera check
-  std::string goal_id;            ///< the goal being served ("" = none)
+  bool aligning = false;     ///< an alignment runs on the worker
+  bool worker_busy = false;  ///< any job runs on the worker (alignment, re-localisation, camera check)
+  bool checking = false;     ///< ... and it is a camera check
+  std::string goal_id;       ///< the goal being served ("" = none)
   bool run_active = false;
   int64_t run_id = 0;
-  bool run_at_goal = false;       ///< the run has a goal in hand (`next` may end it)
+  bool run_at_goal = false;  ///< the run has a goal in hand (`next` may end it)
   std::string last_error;
 };
 

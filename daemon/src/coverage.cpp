@@ -37,8 +37,7 @@ std::string coverage_summary(const Coverage& c, const Config& cfg) {
   char fill[48];
   if (cfg.align_min_wall_fill > 0)
     std::snprintf(fill, sizeof fill, "%.0f%%/%.0f%%", 100 * c.wall_fill, 100 * cfg.align_min_wall_fill);
-  else
-    std::snprintf(fill, sizeof fill, "%.0f%%/off", 100 * c.wall_fill);
+  else std::snprintf(fill, sizeof fill, "%.0f%%/off", 100 * c.wall_fill);
   char b[256];
   std::snprintf(b, sizeof b, "walls %d/%lld (>= %.1f m^2 each, %.1f m^2), widest pair %.0f/%.0f deg, floor %s, fill %s",
                 c.walls, (long long)cfg.align_auto_min_walls, cfg.align_auto_min_wall_area_m2, c.wall_area,

@@ -24,17 +24,17 @@ Daemon::Daemon(const Config& config, std::unique_ptr<Localizer> localizer)
   bimproj_transform_identity(T_map_base_);
   bimproj_transform_identity(T_bim_map_);
   bimproj_transform_identity(static_scan_.T_map_base);
-  const double xyz[3] = {cfg_.T_base_projector_xyzrpy[0], cfg_.T_base_projector_xyzrpy[1], cfg_.T_base_projector_xyzrpy[2]};
-  const double rpy[3] = {cfg_.T_base_projector_xyzrpy[3], cfg_.T_base_projector_xyzrpy[4], cfg_.T_base_projector_xyzrpy[5]};
+  const double xyz[3] = {cfg_.T_base_projector_xyzrpy[0], cfg_.T_base_projector_xyzrpy[1],
+                         cfg_.T_base_projector_xyzrpy[2]};
+  const double rpy[3] = {cfg_.T_base_projector_xyzrpy[3], cfg_.T_base_projector_xyzrpy[4],
+                         cfg_.T_base_projector_xyzrpy[5]};
   bimproj_transform_from_xyz_rpy(xyz, rpy, T_base_projector_);
   const auto& l = cfg_.T_base_lidar_xyzrpy;
   const double lxyz[3] = {l[0], l[1], l[2]}, lrpy[3] = {l[3], l[4], l[5]};
   bimproj_transform_from_xyz_rpy(lxyz, lrpy, T_base_lidar_);
 }
 
-Daemon::~Daemon() {
-  bimproj_site_map_free(site_map_);
-}
+Daemon::~Daemon() { bimproj_site_map_free(site_map_); }
 
 bool Daemon::start(const std::string& key_file, std::string* error) {
   if (!keys_.load(key_file, error)) return false;
@@ -43,21 +43,28 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   gpio_ = make_gpio(cfg_, error);
   if (!gpio_) return false;
   lcm_ = std::make_unique<lcm::LCM>(cfg_.lcm_url);
-  if (!lcm_->good()) { *error = "cannot open LCM at " + cfg_.lcm_url; return false; }
+  if (!lcm_->good()) {
+    *error = "cannot open LCM at " + cfg_.lcm_url;
+    return false;
+  }
   out_ = std::make_unique<Publisher>(lcm_.get(), ch_);
   // After LCM: camera.backend = lcm subscribes CAMERA_FRAME on it.
-  camera_ = make_camera(cfg_, lcm_.get(), [this](const std::string& ch, const std::string& why) { reject(ch, why); }, error);
+  camera_ = make_camera(
+      cfg_, lcm_.get(), [this](const std::string& ch, const std::string& why) { reject(ch, why); }, error);
   if (!camera_) return false;
   display_ = make_display(cfg_, lcm_.get(), error);
   if (!display_) return false;
   // The renderer at start, not at the first stand: a machine without EGL is a deployment
   // error to report now, not a projector that silently never lights.
   renderer_ = std::make_unique<LayoutRenderer>();
-  if (!renderer_->open(cfg_, error)) { *error = "display: " + *error; return false; }
+  if (!renderer_->open(cfg_, error)) {
+    *error = "display: " + *error;
+    return false;
+  }
   if (cfg_.camera != "none") {
     check_ = std::make_unique<FrameCheck>();
-    if (!check_->open(cfg_.check_max_error_mm, cfg_.check_search_px, cfg_.check_refine_max_mm, cfg_.check_refine_max_deg,
-                      error))
+    if (!check_->open(cfg_.check_max_error_mm, cfg_.check_search_px, cfg_.check_refine_max_mm,
+                      cfg_.check_refine_max_deg, error))
       return false;
   }
 
@@ -106,10 +113,16 @@ bool Daemon::start(const std::string& key_file, std::string* error) {
   lcm_->subscribe(ch_.PLAN, &Daemon::enqueue, this)->setQueueCapacity(2);
   lcm_->subscribe(ch_.COMMAND, &Daemon::enqueue, this)->setQueueCapacity(256);
   std::string ge;
-  if (!gpio_->set_outputs(false, false, &ge)) { *error = ge; return false; }
-  logf(SD_INFO, "started: lcm %s%s%s, display %s (%lldx%lld, renderer %s), gpio %s, camera %s, localizer %s, %zu key(s), state %s",
-       cfg_.lcm_url.c_str(), ch_.robot_id.empty() ? "" : ", robot ", ch_.robot_id.c_str(), display_->name(), (long long)cfg_.display_width, (long long)cfg_.display_height,
-       renderer_->gl_renderer(), gpio_->name(), camera_->name(), loc_->name(), keys_.size(), state_name(state_));
+  if (!gpio_->set_outputs(false, false, &ge)) {
+    *error = ge;
+    return false;
+  }
+  logf(SD_INFO,
+       "started: lcm %s%s%s, display %s (%lldx%lld, renderer %s), gpio %s, camera %s, localizer %s, %zu key(s), state "
+       "%s",
+       cfg_.lcm_url.c_str(), ch_.robot_id.empty() ? "" : ", robot ", ch_.robot_id.c_str(), display_->name(),
+       (long long)cfg_.display_width, (long long)cfg_.display_height, renderer_->gl_renderer(), gpio_->name(),
+       camera_->name(), loc_->name(), keys_.size(), state_name(state_));
   if (!check_)
     logf(SD_NOTICE, "camera.backend none: lit frames are not checked by camera (STATUS.check_worst_error_mm stays -1)");
   else

@@ -48,7 +48,6 @@
 
 namespace bimprojd {
 
-
 class Daemon {
  public:
   Daemon(const Config& config, std::unique_ptr<Localizer> localizer);
@@ -123,7 +122,7 @@ class Daemon {
   /// published) when another plan arrives or the operator stops it.
   void resolve_pending_run(const std::string& why_not);
 
-  void step_motion();            // arrival, motion while projecting
+  void step_motion();  // arrival, motion while projecting
   void collect_static_sweep(int64_t utime, const std::vector<float>& pts, const std::vector<int32_t>& toff);
   void try_relocalize();
   void publish_relocalization(const RelocResult& r, double collect_s, bool accepted);
@@ -136,7 +135,7 @@ class Daemon {
   void accept_alignment(const double T_bim_map[16], double score, double runner_up, int planes_detected,
                         int planes_matched, AlignmentSource source);
   void drop_alignment(const std::string& why);
-  State resting_state() const;   // where stop/blank/faults return to
+  State resting_state() const;  // where stop/blank/faults return to
 
   void update_gate();
   // The frame for the current projector pose: renders when the pose (or the goal's items)
@@ -163,13 +162,13 @@ class Daemon {
   std::unique_ptr<Display> display_;
   std::unique_ptr<Gpio> gpio_;
   std::unique_ptr<Camera> camera_;
-  bool camera_seen_ = false;       // the first camera frame was logged
+  bool camera_seen_ = false;  // the first camera frame was logged
   KeyStore keys_;
   std::unique_ptr<CommandAuthenticator> auth_;
   ProjectorGate gate_;
   StateStore store_;
   double T_base_projector_[16];
-  double T_base_lidar_[16];        // robot.T_base_lidar, for exploration's free space
+  double T_base_lidar_[16];  // robot.T_base_lidar, for exploration's free space
 
   LoopFds fds_;  // signals and timers (loop_fds.hpp)
   bool stop_ = false;
@@ -186,14 +185,14 @@ class Daemon {
   ScanSequence scan_seq_;
   int64_t rejects_logged_mono_us_ = 0, rejects_unlogged_ = 0;
 
-  int64_t now_us_ = 0;            // message time: newest odometry/scan utime
+  int64_t now_us_ = 0;  // message time: newest odometry/scan utime
   bool have_odom_ = false;
   int64_t odom_utime_ = 0, odom_rx_mono_us_ = 0;
   double T_map_base_[16];
   double v_lin_ = 0, v_ang_ = 0;
 
   bimproj_site_map* site_map_ = nullptr;
-  std::string site_id_;           // of the received site map, or of the saved alignment
+  std::string site_id_;  // of the received site map, or of the saved alignment
   bool have_plan_ = false;
   bimproj::plan_t plan_;
 
@@ -202,7 +201,7 @@ class Daemon {
   double align_score_ = 0, align_runner_up_ = 0;
   int64_t align_attempts_ = 0;
   bool auto_tried_ = false;
-  int64_t auto_tried_us_ = 0;     // message time of the last automatic attempt
+  int64_t auto_tried_us_ = 0;  // message time of the last automatic attempt
   // Exploration while MAPPING with too little coverage (explore.hpp): its goals go out as
   // NAV_GOAL in MAPPING; step_explore() runs on each pose.
   void step_explore();
@@ -217,16 +216,16 @@ class Daemon {
   // step_disambiguate() in daemon_disambiguate.cpp.
   void step_disambiguate();
   void disambiguate_verdict(AlignmentResult* r);
-  std::string remaining_hypotheses() const;  // describe_hypotheses of the held ones, by plan region
+  std::string remaining_hypotheses() const;    // describe_hypotheses of the held ones, by plan region
   bool vet_claim_or_hold(AlignmentResult* r);  // the claim guard's vet; false: held back as ambiguous
   void end_disambiguate(const std::string& why, ExploreEnd how);
   Disambiguator disamb_{DisambiguateLimits{}, ExploreLimits{}};
-  int64_t lacking_since_us_ = 0;  // message time the coverage was first seen lacking in this MAPPING (0 = not)
-  AlignHint hint_;                // the operator's `align near=...`, kept until an alignment is accepted
-  std::string job_zone_text_;     // the zone the running attempt is held to ("" = whole site)
-  std::string guard_zone_text_;   // ... and the one the claim guard's last ambiguous attempt was held to
-  Coverage coverage_;             // newest coverage check (STATUS.coverage) ...
-  int64_t coverage_us_ = 0;       // ... at this message time (0 = never)
+  int64_t lacking_since_us_ = 0;    // message time the coverage was first seen lacking in this MAPPING (0 = not)
+  AlignHint hint_;                  // the operator's `align near=...`, kept until an alignment is accepted
+  std::string job_zone_text_;       // the zone the running attempt is held to ("" = whole site)
+  std::string guard_zone_text_;     // ... and the one the claim guard's last ambiguous attempt was held to
+  Coverage coverage_;               // newest coverage check (STATUS.coverage) ...
+  int64_t coverage_us_ = 0;         // ... at this message time (0 = never)
   int64_t coverage_logged_us_ = 0;  // message time of the last "waiting on coverage" log line
   int32_t planes_detected_ = 0, planes_matched_ = 0;
 
@@ -237,11 +236,11 @@ class Daemon {
 
   StaticScan static_scan_;
   int static_sweeps_ = 0;
-  int64_t collect_since_us_ = 0;  // message time of the static scan's first sweep
+  int64_t collect_since_us_ = 0;                                      // message time of the static scan's first sweep
   std::deque<std::pair<int64_t, std::array<double, 16>>> odom_hist_;  // last few seconds, for deskewing
-  int64_t static_restarts_ = 0;   // collections restarted by motion
-  int64_t reloc_attempts_ = 0;    // since start (RELOCALIZATION.attempt)
-  int64_t stand_attempts_ = 0;    // at this stand
+  int64_t static_restarts_ = 0;                                       // collections restarted by motion
+  int64_t reloc_attempts_ = 0;                                        // since start (RELOCALIZATION.attempt)
+  int64_t stand_attempts_ = 0;                                        // at this stand
   bool reloc_ok_ = false;
   // The odometry pose when the stand was re-localised: a pose that has since moved more than
   // reloc.max_creep_m voids it even when no odometry twist said so (a push whose one fast
@@ -251,13 +250,13 @@ class Daemon {
   double reloc_rmse_ = 0, reloc_inlier_ratio_ = 0;
 
   std::unique_ptr<LayoutRenderer> renderer_;
-  bool items_tried_ = false;       // set_goal_items ran for (items_plan_, items_goal_) ...
-  bool items_loaded_ = false;      // ... and succeeded
+  bool items_tried_ = false;   // set_goal_items ran for (items_plan_, items_goal_) ...
+  bool items_loaded_ = false;  // ... and succeeded
   std::string items_plan_, items_goal_;
-  bool have_frame_ = false;        // frame_ was rendered for frame_T_ with the loaded items
+  bool have_frame_ = false;  // frame_ was rendered for frame_T_ with the loaded items
   double frame_T_[16];
   Frame frame_;
-  bool render_failed_ = false;     // the last attempt at frame_T_ failed: retry on the next pose
+  bool render_failed_ = false;  // the last attempt at frame_T_ failed: retry on the next pose
   int64_t render_logged_mono_us_ = 0;
 
   bool lit_ = false;
@@ -271,9 +270,9 @@ class Daemon {
   // (the sim) does not run ahead of results it has not seen (runs stay deterministic).
   Worker worker_;
   enum class Job { kNone, kAlign, kReloc, kCheck } job_ = Job::kNone;
-  int64_t job_start_us_ = 0;      // message time the job's input is from
+  int64_t job_start_us_ = 0;  // message time the job's input is from
   double job_T_map_base_[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  // the robot then (claim guard)
-  double job_s_ = 0;              // its duration [s, monotonic]
+  double job_s_ = 0;                                                              // its duration [s, monotonic]
   int8_t job_trigger_ = 0;
   bool job_cmd_pending_ = false;  // an `align` command waits for this job's answer
   bimproj::command_t job_cmd_;
@@ -283,7 +282,7 @@ class Daemon {
   double job_prior_[16];
   std::string job_goal_;
   int64_t job_epoch_ = 0;
-  int64_t reloc_epoch_ = 0;       // bumped whenever a stand's static scan starts afresh
+  int64_t reloc_epoch_ = 0;  // bumped whenever a stand's static scan starts afresh
   double job_collect_s_ = 0;
   struct Deferred {
     bool scan;
@@ -301,27 +300,27 @@ class Daemon {
   // dark spell and a goal change: an image may arrive after the light it shows went out (the
   // sim casts for seconds of wall time while its clock, and so the odometry, stands still).
   struct LitFrame {
-    int64_t utime;                 // pose time it was rendered for [us]
-    int64_t until_us;              // message time it was replaced or went dark; INT64_MAX = still shown
+    int64_t utime;     // pose time it was rendered for [us]
+    int64_t until_us;  // message time it was replaced or went dark; INT64_MAX = still shown
     double T[16];
     std::string goal;
-    int64_t epoch;                 // items_epoch_ it was drawn with
+    int64_t epoch;  // items_epoch_ it was drawn with
     std::shared_ptr<const std::vector<CheckOutline>> outlines;
     std::set<uint32_t> hidden;
-    bool corrected;                // rendered with the projector correction C below
+    bool corrected;  // rendered with the projector correction C below
     double C[16];
-    int64_t corr_epoch;            // corr_.epoch() it was drawn with
+    int64_t corr_epoch;  // corr_.epoch() it was drawn with
   };
   std::deque<LitFrame> lit_frames_;
-  std::unique_ptr<FrameCheck> check_;       // null with camera.backend none
+  std::unique_ptr<FrameCheck> check_;                                // null with camera.backend none
   std::shared_ptr<const std::vector<CheckOutline>> check_outlines_;  // of the loaded goal items (set_goal_items)
-  std::set<uint32_t> hidden_items_;         // items blanked by a failed check at this goal
-  int64_t items_epoch_ = 0;                 // bumped whenever the goal's items are (re)loaded
-  int64_t cam_seen_utime_ = -1, cam_seen_seq_ = -1;  // the newest camera frame considered
-  std::string last_check_goal_;             // the goal and exposure of the last check started
+  std::set<uint32_t> hidden_items_;                                  // items blanked by a failed check at this goal
+  int64_t items_epoch_ = 0;                                          // bumped whenever the goal's items are (re)loaded
+  int64_t cam_seen_utime_ = -1, cam_seen_seq_ = -1;                  // the newest camera frame considered
+  std::string last_check_goal_;                                      // the goal and exposure of the last check started
   int64_t last_check_exposure_us_ = 0;
   bool check_none_logged_ = false, check_unusable_logged_ = false;
-  double check_worst_mm_ = -1;              // STATUS.check_worst_error_mm, of check_goal_
+  double check_worst_mm_ = -1;  // STATUS.check_worst_error_mm, of check_goal_
   std::string check_goal_;
   int64_t checks_run_ = 0;
   // The check job's own copies: the loop may reload the items while it runs.
@@ -337,13 +336,13 @@ class Daemon {
   bool job_corrected_ = false;
   double job_C_[16];
   int64_t job_corr_epoch_ = 0;
-  ProjectorCorrection corr_;                // the served goal's projector correction (check.refine_apply)
+  ProjectorCorrection corr_;  // the served goal's projector correction (check.refine_apply)
 
   RunBook run_;
   RunBook pending_run_;  // loaded from state_dir at start; waits for its plan
   bool have_pending_run_ = false;
   enum class RunPhase { kAligning, kNextGoal, kAtGoal } run_phase_ = RunPhase::kAligning;
-  double last_render_s_ = 0;        // the newest render call [s, monotonic]
+  double last_render_s_ = 0;  // the newest render call [s, monotonic]
 };
 
 }  // namespace bimprojd

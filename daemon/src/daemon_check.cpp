@@ -31,7 +31,10 @@ void Daemon::maybe_check() {
   // a real camera's display latency is not modelled). None: the image shows no layout.
   const LitFrame* lf = nullptr;
   for (auto it = lit_frames_.rbegin(); it != lit_frames_.rend(); ++it)
-    if (it->utime <= f->utime && f->utime <= it->until_us) { lf = &*it; break; }
+    if (it->utime <= f->utime && f->utime <= it->until_us) {
+      lf = &*it;
+      break;
+    }
   if (!lf || !lf->outlines) return;
   bool any_visible = false;
   for (const CheckOutline& o : *lf->outlines) any_visible = any_visible || !lf->hidden.count(o.item);
@@ -47,10 +50,12 @@ void Daemon::maybe_check() {
     if (!check_unusable_logged_) {
       check_unusable_logged_ = true;
       logf(SD_WARNING, "camera %s: %s: lit frames are not checked", camera_->name(),
-           !f->has_intrinsics ? "no intrinsics (set camera.intrinsics)" : "mount unknown (set camera.T_projector_camera)");
+           !f->has_intrinsics ? "no intrinsics (set camera.intrinsics)"
+                              : "mount unknown (set camera.T_projector_camera)");
     }
     // Once per change: every frame of a 30 Hz camera would otherwise mark STATUS dirty.
-    const std::string why = std::string("camera check: ") + (!f->has_intrinsics ? "camera not calibrated" : "camera mount unknown");
+    const std::string why =
+        std::string("camera check: ") + (!f->has_intrinsics ? "camera not calibrated" : "camera mount unknown");
     if (last_error_ != why) set_error(why);
     return;
   }
@@ -115,7 +120,8 @@ void Daemon::finish_check() {
         reshow = d.reshow;
         have_frame_ = false;  // the next frame is rendered at the refined pose
         render_failed_ = false;
-        logf(SD_NOTICE, "camera check at %s: refinement %s; %zu failed item(s) drawn at the refined pose and checked again",
+        logf(SD_NOTICE,
+             "camera check at %s: refinement %s; %zu failed item(s) drawn at the refined pose and checked again",
              job_goal_.c_str(), d.note.c_str(), reshow.size());
       } else {
         logf(SD_WARNING, "camera check at %s: refinement not applied: %s", job_goal_.c_str(), d.note.c_str());
@@ -123,7 +129,8 @@ void Daemon::finish_check() {
     } else if (corr_.phase() == ProjectorCorrection::Phase::kApplied && job_corrected_) {
       corr_.verified();
       verifying = true;
-      m.refinement_note = m.failed ? "checked at the refined pose: what failed is blanked" : "checked at the refined pose";
+      m.refinement_note =
+          m.failed ? "checked at the refined pose: what failed is blanked" : "checked at the refined pose";
     }
   }
   std::string blanked;
@@ -155,15 +162,17 @@ void Daemon::finish_check() {
     have_frame_ = false;
     render_failed_ = false;
     set_error("camera check blanked " + blanked);
-    logf(SD_WARNING, "camera check at %s blanked %zu item(s): %s", job_goal_.c_str(), now_hidden.size(), blanked.c_str());
+    logf(SD_WARNING, "camera check at %s blanked %zu item(s): %s", job_goal_.c_str(), now_hidden.size(),
+         blanked.c_str());
   }
   check_goal_ = job_goal_;
   check_worst_mm_ = m.worst_error_mm;
   logf(SD_INFO, "camera check #%lld at %s: %d passed, %d failed, %d not found/in view, worst %.2f mm, %.1f ms%s%s",
        (long long)checks_run_, job_goal_.c_str(), m.passed, m.failed, m.not_found, m.worst_error_mm, m.check_time * 1e3,
        m.refined ? "" : ", not refined",
-       current ? "" : same_items ? " (the goal's projector correction changed since: nothing blanked)"
-                                 : " (the goal's items changed since: nothing blanked)");
+       current      ? ""
+       : same_items ? " (the goal's projector correction changed since: nothing blanked)"
+                    : " (the goal's items changed since: nothing blanked)");
   out_->layout_check(m);
   status_dirty_ = true;
 }

@@ -111,7 +111,10 @@ bool Daemon::cmd_goto(const std::string& goal_id, std::string* why) {
   const bimproj::goal_t* g = nullptr;
   for (const auto& x : plan_.goals)
     if (x.id == goal_id) g = &x;
-  if (!g) { *why = "plan " + plan_.plan_id + " has no goal '" + goal_id + "'"; return false; }
+  if (!g) {
+    *why = "plan " + plan_.plan_id + " has no goal '" + goal_id + "'";
+    return false;
+  }
   // The plan's goal is in bim; the robot navigates in map: T_map_goal = T_map_bim * T_bim_goal.
   double T_bim_goal[16], T_map_bim[16], T_map_goal[16];
   const double xyz[3] = {g->x, g->y, 0}, rpy[3] = {0, 0, g->yaw};
@@ -197,8 +200,8 @@ bool Daemon::cmd_run(int64_t run_id, std::string* why) {
   run_phase_ = RunPhase::kAligning;
   // A fresh automatic attempt now rather than after align.auto_retry_s.
   auto_tried_ = false;
-  logf(SD_INFO, "run %lld: plan %s, %zu goals, hold %.1f s%s", (long long)run_id, plan_.plan_id.c_str(), plan_.goals.size(),
-       cfg_.run_hold_s, aligned_ ? "" : ", aligning first");
+  logf(SD_INFO, "run %lld: plan %s, %zu goals, hold %.1f s%s", (long long)run_id, plan_.plan_id.c_str(),
+       plan_.goals.size(), cfg_.run_hold_s, aligned_ ? "" : ", aligning first");
   return true;
 }
 

@@ -33,8 +33,8 @@ void Daemon::step_disambiguate() {
   const bool have_scan = explorer_.scan_at(&sx, &sy);
   Explorer::Goal g;
   std::string note;
-  switch (disamb_.step(now_us_, T_map_base_, stationary(), explorer_.free_range(), have_scan, sx, sy, T_map_lidar[11], &g,
-                       &note)) {
+  switch (disamb_.step(now_us_, T_map_base_, stationary(), explorer_.free_range(), have_scan, sx, sy, T_map_lidar[11],
+                       &g, &note)) {
     case Disambiguator::Action::kNone:
       if (!note.empty()) logf(SD_NOTICE, "disambiguating: %s", note.c_str());
       return;
@@ -86,7 +86,8 @@ void Daemon::disambiguate_verdict(AlignmentResult* rp) {
     if (r.outcome == kAlignAmbiguous) guard_zone_text_ = job_zone_text_;
     return disamb_.on_verdict(r.outcome == kAlignAmbiguous, r.contenders, job_T_map_base_);
   }
-  if (disamb_.holds_ambiguity() && job_zone_text_ != guard_zone_text_ && job_zone_text_.find("hint near") != std::string::npos) {
+  if (disamb_.holds_ambiguity() && job_zone_text_ != guard_zone_text_ &&
+      job_zone_text_.find("hint near") != std::string::npos) {
     // An operator's `align --near` hint the ambiguous attempt did not have is evidence of its own:
     // the aligner discarded the rivals it rules out. (A plan's zone arriving later is not: it may
     // hold the rival too, and the margin would rest on the same map.)

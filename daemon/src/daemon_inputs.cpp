@@ -88,9 +88,10 @@ void Daemon::count_shed_scan(const std::vector<uint8_t>* bytes, const char* rule
   status_dirty_ = true;
   const int64_t now = mono_us();
   if (now - shed_logged_mono_us_ >= 5000000) {
-    logf(SD_WARNING, "load: shedding the oldest LIDAR_SCAN sweeps (%s): %lld shed since the last report, %lld in all; "
-         "commands and odometry are never shed", rule, static_cast<long long>(scans_shed_unlogged_ + 1),
-         static_cast<long long>(scans_shed_));
+    logf(SD_WARNING,
+         "load: shedding the oldest LIDAR_SCAN sweeps (%s): %lld shed since the last report, %lld in all; "
+         "commands and odometry are never shed",
+         rule, static_cast<long long>(scans_shed_unlogged_ + 1), static_cast<long long>(scans_shed_));
     shed_logged_mono_us_ = now;
     scans_shed_unlogged_ = 0;
   } else {
@@ -129,7 +130,8 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
   maybe_auto_align();
   step_explore();
   step_disambiguate();
-  if (!worker_.busy() && state_ == State::kRelocalizing && have_odom_ && stationary()) collect_static_sweep(m.utime, pts, toff);
+  if (!worker_.busy() && state_ == State::kRelocalizing && have_odom_ && stationary())
+    collect_static_sweep(m.utime, pts, toff);
 }
 
 void Daemon::on_odometry(const lcm::ReceiveBuffer* rb, const std::string& channel) {
@@ -183,7 +185,9 @@ void Daemon::on_site_map(const lcm::ReceiveBuffer* rb, const std::string& channe
   if (cfg_.disambiguate.enable || cfg_.disambiguate.guard) {
     // The claim guard predicts with it too: without a mesh no claim after ambiguity stands.
     const std::string e = disamb_.set_site_map(map);
-    if (!e.empty()) logf(SD_WARNING, "site map %s: disambiguation and the claim guard cannot predict: %s", m.site_id.c_str(), e.c_str());
+    if (!e.empty())
+      logf(SD_WARNING, "site map %s: disambiguation and the claim guard cannot predict: %s", m.site_id.c_str(),
+           e.c_str());
   }
   bimproj_site_map_free(site_map_);
   site_map_ = map;
@@ -212,8 +216,8 @@ void Daemon::on_plan(const lcm::ReceiveBuffer* rb, const std::string& channel) {
   have_plan_ = true;
   items_tried_ = false;  // the goal's items come from the new plan
   have_frame_ = false;
-  logf(SD_INFO, "plan %s for site %s: %d goals, %d items", plan_.plan_id.c_str(), plan_.site_id.c_str(), plan_.num_goals,
-       plan_.num_items);
+  logf(SD_INFO, "plan %s for site %s: %d goals, %d items", plan_.plan_id.c_str(), plan_.site_id.c_str(),
+       plan_.num_goals, plan_.num_items);
   if (have_pending_run_) {
     // The same plan id with other goals is not the plan the run was made from.
     bool same = pending_run_.plan_id() == plan_.plan_id && pending_run_.num_goals() == plan_.goals.size();

@@ -19,8 +19,8 @@ namespace bimprojd {
 bool Daemon::start_alignment(int8_t trigger, std::string* why) {
   AlignZone zone;
   const bimproj::plan_t* plan = have_plan_ && plan_.site_id == site_id_ ? &plan_ : nullptr;
-  if (!build_align_zone(cfg_.align_zone == "plan", plan, hint_, cfg_.align_hint_yaw_tolerance_rad, have_odom_, T_map_base_,
-                        &zone, why))
+  if (!build_align_zone(cfg_.align_zone == "plan", plan, hint_, cfg_.align_hint_yaw_tolerance_rad, have_odom_,
+                        T_map_base_, &zone, why))
     return false;
   loc_->set_zone(zone);
   job_zone_text_ = zone.text;
@@ -54,12 +54,15 @@ void Daemon::finish_alignment() {
   disambiguate_verdict(&r);  // may hold back a claim the map cannot support (align.claim_guard, disambiguate.enable)
   publish_alignment(r, trigger, r.ok);
   const char* how = trigger == bimproj::alignment_t::TRIGGER_AUTO ? "automatic alignment" : "alignment";
-  const std::string zone = job_zone_text_.empty() ? "whole site" : job_zone_text_ + ", " + std::to_string(r.zone_discarded) + " hypotheses outside";
+  const std::string zone = job_zone_text_.empty()
+                               ? "whole site"
+                               : job_zone_text_ + ", " + std::to_string(r.zone_discarded) + " hypotheses outside";
   if (r.ok) {
     accept_alignment(r.T_bim_map, r.score, r.runner_up, r.planes_detected, r.planes_matched, AlignmentSource::kAligned);
     hint_ = AlignHint{};  // served its purpose; a later `align` starts from the plan's zone again
-    logf(SD_INFO, "%s #%lld: %d of %d planes matched, distance mean %.3f m, runner-up %.2f, %zu map points, %.3f s (%s)",
-         how, (long long)align_attempts_, r.planes_matched, r.planes_detected, r.distance_mean, r.runner_up,
+    logf(SD_INFO,
+         "%s #%lld: %d of %d planes matched, distance mean %.3f m, runner-up %.2f, %zu map points, %.3f s (%s)", how,
+         (long long)align_attempts_, r.planes_matched, r.planes_detected, r.distance_mean, r.runner_up,
          (size_t)r.map_points, took, zone.c_str());
   } else {
     logf(SD_NOTICE, "%s #%lld %s: %s (%zu map points, %.3f s; %s; coverage %s)", how, (long long)align_attempts_,
@@ -92,7 +95,9 @@ void Daemon::on_job_done() {
   // effect on the state machine.
   while (!deferred_.empty()) {
     Deferred& d = deferred_.front();
-    if (d.scan) local_map_problem(loc_->add_scan(d.utime, d.pts.data(), d.pts.size() / 3, d.toff.empty() ? nullptr : d.toff.data()));
+    if (d.scan)
+      local_map_problem(
+          loc_->add_scan(d.utime, d.pts.data(), d.pts.size() / 3, d.toff.empty() ? nullptr : d.toff.data()));
     else local_map_problem(loc_->add_odometry(d.utime, d.T.data()));
     deferred_.pop_front();
   }
@@ -120,8 +125,9 @@ void Daemon::step_explore() {
   if (!cfg_.explore.enable) return;
   const bool mapping = state_ == State::kMapping && !aligned_ && site_map_ && have_odom_;
   if (!mapping || coverage_.ready) {
-    if (explorer_.active()) end_explore(coverage_.ready ? "the coverage rule holds" : std::string("state ") + state_name(state_),
-                                         ExploreEnd::kMayResume);
+    if (explorer_.active())
+      end_explore(coverage_.ready ? "the coverage rule holds" : std::string("state ") + state_name(state_),
+                  ExploreEnd::kMayResume);
     if (!mapping || aligned_) lacking_since_us_ = 0;
     if (aligned_ && (explorer_.turns() || explorer_.moves())) explorer_.reset();
     return;
@@ -208,7 +214,9 @@ void Daemon::try_relocalize() {
     static_scan_.odom_utime.push_back(u);
     static_scan_.odom_T_map_base.insert(static_scan_.odom_T_map_base.end(), T.begin(), T.end());
   }
-  job_collect_s_ = static_scan_.sweep_utime.empty() ? 0.0 : double(now_us_ - (arrival_since_us_ >= 0 ? arrival_since_us_ : collect_since_us_)) * 1e-6;
+  job_collect_s_ = static_scan_.sweep_utime.empty()
+                       ? 0.0
+                       : double(now_us_ - (arrival_since_us_ >= 0 ? arrival_since_us_ : collect_since_us_)) * 1e-6;
   job_scan_ = std::move(static_scan_);
   static_scan_ = StaticScan{};
   static_sweeps_ = 0;
@@ -268,8 +276,8 @@ void Daemon::finish_relocalize() {
        goal_id_.c_str(), r.inliers, r.points_used, r.rmse * 1e3, r.register_s * 1e3);
   for (const auto& x : r.surfaces)
     if (x.flagged)
-      logf(SD_NOTICE, "as-built: surface %s is %+.1f mm off the BIM (%lld points)", x.surface_guid.c_str(), x.mean * 1e3,
-           (long long)x.points);
+      logf(SD_NOTICE, "as-built: surface %s is %+.1f mm off the BIM (%lld points)", x.surface_guid.c_str(),
+           x.mean * 1e3, (long long)x.points);
   accept_alignment(r.T_bim_map, align_score_, align_runner_up_, planes_detected_, planes_matched_,
                    AlignmentSource::kRelocalized);
   std::copy(T_stand, T_stand + 16, T_map_base_reloc_);

@@ -18,8 +18,7 @@ int Daemon::run() {
   sd_notify(0, "READY=1");
   show_frame();
   publish_status();
-  while (!stop_ && loop_once()) {
-  }
+  while (!stop_ && loop_once()) {}
   shut_down();
   return 0;
 }
@@ -46,8 +45,7 @@ bool Daemon::loop_once() {
   if (p.readable(i_sig)) on_signals();
   if (p.readable(i_lcm)) {
     // Handle what is queued without blocking; one poll wake-up may carry many messages.
-    for (int k = 0; k < 256 && lcm_->handleTimeout(0) > 0; ++k) {
-    }
+    for (int k = 0; k < 256 && lcm_->handleTimeout(0) > 0; ++k) {}
   }
   handle_inputs();
   if (p.readable(i_job)) on_job_done();

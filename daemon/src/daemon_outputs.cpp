@@ -35,7 +35,8 @@ void Daemon::update_gate() {
   const GateDecision d = gate_.evaluate(in);
   const bool was_lit = lit_;
   lit_ = d.lit;
-  if (lit_ && !was_lit && run_.active() && run_.current() && !run_.current()->lit_us && goal_id_ == run_.current()->id) {
+  if (lit_ && !was_lit && run_.active() && run_.current() && !run_.current()->lit_us &&
+      goal_id_ == run_.current()->id) {
     RunGoal* g = run_.current();
     g->lit_us = now_us_;
     g->render_s = last_render_s_;
@@ -52,8 +53,8 @@ void Daemon::update_gate() {
   std::string e;
   // The lamp is powered only at a stand (warming up while re-localising), and never with the
   // interlock open: blank alone is one line between the light and a person (DESIGN.md §5).
-  const bool power = !shutting_down_ && (state_ == State::kRelocalizing || state_ == State::kProjecting) &&
-                     in.interlock_clear;
+  const bool power =
+      !shutting_down_ && (state_ == State::kRelocalizing || state_ == State::kProjecting) && in.interlock_clear;
   if (gpio_ && !gpio_->set_outputs(power, lit_, &e)) {
     lit_ = false;
     set_error(e);
@@ -148,7 +149,10 @@ void Daemon::show_frame() {
   // Lit only with the frame of the current pose (the gate checked it this iteration).
   if (lit_ && have_frame_) {
     frame_.lit = true;
-    if (!display_->show(frame_, &e)) { set_error("display: " + e); return; }
+    if (!display_->show(frame_, &e)) {
+      set_error("display: " + e);
+      return;
+    }
     LitFrame* back = lit_frames_.empty() ? nullptr : &lit_frames_.back();
     if (!back || back->until_us != INT64_MAX || back->utime != frame_.utime || back->epoch != items_epoch_ ||
         back->hidden != hidden_items_ || back->corr_epoch != corr_.epoch() ||
@@ -237,7 +241,8 @@ void Daemon::publish_status() {
   const bool odom_fresh = have_odom_ && gate_.odometry_fresh(mono_us(), odom_rx_mono_us_);
   s.pose_valid = aligned_ && odom_fresh ? 1 : 0;
   double T[16];
-  if (s.pose_valid) T_bim_base(T); else bimproj_transform_identity(T);
+  if (s.pose_valid) T_bim_base(T);
+  else bimproj_transform_identity(T);
   to_pose(T, &s.T_bim_base);
   to_pose(T_bim_map_, &s.T_bim_map);
   s.alignment_score = align_score_;

@@ -34,7 +34,8 @@ void Daemon::end_goal(int8_t outcome, const std::string& reason) {
   const std::string id = g->id;
   run_.end_current(outcome, reason, now_us_);
   logf(outcome == bimproj::run_goal_t::OUTCOME_PROJECTED ? SD_INFO : SD_NOTICE, "run %lld: goal %s %s%s%s",
-       (long long)run_.run_id(), id.c_str(), run_goal_outcome_name(outcome), reason.empty() ? "" : ": ", reason.c_str());
+       (long long)run_.run_id(), id.c_str(), run_goal_outcome_name(outcome), reason.empty() ? "" : ": ",
+       reason.c_str());
   if (state_ == State::kNavigating) publish_nav_goal(true);
   goal_id_.clear();
   reloc_ok_ = false;
@@ -80,12 +81,14 @@ void Daemon::step_run() {
   if (run_phase_ == RunPhase::kAligning) {
     if (!aligned_) {
       if (static_cast<double>(now_us_ - run_.start_us()) > cfg_.run_align_timeout_s * 1e6)
-        end_run(bimproj::run_summary_t::OUTCOME_ABORTED, "not aligned within run.align_timeout_s" +
-                                                            (last_error_.empty() ? "" : " (last error: " + last_error_ + ")"));
+        end_run(bimproj::run_summary_t::OUTCOME_ABORTED,
+                "not aligned within run.align_timeout_s" +
+                    (last_error_.empty() ? "" : " (last error: " + last_error_ + ")"));
       return;
     }
     if (plan_.site_id != site_id_) {
-      end_run(bimproj::run_summary_t::OUTCOME_ABORTED, "plan is for site " + plan_.site_id + ", aligned to " + site_id_);
+      end_run(bimproj::run_summary_t::OUTCOME_ABORTED,
+              "plan is for site " + plan_.site_id + ", aligned to " + site_id_);
       return;
     }
     run_.set_aligned(now_us_);

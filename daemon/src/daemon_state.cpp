@@ -118,7 +118,8 @@ void Daemon::collect_static_sweep(int64_t utime, const std::vector<float>& pts, 
   static_scan_.sweep_start.push_back(static_scan_.points_lidar.size() / 3);
   static_scan_.sweep_utime.push_back(utime);
   static_scan_.points_lidar.insert(static_scan_.points_lidar.end(), pts.begin(), pts.end());
-  if (toff.size() == pts.size() / 3) static_scan_.time_offset_us.insert(static_scan_.time_offset_us.end(), toff.begin(), toff.end());
+  if (toff.size() == pts.size() / 3)
+    static_scan_.time_offset_us.insert(static_scan_.time_offset_us.end(), toff.begin(), toff.end());
   else static_scan_.time_offset_us.resize(static_scan_.points_lidar.size() / 3, 0);
   static_scan_.sweep_T_map_base.insert(static_scan_.sweep_T_map_base.end(), T_map_base_, T_map_base_ + 16);
   std::copy(T_map_base_, T_map_base_ + 16, static_scan_.T_map_base);
@@ -127,7 +128,7 @@ void Daemon::collect_static_sweep(int64_t utime, const std::vector<float>& pts, 
 
 void Daemon::accept_alignment(const double T[16], double score, double runner_up, int detected, int matched,
                               AlignmentSource source) {
-  const char* how = source == AlignmentSource::kSaved ? "resumed from saved state"
+  const char* how = source == AlignmentSource::kSaved     ? "resumed from saved state"
                     : source == AlignmentSource::kAligned ? "aligned"
                                                           : "re-localised";
   std::copy(T, T + 16, T_bim_map_);

@@ -13,15 +13,13 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-
 // The fan cast from each viewpoint: 5 deg around (the Explorer's bins), six elevations across an
 // OS1's +-22.5 deg, 432 rays. It is a sparse proxy for where the hypotheses differ, not the
 // evidence itself: the dense sweeps taken there are, weighed by the aligner. The default
 // min_separation (1 %, 4-5 rays, about 0.2 m^2 of wall per ray cell set at 2 m) is what the
 // mirrored-house scenario needed: at 3 % none of its 81 reachable viewpoints counted (best 0.7 %).
 const std::vector<double>& default_fan() {
-  static const std::vector<double> fan =
-      ray_fan(2 * kPi / Explorer::kBins, {-0.35, -0.21, -0.07, 0.07, 0.21, 0.35});
+  static const std::vector<double> fan = ray_fan(2 * kPi / Explorer::kBins, {-0.35, -0.21, -0.07, 0.07, 0.21, 0.35});
   return fan;
 }
 
@@ -30,8 +28,10 @@ const std::vector<double>& default_fan() {
 // robot, not by T_bim_map's translation, which a small yaw difference swings by metres when the
 // map frame's origin is far away.
 bool same_pose(const double A[16], const double B[16], const double robot_map[2]) {
-  const double ax = A[0] * robot_map[0] + A[1] * robot_map[1] + A[3], ay = A[4] * robot_map[0] + A[5] * robot_map[1] + A[7];
-  const double bx = B[0] * robot_map[0] + B[1] * robot_map[1] + B[3], by = B[4] * robot_map[0] + B[5] * robot_map[1] + B[7];
+  const double ax = A[0] * robot_map[0] + A[1] * robot_map[1] + A[3],
+               ay = A[4] * robot_map[0] + A[5] * robot_map[1] + A[7];
+  const double bx = B[0] * robot_map[0] + B[1] * robot_map[1] + B[3],
+               by = B[4] * robot_map[0] + B[5] * robot_map[1] + B[7];
   return std::hypot(ax - bx, ay - by) < 0.5 && std::fabs(A[11] - B[11]) < 0.5 &&
          std::fabs(wrap(std::atan2(A[4], A[0]) - std::atan2(B[4], B[0]))) < 0.0873;
 }
@@ -52,8 +52,8 @@ std::vector<double> ray_fan(double azimuth_step, const std::vector<double>& elev
   return d;
 }
 
-std::string predict_ranges(bimproj_raycaster* rc, const double T[16], const double p[3], const std::vector<double>& dirs,
-                           double max_range, std::vector<double>* t) {
+std::string predict_ranges(bimproj_raycaster* rc, const double T[16], const double p[3],
+                           const std::vector<double>& dirs, double max_range, std::vector<double>* t) {
   const size_t n = dirs.size() / 3;
   double o[3];
   for (int r = 0; r < 3; ++r) o[r] = T[4 * r] * p[0] + T[4 * r + 1] * p[1] + T[4 * r + 2] * p[2] + T[4 * r + 3];
@@ -139,8 +139,8 @@ bool better_viewpoint(double joint, int progress, double gain, double d, double 
 }  // namespace
 
 bool choose_viewpoint(bimproj_raycaster* rc, const std::vector<AlignHypothesis>& hyps,
-                      const std::array<double, Explorer::kBins>& range, double rx, double ry, double sensor_z, double sx,
-                      double sy, const std::vector<std::array<double, 2>>& visited, const ExploreLimits& lim,
+                      const std::array<double, Explorer::kBins>& range, double rx, double ry, double sensor_z,
+                      double sx, double sy, const std::vector<std::array<double, 2>>& visited, const ExploreLimits& lim,
                       const DisambiguateLimits& dl, Viewpoint* out, std::string* why) {
   if (!rc) {
     *why = "no site map to predict observations with";
@@ -216,7 +216,8 @@ bool choose_viewpoint(bimproj_raycaster* rc, const std::vector<AlignHypothesis>&
   }
   char b[220];
   if (candidates == 0) {
-    std::snprintf(b, sizeof b, "no viewpoint in seen free space (%.2f m free + %.2f m clearance) within explore.max_radius_m",
+    std::snprintf(b, sizeof b,
+                  "no viewpoint in seen free space (%.2f m free + %.2f m clearance) within explore.max_radius_m",
                   lim.step_m, lim.clearance_m);
     *why = b;
     return false;
@@ -261,11 +262,12 @@ bool claim_told_apart(bimproj_raycaster* rc, const double claimed[16], const std
     if (best <= 0) {
       char b[200];
       const double* T = o.T_bim_map;
-      std::snprintf(b, sizeof b,
-                    "no viewpoint mapped from shows where it and the hypothesis with the robot at bim (%.2f, %.2f) differ "
-                    "(on none of the %d rays from each)",
-                    T[0] * robot_map[0] + T[1] * robot_map[1] + T[3], T[4] * robot_map[0] + T[5] * robot_map[1] + T[7],
-                    int(default_fan().size() / 3));
+      std::snprintf(
+          b, sizeof b,
+          "no viewpoint mapped from shows where it and the hypothesis with the robot at bim (%.2f, %.2f) differ "
+          "(on none of the %d rays from each)",
+          T[0] * robot_map[0] + T[1] * robot_map[1] + T[3], T[4] * robot_map[0] + T[5] * robot_map[1] + T[7],
+          int(default_fan().size() / 3));
       *why = b;
       return false;
     }
@@ -320,8 +322,7 @@ void Disambiguator::on_verdict(bool ambiguous, const std::vector<AlignHypothesis
     case Phase::kAwait:
       phase_ = Phase::kPlan;  // the viewpoint did not settle it: the next one
       break;
-    default:
-      break;  // driving or settling: automatic attempts meanwhile only refresh the hypotheses
+    default: break;  // driving or settling: automatic attempts meanwhile only refresh the hypotheses
   }
 }
 
@@ -334,15 +335,15 @@ Disambiguator::Action Disambiguator::step(int64_t now_us, const double T[16], bo
   switch (phase_) {
     case Phase::kIdle:
     case Phase::kAwait:
-    case Phase::kGaveUp:
-      return Action::kNone;
+    case Phase::kGaveUp: return Action::kNone;
     case Phase::kDriving: {
       const bool arrived = std::hypot(x - goal_.x, y - goal_.y) <= lim_.arrive_m &&
                            std::fabs(wrap(yaw - goal_.yaw)) <= lim_.arrive_rad && stationary;
       const bool late = static_cast<double>(now_us - since_us_) > lim_.goal_timeout_s * 1e6;
       if (!arrived && !late) return Action::kNone;
       visited_.push_back({x, y});
-      if (late && !arrived && note) *note = goal_.id + " not reached in " + std::to_string(int(lim_.goal_timeout_s)) + " s";
+      if (late && !arrived && note)
+        *note = goal_.id + " not reached in " + std::to_string(int(lim_.goal_timeout_s)) + " s";
       phase_ = Phase::kSettling;
       since_us_ = now_us;
       return Action::kNone;
@@ -352,8 +353,7 @@ Disambiguator::Action Disambiguator::step(int64_t now_us, const double T[16], bo
       if (static_cast<double>(now_us - since_us_) < dl_.settle_s * 1e6) return Action::kNone;
       phase_ = Phase::kAwait;
       return Action::kAttempt;
-    case Phase::kPlan:
-      break;
+    case Phase::kPlan: break;
   }
   if (!started_) {
     started_ = true;
@@ -362,7 +362,8 @@ Disambiguator::Action Disambiguator::step(int64_t now_us, const double T[16], bo
   }
   if (moves_ >= dl_.max_moves) {
     phase_ = Phase::kGaveUp;
-    if (note) *note = "disambiguate.max_moves (" + std::to_string(dl_.max_moves) + ") viewpoints visited, still ambiguous";
+    if (note)
+      *note = "disambiguate.max_moves (" + std::to_string(dl_.max_moves) + ") viewpoints visited, still ambiguous";
     return Action::kGaveUp;
   }
   if (!rc_) {
@@ -428,7 +429,8 @@ bool Disambiguator::vet_claim(const double claimed[16], const AlignHypothesis* r
     // margin of a claim made where the robot stood then grows from sway and as-built noise (the
     // mirrored house at 60 s claimed the wrong unit so, standing still).
     views = fresh_;
-    if (!have_amb_ || std::hypot(robot[0] - amb_xy_[0], robot[1] - amb_xy_[1]) >= kFreshViewpointM) views.push_back({robot[0], robot[1]});
+    if (!have_amb_ || std::hypot(robot[0] - amb_xy_[0], robot[1] - amb_xy_[1]) >= kFreshViewpointM)
+      views.push_back({robot[0], robot[1]});
     if (views.empty()) {
       char b[200];
       std::snprintf(b, sizeof b,
@@ -453,8 +455,8 @@ std::string describe_hypotheses(const std::vector<AlignHypothesis>& hyps, const 
     bimproj_transform_compose(hyps[i].T_bim_map, T_map_base, T);
     const std::string where = region_name ? region_name(T[3], T[7], T[11]) : "";
     char b[200];
-    std::snprintf(b, sizeof b, "%s#%zu S %.1f: robot at bim (%.2f, %.2f, %.2f) yaw %.0f deg%s%s%s", i ? "; " : "", i + 1,
-                  hyps[i].score, T[3], T[7], T[11], yaw_of(T) * 180 / kPi, where.empty() ? "" : " in '",
+    std::snprintf(b, sizeof b, "%s#%zu S %.1f: robot at bim (%.2f, %.2f, %.2f) yaw %.0f deg%s%s%s", i ? "; " : "",
+                  i + 1, hyps[i].score, T[3], T[7], T[11], yaw_of(T) * 180 / kPi, where.empty() ? "" : " in '",
                   where.c_str(), where.empty() ? "" : "'");
     s += b;
   }

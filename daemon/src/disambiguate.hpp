@@ -44,11 +44,11 @@ struct DisambiguateLimits {
   /// attempt mapped) that can show the claim against every known rival; with or without
   /// `enable` (then the robot is moved by someone else, or stays ambiguous).
   bool guard = true;
-  int64_t max_moves = 3;             ///< disambiguate.max_moves: viewpoints driven to before giving up
-  double settle_s = 3.0;             ///< disambiguate.settle_s: mapping at a viewpoint before the attempt [s]
-  double min_separation = 0.01;      ///< disambiguate.min_separation: share of rays each side must contradict
-  double disagree_m = 0.3;           ///< predicted ranges this far apart disagree [m]
-  double max_range_m = 12.0;         ///< rays are cast this far [m]: the map's useful range, capped ...
+  int64_t max_moves = 3;         ///< disambiguate.max_moves: viewpoints driven to before giving up
+  double settle_s = 3.0;         ///< disambiguate.settle_s: mapping at a viewpoint before the attempt [s]
+  double min_separation = 0.01;  ///< disambiguate.min_separation: share of rays each side must contradict
+  double disagree_m = 0.3;       ///< predicted ranges this far apart disagree [m]
+  double max_range_m = 12.0;     ///< rays are cast this far [m]: the map's useful range, capped ...
 };
 
 /// ... at map.max_range_m: a difference beyond what the LiDAR measures tells nothing apart.
@@ -59,9 +59,9 @@ inline DisambiguateLimits limits_for_range(DisambiguateLimits d, double map_max_
 
 /// A candidate viewpoint and how well it separates the hypotheses.
 struct Viewpoint {
-  double x = 0, y = 0, yaw = 0;      ///< map frame [m, rad]
-  double separation = 0;             ///< min over pairs (share of rays, 0..1)
-  int rays = 0;                      ///< cast per hypothesis
+  double x = 0, y = 0, yaw = 0;  ///< map frame [m, rad]
+  double separation = 0;         ///< min over pairs (share of rays, 0..1)
+  int rays = 0;                  ///< cast per hypothesis
 };
 
 /// Predicted ranges [m] (INFINITY = nothing within max_range) from `p_map` (sensor position,
@@ -88,8 +88,8 @@ bool choose_viewpoint(bimproj_raycaster* rc, const std::vector<AlignHypothesis>&
 
 /// Whether the map can hold the evidence for `claimed` over each of `others`: from some of
 /// `viewpoints` (map xy, sensor at `sensor_z`), `claimed` predicts a surface the other lacks on at
-/// least one ray (what, were `claimed` true, the map then shows against the other). A rival putting the robot (`robot_map`) within 0.5 m and 5 deg of where `claimed`
-/// does is the same pose. false with `*why`.
+/// least one ray (what, were `claimed` true, the map then shows against the other). A rival putting the robot
+/// (`robot_map`) within 0.5 m and 5 deg of where `claimed` does is the same pose. false with `*why`.
 bool claim_told_apart(bimproj_raycaster* rc, const double claimed[16], const std::vector<AlignHypothesis>& others,
                       const std::vector<std::array<double, 2>>& viewpoints, double sensor_z, const double robot_map[2],
                       const DisambiguateLimits& dl, std::string* why);
@@ -155,8 +155,8 @@ class Disambiguator {
   /// Without an episode: true. With `guard` the viewpoints are those mapped from since the last
   /// ambiguous attempt (fresh_viewpoints() and the robot's, if away from it): standing where it
   /// was ambiguous, no claim stands, whatever the margin.
-  bool vet_claim(const double claimed[16], const AlignHypothesis* runner_up, const double T_map_base[16], double sensor_z,
-                 std::string* why);
+  bool vet_claim(const double claimed[16], const AlignHypothesis* runner_up, const double T_map_base[16],
+                 double sensor_z, std::string* why);
 
   /// vet_claim said no: the claim and its runner-up join the known hypotheses (at most 4), and the
   /// verdict counts as ambiguous (for the episode; the claim guard's baseline stays where the
@@ -187,9 +187,9 @@ class Disambiguator {
   Explorer::Goal goal_;
   std::vector<AlignHypothesis> hyps_;
   std::vector<std::array<double, 2>> visited_;
-  bool have_amb_ = false;                      // amb_xy_ is set
-  std::array<double, 2> amb_xy_{};             // where the last ambiguous attempt's map was taken
-  std::vector<std::array<double, 2>> fresh_;   // viewpoints since, kFreshViewpointM apart
+  bool have_amb_ = false;                     // amb_xy_ is set
+  std::array<double, 2> amb_xy_{};            // where the last ambiguous attempt's map was taken
+  std::vector<std::array<double, 2>> fresh_;  // viewpoints since, kFreshViewpointM apart
 };
 
 /// Where each hypothesis puts the robot at `robot_map` (map frame): "#1 S 12.4 at bim (10.62,

@@ -35,7 +35,9 @@ void Explorer::set_scan(const float* pts, size_t n, const double T_map_lidar[16]
   for (size_t i = 0; i < n; ++i) {
     const double p[3] = {pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]};
     double q[3];
-    for (int r = 0; r < 3; ++r) q[r] = T_map_lidar[4 * r] * p[0] + T_map_lidar[4 * r + 1] * p[1] + T_map_lidar[4 * r + 2] * p[2] + T_map_lidar[4 * r + 3];
+    for (int r = 0; r < 3; ++r)
+      q[r] = T_map_lidar[4 * r] * p[0] + T_map_lidar[4 * r + 1] * p[1] + T_map_lidar[4 * r + 2] * p[2] +
+             T_map_lidar[4 * r + 3];
     // The base stands on the floor: returns within 10 cm of its height are floor, 0.15-1.5 m
     // above it block the body; a ceiling or overhang above the body does not.
     const double h = q[2] - bz;
@@ -66,7 +68,8 @@ bool Explorer::step(int64_t now_us, const double T[16], bool stationary, Goal* o
     if (!arrived && !late) return false;
     active_ = false;
     visited_.push_back({x, y});
-    if (late && !arrived && note) *note = goal_.id + " not reached in " + std::to_string(int(lim_.goal_timeout_s)) + " s";
+    if (late && !arrived && note)
+      *note = goal_.id + " not reached in " + std::to_string(int(lim_.goal_timeout_s)) + " s";
   }
   Goal g;
   char id[32];
@@ -114,7 +117,8 @@ bool Explorer::step(int64_t now_us, const double T[16], bool stationary, Goal* o
     ++moves_;
   } else {
     done_ = true;
-    if (note) *note = "explore limits reached (" + std::to_string(turns_) + " turns, " + std::to_string(moves_) + " moves)";
+    if (note)
+      *note = "explore limits reached (" + std::to_string(turns_) + " turns, " + std::to_string(moves_) + " moves)";
     return false;
   }
   std::snprintf(id, sizeof id, "explore-%d", next_id_++);

@@ -15,16 +15,16 @@
 namespace bimprojd {
 
 struct ExploreLimits {
-  bool enable = false;            ///< explore.enable: moving unasked is a deployment decision
-  double wait_s = 10.0;           ///< coverage lacking this long in MAPPING before the first goal [s]
+  bool enable = false;   ///< explore.enable: moving unasked is a deployment decision
+  double wait_s = 10.0;  ///< coverage lacking this long in MAPPING before the first goal [s]
   double turn_step_rad = 3.14159265358979323846 / 2;  ///< each turn in place [rad] (explore.turn_step_deg 90)
-  double max_turn_rad = 2 * 3.14159265358979323846;  ///< total turning before moves [rad] (explore.max_turn_deg 360)
-  double step_m = 1.0;            ///< each move [m]
-  double max_radius_m = 3.0;      ///< no goal farther than this from where exploring began [m]
-  int64_t max_moves = 6;          ///< moves before giving up
-  double clearance_m = 0.5;       ///< free space needed beyond a move's end and to its sides [m]
-  double goal_timeout_s = 30.0;   ///< a goal not reached in this long is given up [s]
-  double arrive_m = 0.15, arrive_rad = 0.15;  ///< a goal is reached within these, standing still
+  double max_turn_rad = 2 * 3.14159265358979323846;   ///< total turning before moves [rad] (explore.max_turn_deg 360)
+  double step_m = 1.0;                                ///< each move [m]
+  double max_radius_m = 3.0;                          ///< no goal farther than this from where exploring began [m]
+  int64_t max_moves = 6;                              ///< moves before giving up
+  double clearance_m = 0.5;                           ///< free space needed beyond a move's end and to its sides [m]
+  double goal_timeout_s = 30.0;                       ///< a goal not reached in this long is given up [s]
+  double arrive_m = 0.15, arrive_rad = 0.15;          ///< a goal is reached within these, standing still
 };
 
 class Explorer {
@@ -36,9 +36,9 @@ class Explorer {
   static int body_half_bins(const ExploreLimits& lim);
 
   struct Goal {
-    std::string id;               ///< "explore-1", ...
-    double x = 0, y = 0, yaw = 0; ///< map frame [m, rad]
-    bool turn = false;            ///< a turn in place (else a move)
+    std::string id;                ///< "explore-1", ...
+    double x = 0, y = 0, yaw = 0;  ///< map frame [m, rad]
+    bool turn = false;             ///< a turn in place (else a move)
   };
 
   explicit Explorer(const ExploreLimits& limits) : lim_(limits) {}
@@ -46,7 +46,10 @@ class Explorer {
   /// Forget everything: a new local map, an accepted alignment, a reset.
   void reset();
   /// COMMAND stop: no more goals until rearm() (an `align` or `reset` command).
-  void stop() { stopped_ = true; active_ = false; }
+  void stop() {
+    stopped_ = true;
+    active_ = false;
+  }
   void rearm() { stopped_ = false; }
   bool stopped() const { return stopped_; }
   /// A goal is out (the daemon cancels it when exploring ends).

@@ -45,8 +45,14 @@ bool FrameCheck::run(const CameraFrame& cam, const double T[16], const double* C
                      bimproj::layout_check_t* out, std::string* error) {
   // An uncalibrated camera would place the light wherever its guessed lens says: no figure
   // from it could be trusted, so there is none.
-  if (!cam.has_intrinsics) { *error = "the check camera has no intrinsics (not calibrated)"; return false; }
-  if (!cam.has_T_projector_camera) { *error = "the check camera's mount T_projector_camera is unknown"; return false; }
+  if (!cam.has_intrinsics) {
+    *error = "the check camera has no intrinsics (not calibrated)";
+    return false;
+  }
+  if (!cam.has_T_projector_camera) {
+    *error = "the check camera's mount T_projector_camera is unknown";
+    return false;
+  }
   if (!load(cam, C, outlines, hidden, out, error)) return false;
   size_t num_failed = 0;
   bimproj_status st = bimproj_camera_check_run(cc_, cam.gray.data(), cam.width, cam.height, 0, T, &num_failed);
@@ -86,7 +92,10 @@ bool FrameCheck::load(const CameraFrame& cam, const double* C, const std::vector
     if (st != BIMPROJ_OK) return fail(st, "outline of item " + o.guid, error);
     ++added;
   }
-  if (!added) { *error = "no visible outline to check"; return false; }
+  if (!added) {
+    *error = "no visible outline to check";
+    return false;
+  }
   return true;
 }
 

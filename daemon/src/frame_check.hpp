@@ -20,11 +20,11 @@ namespace bimprojd {
 
 /// One outline exactly as given to bimproj_renderer_add_outline, with its item's GUID.
 struct CheckOutline {
-  uint32_t item = 0;               ///< index in plan_t.items (the renderer's item id)
+  uint32_t item = 0;  ///< index in plan_t.items (the renderer's item id)
   std::string guid;
   double normal[3] = {0, 0, 1};
-  std::vector<double> xyz;         ///< vertices, bim [m]
-  std::vector<uint32_t> rings;     ///< ring starts
+  std::vector<double> xyz;      ///< vertices, bim [m]
+  std::vector<uint32_t> rings;  ///< ring starts
 };
 
 class FrameCheck {

@@ -21,7 +21,8 @@ GateDecision ProjectorGate::evaluate(const GateInputs& in) const {
   // odometry/scan utime; treat it as stale rather than trusting it.
   const int64_t age_us = in.now_us - in.pose_utime_us;
   if (age_us < 0 || static_cast<double>(age_us) > s_.pose_max_age_s * 1e6) {
-    std::snprintf(b, sizeof b, "pose stale: %.3f s old in message time (limit %.3f s)", age_us * 1e-6, s_.pose_max_age_s);
+    std::snprintf(b, sizeof b, "pose stale: %.3f s old in message time (limit %.3f s)", age_us * 1e-6,
+                  s_.pose_max_age_s);
     return dark(b);
   }
   // `now` is the newest message the loop has handled. Behind a backlog (a burst of sweeps, a

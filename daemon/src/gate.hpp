@@ -10,8 +10,8 @@
 namespace bimprojd {
 
 struct GateSettings {
-  double pose_max_age_s = 0.2;       ///< message-time age limit of the odometry pose [s]
-  double odometry_timeout_s = 0.5;   ///< wall-time limit since the last odometry arrived [s]
+  double pose_max_age_s = 0.2;      ///< message-time age limit of the odometry pose [s]
+  double odometry_timeout_s = 0.5;  ///< wall-time limit since the last odometry arrived [s]
 };
 
 /// What the gate looks at. Times: message time [us] (sim-driven "now") and a monotonic
@@ -20,24 +20,24 @@ struct GateSettings {
 struct GateInputs {
   bool state_projecting = false;
   bool have_pose = false;
-  int64_t now_us = 0;                ///< newest sensor message utime
-  int64_t pose_utime_us = 0;         ///< utime of the odometry the pose comes from
-  int64_t mono_now_us = 0;           ///< CLOCK_MONOTONIC now
-  int64_t mono_pose_rx_us = 0;       ///< CLOCK_MONOTONIC when that odometry arrived
+  int64_t now_us = 0;           ///< newest sensor message utime
+  int64_t pose_utime_us = 0;    ///< utime of the odometry the pose comes from
+  int64_t mono_now_us = 0;      ///< CLOCK_MONOTONIC now
+  int64_t mono_pose_rx_us = 0;  ///< CLOCK_MONOTONIC when that odometry arrived
   /// Odometry received but not yet handled (the loop's backlog, InputQueue::newest_waiting_odometry):
   /// the newest utime among it. The pose is stale when this is more than pose_max_age_s newer.
   bool odometry_waiting = false;
   int64_t waiting_odometry_utime_us = 0;
-  bool reloc_ok = false;             ///< re-localisation passed at this stand
-  bool stationary = false;           ///< from the odometry twist
-  bool interlock_clear = false;      ///< GPIO interlock input
-  bool frame_available = false;      ///< the renderer produced an image to show
+  bool reloc_ok = false;         ///< re-localisation passed at this stand
+  bool stationary = false;       ///< from the odometry twist
+  bool interlock_clear = false;  ///< GPIO interlock input
+  bool frame_available = false;  ///< the renderer produced an image to show
   bool shutting_down = false;
 };
 
 struct GateDecision {
   bool lit = false;
-  std::string reason;                ///< why dark ("" when lit), first failing condition
+  std::string reason;  ///< why dark ("" when lit), first failing condition
 };
 
 class ProjectorGate {

@@ -71,7 +71,10 @@ GLuint compile(GLenum type, const char* src) {
   glCompileShader(s);
   GLint ok = 0;
   glGetShaderiv(s, GL_COMPILE_STATUS, &ok);
-  if (!ok) { glDeleteShader(s); return 0; }
+  if (!ok) {
+    glDeleteShader(s);
+    return 0;
+  }
   return s;
 }
 
@@ -96,13 +99,19 @@ class KmsDisplay final : public Display {
       return false;
     }
     fd_ = ::open(dev.c_str(), O_RDWR | O_CLOEXEC);
-    if (fd_ < 0) { *error = "kms: cannot open " + dev + ": " + std::strerror(errno); return false; }
+    if (fd_ < 0) {
+      *error = "kms: cannot open " + dev + ": " + std::strerror(errno);
+      return false;
+    }
     if (!drmIsKMS(fd_)) {
       *error = "kms: " + dev + " is not a KMS device (a render-only node or a GPU without display outputs)";
       return false;
     }
     drmModeRes* res = drmModeGetResources(fd_);
-    if (!res) { *error = "kms: " + dev + ": cannot read the KMS resources: " + std::strerror(errno); return false; }
+    if (!res) {
+      *error = "kms: " + dev + ": cannot read the KMS resources: " + std::strerror(errno);
+      return false;
+    }
     const bool ok = pick_output(c, res, error);
     drmModeFreeResources(res);
     if (!ok) return false;
@@ -160,9 +169,10 @@ class KmsDisplay final : public Display {
     }
     if (!conn) {
       *error = c.display_connector == "auto"
-                   ? "kms: no connected connector on " + c.display_device + " (connectors: " + (names.empty() ? "none" : names) + ")"
-                   : "kms: connector " + c.display_connector + " not found on " + c.display_device + " (connectors: " +
-                         (names.empty() ? "none" : names) + ")";
+                   ? "kms: no connected connector on " + c.display_device +
+                         " (connectors: " + (names.empty() ? "none" : names) + ")"
+                   : "kms: connector " + c.display_connector + " not found on " + c.display_device +
+                         " (connectors: " + (names.empty() ? "none" : names) + ")";
       return false;
     }
     connector_ = conn->connector_id;
@@ -188,8 +198,8 @@ class KmsDisplay final : public Display {
     }
     if (best < 0) {
       *error = "kms: connector " + cname + " offers no mode " + std::to_string(w_) + "x" + std::to_string(h_) +
-               (want_hz ? "@" + std::to_string(want_hz) : "") + " (display.width/height/mode; offered: " +
-               (offered.empty() ? "none" : offered) + ")";
+               (want_hz ? "@" + std::to_string(want_hz) : "") +
+               " (display.width/height/mode; offered: " + (offered.empty() ? "none" : offered) + ")";
       drmModeFreeConnector(conn);
       return false;
     }
@@ -208,16 +218,25 @@ class KmsDisplay final : public Display {
       drmModeFreeEncoder(e);
     }
     drmModeFreeConnector(conn);
-    if (!crtc_) { *error = "kms: no CRTC can drive connector " + cname; return false; }
+    if (!crtc_) {
+      *error = "kms: no CRTC can drive connector " + cname;
+      return false;
+    }
     cname_ = cname;
     return true;
   }
 
   bool open_egl(const std::string& dev, std::string* error) {
     gbm_ = gbm_create_device(fd_);
-    if (!gbm_) { *error = "kms: " + dev + ": GBM has no driver for this device"; return false; }
+    if (!gbm_) {
+      *error = "kms: " + dev + ": GBM has no driver for this device";
+      return false;
+    }
     gsurf_ = gbm_surface_create(gbm_, w_, h_, GBM_FORMAT_XRGB8888, GBM_BO_USE_SCANOUT | GBM_BO_USE_RENDERING);
-    if (!gsurf_) { *error = "kms: cannot create a " + std::to_string(w_) + "x" + std::to_string(h_) + " GBM scanout surface"; return false; }
+    if (!gsurf_) {
+      *error = "kms: cannot create a " + std::to_string(w_) + "x" + std::to_string(h_) + " GBM scanout surface";
+      return false;
+    }
     // Extensions only when advertised (EGL 1.5 core would do too, but glvnd may give 1.4).
     const char* cext = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
     if (!has_extension(cext, "EGL_KHR_platform_gbm") && !has_extension(cext, "EGL_MESA_platform_gbm")) {
@@ -226,7 +245,10 @@ class KmsDisplay final : public Display {
     }
     auto get_platform_display =
         reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
-    if (!get_platform_display) { *error = "kms: EGL lacks eglGetPlatformDisplayEXT"; return false; }
+    if (!get_platform_display) {
+      *error = "kms: EGL lacks eglGetPlatformDisplayEXT";
+      return false;
+    }
     dpy_ = get_platform_display(EGL_PLATFORM_GBM_KHR, gbm_, nullptr);
     EGLint major = 0, minor = 0;
     if (dpy_ == EGL_NO_DISPLAY || !eglInitialize(dpy_, &major, &minor)) {
@@ -234,9 +256,13 @@ class KmsDisplay final : public Display {
       dpy_ = EGL_NO_DISPLAY;
       return false;
     }
-    if (!eglBindAPI(EGL_OPENGL_ES_API)) { *error = "kms: EGL has no OpenGL ES"; return false; }
-    const EGLint attrs[] = {EGL_SURFACE_TYPE, EGL_WINDOW_BIT, EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8,
-                            EGL_RENDERABLE_TYPE, EGL_OPENGL_ES2_BIT, EGL_NONE};
+    if (!eglBindAPI(EGL_OPENGL_ES_API)) {
+      *error = "kms: EGL has no OpenGL ES";
+      return false;
+    }
+    const EGLint attrs[] = {
+        EGL_SURFACE_TYPE,    EGL_WINDOW_BIT,     EGL_RED_SIZE, 8, EGL_GREEN_SIZE, 8, EGL_BLUE_SIZE, 8,
+        EGL_RENDERABLE_TYPE, EGL_OPENGL_ES2_BIT, EGL_NONE};
     EGLint n = 0;
     eglChooseConfig(dpy_, attrs, nullptr, 0, &n);
     std::vector<EGLConfig> cfgs(static_cast<size_t>(n > 0 ? n : 0));
@@ -246,13 +272,25 @@ class KmsDisplay final : public Display {
       EGLint id = 0;
       if (eglGetConfigAttrib(dpy_, cfgs[i], EGL_NATIVE_VISUAL_ID, &id) && id == GBM_FORMAT_XRGB8888) cfg = cfgs[i];
     }
-    if (!cfg) { *error = "kms: no EGL config matches the XRGB8888 scanout format"; return false; }
+    if (!cfg) {
+      *error = "kms: no EGL config matches the XRGB8888 scanout format";
+      return false;
+    }
     const EGLint ctx_attrs[] = {EGL_CONTEXT_CLIENT_VERSION, 2, EGL_NONE};
     ctx_ = eglCreateContext(dpy_, cfg, EGL_NO_CONTEXT, ctx_attrs);
-    if (ctx_ == EGL_NO_CONTEXT) { *error = "kms: cannot create a GLES 2 context (EGL error 0x" + hex(eglGetError()) + ")"; return false; }
+    if (ctx_ == EGL_NO_CONTEXT) {
+      *error = "kms: cannot create a GLES 2 context (EGL error 0x" + hex(eglGetError()) + ")";
+      return false;
+    }
     esurf_ = eglCreateWindowSurface(dpy_, cfg, reinterpret_cast<EGLNativeWindowType>(gsurf_), nullptr);
-    if (esurf_ == EGL_NO_SURFACE) { *error = "kms: cannot create the EGL window surface (EGL error 0x" + hex(eglGetError()) + ")"; return false; }
-    if (!make_current()) { *error = "kms: eglMakeCurrent failed"; return false; }
+    if (esurf_ == EGL_NO_SURFACE) {
+      *error = "kms: cannot create the EGL window surface (EGL error 0x" + hex(eglGetError()) + ")";
+      return false;
+    }
+    if (!make_current()) {
+      *error = "kms: eglMakeCurrent failed";
+      return false;
+    }
     return setup_gl(error);
   }
 
@@ -265,7 +303,10 @@ class KmsDisplay final : public Display {
         "precision mediump float; varying vec2 t; uniform sampler2D s;\n"
         "void main() { float g = texture2D(s, t).r; gl_FragColor = vec4(g, g, g, 1.0); }\n";
     const GLuint v = compile(GL_VERTEX_SHADER, vs), f = compile(GL_FRAGMENT_SHADER, fs);
-    if (!v || !f) { *error = "kms: compiling the blit shaders failed"; return false; }
+    if (!v || !f) {
+      *error = "kms: compiling the blit shaders failed";
+      return false;
+    }
     prog_ = glCreateProgram();
     glAttachShader(prog_, v);
     glAttachShader(prog_, f);
@@ -275,7 +316,10 @@ class KmsDisplay final : public Display {
     glDeleteShader(f);
     GLint ok = 0;
     glGetProgramiv(prog_, GL_LINK_STATUS, &ok);
-    if (!ok) { *error = "kms: linking the blit shaders failed"; return false; }
+    if (!ok) {
+      *error = "kms: linking the blit shaders failed";
+      return false;
+    }
     glGenTextures(1, &tex_);
     glBindTexture(GL_TEXTURE_2D, tex_);
     // One projector pixel per screen pixel: nearest, never interpolated.
@@ -286,7 +330,10 @@ class KmsDisplay final : public Display {
     glPixelStorei(GL_UNPACK_ALIGNMENT, 1);
     glTexImage2D(GL_TEXTURE_2D, 0, GL_LUMINANCE, w_, h_, 0, GL_LUMINANCE, GL_UNSIGNED_BYTE, nullptr);
     glViewport(0, 0, w_, h_);
-    if (glGetError() != GL_NO_ERROR) { *error = "kms: setting up the blit failed"; return false; }
+    if (glGetError() != GL_NO_ERROR) {
+      *error = "kms: setting up the blit failed";
+      return false;
+    }
     return true;
   }
 
@@ -295,7 +342,10 @@ class KmsDisplay final : public Display {
   // Draws the newest frame and queues its flip for the next vblank.
   bool present(std::string* error) {
     have_next_ = false;
-    if (!make_current()) { *error = "kms: eglMakeCurrent failed"; return false; }
+    if (!make_current()) {
+      *error = "kms: eglMakeCurrent failed";
+      return false;
+    }
     if (next_lit_) {
       glBindTexture(GL_TEXTURE_2D, tex_);
       glTexSubImage2D(GL_TEXTURE_2D, 0, 0, 0, w_, h_, GL_LUMINANCE, GL_UNSIGNED_BYTE, next_.data());
@@ -308,9 +358,15 @@ class KmsDisplay final : public Display {
       glClearColor(0, 0, 0, 1);
       glClear(GL_COLOR_BUFFER_BIT);
     }
-    if (!eglSwapBuffers(dpy_, esurf_)) { *error = "kms: eglSwapBuffers failed (EGL error 0x" + hex(eglGetError()) + ")"; return false; }
+    if (!eglSwapBuffers(dpy_, esurf_)) {
+      *error = "kms: eglSwapBuffers failed (EGL error 0x" + hex(eglGetError()) + ")";
+      return false;
+    }
     gbm_bo* bo = gbm_surface_lock_front_buffer(gsurf_);
-    if (!bo) { *error = "kms: no front buffer after the swap"; return false; }
+    if (!bo) {
+      *error = "kms: no front buffer after the swap";
+      return false;
+    }
     const uint32_t fb = fb_of(bo);
     if (!fb) {
       gbm_surface_release_buffer(gsurf_, bo);

@@ -28,7 +28,9 @@ bool LayoutRenderer::open(const Config& c, std::string* error) {
   h_ = static_cast<int>(c.display_height);
   st = bimproj_renderer_open(r_, w_, h_, K, c.projector_distortion.data());
   if (st == BIMPROJ_E_UNSUPPORTED)
-    return fail(st, "no EGL/OpenGL ES 3 for the layout renderer (Mesa's EGL and a GLES 3 driver, e.g. llvmpipe, are needed)", error);
+    return fail(
+        st, "no EGL/OpenGL ES 3 for the layout renderer (Mesa's EGL and a GLES 3 driver, e.g. llvmpipe, are needed)",
+        error);
   if (st != BIMPROJ_OK) return fail(st, "opening the layout renderer", error);
   if ((st = bimproj_renderer_set_line_width_mm(r_, c.projector_line_width_mm)) != BIMPROJ_OK)
     return fail(st, "projector.line_width_mm", error);
@@ -58,7 +60,10 @@ bool LayoutRenderer::set_goal_items(const bimproj::plan_t& plan, const std::stri
   const bimproj::goal_t* goal = nullptr;
   for (const auto& g : plan.goals)
     if (g.id == goal_id) goal = &g;
-  if (!goal) { *error = "plan " + plan.plan_id + " has no goal '" + goal_id + "'"; return false; }
+  if (!goal) {
+    *error = "plan " + plan.plan_id + " has no goal '" + goal_id + "'";
+    return false;
+  }
   const std::set<std::string> wanted(goal->item_guids.begin(), goal->item_guids.end());
   std::vector<double> xyz;
   std::vector<uint32_t> rings;
@@ -91,7 +96,10 @@ bool LayoutRenderer::set_goal_items(const bimproj::plan_t& plan, const std::stri
                                    o.normal[2] * m.position[2] - o.offset);
         if (d < best) best = d, base = &o;
       }
-      if (!base) { *error = "item " + it.guid + ": marks but no outline to put them on"; return false; }
+      if (!base) {
+        *error = "item " + it.guid + ": marks but no outline to put them on";
+        return false;
+      }
       st = bimproj_renderer_add_mark(r_, id, m.kind, m.position, m.direction, base->normal, m.size, m.text.c_str());
       if (st != BIMPROJ_OK) return fail(st, ("item " + it.guid + ": mark").c_str(), error);
     }

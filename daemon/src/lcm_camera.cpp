@@ -75,7 +75,10 @@ class LcmCamera final : public Camera {
     }
     const double* q = m.T_projector_camera.orientation;
     const double qn = std::sqrt(q[0] * q[0] + q[1] * q[1] + q[2] * q[2] + q[3] * q[3]);
-    if (std::fabs(qn - 1) > 0.01) { *why = "T_projector_camera orientation is not a unit quaternion"; return false; }
+    if (std::fabs(qn - 1) > 0.01) {
+      *why = "T_projector_camera orientation is not a unit quaternion";
+      return false;
+    }
     double T[16];
     if (bimproj_transform_from_quaternion(m.T_projector_camera.position, q, T) != BIMPROJ_OK) {
       *why = "bad T_projector_camera";
@@ -93,7 +96,8 @@ class LcmCamera final : public Camera {
     } else {
       // ITU-R BT.601 luma in integers, what a grey sensor behind the same optics would read.
       const uint8_t* s = m.data.data();
-      for (size_t i = 0; i < px; ++i, s += 3) f.gray[i] = static_cast<uint8_t>((77 * s[0] + 150 * s[1] + 29 * s[2] + 128) >> 8);
+      for (size_t i = 0; i < px; ++i, s += 3)
+        f.gray[i] = static_cast<uint8_t>((77 * s[0] + 150 * s[1] + 29 * s[2] + 128) >> 8);
     }
     // fx, fy > 0 is a calibration; the sim always sends one, a camera may not know its own.
     f.has_intrinsics = m.K[0] > 0 && m.K[4] > 0;

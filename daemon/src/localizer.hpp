@@ -30,7 +30,7 @@ enum AlignOutcome : int8_t {
   kAlignAmbiguous = BIMPROJ_ALIGN_AMBIGUOUS,        ///< runner-up within the ambiguity margin (symmetric room)
   kAlignRefused = BIMPROJ_ALIGN_REFUSED,            ///< score or matched-wall ratio too low (another building?)
   kAlignInsufficient = BIMPROJ_ALIGN_INSUFFICIENT,  ///< too little map to try (empty map, one wall, no floor ...)
-  kAlignFailed = 4,  ///< could not run (no site map, a library error): see message
+  kAlignFailed = 4,                                 ///< could not run (no site map, a library error): see message
 };
 static_assert(kAlignFailed > kAlignInsufficient, "kAlignFailed must not take a bimproj_alignment_outcome value");
 const char* align_outcome_name(int outcome);
@@ -38,32 +38,32 @@ const char* align_outcome_name(int outcome);
 /// One plane of the local map, map frame [m].
 struct MapPlane {
   struct Opening {
-    int type = 0;                   ///< ::bimproj_opening
+    int type = 0;                                                 ///< ::bimproj_opening
     double corner_min[3] = {0, 0, 0}, corner_max[3] = {0, 0, 0};  ///< box, map [m]
     double width = 0, height = 0, sill = 0;                       ///< [m]
   };
   double centroid[3] = {0, 0, 0};
-  double normal[3] = {0, 0, 1};     ///< unit, facing the sensor side
-  double offset = 0;                ///< normal . p = offset [m]
-  int orientation = 0;              ///< ::bimproj_plane_orientation
-  int label = 0;                    ///< ::bimproj_label (WALL, FLOOR, CEILING, OTHER)
+  double normal[3] = {0, 0, 1};  ///< unit, facing the sensor side
+  double offset = 0;             ///< normal . p = offset [m]
+  int orientation = 0;           ///< ::bimproj_plane_orientation
+  int label = 0;                 ///< ::bimproj_label (WALL, FLOOR, CEILING, OTHER)
   uint64_t num_inliers = 0;
-  double rms = 0;                   ///< fit RMS [m]
-  double area = 0;                  ///< extent area [m^2]
-  uint32_t opening_mask = 0;        ///< bits (1 << ::bimproj_opening)
-  std::vector<double> hull;         ///< extent polygon, 3 per vertex, CCW about the normal
+  double rms = 0;             ///< fit RMS [m]
+  double area = 0;            ///< extent area [m^2]
+  uint32_t opening_mask = 0;  ///< bits (1 << ::bimproj_opening)
+  std::vector<double> hull;   ///< extent polygon, 3 per vertex, CCW about the normal
   std::vector<Opening> openings;
 };
 
 /// A matched (map plane, site-map surface) pair of the best hypothesis.
 struct PlaneMatch {
-  uint32_t plane_index = 0;         ///< into AlignmentResult::planes
-  uint32_t surface_index = 0;       ///< into the site map's surfaces (site_map_t.surfaces)
+  uint32_t plane_index = 0;    ///< into AlignmentResult::planes
+  uint32_t surface_index = 0;  ///< into the site map's surfaces (site_map_t.surfaces)
   std::string surface_guid;
-  int surface_label = 0;            ///< ::bimproj_label of the surface
-  double distance = 0;              ///< aligned map centroid to the BIM plane [m]
-  double angle = 0;                 ///< normal error [rad]
-  bool semantic = false;            ///< labels / openings agree
+  int surface_label = 0;  ///< ::bimproj_label of the surface
+  double distance = 0;    ///< aligned map centroid to the BIM plane [m]
+  double angle = 0;       ///< normal error [rad]
+  bool semantic = false;  ///< labels / openings agree
 };
 
 /// Whether the map covers enough of the site to try aligning unasked (DESIGN.md §4.3):
@@ -73,14 +73,14 @@ struct PlaneMatch {
 /// refuses to claim a pose the openings it saw cannot tell from its mirror image.
 struct Coverage {
   bool ready = false;
-  int walls = 0;                   ///< wall planes large enough
-  int directions = 0;              ///< 0, 1, or 2 = at least one non-parallel pair among them
+  int walls = 0;       ///< wall planes large enough
+  int directions = 0;  ///< 0, 1, or 2 = at least one non-parallel pair among them
   bool floor = false;
-  double wall_fill = 0;            ///< occupied voxel area / extent area over those walls [0, 1]
-  double wall_area = 0;            ///< extent area of those walls [m^2]
-  double max_angle = 0;            ///< widest angle between two of their normals, 0..pi/2 [rad]
-  int64_t map_points = 0;          ///< voxels in the local map when checked
-  std::string why;                 ///< what is missing, "" when ready
+  double wall_fill = 0;    ///< occupied voxel area / extent area over those walls [0, 1]
+  double wall_area = 0;    ///< extent area of those walls [m^2]
+  double max_angle = 0;    ///< widest angle between two of their normals, 0..pi/2 [rad]
+  int64_t map_points = 0;  ///< voxels in the local map when checked
+  std::string why;         ///< what is missing, "" when ready
 };
 
 /// The non-parallel pair the coverage rule wants: the aligner's min_pair_angle (30 deg).
@@ -93,45 +93,44 @@ struct AlignHypothesis {
 };
 
 struct AlignmentResult {
-  bool ok = false;                 ///< a trustworthy, unambiguous alignment (outcome kAlignOk)
-  int outcome = kAlignFailed;      ///< AlignOutcome
-  std::string message;             ///< why not ok ("" when ok)
-  bool has_best = false;           ///< a best hypothesis exists (whatever the verdict)
+  bool ok = false;             ///< a trustworthy, unambiguous alignment (outcome kAlignOk)
+  int outcome = kAlignFailed;  ///< AlignOutcome
+  std::string message;         ///< why not ok ("" when ok)
+  bool has_best = false;       ///< a best hypothesis exists (whatever the verdict)
   double T_bim_map[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  ///< best hypothesis
-  double score = 0;                ///< S = N_geom + lambda N_sem of the best hypothesis
+  double score = 0;  ///< S = N_geom + lambda N_sem of the best hypothesis
   int32_t n_geom = 0, n_sem = 0;
   bool has_runner_up = false;
   double T_bim_map_runner_up[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
-  double runner_up = 0;            ///< S of the second best (near-tie = ambiguous)
-  int32_t hypotheses = 0;          ///< wall-pair hypotheses generated
+  double runner_up = 0;    ///< S of the second best (near-tie = ambiguous)
+  int32_t hypotheses = 0;  ///< wall-pair hypotheses generated
   // Table 1 of the paper over the matched pairs.
-  int32_t planes_detected = 0;     ///< walls + floors + ceilings in the map
+  int32_t planes_detected = 0;  ///< walls + floors + ceilings in the map
   int32_t planes_matched = 0;
   double matched_ratio = 0;
   double distance_mean = 0, distance_rmse = 0, distance_max = 0;  ///< [m]
   double normal_mean = 0, normal_rmse = 0, normal_max = 0;        ///< [rad]
-  std::vector<MapPlane> planes;    ///< every segmented plane, map frame
+  std::vector<MapPlane> planes;                                   ///< every segmented plane, map frame
   std::vector<PlaneMatch> matches;
-  int64_t map_points = 0;          ///< voxels in the local map when segmented
+  int64_t map_points = 0;             ///< voxels in the local map when segmented
   double segment_s = 0, align_s = 0;  ///< compute time of segmentation and alignment [s]
-  Coverage coverage;               ///< the coverage rule on the map this attempt ran on
-  int32_t zone_discarded = 0;      ///< hypotheses discarded by the zone / hint
+  Coverage coverage;                  ///< the coverage rule on the map this attempt ran on
+  int32_t zone_discarded = 0;         ///< hypotheses discarded by the zone / hint
   /// Ambiguous only: best, runner-up and any further hypothesis the evidence leaves standing
   /// (libcore's ranks 0..3), what active disambiguation tells apart (disambiguate.hpp).
   std::vector<AlignHypothesis> contenders;
 };
 
-
 /// Several sweeps collected by the loop while the robot stood still at a goal.
 struct StaticScan {
-  std::vector<float> points_lidar;   ///< xyz-interleaved, all sweeps, lidar frame [m]
-  std::vector<size_t> sweep_start;   ///< index (in points) of each sweep's first point
-  std::vector<int64_t> sweep_utime;  ///< [us]
+  std::vector<float> points_lidar;       ///< xyz-interleaved, all sweeps, lidar frame [m]
+  std::vector<size_t> sweep_start;       ///< index (in points) of each sweep's first point
+  std::vector<int64_t> sweep_utime;      ///< [us]
   std::vector<double> sweep_T_map_base;  ///< 16 per sweep: the odometry pose when it arrived
   std::vector<int32_t> time_offset_us;   ///< per point, from its sweep's utime (empty: all at utime)
   std::vector<int64_t> odom_utime;       ///< odometry around the collection, in time order ...
   std::vector<double> odom_T_map_base;   ///< ... 16 per sample: each point is deskewed with the pose at its time
-  double T_map_base[16];             ///< odometry pose of the stand (the last sweep's)
+  double T_map_base[16];                 ///< odometry pose of the stand (the last sweep's)
 };
 
 /// Verdict of one re-localisation: ::bimproj_reloc_outcome, plus kRelocFailed of the daemon's own;
@@ -156,21 +155,21 @@ struct SurfaceResidual {
 };
 
 struct RelocResult {
-  bool ok = false;                 ///< passed residual, inlier, degeneracy and ambiguity checks
-  int outcome = kRelocFailed;      ///< RelocOutcome
-  std::string message;             ///< why not ok
+  bool ok = false;             ///< passed residual, inlier, degeneracy and ambiguity checks
+  int outcome = kRelocFailed;  ///< RelocOutcome
+  std::string message;         ///< why not ok
   bool has_estimate = false;
   double T_bim_base_prior[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
   double T_bim_base[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};  ///< estimate
   double T_bim_map[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};   ///< T_bim_base * T_map_base^-1
-  double covariance[36] = {0};     ///< x y z rx ry rz, bim
+  double covariance[36] = {0};                                               ///< x y z rx ry rz, bim
   double eigenvalues[6] = {0};
   std::vector<std::array<double, 3>> degenerate_directions;
   std::vector<int8_t> degenerate_kinds;  ///< 0 translation along, 1 rotation about
   std::vector<SurfaceResidual> surfaces;
   int32_t sweeps = 0, points_in = 0, points_used = 0, inliers = 0, iterations = 0;
-  double rmse = 0;                 ///< point-to-plane RMS of inliers [m]
-  double inlier_ratio = 0;         ///< [0, 1]
+  double rmse = 0;                      ///< point-to-plane RMS of inliers [m]
+  double inlier_ratio = 0;              ///< [0, 1]
   double register_s = 0, planes_s = 0;  ///< compute time [s]
   // The static scan's planes (base frame) and their site-map surfaces under T_bim_base.
   std::vector<MapPlane> planes;
@@ -186,17 +185,17 @@ struct RelocResult {
 /// discards hypotheses that put the robot outside them. Empty work and hint: the whole site.
 struct AlignZone {
   struct Region {
-    double floor_z = 0;        ///< [m, bim]
-    bool any_floor = false;    ///< a hint at x,y names no floor
-    std::vector<double> xy;    ///< polygon, x y pairs, bim [m]
+    double floor_z = 0;      ///< [m, bim]
+    bool any_floor = false;  ///< a hint at x,y names no floor
+    std::vector<double> xy;  ///< polygon, x y pairs, bim [m]
   };
   std::vector<Region> work, hint;
-  bool has_yaw = false;        ///< heading hint [rad, bim] within yaw_tolerance
+  bool has_yaw = false;  ///< heading hint [rad, bim] within yaw_tolerance
   double yaw = 0, yaw_tolerance = 0;
-  bool has_robot = false;      ///< the robot at the attempt, map frame
+  bool has_robot = false;  ///< the robot at the attempt, map frame
   double robot_map[3] = {0, 0, 0};
   double robot_yaw_map = 0;
-  std::string text;            ///< "plan zone (2 regions) + hint near Kitchen r 2.0 m", "" = whole site
+  std::string text;  ///< "plan zone (2 regions) + hint near Kitchen r 2.0 m", "" = whole site
   bool active() const { return !work.empty() || !hint.empty() || has_yaw; }
 };
 

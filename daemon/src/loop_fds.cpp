@@ -59,8 +59,7 @@ std::vector<uint32_t> LoopFds::read_signals() const {
 
 void LoopFds::drain(int fd) {
   uint64_t n;
-  while (::read(fd, &n, sizeof n) > 0) {
-  }
+  while (::read(fd, &n, sizeof n) > 0) {}
 }
 
 int PollSet::add(int fd) {

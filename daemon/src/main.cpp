@@ -65,8 +65,8 @@ const char* type_name(bimprojd::ConfigKeyType t) {
 
 // The key table, for tests/python/test_settings_tables.py and for an operator's look-up.
 int describe_config() {
-  static const char* const kComponents[] = {"alignment", "relocalization", "local_map", "segmentation",
-                                            "camera_check", "planning"};
+  static const char* const kComponents[] = {"alignment",    "relocalization", "local_map",
+                                            "segmentation", "camera_check",   "planning"};
   std::printf("key\ttype\tdefault\tmin\tmax\tunit\tlibcore\town_default\n");
   for (const auto& k : bimprojd::config_keys()) {
     const bool ranged = k.type != bimprojd::ConfigKeyType::kText;
@@ -87,7 +87,10 @@ int safe_state(const bimprojd::Config& c) {
   int rc = 0;
   std::string e;
   if (auto g = bimprojd::make_gpio(c, &e)) {
-    if (!g->set_outputs(false, false, &e)) { std::fprintf(stderr, "bimprojd: error: %s\n", e.c_str()); rc = 4; }
+    if (!g->set_outputs(false, false, &e)) {
+      std::fprintf(stderr, "bimprojd: error: %s\n", e.c_str());
+      rc = 4;
+    }
   } else {
     std::fprintf(stderr, "bimprojd: error: %s\n", e.c_str());
     rc = 4;
@@ -99,7 +102,8 @@ int safe_state(const bimprojd::Config& c) {
       if (!d->show(black, &e)) std::fprintf(stderr, "bimprojd: warning: %s\n", e.c_str());
     }
   }
-  std::fprintf(stderr, rc == 0 ? "bimprojd: outputs driven dark\n" : "bimprojd: error: could not drive every output dark\n");
+  std::fprintf(stderr,
+               rc == 0 ? "bimprojd: outputs driven dark\n" : "bimprojd: error: could not drive every output dark\n");
   return rc;
 }
 
@@ -110,13 +114,28 @@ int main(int argc, char** argv) {
   bool check_only = false, safe = false;
   for (int i = 1; i < argc; ++i) {
     const std::string a = argv[i];
-    if (a == "--help" || a == "-h") { usage(stdout); return 0; }
-    if (a == "--version") { std::printf("bimprojd %s\n", bimproj_version()); return 0; }
-    if (a == "--check-config") { check_only = true; continue; }
+    if (a == "--help" || a == "-h") {
+      usage(stdout);
+      return 0;
+    }
+    if (a == "--version") {
+      std::printf("bimprojd %s\n", bimproj_version());
+      return 0;
+    }
+    if (a == "--check-config") {
+      check_only = true;
+      continue;
+    }
     if (a == "--describe-config") return describe_config();
-    if (a == "--safe-state") { safe = true; continue; }
+    if (a == "--safe-state") {
+      safe = true;
+      continue;
+    }
     if (a == "--config") {
-      if (i + 1 >= argc) { std::fprintf(stderr, "bimprojd: --config needs a file\n"); return 2; }
+      if (i + 1 >= argc) {
+        std::fprintf(stderr, "bimprojd: --config needs a file\n");
+        return 2;
+      }
       config_path = argv[++i];
       continue;
     }

@@ -22,7 +22,6 @@ std::string fmt_s(int64_t utime) {
   return b;
 }
 
-
 }  // namespace
 
 const char* reloc_outcome_name(int outcome) {
@@ -67,10 +66,14 @@ PerceptionLocalizer::PerceptionLocalizer(const Config& config) : cfg_(config) {
     throw std::runtime_error(e);
   };
   const std::pair<const char*, double> lm[] = {
-      {"voxel_size", cfg_.map_voxel_size_m},          {"max_points", double(cfg_.map_max_points)},
-      {"keep_radius", cfg_.map_keep_radius_m},        {"min_range", cfg_.map_min_range_m},
-      {"max_range", cfg_.map_max_range_m},            {"max_linear_speed", cfg_.map_max_linear_speed_mps},
-      {"max_angular_speed", cfg_.map_max_angular_speed_rps}, {"icp_enable", cfg_.map_icp ? 1.0 : 0.0},
+      {"voxel_size", cfg_.map_voxel_size_m},
+      {"max_points", double(cfg_.map_max_points)},
+      {"keep_radius", cfg_.map_keep_radius_m},
+      {"min_range", cfg_.map_min_range_m},
+      {"max_range", cfg_.map_max_range_m},
+      {"max_linear_speed", cfg_.map_max_linear_speed_mps},
+      {"max_angular_speed", cfg_.map_max_angular_speed_rps},
+      {"icp_enable", cfg_.map_icp ? 1.0 : 0.0},
   };
   for (const auto& [k, v] : lm)
     if (bimproj_local_map_set_param(map_, k, v) != BIMPROJ_OK) fail("local map", k, bimproj_local_map_last_error(map_));
@@ -84,17 +87,14 @@ PerceptionLocalizer::PerceptionLocalizer(const Config& config) : cfg_(config) {
     for (const auto& [k, v] : ps)
       if (bimproj_plane_set_set_param(set, k, v) != BIMPROJ_OK) fail("planes", k, bimproj_plane_set_last_error(set));
   const std::pair<const char*, double> al[] = {
-      {"max_distance", cfg_.align_max_distance_m},
-      {"min_score", cfg_.align_min_score},
-      {"ambiguity_margin", cfg_.align_ambiguity_margin},
-      {"min_match_ratio", cfg_.align_min_match_ratio},
-      {"verify", cfg_.align_verify ? 1.0 : 0.0},
-      {"min_support", cfg_.align_min_support},
-      {"ambiguity_area", cfg_.align_ambiguity_area_m2},
-      {"refine_robust_scale", cfg_.align_refine_robust_scale_m},
+      {"max_distance", cfg_.align_max_distance_m},       {"min_score", cfg_.align_min_score},
+      {"ambiguity_margin", cfg_.align_ambiguity_margin}, {"min_match_ratio", cfg_.align_min_match_ratio},
+      {"verify", cfg_.align_verify ? 1.0 : 0.0},         {"min_support", cfg_.align_min_support},
+      {"ambiguity_area", cfg_.align_ambiguity_area_m2},  {"refine_robust_scale", cfg_.align_refine_robust_scale_m},
   };
   for (const auto& [k, v] : al)
-    if (bimproj_alignment_set_param(aligner_, k, v) != BIMPROJ_OK) fail("alignment", k, bimproj_alignment_last_error(aligner_));
+    if (bimproj_alignment_set_param(aligner_, k, v) != BIMPROJ_OK)
+      fail("alignment", k, bimproj_alignment_last_error(aligner_));
   const auto& lx = cfg_.T_base_lidar_xyzrpy;
   const std::pair<const char*, double> rl[] = {
       {"voxel_fine", cfg_.reloc_voxel_m},
@@ -108,14 +108,18 @@ PerceptionLocalizer::PerceptionLocalizer(const Config& config) : cfg_(config) {
       {"min_range", cfg_.map_min_range_m},
       {"max_range", std::min(cfg_.map_max_range_m, 1000.0)},
       // Surfaces are seen from the LiDAR: their normal side faces it (relocalization.hpp).
-      {"sensor_x", lx[0]}, {"sensor_y", lx[1]}, {"sensor_z", lx[2]},
+      {"sensor_x", lx[0]},
+      {"sensor_y", lx[1]},
+      {"sensor_z", lx[2]},
   };
   for (const auto& [k, v] : rl)
-    if (bimproj_relocalizer_set_param(reloc_, k, v) != BIMPROJ_OK) fail("reloc", k, bimproj_relocalizer_last_error(reloc_));
+    if (bimproj_relocalizer_set_param(reloc_, k, v) != BIMPROJ_OK)
+      fail("reloc", k, bimproj_relocalizer_last_error(reloc_));
   const auto& x = cfg_.T_base_lidar_xyzrpy;
   const double xyz[3] = {x[0], x[1], x[2]}, rpy[3] = {x[3], x[4], x[5]};
   double T[16];
-  if (bimproj_transform_from_xyz_rpy(xyz, rpy, T) != BIMPROJ_OK || bimproj_local_map_set_extrinsics(map_, T) != BIMPROJ_OK)
+  if (bimproj_transform_from_xyz_rpy(xyz, rpy, T) != BIMPROJ_OK ||
+      bimproj_local_map_set_extrinsics(map_, T) != BIMPROJ_OK)
     fail("robot", "T_base_lidar", bimproj_local_map_last_error(map_));
 }
 
@@ -147,8 +151,10 @@ std::string PerceptionLocalizer::add_odometry(int64_t utime, const double T_map_
   std::string problem;
   const bimproj_status st = bimproj_local_map_add_odometry(map_, utime, T_map_base);
   if (st != BIMPROJ_OK) {
-    if (have_odom_ && utime <= odom_utime_) return std::string("odometry at ") + fmt_s(utime) + " is not newer than the last pose";
-    if (st != BIMPROJ_E_OUT_OF_RANGE) return std::string("odometry at ") + fmt_s(utime) + ": " + bimproj_local_map_last_error(map_);
+    if (have_odom_ && utime <= odom_utime_)
+      return std::string("odometry at ") + fmt_s(utime) + " is not newer than the last pose";
+    if (st != BIMPROJ_E_OUT_OF_RANGE)
+      return std::string("odometry at ") + fmt_s(utime) + ": " + bimproj_local_map_last_error(map_);
     // A jump: the robot's odometry frame moved under the map. Start over from this pose.
     problem = std::string("odometry jump at ") + fmt_s(utime) + " (" + bimproj_local_map_last_error(map_) +
               "): local map restarted, " + std::to_string(map_points()) + " points dropped";
@@ -165,7 +171,8 @@ std::string PerceptionLocalizer::add_odometry(int64_t utime, const double T_map_
   return f.empty() ? problem : (problem.empty() ? f : problem + "; " + f);
 }
 
-std::string PerceptionLocalizer::add_scan(int64_t utime, const float* points_lidar, size_t n, const int32_t* time_offset_us) {
+std::string PerceptionLocalizer::add_scan(int64_t utime, const float* points_lidar, size_t n,
+                                          const int32_t* time_offset_us) {
   if (n == 0 || !points_lidar) {
     ++stats_.sweeps_unplaced;
     return "lidar sweep at " + fmt_s(utime) + " has no points";
@@ -186,7 +193,8 @@ std::string PerceptionLocalizer::add_scan(int64_t utime, const float* points_lid
   pending_.push_back(std::move(s));
   std::string problem;
   // Sweeps that odometry never covered: too many, or too old against this one.
-  while (pending_.size() > kMaxPending || (pending_.size() > 1 && utime - pending_.front().end_utime > kMaxPendingAgeUs)) {
+  while (pending_.size() > kMaxPending ||
+         (pending_.size() > 1 && utime - pending_.front().end_utime > kMaxPendingAgeUs)) {
     ++stats_.sweeps_unplaced;
     problem = "lidar sweep at " + fmt_s(pending_.front().utime) + " dropped: no odometry covered it within " +
               std::to_string(kMaxPendingAgeUs / 1000) + " ms";
@@ -212,8 +220,8 @@ std::string PerceptionLocalizer::place(Sweep* s) {
       bimproj_local_map_add_scan(map_, s->utime, s->points.data(), n, s->time_s.empty() ? nullptr : s->time_s.data());
   if (st != BIMPROJ_OK) {
     ++stats_.sweeps_unplaced;
-    return "lidar sweep at " + fmt_s(s->utime) + " not placed (" + bimproj_status_str(st) + "): " +
-           bimproj_local_map_last_error(map_);
+    return "lidar sweep at " + fmt_s(s->utime) + " not placed (" + bimproj_status_str(st) +
+           "): " + bimproj_local_map_last_error(map_);
   }
   ++stats_.sweeps_added;
   ++map_version_;
@@ -271,7 +279,8 @@ Coverage PerceptionLocalizer::coverage() {
     wall_voxels += double(inliers);
   }
   // One map voxel on a wall covers about voxel_size^2 of it.
-  if (wall_area > 0) c.wall_fill = std::min(1.0, wall_voxels * cfg_.map_voxel_size_m * cfg_.map_voxel_size_m / wall_area);
+  if (wall_area > 0)
+    c.wall_fill = std::min(1.0, wall_voxels * cfg_.map_voxel_size_m * cfg_.map_voxel_size_m / wall_area);
   c.wall_area = wall_area;
   // Two directions suffice for a fix: a pair at least kCoverageMinPairAngle from parallel.
   // Walls whose normals are closer than that to (anti-)parallel give no yaw + translation fix
@@ -283,21 +292,19 @@ Coverage PerceptionLocalizer::coverage() {
       widest = std::max(widest, std::fabs(dirs[i].first * dirs[j].second - dirs[i].second * dirs[j].first));
   c.max_angle = std::asin(std::min(1.0, widest));
   if (widest >= std::sin(kCoverageMinPairAngle)) c.directions = 2;
-  if (c.walls < cfg_.align_auto_min_walls)
-  {
+  if (c.walls < cfg_.align_auto_min_walls) {
     char b[160];
     std::snprintf(b, sizeof b, "%d of %lld wall planes of >= %.1f m^2 (align.auto_min_walls)", c.walls,
                   (long long)cfg_.align_auto_min_walls, cfg_.align_auto_min_wall_area_m2);
     c.why = b;
-  }
-  else if (c.directions < 2)
+  } else if (c.directions < 2)
     c.why = "all walls are parallel (widest pair " + std::to_string(int(std::lround(c.max_angle * 180 / M_PI))) +
             " deg, 30 deg wanted)";
-  else if (!c.floor)
-    c.why = "no floor plane";
+  else if (!c.floor) c.why = "no floor plane";
   else if (cfg_.align_min_wall_fill > 0 && c.wall_fill < cfg_.align_min_wall_fill)
     c.why = "walls only " + std::to_string(int(std::lround(100 * c.wall_fill))) + "% filled (align.min_wall_fill " +
-            std::to_string(int(std::lround(100 * cfg_.align_min_wall_fill))) + "%): too sparse to see doors and windows";
+            std::to_string(int(std::lround(100 * cfg_.align_min_wall_fill))) +
+            "%): too sparse to see doors and windows";
   c.ready = c.why.empty();
   return c;
 }
@@ -385,7 +392,8 @@ AlignmentResult PerceptionLocalizer::align() {
   size_t ng = 0, ns = 0;
   r.has_best = bimproj_alignment_hypothesis(aligner_, 0, r.T_bim_map, &r.score, &ng, &ns) == BIMPROJ_OK;
   r.n_geom = int32_t(ng), r.n_sem = int32_t(ns);
-  r.has_runner_up = bimproj_alignment_hypothesis(aligner_, 1, r.T_bim_map_runner_up, &r.runner_up, nullptr, nullptr) == BIMPROJ_OK;
+  r.has_runner_up =
+      bimproj_alignment_hypothesis(aligner_, 1, r.T_bim_map_runner_up, &r.runner_up, nullptr, nullptr) == BIMPROJ_OK;
   if (r.outcome == kAlignAmbiguous)
     for (int rank = 0; rank < 4; ++rank) {
       AlignHypothesis h;
@@ -455,8 +463,10 @@ void rotate(const double T[16], const double v[3], double out[3]) {
 uint32_t surface_mask(int label) {
   switch (label) {
     case BIMPROJ_LABEL_WALL: return (1u << BIMPROJ_LABEL_WALL) | (1u << BIMPROJ_LABEL_COLUMN);
-    case BIMPROJ_LABEL_FLOOR: return (1u << BIMPROJ_LABEL_FLOOR) | (1u << BIMPROJ_LABEL_SLAB) | (1u << BIMPROJ_LABEL_COVERING);
-    case BIMPROJ_LABEL_CEILING: return (1u << BIMPROJ_LABEL_CEILING) | (1u << BIMPROJ_LABEL_SLAB) | (1u << BIMPROJ_LABEL_COVERING);
+    case BIMPROJ_LABEL_FLOOR:
+      return (1u << BIMPROJ_LABEL_FLOOR) | (1u << BIMPROJ_LABEL_SLAB) | (1u << BIMPROJ_LABEL_COVERING);
+    case BIMPROJ_LABEL_CEILING:
+      return (1u << BIMPROJ_LABEL_CEILING) | (1u << BIMPROJ_LABEL_SLAB) | (1u << BIMPROJ_LABEL_COVERING);
     default: return 0;
   }
 }
@@ -716,6 +726,8 @@ RelocResult PerceptionLocalizer::relocalize(const StaticScan& scan, const double
   return r;
 }
 
-std::unique_ptr<Localizer> make_localizer(const Config& config) { return std::make_unique<PerceptionLocalizer>(config); }
+std::unique_ptr<Localizer> make_localizer(const Config& config) {
+  return std::make_unique<PerceptionLocalizer>(config);
+}
 
 }  // namespace bimprojd

@@ -22,9 +22,9 @@ namespace bimprojd {
 
 /// Counters of what the localizer did with its inputs (for logs and tests).
 struct LocalizerStats {
-  int64_t sweeps_added = 0;        ///< placed in the map
-  int64_t sweeps_unplaced = 0;     ///< dropped: no odometry covered them, or libcore refused them
-  int64_t odometry_jumps = 0;      ///< each restarted the map
+  int64_t sweeps_added = 0;     ///< placed in the map
+  int64_t sweeps_unplaced = 0;  ///< dropped: no odometry covered them, or libcore refused them
+  int64_t odometry_jumps = 0;   ///< each restarted the map
   int64_t map_restarts = 0;
   int64_t segmentations = 0;
 };
@@ -55,7 +55,7 @@ class PerceptionLocalizer final : public Localizer {
   size_t map_points() const;
   size_t pending_sweeps() const { return pending_.size(); }
 
-  static constexpr size_t kMaxPending = 8;            ///< sweeps waiting for odometry
+  static constexpr size_t kMaxPending = 8;              ///< sweeps waiting for odometry
   static constexpr int64_t kMaxPendingAgeUs = 1000000;  ///< ... at most this behind the newest sweep
 
  private:
@@ -75,7 +75,7 @@ class PerceptionLocalizer final : public Localizer {
   bimproj_plane_set* planes_ = nullptr;
   bimproj_alignment* aligner_ = nullptr;
   bimproj_relocalizer* reloc_ = nullptr;
-  bimproj_plane_set* scan_planes_ = nullptr;   // planes of the static scan, for the Table-1 report
+  bimproj_plane_set* scan_planes_ = nullptr;  // planes of the static scan, for the Table-1 report
   const bimproj_site_map* site_ = nullptr;
   const bimproj_site_map* reloc_site_ = nullptr;  // site map reloc_'s index was built from
   std::deque<Sweep> pending_;
@@ -83,8 +83,8 @@ class PerceptionLocalizer final : public Localizer {
   int64_t odom_utime_ = 0;
   uint64_t map_version_ = 0, planes_version_ = ~uint64_t(0);
   double segment_s_ = 0;
-  bool zone_ok_ = true;      // the last set_zone reached the aligner whole ...
-  std::string zone_error_;   // ... else why not (align() then fails)
+  bool zone_ok_ = true;     // the last set_zone reached the aligner whole ...
+  std::string zone_error_;  // ... else why not (align() then fails)
   LocalizerStats stats_;
 };
 

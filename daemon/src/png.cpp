@@ -42,8 +42,8 @@ std::vector<uint8_t> encode_png_gray8(const uint8_t* gray, int width, int height
     ihdr[i] = static_cast<uint8_t>(static_cast<uint32_t>(width) >> (24 - 8 * i));
     ihdr[4 + i] = static_cast<uint8_t>(static_cast<uint32_t>(height) >> (24 - 8 * i));
   }
-  ihdr[8] = 8;   // bit depth
-  ihdr[9] = 0;   // grayscale
+  ihdr[8] = 8;  // bit depth
+  ihdr[9] = 0;  // grayscale
   ihdr[10] = ihdr[11] = ihdr[12] = 0;
   chunk(o, "IHDR", ihdr, sizeof ihdr);
   chunk(o, "IDAT", z.data(), z.size());

@@ -15,11 +15,13 @@ namespace {
 using AlignMsg = bimproj::alignment_t;
 using RelocMsg = bimproj::relocalization_t;
 static_assert(AlignMsg::OUTCOME_ALIGNED == kAlignOk && AlignMsg::OUTCOME_AMBIGUOUS == kAlignAmbiguous &&
-              AlignMsg::OUTCOME_REFUSED == kAlignRefused && AlignMsg::OUTCOME_INSUFFICIENT == kAlignInsufficient &&
-              AlignMsg::OUTCOME_FAILED == kAlignFailed, "AlignOutcome drifted from alignment_t.OUTCOME_*");
+                  AlignMsg::OUTCOME_REFUSED == kAlignRefused && AlignMsg::OUTCOME_INSUFFICIENT == kAlignInsufficient &&
+                  AlignMsg::OUTCOME_FAILED == kAlignFailed,
+              "AlignOutcome drifted from alignment_t.OUTCOME_*");
 static_assert(RelocMsg::OUTCOME_OK == kRelocOk && RelocMsg::OUTCOME_DEGENERATE == kRelocDegenerate &&
-              RelocMsg::OUTCOME_POOR_FIT == kRelocPoorFit && RelocMsg::OUTCOME_NO_DATA == kRelocNoData &&
-              RelocMsg::OUTCOME_FAILED == kRelocFailed, "RelocOutcome drifted from relocalization_t.OUTCOME_*");
+                  RelocMsg::OUTCOME_POOR_FIT == kRelocPoorFit && RelocMsg::OUTCOME_NO_DATA == kRelocNoData &&
+                  RelocMsg::OUTCOME_FAILED == kRelocFailed,
+              "RelocOutcome drifted from relocalization_t.OUTCOME_*");
 
 // The paper's Table 1, which ALIGNMENT and RELOCALIZATION carry under the same field names.
 template <class Result, class Msg>
@@ -162,8 +164,8 @@ bimproj::relocalization_t relocalization_message(const RelocResult& r, const Rel
   std::copy(r.covariance, r.covariance + 36, m.covariance);
   std::copy(r.eigenvalues, r.eigenvalues + 6, m.eigenvalues);
   for (size_t i = 0; i < r.degenerate_directions.size(); ++i) {
-    m.degenerate_directions.push_back({r.degenerate_directions[i][0], r.degenerate_directions[i][1],
-                                       r.degenerate_directions[i][2]});
+    m.degenerate_directions.push_back(
+        {r.degenerate_directions[i][0], r.degenerate_directions[i][1], r.degenerate_directions[i][2]});
     m.degenerate_kinds.push_back(r.degenerate_kinds[i]);
   }
   m.num_degenerate = static_cast<int32_t>(m.degenerate_kinds.size());
@@ -199,8 +201,8 @@ bimproj::nav_goal_t nav_goal_message(const NavGoal& g) {
   return m;
 }
 
-bimproj::command_ack_t ack_message(const bimproj::command_t& cmd, int64_t utime, int8_t result, const std::string& reason,
-                                   const char* state_name, int64_t run_id) {
+bimproj::command_ack_t ack_message(const bimproj::command_t& cmd, int64_t utime, int8_t result,
+                                   const std::string& reason, const char* state_name, int64_t run_id) {
   bimproj::command_ack_t a{};
   a.utime = utime;
   a.nonce = cmd.nonce;

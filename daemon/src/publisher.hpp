@@ -29,22 +29,22 @@ void to_pose(const double T[16], bimproj::pose3d_t* p);
 
 /// What ALIGNMENT carries beside the attempt's result.
 struct AlignmentContext {
-  int64_t utime = 0;        ///< message time of the map the attempt ran on [us]
-  int64_t attempt = 0;      ///< attempts since start, this one included
-  int8_t trigger = 0;       ///< alignment_t.TRIGGER_*
+  int64_t utime = 0;    ///< message time of the map the attempt ran on [us]
+  int64_t attempt = 0;  ///< attempts since start, this one included
+  int8_t trigger = 0;   ///< alignment_t.TRIGGER_*
   std::string site_id;
-  bool accepted = false;    ///< T_bim_map taken
-  std::string zone;         ///< the work zone the attempt was held to ("" = whole site)
+  bool accepted = false;  ///< T_bim_map taken
+  std::string zone;       ///< the work zone the attempt was held to ("" = whole site)
 };
 bimproj::alignment_t alignment_message(const AlignmentResult& r, const AlignmentContext& c, const Config& cfg);
 
 /// What RELOCALIZATION carries beside the registration's result.
 struct RelocContext {
-  int64_t utime = 0;        ///< message time of the static scan [us]
-  int64_t attempt = 0;      ///< attempts since start, this one included
+  int64_t utime = 0;    ///< message time of the static scan [us]
+  int64_t attempt = 0;  ///< attempts since start, this one included
   std::string site_id, goal_id;
   bool accepted = false;
-  double collect_s = 0;     ///< arrival (or the collection's first sweep) to the registration [s]
+  double collect_s = 0;                      ///< arrival (or the collection's first sweep) to the registration [s]
   const double* T_base_projector = nullptr;  ///< the projector mount (16)
 };
 bimproj::relocalization_t relocalization_message(const RelocResult& r, const RelocContext& c);
@@ -60,8 +60,8 @@ struct NavGoal {
 bimproj::nav_goal_t nav_goal_message(const NavGoal& g);
 
 /// COMMAND_ACK for `cmd`: result command_ack_t.RESULT_*, the state after it, the run id of an accepted `run`.
-bimproj::command_ack_t ack_message(const bimproj::command_t& cmd, int64_t utime, int8_t result, const std::string& reason,
-                                   const char* state_name, int64_t run_id);
+bimproj::command_ack_t ack_message(const bimproj::command_t& cmd, int64_t utime, int8_t result,
+                                   const std::string& reason, const char* state_name, int64_t run_id);
 
 class Publisher {
  public:

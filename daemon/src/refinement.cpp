@@ -32,7 +32,8 @@ ProjectorCorrection::Decision ProjectorCorrection::decide(const bimproj::layout_
     return d;
   }
   for (const auto& it : m.items)
-    if (it.outcome == bimproj::layout_check_item_t::OUTCOME_FAILED && it.predicted_mm >= 0 && it.predicted_mm <= fit_limit)
+    if (it.outcome == bimproj::layout_check_item_t::OUTCOME_FAILED && it.predicted_mm >= 0 &&
+        it.predicted_mm <= fit_limit)
       d.reshow.insert(static_cast<uint32_t>(it.item_index));
   if (d.reshow.empty()) {
     std::snprintf(buf, sizeof buf, "the refined pose puts no failed item within %.2f mm", fit_limit);

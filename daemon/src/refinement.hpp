@@ -30,8 +30,8 @@ class ProjectorCorrection {
 
   struct Decision {
     bool apply = false;
-    std::string note;                 // why not, or what is applied
-    std::set<uint32_t> reshow;        // failed items the refined pose is predicted to put right
+    std::string note;           // why not, or what is applied
+    std::set<uint32_t> reshow;  // failed items the refined pose is predicted to put right
   };
   /// Whether the refinement of check `m` (of a frame rendered with no correction, T_frame) is
   /// to be applied: it must exist (libcore: enough samples, something constrained, within

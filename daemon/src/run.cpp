@@ -74,7 +74,8 @@ void RunBook::end_current(int8_t outcome, const std::string& reason, int64_t now
   current_ = -1;
 }
 
-bimproj::run_summary_t RunBook::finish(int outcome, const std::string& reason, const std::string& site_id, int64_t now_us) {
+bimproj::run_summary_t RunBook::finish(int outcome, const std::string& reason, const std::string& site_id,
+                                       int64_t now_us) {
   S s{};
   s.utime = now_us;
   s.run_id = run_id_;
@@ -153,10 +154,10 @@ std::string RunBook::serialize() const {
   for (int q : queue_) o << ' ' << q;
   o << "\ngoals " << goals_.size() << '\n';
   for (const RunGoal& g : goals_) {
-    o << "goal " << int(g.outcome) << ' ' << g.attempts << ' ' << g.goto_us << ' ' << g.arrival_us << ' ' << g.relocalized_us
-      << ' ' << g.lit_us << ' ' << g.done_us << ' ' << g.compute_s << ' ' << g.relocalize_s << ' ' << g.render_s << ' '
-      << g.reloc_rms << ' ' << g.reloc_inlier_ratio << ' ' << g.reloc_distance_mean << ' ' << g.reloc_distance_max << ' '
-      << g.reloc_planes_matched << ' ' << g.reloc_planes_detected << ' ';
+    o << "goal " << int(g.outcome) << ' ' << g.attempts << ' ' << g.goto_us << ' ' << g.arrival_us << ' '
+      << g.relocalized_us << ' ' << g.lit_us << ' ' << g.done_us << ' ' << g.compute_s << ' ' << g.relocalize_s << ' '
+      << g.render_s << ' ' << g.reloc_rms << ' ' << g.reloc_inlier_ratio << ' ' << g.reloc_distance_mean << ' '
+      << g.reloc_distance_max << ' ' << g.reloc_planes_matched << ' ' << g.reloc_planes_detected << ' ';
     put_str(o, g.id);
     o << ' ';
     put_str(o, g.reason);
@@ -190,13 +191,13 @@ bool RunBook::parse(const std::string& text, RunBook* out, std::string* error) {
   for (size_t i = 0; i < ng; ++i) {
     RunGoal g;
     int outcome = 0;
-    if (!(in >> key) || key != "goal" || !get_num(in, &outcome) || !get_num(in, &g.attempts) || !get_num(in, &g.goto_us) ||
-        !get_num(in, &g.arrival_us) || !get_num(in, &g.relocalized_us) || !get_num(in, &g.lit_us) ||
-        !get_num(in, &g.done_us) || !get_num(in, &g.compute_s) || !get_num(in, &g.relocalize_s) ||
-        !get_num(in, &g.render_s) || !get_num(in, &g.reloc_rms) || !get_num(in, &g.reloc_inlier_ratio) ||
-        !get_num(in, &g.reloc_distance_mean) || !get_num(in, &g.reloc_distance_max) ||
-        !get_num(in, &g.reloc_planes_matched) || !get_num(in, &g.reloc_planes_detected) || !get_str(in, &g.id) ||
-        !get_str(in, &g.reason))
+    if (!(in >> key) || key != "goal" || !get_num(in, &outcome) || !get_num(in, &g.attempts) ||
+        !get_num(in, &g.goto_us) || !get_num(in, &g.arrival_us) || !get_num(in, &g.relocalized_us) ||
+        !get_num(in, &g.lit_us) || !get_num(in, &g.done_us) || !get_num(in, &g.compute_s) ||
+        !get_num(in, &g.relocalize_s) || !get_num(in, &g.render_s) || !get_num(in, &g.reloc_rms) ||
+        !get_num(in, &g.reloc_inlier_ratio) || !get_num(in, &g.reloc_distance_mean) ||
+        !get_num(in, &g.reloc_distance_max) || !get_num(in, &g.reloc_planes_matched) ||
+        !get_num(in, &g.reloc_planes_detected) || !get_str(in, &g.id) || !get_str(in, &g.reason))
       return bad("bad goal line " + std::to_string(i + 1));
     if (outcome < G::OUTCOME_PROJECTED || outcome > G::OUTCOME_NOT_RUN || g.attempts < 0 || g.id.empty())
       return bad("goal " + std::to_string(i + 1) + " out of range");

@@ -40,7 +40,9 @@ class RunBook {
   int64_t start_us() const { return start_us_; }
   /// A run commanded before any message time existed starts its clock at the first one.
   void set_start(int64_t now_us) { start_us_ = now_us; }
-  void set_aligned(int64_t now_us) { if (aligned_us_ == 0) aligned_us_ = now_us; }
+  void set_aligned(int64_t now_us) {
+    if (aligned_us_ == 0) aligned_us_ = now_us;
+  }
   bool aligned() const { return aligned_us_ != 0; }
 
   /// Takes the next goal to attempt (first pass in plan order, then every goal that failed on

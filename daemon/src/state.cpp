@@ -7,12 +7,13 @@ namespace bimprojd {
 
 // STATUS carries the state as it is: each value must equal its LCM constant.
 static_assert(bimproj::status_t::STATE_IDLE == static_cast<int>(State::kIdle) &&
-              bimproj::status_t::STATE_MAPPING == static_cast<int>(State::kMapping) &&
-              bimproj::status_t::STATE_ALIGNED == static_cast<int>(State::kAligned) &&
-              bimproj::status_t::STATE_NAVIGATING == static_cast<int>(State::kNavigating) &&
-              bimproj::status_t::STATE_RELOCALIZING == static_cast<int>(State::kRelocalizing) &&
-              bimproj::status_t::STATE_PROJECTING == static_cast<int>(State::kProjecting) &&
-              bimproj::status_t::STATE_FAULT == static_cast<int>(State::kFault), "State drifted from status_t.STATE_*");
+                  bimproj::status_t::STATE_MAPPING == static_cast<int>(State::kMapping) &&
+                  bimproj::status_t::STATE_ALIGNED == static_cast<int>(State::kAligned) &&
+                  bimproj::status_t::STATE_NAVIGATING == static_cast<int>(State::kNavigating) &&
+                  bimproj::status_t::STATE_RELOCALIZING == static_cast<int>(State::kRelocalizing) &&
+                  bimproj::status_t::STATE_PROJECTING == static_cast<int>(State::kProjecting) &&
+                  bimproj::status_t::STATE_FAULT == static_cast<int>(State::kFault),
+              "State drifted from status_t.STATE_*");
 
 const char* state_name(State s) {
   switch (s) {

@@ -7,7 +7,15 @@
 
 namespace bimprojd {
 
-enum class State : int8_t { kIdle = 0, kMapping = 1, kAligned = 2, kNavigating = 3, kRelocalizing = 4, kProjecting = 5, kFault = 6 };
+enum class State : int8_t {
+  kIdle = 0,
+  kMapping = 1,
+  kAligned = 2,
+  kNavigating = 3,
+  kRelocalizing = 4,
+  kProjecting = 5,
+  kFault = 6
+};
 const char* state_name(State s);
 
 /// Where stop, blank, the end of a goal and faults return to: ALIGNED with an alignment,

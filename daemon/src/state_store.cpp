@@ -47,7 +47,10 @@ bool StateStore::write_atomically(const std::string& path, const std::string& te
   const std::string base = path.substr(path.find_last_of('/') + 1);
   std::string tmpl = dir_ + "/." + base + ".XXXXXX";
   const int fd = ::mkstemp(tmpl.data());
-  if (fd < 0) { *error = "cannot create a temporary file in " + dir_ + ": " + std::strerror(errno); return false; }
+  if (fd < 0) {
+    *error = "cannot create a temporary file in " + dir_ + ": " + std::strerror(errno);
+    return false;
+  }
   const bool ok = write_all(fd, text) && ::fsync(fd) == 0;
   const int saved_errno = errno;
   ::close(fd);

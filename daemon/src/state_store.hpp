@@ -11,10 +11,10 @@
 namespace bimprojd {
 
 struct SavedAlignment {
-  std::string site_id;      ///< site map the alignment was made against
-  double T_bim_map[16];     ///< row-major, rigid
-  double score = 0;         ///< alignment score S when it was found
-  int64_t utime = 0;        ///< message time it was found [us]
+  std::string site_id;   ///< site map the alignment was made against
+  double T_bim_map[16];  ///< row-major, rigid
+  double score = 0;      ///< alignment score S when it was found
+  int64_t utime = 0;     ///< message time it was found [us]
 };
 
 class StateStore {

@@ -91,12 +91,19 @@ class V4l2Camera final : public Camera {
   bool open_device(const std::string& dev, std::string* error) {
     struct stat st {};
     if (::stat(dev.c_str(), &st) != 0) {
-      *error = "camera: v4l2: no device " + dev + " (" + std::strerror(errno) + "): camera unplugged, or camera.device is wrong";
+      *error = "camera: v4l2: no device " + dev + " (" + std::strerror(errno) +
+               "): camera unplugged, or camera.device is wrong";
       return false;
     }
-    if (!S_ISCHR(st.st_mode)) { *error = "camera: v4l2: " + dev + " is not a device node"; return false; }
+    if (!S_ISCHR(st.st_mode)) {
+      *error = "camera: v4l2: " + dev + " is not a device node";
+      return false;
+    }
     fd_ = ::open(dev.c_str(), O_RDWR | O_NONBLOCK | O_CLOEXEC);
-    if (fd_ < 0) { *error = "camera: v4l2: cannot open " + dev + ": " + std::strerror(errno); return false; }
+    if (fd_ < 0) {
+      *error = "camera: v4l2: cannot open " + dev + ": " + std::strerror(errno);
+      return false;
+    }
     v4l2_capability cap{};
     if (xioctl(fd_, VIDIOC_QUERYCAP, &cap) != 0) {
       *error = "camera: v4l2: " + dev + " is not a V4L2 device (VIDIOC_QUERYCAP: " + std::strerror(errno) + ")";
@@ -108,7 +115,10 @@ class V4l2Camera final : public Camera {
                ") is not a single-planar video capture device (a metadata or output node?)";
       return false;
     }
-    if (!(caps & V4L2_CAP_STREAMING)) { *error = "camera: v4l2: " + dev + " does not support streaming I/O"; return false; }
+    if (!(caps & V4L2_CAP_STREAMING)) {
+      *error = "camera: v4l2: " + dev + " does not support streaming I/O";
+      return false;
+    }
     card_ = reinterpret_cast<const char*>(cap.card);
     return true;
   }
@@ -128,8 +138,8 @@ class V4l2Camera final : public Camera {
       found = found || d.pixelformat == want;
     }
     if (!found) {
-      *error = "camera: v4l2: " + dev + " does not offer format " + c.camera_format + " (offers: " +
-               (offered.empty() ? "none" : offered) + ")";
+      *error = "camera: v4l2: " + dev + " does not offer format " + c.camera_format +
+               " (offers: " + (offered.empty() ? "none" : offered) + ")";
       return false;
     }
     v4l2_format f{};
@@ -143,9 +153,10 @@ class V4l2Camera final : public Camera {
                std::to_string(c.camera_height) + " failed: " + std::strerror(errno);
       return false;
     }
-    if (f.fmt.pix.pixelformat != want || int64_t(f.fmt.pix.width) != c.camera_width || int64_t(f.fmt.pix.height) != c.camera_height) {
-      *error = "camera: v4l2: " + dev + " does not offer " + c.camera_format + " " + std::to_string(c.camera_width) + "x" +
-               std::to_string(c.camera_height) + " (the driver chose " + fourcc_str(f.fmt.pix.pixelformat) + " " +
+    if (f.fmt.pix.pixelformat != want || int64_t(f.fmt.pix.width) != c.camera_width ||
+        int64_t(f.fmt.pix.height) != c.camera_height) {
+      *error = "camera: v4l2: " + dev + " does not offer " + c.camera_format + " " + std::to_string(c.camera_width) +
+               "x" + std::to_string(c.camera_height) + " (the driver chose " + fourcc_str(f.fmt.pix.pixelformat) + " " +
                std::to_string(f.fmt.pix.width) + "x" + std::to_string(f.fmt.pix.height) + ")";
       return false;
     }
@@ -173,14 +184,15 @@ class V4l2Camera final : public Camera {
       parm.parm.capture.timeperframe.numerator = 1000;
       parm.parm.capture.timeperframe.denominator = static_cast<uint32_t>(std::lround(c.camera_frame_rate_hz * 1000));
       if (xioctl(fd_, VIDIOC_S_PARM, &parm) != 0) {
-        *error = "camera: v4l2: setting " + std::to_string(c.camera_frame_rate_hz) + " Hz failed: " + std::strerror(errno);
+        *error =
+            "camera: v4l2: setting " + std::to_string(c.camera_frame_rate_hz) + " Hz failed: " + std::strerror(errno);
         return false;
       }
       const auto& tpf = parm.parm.capture.timeperframe;
       const double got = tpf.numerator ? double(tpf.denominator) / tpf.numerator : 0;
       if (std::fabs(got - c.camera_frame_rate_hz) > 0.01 * c.camera_frame_rate_hz) {
-        *error = "camera: v4l2: " + dev + " does not offer " + std::to_string(c.camera_frame_rate_hz) + " Hz at this size (the driver chose " +
-                 std::to_string(got) + " Hz)";
+        *error = "camera: v4l2: " + dev + " does not offer " + std::to_string(c.camera_frame_rate_hz) +
+                 " Hz at this size (the driver chose " + std::to_string(got) + " Hz)";
         return false;
       }
     }
@@ -194,7 +206,8 @@ class V4l2Camera final : public Camera {
     rb.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
     rb.memory = V4L2_MEMORY_MMAP;
     if (xioctl(fd_, VIDIOC_REQBUFS, &rb) != 0 || rb.count < 2) {
-      *error = "camera: v4l2: " + dev + " cannot give mmap buffers: " + (rb.count < 2 ? std::string("fewer than 2") : std::strerror(errno));
+      *error = "camera: v4l2: " + dev +
+               " cannot give mmap buffers: " + (rb.count < 2 ? std::string("fewer than 2") : std::strerror(errno));
       return false;
     }
     bufs_.resize(rb.count);
@@ -203,14 +216,26 @@ class V4l2Camera final : public Camera {
       b.type = V4L2_BUF_TYPE_VIDEO_CAPTURE;
       b.memory = V4L2_MEMORY_MMAP;
       b.index = i;
-      if (xioctl(fd_, VIDIOC_QUERYBUF, &b) != 0) { *error = std::string("camera: v4l2: VIDIOC_QUERYBUF: ") + std::strerror(errno); return false; }
+      if (xioctl(fd_, VIDIOC_QUERYBUF, &b) != 0) {
+        *error = std::string("camera: v4l2: VIDIOC_QUERYBUF: ") + std::strerror(errno);
+        return false;
+      }
       bufs_[i].len = b.length;
       bufs_[i].p = ::mmap(nullptr, b.length, PROT_READ | PROT_WRITE, MAP_SHARED, fd_, b.m.offset);
-      if (bufs_[i].p == MAP_FAILED) { *error = std::string("camera: v4l2: mmap: ") + std::strerror(errno); return false; }
-      if (xioctl(fd_, VIDIOC_QBUF, &b) != 0) { *error = std::string("camera: v4l2: VIDIOC_QBUF: ") + std::strerror(errno); return false; }
+      if (bufs_[i].p == MAP_FAILED) {
+        *error = std::string("camera: v4l2: mmap: ") + std::strerror(errno);
+        return false;
+      }
+      if (xioctl(fd_, VIDIOC_QBUF, &b) != 0) {
+        *error = std::string("camera: v4l2: VIDIOC_QBUF: ") + std::strerror(errno);
+        return false;
+      }
     }
     v4l2_buf_type t = V4L2_BUF_TYPE_VIDEO_CAPTURE;
-    if (xioctl(fd_, VIDIOC_STREAMON, &t) != 0) { *error = std::string("camera: v4l2: VIDIOC_STREAMON: ") + std::strerror(errno); return false; }
+    if (xioctl(fd_, VIDIOC_STREAMON, &t) != 0) {
+      *error = std::string("camera: v4l2: VIDIOC_STREAMON: ") + std::strerror(errno);
+      return false;
+    }
     streaming_ = true;
     return true;
   }
@@ -237,8 +262,12 @@ class V4l2Camera final : public Camera {
       const uint8_t* row = src + size_t(y) * stride_;
       uint8_t* out = dst + size_t(y) * w_;
       switch (fmt_) {
-        case V4L2_PIX_FMT_YUYV: for (int x = 0; x < w_; ++x) out[x] = row[2 * x]; break;
-        case V4L2_PIX_FMT_UYVY: for (int x = 0; x < w_; ++x) out[x] = row[2 * x + 1]; break;
+        case V4L2_PIX_FMT_YUYV:
+          for (int x = 0; x < w_; ++x) out[x] = row[2 * x];
+          break;
+        case V4L2_PIX_FMT_UYVY:
+          for (int x = 0; x < w_; ++x) out[x] = row[2 * x + 1];
+          break;
         default: std::memcpy(out, row, size_t(w_)); break;  // GREY, and NV12's Y plane
       }
     }

@@ -15,14 +15,14 @@ namespace {
 
 // Minimal sizes of encoded nested structs, so a hostile count of struct elements is
 // refused before the walk instead of by exhausting the buffer one element at a time.
-constexpr size_t kMinString = 5;                                             // int32 length + NUL
-constexpr size_t kMinSurface = 2 * kMinString + 1 + 4 * 8 + 4 + 4;           // surface_t
-constexpr size_t kMinGoal = 2 * kMinString + 6 * 8 + 4;                      // goal_t
-constexpr size_t kMinOutline = kMinString + 4 * 8 + 4 + 4;                   // outline_t
-constexpr size_t kMinMark = 1 + 7 * 8 + kMinString;                          // mark_t
-constexpr size_t kMinItem = 3 * kMinString + 4 + 4;                          // layout_item_t
-constexpr size_t kPose = 7 * 8;                                              // pose3d_t
-constexpr size_t kMinZoneRegion = 4 * kMinString + 8 + 4;                    // zone_region_t
+constexpr size_t kMinString = 5;                                    // int32 length + NUL
+constexpr size_t kMinSurface = 2 * kMinString + 1 + 4 * 8 + 4 + 4;  // surface_t
+constexpr size_t kMinGoal = 2 * kMinString + 6 * 8 + 4;             // goal_t
+constexpr size_t kMinOutline = kMinString + 4 * 8 + 4 + 4;          // outline_t
+constexpr size_t kMinMark = 1 + 7 * 8 + kMinString;                 // mark_t
+constexpr size_t kMinItem = 3 * kMinString + 4 + 4;                 // layout_item_t
+constexpr size_t kPose = 7 * 8;                                     // pose3d_t
+constexpr size_t kMinZoneRegion = 4 * kMinString + 8 + 4;           // zone_region_t
 // A plan's work zone: regions (spaces of its goals) and the vertices of each grown hull.
 constexpr int64_t kMaxZoneRegions = 1000, kMaxZoneVertices = 10000;
 
@@ -72,7 +72,8 @@ class Reader {
   bool count(int32_t* v, const char* field, int64_t max, size_t min_elem_bytes) {
     if (!i32(v, field)) return false;
     if (*v < 0) return fail(std::string(field) + " = " + std::to_string(*v) + " is negative");
-    if (*v > max) return fail(std::string(field) + " = " + std::to_string(*v) + " exceeds the limit " + std::to_string(max));
+    if (*v > max)
+      return fail(std::string(field) + " = " + std::to_string(*v) + " exceeds the limit " + std::to_string(max));
     if (min_elem_bytes && static_cast<size_t>(*v) > remaining() / min_elem_bytes)
       return fail(std::string(field) + " = " + std::to_string(*v) + " needs more bytes than the message has");
     return true;
@@ -89,7 +90,9 @@ class Reader {
     if (!i32(&len, field)) return false;
     // The length counts the NUL; 0 would make the generated decoder copy (size_t)-1 bytes.
     if (len < 1) return fail(std::string(field) + ": bad string length " + std::to_string(len));
-    if (len - 1 > max_len) return fail(std::string(field) + ": string of " + std::to_string(len - 1) + " bytes exceeds the limit " + std::to_string(max_len));
+    if (len - 1 > max_len)
+      return fail(std::string(field) + ": string of " + std::to_string(len - 1) + " bytes exceeds the limit " +
+                  std::to_string(max_len));
     if (static_cast<size_t>(len) > remaining()) return fail(std::string(field) + ": truncated");
     if (p_[pos_ + len - 1] != 0) return fail(std::string(field) + ": string not NUL-terminated");
     pos_ += static_cast<size_t>(len);
@@ -207,7 +210,8 @@ bool check_lidar_scan(const void* data, size_t size, const InputLimits& L, std::
   int32_t n = 0, ni = 0, nr = 0, nt = 0;
   if (r.count(&n, "num_points", L.max_scan_points, 12)) r.array(n, 12, "points");
   // Optional channels: 0 (absent) or one value per point.
-  if (r.count(&ni, "num_intensity", L.max_scan_points, 4) && ni != 0 && ni != n) r.fail("num_intensity must be 0 or num_points");
+  if (r.count(&ni, "num_intensity", L.max_scan_points, 4) && ni != 0 && ni != n)
+    r.fail("num_intensity must be 0 or num_points");
   r.array(ni, 4, "intensity");
   if (r.count(&nr, "num_ring", L.max_scan_points, 2) && nr != 0 && nr != n) r.fail("num_ring must be 0 or num_points");
   r.array(nr, 2, "ring");
@@ -245,7 +249,8 @@ bool check_site_map(const void* data, size_t size, const InputLimits& L, std::st
   int32_t ns = 0, ne = 0;
   if (r.count(&ns, "num_surfaces", L.max_site_surfaces, kMinSurface))
     for (int32_t i = 0; i < ns && r.ok(); ++i) surface(r, L);
-  if (r.count(&ne, "num_elements", L.max_mesh_triangles, kMinString)) r.strings(ne, "element_guids", L.max_string_bytes);
+  if (r.count(&ne, "num_elements", L.max_mesh_triangles, kMinString))
+    r.strings(ne, "element_guids", L.max_string_bytes);
   mesh(r, L, ne);
   return finish(r, "site_map_t", why);
 }

@@ -28,10 +28,10 @@ struct InputLimits {
   int64_t max_plan_bytes = 16 << 20;       ///< encoded plan_t [bytes]
   int64_t max_plan_goals = 1000;
   int64_t max_plan_items = 10000;
-  int64_t max_string_bytes = 4096;         ///< any one string field, without its NUL
-  int64_t max_command_bytes = 16384;       ///< encoded command_t [bytes]
+  int64_t max_string_bytes = 4096;    ///< any one string field, without its NUL
+  int64_t max_command_bytes = 16384;  ///< encoded command_t [bytes]
   int64_t max_command_args = 32;
-  int64_t max_camera_bytes = 64 << 20;     ///< camera_frame_t.num_bytes
+  int64_t max_camera_bytes = 64 << 20;  ///< camera_frame_t.num_bytes
 };
 
 InputLimits limits_from_config(const Config& c);
@@ -48,12 +48,18 @@ bool check_camera_frame(const void* data, size_t size, const InputLimits& limits
 /// Runs the matching check_*, then the generated decoder, and insists it consumed the
 /// whole buffer. `check` is one of the functions above.
 template <class Msg>
-bool checked_decode(bool (*check)(const void*, size_t, const InputLimits&, std::string*), const void* data,
-                    size_t size, const InputLimits& limits, Msg* out, std::string* why) {
+bool checked_decode(bool (*check)(const void*, size_t, const InputLimits&, std::string*), const void* data, size_t size,
+                    const InputLimits& limits, Msg* out, std::string* why) {
   if (!check(data, size, limits, why)) return false;
-  if (size > static_cast<size_t>(INT32_MAX)) { *why = "message larger than 2 GiB"; return false; }
+  if (size > static_cast<size_t>(INT32_MAX)) {
+    *why = "message larger than 2 GiB";
+    return false;
+  }
   const int n = out->decode(data, 0, static_cast<int>(size));
-  if (n != static_cast<int>(size)) { *why = "LCM decoder rejected the message"; return false; }
+  if (n != static_cast<int>(size)) {
+    *why = "LCM decoder rejected the message";
+    return false;
+  }
   return true;
 }
 

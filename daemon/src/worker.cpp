@@ -26,7 +26,10 @@ Worker::~Worker() {
 
 bool Worker::start(std::string* error) {
   efd_ = eventfd(0, EFD_NONBLOCK | EFD_CLOEXEC);
-  if (efd_ < 0) { *error = std::string("eventfd: ") + std::strerror(errno); return false; }
+  if (efd_ < 0) {
+    *error = std::string("eventfd: ") + std::strerror(errno);
+    return false;
+  }
   try {
     thread_ = std::thread(&Worker::loop, this);
   } catch (const std::system_error& e) {
@@ -50,8 +53,7 @@ void Worker::submit(std::function<void()> job) {
 
 bool Worker::collect() {
   uint64_t n;
-  while (::read(efd_, &n, sizeof n) > 0) {
-  }
+  while (::read(efd_, &n, sizeof n) > 0) {}
   std::lock_guard<std::mutex> l(mu_);  // pairs with the worker's unlock: its writes are visible
   if (!busy_ || !finished_) return false;
   finished_ = false;

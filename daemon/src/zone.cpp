@@ -44,7 +44,8 @@ std::vector<double> grown_convex_hull(const std::vector<double>& xy, double marg
       continue;
     }
     for (int k = 0; k < kDiscSegments; ++k)
-      p.emplace_back(xy[i] + r * std::cos(2 * kPi * k / kDiscSegments), xy[i + 1] + r * std::sin(2 * kPi * k / kDiscSegments));
+      p.emplace_back(xy[i] + r * std::cos(2 * kPi * k / kDiscSegments),
+                     xy[i + 1] + r * std::sin(2 * kPi * k / kDiscSegments));
   }
   std::sort(p.begin(), p.end());
   p.erase(std::unique(p.begin(), p.end()), p.end());
@@ -53,7 +54,8 @@ std::vector<double> grown_convex_hull(const std::vector<double>& xy, double marg
     for (const auto& [x, y] : p) out.insert(out.end(), {x, y});
     return out;
   }
-  auto cross = [](const std::pair<double, double>& o, const std::pair<double, double>& a, const std::pair<double, double>& b) {
+  auto cross = [](const std::pair<double, double>& o, const std::pair<double, double>& a,
+                  const std::pair<double, double>& b) {
     return (a.first - o.first) * (b.second - o.second) - (a.second - o.second) * (b.first - o.first);
   };
   // Andrew's monotone chain.
@@ -79,9 +81,15 @@ bool parse_align_hint(const std::vector<std::string>& args, AlignHint* out, std:
   for (const std::string& a : args) {
     const size_t eq = a.find('=');
     const std::string key = a.substr(0, eq), val = eq == std::string::npos ? "" : a.substr(eq + 1);
-    if (eq == std::string::npos || key.empty()) { *why = "align argument '" + a.substr(0, 64) + "' is not key=value"; return false; }
+    if (eq == std::string::npos || key.empty()) {
+      *why = "align argument '" + a.substr(0, 64) + "' is not key=value";
+      return false;
+    }
     if (key == "near") {
-      if (val.empty()) { *why = "align near= is empty: give a space (guid or name) or x,y[,yaw_deg]"; return false; }
+      if (val.empty()) {
+        *why = "align near= is empty: give a space (guid or name) or x,y[,yaw_deg]";
+        return false;
+      }
       h.set = true;
       h.near = val.substr(0, 256);
       const std::vector<std::string> f = split(val, ',');
@@ -96,12 +104,18 @@ bool parse_align_hint(const std::vector<std::string>& args, AlignHint* out, std:
           h.yaw = v[2] * kPi / 180.0;
         }
       } else {
-        if (val.find(',') != std::string::npos) { *why = "align near=" + val.substr(0, 64) + ": expected x,y[,yaw_deg] in metres / degrees, or a space"; return false; }
+        if (val.find(',') != std::string::npos) {
+          *why = "align near=" + val.substr(0, 64) + ": expected x,y[,yaw_deg] in metres / degrees, or a space";
+          return false;
+        }
         h.region = val;
       }
     } else if (key == "radius") {
       double r = 0;
-      if (!parse_num(val, &r) || r < 0 || r > 1000) { *why = "align radius=" + val.substr(0, 32) + ": expected a length in [0, 1000] m"; return false; }
+      if (!parse_num(val, &r) || r < 0 || r > 1000) {
+        *why = "align radius=" + val.substr(0, 32) + ": expected a length in [0, 1000] m";
+        return false;
+      }
       h.radius = r;
       radius_given = true;
     } else {
@@ -109,7 +123,10 @@ bool parse_align_hint(const std::vector<std::string>& args, AlignHint* out, std:
       return false;
     }
   }
-  if (radius_given && !h.set) { *why = "align radius= needs near="; return false; }
+  if (radius_given && !h.set) {
+    *why = "align radius= needs near=";
+    return false;
+  }
   *out = h;
   return true;
 }
@@ -139,11 +156,15 @@ bool build_align_zone(bool use_plan, const bimproj::plan_t* plan, const AlignHin
       if (plan)
         for (const auto& r : plan->zone)
           if (r.guid == hint.region || r.name == hint.region) {
-            if (found && found->guid != r.guid) { *why = "align near=" + hint.region.substr(0, 64) + " names more than one space of the plan; use its guid"; return false; }
+            if (found && found->guid != r.guid) {
+              *why = "align near=" + hint.region.substr(0, 64) + " names more than one space of the plan; use its guid";
+              return false;
+            }
             found = &r;
           }
       if (!found) {
-        *why = "align near=" + hint.region.substr(0, 64) + ": no space or storey of that guid or name in the plan's work zone" +
+        *why = "align near=" + hint.region.substr(0, 64) +
+               ": no space or storey of that guid or name in the plan's work zone" +
                (plan ? "" : " (no plan received)");
         return false;
       }
@@ -162,7 +183,10 @@ bool build_align_zone(bool use_plan, const bimproj::plan_t* plan, const AlignHin
     z.text += (z.text.empty() ? "" : " + ") + std::string(b);
   }
   if (z.active()) {
-    if (!have_robot) { *why = "the work zone needs the robot's position: no odometry yet"; return false; }
+    if (!have_robot) {
+      *why = "the work zone needs the robot's position: no odometry yet";
+      return false;
+    }
     z.has_robot = true;
     z.robot_map[0] = T_map_base[3], z.robot_map[1] = T_map_base[7], z.robot_map[2] = T_map_base[11];
     z.robot_yaw_map = std::atan2(T_map_base[4], T_map_base[0]);

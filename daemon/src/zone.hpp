@@ -16,13 +16,13 @@ namespace bimprojd {
 /// An operator's hint, parsed from the align command's key=value arguments.
 struct AlignHint {
   bool set = false;
-  std::string near;            ///< as given (for the log)
-  bool at_point = false;       ///< x,y given (else a zone region named by guid or name)
-  double x = 0, y = 0;         ///< [m, bim]
+  std::string near;       ///< as given (for the log)
+  bool at_point = false;  ///< x,y given (else a zone region named by guid or name)
+  double x = 0, y = 0;    ///< [m, bim]
   bool has_yaw = false;
-  double yaw = 0;              ///< [rad, bim]
-  double radius = 2.0;         ///< [m]
-  std::string region;          ///< guid or name of a plan zone region
+  double yaw = 0;       ///< [rad, bim]
+  double radius = 2.0;  ///< [m]
+  std::string region;   ///< guid or name of a plan zone region
 };
 
 /// Parses `near=...` and `radius=...` (other keys are refused: a typo must not widen the search).

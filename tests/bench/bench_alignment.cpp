@@ -16,8 +16,8 @@ namespace {
 
 // Map planes observed from the surfaces of rooms in [i0, i1) x [j0, j1): partial extents,
 // 2 cm offset noise, 0.5 degree normal noise, in the map frame.
-std::vector<bimproj::DetectedPlane> observe(const bimproj::SiteMap& site, const Eigen::Isometry3d& T_map_bim, size_t want,
-                                            std::mt19937* rng) {
+std::vector<bimproj::DetectedPlane> observe(const bimproj::SiteMap& site, const Eigen::Isometry3d& T_map_bim,
+                                            size_t want, std::mt19937* rng) {
   std::normal_distribution<double> off(0, 0.02), ang(0, 0.5 * M_PI / 180);
   std::uniform_real_distribution<double> u(0, 1);
   std::vector<bimproj::DetectedPlane> out;
@@ -57,8 +57,8 @@ std::vector<bimproj::DetectedPlane> observe(const bimproj::SiteMap& site, const 
     p.orientation = vertical ? bimproj::kPlaneVertical : bimproj::kPlaneHorizontal;
     p.label = vertical ? BIMPROJ_LABEL_WALL : s.label;
     for (size_t r = 1; r < s.polygon.ring_count(); ++r)
-      p.opening_mask |= bimproj::opening_bit(s.polygon.vertices[s.polygon.ring_begin(r)].z() < 0.2 ? bimproj::kOpeningDoor
-                                                                                                   : bimproj::kOpeningWindow);
+      p.opening_mask |= bimproj::opening_bit(
+          s.polygon.vertices[s.polygon.ring_begin(r)].z() < 0.2 ? bimproj::kOpeningDoor : bimproj::kOpeningWindow);
     out.push_back(p);
   }
   // Clutter: two furniture-like vertical planes that are in no BIM surface.
@@ -80,8 +80,8 @@ struct Run {
   bimproj::AlignmentResult res;
 };
 
-Run run(const std::vector<bimproj::DetectedPlane>& planes, const bimproj::SiteMap& site, const bimproj::AlignmentSettings& s,
-        const Eigen::Isometry3d& T_bim_map, int reps) {
+Run run(const std::vector<bimproj::DetectedPlane>& planes, const bimproj::SiteMap& site,
+        const bimproj::AlignmentSettings& s, const Eigen::Isometry3d& T_bim_map, int reps) {
   Run r;
   std::vector<double> t;
   for (int k = 0; k < reps; ++k) {
@@ -102,13 +102,15 @@ Run run(const std::vector<bimproj::DetectedPlane>& planes, const bimproj::SiteMa
 void print(const char* name, const Run& r, bool comma) {
   const auto& M = r.res.metrics;
   std::printf(
-      " \"%s\": {\"median_ms\": %.3f, \"outcome\": %d, \"pose_error_m\": %.4f, \"pose_error_deg\": %.4f, \"score\": %.2f, "
+      " \"%s\": {\"median_ms\": %.3f, \"outcome\": %d, \"pose_error_m\": %.4f, \"pose_error_deg\": %.4f, \"score\": "
+      "%.2f, "
       "\"runner_up_score\": %.2f, \"hypotheses\": %zu, \"detected\": %zu, \"matched\": %zu, \"ratio\": %.3f, "
       "\"distance_mean_m\": %.4f, \"distance_rmse_m\": %.4f, \"distance_max_m\": %.4f, \"normal_mean_deg\": %.3f, "
       "\"normal_rmse_deg\": %.3f, \"normal_max_deg\": %.3f}%s\n",
-      name, r.median_s * 1e3, r.outcome, r.err_m, r.err_deg, r.res.best.score, r.res.second.valid ? r.res.second.score : 0.0,
-      r.res.hypotheses, M.detected, M.matched, M.ratio, M.dist_mean, M.dist_rmse, M.dist_max, M.normal_mean * 180 / M_PI,
-      M.normal_rmse * 180 / M_PI, M.normal_max * 180 / M_PI, comma ? "," : "");
+      name, r.median_s * 1e3, r.outcome, r.err_m, r.err_deg, r.res.best.score,
+      r.res.second.valid ? r.res.second.score : 0.0, r.res.hypotheses, M.detected, M.matched, M.ratio, M.dist_mean,
+      M.dist_rmse, M.dist_max, M.normal_mean * 180 / M_PI, M.normal_rmse * 180 / M_PI, M.normal_max * 180 / M_PI,
+      comma ? "," : "");
 }
 
 }  // namespace
@@ -130,7 +132,8 @@ int main() {
   unverified.verify = 0;  // decided on the S margin alone: what the point-level verification costs
   const Run c = run(planes, site, unverified, T_bim_map, 21);
   if (a.outcome != bimproj::kAligned) std::fprintf(stderr, "bench_alignment: %s\n", a.res.reason.c_str());
-  std::printf("{\"map_planes\": %zu, \"site_surfaces\": %zu, \"target_ms\": 20,\n", planes.size(), site.surfaces().size());
+  std::printf("{\"map_planes\": %zu, \"site_surfaces\": %zu, \"target_ms\": 20,\n", planes.size(),
+              site.surfaces().size());
   print("bimproj", a, true);
   print("pair_ransac_infinite_planes", b, true);
   print("bimproj_unverified", c, false);

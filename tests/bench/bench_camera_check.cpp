@@ -55,7 +55,7 @@ int main() {
   bimproj_camera_check_new(&cc);
   bimproj_camera_check_set_camera(cc, kW, kH, Kc, nullptr, T_pc);
   const double n[3] = {0, -1, 0};
-  const double items[6][4] = {{-1.0, 0.45, 0.3, 0.2}, {0.0, 0.5, 0.25, 0.25}, {1.0, 0.4, 0.3, 0.2},
+  const double items[6][4] = {{-1.0, 0.45, 0.3, 0.2}, {0.0, 0.5, 0.25, 0.25},  {1.0, 0.4, 0.3, 0.2},
                               {-1.0, -0.5, 0.2, 0.3}, {0.05, -0.45, 0.3, 0.2}, {1.0, -0.5, 0.25, 0.2}};
   for (uint32_t i = 0; i < 6; ++i) {
     const double x = items[i][0], z = items[i][1], w = items[i][2] / 2, h = items[i][3] / 2;
@@ -79,7 +79,8 @@ int main() {
       BIMPROJ_OK)
     return fail("light model failed");
   std::vector<uint8_t> cam(img.size());
-  for (size_t i = 0; i < img.size(); ++i) cam[i] = static_cast<uint8_t>(std::lround(std::clamp(img[i], 0.f, 1.f) * 255));
+  for (size_t i = 0; i < img.size(); ++i)
+    cam[i] = static_cast<uint8_t>(std::lround(std::clamp(img[i], 0.f, 1.f) * 255));
 
   constexpr int reps = 30;
   std::vector<double> ms;

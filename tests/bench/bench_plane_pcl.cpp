@@ -15,8 +15,8 @@ struct PclPlane {
   size_t inliers;
 };
 
-std::vector<PclPlane> pcl_sac_loop(const std::vector<float>& xyz, double threshold, int max_iterations, size_t min_inliers,
-                                   size_t max_planes, double stop_fraction) {
+std::vector<PclPlane> pcl_sac_loop(const std::vector<float>& xyz, double threshold, int max_iterations,
+                                   size_t min_inliers, size_t max_planes, double stop_fraction) {
   pcl::PointCloud<pcl::PointXYZ>::Ptr cloud(new pcl::PointCloud<pcl::PointXYZ>);
   cloud->resize(xyz.size() / 3);
   for (size_t i = 0; i < cloud->size(); ++i) (*cloud)[i] = pcl::PointXYZ(xyz[3 * i], xyz[3 * i + 1], xyz[3 * i + 2]);

@@ -18,8 +18,8 @@ struct PclPlane {
   double d;
   size_t inliers;
 };
-std::vector<PclPlane> pcl_sac_loop(const std::vector<float>& xyz, double threshold, int max_iterations, size_t min_inliers,
-                                   size_t max_planes, double stop_fraction);
+std::vector<PclPlane> pcl_sac_loop(const std::vector<float>& xyz, double threshold, int max_iterations,
+                                   size_t min_inliers, size_t max_planes, double stop_fraction);
 std::vector<PclPlane> pcl_region_growing(const std::vector<float>& xyz, int k_normals, int k_growing, double angle_rad,
                                          double curvature, size_t min_inliers);
 
@@ -163,7 +163,8 @@ int main(int argc, char** argv) {
   std::vector<PclPlane> rp;
   for (int r = 0; r < (ours_only ? 0 : 2); ++r) {
     auto t0 = std::chrono::steady_clock::now();
-    rp = pcl_region_growing(pts, k_normals, k_growing, s.normal_angle, s.max_curvature, static_cast<size_t>(s.min_inliers));
+    rp = pcl_region_growing(pts, k_normals, k_growing, s.normal_angle, s.max_curvature,
+                            static_cast<size_t>(s.min_inliers));
     rg_t.push_back(benchsynth::seconds_since(t0));
   }
   std::vector<std::pair<Eigen::Vector3d, double>> rg_nd;

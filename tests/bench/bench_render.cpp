@@ -2,8 +2,8 @@
 // Layout renderer: a 1920x1080 frame with 50 items (outline with a hole, centre cross, label,
 // element id) on the three visible walls and the ceiling of a room, offscreen on whatever EGL
 // gives (llvmpipe here), read-back included. Median over repetitions, for the ideal lens and
-// for a distorted one (per-vertex distortion, one pass; BIMPROJ_RENDER_DISTORT=remap: the remap pass). Target (issue #9): <= 10 ms median.
-// "kms": the same frames shown through bimprojd's kms display back end (texture upload, draw,
+// for a distorted one (per-vertex distortion, one pass; BIMPROJ_RENDER_DISTORT=remap: the remap pass). Target (issue
+// #9): <= 10 ms median. "kms": the same frames shown through bimprojd's kms display back end (texture upload, draw,
 // swap, page flip queued), timed the same way, plus the wait for the flip's vblank; skipped
 // with the reason when the binary has no kms back end or there is no usable DRM device
 // (BIMPROJ_BENCH_KMS_DEVICE, default /dev/dri/card0, on its first connected connector).
@@ -98,8 +98,8 @@ Result run(const double dist[5], int reps, const Present& present = {}) {
     auto pt = [&](double a, double b) {
       for (int j = 0; j < 3; ++j) ring.push_back(c[j] + a * u[j] + b * up[j]);
     };
-    pt(-0.08, -0.05), pt(0.08, -0.05), pt(0.08, 0.05), pt(-0.08, 0.05);      // outer
-    pt(-0.02, -0.02), pt(-0.02, 0.02), pt(0.02, 0.02), pt(0.02, -0.02);      // hole
+    pt(-0.08, -0.05), pt(0.08, -0.05), pt(0.08, 0.05), pt(-0.08, 0.05);  // outer
+    pt(-0.02, -0.02), pt(-0.02, 0.02), pt(0.02, 0.02), pt(0.02, -0.02);  // hole
     const uint32_t rings[2] = {0, 4};
     bimproj_renderer_add_outline(r, i, n, ring.data(), 8, rings, 2);
     bimproj_renderer_add_mark(r, i, BIMPROJ_MARK_CROSS, c, u, n, 0.05, nullptr);
@@ -124,7 +124,8 @@ Result run(const double dist[5], int reps, const Present& present = {}) {
   for (int i = 0; i < reps + 3; ++i) {
     const double c0 = process_cpu_ms();
     const auto t0 = std::chrono::steady_clock::now();
-    if (bimproj_renderer_render(r, T) != BIMPROJ_OK || bimproj_renderer_read_gray8(r, img.data(), img.size()) != BIMPROJ_OK) {
+    if (bimproj_renderer_render(r, T) != BIMPROJ_OK ||
+        bimproj_renderer_read_gray8(r, img.data(), img.size()) != BIMPROJ_OK) {
       res.error = bimproj_renderer_last_error(r);
       bimproj_renderer_free(r);
       return res;
@@ -171,17 +172,19 @@ void print(const char* name, const Result& r, bool last) {
     std::printf(" \"%s\": {\"error\": \"%s\"}%s\n", name, r.error.c_str(), last ? "" : ",");
     return;
   }
-  std::printf(" \"%s\": {\"median_ms\": %.3f, \"p90_ms\": %.3f, \"cpu_median_ms\": %.3f, \"ideal_image\": [%d, %d], "
-              "\"quads\": %zu, \"target_ms\": %.0f, \"meets_target\": %s, \"ok\": %s}%s\n",
-              name, r.median_ms, r.p90_ms, r.cpu_ms, r.rw, r.rh, r.quads, kTargetMs,
-              r.median_ms <= kTargetMs ? "true" : "false", r.ok ? "true" : "false", last ? "" : ",");
+  std::printf(
+      " \"%s\": {\"median_ms\": %.3f, \"p90_ms\": %.3f, \"cpu_median_ms\": %.3f, \"ideal_image\": [%d, %d], "
+      "\"quads\": %zu, \"target_ms\": %.0f, \"meets_target\": %s, \"ok\": %s}%s\n",
+      name, r.median_ms, r.p90_ms, r.cpu_ms, r.rw, r.rh, r.quads, kTargetMs,
+      r.median_ms <= kTargetMs ? "true" : "false", r.ok ? "true" : "false", last ? "" : ",");
 }
 
 // The kms entry: timings, or {"skipped": why}.
 void print_kms(int reps, const double dist[5]) {
 #ifndef BIMPROJD_HAVE_KMS
   (void)reps, (void)dist;
-  std::printf(" \"kms\": {\"skipped\": \"bimprojd built without the kms display back end (libdrm/gbm headers missing)\"}\n");
+  std::printf(
+      " \"kms\": {\"skipped\": \"bimprojd built without the kms display back end (libdrm/gbm headers missing)\"}\n");
 #else
   bimprojd::Config c;
   c.display = "kms";
@@ -206,7 +209,10 @@ void print_kms(int reps, const double dist[5]) {
   };
   p.wait = [&](std::string* e) {  // until the flip completed (the back end has nothing queued)
     pollfd q{d->fd(), POLLIN, 0};
-    if (::poll(&q, 1, 1000) != 1) { *e = "kms: no page-flip event within 1 s"; return false; }
+    if (::poll(&q, 1, 1000) != 1) {
+      *e = "kms: no page-flip event within 1 s";
+      return false;
+    }
     return d->on_readable(e);
   };
   const Result k = run(dist, reps, p);
@@ -216,8 +222,10 @@ void print_kms(int reps, const double dist[5]) {
     std::printf(" \"kms\": {\"error\": \"%s\"}\n", k.error.c_str());
     return;
   }
-  std::printf(" \"kms\": {\"device\": \"%s\", \"median_ms\": %.3f, \"p90_ms\": %.3f, \"vblank_wait_median_ms\": %.3f, \"ok\": %s}\n",
-              c.display_device.c_str(), k.median_ms, k.p90_ms, k.vblank_wait_ms, k.ok ? "true" : "false");
+  std::printf(
+      " \"kms\": {\"device\": \"%s\", \"median_ms\": %.3f, \"p90_ms\": %.3f, \"vblank_wait_median_ms\": %.3f, \"ok\": "
+      "%s}\n",
+      c.display_device.c_str(), k.median_ms, k.p90_ms, k.vblank_wait_ms, k.ok ? "true" : "false");
 #endif
 }
 
@@ -229,7 +237,8 @@ int main(int argc, char** argv) {
   const double none[5] = {0, 0, 0, 0, 0};
   const double barrel[5] = {-0.05, 0.01, 0.0005, -0.0005, 0.0};
   const Result a = run(none, reps), b = run(barrel, reps);
-  std::printf("{\"width\": 1920, \"height\": 1080, \"items\": 50, \"repetitions\": %d, \"target_ms\": %.0f,\n", reps, kTargetMs);
+  std::printf("{\"width\": 1920, \"height\": 1080, \"items\": 50, \"repetitions\": %d, \"target_ms\": %.0f,\n", reps,
+              kTargetMs);
   std::printf(" \"gl_renderer\": \"%s\", \"includes_readback\": true,\n", a.gl.c_str());
   print("ideal_lens", a, false);
   print("distorted_lens", b, false);

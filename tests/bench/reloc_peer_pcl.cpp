@@ -84,9 +84,10 @@ double ms_since(std::chrono::steady_clock::time_point t0) {
 
 void emit(size_t case_i, const char* method, size_t trial, double ms, bool converged, double fitness,
           const Eigen::Matrix4f& T, size_t points) {
-  std::printf("{\"case\": %zu, \"method\": \"%s\", \"trial\": %zu, \"ms\": %.4f, \"converged\": %s, \"fitness\": %.6g, "
-              "\"source_points\": %zu, \"T\": [",
-              case_i, method, trial, ms, converged ? "true" : "false", fitness, points);
+  std::printf(
+      "{\"case\": %zu, \"method\": \"%s\", \"trial\": %zu, \"ms\": %.4f, \"converged\": %s, \"fitness\": %.6g, "
+      "\"source_points\": %zu, \"T\": [",
+      case_i, method, trial, ms, converged ? "true" : "false", fitness, points);
   for (int r = 0; r < 4; ++r)
     for (int q = 0; q < 4; ++q) std::printf("%s%.9g", (r || q) ? ", " : "", static_cast<double>(T(r, q)));
   std::printf("]}\n");
@@ -132,7 +133,10 @@ int main(int argc, char** argv) {
     else break;
   }
   if (argc - first < 2 || std::strncmp(argv[first], "--", 2) == 0) {
-    std::fprintf(stderr, "usage: %s [--gicp-voxel M] [--gicp-max-corr M] [--icp-voxel M] [--icp-max-corr M] [--iterations N] TARGET CASE...\n", argv[0]);
+    std::fprintf(stderr,
+                 "usage: %s [--gicp-voxel M] [--gicp-max-corr M] [--icp-voxel M] [--icp-max-corr M] [--iterations N] "
+                 "TARGET CASE...\n",
+                 argv[0]);
     return 2;
   }
   try {
@@ -187,8 +191,8 @@ int main(int argc, char** argv) {
         gicp.setInputSource(src);
         gicp.align(out, c.priors[k]);
         const double ms = ms_since(t0);
-        emit(ci, "pcl_gicp", k, ms, gicp.hasConverged(), gicp.getFitnessScore(prm.gicp_max_corr), gicp.getFinalTransformation(),
-             src->size());
+        emit(ci, "pcl_gicp", k, ms, gicp.hasConverged(), gicp.getFitnessScore(prm.gicp_max_corr),
+             gicp.getFinalTransformation(), src->size());
       }
       for (size_t k = 0; k < c.priors.size(); ++k) {
         pcl::PointCloud<pcl::PointNormal> out;
@@ -202,11 +206,12 @@ int main(int argc, char** argv) {
       }
     }
     for (int m = 0; m < 2; ++m)
-      std::printf("{\"params\": {\"%s\": {\"source_voxel_m\": %g, \"max_correspondence_m\": %g, \"max_iterations\": %d, "
-                  "\"transformation_epsilon\": %g, \"target_points\": %zu, \"version\": \"%s\"}}}\n",
-                  m ? "pcl_icp_point_to_plane" : "pcl_gicp", m ? prm.icp_voxel : prm.gicp_voxel,
-                  m ? prm.icp_max_corr : prm.gicp_max_corr, prm.iterations, prm.transformation_eps,
-                  static_cast<size_t>(nt), PCL_VERSION_PRETTY);
+      std::printf(
+          "{\"params\": {\"%s\": {\"source_voxel_m\": %g, \"max_correspondence_m\": %g, \"max_iterations\": %d, "
+          "\"transformation_epsilon\": %g, \"target_points\": %zu, \"version\": \"%s\"}}}\n",
+          m ? "pcl_icp_point_to_plane" : "pcl_gicp", m ? prm.icp_voxel : prm.gicp_voxel,
+          m ? prm.icp_max_corr : prm.gicp_max_corr, prm.iterations, prm.transformation_eps, static_cast<size_t>(nt),
+          PCL_VERSION_PRETTY);
   } catch (const std::exception& e) {
     std::fprintf(stderr, "reloc_peer_pcl: %s\n", e.what());
     return 1;

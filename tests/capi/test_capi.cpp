@@ -35,7 +35,8 @@ void expect_rigid_near(const double* A, const double* B, double tol) {
 
 TEST(CApiCore, VersionAndStatusStrings) {
   EXPECT_STREQ(bimproj_version(), BIMPROJ_VERSION_STRING);
-  EXPECT_EQ(bimproj_version_number(), (uint32_t(BIMPROJ_VERSION_MAJOR) << 16) | (BIMPROJ_VERSION_MINOR << 8) | BIMPROJ_VERSION_PATCH);
+  EXPECT_EQ(bimproj_version_number(),
+            (uint32_t(BIMPROJ_VERSION_MAJOR) << 16) | (BIMPROJ_VERSION_MINOR << 8) | BIMPROJ_VERSION_PATCH);
   for (int s = BIMPROJ_OK; s <= BIMPROJ_E_INTERNAL; ++s) EXPECT_STRNE(bimproj_status_str(s), "unknown status") << s;
   EXPECT_STREQ(bimproj_status_str(999), "unknown status");
   EXPECT_STREQ(bimproj_status_str(-1), "unknown status");
@@ -109,12 +110,14 @@ TEST(CApiSiteMap, BuildQuerySaveLoad) {
   MapPtr m;
   ASSERT_EQ(bimproj_site_map_set_source(m.m, "lab.ifc"), BIMPROJ_OK);
   size_t idx = 99;
-  ASSERT_EQ(bimproj_site_map_add_surface(m.m, "W1", "IfcWall", BIMPROJ_LABEL_WALL, kWall, 4, nullptr, 0, 1e-6, &idx), BIMPROJ_OK)
+  ASSERT_EQ(bimproj_site_map_add_surface(m.m, "W1", "IfcWall", BIMPROJ_LABEL_WALL, kWall, 4, nullptr, 0, 1e-6, &idx),
+            BIMPROJ_OK)
       << bimproj_site_map_last_error(m.m);
   EXPECT_EQ(idx, 0u);
   const double floor[] = {0, 0, 0, 4, 0, 0, 4, 5, 0, 0, 5, 0, 1, 1, 0, 1, 2, 0, 2, 2, 0, 2, 1, 0};
   const uint32_t rings[] = {0, 4};
-  ASSERT_EQ(bimproj_site_map_add_surface(m.m, "F1", "IfcSlab", BIMPROJ_LABEL_FLOOR, floor, 8, rings, 2, 1e-6, &idx), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_site_map_add_surface(m.m, "F1", "IfcSlab", BIMPROJ_LABEL_FLOOR, floor, 8, rings, 2, 1e-6, &idx),
+            BIMPROJ_OK);
   size_t count = 0;
   ASSERT_EQ(bimproj_site_map_surface_count(m.m, &count), BIMPROJ_OK);
   EXPECT_EQ(count, 2u);
@@ -183,12 +186,16 @@ TEST(CApiSiteMap, BadInputGivesStatusAndMessage) {
   EXPECT_EQ(bimproj_site_map_new(nullptr), BIMPROJ_E_INVALID_ARGUMENT);
   bimproj_site_map_free(nullptr);  // no-op
   EXPECT_STREQ(bimproj_site_map_last_error(nullptr), "invalid handle (NULL)");
-  EXPECT_EQ(bimproj_site_map_add_surface(nullptr, "W", "", 1, kWall, 4, nullptr, 0, 0.01, &idx), BIMPROJ_E_INVALID_ARGUMENT);
-  EXPECT_EQ(bimproj_site_map_add_surface(m.m, nullptr, "", 1, kWall, 4, nullptr, 0, 0.01, &idx), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_site_map_add_surface(nullptr, "W", "", 1, kWall, 4, nullptr, 0, 0.01, &idx),
+            BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_site_map_add_surface(m.m, nullptr, "", 1, kWall, 4, nullptr, 0, 0.01, &idx),
+            BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_NE(std::string(bimproj_site_map_last_error(m.m)).find("guid"), std::string::npos);
-  EXPECT_EQ(bimproj_site_map_add_surface(m.m, "W", "", 1, kWall, 2, nullptr, 0, 0.01, &idx), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_site_map_add_surface(m.m, "W", "", 1, kWall, 2, nullptr, 0, 0.01, &idx),
+            BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_site_map_add_surface(m.m, "W", "", 42, kWall, 4, nullptr, 0, 0.01, &idx), BIMPROJ_E_OUT_OF_RANGE);
-  EXPECT_EQ(bimproj_site_map_add_surface(m.m, "W", "", 1, kWall, 4, nullptr, 0, -1.0, &idx), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_site_map_add_surface(m.m, "W", "", 1, kWall, 4, nullptr, 0, -1.0, &idx),
+            BIMPROJ_E_INVALID_ARGUMENT);
   double nanwall[12];
   std::memcpy(nanwall, kWall, sizeof nanwall);
   nanwall[4] = NAN;
@@ -197,13 +204,16 @@ TEST(CApiSiteMap, BadInputGivesStatusAndMessage) {
   EXPECT_EQ(bimproj_site_map_add_surface(m.m, "W", "", 1, line, 3, nullptr, 0, 0.01, &idx), BIMPROJ_E_GEOMETRY);
   EXPECT_NE(std::string(bimproj_site_map_last_error(m.m)).find("zero area"), std::string::npos);
   const uint32_t bad_rings[] = {0, 3};  // second ring would have 1 vertex
-  EXPECT_EQ(bimproj_site_map_add_surface(m.m, "W", "", 1, kWall, 4, bad_rings, 2, 0.01, &idx), BIMPROJ_E_INVALID_ARGUMENT);
-  EXPECT_EQ(bimproj_site_map_add_surface(m.m, "W", "", 1, kWall, 4, bad_rings, 0, 0.01, &idx), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_site_map_add_surface(m.m, "W", "", 1, kWall, 4, bad_rings, 2, 0.01, &idx),
+            BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_site_map_add_surface(m.m, "W", "", 1, kWall, 4, bad_rings, 0, 0.01, &idx),
+            BIMPROJ_E_INVALID_ARGUMENT);
   size_t count;
   ASSERT_EQ(bimproj_site_map_surface_count(m.m, &count), BIMPROJ_OK);
   EXPECT_EQ(count, 0u) << "failed adds change nothing";
 
-  EXPECT_EQ(bimproj_site_map_surface_get(m.m, 0, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr), BIMPROJ_E_OUT_OF_RANGE);
+  EXPECT_EQ(bimproj_site_map_surface_get(m.m, 0, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr),
+            BIMPROJ_E_OUT_OF_RANGE);
   EXPECT_EQ(bimproj_site_map_surface_count(m.m, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_site_map_find_surface(m.m, "nope", &idx), BIMPROJ_E_NOT_FOUND);
   const double p[3] = {0, 0, 0}, pn[3] = {0, INFINITY, 0};
@@ -296,7 +306,8 @@ TEST(CApiContract, EveryFunctionRejectsNullArguments) {
   EXPECT_EQ(bimproj_site_map_id(nullptr, buf, sizeof buf), BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_site_map_id(m.m, nullptr, 17), BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_site_map_surface_count(nullptr, &n), BIMPROJ_E_INVALID_ARGUMENT);
-  EXPECT_EQ(bimproj_site_map_surface_get(nullptr, 0, &s, &s, nullptr, nullptr, nullptr, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_site_map_surface_get(nullptr, 0, &s, &s, nullptr, nullptr, nullptr, nullptr),
+            BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_site_map_surface_polygon(nullptr, 0, &v, &n, &u, &n2), BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_site_map_surface_polygon(m.m, 0, nullptr, &n, &u, &n2), BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_site_map_surface_polygon(m.m, 0, &v, &n, &u, &n2), BIMPROJ_E_OUT_OF_RANGE);
@@ -304,8 +315,10 @@ TEST(CApiContract, EveryFunctionRejectsNullArguments) {
   EXPECT_EQ(bimproj_site_map_find_surface(m.m, nullptr, &n), BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_site_map_nearest_surface(nullptr, t, 0, &n, &d), BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_site_map_nearest_surface(m.m, nullptr, 0, &n, &d), BIMPROJ_E_INVALID_ARGUMENT);
-  EXPECT_EQ(bimproj_site_map_set_mesh(nullptr, nullptr, 0, nullptr, 0, nullptr, nullptr, 0), BIMPROJ_E_INVALID_ARGUMENT);
-  EXPECT_EQ(bimproj_site_map_set_mesh(m.m, nullptr, 0, nullptr, 0, nullptr, nullptr, 0), BIMPROJ_OK);  // empty mesh is valid
+  EXPECT_EQ(bimproj_site_map_set_mesh(nullptr, nullptr, 0, nullptr, 0, nullptr, nullptr, 0),
+            BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_site_map_set_mesh(m.m, nullptr, 0, nullptr, 0, nullptr, nullptr, 0),
+            BIMPROJ_OK);  // empty mesh is valid
   EXPECT_EQ(bimproj_site_map_mesh(nullptr, &v, &n, &u, &n2, &u), BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_site_map_mesh(m.m, &v, &n, &u, &n2, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
   ASSERT_EQ(bimproj_site_map_mesh(m.m, &v, &n, &u, &n2, &u), BIMPROJ_OK);

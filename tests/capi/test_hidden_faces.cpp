@@ -35,9 +35,9 @@ struct Solids {
   }
   bimproj_occluders* make() const {
     bimproj_occluders* o = nullptr;
-    EXPECT_EQ(bimproj_occluders_new(v.data(), v.size() / 3, t.data(), t.size() / 3, ts.data(), key.data(),
-                                    key.size(), &o),
-              BIMPROJ_OK);
+    EXPECT_EQ(
+        bimproj_occluders_new(v.data(), v.size() / 3, t.data(), t.size() / 3, ts.data(), key.data(), key.size(), &o),
+        BIMPROJ_OK);
     return o;
   }
 };
@@ -56,8 +56,11 @@ struct Faces {
     face_ring.push_back(static_cast<uint32_t>(ring_start.size() - 1));
   }
   size_t size() const { return key.size(); }
-  struct Out { std::vector<uint32_t> probes, inside, by; };
-  bimproj_status run(bimproj_occluders* o, Out* out, uint32_t threads = 1, uint32_t grid = 7, double offset = 0.01) const {
+  struct Out {
+    std::vector<uint32_t> probes, inside, by;
+  };
+  bimproj_status run(bimproj_occluders* o, Out* out, uint32_t threads = 1, uint32_t grid = 7,
+                     double offset = 0.01) const {
     out->probes.assign(size(), 0);
     out->inside.assign(size(), 0);
     out->by.assign(size(), 0);
@@ -124,7 +127,8 @@ TEST(HiddenFaces, HolesSliversAndGaps) {
   f.face(kPX, 9, {xsquare(0.5), {{0.5, 0.3, 0.3}, {0.5, 0.3, 0.7}, {0.5, 0.7, 0.7}, {0.5, 0.7, 0.3}}});
   // An L whose bounding-box centre lies outside it, one probe per side: the fallback takes the
   // ring's 6 vertices pulled towards its centroid.
-  f.face(kPX, 9, {{{0.5, 0.1, 0.1}, {0.5, 0.9, 0.1}, {0.5, 0.9, 0.2}, {0.5, 0.2, 0.2}, {0.5, 0.2, 0.9}, {0.5, 0.1, 0.9}}});
+  f.face(kPX, 9,
+         {{{0.5, 0.1, 0.1}, {0.5, 0.9, 0.1}, {0.5, 0.9, 0.2}, {0.5, 0.2, 0.2}, {0.5, 0.2, 0.9}, {0.5, 0.1, 0.9}}});
   Faces::Out r;
   ASSERT_EQ(f.run(occ, &r, 1, 7), BIMPROJ_OK);
   EXPECT_LT(r.probes[0], 49u);
@@ -159,7 +163,7 @@ TEST(HiddenFaces, ThreadCountDoesNotChangeTheAnswer) {
   EXPECT_EQ(one.by, many.by);
   size_t some = 0;
   for (uint32_t k : one.inside) some += k > 0;
-  EXPECT_GT(some, 10u);  // the random scene does hide something
+  EXPECT_GT(some, 10u);                         // the random scene does hide something
   ASSERT_EQ(f.run(occ, &many, 0), BIMPROJ_OK);  // 0 = every core
   EXPECT_EQ(one.inside, many.inside);
   bimproj_occluders_free(occ);
@@ -220,8 +224,8 @@ TEST(HiddenFaces, Errors) {
   Faces bad_start = f;
   bad_start.ring_start.back() = 99;
   EXPECT_EQ(bad_start.run(occ, &r), BIMPROJ_E_OUT_OF_RANGE);
-  EXPECT_EQ(bimproj_occluders_hidden_faces(occ, f.n.data(), f.key.data(), 0, nullptr, 0, nullptr, 0, nullptr, 7,
-                                           0.01, 1, nullptr, nullptr, nullptr),
+  EXPECT_EQ(bimproj_occluders_hidden_faces(occ, f.n.data(), f.key.data(), 0, nullptr, 0, nullptr, 0, nullptr, 7, 0.01,
+                                           1, nullptr, nullptr, nullptr),
             BIMPROJ_OK);  // no faces: nothing to do
   bimproj_occluders_free(occ);
   bimproj_occluders_free(nullptr);
@@ -285,8 +289,8 @@ TEST(PlanarFaces, BoxesGiveTheirSixFacesWeldedOrNot) {
   bimproj_faces* f = nullptr;
   ASSERT_EQ(bimproj_faces_new(&f), BIMPROJ_OK);
   for (uint32_t threads : {1u, 2u}) {
-    ASSERT_EQ(bimproj_faces_extract(f, v.data(), v.size() / 3, t.data(), t.size() / 3, vs, ts, 2, 1e-5,
-                                    M_PI / 180, 0.005, 0.2, threads),
+    ASSERT_EQ(bimproj_faces_extract(f, v.data(), v.size() / 3, t.data(), t.size() / 3, vs, ts, 2, 1e-5, M_PI / 180,
+                                    0.005, 0.2, threads),
               BIMPROJ_OK)
         << bimproj_faces_last_error(f);
     const Extracted x = result(f);
@@ -299,7 +303,7 @@ TEST(PlanarFaces, BoxesGiveTheirSixFacesWeldedOrNot) {
       area[x.fe[k]] += d[4];
       EXPECT_EQ(x.fr[k + 1] - x.fr[k], 1u);  // no holes
       const uint32_t r = x.fr[k];
-      EXPECT_EQ(x.rs[r + 1] - x.rs[r], 4u);  // triangulation's diagonals gone: a rectangle
+      EXPECT_EQ(x.rs[r + 1] - x.rs[r], 4u);               // triangulation's diagonals gone: a rectangle
       for (uint32_t i = x.rs[r]; i < x.rs[r + 1]; ++i) {  // every corner on the face's plane
         const double* p = x.pts + 3 * i;
         EXPECT_NEAR(d[0] * p[0] + d[1] * p[1] + d[2] * p[2], d[3], 1e-9);
@@ -309,12 +313,13 @@ TEST(PlanarFaces, BoxesGiveTheirSixFacesWeldedOrNot) {
     EXPECT_NEAR(area[1], area[0], 1e-9);
   }
   // min_area drops them all; an element without triangles has none.
-  ASSERT_EQ(bimproj_faces_extract(f, v.data(), v.size() / 3, t.data(), t.size() / 3, vs, ts, 2, 1e-5, M_PI / 180,
-                                  0.005, 7.0, 1),
+  ASSERT_EQ(bimproj_faces_extract(f, v.data(), v.size() / 3, t.data(), t.size() / 3, vs, ts, 2, 1e-5, M_PI / 180, 0.005,
+                                  7.0, 1),
             BIMPROJ_OK);
   EXPECT_EQ(result(f).nf, 0u);
   const uint32_t vs0[2] = {0, 8}, ts0[2] = {0, 0};
-  ASSERT_EQ(bimproj_faces_extract(f, v.data(), 8, t.data(), 0, vs0, ts0, 1, 1e-5, M_PI / 180, 0.005, 0.2, 1), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_faces_extract(f, v.data(), 8, t.data(), 0, vs0, ts0, 1, 1e-5, M_PI / 180, 0.005, 0.2, 1),
+            BIMPROJ_OK);
   EXPECT_EQ(result(f).nf, 0u);
   bimproj_faces_free(f);
 }

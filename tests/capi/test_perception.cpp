@@ -37,20 +37,28 @@ const double kX0 = 310.0, kY0 = -52.0, kL = 7.0, kW = 4.5, kH = 2.7;
 void build_room(bimproj_site_map* m) {
   const double x1 = kX0 + kL, y1 = kY0 + kW;
   // Each outer ring is counter-clockwise seen from inside the room (normals inwards).
-  const double wall_s[] = {kX0, kY0, 0, kX0, kY0, kH, x1, kY0, kH, x1, kY0, 0,  // y = y0, normal +y; then the door
-                           kX0 + 1, kY0, 0, kX0 + 1.9, kY0, 0, kX0 + 1.9, kY0, 2.1, kX0 + 1, kY0, 2.1};
+  const double wall_s[] = {
+      kX0,     kY0, 0, kX0,       kY0, kH, x1,        kY0, kH,  x1,      kY0, 0,  // y = y0, normal +y; then the door
+      kX0 + 1, kY0, 0, kX0 + 1.9, kY0, 0,  kX0 + 1.9, kY0, 2.1, kX0 + 1, kY0, 2.1};
   const uint32_t rings[] = {0, 4};
-  ASSERT_EQ(bimproj_site_map_add_surface(m, "ws", "IfcWall", BIMPROJ_LABEL_WALL, wall_s, 8, rings, 2, 1e-6, nullptr), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_site_map_add_surface(m, "ws", "IfcWall", BIMPROJ_LABEL_WALL, wall_s, 8, rings, 2, 1e-6, nullptr),
+            BIMPROJ_OK);
   const double wall_e[] = {x1, kY0, 0, x1, kY0, kH, x1, y1, kH, x1, y1, 0};
-  ASSERT_EQ(bimproj_site_map_add_surface(m, "we", "IfcWall", BIMPROJ_LABEL_WALL, wall_e, 4, nullptr, 0, 1e-6, nullptr), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_site_map_add_surface(m, "we", "IfcWall", BIMPROJ_LABEL_WALL, wall_e, 4, nullptr, 0, 1e-6, nullptr),
+            BIMPROJ_OK);
   const double wall_n[] = {x1, y1, 0, x1, y1, kH, kX0, y1, kH, kX0, y1, 0};
-  ASSERT_EQ(bimproj_site_map_add_surface(m, "wn", "IfcWall", BIMPROJ_LABEL_WALL, wall_n, 4, nullptr, 0, 1e-6, nullptr), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_site_map_add_surface(m, "wn", "IfcWall", BIMPROJ_LABEL_WALL, wall_n, 4, nullptr, 0, 1e-6, nullptr),
+            BIMPROJ_OK);
   const double wall_w[] = {kX0, y1, 0, kX0, y1, kH, kX0, kY0, kH, kX0, kY0, 0};
-  ASSERT_EQ(bimproj_site_map_add_surface(m, "ww", "IfcWall", BIMPROJ_LABEL_WALL, wall_w, 4, nullptr, 0, 1e-6, nullptr), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_site_map_add_surface(m, "ww", "IfcWall", BIMPROJ_LABEL_WALL, wall_w, 4, nullptr, 0, 1e-6, nullptr),
+            BIMPROJ_OK);
   const double fl[] = {kX0, kY0, 0, x1, kY0, 0, x1, y1, 0, kX0, y1, 0};
-  ASSERT_EQ(bimproj_site_map_add_surface(m, "fl", "IfcSlab", BIMPROJ_LABEL_FLOOR, fl, 4, nullptr, 0, 1e-6, nullptr), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_site_map_add_surface(m, "fl", "IfcSlab", BIMPROJ_LABEL_FLOOR, fl, 4, nullptr, 0, 1e-6, nullptr),
+            BIMPROJ_OK);
   const double ce[] = {kX0, kY0, kH, kX0, y1, kH, x1, y1, kH, x1, kY0, kH};
-  ASSERT_EQ(bimproj_site_map_add_surface(m, "ce", "IfcCovering", BIMPROJ_LABEL_CEILING, ce, 4, nullptr, 0, 1e-6, nullptr), BIMPROJ_OK);
+  ASSERT_EQ(
+      bimproj_site_map_add_surface(m, "ce", "IfcCovering", BIMPROJ_LABEL_CEILING, ce, 4, nullptr, 0, 1e-6, nullptr),
+      BIMPROJ_OK);
   double n[3];
   ASSERT_EQ(bimproj_site_map_surface_get(m, 0, nullptr, nullptr, nullptr, n, nullptr, nullptr), BIMPROJ_OK);
   ASSERT_GT(n[1], 0.99);  // the ring order above really gives inward normals
@@ -137,7 +145,8 @@ TEST(CApiPerception, ScanSegmentAlign) {
       ASSERT_EQ(bimproj_plane_set_opening_get(h.ps, i, 0, &type, nullptr, nullptr, &w, &ht, nullptr), BIMPROJ_OK);
       EXPECT_EQ(type, BIMPROJ_OPENING_DOOR);
       EXPECT_NEAR(w, 0.9, 0.25);
-      EXPECT_EQ(bimproj_plane_set_opening_get(h.ps, i, 1, &type, nullptr, nullptr, nullptr, nullptr, nullptr), BIMPROJ_E_OUT_OF_RANGE);
+      EXPECT_EQ(bimproj_plane_set_opening_get(h.ps, i, 1, &type, nullptr, nullptr, nullptr, nullptr, nullptr),
+                BIMPROJ_E_OUT_OF_RANGE);
     }
     const double* hull;
     size_t nh;
@@ -297,8 +306,9 @@ TEST(CApiPerception, PlaneSetAndAlignmentErrors) {
   size_t n = 9;
   ASSERT_EQ(bimproj_plane_set_count(h.ps, &n), BIMPROJ_OK);
   EXPECT_EQ(n, 0u);
-  EXPECT_EQ(bimproj_plane_set_get(h.ps, 0, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr),
-            BIMPROJ_E_OUT_OF_RANGE);
+  EXPECT_EQ(
+      bimproj_plane_set_get(h.ps, 0, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr, nullptr),
+      BIMPROJ_E_OUT_OF_RANGE);
   const double c[3] = {0, 0, 1}, nz[3] = {1, 0, 0}, zero[3] = {0, 0, 0};
   const double hull[] = {0, -1, 0, 0, 1, 0, 0, 1, 2, 0, -1, 2};
   const double off_hull[] = {0, -1, 0, 0.5, 1, 0, 0, 1, 2};
@@ -312,7 +322,9 @@ TEST(CApiPerception, PlaneSetAndAlignmentErrors) {
   EXPECT_EQ(idx, 0u);
   int orient = -1;
   double area = 0;
-  ASSERT_EQ(bimproj_plane_set_get(h.ps, 0, nullptr, nullptr, nullptr, &orient, nullptr, nullptr, nullptr, &area, nullptr), BIMPROJ_OK);
+  ASSERT_EQ(
+      bimproj_plane_set_get(h.ps, 0, nullptr, nullptr, nullptr, &orient, nullptr, nullptr, nullptr, &area, nullptr),
+      BIMPROJ_OK);
   EXPECT_EQ(orient, BIMPROJ_PLANE_VERTICAL);
   EXPECT_NEAR(area, 4.0, 1e-9);
   EXPECT_EQ(bimproj_plane_set_set_param(h.ps, "distance_threshold", 0), BIMPROJ_E_OUT_OF_RANGE);

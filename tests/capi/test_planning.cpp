@@ -166,12 +166,16 @@ TEST_F(SceneFixture, FloatingObjectReportedWithoutBase) {
 
 TEST_F(SceneFixture, BadInputGetsExactStatusAndChangesNothing) {
   const MeshData b = planning_test::box("a", "IfcWall", 3, {0, 0, 0}, {1, 1, 1});
-  EXPECT_EQ(bimproj_scene_add_element(nullptr, "a", "", 3, b.v.data(), 8, b.t.data(), 12, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
-  EXPECT_EQ(bimproj_scene_add_element(sc, nullptr, "", 3, b.v.data(), 8, b.t.data(), 12, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
-  EXPECT_EQ(bimproj_scene_add_element(sc, "a", nullptr, 3, b.v.data(), 8, b.t.data(), 12, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_scene_add_element(nullptr, "a", "", 3, b.v.data(), 8, b.t.data(), 12, nullptr),
+            BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_scene_add_element(sc, nullptr, "", 3, b.v.data(), 8, b.t.data(), 12, nullptr),
+            BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_scene_add_element(sc, "a", nullptr, 3, b.v.data(), 8, b.t.data(), 12, nullptr),
+            BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 3, nullptr, 8, b.t.data(), 12, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 3, b.v.data(), 8, nullptr, 12, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
-  EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 3, b.v.data(), 0, b.t.data(), 0, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 3, b.v.data(), 0, b.t.data(), 0, nullptr),
+            BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_NE(std::string(bimproj_scene_last_error(sc)).find("empty mesh"), std::string::npos);
   auto v = b.v;
   v[7] = NAN;
@@ -184,7 +188,8 @@ TEST_F(SceneFixture, BadInputGetsExactStatusAndChangesNothing) {
   auto t = b.t;
   t[0] = 8;
   EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 3, b.v.data(), 8, t.data(), 12, nullptr), BIMPROJ_E_OUT_OF_RANGE);
-  EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 6, b.v.data(), 8, b.t.data(), 12, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 6, b.v.data(), 8, b.t.data(), 12, nullptr),
+            BIMPROJ_E_INVALID_ARGUMENT);
   size_t n = 99;
   ASSERT_EQ(bimproj_scene_element_count(sc, &n), BIMPROJ_OK);
   EXPECT_EQ(n, 0u);
@@ -195,7 +200,8 @@ TEST_F(SceneFixture, BadInputGetsExactStatusAndChangesNothing) {
   EXPECT_EQ(bimproj_scene_goal_count(sc, &n), BIMPROJ_E_STATE);
 
   ASSERT_EQ(bimproj_scene_add_element(sc, "a", "IfcWall", 3, b.v.data(), 8, b.t.data(), 12, nullptr), BIMPROJ_OK);
-  EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 3, b.v.data(), 8, b.t.data(), 12, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_scene_add_element(sc, "a", "", 3, b.v.data(), 8, b.t.data(), 12, nullptr),
+            BIMPROJ_E_INVALID_ARGUMENT);
   size_t idx = 0;
   EXPECT_EQ(bimproj_scene_find_element(sc, "nope", &idx), BIMPROJ_E_NOT_FOUND);
   EXPECT_NE(std::string(bimproj_scene_last_error(sc)).find("nope"), std::string::npos);

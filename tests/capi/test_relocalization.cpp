@@ -15,7 +15,11 @@ namespace {
 // Box room 6 x 4 x 2.8 m at (200, -50), inner faces with normals into the room.
 void build_box(bimproj_site_map* m) {
   const double x0 = 200, y0 = -50, x1 = 206, y1 = -46, h = 2.8;
-  struct Q { const char* guid; int label; double v[12]; };
+  struct Q {
+    const char* guid;
+    int label;
+    double v[12];
+  };
   const Q q[] = {
       {"s", BIMPROJ_LABEL_WALL, {x0, y0, 0, x1, y0, 0, x1, y0, h, x0, y0, h}},
       {"n", BIMPROJ_LABEL_WALL, {x1, y1, 0, x0, y1, 0, x0, y1, h, x1, y1, h}},
@@ -88,7 +92,8 @@ TEST(RelocalizerCapi, ErrorPaths) {
   bimproj_site_map* win = nullptr;
   ASSERT_EQ(bimproj_site_map_new(&win), BIMPROJ_OK);
   const double wv[] = {0, 0, 1, 1, 0, 1, 1, 0, 2, 0, 0, 2};
-  ASSERT_EQ(bimproj_site_map_add_surface(win, "g", "IfcWindow", BIMPROJ_LABEL_WINDOW, wv, 4, nullptr, 0, 1e-6, nullptr), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_site_map_add_surface(win, "g", "IfcWindow", BIMPROJ_LABEL_WINDOW, wv, 4, nullptr, 0, 1e-6, nullptr),
+            BIMPROJ_OK);
   EXPECT_EQ(bimproj_relocalizer_set_site_map(rl, win), BIMPROJ_E_STATE);
   bimproj_site_map_free(win);
 

@@ -19,7 +19,8 @@ struct Row {
 
 Row row(int component, size_t i) {
   Row r;
-  EXPECT_EQ(bimproj_settings_describe(component, i, &r.name, &r.type, &r.def, &r.min, &r.max, &r.unit, &r.doc), BIMPROJ_OK);
+  EXPECT_EQ(bimproj_settings_describe(component, i, &r.name, &r.type, &r.def, &r.min, &r.max, &r.unit, &r.doc),
+            BIMPROJ_OK);
   return r;
 }
 
@@ -65,7 +66,8 @@ TEST(Settings, AlignmentSetterUsesTheTable) {
     ASSERT_EQ(bimproj_alignment_get_param(al, r.name, &v), BIMPROJ_OK);
     EXPECT_EQ(v, r.def);
     EXPECT_EQ(bimproj_alignment_set_param(al, r.name, r.max), BIMPROJ_OK);
-    EXPECT_EQ(bimproj_alignment_set_param(al, r.name, r.max + std::max(1.0, std::fabs(r.max)) * 1e-3), BIMPROJ_E_OUT_OF_RANGE);
+    EXPECT_EQ(bimproj_alignment_set_param(al, r.name, r.max + std::max(1.0, std::fabs(r.max)) * 1e-3),
+              BIMPROJ_E_OUT_OF_RANGE);
     EXPECT_EQ(bimproj_alignment_set_param(al, r.name, r.min), BIMPROJ_OK);
     EXPECT_EQ(bimproj_alignment_set_param(al, r.name, r.def), BIMPROJ_OK);
   }

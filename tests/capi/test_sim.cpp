@@ -90,16 +90,20 @@ TEST(CApiSim, RaycasterBadInputChangesNothing) {
   const double o[3] = {0, 0, 0};
   const double d[6] = {1, 0, 0, 0, 0, 0};
   double t[2] = {-7, -7};
-  EXPECT_EQ(bimproj_raycaster_cast(c.rc, o, d, 2, 0.0, INFINITY, t, nullptr, nullptr, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_raycaster_cast(c.rc, o, d, 2, 0.0, INFINITY, t, nullptr, nullptr, nullptr),
+            BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(t[0], -7);  // nothing written
   EXPECT_NE(std::string(bimproj_raycaster_last_error(c.rc)).find("direction 1 is zero"), std::string::npos);
   const double dn[3] = {NAN, 0, 0};
   EXPECT_EQ(bimproj_raycaster_cast(c.rc, o, dn, 1, 0.0, INFINITY, t, nullptr, nullptr, nullptr), BIMPROJ_E_NOT_FINITE);
-  EXPECT_EQ(bimproj_raycaster_cast(c.rc, o, d, 1, -1.0, INFINITY, t, nullptr, nullptr, nullptr), BIMPROJ_E_OUT_OF_RANGE);
+  EXPECT_EQ(bimproj_raycaster_cast(c.rc, o, d, 1, -1.0, INFINITY, t, nullptr, nullptr, nullptr),
+            BIMPROJ_E_OUT_OF_RANGE);
   EXPECT_EQ(bimproj_raycaster_cast(c.rc, o, d, 1, 2.0, 1.0, t, nullptr, nullptr, nullptr), BIMPROJ_E_OUT_OF_RANGE);
   EXPECT_EQ(bimproj_raycaster_cast(c.rc, o, d, 1, 0.0, NAN, t, nullptr, nullptr, nullptr), BIMPROJ_E_NOT_FINITE);
-  EXPECT_EQ(bimproj_raycaster_cast(c.rc, nullptr, d, 1, 0.0, 1.0, t, nullptr, nullptr, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
-  EXPECT_EQ(bimproj_raycaster_cast(nullptr, o, d, 1, 0.0, 1.0, t, nullptr, nullptr, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_raycaster_cast(c.rc, nullptr, d, 1, 0.0, 1.0, t, nullptr, nullptr, nullptr),
+            BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_raycaster_cast(nullptr, o, d, 1, 0.0, 1.0, t, nullptr, nullptr, nullptr),
+            BIMPROJ_E_INVALID_ARGUMENT);
   EXPECT_EQ(bimproj_raycaster_set_brute_force(c.rc, 2), BIMPROJ_E_INVALID_ARGUMENT);
   uint8_t bl;
   EXPECT_EQ(bimproj_raycaster_segments_blocked(c.rc, o, dn, 1, 0.0, &bl), BIMPROJ_E_NOT_FINITE);
@@ -167,9 +171,11 @@ TEST(CApiSim, LidarProfilesSettingsAndScan) {
   std::vector<int16_t> ring(192);
   std::vector<int32_t> toff(192);
   size_t n = 0;
-  EXPECT_EQ(bimproj_lidar_scan(l, c.rc, T, T, 1, pts.data(), ring.data(), toff.data(), range.data(), nullptr, nullptr, 100, &n),
+  EXPECT_EQ(bimproj_lidar_scan(l, c.rc, T, T, 1, pts.data(), ring.data(), toff.data(), range.data(), nullptr, nullptr,
+                               100, &n),
             BIMPROJ_E_BUFFER_TOO_SMALL);
-  ASSERT_EQ(bimproj_lidar_scan(l, c.rc, T, T, 1, pts.data(), ring.data(), toff.data(), range.data(), nullptr, nullptr, 192, &n),
+  ASSERT_EQ(bimproj_lidar_scan(l, c.rc, T, T, 1, pts.data(), ring.data(), toff.data(), range.data(), nullptr, nullptr,
+                               192, &n),
             BIMPROJ_OK);
   EXPECT_EQ(n, 192u);
   EXPECT_EQ(ring[1], 1);
@@ -217,7 +223,8 @@ TEST(CApiSim, LightModelStateAndLookup) {
   std::vector<float> cam(100);
   // Projector at the origin looking along +x: optical z = world x, x = -y, y = -z.
   const double T_wp[16] = {0, 0, 1, 0, -1, 0, 0, 0, 0, -1, 0, 0, 0, 0, 0, 1};
-  EXPECT_EQ(bimproj_light_render(lm, c.rc, T_wp, img.data(), 100, cam.data(), nullptr, nullptr, nullptr), BIMPROJ_E_STATE);
+  EXPECT_EQ(bimproj_light_render(lm, c.rc, T_wp, img.data(), 100, cam.data(), nullptr, nullptr, nullptr),
+            BIMPROJ_E_STATE);
   EXPECT_EQ(bimproj_light_set_projector(lm, 0, 10, K, nullptr), BIMPROJ_E_OUT_OF_RANGE);
   const double Kbad[9] = {-10, 0, 4.5, 0, 10, 4.5, 0, 0, 1};
   EXPECT_EQ(bimproj_light_set_projector(lm, 10, 10, Kbad, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
@@ -231,7 +238,8 @@ TEST(CApiSim, LightModelStateAndLookup) {
   EXPECT_EQ(bimproj_light_render(lm, c.rc, T_wp, img.data(), 99, cam.data(), nullptr, nullptr, nullptr),
             BIMPROJ_E_INVALID_ARGUMENT);
   std::vector<double> uv(200), hits(300);
-  ASSERT_EQ(bimproj_light_render(lm, c.rc, T_wp, img.data(), 100, cam.data(), hits.data(), nullptr, uv.data()), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_light_render(lm, c.rc, T_wp, img.data(), 100, cam.data(), hits.data(), nullptr, uv.data()),
+            BIMPROJ_OK);
   // Camera = projector: each camera pixel is lit by the same projector pixel, on the face x = 1.
   EXPECT_NEAR(cam[55], 1.0f, 1e-6);
   EXPECT_NEAR(uv[2 * 55], 5.0, 1e-9);

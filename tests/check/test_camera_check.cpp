@@ -21,7 +21,7 @@ namespace {
 using Eigen::Isometry3d;
 using Eigen::Vector3d;
 
-constexpr int kW = 1280, kH = 720;      // the sim's default projector and camera sizes
+constexpr int kW = 1280, kH = 720;       // the sim's default projector and camera sizes
 constexpr double kFp = 1100, kFc = 920;  // their focal lengths [px]
 constexpr double kWallY = 2.5;           // the wall plane y = 2.5 m, facing the projector (normal -y)
 
@@ -53,12 +53,14 @@ Isometry3d error(double mm, Vector3d dir, double deg, Vector3d axis) {
 struct Rect {
   double x, z, w, h;  // centre on the wall and size [m]
   std::vector<Vector3d> corners() const {
-    return {{x - w / 2, kWallY, z - h / 2}, {x + w / 2, kWallY, z - h / 2}, {x + w / 2, kWallY, z + h / 2},
+    return {{x - w / 2, kWallY, z - h / 2},
+            {x + w / 2, kWallY, z - h / 2},
+            {x + w / 2, kWallY, z + h / 2},
             {x - w / 2, kWallY, z + h / 2}};
   }
 };
 
-const std::vector<Rect> kItems = {{-1.0, 0.45, 0.3, 0.2}, {0.0, 0.5, 0.25, 0.25}, {1.0, 0.4, 0.3, 0.2},
+const std::vector<Rect> kItems = {{-1.0, 0.45, 0.3, 0.2}, {0.0, 0.5, 0.25, 0.25},  {1.0, 0.4, 0.3, 0.2},
                                   {-1.0, -0.5, 0.2, 0.3}, {0.05, -0.45, 0.3, 0.2}, {1.0, -0.5, 0.25, 0.2}};
 const Vector3d kNormal(0, -1, 0);
 
@@ -128,8 +130,9 @@ class CameraCheck : public ::testing::Test {
     for (size_t i = 0; i < kItems.size(); ++i) {
       std::vector<double> v;
       for (const auto& c : kItems[i].corners()) v.insert(v.end(), {c.x(), c.y(), c.z()});
-      ASSERT_EQ(bimproj_renderer_add_outline(renderer_, static_cast<uint32_t>(i), kNormal.data(), v.data(), 4, nullptr, 0),
-                BIMPROJ_OK);
+      ASSERT_EQ(
+          bimproj_renderer_add_outline(renderer_, static_cast<uint32_t>(i), kNormal.data(), v.data(), 4, nullptr, 0),
+          BIMPROJ_OK);
     }
     const std::vector<double> wall = {-5, kWallY, -3, 5, kWallY, -3, 5, kWallY, 3, -5, kWallY, 3};
     const std::vector<uint32_t> tri = {0, 1, 2, 0, 2, 3};
@@ -171,7 +174,8 @@ class CameraCheck : public ::testing::Test {
               BIMPROJ_OK)
         << bimproj_light_last_error(light_);
     std::vector<uint8_t> out(img.size());
-    for (size_t i = 0; i < img.size(); ++i) out[i] = static_cast<uint8_t>(std::lround(std::clamp(img[i], 0.f, 1.f) * 255));
+    for (size_t i = 0; i < img.size(); ++i)
+      out[i] = static_cast<uint8_t>(std::lround(std::clamp(img[i], 0.f, 1.f) * 255));
     return out;
   }
 
@@ -227,7 +231,8 @@ TEST_F(CameraCheck, MeasuresAndRemovesAnInjectedProjectorError) {
   Isometry3d T_ref;
   T_ref.matrix() = Eigen::Map<const Eigen::Matrix<double, 4, 4, Eigen::RowMajor>>(Tr.data());
   const double after = worst_landing_mm(T_ref, T_true);
-  std::printf("worst landing error: %.2f mm before, %.2f mm after refinement\n", worst_landing_mm(T_bel_, T_true), after);
+  std::printf("worst landing error: %.2f mm before, %.2f mm after refinement\n", worst_landing_mm(T_bel_, T_true),
+              after);
   EXPECT_LT(after, 1.0);
   // What the refined pose predicts per outline is what it does: every outline's residual at it
   // small, and the worst one reported as a metric.
@@ -237,7 +242,8 @@ TEST_F(CameraCheck, MeasuresAndRemovesAnInjectedProjectorError) {
   EXPECT_LT(m0[BIMPROJ_CHECK_METRIC_WORST_AFTER], 1.0);
   for (size_t i = 0; i < n; ++i) {
     double pmax = -1, prms = -1;
-    ASSERT_EQ(bimproj_camera_check_outline_refined(cc_, i, &pmax, &prms), BIMPROJ_OK) << bimproj_camera_check_last_error(cc_);
+    ASSERT_EQ(bimproj_camera_check_outline_refined(cc_, i, &pmax, &prms), BIMPROJ_OK)
+        << bimproj_camera_check_last_error(cc_);
     EXPECT_GE(pmax, prms);
     EXPECT_LE(pmax, m0[BIMPROJ_CHECK_METRIC_WORST_AFTER] + 1e-9);
   }
@@ -373,7 +379,8 @@ TEST(CameraCheckInputs, BadInputsGetClearErrorsAndChangeNothing) {
   EXPECT_EQ(bimproj_camera_check_add_outline(cc, 0, "g", n, sq.data(), 0, nullptr, 0), BIMPROJ_E_GEOMETRY);
   EXPECT_NE(std::string(bimproj_camera_check_last_error(cc)).find("no vertices"), std::string::npos);
   EXPECT_EQ(bimproj_camera_check_add_outline(cc, 0, "g", n, nullptr, 4, nullptr, 0), BIMPROJ_E_INVALID_ARGUMENT);
-  EXPECT_EQ(bimproj_camera_check_add_outline(cc, 0, "g", nullptr, sq.data(), 4, nullptr, 0), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_camera_check_add_outline(cc, 0, "g", nullptr, sq.data(), 4, nullptr, 0),
+            BIMPROJ_E_INVALID_ARGUMENT);
   auto bad = sq;
   bad[4] = NAN;
   EXPECT_EQ(bimproj_camera_check_add_outline(cc, 0, "g", n, bad.data(), 4, nullptr, 0), BIMPROJ_E_NOT_FINITE);

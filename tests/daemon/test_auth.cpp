@@ -56,8 +56,9 @@ std::string write_key_file(const std::string& name, const std::string& text, mod
 TEST(Auth, HmacMatchesRfc4231Case2) {
   const std::string k = "Jefe", d = "what do ya want for nothing?";
   const auto mac = bimprojd::hmac_sha256({k.begin(), k.end()}, {d.begin(), d.end()});
-  const uint8_t want[] = {0x5b, 0xdc, 0xc1, 0x46, 0xbf, 0x60, 0x75, 0x4e, 0x6a, 0x04, 0x24, 0x26, 0x08, 0x95, 0x75, 0xc7,
-                          0x5a, 0x00, 0x3f, 0x08, 0x9d, 0x27, 0x39, 0x83, 0x9d, 0xec, 0x58, 0xb9, 0x64, 0xec, 0x38, 0x43};
+  const uint8_t want[] = {0x5b, 0xdc, 0xc1, 0x46, 0xbf, 0x60, 0x75, 0x4e, 0x6a, 0x04, 0x24,
+                          0x26, 0x08, 0x95, 0x75, 0xc7, 0x5a, 0x00, 0x3f, 0x08, 0x9d, 0x27,
+                          0x39, 0x83, 0x9d, 0xec, 0x58, 0xb9, 0x64, 0xec, 0x38, 0x43};
   ASSERT_EQ(mac.size(), 32u);
   EXPECT_EQ(0, std::memcmp(mac.data(), want, 32));
 }
@@ -120,7 +121,8 @@ TEST(Auth, KeyFilePermissionsAndFormat) {
   const std::string shortkey = write_key_file("keys-short", "ops 0001\n", 0600);
   EXPECT_FALSE(k2.load(shortkey, &err));
   EXPECT_NE(err.find("line 1"), std::string::npos) << err;
-  const std::string dup = write_key_file("keys-dup", "a 000102030405060708090a0b0c0d0e0f\na 000102030405060708090a0b0c0d0e0f\n", 0600);
+  const std::string dup =
+      write_key_file("keys-dup", "a 000102030405060708090a0b0c0d0e0f\na 000102030405060708090a0b0c0d0e0f\n", 0600);
   EXPECT_FALSE(k2.load(dup, &err));
   EXPECT_NE(err.find("duplicate"), std::string::npos) << err;
   const std::string empty = write_key_file("keys-empty", "# nothing\n", 0600);

@@ -61,9 +61,10 @@ TEST(BackendsBuilt, ConfigRefusesWhatIsNotBuiltIn) {
 TEST(BackendsConfig, DisplayModeAndCameraKeys) {
   Config c;
   std::string err;
-  ASSERT_TRUE(parse_config("display.width = 1280\ndisplay.height = 800\ndisplay.mode = 1280x800@60\n"
-                           "display.connector = HDMI-A-1\ndisplay.device = /dev/dri/card1\n",
-                           &c, &err))
+  ASSERT_TRUE(
+      parse_config("display.width = 1280\ndisplay.height = 800\ndisplay.mode = 1280x800@60\n"
+                   "display.connector = HDMI-A-1\ndisplay.device = /dev/dri/card1\n",
+                   &c, &err))
       << err;
   EXPECT_EQ(c.display_mode, "1280x800@60");
   EXPECT_EQ(c.display_connector, "HDMI-A-1");
@@ -76,9 +77,10 @@ TEST(BackendsConfig, DisplayModeAndCameraKeys) {
   EXPECT_FALSE(parse_config("display.mode = 1920x1080@60Hz\n", &c, &err));
   EXPECT_FALSE(parse_config("display.device = dri/card0\n", &c, &err));
   EXPECT_EQ(err, "line 1: display.device: must be an absolute path");
-  ASSERT_TRUE(parse_config("camera.format = YUYV\ncamera.width = 640\ncamera.height = 480\ncamera.frame_rate_hz = 29.97\n"
-                           "camera.intrinsics = 600 600 319.5 239.5\ncamera.T_projector_camera = 0.05 0 0 0 0.1 0\n",
-                           &c, &err))
+  ASSERT_TRUE(
+      parse_config("camera.format = YUYV\ncamera.width = 640\ncamera.height = 480\ncamera.frame_rate_hz = 29.97\n"
+                   "camera.intrinsics = 600 600 319.5 239.5\ncamera.T_projector_camera = 0.05 0 0 0 0.1 0\n",
+                   &c, &err))
       << err;
   EXPECT_EQ(c.camera_format, "YUYV");
   EXPECT_TRUE(c.camera_T_projector_camera_known);
@@ -192,8 +194,7 @@ bimproj::camera_frame_t camera_msg(int w, int h, int8_t enc) {
 }
 
 void pump(lcm::LCM& lcm) {
-  while (lcm.handleTimeout(0) > 0) {
-  }
+  while (lcm.handleTimeout(0) > 0) {}
 }
 
 }  // namespace
@@ -205,7 +206,8 @@ TEST(LcmCamera, ReceivesFramesAndRejectsBadOnes) {
   c.camera = "lcm";
   std::vector<std::string> rejects;
   std::string err;
-  auto cam = make_camera(c, &lcm, [&](const std::string& ch, const std::string& why) { rejects.push_back(ch + ": " + why); }, &err);
+  auto cam = make_camera(
+      c, &lcm, [&](const std::string& ch, const std::string& why) { rejects.push_back(ch + ": " + why); }, &err);
   ASSERT_NE(cam, nullptr) << err;
   EXPECT_STREQ(cam->name(), "lcm");
   EXPECT_EQ(cam->fd(), -1);

@@ -48,7 +48,8 @@ TEST(Commands, AnAlignmentOrARunHoldsTheManualSteps) {
   f.aligning = true;
   for (Verb v : {Verb::kAlign, Verb::kGoto, Verb::kProject, Verb::kRelocalize, Verb::kRun})
     EXPECT_EQ(admission_refusal(v, f), "an alignment is running; try again when it has ended");
-  for (Verb v : {Verb::kStop, Verb::kBlank, Verb::kReset, Verb::kNext, Verb::kResend}) EXPECT_EQ(admission_refusal(v, f), "");
+  for (Verb v : {Verb::kStop, Verb::kBlank, Verb::kReset, Verb::kNext, Verb::kResend})
+    EXPECT_EQ(admission_refusal(v, f), "");
   f.aligning = false;
   f.run_active = true;
   f.run_id = 17;
@@ -128,7 +129,8 @@ TEST(Commands, RunAndNext) {
   f.run_at_goal = true;
   EXPECT_EQ(precondition_refusal(Verb::kNext, "", f), "");
   EXPECT_EQ(precondition_refusal(Verb::kUnknown, "", f), "unknown verb");
-  for (Verb v : {Verb::kStop, Verb::kBlank, Verb::kReset, Verb::kResend}) EXPECT_EQ(precondition_refusal(v, "", CommandFacts{}), "");
+  for (Verb v : {Verb::kStop, Verb::kBlank, Verb::kReset, Verb::kResend})
+    EXPECT_EQ(precondition_refusal(v, "", CommandFacts{}), "");
 }
 
 TEST(State, RestingStateAndStands) {

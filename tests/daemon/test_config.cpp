@@ -13,7 +13,11 @@ using bimprojd::parse_config;
 TEST(DaemonConfig, DefaultsAndOverrides) {
   Config c;
   std::string err;
-  ASSERT_TRUE(parse_config("# comment\n\nsafety.pose_max_age_s = 0.5  # trailing\ngpio.backend=gpiod\ngpio.blank_line = 5\ngpio.interlock_line = 6\n", &c, &err)) << err;
+  ASSERT_TRUE(
+      parse_config("# comment\n\nsafety.pose_max_age_s = 0.5  # trailing\ngpio.backend=gpiod\ngpio.blank_line = "
+                   "5\ngpio.interlock_line = 6\n",
+                   &c, &err))
+      << err;
   EXPECT_DOUBLE_EQ(c.pose_max_age_s, 0.5);
   EXPECT_EQ(c.gpio, "gpiod");
   EXPECT_EQ(c.lcm_url, "udpm://239.255.76.67:7667?ttl=0&recv_buf_size=4194304");
@@ -43,7 +47,9 @@ TEST(DaemonConfig, CameraCheckKeys) {
   std::string err;
   EXPECT_DOUBLE_EQ(c.check_max_error_mm, 2.0);  // DESIGN.md §6's 2 mm outline target
   EXPECT_TRUE(c.check_blank_failed);
-  ASSERT_TRUE(parse_config("check.max_error_mm = 3.5\ncheck.search_px = 6\ncheck.min_interval_s = 0\ncheck.blank_failed = 0\n", &c, &err)) << err;
+  ASSERT_TRUE(parse_config(
+      "check.max_error_mm = 3.5\ncheck.search_px = 6\ncheck.min_interval_s = 0\ncheck.blank_failed = 0\n", &c, &err))
+      << err;
   EXPECT_DOUBLE_EQ(c.check_max_error_mm, 3.5);
   EXPECT_DOUBLE_EQ(c.check_search_px, 6);
   EXPECT_DOUBLE_EQ(c.check_min_interval_s, 0);
@@ -56,7 +62,8 @@ TEST(DaemonConfig, CameraCheckKeys) {
   EXPECT_TRUE(d.check_refine_apply);
   EXPECT_DOUBLE_EQ(d.check_refine_max_mm, 20);
   EXPECT_DOUBLE_EQ(d.check_refine_max_deg, 1.0);
-  ASSERT_TRUE(parse_config("check.refine_apply = 0\ncheck.refine_max_mm = 5\ncheck.refine_max_deg = 0.5\n", &d, &err)) << err;
+  ASSERT_TRUE(parse_config("check.refine_apply = 0\ncheck.refine_max_mm = 5\ncheck.refine_max_deg = 0.5\n", &d, &err))
+      << err;
   EXPECT_FALSE(d.check_refine_apply);
   EXPECT_DOUBLE_EQ(d.check_refine_max_mm, 5);
   EXPECT_DOUBLE_EQ(d.check_refine_max_deg, 0.5);
@@ -69,13 +76,16 @@ TEST(DaemonConfig, DisambiguateKeys) {
   Config d;
   std::string err;
   EXPECT_TRUE(d.disambiguate.enable);  // the claim guard holds a standing claim: an ambiguous robot must move
-  EXPECT_TRUE(d.disambiguate.guard);    // a claim made standing still after ambiguity is never taken
+  EXPECT_TRUE(d.disambiguate.guard);   // a claim made standing still after ambiguity is never taken
   Config g;
   ASSERT_TRUE(parse_config("align.claim_guard = 0\n", &g, &err)) << err;
   EXPECT_FALSE(g.disambiguate.guard);
   EXPECT_FALSE(parse_config("align.claim_guard = 2\n", &g, &err));
-  ASSERT_TRUE(parse_config("disambiguate.enable = 1\ndisambiguate.max_moves = 5\ndisambiguate.settle_s = 1.5\n"
-                           "disambiguate.min_separation = 0.02\n", &d, &err)) << err;
+  ASSERT_TRUE(
+      parse_config("disambiguate.enable = 1\ndisambiguate.max_moves = 5\ndisambiguate.settle_s = 1.5\n"
+                   "disambiguate.min_separation = 0.02\n",
+                   &d, &err))
+      << err;
   EXPECT_TRUE(d.disambiguate.enable);
   EXPECT_EQ(d.disambiguate.max_moves, 5);
   EXPECT_DOUBLE_EQ(d.disambiguate.settle_s, 1.5);
@@ -100,7 +110,8 @@ TEST(DaemonConfig, RefusesTwiceSetKeysNulBytesAndDirectories) {
   Config c;
   c.pose_max_age_s = 42;
   std::string err;
-  EXPECT_FALSE(parse_config("safety.pose_max_age_s = 0.5\nstatus.period_s = 1\nsafety.pose_max_age_s = 0.2\n", &c, &err));
+  EXPECT_FALSE(
+      parse_config("safety.pose_max_age_s = 0.5\nstatus.period_s = 1\nsafety.pose_max_age_s = 0.2\n", &c, &err));
   EXPECT_EQ(err, "line 3: safety.pose_max_age_s is already set on line 1");
   EXPECT_FALSE(parse_config(std::string("state.dir = /var/lib/bimproj\0/x\n", 33), &c, &err));
   EXPECT_EQ(err, "line 1: contains a NUL byte");
@@ -142,7 +153,8 @@ TEST(DaemonConfig, TrafficOffTheHostMustBeMeant) {
   EXPECT_TRUE(parse_config("lcm.url = udpm://239.255.76.67:7667?ttl=1\nlcm.allow_network = 1\n", &c, &err)) << err;
   EXPECT_TRUE(c.lcm_allow_network);
   EXPECT_TRUE(parse_config("lcm.url = udpm://239.255.76.67:7667\n", &c, &err)) << err;  // LCM's default ttl is 0
-  EXPECT_FALSE(parse_config("lcm.url = udpm://239.255.76.67:7667?recv_buf_size=1&ttl=x\nlcm.allow_network = 1\n", &c, &err));
+  EXPECT_FALSE(
+      parse_config("lcm.url = udpm://239.255.76.67:7667?recv_buf_size=1&ttl=x\nlcm.allow_network = 1\n", &c, &err));
   EXPECT_EQ(err, "lcm.url: ttl must be an integer in [0, 255]");
   EXPECT_FALSE(bimprojd::parse_safe_state_config("lcm.url = udpm://239.255.76.67:7667?ttl=3\n", &c, &err));
 }

@@ -43,7 +43,8 @@ TEST(StateStore, RoundTripAndCorruption) {
   // No temporary left behind.
   EXPECT_NE(::access((dir + "/alignment.state").c_str(), F_OK), -1);
   // A non-rigid matrix or a torn file is refused, not half-loaded.
-  std::ofstream(st.path()) << "bimprojd-alignment 1\nsite_id x\nscore 1\nutime 0\nT_bim_map 2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n";
+  std::ofstream(st.path())
+      << "bimprojd-alignment 1\nsite_id x\nscore 1\nutime 0\nT_bim_map 2 0 0 0 0 1 0 0 0 0 1 0 0 0 0 1\n";
   EXPECT_EQ(st.load(&b, &err), -1);
   EXPECT_NE(err.find("not a rigid transform"), std::string::npos) << err;
   std::ofstream(st.path()) << "bimprojd-alignment 1\nsite_id x\nscore 1\n";
@@ -128,8 +129,8 @@ TEST(Png, Gray8Structure) {
   ASSERT_GT(png.size(), 33u);
   EXPECT_EQ(0, std::memcmp(png.data(), "\x89PNG\r\n\x1a\n", 8));
   EXPECT_EQ(0, std::memcmp(png.data() + 12, "IHDR", 4));
-  EXPECT_EQ(png[19], 7);   // width, big endian
-  EXPECT_EQ(png[23], 5);   // height
+  EXPECT_EQ(png[19], 7);  // width, big endian
+  EXPECT_EQ(png[23], 5);  // height
   EXPECT_EQ(0, std::memcmp(png.data() + png.size() - 8, "IEND", 4));
   EXPECT_TRUE(encode_png_gray8(nullptr, 7, 5).empty());
   EXPECT_TRUE(encode_png_gray8(img.data(), 0, 5).empty());

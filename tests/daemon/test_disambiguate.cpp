@@ -116,14 +116,16 @@ TEST(Disambiguate, ChoosesTheViewpointWhereThePillarShows) {
   const double p[3] = {5, 2, 1.0};
   const auto fan = ray_fan(2 * kPi / Explorer::kBins, {-0.35, -0.21, -0.07, 0.07, 0.21, 0.35});
   const auto h = twins();
-  for (int k = 0; k < 2; ++k) ASSERT_EQ(predict_ranges(rc, h[size_t(k)].T_bim_map, p, fan, dl.max_range_m, &here[size_t(k)]), "");
+  for (int k = 0; k < 2; ++k)
+    ASSERT_EQ(predict_ranges(rc, h[size_t(k)].T_bim_map, p, fan, dl.max_range_m, &here[size_t(k)]), "");
   EXPECT_EQ(separation(here, dl.disagree_m, nullptr), 0.0);
   Viewpoint v;
   std::string why;
   const auto t0 = std::chrono::steady_clock::now();
   // West is seen blocked 1 m out (the twin's pillar would show there just as well: seen from 3 m
   // west the twin puts the robot 1 m from it), so east it must go.
-  ASSERT_TRUE(choose_viewpoint(rc, h, free_from_centre(false), 5, 2, 1.0, 5, 2, {{5, 2}}, limits(), dl, &v, &why)) << why;
+  ASSERT_TRUE(choose_viewpoint(rc, h, free_from_centre(false), 5, 2, 1.0, 5, 2, {{5, 2}}, limits(), dl, &v, &why))
+      << why;
   const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   RecordProperty("choose_ms", std::to_string(ms));
   // Towards the pillar (+x), as far as the free space and the radius allow: 1 m from it.
@@ -250,9 +252,11 @@ TEST(Disambiguate, DrivesSettlesAttemptsAndGivesUpAtItsLimits) {
   EXPECT_EQ(e.step(7'000'000, G, true, fr, true, g.x, g.y, 1.0, &g, &note), Disambiguator::Action::kNone);  // once
   // Where the hypotheses put the robot, named by region.
   pose(6, 2, 0, T);
-  const std::string s = describe_hypotheses(twins(), T, [](double x, double, double) { return x > 5 ? "east" : "west"; });
-  EXPECT_EQ(s, "#1 S 10.0: robot at bim (6.00, 2.00, 0.00) yaw 0 deg in 'east'; "
-               "#2 S 10.0: robot at bim (4.00, 2.00, 0.00) yaw 180 deg in 'west'");
+  const std::string s =
+      describe_hypotheses(twins(), T, [](double x, double, double) { return x > 5 ? "east" : "west"; });
+  EXPECT_EQ(s,
+            "#1 S 10.0: robot at bim (6.00, 2.00, 0.00) yaw 0 deg in 'east'; "
+            "#2 S 10.0: robot at bim (4.00, 2.00, 0.00) yaw 180 deg in 'west'");
 }
 
 TEST(Disambiguate, AClaimStandsOnlyWhereTheMapCouldShowTheDifference) {
@@ -266,8 +270,9 @@ TEST(Disambiguate, AClaimStandsOnlyWhereTheMapCouldShowTheDifference) {
   std::string why;
   // Mapped only from the centre, where both predict the same: a claim of either rests on noise.
   EXPECT_FALSE(claim_told_apart(rc, h[0].T_bim_map, {h[1]}, {{5, 2}}, 1.0, robot, dl, &why));
-  EXPECT_EQ(why, "no viewpoint mapped from shows where it and the hypothesis with the robot at bim (5.00, 2.00) differ "
-                 "(on none of the 432 rays from each)");
+  EXPECT_EQ(why,
+            "no viewpoint mapped from shows where it and the hypothesis with the robot at bim (5.00, 2.00) differ "
+            "(on none of the 432 rays from each)");
   EXPECT_FALSE(claim_told_apart(rc, h[1].T_bim_map, {h[0]}, {{5, 2}}, 1.0, robot, dl, &why));
   // Once mapped from 1 m before the pillar, the truth's claim has its evidence, and the twin's too
   // (from there the twin predicts the west wall 2 m off where the truth has the pillar at 1 m).

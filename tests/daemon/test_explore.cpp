@@ -29,7 +29,8 @@ std::vector<float> ring(double (*r)(double), bool with_floor = true) {
   for (int k = 0; k < 360; ++k) {
     const double a = -kPi + (k + 0.5) * kPi / 180;
     p.insert(p.end(), {float(r(a) * std::cos(a)), float(r(a) * std::sin(a)), 0.8f});
-    for (double d = 1.1; with_floor && d < r(a); d += 0.25) p.insert(p.end(), {float(d * std::cos(a)), float(d * std::sin(a)), 0.0f});
+    for (double d = 1.1; with_floor && d < r(a); d += 0.25)
+      p.insert(p.end(), {float(d * std::cos(a)), float(d * std::sin(a)), 0.0f});
   }
   return p;
 }

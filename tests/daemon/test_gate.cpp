@@ -16,7 +16,7 @@ GateInputs all_clear() {
   in.state_projecting = true;
   in.have_pose = true;
   in.now_us = 10'000'000;
-  in.pose_utime_us = 9'950'000;    // 50 ms old
+  in.pose_utime_us = 9'950'000;  // 50 ms old
   in.mono_now_us = 5'000'000;
   in.mono_pose_rx_us = 4'900'000;  // 100 ms ago
   in.reloc_ok = in.stationary = in.interlock_clear = in.frame_available = true;
@@ -77,9 +77,7 @@ TEST(ProjectorGate, AgeLimitsAreInclusive) {
   EXPECT_FALSE(gate.evaluate(in).lit);
 }
 
-TEST(ProjectorGate, DefaultInputsAreDark) {
-  EXPECT_FALSE(gate.evaluate(GateInputs{}).lit);
-}
+TEST(ProjectorGate, DefaultInputsAreDark) { EXPECT_FALSE(gate.evaluate(GateInputs{}).lit); }
 
 // The loop works through a backlog one sweep per iteration; odometry that waits behind it says the
 // robot has moved on, so the pose the loop last handled is stale however fresh `now` looks.

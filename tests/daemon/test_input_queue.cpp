@@ -144,7 +144,7 @@ TEST(InputQueue, NewestWaitingOdometry) {
   EXPECT_FALSE(q.newest_waiting_odometry(&u));
   const std::vector<uint8_t> o1 = odometry_bytes(3'000'000), o2 = odometry_bytes(2'000'000), bad(40, 7);
   q.push(Input::kOdometry, o1.data(), o1.size(), &shed);
-  q.push(Input::kOdometry, o2.data(), o2.size(), &shed);   // overtaken: older than the one before
+  q.push(Input::kOdometry, o2.data(), o2.size(), &shed);    // overtaken: older than the one before
   q.push(Input::kOdometry, bad.data(), bad.size(), &shed);  // not an odometry_t: no utime
   ASSERT_TRUE(q.newest_waiting_odometry(&u));
   EXPECT_EQ(u, 3'000'000);

@@ -59,15 +59,19 @@ struct Face {
   int label;
   double a[2], b[2];  // wall from a to b (room xy); unused for floor/ceiling
   bool wall;
-  double z;           // floor/ceiling height
+  double z;  // floor/ceiling height
 };
 
 std::vector<Face> faces(const Room& r) {
   const double c[4][2] = {{0, 0}, {r.L, 0}, {r.L, r.W}, {0, r.W}};
   std::vector<Face> f;
   for (int w = 0; w < 4; ++w)
-    f.push_back({r.prefix + "-wall" + std::to_string(w), BIMPROJ_LABEL_WALL, {c[w][0], c[w][1]},
-                 {c[(w + 1) % 4][0], c[(w + 1) % 4][1]}, true, 0});
+    f.push_back({r.prefix + "-wall" + std::to_string(w),
+                 BIMPROJ_LABEL_WALL,
+                 {c[w][0], c[w][1]},
+                 {c[(w + 1) % 4][0], c[(w + 1) % 4][1]},
+                 true,
+                 0});
   f.push_back({r.prefix + "-floor", BIMPROJ_LABEL_FLOOR, {0, 0}, {0, 0}, false, 0});
   f.push_back({r.prefix + "-ceiling", BIMPROJ_LABEL_CEILING, {0, 0}, {0, 0}, false, r.H});
   return f;
@@ -107,7 +111,8 @@ void add_room(bimproj_site_map* map, const Room& r, const std::vector<int>& only
         rings.push_back(uint32_t(v.size() / 3));
         const double u0 = h.u0 / len, u1 = (h.u0 + h.width) / len;
         push(f.a[0] + dx * u0, f.a[1] + dy * u0, h.z0), push(f.a[0] + dx * u1, f.a[1] + dy * u1, h.z0);
-        push(f.a[0] + dx * u1, f.a[1] + dy * u1, h.z0 + h.height), push(f.a[0] + dx * u0, f.a[1] + dy * u0, h.z0 + h.height);
+        push(f.a[0] + dx * u1, f.a[1] + dy * u1, h.z0 + h.height),
+            push(f.a[0] + dx * u0, f.a[1] + dy * u0, h.z0 + h.height);
       }
     } else {
       push(0, 0, f.z), push(r.L, 0, f.z), push(r.L, r.W, f.z), push(0, r.W, f.z);
@@ -119,15 +124,16 @@ void add_room(bimproj_site_map* map, const Room& r, const std::vector<int>& only
       std::swap_ranges(v.begin(), v.begin() + 3, v.begin() + 9);
       std::swap_ranges(v.begin() + 3, v.begin() + 6, v.begin() + 6);
     }
-    ASSERT_EQ(bimproj_site_map_add_surface(map, f.guid.c_str(), f.wall ? "IfcWall" : "IfcSlab", f.label, v.data(), v.size() / 3,
-                                           rings.data(), rings.size(), 1e-6, nullptr),
+    ASSERT_EQ(bimproj_site_map_add_surface(map, f.guid.c_str(), f.wall ? "IfcWall" : "IfcSlab", f.label, v.data(),
+                                           v.size() / 3, rings.data(), rings.size(), 1e-6, nullptr),
               BIMPROJ_OK)
         << bimproj_site_map_last_error(map);
   }
 }
 
 // Points on the room's surfaces (holes excluded), `density` per m^2, noise sigma, bim [m].
-std::vector<double> sample_room(const Room& r, double density, double sigma, uint32_t seed, const std::vector<int>& only = {}) {
+std::vector<double> sample_room(const Room& r, double density, double sigma, uint32_t seed,
+                                const std::vector<int>& only = {}) {
   std::mt19937 rng(seed);
   std::uniform_real_distribution<double> uni(0, 1);
   std::normal_distribution<double> noise(0, sigma);
@@ -424,9 +430,10 @@ TEST(PerceptionLocalizer, NoSiteMapFailsWithAReason) {
 TEST(PerceptionLocalizer, ConfigReachesLibcoreAndBadSettingsThrow) {
   Config c;
   std::string err;
-  ASSERT_TRUE(parse_config("map.voxel_size_m = 0.1\nplanes.min_inliers = 50\nalign.min_score = 4\nalign.auto = 0\n"
-                           "align.auto_retry_s = 2\nalign.min_wall_fill = 0.4\nmap.icp = 1\n",
-                           &c, &err))
+  ASSERT_TRUE(
+      parse_config("map.voxel_size_m = 0.1\nplanes.min_inliers = 50\nalign.min_score = 4\nalign.auto = 0\n"
+                   "align.auto_retry_s = 2\nalign.min_wall_fill = 0.4\nmap.icp = 1\n",
+                   &c, &err))
       << err;
   EXPECT_DOUBLE_EQ(c.map_voxel_size_m, 0.1);
   EXPECT_EQ(c.planes_min_inliers, 50);

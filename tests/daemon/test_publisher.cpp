@@ -37,7 +37,7 @@ TEST(Publisher, AlignmentCarriesTable1AndIdentityWithoutAHypothesis) {
   r.normal_max = 0.01;
   MapPlane p;
   p.hull = {0, 0, 0, 1, 0, 0, 1, 1, 0, 7};  // 3 whole vertices; the stray value is not a vertex
-  p.num_inliers = uint64_t(1) << 40;         // clamped to the wire's int32
+  p.num_inliers = uint64_t(1) << 40;        // clamped to the wire's int32
   r.planes.push_back(p);
   r.matches.push_back(PlaneMatch{});
   r.matches.back().semantic = true;
@@ -50,7 +50,8 @@ TEST(Publisher, AlignmentCarriesTable1AndIdentityWithoutAHypothesis) {
   const bimproj::alignment_t m = alignment_message(r, c, Config{});
   EXPECT_EQ(m.utime, 42);
   EXPECT_EQ(m.attempt, 3);
-  EXPECT_EQ(int(m.trigger), int(bimproj::alignment_t::TRIGGER_AUTO));  // int: the LCM constants have no definition to bind to
+  EXPECT_EQ(int(m.trigger),
+            int(bimproj::alignment_t::TRIGGER_AUTO));  // int: the LCM constants have no definition to bind to
   EXPECT_EQ(int(m.outcome), int(bimproj::alignment_t::OUTCOME_AMBIGUOUS));
   EXPECT_EQ(m.accepted, 0);
   EXPECT_EQ(m.reason.size(), 1000u);
@@ -135,7 +136,8 @@ TEST(Publisher, NavGoalAndAck) {
   cmd.nonce = 99;
   cmd.verb = std::string(80, 'v');
   cmd.goal_id = "g2";
-  const bimproj::command_ack_t a = ack_message(cmd, 11, bimproj::command_ack_t::RESULT_REFUSED, "busy", "NAVIGATING", 0);
+  const bimproj::command_ack_t a =
+      ack_message(cmd, 11, bimproj::command_ack_t::RESULT_REFUSED, "busy", "NAVIGATING", 0);
   EXPECT_EQ(a.nonce, 99);
   EXPECT_EQ(a.verb.size(), 64u);
   EXPECT_EQ(a.reason, "busy");

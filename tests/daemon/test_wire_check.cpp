@@ -42,7 +42,9 @@ bimproj::lidar_scan_t scan(int n) {
 }
 
 // Offset of lidar_scan_t.num_points in its encoding: hash, utime, seq, two strings.
-size_t num_points_offset(const bimproj::lidar_scan_t& s) { return 8 + 16 + 4 + s.frame.size() + 1 + 4 + s.sensor.size() + 1; }
+size_t num_points_offset(const bimproj::lidar_scan_t& s) {
+  return 8 + 16 + 4 + s.frame.size() + 1 + 4 + s.sensor.size() + 1;
+}
 
 const InputLimits kLimits;
 

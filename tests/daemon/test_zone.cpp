@@ -62,9 +62,14 @@ TEST(AlignHint, ParsesAndRefusesInOneLine) {
   ASSERT_TRUE(parse_align_hint({"near=Kitchen"}, &h, &why)) << why;
   EXPECT_FALSE(h.at_point);
   EXPECT_EQ(h.region, "Kitchen");
-  for (const std::vector<std::string>& bad :
-       {std::vector<std::string>{"near="}, {"near=1,x"}, {"near=1,2,3,4"}, {"radius=2"}, {"near=a", "radius=-1"},
-        {"near=a", "radius=nan"}, {"nearby=a"}, {"Kitchen"}}) {
+  for (const std::vector<std::string>& bad : {std::vector<std::string>{"near="},
+                                              {"near=1,x"},
+                                              {"near=1,2,3,4"},
+                                              {"radius=2"},
+                                              {"near=a", "radius=-1"},
+                                              {"near=a", "radius=nan"},
+                                              {"nearby=a"},
+                                              {"Kitchen"}}) {
     std::string w;
     AlignHint keep;
     keep.near = "untouched";
@@ -134,6 +139,7 @@ TEST(AlignZoneBuild, GrownHullIsConvexAndAtLeastTheMargin) {
   const std::vector<double> h0 = grown_convex_hull(sq, 0);
   EXPECT_EQ(h0.size(), 8u);  // the inner point is dropped
   const std::vector<double> h = grown_convex_hull(sq, 0.5);
-  for (const auto& [x, y] : {std::pair{-0.49, 0.5}, {2.49, 0.5}, {1.0, 1.49}, {-0.34, -0.34}}) EXPECT_TRUE(inside(h, x, y));
+  for (const auto& [x, y] : {std::pair{-0.49, 0.5}, {2.49, 0.5}, {1.0, 1.49}, {-0.34, -0.34}})
+    EXPECT_TRUE(inside(h, x, y));
   for (const auto& [x, y] : {std::pair{-0.6, 0.5}, {1.0, 1.6}, {-0.45, -0.45}}) EXPECT_FALSE(inside(h, x, y));
 }

@@ -73,7 +73,8 @@ struct In {
   Buf<uint32_t> indices(size_t n, size_t range) {
     Buf<uint32_t> b(n);
     for (size_t i = 0; i < n; ++i)
-      b.get()[i] = f.ConsumeBool() ? f.ConsumeIntegral<uint32_t>() : f.ConsumeIntegralInRange<uint32_t>(0, static_cast<uint32_t>(range));
+      b.get()[i] = f.ConsumeBool() ? f.ConsumeIntegral<uint32_t>()
+                                   : f.ConsumeIntegralInRange<uint32_t>(0, static_cast<uint32_t>(range));
     return b;
   }
   std::string text(size_t max) { return f.ConsumeRandomLengthString(max); }
@@ -87,7 +88,9 @@ struct In {
   }
   // A pointer that is NULL now and then: a NULL buffer with a non-zero count must be refused.
   template <class T>
-  T* maybe_null(Buf<T>& b) { return f.ConsumeIntegral<uint8_t>() < 8 ? nullptr : b.get(); }
+  T* maybe_null(Buf<T>& b) {
+    return f.ConsumeIntegral<uint8_t>() < 8 ? nullptr : b.get();
+  }
 };
 
 void transform_apply(In& in) {
@@ -133,8 +136,9 @@ void site_map(In& in) {
     auto v = in.doubles(3 * nv);
     auto r = in.indices(nr, nv);
     size_t idx = 0;
-    ck("site_map_add_surface", bimproj_site_map_add_surface(m, in.f.ConsumeBool() ? guid.c_str() : nullptr, cls.c_str(), label,
-                                                            in.maybe_null(v), nv, in.maybe_null(r), nr, in.num(), &idx));
+    ck("site_map_add_surface",
+       bimproj_site_map_add_surface(m, in.f.ConsumeBool() ? guid.c_str() : nullptr, cls.c_str(), label,
+                                    in.maybe_null(v), nv, in.maybe_null(r), nr, in.num(), &idx));
   }
   const size_t nv = in.count(32), nt = in.count(32), ne = in.count(4);
   auto v = in.doubles(3 * nv);
@@ -143,8 +147,9 @@ void site_map(In& in) {
   std::vector<std::string> guids(ne);
   std::vector<const char*> gp(ne);
   for (size_t i = 0; i < ne; ++i) guids[i] = in.text(16), gp[i] = guids[i].c_str();
-  ck("site_map_set_mesh", bimproj_site_map_set_mesh(m, in.maybe_null(v), nv, in.maybe_null(t), nt,
-                                                    in.f.ConsumeBool() ? te.get() : nullptr, ne ? gp.data() : nullptr, ne));
+  ck("site_map_set_mesh",
+     bimproj_site_map_set_mesh(m, in.maybe_null(v), nv, in.maybe_null(t), nt, in.f.ConsumeBool() ? te.get() : nullptr,
+                               ne ? gp.data() : nullptr, ne));
   // Output buffers with a caller capacity: exactly cap bytes, whatever cap is.
   const size_t cap = in.count(80);
   Buf<char> id(cap);
@@ -231,7 +236,8 @@ void plan_settings(In& in) {
   in.transform(T);
   ck("set_T_base_projector", bimproj_plan_settings_set_T_base_projector(ps, T));
   ck("set_fov", bimproj_plan_settings_set_fov(ps, in.num(), in.num()));
-  ck("set_intrinsics", bimproj_plan_settings_set_intrinsics(ps, in.num(), in.num(), in.num(), in.num(), in.num(), in.num()));
+  ck("set_intrinsics",
+     bimproj_plan_settings_set_intrinsics(ps, in.num(), in.num(), in.num(), in.num(), in.num(), in.num()));
   bimproj_plan_settings_free(ps);
 }
 
@@ -242,7 +248,8 @@ void alignment(In& in) {
   for (size_t z = 0; z < nz; ++z) {
     const size_t n = in.count(32);
     auto xy = in.doubles(2 * n);
-    ck("zone_add", bimproj_alignment_zone_add(al, in.f.ConsumeIntegralInRange<int>(-1, 3), in.num(), in.maybe_null(xy), n));
+    ck("zone_add",
+       bimproj_alignment_zone_add(al, in.f.ConsumeIntegralInRange<int>(-1, 3), in.num(), in.maybe_null(xy), n));
   }
   ck("zone_yaw", bimproj_alignment_zone_yaw(al, in.num(), in.num()));
   const double robot[3] = {in.num(), in.num(), in.num()};
@@ -280,7 +287,8 @@ void plane_set(In& in) {
   const size_t n = in.count(192);
   auto pts = in.floats(3 * n);
   auto dirs = in.floats(3 * n);
-  ck("plane_set_segment", bimproj_plane_set_segment(ps, in.maybe_null(pts), in.f.ConsumeBool() ? dirs.get() : nullptr, n));
+  ck("plane_set_segment",
+     bimproj_plane_set_segment(ps, in.maybe_null(pts), in.f.ConsumeBool() ? dirs.get() : nullptr, n));
   bimproj_plane_set_free(ps);
 }
 
@@ -321,19 +329,21 @@ void raycaster(In& in) {
   auto t = in.indices(3 * nt, nv);
   auto te = in.indices(nt, 4);
   bimproj_raycaster* rc = nullptr;
-  if (ck("raycaster_new", bimproj_raycaster_new(in.maybe_null(v), nv, in.maybe_null(t), nt, in.f.ConsumeBool() ? te.get() : nullptr,
-                                                &rc)) != BIMPROJ_OK)
+  if (ck("raycaster_new", bimproj_raycaster_new(in.maybe_null(v), nv, in.maybe_null(t), nt,
+                                                in.f.ConsumeBool() ? te.get() : nullptr, &rc)) != BIMPROJ_OK)
     return;
   const size_t n = in.count(16);
   auto from = in.doubles(3 * n);
   auto to = in.doubles(3 * n);
   Buf<uint8_t> blocked(n);
-  ck("segments_blocked", bimproj_raycaster_segments_blocked(rc, in.maybe_null(from), to.get(), n, in.num(), blocked.get()));
+  ck("segments_blocked",
+     bimproj_raycaster_segments_blocked(rc, in.maybe_null(from), to.get(), n, in.num(), blocked.get()));
   const double o[3] = {in.num(), in.num(), in.num()};
   auto dirs = in.doubles(3 * n);
   Buf<double> tt(n), nrm(3 * n);
   Buf<uint32_t> tri(n), el(n);
-  ck("raycaster_cast", bimproj_raycaster_cast(rc, o, in.maybe_null(dirs), n, in.num(), in.num(), tt.get(), tri.get(), el.get(), nrm.get()));
+  ck("raycaster_cast", bimproj_raycaster_cast(rc, o, in.maybe_null(dirs), n, in.num(), in.num(), tt.get(), tri.get(),
+                                              el.get(), nrm.get()));
   bimproj_raycaster_free(rc);
 }
 
@@ -367,8 +377,8 @@ void camera_check(In& in) {
     const size_t nv = in.count(16), nr = in.count(3);
     auto v = in.doubles(3 * nv);
     auto r = in.indices(nr, nv);
-    ck("add_outline", bimproj_camera_check_add_outline(cc, in.f.ConsumeIntegral<uint32_t>(), guid.c_str(), nrm, in.maybe_null(v), nv,
-                                                       in.maybe_null(r), nr));
+    ck("add_outline", bimproj_camera_check_add_outline(cc, in.f.ConsumeIntegral<uint32_t>(), guid.c_str(), nrm,
+                                                       in.maybe_null(v), nv, in.maybe_null(r), nr));
   }
   // The image: width, height and stride are the caller's; the buffer is stride * height bytes.
   const int iw = in.f.ConsumeIntegralInRange<int>(-1, 48), ih = in.f.ConsumeIntegralInRange<int>(-1, 48);
@@ -394,8 +404,8 @@ void meshes(In& in) {
   auto solid = in.indices(nt, ns);
   auto key = in.indices(ns, 8);
   bimproj_occluders* occ = nullptr;
-  if (ck("occluders_new", bimproj_occluders_new(in.maybe_null(v), nv, in.maybe_null(t), nt, in.maybe_null(solid), key.get(), ns, &occ)) ==
-      BIMPROJ_OK)
+  if (ck("occluders_new", bimproj_occluders_new(in.maybe_null(v), nv, in.maybe_null(t), nt, in.maybe_null(solid),
+                                                key.get(), ns, &occ)) == BIMPROJ_OK)
     bimproj_occluders_free(occ);
   // Face extraction over elements given by their vertex and triangle starts (ne + 1 each).
   const size_t ne = in.count(3);
@@ -403,8 +413,8 @@ void meshes(In& in) {
   auto ts = in.indices(ne + 1, nt);
   bimproj_faces* faces = nullptr;
   if (bimproj_faces_new(&faces) != BIMPROJ_OK) return;
-  if (ck("faces_extract", bimproj_faces_extract(faces, in.maybe_null(v), nv, in.maybe_null(t), nt, vs.get(), ts.get(), ne, in.num(),
-                                                in.num(), in.num(), in.num(), 1)) == BIMPROJ_OK) {
+  if (ck("faces_extract", bimproj_faces_extract(faces, in.maybe_null(v), nv, in.maybe_null(t), nt, vs.get(), ts.get(),
+                                                ne, in.num(), in.num(), in.num(), in.num(), 1)) == BIMPROJ_OK) {
     size_t nf = 0, nr = 0, np = 0;
     const uint32_t *fe = nullptr, *frs = nullptr, *rs = nullptr;
     const double *fd = nullptr, *pts = nullptr;
@@ -423,8 +433,8 @@ void scene(In& in) {
     auto v = in.doubles(3 * nv);
     auto t = in.indices(3 * nt, nv);
     size_t idx = 0;
-    ck("scene_add_element", bimproj_scene_add_element(sc, guid.c_str(), label.c_str(), in.f.ConsumeIntegral<uint32_t>(), in.maybe_null(v),
-                                                      nv, in.maybe_null(t), nt, &idx));
+    ck("scene_add_element", bimproj_scene_add_element(sc, guid.c_str(), label.c_str(), in.f.ConsumeIntegral<uint32_t>(),
+                                                      in.maybe_null(v), nv, in.maybe_null(t), nt, &idx));
   }
   // The stand area: triangles of 6 doubles each, read at exactly that size (a goal search over
   // fuzzed scenes is left out: one can take seconds, and the area's queries are tested in

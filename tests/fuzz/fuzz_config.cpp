@@ -17,10 +17,11 @@ namespace {
 bool same_safe_state(const bimprojd::Config& a, const bimprojd::Config& b) {
   return a.lcm_url == b.lcm_url && a.lcm_robot_id == b.lcm_robot_id && a.lcm_allow_network == b.lcm_allow_network &&
          a.display == b.display && a.display_device == b.display_device && a.display_connector == b.display_connector &&
-         a.display_mode == b.display_mode && a.display_width == b.display_width && a.display_height == b.display_height &&
-         a.gpio == b.gpio && a.gpio_chip == b.gpio_chip && a.gpio_power_line == b.gpio_power_line &&
-         a.gpio_blank_line == b.gpio_blank_line && a.gpio_interlock_line == b.gpio_interlock_line &&
-         a.gpio_power_active_low == b.gpio_power_active_low && a.gpio_blank_active_low == b.gpio_blank_active_low &&
+         a.display_mode == b.display_mode && a.display_width == b.display_width &&
+         a.display_height == b.display_height && a.gpio == b.gpio && a.gpio_chip == b.gpio_chip &&
+         a.gpio_power_line == b.gpio_power_line && a.gpio_blank_line == b.gpio_blank_line &&
+         a.gpio_interlock_line == b.gpio_interlock_line && a.gpio_power_active_low == b.gpio_power_active_low &&
+         a.gpio_blank_active_low == b.gpio_blank_active_low &&
          a.gpio_interlock_active_low == b.gpio_interlock_active_low;
 }
 

@@ -47,7 +47,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     case 2: {
       bimproj::site_map_t m{};
       bimproj_site_map* map = nullptr;
-      if (checked_decode(check_site_map, p, n, limits, &m, &why) && build_site_map(m, &map, &why)) bimproj_site_map_free(map);
+      if (checked_decode(check_site_map, p, n, limits, &m, &why) && build_site_map(m, &map, &why))
+        bimproj_site_map_free(map);
       break;
     }
     case 3: {

@@ -154,8 +154,9 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
         if (u > now) now = u;
       }
     } else {
-      std::vector<uint8_t> bytes = op == 0 ? std::vector<uint8_t>(rec, rec + len)
-                                 : op == 1 ? odometry_from(rec, len) : scan_from(rec, len);
+      std::vector<uint8_t> bytes = op == 0   ? std::vector<uint8_t>(rec, rec + len)
+                                   : op == 1 ? odometry_from(rec, len)
+                                             : scan_from(rec, len);
       check_peeks(bytes);
       const Input kind = op == 2 ? Input::kScan : Input::kOdometry;
       InputQueue::Item shed;

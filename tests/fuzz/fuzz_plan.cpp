@@ -58,7 +58,9 @@ LayoutRenderer& renderer() {
   return *r;
 }
 
-bool internal_error(const std::string& e) { return e.find(bimproj_status_str(BIMPROJ_E_INTERNAL)) != std::string::npos; }
+bool internal_error(const std::string& e) {
+  return e.find(bimproj_status_str(BIMPROJ_E_INTERNAL)) != std::string::npos;
+}
 
 std::vector<std::string> split_args(const uint8_t* p, size_t n) {
   std::vector<std::string> out;
@@ -92,12 +94,14 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   if (!checked_decode(check_plan, p, n, limits, plan.get(), &why)) return 0;
   if (!validate_plan(*plan, &why)) return 0;
 
-  // The work zone of an `align` attempt with this plan (daemon_commands.cpp cmd_align, daemon_jobs.cpp start_alignment).
+  // The work zone of an `align` attempt with this plan (daemon_commands.cpp cmd_align, daemon_jobs.cpp
+  // start_alignment).
   AlignHint hint;
   if (parse_align_hint(args, &hint, &why)) {
     const double T_map_base[16] = {1, 0, 0, 0.5, 0, 1, 0, 0.5, 0, 0, 1, 0, 0, 0, 0, 1};
     AlignZone zone;
-    if (build_align_zone(true, plan.get(), hint, config().align_hint_yaw_tolerance_rad, true, T_map_base, &zone, &why)) {
+    if (build_align_zone(true, plan.get(), hint, config().align_hint_yaw_tolerance_rad, true, T_map_base, &zone,
+                         &why)) {
       loc->set_zone(zone);
       // An empty local map: the attempt ends at the zone or at "no planes", never in libcore's guts.
       const AlignmentResult r = loc->align();

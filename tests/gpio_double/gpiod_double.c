@@ -34,10 +34,10 @@
 struct gpiod_line {
   struct gpiod_chip* chip;
   unsigned offset;
-  int requested;    // 0 none, 1 output, 2 events
+  int requested;  // 0 none, 1 output, 2 events
   int active_low;
-  int last_logical; // for the edge type of the next event
-  int level;        // the output's physical level as last written, -1 before the first
+  int last_logical;  // for the edge type of the next event
+  int level;         // the output's physical level as last written, -1 before the first
 };
 
 struct gpiod_chip {
@@ -60,14 +60,23 @@ static int path_of(const struct gpiod_chip* c, const char* leaf, char* out, size
 static int read_level(const struct gpiod_line* l) {
   char leaf[32], p[PATH_MAX], buf[8];
   snprintf(leaf, sizeof leaf, "line%u", l->offset);
-  if (path_of(l->chip, leaf, p, sizeof p) != 0) { errno = ENAMETOOLONG; return -1; }
+  if (path_of(l->chip, leaf, p, sizeof p) != 0) {
+    errno = ENAMETOOLONG;
+    return -1;
+  }
   const int fd = open(p, O_RDONLY | O_CLOEXEC);
   if (fd < 0) return -1;
   const ssize_t r = read(fd, buf, sizeof buf - 1);
   const int e = errno;
   close(fd);
-  if (r <= 0) { errno = r < 0 ? e : EIO; return -1; }
-  if (buf[0] != '0' && buf[0] != '1') { errno = EIO; return -1; }
+  if (r <= 0) {
+    errno = r < 0 ? e : EIO;
+    return -1;
+  }
+  if (buf[0] != '0' && buf[0] != '1') {
+    errno = EIO;
+    return -1;
+  }
   return buf[0] - '0';
 }
 
@@ -77,7 +86,10 @@ static int write_level(struct gpiod_line* l, int level) {
   if (l->level == level) return 0;
   char leaf[32], p[PATH_MAX], tmp[PATH_MAX + 8];
   snprintf(leaf, sizeof leaf, "line%u", l->offset);
-  if (path_of(l->chip, leaf, p, sizeof p) != 0) { errno = ENAMETOOLONG; return -1; }
+  if (path_of(l->chip, leaf, p, sizeof p) != 0) {
+    errno = ENAMETOOLONG;
+    return -1;
+  }
   snprintf(tmp, sizeof tmp, "%s.tmp", p);
   const int fd = open(tmp, O_WRONLY | O_CREAT | O_TRUNC | O_CLOEXEC, 0644);
   if (fd < 0) return -1;
@@ -101,10 +113,17 @@ static int write_level(struct gpiod_line* l, int level) {
 
 struct gpiod_chip* gpiod_chip_open_lookup(const char* descr) {
   const char* dir = getenv("BIMPROJ_GPIO_DOUBLE_DIR");
-  if (!descr || strcmp(descr, chip_name()) != 0 || !dir || !*dir) { errno = ENOENT; return NULL; }
+  if (!descr || strcmp(descr, chip_name()) != 0 || !dir || !*dir) {
+    errno = ENOENT;
+    return NULL;
+  }
   struct gpiod_chip* c = calloc(1, sizeof *c);
   if (!c) return NULL;
-  if ((size_t)snprintf(c->dir, sizeof c->dir, "%s", dir) >= sizeof c->dir) { free(c); errno = ENAMETOOLONG; return NULL; }
+  if ((size_t)snprintf(c->dir, sizeof c->dir, "%s", dir) >= sizeof c->dir) {
+    free(c);
+    errno = ENAMETOOLONG;
+    return NULL;
+  }
   c->edges_fd = -1;
   for (unsigned i = 0; i < MAX_LINES; ++i) {
     c->lines[i].chip = c;
@@ -121,13 +140,19 @@ void gpiod_chip_close(struct gpiod_chip* chip) {
 }
 
 struct gpiod_line* gpiod_chip_get_line(struct gpiod_chip* chip, unsigned int offset) {
-  if (!chip || offset >= MAX_LINES) { errno = EINVAL; return NULL; }
+  if (!chip || offset >= MAX_LINES) {
+    errno = EINVAL;
+    return NULL;
+  }
   return &chip->lines[offset];
 }
 
 int gpiod_line_request_output_flags(struct gpiod_line* line, const char* consumer, int flags, int default_val) {
   (void)consumer;
-  if (!line || line->requested) { errno = EBUSY; return -1; }
+  if (!line || line->requested) {
+    errno = EBUSY;
+    return -1;
+  }
   line->active_low = (flags & GPIOD_LINE_REQUEST_FLAG_ACTIVE_LOW) != 0;
   if (write_level(line, (default_val != 0) ^ line->active_low) != 0) return -1;
   line->requested = 1;
@@ -136,10 +161,16 @@ int gpiod_line_request_output_flags(struct gpiod_line* line, const char* consume
 
 int gpiod_line_request_both_edges_events_flags(struct gpiod_line* line, const char* consumer, int flags) {
   (void)consumer;
-  if (!line || line->requested) { errno = EBUSY; return -1; }
+  if (!line || line->requested) {
+    errno = EBUSY;
+    return -1;
+  }
   struct gpiod_chip* c = line->chip;
   char p[PATH_MAX];
-  if (path_of(c, "edges", p, sizeof p) != 0) { errno = ENAMETOOLONG; return -1; }
+  if (path_of(c, "edges", p, sizeof p) != 0) {
+    errno = ENAMETOOLONG;
+    return -1;
+  }
   if (mkfifo(p, 0600) != 0 && errno != EEXIST) return -1;
   // Read-write: open() does not wait for a writer, and the fd never reads EOF between writers.
   if (c->edges_fd < 0 && (c->edges_fd = open(p, O_RDWR | O_NONBLOCK | O_CLOEXEC)) < 0) return -1;
@@ -152,15 +183,24 @@ int gpiod_line_request_both_edges_events_flags(struct gpiod_line* line, const ch
 }
 
 int gpiod_line_event_get_fd(struct gpiod_line* line) {
-  if (!line || line->requested != 2) { errno = EPERM; return -1; }
+  if (!line || line->requested != 2) {
+    errno = EPERM;
+    return -1;
+  }
   return line->chip->edges_fd;
 }
 
 int gpiod_line_event_read(struct gpiod_line* line, struct gpiod_line_event* event) {
-  if (!line || line->requested != 2 || !event) { errno = EINVAL; return -1; }
+  if (!line || line->requested != 2 || !event) {
+    errno = EINVAL;
+    return -1;
+  }
   char b;
   const ssize_t r = read(line->chip->edges_fd, &b, 1);
-  if (r != 1) { if (r == 0) errno = EIO; return -1; }
+  if (r != 1) {
+    if (r == 0) errno = EIO;
+    return -1;
+  }
   const int v = read_level(line);
   if (v < 0) return -1;
   const int logical = v ^ line->active_low;
@@ -172,12 +212,18 @@ int gpiod_line_event_read(struct gpiod_line* line, struct gpiod_line_event* even
 }
 
 int gpiod_line_get_value(struct gpiod_line* line) {
-  if (!line || !line->requested) { errno = EPERM; return -1; }
+  if (!line || !line->requested) {
+    errno = EPERM;
+    return -1;
+  }
   const int v = read_level(line);
   return v < 0 ? -1 : v ^ line->active_low;
 }
 
 int gpiod_line_set_value(struct gpiod_line* line, int value) {
-  if (!line || line->requested != 1) { errno = EPERM; return -1; }
+  if (!line || line->requested != 1) {
+    errno = EPERM;
+    return -1;
+  }
   return write_level(line, (value != 0) ^ line->active_low);
 }

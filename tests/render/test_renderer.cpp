@@ -88,8 +88,8 @@ struct R {
   void outline(uint32_t item, Vec3 n, const std::vector<Vec3>& v, std::vector<uint32_t> rings = {}) {
     std::vector<double> flat;
     for (const Vec3& p : v) flat.insert(flat.end(), p.begin(), p.end());
-    ASSERT_EQ(bimproj_renderer_add_outline(r, item, n.data(), flat.data(), v.size(), rings.empty() ? nullptr : rings.data(),
-                                           rings.size()),
+    ASSERT_EQ(bimproj_renderer_add_outline(r, item, n.data(), flat.data(), v.size(),
+                                           rings.empty() ? nullptr : rings.data(), rings.size()),
               BIMPROJ_OK)
         << bimproj_renderer_last_error(r);
   }
@@ -228,9 +228,9 @@ void hidden_mark_test(const Cam& c) {
   r.mesh({{-3, 3, -1}, {3, 3, -1}, {3, 3, 4}, {-3, 3, 4}, {0.2, 2, -1}, {2.5, 2, -1}, {2.5, 2, 4}, {0.2, 2, 4}},
          {0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7});
   const Vec3 d = {1, 0, 0};
-  r.cross(0, {-0.8, 3, 1.4}, d, kWallN, 0.1);  // visible part of the back wall
-  r.cross(1, {0.9, 3, 1.4}, d, kWallN, 0.1);   // behind the panel
-  r.cross(2, {0.9, 2, 1.4}, d, kWallN, 0.1);   // on the panel, in front of mark 1
+  r.cross(0, {-0.8, 3, 1.4}, d, kWallN, 0.1);     // visible part of the back wall
+  r.cross(1, {0.9, 3, 1.4}, d, kWallN, 0.1);      // behind the panel
+  r.cross(2, {0.9, 2, 1.4}, d, kWallN, 0.1);      // on the panel, in front of mark 1
   r.cross(3, {-1.5, 3, 1.9}, d, {0, 1, 0}, 0.1);  // visible spot, but on the far side of the wall
   const auto T = look({0, 0, 1.4}, {0, 1, 0});
   const auto pts = cv_project(c, T, {{-0.8, 3, 1.4}, {0.9, 3, 1.4}, {0.9, 2, 1.4}, {-1.5, 3, 1.9}});
@@ -257,14 +257,26 @@ void hidden_mark_test(const Cam& c) {
 TEST(Renderer, MarkBehindACornerIsHidden) { hidden_mark_test(cam(960, 600, 600)); }
 
 // The occluder is distorted per vertex too: tessellated, so its silhouette bends with the marks.
-TEST(Renderer, MarkBehindACornerIsHiddenWithDistortion) { hidden_mark_test(cam(960, 600, 600, {-0.12, 0.03, 0.001, -0.001, 0})); }
+TEST(Renderer, MarkBehindACornerIsHiddenWithDistortion) {
+  hidden_mark_test(cam(960, 600, 600, {-0.12, 0.03, 0.001, -0.001, 0}));
+}
 
 TEST(Renderer, TwoWallsAndACeilingInOneFrame) {
   const Cam c = cam(1280, 800, 640, {-0.05, 0.01, 0, 0, 0});
   R r(c);
   // Room corner: walls y = 3 (normal -y), x = 3 (normal -x), ceiling z = 2.7 (normal -z).
-  r.mesh({{-1, 3, 0}, {3, 3, 0}, {3, 3, 2.7}, {-1, 3, 2.7}, {3, -1, 0}, {3, 3, 0}, {3, 3, 2.7}, {3, -1, 2.7},
-          {-1, -1, 2.7}, {3, -1, 2.7}, {3, 3, 2.7}, {-1, 3, 2.7}},
+  r.mesh({{-1, 3, 0},
+          {3, 3, 0},
+          {3, 3, 2.7},
+          {-1, 3, 2.7},
+          {3, -1, 0},
+          {3, 3, 0},
+          {3, 3, 2.7},
+          {3, -1, 2.7},
+          {-1, -1, 2.7},
+          {3, -1, 2.7},
+          {3, 3, 2.7},
+          {-1, 3, 2.7}},
          {0, 1, 2, 0, 2, 3, 4, 5, 6, 4, 6, 7, 8, 9, 10, 8, 10, 11});
   const std::vector<Vec3> normals = {{0, -1, 0}, {-1, 0, 0}, {0, 0, -1}};
   const std::vector<Vec3> centres = {{1.6, 3, 1.8}, {3, 1.6, 1.8}, {1.6, 1.6, 2.7}};
@@ -272,7 +284,8 @@ TEST(Renderer, TwoWallsAndACeilingInOneFrame) {
   for (uint32_t i = 0; i < 3; ++i) {
     const Vec3 u = us[i], v = cross(normals[i], u);
     std::vector<Vec3> sq;
-    for (auto [a, b] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) sq.push_back(add(centres[i], add(mul(u, 0.2 * a), mul(v, 0.2 * b))));
+    for (auto [a, b] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}})
+      sq.push_back(add(centres[i], add(mul(u, 0.2 * a), mul(v, 0.2 * b))));
     r.outline(i, normals[i], sq);
   }
   const auto T = look({0.4, 0.4, 1.2}, {1, 1, 0.55});
@@ -401,8 +414,8 @@ TEST(Renderer, SubPixelLinesAreWidenedToOnePixelUnlessAskedNotTo) {
     const auto img = r.frame(T);
     const auto ends = cv_project(c, T, {a, b});
     int rows = 0, lit_rows = 0;
-    for (int v = static_cast<int>(std::min(ends[0].y, ends[1].y)) + 3; v < static_cast<int>(std::max(ends[0].y, ends[1].y)) - 3;
-         ++v, ++rows) {
+    for (int v = static_cast<int>(std::min(ends[0].y, ends[1].y)) + 3;
+         v < static_cast<int>(std::max(ends[0].y, ends[1].y)) - 3; ++v, ++rows) {
       int in_row = 0;
       for (int uu = 0; uu < c.w; ++uu) in_row += img[static_cast<size_t>(v) * c.w + uu] > 0;
       lit_rows += in_row > 0;
@@ -543,7 +556,8 @@ TEST(Renderer, BadInput) {
   EXPECT_EQ(bimproj_renderer_add_mark(r, 0, BIMPROJ_MARK_CROSS, p, d, n, NAN, nullptr), BIMPROJ_E_NOT_FINITE);
   EXPECT_EQ(bimproj_renderer_add_mark(r, 0, BIMPROJ_MARK_CROSS, p, dn, n, 0.1, nullptr), BIMPROJ_E_GEOMETRY);
   EXPECT_EQ(bimproj_renderer_add_mark(r, 0, BIMPROJ_MARK_LABEL, p, d, n, 0.1, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
-  EXPECT_EQ(bimproj_renderer_add_mark(r, 0, BIMPROJ_MARK_CROSS, nullptr, d, n, 0.1, nullptr), BIMPROJ_E_INVALID_ARGUMENT);
+  EXPECT_EQ(bimproj_renderer_add_mark(r, 0, BIMPROJ_MARK_CROSS, nullptr, d, n, 0.1, nullptr),
+            BIMPROJ_E_INVALID_ARGUMENT);
   size_t items = 9, quads = 9;
   ASSERT_EQ(bimproj_renderer_stats(r, &items, &quads), BIMPROJ_OK);
   EXPECT_EQ(items, 0u) << "a rejected call added something";
@@ -570,7 +584,6 @@ TEST(Renderer, SeveralRenderersInOneThread) {
   EXPECT_GT(lit_in(ib, c2.w, c2.h, cv_project(c2, T, {{0, 2, 1.4}})[0], 10), 5.0);
 }
 
-
 // The daemon's path: a display it initialised itself, and its own context current on the
 // thread, which every renderer call must leave current.
 TEST(Renderer, OpensOnACallerDisplayAndRestoresTheCallerContext) {
@@ -588,11 +601,13 @@ TEST(Renderer, OpensOnACallerDisplayAndRestoresTheCallerContext) {
   const Cam c = cam(320, 240, 300, {0.05, 0, 0, 0, 0});
   bimproj_renderer* r = nullptr;
   ASSERT_EQ(bimproj_renderer_new(&r), BIMPROJ_OK);
-  ASSERT_EQ(bimproj_renderer_open_on_display(r, dpy, c.w, c.h, c.K, c.dist), BIMPROJ_OK) << bimproj_renderer_last_error(r);
+  ASSERT_EQ(bimproj_renderer_open_on_display(r, dpy, c.w, c.h, c.K, c.dist), BIMPROJ_OK)
+      << bimproj_renderer_last_error(r);
   EXPECT_EQ(eglGetCurrentContext(), mine);
   ASSERT_EQ(bimproj_renderer_set_line_width_mm(r, 20), BIMPROJ_OK);
   const Vec3 p = {0, 2, 1.4}, d = {1, 0, 0};
-  ASSERT_EQ(bimproj_renderer_add_mark(r, 0, BIMPROJ_MARK_CROSS, p.data(), d.data(), kWallN.data(), 0.3, nullptr), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_renderer_add_mark(r, 0, BIMPROJ_MARK_CROSS, p.data(), d.data(), kWallN.data(), 0.3, nullptr),
+            BIMPROJ_OK);
   const auto T = look({0, 0, 1.4}, {0, 1, 0});
   ASSERT_EQ(bimproj_renderer_render(r, T.data()), BIMPROJ_OK) << bimproj_renderer_last_error(r);
   EXPECT_EQ(eglGetCurrentContext(), mine);

@@ -49,8 +49,8 @@ void run(const std::string& name, const std::vector<float>& pts, const std::vect
     std::printf(" d=%a", p.offset);
     vec("u", p.axis_u);
     vec("v", p.axis_v);
-    std::printf(" area=%a inliers=%zu rms=%a orient=%d label=%d mask=%u support_cell=%a\n", p.area, p.num_inliers, p.rms,
-                p.orientation, p.label, p.opening_mask, p.support_cell);
+    std::printf(" area=%a inliers=%zu rms=%a orient=%d label=%d mask=%u support_cell=%a\n", p.area, p.num_inliers,
+                p.rms, p.orientation, p.label, p.opening_mask, p.support_cell);
     std::printf("  hull");
     for (const auto& h : p.hull) vec("", h);
     std::printf("\n");
@@ -58,11 +58,11 @@ void run(const std::string& name, const std::vector<float>& pts, const std::vect
     for (const auto& q : p.support) sh.v3(q);
     Fnv ih;
     ih.bytes(inliers[k].data(), inliers[k].size() * sizeof(uint32_t));
-    std::printf("  support=%zu hash=%016" PRIx64 " idx=%zu hash=%016" PRIx64 "\n", p.support.size(), sh.h, inliers[k].size(),
-                ih.h);
+    std::printf("  support=%zu hash=%016" PRIx64 " idx=%zu hash=%016" PRIx64 "\n", p.support.size(), sh.h,
+                inliers[k].size(), ih.h);
     for (const auto& o : p.openings)
-      std::printf("  opening type=%d uv_min=(%a %a) uv_max=(%a %a) w=%a h=%a sill=%a\n", o.type, o.uv_min.x(), o.uv_min.y(),
-                  o.uv_max.x(), o.uv_max.y(), o.width, o.height, o.sill);
+      std::printf("  opening type=%d uv_min=(%a %a) uv_max=(%a %a) w=%a h=%a sill=%a\n", o.type, o.uv_min.x(),
+                  o.uv_min.y(), o.uv_max.x(), o.uv_max.y(), o.width, o.height, o.sill);
   }
 }
 
@@ -82,17 +82,22 @@ void recessed_door(SiteMap* site, double r = 0.04) {
   const double x0 = 2.0, x1 = 2.9, h = 2.1, H = 2.6;
   synth::add_poly(site, "wall", BIMPROJ_LABEL_WALL, {{0, 0, 0}, {6, 0, 0}, {6, 0, H}, {0, 0, H}},
                   {{{x0, 0, 0}, {x1, 0, 0}, {x1, 0, h}, {x0, 0, h}}}, {0, 1, 0});
-  synth::add_poly(site, "leaf", BIMPROJ_LABEL_OTHER, {{x0, -r, 0}, {x1, -r, 0}, {x1, -r, h}, {x0, -r, h}}, {}, {0, 1, 0});
-  synth::add_poly(site, "jamb0", BIMPROJ_LABEL_OTHER, {{x0, -r, 0}, {x0, 0, 0}, {x0, 0, h}, {x0, -r, h}}, {}, {1, 0, 0});
-  synth::add_poly(site, "jamb1", BIMPROJ_LABEL_OTHER, {{x1, -r, 0}, {x1, 0, 0}, {x1, 0, h}, {x1, -r, h}}, {}, {-1, 0, 0});
-  synth::add_poly(site, "head", BIMPROJ_LABEL_OTHER, {{x0, -r, h}, {x1, -r, h}, {x1, 0, h}, {x0, 0, h}}, {}, {0, 0, -1});
+  synth::add_poly(site, "leaf", BIMPROJ_LABEL_OTHER, {{x0, -r, 0}, {x1, -r, 0}, {x1, -r, h}, {x0, -r, h}}, {},
+                  {0, 1, 0});
+  synth::add_poly(site, "jamb0", BIMPROJ_LABEL_OTHER, {{x0, -r, 0}, {x0, 0, 0}, {x0, 0, h}, {x0, -r, h}}, {},
+                  {1, 0, 0});
+  synth::add_poly(site, "jamb1", BIMPROJ_LABEL_OTHER, {{x1, -r, 0}, {x1, 0, 0}, {x1, 0, h}, {x1, -r, h}}, {},
+                  {-1, 0, 0});
+  synth::add_poly(site, "head", BIMPROJ_LABEL_OTHER, {{x0, -r, h}, {x1, -r, h}, {x1, 0, h}, {x0, 0, h}}, {},
+                  {0, 0, -1});
   synth::add_poly(site, "floor", BIMPROJ_LABEL_FLOOR, {{0, 0, 0}, {6, 0, 0}, {6, 5, 0}, {0, 5, 0}}, {}, {0, 0, 1});
   synth::add_poly(site, "ceil", BIMPROJ_LABEL_CEILING, {{0, 0, H}, {6, 0, H}, {6, 5, H}, {0, 5, H}}, {}, {0, 0, -1});
   synth::add_poly(site, "wall2", BIMPROJ_LABEL_WALL, {{0, 0, 0}, {0, 5, 0}, {0, 5, H}, {0, 0, H}}, {}, {1, 0, 0});
   // A table top and one side: a horizontal OTHER plane and a small vertical face.
   synth::add_poly(site, "table", BIMPROJ_LABEL_OTHER, {{3.5, 2, 0.75}, {5, 2, 0.75}, {5, 3, 0.75}, {3.5, 3, 0.75}}, {},
                   {0, 0, 1});
-  synth::add_poly(site, "tside", BIMPROJ_LABEL_OTHER, {{3.5, 2, 0}, {5, 2, 0}, {5, 2, 0.75}, {3.5, 2, 0.75}}, {}, {0, -1, 0});
+  synth::add_poly(site, "tside", BIMPROJ_LABEL_OTHER, {{3.5, 2, 0}, {5, 2, 0}, {5, 2, 0.75}, {3.5, 2, 0.75}}, {},
+                  {0, -1, 0});
 }
 
 }  // namespace

@@ -60,8 +60,8 @@ inline void add_room(bimproj::SiteMap* map, const RoomSpec& r) {
   for (int w = 0; w < 4; ++w) {
     const Eigen::Vector2d a = c2[w], b = c2[(w + 1) % 4];
     const Eigen::Vector2d d = (b - a).normalized();
-    std::vector<Eigen::Vector3d> outer = {to_bim(r, a.x(), a.y(), 0), to_bim(r, b.x(), b.y(), 0), to_bim(r, b.x(), b.y(), H),
-                                          to_bim(r, a.x(), a.y(), H)};
+    std::vector<Eigen::Vector3d> outer = {to_bim(r, a.x(), a.y(), 0), to_bim(r, b.x(), b.y(), 0),
+                                          to_bim(r, b.x(), b.y(), H), to_bim(r, a.x(), a.y(), H)};
     std::vector<std::vector<Eigen::Vector3d>> holes;
     for (const auto& [wi, h] : r.holes) {
       if (wi != w) continue;
@@ -87,7 +87,8 @@ inline bool inside_ring(const std::vector<Eigen::Vector2d>& ring, const Eigen::V
   bool in = false;
   for (size_t i = 0, j = ring.size() - 1; i < ring.size(); j = i++) {
     const auto &a = ring[i], &b = ring[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
+    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x())
+      in = !in;
   }
   return in;
 }
@@ -125,7 +126,8 @@ inline std::vector<float> sample(const bimproj::SiteMap& map, const Eigen::Isome
       bool hole = false;
       for (size_t r = 1; r < rings.size() && !hole; ++r) hole = inside_ring(rings[r], q);
       if (hole) continue;
-      const Eigen::Vector3d p = T_map_bim * (o + q.x() * u + q.y() * v + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
+      const Eigen::Vector3d p =
+          T_map_bim * (o + q.x() * u + q.y() * v + Eigen::Vector3d(noise(rng), noise(rng), noise(rng)));
       out.insert(out.end(), {float(p.x()), float(p.y()), float(p.z())});
     }
   }

@@ -29,8 +29,8 @@ std::vector<DetectedPlane> segment(const std::vector<float>& pts, std::vector<st
 }
 
 // Detected plane closest to a BIM surface (same facing), with its offset and angle errors.
-const DetectedPlane* closest(const std::vector<DetectedPlane>& planes, const Surface& s, const Eigen::Isometry3d& T_map_bim,
-                             double* dist, double* angle) {
+const DetectedPlane* closest(const std::vector<DetectedPlane>& planes, const Surface& s,
+                             const Eigen::Isometry3d& T_map_bim, double* dist, double* angle) {
   const Eigen::Vector3d n = T_map_bim.linear() * s.plane.normal;
   Eigen::Vector3d c = Eigen::Vector3d::Zero();
   for (size_t k = s.polygon.ring_begin(0); k < s.polygon.ring_end(0); ++k) c += s.polygon.vertices[k];
@@ -49,7 +49,8 @@ const DetectedPlane* closest(const std::vector<DetectedPlane>& planes, const Sur
   return best;
 }
 
-AlignmentResult align_room(const SiteMap& site, const SiteMap& scanned, const Eigen::Isometry3d& T_bim_map, uint32_t seed) {
+AlignmentResult align_room(const SiteMap& site, const SiteMap& scanned, const Eigen::Isometry3d& T_bim_map,
+                           uint32_t seed) {
   const auto pts = synth::sample(scanned, T_bim_map.inverse(), 150, 0.02, seed);
   const auto planes = segment(pts);
   AlignmentResult r;
@@ -250,7 +251,9 @@ ZoneRegion room_region(const synth::RoomSpec& r, double margin, bool any_floor =
   ZoneRegion z;
   z.floor_z = r.floor_z;
   z.any_floor = any_floor;
-  for (const auto& [x, y] : {std::pair{-margin, -margin}, {r.length + margin, -margin}, {r.length + margin, r.width + margin},
+  for (const auto& [x, y] : {std::pair{-margin, -margin},
+                             {r.length + margin, -margin},
+                             {r.length + margin, r.width + margin},
                              {-margin, r.width + margin}})
     z.polygon.push_back(synth::to_bim(r, x, y, 0).head<2>());
   return z;
@@ -266,8 +269,8 @@ void place_robot(const synth::RoomSpec& r, double x, double y, double yaw, const
   z->robot_yaw_map = yaw - std::atan2(R(1, 0), R(0, 0));
 }
 
-AlignmentResult align_in_zone(const SiteMap& site, const SiteMap& scanned, const Eigen::Isometry3d& T_bim_map, uint32_t seed,
-                              const AlignmentZone& zone, Error* err = nullptr) {
+AlignmentResult align_in_zone(const SiteMap& site, const SiteMap& scanned, const Eigen::Isometry3d& T_bim_map,
+                              uint32_t seed, const AlignmentZone& zone, Error* err = nullptr) {
   const auto pts = synth::sample(scanned, T_bim_map.inverse(), 150, 0.02, seed);
   const auto planes = segment(pts);
   AlignmentResult r;
@@ -380,7 +383,8 @@ TEST(AlignmentZone, HintResolvesASymmetricRoom) {
     ZoneRegion disc;
     disc.any_floor = true;
     const Eigen::Vector3d c = synth::to_bim(r, 2.0, 1.5, 0);
-    for (int k = 0; k < 16; ++k) disc.polygon.emplace_back(c.x() + 1.5 * std::cos(k * M_PI / 8), c.y() + 1.5 * std::sin(k * M_PI / 8));
+    for (int k = 0; k < 16; ++k)
+      disc.polygon.emplace_back(c.x() + 1.5 * std::cos(k * M_PI / 8), c.y() + 1.5 * std::sin(k * M_PI / 8));
     zone.hint.push_back(disc);
     place_robot(r, 2.0, 1.5, 0.0, T_bim_map, &zone);
     const AlignmentResult res = align_in_zone(site, site, T_bim_map, 9, zone);
@@ -420,7 +424,8 @@ DetectedPlane hand_plane(const Eigen::Isometry3d& T_map_bim, const Eigen::Vector
   p.normal = T_map_bim.linear() * n;
   p.centroid = T_map_bim * c;
   p.offset = p.normal.dot(p.centroid);
-  for (const auto& [a, b] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) p.hull.push_back(T_map_bim * (c + a * hu * u + b * hv * v));
+  for (const auto& [a, b] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}})
+    p.hull.push_back(T_map_bim * (c + a * hu * u + b * hv * v));
   p.area = 4 * hu * hv;
   p.orientation = std::abs(n.z()) > 0.9 ? kPlaneHorizontal : kPlaneVertical;
   p.label = label;
@@ -445,14 +450,17 @@ TEST(Alignment, TruePoseKeptByAreaWhenCopiesOutscoreItByS) {
   struct Face {
     Eigen::Vector3d c, n, u;
   };
-  const Face faces[4] = {{{4.6, 2.0, 0.4}, -X, Y}, {{5.4, 2.0, 0.4}, X, Y}, {{5.0, 1.6, 0.4}, -Y, X}, {{5.0, 2.4, 0.4}, Y, X}};
+  const Face faces[4] = {
+      {{4.6, 2.0, 0.4}, -X, Y}, {{5.4, 2.0, 0.4}, X, Y}, {{5.0, 1.6, 0.4}, -Y, X}, {{5.0, 2.4, 0.4}, Y, X}};
   const Eigen::Isometry3d decoy[2] = {synth::pose_xyz_yaw(40, 10, 0, 1.0), synth::pose_xyz_yaw(-30, 25, 0, -2.0)};
   for (int d = 0; d < 2; ++d)
     for (int k = 0; k < 4; ++k) {
       const Face& f = faces[k];
       std::vector<Eigen::Vector3d> q;
-      for (const auto& [a, b] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}}) q.push_back(decoy[d] * (f.c + a * 0.4 * f.u + b * 0.4 * Z));
-      synth::add_poly(&site, "decoy" + std::to_string(d) + "-" + std::to_string(k), BIMPROJ_LABEL_WALL, q, {}, decoy[d].linear() * f.n);
+      for (const auto& [a, b] : {std::pair{-1, -1}, {1, -1}, {1, 1}, {-1, 1}})
+        q.push_back(decoy[d] * (f.c + a * 0.4 * f.u + b * 0.4 * Z));
+      synth::add_poly(&site, "decoy" + std::to_string(d) + "-" + std::to_string(k), BIMPROJ_LABEL_WALL, q, {},
+                      decoy[d].linear() * f.n);
     }
   const Eigen::Isometry3d T_bim_map = synth::pose_xyz_yaw(3, -2, 0.1, 0.4);
   const Eigen::Isometry3d T_map_bim = T_bim_map.inverse();
@@ -529,7 +537,8 @@ TEST(LocalMap, DeskewsWithPerPointTimes) {
     const auto pts = wall_sweep(2.0, &t);
     ASSERT_FALSE(m.add_scan(0, pts.data(), t.size(), deskew ? t.data() : nullptr));
     double xmin = 1e9, xmax = -1e9;
-    for (size_t i = 0; i < m.size(); ++i) xmin = std::min<double>(xmin, m.points()[3 * i]), xmax = std::max<double>(xmax, m.points()[3 * i]);
+    for (size_t i = 0; i < m.size(); ++i)
+      xmin = std::min<double>(xmin, m.points()[3 * i]), xmax = std::max<double>(xmax, m.points()[3 * i]);
     if (deskew) {
       EXPECT_NEAR(xmin, 5.0, 0.012);
       EXPECT_NEAR(xmax, 5.0, 0.012);

@@ -16,7 +16,8 @@ namespace {
 
 void add_all(pl::Scene* scene, const std::vector<MeshData>& meshes) {
   for (const auto& m : meshes) {
-    const auto e = scene->add_element(m.guid, m.label, m.role, m.v.data(), m.v.size() / 3, m.t.data(), m.t.size() / 3, nullptr);
+    const auto e =
+        scene->add_element(m.guid, m.label, m.role, m.v.data(), m.v.size() / 3, m.t.data(), m.t.size() / 3, nullptr);
     ASSERT_FALSE(e) << e.message;
   }
 }
@@ -66,8 +67,9 @@ void check_lab(const Eigen::Vector3d& s) {
     EXPECT_NEAR((b.normal_bim - Eigen::Vector3d::UnitY()).norm(), 0.0, 1e-9);
     EXPECT_NEAR(b.offset_bim, s.y(), 1e-6);
     const double x0 = std::string(g) == "socket-1" ? 1.0 : 1.5;
-    expect_outline(b, {s + Eigen::Vector3d(x0, 0, 0.30), s + Eigen::Vector3d(x0 + 0.08, 0, 0.30),
-                       s + Eigen::Vector3d(x0 + 0.08, 0, 0.38), s + Eigen::Vector3d(x0, 0, 0.38)},
+    expect_outline(b,
+                   {s + Eigen::Vector3d(x0, 0, 0.30), s + Eigen::Vector3d(x0 + 0.08, 0, 0.30),
+                    s + Eigen::Vector3d(x0 + 0.08, 0, 0.38), s + Eigen::Vector3d(x0, 0, 0.38)},
                    1e-3);
     EXPECT_NEAR(b.overlap_area, 0.08 * 0.08, 1e-8);
     EXPECT_NEAR((b.marks.centre - (s + Eigen::Vector3d(x0 + 0.04, 0, 0.34))).norm(), 0.0, 1e-6);
@@ -81,8 +83,9 @@ void check_lab(const Eigen::Vector3d& s) {
   ASSERT_EQ(g.bases.size(), 1u);
   EXPECT_EQ(scene.element(g.bases[0].element).guid, "wall-W");
   EXPECT_NEAR((g.bases[0].normal_bim - Eigen::Vector3d::UnitX()).norm(), 0.0, 1e-9);
-  expect_outline(g.bases[0], {s + Eigen::Vector3d(0, 1.0, 2.2), s + Eigen::Vector3d(0, 1.6, 2.2),
-                              s + Eigen::Vector3d(0, 1.6, 2.4), s + Eigen::Vector3d(0, 1.0, 2.4)},
+  expect_outline(g.bases[0],
+                 {s + Eigen::Vector3d(0, 1.0, 2.2), s + Eigen::Vector3d(0, 1.6, 2.2), s + Eigen::Vector3d(0, 1.6, 2.4),
+                  s + Eigen::Vector3d(0, 1.0, 2.4)},
                  1e-3);
   // The contact face is the wall's room side: 3 x 2.7 m.
   EXPECT_NEAR(g.bases[0].face.area, 3.0 * 2.7, 1e-6);
@@ -181,7 +184,8 @@ TEST(PlanningBases, InwardWoundSolidStillFacesOut) {
 TEST(PlanningBases, OpenSheetFacesTheObject) {
   pl::Scene scene;
   // A single quad (no volume), wound so that its normal points away from the object.
-  MeshData sheet{"sheet", "IfcCovering", planning_test::kCand, {0, 0, 0, 0, 0, 2, 4, 0, 2, 4, 0, 0}, {0, 1, 2, 0, 2, 3}};
+  MeshData sheet{
+      "sheet", "IfcCovering", planning_test::kCand, {0, 0, 0, 0, 0, 2, 4, 0, 2, 4, 0, 0}, {0, 1, 2, 0, 2, 3}};
   add_all(&scene, {sheet, box("socket", "IfcOutlet", planning_test::kProj, {1.0, 0.0, 0.3}, {1.08, 0.05, 0.38})});
   std::vector<pl::ObjectBases> objs;
   ASSERT_FALSE(pl::find_bases(scene, pl::ContactSettings{}, &objs));
@@ -206,7 +210,8 @@ TEST(PlanningBases, LShapedObjectOutlineIsTheUnion) {
   ASSERT_FALSE(pl::find_bases(scene, pl::ContactSettings{}, &objs));
   ASSERT_EQ(objs[0].bases.size(), 1u);
   const auto& base = objs[0].bases[0];
-  expect_outline(base, {{1.0, 0, 0.3}, {1.3, 0, 0.3}, {1.3, 0, 0.4}, {1.1, 0, 0.4}, {1.1, 0, 0.7}, {1.0, 0, 0.7}}, 1e-3);
+  expect_outline(base, {{1.0, 0, 0.3}, {1.3, 0, 0.3}, {1.3, 0, 0.4}, {1.1, 0, 0.4}, {1.1, 0, 0.7}, {1.0, 0, 0.7}},
+                 1e-3);
   EXPECT_NEAR(base.outline.area(), 0.3 * 0.1 + 0.1 * 0.3, 1e-8);
 }
 
@@ -237,8 +242,8 @@ TEST(PlanningBases, FrameObjectOutlineKeepsItsHole) {
   meshes.resize(6);
   // A 0.4 x 0.4 m frame of 0.1 m bars on the south wall: outline = outer square minus hole.
   MeshData frame{"frame", "IfcBuildingElementProxy", planning_test::kProj, {}, {}};
-  const std::array<std::array<double, 4>, 4> bars = {{{1.0, 1.4, 1.0, 1.1}, {1.0, 1.4, 1.3, 1.4},
-                                                      {1.0, 1.1, 1.0, 1.4}, {1.3, 1.4, 1.0, 1.4}}};
+  const std::array<std::array<double, 4>, 4> bars = {
+      {{1.0, 1.4, 1.0, 1.1}, {1.0, 1.4, 1.3, 1.4}, {1.0, 1.1, 1.0, 1.4}, {1.3, 1.4, 1.0, 1.4}}};
   for (const auto& b : bars) {
     const MeshData m = box("bar", "", 0, {b[0], 0.0, b[2]}, {b[1], 0.02, b[3]});
     const uint32_t off = uint32_t(frame.v.size() / 3);

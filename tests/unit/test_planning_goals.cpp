@@ -25,7 +25,8 @@ struct Lab {
 
   explicit Lab(std::vector<MeshData> meshes) {
     for (const auto& m : meshes) {
-      const auto e = scene.add_element(m.guid, m.label, m.role, m.v.data(), m.v.size() / 3, m.t.data(), m.t.size() / 3, nullptr);
+      const auto e =
+          scene.add_element(m.guid, m.label, m.role, m.v.data(), m.v.size() / 3, m.t.data(), m.t.size() / 3, nullptr);
       EXPECT_FALSE(e) << e.message;
     }
     EXPECT_FALSE(pl::find_bases(scene, pl::ContactSettings{}, &objects));
@@ -50,7 +51,8 @@ void verify_goal(const Lab& lab, const pl::Goal& g, const Eigen::Vector3d& shift
   for (uint32_t k : g.objects)
     for (const auto& b : lab.objects[k].bases)
       for (size_t i = 0; i < b.outline_bim.size(); i += 3) {
-        const Eigen::Vector3d p = T_proj_bim * Eigen::Vector3d(b.outline_bim[i], b.outline_bim[i + 1], b.outline_bim[i + 2]);
+        const Eigen::Vector3d p =
+            T_proj_bim * Eigen::Vector3d(b.outline_bim[i], b.outline_bim[i + 1], b.outline_bim[i + 2]);
         ASSERT_GT(p.z(), 0.0);
         EXPECT_LE(p.x() / p.z(), lab.settings.tan_x_max + 1e-9);
         EXPECT_GE(p.x() / p.z(), lab.settings.tan_x_min - 1e-9);
@@ -121,7 +123,8 @@ TEST(PlanningGoals, ColumnBlocksLineOfSight) {
   // A column in front of the grille, standing free in the room: samples looking past it at
   // the grille are occluded, and the chosen goal is not one of them.
   auto meshes = planning_test::lab_room();
-  meshes.push_back(box("column", "IfcColumn", planning_test::kCand | planning_test::kObst, {0.6, 1.0, 0.0}, {0.9, 1.6, 2.7}));
+  meshes.push_back(
+      box("column", "IfcColumn", planning_test::kCand | planning_test::kObst, {0.6, 1.0, 0.0}, {0.9, 1.6, 2.7}));
   Lab lab(meshes);
   const auto p = lab.plan();
   size_t occluded = 0;
@@ -256,14 +259,16 @@ TEST(PlanningGoals, CeilingLightNeedsTheBodyPitch) {
   EXPECT_GE(g.pitch, -20 * pl::kDeg - 1e-12);
   // Independently: the light's outline is in the image at Trans · Rz(yaw) · Ry(pitch) · mount.
   Eigen::Isometry3d T_bim_base = Eigen::Isometry3d::Identity();
-  T_bim_base.linear() = (Eigen::AngleAxisd(g.yaw, Eigen::Vector3d::UnitZ()) *
-                         Eigen::AngleAxisd(g.pitch, Eigen::Vector3d::UnitY())).toRotationMatrix();
+  T_bim_base.linear() =
+      (Eigen::AngleAxisd(g.yaw, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(g.pitch, Eigen::Vector3d::UnitY()))
+          .toRotationMatrix();
   T_bim_base.translation() = Eigen::Vector3d(g.x, g.y, 0.0);
   const Eigen::Isometry3d T_proj_bim = (T_bim_base * tilt.settings.T_base_projector).inverse();
   size_t n = 0;
   for (const auto& b : tilt.objects[0].bases)
     for (size_t i = 0; i < b.outline_bim.size(); i += 3, ++n) {
-      const Eigen::Vector3d q = T_proj_bim * Eigen::Vector3d(b.outline_bim[i], b.outline_bim[i + 1], b.outline_bim[i + 2]);
+      const Eigen::Vector3d q =
+          T_proj_bim * Eigen::Vector3d(b.outline_bim[i], b.outline_bim[i + 1], b.outline_bim[i + 2]);
       ASSERT_GT(q.z(), 0.0);
       EXPECT_LE(std::abs(q.x() / q.z()), tilt.settings.tan_x_max + 1e-9);
       EXPECT_LE(std::abs(q.y() / q.z()), tilt.settings.tan_y_max + 1e-9);

@@ -4,8 +4,8 @@
 
 #include "planning/planar.hpp"
 
-using bimproj::planning::Region2;
 using bimproj::planning::intersection_area;
+using bimproj::planning::Region2;
 using bimproj::planning::union_polygons;
 using bimproj::planning::union_triangles;
 using V = Eigen::Vector2d;

@@ -38,8 +38,8 @@ TriangleBvh sim_bvh(const std::vector<MeshData>& meshes, uint32_t role_mask) {
 
 void add_all(pl::Scene* scene, const std::vector<MeshData>& meshes) {
   for (const auto& m : meshes) {
-    const auto e = scene->add_element(m.guid, m.label, m.role, m.v.data(), m.v.size() / 3, m.t.data(), m.t.size() / 3,
-                                      nullptr);
+    const auto e =
+        scene->add_element(m.guid, m.label, m.role, m.v.data(), m.v.size() / 3, m.t.data(), m.t.size() / 3, nullptr);
     ASSERT_FALSE(e) << e.message;
   }
 }
@@ -51,8 +51,8 @@ void add_all(pl::Scene* scene, const std::vector<MeshData>& meshes) {
 // while the light's exact test (det == 0 only) stops it: the line of sight saw through a surface
 // that shadows the light. Both now cast on the one BVH.
 TEST(PlanningRays, GrazingRayIsBlockedAsTheLightSeesIt) {
-  const std::vector<MeshData> meshes = {{"floor", "IfcSlab", planning_test::kCand | planning_test::kObst,
-                                         {0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 1, 2}}};
+  const std::vector<MeshData> meshes = {
+      {"floor", "IfcSlab", planning_test::kCand | planning_test::kObst, {0, 0, 0, 1, 0, 0, 0, 1, 0}, {0, 1, 2}}};
   pl::Scene scene;
   add_all(&scene, meshes);
   const Vector3d a(-0.5, 0.25, 1e-15), b(1.5, 0.25, -1e-15);  // bim frame
@@ -88,8 +88,8 @@ TEST(PlanningRays, GrazingRayIsBlockedAsTheLightSeesIt) {
 TEST(PlanningRays, LineOfSightAgreesWithTheSimsBvh) {
   const std::array<double, 3> shift = {0.5, -0.25, 0.0};
   std::vector<MeshData> meshes = planning_test::lab_room(shift);
-  meshes.push_back(planning_test::box("column", "IfcColumn", planning_test::kObst, {1.8, 1.3, 0.0}, {2.2, 1.7, 2.7},
-                                      shift));
+  meshes.push_back(
+      planning_test::box("column", "IfcColumn", planning_test::kObst, {1.8, 1.3, 0.0}, {2.2, 1.7, 2.7}, shift));
   pl::Scene scene;
   add_all(&scene, meshes);
   const Vector3d s(shift[0], shift[1], shift[2]);
@@ -127,9 +127,7 @@ TEST(PlanningRays, LineOfSightAgreesWithTheSimsBvh) {
       ASSERT_TRUE(scene.raycast(al, (bl - al) / ll, ll, mask, &t, nullptr)) << "mask " << mask << " ray " << i;
       // Where a grazing ray meets the surface is ill-conditioned (a rounding of 1e-16 m across
       // the surface moves it by 1e-16 / angle along the ray): compare t on the others.
-      if (i % 3 != 0) {
-        EXPECT_NEAR(t, h.t, 1e-9) << "mask " << mask << " ray " << i;
-      }
+      if (i % 3 != 0) { EXPECT_NEAR(t, h.t, 1e-9) << "mask " << mask << " ray " << i; }
     }
     EXPECT_GT(blocked, 300) << "mask " << mask;  // the test must exercise hits, not only misses
   }

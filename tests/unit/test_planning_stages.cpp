@@ -25,7 +25,8 @@ struct Room {
 
   explicit Room(std::vector<planning_test::MeshData> meshes) {
     for (const auto& m : meshes) {
-      const auto e = scene.add_element(m.guid, m.label, m.role, m.v.data(), m.v.size() / 3, m.t.data(), m.t.size() / 3, nullptr);
+      const auto e =
+          scene.add_element(m.guid, m.label, m.role, m.v.data(), m.v.size() / 3, m.t.data(), m.t.size() / 3, nullptr);
       EXPECT_FALSE(e) << e.message;
     }
     EXPECT_FALSE(pl::find_bases(scene, pl::ContactSettings{}, &objects));
@@ -107,9 +108,7 @@ TEST(PlanningStages, StandsAroundTheTargets) {
     const Eigen::Vector2d c = (st.samples[i] - got.min()) / 0.25 - Eigen::Vector2d(0.5, 0.5);
     EXPECT_NEAR(c.x(), std::round(c.x()), 1e-6);
     EXPECT_NEAR(c.y(), std::round(c.y()), 1e-6);
-    if (i) {
-      EXPECT_TRUE(st.samples[i].y() > st.samples[i - 1].y() || st.samples[i].x() > st.samples[i - 1].x());
-    }
+    if (i) { EXPECT_TRUE(st.samples[i].y() > st.samples[i - 1].y() || st.samples[i].x() > st.samples[i - 1].x()); }
   }
   // Too fine a grid for max_samples: OUT_OF_RANGE, nothing written.
   pl::Stands none;

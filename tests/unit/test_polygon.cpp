@@ -58,12 +58,13 @@ TEST(Polygon, RejectsDegenerateAndNonPlanar) {
 TEST(Polygon, DistanceInsideOutsideAndInHole) {
   Polygon3 p = square(4.0);
   // hole [1,3]^2
-  for (auto v : {Eigen::Vector3d(1, 1, 0), Eigen::Vector3d(1, 3, 0), Eigen::Vector3d(3, 3, 0), Eigen::Vector3d(3, 1, 0)})
+  for (auto v :
+       {Eigen::Vector3d(1, 1, 0), Eigen::Vector3d(1, 3, 0), Eigen::Vector3d(3, 3, 0), Eigen::Vector3d(3, 1, 0)})
     p.vertices.push_back(v);
   p.ring_start = {0, 4};
   Plane pl;
   ASSERT_FALSE(bimproj::fit_polygon_plane(p, 1e-6, &pl, nullptr));
-  EXPECT_NEAR(bimproj::distance_to_polygon(p, pl, {0.5, 0.5, 2.0}), 2.0, 1e-12);   // above solid part
-  EXPECT_NEAR(bimproj::distance_to_polygon(p, pl, {2.0, 2.0, 0.0}), 1.0, 1e-12);   // centre of hole
-  EXPECT_NEAR(bimproj::distance_to_polygon(p, pl, {7.0, 0.0, 4.0}), 5.0, 1e-12);   // outside corner
+  EXPECT_NEAR(bimproj::distance_to_polygon(p, pl, {0.5, 0.5, 2.0}), 2.0, 1e-12);  // above solid part
+  EXPECT_NEAR(bimproj::distance_to_polygon(p, pl, {2.0, 2.0, 0.0}), 1.0, 1e-12);  // centre of hole
+  EXPECT_NEAR(bimproj::distance_to_polygon(p, pl, {7.0, 0.0, 4.0}), 5.0, 1e-12);  // outside corner
 }

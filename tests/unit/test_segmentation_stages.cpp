@@ -61,8 +61,8 @@ TEST(SegmentationVoxelGrid, GroupsPointsPerCellAboutTheFirstFinitePoint) {
   const float nan = std::numeric_limits<float>::quiet_NaN();
   // Origin (first finite point) at (10, 10, 10); voxel 0.1: points 0 and 3 share a voxel, 2 is
   // the next voxel in x, 4 is far away; 1 is skipped.
-  std::vector<float> pts = {10.0f, 10.0f, 10.0f, nan,   0.0f,   0.0f,   10.15f, 10.0f, 10.0f,
-                            10.05f, 10.05f, 10.05f, 11.0f, 11.0f, 11.0f};
+  std::vector<float> pts = {10.0f, 10.0f,  10.0f,  nan,    0.0f,  0.0f,  10.15f, 10.0f,
+                            10.0f, 10.05f, 10.05f, 10.05f, 11.0f, 11.0f, 11.0f};
   VoxelGrid g;
   ASSERT_FALSE(build_voxel_grid(pts.data(), 5, 0.1, &g));
   EXPECT_EQ(g.origin, Eigen::Vector3d(10, 10, 10));
@@ -138,7 +138,8 @@ TEST(SegmentationRegionGrowing, TwoPerpendicularPlanesAreTwoRegionsNotMerged) {
   for (size_t k = 0; k < 2; ++k) {
     size_t on_floor = 0, total = 0;
     for (uint32_t c : r.cells[k])
-      for (uint32_t j = g.cells[c].begin; j < g.cells[c].begin + g.cells[c].count; ++j, ++total) on_floor += g.order[j] < n_floor;
+      for (uint32_t j = g.cells[c].begin; j < g.cells[c].begin + g.cells[c].count; ++j, ++total)
+        on_floor += g.order[j] < n_floor;
     ASSERT_GT(total, 1000u);
     if (on_floor > 0.99 * total) {
       ++floors;
@@ -198,7 +199,8 @@ TEST(SegmentationPlaneFit, RansacIgnoresVoxelsOffThePlane) {
 
 TEST(SegmentationInlierAssignment, EachPointGoesToTheNearestPlaneOfItsNeighbourhood) {
   // Voxels of 0.2 m: {0, 1, 2} at the origin, {3} two voxels up, {4} beside the first.
-  std::vector<float> pts = {0.0f, 0.0f, 0.0f, 0.02f, 0.0f, 0.01f, 0.03f, 0.0f, 0.08f, 0.04f, 0.0f, 0.5f, 0.25f, 0.0f, 0.0f};
+  std::vector<float> pts = {0.0f,  0.0f,  0.0f, 0.02f, 0.0f,  0.01f, 0.03f, 0.0f,
+                            0.08f, 0.04f, 0.0f, 0.5f,  0.25f, 0.0f,  0.0f};
   VoxelGrid g;
   ASSERT_FALSE(build_voxel_grid(pts.data(), 5, 0.2, &g));
   ASSERT_EQ(g.cells.size(), 3u);
@@ -246,7 +248,7 @@ TEST(SegmentationPlaneDescription, WallPatchFacesTheCloudAndHasItsArea) {
   const DetectedPlane dp = plane_of(pts, 0, static_cast<uint32_t>(pts.size() / 3), s);
   EXPECT_EQ(dp.orientation, kPlaneVertical);
   EXPECT_GT(dp.normal.y(), 0.999);  // towards the centre given, at y = 2
-  EXPECT_NEAR(dp.area, 2.0, 0.1);  // the hull of the points, a half step inside the patch
+  EXPECT_NEAR(dp.area, 2.0, 0.1);   // the hull of the points, a half step inside the patch
   EXPECT_NEAR(dp.offset, 0.0, 1e-6);
   EXPECT_EQ(dp.num_inliers, pts.size() / 3);
   EXPECT_NEAR(dp.axis_v.z(), 1.0, 1e-9);
@@ -278,8 +280,8 @@ TEST(SegmentationSliverFilter, DropsATiltedStripTwoPlanesExplainAndKeepsARealSma
   const uint32_t face_end = static_cast<uint32_t>(pts.size() / 3);
   s.min_area = 0.1;
   PlaneSet in;
-  const std::pair<uint32_t, uint32_t> spans[4] = {{0, wall_end}, {wall_end, floor_end}, {floor_end, sliver_end},
-                                                  {sliver_end, face_end}};
+  const std::pair<uint32_t, uint32_t> spans[4] = {
+      {0, wall_end}, {wall_end, floor_end}, {floor_end, sliver_end}, {sliver_end, face_end}};
   for (const auto& [a, b] : spans) {
     std::vector<uint32_t> idx;
     in.planes.push_back(plane_of(pts, a, b, s, &idx));
@@ -307,9 +309,9 @@ TEST(SegmentationSurfaceLabels, LowestUpFacingIsFloorHighestDownFacingIsCeiling)
     p.centroid = Eigen::Vector3d(0, 0, z);
     return p;
   };
-  std::vector<DetectedPlane> p = {plane(kPlaneHorizontal, 1, 0.75),  plane(kPlaneHorizontal, 1, 0.02),
-                                  plane(kPlaneHorizontal, 1, 0.2),   plane(kPlaneHorizontal, -1, 2.8),
-                                  plane(kPlaneHorizontal, -1, 2.0),  plane(kPlaneVertical, 0, 1.4),
+  std::vector<DetectedPlane> p = {plane(kPlaneHorizontal, 1, 0.75), plane(kPlaneHorizontal, 1, 0.02),
+                                  plane(kPlaneHorizontal, 1, 0.2),  plane(kPlaneHorizontal, -1, 2.8),
+                                  plane(kPlaneHorizontal, -1, 2.0), plane(kPlaneVertical, 0, 1.4),
                                   plane(kPlaneOther, 0.5, 1.0)};
   p[6].normal = Eigen::Vector3d(0, 0.8, 0.6);
   EXPECT_DOUBLE_EQ(label_surfaces(&p, 0.3), 0.02);

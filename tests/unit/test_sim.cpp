@@ -48,13 +48,13 @@ struct TestMesh {
 // A closed room 6 x 4 x 3 m (inside faces of a thin-walled box) plus a pillar box.
 TestMesh room() {
   TestMesh m;
-  m.box({0, 0, -0.2}, {6, 4, 0}, 0);      // floor slab
-  m.box({0, 0, 3}, {6, 4, 3.2}, 1);       // ceiling slab
-  m.box({-0.2, 0, 0}, {0, 4, 3}, 2);      // wall x = 0
-  m.box({6, 0, 0}, {6.2, 4, 3}, 3);       // wall x = 6
-  m.box({0, -0.2, 0}, {6, 0, 3}, 4);      // wall y = 0
-  m.box({0, 4, 0}, {6, 4.2, 3}, 5);       // wall y = 4
-  m.box({4, 1, 0}, {4.5, 1.5, 3}, 6);     // pillar
+  m.box({0, 0, -0.2}, {6, 4, 0}, 0);   // floor slab
+  m.box({0, 0, 3}, {6, 4, 3.2}, 1);    // ceiling slab
+  m.box({-0.2, 0, 0}, {0, 4, 3}, 2);   // wall x = 0
+  m.box({6, 0, 0}, {6.2, 4, 3}, 3);    // wall x = 6
+  m.box({0, -0.2, 0}, {6, 0, 3}, 4);   // wall y = 0
+  m.box({0, 4, 0}, {6, 4.2, 3}, 5);    // wall y = 4
+  m.box({4, 1, 0}, {4.5, 1.5, 3}, 6);  // pillar
   return m;
 }
 
@@ -368,14 +368,16 @@ TEST(SimLight, OccludedPointsStayDark) {
   LightSettings st;
   st.ambient = 0.0;
   st.supersample = 1;
-  ASSERT_FALSE(render_light(bvh, projector_facing_wall(), proj, img.data(), T_pc, cam, st, {out.data(), nullptr, el.data(), nullptr}));
+  ASSERT_FALSE(render_light(bvh, projector_facing_wall(), proj, img.data(), T_pc, cam, st,
+                            {out.data(), nullptr, el.data(), nullptr}));
   int dark_wall = 0, lit_wall = 0;
   for (size_t i = 0; i < out.size(); ++i)
     if (el[i] == 3) (out[i] < 0.01 ? dark_wall : lit_wall)++;
   EXPECT_GT(dark_wall, 10);  // the shadow of the plate
   EXPECT_GT(lit_wall, 5000);
   st.shadows = false;
-  ASSERT_FALSE(render_light(bvh, projector_facing_wall(), proj, img.data(), T_pc, cam, st, {out.data(), nullptr, el.data(), nullptr}));
+  ASSERT_FALSE(render_light(bvh, projector_facing_wall(), proj, img.data(), T_pc, cam, st,
+                            {out.data(), nullptr, el.data(), nullptr}));
   int dark_no_shadow = 0;  // what stays dark now is only wall outside the projector's image
   for (size_t i = 0; i < out.size(); ++i)
     if (el[i] == 3 && out[i] < 0.01) ++dark_no_shadow;

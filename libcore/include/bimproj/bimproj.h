@@ -44,19 +44,19 @@ extern "C" {
 
 /** Status codes. The numeric values are pinned: they are part of the ABI. */
 typedef enum bimproj_status {
-    BIMPROJ_OK = 0,                  /**< success */
-    BIMPROJ_E_INVALID_ARGUMENT = 1,  /**< NULL pointer, zero/negative size, bad enum */
-    BIMPROJ_E_NOT_FINITE = 2,        /**< an input number is NaN or infinite */
-    BIMPROJ_E_OUT_OF_RANGE = 3,      /**< an index or value outside its allowed range */
-    BIMPROJ_E_IO = 4,                /**< a file could not be opened, read or written */
-    BIMPROJ_E_FORMAT = 5,            /**< a file or buffer is truncated, corrupt or of another format */
-    BIMPROJ_E_NOT_FOUND = 6,         /**< the thing looked up does not exist */
-    BIMPROJ_E_GEOMETRY = 7,          /**< degenerate geometry (collinear polygon, non-rigid matrix) */
-    BIMPROJ_E_BUFFER_TOO_SMALL = 8,  /**< the caller's buffer is too small; the needed size is returned */
-    BIMPROJ_E_NO_MEMORY = 9,         /**< allocation failed */
-    BIMPROJ_E_STATE = 10,            /**< the call is not valid in the handle's current state */
-    BIMPROJ_E_UNSUPPORTED = 11,      /**< valid request this build cannot serve */
-    BIMPROJ_E_INTERNAL = 12          /**< a bug: please report it with the message */
+  BIMPROJ_OK = 0,                 /**< success */
+  BIMPROJ_E_INVALID_ARGUMENT = 1, /**< NULL pointer, zero/negative size, bad enum */
+  BIMPROJ_E_NOT_FINITE = 2,       /**< an input number is NaN or infinite */
+  BIMPROJ_E_OUT_OF_RANGE = 3,     /**< an index or value outside its allowed range */
+  BIMPROJ_E_IO = 4,               /**< a file could not be opened, read or written */
+  BIMPROJ_E_FORMAT = 5,           /**< a file or buffer is truncated, corrupt or of another format */
+  BIMPROJ_E_NOT_FOUND = 6,        /**< the thing looked up does not exist */
+  BIMPROJ_E_GEOMETRY = 7,         /**< degenerate geometry (collinear polygon, non-rigid matrix) */
+  BIMPROJ_E_BUFFER_TOO_SMALL = 8, /**< the caller's buffer is too small; the needed size is returned */
+  BIMPROJ_E_NO_MEMORY = 9,        /**< allocation failed */
+  BIMPROJ_E_STATE = 10,           /**< the call is not valid in the handle's current state */
+  BIMPROJ_E_UNSUPPORTED = 11,     /**< valid request this build cannot serve */
+  BIMPROJ_E_INTERNAL = 12         /**< a bug: please report it with the message */
 } bimproj_status;
 
 /**
@@ -76,19 +76,19 @@ BIMPROJ_API uint32_t bimproj_version_number(void);
  * Values pinned.
  */
 typedef enum bimproj_settings_component {
-    BIMPROJ_SETTINGS_ALIGNMENT = 0,       /**< bimproj_alignment_set_param */
-    BIMPROJ_SETTINGS_RELOCALIZATION = 1,  /**< bimproj_relocalizer_set_param */
-    BIMPROJ_SETTINGS_LOCAL_MAP = 2,       /**< bimproj_local_map_set_param */
-    BIMPROJ_SETTINGS_SEGMENTATION = 3,    /**< bimproj_plane_set_set_param */
-    BIMPROJ_SETTINGS_CAMERA_CHECK = 4,    /**< bimproj_camera_check_set_param */
-    BIMPROJ_SETTINGS_PLANNING = 5         /**< bimproj_plan_settings_set */
+  BIMPROJ_SETTINGS_ALIGNMENT = 0,      /**< bimproj_alignment_set_param */
+  BIMPROJ_SETTINGS_RELOCALIZATION = 1, /**< bimproj_relocalizer_set_param */
+  BIMPROJ_SETTINGS_LOCAL_MAP = 2,      /**< bimproj_local_map_set_param */
+  BIMPROJ_SETTINGS_SEGMENTATION = 3,   /**< bimproj_plane_set_set_param */
+  BIMPROJ_SETTINGS_CAMERA_CHECK = 4,   /**< bimproj_camera_check_set_param */
+  BIMPROJ_SETTINGS_PLANNING = 5        /**< bimproj_plan_settings_set */
 } bimproj_settings_component;
 
 /** How a setting's value is read. Values pinned. */
 typedef enum bimproj_setting_type {
-    BIMPROJ_SETTING_REAL = 0,      /**< any finite value in [min, max] */
-    BIMPROJ_SETTING_INTEGER = 1,   /**< a whole number in [min, max] (0/1 for a flag) */
-    BIMPROJ_SETTING_OPTIONAL = 2   /**< finite in [min, max], or NaN = automatic / unset */
+  BIMPROJ_SETTING_REAL = 0,    /**< any finite value in [min, max] */
+  BIMPROJ_SETTING_INTEGER = 1, /**< a whole number in [min, max] (0/1 for a flag) */
+  BIMPROJ_SETTING_OPTIONAL = 2 /**< finite in [min, max], or NaN = automatic / unset */
 } bimproj_setting_type;
 
 /** Number of scalar settings of @p component (::bimproj_settings_component), into @p count. */
@@ -103,8 +103,8 @@ BIMPROJ_API bimproj_status bimproj_settings_count(int component, size_t* count);
  * @p index past the count ::BIMPROJ_E_NOT_FOUND.
  */
 BIMPROJ_API bimproj_status bimproj_settings_describe(int component, size_t index, const char** name, int* type,
-                                                     double* default_value, double* min, double* max,
-                                                     const char** unit, const char** doc);
+                                                     double* default_value, double* min, double* max, const char** unit,
+                                                     const char** doc);
 
 /* ================================================================ transform === */
 /*
@@ -119,23 +119,19 @@ BIMPROJ_API bimproj_status bimproj_transform_identity(double T[16]);
  * Build T_a_b from a translation [m] and a unit quaternion (w, x, y, z) (rotation b->a).
  * The quaternion is normalised; a norm below 1e-9 is ::BIMPROJ_E_GEOMETRY.
  */
-BIMPROJ_API bimproj_status bimproj_transform_from_quaternion(const double t[3], const double q_wxyz[4],
-                                                             double T[16]);
+BIMPROJ_API bimproj_status bimproj_transform_from_quaternion(const double t[3], const double q_wxyz[4], double T[16]);
 
 /** Extract the translation [m] and unit quaternion (w >= 0) of a rigid T. */
-BIMPROJ_API bimproj_status bimproj_transform_to_quaternion(const double T[16], double t[3],
-                                                           double q_wxyz[4]);
+BIMPROJ_API bimproj_status bimproj_transform_to_quaternion(const double T[16], double t[3], double q_wxyz[4]);
 
 /** Build T from x, y, z [m] and roll, pitch, yaw [rad] (R = Rz(yaw) Ry(pitch) Rx(roll)). */
-BIMPROJ_API bimproj_status bimproj_transform_from_xyz_rpy(const double xyz[3], const double rpy[3],
-                                                          double T[16]);
+BIMPROJ_API bimproj_status bimproj_transform_from_xyz_rpy(const double xyz[3], const double rpy[3], double T[16]);
 
 /** Check that T is finite and rigid (orthonormal rotation with det +1 within @p tol, last row 0001). */
 BIMPROJ_API bimproj_status bimproj_transform_validate(const double T[16], double tol);
 
 /** T_a_c = T_a_b * T_b_c. Both inputs must be rigid (tolerance 1e-6). */
-BIMPROJ_API bimproj_status bimproj_transform_compose(const double T_a_b[16], const double T_b_c[16],
-                                                     double T_a_c[16]);
+BIMPROJ_API bimproj_status bimproj_transform_compose(const double T_a_b[16], const double T_b_c[16], double T_a_c[16]);
 
 /** T_b_a = inverse(T_a_b), exact for rigid transforms. */
 BIMPROJ_API bimproj_status bimproj_transform_inverse(const double T_a_b[16], double T_b_a[16]);
@@ -144,12 +140,11 @@ BIMPROJ_API bimproj_status bimproj_transform_inverse(const double T_a_b[16], dou
  * p_a[i] = T_a_b * p_b[i] for @p n points stored xyz-interleaved (3n doubles).
  * @p p_a may equal @p p_b. Non-finite points are ::BIMPROJ_E_NOT_FINITE and nothing is written.
  */
-BIMPROJ_API bimproj_status bimproj_transform_apply(const double T_a_b[16], const double* p_b, size_t n,
-                                                   double* p_a);
+BIMPROJ_API bimproj_status bimproj_transform_apply(const double T_a_b[16], const double* p_b, size_t n, double* p_a);
 
 /** Rotation angle [rad] and translation distance [m] between two rigid transforms. */
-BIMPROJ_API bimproj_status bimproj_transform_distance(const double T1[16], const double T2[16],
-                                                      double* angle_rad, double* translation_m);
+BIMPROJ_API bimproj_status bimproj_transform_distance(const double T1[16], const double T2[16], double* angle_rad,
+                                                      double* translation_m);
 
 /* ================================================================= site map === */
 /*
@@ -160,15 +155,15 @@ BIMPROJ_API bimproj_status bimproj_transform_distance(const double T1[16], const
 
 /** Semantic labels of surfaces. Values pinned; equal to lcmtypes surface_t.LABEL_*. */
 typedef enum bimproj_label {
-    BIMPROJ_LABEL_OTHER = 0,
-    BIMPROJ_LABEL_WALL = 1,
-    BIMPROJ_LABEL_FLOOR = 2,
-    BIMPROJ_LABEL_CEILING = 3,
-    BIMPROJ_LABEL_DOOR = 4,
-    BIMPROJ_LABEL_WINDOW = 5,
-    BIMPROJ_LABEL_COLUMN = 6,
-    BIMPROJ_LABEL_SLAB = 7,
-    BIMPROJ_LABEL_COVERING = 8
+  BIMPROJ_LABEL_OTHER = 0,
+  BIMPROJ_LABEL_WALL = 1,
+  BIMPROJ_LABEL_FLOOR = 2,
+  BIMPROJ_LABEL_CEILING = 3,
+  BIMPROJ_LABEL_DOOR = 4,
+  BIMPROJ_LABEL_WINDOW = 5,
+  BIMPROJ_LABEL_COLUMN = 6,
+  BIMPROJ_LABEL_SLAB = 7,
+  BIMPROJ_LABEL_COVERING = 8
 } bimproj_label;
 #define BIMPROJ_LABEL_COUNT 9
 
@@ -239,11 +234,10 @@ BIMPROJ_API bimproj_status bimproj_site_map_id(const bimproj_site_map* map, char
  * polygon with (near-)zero area is ::BIMPROJ_E_GEOMETRY; a vertex farther than
  * @p plane_tol from the plane is ::BIMPROJ_E_GEOMETRY.
  */
-BIMPROJ_API bimproj_status bimproj_site_map_add_surface(bimproj_site_map* map, const char* guid,
-                                                        const char* ifc_class, int label,
-                                                        const double* vertices, size_t num_vertices,
-                                                        const uint32_t* ring_start, size_t num_rings,
-                                                        double plane_tol, size_t* index);
+BIMPROJ_API bimproj_status bimproj_site_map_add_surface(bimproj_site_map* map, const char* guid, const char* ifc_class,
+                                                        int label, const double* vertices, size_t num_vertices,
+                                                        const uint32_t* ring_start, size_t num_rings, double plane_tol,
+                                                        size_t* index);
 
 /** Number of surfaces in @p count. */
 BIMPROJ_API bimproj_status bimproj_site_map_surface_count(const bimproj_site_map* map, size_t* count);
@@ -257,10 +251,9 @@ BIMPROJ_API bimproj_status bimproj_site_map_surface_count(const bimproj_site_map
  * @param[out] offset plane offset [m] (may be NULL)
  * @param[out] area polygon area without holes [m^2] (may be NULL)
  */
-BIMPROJ_API bimproj_status bimproj_site_map_surface_get(const bimproj_site_map* map, size_t i,
-                                                        const char** guid, const char** ifc_class,
-                                                        int* label, double normal[3], double* offset,
-                                                        double* area);
+BIMPROJ_API bimproj_status bimproj_site_map_surface_get(const bimproj_site_map* map, size_t i, const char** guid,
+                                                        const char** ifc_class, int* label, double normal[3],
+                                                        double* offset, double* area);
 
 /**
  * Borrow surface @p i's polygon: @p vertices points at 3 * @p num_vertices doubles,
@@ -271,8 +264,7 @@ BIMPROJ_API bimproj_status bimproj_site_map_surface_polygon(const bimproj_site_m
                                                             const uint32_t** ring_start, size_t* num_rings);
 
 /** Index of the first surface whose GUID is @p guid; ::BIMPROJ_E_NOT_FOUND if none. */
-BIMPROJ_API bimproj_status bimproj_site_map_find_surface(const bimproj_site_map* map, const char* guid,
-                                                         size_t* index);
+BIMPROJ_API bimproj_status bimproj_site_map_find_surface(const bimproj_site_map* map, const char* guid, size_t* index);
 
 /**
  * Nearest surface to point @p p (bim, [m]) by Euclidean distance to its polygon
@@ -280,8 +272,7 @@ BIMPROJ_API bimproj_status bimproj_site_map_find_surface(const bimproj_site_map*
  * 0 = all labels. ::BIMPROJ_E_NOT_FOUND if no surface qualifies.
  */
 BIMPROJ_API bimproj_status bimproj_site_map_nearest_surface(const bimproj_site_map* map, const double p[3],
-                                                            uint32_t label_mask, size_t* index,
-                                                            double* distance);
+                                                            uint32_t label_mask, size_t* index, double* distance);
 
 /**
  * Set the triangle mesh (copied), replacing any previous one.
@@ -290,10 +281,10 @@ BIMPROJ_API bimproj_status bimproj_site_map_nearest_surface(const bimproj_site_m
  * @param triangle_element per-triangle element index into the element list, or NULL
  * @param element_guids @p num_elements GUID strings (may be NULL with 0)
  */
-BIMPROJ_API bimproj_status bimproj_site_map_set_mesh(bimproj_site_map* map, const double* vertices,
-                                                     size_t num_vertices, const uint32_t* triangles,
-                                                     size_t num_triangles, const uint32_t* triangle_element,
-                                                     const char* const* element_guids, size_t num_elements);
+BIMPROJ_API bimproj_status bimproj_site_map_set_mesh(bimproj_site_map* map, const double* vertices, size_t num_vertices,
+                                                     const uint32_t* triangles, size_t num_triangles,
+                                                     const uint32_t* triangle_element, const char* const* element_guids,
+                                                     size_t num_elements);
 
 /**
  * Borrow the mesh arrays. Pointers are NULL when the mesh is empty; @p triangle_element
@@ -305,15 +296,13 @@ BIMPROJ_API bimproj_status bimproj_site_map_mesh(const bimproj_site_map* map, co
 
 /** Number of mesh elements and element @p i's GUID (borrowed). */
 BIMPROJ_API bimproj_status bimproj_site_map_element_count(const bimproj_site_map* map, size_t* count);
-BIMPROJ_API bimproj_status bimproj_site_map_element_guid(const bimproj_site_map* map, size_t i,
-                                                         const char** guid);
+BIMPROJ_API bimproj_status bimproj_site_map_element_guid(const bimproj_site_map* map, size_t i, const char** guid);
 
 /**
  * Axis-aligned bounds of all surfaces and the mesh, bim [m].
  * ::BIMPROJ_E_STATE for an empty map.
  */
-BIMPROJ_API bimproj_status bimproj_site_map_bounds(const bimproj_site_map* map, double min_xyz[3],
-                                                   double max_xyz[3]);
+BIMPROJ_API bimproj_status bimproj_site_map_bounds(const bimproj_site_map* map, double min_xyz[3], double max_xyz[3]);
 
 /*
  * Planar faces of tessellated elements, for the site map (docs/plan.md "Site map"): per
@@ -366,8 +355,7 @@ BIMPROJ_API bimproj_status bimproj_faces_extract(bimproj_faces* faces, const dou
 BIMPROJ_API bimproj_status bimproj_faces_result(const bimproj_faces* faces, size_t* num_faces,
                                                 const uint32_t** face_element, const double** face_data,
                                                 const uint32_t** face_ring_start, size_t* num_rings,
-                                                const uint32_t** ring_start, size_t* num_points,
-                                                const double** points);
+                                                const uint32_t** ring_start, size_t* num_points, const double** points);
 
 /*
  * Hidden faces of the site-map extraction (docs/plan.md "Site map"): faces no sensor can see
@@ -392,10 +380,9 @@ typedef struct bimproj_occluders bimproj_occluders;
  * A bad index is ::BIMPROJ_E_OUT_OF_RANGE, a non-finite vertex ::BIMPROJ_E_NOT_FINITE.
  * A solid with no triangles holds nothing; no solids at all is allowed (nothing is hidden).
  */
-BIMPROJ_API bimproj_status bimproj_occluders_new(const double* vertices, size_t num_vertices,
-                                                 const uint32_t* triangles, size_t num_triangles,
-                                                 const uint32_t* triangle_solid, const uint32_t* solid_key,
-                                                 size_t num_solids, bimproj_occluders** out);
+BIMPROJ_API bimproj_status bimproj_occluders_new(const double* vertices, size_t num_vertices, const uint32_t* triangles,
+                                                 size_t num_triangles, const uint32_t* triangle_solid,
+                                                 const uint32_t* solid_key, size_t num_solids, bimproj_occluders** out);
 
 /** Free an occluder set. NULL is a no-op. */
 BIMPROJ_API void bimproj_occluders_free(bimproj_occluders* occ);
@@ -423,14 +410,10 @@ BIMPROJ_API const char* bimproj_occluders_last_error(const bimproj_occluders* oc
  * bad starts ::BIMPROJ_E_OUT_OF_RANGE, a non-finite input ::BIMPROJ_E_NOT_FINITE, a zero normal
  * ::BIMPROJ_E_GEOMETRY; then nothing is written.
  */
-BIMPROJ_API bimproj_status bimproj_occluders_hidden_faces(bimproj_occluders* occ, const double* normals,
-                                                          const uint32_t* face_key, size_t num_faces,
-                                                          const double* points, size_t num_points,
-                                                          const uint32_t* ring_start, size_t num_rings,
-                                                          const uint32_t* face_ring_start, uint32_t grid,
-                                                          double offset, uint32_t num_threads,
-                                                          uint32_t* probes, uint32_t* inside,
-                                                          uint32_t* by_solid);
+BIMPROJ_API bimproj_status bimproj_occluders_hidden_faces(
+    bimproj_occluders* occ, const double* normals, const uint32_t* face_key, size_t num_faces, const double* points,
+    size_t num_points, const uint32_t* ring_start, size_t num_rings, const uint32_t* face_ring_start, uint32_t grid,
+    double offset, uint32_t num_threads, uint32_t* probes, uint32_t* inside, uint32_t* by_solid);
 
 /* ============================================================== planning === */
 /*
@@ -452,28 +435,28 @@ BIMPROJ_API bimproj_status bimproj_occluders_hidden_faces(bimproj_occluders* occ
 
 /** Per-object status after bimproj_scene_find_bases. Values pinned. */
 typedef enum bimproj_object_status {
-    BIMPROJ_OBJECT_OK = 0,      /**< one or more bases */
-    BIMPROJ_OBJECT_NO_BASE = 1  /**< touches no candidate face within the tolerance */
+  BIMPROJ_OBJECT_OK = 0,     /**< one or more bases */
+  BIMPROJ_OBJECT_NO_BASE = 1 /**< touches no candidate face within the tolerance */
 } bimproj_object_status;
 
 /** Why a sample or an object was rejected by the goal search. Values pinned. */
 typedef enum bimproj_reason {
-    BIMPROJ_REASON_OK = 0,
-    BIMPROJ_REASON_COLLIDING = 1,    /**< robot footprint hits an obstacle at every yaw that would view it */
-    BIMPROJ_REASON_OUT_OF_VIEW = 2,  /**< no yaw puts the whole outline inside the projector FOV */
-    BIMPROJ_REASON_OCCLUDED = 3,     /**< an element blocks the line of sight */
-    BIMPROJ_REASON_TOO_OBLIQUE = 4,  /**< incidence above max_incidence, or projector behind the surface */
-    BIMPROJ_REASON_TOO_FAR = 5,      /**< farther than max_distance */
-    BIMPROJ_REASON_NO_BASE = 6       /**< the object has no base surface */
+  BIMPROJ_REASON_OK = 0,
+  BIMPROJ_REASON_COLLIDING = 1,   /**< robot footprint hits an obstacle at every yaw that would view it */
+  BIMPROJ_REASON_OUT_OF_VIEW = 2, /**< no yaw puts the whole outline inside the projector FOV */
+  BIMPROJ_REASON_OCCLUDED = 3,    /**< an element blocks the line of sight */
+  BIMPROJ_REASON_TOO_OBLIQUE = 4, /**< incidence above max_incidence, or projector behind the surface */
+  BIMPROJ_REASON_TOO_FAR = 5,     /**< farther than max_distance */
+  BIMPROJ_REASON_NO_BASE = 6      /**< the object has no base surface */
 } bimproj_reason;
 
 /** Overall outcome of bimproj_scene_plan_goals. Values pinned. */
 typedef enum bimproj_goals_outcome {
-    BIMPROJ_GOALS_COMPLETE = 0,        /**< every object with a base is served */
-    BIMPROJ_GOALS_PARTIAL = 1,         /**< some objects served; see bimproj_scene_goal_object */
-    BIMPROJ_GOALS_NONE_SERVED = 2,     /**< free samples exist, none serves an object */
-    BIMPROJ_GOALS_NO_FREE_SAMPLE = 3,  /**< the footprint collides everywhere (fits nowhere) */
-    BIMPROJ_GOALS_NO_TARGETS = 4       /**< no projection object has a base */
+  BIMPROJ_GOALS_COMPLETE = 0,       /**< every object with a base is served */
+  BIMPROJ_GOALS_PARTIAL = 1,        /**< some objects served; see bimproj_scene_goal_object */
+  BIMPROJ_GOALS_NONE_SERVED = 2,    /**< free samples exist, none serves an object */
+  BIMPROJ_GOALS_NO_FREE_SAMPLE = 3, /**< the footprint collides everywhere (fits nowhere) */
+  BIMPROJ_GOALS_NO_TARGETS = 4      /**< no projection object has a base */
 } bimproj_goals_outcome;
 
 /** @return "ok", "colliding", "out of view", ... for a ::bimproj_reason; NULL outside the enum. Static. */
@@ -527,8 +510,8 @@ BIMPROJ_API const char* bimproj_plan_settings_name(size_t i);
 BIMPROJ_API bimproj_status bimproj_plan_settings_set_footprint(bimproj_plan_settings* settings, const double* xy,
                                                                size_t num_points);
 /** Borrow the footprint (counter-clockwise xy pairs); valid until the next set on @p settings. */
-BIMPROJ_API bimproj_status bimproj_plan_settings_get_footprint(const bimproj_plan_settings* settings,
-                                                               const double** xy, size_t* num_points);
+BIMPROJ_API bimproj_status bimproj_plan_settings_get_footprint(const bimproj_plan_settings* settings, const double** xy,
+                                                               size_t* num_points);
 /** Projector mount T_base_projector (row-major 4x4, rigid within 1e-6, OpenCV camera axes). */
 BIMPROJ_API bimproj_status bimproj_plan_settings_set_T_base_projector(bimproj_plan_settings* settings,
                                                                       const double T_base_projector[16]);
@@ -595,8 +578,8 @@ BIMPROJ_API bimproj_status bimproj_scene_object_count(const bimproj_scene* scene
  * candidate elements in contact (some contacts may carry no face, e.g. edge contacts).
  * Out-parameters may be NULL. Unknown @p k ::BIMPROJ_E_OUT_OF_RANGE.
  */
-BIMPROJ_API bimproj_status bimproj_scene_object_get(const bimproj_scene* scene, size_t k, size_t* element,
-                                                    int* status, size_t* num_bases, size_t* num_contacts);
+BIMPROJ_API bimproj_status bimproj_scene_object_get(const bimproj_scene* scene, size_t k, size_t* element, int* status,
+                                                    size_t* num_bases, size_t* num_contacts);
 /** Element index of the @p c-th candidate in contact with object @p k. */
 BIMPROJ_API bimproj_status bimproj_scene_object_contact(const bimproj_scene* scene, size_t k, size_t c,
                                                         size_t* element);
@@ -676,8 +659,7 @@ BIMPROJ_API bimproj_status bimproj_scene_goal_pitch(const bimproj_scene* scene, 
  * Per object after plan_goals: ::bimproj_reason (OK when served, else the furthest check it
  * passed at any sample, NO_BASE without base) and the serving goal index or -1.
  */
-BIMPROJ_API bimproj_status bimproj_scene_goal_object(const bimproj_scene* scene, size_t k, int* reason,
-                                                     int* goal);
+BIMPROJ_API bimproj_status bimproj_scene_goal_object(const bimproj_scene* scene, size_t k, int* reason, int* goal);
 /**
  * Per served object after plan_goals: @p at_edge 1 when no stand keeps its outline inside the
  * frame over the stopping tolerance (stop_position_tolerance, stop_yaw_tolerance), so it is
@@ -709,7 +691,6 @@ BIMPROJ_API bimproj_status bimproj_scene_stand_area_size(const bimproj_scene* sc
 /** Borrow the feasible region: xy pairs bim [m], rings as in bimproj_scene_base_face. */
 BIMPROJ_API bimproj_status bimproj_scene_region(const bimproj_scene* scene, const double** xy, size_t* num_points,
                                                 const uint32_t** ring_start, size_t* num_rings);
-
 
 /* ============================================================ perception === */
 /*
@@ -785,19 +766,19 @@ BIMPROJ_API bimproj_status bimproj_local_map_points(const bimproj_local_map* map
 
 /** Indices of bimproj_local_map_stats' output (pinned; new ones are appended). */
 enum {
-    BIMPROJ_LOCAL_MAP_STAT_SCANS_ADDED = 0,
-    BIMPROJ_LOCAL_MAP_STAT_SCANS_REJECTED = 1,
-    BIMPROJ_LOCAL_MAP_STAT_POINTS_IN = 2,
-    BIMPROJ_LOCAL_MAP_STAT_POINTS_NON_FINITE = 3,
-    BIMPROJ_LOCAL_MAP_STAT_POINTS_OUT_OF_RANGE = 4,
-    BIMPROJ_LOCAL_MAP_STAT_DROPPED_CAP = 5,
-    BIMPROJ_LOCAL_MAP_STAT_DROPPED_RADIUS = 6,
-    BIMPROJ_LOCAL_MAP_STAT_ODOMETRY_ACCEPTED = 7,
-    BIMPROJ_LOCAL_MAP_STAT_ODOMETRY_REJECTED = 8,
-    BIMPROJ_LOCAL_MAP_STAT_ICP_APPLIED = 9,
-    BIMPROJ_LOCAL_MAP_STAT_ICP_REFUSED = 10,
-    BIMPROJ_LOCAL_MAP_STAT_POINTS = 11,
-    BIMPROJ_LOCAL_MAP_STAT_COUNT = 12
+  BIMPROJ_LOCAL_MAP_STAT_SCANS_ADDED = 0,
+  BIMPROJ_LOCAL_MAP_STAT_SCANS_REJECTED = 1,
+  BIMPROJ_LOCAL_MAP_STAT_POINTS_IN = 2,
+  BIMPROJ_LOCAL_MAP_STAT_POINTS_NON_FINITE = 3,
+  BIMPROJ_LOCAL_MAP_STAT_POINTS_OUT_OF_RANGE = 4,
+  BIMPROJ_LOCAL_MAP_STAT_DROPPED_CAP = 5,
+  BIMPROJ_LOCAL_MAP_STAT_DROPPED_RADIUS = 6,
+  BIMPROJ_LOCAL_MAP_STAT_ODOMETRY_ACCEPTED = 7,
+  BIMPROJ_LOCAL_MAP_STAT_ODOMETRY_REJECTED = 8,
+  BIMPROJ_LOCAL_MAP_STAT_ICP_APPLIED = 9,
+  BIMPROJ_LOCAL_MAP_STAT_ICP_REFUSED = 10,
+  BIMPROJ_LOCAL_MAP_STAT_POINTS = 11,
+  BIMPROJ_LOCAL_MAP_STAT_COUNT = 12
 };
 
 /**
@@ -823,15 +804,15 @@ typedef struct bimproj_plane_set bimproj_plane_set;
 
 /** Orientation of a plane against gravity (the map frame is z-up). Values pinned. */
 typedef enum bimproj_plane_orientation {
-    BIMPROJ_PLANE_OTHER = 0,       /**< tilted */
-    BIMPROJ_PLANE_HORIZONTAL = 1,
-    BIMPROJ_PLANE_VERTICAL = 2
+  BIMPROJ_PLANE_OTHER = 0, /**< tilted */
+  BIMPROJ_PLANE_HORIZONTAL = 1,
+  BIMPROJ_PLANE_VERTICAL = 2
 } bimproj_plane_orientation;
 
 /** Opening types of a wall plane; a plane's opening mask has bit (1 << type) set. Pinned. */
 typedef enum bimproj_opening {
-    BIMPROJ_OPENING_DOOR = 1,      /**< a void reaching the floor */
-    BIMPROJ_OPENING_WINDOW = 2     /**< a void above the floor */
+  BIMPROJ_OPENING_DOOR = 1,  /**< a void reaching the floor */
+  BIMPROJ_OPENING_WINDOW = 2 /**< a void above the floor */
 } bimproj_opening;
 
 /** Create an empty plane set. @param[out] out free with bimproj_plane_set_free. */
@@ -874,8 +855,8 @@ BIMPROJ_API bimproj_status bimproj_plane_set_segment_local_map(bimproj_plane_set
  * @param[out] index the new plane's index (may be NULL)
  */
 BIMPROJ_API bimproj_status bimproj_plane_set_add(bimproj_plane_set* set, const double centroid[3],
-                                                 const double normal[3], int label, const double* hull,
-                                                 size_t num_hull, uint32_t opening_mask, size_t* index);
+                                                 const double normal[3], int label, const double* hull, size_t num_hull,
+                                                 uint32_t opening_mask, size_t* index);
 
 BIMPROJ_API bimproj_status bimproj_plane_set_count(const bimproj_plane_set* set, size_t* count);
 
@@ -917,10 +898,10 @@ typedef struct bimproj_alignment bimproj_alignment;
 
 /** Verdicts of an alignment run. Values pinned. */
 typedef enum bimproj_alignment_outcome {
-    BIMPROJ_ALIGN_OK = 0,            /**< T_bim_map is trustworthy */
-    BIMPROJ_ALIGN_AMBIGUOUS = 1,     /**< runner-up not ruled out (symmetric room, openings unseen): not aligned */
-    BIMPROJ_ALIGN_REFUSED = 2,       /**< score, matched-wall ratio or verified support too low (another building?) */
-    BIMPROJ_ALIGN_INSUFFICIENT = 3   /**< too few planes to try (one wall, no floor, ...) */
+  BIMPROJ_ALIGN_OK = 0,          /**< T_bim_map is trustworthy */
+  BIMPROJ_ALIGN_AMBIGUOUS = 1,   /**< runner-up not ruled out (symmetric room, openings unseen): not aligned */
+  BIMPROJ_ALIGN_REFUSED = 2,     /**< score, matched-wall ratio or verified support too low (another building?) */
+  BIMPROJ_ALIGN_INSUFFICIENT = 3 /**< too few planes to try (one wall, no floor, ...) */
 } bimproj_alignment_outcome;
 
 BIMPROJ_API bimproj_status bimproj_alignment_new(bimproj_alignment** out);
@@ -964,8 +945,8 @@ BIMPROJ_API bimproj_status bimproj_alignment_run(bimproj_alignment* al, const bi
 
 /** Kinds of bimproj_alignment_zone_add regions. Values pinned. */
 typedef enum bimproj_zone_kind {
-    BIMPROJ_ZONE_WORK = 0,  /**< the plan's work zone: the robot is assumed to start inside one of these */
-    BIMPROJ_ZONE_HINT = 1   /**< an operator's hint: the robot is inside one of these too */
+  BIMPROJ_ZONE_WORK = 0, /**< the plan's work zone: the robot is assumed to start inside one of these */
+  BIMPROJ_ZONE_HINT = 1  /**< an operator's hint: the robot is inside one of these too */
 } bimproj_zone_kind;
 
 /**
@@ -990,7 +971,8 @@ BIMPROJ_API bimproj_status bimproj_alignment_zone_clear(bimproj_alignment* al);
  * [rad] (base x axis about z). Needed for any zone region; without it the zone is not applied
  * (bimproj_alignment_run fails with ::BIMPROJ_E_STATE, so a configured zone is never silently off).
  */
-BIMPROJ_API bimproj_status bimproj_alignment_set_robot(bimproj_alignment* al, const double robot_map[3], double yaw_map);
+BIMPROJ_API bimproj_status bimproj_alignment_set_robot(bimproj_alignment* al, const double robot_map[3],
+                                                       double yaw_map);
 /** An operator's heading hint: the robot's yaw in bim within @p tolerance [rad] of @p yaw. */
 BIMPROJ_API bimproj_status bimproj_alignment_zone_yaw(bimproj_alignment* al, double yaw, double tolerance);
 
@@ -1023,23 +1005,23 @@ BIMPROJ_API bimproj_status bimproj_alignment_match_get(const bimproj_alignment* 
 
 /** Indices of bimproj_alignment_metrics' output, the paper's Table 1 (pinned; appended to). */
 enum {
-    BIMPROJ_METRIC_DETECTED = 0,        /**< walls + floors + ceilings in the plane set */
-    BIMPROJ_METRIC_MATCHED = 1,
-    BIMPROJ_METRIC_RATIO = 2,
-    BIMPROJ_METRIC_DISTANCE_MEAN = 3,   /**< [m] */
-    BIMPROJ_METRIC_DISTANCE_RMSE = 4,
-    BIMPROJ_METRIC_DISTANCE_MAX = 5,
-    BIMPROJ_METRIC_NORMAL_MEAN = 6,     /**< [rad] */
-    BIMPROJ_METRIC_NORMAL_RMSE = 7,
-    BIMPROJ_METRIC_NORMAL_MAX = 8,
-    BIMPROJ_METRIC_HYPOTHESES = 9,      /**< wall-pair hypotheses generated */
-    BIMPROJ_METRIC_OBSERVED_AREA = 10,  /**< map wall/floor/ceiling area the verification weighed [m^2] (verify = 1) */
-    BIMPROJ_METRIC_SUPPORT = 11,        /**< of it, area on site-map surfaces under the best hypothesis [m^2] */
-    BIMPROJ_METRIC_CONFLICT = 12,       /**< area in free space / openings under the best hypothesis [m^2] */
-    BIMPROJ_METRIC_RUNNER_UP_SUPPORT = 13,   /**< the same for the runner-up [m^2] (0 without one) */
-    BIMPROJ_METRIC_RUNNER_UP_CONFLICT = 14,
-    BIMPROJ_METRIC_ZONE_DISCARDED = 15,      /**< hypotheses discarded for putting the robot outside the zone / hint */
-    BIMPROJ_METRIC_COUNT = 16
+  BIMPROJ_METRIC_DETECTED = 0, /**< walls + floors + ceilings in the plane set */
+  BIMPROJ_METRIC_MATCHED = 1,
+  BIMPROJ_METRIC_RATIO = 2,
+  BIMPROJ_METRIC_DISTANCE_MEAN = 3, /**< [m] */
+  BIMPROJ_METRIC_DISTANCE_RMSE = 4,
+  BIMPROJ_METRIC_DISTANCE_MAX = 5,
+  BIMPROJ_METRIC_NORMAL_MEAN = 6, /**< [rad] */
+  BIMPROJ_METRIC_NORMAL_RMSE = 7,
+  BIMPROJ_METRIC_NORMAL_MAX = 8,
+  BIMPROJ_METRIC_HYPOTHESES = 9,         /**< wall-pair hypotheses generated */
+  BIMPROJ_METRIC_OBSERVED_AREA = 10,     /**< map wall/floor/ceiling area the verification weighed [m^2] (verify = 1) */
+  BIMPROJ_METRIC_SUPPORT = 11,           /**< of it, area on site-map surfaces under the best hypothesis [m^2] */
+  BIMPROJ_METRIC_CONFLICT = 12,          /**< area in free space / openings under the best hypothesis [m^2] */
+  BIMPROJ_METRIC_RUNNER_UP_SUPPORT = 13, /**< the same for the runner-up [m^2] (0 without one) */
+  BIMPROJ_METRIC_RUNNER_UP_CONFLICT = 14,
+  BIMPROJ_METRIC_ZONE_DISCARDED = 15, /**< hypotheses discarded for putting the robot outside the zone / hint */
+  BIMPROJ_METRIC_COUNT = 16
 };
 
 /** Copy up to @p cap metrics of the last run into @p out; @p count (may be NULL) gets BIMPROJ_METRIC_COUNT. */
@@ -1071,10 +1053,10 @@ typedef struct bimproj_relocalizer bimproj_relocalizer;
 
 /** Verdicts of a re-localisation run. Values pinned; equal to relocalization_t.OUTCOME_*. */
 typedef enum bimproj_reloc_outcome {
-    BIMPROJ_RELOC_OK = 0,          /**< every check passed: the pose may drive the projector */
-    BIMPROJ_RELOC_DEGENERATE = 1,  /**< some direction is not constrained (one wall, a corridor) */
-    BIMPROJ_RELOC_POOR_FIT = 2,    /**< inlier ratio, RMS, convergence or prior distance out of limits */
-    BIMPROJ_RELOC_NO_DATA = 3      /**< too few usable points, or none near a site-map surface */
+  BIMPROJ_RELOC_OK = 0,         /**< every check passed: the pose may drive the projector */
+  BIMPROJ_RELOC_DEGENERATE = 1, /**< some direction is not constrained (one wall, a corridor) */
+  BIMPROJ_RELOC_POOR_FIT = 2,   /**< inlier ratio, RMS, convergence or prior distance out of limits */
+  BIMPROJ_RELOC_NO_DATA = 3     /**< too few usable points, or none near a site-map surface */
 } bimproj_reloc_outcome;
 
 /** @return "ok", "degenerate", "poor_fit", "no_data", or NULL outside the enum. Static. */
@@ -1106,7 +1088,8 @@ BIMPROJ_API const char* bimproj_relocalizer_last_error(const bimproj_relocalizer
  * ::BIMPROJ_E_OUT_OF_RANGE; nothing is changed then.
  */
 BIMPROJ_API bimproj_status bimproj_relocalizer_set_param(bimproj_relocalizer* rl, const char* name, double value);
-BIMPROJ_API bimproj_status bimproj_relocalizer_get_param(const bimproj_relocalizer* rl, const char* name, double* value);
+BIMPROJ_API bimproj_status bimproj_relocalizer_get_param(const bimproj_relocalizer* rl, const char* name,
+                                                         double* value);
 
 /**
  * Build the nearest-surface index over @p site's walls, floors, ceilings, slabs, columns,
@@ -1129,7 +1112,8 @@ BIMPROJ_API bimproj_status bimproj_relocalizer_run(bimproj_relocalizer* rl, cons
                                                    const double T_bim_base_prior[16], int* outcome);
 
 /** Verdict of the last run and why (borrowed, "" when ok). ::BIMPROJ_E_STATE before any run. */
-BIMPROJ_API bimproj_status bimproj_relocalizer_verdict(const bimproj_relocalizer* rl, int* outcome, const char** reason);
+BIMPROJ_API bimproj_status bimproj_relocalizer_verdict(const bimproj_relocalizer* rl, int* outcome,
+                                                       const char** reason);
 
 /** T_bim_base of the last run; ::BIMPROJ_E_STATE unless its outcome is ::BIMPROJ_RELOC_OK. */
 BIMPROJ_API bimproj_status bimproj_relocalizer_transform(const bimproj_relocalizer* rl, double T_bim_base[16]);
@@ -1157,17 +1141,17 @@ BIMPROJ_API bimproj_status bimproj_relocalizer_degenerate_get(const bimproj_relo
 
 /** Indices of bimproj_relocalizer_metrics' output (pinned; appended to). */
 enum {
-    BIMPROJ_RELOC_METRIC_POINTS_IN = 0,       /**< finite points given */
-    BIMPROJ_RELOC_METRIC_POINTS_USED = 1,     /**< finite points in range (the fine voxels stand for them) */
-    BIMPROJ_RELOC_METRIC_INLIERS = 2,         /**< of those, points whose voxel ends within inlier_distance of its surface */
-    BIMPROJ_RELOC_METRIC_INLIER_RATIO = 3,    /**< inliers / points used */
-    BIMPROJ_RELOC_METRIC_RMS = 4,             /**< point-to-plane RMS of the inliers [m] */
-    BIMPROJ_RELOC_METRIC_ITERATIONS = 5,      /**< Gauss-Newton steps over all levels */
-    BIMPROJ_RELOC_METRIC_TIME = 6,            /**< compute time of the run [s] */
-    BIMPROJ_RELOC_METRIC_PRIOR_TRANSLATION = 7,  /**< |t| of estimate vs prior [m] */
-    BIMPROJ_RELOC_METRIC_PRIOR_ROTATION = 8,     /**< angle of estimate vs prior [rad] */
-    BIMPROJ_RELOC_METRIC_MIN_EIGENVALUE = 9,  /**< smallest scaled Hessian eigenvalue per inlier */
-    BIMPROJ_RELOC_METRIC_COUNT = 10
+  BIMPROJ_RELOC_METRIC_POINTS_IN = 0,    /**< finite points given */
+  BIMPROJ_RELOC_METRIC_POINTS_USED = 1,  /**< finite points in range (the fine voxels stand for them) */
+  BIMPROJ_RELOC_METRIC_INLIERS = 2,      /**< of those, points whose voxel ends within inlier_distance of its surface */
+  BIMPROJ_RELOC_METRIC_INLIER_RATIO = 3, /**< inliers / points used */
+  BIMPROJ_RELOC_METRIC_RMS = 4,          /**< point-to-plane RMS of the inliers [m] */
+  BIMPROJ_RELOC_METRIC_ITERATIONS = 5,   /**< Gauss-Newton steps over all levels */
+  BIMPROJ_RELOC_METRIC_TIME = 6,         /**< compute time of the run [s] */
+  BIMPROJ_RELOC_METRIC_PRIOR_TRANSLATION = 7, /**< |t| of estimate vs prior [m] */
+  BIMPROJ_RELOC_METRIC_PRIOR_ROTATION = 8,    /**< angle of estimate vs prior [rad] */
+  BIMPROJ_RELOC_METRIC_MIN_EIGENVALUE = 9,    /**< smallest scaled Hessian eigenvalue per inlier */
+  BIMPROJ_RELOC_METRIC_COUNT = 10
 };
 
 /** Copy up to @p cap metrics of the last run into @p out; @p count (may be NULL) gets BIMPROJ_RELOC_METRIC_COUNT. */
@@ -1222,10 +1206,10 @@ typedef struct bimproj_camera_check bimproj_camera_check;
 
 /** Outcome of one outline. Values pinned. */
 typedef enum bimproj_check_outcome {
-    BIMPROJ_CHECK_PASSED = 0,      /**< measured; worst point within max_error_mm */
-    BIMPROJ_CHECK_FAILED = 1,      /**< measured; worst point beyond max_error_mm: blank it */
-    BIMPROJ_CHECK_NOT_FOUND = 2,   /**< in view but its light was not found (or not measurable): no offset */
-    BIMPROJ_CHECK_NOT_IN_VIEW = 3  /**< too little of it in the camera image, or its surface faces away: no offset */
+  BIMPROJ_CHECK_PASSED = 0,     /**< measured; worst point within max_error_mm */
+  BIMPROJ_CHECK_FAILED = 1,     /**< measured; worst point beyond max_error_mm: blank it */
+  BIMPROJ_CHECK_NOT_FOUND = 2,  /**< in view but its light was not found (or not measurable): no offset */
+  BIMPROJ_CHECK_NOT_IN_VIEW = 3 /**< too little of it in the camera image, or its surface faces away: no offset */
 } bimproj_check_outcome;
 
 /** @return "passed", "failed", "not_found", "not_in_view", or NULL outside the enum. Static. */
@@ -1272,10 +1256,10 @@ BIMPROJ_API bimproj_status bimproj_camera_check_clear_outlines(bimproj_camera_ch
  * NaN ::BIMPROJ_E_NOT_FINITE, no vertices, short rings, off-plane or collinear rings
  * ::BIMPROJ_E_GEOMETRY; on failure nothing is added.
  */
-BIMPROJ_API bimproj_status bimproj_camera_check_add_outline(bimproj_camera_check* cc, uint32_t item,
-                                                            const char* guid, const double normal[3],
-                                                            const double* vertices, size_t num_vertices,
-                                                            const uint32_t* ring_start, size_t num_rings);
+BIMPROJ_API bimproj_status bimproj_camera_check_add_outline(bimproj_camera_check* cc, uint32_t item, const char* guid,
+                                                            const double normal[3], const double* vertices,
+                                                            size_t num_vertices, const uint32_t* ring_start,
+                                                            size_t num_rings);
 /**
  * Check one camera image (gray8, @p stride bytes per row, 0 = @p width; top row first) of a
  * frame rendered at @p T_bim_projector. Its size must be the camera's. No camera or no outlines:
@@ -1292,9 +1276,9 @@ BIMPROJ_API bimproj_status bimproj_camera_check_count(const bimproj_camera_check
  * Outline @p i of the last run: its item, number among the item's outlines, ::bimproj_check_outcome,
  * GUID and reason ("" when passed) — both borrowed until the next non-const call. Outputs may be NULL.
  */
-BIMPROJ_API bimproj_status bimproj_camera_check_outline_get(const bimproj_camera_check* cc, size_t i,
-                                                            uint32_t* item, size_t* outline, int* outcome,
-                                                            const char** guid, const char** reason);
+BIMPROJ_API bimproj_status bimproj_camera_check_outline_get(const bimproj_camera_check* cc, size_t i, uint32_t* item,
+                                                            size_t* outline, int* outcome, const char** guid,
+                                                            const char** reason);
 /**
  * What was measured of outline @p i [mm, deg]: the light minus the expected outline along the
  * surface axes (bimproj_camera_check_outline_axes), the rotation about the surface normal
@@ -1309,8 +1293,8 @@ BIMPROJ_API bimproj_status bimproj_camera_check_outline_offset(const bimproj_cam
  * The surface axes of outline @p i's offsets (bim, unit): walls u horizontal (z x n), v up;
  * floors and ceilings (|n_z| > 0.9) u along bim x projected, v = n x u.
  */
-BIMPROJ_API bimproj_status bimproj_camera_check_outline_axes(const bimproj_camera_check* cc, size_t i,
-                                                             double axis_u[3], double axis_v[3]);
+BIMPROJ_API bimproj_status bimproj_camera_check_outline_axes(const bimproj_camera_check* cc, size_t i, double axis_u[3],
+                                                             double axis_v[3]);
 /** Samples of outline @p i: on its rings, in the image, with light found, used in its fit. */
 BIMPROJ_API bimproj_status bimproj_camera_check_outline_samples(const bimproj_camera_check* cc, size_t i,
                                                                 size_t* samples, size_t* in_view, size_t* found,
@@ -1345,19 +1329,20 @@ BIMPROJ_API bimproj_status bimproj_camera_check_unconstrained_get(const bimproj_
 
 /** Indices of bimproj_camera_check_metrics' output (pinned; appended to). */
 enum {
-    BIMPROJ_CHECK_METRIC_PASSED = 0,          /**< outlines passed */
-    BIMPROJ_CHECK_METRIC_FAILED = 1,          /**< outlines measured beyond max_error_mm */
-    BIMPROJ_CHECK_METRIC_NOT_FOUND = 2,       /**< outlines not found or not in view */
-    BIMPROJ_CHECK_METRIC_WORST_ERROR = 3,     /**< worst max error of the measured outlines [mm] */
-    BIMPROJ_CHECK_METRIC_RMS_BEFORE = 4,      /**< RMS across-line residual of the refinement's samples before [mm] */
-    BIMPROJ_CHECK_METRIC_RMS_AFTER = 5,       /**< ... and after refining [mm] */
-    BIMPROJ_CHECK_METRIC_CORRECTION_M = 6,    /**< refined minus given projector position [m] */
-    BIMPROJ_CHECK_METRIC_CORRECTION_DEG = 7,  /**< refined minus given projector rotation [deg] */
-    BIMPROJ_CHECK_METRIC_SAMPLES_USED = 8,    /**< samples the refinement used */
-    BIMPROJ_CHECK_METRIC_LEVER_ARM = 9,       /**< RMS projector-to-sample distance [m] */
-    BIMPROJ_CHECK_METRIC_TIME = 10,           /**< compute time of the run [s] */
-    BIMPROJ_CHECK_METRIC_WORST_AFTER = 11,    /**< worst residual of the refinement's samples after refining [mm]; 0 if not refined */
-    BIMPROJ_CHECK_METRIC_COUNT = 12
+  BIMPROJ_CHECK_METRIC_PASSED = 0,         /**< outlines passed */
+  BIMPROJ_CHECK_METRIC_FAILED = 1,         /**< outlines measured beyond max_error_mm */
+  BIMPROJ_CHECK_METRIC_NOT_FOUND = 2,      /**< outlines not found or not in view */
+  BIMPROJ_CHECK_METRIC_WORST_ERROR = 3,    /**< worst max error of the measured outlines [mm] */
+  BIMPROJ_CHECK_METRIC_RMS_BEFORE = 4,     /**< RMS across-line residual of the refinement's samples before [mm] */
+  BIMPROJ_CHECK_METRIC_RMS_AFTER = 5,      /**< ... and after refining [mm] */
+  BIMPROJ_CHECK_METRIC_CORRECTION_M = 6,   /**< refined minus given projector position [m] */
+  BIMPROJ_CHECK_METRIC_CORRECTION_DEG = 7, /**< refined minus given projector rotation [deg] */
+  BIMPROJ_CHECK_METRIC_SAMPLES_USED = 8,   /**< samples the refinement used */
+  BIMPROJ_CHECK_METRIC_LEVER_ARM = 9,      /**< RMS projector-to-sample distance [m] */
+  BIMPROJ_CHECK_METRIC_TIME = 10,          /**< compute time of the run [s] */
+  BIMPROJ_CHECK_METRIC_WORST_AFTER =
+      11, /**< worst residual of the refinement's samples after refining [mm]; 0 if not refined */
+  BIMPROJ_CHECK_METRIC_COUNT = 12
 };
 
 /** Copy up to @p cap metrics of the last run into @p out; @p count (may be NULL) gets BIMPROJ_CHECK_METRIC_COUNT. */
@@ -1385,17 +1370,16 @@ typedef struct bimproj_raycaster bimproj_raycaster;
  * non-finite vertex ::BIMPROJ_E_NOT_FINITE, only zero-area triangles ::BIMPROJ_E_GEOMETRY.
  * Zero-area triangles are never hit.
  */
-BIMPROJ_API bimproj_status bimproj_raycaster_new(const double* vertices, size_t num_vertices,
-                                                 const uint32_t* triangles, size_t num_triangles,
-                                                 const uint32_t* triangle_element, bimproj_raycaster** out);
+BIMPROJ_API bimproj_status bimproj_raycaster_new(const double* vertices, size_t num_vertices, const uint32_t* triangles,
+                                                 size_t num_triangles, const uint32_t* triangle_element,
+                                                 bimproj_raycaster** out);
 
 /**
  * Build a ray caster over the mesh of a site map (bim frame); hits report the site map's
  * element indices (bimproj_site_map_element_guid). An empty mesh is ::BIMPROJ_E_STATE
  * (the site map handle's last error is not touched; the mesh is copied).
  */
-BIMPROJ_API bimproj_status bimproj_raycaster_new_from_site_map(const bimproj_site_map* map,
-                                                               bimproj_raycaster** out);
+BIMPROJ_API bimproj_status bimproj_raycaster_new_from_site_map(const bimproj_site_map* map, bimproj_raycaster** out);
 
 /** Free a ray caster. NULL is a no-op. */
 BIMPROJ_API void bimproj_raycaster_free(bimproj_raycaster* rc);
@@ -1426,15 +1410,13 @@ BIMPROJ_API bimproj_status bimproj_raycaster_set_brute_force(bimproj_raycaster* 
  * t_min < 0 or t_max <= t_min ::BIMPROJ_E_OUT_OF_RANGE; then nothing is written.
  */
 BIMPROJ_API bimproj_status bimproj_raycaster_cast(bimproj_raycaster* rc, const double origin[3],
-                                                  const double* directions, size_t n, double t_min,
-                                                  double t_max, double* t, uint32_t* triangle,
-                                                  uint32_t* element, double* normal);
+                                                  const double* directions, size_t n, double t_min, double t_max,
+                                                  double* t, uint32_t* triangle, uint32_t* element, double* normal);
 
 /** bimproj_raycaster_cast with float32 directions (3n floats). */
 BIMPROJ_API bimproj_status bimproj_raycaster_cast_f(bimproj_raycaster* rc, const double origin[3],
-                                                    const float* directions, size_t n, double t_min,
-                                                    double t_max, double* t, uint32_t* triangle,
-                                                    uint32_t* element, double* normal);
+                                                    const float* directions, size_t n, double t_min, double t_max,
+                                                    double* t, uint32_t* triangle, uint32_t* element, double* normal);
 
 /**
  * Line of sight for @p n segments: blocked[i] = 1 when a triangle lies strictly between
@@ -1491,11 +1473,10 @@ BIMPROJ_API bimproj_status bimproj_lidar_beam_elevations(const bimproj_lidar* li
  * @param[out] num_points valid returns written
  */
 BIMPROJ_API bimproj_status bimproj_lidar_scan(bimproj_lidar* lidar, const bimproj_raycaster* rc,
-                                              const double T_world_lidar_start[16],
-                                              const double T_world_lidar_end[16], uint64_t seed,
-                                              float* points_lidar, int16_t* ring, int32_t* time_offset_us,
-                                              float* range, float* intensity, uint32_t* element, size_t cap,
-                                              size_t* num_points);
+                                              const double T_world_lidar_start[16], const double T_world_lidar_end[16],
+                                              uint64_t seed, float* points_lidar, int16_t* ring,
+                                              int32_t* time_offset_us, float* range, float* intensity,
+                                              uint32_t* element, size_t cap, size_t* num_points);
 
 typedef struct bimproj_odometry bimproj_odometry;
 
@@ -1532,12 +1513,12 @@ BIMPROJ_API void bimproj_light_free(bimproj_light* light);
 /** @return the last error message (borrowed; "" if none). */
 BIMPROJ_API const char* bimproj_light_last_error(const bimproj_light* light);
 /** Projector image size [px], row-major K[9] [px] and OpenCV distortion k1 k2 p1 p2 k3 (may be NULL = none). */
-BIMPROJ_API bimproj_status bimproj_light_set_projector(bimproj_light* light, int width, int height,
-                                                       const double K[9], const double distortion[5]);
+BIMPROJ_API bimproj_status bimproj_light_set_projector(bimproj_light* light, int width, int height, const double K[9],
+                                                       const double distortion[5]);
 /** Camera size [px], row-major K[9] and its mount T_projector_camera; an ideal pinhole until
  *  bimproj_light_set_camera_distortion (this call resets the camera's distortion to none). */
-BIMPROJ_API bimproj_status bimproj_light_set_camera(bimproj_light* light, int width, int height,
-                                                    const double K[9], const double T_projector_camera[16]);
+BIMPROJ_API bimproj_status bimproj_light_set_camera(bimproj_light* light, int width, int height, const double K[9],
+                                                    const double T_projector_camera[16]);
 /**
  * The camera's lens: OpenCV distortion k1 k2 p1 p2 k3 (NULL = none), so the image is as distorted
  * as the real camera's. Camera not set: ::BIMPROJ_E_STATE. NaN/Inf: ::BIMPROJ_E_NOT_FINITE. A model
@@ -1561,9 +1542,9 @@ BIMPROJ_API bimproj_status bimproj_light_set_shadows(bimproj_light* light, int o
  * Projector or camera not set: ::BIMPROJ_E_STATE.
  */
 BIMPROJ_API bimproj_status bimproj_light_render(bimproj_light* light, const bimproj_raycaster* rc,
-                                                const double T_world_projector[16],
-                                                const uint8_t* projector_image, size_t num_bytes, float* image,
-                                                double* hit_points, uint32_t* elements, double* projector_uv);
+                                                const double T_world_projector[16], const uint8_t* projector_image,
+                                                size_t num_bytes, float* image, double* hit_points, uint32_t* elements,
+                                                double* projector_uv);
 
 /* ================================================================= renderer === */
 /*
@@ -1592,9 +1573,9 @@ typedef struct bimproj_renderer bimproj_renderer;
 
 /** Mark kinds; values pinned, equal to lcmtypes mark_t.KIND_*. */
 typedef enum bimproj_mark_kind {
-    BIMPROJ_MARK_CROSS = 1,      /**< two strokes of length `size` through `position`, along direction and up */
-    BIMPROJ_MARK_LABEL = 2,      /**< `text` of height `size`, centred on `position`, standing on it (above) */
-    BIMPROJ_MARK_ELEMENT_ID = 3  /**< `text` of height `size`, centred on `position`, hanging from it (below) */
+  BIMPROJ_MARK_CROSS = 1,     /**< two strokes of length `size` through `position`, along direction and up */
+  BIMPROJ_MARK_LABEL = 2,     /**< `text` of height `size`, centred on `position`, standing on it (above) */
+  BIMPROJ_MARK_ELEMENT_ID = 3 /**< `text` of height `size`, centred on `position`, hanging from it (below) */
 } bimproj_mark_kind;
 
 /**
@@ -1628,8 +1609,8 @@ BIMPROJ_API const char* bimproj_renderer_last_error(const bimproj_renderer* r);
  * remap fallback for a lens that folds inside the image) and the GL renderer string
  * (borrowed, e.g. "llvmpipe (LLVM 15.0.6, 256 bits)"). Outputs may be NULL.
  */
-BIMPROJ_API bimproj_status bimproj_renderer_info(const bimproj_renderer* r, int* width, int* height,
-                                                 int* render_width, int* render_height, const char** gl_renderer);
+BIMPROJ_API bimproj_status bimproj_renderer_info(const bimproj_renderer* r, int* width, int* height, int* render_width,
+                                                 int* render_height, const char** gl_renderer);
 /** Line width on the surface [mm], in (0, 1000]; outlines and crosses. Default 3 mm. */
 BIMPROJ_API bimproj_status bimproj_renderer_set_line_width_mm(bimproj_renderer* r, double mm);
 /**

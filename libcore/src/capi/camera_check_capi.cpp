@@ -9,7 +9,8 @@
 #include "geometry/transform.hpp"
 
 // The internal outcomes are passed out as the header's values: a drifting copy does not compile.
-static_assert(bimproj::check::kCheckPassed == int{BIMPROJ_CHECK_PASSED} && bimproj::check::kCheckFailed == int{BIMPROJ_CHECK_FAILED} &&
+static_assert(bimproj::check::kCheckPassed == int{BIMPROJ_CHECK_PASSED} &&
+                  bimproj::check::kCheckFailed == int{BIMPROJ_CHECK_FAILED} &&
                   bimproj::check::kCheckNotFound == int{BIMPROJ_CHECK_NOT_FOUND} &&
                   bimproj::check::kCheckNotInView == int{BIMPROJ_CHECK_NOT_IN_VIEW},
               "CheckOutcome drifted from bimproj_check_outcome");
@@ -59,9 +60,7 @@ bimproj_status bimproj_camera_check_new(bimproj_camera_check** out) {
   *out = nullptr;
   try {
     *out = new bimproj_camera_check();
-  } catch (...) {
-    return BIMPROJ_E_NO_MEMORY;
-  }
+  } catch (...) { return BIMPROJ_E_NO_MEMORY; }
   return BIMPROJ_OK;
 }
 
@@ -93,7 +92,8 @@ bimproj_status bimproj_camera_check_set_camera(bimproj_camera_check* cc, int wid
   if (!cc) return BIMPROJ_E_INVALID_ARGUMENT;
   return guarded(cc, [&] {
     bimproj::check::CameraModel cam;
-    if (auto e = bimproj::check::camera_from_arrays(width, height, K, dist, T_projector_camera, &cam)) return cc->fail(e);
+    if (auto e = bimproj::check::camera_from_arrays(width, height, K, dist, T_projector_camera, &cam))
+      return cc->fail(e);
     cc->camera = cam;
     cc->has_camera = true;
     cc->ran = false;
@@ -154,8 +154,7 @@ bimproj_status bimproj_camera_check_count(const bimproj_camera_check* ccc, size_
 }
 
 bimproj_status bimproj_camera_check_outline_get(const bimproj_camera_check* ccc, size_t i, uint32_t* item,
-                                                size_t* outline, int* outcome, const char** guid,
-                                                const char** reason) {
+                                                size_t* outline, int* outcome, const char** guid, const char** reason) {
   if (!ccc) return BIMPROJ_E_INVALID_ARGUMENT;
   auto* cc = const_cast<bimproj_camera_check*>(ccc);
   if (auto s = need_outline(cc, i)) return s;
@@ -217,7 +216,8 @@ bimproj_status bimproj_camera_check_outline_refined(const bimproj_camera_check* 
   const auto& o = cc->result.outlines[i];
   if (!cc->result.refined) return cc->fail(BIMPROJ_E_STATE, "no refined pose: " + cc->result.refine_reason);
   if (o.refined_max_mm < 0)
-    return cc->fail(BIMPROJ_E_STATE, "outline " + std::to_string(i) + " was not measured, so the refinement predicts nothing for it");
+    return cc->fail(BIMPROJ_E_STATE,
+                    "outline " + std::to_string(i) + " was not measured, so the refinement predicts nothing for it");
   if (max_error_mm) *max_error_mm = o.refined_max_mm;
   if (rms_mm) *rms_mm = o.refined_rms_mm;
   return BIMPROJ_OK;
@@ -262,10 +262,18 @@ bimproj_status bimproj_camera_check_metrics(const bimproj_camera_check* ccc, dou
   auto* cc = const_cast<bimproj_camera_check*>(ccc);
   if (auto s = need_run(cc)) return s;
   const auto& r = cc->result;
-  const double m[BIMPROJ_CHECK_METRIC_COUNT] = {
-      static_cast<double>(r.passed), static_cast<double>(r.failed), static_cast<double>(r.not_found),
-      r.worst_error_mm, r.rms_before_mm, r.rms_after_mm, r.correction_m, r.correction_deg,
-      static_cast<double>(r.samples_used), r.lever_arm_m, r.time_s, r.refined ? r.worst_after_mm : 0.0};
+  const double m[BIMPROJ_CHECK_METRIC_COUNT] = {static_cast<double>(r.passed),
+                                                static_cast<double>(r.failed),
+                                                static_cast<double>(r.not_found),
+                                                r.worst_error_mm,
+                                                r.rms_before_mm,
+                                                r.rms_after_mm,
+                                                r.correction_m,
+                                                r.correction_deg,
+                                                static_cast<double>(r.samples_used),
+                                                r.lever_arm_m,
+                                                r.time_s,
+                                                r.refined ? r.worst_after_mm : 0.0};
   for (size_t i = 0; i < cap && i < BIMPROJ_CHECK_METRIC_COUNT; ++i) out[i] = m[i];
   if (count) *count = BIMPROJ_CHECK_METRIC_COUNT;
   return BIMPROJ_OK;

@@ -30,9 +30,7 @@ bool parallel_for(size_t n, uint32_t threads, Fn&& fn) {
   auto work = [&]() {
     try {
       for (size_t i; !failed.load(std::memory_order_relaxed) && (i = next.fetch_add(1)) < n;) fn(i);
-    } catch (...) {
-      failed = true;
-    }
+    } catch (...) { failed = true; }
   };
   unsigned nt = threads ? threads : std::max(1u, std::thread::hardware_concurrency());
   nt = static_cast<unsigned>(std::min<size_t>(nt, n));
@@ -64,18 +62,14 @@ bimproj_status bimproj_occluders_new(const double* v, size_t nv, const uint32_t*
     if (auto e = bimproj::sitemap::Occluders::build(v, nv, t, nt, ts, key, ns, &h->occ)) return e.status;
     *out = h.release();
     return BIMPROJ_OK;
-  } catch (const std::bad_alloc&) {
-    return BIMPROJ_E_NO_MEMORY;
-  } catch (...) {
+  } catch (const std::bad_alloc&) { return BIMPROJ_E_NO_MEMORY; } catch (...) {
     return BIMPROJ_E_INTERNAL;
   }
 }
 
 void bimproj_occluders_free(bimproj_occluders* occ) { delete occ; }
 
-const char* bimproj_occluders_last_error(const bimproj_occluders* occ) {
-  return occ ? occ->last_error.c_str() : "";
-}
+const char* bimproj_occluders_last_error(const bimproj_occluders* occ) { return occ ? occ->last_error.c_str() : ""; }
 
 bimproj_status bimproj_occluders_hidden_faces(bimproj_occluders* h, const double* normals, const uint32_t* face_key,
                                               size_t nf, const double* points, size_t np, const uint32_t* ring_start,
@@ -87,25 +81,33 @@ bimproj_status bimproj_occluders_hidden_faces(bimproj_occluders* h, const double
     if (nf == 0) return BIMPROJ_OK;
     if (!normals || !face_key || !points || !ring_start || !face_ring || !probes || !inside || !by_solid)
       return h->fail(BIMPROJ_E_INVALID_ARGUMENT, "an input or output array is NULL");
-    if (grid < 1 || grid > 64) return h->fail(BIMPROJ_E_OUT_OF_RANGE, "grid must be 1..64, got " + std::to_string(grid));
+    if (grid < 1 || grid > 64)
+      return h->fail(BIMPROJ_E_OUT_OF_RANGE, "grid must be 1..64, got " + std::to_string(grid));
     if (!std::isfinite(offset)) return h->fail(BIMPROJ_E_NOT_FINITE, "offset is NaN or infinite");
     for (size_t i = 0; i < 3 * np; ++i)
-      if (!std::isfinite(points[i])) return h->fail(BIMPROJ_E_NOT_FINITE, "point " + std::to_string(i / 3) + " is NaN or infinite");
+      if (!std::isfinite(points[i]))
+        return h->fail(BIMPROJ_E_NOT_FINITE, "point " + std::to_string(i / 3) + " is NaN or infinite");
     if (ring_start[0] != 0 || ring_start[nr] != np)
       return h->fail(BIMPROJ_E_OUT_OF_RANGE, "ring_start must run from 0 to num_points");
     for (size_t r = 0; r < nr; ++r)
-      if (ring_start[r + 1] < ring_start[r]) return h->fail(BIMPROJ_E_OUT_OF_RANGE, "ring_start decreases at ring " + std::to_string(r));
+      if (ring_start[r + 1] < ring_start[r])
+        return h->fail(BIMPROJ_E_OUT_OF_RANGE, "ring_start decreases at ring " + std::to_string(r));
     if (face_ring[0] != 0 || face_ring[nf] != nr)
       return h->fail(BIMPROJ_E_OUT_OF_RANGE, "face_ring_start must run from 0 to num_rings");
     for (size_t f = 0; f < nf; ++f) {
-      if (face_ring[f + 1] < face_ring[f]) return h->fail(BIMPROJ_E_OUT_OF_RANGE, "face_ring_start decreases at face " + std::to_string(f));
-      if (face_ring[f + 1] == face_ring[f]) return h->fail(BIMPROJ_E_INVALID_ARGUMENT, "face " + std::to_string(f) + " has no ring");
+      if (face_ring[f + 1] < face_ring[f])
+        return h->fail(BIMPROJ_E_OUT_OF_RANGE, "face_ring_start decreases at face " + std::to_string(f));
+      if (face_ring[f + 1] == face_ring[f])
+        return h->fail(BIMPROJ_E_INVALID_ARGUMENT, "face " + std::to_string(f) + " has no ring");
       const uint32_t r0 = face_ring[f];
       if (ring_start[r0 + 1] - ring_start[r0] < 3)
-        return h->fail(BIMPROJ_E_INVALID_ARGUMENT, "face " + std::to_string(f) + ": outer ring has fewer than 3 points");
+        return h->fail(BIMPROJ_E_INVALID_ARGUMENT,
+                       "face " + std::to_string(f) + ": outer ring has fewer than 3 points");
       const Eigen::Vector3d n(normals[3 * f], normals[3 * f + 1], normals[3 * f + 2]);
-      if (!n.allFinite()) return h->fail(BIMPROJ_E_NOT_FINITE, "normal of face " + std::to_string(f) + " is NaN or infinite");
-      if (n.squaredNorm() == 0.0) return h->fail(BIMPROJ_E_GEOMETRY, "normal of face " + std::to_string(f) + " is zero");
+      if (!n.allFinite())
+        return h->fail(BIMPROJ_E_NOT_FINITE, "normal of face " + std::to_string(f) + " is NaN or infinite");
+      if (n.squaredNorm() == 0.0)
+        return h->fail(BIMPROJ_E_GEOMETRY, "normal of face " + std::to_string(f) + " is zero");
     }
 
     // Faces are independent: workers take the next face from a shared counter and write only
@@ -147,7 +149,6 @@ struct bimproj_faces : bimproj::HandleBase {
   }
 };
 
-
 extern "C" {
 
 bimproj_status bimproj_faces_new(bimproj_faces** out) {
@@ -169,7 +170,8 @@ bimproj_status bimproj_faces_extract(bimproj_faces* h, const double* v, size_t n
     if (!evs || !ets) return h->fail(BIMPROJ_E_INVALID_ARGUMENT, "element starts are NULL");
     if ((nv && !v) || (nt && !t)) return h->fail(BIMPROJ_E_INVALID_ARGUMENT, "vertices or triangles are NULL");
     for (double x : {weld_tol, normal_tol, plane_tol})
-      if (!std::isfinite(x) || x <= 0) return h->fail(BIMPROJ_E_INVALID_ARGUMENT, "tolerances must be positive and finite");
+      if (!std::isfinite(x) || x <= 0)
+        return h->fail(BIMPROJ_E_INVALID_ARGUMENT, "tolerances must be positive and finite");
     if (!std::isfinite(min_area)) return h->fail(BIMPROJ_E_INVALID_ARGUMENT, "min_area must be finite");
     if (evs[0] != 0 || evs[ne] != nv || ets[0] != 0 || ets[ne] != nt)
       return h->fail(BIMPROJ_E_OUT_OF_RANGE, "element starts must run from 0 to the vertex and triangle counts");
@@ -183,11 +185,13 @@ bimproj_status bimproj_faces_extract(bimproj_faces* h, const double* v, size_t n
       const uint32_t n = evs[e + 1] - evs[e];
       for (size_t i = 3 * size_t{ets[e]}; i < 3 * size_t{ets[e + 1]}; ++i)
         if (t[i] >= n)
-          return h->fail(BIMPROJ_E_OUT_OF_RANGE, "element " + std::to_string(e) + ": triangle " + std::to_string(i / 3) +
-                                                     " uses vertex " + std::to_string(t[i]) + " of " + std::to_string(n));
+          return h->fail(BIMPROJ_E_OUT_OF_RANGE, "element " + std::to_string(e) + ": triangle " +
+                                                     std::to_string(i / 3) + " uses vertex " + std::to_string(t[i]) +
+                                                     " of " + std::to_string(n));
     }
     for (size_t i = 0; i < 3 * nv; ++i)
-      if (!std::isfinite(v[i])) return h->fail(BIMPROJ_E_NOT_FINITE, "vertex " + std::to_string(i / 3) + " is NaN or infinite");
+      if (!std::isfinite(v[i]))
+        return h->fail(BIMPROJ_E_NOT_FINITE, "vertex " + std::to_string(i / 3) + " is NaN or infinite");
     bimproj::sitemap::PlanarSettings s;
     s.weld_tol = weld_tol;
     s.cos_normal_tol = std::cos(normal_tol);

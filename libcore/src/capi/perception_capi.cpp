@@ -17,14 +17,16 @@
 // The internal enums are passed out as the header's values: a drifting copy does not compile
 // (int{} on the C side: the two are different enum types).
 static_assert(bimproj::kAligned == int{BIMPROJ_ALIGN_OK} && bimproj::kAmbiguous == int{BIMPROJ_ALIGN_AMBIGUOUS} &&
-                  bimproj::kRefusedLowScore == int{BIMPROJ_ALIGN_REFUSED} && bimproj::kInsufficient == int{BIMPROJ_ALIGN_INSUFFICIENT},
+                  bimproj::kRefusedLowScore == int{BIMPROJ_ALIGN_REFUSED} &&
+                  bimproj::kInsufficient == int{BIMPROJ_ALIGN_INSUFFICIENT},
               "AlignmentOutcome drifted from bimproj_alignment_outcome");
-static_assert(bimproj::kPlaneOther == int{BIMPROJ_PLANE_OTHER} && bimproj::kPlaneHorizontal == int{BIMPROJ_PLANE_HORIZONTAL} &&
+static_assert(bimproj::kPlaneOther == int{BIMPROJ_PLANE_OTHER} &&
+                  bimproj::kPlaneHorizontal == int{BIMPROJ_PLANE_HORIZONTAL} &&
                   bimproj::kPlaneVertical == int{BIMPROJ_PLANE_VERTICAL},
               "PlaneOrientation drifted from bimproj_plane_orientation");
-static_assert(bimproj::kOpeningDoor == int{BIMPROJ_OPENING_DOOR} && bimproj::kOpeningWindow == int{BIMPROJ_OPENING_WINDOW},
+static_assert(bimproj::kOpeningDoor == int{BIMPROJ_OPENING_DOOR} &&
+                  bimproj::kOpeningWindow == int{BIMPROJ_OPENING_WINDOW},
               "OpeningType drifted from bimproj_opening");
-
 
 struct bimproj_local_map : bimproj::HandleBase {
   bimproj::LocalMap map;
@@ -71,9 +73,7 @@ bimproj_status make_handle(H** out) {
   *out = nullptr;
   try {
     *out = new H();
-  } catch (...) {
-    return BIMPROJ_E_NO_MEMORY;
-  }
+  } catch (...) { return BIMPROJ_E_NO_MEMORY; }
   return BIMPROJ_OK;
 }
 
@@ -178,9 +178,9 @@ bimproj_status bimproj_local_map_stats(const bimproj_local_map* map, uint64_t* o
   if (!map || (!out && cap > 0)) return BIMPROJ_E_INVALID_ARGUMENT;
   const auto& s = map->map.stats();
   const uint64_t v[BIMPROJ_LOCAL_MAP_STAT_COUNT] = {
-      s.scans_added,          s.scans_rejected,   s.points_in,          s.points_non_finite,
-      s.points_out_of_range,  s.points_dropped_cap, s.points_dropped_radius, s.odometry_accepted,
-      s.odometry_rejected,    s.icp_applied,      s.icp_refused,        map->map.size()};
+      s.scans_added,        s.scans_rejected,        s.points_in,         s.points_non_finite, s.points_out_of_range,
+      s.points_dropped_cap, s.points_dropped_radius, s.odometry_accepted, s.odometry_rejected, s.icp_applied,
+      s.icp_refused,        map->map.size()};
   for (size_t i = 0; i < cap && i < BIMPROJ_LOCAL_MAP_STAT_COUNT; ++i) out[i] = v[i];
   if (count) *count = BIMPROJ_LOCAL_MAP_STAT_COUNT;
   return BIMPROJ_OK;
@@ -188,8 +188,7 @@ bimproj_status bimproj_local_map_stats(const bimproj_local_map* map, uint64_t* o
 
 bimproj_status bimproj_local_map_pose(const bimproj_local_map* map, double T_map_base[16]) {
   if (!map || !T_map_base) return BIMPROJ_E_INVALID_ARGUMENT;
-  if (!map->map.has_pose())
-    return const_cast<bimproj_local_map*>(map)->fail(BIMPROJ_E_STATE, "no odometry pose yet");
+  if (!map->map.has_pose()) return const_cast<bimproj_local_map*>(map)->fail(BIMPROJ_E_STATE, "no odometry pose yet");
   bimproj::transform_to_array(map->map.latest_T_map_base(), T_map_base);
   return BIMPROJ_OK;
 }
@@ -224,13 +223,15 @@ bimproj_status bimproj_plane_set_get_param(const bimproj_plane_set* set, const c
   return get_param(set, set->settings, name, value);
 }
 
-bimproj_status bimproj_plane_set_segment(bimproj_plane_set* set, const float* points, const float* view_dirs, size_t n) {
+bimproj_status bimproj_plane_set_segment(bimproj_plane_set* set, const float* points, const float* view_dirs,
+                                         size_t n) {
   if (!set) return BIMPROJ_E_INVALID_ARGUMENT;
   return guarded(set, [&] {
     if (auto s = need(set, points != nullptr || n == 0, "points is NULL")) return s;
     std::vector<bimproj::DetectedPlane> planes;
     std::vector<std::vector<uint32_t>> inl;
-    if (auto e = bimproj::segment_planes(points, view_dirs, n, set->settings, &planes, &inl, nullptr)) return set->fail(e);
+    if (auto e = bimproj::segment_planes(points, view_dirs, n, set->settings, &planes, &inl, nullptr))
+      return set->fail(e);
     set->set(std::move(planes), std::move(inl));
     return BIMPROJ_OK;
   });
@@ -244,8 +245,9 @@ bimproj_status bimproj_plane_set_segment_local_map(bimproj_plane_set* set, const
   return bimproj_plane_set_segment(set, map->map.points().data(), map->map.view_dirs().data(), n);
 }
 
-bimproj_status bimproj_plane_set_add(bimproj_plane_set* set, const double centroid[3], const double normal[3], int label,
-                                     const double* hull, size_t num_hull, uint32_t opening_mask, size_t* index) {
+bimproj_status bimproj_plane_set_add(bimproj_plane_set* set, const double centroid[3], const double normal[3],
+                                     int label, const double* hull, size_t num_hull, uint32_t opening_mask,
+                                     size_t* index) {
   if (!set) return BIMPROJ_E_INVALID_ARGUMENT;
   return guarded(set, [&] {
     if (auto s = need(set, centroid && normal && hull, "centroid, normal and hull must not be NULL")) return s;
@@ -257,7 +259,8 @@ bimproj_status bimproj_plane_set_add(bimproj_plane_set* set, const double centro
     bimproj::DetectedPlane p;
     p.centroid = Eigen::Vector3d(centroid[0], centroid[1], centroid[2]);
     const Eigen::Vector3d nn(normal[0], normal[1], normal[2]);
-    if (!p.centroid.allFinite() || !nn.allFinite()) return set->fail(BIMPROJ_E_NOT_FINITE, "centroid or normal is NaN/Inf");
+    if (!p.centroid.allFinite() || !nn.allFinite())
+      return set->fail(BIMPROJ_E_NOT_FINITE, "centroid or normal is NaN/Inf");
     if (nn.norm() < 1e-9) return set->fail(BIMPROJ_E_GEOMETRY, "normal has zero length");
     p.normal = nn.normalized();
     p.offset = p.normal.dot(p.centroid);
@@ -270,11 +273,12 @@ bimproj_status bimproj_plane_set_add(bimproj_plane_set* set, const double centro
     }
     const bimproj::PlaneSegmentationSettings& s = set->settings;
     const double nz = std::abs(p.normal.z());
-    p.orientation = nz >= std::cos(s.vertical_tolerance) ? bimproj::kPlaneHorizontal
+    p.orientation = nz >= std::cos(s.vertical_tolerance)   ? bimproj::kPlaneHorizontal
                     : nz <= std::sin(s.vertical_tolerance) ? bimproj::kPlaneVertical
                                                            : bimproj::kPlaneOther;
     Eigen::Vector3d area = Eigen::Vector3d::Zero();
-    for (size_t k = 0; k < num_hull; ++k) area += (p.hull[k] - p.centroid).cross(p.hull[(k + 1) % num_hull] - p.centroid);
+    for (size_t k = 0; k < num_hull; ++k)
+      area += (p.hull[k] - p.centroid).cross(p.hull[(k + 1) % num_hull] - p.centroid);
     p.area = 0.5 * area.norm();
     const Eigen::Vector3d z = Eigen::Vector3d::UnitZ();
     if (p.orientation == bimproj::kPlaneVertical) {
@@ -349,8 +353,9 @@ bimproj_status bimproj_plane_set_opening_get(const bimproj_plane_set* set, size_
   if (auto s = plane_index(set, i)) return s;
   const auto& p = set->planes[i];
   if (k >= p.openings.size())
-    return const_cast<bimproj_plane_set*>(set)->fail(BIMPROJ_E_OUT_OF_RANGE, "opening index " + std::to_string(k) + " >= count " +
-                                                                                 std::to_string(p.openings.size()));
+    return const_cast<bimproj_plane_set*>(set)->fail(
+        BIMPROJ_E_OUT_OF_RANGE,
+        "opening index " + std::to_string(k) + " >= count " + std::to_string(p.openings.size()));
   const auto& o = p.openings[k];
   if (type) *type = o.type;
   copy3(corner_min, p.centroid + o.uv_min.x() * p.axis_u + o.uv_min.y() * p.axis_v);
@@ -385,8 +390,8 @@ bimproj_status bimproj_alignment_get_param(const bimproj_alignment* al, const ch
   return get_param(al, al->settings, name, value);
 }
 
-bimproj_status bimproj_alignment_run(bimproj_alignment* al, const bimproj_plane_set* planes, const bimproj_site_map* site,
-                                     int* outcome) {
+bimproj_status bimproj_alignment_run(bimproj_alignment* al, const bimproj_plane_set* planes,
+                                     const bimproj_site_map* site, int* outcome) {
   if (!al) return BIMPROJ_E_INVALID_ARGUMENT;
   return guarded(al, [&] {
     if (auto s = need(al, planes && site, "planes and site map must not be NULL")) return s;
@@ -403,9 +408,11 @@ bimproj_status bimproj_alignment_zone_add(bimproj_alignment* al, int kind, doubl
   if (!al) return BIMPROJ_E_INVALID_ARGUMENT;
   return guarded(al, [&] {
     if (kind != BIMPROJ_ZONE_WORK && kind != BIMPROJ_ZONE_HINT)
-      return al->fail(BIMPROJ_E_INVALID_ARGUMENT, "zone kind " + std::to_string(kind) + " is neither WORK (0) nor HINT (1)");
+      return al->fail(BIMPROJ_E_INVALID_ARGUMENT,
+                      "zone kind " + std::to_string(kind) + " is neither WORK (0) nor HINT (1)");
     if (!xy || n < 3) return al->fail(BIMPROJ_E_INVALID_ARGUMENT, "a zone region needs at least 3 vertices");
-    if (std::isinf(floor_z)) return al->fail(BIMPROJ_E_INVALID_ARGUMENT, "zone floor_z must be finite (or NaN for any floor)");
+    if (std::isinf(floor_z))
+      return al->fail(BIMPROJ_E_INVALID_ARGUMENT, "zone floor_z must be finite (or NaN for any floor)");
     bimproj::ZoneRegion r;
     r.any_floor = std::isnan(floor_z);
     r.floor_z = r.any_floor ? 0.0 : floor_z;
@@ -493,8 +500,8 @@ bimproj_status bimproj_alignment_match_get(const bimproj_alignment* al, size_t i
   if (!al) return BIMPROJ_E_INVALID_ARGUMENT;
   const size_t n = al->ran ? al->result.matches.size() : 0;
   if (i >= n)
-    return const_cast<bimproj_alignment*>(al)->fail(BIMPROJ_E_OUT_OF_RANGE,
-                                                    "match index " + std::to_string(i) + " >= count " + std::to_string(n));
+    return const_cast<bimproj_alignment*>(al)->fail(
+        BIMPROJ_E_OUT_OF_RANGE, "match index " + std::to_string(i) + " >= count " + std::to_string(n));
   const auto& m = al->result.matches[i];
   if (plane_index_out) *plane_index_out = m.plane_index;
   if (surface_index) *surface_index = m.surface_index;
@@ -508,11 +515,21 @@ bimproj_status bimproj_alignment_metrics(const bimproj_alignment* al, double* ou
   if (!al || (!out && cap > 0)) return BIMPROJ_E_INVALID_ARGUMENT;
   if (!al->ran) return const_cast<bimproj_alignment*>(al)->fail(BIMPROJ_E_STATE, "no alignment has run");
   const auto& M = al->result.metrics;
-  const double v[BIMPROJ_METRIC_COUNT] = {double(M.detected), double(M.matched), M.ratio,        M.dist_mean,
-                                          M.dist_rmse,        M.dist_max,        M.normal_mean, M.normal_rmse,
-                                          M.normal_max,       double(al->result.hypotheses),
-                                          al->result.observed_area, al->result.best.support, al->result.best.conflict,
-                                          al->result.second.support, al->result.second.conflict,
+  const double v[BIMPROJ_METRIC_COUNT] = {double(M.detected),
+                                          double(M.matched),
+                                          M.ratio,
+                                          M.dist_mean,
+                                          M.dist_rmse,
+                                          M.dist_max,
+                                          M.normal_mean,
+                                          M.normal_rmse,
+                                          M.normal_max,
+                                          double(al->result.hypotheses),
+                                          al->result.observed_area,
+                                          al->result.best.support,
+                                          al->result.best.conflict,
+                                          al->result.second.support,
+                                          al->result.second.conflict,
                                           double(al->result.zone_discarded)};
   for (size_t i = 0; i < cap && i < BIMPROJ_METRIC_COUNT; ++i) out[i] = v[i];
   if (count) *count = BIMPROJ_METRIC_COUNT;

@@ -23,11 +23,15 @@ static_assert(pl::kRoleCandidate == BIMPROJ_ROLE_CANDIDATE && pl::kRoleObstacle 
 static_assert(pl::kObjectOk == int{BIMPROJ_OBJECT_OK} && pl::kObjectNoBase == int{BIMPROJ_OBJECT_NO_BASE},
               "ObjectStatus drifted from bimproj_object_status");
 static_assert(pl::kReasonOk == int{BIMPROJ_REASON_OK} && pl::kReasonColliding == int{BIMPROJ_REASON_COLLIDING} &&
-                  pl::kReasonOutOfView == int{BIMPROJ_REASON_OUT_OF_VIEW} && pl::kReasonOccluded == int{BIMPROJ_REASON_OCCLUDED} &&
-                  pl::kReasonTooOblique == int{BIMPROJ_REASON_TOO_OBLIQUE} && pl::kReasonTooFar == int{BIMPROJ_REASON_TOO_FAR} &&
-                  pl::kReasonNoBase == int{BIMPROJ_REASON_NO_BASE} && pl::kReasonCount == int{BIMPROJ_REASON_NO_BASE} + 1,
+                  pl::kReasonOutOfView == int{BIMPROJ_REASON_OUT_OF_VIEW} &&
+                  pl::kReasonOccluded == int{BIMPROJ_REASON_OCCLUDED} &&
+                  pl::kReasonTooOblique == int{BIMPROJ_REASON_TOO_OBLIQUE} &&
+                  pl::kReasonTooFar == int{BIMPROJ_REASON_TOO_FAR} &&
+                  pl::kReasonNoBase == int{BIMPROJ_REASON_NO_BASE} &&
+                  pl::kReasonCount == int{BIMPROJ_REASON_NO_BASE} + 1,
               "Reason drifted from bimproj_reason");
-static_assert(pl::kOutcomeComplete == int{BIMPROJ_GOALS_COMPLETE} && pl::kOutcomePartial == int{BIMPROJ_GOALS_PARTIAL} &&
+static_assert(pl::kOutcomeComplete == int{BIMPROJ_GOALS_COMPLETE} &&
+                  pl::kOutcomePartial == int{BIMPROJ_GOALS_PARTIAL} &&
                   pl::kOutcomeNoneServed == int{BIMPROJ_GOALS_NONE_SERVED} &&
                   pl::kOutcomeNoFreeSample == int{BIMPROJ_GOALS_NO_FREE_SAMPLE} &&
                   pl::kOutcomeNoTargets == int{BIMPROJ_GOALS_NO_TARGETS},
@@ -69,15 +73,17 @@ bimproj_status check_object(const bimproj_scene* sc, size_t k) {
   auto* m = const_cast<bimproj_scene*>(sc);
   if (!sc->have_bases) return m->fail(BIMPROJ_E_STATE, "no base search yet: call bimproj_scene_find_bases");
   if (k >= sc->objects.size())
-    return m->fail(BIMPROJ_E_OUT_OF_RANGE, "object index " + std::to_string(k) + " >= count " + std::to_string(sc->objects.size()));
+    return m->fail(BIMPROJ_E_OUT_OF_RANGE,
+                   "object index " + std::to_string(k) + " >= count " + std::to_string(sc->objects.size()));
   return BIMPROJ_OK;
 }
 
 bimproj_status check_base(const bimproj_scene* sc, size_t k, size_t b) {
   if (auto s = check_object(sc, k)) return s;
   if (b >= sc->objects[k].bases.size())
-    return const_cast<bimproj_scene*>(sc)->fail(BIMPROJ_E_OUT_OF_RANGE, "base index " + std::to_string(b) + " >= count " +
-                                                                           std::to_string(sc->objects[k].bases.size()));
+    return const_cast<bimproj_scene*>(sc)->fail(
+        BIMPROJ_E_OUT_OF_RANGE,
+        "base index " + std::to_string(b) + " >= count " + std::to_string(sc->objects[k].bases.size()));
   return BIMPROJ_OK;
 }
 
@@ -118,9 +124,7 @@ bimproj_status bimproj_plan_settings_new(bimproj_plan_settings** out) {
   *out = nullptr;
   try {
     *out = new bimproj_plan_settings();
-  } catch (...) {
-    return BIMPROJ_E_NO_MEMORY;
-  }
+  } catch (...) { return BIMPROJ_E_NO_MEMORY; }
   return BIMPROJ_OK;
 }
 
@@ -165,7 +169,8 @@ bimproj_status bimproj_plan_settings_set_footprint(bimproj_plan_settings* st, co
   });
 }
 
-bimproj_status bimproj_plan_settings_get_footprint(const bimproj_plan_settings* st, const double** xy, size_t* num_points) {
+bimproj_status bimproj_plan_settings_get_footprint(const bimproj_plan_settings* st, const double** xy,
+                                                   size_t* num_points) {
   if (!st || !xy || !num_points) return BIMPROJ_E_INVALID_ARGUMENT;
   auto* m = const_cast<bimproj_plan_settings*>(st);
   m->footprint_xy.clear();
@@ -197,8 +202,8 @@ bimproj_status bimproj_plan_settings_set_fov(bimproj_plan_settings* st, double h
   return guarded(st, [&] { return st->done(pl::set_fov(&st->s.goals, hfov, vfov)); });
 }
 
-bimproj_status bimproj_plan_settings_set_intrinsics(bimproj_plan_settings* st, double fx, double fy, double cx, double cy,
-                                                    double width, double height) {
+bimproj_status bimproj_plan_settings_set_intrinsics(bimproj_plan_settings* st, double fx, double fy, double cx,
+                                                    double cy, double width, double height) {
   if (!st) return BIMPROJ_E_INVALID_ARGUMENT;
   return guarded(st, [&] { return st->done(pl::set_intrinsics(&st->s.goals, fx, fy, cx, cy, width, height)); });
 }
@@ -220,9 +225,7 @@ bimproj_status bimproj_scene_new(bimproj_scene** out) {
   *out = nullptr;
   try {
     *out = new bimproj_scene();
-  } catch (...) {
-    return BIMPROJ_E_NO_MEMORY;
-  }
+  } catch (...) { return BIMPROJ_E_NO_MEMORY; }
   return BIMPROJ_OK;
 }
 
@@ -262,8 +265,8 @@ bimproj_status bimproj_scene_element_get(const bimproj_scene* sc, size_t i, cons
                                          uint32_t* role) {
   if (!sc) return BIMPROJ_E_INVALID_ARGUMENT;
   if (i >= sc->scene.size())
-    return const_cast<bimproj_scene*>(sc)->fail(BIMPROJ_E_OUT_OF_RANGE, "element index " + std::to_string(i) + " >= count " +
-                                                                           std::to_string(sc->scene.size()));
+    return const_cast<bimproj_scene*>(sc)->fail(
+        BIMPROJ_E_OUT_OF_RANGE, "element index " + std::to_string(i) + " >= count " + std::to_string(sc->scene.size()));
   const auto& e = sc->scene.element(i);
   if (guid) *guid = e.guid.c_str();
   if (label) *label = e.label.c_str();
@@ -287,7 +290,8 @@ bimproj_status bimproj_scene_origin(const bimproj_scene* sc, double origin[3]) {
 
 bimproj_status bimproj_scene_set_stand_area(bimproj_scene* sc, const double* xy, size_t num_triangles) {
   if (!sc) return BIMPROJ_E_INVALID_ARGUMENT;
-  if (num_triangles > (size_t(1) << 26)) return sc->fail(BIMPROJ_E_OUT_OF_RANGE, "stand area: more than 2^26 triangles");
+  if (num_triangles > (size_t(1) << 26))
+    return sc->fail(BIMPROJ_E_OUT_OF_RANGE, "stand area: more than 2^26 triangles");
   return guarded(sc, [&]() -> bimproj_status {
     if (auto e = sc->scene.stand_area().set(xy, num_triangles)) return sc->fail(e);
     return BIMPROJ_OK;
@@ -313,8 +317,8 @@ bimproj_status bimproj_scene_object_count(const bimproj_scene* sc, size_t* count
   return BIMPROJ_OK;
 }
 
-bimproj_status bimproj_scene_object_get(const bimproj_scene* sc, size_t k, size_t* element, int* status, size_t* num_bases,
-                                        size_t* num_contacts) {
+bimproj_status bimproj_scene_object_get(const bimproj_scene* sc, size_t k, size_t* element, int* status,
+                                        size_t* num_bases, size_t* num_contacts) {
   if (!sc) return BIMPROJ_E_INVALID_ARGUMENT;
   if (auto s = check_object(sc, k)) return s;
   const auto& o = sc->objects[k];
@@ -339,7 +343,10 @@ bimproj_status bimproj_scene_find_object(const bimproj_scene* sc, const char* gu
   auto* m = const_cast<bimproj_scene*>(sc);
   if (!sc->have_bases) return m->fail(BIMPROJ_E_STATE, "no base search yet: call bimproj_scene_find_bases");
   for (size_t i = 0; i < sc->objects.size(); ++i)
-    if (sc->scene.element(sc->objects[i].element).guid == guid) { *k = i; return BIMPROJ_OK; }
+    if (sc->scene.element(sc->objects[i].element).guid == guid) {
+      *k = i;
+      return BIMPROJ_OK;
+    }
   return m->fail(BIMPROJ_E_NOT_FOUND, std::string("no projection object with GUID ") + guid);
 }
 
@@ -380,8 +387,9 @@ bimproj_status bimproj_scene_base_outline(const bimproj_scene* sc, size_t k, siz
   return BIMPROJ_OK;
 }
 
-bimproj_status bimproj_scene_base_marks(const bimproj_scene* sc, size_t k, size_t b, double centre[3], double text_dir[3],
-                                        double text_up[3], double label_anchor[3], double id_anchor[3]) {
+bimproj_status bimproj_scene_base_marks(const bimproj_scene* sc, size_t k, size_t b, double centre[3],
+                                        double text_dir[3], double text_up[3], double label_anchor[3],
+                                        double id_anchor[3]) {
   if (!sc) return BIMPROJ_E_INVALID_ARGUMENT;
   if (auto s = check_base(sc, k, b)) return s;
   const auto& m = sc->objects[k].bases[b].marks;
@@ -415,7 +423,8 @@ bimproj_status bimproj_scene_plan_goals(bimproj_scene* sc, const bimproj_plan_se
   });
 }
 
-bimproj_status bimproj_scene_goals_outcome(const bimproj_scene* sc, int* outcome, const char** message, double* floor_z) {
+bimproj_status bimproj_scene_goals_outcome(const bimproj_scene* sc, int* outcome, const char** message,
+                                           double* floor_z) {
   if (!sc) return BIMPROJ_E_INVALID_ARGUMENT;
   if (auto s = check_goals(sc)) return s;
   if (outcome) *outcome = sc->plan.outcome;
@@ -435,19 +444,21 @@ bimproj_status bimproj_scene_goal_pitch(const bimproj_scene* sc, size_t g, doubl
   if (!sc || !pitch) return BIMPROJ_E_INVALID_ARGUMENT;
   if (auto s = check_goals(sc)) return s;
   if (g >= sc->plan.goals.size())
-    return const_cast<bimproj_scene*>(sc)->fail(BIMPROJ_E_OUT_OF_RANGE, "goal index " + std::to_string(g) + " >= count " +
-                                                                           std::to_string(sc->plan.goals.size()));
+    return const_cast<bimproj_scene*>(sc)->fail(
+        BIMPROJ_E_OUT_OF_RANGE,
+        "goal index " + std::to_string(g) + " >= count " + std::to_string(sc->plan.goals.size()));
   *pitch = sc->plan.goals[g].pitch;
   return BIMPROJ_OK;
 }
 
-bimproj_status bimproj_scene_goal_get(const bimproj_scene* sc, size_t g, double* x, double* y, double* yaw, double* score,
-                                      const uint32_t** objects, size_t* num_objects) {
+bimproj_status bimproj_scene_goal_get(const bimproj_scene* sc, size_t g, double* x, double* y, double* yaw,
+                                      double* score, const uint32_t** objects, size_t* num_objects) {
   if (!sc) return BIMPROJ_E_INVALID_ARGUMENT;
   if (auto s = check_goals(sc)) return s;
   if (g >= sc->plan.goals.size())
-    return const_cast<bimproj_scene*>(sc)->fail(BIMPROJ_E_OUT_OF_RANGE, "goal index " + std::to_string(g) + " >= count " +
-                                                                           std::to_string(sc->plan.goals.size()));
+    return const_cast<bimproj_scene*>(sc)->fail(
+        BIMPROJ_E_OUT_OF_RANGE,
+        "goal index " + std::to_string(g) + " >= count " + std::to_string(sc->plan.goals.size()));
   const auto& goal = sc->plan.goals[g];
   if (x) *x = goal.x;
   if (y) *y = goal.y;
@@ -462,8 +473,9 @@ bimproj_status bimproj_scene_goal_object(const bimproj_scene* sc, size_t k, int*
   if (!sc) return BIMPROJ_E_INVALID_ARGUMENT;
   if (auto s = check_goals(sc)) return s;
   if (k >= sc->plan.object_reason.size())
-    return const_cast<bimproj_scene*>(sc)->fail(BIMPROJ_E_OUT_OF_RANGE, "object index " + std::to_string(k) + " >= count " +
-                                                                           std::to_string(sc->plan.object_reason.size()));
+    return const_cast<bimproj_scene*>(sc)->fail(
+        BIMPROJ_E_OUT_OF_RANGE,
+        "object index " + std::to_string(k) + " >= count " + std::to_string(sc->plan.object_reason.size()));
   if (reason) *reason = sc->plan.object_reason[k];
   if (goal) *goal = sc->plan.object_goal[k];
   return BIMPROJ_OK;
@@ -473,8 +485,9 @@ bimproj_status bimproj_scene_goal_object_at_edge(const bimproj_scene* sc, size_t
   if (!sc || !at_edge) return BIMPROJ_E_INVALID_ARGUMENT;
   if (auto s = check_goals(sc)) return s;
   if (k >= sc->plan.object_at_edge.size())
-    return const_cast<bimproj_scene*>(sc)->fail(BIMPROJ_E_OUT_OF_RANGE, "object index " + std::to_string(k) + " >= count " +
-                                                                           std::to_string(sc->plan.object_at_edge.size()));
+    return const_cast<bimproj_scene*>(sc)->fail(
+        BIMPROJ_E_OUT_OF_RANGE,
+        "object index " + std::to_string(k) + " >= count " + std::to_string(sc->plan.object_at_edge.size()));
   *at_edge = sc->plan.object_at_edge[k];
   return BIMPROJ_OK;
 }

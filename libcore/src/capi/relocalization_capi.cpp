@@ -11,8 +11,10 @@
 #include "perception/relocalization.hpp"
 
 // The internal verdicts are passed out as the header's values: a drifting copy does not compile.
-static_assert(bimproj::kRelocOk == int{BIMPROJ_RELOC_OK} && bimproj::kRelocDegenerate == int{BIMPROJ_RELOC_DEGENERATE} &&
-                  bimproj::kRelocPoorFit == int{BIMPROJ_RELOC_POOR_FIT} && bimproj::kRelocNoData == int{BIMPROJ_RELOC_NO_DATA},
+static_assert(bimproj::kRelocOk == int{BIMPROJ_RELOC_OK} &&
+                  bimproj::kRelocDegenerate == int{BIMPROJ_RELOC_DEGENERATE} &&
+                  bimproj::kRelocPoorFit == int{BIMPROJ_RELOC_POOR_FIT} &&
+                  bimproj::kRelocNoData == int{BIMPROJ_RELOC_NO_DATA},
               "RelocOutcome drifted from bimproj_reloc_outcome");
 
 struct bimproj_relocalizer : bimproj::HandleBase {
@@ -50,9 +52,7 @@ bimproj_status bimproj_relocalizer_new(bimproj_relocalizer** out) {
   *out = nullptr;
   try {
     *out = new bimproj_relocalizer();
-  } catch (...) {
-    return BIMPROJ_E_NO_MEMORY;
-  }
+  } catch (...) { return BIMPROJ_E_NO_MEMORY; }
   return BIMPROJ_OK;
 }
 
@@ -178,10 +178,16 @@ bimproj_status bimproj_relocalizer_metrics(const bimproj_relocalizer* crl, doubl
   auto* rl = const_cast<bimproj_relocalizer*>(crl);
   if (auto s = need_run(rl)) return s;
   const auto& r = rl->result;
-  const double m[BIMPROJ_RELOC_METRIC_COUNT] = {
-      static_cast<double>(r.points_in), static_cast<double>(r.points_used), static_cast<double>(r.inliers),
-      r.inlier_ratio, r.rms, static_cast<double>(r.iterations), r.time_s, r.prior_translation, r.prior_rotation,
-      r.eigenvalues[0]};
+  const double m[BIMPROJ_RELOC_METRIC_COUNT] = {static_cast<double>(r.points_in),
+                                                static_cast<double>(r.points_used),
+                                                static_cast<double>(r.inliers),
+                                                r.inlier_ratio,
+                                                r.rms,
+                                                static_cast<double>(r.iterations),
+                                                r.time_s,
+                                                r.prior_translation,
+                                                r.prior_rotation,
+                                                r.eigenvalues[0]};
   for (size_t i = 0; i < cap && i < BIMPROJ_RELOC_METRIC_COUNT; ++i) out[i] = m[i];
   if (count) *count = BIMPROJ_RELOC_METRIC_COUNT;
   return BIMPROJ_OK;

@@ -28,7 +28,8 @@ bimproj_status need_open(bimproj_renderer* r) {
 bimproj_status open_impl(bimproj_renderer* r, void* display, int w, int h, const double* K, const double* dist) {
   if (!r) return BIMPROJ_E_INVALID_ARGUMENT;
   return guarded(r, [&]() -> bimproj_status {
-    if (r->gl.is_open()) return r->fail(BIMPROJ_E_STATE, "renderer already open (make a new one for another projector)");
+    if (r->gl.is_open())
+      return r->fail(BIMPROJ_E_STATE, "renderer already open (make a new one for another projector)");
     bimproj::render::Lens lens;
     if (auto e = bimproj::render::lens_from_arrays(w, h, K, dist, &lens)) return r->fail(e);
     return r->done(r->gl.open(display, lens));
@@ -63,7 +64,8 @@ bimproj_status bimproj_renderer_open(bimproj_renderer* r, int w, int h, const do
 bimproj_status bimproj_renderer_open_on_display(bimproj_renderer* r, void* display, int w, int h, const double K[9],
                                                 const double dist[5]) {
   if (!r) return BIMPROJ_E_INVALID_ARGUMENT;
-  if (!display) return r->fail(BIMPROJ_E_INVALID_ARGUMENT, "EGL display is NULL (use bimproj_renderer_open for an own one)");
+  if (!display)
+    return r->fail(BIMPROJ_E_INVALID_ARGUMENT, "EGL display is NULL (use bimproj_renderer_open for an own one)");
   return open_impl(r, display, w, h, K, dist);
 }
 
@@ -119,9 +121,12 @@ bimproj_status bimproj_renderer_set_occluder(bimproj_renderer* r, const double* 
       return BIMPROJ_OK;
     }
     for (size_t i = 0; i < 3 * nv; ++i)
-      if (!std::isfinite(v[i])) return r->fail(BIMPROJ_E_NOT_FINITE, "occluder vertex " + std::to_string(i / 3) + " is NaN or infinite");
+      if (!std::isfinite(v[i]))
+        return r->fail(BIMPROJ_E_NOT_FINITE, "occluder vertex " + std::to_string(i / 3) + " is NaN or infinite");
     for (size_t i = 0; i < 3 * nt; ++i)
-      if (t[i] >= nv) return r->fail(BIMPROJ_E_OUT_OF_RANGE, "occluder triangle " + std::to_string(i / 3) + " has a vertex index beyond the vertices");
+      if (t[i] >= nv)
+        return r->fail(BIMPROJ_E_OUT_OF_RANGE,
+                       "occluder triangle " + std::to_string(i / 3) + " has a vertex index beyond the vertices");
     r->gl.set_occluder(std::vector<double>(v, v + 3 * nv), std::vector<uint32_t>(t, t + 3 * nt));
     return BIMPROJ_OK;
   });
@@ -133,7 +138,8 @@ bimproj_status bimproj_renderer_set_site_mesh(bimproj_renderer* r, const bimproj
   const double* v = nullptr;
   const uint32_t *t = nullptr, *te = nullptr;
   size_t nv = 0, nt = 0;
-  if (auto s = bimproj_site_map_mesh(map, &v, &nv, &t, &nt, &te)) return r->fail(s, "site map mesh: " + map->last_error);
+  if (auto s = bimproj_site_map_mesh(map, &v, &nv, &t, &nt, &te))
+    return r->fail(s, "site map mesh: " + map->last_error);
   if (nt == 0) return r->fail(BIMPROJ_E_STATE, "the site map has no triangle mesh");
   return bimproj_renderer_set_occluder(r, v, nv, t, nt);
 }
@@ -202,7 +208,8 @@ bimproj_status bimproj_renderer_render(bimproj_renderer* r, const double T_bim_p
     if (auto s = need_open(r)) return s;
     if (!T_bim_projector) return r->fail(BIMPROJ_E_INVALID_ARGUMENT, "T_bim_projector is NULL");
     Eigen::Isometry3d T;
-    if (auto e = bimproj::transform_from_array(T_bim_projector, 1e-6, &T)) return r->fail(e.status, "T_bim_projector: " + e.message);
+    if (auto e = bimproj::transform_from_array(T_bim_projector, 1e-6, &T))
+      return r->fail(e.status, "T_bim_projector: " + e.message);
     return r->done(r->gl.render(T));
   });
 }
@@ -214,7 +221,8 @@ bimproj_status bimproj_renderer_read_gray8(bimproj_renderer* r, uint8_t* out, si
     if (!out) return r->fail(BIMPROJ_E_INVALID_ARGUMENT, "output buffer is NULL");
     const size_t want = static_cast<size_t>(r->gl.lens().width) * r->gl.lens().height;
     if (cap < want)
-      return r->fail(BIMPROJ_E_BUFFER_TOO_SMALL, "buffer holds " + std::to_string(cap) + " bytes, the frame needs " + std::to_string(want));
+      return r->fail(BIMPROJ_E_BUFFER_TOO_SMALL,
+                     "buffer holds " + std::to_string(cap) + " bytes, the frame needs " + std::to_string(want));
     return r->done(r->gl.read_gray8(out));
   });
 }

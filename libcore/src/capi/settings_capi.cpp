@@ -43,10 +43,8 @@ const std::vector<SettingInfo>* table_of(int component) {
       static const auto t = bimproj::describe_table<bimproj::check::CameraCheckSettings>();
       return &t;
     }
-    case BIMPROJ_SETTINGS_PLANNING:
-      return &bimproj::planning::describe_settings();
-    default:
-      return nullptr;
+    case BIMPROJ_SETTINGS_PLANNING: return &bimproj::planning::describe_settings();
+    default: return nullptr;
   }
 }
 
@@ -56,9 +54,7 @@ const std::vector<SettingInfo>* table(int component, bimproj_status* st) {
     const auto* t = table_of(component);
     *st = t ? BIMPROJ_OK : BIMPROJ_E_INVALID_ARGUMENT;
     return t;
-  } catch (const std::bad_alloc&) {
-    *st = BIMPROJ_E_NO_MEMORY;
-  } catch (...) {
+  } catch (const std::bad_alloc&) { *st = BIMPROJ_E_NO_MEMORY; } catch (...) {
     *st = BIMPROJ_E_INTERNAL;
   }
   return nullptr;

@@ -44,7 +44,8 @@ bimproj_status need(H* h, bool ok, const char* what) {
 template <class H>
 bimproj_status read_T(H* h, const double* T, const char* name, Eigen::Isometry3d* out) {
   if (!T) return h->fail(BIMPROJ_E_INVALID_ARGUMENT, std::string(name) + " is NULL");
-  if (auto e = bimproj::transform_from_array(T, kRigidTol, out)) return h->fail(e.status, std::string(name) + ": " + e.message);
+  if (auto e = bimproj::transform_from_array(T, kRigidTol, out))
+    return h->fail(e.status, std::string(name) + ": " + e.message);
   return BIMPROJ_OK;
 }
 
@@ -80,7 +81,8 @@ bimproj_status cast_impl(bimproj_raycaster* rc, const double* origin, const Dir*
         return rc->fail(BIMPROJ_E_NOT_FINITE, "direction " + std::to_string(i / 3) + " is NaN or infinite");
     for (size_t i = 0; i < n; ++i) {
       const Eigen::Vector3d d(dirs[3 * i], dirs[3 * i + 1], dirs[3 * i + 2]);
-      if (!(d.squaredNorm() > 0.0)) return rc->fail(BIMPROJ_E_INVALID_ARGUMENT, "direction " + std::to_string(i) + " is zero");
+      if (!(d.squaredNorm() > 0.0))
+        return rc->fail(BIMPROJ_E_INVALID_ARGUMENT, "direction " + std::to_string(i) + " is zero");
     }
     const Eigen::Vector3d o(origin[0], origin[1], origin[2]);
     bimproj::sim::RayHit h;
@@ -123,9 +125,7 @@ bimproj_status bimproj_raycaster_new(const double* vertices, size_t num_vertices
   *out = nullptr;
   try {
     return new_raycaster(vertices, num_vertices, triangles, num_triangles, triangle_element, out);
-  } catch (const std::bad_alloc&) {
-    return BIMPROJ_E_NO_MEMORY;
-  } catch (...) {
+  } catch (const std::bad_alloc&) { return BIMPROJ_E_NO_MEMORY; } catch (...) {
     return BIMPROJ_E_INTERNAL;
   }
 }
@@ -142,9 +142,7 @@ bimproj_status bimproj_raycaster_new_from_site_map(const bimproj_site_map* map, 
   if (nt == 0) return BIMPROJ_E_STATE;
   try {
     return new_raycaster(v, nv, t, nt, te, out);
-  } catch (const std::bad_alloc&) {
-    return BIMPROJ_E_NO_MEMORY;
-  } catch (...) {
+  } catch (const std::bad_alloc&) { return BIMPROJ_E_NO_MEMORY; } catch (...) {
     return BIMPROJ_E_INTERNAL;
   }
 }
@@ -183,20 +181,25 @@ bimproj_status bimproj_raycaster_cast_f(bimproj_raycaster* rc, const double orig
   return cast_impl(rc, origin, dirs, n, t_min, t_max, t, tri, elem, normal);
 }
 
-bimproj_status bimproj_raycaster_segments_blocked(bimproj_raycaster* rc, const double* from, const double* to,
-                                                  size_t n, double end_tol, uint8_t* blocked) {
+bimproj_status bimproj_raycaster_segments_blocked(bimproj_raycaster* rc, const double* from, const double* to, size_t n,
+                                                  double end_tol, uint8_t* blocked) {
   if (!rc) return BIMPROJ_E_INVALID_ARGUMENT;
   return guarded(rc, [&]() -> bimproj_status {
     if (auto s = need(rc, n == 0 || (from && to && blocked), "from, to or blocked is NULL")) return s;
-    if (!std::isfinite(end_tol) || end_tol < 0.0) return rc->fail(BIMPROJ_E_OUT_OF_RANGE, "end_tol must be finite and >= 0");
+    if (!std::isfinite(end_tol) || end_tol < 0.0)
+      return rc->fail(BIMPROJ_E_OUT_OF_RANGE, "end_tol must be finite and >= 0");
     for (size_t i = 0; i < 3 * n; ++i)
       if (!std::isfinite(from[i]) || !std::isfinite(to[i]))
         return rc->fail(BIMPROJ_E_NOT_FINITE, "segment " + std::to_string(i / 3) + " is NaN or infinite");
     bimproj::sim::RayHit h;
     for (size_t i = 0; i < n; ++i) {
-      const Eigen::Vector3d a(from[3 * i], from[3 * i + 1], from[3 * i + 2]), b(to[3 * i], to[3 * i + 1], to[3 * i + 2]);
+      const Eigen::Vector3d a(from[3 * i], from[3 * i + 1], from[3 * i + 2]),
+          b(to[3 * i], to[3 * i + 1], to[3 * i + 2]);
       const double len = (b - a).norm();
-      if (len <= end_tol) { blocked[i] = 0; continue; }
+      if (len <= end_tol) {
+        blocked[i] = 0;
+        continue;
+      }
       const Eigen::Vector3d d = (b - a) / len;
       const bool hit = rc->brute_force ? rc->bvh.intersect_brute_force(a, d, 0.0, len - end_tol, &h)
                                        : rc->bvh.intersect(a, d, 0.0, len - end_tol, &h);
@@ -217,18 +220,20 @@ bimproj_status bimproj_lidar_new(const char* profile, bimproj_lidar** out) {
     if (auto e = bimproj::sim::lidar_builtin_profile(profile, &l->profile)) return e.status;
     *out = l.release();
     return BIMPROJ_OK;
-  } catch (...) {
-    return BIMPROJ_E_NO_MEMORY;
-  }
+  } catch (...) { return BIMPROJ_E_NO_MEMORY; }
 }
 
 void bimproj_lidar_free(bimproj_lidar* l) { delete l; }
 
-const char* bimproj_lidar_last_error(const bimproj_lidar* l) { return l ? l->last_error.c_str() : "invalid handle (NULL)"; }
-
+const char* bimproj_lidar_last_error(const bimproj_lidar* l) {
+  return l ? l->last_error.c_str() : "invalid handle (NULL)";
+}
 
 bimproj_status bimproj_lidar_set_mode(bimproj_lidar* l, int columns, double rate_hz) {
-  return edit_profile(l, [&](auto& p) { p.columns = columns; p.rate_hz = rate_hz; });
+  return edit_profile(l, [&](auto& p) {
+    p.columns = columns;
+    p.rate_hz = rate_hz;
+  });
 }
 
 bimproj_status bimproj_lidar_set_beams(bimproj_lidar* l, const double* e, size_t n) {
@@ -237,7 +242,10 @@ bimproj_status bimproj_lidar_set_beams(bimproj_lidar* l, const double* e, size_t
 }
 
 bimproj_status bimproj_lidar_set_range_limits(bimproj_lidar* l, double lo, double hi) {
-  return edit_profile(l, [&](auto& p) { p.range_min = lo; p.range_max = hi; });
+  return edit_profile(l, [&](auto& p) {
+    p.range_min = lo;
+    p.range_max = hi;
+  });
 }
 
 bimproj_status bimproj_lidar_set_range_noise(bimproj_lidar* l, double sigma) {
@@ -261,7 +269,8 @@ bimproj_status bimproj_lidar_beam_elevations(const bimproj_lidar* l, double* out
   if (!l || !out) return BIMPROJ_E_INVALID_ARGUMENT;
   const auto& e = l->profile.elevation_rad;
   if (cap < e.size())
-    return const_cast<bimproj_lidar*>(l)->fail(BIMPROJ_E_BUFFER_TOO_SMALL, "need room for " + std::to_string(e.size()) + " beams");
+    return const_cast<bimproj_lidar*>(l)->fail(BIMPROJ_E_BUFFER_TOO_SMALL,
+                                               "need room for " + std::to_string(e.size()) + " beams");
   std::copy(e.begin(), e.end(), out);
   return BIMPROJ_OK;
 }
@@ -278,7 +287,8 @@ bimproj_status bimproj_lidar_scan(bimproj_lidar* l, const bimproj_raycaster* rc,
     if (auto s = read_T(l, T1, "T_world_lidar_end", &B)) return s;
     const size_t maxp = l->profile.elevation_rad.size() * static_cast<size_t>(l->profile.columns);
     if (cap < maxp)
-      return l->fail(BIMPROJ_E_BUFFER_TOO_SMALL, "a sweep may return " + std::to_string(maxp) + " points; capacity is " + std::to_string(cap));
+      return l->fail(BIMPROJ_E_BUFFER_TOO_SMALL,
+                     "a sweep may return " + std::to_string(maxp) + " points; capacity is " + std::to_string(cap));
     bimproj::sim::LidarScan s;
     if (auto e = bimproj::sim::lidar_scan(rc->bvh, l->profile, A, B, seed, &s)) return l->fail(e);
     const size_t n = s.size();
@@ -308,14 +318,14 @@ bimproj_status bimproj_odometry_new(const double T0[16], double scale_error, dou
     o->odo = std::make_unique<bimproj::sim::OdometryIntegrator>(T, d);
     *out = o.release();
     return BIMPROJ_OK;
-  } catch (...) {
-    return BIMPROJ_E_NO_MEMORY;
-  }
+  } catch (...) { return BIMPROJ_E_NO_MEMORY; }
 }
 
 void bimproj_odometry_free(bimproj_odometry* o) { delete o; }
 
-const char* bimproj_odometry_last_error(const bimproj_odometry* o) { return o ? o->last_error.c_str() : "invalid handle (NULL)"; }
+const char* bimproj_odometry_last_error(const bimproj_odometry* o) {
+  return o ? o->last_error.c_str() : "invalid handle (NULL)";
+}
 
 bimproj_status bimproj_odometry_update(bimproj_odometry* o, const double Tp[16], const double Tc[16], double T_out[16],
                                        double* dist) {
@@ -346,7 +356,9 @@ bimproj_status bimproj_light_new(bimproj_light** out) {
 
 void bimproj_light_free(bimproj_light* l) { delete l; }
 
-const char* bimproj_light_last_error(const bimproj_light* l) { return l ? l->last_error.c_str() : "invalid handle (NULL)"; }
+const char* bimproj_light_last_error(const bimproj_light* l) {
+  return l ? l->last_error.c_str() : "invalid handle (NULL)";
+}
 
 bimproj_status bimproj_light_set_projector(bimproj_light* l, int w, int h, const double K[9], const double dist[5]) {
   if (!l) return BIMPROJ_E_INVALID_ARGUMENT;
@@ -425,12 +437,13 @@ bimproj_status bimproj_light_render(bimproj_light* l, const bimproj_raycaster* r
       return l->fail(BIMPROJ_E_STATE, "set the projector and the camera before rendering");
     const size_t want = static_cast<size_t>(l->projector.width) * l->projector.height;
     if (num_bytes != want)
-      return l->fail(BIMPROJ_E_INVALID_ARGUMENT, "projector image has " + std::to_string(num_bytes) + " bytes, expected " + std::to_string(want));
+      return l->fail(BIMPROJ_E_INVALID_ARGUMENT,
+                     "projector image has " + std::to_string(num_bytes) + " bytes, expected " + std::to_string(want));
     Eigen::Isometry3d T;
     if (auto s = read_T(l, T_wp, "T_world_projector", &T)) return s;
     bimproj::sim::LightOutputs o{image, hits, elements, uv};
-    return l->done(bimproj::sim::render_light(rc->bvh, T, l->projector, pimg, l->T_projector_camera, l->camera,
-                                              l->settings, o));
+    return l->done(
+        bimproj::sim::render_light(rc->bvh, T, l->projector, pimg, l->T_projector_camera, l->camera, l->settings, o));
   });
 }
 

@@ -9,13 +9,12 @@
 #include "capi/site_map_handle.hpp"
 #include "sitemap/site_map.hpp"
 
-
 using bimproj::guarded;
 
 namespace {
 
-const char* const kLabelNames[BIMPROJ_LABEL_COUNT] = {"other", "wall", "floor", "ceiling", "door",
-                                                      "window", "column", "slab", "covering"};
+const char* const kLabelNames[BIMPROJ_LABEL_COUNT] = {"other",  "wall",   "floor", "ceiling", "door",
+                                                      "window", "column", "slab",  "covering"};
 
 bimproj_status need(bimproj_site_map* m, bool ok, const char* what) {
   if (ok) return BIMPROJ_OK;
@@ -34,7 +33,10 @@ const char* bimproj_label_str(int label) {
 bimproj_status bimproj_label_parse(const char* text, int* label) {
   if (!text || !label) return BIMPROJ_E_INVALID_ARGUMENT;
   for (int i = 0; i < BIMPROJ_LABEL_COUNT; ++i)
-    if (std::strcmp(text, kLabelNames[i]) == 0) { *label = i; return BIMPROJ_OK; }
+    if (std::strcmp(text, kLabelNames[i]) == 0) {
+      *label = i;
+      return BIMPROJ_OK;
+    }
   return BIMPROJ_E_NOT_FOUND;
 }
 
@@ -43,9 +45,7 @@ bimproj_status bimproj_site_map_new(bimproj_site_map** out) {
   *out = nullptr;
   try {
     *out = new bimproj_site_map();
-  } catch (...) {
-    return BIMPROJ_E_NO_MEMORY;
-  }
+  } catch (...) { return BIMPROJ_E_NO_MEMORY; }
   return BIMPROJ_OK;
 }
 
@@ -97,18 +97,20 @@ bimproj_status bimproj_site_map_id(const bimproj_site_map* map, char* buf, size_
   });
 }
 
-bimproj_status bimproj_site_map_add_surface(bimproj_site_map* map, const char* guid, const char* ifc_class,
-                                            int label, const double* vertices, size_t num_vertices,
-                                            const uint32_t* ring_start, size_t num_rings, double plane_tol,
-                                            size_t* index) {
+bimproj_status bimproj_site_map_add_surface(bimproj_site_map* map, const char* guid, const char* ifc_class, int label,
+                                            const double* vertices, size_t num_vertices, const uint32_t* ring_start,
+                                            size_t num_rings, double plane_tol, size_t* index) {
   if (!map) return BIMPROJ_E_INVALID_ARGUMENT;
   return guarded(map, [&] {
     if (auto s = need(map, guid && *guid, "guid is NULL or empty")) return s;
     if (auto s = need(map, ifc_class != nullptr, "ifc_class is NULL (pass \"\")")) return s;
     if (auto s = need(map, vertices && num_vertices >= 3, "a surface needs at least 3 vertices")) return s;
-    if (auto s = need(map, (ring_start == nullptr) == (num_rings == 0), "ring_start and num_rings must both be given or both be empty")) return s;
+    if (auto s = need(map, (ring_start == nullptr) == (num_rings == 0),
+                      "ring_start and num_rings must both be given or both be empty"))
+      return s;
     if (num_vertices > UINT32_MAX) return map->fail(BIMPROJ_E_OUT_OF_RANGE, "too many vertices");
-    if (num_rings > num_vertices / 3) return map->fail(BIMPROJ_E_INVALID_ARGUMENT, "more rings than 3-vertex rings fit");
+    if (num_rings > num_vertices / 3)
+      return map->fail(BIMPROJ_E_INVALID_ARGUMENT, "more rings than 3-vertex rings fit");
     bimproj::Surface s;
     s.guid = guid;
     s.ifc_class = ifc_class;
@@ -133,7 +135,8 @@ bimproj_status bimproj_site_map_surface_count(const bimproj_site_map* map, size_
 static bimproj_status check_index(const bimproj_site_map* map, size_t i) {
   if (i < map->map.surfaces().size()) return BIMPROJ_OK;
   return const_cast<bimproj_site_map*>(map)->fail(
-      BIMPROJ_E_OUT_OF_RANGE, "surface index " + std::to_string(i) + " >= count " + std::to_string(map->map.surfaces().size()));
+      BIMPROJ_E_OUT_OF_RANGE,
+      "surface index " + std::to_string(i) + " >= count " + std::to_string(map->map.surfaces().size()));
 }
 
 bimproj_status bimproj_site_map_surface_get(const bimproj_site_map* map, size_t i, const char** guid,
@@ -170,7 +173,10 @@ bimproj_status bimproj_site_map_find_surface(const bimproj_site_map* map, const 
   if (!map || !guid || !index) return BIMPROJ_E_INVALID_ARGUMENT;
   const auto& ss = map->map.surfaces();
   for (size_t i = 0; i < ss.size(); ++i)
-    if (ss[i].guid == guid) { *index = i; return BIMPROJ_OK; }
+    if (ss[i].guid == guid) {
+      *index = i;
+      return BIMPROJ_OK;
+    }
   return const_cast<bimproj_site_map*>(map)->fail(BIMPROJ_E_NOT_FOUND, std::string("no surface with GUID ") + guid);
 }
 
@@ -180,7 +186,8 @@ bimproj_status bimproj_site_map_nearest_surface(const bimproj_site_map* map, con
   auto* m = const_cast<bimproj_site_map*>(map);
   if (!std::isfinite(p[0]) || !std::isfinite(p[1]) || !std::isfinite(p[2]))
     return m->fail(BIMPROJ_E_NOT_FINITE, "query point is NaN or infinite");
-  if (label_mask >> BIMPROJ_LABEL_COUNT) return m->fail(BIMPROJ_E_OUT_OF_RANGE, "label mask has bits beyond the last label");
+  if (label_mask >> BIMPROJ_LABEL_COUNT)
+    return m->fail(BIMPROJ_E_OUT_OF_RANGE, "label mask has bits beyond the last label");
   if (!map->map.nearest_surface(Eigen::Vector3d(p[0], p[1], p[2]), label_mask, index, distance))
     return m->fail(BIMPROJ_E_NOT_FOUND, "no surface with the requested labels");
   return BIMPROJ_OK;
@@ -202,7 +209,8 @@ bimproj_status bimproj_site_map_set_mesh(bimproj_site_map* map, const double* ve
     m.triangles.assign(triangles, triangles + 3 * num_triangles);
     if (triangle_element) m.triangle_element.assign(triangle_element, triangle_element + num_triangles);
     for (size_t i = 0; i < num_elements; ++i) {
-      if (!element_guids[i]) return map->fail(BIMPROJ_E_INVALID_ARGUMENT, "element GUID " + std::to_string(i) + " is NULL");
+      if (!element_guids[i])
+        return map->fail(BIMPROJ_E_INVALID_ARGUMENT, "element GUID " + std::to_string(i) + " is NULL");
       m.element_guids.emplace_back(element_guids[i]);
     }
     return map->done(map->map.set_mesh(std::move(m)));
@@ -233,7 +241,8 @@ bimproj_status bimproj_site_map_element_guid(const bimproj_site_map* map, size_t
   if (!map || !guid) return BIMPROJ_E_INVALID_ARGUMENT;
   const auto& g = map->map.mesh().element_guids;
   if (i >= g.size())
-    return const_cast<bimproj_site_map*>(map)->fail(BIMPROJ_E_OUT_OF_RANGE, "element index " + std::to_string(i) + " >= count " + std::to_string(g.size()));
+    return const_cast<bimproj_site_map*>(map)->fail(
+        BIMPROJ_E_OUT_OF_RANGE, "element index " + std::to_string(i) + " >= count " + std::to_string(g.size()));
   *guid = g[i].c_str();
   return BIMPROJ_OK;
 }
@@ -242,7 +251,10 @@ bimproj_status bimproj_site_map_bounds(const bimproj_site_map* map, double min_x
   if (!map || !min_xyz || !max_xyz) return BIMPROJ_E_INVALID_ARGUMENT;
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(INFINITY), hi = Eigen::Vector3d::Constant(-INFINITY);
   for (const auto& s : map->map.surfaces())
-    for (const auto& v : s.polygon.vertices) { lo = lo.cwiseMin(v); hi = hi.cwiseMax(v); }
+    for (const auto& v : s.polygon.vertices) {
+      lo = lo.cwiseMin(v);
+      hi = hi.cwiseMax(v);
+    }
   const auto& mv = map->map.mesh().vertices;
   for (size_t i = 0; i + 2 < mv.size(); i += 3) {
     const Eigen::Vector3d v(mv[i], mv[i + 1], mv[i + 2]);
@@ -250,7 +262,10 @@ bimproj_status bimproj_site_map_bounds(const bimproj_site_map* map, double min_x
     hi = hi.cwiseMax(v);
   }
   if (!lo.allFinite()) return const_cast<bimproj_site_map*>(map)->fail(BIMPROJ_E_STATE, "site map is empty");
-  for (int k = 0; k < 3; ++k) { min_xyz[k] = lo[k]; max_xyz[k] = hi[k]; }
+  for (int k = 0; k < 3; ++k) {
+    min_xyz[k] = lo[k];
+    max_xyz[k] = hi[k];
+  }
   return BIMPROJ_OK;
 }
 

@@ -42,7 +42,10 @@ bimproj_status bimproj_transform_to_quaternion(const double T[16], double t[3], 
   Eigen::Quaterniond qq(I.linear());
   qq.normalize();
   if (qq.w() < 0) qq.coeffs() *= -1.0;  // one canonical sign: w >= 0
-  q[0] = qq.w(); q[1] = qq.x(); q[2] = qq.y(); q[3] = qq.z();
+  q[0] = qq.w();
+  q[1] = qq.x();
+  q[2] = qq.y();
+  q[3] = qq.z();
   for (int i = 0; i < 3; ++i) t[i] = I.translation()[i];
   return BIMPROJ_OK;
 }
@@ -52,9 +55,10 @@ bimproj_status bimproj_transform_from_xyz_rpy(const double xyz[3], const double 
   for (int i = 0; i < 3; ++i)
     if (!std::isfinite(xyz[i]) || !std::isfinite(rpy[i])) return BIMPROJ_E_NOT_FINITE;
   Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
-  I.linear() = (Eigen::AngleAxisd(rpy[2], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy[1], Eigen::Vector3d::UnitY()) *
-                Eigen::AngleAxisd(rpy[0], Eigen::Vector3d::UnitX()))
-                   .toRotationMatrix();
+  I.linear() =
+      (Eigen::AngleAxisd(rpy[2], Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(rpy[1], Eigen::Vector3d::UnitY()) *
+       Eigen::AngleAxisd(rpy[0], Eigen::Vector3d::UnitX()))
+          .toRotationMatrix();
   I.translation() = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]);
   transform_to_array(I, T);
   return BIMPROJ_OK;
@@ -91,7 +95,9 @@ bimproj_status bimproj_transform_apply(const double T_a_b[16], const double* p_b
     if (!std::isfinite(p_b[i])) return BIMPROJ_E_NOT_FINITE;
   for (size_t i = 0; i < n; ++i) {
     const Eigen::Vector3d q = A * Eigen::Vector3d(p_b[3 * i], p_b[3 * i + 1], p_b[3 * i + 2]);
-    p_a[3 * i] = q.x(); p_a[3 * i + 1] = q.y(); p_a[3 * i + 2] = q.z();
+    p_a[3 * i] = q.x();
+    p_a[3 * i + 1] = q.y();
+    p_a[3 * i + 2] = q.z();
   }
   return BIMPROJ_OK;
 }

@@ -20,18 +20,23 @@ namespace bimproj::check {
 std::vector<SettingEntry> CameraCheckSettings::table() {
   return {
       {"sample_step", &sample_step, 0.001, 1.0, false, "m", "outline samples this far apart on the surface"},
-      {"corner_margin", &corner_margin, 0.0, 1.0, false, "m", "no samples this close to a vertex, where two lines meet"},
+      {"corner_margin", &corner_margin, 0.0, 1.0, false, "m",
+       "no samples this close to a vertex, where two lines meet"},
       {"search_px", &search_px, 2.0, 100.0, false, "px", "profile half-length across the expected line"},
       {"min_contrast", &min_contrast, 1.0, 255.0, false, "grey levels", "stripe peak above the profile's median"},
-      {"min_found_fraction", &min_found_fraction, 0.0, 1.0, false, "", "of the samples in view, found ones at least (else not found)"},
+      {"min_found_fraction", &min_found_fraction, 0.0, 1.0, false, "",
+       "of the samples in view, found ones at least (else not found)"},
       {"min_samples", &min_samples, 3, 1e6, true, "", "found samples of an outline at least"},
-      {"min_in_view", &min_in_view, 0.0, 1.0, false, "", "share of an outline's samples in the image at least (else not in view)"},
-      {"outlier_mm", &outlier_mm, 0.01, 1000.0, false, "mm", "smallest robust gate on a sample's residual from its outline's fit"},
+      {"min_in_view", &min_in_view, 0.0, 1.0, false, "",
+       "share of an outline's samples in the image at least (else not in view)"},
+      {"outlier_mm", &outlier_mm, 0.01, 1000.0, false, "mm",
+       "smallest robust gate on a sample's residual from its outline's fit"},
       {"max_error_mm", &max_error_mm, 0.1, 100.0, false, "mm", "an outline whose worst point is farther fails"},
       {"refine", &refine, 0, 1, true, "", "1 = refine T_bim_projector from all found outlines"},
       {"refine_min_samples", &refine_min_samples, 6, 1e7, true, "", "found samples needed for a refinement"},
       {"iterations", &iterations, 1, 100, true, "", "Gauss-Newton steps at most"},
-      {"max_direction_std_mm", &max_direction_std_mm, 0.001, 1000.0, false, "mm", "a pose direction whose 1-sigma at the surfaces is larger is left alone"},
+      {"max_direction_std_mm", &max_direction_std_mm, 0.001, 1000.0, false, "mm",
+       "a pose direction whose 1-sigma at the surfaces is larger is left alone"},
       {"noise_floor_mm", &noise_floor_mm, 0.0, 100.0, false, "mm", "residual RMS assumed at least this for that sigma"},
       {"max_correction_m", &max_correction_m, 0.0, 10.0, false, "m", "larger refinements are refused (a wrong match)"},
       {"max_correction_deg", &max_correction_deg, 0.0, 90.0, false, "deg", "likewise for rotation"},
@@ -96,7 +101,9 @@ Error make_outline(uint32_t item, const char* guid, const double* normal, const 
   for (size_t r = 0; r < o.ring_start.size(); ++r) {
     const size_t b = o.ring_start[r], e = r + 1 < o.ring_start.size() ? o.ring_start[r + 1] : nv;
     if (e > nv || e < b + 3)
-      return make_error(BIMPROJ_E_GEOMETRY, "ring " + std::to_string(r) + " must have at least 3 vertices (ring_start strictly increasing, within the vertices)");
+      return make_error(BIMPROJ_E_GEOMETRY,
+                        "ring " + std::to_string(r) +
+                            " must have at least 3 vertices (ring_start strictly increasing, within the vertices)");
   }
   // The plane's offset relative to the first vertex, so a georeferenced model keeps its precision.
   const Eigen::Vector3d p0 = o.vertices[0];
@@ -105,7 +112,8 @@ Error make_outline(uint32_t item, const char* guid, const double* normal, const 
   mean /= static_cast<double>(nv);
   for (size_t i = 0; i < nv; ++i)
     if (std::fabs(o.normal.dot(o.vertices[i] - p0) - mean) > 1e-3)
-      return make_error(BIMPROJ_E_GEOMETRY, "outline vertex " + std::to_string(i) + " is more than 1 mm off the outline's plane");
+      return make_error(BIMPROJ_E_GEOMETRY,
+                        "outline vertex " + std::to_string(i) + " is more than 1 mm off the outline's plane");
   o.offset = o.normal.dot(p0) + mean;
   double area2 = 0;
   {
@@ -123,10 +131,8 @@ namespace {
 
 // Walls: u horizontal (z x n), v up; floors and ceilings (|n_z| > 0.9): u along bim x, v = n x u.
 void surface_basis(const Eigen::Vector3d& n, Eigen::Vector3d* u, Eigen::Vector3d* v) {
-  if (std::fabs(n.z()) > 0.9)
-    *u = (Eigen::Vector3d::UnitX() - n.x() * n).normalized();
-  else
-    *u = Eigen::Vector3d::UnitZ().cross(n).normalized();
+  if (std::fabs(n.z()) > 0.9) *u = (Eigen::Vector3d::UnitX() - n.x() * n).normalized();
+  else *u = Eigen::Vector3d::UnitZ().cross(n).normalized();
   *v = n.cross(*u);
 }
 
@@ -136,7 +142,7 @@ struct Sample {
   Eigen::Vector2d c_pred = Eigen::Vector2d::Zero(), g = Eigen::Vector2d::Zero();  // predicted pixel, image normal
   bool in_view = false, found = false, inlier = false;
   Eigen::Vector3d q = Eigen::Vector3d::Zero();  // the light, back-projected onto the plane (bim)
-  double r = 0;  // m . (q - X) [m]
+  double r = 0;                                 // m . (q - X) [m]
 };
 
 void sample_outlines(const std::vector<CheckOutline>& outlines, const CameraCheckSettings& s,
@@ -211,7 +217,9 @@ void find_stripes(const CameraModel& cam, const std::vector<CheckOutline>& outli
     x.c_pred = c;
     x.g = d.normalized();
     const Eigen::Vector2d p0 = c - half * kStepPx * x.g, p1 = c + half * kStepPx * x.g;
-    auto inside = [&](const Eigen::Vector2d& p) { return p.x() >= 0 && p.y() >= 0 && p.x() <= cam.width - 1 && p.y() <= cam.height - 1; };
+    auto inside = [&](const Eigen::Vector2d& p) {
+      return p.x() >= 0 && p.y() >= 0 && p.x() <= cam.width - 1 && p.y() <= cam.height - 1;
+    };
     if (!inside(p0) || !inside(p1)) continue;
     x.in_view = true;
     const int row = static_cast<int>(vis.size());
@@ -422,8 +430,8 @@ struct PoseFit {
 // The constrained subspace from the first linearisation: the 1-sigma a direction would have
 // at the surfaces, for the residual noise the fit shows (never assumed below a floor). The
 // others go to res->unconstrained; returns the eigenvectors kept (columns of es).
-std::vector<int> constrained_directions(const Eigen::SelfAdjointEigenSolver<Mat6>& es, const Vec6& g, double ss, size_t n,
-                                        const Vec6& S, const CameraCheckSettings& s, CameraCheckResult* res) {
+std::vector<int> constrained_directions(const Eigen::SelfAdjointEigenSolver<Mat6>& es, const Vec6& g, double ss,
+                                        size_t n, const Vec6& S, const CameraCheckSettings& s, CameraCheckResult* res) {
   const Vec6 z0 = es.eigenvectors().transpose() * (-g);
   double rr = 0;
   for (int k = 0; k < 6; ++k)
@@ -542,7 +550,8 @@ void refine_pose(const std::vector<CheckOutline>& outlines, const std::vector<Sa
   res->observable = res->unconstrained.empty();
   res->T_bim_projector = T;
   if (!res->observable)
-    res->refine_reason = std::to_string(res->unconstrained.size()) + " of 6 pose directions not constrained; left as they were";
+    res->refine_reason =
+        std::to_string(res->unconstrained.size()) + " of 6 pose directions not constrained; left as they were";
 }
 
 }  // namespace
@@ -557,9 +566,11 @@ Error check_frame(const CameraModel& cam, const std::vector<CheckOutline>& outli
     return make_error(BIMPROJ_E_INVALID_ARGUMENT, "camera image is " + std::to_string(width) + "x" +
                                                       std::to_string(height) + ", the camera model " +
                                                       std::to_string(cam.width) + "x" + std::to_string(cam.height));
-  if (stride < static_cast<size_t>(width)) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "image stride is less than its width");
+  if (stride < static_cast<size_t>(width))
+    return make_error(BIMPROJ_E_INVALID_ARGUMENT, "image stride is less than its width");
   if (outlines.empty()) return make_error(BIMPROJ_E_STATE, "no outlines to check");
-  if (!T_bim_projector.matrix().allFinite()) return make_error(BIMPROJ_E_NOT_FINITE, "T_bim_projector is NaN or infinite");
+  if (!T_bim_projector.matrix().allFinite())
+    return make_error(BIMPROJ_E_NOT_FINITE, "T_bim_projector is NaN or infinite");
 
   CameraCheckResult res;
   const Eigen::Isometry3d T_bim_camera = T_bim_projector * cam.T_projector_camera;

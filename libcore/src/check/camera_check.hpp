@@ -34,9 +34,9 @@ namespace bimproj::check {
 
 /// The check camera: OpenCV pinhole + k1 k2 p1 p2 k3, mounted at T_projector_camera.
 struct CameraModel {
-  int width = 0, height = 0;                         ///< [px]
-  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();   ///< [px], pixel centres at integer coordinates
-  double dist[5] = {0, 0, 0, 0, 0};                  ///< k1, k2, p1, p2, k3
+  int width = 0, height = 0;                        ///< [px]
+  Eigen::Matrix3d K = Eigen::Matrix3d::Identity();  ///< [px], pixel centres at integer coordinates
+  double dist[5] = {0, 0, 0, 0, 0};                 ///< k1, k2, p1, p2, k3
   Eigen::Isometry3d T_projector_camera = Eigen::Isometry3d::Identity();
 };
 
@@ -46,11 +46,11 @@ Error camera_from_arrays(int width, int height, const double* K, const double* d
 
 /// One outline of a plan item on one base surface, as the renderer gets it.
 struct CheckOutline {
-  uint32_t item = 0;       ///< caller's item id (the renderer's)
-  size_t index = 0;        ///< this outline's number among the item's outlines
+  uint32_t item = 0;  ///< caller's item id (the renderer's)
+  size_t index = 0;   ///< this outline's number among the item's outlines
   std::string guid;
   Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit, bim
-  double offset = 0;       ///< normal . p = offset [m], p in bim
+  double offset = 0;                                  ///< normal . p = offset [m], p in bim
   std::vector<Eigen::Vector3d> vertices;              ///< closed rings concatenated, bim [m]
   std::vector<uint32_t> ring_start;                   ///< first vertex of each ring (>= 1 ring)
 };
@@ -62,23 +62,23 @@ Error make_outline(uint32_t item, const char* guid, const double* normal, const 
 
 struct CameraCheckSettings {
   // Sampling and detection
-  double sample_step = 0.01;      ///< outline samples this far apart on the surface [m]
-  double corner_margin = 0.01;    ///< no samples this close to a vertex, where two lines meet [m]
-  double search_px = 12;          ///< profile half-length across the expected line [px]
-  double min_contrast = 20;       ///< stripe peak above the profile's median [grey levels]
+  double sample_step = 0.01;        ///< outline samples this far apart on the surface [m]
+  double corner_margin = 0.01;      ///< no samples this close to a vertex, where two lines meet [m]
+  double search_px = 12;            ///< profile half-length across the expected line [px]
+  double min_contrast = 20;         ///< stripe peak above the profile's median [grey levels]
   double min_found_fraction = 0.5;  ///< of the samples in view, found ones at least (else not found)
-  double min_samples = 8;         ///< found samples of an outline at least
-  double min_in_view = 0.5;       ///< share of an outline's samples in the image at least (else not in view)
-  double outlier_mm = 1.0;        ///< smallest robust gate on a sample's residual from its outline's fit [mm]
+  double min_samples = 8;           ///< found samples of an outline at least
+  double min_in_view = 0.5;         ///< share of an outline's samples in the image at least (else not in view)
+  double outlier_mm = 1.0;          ///< smallest robust gate on a sample's residual from its outline's fit [mm]
   // Verdict
-  double max_error_mm = 2.0;      ///< an outline whose worst point is farther fails [mm]
+  double max_error_mm = 2.0;  ///< an outline whose worst point is farther fails [mm]
   // Refinement
-  double refine = 1;              ///< 1: refine T_bim_projector from all found outlines
+  double refine = 1;  ///< 1: refine T_bim_projector from all found outlines
   double refine_min_samples = 30;
-  double iterations = 8;          ///< Gauss-Newton steps at most
+  double iterations = 8;              ///< Gauss-Newton steps at most
   double max_direction_std_mm = 1.0;  ///< a pose direction whose 1-sigma at the surfaces is larger is left alone [mm]
-  double noise_floor_mm = 0.1;    ///< residual RMS assumed at least this for that sigma [mm]
-  double max_correction_m = 0.1;  ///< larger refinements are refused (a wrong match, not a small error) [m]
+  double noise_floor_mm = 0.1;        ///< residual RMS assumed at least this for that sigma [mm]
+  double max_correction_m = 0.1;      ///< larger refinements are refused (a wrong match, not a small error) [m]
   double max_correction_deg = 3.0;
 
   std::vector<SettingEntry> table();
@@ -88,10 +88,10 @@ enum CheckOutcome { kCheckPassed = 0, kCheckFailed = 1, kCheckNotFound = 2, kChe
 
 struct OutlineCheck {
   uint32_t item = 0;
-  size_t index = 0;       ///< the outline's number among its item's
+  size_t index = 0;  ///< the outline's number among its item's
   std::string guid;
   int outcome = kCheckNotFound;
-  std::string reason;     ///< why not passed; "" when passed
+  std::string reason;  ///< why not passed; "" when passed
   Eigen::Vector3d axis_u = Eigen::Vector3d::Zero(), axis_v = Eigen::Vector3d::Zero();  ///< surface basis, bim
   double offset_mm[2] = {0, 0};  ///< light minus expected along axis_u, axis_v [mm]
   double rotation_deg = 0;       ///< light vs expected about the normal (counter-clockwise seen against it) [deg]
@@ -114,16 +114,16 @@ struct UnconstrainedDirection {
 struct CameraCheckResult {
   std::vector<OutlineCheck> outlines;
   size_t passed = 0, failed = 0, not_found = 0;
-  double worst_error_mm = 0;     ///< over found outlines
-  bool refined = false;          ///< a refined pose was computed
-  std::string refine_reason;     ///< why not, or what was left alone
-  bool observable = false;       ///< every pose direction was constrained
+  double worst_error_mm = 0;                                          ///< over found outlines
+  bool refined = false;                                               ///< a refined pose was computed
+  std::string refine_reason;                                          ///< why not, or what was left alone
+  bool observable = false;                                            ///< every pose direction was constrained
   Eigen::Isometry3d T_bim_projector = Eigen::Isometry3d::Identity();  ///< refined (the input when not refined)
   std::vector<UnconstrainedDirection> unconstrained;
   double rms_before_mm = 0, rms_after_mm = 0;  ///< of the refinement's samples [mm]
-  double worst_after_mm = 0;     ///< their worst residual at the refined pose [mm]
+  double worst_after_mm = 0;                   ///< their worst residual at the refined pose [mm]
   double correction_m = 0, correction_deg = 0;
-  double lever_arm_m = 0;        ///< RMS projector-to-sample distance: rotation's scale in the observability test
+  double lever_arm_m = 0;  ///< RMS projector-to-sample distance: rotation's scale in the observability test
   size_t samples_used = 0;
   double time_s = 0;
 };

@@ -15,7 +15,8 @@ Error validate_polygon(const Polygon3& poly) {
   for (size_t k = 0; k < poly.ring_count(); ++k) {
     const size_t b = poly.ring_begin(k), e = poly.ring_end(k);
     if (e > poly.vertices.size() || b >= e || e - b < 3)
-      return make_error(BIMPROJ_E_INVALID_ARGUMENT, "ring " + std::to_string(k) + " has fewer than 3 vertices or bad start");
+      return make_error(BIMPROJ_E_INVALID_ARGUMENT,
+                        "ring " + std::to_string(k) + " has fewer than 3 vertices or bad start");
   }
   for (const auto& v : poly.vertices)
     if (!v.allFinite()) return make_error(BIMPROJ_E_NOT_FINITE, "polygon vertex is NaN or infinite");
@@ -53,7 +54,8 @@ Error fit_polygon_plane(const Polygon3& poly, double tol, Plane* plane, double* 
   for (const auto& v : poly.vertices) {
     const double d = std::abs(p.signed_distance(v));
     if (d > tol)
-      return make_error(BIMPROJ_E_GEOMETRY, "polygon is not planar: a vertex is " + std::to_string(d) + " m off its plane");
+      return make_error(BIMPROJ_E_GEOMETRY,
+                        "polygon is not planar: a vertex is " + std::to_string(d) + " m off its plane");
   }
   *plane = p;
   if (area) *area = a;

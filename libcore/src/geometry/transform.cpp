@@ -8,7 +8,8 @@ namespace bimproj {
 
 Error transform_from_array(const double* T, double tol, Eigen::Isometry3d* out) {
   for (int i = 0; i < 16; ++i) {
-    if (!std::isfinite(T[i])) return make_error(BIMPROJ_E_NOT_FINITE, "transform element " + std::to_string(i) + " is not finite");
+    if (!std::isfinite(T[i]))
+      return make_error(BIMPROJ_E_NOT_FINITE, "transform element " + std::to_string(i) + " is not finite");
   }
   Eigen::Matrix4d M;
   for (int r = 0; r < 4; ++r)
@@ -17,7 +18,9 @@ Error transform_from_array(const double* T, double tol, Eigen::Isometry3d* out) 
     return make_error(BIMPROJ_E_GEOMETRY, "transform's last row is not (0, 0, 0, 1)");
   const Eigen::Matrix3d R = M.topLeftCorner<3, 3>();
   const double ortho = (R.transpose() * R - Eigen::Matrix3d::Identity()).cwiseAbs().maxCoeff();
-  if (ortho > tol) return make_error(BIMPROJ_E_GEOMETRY, "transform's rotation is not orthonormal (error " + std::to_string(ortho) + ")");
+  if (ortho > tol)
+    return make_error(BIMPROJ_E_GEOMETRY,
+                      "transform's rotation is not orthonormal (error " + std::to_string(ortho) + ")");
   if (R.determinant() < 0) return make_error(BIMPROJ_E_GEOMETRY, "transform's rotation is a reflection (det < 0)");
   Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
   I.linear() = R;

@@ -18,37 +18,62 @@ namespace bimproj {
 // typo for any caller, and the daemon's keys now take their range from this table.
 std::vector<SettingEntry> AlignmentSettings::table() {
   return {
-      {"min_cos", &min_cos, 0.5, 1.0, false, "", "eq. 4 gate on cos(theta) between a map plane's and a BIM surface's normals"},
-      {"max_distance", &max_distance, 0.01, 2.0, false, "m", "match gate, map plane centroid to BIM plane (paper: 0.2 m)"},
+      {"min_cos", &min_cos, 0.5, 1.0, false, "",
+       "eq. 4 gate on cos(theta) between a map plane's and a BIM surface's normals"},
+      {"max_distance", &max_distance, 0.01, 2.0, false, "m",
+       "match gate, map plane centroid to BIM plane (paper: 0.2 m)"},
       {"lambda", &lambda, 0.0, 10.0, false, "", "eq. 5 weight of semantic agreement in S = N_geom + lambda N_sem"},
-      {"min_pair_angle", &min_pair_angle, 0.05, 1.5708, false, "rad", "pairs of walls closer to parallel than this give no hypothesis"},
-      {"extent_tolerance", &extent_tolerance, 0.0, 100.0, false, "m", "BIM extents are grown by this before overlap tests"},
-      {"min_overlap", &min_overlap, 0.0, 1.0, false, "", "share of a map plane's extent that must lie on its BIM surface"},
-      {"max_pair_planes", &max_pair_planes, 2, 1000, true, "", "hypotheses come from pairs of the largest this-many walls"},
-      {"max_hypotheses", &max_hypotheses, 1, 10000, true, "", "distinct hypotheses carried to full scoring and refinement"},
-      {"ambiguity_margin", &ambiguity_margin, 0.0, 1000.0, false, "", "best S - runner-up S below this: ambiguous (verify = 0)"},
+      {"min_pair_angle", &min_pair_angle, 0.05, 1.5708, false, "rad",
+       "pairs of walls closer to parallel than this give no hypothesis"},
+      {"extent_tolerance", &extent_tolerance, 0.0, 100.0, false, "m",
+       "BIM extents are grown by this before overlap tests"},
+      {"min_overlap", &min_overlap, 0.0, 1.0, false, "",
+       "share of a map plane's extent that must lie on its BIM surface"},
+      {"max_pair_planes", &max_pair_planes, 2, 1000, true, "",
+       "hypotheses come from pairs of the largest this-many walls"},
+      {"max_hypotheses", &max_hypotheses, 1, 10000, true, "",
+       "distinct hypotheses carried to full scoring and refinement"},
+      {"ambiguity_margin", &ambiguity_margin, 0.0, 1000.0, false, "",
+       "best S - runner-up S below this: ambiguous (verify = 0)"},
       {"min_score", &min_score, 0.0, 1000.0, false, "", "best S below this: refused"},
-      {"min_match_ratio", &min_match_ratio, 0.0, 1.0, false, "", "matched / detected walls below this: refused (verify = 0)"},
+      {"min_match_ratio", &min_match_ratio, 0.0, 1.0, false, "",
+       "matched / detected walls below this: refused (verify = 0)"},
       {"distinct_yaw", &distinct_yaw, 0.0, 3.2, false, "rad", "hypotheses closer than this in yaw ..."},
-      {"distinct_translation", &distinct_translation, 0.0, 1000.0, false, "m", "... and in translation are the same solution"},
+      {"distinct_translation", &distinct_translation, 0.0, 1000.0, false, "m",
+       "... and in translation are the same solution"},
       {"refine_iterations", &refine_iterations, 0, 100, true, "", "Gauss-Newton iterations of the final least squares"},
-      {"refine_robust_scale", &refine_robust_scale, 0.0, 1.0, false, "m", "Cauchy scale of the last refinement round (0 = plain least squares)"},
-      {"vertical_tolerance", &vertical_tolerance, 0.0, 0.7, false, "rad", "a BIM surface within this of vertical / horizontal counts as such"},
-      {"door_floor_tolerance", &door_floor_tolerance, 0.0, 2.0, false, "m", "a BIM hole starting this close to the wall bottom is a door"},
-      {"verify", &verify, 0, 1, true, "", "1 = decide on verified area evidence; 0 = on S and ambiguity_margin alone (the paper)"},
-      {"verify_distance", &verify_distance, 0.005, 1.0, false, "m", "a sample supports a BIM surface within this of its plane ..."},
+      {"refine_robust_scale", &refine_robust_scale, 0.0, 1.0, false, "m",
+       "Cauchy scale of the last refinement round (0 = plain least squares)"},
+      {"vertical_tolerance", &vertical_tolerance, 0.0, 0.7, false, "rad",
+       "a BIM surface within this of vertical / horizontal counts as such"},
+      {"door_floor_tolerance", &door_floor_tolerance, 0.0, 2.0, false, "m",
+       "a BIM hole starting this close to the wall bottom is a door"},
+      {"verify", &verify, 0, 1, true, "",
+       "1 = decide on verified area evidence; 0 = on S and ambiguity_margin alone (the paper)"},
+      {"verify_distance", &verify_distance, 0.005, 1.0, false, "m",
+       "a sample supports a BIM surface within this of its plane ..."},
       {"verify_edge", &verify_edge, 0.0, 2.0, false, "m", "... and within this of its polygon (holes are not surface)"},
-      {"verify_cell", &verify_cell, 0.02, 5.0, false, "m", "sample grid over the hull of planes without support samples"},
-      {"verify_max_samples", &verify_max_samples, 10, 1e6, true, "", "samples per plane; beyond it they are strided (weights kept)"},
-      {"min_support", &min_support, 0.0, 1.0, false, "", "verified share of the observed plane area below this: refused"},
-      {"ambiguity_area", &ambiguity_area, 0.0, 1000.0, false, "m^2", "the runner-up must be contradicted by this much more observed area than the best"},
+      {"verify_cell", &verify_cell, 0.02, 5.0, false, "m",
+       "sample grid over the hull of planes without support samples"},
+      {"verify_max_samples", &verify_max_samples, 10, 1e6, true, "",
+       "samples per plane; beyond it they are strided (weights kept)"},
+      {"min_support", &min_support, 0.0, 1.0, false, "",
+       "verified share of the observed plane area below this: refused"},
+      {"ambiguity_area", &ambiguity_area, 0.0, 1000.0, false, "m^2",
+       "the runner-up must be contradicted by this much more observed area than the best"},
       {"ambiguity_ratio", &ambiguity_ratio, 0.0, 1.0, false, "", "... and by at least this share of the observed area"},
-      {"verify_angle", &verify_angle, 0.001, 0.5, false, "rad", "a BIM surface's normal within this of the aligned map normal supports"},
-      {"semantic_area", &semantic_area, 0.0, 100.0, false, "m^2", "contradiction of a hand-given wall whose opening mask disagrees"},
-      {"verify_coarse_samples", &verify_coarse_samples, 1, 1e6, true, "", "samples per plane in the first pass over every hypothesis"},
-      {"verify_full", &verify_full, 2, 1000, true, "", "hypotheses (best by the coarse pass) verified with every sample"},
-      {"zone_floor_tolerance", &zone_floor_tolerance, 0.01, 10.0, false, "m", "the map floor under the robot within this of a zone region's floor_z is its floor"},
-      {"zone_max_base_height", &zone_max_base_height, 0.1, 20.0, false, "m", "no floor plane under the robot: its base at most this above floor_z"},
+      {"verify_angle", &verify_angle, 0.001, 0.5, false, "rad",
+       "a BIM surface's normal within this of the aligned map normal supports"},
+      {"semantic_area", &semantic_area, 0.0, 100.0, false, "m^2",
+       "contradiction of a hand-given wall whose opening mask disagrees"},
+      {"verify_coarse_samples", &verify_coarse_samples, 1, 1e6, true, "",
+       "samples per plane in the first pass over every hypothesis"},
+      {"verify_full", &verify_full, 2, 1000, true, "",
+       "hypotheses (best by the coarse pass) verified with every sample"},
+      {"zone_floor_tolerance", &zone_floor_tolerance, 0.01, 10.0, false, "m",
+       "the map floor under the robot within this of a zone region's floor_z is its floor"},
+      {"zone_max_base_height", &zone_max_base_height, 0.1, 20.0, false, "m",
+       "no floor plane under the robot: its base at most this above floor_z"},
   };
 }
 
@@ -82,7 +107,7 @@ struct BimFlat {
   size_t idx;
   bool up;
   double height;
-  bool sem_ok;  // its label says floor (up) / ceiling (down)
+  bool sem_ok;             // its label says floor (up) / ceiling (down)
   Eigen::Vector2d lo, hi;  // xy bounds of the polygon, a cheap reject before the exact test
 };
 struct MapWall {
@@ -113,7 +138,7 @@ struct Pose {
 struct BimPatch {
   Eigen::Vector3d n, o, u, v;
   double d;
-  Eigen::Vector2d lo, hi;                          // 2-D bounds of the outer ring
+  Eigen::Vector2d lo, hi;                           // 2-D bounds of the outer ring
   std::vector<std::vector<Eigen::Vector2d>> rings;  // outer first, then holes
 };
 // Observed area of one map plane: samples in the map frame, each standing for `w` m^2.
@@ -129,14 +154,16 @@ struct Evidence {
   double support = 0, conflict = 0;  // [m^2]
 };
 
-bool in_rings(const std::vector<std::vector<Eigen::Vector2d>>& rings, size_t nrings, const Eigen::Vector2d& p, double tol) {
+bool in_rings(const std::vector<std::vector<Eigen::Vector2d>>& rings, size_t nrings, const Eigen::Vector2d& p,
+              double tol) {
   // Even-odd over the rings = inside the outer ring and outside every hole; else within tol of an edge.
   bool in = false;
   for (size_t k = 0; k < nrings; ++k) {
     const auto& r = rings[k];
     for (size_t i = 0, j = r.size() - 1; i < r.size(); j = i++) {
       const Eigen::Vector2d &a = r[i], &b = r[j];
-      if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
+      if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x())
+        in = !in;
     }
   }
   if (in || tol <= 0) return in;
@@ -157,7 +184,8 @@ bool in_polygon(const std::vector<Eigen::Vector2d>& r, const Eigen::Vector2d& p)
   bool in = false;
   for (size_t i = 0, j = r.size() - 1; i < r.size(); j = i++) {
     const Eigen::Vector2d &a = r[i], &b = r[j];
-    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x()) in = !in;
+    if ((a.y() > p.y()) != (b.y() > p.y()) && p.x() < (b.x() - a.x()) * (p.y() - a.y()) / (b.y() - a.y()) + a.x())
+      in = !in;
   }
   return in;
 }
@@ -229,7 +257,7 @@ class Aligner {
   const std::vector<DetectedPlane>& P_;
   const SiteMap& site_;
   const AlignmentSettings& s_;
-  const AlignmentZone* zone_;  // null: the whole site
+  const AlignmentZone* zone_;                                          // null: the whole site
   double robot_floor_map_ = std::numeric_limits<double>::quiet_NaN();  // map floor plane under the robot (NaN: none)
   std::vector<BimWall> bw_;
   std::vector<BimFlat> bf_;
@@ -429,7 +457,8 @@ void Aligner::prepare_site() {
       w.sem = 0;
       for (size_t r = 1; r < f.polygon.ring_count(); ++r) {
         double hz = std::numeric_limits<double>::infinity();
-        for (size_t v = f.polygon.ring_begin(r); v < f.polygon.ring_end(r); ++v) hz = std::min(hz, f.polygon.vertices[v].z());
+        for (size_t v = f.polygon.ring_begin(r); v < f.polygon.ring_end(r); ++v)
+          hz = std::min(hz, f.polygon.vertices[v].z());
         w.sem |= opening_bit(hz - w.zmin <= s_.door_floor_tolerance ? kOpeningDoor : kOpeningWindow);
       }
       bw_.push_back(w);
@@ -450,7 +479,8 @@ void Aligner::prepare_site() {
     c /= double(f.polygon.vertices.size());
     for (BimWall& w : bw_) {
       const double along = w.t.dot(c.head<2>());
-      if (std::abs(w.n.dot(c.head<2>()) - w.d) <= 0.3 && along > w.tmin && along < w.tmax && c.z() > w.zmin && c.z() < w.zmax)
+      if (std::abs(w.n.dot(c.head<2>()) - w.d) <= 0.3 && along > w.tmin && along < w.tmax && c.z() > w.zmin &&
+          c.z() < w.zmax)
         w.sem |= opening_bit(f.label == BIMPROJ_LABEL_DOOR ? kOpeningDoor : kOpeningWindow);
     }
   }
@@ -490,7 +520,8 @@ void Aligner::prepare_map() {
         w.zmax = std::max(w.zmax, h.z());
       }
       mw_.push_back(w);
-    } else if (p.orientation == kPlaneHorizontal && (p.label == BIMPROJ_LABEL_FLOOR || p.label == BIMPROJ_LABEL_CEILING)) {
+    } else if (p.orientation == kPlaneHorizontal &&
+               (p.label == BIMPROJ_LABEL_FLOOR || p.label == BIMPROJ_LABEL_CEILING)) {
       mf_.push_back({i, p.normal.z() > 0, p.centroid.z(), p.centroid.head<2>()});
     }
   }
@@ -541,7 +572,8 @@ Eval Aligner::evaluate(const Pose& p, bool use_z, size_t n_walls, bool collect) 
           // Extent overlap, not infinite planes: the map wall must lie on the BIM surface.
           const double ta = w.t.dot(a0), tb = w.t.dot(b0);
           const double lo = std::min(ta, tb), hi = std::max(ta, tb);
-          if (interval_overlap(lo, hi, w.tmin - s_.extent_tolerance, w.tmax + s_.extent_tolerance) < s_.min_overlap * (hi - lo))
+          if (interval_overlap(lo, hi, w.tmin - s_.extent_tolerance, w.tmax + s_.extent_tolerance) <
+              s_.min_overlap * (hi - lo))
             continue;
           if (use_z && interval_overlap(m.zmin + p.t.z(), m.zmax + p.t.z(), w.zmin - s_.extent_tolerance,
                                         w.zmax + s_.extent_tolerance) < s_.min_overlap * (m.zmax - m.zmin))
@@ -576,9 +608,11 @@ Eval Aligner::evaluate(const Pose& p, bool use_z, size_t n_walls, bool collect) 
         const BimFlat& f = bf_[k];
         if (f.up != m.up || std::abs(f.height - z) > bd) continue;
         const double tol = s_.extent_tolerance;
-        if (x.x() < f.lo.x() - tol || x.y() < f.lo.y() - tol || x.x() > f.hi.x() + tol || x.y() > f.hi.y() + tol) continue;
+        if (x.x() < f.lo.x() - tol || x.y() < f.lo.y() - tol || x.x() > f.hi.x() + tol || x.y() > f.hi.y() + tol)
+          continue;
         const Surface& sf = S[f.idx];
-        if (distance_to_polygon(sf.polygon, sf.plane, Eigen::Vector3d(x.x(), x.y(), f.height)) > s_.extent_tolerance) continue;
+        if (distance_to_polygon(sf.polygon, sf.plane, Eigen::Vector3d(x.x(), x.y(), f.height)) > s_.extent_tolerance)
+          continue;
         bd = std::abs(f.height - z);
         best = int(k);
       }
@@ -587,8 +621,8 @@ Eval Aligner::evaluate(const Pose& p, bool use_z, size_t n_walls, bool collect) 
       if (bf_[best].sem_ok) ++e.n_sem;
       if (collect) {
         const Eigen::Vector3d nb = S[bf_[best].idx].plane.normal;
-        e.matches.push_back({m.idx, bf_[best].idx, bd, std::acos(std::clamp(nb.dot(P_[m.idx].normal), -1.0, 1.0)),
-                             bf_[best].sem_ok});
+        e.matches.push_back(
+            {m.idx, bf_[best].idx, bd, std::acos(std::clamp(nb.dot(P_[m.idx].normal), -1.0, 1.0)), bf_[best].sem_ok});
       }
     }
   }
@@ -714,7 +748,10 @@ std::vector<Pose> Aligner::select_hypotheses(std::vector<Cand>* cands, std::vect
       if (n >= s_.max_hypotheses) continue;
       bool dup = false;
       for (const Pose& k : kept)
-        if (!distinct(k, c->pose)) { dup = true; break; }
+        if (!distinct(k, c->pose)) {
+          dup = true;
+          break;
+        }
       if (dup) continue;
       kept.push_back(c->pose);
       kept_in->push_back(c->in_zone);
@@ -744,7 +781,9 @@ Error Aligner::run(AlignmentResult* out) {
   };
   res.metrics.detected = mw_.size() + mf_.size();
   if (bw_.size() < 2) return finish(kInsufficient, "the site map has fewer than two wall surfaces");
-  if (mw_.size() < 2) return finish(kInsufficient, "the map has " + std::to_string(mw_.size()) + " wall plane(s); two non-parallel walls are needed");
+  if (mw_.size() < 2)
+    return finish(kInsufficient,
+                  "the map has " + std::to_string(mw_.size()) + " wall plane(s); two non-parallel walls are needed");
   if (mf_.empty()) return finish(kInsufficient, "the map has no floor or ceiling plane for the vertical offset");
   std::vector<double> tz;
   for (const MapFlat& m : mf_)
@@ -790,7 +829,8 @@ Error Aligner::run(AlignmentResult* out) {
       Eigen::Matrix2d M;
       M << A.n.transpose(), B.n.transpose();
       const Eigen::Vector2d c = M.inverse() * Eigen::Vector2d(A.d, B.d);
-      const double ai = A.t.dot(A.emin - c), bi = A.t.dot(A.emax - c), aj = B.t.dot(B.emin - c), bj = B.t.dot(B.emax - c);
+      const double ai = A.t.dot(A.emin - c), bi = A.t.dot(A.emax - c), aj = B.t.dot(B.emin - c),
+                   bj = B.t.dot(B.emax - c);
       auto lo_it = std::lower_bound(bpairs.begin(), bpairs.end(), phi - ang_tol,
                                     [](const BPair& p, double v) { return p.phi < v; });
       for (auto it = lo_it; it != bpairs.end() && it->phi <= phi + ang_tol; ++it) {
@@ -874,7 +914,8 @@ Error Aligner::run(AlignmentResult* out) {
     // decides ambiguity, so it must be verified as carefully as the best).
     const size_t coarse = static_cast<size_t>(s_.verify_coarse_samples);
     for (Full& f : full) f.ev = verify(f.pose, coarse);
-    std::stable_sort(full.begin(), full.end(), [](const Full& a, const Full& b) { return a.ev.support > b.ev.support; });
+    std::stable_sort(full.begin(), full.end(),
+                     [](const Full& a, const Full& b) { return a.ev.support > b.ev.support; });
     // With a zone the strongest few inside it as well: they decide, the best outside only warns.
     const size_t nfull = static_cast<size_t>(s_.verify_full);
     for (size_t k = 0, in = 0; k < full.size(); ++k) {
@@ -890,8 +931,8 @@ Error Aligner::run(AlignmentResult* out) {
         if (!m.semantic && P_[m.plane_index].support.empty()) f.ev.conflict += s_.semantic_area;
   }
   // Verified: the hypothesis with the most net evidence (observed area on BIM surfaces minus
-  // area contradicting it) wins, S breaks ties; else the paper's S. A fragmented wall adds to N_geom once per fragment but only its
-  // area to the support, so fragments cannot outvote the geometry.
+  // area contradicting it) wins, S breaks ties; else the paper's S. A fragmented wall adds to N_geom once per fragment
+  // but only its area to the support, so fragments cannot outvote the geometry.
   std::stable_sort(full.begin(), full.end(), [&](const Full& a, const Full& b) {
     if (verified) {
       const double ea = a.ev.support - a.ev.conflict, eb = b.ev.support - b.ev.conflict;
@@ -916,8 +957,9 @@ Error Aligner::run(AlignmentResult* out) {
       else ++res.zone_discarded;
     const Full* outside = full.front().in_zone ? nullptr : &full.front();
     if (in.empty())
-      return finish(kRefusedLowScore, "every hypothesis (" + std::to_string(res.zone_discarded) +
-                                          ") puts the robot outside the work zone / hint (position or floor): is it in the plan's zone?");
+      return finish(kRefusedLowScore,
+                    "every hypothesis (" + std::to_string(res.zone_discarded) +
+                        ") puts the robot outside the work zone / hint (position or floor): is it in the plan's zone?");
     if (outside) {
       const Full& zb = in.front();
       bool clearly = false;
@@ -935,11 +977,13 @@ Error Aligner::run(AlignmentResult* out) {
         const Eigen::Vector3d p = outside->pose.iso() * zone_->robot_map;
         char at[96];
         std::snprintf(at, sizeof at, "(%.2f, %.2f, %.2f)", p.x(), p.y(), p.z());
-        res.best = AlignmentHypothesis{true, outside->pose.iso(), outside->eval.score, outside->eval.n_geom, outside->eval.n_sem};
+        res.best = AlignmentHypothesis{true, outside->pose.iso(), outside->eval.score, outside->eval.n_geom,
+                                       outside->eval.n_sem};
         res.best.support = outside->ev.support;
         res.best.conflict = outside->ev.conflict;
-        return finish(kRefusedLowScore, "the map fits the site clearly better (" + by + ") with the robot outside the work zone, at " +
-                                            at + " in bim: is the robot in the plan's zone?");
+        return finish(kRefusedLowScore, "the map fits the site clearly better (" + by +
+                                            ") with the robot outside the work zone, at " + at +
+                                            " in bim: is the robot in the plan's zone?");
       }
     }
     full = std::move(in);
@@ -961,11 +1005,13 @@ Error Aligner::run(AlignmentResult* out) {
   fill_match_metrics(&res.metrics, res.matches);
   const double wall_ratio = double(B.eval.walls_matched) / double(mw_.size());
   if (B.eval.score < s_.min_score)
-    return finish(kRefusedLowScore, "best score " + std::to_string(B.eval.score) + " is below min_score " + std::to_string(s_.min_score));
+    return finish(kRefusedLowScore,
+                  "best score " + std::to_string(B.eval.score) + " is below min_score " + std::to_string(s_.min_score));
   // Verified runs weigh the match by area (min_support below): furniture and fragments are many
   // small walls, so a count of unmatched walls would refuse every furnished room.
   if (!verified && wall_ratio < s_.min_match_ratio)
-    return finish(kRefusedLowScore, "only " + std::to_string(B.eval.walls_matched) + " of " + std::to_string(mw_.size()) +
+    return finish(kRefusedLowScore, "only " + std::to_string(B.eval.walls_matched) + " of " +
+                                        std::to_string(mw_.size()) +
                                         " walls match the site map (a different building?)");
   // The hypotheses an ambiguous verdict leaves standing: best, runner-up, then any other distinct
   // one `still` keeps (the same rule that kept the runner-up).
@@ -989,7 +1035,7 @@ Error Aligner::run(AlignmentResult* out) {
   const double share = observed_area_ > 0 ? B.ev.support / observed_area_ : 0.0;
   if (share < s_.min_support)
     return finish(kRefusedLowScore, "only " + m2(B.ev.support) + " of " + m2(observed_area_) +
-                                         " observed plane area lies on the site map's surfaces (min_support " +
+                                        " observed plane area lies on the site map's surfaces (min_support " +
                                         fmt(s_.min_support) + "; a different building?)");
   // The runner-up is ruled out only by evidence against it: observed surface where the BIM has
   // free space or an opening, more of it than the best leaves unexplained by a margin that grows
@@ -1002,16 +1048,19 @@ Error Aligner::run(AlignmentResult* out) {
     if (excess < need) {
       // Name the likely cause: the same place on another storey, or a turned/shifted copy.
       const Eigen::Vector3d d = res.second.T_bim_map.translation() - B.pose.iso().translation();
-      const bool storey = std::abs(d.z()) > s_.distinct_translation && d.head<2>().norm() <= s_.distinct_translation &&
-                          std::abs(wrap(std::atan2(res.second.T_bim_map.linear()(1, 0), res.second.T_bim_map.linear()(0, 0)) - B.pose.th)) <=
-                              s_.distinct_yaw;
+      const bool storey =
+          std::abs(d.z()) > s_.distinct_translation && d.head<2>().norm() <= s_.distinct_translation &&
+          std::abs(wrap(std::atan2(res.second.T_bim_map.linear()(1, 0), res.second.T_bim_map.linear()(0, 0)) -
+                        B.pose.th)) <= s_.distinct_yaw;
       char why[96];
-      if (storey) std::snprintf(why, sizeof why, "the same place %.2f m %s: identical storeys?", std::abs(d.z()), d.z() > 0 ? "higher" : "lower");
+      if (storey)
+        std::snprintf(why, sizeof why, "the same place %.2f m %s: identical storeys?", std::abs(d.z()),
+                      d.z() > 0 ? "higher" : "lower");
       else std::snprintf(why, sizeof why, "symmetric room, or openings not seen?");
       contenders([&](const Full& f) { return f.full_verified && f.ev.conflict - B.ev.conflict < need; });
       return finish(kAmbiguous, "runner-up (S " + fmt(res.second.score) + " vs " + fmt(B.eval.score) +
-                                    ") is contradicted by only " + m2(std::max(0.0, excess)) + " more observed area than the best (" +
-                                    m2(need) + " needed; " + why + ")");
+                                    ") is contradicted by only " + m2(std::max(0.0, excess)) +
+                                    " more observed area than the best (" + m2(need) + " needed; " + why + ")");
     }
   }
   return finish(kAligned, "");

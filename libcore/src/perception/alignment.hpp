@@ -16,23 +16,23 @@
 namespace bimproj {
 
 struct AlignmentSettings {
-  double min_cos = 0.98;              ///< eq. 4 gate on cos(theta) between normals
-  double max_distance = 0.2;          ///< point-to-plane gate (map centroid to BIM plane) [m]
-  double lambda = 0.6;                ///< eq. 5 weight of semantic agreement
-  double min_pair_angle = 0.5236;     ///< pairs of walls closer to parallel than this give no hypothesis [rad]
-  double extent_tolerance = 0.5;      ///< BIM extents are grown by this before overlap tests [m]
-  double min_overlap = 0.5;           ///< share of a map plane's extent that must lie on its BIM surface
-  double max_pair_planes = 12;        ///< hypotheses come from pairs of the largest this-many walls
-  double max_hypotheses = 24;         ///< distinct hypotheses carried to full scoring and refinement
-  double ambiguity_margin = 1.0;      ///< best - runner-up score below this = ambiguous
-  double min_score = 3.0;             ///< best score below this = refused
-  double min_match_ratio = 0.6;       ///< matched walls / detected walls below this = refused (verify = 0 only)
-  double distinct_yaw = 0.0873;       ///< hypotheses closer than this in yaw [rad] ...
-  double distinct_translation = 0.5;  ///< ... and translation [m] are the same solution
-  double refine_iterations = 10;      ///< Gauss-Newton iterations of the final least squares
-  double refine_robust_scale = 0.02;  ///< Cauchy scale of the last refinement round [m]; 0 = plain least squares
-  double vertical_tolerance = 0.1745; ///< BIM surface within this of vertical/horizontal [rad]
-  double door_floor_tolerance = 0.2;  ///< a BIM hole starting this close to the wall bottom is a door [m]
+  double min_cos = 0.98;               ///< eq. 4 gate on cos(theta) between normals
+  double max_distance = 0.2;           ///< point-to-plane gate (map centroid to BIM plane) [m]
+  double lambda = 0.6;                 ///< eq. 5 weight of semantic agreement
+  double min_pair_angle = 0.5236;      ///< pairs of walls closer to parallel than this give no hypothesis [rad]
+  double extent_tolerance = 0.5;       ///< BIM extents are grown by this before overlap tests [m]
+  double min_overlap = 0.5;            ///< share of a map plane's extent that must lie on its BIM surface
+  double max_pair_planes = 12;         ///< hypotheses come from pairs of the largest this-many walls
+  double max_hypotheses = 24;          ///< distinct hypotheses carried to full scoring and refinement
+  double ambiguity_margin = 1.0;       ///< best - runner-up score below this = ambiguous
+  double min_score = 3.0;              ///< best score below this = refused
+  double min_match_ratio = 0.6;        ///< matched walls / detected walls below this = refused (verify = 0 only)
+  double distinct_yaw = 0.0873;        ///< hypotheses closer than this in yaw [rad] ...
+  double distinct_translation = 0.5;   ///< ... and translation [m] are the same solution
+  double refine_iterations = 10;       ///< Gauss-Newton iterations of the final least squares
+  double refine_robust_scale = 0.02;   ///< Cauchy scale of the last refinement round [m]; 0 = plain least squares
+  double vertical_tolerance = 0.1745;  ///< BIM surface within this of vertical/horizontal [rad]
+  double door_floor_tolerance = 0.2;   ///< a BIM hole starting this close to the wall bottom is a door [m]
   // Verification (decides; S stays the reported score): every hypothesis is checked by where
   // the map's observed plane area lands in the BIM: on a surface of compatible normal (support)
   // or not (contradiction: free space, behind a wall, in a door or window opening).
@@ -45,9 +45,9 @@ struct AlignmentSettings {
   double verify_coarse_samples = 64;  ///< per plane in the first pass over every hypothesis
   double verify_full = 6;             ///< hypotheses (best by the coarse pass) verified with every sample
   double semantic_area = 1.5;         ///< contradiction of a hand-given wall whose opening mask disagrees [m^2]
-  double min_support = 0.75;          ///< verified share of the observed area below this = refused (replaces min_match_ratio)
-  double ambiguity_area = 0.5;        ///< runner-up must be contradicted by this much more area than the best [m^2]
-  double ambiguity_ratio = 0.005;     ///< ... and by at least this share of the observed area
+  double min_support = 0.75;    ///< verified share of the observed area below this = refused (replaces min_match_ratio)
+  double ambiguity_area = 0.5;  ///< runner-up must be contradicted by this much more area than the best [m^2]
+  double ambiguity_ratio = 0.005;  ///< ... and by at least this share of the observed area
   // Work-zone prior (AlignmentZone): when the robot's floor counts as a region's floor.
   double zone_floor_tolerance = 0.5;  ///< map floor under the robot within this of the region's floor_z [m]
   double zone_max_base_height = 2.5;  ///< no floor plane under the robot: base at most this above floor_z [m]
@@ -69,7 +69,7 @@ struct AlignmentZone {
   std::vector<ZoneRegion> hint;  ///< an operator's hint; empty = none
   bool has_yaw = false;          ///< heading hint: robot yaw in bim within yaw_tolerance of yaw
   double yaw = 0, yaw_tolerance = 0;
-  bool has_robot = false;        ///< the robot at the attempt, map frame
+  bool has_robot = false;  ///< the robot at the attempt, map frame
   Eigen::Vector3d robot_map = Eigen::Vector3d::Zero();
   double robot_yaw_map = 0;
   bool active() const { return !work.empty() || !hint.empty() || has_yaw; }
@@ -113,9 +113,9 @@ struct AlignmentResult {
   static constexpr size_t kMaxContenders = 4;
   std::vector<PlaneMatch> matches;  ///< of the best hypothesis
   AlignmentMetrics metrics;
-  double observed_area = 0;         ///< map wall/floor/ceiling area the verification weighed [m^2]
-  size_t hypotheses = 0;            ///< pair hypotheses generated
-  size_t zone_discarded = 0;        ///< hypotheses discarded by the zone / hint (distinct poses and heights)
+  double observed_area = 0;   ///< map wall/floor/ceiling area the verification weighed [m^2]
+  size_t hypotheses = 0;      ///< pair hypotheses generated
+  size_t zone_discarded = 0;  ///< hypotheses discarded by the zone / hint (distinct poses and heights)
 };
 
 /// `zone` may be null (or inactive): the whole site is searched, as the paper does. An active

@@ -15,30 +15,34 @@ namespace bimproj {
 std::vector<SettingEntry> LocalMapSettings::table() {
   return {
       {"voxel_size", &voxel_size, 0.01, 1.0, false, "m", "voxel edge; one averaged point per voxel"},
-      {"max_points", &max_points, 10000, 2e7, true, "", "memory cap in voxels; oldest (then furthest) dropped beyond it"},
-      {"keep_radius", &keep_radius, 0.0, 1000.0, false, "m", "voxels farther than this from the robot are dropped (0 = keep all)"},
+      {"max_points", &max_points, 10000, 2e7, true, "",
+       "memory cap in voxels; oldest (then furthest) dropped beyond it"},
+      {"keep_radius", &keep_radius, 0.0, 1000.0, false, "m",
+       "voxels farther than this from the robot are dropped (0 = keep all)"},
       {"min_range", &min_range, 0.0, 10.0, false, "m", "closer returns are the robot itself"},
       {"max_range", &max_range, 0.5, 300.0, false, "m", "farther returns are dropped"},
-      {"max_linear_speed", &max_linear_speed, 0.1, 20.0, false, "m/s", "odometry faster than this between two poses is a jump: the map restarts"},
+      {"max_linear_speed", &max_linear_speed, 0.1, 20.0, false, "m/s",
+       "odometry faster than this between two poses is a jump: the map restarts"},
       {"max_angular_speed", &max_angular_speed, 0.1, 20.0, false, "rad/s", "likewise for rotation"},
       {"max_pose_gap", &max_pose_gap, 0.001, 10.0, false, "s", "poses farther apart in time are not interpolated"},
-      {"max_extrapolation", &max_extrapolation, 0.0, 1.0, false, "s", "scan time may exceed the newest pose by this much"},
+      {"max_extrapolation", &max_extrapolation, 0.0, 1.0, false, "s",
+       "scan time may exceed the newest pose by this much"},
       {"max_time_offset", &max_time_offset, 0.0, 10.0, false, "s", "|per-point time offset| limit"},
-      {"max_voxel_samples", &max_voxel_samples, 1, 1e6, true, "", "a voxel's mean stops updating after this many points"},
+      {"max_voxel_samples", &max_voxel_samples, 1, 1e6, true, "",
+       "a voxel's mean stops updating after this many points"},
       {"icp_enable", &icp_enable, 0, 1, true, "", "1 = refine each scan scan-to-map (point-to-plane ICP)"},
       {"icp_max_iterations", &icp_max_iterations, 1, 100, true, "", "ICP iterations per scan"},
       {"icp_max_correspondence", &icp_max_correspondence, 0.01, 5.0, false, "m", "ICP correspondence gate"},
       {"icp_min_map_points", &icp_min_map_points, 0, 1e8, true, "", "ICP runs only once the map has this many voxels"},
-      {"icp_max_correction", &icp_max_correction, 0.0, 10.0, false, "m", "a per-scan ICP correction larger than this is refused"},
+      {"icp_max_correction", &icp_max_correction, 0.0, 10.0, false, "m",
+       "a per-scan ICP correction larger than this is refused"},
       {"icp_max_correction_angle", &icp_max_correction_angle, 0.0, 3.2, false, "rad", "likewise for rotation"},
   };
 }
 
 namespace {
 
-double rotation_angle(const Eigen::Matrix3d& R) {
-  return std::acos(std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0));
-}
+double rotation_angle(const Eigen::Matrix3d& R) { return std::acos(std::clamp((R.trace() - 1.0) * 0.5, -1.0, 1.0)); }
 
 Eigen::Isometry3d interpolate(const Eigen::Isometry3d& A, const Eigen::Isometry3d& B, double s) {
   Eigen::Quaterniond qa(A.linear()), qb(B.linear());
@@ -69,7 +73,8 @@ Error LocalMap::add_odometry(int64_t utime, const Eigen::Isometry3d& T_map_base)
     if (utime <= last.utime) {
       ++stats_.odometry_rejected;
       return make_error(BIMPROJ_E_OUT_OF_RANGE, "odometry utime " + std::to_string(utime) +
-                                                    " is not newer than the previous pose (" + std::to_string(last.utime) + ")");
+                                                    " is not newer than the previous pose (" +
+                                                    std::to_string(last.utime) + ")");
     }
     const double dt = double(utime - last.utime) * 1e-6;
     const double dp = (T_map_base.translation() - last.T_map_base.translation()).norm();
@@ -84,7 +89,8 @@ Error LocalMap::add_odometry(int64_t utime, const Eigen::Isometry3d& T_map_base)
   poses_.push_back({utime, T_map_base});
   ++stats_.odometry_accepted;
   // Scans older than a few seconds are not expected; keep the buffer small.
-  while (poses_.size() > 4096 || (poses_.size() > 2 && poses_.back().utime - poses_.front().utime > 20000000)) poses_.pop_front();
+  while (poses_.size() > 4096 || (poses_.size() > 2 && poses_.back().utime - poses_.front().utime > 20000000))
+    poses_.pop_front();
   return Error::ok();
 }
 
@@ -272,8 +278,8 @@ bool LocalMap::icp_refine(const std::vector<Eigen::Vector3f>& pts, const std::ve
     H.diagonal().array() += 1e-3 * double(used);
     const Eigen::Matrix<double, 6, 1> x = H.ldlt().solve(-g);
     Eigen::Isometry3d step = Eigen::Isometry3d::Identity();
-    step.linear() = Eigen::AngleAxisd(x.head<3>().norm(), x.head<3>().norm() > 1e-12 ? x.head<3>().normalized()
-                                                                                   : Eigen::Vector3d::UnitZ())
+    step.linear() = Eigen::AngleAxisd(x.head<3>().norm(),
+                                      x.head<3>().norm() > 1e-12 ? x.head<3>().normalized() : Eigen::Vector3d::UnitZ())
                         .toRotationMatrix();
     step.translation() = x.tail<3>();
     D = step * D;
@@ -302,7 +308,8 @@ Error LocalMap::add_scan(int64_t utime, const float* points_lidar, size_t n, con
   const double rmin2 = settings.min_range * settings.min_range, rmax2 = settings.max_range * settings.max_range;
   for (size_t i = 0; i < n; ++i) {
     const float x = points_lidar[3 * i], y = points_lidar[3 * i + 1], z = points_lidar[3 * i + 2];
-    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) || (time_offsets && !std::isfinite(time_offsets[i]))) {
+    if (!std::isfinite(x) || !std::isfinite(y) || !std::isfinite(z) ||
+        (time_offsets && !std::isfinite(time_offsets[i]))) {
       ++n_nonfinite;
       continue;
     }
@@ -316,7 +323,8 @@ Error LocalMap::add_scan(int64_t utime, const float* points_lidar, size_t n, con
       if (std::abs(t) > settings.max_time_offset) {
         ++stats_.scans_rejected;
         stats_.points_non_finite += n_nonfinite;
-        return make_error(BIMPROJ_E_OUT_OF_RANGE, "point time offset " + std::to_string(t) + " s exceeds max_time_offset");
+        return make_error(BIMPROJ_E_OUT_OF_RANGE,
+                          "point time offset " + std::to_string(t) + " s exceeds max_time_offset");
       }
       if (first) tmin = tmax = t;
       tmin = std::min(tmin, t);
@@ -355,7 +363,8 @@ Error LocalMap::add_scan(int64_t utime, const float* points_lidar, size_t n, con
     if (!ok[i]) continue;
     int b = 0;
     if (bins > 1) b = std::clamp(static_cast<int>((time_offsets[i] - tmin) / binw), 0, bins - 1);
-    const Eigen::Vector3d p = T_map_lidar[b] * Eigen::Vector3d(points_lidar[3 * i], points_lidar[3 * i + 1], points_lidar[3 * i + 2]);
+    const Eigen::Vector3d p =
+        T_map_lidar[b] * Eigen::Vector3d(points_lidar[3 * i], points_lidar[3 * i + 1], points_lidar[3 * i + 2]);
     pts.push_back(p.cast<float>());
     sensors.push_back(T_map_lidar[b].translation().cast<float>());
   }

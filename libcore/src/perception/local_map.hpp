@@ -19,22 +19,22 @@ namespace bimproj {
 
 /// Settings of the local map; names in settings() are the C API names.
 struct LocalMapSettings {
-  double voxel_size = 0.05;          ///< voxel edge [m]; one averaged point per voxel
-  double max_points = 2000000;       ///< memory cap [voxels]; oldest (then furthest) dropped beyond it
-  double keep_radius = 30.0;         ///< voxels farther than this from the robot are dropped [m]; 0 = keep all
-  double min_range = 0.3;            ///< closer returns are the robot itself [m]
-  double max_range = 80.0;           ///< farther returns are dropped [m]
-  double max_linear_speed = 3.0;     ///< odometry faster than this between two poses is a jump [m/s]
-  double max_angular_speed = 3.0;    ///< likewise for rotation [rad/s]
-  double max_pose_gap = 0.5;         ///< poses farther apart in time are not interpolated [s]
-  double max_extrapolation = 0.02;   ///< scan time may exceed the newest pose by this much [s]
-  double max_time_offset = 1.0;      ///< |per-point time offset| limit [s]
-  double max_voxel_samples = 20;     ///< a voxel's mean stops updating after this many points
-  double icp_enable = 0;             ///< 1 = refine each scan scan-to-map (point-to-plane ICP)
-  double icp_max_iterations = 15;    ///< ICP iterations per scan
-  double icp_max_correspondence = 0.3;  ///< ICP correspondence gate [m]
-  double icp_min_map_points = 2000;  ///< ICP runs only once the map has this many voxels
-  double icp_max_correction = 0.5;   ///< a per-scan correction larger than this is refused [m]
+  double voxel_size = 0.05;               ///< voxel edge [m]; one averaged point per voxel
+  double max_points = 2000000;            ///< memory cap [voxels]; oldest (then furthest) dropped beyond it
+  double keep_radius = 30.0;              ///< voxels farther than this from the robot are dropped [m]; 0 = keep all
+  double min_range = 0.3;                 ///< closer returns are the robot itself [m]
+  double max_range = 80.0;                ///< farther returns are dropped [m]
+  double max_linear_speed = 3.0;          ///< odometry faster than this between two poses is a jump [m/s]
+  double max_angular_speed = 3.0;         ///< likewise for rotation [rad/s]
+  double max_pose_gap = 0.5;              ///< poses farther apart in time are not interpolated [s]
+  double max_extrapolation = 0.02;        ///< scan time may exceed the newest pose by this much [s]
+  double max_time_offset = 1.0;           ///< |per-point time offset| limit [s]
+  double max_voxel_samples = 20;          ///< a voxel's mean stops updating after this many points
+  double icp_enable = 0;                  ///< 1 = refine each scan scan-to-map (point-to-plane ICP)
+  double icp_max_iterations = 15;         ///< ICP iterations per scan
+  double icp_max_correspondence = 0.3;    ///< ICP correspondence gate [m]
+  double icp_min_map_points = 2000;       ///< ICP runs only once the map has this many voxels
+  double icp_max_correction = 0.5;        ///< a per-scan correction larger than this is refused [m]
   double icp_max_correction_angle = 0.1;  ///< likewise for rotation [rad]
 
   std::vector<SettingEntry> table();
@@ -42,17 +42,17 @@ struct LocalMapSettings {
 
 struct LocalMapStats {
   uint64_t scans_added = 0;
-  uint64_t scans_rejected = 0;       ///< empty, all-invalid, or without odometry
-  uint64_t points_in = 0;            ///< points offered in accepted and rejected scans
-  uint64_t points_non_finite = 0;    ///< NaN/Inf points (or times) dropped
-  uint64_t points_out_of_range = 0;  ///< closer than min_range or farther than max_range
-  uint64_t points_dropped_cap = 0;   ///< voxels removed by the memory cap
+  uint64_t scans_rejected = 0;         ///< empty, all-invalid, or without odometry
+  uint64_t points_in = 0;              ///< points offered in accepted and rejected scans
+  uint64_t points_non_finite = 0;      ///< NaN/Inf points (or times) dropped
+  uint64_t points_out_of_range = 0;    ///< closer than min_range or farther than max_range
+  uint64_t points_dropped_cap = 0;     ///< voxels removed by the memory cap
   uint64_t points_dropped_radius = 0;  ///< voxels removed for being outside keep_radius
   uint64_t odometry_accepted = 0;
-  uint64_t odometry_rejected = 0;    ///< jumps, time going backwards, non-rigid poses
+  uint64_t odometry_rejected = 0;  ///< jumps, time going backwards, non-rigid poses
   uint64_t icp_applied = 0;
   uint64_t icp_refused = 0;
-  double last_icp_rmse = 0.0;        ///< [m]
+  double last_icp_rmse = 0.0;  ///< [m]
 };
 
 struct StampedPose {
@@ -80,8 +80,8 @@ class LocalMap {
   void count_rejected_odometry() { ++stats_.odometry_rejected; }
 
   size_t size() const { return pos_.size() / 3; }
-  const std::vector<float>& points() const { return pos_; }        ///< xyz map [m]
-  const std::vector<float>& view_dirs() const { return view_; }    ///< summed unit vectors point->sensor
+  const std::vector<float>& points() const { return pos_; }      ///< xyz map [m]
+  const std::vector<float>& view_dirs() const { return view_; }  ///< summed unit vectors point->sensor
   const LocalMapStats& stats() const { return stats_; }
   /// Correction the ICP applied on top of odometry: T_map_base = correction * T_odom_base.
   const Eigen::Isometry3d& correction() const { return T_corr_; }

@@ -26,21 +26,25 @@ std::vector<SettingEntry> PlaneSegmentationSettings::table() {
       {"voxel_size", &voxel_size, 0.01, 5.0, false, "m", "normal-field voxel"},
       {"distance_threshold", &distance_threshold, 0.005, 0.5, false, "m", "plane inlier gate"},
       {"normal_angle", &normal_angle, 0.01, 1.0, false, "rad", "region growing: voxel normal vs region normal"},
-      {"max_curvature", &max_curvature, 0.001, 0.34, false, "", "voxels above this surface variation are not grown into"},
+      {"max_curvature", &max_curvature, 0.001, 0.34, false, "",
+       "voxels above this surface variation are not grown into"},
       {"min_inliers", &min_inliers, 10, 1e6, true, "", "smallest plane, in points (voxels of a local map)"},
       {"min_area", &min_area, 0.01, 100.0, false, "m^2", "smallest plane extent"},
-      {"cluster_tolerance", &cluster_tolerance, 0.01, 10.0, false, "m", "Euclidean clustering gap that splits coplanar regions"},
+      {"cluster_tolerance", &cluster_tolerance, 0.01, 10.0, false, "m",
+       "Euclidean clustering gap that splits coplanar regions"},
       {"ransac_iterations", &ransac_iterations, 1, 1e5, true, "", "per-region robust fit"},
       {"seed", &seed, 0, 4294967295.0, true, "", "RNG seed of the RANSAC"},
       {"max_planes", &max_planes, 1, 1e6, true, "", "planes kept at most"},
-      {"vertical_tolerance", &vertical_tolerance, 0.0, 0.7, false, "rad", "normal within this of horizontal: a vertical plane"},
+      {"vertical_tolerance", &vertical_tolerance, 0.0, 0.7, false, "rad",
+       "normal within this of horizontal: a vertical plane"},
       {"floor_band", &floor_band, 0.0, 10.0, false, "m", "up-facing planes this close to the lowest one are floor"},
       {"opening_cell", &opening_cell, 0.01, 1.0, false, "m", "raster cell of the void detection"},
       {"door_min_width", &door_min_width, 0.0, 10.0, false, "m", "narrowest door"},
       {"door_max_width", &door_max_width, 0.0, 10.0, false, "m", "widest door"},
       {"door_min_height", &door_min_height, 0.0, 10.0, false, "m", "lowest door"},
       {"door_max_height", &door_max_height, 0.0, 10.0, false, "m", "highest door"},
-      {"door_floor_tolerance", &door_floor_tolerance, 0.0, 2.0, false, "m", "a void starting this close to the floor is a door"},
+      {"door_floor_tolerance", &door_floor_tolerance, 0.0, 2.0, false, "m",
+       "a void starting this close to the floor is a door"},
       {"window_min_width", &window_min_width, 0.0, 20.0, false, "m", "narrowest window"},
       {"window_max_width", &window_max_width, 0.0, 50.0, false, "m", "widest window"},
       {"window_min_height", &window_min_height, 0.0, 20.0, false, "m", "lowest window"},
@@ -115,8 +119,8 @@ Error segment_planes(const float* points, const float* view_dirs, size_t n, cons
   for (size_t k = 0; k < out.planes.size(); ++k) {
     st.points_assigned += out.inliers[k].size();
     if (out.planes[k].orientation == kPlaneVertical)
-      classify_openings(points, out.inliers[k], std::isfinite(floor_z) ? floor_z : std::numeric_limits<double>::quiet_NaN(),
-                        s, &out.planes[k]);
+      classify_openings(points, out.inliers[k],
+                        std::isfinite(floor_z) ? floor_z : std::numeric_limits<double>::quiet_NaN(), s, &out.planes[k]);
   }
   *planes_out = std::move(out.planes);
   if (inliers_out) *inliers_out = std::move(out.inliers);

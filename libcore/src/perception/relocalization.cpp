@@ -37,23 +37,31 @@ std::vector<SettingEntry> RelocalizationSettings::table() {
       {"iterations", &iterations, 1, 200, true, "", "Gauss-Newton steps per level at most"},
       {"convergence", &convergence, 1e-9, 0.1, false, "", "a step below this (m and rad) ends a level"},
       {"min_range", &min_range, 0.0, 100.0, false, "m", "scan points closer than this are skipped"},
-      {"sensor_x", &sensor_x, -100.0, 100.0, false, "m", "LiDAR origin in the base frame, x (surfaces are seen from their normal side)"},
+      {"sensor_x", &sensor_x, -100.0, 100.0, false, "m",
+       "LiDAR origin in the base frame, x (surfaces are seen from their normal side)"},
       {"sensor_y", &sensor_y, -100.0, 100.0, false, "m", "LiDAR origin in the base frame, y"},
       {"sensor_z", &sensor_z, -100.0, 100.0, false, "m", "LiDAR origin in the base frame, z"},
-      {"visibility_margin", &visibility_margin, 0.0, 100.0, false, "m", "a surface facing away from the sensor by more than this pairs with no point"},
+      {"visibility_margin", &visibility_margin, 0.0, 100.0, false, "m",
+       "a surface facing away from the sensor by more than this pairs with no point"},
       {"max_range", &max_range, 0.1, 1000.0, false, "m", "scan points farther than this are skipped"},
       {"max_points", &max_points, 100, 1e7, true, "", "points at the fine level; beyond it the voxel grows"},
       {"inlier_distance", &inlier_distance, 0.005, 0.5, false, "m", "|residual| of an inlier at the end"},
       {"min_inlier_ratio", &min_inlier_ratio, 0.0, 1.0, false, "", "fewer inliers: poor fit"},
       {"max_rms", &max_rms, 0.001, 0.5, false, "m", "inlier RMS above this: poor fit"},
       {"min_points", &min_points, 6, 1e7, true, "", "points used and inliers, at least"},
-      {"min_constraint", &min_constraint, 0.0, 1.0, false, "", "smallest scaled Hessian eigenvalue per inlier; below: degenerate"},
-      {"max_prior_translation", &max_prior_translation, 0.01, 10.0, false, "m", "estimate farther from the prior (the alignment's pose): poor fit"},
-      {"max_prior_rotation", &max_prior_rotation, 0.001, 3.1416, false, "rad", "estimate turned farther from the prior: poor fit"},
+      {"min_constraint", &min_constraint, 0.0, 1.0, false, "",
+       "smallest scaled Hessian eigenvalue per inlier; below: degenerate"},
+      {"max_prior_translation", &max_prior_translation, 0.01, 10.0, false, "m",
+       "estimate farther from the prior (the alignment's pose): poor fit"},
+      {"max_prior_rotation", &max_prior_rotation, 0.001, 3.1416, false, "rad",
+       "estimate turned farther from the prior: poor fit"},
       {"surface_gate", &surface_gate, 0.005, 5.0, false, "m", "points within this of a surface count in its report"},
-      {"deviation", &deviation, 0.001, 1.0, false, "m", "|mean residual| above this flags the surface (as-built report)"},
-      {"deviation_min_points", &deviation_min_points, 1, 1e7, true, "", "points a surface needs before it can be flagged"},
-      {"prior_sigma", &prior_sigma, 0.001, 1.0, false, "m", "1 sigma of the prior's position: decides between explanations within 3 sigma"},
+      {"deviation", &deviation, 0.001, 1.0, false, "m",
+       "|mean residual| above this flags the surface (as-built report)"},
+      {"deviation_min_points", &deviation_min_points, 1, 1e7, true, "",
+       "points a surface needs before it can be flagged"},
+      {"prior_sigma", &prior_sigma, 0.001, 1.0, false, "m",
+       "1 sigma of the prior's position: decides between explanations within 3 sigma"},
   };
 }
 
@@ -73,10 +81,8 @@ bool registrable(int label) {
     case BIMPROJ_LABEL_CEILING:
     case BIMPROJ_LABEL_SLAB:
     case BIMPROJ_LABEL_COLUMN:
-    case BIMPROJ_LABEL_COVERING:
-      return true;
-    default:
-      return false;
+    case BIMPROJ_LABEL_COVERING: return true;
+    default: return false;
   }
 }
 
@@ -89,7 +95,7 @@ inline bool cell_key(const Eigen::Vector3d& p, double inv, uint64_t* key) {
     const double v = p[a] * inv;
     if (!(std::abs(v) < static_cast<double>(kMaxVoxelCoord))) return false;
     const int64_t i = static_cast<int64_t>(v);  // truncates towards zero ...
-    c[a] = i - (static_cast<double>(i) > v);     // ... floor for negatives
+    c[a] = i - (static_cast<double>(i) > v);    // ... floor for negatives
   }
   *key = voxel_key(c[0], c[1], c[2]);
   return true;
@@ -160,7 +166,8 @@ Error SurfaceIndex::build(const SiteMap& site, double cell, double max_gate) {
   for (size_t i = 0; i < site.surfaces().size(); ++i)
     if (registrable(site.surfaces()[i].label)) use.push_back(i);
   if (use.empty())
-    return make_error(BIMPROJ_E_STATE, "the site map has no wall, floor, ceiling, slab, column, covering or door surface");
+    return make_error(BIMPROJ_E_STATE,
+                      "the site map has no wall, floor, ceiling, slab, column, covering or door surface");
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   for (size_t i : use)
     for (const auto& v : site.surfaces()[i].polygon.vertices) lo = lo.cwiseMin(v);
@@ -408,9 +415,9 @@ struct Normal {
 // A point on plane n with u = q - c has the Jacobian (n, u x n), so a plane's share of the
 // normal equations follows from its weighted moments of u (1, u, u u^T) and of the residual:
 // 15 sums per point instead of the 27 products of the 6x6 outer product, assembled per plane.
-Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T,
-                  const Eigen::Vector3d& c, const Eigen::Vector3d& sensor, double margin, double corner, double gate,
-                  double kernel, bool tukey = false, std::vector<int32_t>* assoc = nullptr, bool refresh = true,
+Normal accumulate(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T, const Eigen::Vector3d& c,
+                  const Eigen::Vector3d& sensor, double margin, double corner, double gate, double kernel,
+                  bool tukey = false, std::vector<int32_t>* assoc = nullptr, bool refresh = true,
                   const std::vector<uint8_t>* skip = nullptr) {
   const Eigen::Matrix3d R = T.linear();
   const Eigen::Vector3d t = T.translation();
@@ -536,11 +543,11 @@ std::string fmt_vec(const Eigen::Vector3d& v) {
 
 // Gauss-Newton (IRLS under the kernel) at one level until the step is below convergence.
 // Returns whether it converged; `used` gets the points with a correspondence at the last step.
-bool gauss_newton(const SurfaceIndex& index, const Cloud& pts, Eigen::Isometry3d* T,
-                  const Eigen::Vector3d& sensor, const RelocalizationSettings& s, double gate, double kernel,
-                  size_t max_iter, size_t* used, size_t* iterations, bool tukey = false, double min_used = 0,
-                  double max_move = std::numeric_limits<double>::infinity(),
-                  const std::vector<uint8_t>* skip = nullptr, std::vector<int32_t>* fresh = nullptr) {
+bool gauss_newton(const SurfaceIndex& index, const Cloud& pts, Eigen::Isometry3d* T, const Eigen::Vector3d& sensor,
+                  const RelocalizationSettings& s, double gate, double kernel, size_t max_iter, size_t* used,
+                  size_t* iterations, bool tukey = false, double min_used = 0,
+                  double max_move = std::numeric_limits<double>::infinity(), const std::vector<uint8_t>* skip = nullptr,
+                  std::vector<int32_t>* fresh = nullptr) {
   const Eigen::Vector3d c = centroid_at(pts, *T);
   const Eigen::Isometry3d T0 = *T;
   // `fresh`: pairings the caller just looked up at *T with this gate; the first step uses them.
@@ -550,8 +557,8 @@ bool gauss_newton(const SurfaceIndex& index, const Cloud& pts, Eigen::Isometry3d
   bool refresh = true;
   double recent[4] = {1e9, 1e9, 1e9, 1e9};  // last steps in tolerances
   for (size_t it = 0; it < max_iter; ++it) {
-    const Normal ne = accumulate(index, pts, *T, c, sensor, s.visibility_margin, s.voxel_fine, gate, kernel, tukey, &assoc,
-                                 refresh && !(it == 0 && have_first), skip);
+    const Normal ne = accumulate(index, pts, *T, c, sensor, s.visibility_margin, s.voxel_fine, gate, kernel, tukey,
+                                 &assoc, refresh && !(it == 0 && have_first), skip);
     ++*iterations;
     *used = ne.used;
     if (ne.used < 6) return false;
@@ -600,8 +607,8 @@ struct ResidualPass {
   std::vector<double> cnt, sum, sum_sq;
 };
 
-ResidualPass residual_pass(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T, const Eigen::Vector3d& c,
-                           const Eigen::Vector3d& sensor, const RelocalizationSettings& s) {
+ResidualPass residual_pass(const SurfaceIndex& index, const Cloud& pts, const Eigen::Isometry3d& T,
+                           const Eigen::Vector3d& c, const Eigen::Vector3d& sensor, const RelocalizationSettings& s) {
   ResidualPass rp;
   rp.assoc.assign(pts.size(), -1);  // one look-up pass serves the report and the Hessian
   SurfaceIndex::LookupCache cache;
@@ -615,8 +622,8 @@ ResidualPass residual_pass(const SurfaceIndex& index, const Cloud& pts, const Ei
     const Eigen::Vector3d q = R * x.p + t;
     const double pw = x.w;
     double r = 0;
-    const int k = correspond(index, q, o, s.visibility_margin, std::max(s.surface_gate, s.gate_fine), s.voxel_fine, &r,
-                             &cache);
+    const int k =
+        correspond(index, q, o, s.visibility_margin, std::max(s.surface_gate, s.gate_fine), s.voxel_fine, &r, &cache);
     if (k < 0) continue;
     rp.assoc[&x - pts.data()] = k;
     if (std::abs(r) <= s.surface_gate) {
@@ -734,9 +741,8 @@ std::string degeneracy_text(const std::vector<DegenerateDirection>& d) {
 // of the points in the fine gate, within [polish_min_scale, gate_fine]). Geman-McClure never
 // lets go of a surface a few sigma off — a wall moved 5 cm still pulled the pose by 3-4 mm
 // in the lab — while the biweight gives it exactly zero weight.
-bool polish(const SurfaceIndex& index, const Cloud& pts, const Eigen::Vector3d& sensor,
-            const RelocalizationSettings& s, Eigen::Isometry3d* T, size_t* iterations,
-            const std::vector<uint8_t>* skip = nullptr) {
+bool polish(const SurfaceIndex& index, const Cloud& pts, const Eigen::Vector3d& sensor, const RelocalizationSettings& s,
+            Eigen::Isometry3d* T, size_t* iterations, const std::vector<uint8_t>* skip = nullptr) {
   const Eigen::Vector3d o = *T * sensor;
   std::vector<double> res;
   res.reserve(pts.size());
@@ -829,7 +835,8 @@ bool deviation_candidates(const SurfaceIndex& index, const Cloud& pts, const Clo
 // per cent of a scan.
 void keep_fewest_off(const SurfaceIndex& index, const Cloud& pts, const RelocalizationSettings& s,
                      std::vector<Candidate>* cands) {
-  const size_t evidence = std::max(static_cast<size_t>(s.deviation_min_points), static_cast<size_t>(total_weight(pts) / 200));
+  const size_t evidence =
+      std::max(static_cast<size_t>(s.deviation_min_points), static_cast<size_t>(total_weight(pts) / 200));
   std::vector<size_t> off(cands->size());
   for (size_t i = 0; i < cands->size(); ++i) {
     RelocalizationResult tmp;
@@ -874,9 +881,11 @@ void prior_decides(const SurfaceIndex& index, const Cloud& pts, const std::vecto
   if (worst_t >= 0.25 || (cands[best].T * at - p).norm() > 3 * s.prior_sigma) {
     out->ambiguous = true;
     char buf[240];
-    std::snprintf(buf, sizeof buf, "%zu poses %.0f mm apart explain the scan, each with other surfaces off the BIM, "
+    std::snprintf(buf, sizeof buf,
+                  "%zu poses %.0f mm apart explain the scan, each with other surfaces off the BIM, "
                   "and the prior (%.0f mm from the nearest) cannot tell them apart",
-                  cands.size(), (cands[best].T * at - cands[rival].T * at).norm() * 1e3, (cands[best].T * at - p).norm() * 1e3);
+                  cands.size(), (cands[best].T * at - cands[rival].T * at).norm() * 1e3,
+                  (cands[best].T * at - p).norm() * 1e3);
     out->ambiguity = buf;
   }
 }
@@ -887,10 +896,11 @@ void prior_decides(const SurfaceIndex& index, const Cloud& pts, const std::vecto
 // if that is also a converged, well-supported solution, the scan has two explanations. The
 // prior (the aligned pose, good to a centimetre or two) decides when it is clearly nearer one;
 // otherwise the run is marked ambiguous, never claimed.
-void resolve_deviations(const SurfaceIndex& index, const Cloud& pts, const Cloud& raw,
-                        const Eigen::Isometry3d& T_prior, const Eigen::Vector3d& sensor,
-                        const RelocalizationSettings& s, Eigen::Isometry3d* T, RelocalizationResult* out) {
-  const Eigen::Vector3d at = pts.empty() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(centroid_at(pts, Eigen::Isometry3d::Identity()));
+void resolve_deviations(const SurfaceIndex& index, const Cloud& pts, const Cloud& raw, const Eigen::Isometry3d& T_prior,
+                        const Eigen::Vector3d& sensor, const RelocalizationSettings& s, Eigen::Isometry3d* T,
+                        RelocalizationResult* out) {
+  const Eigen::Vector3d at =
+      pts.empty() ? Eigen::Vector3d::Zero() : Eigen::Vector3d(centroid_at(pts, Eigen::Isometry3d::Identity()));
   std::vector<Candidate> cands{{*T, ""}};
   if (!deviation_candidates(index, pts, raw, sensor, s, at, out, &cands)) return;
   if (cands.size() == 1) return;
@@ -919,17 +929,19 @@ bool settle_fine(const SurfaceIndex& index, const Cloud& fine, const Eigen::Vect
     SurfaceIndex::LookupCache cache;
     for (size_t i = 0; i < fine.size(); i += 8, ++probe) {
       double r = 0;
-      if (correspond(index, *T * fine[i].p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r, &cache) >= 0) ++probe_in;
+      if (correspond(index, *T * fine[i].p, o, s.visibility_margin, s.gate_fine, s.voxel_fine, &r, &cache) >= 0)
+        ++probe_in;
     }
   }
   if (static_cast<double>(probe_in) < s.min_inlier_ratio * static_cast<double>(probe)) return false;
   Eigen::Isometry3d Tf = *T;
   size_t used = 0;
-  const bool conv = gauss_newton(index, fine, &Tf, sensor, s, s.gate_fine, s.kernel_fine, 2 * max_iter, &used, iterations,
-                                 false, s.min_inlier_ratio, 0.5 * s.gate_fine);
+  const bool conv = gauss_newton(index, fine, &Tf, sensor, s, s.gate_fine, s.kernel_fine, 2 * max_iter, &used,
+                                 iterations, false, s.min_inlier_ratio, 0.5 * s.gate_fine);
   const Eigen::Isometry3d D = T->inverse() * Tf;
   const double moved = D.translation().norm() + Eigen::AngleAxisd(D.linear()).angle() * 3.0;
-  if (!(conv && moved < 0.5 * s.gate_fine && static_cast<double>(used) >= s.min_inlier_ratio * static_cast<double>(fine.size())))
+  if (!(conv && moved < 0.5 * s.gate_fine &&
+        static_cast<double>(used) >= s.min_inlier_ratio * static_cast<double>(fine.size())))
     return false;
   *T = Tf;
   return true;
@@ -959,8 +971,9 @@ void coarse_levels(const SurfaceIndex& index, const Cloud& fine, const Eigen::Ve
 
 // Surfaces now known to be off the BIM are left out of one more polish: a wall moved 4 cm sits
 // inside the biweight's 3 sigma and still tilted the lab's pose by 0.06 deg.
-void polish_without_flagged(const SurfaceIndex& index, const Cloud& fine, const Cloud& raw, const Eigen::Vector3d& sensor,
-                            const RelocalizationSettings& s, Eigen::Isometry3d* T, RelocalizationResult* out) {
+void polish_without_flagged(const SurfaceIndex& index, const Cloud& fine, const Cloud& raw,
+                            const Eigen::Vector3d& sensor, const RelocalizationSettings& s, Eigen::Isometry3d* T,
+                            RelocalizationResult* out) {
   std::vector<uint8_t> skip(index.planes().size(), 0);
   bool any = false;
   for (const auto& r : out->surfaces)
@@ -978,18 +991,21 @@ void judge(const RelocalizationSettings& s, RelocalizationResult* out) {
   char buf[256];
   if (out->points_used < min_points) {
     out->outcome = kRelocNoData;
-    std::snprintf(buf, sizeof buf, "only %zu usable points in the static scan (%zu finite, range %.1f-%.0f m; need %zu)",
+    std::snprintf(buf, sizeof buf,
+                  "only %zu usable points in the static scan (%zu finite, range %.1f-%.0f m; need %zu)",
                   out->points_used, out->points_in, s.min_range, s.max_range, min_points);
     out->reason = buf;
     out->has_estimate = false;
   } else if (out->inliers < min_points) {
     out->outcome = kRelocNoData;
-    std::snprintf(buf, sizeof buf, "only %zu of %zu points lie on a site-map surface (need %zu): wrong site, or no surface in range",
+    std::snprintf(buf, sizeof buf,
+                  "only %zu of %zu points lie on a site-map surface (need %zu): wrong site, or no surface in range",
                   out->inliers, out->points_used, min_points);
     out->reason = buf;
   } else if (!out->degenerate.empty()) {
     out->outcome = kRelocDegenerate;
-    out->reason = "the scan does not constrain " + degeneracy_text(out->degenerate) + " (one wall or a corridor in view)";
+    out->reason =
+        "the scan does not constrain " + degeneracy_text(out->degenerate) + " (one wall or a corridor in view)";
   } else if (out->ambiguous) {
     out->outcome = kRelocPoorFit;
     out->reason = "as-built ambiguous: " + out->ambiguity;
@@ -1017,15 +1033,17 @@ void judge(const RelocalizationSettings& s, RelocalizationResult* out) {
 
 }  // namespace
 
-Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, const Eigen::Isometry3d& T_bim_base_prior,
-                 const RelocalizationSettings& s, RelocalizationResult* out) {
+Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n,
+                 const Eigen::Isometry3d& T_bim_base_prior, const RelocalizationSettings& s,
+                 RelocalizationResult* out) {
   const auto t0 = std::chrono::steady_clock::now();
   *out = RelocalizationResult();
   if (index.empty()) return make_error(BIMPROJ_E_STATE, "no site map set");
   if (s.voxel_fine > s.voxel_coarse || s.gate_fine > s.gate_coarse || s.kernel_fine > s.kernel_coarse)
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "fine voxel, gate and kernel must not exceed their coarse values");
   if (s.gate_coarse > s.max_gate || s.surface_gate > s.max_gate)
-    return make_error(BIMPROJ_E_OUT_OF_RANGE, "gate_coarse and surface_gate must not exceed max_gate (the index's reach)");
+    return make_error(BIMPROJ_E_OUT_OF_RANGE,
+                      "gate_coarse and surface_gate must not exceed max_gate (the index's reach)");
 
   // Work relative to the index origin (georeferenced models sit 1e5 m from zero).
   Eigen::Isometry3d T = Eigen::Translation3d(-index.origin()) * T_bim_base_prior;
@@ -1034,8 +1052,11 @@ Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, 
   Cloud fine = voxel_downsample_raw(points_base, n, s.min_range, s.max_range, s.voxel_fine, &out->points_in);
   for (double v = s.voxel_fine * 1.25; fine.size() > static_cast<size_t>(s.max_points); v *= 1.25)
     fine = voxel_downsample(fine, v);
-  const Cloud raw = strided_raw(points_base, n, s.min_range, s.max_range, std::max(static_cast<size_t>(s.polish_points), static_cast<size_t>(s.polish_share * double(n))));
-  if (!settle_fine(index, fine, sensor, s, &T, &out->iterations)) coarse_levels(index, fine, sensor, s, &T, &out->iterations);
+  const Cloud raw =
+      strided_raw(points_base, n, s.min_range, s.max_range,
+                  std::max(static_cast<size_t>(s.polish_points), static_cast<size_t>(s.polish_share * double(n))));
+  if (!settle_fine(index, fine, sensor, s, &T, &out->iterations))
+    coarse_levels(index, fine, sensor, s, &T, &out->iterations);
   // Raw points in range, which the fine voxels stand for (inliers count the same way).
   out->points_used = static_cast<size_t>(std::lround(total_weight(fine)));
   // The biweight polish decides convergence: the Geman-McClure levels only bring it into its basin.

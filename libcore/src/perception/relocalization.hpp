@@ -27,38 +27,39 @@ namespace bimproj {
 
 struct RelocalizationSettings {
   // Index (applied by SurfaceIndex::build)
-  double cell = 0.25;              ///< index voxel edge [m]
-  double max_gate = 0.6;           ///< widest correspondence gate the index serves [m]
+  double cell = 0.25;     ///< index voxel edge [m]
+  double max_gate = 0.6;  ///< widest correspondence gate the index serves [m]
   // Registration levels, coarse to fine (geometric steps between the two ends)
   double levels = 3;
   double voxel_coarse = 0.3, voxel_fine = 0.07;      ///< downsampling voxel [m]
   double gate_coarse = 0.6, gate_fine = 0.06;        ///< |point-to-plane| correspondence gate [m]
   double kernel_coarse = 0.15, kernel_fine = 0.015;  ///< Geman-McClure scale [m]
-  double polish_min_scale = 0.02;  ///< smallest Tukey scale of the final polish [m]
-  double polish_points = 10000;    ///< raw points (strided) the polish runs on, at least ...
-  double polish_share = 0.2;       ///< ... or this share of the scan when that is more
-  double iterations = 12;          ///< Gauss-Newton steps per level at most
-  double convergence = 5e-5;       ///< step below this (m and rad) ends a level
-  double min_range = 0.5, max_range = 40.0;  ///< points outside are skipped [m]
+  double polish_min_scale = 0.02;                    ///< smallest Tukey scale of the final polish [m]
+  double polish_points = 10000;                      ///< raw points (strided) the polish runs on, at least ...
+  double polish_share = 0.2;                         ///< ... or this share of the scan when that is more
+  double iterations = 12;                            ///< Gauss-Newton steps per level at most
+  double convergence = 5e-5;                         ///< step below this (m and rad) ends a level
+  double min_range = 0.5, max_range = 40.0;          ///< points outside are skipped [m]
   // The LiDAR's origin in the base frame: a surface is seen only from its normal side (site-map
   // normals point out of the element, into free space), so a point on a wall's room face never
   // pairs with the wall's other face. A candidate with (sensor - q) . n below -visibility_margin
   // is not a correspondence.
   double sensor_x = 0, sensor_y = 0, sensor_z = 0;  ///< [m]
   double visibility_margin = 0.1;                   ///< [m]
-  double max_points = 60000;       ///< at the fine level; beyond it the voxel grows
+  double max_points = 60000;                        ///< at the fine level; beyond it the voxel grows
   // Checks
   double inlier_distance = 0.045;  ///< |residual| of an inlier at the end [m]
   double min_inlier_ratio = 0.4;
-  double max_rms = 0.03;           ///< RMS of inliers [m]
-  double min_points = 200;         ///< points used and inliers, at least
-  double min_constraint = 0.02;    ///< smallest scaled Hessian eigenvalue per inlier
+  double max_rms = 0.03;               ///< RMS of inliers [m]
+  double min_points = 200;             ///< points used and inliers, at least
+  double min_constraint = 0.02;        ///< smallest scaled Hessian eigenvalue per inlier
   double max_prior_translation = 1.0;  ///< estimate farther from the prior = poor fit [m]
   double max_prior_rotation = 0.35;    ///< [rad]
-  double surface_gate = 0.15;      ///< points within this of a surface count in its report [m]
-  double deviation = 0.02;         ///< |mean residual| above this flags the surface [m]
+  double surface_gate = 0.15;          ///< points within this of a surface count in its report [m]
+  double deviation = 0.02;             ///< |mean residual| above this flags the surface [m]
   double deviation_min_points = 30;
-  double prior_sigma = 0.02;       ///< 1 sigma of the prior's position (the alignment's) [m]: decides between explanations within 3 sigma
+  double prior_sigma =
+      0.02;  ///< 1 sigma of the prior's position (the alignment's) [m]: decides between explanations within 3 sigma
 
   std::vector<SettingEntry> table();
 };
@@ -100,7 +101,7 @@ class SurfaceIndex {
  private:
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   double inv_cell_ = 4.0;
-  VoxelHash hash_;                   // cell key -> cell number
+  VoxelHash hash_;                    // cell key -> cell number
   std::vector<uint32_t> cell_begin_;  // CSR offsets per cell number (+1 at the end)
   std::vector<uint32_t> candidates_;
   std::vector<IndexPlane> planes_;
@@ -134,7 +135,8 @@ struct RelocalizationResult {
   std::string reason;
   bool has_estimate = false;
   Eigen::Isometry3d T_bim_base = Eigen::Isometry3d::Identity();
-  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Zero();  ///< (x y z rx ry rz), about the base origin
+  Eigen::Matrix<double, 6, 6> covariance =
+      Eigen::Matrix<double, 6, 6>::Zero();  ///< (x y z rx ry rz), about the base origin
   Eigen::Matrix<double, 6, 1> eigenvalues = Eigen::Matrix<double, 6, 1>::Zero();
   std::vector<DegenerateDirection> degenerate;
   std::vector<SurfaceResidual> surfaces;
@@ -142,12 +144,12 @@ struct RelocalizationResult {
   double inlier_ratio = 0, rms = 0, time_s = 0;
   double prior_translation = 0, prior_rotation = 0;
   bool converged = false;
-  bool ambiguous = false;    ///< two poses explain the scan with different surfaces off; the prior cannot tell
-  std::string ambiguity;     ///< which surfaces, by how much
+  bool ambiguous = false;  ///< two poses explain the scan with different surfaces off; the prior cannot tell
+  std::string ambiguity;   ///< which surfaces, by how much
 };
 
 /// Registers `n` base-frame points (xyz floats; non-finite skipped) from `T_bim_base_prior`.
-Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n, const Eigen::Isometry3d& T_bim_base_prior,
-                 const RelocalizationSettings& s, RelocalizationResult* out);
+Error relocalize(const SurfaceIndex& index, const float* points_base, size_t n,
+                 const Eigen::Isometry3d& T_bim_base_prior, const RelocalizationSettings& s, RelocalizationResult* out);
 
 }  // namespace bimproj

@@ -19,8 +19,8 @@ namespace bimproj {
 struct SettingEntry {
   const char* name;
   double* value;
-  double min, max;   ///< inclusive range
-  bool integer;      ///< must be a whole number
+  double min, max;        ///< inclusive range
+  bool integer;           ///< must be a whole number
   const char* unit = "";  ///< "m", "rad", "m^2", ... ; "" = a count, a ratio or a flag
   const char* doc = "";   ///< one line: what the setting decides
 };
@@ -39,8 +39,7 @@ template <class Settings>
 std::vector<SettingInfo> describe_table() {
   Settings s;
   std::vector<SettingInfo> out;
-  for (const auto& e : s.table())
-    out.push_back({e.name, e.integer ? 1 : 0, *e.value, e.min, e.max, e.unit, e.doc});
+  for (const auto& e : s.table()) out.push_back({e.name, e.integer ? 1 : 0, *e.value, e.min, e.max, e.unit, e.doc});
   return out;
 }
 
@@ -50,7 +49,8 @@ inline Error set_setting(const std::vector<SettingEntry>& table, const char* nam
     if (!std::isfinite(v)) return make_error(BIMPROJ_E_NOT_FINITE, std::string("setting ") + name + " must be finite");
     if (v < e.min || v > e.max)
       return make_error(BIMPROJ_E_OUT_OF_RANGE, std::string("setting ") + name + " = " + std::to_string(v) +
-                                                    " outside [" + std::to_string(e.min) + ", " + std::to_string(e.max) + "]");
+                                                    " outside [" + std::to_string(e.min) + ", " +
+                                                    std::to_string(e.max) + "]");
     if (e.integer && v != std::floor(v))
       return make_error(BIMPROJ_E_OUT_OF_RANGE, std::string("setting ") + name + " must be a whole number");
     *e.value = v;

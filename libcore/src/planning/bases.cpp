@@ -55,7 +55,10 @@ Marks make_marks(const Base& b, const ContactSettings& s, const Eigen::Vector3d&
         if (l2 < 1e-12) continue;
         const double t = std::clamp((c2 - a).dot(e) / l2, 0.0, 1.0);
         const double d = (a + t * e - c2).norm();
-        if (d < best) { best = d; best_dir = e.normalized(); }
+        if (d < best) {
+          best = d;
+          best_dir = e.normalized();
+        }
       }
     dir = (best_dir.x() * f.u + best_dir.y() * f.v).normalized();
     // One reading direction per edge, whichever way the ring runs: prefer +x, then +y.

@@ -34,7 +34,8 @@ std::shared_ptr<fcl::Convexd> make_prism(const std::vector<Eigen::Vector2d>& fp,
 
 BodyShapes make_body_shapes(const std::vector<Eigen::Vector2d>& footprint, double clearance, double height) {
   BodyShapes b;
-  b.prism = std::make_unique<fcl::CollisionObjectd>(make_prism(footprint, clearance, height), fcl::Transform3d::Identity());
+  b.prism =
+      std::make_unique<fcl::CollisionObjectd>(make_prism(footprint, clearance, height), fcl::Transform3d::Identity());
   double r_out = 0, r_in = std::numeric_limits<double>::infinity();
   bool origin_inside = true;
   for (size_t i = 0; i < footprint.size(); ++i) {
@@ -47,7 +48,8 @@ BodyShapes make_body_shapes(const std::vector<Eigen::Vector2d>& footprint, doubl
   }
   const double h = height - clearance;
   b.outer = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Cylinderd>(r_out, h));
-  if (origin_inside && r_in > 1e-3) b.inner = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Cylinderd>(r_in * 0.999, h));
+  if (origin_inside && r_in > 1e-3)
+    b.inner = std::make_unique<fcl::CollisionObjectd>(std::make_shared<fcl::Cylinderd>(r_in * 0.999, h));
   b.r_in = r_in;
   b.r_out = r_out;
   return b;

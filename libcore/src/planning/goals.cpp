@@ -62,15 +62,15 @@ class Planner {
   std::vector<Target> targets_;
   std::vector<Eigen::Vector2d> samples_;  // scene-local xy
   double floor_ = 0;                      // scene-local z
-  int nyaw_ = 0;     // yaw candidates
-  int npitch_ = 1;   // body pitch candidates
-  int npose_ = 0;    // nyaw_ * npitch_
+  int nyaw_ = 0;                          // yaw candidates
+  int npitch_ = 1;                        // body pitch candidates
+  int npose_ = 0;                         // nyaw_ * npitch_
   double yaw_step_ = 0;
   std::vector<double> pitches_;  // body pitch candidates [rad], nearest to level first on ties
   // float: with the pitch candidates this is the largest table of the search.
-  std::vector<float> cost_;               // samples x targets x poses
-  std::vector<int8_t> collide_;           // samples x yaws: -1 unknown, 0 free, 1 colliding
-  std::vector<int8_t> all_collide_;       // per sample: -1 unknown
+  std::vector<float> cost_;          // samples x targets x poses
+  std::vector<int8_t> collide_;      // samples x yaws: -1 unknown, 0 free, 1 colliding
+  std::vector<int8_t> all_collide_;  // per sample: -1 unknown
   std::unique_ptr<fcl::CollisionObjectd> prism_, inner_, outer_;
   double max_incidence_floor_ = 0;
   bool have_inner_ = false;
@@ -82,7 +82,8 @@ class Planner {
 Eigen::Isometry3d Planner::projector_pose(size_t si, int j) const {
   Eigen::Isometry3d T_local_base = Eigen::Isometry3d::Identity();
   T_local_base.linear() = (Eigen::AngleAxisd(yaw_of(j), Eigen::Vector3d::UnitZ()) *
-                           Eigen::AngleAxisd(pitch_of(j), Eigen::Vector3d::UnitY())).toRotationMatrix();
+                           Eigen::AngleAxisd(pitch_of(j), Eigen::Vector3d::UnitY()))
+                              .toRotationMatrix();
   T_local_base.translation() = Eigen::Vector3d(samples_[si].x(), samples_[si].y(), floor_);
   return T_local_base * s_.T_base_projector;
 }
@@ -148,7 +149,10 @@ bool Planner::all_yaws_collide(size_t si) {
   }
   a = 1;
   for (int yi = 0; yi < nyaw_; ++yi)
-    if (!colliding(si, yi * npitch_)) { a = 0; break; }
+    if (!colliding(si, yi * npitch_)) {
+      a = 0;
+      break;
+    }
   return a == 1;
 }
 
@@ -202,7 +206,8 @@ Error Planner::run(GoalPlan* out) {
   Stands stands;
   if (auto e = stand_samples(scene_, objects_, targets_, s_.region_margin, s_.grid_resolution, s_.max_samples, &stands))
     return e;
-  for (const auto& p : stands.region.points) plan.region_xy.insert(plan.region_xy.end(), {p.x() + o.x(), p.y() + o.y()});
+  for (const auto& p : stands.region.points)
+    plan.region_xy.insert(plan.region_xy.end(), {p.x() + o.x(), p.y() + o.y()});
   plan.region_rings = stands.region.ring_start;
   samples_ = std::move(stands.samples);
 
@@ -241,7 +246,10 @@ Error Planner::run(GoalPlan* out) {
         double c = 0;
         for (const auto& p : targets_[ti].points) {
           const Eigen::Vector3d q = T_proj_local * p;
-          if (q.z() < 1e-3) { c = kInf; break; }
+          if (q.z() < 1e-3) {
+            c = kInf;
+            break;
+          }
           const double m = margin * (s_.stop_yaw_tolerance + std::atan(s_.stop_position_tolerance / q.norm()));
           c = std::max({c, (std::abs(std::atan2(q.x(), q.z()) - cx) + m) / hx,
                         (std::abs(std::atan2(q.y(), q.z()) - cy) + m) / hy});
@@ -259,14 +267,21 @@ Error Planner::run(GoalPlan* out) {
   std::vector<int> yaw_order(npose_);
   auto fill_single = [&](size_t ti) {
     for (size_t si = 0; si < ns; ++si) {
-      if (blocked[si]) { single[si * nt + ti] = kReasonColliding; continue; }
+      if (blocked[si]) {
+        single[si * nt + ti] = kReasonColliding;
+        continue;
+      }
       std::iota(yaw_order.begin(), yaw_order.end(), 0);
       // stable: equal costs keep the pose order, whose pitch runs nearest-to-level first.
-      std::stable_sort(yaw_order.begin(), yaw_order.end(), [&](int a, int b) { return cost(si, ti, a) < cost(si, ti, b); });
+      std::stable_sort(yaw_order.begin(), yaw_order.end(),
+                       [&](int a, int b) { return cost(si, ti, a) < cost(si, ti, b); });
       int32_t r = kReasonOutOfView;
       for (int j : yaw_order) {
         if (cost(si, ti, j) > 1.0) break;
-        if (colliding(si, j)) { r = kReasonColliding; continue; }
+        if (colliding(si, j)) {
+          r = kReasonColliding;
+          continue;
+        }
         double d, a;
         r = check_geometry(si, ti, j, &d, &a);
         break;
@@ -295,13 +310,26 @@ Error Planner::run(GoalPlan* out) {
   std::vector<char> remaining(nt, 0);
   for (size_t ti = 0; ti < nt; ++ti)
     for (size_t si = 0; si < ns; ++si)
-      if (single[si * nt + ti] == kReasonOk) { remaining[ti] = 1; break; }
+      if (single[si * nt + ti] == kReasonOk) {
+        remaining[ti] = 1;
+        break;
+      }
   std::vector<double> sample_yaw(ns, std::numeric_limits<double>::quiet_NaN());
   bool first_round = true;
   while (std::count(remaining.begin(), remaining.end(), 1) > 0) {
-    struct Cand { size_t n = 0; double score = kInf; size_t si = 0; int j = 0; std::vector<uint32_t> set; } best;
+    struct Cand {
+      size_t n = 0;
+      double score = kInf;
+      size_t si = 0;
+      int j = 0;
+      std::vector<uint32_t> set;
+    } best;
     for (size_t si = 0; si < ns; ++si) {
-      struct Y { int j; size_t n; double central; };
+      struct Y {
+        int j;
+        size_t n;
+        double central;
+      };
       std::vector<Y> ys;
       for (int j = 0; j < npose_; ++j) {
         size_t n = 0;
@@ -313,7 +341,8 @@ Error Planner::run(GoalPlan* out) {
           }
         if (n) ys.push_back({j, n, central});
       }
-      std::stable_sort(ys.begin(), ys.end(), [](const Y& a, const Y& b) { return a.n != b.n ? a.n > b.n : a.central < b.central; });
+      std::stable_sort(ys.begin(), ys.end(),
+                       [](const Y& a, const Y& b) { return a.n != b.n ? a.n > b.n : a.central < b.central; });
       Cand local;
       for (const Y& y : ys) {
         if (y.n <= local.n || y.n < best.n) break;
@@ -365,7 +394,10 @@ Error Planner::run(GoalPlan* out) {
       do {
         double len = (at(order[0]) - start).norm();
         for (size_t i = 1; i < m; ++i) len += (at(order[i]) - at(order[i - 1])).norm();
-        if (len < best_len - 1e-12) { best_len = len; best_order = order; }
+        if (len < best_len - 1e-12) {
+          best_len = len;
+          best_order = order;
+        }
       } while (std::next_permutation(order.begin(), order.end()));
     } else {
       std::vector<char> used(m, 0);
@@ -374,7 +406,10 @@ Error Planner::run(GoalPlan* out) {
         size_t bi = 0;
         double bd = kInf;
         for (size_t i = 0; i < m; ++i)
-          if (!used[i] && (at(i) - cur).norm() < bd) { bd = (at(i) - cur).norm(); bi = i; }
+          if (!used[i] && (at(i) - cur).norm() < bd) {
+            bd = (at(i) - cur).norm();
+            bi = i;
+          }
         used[bi] = 1;
         best_order.push_back(bi);
         cur = at(bi);
@@ -421,8 +456,7 @@ Error Planner::run(GoalPlan* out) {
       r = kReasonOk;
       ++served;
       if (at_edge[ti]) plan.object_at_edge[k] = 1;
-    }
-    else if (r == kReasonOk) r = kReasonOutOfView;  // seen alone only at yaws that also see objects failing there
+    } else if (r == kReasonOk) r = kReasonOutOfView;  // seen alone only at yaws that also see objects failing there
     plan.object_reason[k] = r;
   }
 

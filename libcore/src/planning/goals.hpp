@@ -43,14 +43,14 @@ struct Goal {
   /// Body pitch about the base y axis [rad] (right-handed: positive = nose down), within
   /// [pitch_min, pitch_max]: T_bim_base = Trans(x, y, floor) · Rz(yaw) · Ry(pitch).
   double pitch = 0;
-  double score = 0;              ///< 0.5 mean distance / max_distance + 0.5 mean incidence / max_incidence; lower is better
-  std::vector<uint32_t> objects; ///< indices into the base-search object list
-  size_t sample = 0;             ///< the sample it came from
+  double score = 0;  ///< 0.5 mean distance / max_distance + 0.5 mean incidence / max_incidence; lower is better
+  std::vector<uint32_t> objects;  ///< indices into the base-search object list
+  size_t sample = 0;              ///< the sample it came from
 };
 
 struct Sample {
-  double x = 0, y = 0;  ///< bim [m]
-  double yaw = 0;       ///< most central collision-free yaw serving its objects, NaN if none [rad]
+  double x = 0, y = 0;         ///< bim [m]
+  double yaw = 0;              ///< most central collision-free yaw serving its objects, NaN if none [rad]
   int32_t status = kReasonOk;  ///< OK if it serves at least one object on its own
   int32_t goal = -1;           ///< goal index when this sample became a goal
 };
@@ -58,14 +58,14 @@ struct Sample {
 struct GoalPlan {
   int32_t outcome = kOutcomeNoTargets;
   std::string message;
-  double floor_z = 0;  ///< bim [m]
-  std::vector<double> region_xy;        ///< feasible region rings, bim xy [m]
+  double floor_z = 0;             ///< bim [m]
+  std::vector<double> region_xy;  ///< feasible region rings, bim xy [m]
   std::vector<uint32_t> region_rings;
-  std::vector<Goal> goals;              ///< in travel order
+  std::vector<Goal> goals;  ///< in travel order
   std::vector<Sample> samples;
-  std::vector<int32_t> sample_object;   ///< samples x objects reasons, row-major
-  std::vector<int32_t> object_reason;   ///< per object: OK if served, else the furthest stage it reached
-  std::vector<int32_t> object_goal;     ///< per object: goal index or -1
+  std::vector<int32_t> sample_object;  ///< samples x objects reasons, row-major
+  std::vector<int32_t> object_reason;  ///< per object: OK if served, else the furthest stage it reached
+  std::vector<int32_t> object_goal;    ///< per object: goal index or -1
   /// per object: 1 when served only at the exact goal pose (no stand keeps it in the frame over
   /// the stopping tolerance: a real stop may clip it), else 0
   std::vector<uint8_t> object_at_edge;

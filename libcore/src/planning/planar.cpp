@@ -78,7 +78,7 @@ Region2 union_triangles(const std::vector<Eigen::Vector2d>& tri_points) {
   for (size_t i = 0; i + 2 < tri_points.size(); i += 3) {
     cl::Path t{to_int(tri_points[i]), to_int(tri_points[i + 1]), to_int(tri_points[i + 2])};
     const double a = cl::Area(t);
-    if (a == 0.0) continue;  // edge-on triangles (faces perpendicular to the plane) add nothing
+    if (a == 0.0) continue;         // edge-on triangles (faces perpendicular to the plane) add nothing
     if (a < 0) cl::ReversePath(t);  // NonZero union needs one orientation for all
     paths.push_back(std::move(t));
   }

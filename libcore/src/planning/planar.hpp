@@ -27,8 +27,8 @@ struct Region2 {
   size_t ring_count() const { return ring_start.size(); }
   size_t ring_end(size_t k) const { return k + 1 < ring_start.size() ? ring_start[k + 1] : points.size(); }
   bool empty() const { return ring_start.empty(); }
-  double area() const;                  ///< outer area minus holes [m^2]
-  Eigen::Vector2d centroid() const;     ///< area centroid (holes subtracted); NaN when empty
+  double area() const;                            ///< outer area minus holes [m^2]
+  Eigen::Vector2d centroid() const;               ///< area centroid (holes subtracted); NaN when empty
   bool contains(const Eigen::Vector2d& p) const;  ///< inside or on the boundary
 };
 

@@ -47,25 +47,29 @@ Error Scene::add_element(const std::string& guid, const std::string& label, uint
                       "role must be a non-empty mix of CANDIDATE and OBSTACLE, or PROJECTION alone (got " +
                           std::to_string(role) + ")");
   if (!vertices || !triangles || num_vertices < 3 || num_triangles < 1)
-    return make_error(BIMPROJ_E_INVALID_ARGUMENT, "element " + guid + ": empty mesh (needs >= 3 vertices and >= 1 triangle)");
+    return make_error(BIMPROJ_E_INVALID_ARGUMENT,
+                      "element " + guid + ": empty mesh (needs >= 3 vertices and >= 1 triangle)");
   for (size_t i = 0; i < 3 * num_vertices; ++i) {
     if (!std::isfinite(vertices[i]))
-      return make_error(BIMPROJ_E_NOT_FINITE, "element " + guid + ": vertex " + std::to_string(i / 3) + " is NaN or infinite");
+      return make_error(BIMPROJ_E_NOT_FINITE,
+                        "element " + guid + ": vertex " + std::to_string(i / 3) + " is NaN or infinite");
     // Finite but absurd (1e300 m: a damaged file) overflows the squared norms below and FCL's
     // bounding volumes, which then crashed; no building lies a million km from its origin.
     if (std::abs(vertices[i]) > kMaxCoordinate)
-      return make_error(BIMPROJ_E_OUT_OF_RANGE, "element " + guid + ": vertex " + std::to_string(i / 3) +
-                                                    " lies beyond 1e9 m from the origin");
+      return make_error(BIMPROJ_E_OUT_OF_RANGE,
+                        "element " + guid + ": vertex " + std::to_string(i / 3) + " lies beyond 1e9 m from the origin");
   }
   for (size_t i = 0; i < 3 * num_triangles; ++i)
     if (triangles[i] >= num_vertices)
-      return make_error(BIMPROJ_E_OUT_OF_RANGE, "element " + guid + ": triangle " + std::to_string(i / 3) + " uses vertex " +
-                                                    std::to_string(triangles[i]) + " >= " + std::to_string(num_vertices));
+      return make_error(BIMPROJ_E_OUT_OF_RANGE, "element " + guid + ": triangle " + std::to_string(i / 3) +
+                                                    " uses vertex " + std::to_string(triangles[i]) +
+                                                    " >= " + std::to_string(num_vertices));
 
   const Eigen::Vector3d origin = [&] {
     if (!elements_.empty()) return origin_;
     Eigen::AlignedBox3d b;
-    for (size_t i = 0; i < num_vertices; ++i) b.extend(Eigen::Vector3d(vertices[3 * i], vertices[3 * i + 1], vertices[3 * i + 2]));
+    for (size_t i = 0; i < num_vertices; ++i)
+      b.extend(Eigen::Vector3d(vertices[3 * i], vertices[3 * i + 1], vertices[3 * i + 2]));
     return Eigen::Vector3d(b.center());
   }();
 
@@ -81,12 +85,12 @@ Error Scene::add_element(const std::string& guid, const std::string& label, uint
   const double extent = std::max(e->box.diagonal().norm(), 1e-9);
   for (size_t t = 0; t < num_triangles; ++t) {
     const Eigen::Vector3i tri(int(triangles[3 * t]), int(triangles[3 * t + 1]), int(triangles[3 * t + 2]));
-    const Eigen::Vector3d n = (e->vertices[tri[1]] - e->vertices[tri[0]]).cross(e->vertices[tri[2]] - e->vertices[tri[0]]);
+    const Eigen::Vector3d n =
+        (e->vertices[tri[1]] - e->vertices[tri[0]]).cross(e->vertices[tri[2]] - e->vertices[tri[0]]);
     if (n.norm() <= 1e-12 * extent * extent) continue;  // slivers carry no surface
     e->triangles.push_back(tri);
   }
-  if (e->triangles.empty())
-    return make_error(BIMPROJ_E_GEOMETRY, "element " + guid + ": every triangle has zero area");
+  if (e->triangles.empty()) return make_error(BIMPROJ_E_GEOMETRY, "element " + guid + ": every triangle has zero area");
 
   // Closed = each undirected edge used exactly twice (a watertight solid from the tessellator).
   std::map<std::pair<int, int>, int> edges;

@@ -23,8 +23,10 @@
 #include "planning/stand_area.hpp"
 
 namespace fcl {
-template <typename S> class CollisionObject;
-template <typename S> class DynamicAABBTreeCollisionManager;
+template <typename S>
+class CollisionObject;
+template <typename S>
+class DynamicAABBTreeCollisionManager;
 }  // namespace fcl
 
 namespace bimproj::sim {
@@ -38,13 +40,13 @@ enum Role : uint32_t { kRoleCandidate = 1u, kRoleObstacle = 2u, kRoleProjection 
 
 /// A planar face of an element: coplanar triangles with one outward normal.
 struct Face {
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  ///< unit, away from the element
-  double offset = 0.0;                                ///< normal . p_local = offset [m]
-  Eigen::Vector3d origin = Eigen::Vector3d::Zero();   ///< point on the plane (scene-local)
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();                           ///< unit, away from the element
+  double offset = 0.0;                                                         ///< normal . p_local = offset [m]
+  Eigen::Vector3d origin = Eigen::Vector3d::Zero();                            ///< point on the plane (scene-local)
   Eigen::Vector3d u = Eigen::Vector3d::UnitX(), v = Eigen::Vector3d::UnitY();  ///< in-plane axes, u x v = normal
-  std::vector<uint32_t> triangles;  ///< indices into the element's triangles
-  Region2 polygon;                  ///< union of the triangles in (u, v) about `origin`
-  double area = 0.0;                ///< [m^2]
+  std::vector<uint32_t> triangles;                                             ///< indices into the element's triangles
+  Region2 polygon;    ///< union of the triangles in (u, v) about `origin`
+  double area = 0.0;  ///< [m^2]
 
   Eigen::Vector2d to2(const Eigen::Vector3d& p) const { return {(p - origin).dot(u), (p - origin).dot(v)}; }
   Eigen::Vector3d to3(const Eigen::Vector2d& q) const { return origin + q.x() * u + q.y() * v; }
@@ -56,12 +58,12 @@ struct Element {
   std::string guid;
   std::string label;  ///< IFC class or label text, e.g. "IfcWall"
   uint32_t role = 0;
-  std::vector<Eigen::Vector3d> vertices;  ///< scene-local [m]
-  std::vector<Eigen::Vector3i> triangles;  ///< non-degenerate triangles only
-  Eigen::AlignedBox3d box;                 ///< scene-local bounds
-  bool closed = false;                     ///< every edge shared by exactly two triangles
+  std::vector<Eigen::Vector3d> vertices;                 ///< scene-local [m]
+  std::vector<Eigen::Vector3i> triangles;                ///< non-degenerate triangles only
+  Eigen::AlignedBox3d box;                               ///< scene-local bounds
+  bool closed = false;                                   ///< every edge shared by exactly two triangles
   std::unique_ptr<fcl::CollisionObject<double>> object;  ///< BVHModel<OBBRSS>, identity pose
-  mutable bool faces_done = false;        ///< faces below were found with these tolerances:
+  mutable bool faces_done = false;                       ///< faces below were found with these tolerances:
   mutable double faces_angle = 0, faces_distance = 0;
   mutable std::vector<Face> faces;
 

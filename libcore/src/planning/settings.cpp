@@ -10,8 +10,8 @@ namespace {
 
 struct Entry {
   const char* name;
-  double lo, hi;      // allowed closed range
-  bool allow_nan;     // NaN means "automatic / unset"
+  double lo, hi;   // allowed closed range
+  bool allow_nan;  // NaN means "automatic / unset"
   std::function<double&(PlanningSettings&)> ref;
   const char* unit;
   const char* doc;
@@ -20,30 +20,57 @@ struct Entry {
 
 const std::vector<Entry>& table() {
   static const std::vector<Entry> t = {
-      {"contact_tolerance", 0.0, 1.0, false, [](PlanningSettings& s) -> double& { return s.contact.contact_tolerance; }, "m", "object-to-base gap still counted as contact"},
-      {"coplanar_angle", 0.0, 0.5, false, [](PlanningSettings& s) -> double& { return s.contact.coplanar_angle; }, "rad", "triangles within this normal angle form one face"},
-      {"coplanar_distance", 0.0, 1.0, false, [](PlanningSettings& s) -> double& { return s.contact.coplanar_distance; }, "m", "... and within this plane offset"},
-      {"min_contact_area", 0.0, 1e6, false, [](PlanningSettings& s) -> double& { return s.contact.min_contact_area; }, "m^2", "least overlap of object projection and face for a base"},
-      {"mark_offset", 0.0, 10.0, false, [](PlanningSettings& s) -> double& { return s.contact.mark_offset; }, "m", "gap between outline and label / id anchors"},
-      {"region_margin", 0.0, 100.0, false, [](PlanningSettings& s) -> double& { return s.goals.region_margin; }, "m", "footprint bounding boxes grow by this (feasible region)"},
-      {"grid_resolution", 0.01, 100.0, false, [](PlanningSettings& s) -> double& { return s.goals.grid_resolution; }, "m", "sample spacing on the floor (paper: 0.5 m)"},
-      {"yaw_step", 0.1 * kDeg, 90.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.yaw_step; }, "rad", "yaw candidates every this"},
-      {"max_samples", 1.0, 1e7, false, [](PlanningSettings& s) -> double& { return s.goals.max_samples; }, "", "refuse grids larger than this", true},
-      {"floor_z", -1e9, 1e9, true, [](PlanningSettings& s) -> double& { return s.goals.floor_z; }, "m", "floor height, bim; NaN = found under the targets"},
-      {"robot_clearance", 0.0, 10.0, false, [](PlanningSettings& s) -> double& { return s.goals.robot_clearance; }, "m", "robot body starts this far above the floor"},
-      {"robot_height", 0.01, 10.0, false, [](PlanningSettings& s) -> double& { return s.goals.robot_height; }, "m", "top of the robot body above the floor"},
-      {"max_distance", 0.01, 1e3, false, [](PlanningSettings& s) -> double& { return s.goals.max_distance; }, "m", "farthest allowed projector-to-target distance"},
-      {"max_incidence", 0.01, 90.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.max_incidence; }, "rad", "largest angle between surface normal and view ray"},
-      {"max_incidence_floor", 0.01, 90.0 * kDeg, true, [](PlanningSettings& s) -> double& { return s.goals.max_incidence_floor; }, "rad", "the same for bases facing up; NaN = max_incidence"},
-      {"pitch_min", -60.0 * kDeg, 60.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.pitch_min; }, "rad", "lowest body pitch of the stand pose (positive = nose down)"},
-      {"pitch_max", -60.0 * kDeg, 60.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.pitch_max; }, "rad", "highest body pitch of the stand pose"},
-      {"pitch_step", 0.1 * kDeg, 60.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.pitch_step; }, "rad", "largest step between body pitch candidates"},
-      {"los_end_margin", 0.0, 1.0, false, [](PlanningSettings& s) -> double& { return s.goals.los_end_margin; }, "m", "line of sight stops this short of the surface"},
-      {"los_points", 1.0, 1e4, false, [](PlanningSettings& s) -> double& { return s.goals.los_points; }, "", "outline points tested for line of sight per base", true},
-      {"stop_position_tolerance", 0.0, 1.0, false, [](PlanningSettings& s) -> double& { return s.goals.stop_position_tolerance; }, "m", "arrival error in position an outline must stay in view over"},
-      {"stop_yaw_tolerance", 0.0, 10.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.stop_yaw_tolerance; }, "rad", "arrival error in heading and pitch an outline must stay in view over"},
-      {"start_x", -1e9, 1e9, true, [](PlanningSettings& s) -> double& { return s.goals.start_x; }, "m", "robot start x, bim; NaN = no start (set-cover order)"},
-      {"start_y", -1e9, 1e9, true, [](PlanningSettings& s) -> double& { return s.goals.start_y; }, "m", "robot start y, bim; NaN = no start"},
+      {"contact_tolerance", 0.0, 1.0, false, [](PlanningSettings& s) -> double& { return s.contact.contact_tolerance; },
+       "m", "object-to-base gap still counted as contact"},
+      {"coplanar_angle", 0.0, 0.5, false, [](PlanningSettings& s) -> double& { return s.contact.coplanar_angle; },
+       "rad", "triangles within this normal angle form one face"},
+      {"coplanar_distance", 0.0, 1.0, false, [](PlanningSettings& s) -> double& { return s.contact.coplanar_distance; },
+       "m", "... and within this plane offset"},
+      {"min_contact_area", 0.0, 1e6, false, [](PlanningSettings& s) -> double& { return s.contact.min_contact_area; },
+       "m^2", "least overlap of object projection and face for a base"},
+      {"mark_offset", 0.0, 10.0, false, [](PlanningSettings& s) -> double& { return s.contact.mark_offset; }, "m",
+       "gap between outline and label / id anchors"},
+      {"region_margin", 0.0, 100.0, false, [](PlanningSettings& s) -> double& { return s.goals.region_margin; }, "m",
+       "footprint bounding boxes grow by this (feasible region)"},
+      {"grid_resolution", 0.01, 100.0, false, [](PlanningSettings& s) -> double& { return s.goals.grid_resolution; },
+       "m", "sample spacing on the floor (paper: 0.5 m)"},
+      {"yaw_step", 0.1 * kDeg, 90.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.yaw_step; },
+       "rad", "yaw candidates every this"},
+      {"max_samples", 1.0, 1e7, false, [](PlanningSettings& s) -> double& { return s.goals.max_samples; }, "",
+       "refuse grids larger than this", true},
+      {"floor_z", -1e9, 1e9, true, [](PlanningSettings& s) -> double& { return s.goals.floor_z; }, "m",
+       "floor height, bim; NaN = found under the targets"},
+      {"robot_clearance", 0.0, 10.0, false, [](PlanningSettings& s) -> double& { return s.goals.robot_clearance; }, "m",
+       "robot body starts this far above the floor"},
+      {"robot_height", 0.01, 10.0, false, [](PlanningSettings& s) -> double& { return s.goals.robot_height; }, "m",
+       "top of the robot body above the floor"},
+      {"max_distance", 0.01, 1e3, false, [](PlanningSettings& s) -> double& { return s.goals.max_distance; }, "m",
+       "farthest allowed projector-to-target distance"},
+      {"max_incidence", 0.01, 90.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.max_incidence; },
+       "rad", "largest angle between surface normal and view ray"},
+      {"max_incidence_floor", 0.01, 90.0 * kDeg, true,
+       [](PlanningSettings& s) -> double& { return s.goals.max_incidence_floor; }, "rad",
+       "the same for bases facing up; NaN = max_incidence"},
+      {"pitch_min", -60.0 * kDeg, 60.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.pitch_min; },
+       "rad", "lowest body pitch of the stand pose (positive = nose down)"},
+      {"pitch_max", -60.0 * kDeg, 60.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.pitch_max; },
+       "rad", "highest body pitch of the stand pose"},
+      {"pitch_step", 0.1 * kDeg, 60.0 * kDeg, false, [](PlanningSettings& s) -> double& { return s.goals.pitch_step; },
+       "rad", "largest step between body pitch candidates"},
+      {"los_end_margin", 0.0, 1.0, false, [](PlanningSettings& s) -> double& { return s.goals.los_end_margin; }, "m",
+       "line of sight stops this short of the surface"},
+      {"los_points", 1.0, 1e4, false, [](PlanningSettings& s) -> double& { return s.goals.los_points; }, "",
+       "outline points tested for line of sight per base", true},
+      {"stop_position_tolerance", 0.0, 1.0, false,
+       [](PlanningSettings& s) -> double& { return s.goals.stop_position_tolerance; }, "m",
+       "arrival error in position an outline must stay in view over"},
+      {"stop_yaw_tolerance", 0.0, 10.0 * kDeg, false,
+       [](PlanningSettings& s) -> double& { return s.goals.stop_yaw_tolerance; }, "rad",
+       "arrival error in heading and pitch an outline must stay in view over"},
+      {"start_x", -1e9, 1e9, true, [](PlanningSettings& s) -> double& { return s.goals.start_x; }, "m",
+       "robot start x, bim; NaN = no start (set-cover order)"},
+      {"start_y", -1e9, 1e9, true, [](PlanningSettings& s) -> double& { return s.goals.start_y; }, "m",
+       "robot start y, bim; NaN = no start"},
   };
   return t;
 }
@@ -87,7 +114,8 @@ Error set_setting(PlanningSettings* s, const std::string& name, double value) {
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "setting '" + name + "' = " + std::to_string(value) + " outside [" +
                                                   std::to_string(e->lo) + ", " + std::to_string(e->hi) + "]");
   } else if (e->integer && value != std::floor(value)) {
-    return make_error(BIMPROJ_E_OUT_OF_RANGE, "setting '" + name + "' = " + std::to_string(value) + " must be a whole number");
+    return make_error(BIMPROJ_E_OUT_OF_RANGE,
+                      "setting '" + name + "' = " + std::to_string(value) + " must be a whole number");
   }
   PlanningSettings next = *s;
   e->ref(next) = value;
@@ -128,7 +156,8 @@ Error set_footprint(GoalSettings* s, const std::vector<Eigen::Vector2d>& xy) {
 }
 
 Error set_fov(GoalSettings* s, double hfov, double vfov) {
-  if (!std::isfinite(hfov) || !std::isfinite(vfov)) return make_error(BIMPROJ_E_NOT_FINITE, "field of view is NaN or infinite");
+  if (!std::isfinite(hfov) || !std::isfinite(vfov))
+    return make_error(BIMPROJ_E_NOT_FINITE, "field of view is NaN or infinite");
   const double lo = 1.0 * kDeg, hi = 170.0 * kDeg;
   if (hfov < lo || hfov > hi || vfov < lo || vfov > hi)
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "field of view angles must be within [1°, 170°]");

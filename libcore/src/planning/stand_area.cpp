@@ -30,14 +30,15 @@ Error StandArea::set(const double* xy, size_t num_triangles) {
   for (size_t i = 0; i < num_triangles; ++i) {
     const double* t = xy + 6 * i;
     for (int k = 0; k < 6; ++k) {
-      if (!std::isfinite(t[k])) return make_error(BIMPROJ_E_NOT_FINITE, "stand area: triangle " + std::to_string(i) + " is not finite");
+      if (!std::isfinite(t[k]))
+        return make_error(BIMPROJ_E_NOT_FINITE, "stand area: triangle " + std::to_string(i) + " is not finite");
       if (std::abs(t[k]) > kMaxCoordinate)
         return make_error(BIMPROJ_E_OUT_OF_RANGE, "stand area: triangle " + std::to_string(i) + " lies beyond 1e7 m");
     }
     Tri tr{{t[0], t[1]}, {t[2], t[3]}, {t[4], t[5]}};
     const double area2 = cross(tr.a, tr.b, tr.c);
     if (std::abs(area2) < 1e-12) continue;  // a sliver stands for no floor
-    if (area2 < 0) std::swap(tr.b, tr.c);  // counter-clockwise, so one sign test serves all
+    if (area2 < 0) std::swap(tr.b, tr.c);   // counter-clockwise, so one sign test serves all
     box.extend(tr.a);
     box.extend(tr.b);
     box.extend(tr.c);

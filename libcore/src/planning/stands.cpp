@@ -12,7 +12,8 @@ Error stand_samples(const Scene& scene, const std::vector<ObjectBases>& objects,
   std::vector<std::vector<Eigen::Vector2d>> boxes;
   for (const auto& t : targets) {
     const Eigen::AlignedBox3d& b = scene.element(objects[t.object].element).box;
-    const Eigen::Vector2d lo(b.min().x() - margin, b.min().y() - margin), hi(b.max().x() + margin, b.max().y() + margin);
+    const Eigen::Vector2d lo(b.min().x() - margin, b.min().y() - margin),
+        hi(b.max().x() + margin, b.max().y() + margin);
     boxes.push_back({lo, {hi.x(), lo.y()}, hi, {lo.x(), hi.y()}});
   }
   Stands st;
@@ -21,8 +22,9 @@ Error stand_samples(const Scene& scene, const std::vector<ObjectBases>& objects,
   for (const auto& p : st.region.points) rb.extend(p);
   const double nx = std::ceil(rb.sizes().x() / resolution), ny = std::ceil(rb.sizes().y() / resolution);
   if (nx * ny > max_samples)
-    return make_error(BIMPROJ_E_OUT_OF_RANGE, "goal grid would have " + std::to_string(nx * ny) + " samples, above max_samples " +
-                                                  std::to_string(max_samples) + ": raise grid_resolution");
+    return make_error(BIMPROJ_E_OUT_OF_RANGE, "goal grid would have " + std::to_string(nx * ny) +
+                                                  " samples, above max_samples " + std::to_string(max_samples) +
+                                                  ": raise grid_resolution");
   for (int iy = 0; iy < int(ny); ++iy)
     for (int ix = 0; ix < int(nx); ++ix) {
       const Eigen::Vector2d p(rb.min().x() + (ix + 0.5) * resolution, rb.min().y() + (iy + 0.5) * resolution);

@@ -16,8 +16,8 @@
 namespace bimproj::planning {
 
 struct Stands {
-  Region2 region;                         ///< feasible region, scene-local xy
-  std::vector<Eigen::Vector2d> samples;   ///< grid cell centres inside it, row by row (scene-local xy)
+  Region2 region;                        ///< feasible region, scene-local xy
+  std::vector<Eigen::Vector2d> samples;  ///< grid cell centres inside it, row by row (scene-local xy)
 };
 
 /// The region around `targets` (objects[t.object].element's box grown by `margin`) and its

@@ -42,13 +42,13 @@ struct GlState {
   bool vertex_distort = false;  // distortion in the vertex shader, one pass (else the remap pass)
   float r2max = 0;              // largest normalised r^2 the output image needs (with a margin)
   GLint u_item_clip[7] = {-1, -1, -1, -1, -1, -1, -1}, u_depth_clip[7] = {-1, -1, -1, -1, -1, -1, -1};
-  std::vector<Eigen::Vector3d> mesh_local;  // occluder vertices relative to origin (CPU clipping)
-  GLuint vao_clip = 0, vbo_clip = 0;        // per-frame clipped, tessellated occluder (vertex_distort)
+  std::vector<Eigen::Vector3d> mesh_local;            // occluder vertices relative to origin (CPU clipping)
+  GLuint vao_clip = 0, vbo_clip = 0;                  // per-frame clipped, tessellated occluder (vertex_distort)
   const std::vector<uint32_t>* mesh_t_ref = nullptr;  // the renderer's triangles
-  std::vector<float> clip_soup;             // projector frame [m], 3 floats per vertex
-  std::vector<std::array<GLint, 2>> clip_ranges;  // per item rectangle: first vertex, count
-  int rw = 0, rh = 0;                      // ideal image size [px]
-  double rfx = 0, rfy = 0, rcx = 0, rcy = 0;  // ideal camera
+  std::vector<float> clip_soup;                       // projector frame [m], 3 floats per vertex
+  std::vector<std::array<GLint, 2>> clip_ranges;      // per item rectangle: first vertex, count
+  int rw = 0, rh = 0;                                 // ideal image size [px]
+  double rfx = 0, rfy = 0, rcx = 0, rcy = 0;          // ideal camera
   Eigen::Vector3d origin = Eigen::Vector3d::Zero();
   std::vector<uint8_t> scratch;
 };
@@ -99,7 +99,8 @@ class Current {
     ok_ = prev_ctx_ == s.ctx || eglMakeCurrent(s.dpy, EGL_NO_SURFACE, EGL_NO_SURFACE, s.ctx) == EGL_TRUE;
   }
   ~Current() {
-    if (prev_ctx_ != EGL_NO_CONTEXT && prev_ctx_ != s_.ctx) eglMakeCurrent(prev_dpy_, prev_draw_, prev_read_, prev_ctx_);
+    if (prev_ctx_ != EGL_NO_CONTEXT && prev_ctx_ != s_.ctx)
+      eglMakeCurrent(prev_dpy_, prev_draw_, prev_read_, prev_ctx_);
     if (prev_api_ != EGL_OPENGL_ES_API && prev_api_ != EGL_NONE) eglBindAPI(prev_api_);
   }
   bool ok() const { return ok_; }
@@ -311,7 +312,6 @@ Eigen::Matrix4d projection(double fx, double fy, double cx, double cy, int W, in
   return P;
 }
 
-
 // The largest normalised r^2 any output pixel's ray has (undistorted image border, 5 % margin),
 // and whether the lens is monotone out to it (the vertex shader's model must not fold over
 // inside the image). False: use the remap pass.
@@ -341,7 +341,8 @@ void set_clip_uniforms(const GlState& s, const GLint* loc, const Lens& l, const 
   if (!s.vertex_distort) return;
   const double n = 0.05, f = 500.0;  // as projection()
   glUniformMatrix4fv(loc[0], 1, GL_FALSE, mv.data());
-  glUniform4f(loc[1], static_cast<float>(l.fx), static_cast<float>(l.fy), static_cast<float>(l.cx), static_cast<float>(l.cy));
+  glUniform4f(loc[1], static_cast<float>(l.fx), static_cast<float>(l.fy), static_cast<float>(l.cx),
+              static_cast<float>(l.cy));
   glUniform4f(loc[2], static_cast<float>(l.dist[0]), static_cast<float>(l.dist[1]), static_cast<float>(l.dist[2]),
               static_cast<float>(l.dist[3]));
   glUniform1f(loc[3], static_cast<float>(l.dist[4]));
@@ -444,7 +445,8 @@ void used_cells(const GlState& s, const Lens& lens, const Eigen::Isometry3d& T_p
     // Corners 0,1 are one end, 3,2 the other (see stroke_quads); lengths in ideal pixels.
     const double len = std::max((c[3] - c[0]).norm(), (c[2] - c[1]).norm()) * px / zmin;
     const double wid = std::max((c[1] - c[0]).norm(), (c[2] - c[3]).norm()) * px / zmin;
-    const int na = std::min(4096, static_cast<int>(std::ceil(len / 8.0))), nb = std::min(4096, static_cast<int>(std::ceil(wid / 8.0)));
+    const int na = std::min(4096, static_cast<int>(std::ceil(len / 8.0))),
+              nb = std::min(4096, static_cast<int>(std::ceil(wid / 8.0)));
     for (int a = 0; a <= na; ++a) {
       const double ta = na ? static_cast<double>(a) / na : 0.0;
       const Eigen::Vector3d e0 = c[0] + ta * (c[3] - c[0]), e1 = c[1] + ta * (c[2] - c[1]);
@@ -526,7 +528,8 @@ void occluder_pieces(GlState& s, const Lens& l, const Eigen::Isometry3d& T_proj_
     for (int i = 0; i <= N && !all; ++i)
       for (int e = 0; e < 4; ++e) {
         const double f = static_cast<double>(i) / N;
-        const double u = e < 2 ? u0 + f * (u1 - u0) : (e == 2 ? u0 : u1), v = e < 2 ? (e == 0 ? v0 : v1) : v0 + f * (v1 - v0);
+        const double u = e < 2 ? u0 + f * (u1 - u0) : (e == 2 ? u0 : u1),
+                     v = e < 2 ? (e == 0 ? v0 : v1) : v0 + f * (v1 - v0);
         double x, y;
         if (!undistort(l, (u - l.cx) / l.fx, (v - l.cy) / l.fy, &x, &y)) {
           all = true;
@@ -611,7 +614,8 @@ Error open_display(void* display, GlState& s) {
   }
   const char* client = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
   if (!has_ext(client, "EGL_MESA_platform_surfaceless") || !has_ext(client, "EGL_EXT_platform_base"))
-    return make_error(BIMPROJ_E_UNSUPPORTED, "EGL has no surfaceless platform (EGL_MESA_platform_surfaceless; install libegl-mesa0)");
+    return make_error(BIMPROJ_E_UNSUPPORTED,
+                      "EGL has no surfaceless platform (EGL_MESA_platform_surfaceless; install libegl-mesa0)");
   auto get_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(eglGetProcAddress("eglGetPlatformDisplayEXT"));
   if (!get_display) return make_error(BIMPROJ_E_UNSUPPORTED, "eglGetPlatformDisplayEXT not found");
   s.dpy = get_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
@@ -653,7 +657,8 @@ Error setup_programs(GlState& s, const Lens& lens) {
     const bool want_remap = mode && std::strcmp(mode, "remap") == 0;
     if (!want_remap) s.vertex_distort = vertex_distort_radius(lens, &s.r2max);
   }
-  const std::string prefix = std::string("#version 300 es\n") + (s.vertex_distort ? "#define DISTORT 1\n" : "") + kClipGlsl;
+  const std::string prefix =
+      std::string("#version 300 es\n") + (s.vertex_distort ? "#define DISTORT 1\n" : "") + kClipGlsl;
   if (auto e = program(kItemVs, kItemFs, &s.prog_item, prefix.c_str())) return e;
   if (auto e = program(kDepthVs, kDepthFs, &s.prog_depth, prefix.c_str())) return e;
   const char* names[7] = {"u_mv", "u_K", "u_d", "u_k3", "u_r2max", "u_size", "u_depth"};
@@ -724,7 +729,8 @@ Error setup_warp(GlState& s, const Lens& lens, const Remap& rm) {
   glGenBuffers(1, &s.ibo_warp);
   glBindVertexArray(s.vao_warp);
   glBindBuffer(GL_ARRAY_BUFFER, s.vbo_warp);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(rm.nodes.size() * sizeof(float)), rm.nodes.data(), GL_STATIC_DRAW);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(rm.nodes.size() * sizeof(float)), rm.nodes.data(),
+               GL_STATIC_DRAW);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 4 * sizeof(float), reinterpret_cast<void*>(0));
   glEnableVertexAttribArray(1);
@@ -838,7 +844,8 @@ Error GlRenderer::upload() {
   s.quads = 0;
   for (const auto& kv : items) {
     const GLint first = static_cast<GLint>(verts.size());
-    for (const Stroke& st : kv.second.strokes) stroke_quads(st, line_width, s.origin, &verts, s.vertex_distort ? kStrokePiece : 0.0);
+    for (const Stroke& st : kv.second.strokes)
+      stroke_quads(st, line_width, s.origin, &verts, s.vertex_distort ? kStrokePiece : 0.0);
     s.quads += kv.second.strokes.size();
     s.ranges.push_back({kv.first, first, static_cast<GLsizei>(verts.size() - first)});
   }
@@ -850,7 +857,8 @@ Error GlRenderer::upload() {
                                   verts[q + k].p[2] + verts[q + k].side[2]);
   glBindVertexArray(s.vao_item);
   glBindBuffer(GL_ARRAY_BUFFER, s.vbo_item);
-  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex)), verts.data(), GL_STATIC_DRAW);
+  glBufferData(GL_ARRAY_BUFFER, static_cast<GLsizeiptr>(verts.size() * sizeof(GpuVertex)), verts.data(),
+               GL_STATIC_DRAW);
   glEnableVertexAttribArray(0);
   glVertexAttribPointer(0, 3, GL_FLOAT, GL_FALSE, sizeof(GpuVertex), reinterpret_cast<void*>(0));
   glEnableVertexAttribArray(1);
@@ -887,8 +895,8 @@ Error GlRenderer::upload() {
 namespace {
 
 // Occluder: depth only, pushed slightly back so marks lying on the very surface win.
-void draw_occluder(GlState& s, const GlRenderer& r, const Lens& lens, const Eigen::Matrix4f& mvp, const Eigen::Matrix4f& mv,
-                   const Eigen::Isometry3d& T_proj_local) {
+void draw_occluder(GlState& s, const GlRenderer& r, const Lens& lens, const Eigen::Matrix4f& mvp,
+                   const Eigen::Matrix4f& mv, const Eigen::Isometry3d& T_proj_local) {
   glUseProgram(s.prog_depth);
   glUniformMatrix4fv(s.u_depth_mvp, 1, GL_FALSE, mvp.data());
   set_clip_uniforms(s, s.u_depth_clip, lens, mv);
@@ -931,8 +939,8 @@ void draw_occluder(GlState& s, const GlRenderer& r, const Lens& lens, const Eige
 }
 
 // The marks of the visible items, blended so the strongest coverage wins.
-void draw_items(GlState& s, const GlRenderer& r, const Lens& lens, const Eigen::Matrix4f& mvp, const Eigen::Matrix4f& mv,
-                const Eigen::Vector3f& eye) {
+void draw_items(GlState& s, const GlRenderer& r, const Lens& lens, const Eigen::Matrix4f& mvp,
+                const Eigen::Matrix4f& mv, const Eigen::Vector3f& eye) {
   glUseProgram(s.prog_item);
   glUniformMatrix4fv(s.u_item_mvp, 1, GL_FALSE, mvp.data());
   set_clip_uniforms(s, s.u_item_clip, lens, mv);
@@ -1004,7 +1012,8 @@ Error GlRenderer::render(const Eigen::Isometry3d& T_bim_projector) {
     if (auto e = upload()) return e;
   // In double up to the last step: pose and origin may both be ~1e6 m while their difference is metres.
   Eigen::Isometry3d T_proj_local = T_bim_projector.inverse() * Eigen::Translation3d(s.origin);
-  const Eigen::Matrix4f mvp = (projection(s.rfx, s.rfy, s.rcx, s.rcy, s.rw, s.rh) * T_proj_local.matrix()).cast<float>();
+  const Eigen::Matrix4f mvp =
+      (projection(s.rfx, s.rfy, s.rcx, s.rcy, s.rw, s.rh) * T_proj_local.matrix()).cast<float>();
   const Eigen::Vector3f eye = (T_bim_projector.translation() - s.origin).cast<float>();
   const Eigen::Matrix4f mv = T_proj_local.matrix().cast<float>();
 

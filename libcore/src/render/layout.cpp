@@ -123,7 +123,8 @@ Error outline_strokes(const double* normal, const double* vertices, size_t nv, c
 
 Error mark_strokes(int kind, const double* position, const double* direction, const double* normal, double size,
                    const char* text, std::vector<Stroke>* out) {
-  if (kind < 1 || kind > 3) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "mark kind must be 1 (cross), 2 (label) or 3 (element id)");
+  if (kind < 1 || kind > 3)
+    return make_error(BIMPROJ_E_INVALID_ARGUMENT, "mark kind must be 1 (cross), 2 (label) or 3 (element id)");
   if (!position || !direction) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "position or direction is NULL");
   if (!finite3(position) || !finite3(direction) || !std::isfinite(size))
     return make_error(BIMPROJ_E_NOT_FINITE, "mark position, direction or size is NaN or infinite");
@@ -144,9 +145,9 @@ Error mark_strokes(int kind, const double* position, const double* direction, co
   if (!text) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "text is NULL");
   const size_t len = std::strlen(text);
   if (len > 256) return make_error(BIMPROJ_E_OUT_OF_RANGE, "text longer than 256 characters");
-  const double unit = size / 4.0;      // glyph grid step: 4 steps = text height
-  const double stroke = 0.12 * size;   // glyph stroke width on the surface
-  const double advance = 3.0 * unit;   // 2 steps of glyph + 1 of spacing
+  const double unit = size / 4.0;     // glyph grid step: 4 steps = text height
+  const double stroke = 0.12 * size;  // glyph stroke width on the surface
+  const double advance = 3.0 * unit;  // 2 steps of glyph + 1 of spacing
   const double total = len > 0 ? (3.0 * len - 1.0) * unit : 0.0;
   // Labels stand on their anchor (it is above the outline), ids hang from it (below).
   const Eigen::Vector3d origin = p - 0.5 * total * d - (kind == 3 ? size : 0.0) * up;

@@ -9,8 +9,8 @@ namespace bimproj::render {
 
 Error lens_from_arrays(int width, int height, const double* K, const double* dist, Lens* out) {
   if (width < 1 || height < 1 || width > 8192 || height > 8192)
-    return make_error(BIMPROJ_E_OUT_OF_RANGE, "image size " + std::to_string(width) + "x" + std::to_string(height) +
-                                                  " outside [1, 8192]");
+    return make_error(BIMPROJ_E_OUT_OF_RANGE,
+                      "image size " + std::to_string(width) + "x" + std::to_string(height) + " outside [1, 8192]");
   if (!K) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "K is NULL");
   for (int i = 0; i < 9; ++i)
     if (!std::isfinite(K[i])) return make_error(BIMPROJ_E_NOT_FINITE, "K is NaN or infinite");

@@ -11,9 +11,9 @@
 namespace bimproj::render {
 
 struct Lens {
-  int width = 0, height = 0;            ///< [px]
+  int width = 0, height = 0;              ///< [px]
   double fx = 0, fy = 0, cx = 0, cy = 0;  ///< [px], OpenCV: pixel centres at integer coordinates
-  double dist[5] = {0, 0, 0, 0, 0};     ///< k1, k2, p1, p2, k3
+  double dist[5] = {0, 0, 0, 0, 0};       ///< k1, k2, p1, p2, k3
   bool distorted() const { return dist[0] || dist[1] || dist[2] || dist[3] || dist[4]; }
 };
 
@@ -34,13 +34,13 @@ bool undistort(const Lens& l, double xd, double yd, double* x, double* y);
 /// (k1 = -0.18 at the corners; tested), and costs the GPU one texture fetch per pixel
 /// instead of a per-pixel map lookup plus a fetch.
 struct Remap {
-  int width = 0, height = 0;               ///< ideal image size [px]
-  double fx = 0, fy = 0, cx = 0, cy = 0;   ///< ideal camera [px]
-  int step = 16;                           ///< grid cell [px]
-  std::vector<float> nodes;                ///< per node: x_ndc, y_ndc, s, t (s = t = -1: no valid ray)
-  int cells_u = 0, cells_v = 0;            ///< grid cells across and down
-  std::vector<char> cell_valid;            ///< cells whose four nodes all have a ray
-  std::vector<uint32_t> triangles;         ///< the valid cells, 6 indices each, row-major
+  int width = 0, height = 0;              ///< ideal image size [px]
+  double fx = 0, fy = 0, cx = 0, cy = 0;  ///< ideal camera [px]
+  int step = 16;                          ///< grid cell [px]
+  std::vector<float> nodes;               ///< per node: x_ndc, y_ndc, s, t (s = t = -1: no valid ray)
+  int cells_u = 0, cells_v = 0;           ///< grid cells across and down
+  std::vector<char> cell_valid;           ///< cells whose four nodes all have a ray
+  std::vector<uint32_t> triangles;        ///< the valid cells, 6 indices each, row-major
 };
 
 /// `max_size` caps the ideal image (a GL limit); beyond it the ideal focal length shrinks.

@@ -19,8 +19,14 @@ constexpr double kTraversalCost = 1.0, kTriangleCost = 1.0;
 struct Box {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
   Eigen::Vector3d hi = Eigen::Vector3d::Constant(-std::numeric_limits<double>::infinity());
-  void grow(const Eigen::Vector3d& p) { lo = lo.cwiseMin(p); hi = hi.cwiseMax(p); }
-  void grow(const Box& b) { lo = lo.cwiseMin(b.lo); hi = hi.cwiseMax(b.hi); }
+  void grow(const Eigen::Vector3d& p) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
+  void grow(const Box& b) {
+    lo = lo.cwiseMin(b.lo);
+    hi = hi.cwiseMax(b.hi);
+  }
   double area() const {
     if (!(hi.x() >= lo.x())) return 0.0;
     const Eigen::Vector3d e = hi - lo;
@@ -37,7 +43,10 @@ struct Prim {
 struct Builder {
   std::vector<Prim>& prims;
   std::vector<uint32_t> order;
-  struct RawNode { Box box; uint32_t first = 0, count = 0, right = 0; };
+  struct RawNode {
+    Box box;
+    uint32_t first = 0, count = 0, right = 0;
+  };
   std::vector<RawNode> nodes;
   size_t depth = 0, max_leaf = 0;
 
@@ -104,7 +113,11 @@ struct Builder {
         n += cnt[b];
         if (n == 0 || right_cnt[b + 1] == 0) continue;
         const double cost = acc.area() * n + right_area[b + 1] * right_cnt[b + 1];
-        if (cost < best_cost) { best_cost = cost; best_axis = axis; best_split = b; }
+        if (cost < best_cost) {
+          best_cost = cost;
+          best_axis = axis;
+          best_split = b;
+        }
       }
     }
     const double leaf_cost = kTriangleCost * count;
@@ -140,16 +153,20 @@ Error TriangleBvh::build(const double* v, size_t nv, const uint32_t* t, size_t n
   if (!v || !t) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "mesh arrays are NULL");
   if (nt >= kNoElement) return make_error(BIMPROJ_E_OUT_OF_RANGE, "too many triangles");
   for (size_t i = 0; i < 3 * nv; ++i)
-    if (!std::isfinite(v[i])) return make_error(BIMPROJ_E_NOT_FINITE, "mesh vertex " + std::to_string(i / 3) + " is NaN or infinite");
+    if (!std::isfinite(v[i]))
+      return make_error(BIMPROJ_E_NOT_FINITE, "mesh vertex " + std::to_string(i / 3) + " is NaN or infinite");
   for (size_t i = 0; i < 3 * nt; ++i)
     if (t[i] >= nv)
-      return make_error(BIMPROJ_E_OUT_OF_RANGE, "triangle " + std::to_string(i / 3) + " uses vertex " + std::to_string(t[i]) + " >= vertex count " + std::to_string(nv));
+      return make_error(BIMPROJ_E_OUT_OF_RANGE, "triangle " + std::to_string(i / 3) + " uses vertex " +
+                                                    std::to_string(t[i]) + " >= vertex count " + std::to_string(nv));
 
   TriangleBvh b;
   Box all;
   for (size_t i = 0; i < nv; ++i) all.grow(Eigen::Vector3d(v[3 * i], v[3 * i + 1], v[3 * i + 2]));
   b.origin_ = 0.5 * (all.lo + all.hi);
-  auto vert = [&](uint32_t k) -> Eigen::Vector3d { return Eigen::Vector3d(v[3 * k], v[3 * k + 1], v[3 * k + 2]) - b.origin_; };
+  auto vert = [&](uint32_t k) -> Eigen::Vector3d {
+    return Eigen::Vector3d(v[3 * k], v[3 * k + 1], v[3 * k + 2]) - b.origin_;
+  };
 
   std::vector<Prim> prims;
   std::vector<Tri> raw;
@@ -182,7 +199,10 @@ Error TriangleBvh::build(const double* v, size_t nv, const uint32_t* t, size_t n
   for (size_t i = 0; i < bl.nodes.size(); ++i) {
     const auto& r = bl.nodes[i];
     Node& n = b.nodes_[i];
-    for (int k = 0; k < 3; ++k) { n.lo[k] = r.box.lo[k]; n.hi[k] = r.box.hi[k]; }
+    for (int k = 0; k < 3; ++k) {
+      n.lo[k] = r.box.lo[k];
+      n.hi[k] = r.box.hi[k];
+    }
     n.count = r.count;
     n.first = r.count ? r.first : r.right;
   }
@@ -195,8 +215,8 @@ Error TriangleBvh::build(const double* v, size_t nv, const uint32_t* t, size_t n
 
 // Möller–Trumbore in double precision; edges inclusive so that a ray through a shared edge
 // hits one of the two triangles (no cracks between triangles of one wall).
-inline bool TriangleBvh::hit_tri(const Tri& tr, const Eigen::Vector3d& o, const Eigen::Vector3d& d,
-                                 double t_min, double* t) const {
+inline bool TriangleBvh::hit_tri(const Tri& tr, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
+                                 double* t) const {
   const Eigen::Vector3d p = d.cross(tr.e2);
   const double det = tr.e1.dot(p);
   if (det == 0.0) return false;
@@ -222,8 +242,8 @@ void TriangleBvh::finish(const Tri& tr, double t, const Eigen::Vector3d& d, RayH
   hit->normal = n;
 }
 
-bool TriangleBvh::intersect(const Eigen::Vector3d& o_in, const Eigen::Vector3d& d, double t_min,
-                            double t_max, RayHit* hit) const {
+bool TriangleBvh::intersect(const Eigen::Vector3d& o_in, const Eigen::Vector3d& d, double t_min, double t_max,
+                            RayHit* hit) const {
   if (nodes_.empty()) return false;
   const Eigen::Vector3d o = o_in - origin_;
   const Eigen::Vector3d inv(1.0 / d.x(), 1.0 / d.y(), 1.0 / d.z());
@@ -234,8 +254,14 @@ bool TriangleBvh::intersect(const Eigen::Vector3d& o_in, const Eigen::Vector3d& 
       double a = (n.lo[k] - o[k]) * inv[k], b = (n.hi[k] - o[k]) * inv[k];
       if (a > b) std::swap(a, b);
       // 0 * inf = NaN when the ray lies in a slab plane: treat as inside the slab.
-      if (!(a <= t1)) { if (a == a) return false; a = t0; }
-      if (!(b >= t0)) { if (b == b) return false; b = t1; }
+      if (!(a <= t1)) {
+        if (a == a) return false;
+        a = t0;
+      }
+      if (!(b >= t0)) {
+        if (b == b) return false;
+        b = t1;
+      }
       t0 = std::max(t0, a);
       t1 = std::min(t1, b);
       if (t0 > t1) return false;
@@ -262,8 +288,13 @@ bool TriangleBvh::intersect(const Eigen::Vector3d& o_in, const Eigen::Vector3d& 
     double tl, tr;
     const bool hl = box_hit(nodes_[l], best, &tl), hr = box_hit(nodes_[r], best, &tr);
     if (hl && hr) {
-            if (tl <= tr) { stack[sp++] = r; stack[sp++] = l; }
-      else { stack[sp++] = l; stack[sp++] = r; }
+      if (tl <= tr) {
+        stack[sp++] = r;
+        stack[sp++] = l;
+      } else {
+        stack[sp++] = l;
+        stack[sp++] = r;
+      }
     } else if (hl) {
       stack[sp++] = l;
     } else if (hr) {

@@ -19,9 +19,9 @@ constexpr uint32_t kNoElement = 0xFFFFFFFFu;  ///< triangle has no element / ray
 
 struct RayHit {
   double t = std::numeric_limits<double>::infinity();  ///< distance along the unit direction [m]
-  uint32_t triangle = kNoElement;                       ///< index of the triangle in the input mesh
-  uint32_t element = kNoElement;                        ///< its element index, or kNoElement
-  Eigen::Vector3d normal = Eigen::Vector3d::Zero();     ///< unit geometric normal, facing the ray origin
+  uint32_t triangle = kNoElement;                      ///< index of the triangle in the input mesh
+  uint32_t element = kNoElement;                       ///< its element index, or kNoElement
+  Eigen::Vector3d normal = Eigen::Vector3d::Zero();    ///< unit geometric normal, facing the ray origin
 };
 
 struct BvhStats {
@@ -35,15 +35,14 @@ class TriangleBvh {
  public:
   /// Builds from a mesh (xyz-interleaved vertices, 3 indices per triangle, optional per-triangle
   /// element index). Degenerate (zero-area) triangles are kept out of the tree: no ray can hit them.
-  static Error build(const double* vertices, size_t num_vertices, const uint32_t* triangles,
-                     size_t num_triangles, const uint32_t* triangle_element, TriangleBvh* out);
+  static Error build(const double* vertices, size_t num_vertices, const uint32_t* triangles, size_t num_triangles,
+                     const uint32_t* triangle_element, TriangleBvh* out);
 
   /// First hit of the ray o + t d, t in (t_min, t_max); `d` must be unit length. False = no hit.
-  bool intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max,
-                 RayHit* hit) const;
+  bool intersect(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max, RayHit* hit) const;
   /// The same answer by testing every triangle: the reference the tests and benchmark compare to.
-  bool intersect_brute_force(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
-                             double t_max, RayHit* hit) const;
+  bool intersect_brute_force(const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double t_max,
+                             RayHit* hit) const;
 
   const BvhStats& stats() const { return stats_; }
   bool empty() const { return tris_.empty(); }
@@ -64,8 +63,7 @@ class TriangleBvh {
     uint32_t count;  ///< leaf: number of triangles; 0 for inner nodes
   };
 
-  bool hit_tri(const Tri& tr, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min,
-               double* t) const;
+  bool hit_tri(const Tri& tr, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double t_min, double* t) const;
   void finish(const Tri& tr, double t, const Eigen::Vector3d& d, RayHit* hit) const;
 
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();

@@ -46,7 +46,8 @@ Error lidar_validate(const LidarProfile& p) {
   if (p.columns < 16 || p.columns > 16384) return make_error(BIMPROJ_E_OUT_OF_RANGE, "columns must be in [16, 16384]");
   if (!std::isfinite(p.rate_hz) || !(p.rate_hz > 0.0) || p.rate_hz > 100.0)
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "rate must be in (0, 100] Hz");
-  if (!std::isfinite(p.range_min) || !std::isfinite(p.range_max) || !(p.range_min >= 0.0) || !(p.range_max > p.range_min))
+  if (!std::isfinite(p.range_min) || !std::isfinite(p.range_max) || !(p.range_min >= 0.0) ||
+      !(p.range_max > p.range_min))
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "ranges need 0 <= range_min < range_max (finite)");
   if (!std::isfinite(p.range_noise_sigma) || !(p.range_noise_sigma >= 0.0))
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "range noise sigma must be finite and >= 0");

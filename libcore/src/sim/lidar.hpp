@@ -38,12 +38,12 @@ Error lidar_builtin_profile(const std::string& name, LidarProfile* out);
 Error lidar_validate(const LidarProfile& p);
 
 struct LidarScan {
-  std::vector<float> points;         ///< xyz, sensor frame at firing time [m]
-  std::vector<int16_t> ring;         ///< beam index
+  std::vector<float> points;            ///< xyz, sensor frame at firing time [m]
+  std::vector<int16_t> ring;            ///< beam index
   std::vector<int32_t> time_offset_us;  ///< firing time minus sweep start [us]
-  std::vector<float> range;          ///< measured range (with noise) [m]
-  std::vector<float> intensity;      ///< |cos(incidence)| * 100, a reflectivity stand-in
-  std::vector<uint32_t> element;     ///< truth: element index hit (kNoElement if none)
+  std::vector<float> range;             ///< measured range (with noise) [m]
+  std::vector<float> intensity;         ///< |cos(incidence)| * 100, a reflectivity stand-in
+  std::vector<uint32_t> element;        ///< truth: element index hit (kNoElement if none)
   size_t size() const { return ring.size(); }
 };
 

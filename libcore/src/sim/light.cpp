@@ -112,17 +112,26 @@ double sample_bilinear(const uint8_t* img, int w, int h, double u, double v) {
     return img[static_cast<size_t>(y) * w + x];
   };
   return ((1 - au) * (1 - av) * px(u0, v0) + au * (1 - av) * px(u0 + 1, v0) + (1 - au) * av * px(u0, v0 + 1) +
-          au * av * px(u0 + 1, v0 + 1)) / 255.0;
+          au * av * px(u0 + 1, v0 + 1)) /
+         255.0;
 }
 
 }  // namespace
 
 Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_wp, const Pinhole& proj, const uint8_t* pimg,
-                   const Eigen::Isometry3d& T_pc, const Pinhole& cam, const LightSettings& st, const LightOutputs& out) {
+                   const Eigen::Isometry3d& T_pc, const Pinhole& cam, const LightSettings& st,
+                   const LightOutputs& out) {
   if (!out.image || !pimg) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "image buffers are NULL");
-  if (auto e = pinhole_validate(proj, true)) { e.message = "projector: " + e.message; return e; }
-  if (auto e = pinhole_validate(cam, true)) { e.message = "camera: " + e.message; return e; }
-  if (st.supersample < 1 || st.supersample > 16) return make_error(BIMPROJ_E_OUT_OF_RANGE, "supersample must be in [1, 16]");
+  if (auto e = pinhole_validate(proj, true)) {
+    e.message = "projector: " + e.message;
+    return e;
+  }
+  if (auto e = pinhole_validate(cam, true)) {
+    e.message = "camera: " + e.message;
+    return e;
+  }
+  if (st.supersample < 1 || st.supersample > 16)
+    return make_error(BIMPROJ_E_OUT_OF_RANGE, "supersample must be in [1, 16]");
   if (!std::isfinite(st.ambient) || !(st.ambient >= 0.0 && st.ambient <= 1.0))
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "ambient must be in [0, 1]");
   if (!std::isfinite(st.shadow_tol) || !(st.shadow_tol >= 0.0))
@@ -146,7 +155,8 @@ Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_wp, const 
   // Ray of the camera point (u + fu - 0.5, v + fv - 0.5), fu, fv in [0, 1] inside pixel (u, v).
   auto cam_ray = [&](int u, int v, double fu, double fv) -> Eigen::Vector3d {
     const size_t q = 2 * (static_cast<size_t>(v) * gw + u), r = q + 2 * static_cast<size_t>(gw);
-    const double x = (1 - fv) * ((1 - fu) * corner[q] + fu * corner[q + 2]) + fv * ((1 - fu) * corner[r] + fu * corner[r + 2]);
+    const double x =
+        (1 - fv) * ((1 - fu) * corner[q] + fu * corner[q + 2]) + fv * ((1 - fu) * corner[r] + fu * corner[r + 2]);
     const double y = (1 - fv) * ((1 - fu) * corner[q + 1] + fu * corner[q + 3]) +
                      fv * ((1 - fu) * corner[r + 1] + fu * corner[r + 3]);
     return (T_wc.linear() * Eigen::Vector3d(x, y, 1.0)).normalized();
@@ -189,9 +199,10 @@ Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_wp, const 
       if (out.hit_points || out.elements || out.projector_uv) {
         // The exact ray of the pixel centre (the geometry outputs are for tests and pictures).
         Eigen::Vector2d xy;
-        const Eigen::Vector3d d = unproject_pixel(cam, u, v, &xy)
-                                      ? Eigen::Vector3d((T_wc.linear() * Eigen::Vector3d(xy.x(), xy.y(), 1.0)).normalized())
-                                      : cam_ray(u, v, 0.5, 0.5);
+        const Eigen::Vector3d d =
+            unproject_pixel(cam, u, v, &xy)
+                ? Eigen::Vector3d((T_wc.linear() * Eigen::Vector3d(xy.x(), xy.y(), 1.0)).normalized())
+                : cam_ray(u, v, 0.5, 0.5);
         const bool h = bvh.intersect(c_w, d, 0.0, std::numeric_limits<double>::infinity(), &hit);
         const Eigen::Vector3d x = c_w + hit.t * d;
         if (out.hit_points)

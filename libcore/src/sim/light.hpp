@@ -15,23 +15,23 @@
 namespace bimproj::sim {
 
 struct Pinhole {
-  int width = 0, height = 0;                      ///< [px]
+  int width = 0, height = 0;                        ///< [px]
   Eigen::Matrix3d K = Eigen::Matrix3d::Identity();  ///< intrinsics [px]
-  double distortion[5] = {0, 0, 0, 0, 0};          ///< k1, k2, p1, p2, k3 (OpenCV)
+  double distortion[5] = {0, 0, 0, 0, 0};           ///< k1, k2, p1, p2, k3 (OpenCV)
 };
 
 struct LightSettings {
-  int supersample = 3;        ///< n x n rays per camera pixel, averaged (a pixel integrates area) [1]
-  double ambient = 0.05;      ///< camera value of an unlit surface [0, 1]
-  bool shadows = true;        ///< a point the projector cannot see stays dark (camera and projector are apart)
-  double shadow_tol = 2e-3;   ///< a shadow ray may stop this short of the point and still light it [m]
+  int supersample = 3;       ///< n x n rays per camera pixel, averaged (a pixel integrates area) [1]
+  double ambient = 0.05;     ///< camera value of an unlit surface [0, 1]
+  bool shadows = true;       ///< a point the projector cannot see stays dark (camera and projector are apart)
+  double shadow_tol = 2e-3;  ///< a shadow ray may stop this short of the point and still light it [m]
 };
 
 struct LightOutputs {
-  float* image = nullptr;           ///< required: width*height values in [0, 1], row-major
-  double* hit_points = nullptr;     ///< optional: width*height*3, world hit at the pixel centre (NaN: none) [m]
-  uint32_t* elements = nullptr;     ///< optional: width*height element index at the pixel centre
-  double* projector_uv = nullptr;   ///< optional: width*height*2 projector pixel of that hit (NaN: outside/shadow)
+  float* image = nullptr;          ///< required: width*height values in [0, 1], row-major
+  double* hit_points = nullptr;    ///< optional: width*height*3, world hit at the pixel centre (NaN: none) [m]
+  uint32_t* elements = nullptr;    ///< optional: width*height element index at the pixel centre
+  double* projector_uv = nullptr;  ///< optional: width*height*2 projector pixel of that hit (NaN: outside/shadow)
 };
 
 Error pinhole_validate(const Pinhole& p, bool allow_distortion);
@@ -52,7 +52,7 @@ Error pinhole_check_invertible(const Pinhole& p);
 /// the geometry outputs use the exact ray of the pixel centre). `projector_image` is gray8,
 /// projector.width*height bytes, row-major.
 Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_world_projector, const Pinhole& projector,
-                   const uint8_t* projector_image, const Eigen::Isometry3d& T_projector_camera,
-                   const Pinhole& camera, const LightSettings& settings, const LightOutputs& out);
+                   const uint8_t* projector_image, const Eigen::Isometry3d& T_projector_camera, const Pinhole& camera,
+                   const LightSettings& settings, const LightOutputs& out);
 
 }  // namespace bimproj::sim

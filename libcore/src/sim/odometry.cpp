@@ -13,8 +13,8 @@ const Eigen::Isometry3d& OdometryIntegrator::update(const Eigen::Isometry3d& pre
   const double step = delta.translation().norm();
   distance_ += step;
   delta.translation() *= 1.0 + drift_.scale_error;
-  delta.linear() = Eigen::AngleAxisd(drift_.yaw_drift_per_m * step, Eigen::Vector3d::UnitZ()).toRotationMatrix() *
-                   delta.linear();
+  delta.linear() =
+      Eigen::AngleAxisd(drift_.yaw_drift_per_m * step, Eigen::Vector3d::UnitZ()).toRotationMatrix() * delta.linear();
   T_map_base_ = orthonormalized(T_map_base_ * delta);
   return T_map_base_;
 }

@@ -10,8 +10,8 @@
 namespace bimproj::sim {
 
 struct OdometryDrift {
-  double scale_error = 0.0;       ///< relative error of the travelled distance [1], e.g. 0.01 = +1 %
-  double yaw_drift_per_m = 0.0;   ///< heading error added per metre travelled [rad/m]
+  double scale_error = 0.0;      ///< relative error of the travelled distance [1], e.g. 0.01 = +1 %
+  double yaw_drift_per_m = 0.0;  ///< heading error added per metre travelled [rad/m]
 };
 
 class OdometryIntegrator {

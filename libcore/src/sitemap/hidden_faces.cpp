@@ -53,7 +53,10 @@ std::vector<Eigen::Vector3d> face_probes(const Eigen::Vector3d& normal,
     }
   }
   Eigen::Vector2d lo = r2[0][0], hi = r2[0][0];
-  for (const auto& p : r2[0]) { lo = lo.cwiseMin(p); hi = hi.cwiseMax(p); }
+  for (const auto& p : r2[0]) {
+    lo = lo.cwiseMin(p);
+    hi = hi.cwiseMax(p);
+  }
   std::vector<Eigen::Vector2d> pts;
   for (int i = 0; i < n; ++i) {
     const double x = lo.x() + ((i + 0.5) / n) * (hi.x() - lo.x());
@@ -93,16 +96,19 @@ double winding_number(const Eigen::Vector3d& q, const double* t, size_t nt) {
 Error Occluders::build(const double* v, size_t nv, const uint32_t* t, size_t nt, const uint32_t* ts,
                        const uint32_t* key, size_t ns, Occluders* out) {
   // The vertices are read (finiteness, bounds) whether or not a triangle uses them.
-  if ((nv > 0 && !v) || (nt > 0 && (!v || !t || !ts))) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "mesh arrays are NULL");
+  if ((nv > 0 && !v) || (nt > 0 && (!v || !t || !ts)))
+    return make_error(BIMPROJ_E_INVALID_ARGUMENT, "mesh arrays are NULL");
   if (ns > 0 && !key) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "solid_key is NULL");
   if (ns >= kNoSolid) return make_error(BIMPROJ_E_OUT_OF_RANGE, "too many solids");
   for (size_t i = 0; i < 3 * nv; ++i)
-    if (!std::isfinite(v[i])) return make_error(BIMPROJ_E_NOT_FINITE, "vertex " + std::to_string(i / 3) + " is NaN or infinite");
+    if (!std::isfinite(v[i]))
+      return make_error(BIMPROJ_E_NOT_FINITE, "vertex " + std::to_string(i / 3) + " is NaN or infinite");
   for (size_t i = 0; i < nt; ++i) {
     for (int k = 0; k < 3; ++k)
       if (t[3 * i + k] >= nv)
         return make_error(BIMPROJ_E_OUT_OF_RANGE, "triangle " + std::to_string(i) + " uses vertex " +
-                                                      std::to_string(t[3 * i + k]) + " >= vertex count " + std::to_string(nv));
+                                                      std::to_string(t[3 * i + k]) + " >= vertex count " +
+                                                      std::to_string(nv));
     if (ts[i] >= ns)
       return make_error(BIMPROJ_E_OUT_OF_RANGE, "triangle " + std::to_string(i) + " names solid " +
                                                     std::to_string(ts[i]) + " >= solid count " + std::to_string(ns));

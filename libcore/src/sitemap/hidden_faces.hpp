@@ -29,9 +29,9 @@ std::vector<Eigen::Vector3d> face_probes(const Eigen::Vector3d& normal,
 double winding_number(const Eigen::Vector3d& q, const double* tri9, size_t num_triangles);
 
 struct FaceAnswer {
-  uint32_t probes = 0;       ///< probe points placed on the face
-  uint32_t inside = 0;       ///< of them inside another solid
-  uint32_t by = kNoSolid;    ///< the lowest-index solid holding any probe, or kNoSolid
+  uint32_t probes = 0;     ///< probe points placed on the face
+  uint32_t inside = 0;     ///< of them inside another solid
+  uint32_t by = kNoSolid;  ///< the lowest-index solid holding any probe, or kNoSolid
 };
 
 /// The structural solids, read-only after build: many threads may query one set.
@@ -39,9 +39,8 @@ class Occluders {
  public:
   /// `triangle_solid[i]` < num_solids names the solid of triangle i; `solid_key[s]` groups
   /// solids: a face is never tested against a solid with its own key (its own element).
-  static Error build(const double* vertices, size_t num_vertices, const uint32_t* triangles,
-                     size_t num_triangles, const uint32_t* triangle_solid, const uint32_t* solid_key,
-                     size_t num_solids, Occluders* out);
+  static Error build(const double* vertices, size_t num_vertices, const uint32_t* triangles, size_t num_triangles,
+                     const uint32_t* triangle_solid, const uint32_t* solid_key, size_t num_solids, Occluders* out);
 
   /// One face: probes placed `offset` in front of it along `normal`. A probe counts as inside
   /// when it lies in a solid's box (1e-9 m slack) and that solid's winding number exceeds 0.5.

@@ -16,17 +16,17 @@
 namespace bimproj::sitemap {
 
 struct PlanarSettings {
-  double weld_tol = 1e-5;          ///< vertices closer than this are one [m]
-  double cos_normal_tol = 0.99985; ///< coplanar triangles' normals agree within acos of this
-  double plane_tol = 0.005;        ///< coplanar triangles' vertices lie within this of the plane [m]
-  double min_area = 0.2;           ///< smallest component and face kept [m^2]
+  double weld_tol = 1e-5;           ///< vertices closer than this are one [m]
+  double cos_normal_tol = 0.99985;  ///< coplanar triangles' normals agree within acos of this
+  double plane_tol = 0.005;         ///< coplanar triangles' vertices lie within this of the plane [m]
+  double min_area = 0.2;            ///< smallest component and face kept [m^2]
 };
 
 struct PlanarFace {
-  Eigen::Vector3d normal;                         ///< outward unit normal (area-weighted group mean)
-  double offset = 0.0;                            ///< normal . p = offset [m]
+  Eigen::Vector3d normal;                           ///< outward unit normal (area-weighted group mean)
+  double offset = 0.0;                              ///< normal . p = offset [m]
   std::vector<std::vector<Eigen::Vector3d>> rings;  ///< outer ring (CCW about normal), then holes
-  double area = 0.0;                              ///< outer minus holes [m^2]
+  double area = 0.0;                                ///< outer minus holes [m^2]
 };
 
 /// The faces of one element (xyz-interleaved vertices, 3 indices per triangle, all < nv).

@@ -28,13 +28,16 @@ Error SiteMap::set_mesh(Mesh m) {
   for (double x : m.vertices)
     if (!std::isfinite(x)) return make_error(BIMPROJ_E_NOT_FINITE, "mesh vertex is NaN or infinite");
   for (uint32_t i : m.triangles)
-    if (i >= nv) return make_error(BIMPROJ_E_OUT_OF_RANGE, "triangle index " + std::to_string(i) + " >= vertex count " + std::to_string(nv));
+    if (i >= nv)
+      return make_error(BIMPROJ_E_OUT_OF_RANGE,
+                        "triangle index " + std::to_string(i) + " >= vertex count " + std::to_string(nv));
   if (!m.triangle_element.empty()) {
     if (m.triangle_element.size() != nt)
       return make_error(BIMPROJ_E_INVALID_ARGUMENT, "triangle_element must have one entry per triangle");
     for (uint32_t e : m.triangle_element)
       if (e >= m.element_guids.size())
-        return make_error(BIMPROJ_E_OUT_OF_RANGE, "triangle element index " + std::to_string(e) + " >= element count " + std::to_string(m.element_guids.size()));
+        return make_error(BIMPROJ_E_OUT_OF_RANGE, "triangle element index " + std::to_string(e) + " >= element count " +
+                                                      std::to_string(m.element_guids.size()));
   }
   mesh_ = std::move(m);
   return Error::ok();
@@ -47,7 +50,10 @@ bool SiteMap::nearest_surface(const Eigen::Vector3d& p, uint32_t mask, size_t* i
     const Surface& s = surfaces_[i];
     if (mask != 0 && !(mask & (1u << s.label))) continue;
     const double d = distance_to_polygon(s.polygon, s.plane, p);
-    if (d < best) { best = d; bi = i; }
+    if (d < best) {
+      best = d;
+      bi = i;
+    }
   }
   if (!std::isfinite(best)) return false;
   *index = bi;
@@ -58,7 +64,10 @@ bool SiteMap::nearest_surface(const Eigen::Vector3d& p, uint32_t mask, size_t* i
 uint64_t SiteMap::content_hash() const {
   const std::string p = payload();
   uint64_t h = 1469598103934665603ull;
-  for (unsigned char c : p) { h ^= c; h *= 1099511628211ull; }
+  for (unsigned char c : p) {
+    h ^= c;
+    h *= 1099511628211ull;
+  }
   return h;
 }
 

@@ -24,8 +24,8 @@ struct Surface {
 };
 
 struct Mesh {
-  std::vector<double> vertices;          ///< xyz interleaved, bim [m]
-  std::vector<uint32_t> triangles;       ///< 3 per triangle
+  std::vector<double> vertices;            ///< xyz interleaved, bim [m]
+  std::vector<uint32_t> triangles;         ///< 3 per triangle
   std::vector<uint32_t> triangle_element;  ///< empty or one per triangle
   std::vector<std::string> element_guids;
 };

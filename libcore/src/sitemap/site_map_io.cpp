@@ -40,10 +40,21 @@ constexpr size_t kHeaderSize = 8 + 4 + 4 + 8 + 4;
 class Writer {
  public:
   void u8(uint8_t v) { buf_.push_back(char(v)); }
-  void u32(uint32_t v) { for (int i = 0; i < 4; ++i) buf_.push_back(char((v >> (8 * i)) & 0xff)); }
-  void u64(uint64_t v) { for (int i = 0; i < 8; ++i) buf_.push_back(char((v >> (8 * i)) & 0xff)); }
-  void f64(double d) { uint64_t v; std::memcpy(&v, &d, 8); u64(v); }
-  void str(const std::string& s) { u32(uint32_t(s.size())); buf_ += s; }
+  void u32(uint32_t v) {
+    for (int i = 0; i < 4; ++i) buf_.push_back(char((v >> (8 * i)) & 0xff));
+  }
+  void u64(uint64_t v) {
+    for (int i = 0; i < 8; ++i) buf_.push_back(char((v >> (8 * i)) & 0xff));
+  }
+  void f64(double d) {
+    uint64_t v;
+    std::memcpy(&v, &d, 8);
+    u64(v);
+  }
+  void str(const std::string& s) {
+    u32(uint32_t(s.size()));
+    buf_ += s;
+  }
   std::string& buf() { return buf_; }
 
  private:
@@ -54,7 +65,11 @@ class Reader {
  public:
   Reader(const uint8_t* p, size_t n) : p_(p), n_(n) {}
   size_t remaining() const { return n_ - off_; }
-  bool u8(uint8_t* v) { if (remaining() < 1) return false; *v = p_[off_++]; return true; }
+  bool u8(uint8_t* v) {
+    if (remaining() < 1) return false;
+    *v = p_[off_++];
+    return true;
+  }
   bool u32(uint32_t* v) {
     if (remaining() < 4) return false;
     *v = 0;
@@ -69,7 +84,12 @@ class Reader {
     off_ += 8;
     return true;
   }
-  bool f64(double* d) { uint64_t v; if (!u64(&v)) return false; std::memcpy(d, &v, 8); return true; }
+  bool f64(double* d) {
+    uint64_t v;
+    if (!u64(&v)) return false;
+    std::memcpy(d, &v, 8);
+    return true;
+  }
   bool str(std::string* s) {
     uint32_t n;
     if (!u32(&n) || remaining() < n) return false;
@@ -86,7 +106,9 @@ class Reader {
   size_t off_ = 0;
 };
 
-Error truncated(const char* what) { return make_error(BIMPROJ_E_FORMAT, std::string("site map is truncated or corrupt (") + what + ")"); }
+Error truncated(const char* what) {
+  return make_error(BIMPROJ_E_FORMAT, std::string("site map is truncated or corrupt (") + what + ")");
+}
 
 }  // namespace
 
@@ -101,7 +123,11 @@ std::string SiteMap::payload() const {
     for (int i = 0; i < 3; ++i) w.f64(s.plane.normal[i]);
     w.f64(s.plane.offset);
     w.u32(uint32_t(s.polygon.vertices.size()));
-    for (const auto& v : s.polygon.vertices) { w.f64(v.x()); w.f64(v.y()); w.f64(v.z()); }
+    for (const auto& v : s.polygon.vertices) {
+      w.f64(v.x());
+      w.f64(v.y());
+      w.f64(v.z());
+    }
     w.u32(uint32_t(s.polygon.ring_start.size()));
     for (uint32_t r : s.polygon.ring_start) w.u32(r);
   }
@@ -135,15 +161,21 @@ Error SiteMap::deserialize(const uint8_t* data, size_t size, SiteMap* out) {
   Reader hr(data + 8, kHeaderSize - 8);
   uint32_t version, flags, crc;
   uint64_t psize;
-  hr.u32(&version); hr.u32(&flags); hr.u64(&psize); hr.u32(&crc);
+  hr.u32(&version);
+  hr.u32(&flags);
+  hr.u64(&psize);
+  hr.u32(&crc);
   if (version != kVersion)
-    return make_error(BIMPROJ_E_UNSUPPORTED, "site map format version " + std::to_string(version) + " is not supported (this library reads 1)");
+    return make_error(BIMPROJ_E_UNSUPPORTED, "site map format version " + std::to_string(version) +
+                                                 " is not supported (this library reads 1)");
   if (psize != size - kHeaderSize)
-    return make_error(BIMPROJ_E_FORMAT, "site map is truncated: header says " + std::to_string(psize) + " payload bytes, file has " + std::to_string(size - kHeaderSize));
+    return make_error(BIMPROJ_E_FORMAT, "site map is truncated: header says " + std::to_string(psize) +
+                                            " payload bytes, file has " + std::to_string(size - kHeaderSize));
   if (flags != 0) return make_error(BIMPROJ_E_UNSUPPORTED, "site map uses flags this library does not know");
   const uint8_t* p = data + kHeaderSize;
 #ifndef FUZZING_BUILD_MODE_UNSAFE_FOR_PRODUCTION  // let the fuzzer reach the parser behind the CRC
-  if (uint32_t(crc32(0L, p, uInt(psize))) != crc) return make_error(BIMPROJ_E_FORMAT, "site map checksum mismatch (file corrupt)");
+  if (uint32_t(crc32(0L, p, uInt(psize))) != crc)
+    return make_error(BIMPROJ_E_FORMAT, "site map checksum mismatch (file corrupt)");
 #else
   (void)crc;
 #endif
@@ -199,7 +231,8 @@ Error SiteMap::deserialize(const uint8_t* data, size_t size, SiteMap* out) {
     mesh.triangle_element.resize(nt);
     for (uint32_t& e : mesh.triangle_element) r.u32(&e);
   }
-  if (r.remaining() != 0) return make_error(BIMPROJ_E_FORMAT, "site map has " + std::to_string(r.remaining()) + " unexpected trailing bytes");
+  if (r.remaining() != 0)
+    return make_error(BIMPROJ_E_FORMAT, "site map has " + std::to_string(r.remaining()) + " unexpected trailing bytes");
   if (auto e = m.set_mesh(std::move(mesh))) {
     e.status = BIMPROJ_E_FORMAT;
     e.message = "site map mesh is invalid: " + e.message;

@@ -10,7 +10,8 @@ namespace bimproj::segmentation {
 
 std::vector<std::vector<uint32_t>> split_clusters(const float* points, const Eigen::Vector3d& o,
                                                   const std::vector<uint32_t>& idx, const PlaneFit& f,
-                                                  const Eigen::Vector3d& u, const Eigen::Vector3d& v, double tolerance) {
+                                                  const Eigen::Vector3d& u, const Eigen::Vector3d& v,
+                                                  double tolerance) {
   const double cinv = 1.0 / tolerance;
   VoxelHash g2;
   g2.reserve(idx.size() / 4 + 16);
@@ -49,8 +50,9 @@ std::vector<std::vector<uint32_t>> split_clusters(const float* points, const Eig
   return parts;
 }
 
-PlaneSet refit_and_split(const float* points, const float* view_dirs, const VoxelGrid& grid, const std::vector<int>& ids,
-                         const std::vector<std::vector<uint32_t>>& inliers, const PlaneSegmentationSettings& s) {
+PlaneSet refit_and_split(const float* points, const float* view_dirs, const VoxelGrid& grid,
+                         const std::vector<int>& ids, const std::vector<std::vector<uint32_t>>& inliers,
+                         const PlaneSegmentationSettings& s) {
   const Eigen::Vector3d o = grid.origin;
   const Eigen::Vector3d cloud_c = grid.centroid();
   PlaneSet out;

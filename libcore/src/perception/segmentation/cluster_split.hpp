@@ -25,7 +25,8 @@ std::vector<std::vector<uint32_t>> split_clusters(const float* points, const Eig
 
 /// Every cluster of at least min_inliers points and min_area of each group in `ids`
 /// (`inliers` indexed by group), described as a DetectedPlane, in group then cluster order.
-PlaneSet refit_and_split(const float* points, const float* view_dirs, const VoxelGrid& grid, const std::vector<int>& ids,
-                         const std::vector<std::vector<uint32_t>>& inliers, const PlaneSegmentationSettings& s);
+PlaneSet refit_and_split(const float* points, const float* view_dirs, const VoxelGrid& grid,
+                         const std::vector<int>& ids, const std::vector<std::vector<uint32_t>>& inliers,
+                         const PlaneSegmentationSettings& s);
 
 }  // namespace bimproj::segmentation

@@ -6,8 +6,9 @@
 
 namespace bimproj::segmentation {
 
-std::vector<std::vector<uint32_t>> assign_inliers(const float* points, const VoxelGrid& grid, const RegionGroups& groups,
-                                                  const GroupPlanes& planes, double distance_threshold) {
+std::vector<std::vector<uint32_t>> assign_inliers(const float* points, const VoxelGrid& grid,
+                                                  const RegionGroups& groups, const GroupPlanes& planes,
+                                                  double distance_threshold) {
   const Eigen::Vector3d o = grid.origin;
   std::vector<std::vector<uint32_t>> out(groups.cells.size());
   std::vector<int> cand;

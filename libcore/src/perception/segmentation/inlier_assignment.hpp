@@ -15,7 +15,8 @@
 namespace bimproj::segmentation {
 
 /// Point indices per group (indexed like RegionGroups::cells), in voxel order.
-std::vector<std::vector<uint32_t>> assign_inliers(const float* points, const VoxelGrid& grid, const RegionGroups& groups,
-                                                  const GroupPlanes& planes, double distance_threshold);
+std::vector<std::vector<uint32_t>> assign_inliers(const float* points, const VoxelGrid& grid,
+                                                  const RegionGroups& groups, const GroupPlanes& planes,
+                                                  double distance_threshold);
 
 }  // namespace bimproj::segmentation

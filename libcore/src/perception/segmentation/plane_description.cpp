@@ -25,9 +25,9 @@ void in_plane_axes(const Eigen::Vector3d& n, double vertical_tol, Eigen::Vector3
   }
 }
 
-bool describe_plane(const float* points, const float* view_dirs, const Eigen::Vector3d& o, const Eigen::Vector3d& cloud_c,
-                    const std::vector<uint32_t>& part, const PlaneFit& pf, double rms, const PlaneSegmentationSettings& s,
-                    DetectedPlane* out) {
+bool describe_plane(const float* points, const float* view_dirs, const Eigen::Vector3d& o,
+                    const Eigen::Vector3d& cloud_c, const std::vector<uint32_t>& part, const PlaneFit& pf, double rms,
+                    const PlaneSegmentationSettings& s, DetectedPlane* out) {
   DetectedPlane& dp = *out;
   dp.rms = rms;
   dp.normal = pf.n;
@@ -35,7 +35,8 @@ bool describe_plane(const float* points, const float* view_dirs, const Eigen::Ve
   // Orientation: towards the sensor that saw the points, else towards the cloud's centre.
   double side = 0;
   if (view_dirs) {
-    for (uint32_t i : part) side += dp.normal.dot(Eigen::Vector3d(view_dirs[3 * i], view_dirs[3 * i + 1], view_dirs[3 * i + 2]));
+    for (uint32_t i : part)
+      side += dp.normal.dot(Eigen::Vector3d(view_dirs[3 * i], view_dirs[3 * i + 1], view_dirs[3 * i + 2]));
   } else {
     side = dp.normal.dot(cloud_c - pf.c);
   }
@@ -44,7 +45,7 @@ bool describe_plane(const float* points, const float* view_dirs, const Eigen::Ve
   dp.num_inliers = part.size();
   in_plane_axes(dp.normal, s.vertical_tolerance, &dp.axis_u, &dp.axis_v);
   const double nz = std::abs(dp.normal.z());
-  dp.orientation = nz >= std::cos(s.vertical_tolerance) ? kPlaneHorizontal
+  dp.orientation = nz >= std::cos(s.vertical_tolerance)   ? kPlaneHorizontal
                    : nz <= std::sin(s.vertical_tolerance) ? kPlaneVertical
                                                           : kPlaneOther;
   // Hull from the extreme points of each raster cell (the hull of all points to within a cell).

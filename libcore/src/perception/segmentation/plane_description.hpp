@@ -28,7 +28,7 @@ void in_plane_axes(const Eigen::Vector3d& n, double vertical_tol, Eigen::Vector3
 /// RMS `rms`. `view_dirs` (may be null) are point->sensor directions, `cloud_centre` is
 /// origin-relative. False (dp incomplete) when the hull is smaller than s.min_area.
 bool describe_plane(const float* points, const float* view_dirs, const Eigen::Vector3d& origin,
-                    const Eigen::Vector3d& cloud_centre, const std::vector<uint32_t>& part, const PlaneFit& fit, double rms,
-                    const PlaneSegmentationSettings& s, DetectedPlane* dp);
+                    const Eigen::Vector3d& cloud_centre, const std::vector<uint32_t>& part, const PlaneFit& fit,
+                    double rms, const PlaneSegmentationSettings& s, DetectedPlane* dp);
 
 }  // namespace bimproj::segmentation

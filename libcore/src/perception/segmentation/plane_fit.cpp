@@ -46,7 +46,8 @@ GroupPlanes fit_group_planes(const VoxelGrid& grid, const RegionGroups& groups, 
     // No hypothesis (fewer than 3 voxels, or all degenerate): the least-squares fit of all.
     Moments acc;
     for (uint32_t k : g)
-      if (best < 0 || std::abs(bestf.n.dot(cells[k].own.mean()) - bestf.d) <= s.distance_threshold) acc.add(cells[k].own);
+      if (best < 0 || std::abs(bestf.n.dot(cells[k].own.mean()) - bestf.d) <= s.distance_threshold)
+        acc.add(cells[k].own);
     PlaneFit f;
     acc.fit(&f.n, &f.c);
     f.d = f.n.dot(f.c);

@@ -96,7 +96,8 @@ RegionGroups merge_coplanar_regions(const Regions& regions, size_t num_cells, co
   for (const auto& [a, b] : contacts) {
     const PlaneFit &A = regions.plane[a], &B = regions.plane[b];
     if (std::abs(A.n.dot(B.n)) < std::cos(0.5 * s.normal_angle)) continue;
-    if (std::abs(A.n.dot(B.c) - A.d) > 0.5 * s.distance_threshold || std::abs(B.n.dot(A.c) - B.d) > 0.5 * s.distance_threshold)
+    if (std::abs(A.n.dot(B.c) - A.d) > 0.5 * s.distance_threshold ||
+        std::abs(B.n.dot(A.c) - B.d) > 0.5 * s.distance_threshold)
       continue;
     parent[find_root(parent, a)] = find_root(parent, b);
   }

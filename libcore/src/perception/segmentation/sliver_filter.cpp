@@ -12,7 +12,8 @@ namespace bimproj::segmentation {
 std::vector<size_t> rank_largest_first(const std::vector<DetectedPlane>& planes, double max_planes) {
   std::vector<size_t> rank(planes.size());
   std::iota(rank.begin(), rank.end(), 0);
-  std::sort(rank.begin(), rank.end(), [&](size_t a, size_t b) { return planes[a].num_inliers > planes[b].num_inliers; });
+  std::sort(rank.begin(), rank.end(),
+            [&](size_t a, size_t b) { return planes[a].num_inliers > planes[b].num_inliers; });
   if (rank.size() > max_planes) rank.resize(static_cast<size_t>(max_planes));
   return rank;
 }
@@ -34,7 +35,8 @@ size_t drop_corner_slivers(const float* points, const std::vector<size_t>& rank,
       if (std::abs(q.normal.dot(cp.normal)) >= cos_parallel) continue;
       Eigen::Vector3d qlo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity()), qhi = -qlo;
       for (const auto& h : q.hull) qlo = qlo.cwiseMin(h), qhi = qhi.cwiseMax(h);
-      if (((qlo.array() - s.cluster_tolerance) > hi.array()).any() || ((qhi.array() + s.cluster_tolerance) < lo.array()).any())
+      if (((qlo.array() - s.cluster_tolerance) > hi.array()).any() ||
+          ((qhi.array() + s.cluster_tolerance) < lo.array()).any())
         continue;
       nbs.push_back(&q);
     }
