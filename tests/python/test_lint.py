@@ -137,8 +137,9 @@ def test_the_product_names_nothing_beside_the_checkout() -> None:
 # libcore's functions still over 100 lines, each with the reason it is not split yet (issue 15):
 # the list may only shrink. A new long function, or one of these growing past its bound, fails.
 _LONG_LIBCORE = {
-    "Aligner::run": (287, "the alignment's stages (hypotheses, scoring, verdict) are still one function"),
-    "Planner::run": (270, "the goal search's later stages (view costs, per-target checks, set cover, reasons) are still one function"),
+    # counted in clang-format's layout (.clang-format), which spreads the same code over more lines
+    "Aligner::run": (300, "the alignment's stages (hypotheses, scoring, verdict) are still one function"),
+    "Planner::run": (300, "the goal search's later stages (view costs, per-target checks, set cover, reasons) are still one function"),
 }
 
 
@@ -155,3 +156,23 @@ def test_no_function_over_100_lines_in_daemon_or_new_in_libcore() -> None:
     assert libcore, "tools/function_lengths.py found nothing in libcore: ctags output changed?"
     bad = [(n, p, line, q) for n, p, line, q in libcore if q not in _LONG_LIBCORE or n > _LONG_LIBCORE[q][0]]
     assert not bad, f"libcore functions over 100 lines not on the list (or longer than listed): {bad}"
+
+
+def test_cpp_sources_are_clang_formatted() -> None:
+    """Every tracked C/C++ file is in the layout .clang-format describes (clang-format 14, the
+    Debian 12 one: another version lays some constructs out differently). Fix with
+    `git ls-files '*.cpp' '*.hpp' '*.h' '*.c' | xargs clang-format-14 -i`."""
+    import shutil
+
+    import pytest
+
+    out = subprocess.run(["git", "ls-files", "*.cpp", "*.hpp", "*.h", "*.c"], cwd=ROOT, capture_output=True, text=True)
+    if out.returncode != 0:
+        pytest.skip("not a git checkout: the tracked-file list is git's")
+    tool = shutil.which("clang-format-14")
+    assert tool, "clang-format-14 is missing: `make test` installs it (tools/deps/test.txt)"
+    files = out.stdout.split()
+    assert len(files) > 100, files
+    r = subprocess.run([tool, "--dry-run", "--Werror", *files], cwd=ROOT, capture_output=True, text=True)
+    assert r.returncode == 0, "not in clang-format's layout:\n" + "\n".join(
+        sorted({line.split(":")[0] for line in r.stderr.splitlines() if ": error:" in line}))

@@ -116,11 +116,8 @@ double sample_bilinear(const uint8_t* img, int w, int h, double u, double v) {
          255.0;
 }
 
-}  // namespace
-
-Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_wp, const Pinhole& proj, const uint8_t* pimg,
-                   const Eigen::Isometry3d& T_pc, const Pinhole& cam, const LightSettings& st,
-                   const LightOutputs& out) {
+Error check_light_inputs(const Pinhole& proj, const uint8_t* pimg, const Pinhole& cam, const LightSettings& st,
+                         const LightOutputs& out) {
   if (!out.image || !pimg) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "image buffers are NULL");
   if (auto e = pinhole_validate(proj, true)) {
     e.message = "projector: " + e.message;
@@ -136,6 +133,15 @@ Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_wp, const 
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "ambient must be in [0, 1]");
   if (!std::isfinite(st.shadow_tol) || !(st.shadow_tol >= 0.0))
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "shadow tolerance must be >= 0");
+  return Error::ok();
+}
+
+}  // namespace
+
+Error render_light(const TriangleBvh& bvh, const Eigen::Isometry3d& T_wp, const Pinhole& proj, const uint8_t* pimg,
+                   const Eigen::Isometry3d& T_pc, const Pinhole& cam, const LightSettings& st,
+                   const LightOutputs& out) {
+  if (auto e = check_light_inputs(proj, pimg, cam, st, out)) return e;
 
   const Eigen::Isometry3d T_wc = T_wp * T_pc, T_pw = T_wp.inverse();
   const Eigen::Vector3d c_w = T_wc.translation(), p_w = T_wp.translation();
