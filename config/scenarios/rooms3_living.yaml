@@ -33,16 +33,20 @@ time_limit_s: 400
 # living room along one axis move every stand's pose by up to their offset; without the
 # deviations (same seed, file copy) the projector was within 1.24 mm at every stand, IoU 99.7-100 %,
 # outlines within 3.1 mm. Measured on the commit that landed these lines (lockstep, seed as above):
-# ok. Aligned at 5.1 s, 15 planes claimed, 0 wrong, 1.60 cm where mapped; four stands, projector
-# error 15.9-18.8 mm (max 19.4 mm); IoU radiators 97.6-99.2 %, diffuser 97.1 %, outlines within
-# 18.3 mm. The re-localisation flags wall 1DMORw$_j3nfLCxtT8o9pH (the bathroom's) as 83 mm off at
-# two stands, also without the deviations: a false as-built flag on this model, not yet explained.
+# ok. Aligned at 5.1 s, 15 planes claimed, 0 wrong, 1.60 cm where mapped; four stands, planes
+# within 4.0-7.9 mm on average (17.9 mm worst) of the real walls, projector error 15.3-18.6 mm (max
+# 19.1 mm); IoU radiators 97.8-99.2 %, diffusers 96.7-97.0 %, outlines within 18.5 mm (`make
+# scenarios`, after the branch merges of that day). The re-localisation flags wall
+# 1DMORw$_j3nfLCxtT8o9pH (the bathroom's) as 83 mm off at two stands, also without the deviations:
+# a false as-built flag on this model, not yet explained.
 thresholds:
   alignment:
     accepted: {min: 1}
     map_centre_err_m: {max: 0.03}
     matched_wrong: {max: 0}
   relocalization:
+    dist_mean_m: {max: 0.012}
+    dist_max_m: {max: 0.025}
     projector_err_mm_max: {max: 25.0}
   projection:
     iou: {min: 0.95}

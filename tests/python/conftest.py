@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import os
+import re
 import shutil
 import signal
 import subprocess
@@ -19,6 +20,21 @@ BIN = BUILD / "bin"
 # repository): BIMPROJ_IFC_DIR, else the folder beside the checkout. Without them the tests that
 # use them skip, and the run's summary says how many and why (pytest_terminal_summary below).
 SHARED_IFC = Path(os.environ.get("BIMPROJ_IFC_DIR", ROOT.parent / "shared" / "data" / "ifc"))
+# The shipped real-model scenarios name their model `${BIMPROJ_IFC_DIR}/...` (config/scenarios):
+# the folder found above is the one they load from.
+if SHARED_IFC.is_dir():
+    os.environ.setdefault("BIMPROJ_IFC_DIR", str(SHARED_IFC))
+_ENV_REF = re.compile(r"\$\{(\w+)\}|\$(\w+)")
+
+
+def shipped_scenarios() -> list[Path]:
+    """config/scenarios/*.yaml, less those whose paths name an environment variable that is not
+    set (a real-model scenario without the models): they cannot load, and say so when run."""
+    def loadable(p: Path) -> bool:
+        refs = [a or b for line in p.read_text().splitlines() for a, b in _ENV_REF.findall(line.split("#", 1)[0])]
+        return all(r in os.environ for r in refs)
+
+    return [p for p in sorted((ROOT / "config" / "scenarios").glob("*.yaml")) if loadable(p)]
 
 # `make test SANITIZE=1`: tools/run-tests.sh sets BIMPROJ_SANITIZE=1 (and preloads libasan, which
 # also marks a run started by hand). Every native call is then several times slower: process

@@ -26,6 +26,7 @@ from typing import Any
 
 import pytest
 import yaml
+from conftest import shipped_scenarios
 from hypothesis import HealthCheck, example, given, settings  # bindings/python/requirements.txt
 from hypothesis import strategies as st
 
@@ -36,7 +37,7 @@ SETTINGS = settings(max_examples=EXAMPLES, deadline=None, database=None,
                     suppress_health_check=[HealthCheck.too_slow, HealthCheck.data_too_large])
 
 PLANNER_BASES = [ROOT / "config" / "planner.yaml", *sorted((ROOT / "config" / "examples").glob("*.yaml"))]
-SCENARIO_BASES = sorted((ROOT / "config" / "scenarios").glob("*.yaml"))
+SCENARIO_BASES = shipped_scenarios()
 
 # Values a person (or a broken editor) can put in a YAML file.
 SCALARS = (st.none() | st.booleans() | st.integers(min_value=-(2**70), max_value=2**70)

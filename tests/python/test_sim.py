@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import yaml
 from bimproj import msgs, simcore, transform
-from conftest import SLOWDOWN
+from conftest import SLOWDOWN, shipped_scenarios
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "sim"))
@@ -748,7 +748,7 @@ def test_missing_scenario_file(tmp_path: Path, bin_dir: Path) -> None:
 
 
 def test_shipped_scenarios_load() -> None:
-    names = {scenario.load(f).name for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
+    names = {scenario.load(f).name for f in shipped_scenarios()}
     assert {"lab", "hall_far_oblique", "lab_cluttered", "lab_moved_wall", "symmetric_room", "corridor",
             "lab_upper_storey", "stacked_storeys", "stacked_storeys_site", "explore_from_wall", "mirrored_house",
             "mirrored_house_off_plan", "lab_faults", "lab_sigkills"} <= names
@@ -1425,7 +1425,7 @@ def test_shipped_scenarios_carry_relocalization_thresholds() -> None:
     accepted over the whole building (stacked_storeys_site) and be served inside the plan's work zone,
     the corridor that every stand is refused as degenerate; the symmetric room (the door
     decides) that a claim is the right one."""
-    sc = {f.stem: scenario.load(f) for f in (ROOT / "config" / "scenarios").glob("*.yaml")}
+    sc = {f.stem: scenario.load(f) for f in shipped_scenarios()}
     assert sc["lab"].thresholds["relocalization"] == {"dist_mean_m": {"max": 0.002}, "dist_max_m": {"max": 0.005},
                                                       "projector_err_mm_max": {"max": 2.0}}
     for name, s in sc.items():
