@@ -26,6 +26,17 @@ file(GLOB _bimproj_py CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/bindings/python/bi
      ${PROJECT_SOURCE_DIR}/bindings/python/bimproj/__init__.py)
 file(GLOB _sim_py CONFIGURE_DEPENDS ${PROJECT_SOURCE_DIR}/sim/bimproj_sim/__main__.py)
 set(_pages)
+# A sanitizer build's Python programs load the instrumented libbimproj into an interpreter built
+# without ASan: the runtime must be preloaded (as tools/run-tests.sh does for the tests), and
+# leaks at the interpreter's exit are not the library's.
+set(_run)
+if(BIMPROJ_SANITIZE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libasan.so OUTPUT_VARIABLE _asan
+                  OUTPUT_STRIP_TRAILING_WHITESPACE)
+  execute_process(COMMAND ${CMAKE_CXX_COMPILER} -print-file-name=libubsan.so OUTPUT_VARIABLE _ubsan
+                  OUTPUT_STRIP_TRAILING_WHITESPACE)
+  set(_run ${CMAKE_COMMAND} -E env "LD_PRELOAD=${_asan} ${_ubsan}" ASAN_OPTIONS=detect_leaks=0)
+endif()
 # The programs as the build tree runs them; the wrappers use $BIMPROJ_PYTHON when it is set.
 foreach(_p bimprojd:8 bimproj:1 bimproj-sim:1)
   string(REPLACE ":" ";" _p "${_p}")
@@ -44,7 +55,7 @@ foreach(_p bimprojd:8 bimproj:1 bimproj-sim:1)
   add_custom_command(
     OUTPUT ${_dir}/${_name}.${_sec}
     COMMAND ${CMAKE_COMMAND} -E make_directory ${_dir}
-    COMMAND ${BIMPROJ_PYTHON} ${_tools}/gen-man.py --help2man ${HELP2MAN}
+    COMMAND ${_run} ${BIMPROJ_PYTHON} ${_tools}/gen-man.py --help2man ${HELP2MAN}
             --include ${CMAKE_CURRENT_SOURCE_DIR}/${_name}.h2m --out ${_dir}/${_name}.${_sec} ${_exe}
     DEPENDS ${_deps} ${CMAKE_CURRENT_SOURCE_DIR}/${_name}.h2m ${_tools}/gen-man.py
     COMMENT "Man page ${_name}(${_sec}) from ${_name} --help"
