@@ -563,7 +563,11 @@ void occluder_pieces(GlState& s, const Lens& l, const Eigen::Isometry3d& T_proj_
         if (poly.size() < 3) break;
       }
       if (poly.size() < 3) continue;
-      auto px = [&](const Eigen::Vector3d& p) { return Eigen::Vector2d(p.x() / p.z(), p.y() / p.z()) * fpx; };
+      // The return type is spelled out: deduced, it is an Eigen expression holding a reference to
+      // the temporary vector, read after the lambda returned (ASan: stack-use-after-scope).
+      auto px = [&](const Eigen::Vector3d& p) -> Eigen::Vector2d {
+        return Eigen::Vector2d(p.x() / p.z(), p.y() / p.z()) * fpx;
+      };
       for (size_t i = 1; i + 1 < poly.size(); ++i) {
         const Eigen::Vector3d &A = poly[0], &B = poly[i], &C = poly[i + 1];
         const double e = std::max({(px(B) - px(A)).norm(), (px(C) - px(A)).norm(), (px(C) - px(B)).norm()});
