@@ -45,6 +45,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import reloc_cases as rc  # noqa: E402
+from bench_venv import bench_venv_python  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
@@ -118,15 +119,6 @@ def run_bimproj(rooms: dict[str, rc.Room], jobs: list[dict[str, Any]]) -> tuple[
     names = ("levels", "voxel_coarse", "voxel_fine", "gate_coarse", "gate_fine", "kernel_coarse", "kernel_fine",
              "iterations", "max_points")
     return out, {"index_build_ms": build_ms, "params": {p: rls[next(iter(rls))].get_param(p) for p in names}}
-
-
-def bench_venv_python() -> tuple[Path | None, str]:
-    venv = Path(os.environ.get("BIMPROJ_BENCH_VENV") or ROOT / ".venv-bench")
-    if (venv / ".ok").is_file():
-        return venv / "bin" / "python", ""
-    why = (venv / ".failed").read_text().strip() if (venv / ".failed").is_file() else \
-        f"no benchmark-peer venv at {venv} (make bench creates it: tools/setup-bench-venv.sh)"
-    return None, why
 
 
 def run_peer(cmd: list[str], what: str) -> tuple[list[dict[str, Any]], dict[str, Any] | str]:

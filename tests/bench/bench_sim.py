@@ -22,6 +22,7 @@ ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(ROOT / "sim"))
 
+from bench_venv import bench_venv_python  # noqa: E402
 from bimproj import simcore, transform  # noqa: E402
 from bimproj_sim import ifcworld  # noqa: E402
 
@@ -38,15 +39,6 @@ def median_ms(fn, runs: int) -> tuple[float, float]:
         ts.append((time.perf_counter() - t0) * 1e3)
     ts.sort()
     return statistics.median(ts), ts[int(0.9 * (len(ts) - 1))]
-
-
-def bench_venv_python() -> tuple[Path | None, str]:
-    venv = Path(os.environ.get("BIMPROJ_BENCH_VENV") or ROOT / ".venv-bench")
-    if (venv / ".ok").is_file():
-        return venv / "bin" / "python", ""
-    why = (venv / ".failed").read_text().strip() if (venv / ".failed").is_file() else \
-        f"no benchmark-peer venv at {venv} (make bench creates it: tools/setup-bench-venv.sh)"
-    return None, why
 
 
 def sweep_rays(lidar: simcore.Lidar, columns: int, poses: list[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
