@@ -23,7 +23,6 @@ Usage: run-scenarios.py BUILD_DIR [--seeds "N ..."] [SCENARIO.yaml ...]
 from __future__ import annotations
 
 import json
-import os
 import re
 import subprocess
 import sys
@@ -31,19 +30,8 @@ import time
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parents[1]
-# `model: {ifc: ${BIMPROJ_IFC_DIR}/x.ifc}`: a third-party model not in the repository
-_ENV_REF = re.compile(r"\$\{(\w+)\}|\$(\w+)")
-
-
-def unset_variables(scenario: Path) -> list[str]:
-    """Environment variables the scenario's paths name that are not set (comments aside)."""
-    names = []
-    for line in scenario.read_text(errors="replace").splitlines():
-        for a, b in _ENV_REF.findall(line.split("#", 1)[0]):
-            if (a or b) not in os.environ and (a or b) not in names:
-                names.append(a or b)
-    return names
-
+sys.path.insert(0, str(ROOT / "sim"))
+from bimproj_sim.scenario import unset_variables  # noqa: E402  (the sim's own reading of a scenario file)
 
 WRONG_YAW_DEG, WRONG_CENTRE_M = 2.0, 0.2  # an accepted alignment farther off is a confident wrong one
 

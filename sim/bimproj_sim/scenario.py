@@ -206,7 +206,21 @@ _DEFAULT_T_BASE_PROJECTOR = {"xyz": [0.15, 0.0, 0.55], "rpy_deg": [-80.0, 0.0, -
 _DEFAULT_T_PROJECTOR_CAMERA = {"xyz": [0.06, 0.0, 0.0], "rpy_deg": [0.0, 0.0, 0.0]}
 
 
+# `model: {ifc: ${BIMPROJ_IFC_DIR}/x.ifc}`: a path naming an environment variable (a third-party
+# model kept outside the repository)
 _ENV_REF = re.compile(r"\$\{(\w+)\}|\$(\w+)")
+
+
+def unset_variables(scenario: Path) -> list[str]:
+    """The environment variables a scenario file's values name that are not set (comments aside), in
+    order of first use: such a scenario cannot load here. `make scenarios` reports it as SKIP and the
+    tests leave it out; `load` says which variable is missing."""
+    names: list[str] = []
+    for line in Path(scenario).read_text(errors="replace").splitlines():
+        for a, b in _ENV_REF.findall(line.split("#", 1)[0]):
+            if (a or b) not in os.environ and (a or b) not in names:
+                names.append(a or b)
+    return names
 
 
 def _rel(base: Path, v: Any, key: str) -> Path:

@@ -4,7 +4,6 @@
 from __future__ import annotations
 
 import os
-import re
 import shutil
 import signal
 import subprocess
@@ -24,17 +23,15 @@ SHARED_IFC = Path(os.environ.get("BIMPROJ_IFC_DIR", ROOT.parent / "shared" / "da
 # the folder found above is the one they load from.
 if SHARED_IFC.is_dir():
     os.environ.setdefault("BIMPROJ_IFC_DIR", str(SHARED_IFC))
-_ENV_REF = re.compile(r"\$\{(\w+)\}|\$(\w+)")
 
 
 def shipped_scenarios() -> list[Path]:
     """config/scenarios/*.yaml, less those whose paths name an environment variable that is not
     set (a real-model scenario without the models): they cannot load, and say so when run."""
-    def loadable(p: Path) -> bool:
-        refs = [a or b for line in p.read_text().splitlines() for a, b in _ENV_REF.findall(line.split("#", 1)[0])]
-        return all(r in os.environ for r in refs)
+    from bimproj_sim.scenario import unset_variables
 
-    return [p for p in sorted((ROOT / "config" / "scenarios").glob("*.yaml")) if loadable(p)]
+    return [p for p in sorted((ROOT / "config" / "scenarios").glob("*.yaml")) if not unset_variables(p)]
+
 
 # `make test SANITIZE=1`: tools/run-tests.sh sets BIMPROJ_SANITIZE=1 (and preloads libasan, which
 # also marks a run started by hand). Every native call is then several times slower: process

@@ -754,6 +754,26 @@ def test_shipped_scenarios_load() -> None:
             "mirrored_house_off_plan", "lab_faults", "lab_sigkills"} <= names
 
 
+def test_a_scenario_naming_an_unset_variable_is_skipped_by_make_scenarios(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    """One reading of `${VAR}` in a scenario file (bimproj_sim.scenario.unset_variables) for the
+    loader's error, `make scenarios`' SKIP and the tests' list: a variable in a comment is not one."""
+    monkeypatch.delenv("BIMPROJ_TEST_UNSET_DIR", raising=False)
+    f = tmp_path / "elsewhere.yaml"
+    f.write_text("name: elsewhere  # ${NOT_A_PATH}\nmodel:\n  ifc: ${BIMPROJ_TEST_UNSET_DIR}/a.ifc\n")
+    assert scenario.unset_variables(f) == ["BIMPROJ_TEST_UNSET_DIR"]
+    with pytest.raises(scenario.ScenarioError, match=r"\$BIMPROJ_TEST_UNSET_DIR is not set"):
+        scenario.load(f)
+    r = subprocess.run([sys.executable, str(ROOT / "tools" / "run-scenarios.py"), str(tmp_path / "build"), str(f)],
+                       capture_output=True, text=True, timeout=60)
+    assert r.returncode == 0, r.stderr
+    assert "elsewhere: SKIP (needs $BIMPROJ_TEST_UNSET_DIR" in r.stdout
+    rows = json.loads((tmp_path / "build" / "scenarios" / "summary.json").read_text())
+    rows = rows["scenarios"]
+    assert [x["skipped"] for x in rows] == ["needs $BIMPROJ_TEST_UNSET_DIR"]
+    monkeypatch.setenv("BIMPROJ_TEST_UNSET_DIR", str(tmp_path))
+    assert scenario.unset_variables(f) == []
+
+
 def test_fast_scan_encoder_is_byte_identical(lab: world.World) -> None:
     v, t, te, _ = lab.mesh_arrays()
     scan = simcore.Lidar("os1-32", columns=512).scan(simcore.Raycaster(v, t, te), transform.from_xyz_rpy([3, 3, .5], [0, 0, 0]), seed=3)
