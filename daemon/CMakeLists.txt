@@ -11,7 +11,7 @@ endif()
 
 add_library(bimprojd_lib STATIC
   src/auth.cpp src/backends.cpp src/commands.cpp src/config.cpp src/coverage.cpp src/daemon.cpp src/daemon_check.cpp src/daemon_commands.cpp src/daemon_inputs.cpp src/daemon_jobs.cpp
-  src/daemon_loop.cpp src/daemon_outputs.cpp src/daemon_run.cpp src/daemon_state.cpp src/log.cpp src/loop_fds.cpp src/publisher.cpp src/scan_sequence.cpp src/state.cpp src/explore.cpp src/disambiguate.cpp src/daemon_disambiguate.cpp src/zone.cpp src/gate.cpp src/input_queue.cpp src/run.cpp src/worker.cpp src/layout.cpp
+  src/daemon_loop.cpp src/daemon_outputs.cpp src/daemon_run.cpp src/daemon_state.cpp src/odometry_track.cpp src/log.cpp src/loop_fds.cpp src/publisher.cpp src/scan_sequence.cpp src/state.cpp src/explore.cpp src/disambiguate.cpp src/daemon_disambiguate.cpp src/zone.cpp src/gate.cpp src/input_queue.cpp src/run.cpp src/worker.cpp src/layout.cpp
   src/frame_check.cpp src/refinement.cpp src/lcm_camera.cpp src/perception_localizer.cpp src/png.cpp src/state_store.cpp src/validate.cpp src/wire_check.cpp)
 target_include_directories(bimprojd_lib PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/src)
 target_link_libraries(bimprojd_lib PUBLIC bimproj bimproj_lcmtypes OpenSSL::Crypto PkgConfig::SYSTEMD PkgConfig::GPIOD ZLIB::ZLIB)

@@ -21,7 +21,6 @@ Daemon::Daemon(const Config& config, std::unique_ptr<Localizer> localizer)
       store_(config.state_dir),
       explorer_(config.explore),
       disamb_(limits_for_range(config.disambiguate, config.map_max_range_m), config.explore) {
-  bimproj_transform_identity(T_map_base_);
   bimproj_transform_identity(T_bim_map_);
   bimproj_transform_identity(static_scan_.T_map_base);
   const double xyz[3] = {cfg_.T_base_projector_xyzrpy[0], cfg_.T_base_projector_xyzrpy[1],

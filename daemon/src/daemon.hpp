@@ -34,7 +34,9 @@
 #include "refinement.hpp"
 #include "layout.hpp"
 #include "localizer.hpp"
+#include "log_throttle.hpp"
 #include "loop_fds.hpp"
+#include "odometry_track.hpp"
 #include "publisher.hpp"
 #include "run.hpp"
 #include "scan_sequence.hpp"
@@ -181,15 +183,14 @@ class Daemon {
   // (STATUS.scans_shed; also in msgs_dropped); scan_seq_ counts the sweeps lost before the
   // daemon from the sensor's seq, without those shed unread here (scan_sequence.hpp).
   InputQueue inbox_{4};  // re-made with input.max_queued_scans at start
-  int64_t scans_shed_ = 0, scans_shed_unlogged_ = 0, shed_logged_mono_us_ = 0;
+  int64_t scans_shed_ = 0;
+  LogThrottle shed_log_{5'000'000};  // the load-shedding line: every 5 s at most (monotonic)
   ScanSequence scan_seq_;
-  int64_t rejects_logged_mono_us_ = 0, rejects_unlogged_ = 0;
+  LogThrottle seq_jump_log_{1'000'000};    // "lidar seq jumped": one line per second (monotonic)
+  LogThrottle rejections_log_{1'000'000};  // every rejection of bus input: one line per second (monotonic)
 
   int64_t now_us_ = 0;  // message time: newest odometry/scan utime
-  bool have_odom_ = false;
-  int64_t odom_utime_ = 0, odom_rx_mono_us_ = 0;
-  double T_map_base_[16];
-  double v_lin_ = 0, v_ang_ = 0;
+  OdometryTrack odom_;  // the newest accepted odometry, speeds and deskew history (odometry_track.hpp)
 
   bimproj_site_map* site_map_ = nullptr;
   std::string site_id_;  // of the received site map, or of the saved alignment
@@ -220,13 +221,13 @@ class Daemon {
   bool vet_claim_or_hold(AlignmentResult* r);  // the claim guard's vet; false: held back as ambiguous
   void end_disambiguate(const std::string& why, ExploreEnd how);
   Disambiguator disamb_{DisambiguateLimits{}, ExploreLimits{}};
-  int64_t lacking_since_us_ = 0;    // message time the coverage was first seen lacking in this MAPPING (0 = not)
-  AlignHint hint_;                  // the operator's `align near=...`, kept until an alignment is accepted
-  std::string job_zone_text_;       // the zone the running attempt is held to ("" = whole site)
-  std::string guard_zone_text_;     // ... and the one the claim guard's last ambiguous attempt was held to
-  Coverage coverage_;               // newest coverage check (STATUS.coverage) ...
-  int64_t coverage_us_ = 0;         // ... at this message time (0 = never)
-  int64_t coverage_logged_us_ = 0;  // message time of the last "waiting on coverage" log line
+  int64_t lacking_since_us_ = 0;          // message time the coverage was first seen lacking in this MAPPING (0 = not)
+  AlignHint hint_;                        // the operator's `align near=...`, kept until an alignment is accepted
+  std::string job_zone_text_;             // the zone the running attempt is held to ("" = whole site)
+  std::string guard_zone_text_;           // ... and the one the claim guard's last ambiguous attempt was held to
+  Coverage coverage_;                     // newest coverage check (STATUS.coverage) ...
+  int64_t coverage_us_ = 0;               // ... at this message time (0 = never)
+  LogThrottle coverage_log_{30'000'000};  // "waiting on coverage": the first wait, then every 30 s (message time)
   int32_t planes_detected_ = 0, planes_matched_ = 0;
 
   std::string goal_id_;
@@ -236,11 +237,10 @@ class Daemon {
 
   StaticScan static_scan_;
   int static_sweeps_ = 0;
-  int64_t collect_since_us_ = 0;                                      // message time of the static scan's first sweep
-  std::deque<std::pair<int64_t, std::array<double, 16>>> odom_hist_;  // last few seconds, for deskewing
-  int64_t static_restarts_ = 0;                                       // collections restarted by motion
-  int64_t reloc_attempts_ = 0;                                        // since start (RELOCALIZATION.attempt)
-  int64_t stand_attempts_ = 0;                                        // at this stand
+  int64_t collect_since_us_ = 0;  // message time of the static scan's first sweep
+  int64_t static_restarts_ = 0;   // collections restarted by motion
+  int64_t reloc_attempts_ = 0;    // since start (RELOCALIZATION.attempt)
+  int64_t stand_attempts_ = 0;    // at this stand
   bool reloc_ok_ = false;
   // The odometry pose when the stand was re-localised: a pose that has since moved more than
   // reloc.max_creep_m voids it even when no odometry twist said so (a push whose one fast
@@ -256,8 +256,8 @@ class Daemon {
   bool have_frame_ = false;  // frame_ was rendered for frame_T_ with the loaded items
   double frame_T_[16];
   Frame frame_;
-  bool render_failed_ = false;  // the last attempt at frame_T_ failed: retry on the next pose
-  int64_t render_logged_mono_us_ = 0;
+  bool render_failed_ = false;         // the last attempt at frame_T_ failed: retry on the next pose
+  LogThrottle render_log_{1'000'000};  // failed renders: one line per second (monotonic)
 
   bool lit_ = false;
   std::string dark_reason_;

@@ -131,7 +131,7 @@ bool Daemon::cmd_goto(const std::string& goal_id, std::string* why) {
   // The body pitch is against gravity: map and bim are both z up, so the plan's pitch holds in map.
   goal_pitch_ = g->pitch;
   // x, y, yaw and pitch bind the nav stack; keep the body height the robot has.
-  goal_map_z_ = have_odom_ ? T_map_base_[11] : T_map_goal[11];
+  goal_map_z_ = odom_.have() ? odom_.T_map_base()[11] : T_map_goal[11];
   arrival_since_us_ = -1;
   reloc_ok_ = false;
   set_state(State::kNavigating, "goto " + goal_id);
@@ -145,7 +145,7 @@ bool Daemon::cmd_project(std::string* why) {
   if (at_stand(state_)) return true;  // already there
   static_scan_ = StaticScan{};
   static_sweeps_ = 0;
-  arrival_since_us_ = odom_utime_;
+  arrival_since_us_ = odom_.utime();
   set_state(State::kRelocalizing, "project command");
   return true;
 }
@@ -170,7 +170,7 @@ bool Daemon::cmd_relocalize(std::string* why) {
   if (!why->empty()) return false;
   static_scan_ = StaticScan{};
   static_sweeps_ = 0;
-  arrival_since_us_ = odom_utime_;
+  arrival_since_us_ = odom_.utime();
   if (state_ == State::kProjecting) set_state(State::kRelocalizing, "relocalize command");
   stand_attempts_ = 0;
   ++reloc_epoch_;

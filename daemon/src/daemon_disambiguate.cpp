@@ -21,20 +21,20 @@ void Daemon::step_disambiguate() {
   // The claim guard (align.claim_guard) needs where the robot has been since an ambiguous attempt,
   // whoever drives it; an accepted alignment ends what it holds.
   if (aligned_ && !cfg_.disambiguate.enable) disamb_.reset();
-  else if (state_ == State::kMapping && have_odom_) disamb_.observe(T_map_base_);
+  else if (state_ == State::kMapping && odom_.have()) disamb_.observe(odom_.T_map_base());
   if (!cfg_.disambiguate.enable) return;
-  if (state_ != State::kMapping || aligned_ || !site_map_ || !have_odom_) {
+  if (state_ != State::kMapping || aligned_ || !site_map_ || !odom_.have()) {
     end_disambiguate(aligned_ ? "aligned" : std::string("state ") + state_name(state_), ExploreEnd::kMayResume);
     if (aligned_) disamb_.reset();
     return;
   }
   double T_map_lidar[16], sx = 0, sy = 0;
-  bimproj_transform_compose(T_map_base_, T_base_lidar_, T_map_lidar);
+  bimproj_transform_compose(odom_.T_map_base(), T_base_lidar_, T_map_lidar);
   const bool have_scan = explorer_.scan_at(&sx, &sy);
   Explorer::Goal g;
   std::string note;
-  switch (disamb_.step(now_us_, T_map_base_, stationary(), explorer_.free_range(), have_scan, sx, sy, T_map_lidar[11],
-                       &g, &note)) {
+  switch (disamb_.step(now_us_, odom_.T_map_base(), stationary(), explorer_.free_range(), have_scan, sx, sy,
+                       T_map_lidar[11], &g, &note)) {
     case Disambiguator::Action::kNone:
       if (!note.empty()) logf(SD_NOTICE, "disambiguating: %s", note.c_str());
       return;
@@ -76,7 +76,7 @@ std::string Daemon::remaining_hypotheses() const {
     }
     return "outside the plan's spaces";
   };
-  return describe_hypotheses(disamb_.hypotheses(), T_map_base_, region);
+  return describe_hypotheses(disamb_.hypotheses(), odom_.T_map_base(), region);
 }
 
 void Daemon::disambiguate_verdict(AlignmentResult* rp) {
@@ -110,12 +110,13 @@ bool Daemon::vet_claim_or_hold(AlignmentResult* rp) {
   // viewpoint it mapped from predicting the same for the claim and a rival, the aligner's margin
   // is noise (sway, as-built deviations), and a wrong unit would put the layout on a wrong wall.
   double T_map_lidar[16];
-  bimproj_transform_compose(T_map_base_, T_base_lidar_, T_map_lidar);
+  bimproj_transform_compose(odom_.T_map_base(), T_base_lidar_, T_map_lidar);
   AlignHypothesis ru;
   std::copy(r.T_bim_map_runner_up, r.T_bim_map_runner_up + 16, ru.T_bim_map);
   ru.score = r.runner_up;
   std::string why;
-  if (disamb_.vet_claim(r.T_bim_map, r.has_runner_up ? &ru : nullptr, T_map_base_, T_map_lidar[11], &why)) return true;
+  if (disamb_.vet_claim(r.T_bim_map, r.has_runner_up ? &ru : nullptr, odom_.T_map_base(), T_map_lidar[11], &why))
+    return true;
   r.ok = false;
   r.outcome = kAlignAmbiguous;
   AlignHypothesis claimed;

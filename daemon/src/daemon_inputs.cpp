@@ -11,19 +11,12 @@
 #include <bimproj/run_summary_t.hpp>
 #include <bimproj/site_map_t.hpp>
 #include <algorithm>
-#include <cmath>
 #include <iterator>
 
 #include "log.hpp"
 #include "validate.hpp"
 
 namespace bimprojd {
-namespace {
-
-// Odometry kept for deskewing static-scan sweeps [us]: longer than reloc.sweeps sweeps take.
-constexpr int64_t kOdomHistoryUs = 3000000;
-
-}  // namespace
 
 void Daemon::reject(const std::string& channel, const std::string& why) {
   ++msgs_rejected_;
@@ -35,15 +28,9 @@ void Daemon::reject(const std::string& channel, const std::string& why) {
 // logs through here: at most one line per second, so a flood cannot fill the journal, and the
 // line says how many were not logged since.
 void Daemon::log_rejection(const std::string& what) {
-  const int64_t now = mono_us();
-  if (now - rejects_logged_mono_us_ >= 1000000) {
-    logf(SD_WARNING, "%s (%lld more rejections since the last report)", what.c_str(),
-         static_cast<long long>(rejects_unlogged_));
-    rejects_logged_mono_us_ = now;
-    rejects_unlogged_ = 0;
-  } else {
-    ++rejects_unlogged_;
-  }
+  int64_t unlogged = 0;
+  if (rejections_log_.due(mono_us(), &unlogged))
+    logf(SD_WARNING, "%s (%lld more rejections since the last report)", what.c_str(), static_cast<long long>(unlogged));
 }
 
 void Daemon::enqueue(const lcm::ReceiveBuffer* rb, const std::string& channel) {
@@ -86,17 +73,12 @@ void Daemon::count_shed_scan(const std::vector<uint8_t>* bytes, const char* rule
     if (peek_scan_seq(bytes->data(), bytes->size(), &seq)) scan_seq_.shed(seq);
   }
   status_dirty_ = true;
-  const int64_t now = mono_us();
-  if (now - shed_logged_mono_us_ >= 5000000) {
+  int64_t unlogged = 0;
+  if (shed_log_.due(mono_us(), &unlogged))
     logf(SD_WARNING,
          "load: shedding the oldest LIDAR_SCAN sweeps (%s): %lld shed since the last report, %lld in all; "
          "commands and odometry are never shed",
-         rule, static_cast<long long>(scans_shed_unlogged_ + 1), static_cast<long long>(scans_shed_));
-    shed_logged_mono_us_ = now;
-    scans_shed_unlogged_ = 0;
-  } else {
-    ++scans_shed_unlogged_;
-  }
+         rule, static_cast<long long>(unlogged + 1), static_cast<long long>(scans_shed_));
 }
 
 void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) {
@@ -114,7 +96,10 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
   switch (scan_seq_.take(m.seq, &lost)) {
     case ScanSequence::Step::kDuplicate: return reject(channel, "duplicate seq " + std::to_string(m.seq));
     case ScanSequence::Step::kRestart:
-      logf(SD_NOTICE, "lidar seq jumped from %lld to %lld: sensor restart?", (long long)prev_seq, (long long)m.seq);
+      // Throttled like the rejections: a bus that alternates seqs must not flood the journal.
+      if (int64_t unlogged = 0; seq_jump_log_.due(mono_us(), &unlogged))
+        logf(SD_NOTICE, "lidar seq jumped from %lld to %lld: sensor restart? (%lld more jumps since the last report)",
+             (long long)prev_seq, (long long)m.seq, static_cast<long long>(unlogged));
       break;
     case ScanSequence::Step::kFirst:
     case ScanSequence::Step::kNext: msgs_dropped_ += lost; break;
@@ -122,15 +107,15 @@ void Daemon::on_lidar(const lcm::ReceiveBuffer* rb, const std::string& channel) 
   now_us_ = std::max(now_us_, m.utime);
   if (worker_.busy()) return defer_input(true, m.utime, &pts, &toff, nullptr);
   local_map_problem(loc_->add_scan(m.utime, pts.data(), pts.size() / 3, toff.empty() ? nullptr : toff.data()));
-  if ((cfg_.explore.enable || cfg_.disambiguate.enable) && state_ == State::kMapping && have_odom_) {
+  if ((cfg_.explore.enable || cfg_.disambiguate.enable) && state_ == State::kMapping && odom_.have()) {
     double T_map_lidar[16];
-    bimproj_transform_compose(T_map_base_, T_base_lidar_, T_map_lidar);
-    explorer_.set_scan(pts.data(), pts.size() / 3, T_map_lidar, T_map_base_);
+    bimproj_transform_compose(odom_.T_map_base(), T_base_lidar_, T_map_lidar);
+    explorer_.set_scan(pts.data(), pts.size() / 3, T_map_lidar, odom_.T_map_base());
   }
   maybe_auto_align();
   step_explore();
   step_disambiguate();
-  if (!worker_.busy() && state_ == State::kRelocalizing && have_odom_ && stationary())
+  if (!worker_.busy() && state_ == State::kRelocalizing && odom_.have() && stationary())
     collect_static_sweep(m.utime, pts, toff);
 }
 
@@ -141,20 +126,7 @@ void Daemon::on_odometry(const lcm::ReceiveBuffer* rb, const std::string& channe
   if (!checked_decode(check_odometry, rb->data, rb->data_size, limits_, &m, &why)) return reject(channel, why);
   double T[16];
   if (!odometry_pose(m, T, &why)) return reject(channel, why);
-  if (have_odom_ && m.utime <= odom_utime_) return reject(channel, "utime not increasing");
-  have_odom_ = true;
-  odom_utime_ = m.utime;
-  odom_rx_mono_us_ = mono_us();
-  std::copy(T, T + 16, T_map_base_);
-  // A legged body sways while it stands: the static scan's points are deskewed with this.
-  odom_hist_.emplace_back();
-  odom_hist_.back().first = m.utime;
-  std::copy(T, T + 16, odom_hist_.back().second.begin());
-  while (odom_hist_.size() > 2 && odom_hist_.front().first < m.utime - kOdomHistoryUs) odom_hist_.pop_front();
-  v_lin_ = std::sqrt(m.linear_velocity[0] * m.linear_velocity[0] + m.linear_velocity[1] * m.linear_velocity[1] +
-                     m.linear_velocity[2] * m.linear_velocity[2]);
-  v_ang_ = std::sqrt(m.angular_velocity[0] * m.angular_velocity[0] + m.angular_velocity[1] * m.angular_velocity[1] +
-                     m.angular_velocity[2] * m.angular_velocity[2]);
+  if (!odom_.take(m, T, mono_us(), &why)) return reject(channel, why);
   now_us_ = std::max(now_us_, m.utime);
   if (worker_.busy()) defer_input(false, m.utime, nullptr, nullptr, T);
   else local_map_problem(loc_->add_odometry(m.utime, T));

@@ -19,15 +19,15 @@ namespace bimprojd {
 bool Daemon::start_alignment(int8_t trigger, std::string* why) {
   AlignZone zone;
   const bimproj::plan_t* plan = have_plan_ && plan_.site_id == site_id_ ? &plan_ : nullptr;
-  if (!build_align_zone(cfg_.align_zone == "plan", plan, hint_, cfg_.align_hint_yaw_tolerance_rad, have_odom_,
-                        T_map_base_, &zone, why))
+  if (!build_align_zone(cfg_.align_zone == "plan", plan, hint_, cfg_.align_hint_yaw_tolerance_rad, odom_.have(),
+                        odom_.T_map_base(), &zone, why))
     return false;
   loc_->set_zone(zone);
   job_zone_text_ = zone.text;
   job_ = Job::kAlign;
   job_trigger_ = trigger;
   job_start_us_ = now_us_;
-  std::copy(T_map_base_, T_map_base_ + 16, job_T_map_base_);
+  std::copy(odom_.T_map_base(), odom_.T_map_base() + 16, job_T_map_base_);
   worker_.submit([this] {
     const int64_t t0 = mono_us();
     job_align_ = loc_->align();
@@ -123,7 +123,7 @@ void Daemon::on_job_done() {
 // COMMAND stop. The state stays MAPPING throughout, so the projector gate keeps it dark.
 void Daemon::step_explore() {
   if (!cfg_.explore.enable) return;
-  const bool mapping = state_ == State::kMapping && !aligned_ && site_map_ && have_odom_;
+  const bool mapping = state_ == State::kMapping && !aligned_ && site_map_ && odom_.have();
   if (!mapping || coverage_.ready) {
     if (explorer_.active())
       end_explore(coverage_.ready ? "the coverage rule holds" : std::string("state ") + state_name(state_),
@@ -136,7 +136,7 @@ void Daemon::step_explore() {
   Explorer::Goal g;
   std::string note;
   const bool was_done = explorer_.done();
-  if (explorer_.step(now_us_, T_map_base_, stationary(), &g, &note)) {
+  if (explorer_.step(now_us_, odom_.T_map_base(), stationary(), &g, &note)) {
     send_map_goal(g);
     logf(SD_INFO, "exploring (%s): NAV_GOAL %s %s to map (%.2f, %.2f) yaw %.2f", coverage_.why.c_str(), g.id.c_str(),
          g.turn ? "turn in place" : "move", g.x, g.y, g.yaw);
@@ -152,7 +152,7 @@ void Daemon::send_map_goal(const Explorer::Goal& g) {
   NavGoal m;
   m.utime = now_us_;
   m.goal_id = g.id;
-  const double xyz[3] = {g.x, g.y, T_map_base_[11]}, rpy[3] = {0, 0, g.yaw};
+  const double xyz[3] = {g.x, g.y, odom_.T_map_base()[11]}, rpy[3] = {0, 0, g.yaw};
   bimproj_transform_from_xyz_rpy(xyz, rpy, m.T_map_goal);
   m.position_tolerance = cfg_.nav_position_tolerance_m;
   m.yaw_tolerance = cfg_.nav_yaw_tolerance_rad;
@@ -163,7 +163,7 @@ void Daemon::cancel_map_goal() {
   NavGoal m;
   m.utime = now_us_;
   m.cancel = true;
-  std::copy(T_map_base_, T_map_base_ + 16, m.T_map_goal);
+  std::copy(odom_.T_map_base(), odom_.T_map_base() + 16, m.T_map_goal);
   out_->nav_goal(m);
 }
 
@@ -190,10 +190,8 @@ void Daemon::maybe_auto_align() {
   const bool automatic = cfg_.align_auto || run_.active();
   if (!coverage_.ready && lacking_since_us_ == 0) lacking_since_us_ = now_us_;
   if (!coverage_.ready) {
-    // Throttled (message time, so a replay logs the same lines): the first wait, then every 30 s.
-    constexpr int64_t kLogEveryUs = 30'000'000;
-    if (coverage_logged_us_ == 0 || now_us_ - coverage_logged_us_ >= kLogEveryUs) {
-      coverage_logged_us_ = now_us_;
+    // Throttled in message time (coverage_log_), so a replay logs the same lines.
+    if (coverage_log_.due(now_us_)) {
       logf(SD_INFO, "%s on coverage: %s", automatic ? "automatic alignment waits" : "coverage (align.auto = 0)",
            coverage_summary(coverage_, cfg_).c_str());
     }
@@ -210,7 +208,7 @@ void Daemon::maybe_auto_align() {
 void Daemon::try_relocalize() {
   ++reloc_attempts_;
   ++stand_attempts_;
-  for (const auto& [u, T] : odom_hist_) {
+  for (const auto& [u, T] : odom_.history()) {
     static_scan_.odom_utime.push_back(u);
     static_scan_.odom_T_map_base.insert(static_scan_.odom_T_map_base.end(), T.begin(), T.end());
   }

@@ -17,11 +17,11 @@ namespace bimprojd {
 void Daemon::update_gate() {
   GateInputs in;
   in.state_projecting = state_ == State::kProjecting;
-  in.have_pose = have_odom_ && aligned_;
+  in.have_pose = odom_.have() && aligned_;
   in.now_us = now_us_;
-  in.pose_utime_us = odom_utime_;
+  in.pose_utime_us = odom_.utime();
   in.mono_now_us = mono_us();
-  in.mono_pose_rx_us = odom_rx_mono_us_;
+  in.mono_pose_rx_us = odom_.rx_mono_us();
   in.odometry_waiting = inbox_.newest_waiting_odometry(&in.waiting_odometry_utime_us);
   in.reloc_ok = reloc_ok_;
   in.stationary = stationary();
@@ -64,7 +64,7 @@ void Daemon::update_gate() {
   if (was_lit != lit_) status_dirty_ = true;
 }
 
-void Daemon::T_bim_base(double out[16]) const { bimproj_transform_compose(T_bim_map_, T_map_base_, out); }
+void Daemon::T_bim_base(double out[16]) const { bimproj_transform_compose(T_bim_map_, odom_.T_map_base(), out); }
 
 // Paper eq. 1: T_bim_projector = T_bim_map * T_map_base * T_base_projector, with the
 // re-localised T_bim_map of this stand and the newest odometry.
@@ -119,7 +119,7 @@ bool Daemon::frame_for_current_pose() {
     // The same image is the frame of the newest pose too: stamped with it, so that a frame's
     // utime always says how old the pose behind it is (a robot standing still for seconds does
     // not publish a lit frame that looks seconds old).
-    if (have_frame_) frame_.utime = odom_utime_;
+    if (have_frame_) frame_.utime = odom_.utime();
     return have_frame_;
   }
   std::memcpy(frame_T_, T, sizeof T);
@@ -129,14 +129,13 @@ bool Daemon::frame_for_current_pose() {
   last_render_s_ = (mono_us() - t0) * 1e-6;
   if (render_failed_) {
     set_error("renderer: " + e);
-    const int64_t now = mono_us();
-    if (now - render_logged_mono_us_ >= 1000000) {  // one line per second at most
-      logf(SD_ERR, "layout frame for goal %s: %s", goal_id_.c_str(), e.c_str());
-      render_logged_mono_us_ = now;
-    }
+    int64_t unlogged = 0;
+    if (render_log_.due(mono_us(), &unlogged))
+      logf(SD_ERR, "layout frame for goal %s: %s (%lld more failed renders since the last report)", goal_id_.c_str(),
+           e.c_str(), static_cast<long long>(unlogged));
     return false;
   }
-  frame_.utime = odom_utime_;
+  frame_.utime = odom_.utime();
   frame_.goal_id = goal_id_;
   std::memcpy(frame_.T_bim_projector, T, sizeof T);
   have_frame_ = true;
@@ -178,9 +177,9 @@ void Daemon::show_frame() {
   if (!lit_frames_.empty() && lit_frames_.back().until_us == INT64_MAX) lit_frames_.back().until_us = now_us_;
   Frame f;
   f.lit = false;
-  f.utime = odom_utime_;
+  f.utime = odom_.utime();
   f.goal_id = goal_id_;
-  if (aligned_ && have_odom_) current_T_bim_projector(f.T_bim_projector);
+  if (aligned_ && odom_.have()) current_T_bim_projector(f.T_bim_projector);
   if (!display_->show(f, &e)) set_error("display: " + e);
 }
 
@@ -238,7 +237,7 @@ void Daemon::publish_status() {
   s.goal_id = goal_id_;
   // The pose is only as valid as the odometry under it: once no odometry has been accepted for
   // the gate's limit (stopped, or every message rejected) STATUS must not claim one.
-  const bool odom_fresh = have_odom_ && gate_.odometry_fresh(mono_us(), odom_rx_mono_us_);
+  const bool odom_fresh = odom_.have() && gate_.odometry_fresh(mono_us(), odom_.rx_mono_us());
   s.pose_valid = aligned_ && odom_fresh ? 1 : 0;
   double T[16];
   if (s.pose_valid) T_bim_base(T);

@@ -36,22 +36,20 @@ void Daemon::set_error(const std::string& e) {
   status_dirty_ = true;
 }
 
-bool Daemon::stationary() const {
-  return v_lin_ <= cfg_.stationary_linear_mps && v_ang_ <= cfg_.stationary_angular_rps;
-}
+bool Daemon::stationary() const { return odom_.stationary(cfg_.stationary_linear_mps, cfg_.stationary_angular_rps); }
 
 void Daemon::step_motion() {
   if (state_ == State::kNavigating) {
-    const double dx = T_map_base_[3] - goal_map_x_, dy = T_map_base_[7] - goal_map_y_;
+    const double dx = odom_.T_map_base()[3] - goal_map_x_, dy = odom_.T_map_base()[7] - goal_map_y_;
     // The tilt is part of the stand pose: a goal is reached only with the body at its pitch.
     const bool within = std::hypot(dx, dy) <= cfg_.nav_position_tolerance_m &&
-                        std::fabs(wrap(yaw_of(T_map_base_) - goal_map_yaw_)) <= cfg_.nav_yaw_tolerance_rad &&
-                        std::fabs(pitch_of(T_map_base_) - goal_pitch_) <= cfg_.nav_yaw_tolerance_rad;
+                        std::fabs(wrap(yaw_of(odom_.T_map_base()) - goal_map_yaw_)) <= cfg_.nav_yaw_tolerance_rad &&
+                        std::fabs(pitch_of(odom_.T_map_base()) - goal_pitch_) <= cfg_.nav_yaw_tolerance_rad;
     if (!within || !stationary()) {
       arrival_since_us_ = -1;
     } else if (arrival_since_us_ < 0) {
-      arrival_since_us_ = odom_utime_;
-    } else if (static_cast<double>(odom_utime_ - arrival_since_us_) >= cfg_.nav_arrival_hold_s * 1e6) {
+      arrival_since_us_ = odom_.utime();
+    } else if (static_cast<double>(odom_.utime() - arrival_since_us_) >= cfg_.nav_arrival_hold_s * 1e6) {
       static_scan_ = StaticScan{};
       static_sweeps_ = 0;
       set_state(State::kRelocalizing, "arrived at " + goal_id_);
@@ -87,7 +85,7 @@ void Daemon::step_motion() {
 bool Daemon::moved_since_reloc(double* dist_m, double* angle_rad) const {
   double inv[16], D[16];
   bimproj_transform_inverse(T_map_base_reloc_, inv);
-  bimproj_transform_compose(inv, T_map_base_, D);
+  bimproj_transform_compose(inv, odom_.T_map_base(), D);
   const double I[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
   bimproj_transform_distance(I, D, angle_rad, dist_m);
   return *dist_m + *angle_rad > cfg_.reloc_max_creep_m;
@@ -101,7 +99,7 @@ void Daemon::collect_static_sweep(int64_t utime, const std::vector<float>& pts, 
   if (static_sweeps_ > 0) {
     double T_first_inv[16], D[16];
     bimproj_transform_inverse(static_scan_.sweep_T_map_base.data(), T_first_inv);
-    bimproj_transform_compose(T_first_inv, T_map_base_, D);
+    bimproj_transform_compose(T_first_inv, odom_.T_map_base(), D);
     double angle = 0, dist = 0;
     const double I[16] = {1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1};
     bimproj_transform_distance(I, D, &angle, &dist);
@@ -121,8 +119,9 @@ void Daemon::collect_static_sweep(int64_t utime, const std::vector<float>& pts, 
   if (toff.size() == pts.size() / 3)
     static_scan_.time_offset_us.insert(static_scan_.time_offset_us.end(), toff.begin(), toff.end());
   else static_scan_.time_offset_us.resize(static_scan_.points_lidar.size() / 3, 0);
-  static_scan_.sweep_T_map_base.insert(static_scan_.sweep_T_map_base.end(), T_map_base_, T_map_base_ + 16);
-  std::copy(T_map_base_, T_map_base_ + 16, static_scan_.T_map_base);
+  static_scan_.sweep_T_map_base.insert(static_scan_.sweep_T_map_base.end(), odom_.T_map_base(),
+                                       odom_.T_map_base() + 16);
+  std::copy(odom_.T_map_base(), odom_.T_map_base() + 16, static_scan_.T_map_base);
   if (++static_sweeps_ >= cfg_.reloc_sweeps) try_relocalize();
 }
 

@@ -73,7 +73,7 @@ set(_fuzz_plan_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_plan.cpp ${_src}/wire_ch
 # ODOMETRY and LIDAR_SCAN sequences through the inbox (enqueue, shedding, the peeked utime), the
 # odometry handler's decode + validate + apply, and the projector gate after every step.
 set(_fuzz_inbox ${CMAKE_BINARY_DIR}/bin/bimprojd_fuzz_inbox_gate)
-set(_fuzz_inbox_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_inbox_gate.cpp ${_src}/input_queue.cpp ${_src}/gate.cpp
+set(_fuzz_inbox_sources ${CMAKE_CURRENT_SOURCE_DIR}/fuzz_inbox_gate.cpp ${_src}/input_queue.cpp ${_src}/odometry_track.cpp ${_src}/gate.cpp
     ${_src}/wire_check.cpp ${_src}/validate.cpp)
 # The C API's buffer-taking entry points. The capi/ translation units (where every argument is
 # checked), the site map and geometry are compiled here, instrumented; the algorithms behind them

@@ -3,8 +3,8 @@
 // (input_queue.cpp: enqueue, load shedding, the peeked odometry utime), the decode + validate step of
 // the odometry handler (checked_decode, check_odometry, odometry_pose) and the projector gate
 // (gate.cpp), evaluated after every step as the loop does. The apply step between them is the
-// odometry handler's (daemon_inputs.cpp on_odometry): a valid odometry whose utime increases becomes
-// the pose, and "now" is the newest utime handled.
+// odometry handler's own (odometry_track.cpp, as daemon_inputs.cpp on_odometry calls it): a valid
+// odometry whose utime increases becomes the pose, and "now" is the newest utime handled.
 //
 // Invariants, each reported as a crash:
 //  - the gate is never lit while a waiting message that *decodes as a valid odometry* is more than
@@ -30,6 +30,7 @@
 
 #include "gate.hpp"
 #include "input_queue.hpp"
+#include "odometry_track.hpp"
 #include "validate.hpp"
 #include "wire_check.hpp"
 
@@ -85,13 +86,17 @@ std::vector<uint8_t> scan_from(const uint8_t* p, size_t n) {
   return encode(m);
 }
 
-// The odometry handler's decode + validate: the utime when the message is a valid odometry.
-bool valid_odometry(const std::vector<uint8_t>& b, int64_t* utime) {
+// The odometry handler's decode + validate: the message and its pose when it is a valid odometry.
+bool valid_odometry(const std::vector<uint8_t>& b, bimproj::odometry_t* m, double T[16]) {
   static const InputLimits limits;
-  bimproj::odometry_t m{};
   std::string why;
+  return checked_decode(check_odometry, b.data(), b.size(), limits, m, &why) && odometry_pose(*m, T, &why);
+}
+
+bool valid_odometry(const std::vector<uint8_t>& b, int64_t* utime) {
+  bimproj::odometry_t m{};
   double T[16];
-  if (!checked_decode(check_odometry, b.data(), b.size(), limits, &m, &why) || !odometry_pose(m, T, &why)) return false;
+  if (!valid_odometry(b, &m, T)) return false;
   *utime = m.utime;
   return true;
 }
@@ -127,8 +132,8 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   const ProjectorGate gate(gs);
   InputQueue q(max_scans);
   Mirror mirror;
-  bool have_pose = false;
-  int64_t pose_utime = 0, now = 0;
+  OdometryTrack odom;
+  int64_t now = 0;
   while (n >= 3) {
     const uint8_t op = p[0] % 4;
     size_t len = static_cast<size_t>(p[1]) | (static_cast<size_t>(p[2]) << 8);
@@ -146,12 +151,15 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       if (it.kind != mirror.items.front().kind || it.bytes != mirror.items.front().bytes) broken("arrival order lost");
       if (it.kind == Input::kScan) --mirror.scans;
       mirror.items.pop_front();
-      int64_t u = 0;
       // on_odometry's apply: a valid odometry whose utime increases is the pose; "now" advances.
-      if (it.kind == Input::kOdometry && valid_odometry(it.bytes, &u) && (!have_pose || u > pose_utime)) {
-        have_pose = true;
-        pose_utime = u;
-        if (u > now) now = u;
+      bimproj::odometry_t m{};
+      double T[16];
+      std::string why;
+      if (it.kind == Input::kOdometry && valid_odometry(it.bytes, &m, T)) {
+        const int64_t before = odom.have() ? odom.utime() : INT64_MIN;
+        const bool took = odom.take(m, T, 1, &why);
+        if (took != (m.utime > before)) broken("the apply step took an odometry whose utime does not increase");
+        if (took && m.utime > now) now = m.utime;
       }
     } else {
       std::vector<uint8_t> bytes = op == 0   ? std::vector<uint8_t>(rec, rec + len)
@@ -180,16 +188,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     // The gate as update_gate() builds it; every rule but the pose's age holds.
     GateInputs in;
     in.state_projecting = in.reloc_ok = in.stationary = in.interlock_clear = in.frame_available = true;
-    in.have_pose = have_pose;
+    in.have_pose = odom.have();
     in.now_us = now;
-    in.pose_utime_us = pose_utime;
+    in.pose_utime_us = odom.utime();
     in.mono_now_us = in.mono_pose_rx_us = 1;
     in.odometry_waiting = q.newest_waiting_odometry(&in.waiting_odometry_utime_us);
     if (!gate.evaluate(in).lit) continue;
     for (const auto& it : mirror.items) {
       int64_t u = 0;
       if (it.kind == Input::kOdometry && valid_odometry(it.bytes, &u) &&
-          static_cast<double>(u) - static_cast<double>(pose_utime) > gs.pose_max_age_s * 1e6)
+          static_cast<double>(u) - static_cast<double>(odom.utime()) > gs.pose_max_age_s * 1e6)
         broken("lit with a pose older than the limit behind a waiting valid odometry");
     }
   }
