@@ -79,7 +79,7 @@ std::vector<Pose> keep_hypotheses(const Scene& scene, std::vector<PairCandidate>
   const AlignmentSettings& s = scene.s;
   // Best distinct hypotheses by the cheap score (largest walls only, no z), then full scoring.
   // With a zone, up to max_hypotheses inside it and as many outside: copies elsewhere in the
-  // building cannot crowd out the zone's own, and the best outside stays known (see below).
+  // building cannot crowd out the zone's own, and the best outside stays known (alignment_verdict: zone_refuses).
   // S counts matched walls, not what they cover: in a building of repeated units, dozens of
   // turned and mirrored copies match as many (small: furniture, reveals, fragments) walls as the
   // true pose and the true pose can rank below max_hypotheses of them, to be lost before the
