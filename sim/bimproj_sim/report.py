@@ -5,20 +5,20 @@ from __future__ import annotations
 
 import json
 import math
+from dataclasses import asdict
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from . import raster, scoring
-from .records import RunResult
+from .records import TABLE1_KEYS, AlignmentMsg, AlignmentRecord, AlignmentScore, RelocRecord, RunResult, pose_report
 
 if TYPE_CHECKING:
-    from .records import RelocRecord
     from .runner import SimRun
 
-METRIC_KEYS = ["detected", "matched", "ratio", "dist_mean_m", "dist_rmse_m", "dist_max_m", "normal_mean_deg",
-               "normal_rmse_deg", "normal_max_deg", "pose_err_m", "yaw_err_deg"]
+# The alignment block's first keys (AlignmentScore.metrics, StatusAlignment.metrics), beside the paper's.
+METRIC_KEYS = [*TABLE1_KEYS, "pose_err_m", "yaw_err_deg"]
 
 
 def _clean(x: Any) -> Any:
@@ -42,38 +42,32 @@ def _pinhole(p: Any) -> dict[str, Any]:
 
 def build_report(run: SimRun, result: str, wall_s: float) -> dict[str, Any]:
     """report.json of a run; ``result`` a RunResult or its value ("ok", ...), written as the value."""
-    sc = run.sc
+    sc, scores = run.sc, run.scores
     align = None
-    picked = run.scored_alignment()
+    picked = scores.scored_alignment()
     if picked is not None:
-        sc_, a = picked.score, picked.msg
-        align = {k: sc_.get(k) for k in METRIC_KEYS}
-        align.update({"source": "ALIGNMENT", "attempt": a["attempt"], "outcome": a["outcome"], "accepted": a["accepted"],
-                      "reason": a["reason"], "t_s": picked.t_s, "score": a["score"],
-                      "runner_up_score": a["runner_up_score"],
-                      **{k: sc_[k] for k in ("matched_claimed", "matched_wrong", "matchable", "rot_err_deg", "map_centre_err_m",
-                                             "planes_total", "est_dist_mean_m", "est_dist_rmse_m", "est_dist_max_m",
-                                             "est_normal_mean_deg", "est_normal_rmse_deg", "est_normal_max_deg")},
-                      "daemon": a["daemon"], "matches": sc_["matches"]})
-    elif run.alignment is not None:
-        align = {k: run.alignment.get(k) for k in METRIC_KEYS}
-        align["source"] = "STATUS"
-        align.update({k: run.alignment[k] for k in ("counts_source", "distances_source", "surfaces_scored", "t_s")})
-    attempts = [{"attempt": x.msg["attempt"], "t_s": x.t_s, "outcome": x.msg["outcome"], "accepted": x.msg["accepted"],
-                 "reason": x.msg["reason"], "detected": x.score["detected"], "matched": x.score["matched"],
-                 "pose_err_m": x.score["pose_err_m"], "yaw_err_deg": x.score["yaw_err_deg"]} for x in run.alignments]
-    reloc = [reloc_entry(x) for x in run.relocs]
-    seen = {x.msg["goal"] for x in run.relocs}
-    for gid, r in sorted(run.reloc.items()):
+        align = alignment_entry(picked)
+    elif scores.alignment is not None:
+        st = scores.alignment
+        align = {**st.metrics(), "source": "STATUS", "counts_source": st.COUNTS_SOURCE,
+                 "distances_source": st.DISTANCES_SOURCE, "surfaces_scored": st.surfaces_scored, "t_s": st.t_s}
+    attempts = [{"attempt": x.msg.attempt, "t_s": x.t_s, "outcome": x.msg.outcome, "accepted": x.msg.accepted,
+                 "reason": x.msg.reason, **{k: v for k, v in x.score.metrics().items() if k in ATTEMPT_KEYS}}
+                for x in scores.alignments]
+    reloc = [reloc_entry(x) for x in scores.relocs]
+    seen = {x.msg.goal for x in scores.relocs}
+    for gid, r in sorted(scores.reloc.items()):
         if gid in seen:  # the RELOCALIZATION messages say more than STATUS's summary
             continue
         # Fallback for a daemon without RELOCALIZATION: STATUS said reloc_ok for this goal.
-        e = {"goal": gid, "source": "STATUS", "accepted": True, **{k: r.get(k) for k in METRIC_KEYS}}
-        e.update({k: r[k] for k in ("base_pose_err_m", "base_yaw_err_deg", "t_s") if k in r})
+        e = {"goal": gid, "source": "STATUS", "accepted": True, **r.metrics()}
+        if r.base_pose is not None:
+            e.update({"base_pose_err_m": r.base_pose.pose_err_m, "base_yaw_err_deg": r.base_pose.yaw_err_deg})
+        e["t_s"] = r.t_s
         reloc.append(e)
-    scans = sorted(run.scan_ms)
+    scans = sorted(scores.scan_ms)
     goals = run.mission.goals if run.mission is not None else [g.id for g in run.plan.goals] if run.plan is not None else []
-    projection = [run.projection[k] for k in sorted(run.projection)]
+    projection = [asdict(scores.projection[k]) for k in sorted(scores.projection)]
     items = [(g.id, guid) for g in (run.plan.goals if run.plan is not None else []) if g.id in goals for guid in g.item_guids]
     flt = run.audit.report(run.inj.injected) if sc.faults.any else None
     thresholds = check_thresholds(sc.thresholds, align, reloc, goals, projection, items, flt) if sc.thresholds else None
@@ -83,33 +77,45 @@ def build_report(run: SimRun, result: str, wall_s: float) -> dict[str, Any]:
         "thresholds": thresholds,
         "faults": flt,
         "projection": projection,
-        "layout_checks": {g: run.layout_checks[g] for g in sorted(run.layout_checks)},
-        "status_check_worst_mm": dict(sorted(run.status_check_worst.items())),
+        "layout_checks": {g: [asdict(c) for c in scores.layout_checks[g]] for g in sorted(scores.layout_checks)},
+        "status_check_worst_mm": dict(sorted(scores.status_check_worst.items())),
         "timing": {"sim_time_s": run.sim_s(), "wall_time_s": wall_s,
-                   "first_state_s": run.status_first, "arrival_s": run.arrivals,
+                   "first_state_s": scores.status_first, "arrival_s": scores.arrivals,
                    "scan_ms_median": scans[len(scans) // 2] if scans else None, "scans": len(scans)},
         "mission": run.mission.report() if run.mission is not None else None,
         "messages": {"published": run.counters.published, "received": run.counters.received,
-                     "rejected": run.counters.rejected, "daemon_last_status": run.daemon_counts},
+                     "rejected": run.counters.rejected,
+                     "daemon_last_status": None if scores.daemon_counts is None else asdict(scores.daemon_counts)},
     })
 
 
-RELOC_SCORE_KEYS = ("pose_err_m", "yaw_err_deg", "rot_err_deg", "map_centre_err_m", "matched_claimed", "matched_wrong",
-                    "matchable", "planes_total", "truth_dist_mean_m", "truth_dist_rmse_m", "truth_dist_max_m",
-                    "truth_normal_mean_deg", "truth_normal_rmse_deg", "truth_normal_max_deg", "est_dist_mean_m",
-                    "est_dist_rmse_m", "est_dist_max_m", "est_normal_mean_deg", "est_normal_rmse_deg",
-                    "est_normal_max_deg", "projector_err_mm_mean", "projector_err_mm_max",
-                    "projector_surface_err_mm_max", "true_motion_mm_max", "projector_items", "matches")
+ATTEMPT_KEYS = ("detected", "matched", "pose_err_m", "yaw_err_deg")  # alignment_attempts' figures of each attempt
+
+
+def alignment_entry(x: AlignmentRecord) -> dict[str, Any]:
+    """report.json ``alignment`` from the ALIGNMENT the report scores."""
+    s, a = x.score, x.msg
+    return {**s.metrics(), "source": "ALIGNMENT", "attempt": a.attempt, "outcome": a.outcome, "accepted": a.accepted,
+            "reason": a.reason, "t_s": x.t_s, "score": a.score, "runner_up_score": a.runner_up_score,
+            "matched_claimed": s.matched_claimed, "matched_wrong": s.matched_wrong, "matchable": s.matchable,
+            "rot_err_deg": pose_report(s.pose)["rot_err_deg"], "map_centre_err_m": s.map_centre_err_m,
+            "planes_total": s.planes_total, **s.est.named("est_"), "daemon": a.daemon.as_report(),
+            "matches": [m.as_report() for m in s.matches]}
 
 
 def reloc_entry(x: RelocRecord) -> dict[str, Any]:
     """One report.json relocalization entry from SimRun.score_relocalization's record."""
-    r, sc_ = x.msg, x.score
-    return {"goal": r["goal"], "attempt": r["attempt"], "t_s": x.t_s, "utime": r["utime"], "source": "RELOCALIZATION",
-            "outcome": r["outcome"], "reason": r["reason"], "accepted": r["accepted"],
-            "has_estimate": r["T_bim_base"] is not None, "items": x.items,
-            **{k: sc_.get(k) for k in scoring.TABLE1_KEYS}, **{k: sc_.get(k) for k in RELOC_SCORE_KEYS},
-            "daemon": r["daemon"], "planes_dropped": r["planes_dropped"]}
+    r, s = x.msg, x.score
+    return {"goal": r.goal, "attempt": r.attempt, "t_s": x.t_s, "utime": r.utime, "source": "RELOCALIZATION",
+            "outcome": r.outcome, "reason": r.reason, "accepted": r.accepted,
+            "has_estimate": r.T_bim_base is not None, "items": x.items,
+            **s.table1.as_report(), **pose_report(s.pose), "map_centre_err_m": s.map_centre_err_m,
+            "matched_claimed": s.matched_claimed, "matched_wrong": s.matched_wrong, "matchable": s.matchable,
+            "planes_total": s.planes_total, **(s.truth or scoring.Residuals()).named("truth_"), **s.est.named("est_"),
+            **x.projector.figures(), "true_motion_mm_max": x.true_motion_mm_max,
+            "projector_items": [asdict(p) for p in x.projector.items],
+            "matches": [m.as_report() for m in s.matches], "daemon": r.daemon.as_report(),
+            "planes_dropped": r.planes_dropped}
 
 
 def _bound_ok(v: Any, lim: dict[str, float]) -> bool:
@@ -199,8 +205,8 @@ def build_truth(run: SimRun) -> dict[str, Any]:
     return _clean({
         "T_bim_map_start": run.T_bim_map0, "T_bim_map_end": run.T_bim_map_now(),
         "note": "odometry drifts, so the true T_bim_map changes with the distance walked; *_end is at the end of the run",
-        "goals": {g: {"T_bim_projector": f["T_bim_projector"], "frame_seq": f["seq"], "t_s": f["t_s"],
-                      "T_bim_projector_daemon": f["T_bim_projector_daemon"]} for g, f in run.goal_frames.items()},
+        "goals": {g: {"T_bim_projector": f.T_bim_projector, "frame_seq": f.seq, "t_s": f.t_s,
+                      "T_bim_projector_daemon": f.T_bim_projector_daemon} for g, f in run.scores.goal_frames.items()},
         "projector": _pinhole(sc.projector), "camera": _pinhole(sc.camera),
         "T_base_lidar": sc.T_base_lidar, "T_base_projector": sc.T_base_projector,
         "T_projector_camera": sc.T_projector_camera,
@@ -209,9 +215,9 @@ def build_truth(run: SimRun) -> dict[str, Any]:
         "odometry": {"scale_error": sc.scale_error, "yaw_drift_deg_per_m": sc.yaw_drift_deg_per_m,
                      "distance_m": run.odo.distance_m},
         "deviations": run.world.deviations,
-        "relocalization": [{"goal": x.msg["goal"], "attempt": x.msg["attempt"], "utime": x.msg["utime"],
+        "relocalization": [{"goal": x.msg.goal, "attempt": x.msg.attempt, "utime": x.msg.utime,
                             "T_bim_base": x.T_bim_base_true, "T_bim_projector": x.T_bim_projector_true,
-                            "T_bim_base_daemon": x.msg["T_bim_base"]} for x in run.relocs],
+                            "T_bim_base_daemon": x.msg.T_bim_base} for x in run.scores.relocs],
         "start_pose_bim": [run.path_true[0][0], run.path_true[0][1]] if run.path_true else None,
     })
 
@@ -367,8 +373,9 @@ def topdown(path: Path, run: SimRun) -> None:
             d.line([px(p) for p in ring] + [px(ring[0])], fill=(150, 150, 150), width=2)
     if len(run.path_true) > 1:
         d.line([px(p) for p in run.path_true], fill=(0, 0, 255), width=2)
-    picked = run.scored_alignment()
-    T = picked.msg["T_bim_map"] if picked is not None else (run.alignment or {}).get("T_est")
+    picked = run.scores.scored_alignment()
+    st = run.scores.alignment
+    T = picked.msg.T_bim_map if picked is not None else st.T_est if st is not None else None
     if len(run.path_odom) > 1:
         if T is not None:
             pts = [(T[:2, :2] @ np.array(p) + T[:2, 3]) for p in run.path_odom]
@@ -382,20 +389,21 @@ def write(run: SimRun, result: str, wall_s: float) -> None:
     (run.out / "report.md").write_text(markdown(rep))
     (run.out / "truth.json").write_text(json.dumps(build_truth(run), indent=2, allow_nan=False) + "\n")
     topdown(run.out / "topdown.png", run)
-    picked = run.scored_alignment()
-    if picked is not None and picked.msg["T_bim_map"] is not None:
+    picked = run.scores.scored_alignment()
+    if picked is not None and picked.msg.T_bim_map is not None:
         slam_planes(run.out / "alignment.png", run.world.site_map, picked.msg, picked.score)
 
 
-def slam_planes(path: Path, site_map: Any, a: dict[str, Any], score: dict[str, Any], px_per_m: float = 100.0) -> None:
+def slam_planes(path: Path, site_map: Any, a: AlignmentMsg, score: AlignmentScore, px_per_m: float = 100.0) -> None:
     """The paper's Fig. 3, top-down: the BIM surfaces (grey; floor and ceiling faint) with the daemon's
     SLAM planes over them, placed with its ESTIMATED T_bim_map: green = matched and right by the
     truth, red = matched wrongly, blue = not matched; horizontal planes as outlines."""
     from PIL import Image, ImageDraw
 
-    T = a["T_bim_map"]
-    planes = [None if p is None else (p, p["hull"] @ T[:3, :3].T + T[:3, 3] if len(p["hull"]) else
-                                      (T[:3, :3] @ p["centroid"] + T[:3, 3])[None]) for p in a["planes"]]
+    T = a.T_bim_map
+    assert T is not None, "slam_planes: the ALIGNMENT has no estimate to place its planes with"
+    planes = [None if p is None else (p, p.hull @ T[:3, :3].T + T[:3, 3] if len(p.hull) else
+                                      (T[:3, :3] @ p.centroid + T[:3, 3])[None]) for p in a.planes]
     pts = [s.vertices[:, :2] for s in site_map] + [h[:, :2] for x in planes if x is not None for h in [x[1]]]
     allp = np.concatenate(pts)
     lo, hi = allp.min(0) - 0.5, allp.max(0) + 0.5
@@ -413,25 +421,25 @@ def slam_planes(path: Path, site_map: Any, a: dict[str, Any], score: dict[str, A
             d.polygon([px(p) for p in ring], outline=(225, 225, 225))
         else:
             d.line([px(p) for p in ring] + [px(ring[0])], fill=(140, 140, 140), width=3)
-    status = {m["plane_index"]: m.get("correct", False) for m in score["matches"]}
+    status = {m.match.plane_index: m.correct for m in score.matches}
     for k, x in enumerate(planes):
         if x is None:
             continue
         p, h = x
         col = (0, 170, 0) if status.get(k) else (220, 0, 0) if k in status else (40, 90, 255)
-        if abs(p["normal"][2]) > 0.9:
+        if abs(p.normal[2]) > 0.9:
             if len(h) >= 3:
                 d.polygon([px(q) for q in h], outline=col)
         elif len(h) >= 2:
             # A vertical plane seen from above is a segment: its hull's extreme points along the wall.
-            n = T[:3, :3] @ p["normal"]
+            n = T[:3, :3] @ p.normal
             u = np.array([-n[1], n[0]]) / max(1e-9, float(np.hypot(n[0], n[1])))
             t = h[:, :2] @ u
             a0, a1 = h[int(t.argmin())], h[int(t.argmax())]
             d.line([px(a0), px(a1)], fill=col, width=2)
             c = h.mean(0)
             d.line([px(c), px(c[:2] + 0.15 * n[:2])], fill=col, width=1)  # the side the LiDAR saw
-    pe = "-" if score["pose_err_m"] is None else f"{100 * score['pose_err_m']:.1f} cm, {score['yaw_err_deg']:.2f} deg"
-    d.text((5, H + 5), f"attempt {a['attempt']} {a['outcome']}: {score['matched']}/{score['detected']} planes matched "
+    pe = "-" if score.pose is None else f"{100 * score.pose.pose_err_m:.1f} cm, {score.pose.yaw_err_deg:.2f} deg"
+    d.text((5, H + 5), f"attempt {a.attempt} {a.outcome}: {score.table1.matched}/{score.table1.detected} planes matched "
            f"(green right, red wrong, blue unmatched); pose error {pe}", fill=(0, 0, 0))
     im.save(path)

@@ -23,7 +23,24 @@ import numpy as np
 from bimproj import Label, msgs, simcore, transform
 
 from . import faults, ifcworld, report, scoring, world
-from .records import AlignmentRecord, RelocRecord, RunResult
+from .records import (
+    LAYOUT_OUTCOMES,
+    AlignmentRecord,
+    DaemonCounts,
+    GoalFrame,
+    LastLit,
+    LayoutCheck,
+    LayoutCheckItem,
+    PoseError,
+    ProjectionRecord,
+    ProjectorError,
+    RelocMsg,
+    RelocRecord,
+    RunResult,
+    Scores,
+    StatusAlignment,
+    Table1,
+)
 from .robot import FloorProbe, OccupancyGrid, Robot, T_pitch, T_xy_yaw
 from .scenario import Scenario
 
@@ -170,31 +187,19 @@ class SimRun:
         self.counters = Counters()
         self.ch = msgs.channels.for_robot(sc.robot_id)  # this robot's channel names
         self.plan: Any = None
-        self.status_first: dict[str, float] = {}
-        self.alignment: dict[str, Any] | None = None  # STATUS-based fallback figures
-        self.alignments: list[AlignmentRecord] = []  # every ALIGNMENT, scored
+        self.scores = Scores()  # what report.json writes
         self.truth_hist: list[tuple[int, np.ndarray]] = []  # (utime, effective true T_bim_map) at odometry rate
-        self.reloc: dict[str, dict[str, Any]] = {}  # STATUS-based fallback per goal (no RELOCALIZATION seen)
-        self.relocs: list[RelocRecord] = []  # every RELOCALIZATION, scored, with the truth at its utime
         # The true T_bim_base at every sim step (utime -> pose): RELOCALIZATION is scored against the
         # robot's pose at the message's utime, and the standing sway moves it within one odometry period.
         self.base_hist: dict[int, np.ndarray] = {START_UTIME: T_bim_base0}
-        self.projection: dict[tuple[str, str], dict[str, Any]] = {}
-        self.layout_checks: dict[str, list[dict[str, Any]]] = {}  # the daemon's LAYOUT_CHECK, per goal
-        self.status_check_worst: dict[str, float] = {}  # STATUS.check_worst_error_mm, last per goal
-        self.goal_frames: dict[str, dict[str, Any]] = {}
-        self.arrivals: dict[str, float] = {}
         self.errors: list[str] = []
         self.seen_hits = np.zeros(len(guids), dtype=np.int64)
-        self.scan_ms: list[float] = []
         self.path_true: list[tuple[float, float]] = []
         self.path_odom: list[tuple[float, float]] = []
         self.t_us = START_UTIME
         self.pending_frames: list[Any] = []
-        self.last_lit: dict[str, int] = {}  # goal -> hash of the last lit frame cast
-        self.last_lit_pose: dict[str, Any] = {}
+        self.last_lit: dict[str, LastLit] = {}  # goal -> its last lit frame cast
         self.last_cast_s: dict[str, float] = {}  # goal -> sim time of its last cast (operator run / external)
-        self.daemon_counts: dict[str, Any] | None = None  # from the last STATUS
         self.mission: Any = None  # mission.Mission with --daemon
         # Lockstep (--daemon runs, scenario `lockstep`): the daemon's messages are held and handed
         # to their handlers only at LOCKSTEP_US boundaries, once a STATUS shows the daemon has
@@ -257,28 +262,24 @@ class SimRun:
         m = self._decode("status_t", data)
         if m is None:
             return
-        self.status_first.setdefault(m.state_name or str(m.state), self.sim_s())
+        scores = self.scores
+        scores.status_first.setdefault(m.state_name or str(m.state), self.sim_s())
         worst = getattr(m, "check_worst_error_mm", -1.0)
         if m.goal_id and worst >= 0:  # the daemon's camera check, as STATUS keeps it for the goal
-            self.status_check_worst[m.goal_id] = float(worst)
+            scores.status_check_worst[m.goal_id] = float(worst)
         if self.mission is not None:
-            self.mission.on_status(self.lc, m, {k[0] for k in self.projection}, self.sim_s())
-        self.daemon_counts = {"msgs_received": int(m.msgs_received), "msgs_dropped": int(m.msgs_dropped),
-                              "msgs_rejected": int(m.msgs_rejected), "cmds_rejected_auth": int(m.cmds_rejected_auth),
-                              "last_error": m.last_error}
+            self.mission.on_status(self.lc, m, {k[0] for k in scores.projection}, self.sim_s())
+        scores.daemon_counts = DaemonCounts(int(m.msgs_received), int(m.msgs_dropped), int(m.msgs_rejected),
+                                            int(m.cmds_rejected_auth), m.last_error)
         S = msgs.TYPES["status_t"]
         T_est = msg_pose(m.T_bim_map) if _finite(m.T_bim_map.position, m.T_bim_map.orientation) and any(m.T_bim_map.orientation) else None
         if T_est is None:
             return
-        if self.alignment is None and m.state >= S.STATE_ALIGNED and m.state != S.STATE_FAULT:
-            self.alignment = self._alignment_metrics(T_est, m)
+        if scores.alignment is None and m.state >= S.STATE_ALIGNED and m.state != S.STATE_FAULT:
+            scores.alignment = self._alignment_metrics(T_est, m)
         if m.goal_id and m.reloc_ok:
-            rec = self._alignment_metrics(T_est, m)
-            rec["goal"] = m.goal_id
-            if m.pose_valid:
-                pe = scoring.pose_error(msg_pose(m.T_bim_base), self.T_bim_base)
-                rec["base_pose_err_m"], rec["base_yaw_err_deg"] = pe["pose_err_m"], pe["yaw_err_deg"]
-            self.reloc[m.goal_id] = rec
+            base = scoring.pose_error(msg_pose(m.T_bim_base), self.T_bim_base) if m.pose_valid else None
+            scores.reloc[m.goal_id] = self._alignment_metrics(T_est, m, base)
 
     def on_alignment(self, channel: str, data: bytes) -> None:
         m = self._decode("alignment_t", data)
@@ -287,14 +288,15 @@ class SimRun:
         a = scoring.alignment_from_msg(m)
         skip = set(self.world.removed) | {s.guid for s in self.world.site_map if s.label == Label.WINDOW}
         sm = self.mission.site_map if self.mission is not None and self.mission.site_map is not None else self.world.site_map
-        score = scoring.score_alignment(a, sm, self.world.true_plane, self._truth_at(a["utime"]), skip)
-        self.alignments.append(AlignmentRecord(a, score, self.sim_s()))
+        score = scoring.score_alignment(a.T_bim_map, a.planes, a.matches, sm, self.world.true_plane,
+                                        self._truth_at(a.utime), skip)
+        self.scores.alignments.append(AlignmentRecord(a, score, self.sim_s()))
 
     def on_relocalization(self, channel: str, data: bytes) -> None:
         m = self._decode("relocalization_t", data)
         if m is None:
             return
-        self.relocs.append(self.score_relocalization(scoring.relocalization_from_msg(m)))
+        self.scores.relocs.append(self.score_relocalization(scoring.relocalization_from_msg(m)))
 
     def on_layout_check(self, channel: str, data: bytes) -> None:
         """The daemon's closed-loop camera check, recorded as it says (report.json layout_checks):
@@ -302,58 +304,50 @@ class SimRun:
         m = self._decode("layout_check_t", data)
         if m is None:
             return
-        items = [{"item_index": int(it.item_index), "guid": it.guid, "outline_index": int(it.outline_index),
-                  "outcome": ("passed", "failed", "not_found", "not_in_view")[it.outcome]
-                  if 0 <= it.outcome <= 3 else int(it.outcome),
-                  "reason": it.reason, "measured": bool(it.measured), "offset_mm": [float(x) for x in it.offset_mm],
-                  "rotation_deg": float(it.rotation_deg), "max_error_mm": float(it.max_error_mm),
-                  "rms_mm": float(it.rms_mm), "samples_used": int(it.samples_used), "blanked": bool(it.blanked),
-                  "axis_u": [float(x) for x in it.axis_u], "axis_v": [float(x) for x in it.axis_v],
-                  "predicted_mm": float(it.predicted_mm)}
-                 for it in m.items]
-        self.layout_checks.setdefault(m.goal_id, []).append({
-            "t_s": self.sim_s(), "utime": int(m.utime), "camera_seq": int(m.camera_seq), "frame_utime": int(m.frame_utime),
-            "T_bim_projector": msg_pose(m.T_bim_projector).tolist(),
-            "T_bim_projector_refined": msg_pose(m.T_bim_projector_refined).tolist(),
-            "threshold_mm": float(m.threshold_mm), "passed": int(m.passed), "failed": int(m.failed),
-            "not_found": int(m.not_found), "worst_error_mm": float(m.worst_error_mm),
-            "items_blanked": int(m.items_blanked), "refined": bool(m.refined), "observable": bool(m.observable),
-            "refine_reason": m.refine_reason, "correction_m": float(m.correction_m),
-            "correction_deg": float(m.correction_deg), "rms_before_mm": float(m.rms_before_mm),
-            "rms_after_mm": float(m.rms_after_mm), "check_time_s": float(m.check_time),
-            "worst_after_mm": float(m.worst_after_mm), "frame_corrected": bool(m.frame_corrected),
-            "T_projector_correction": msg_pose(m.T_projector_correction).tolist(),
-            "refinement_applied": bool(m.refinement_applied), "refinement_note": m.refinement_note, "items": items})
+        items = [LayoutCheckItem(
+            item_index=int(it.item_index), guid=it.guid, outline_index=int(it.outline_index),
+            outcome=LAYOUT_OUTCOMES[it.outcome] if 0 <= it.outcome < len(LAYOUT_OUTCOMES) else int(it.outcome),
+            reason=it.reason, measured=bool(it.measured), offset_mm=[float(x) for x in it.offset_mm],
+            rotation_deg=float(it.rotation_deg), max_error_mm=float(it.max_error_mm), rms_mm=float(it.rms_mm),
+            samples_used=int(it.samples_used), blanked=bool(it.blanked), axis_u=[float(x) for x in it.axis_u],
+            axis_v=[float(x) for x in it.axis_v], predicted_mm=float(it.predicted_mm)) for it in m.items]
+        self.scores.layout_checks.setdefault(m.goal_id, []).append(LayoutCheck(
+            t_s=self.sim_s(), utime=int(m.utime), camera_seq=int(m.camera_seq), frame_utime=int(m.frame_utime),
+            T_bim_projector=msg_pose(m.T_bim_projector), T_bim_projector_refined=msg_pose(m.T_bim_projector_refined),
+            threshold_mm=float(m.threshold_mm), passed=int(m.passed), failed=int(m.failed), not_found=int(m.not_found),
+            worst_error_mm=float(m.worst_error_mm), items_blanked=int(m.items_blanked), refined=bool(m.refined),
+            observable=bool(m.observable), refine_reason=m.refine_reason, correction_m=float(m.correction_m),
+            correction_deg=float(m.correction_deg), rms_before_mm=float(m.rms_before_mm),
+            rms_after_mm=float(m.rms_after_mm), check_time_s=float(m.check_time), worst_after_mm=float(m.worst_after_mm),
+            frame_corrected=bool(m.frame_corrected), T_projector_correction=msg_pose(m.T_projector_correction),
+            refinement_applied=bool(m.refinement_applied), refinement_note=m.refinement_note, items=items))
 
-    def score_relocalization(self, r: dict[str, Any]) -> RelocRecord:
+    def score_relocalization(self, r: RelocMsg) -> RelocRecord:
         """One re-localisation attempt against the truth at its utime (the robot stands): Table 1 of
         its static-scan planes placed with the ESTIMATED T_bim_base against the as-built surfaces,
         the pose error of T_bim_base and the error its T_bim_projector would put on the goal's items."""
-        T_true = self._base_truth_at(r["utime"])
+        T_true = self._base_truth_at(r.utime)
         skip = set(self.world.removed) | {s.guid for s in self.world.site_map if s.label == Label.WINDOW}
         sm = self.mission.site_map if self.mission is not None and self.mission.site_map is not None else self.world.site_map
-        score = scoring.score_alignment({"T_bim_map": r["T_bim_base"], "planes": r["planes"], "matches": r["matches"]},
-                                        sm, self.world.true_plane, T_true, skip, placed_with="estimate")
-        items = [(g, n, o, nrm) for g, n, o, nrm, _src in self._items_for_goal(r["goal"])]
+        score = scoring.score_alignment(r.T_bim_base, r.planes, r.matches, sm, self.world.true_plane, T_true, skip,
+                                        placed_with="estimate")
+        items = [(g, n, o, nrm) for g, n, o, nrm, _src in self._items_for_goal(r.goal)]
         Tp_true = T_true @ self.sc.T_base_projector
-        if r["T_bim_projector"] is not None:
-            score.update(scoring.projector_error(r["T_bim_projector"], Tp_true, items))
-        else:
-            score.update({"projector_err_mm_mean": None, "projector_err_mm_max": None,
-                          "projector_surface_err_mm_max": None, "projector_items": []})
-        score["true_motion_mm_max"] = self._true_motion_mm(r, items, Tp_true)
-        return RelocRecord(r, score, self.sim_s(), T_true, Tp_true, len(items))
+        proj = (scoring.projector_error(r.T_bim_projector, Tp_true, items) if r.T_bim_projector is not None
+                else ProjectorError())
+        return RelocRecord(r, score, proj, self._true_motion_mm(r, items, Tp_true), self.sim_s(), T_true, Tp_true,
+                           len(items))
 
-    def _true_motion_mm(self, r: dict[str, Any], items: list[Any], Tp_true: np.ndarray) -> float | None:
+    def _true_motion_mm(self, r: RelocMsg, items: list[Any], Tp_true: np.ndarray) -> float | None:
         """How far the goal's item points moved with the TRUE projector while the static scan was taken
         (its sweeps up to the message's utime): the standing sway the daemon must take out (per-sweep
         odometry) before its pose can hold at the utime; when the projector error comes near this
         figure, the motion was not compensated, rather than the fit being bad."""
-        n = r["daemon"]["sweeps"]
+        n = r.daemon.sweeps
         if not items or n <= 0:
             return None
-        t0 = r["utime"] - int(n * 1e6 / self.sc.lidar_rate_hz)
-        poses = [T for u, T in self.base_hist.items() if t0 <= u <= r["utime"]]
+        t0 = r.utime - int(n * 1e6 / self.sc.lidar_rate_hz)
+        poses = [T for u, T in self.base_hist.items() if t0 <= u <= r.utime]
         if not poses:
             return None
         pts = np.concatenate([scoring.item_points(o) for _g, _n, o, _nrm in items])
@@ -377,11 +371,6 @@ class SimRun:
             return self.T_bim_map_now()
         k = min(range(len(self.truth_hist)), key=lambda i: abs(self.truth_hist[i][0] - utime))
         return self.truth_hist[k][1]
-
-    def scored_alignment(self) -> AlignmentRecord | None:
-        """The ALIGNMENT the report scores: the first the daemon accepted, else its last attempt."""
-        acc = [x for x in self.alignments if x.msg["accepted"]]
-        return acc[0] if acc else (self.alignments[-1] if self.alignments else None)
 
     def on_plan(self, channel: str, data: bytes) -> None:
         m = self._decode("plan_t", data)
@@ -410,12 +399,11 @@ class SimRun:
                 return
             self.last_cast_s[m.goal_id] = self.sim_s()
         digest = hash(bytes(m.data))
-        prev = self.last_lit_pose.get(m.goal_id)
-        if self.last_lit.get(m.goal_id) == digest and prev is not None and np.allclose(prev, self.T_bim_base, atol=1e-4):
+        prev = self.last_lit.get(m.goal_id)
+        if prev is not None and prev.digest == digest and np.allclose(prev.T_bim_base, self.T_bim_base, atol=1e-4):
             self.counters.bump(self.counters.received, "projector_frame_repeated")
             return
-        self.last_lit[m.goal_id] = digest
-        self.last_lit_pose[m.goal_id] = self.T_bim_base.copy()
+        self.last_lit[m.goal_id] = LastLit(digest, self.T_bim_base.copy())
         self.pending_frames.append((m, data))
 
     def _frame_truth_us(self, utime: int) -> int:
@@ -436,7 +424,7 @@ class SimRun:
         # Where the light lands against where it should: the projector error at the goal's items
         # (as the re-localisation is scored); a goal without items: at 3 m down the lens axis.
         items = [(g, n, o, nrm) for g, n, o, nrm, _src in self._items_for_goal(m.goal_id)]
-        err = scoring.projector_error(T_frame, T_true, items).get("projector_err_mm_max") if items else None
+        err = scoring.projector_error(T_frame, T_true, items).err_mm_max if items else None
         if err is None:
             probe = np.array([[0.0, 0.0, 0.0, 1.0], [0.0, 0.0, 3.0, 1.0]]).T
             err = float(np.max(np.linalg.norm((T_true @ probe - T_frame @ probe)[:3], axis=0))) * 1e3
@@ -476,9 +464,11 @@ class SimRun:
                 self.robot.y += f.push_m * math.cos(self.robot.yaw)
                 self.inj.bump("pushes")
 
-    def _alignment_metrics(self, T_est: np.ndarray, status: Any) -> dict[str, Any]:
+    def _alignment_metrics(self, T_est: np.ndarray, status: Any, base_pose: PoseError | None = None
+                           ) -> StatusAlignment:
         """Table-1 figures of T_est against the truth. The daemon publishes counts, not its planes, so the
-        distances are over the as-built surfaces the LiDAR has seen, placed with the estimated T_bim_map."""
+        distances are over the as-built surfaces the LiDAR has seen, placed with the estimated T_bim_map.
+        ``base_pose``: the error of STATUS's T_bim_base, when it says the pose is valid."""
         T_true = self.T_bim_map_now()
         T_map_bim_true = np.linalg.inv(T_true)
         planes, bim, matches = [], [], []
@@ -497,15 +487,10 @@ class SimRun:
             planes.append(scoring.Plane(T_map_bim_true[:3, :3] @ n, T_map_bim_true[:3, :3] @ c + T_map_bim_true[:3, 3]))
             bim.append((s.normal, s.offset))
             matches.append((len(planes) - 1, len(bim) - 1))
-        r = scoring.table1(planes, matches, bim, T_est, T_true)
-        r["surfaces_scored"] = len(planes)
-        r["detected"], r["matched"] = int(status.planes_detected), int(status.planes_matched)
-        r["ratio"] = (r["matched"] / r["detected"]) if r["detected"] else None
-        r["counts_source"] = "daemon STATUS"
-        r["distances_source"] = "as-built surfaces seen by the LiDAR, placed with the estimated T_bim_map"
-        r["t_s"] = self.sim_s()
-        r["T_est"] = T_est  # for the pictures; not written to report.json
-        return r
+        fit = scoring.table1(planes, matches, bim, T_est, T_true).fit
+        det, matched = int(status.planes_detected), int(status.planes_matched)
+        return StatusAlignment(Table1(det, matched, (matched / det) if det else None, fit),
+                               scoring.pose_error(T_est, T_true), len(planes), self.sim_s(), T_est, base_pose)
 
     # ------------------------------------------------------------------ projector light
     def handle_frame(self, m: Any, raw: bytes) -> None:
@@ -549,11 +534,10 @@ class SimRun:
         self.publish_camera(cam8, int(m.utime))
         Image.fromarray(cam8).save(gdir / f"camera_{m.seq}.png")
         T_wc = T_bim_projector @ sc.T_projector_camera
-        self.goal_frames[m.goal_id] = {"T_bim_projector": T_bim_projector.tolist(), "seq": int(m.seq),
-                                       "lit": int(m.lit), "t_s": self.sim_s(),
-                                       "T_bim_projector_daemon": msg_pose(m.T_bim_projector).tolist()
-                                       if _finite(m.T_bim_projector.position, m.T_bim_projector.orientation)
-                                       and any(m.T_bim_projector.orientation) else None}
+        self.scores.goal_frames[m.goal_id] = GoalFrame(
+            T_bim_projector, int(m.seq), int(m.lit), self.sim_s(),
+            msg_pose(m.T_bim_projector) if _finite(m.T_bim_projector.position, m.T_bim_projector.orientation)
+            and any(m.T_bim_projector.orientation) else None)
         if not m.lit:
             return
         outlines = []
@@ -563,13 +547,12 @@ class SimRun:
                                          camera_distortion=sc.camera.distortion)
             base = bases.get(guid, 0)
             bases[guid] = base + 1
-            key = projection_key(self.projection, m.goal_id, guid, base)
-            self.projection[key] = {"guid": guid, "name": name, "goal": m.goal_id, "iou": s.iou, "outline_source": source,
-                                    "max_outline_err_mm": s.max_outline_err_mm,
-                                    "visible_fraction": s.visible_fraction,
-                                    "grid_step_mm": s.grid_step_mm,
-                                    "frame": "last" if key[1].endswith("@last") else "first", "seq": int(m.seq),
-                                    "t_s": round(self.sim_s(), 3)}
+            key = projection_key(self.scores.projection, m.goal_id, guid, base)
+            self.scores.projection[key] = ProjectionRecord(
+                guid=guid, name=name, goal=m.goal_id, iou=s.iou, outline_source=source,
+                max_outline_err_mm=s.max_outline_err_mm, visible_fraction=s.visible_fraction,
+                grid_step_mm=s.grid_step_mm, frame="last" if key[1].endswith("@last") else "first", seq=int(m.seq),
+                t_s=round(self.sim_s(), 3))
             outlines.append(outline)
         report.overlay(gdir / f"overlay_{m.seq}.png", cam8, outlines, T_wc, sc.camera.K, sc.camera.distortion)
 
@@ -690,7 +673,7 @@ class SimRun:
     def done(self) -> bool:
         if self.plan is None or not self.plan.goals:
             return False
-        return all(any(k[0] == g.id for k in self.projection) for g in self.plan.goals)
+        return all(any(k[0] == g.id for k in self.scores.projection) for g in self.plan.goals)
 
     def subscribe(self) -> None:
         """The daemon's messages (held in lockstep mode, see _hold) and the planner's PLAN."""
@@ -720,7 +703,7 @@ class SimRun:
     def on_run_summary(self, channel: str, data: bytes) -> None:
         m = self._decode("run_summary_t", data)
         if m is not None and self.mission is not None:
-            self.mission.on_summary(m, {k[0] for k in self.projection})
+            self.mission.on_summary(m, {k[0] for k in self.scores.projection})
 
     def run(self, lc: Any = None) -> int:
         import lcm
@@ -801,13 +784,13 @@ class SimRun:
             self.T_map_base = self.odo.update(T_prev, self.T_bim_base)
             self.base_hist[self.t_us] = self.T_bim_base
             if was_goal and self.robot.goal is not None and self.robot.goal.reached:
-                self.arrivals.setdefault(self.robot.goal.goal_id, self.sim_s())
+                self.scores.arrivals.setdefault(self.robot.goal.goal_id, self.sim_s())
             # The sweep before the odometry of the same step (lockstep relies on that order).
             if self.t_us - sweep_start >= scan_period:
                 T_lidar_end = self.T_bim_base @ sc.T_base_lidar
                 w0 = time.perf_counter()
                 scan = self.lidar.scan(self.caster, T_lidar_start, T_lidar_end, seed=sc.seed * 1_000_003 + seq)
-                self.scan_ms.append((time.perf_counter() - w0) * 1e3)
+                self.scores.scan_ms.append((time.perf_counter() - w0) * 1e3)
                 np.add.at(self.seen_hits, scan.element[scan.element < len(self.seen_hits)], 1)
                 if not self.inj.drop_scan():
                     if sc.faults.nan_points:

@@ -15,6 +15,25 @@ import shapely
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
+from .records import (
+    TABLE1_KEYS,
+    AlignmentMsg,
+    AlignmentScore,
+    DaemonAlignment,
+    DaemonReloc,
+    DegenerateDirection,
+    MapPlane,
+    MatchScore,
+    PlaneMatch,
+    PoseError,
+    ProjectorError,
+    ProjectorItemError,
+    RelocMsg,
+    Residuals,
+    SurfaceResidual,
+    Table1,
+)
+
 F = np.ndarray
 
 # The paper's plane-consistency gates (section 3.2.2): cos(theta) >= 0.98, distance <= 0.2 m.
@@ -29,9 +48,7 @@ PAPER_TABLE1 = {
 }
 PAPER_IOU = [0.9898, 0.6623, 0.5341]
 
-# The Table-1 keys of report.json's alignment block, mirrored by every relocalization entry.
-TABLE1_KEYS = ("detected", "matched", "ratio", "dist_mean_m", "dist_rmse_m", "dist_max_m", "normal_mean_deg",
-               "normal_rmse_deg", "normal_max_deg")
+# TABLE1_KEYS (records.Table1's report.json keys): the alignment block's, mirrored by every relocalization entry.
 # What a scenario's `thresholds:` may bound, per report block (scenario.py checks the names).
 THRESHOLD_KEYS = {
     "alignment": (*TABLE1_KEYS, "pose_err_m", "yaw_err_deg", "rot_err_deg", "map_centre_err_m", "matched_wrong",
@@ -58,26 +75,18 @@ def _T_apply(T: F, p: F) -> F:
     return T[:3, :3] @ p + T[:3, 3]
 
 
-def pose_error(T_est: F, T_true: F) -> dict[str, float]:
+def pose_error(T_est: F, T_true: F) -> PoseError:
     """Translation [m], yaw [deg] and full rotation angle [deg] of T_true^-1 T_est."""
     D = np.linalg.inv(T_true) @ T_est
     ang = math.degrees(math.acos(max(-1.0, min(1.0, (np.trace(D[:3, :3]) - 1) / 2))))
     yaw_e = math.degrees(math.atan2(T_est[1, 0], T_est[0, 0]) - math.atan2(T_true[1, 0], T_true[0, 0]))
     yaw_e = (yaw_e + 180.0) % 360.0 - 180.0
-    return {"pose_err_m": float(np.linalg.norm(T_est[:3, 3] - T_true[:3, 3])), "yaw_err_deg": float(abs(yaw_e)),
-            "rot_err_deg": float(ang)}
-
-
-def _stats(x: Sequence[float]) -> tuple[float | None, float | None, float | None]:
-    if not len(x):
-        return None, None, None
-    a = np.asarray(x, float)
-    return float(a.mean()), float(np.sqrt((a * a).mean())), float(a.max())
+    return PoseError(float(np.linalg.norm(T_est[:3, 3] - T_true[:3, 3])), float(abs(yaw_e)), float(ang))
 
 
 def table1(planes_map: Sequence[Plane], matches: Sequence[tuple[int, int]], bim_planes: Sequence[tuple[F, float]],
-           T_bim_map_est: F, T_bim_map_true: F) -> dict[str, Any]:
-    """Table-1 metrics of an alignment.
+           T_bim_map_est: F, T_bim_map_true: F) -> Table1:
+    """Table-1 metrics of an alignment (its pose error: :func:`pose_error`).
 
     ``planes_map``: the planes the daemon detected, in its map frame. ``matches``: its (plane, BIM
     surface) pairs. ``bim_planes``: the BIM surfaces as (unit normal, offset) with n.p = offset.
@@ -99,15 +108,8 @@ def table1(planes_map: Sequence[Plane], matches: Sequence[tuple[int, int]], bim_
         c_e = _T_apply(T_bim_map_est, pl.centroid)
         dists.append(abs(n_s @ c_e - d_s))
         angs.append(math.degrees(math.acos(min(1.0, abs(float(n_e @ n_s))))))
-    dm, dr, dx = _stats(dists)
-    nm, nr, nx = _stats(angs)
     det = len(planes_map)
-    out = {"detected": det, "matched": correct, "matched_claimed": len(matches),
-           "ratio": (correct / det) if det else None,
-           "dist_mean_m": dm, "dist_rmse_m": dr, "dist_max_m": dx,
-           "normal_mean_deg": nm, "normal_rmse_deg": nr, "normal_max_deg": nx}
-    out.update({k: v for k, v in pose_error(T_bim_map_est, T_bim_map_true).items() if k != "rot_err_deg"})
-    return out
+    return Table1(det, correct, (correct / det) if det else None, Residuals.of(dists, angs))
 
 
 # ----------------------------------------------------------------------------- polygons
@@ -488,10 +490,10 @@ def _pose(p: Any) -> F:
     return transform.from_quaternion(list(p.position), list(p.orientation))
 
 
-def _planes_from_msg(m: Any) -> tuple[list[dict[str, Any] | None], int]:
+def _planes_from_msg(m: Any) -> tuple[list[MapPlane | None], int]:
     """The planes of an alignment_t or relocalization_t (the same map_plane_t fields), as plain values.
     Non-finite planes become None and are counted: the message is untrusted input."""
-    planes: list[dict[str, Any] | None] = []
+    planes: list[MapPlane | None] = []
     dropped = 0
     for p in m.planes:
         c, n = np.asarray(p.centroid, float), np.asarray(p.normal, float)
@@ -500,15 +502,14 @@ def _planes_from_msg(m: Any) -> tuple[list[dict[str, Any] | None], int]:
             dropped += 1
             planes.append(None)
             continue
-        planes.append({"centroid": c, "normal": n / np.linalg.norm(n), "label": int(p.label),
-                       "orientation": int(p.orientation), "hull": hull, "area": float(p.area),
-                       "num_inliers": int(p.num_inliers)})
+        planes.append(MapPlane(c, n / np.linalg.norm(n), int(p.label), int(p.orientation), hull, float(p.area),
+                               int(p.num_inliers)))
     return planes, dropped
 
 
-def _matches_from_msg(m: Any) -> list[dict[str, Any]]:
-    return [{"plane_index": int(x.plane_index), "surface_index": int(x.surface_index),
-             "surface_guid": str(x.surface_guid), "surface_label": int(x.surface_label)} for x in m.matches]
+def _matches_from_msg(m: Any) -> list[PlaneMatch]:
+    return [PlaneMatch(int(x.plane_index), int(x.surface_index), str(x.surface_guid), int(x.surface_label))
+            for x in m.matches]
 
 
 def _pose_or_none(p: Any) -> F | None:
@@ -519,62 +520,55 @@ def _pose_or_none(p: Any) -> F | None:
     return None
 
 
-def _daemon_table1(m: Any) -> dict[str, Any]:
+def _daemon_table1(m: Any) -> Table1:
     """The daemon's own Table 1 (the same fields on both messages), in the report's units."""
     deg = math.degrees
-    return {"detected": int(m.planes_detected), "matched": int(m.planes_matched), "ratio": float(m.matched_ratio),
-            "dist_mean_m": float(m.distance_mean), "dist_rmse_m": float(m.distance_rmse),
-            "dist_max_m": float(m.distance_max), "normal_mean_deg": deg(m.normal_error_mean),
-            "normal_rmse_deg": deg(m.normal_error_rmse), "normal_max_deg": deg(m.normal_error_max)}
+    return Table1(int(m.planes_detected), int(m.planes_matched), float(m.matched_ratio),
+                  Residuals(float(m.distance_mean), float(m.distance_rmse), float(m.distance_max),
+                            deg(m.normal_error_mean), deg(m.normal_error_rmse), deg(m.normal_error_max)))
 
 
-def alignment_from_msg(m: Any) -> dict[str, Any]:
+def alignment_from_msg(m: Any) -> AlignmentMsg:
     """The fields of an alignment_t the scorer uses, as plain values (``T_bim_map`` None without a best
     hypothesis). Non-finite planes are dropped and counted: the message is untrusted input."""
     planes, dropped = _planes_from_msg(m)
     T = _pose_or_none(m.T_bim_map) if m.has_best else None
-    return {
-        "utime": int(m.utime), "attempt": int(m.attempt), "outcome": _outcome_name("alignment_t", m.outcome),
-        "accepted": bool(m.accepted), "reason": str(m.reason), "T_bim_map": T, "score": float(m.score),
-        "runner_up_score": float(m.runner_up_score) if m.has_runner_up else None,
-        "planes": planes, "planes_dropped": dropped, "matches": _matches_from_msg(m),
-        "daemon": {**_daemon_table1(m), "segment_time_s": float(m.segment_time), "align_time_s": float(m.align_time),
-                   "map_points": int(m.map_points)},
-    }
+    return AlignmentMsg(
+        utime=int(m.utime), attempt=int(m.attempt), outcome=_outcome_name("alignment_t", m.outcome),
+        accepted=bool(m.accepted), reason=str(m.reason), T_bim_map=T, score=float(m.score),
+        runner_up_score=float(m.runner_up_score) if m.has_runner_up else None,
+        planes=planes, planes_dropped=dropped, matches=_matches_from_msg(m),
+        daemon=DaemonAlignment(_daemon_table1(m), float(m.segment_time), float(m.align_time), int(m.map_points)))
 
 
-def relocalization_from_msg(m: Any) -> dict[str, Any]:
+def relocalization_from_msg(m: Any) -> RelocMsg:
     """The fields of a relocalization_t the scorer uses, as plain values; ``T_bim_base`` and
     ``T_bim_projector`` are None without an estimate. The daemon's own figures go to ``daemon``."""
     planes, dropped = _planes_from_msg(m)
     est = bool(m.has_estimate)
     n_deg = max(0, min(int(m.num_degenerate), len(m.degenerate_directions), len(m.degenerate_kinds)))
-    return {
-        "utime": int(m.utime), "attempt": int(m.attempt), "goal": str(m.goal_id), "site_id": str(m.site_id),
-        "outcome": _outcome_name("relocalization_t", m.outcome), "reason": str(m.reason),
-        "accepted": bool(m.accepted),
-        "T_bim_base": _pose_or_none(m.T_bim_base) if est else None,
-        "T_bim_projector": _pose_or_none(m.T_bim_projector) if est else None,
-        "T_bim_base_prior": _pose_or_none(m.T_bim_base_prior),
-        "planes": planes, "planes_dropped": dropped, "matches": _matches_from_msg(m),
-        "daemon": {
-            **_daemon_table1(m),
-            "inlier_ratio": float(m.inlier_ratio), "rms_m": float(m.rms), "inliers": int(m.inliers),
-            "iterations": int(m.iterations), "sweeps": int(m.sweeps), "points_in": int(m.points_in),
-            "points_used": int(m.points_used), "collect_time_s": float(m.collect_time),
-            "register_time_s": float(m.register_time), "planes_time_s": float(m.planes_time),
-            "eigenvalues": [float(x) for x in m.eigenvalues],
-            # 1-sigma per axis from the covariance's diagonal (x y z [m], rx ry rz [deg]).
-            "sigma": [math.sqrt(max(0.0, float(m.covariance[7 * k]))) * (1.0 if k < 3 else 180.0 / math.pi)
-                      for k in range(6)] if len(m.covariance) == 36 else None,
-            "degenerate": [{"direction": [float(x) for x in m.degenerate_directions[k]],
-                            "kind": "translation" if int(m.degenerate_kinds[k]) == 0 else "rotation"}
-                           for k in range(n_deg)],
-            "surfaces": [{"guid": str(x.surface_guid), "surface_index": int(x.surface_index),
-                          "label": int(x.surface_label), "num_points": int(x.num_points), "mean_m": float(x.mean),
-                          "rms_m": float(x.rms), "flagged": bool(x.flagged)} for x in m.surfaces],
-        },
-    }
+    daemon = DaemonReloc(
+        table1=_daemon_table1(m),
+        inlier_ratio=float(m.inlier_ratio), rms_m=float(m.rms), inliers=int(m.inliers),
+        iterations=int(m.iterations), sweeps=int(m.sweeps), points_in=int(m.points_in),
+        points_used=int(m.points_used), collect_time_s=float(m.collect_time),
+        register_time_s=float(m.register_time), planes_time_s=float(m.planes_time),
+        eigenvalues=[float(x) for x in m.eigenvalues],
+        # 1-sigma per axis from the covariance's diagonal (x y z [m], rx ry rz [deg]).
+        sigma=[math.sqrt(max(0.0, float(m.covariance[7 * k]))) * (1.0 if k < 3 else 180.0 / math.pi)
+               for k in range(6)] if len(m.covariance) == 36 else None,
+        degenerate=[DegenerateDirection([float(x) for x in m.degenerate_directions[k]],
+                                        "translation" if int(m.degenerate_kinds[k]) == 0 else "rotation")
+                    for k in range(n_deg)],
+        surfaces=[SurfaceResidual(str(x.surface_guid), int(x.surface_index), int(x.surface_label), int(x.num_points),
+                                  float(x.mean), float(x.rms), bool(x.flagged)) for x in m.surfaces])
+    return RelocMsg(
+        utime=int(m.utime), attempt=int(m.attempt), goal=str(m.goal_id), site_id=str(m.site_id),
+        outcome=_outcome_name("relocalization_t", m.outcome), reason=str(m.reason), accepted=bool(m.accepted),
+        T_bim_base=_pose_or_none(m.T_bim_base) if est else None,
+        T_bim_projector=_pose_or_none(m.T_bim_projector) if est else None,
+        T_bim_base_prior=_pose_or_none(m.T_bim_base_prior),
+        planes=planes, planes_dropped=dropped, matches=_matches_from_msg(m), daemon=daemon)
 
 
 def _outer(s: Any) -> F:
@@ -590,69 +584,66 @@ def _inside_surface(s: Any, p: F) -> bool:
     return bool(points_in_polygon(q, [r2])[0])
 
 
-def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map_true: F,
-                    skip: set[str] | frozenset[str] = frozenset(), placed_with: str = "truth") -> dict[str, Any]:
+def score_alignment(T_e: F | None, planes: Sequence[MapPlane | None], matches: Sequence[PlaneMatch], site_map: Any,
+                    true_plane: Any, T_bim_map_true: F, skip: set[str] | frozenset[str] = frozenset(),
+                    placed_with: str = "truth") -> AlignmentScore:
     """Table-1 metrics of one daemon ALIGNMENT against the truth (sim/README.md "Scoring").
 
-    ``a``: :func:`alignment_from_msg`. ``site_map``: the site map the daemon aligned against.
+    ``T_e``, ``planes``, ``matches``: the message's estimate (None without one), planes and matches
+    (:func:`alignment_from_msg`). ``site_map``: the site map the daemon aligned against.
     ``true_plane(surface) -> (n, d)``: where that surface really is (as-built). Each matched map
     plane is put into bim with the TRUE ``T_bim_map``; its distance is the point-to-plane distance
     of its centroid to the as-built plane of the matched surface, its normal error the sign-free
     angle between the normals. A match is correct when it passes the paper's gates (cos >= 0.98,
-    <= 0.2 m). ``est_*``: the same residuals with the daemon's ESTIMATED T_bim_map against the
+    <= 0.2 m). ``est``: the same residuals with the daemon's ESTIMATED T_bim_map against the
     designed surface (what the daemon itself reports).
 
     ``placed_with="estimate"`` (re-localisation, whose figures must measure the ESTIMATE, like the
-    paper's post-re-localisation Table 1): the distances and normal errors of the Table-1 keys place
-    the planes with the estimate instead, still against the as-built surfaces; ``truth_*`` then
+    paper's post-re-localisation Table 1): the distances and normal errors of Table 1 place
+    the planes with the estimate instead, still against the as-built surfaces; ``truth`` then
     holds the true-placement figures (the plane fitting's own noise floor). Matches are judged by
-    the truth either way. Works for any pair of frames: ``a["T_bim_map"]`` may be a T_bim_base.
+    the truth either way. Works for any pair of frames: ``T_e`` may be a T_bim_base.
     """
     if placed_with not in ("truth", "estimate"):
         raise ValueError(f"placed_with: 'truth' or 'estimate', not {placed_with!r}")
     by_est = placed_with == "estimate"
     R_t = T_bim_map_true[:3, :3]
-    T_e = a.get("T_bim_map")
     surfaces = list(site_map)
-    planes = a["planes"]
     dists: list[float] = []
     angs: list[float] = []
     est_d: list[float] = []
     est_a: list[float] = []
-    rows: list[dict[str, Any]] = []
+    rows: list[MatchScore] = []
     tru_d: list[float] = []
     tru_a: list[float] = []
     correct = wrong = 0
-    matched_planes: set[int] = set()
-    for mt in a["matches"]:
-        i = mt["plane_index"]
+    for mt in matches:
+        i = mt.plane_index
         pl = planes[i] if 0 <= i < len(planes) else None
         if pl is None:
             wrong += 1
-            rows.append({**mt, "correct": False, "why": "no such plane"})
+            rows.append(MatchScore(mt, False, why="no such plane"))
             continue
-        j = mt["surface_index"]
-        n_e = T_e[:3, :3] @ pl["normal"] if T_e is not None else None
-        if 0 <= j < len(surfaces) and surfaces[j].guid == mt["surface_guid"] and \
+        j = mt.surface_index
+        n_e = T_e[:3, :3] @ pl.normal if T_e is not None else None
+        if 0 <= j < len(surfaces) and surfaces[j].guid == mt.surface_guid and \
                 (n_e is None or abs(float(n_e @ surfaces[j].normal)) >= 0.9):
             s = surfaces[j]
         else:  # another site map's indices: the surface of that element that fits the estimate best
-            cands = [x for x in surfaces if x.guid == mt["surface_guid"]]
+            cands = [x for x in surfaces if x.guid == mt.surface_guid]
             if not cands or T_e is None:
                 wrong += 1
-                rows.append({**mt, "correct": False, "why": "unknown surface"})
+                rows.append(MatchScore(mt, False, why="unknown surface"))
                 continue
-            n_e, c_e = T_e[:3, :3] @ pl["normal"], _T_apply(T_e, pl["centroid"])
+            n_e, c_e = T_e[:3, :3] @ pl.normal, _T_apply(T_e, pl.centroid)
             s = min(cands, key=lambda x: (1 - abs(float(n_e @ x.normal))) * 10 + abs(float(x.normal @ c_e - x.offset)))
         n_s, d_s = true_plane(s)
-        n_t, c_t = R_t @ pl["normal"], _T_apply(T_bim_map_true, pl["centroid"])
+        n_t, c_t = R_t @ pl.normal, _T_apply(T_bim_map_true, pl.centroid)
         d_true = abs(float(n_s @ c_t) - d_s)
         a_true = math.degrees(math.acos(min(1.0, abs(float(n_t @ n_s)))))
         ok = abs(float(n_t @ n_s)) >= MATCH_COS and d_true <= MATCH_DIST_M
         correct += ok
         wrong += not ok
-        matched_planes.add(i)
-        row = {**mt, "correct": bool(ok), "dist_m": d_true, "normal_deg": a_true}
         # The row's Table-1 figures: by truth, or (by_est) the plane placed with the estimate
         # against where the surface really is, None when there is no estimate.
         dist: float | None = d_true
@@ -660,30 +651,31 @@ def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map
         if by_est:
             tru_d.append(d_true)
             tru_a.append(a_true)
-            row["truth_dist_m"], row["truth_normal_deg"] = d_true, a_true
             if T_e is None:
                 dist = ang = None
             else:
-                n_e, c_e = T_e[:3, :3] @ pl["normal"], _T_apply(T_e, pl["centroid"])
+                n_e, c_e = T_e[:3, :3] @ pl.normal, _T_apply(T_e, pl.centroid)
                 dist = abs(float(n_s @ c_e) - d_s)
                 ang = math.degrees(math.acos(min(1.0, abs(float(n_e @ n_s)))))
-            row["dist_m"], row["normal_deg"] = dist, ang
         if dist is not None and ang is not None:
             dists.append(dist)
             angs.append(ang)
+        est_dist = est_ang = None
         if T_e is not None:
-            n_e, c_e = T_e[:3, :3] @ pl["normal"], _T_apply(T_e, pl["centroid"])
-            row["est_dist_m"] = abs(float(np.asarray(s.normal) @ c_e) - float(s.offset))
-            row["est_normal_deg"] = math.degrees(math.acos(min(1.0, abs(float(n_e @ np.asarray(s.normal))))))
-            est_d.append(row["est_dist_m"])
-            est_a.append(row["est_normal_deg"])
-        rows.append(row)
+            n_e, c_e = T_e[:3, :3] @ pl.normal, _T_apply(T_e, pl.centroid)
+            est_dist = abs(float(np.asarray(s.normal) @ c_e) - float(s.offset))
+            est_ang = math.degrees(math.acos(min(1.0, abs(float(n_e @ np.asarray(s.normal))))))
+            est_d.append(est_dist)
+            est_a.append(est_ang)
+        rows.append(MatchScore(mt, bool(ok), None, dist, ang, d_true if by_est else None, a_true if by_est else None,
+                               est_dist, est_ang))
     # Planes that do lie on some real surface (by truth): what a perfect matcher could have matched.
-    structural = [k for k, p in enumerate(planes) if p is not None and p["label"] in _structural_labels()]
+    structural = [k for k, p in enumerate(planes) if p is not None and p.label in _structural_labels()]
     matchable = 0
     for k in structural:
         p = planes[k]
-        n_t, c_t = R_t @ p["normal"], _T_apply(T_bim_map_true, p["centroid"])
+        assert p is not None
+        n_t, c_t = R_t @ p.normal, _T_apply(T_bim_map_true, p.centroid)
         for s in surfaces:
             if s.guid in skip:
                 continue
@@ -693,35 +685,21 @@ def score_alignment(a: dict[str, Any], site_map: Any, true_plane: Any, T_bim_map
                 matchable += 1
                 break
     det = len(structural)
-    dm, dr, dx = _stats(dists)
-    nm, nr, nx = _stats(angs)
-    em, er, ex = _stats(est_d)
-    am, ar, ax = _stats(est_a)
-    out: dict[str, Any] = {
-        "detected": det, "matched": correct, "ratio": (correct / det) if det else None,
-        "matched_claimed": len(a["matches"]), "matched_wrong": wrong, "matchable": matchable,
-        "dist_mean_m": dm, "dist_rmse_m": dr, "dist_max_m": dx,
-        "normal_mean_deg": nm, "normal_rmse_deg": nr, "normal_max_deg": nx,
-        "est_dist_mean_m": em, "est_dist_rmse_m": er, "est_dist_max_m": ex,
-        "est_normal_mean_deg": am, "est_normal_rmse_deg": ar, "est_normal_max_deg": ax,
-        "pose_err_m": None, "yaw_err_deg": None, "rot_err_deg": None, "map_centre_err_m": None,
-        "planes_total": len(planes), "matches": rows,
-    }
-    if by_est:
-        tm, tr, tx = _stats(tru_d)
-        um, ur, ux = _stats(tru_a)
-        out.update({"truth_dist_mean_m": tm, "truth_dist_rmse_m": tr, "truth_dist_max_m": tx,
-                    "truth_normal_mean_deg": um, "truth_normal_rmse_deg": ur, "truth_normal_max_deg": ux})
+    pose = centre_err = None
     if T_e is not None:
-        out.update(pose_error(T_e, T_bim_map_true))
+        pose = pose_error(T_e, T_bim_map_true)
         # T_bim_map's translation error depends on where the odometry frame's origin happens to
         # be (a 0.1 deg yaw error moves an origin 30 m away by 5 cm); the error where the robot
         # actually mapped is what a projection inherits: at the mean of the planes' centroids.
-        cs = [p["centroid"] for p in planes if p is not None]
+        cs = [p.centroid for p in planes if p is not None]
         if cs:
             c = np.mean(np.asarray(cs, float), axis=0)
-            out["map_centre_err_m"] = float(np.linalg.norm(_T_apply(T_e, c) - _T_apply(T_bim_map_true, c)))
-    return out
+            centre_err = float(np.linalg.norm(_T_apply(T_e, c) - _T_apply(T_bim_map_true, c)))
+    return AlignmentScore(
+        table1=Table1(det, correct, (correct / det) if det else None, Residuals.of(dists, angs)),
+        matched_claimed=len(matches), matched_wrong=wrong, matchable=matchable, est=Residuals.of(est_d, est_a),
+        truth=Residuals.of(tru_d, tru_a) if by_est else None, pose=pose, map_centre_err_m=centre_err,
+        planes_total=len(planes), matches=rows)
 
 
 # ----------------------------------------------------------------------------- RELOCALIZATION message
@@ -734,7 +712,7 @@ def item_points(outline: F) -> F:
 
 
 def projector_error(T_bim_projector_est: F, T_bim_projector_true: F, items: Sequence[tuple[str, str, F, F]]
-                    ) -> dict[str, Any]:
+                    ) -> ProjectorError:
     """How far the projection of each item would land from where it belongs, from the projector pose
     alone (the render and the optics are exact in this figure).
 
@@ -746,7 +724,8 @@ def projector_error(T_bim_projector_est: F, T_bim_projector_true: F, items: Sequ
     oblique surfaces). ``items``: (guid, name, outline (N, 3) in bim, base normal)."""
     D = np.asarray(T_bim_projector_true, float) @ np.linalg.inv(np.asarray(T_bim_projector_est, float))
     c_t = np.asarray(T_bim_projector_true, float)[:3, 3]
-    rows, all_e, all_s = [], [], []
+    rows: list[ProjectorItemError] = []
+    all_e, all_s = [], []
     for guid, name, outline, normal in items:
         p = item_points(outline)
         q = p @ D[:3, :3].T + D[:3, 3]  # T_true T_est^-1 p
@@ -759,13 +738,10 @@ def projector_error(T_bim_projector_est: F, T_bim_projector_true: F, items: Sequ
         hit = c_t + t[:, None] * d
         ok = np.isfinite(t) & (t > 0)  # a ray parallel to the surface, or away from it, never lands on it
         se = np.where(ok, np.linalg.norm(hit - p, axis=1) * 1000.0, np.inf)
-        rows.append({"guid": guid, "name": name, "points": len(p), "err_mm_mean": float(e.mean()),
-                     "err_mm_max": float(e.max()), "surface_err_mm_max": float(se.max())})
+        rows.append(ProjectorItemError(guid, name, len(p), float(e.mean()), float(e.max()), float(se.max())))
         all_e.append(e)
         all_s.append(se)
     if not rows:
-        return {"projector_err_mm_mean": None, "projector_err_mm_max": None, "projector_surface_err_mm_max": None,
-                "projector_items": []}
+        return ProjectorError()
     e, se = np.concatenate(all_e), np.concatenate(all_s)
-    return {"projector_err_mm_mean": float(e.mean()), "projector_err_mm_max": float(e.max()),
-            "projector_surface_err_mm_max": float(se.max()), "projector_items": rows}
+    return ProjectorError(float(e.mean()), float(e.max()), float(se.max()), rows)

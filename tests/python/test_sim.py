@@ -211,18 +211,20 @@ def test_table1_metrics_of_a_known_transform(lab: world.World, lab_ifc) -> None:
     # The estimate is off by 5 cm along bim x: only the east wall (normal -x) shows it.
     T_est = transform.from_xyz_rpy([0.05, 0, 0], [0, 0, 0]) @ T_true
     m = scoring.table1(planes, [(0, 0), (1, 1), (2, 2)], bim, T_est, T_true)
-    assert m["detected"] == 3 and m["matched"] == 3 and m["ratio"] == 1.0
-    assert m["dist_max_m"] == pytest.approx(0.05, abs=1e-9) and m["dist_mean_m"] == pytest.approx(0.05 / 3, abs=1e-9)
-    assert m["dist_rmse_m"] == pytest.approx(math.sqrt(0.05**2 / 3), abs=1e-9)
-    assert m["normal_max_deg"] == pytest.approx(0.0, abs=1e-6) and m["pose_err_m"] == pytest.approx(0.05)
+    assert m.detected == 3 and m.matched == 3 and m.ratio == 1.0
+    assert m.fit.dist_max_m == pytest.approx(0.05, abs=1e-9) and m.fit.dist_mean_m == pytest.approx(0.05 / 3, abs=1e-9)
+    assert m.fit.dist_rmse_m == pytest.approx(math.sqrt(0.05**2 / 3), abs=1e-9)
+    assert m.fit.normal_max_deg == pytest.approx(0.0, abs=1e-6)
+    assert scoring.pose_error(T_est, T_true).pose_err_m == pytest.approx(0.05)
     # A 2 degree yaw error tilts both walls' normals by 2 degrees, the floor's not at all.
     T_est = T_true @ transform.from_xyz_rpy([0, 0, 0], [0, 0, math.radians(2)])
     m = scoring.table1(planes, [(0, 0), (1, 1), (2, 2)], bim, T_est, T_true)
-    assert m["normal_max_deg"] == pytest.approx(2.0, abs=1e-6)
-    assert m["normal_mean_deg"] == pytest.approx(4.0 / 3, abs=1e-6) and m["yaw_err_deg"] == pytest.approx(2.0)
+    assert m.fit.normal_max_deg == pytest.approx(2.0, abs=1e-6)
+    assert m.fit.normal_mean_deg == pytest.approx(4.0 / 3, abs=1e-6)
+    assert scoring.pose_error(T_est, T_true).yaw_err_deg == pytest.approx(2.0)
     # A wrong match (east wall planes paired with the north wall) is not counted as matched.
     m = scoring.table1(planes, [(0, 1), (1, 1)], bim, T_true, T_true)
-    assert m["matched"] == 1 and m["matched_claimed"] == 2 and m["ratio"] == pytest.approx(1 / 3)
+    assert m.matched == 1 and m.ratio == pytest.approx(1 / 3)
 
 
 def _alignment_msg(planes_map: list[tuple[np.ndarray, np.ndarray, int]], matches: list[tuple[int, int, str]],
@@ -270,32 +272,34 @@ def test_alignment_message_scored_against_the_truth(lab: world.World, lab_ifc) -
                (2, idx["floor"], srf["floor"].guid), (3, idx["west"], srf["west"].guid)]  # the last one is wrong
     T_est = transform.from_xyz_rpy([0, 0.03, 0], [0, 0, 0]) @ T_true
     a = scoring.alignment_from_msg(_alignment_msg(planes, matches, T_est))
-    r = scoring.score_alignment(a, lab.site_map, lab.true_plane, T_true)
-    assert r["detected"] == 5 and r["matched"] == 3 and r["matched_wrong"] == 1 and r["matched_claimed"] == 4
-    assert r["ratio"] == pytest.approx(0.6) and r["matchable"] == 5
+    r = scoring.score_alignment(a.T_bim_map, a.planes, a.matches, lab.site_map, lab.true_plane, T_true)
+    assert r.table1.detected == 5 and r.table1.matched == 3 and r.matched_wrong == 1 and r.matched_claimed == 4
+    assert r.table1.ratio == pytest.approx(0.6) and r.matchable == 5
     # True residuals: 0 for the right matches (the moved wall is measured where it really is); the south
     # wall plane paired with the west wall (x = 0) is off by its centroid's x.
     x_south = float(scoring._outer(srf["south"]).mean(0)[0])
     assert x_south > 1.0
-    assert r["dist_max_m"] == pytest.approx(x_south, abs=1e-6) and r["dist_mean_m"] == pytest.approx(x_south / 4, abs=1e-6)
-    assert r["normal_max_deg"] == pytest.approx(90.0, abs=1e-4) and r["normal_mean_deg"] == pytest.approx(22.5, abs=1e-4)
-    est = {m["surface_guid"]: m["est_dist_m"] for m in r["matches"]}
+    fit = r.table1.fit
+    assert fit.dist_max_m == pytest.approx(x_south, abs=1e-6) and fit.dist_mean_m == pytest.approx(x_south / 4, abs=1e-6)
+    assert fit.normal_max_deg == pytest.approx(90.0, abs=1e-4) and fit.normal_mean_deg == pytest.approx(22.5, abs=1e-4)
+    est = {m.match.surface_guid: m.est_dist_m for m in r.matches}
     # Estimate 3 cm north against the designed wall 4 cm further north: 1 cm.
     assert est[north] == pytest.approx(0.01, abs=1e-6) and est[truth.walls["east"][0]] == pytest.approx(0.0, abs=1e-6)
-    assert r["pose_err_m"] == pytest.approx(0.03, abs=1e-9) and r["yaw_err_deg"] == pytest.approx(0.0, abs=1e-6)
-    assert r["map_centre_err_m"] == pytest.approx(0.03, abs=1e-9)  # a pure translation: the same everywhere
+    assert r.pose is not None
+    assert r.pose.pose_err_m == pytest.approx(0.03, abs=1e-9) and r.pose.yaw_err_deg == pytest.approx(0.0, abs=1e-6)
+    assert r.map_centre_err_m == pytest.approx(0.03, abs=1e-9)  # a pure translation: the same everywhere
     # A yaw error about the map origin: T_bim_map's translation is exact, the mapped room is not.
     T_yaw = T_true @ transform.from_xyz_rpy([0, 0, 0], [0, 0, 0.01])
-    r3 = scoring.score_alignment(scoring.alignment_from_msg(_alignment_msg(planes, matches, T_yaw)), lab.site_map,
-                                 lab.true_plane, T_true)
+    a3 = scoring.alignment_from_msg(_alignment_msg(planes, matches, T_yaw))
+    r3 = scoring.score_alignment(a3.T_bim_map, a3.planes, a3.matches, lab.site_map, lab.true_plane, T_true)
     c = np.mean([pl[0].mean(0) for pl in planes], axis=0)  # the plane centroids, as the message carries them
-    assert r3["pose_err_m"] == pytest.approx(0.0, abs=1e-9)
-    assert r3["map_centre_err_m"] == pytest.approx(2 * math.sin(0.005) * np.linalg.norm(c[:2]), rel=1e-3)
+    assert r3.pose is not None and r3.pose.pose_err_m == pytest.approx(0.0, abs=1e-9)
+    assert r3.map_centre_err_m == pytest.approx(2 * math.sin(0.005) * np.linalg.norm(c[:2]), rel=1e-3)
     # Indices into another site map: the surface is found by GUID (the face the estimate fits).
     bad = [(i, 999, g) for i, _, g in matches]
-    r2 = scoring.score_alignment(scoring.alignment_from_msg(_alignment_msg(planes, bad, T_est)), lab.site_map,
-                                 lab.true_plane, T_true)
-    assert r2["matched"] == 3 and r2["dist_max_m"] == pytest.approx(x_south, abs=1e-6)
+    a2 = scoring.alignment_from_msg(_alignment_msg(planes, bad, T_est))
+    r2 = scoring.score_alignment(a2.T_bim_map, a2.planes, a2.matches, lab.site_map, lab.true_plane, T_true)
+    assert r2.table1.matched == 3 and r2.table1.fit.dist_max_m == pytest.approx(x_south, abs=1e-6)
 
 
 def test_fig3_picture_of_slam_planes_over_bim(lab: world.World, lab_ifc, tmp_path: Path) -> None:
@@ -306,7 +310,7 @@ def test_fig3_picture_of_slam_planes_over_bim(lab: world.World, lab_ifc, tmp_pat
     s = _inner(lab, truth.walls["east"][0])
     ring = scoring._outer(s)
     a = scoring.alignment_from_msg(_alignment_msg([(ring, s.normal, 1)], [(0, 0, s.guid)], np.eye(4)))
-    r = scoring.score_alignment(a, lab.site_map, lab.true_plane, np.eye(4))
+    r = scoring.score_alignment(a.T_bim_map, a.planes, a.matches, lab.site_map, lab.true_plane, np.eye(4))
     report.slam_planes(tmp_path / "a.png", lab.site_map, a, r)
     im = np.asarray(Image.open(tmp_path / "a.png").convert("RGB")).astype(int)
     green = (im[..., 1] > 150) & (im[..., 0] < 50) & (im[..., 2] < 50)
@@ -1281,6 +1285,52 @@ RELOC_THRESHOLDS = ("thresholds:\n  relocalization:\n    dist_mean_m: {max: 0.00
                     "    projector_err_mm_max: {max: 2.0}\n")
 
 
+# report.json's keys, in order, as tools and other tests read them (sim/bimproj_sim/records.py builds them).
+_T1 = ["detected", "matched", "ratio", "dist_mean_m", "dist_rmse_m", "dist_max_m", "normal_mean_deg", "normal_rmse_deg",
+       "normal_max_deg"]
+_EST = ["est_dist_mean_m", "est_dist_rmse_m", "est_dist_max_m", "est_normal_mean_deg", "est_normal_rmse_deg",
+        "est_normal_max_deg"]
+_MATCH = ["plane_index", "surface_index", "surface_guid", "surface_label", "correct", "dist_m", "normal_deg"]
+REPORT_KEYS = {
+    "alignment": [*_T1, "pose_err_m", "yaw_err_deg", "source", "attempt", "outcome", "accepted", "reason", "t_s", "score",
+                  "runner_up_score", "matched_claimed", "matched_wrong", "matchable", "rot_err_deg", "map_centre_err_m",
+                  "planes_total", *_EST, "daemon", "matches"],
+    "alignment.daemon": [*_T1, "segment_time_s", "align_time_s", "map_points"],
+    "alignment.matches": [_MATCH + ["est_dist_m", "est_normal_deg"], _MATCH[:5] + ["why"]],
+    "alignment_attempts": ["attempt", "t_s", "outcome", "accepted", "reason", "detected", "matched", "pose_err_m",
+                           "yaw_err_deg"],
+    "relocalization": ["goal", "attempt", "t_s", "utime", "source", "outcome", "reason", "accepted", "has_estimate",
+                       "items", *_T1, "pose_err_m", "yaw_err_deg", "rot_err_deg", "map_centre_err_m", "matched_claimed",
+                       "matched_wrong", "matchable", "planes_total", *(k.replace("est_", "truth_") for k in _EST), *_EST,
+                       "projector_err_mm_mean", "projector_err_mm_max", "projector_surface_err_mm_max",
+                       "true_motion_mm_max", "projector_items", "matches", "daemon", "planes_dropped"],
+    "relocalization.daemon": [*_T1, "inlier_ratio", "rms_m", "inliers", "iterations", "sweeps", "points_in", "points_used",
+                              "collect_time_s", "register_time_s", "planes_time_s", "eigenvalues", "sigma", "degenerate",
+                              "surfaces"],
+    "relocalization.matches": _MATCH + ["truth_dist_m", "truth_normal_deg", "est_dist_m", "est_normal_deg"],
+    "relocalization.projector_items": ["guid", "name", "points", "err_mm_mean", "err_mm_max", "surface_err_mm_max"],
+}
+
+
+def test_report_keys_keep_their_names_and_order(lab: world.World, lab_ifc, tmp_path: Path) -> None:
+    """The typed records write report.json with the keys it always had, in the same order."""
+    run = _reloc_run(lab, lab_ifc, tmp_path)
+    truth = lab_ifc[2]
+    s = _inner(lab, truth.walls["east"][0])
+    k = next(i for i, x in enumerate(lab.site_map) if x.guid == s.guid and np.allclose(x.normal, s.normal))
+    a = _alignment_msg([(scoring._outer(s), s.normal, 1)], [(0, k, s.guid), (3, k, s.guid)], np.eye(4))
+    run.on_alignment(msgs.channels.ALIGNMENT, a.encode())
+    run.on_relocalization(msgs.channels.RELOCALIZATION, _reloc_msg(lab, lab_ifc, RELOC_STAND, run.sc.T_base_projector).encode())
+    rep = report.build_report(run, "ok", 1.0)
+    al, (rl,) = rep["alignment"], rep["relocalization"]
+    assert list(al) == REPORT_KEYS["alignment"] and list(al["daemon"]) == REPORT_KEYS["alignment.daemon"]
+    assert [list(m) for m in al["matches"]] == REPORT_KEYS["alignment.matches"]
+    assert [list(x) for x in rep["alignment_attempts"]] == [REPORT_KEYS["alignment_attempts"]]
+    assert list(rl) == REPORT_KEYS["relocalization"] and list(rl["daemon"]) == REPORT_KEYS["relocalization.daemon"]
+    assert {tuple(m) for m in rl["matches"]} == {tuple(REPORT_KEYS["relocalization.matches"])}
+    assert [list(x) for x in rl["projector_items"]] == [REPORT_KEYS["relocalization.projector_items"]] * 2
+
+
 def test_relocalization_with_the_true_pose_scores_zero(lab: world.World, lab_ifc, tmp_path: Path) -> None:
     """A perfect RELOCALIZATION, through the sim's own handler (decode, truth at its utime, the goal's
     items from the PLAN): every error ~0, the daemon's figures copied, the thresholds pass."""
@@ -1367,7 +1417,7 @@ def test_relocalization_thresholds_fail_when_a_goal_never_relocalises(lab: world
     assert not t["passed"] and "goal g1: never re-localised" in t["failed"][0]
     g7 = next(x for x in report.build_report(run, "incomplete", 1.0)["relocalization"] if x["goal"] == "g7")
     assert g7["projector_err_mm_max"] is None and g7["items"] == 0  # g7 has no items in the plan
-    checks = report.check_thresholds(run.sc.thresholds, None, [report.reloc_entry(run.relocs[-1])], ["g7"])
+    checks = report.check_thresholds(run.sc.thresholds, None, [report.reloc_entry(run.scores.relocs[-1])], ["g7"])
     assert not checks["passed"] and checks["failed"] == [
         "relocalization goal g7 attempt 2: projector_err_mm_max = not measured (needs projector_err_mm_max <= 2)"]
     run.plan = None
@@ -1385,7 +1435,7 @@ def test_relocalization_refused_threshold_needs_every_goal_refused(lab: world.Wo
     run.on_relocalization(msgs.channels.RELOCALIZATION, poor.encode())
     t = report.build_report(run, "incomplete", 1.0)["thresholds"]
     assert not t["passed"] and "#1 poor_fit" in t["failed"][0]
-    run.relocs.clear()
+    run.scores.relocs.clear()
     deg = _reloc_msg(lab, lab_ifc, RELOC_STAND, run.sc.T_base_projector, outcome=1, accepted=0)
     run.on_relocalization(msgs.channels.RELOCALIZATION, deg.encode())
     t = report.build_report(run, "incomplete", 1.0)["thresholds"]
@@ -1417,11 +1467,11 @@ def test_relocalization_is_held_in_lockstep_and_scored_at_its_step(lab: world.Wo
     run.subscribe()
     m = _reloc_msg(lab, lab_ifc, RELOC_STAND, run.sc.T_base_projector)
     run.lc.subs[msgs.channels.RELOCALIZATION](msgs.channels.RELOCALIZATION, m.encode())
-    assert run.relocs == [] and len(run.held) == 1 and run.held[0][0] == RELOC_UTIME
+    assert run.scores.relocs == [] and len(run.held) == 1 and run.held[0][0] == RELOC_UTIME
     run.daemon_now = RELOC_UTIME - 1
-    assert run._lockstep_wait(None, 0.0) is None and run.relocs == []  # not yet: stamped after the daemon's now
+    assert run._lockstep_wait(None, 0.0) is None and run.scores.relocs == []  # not yet: stamped after the daemon's now
     run.daemon_now = RELOC_UTIME
-    assert run._lockstep_wait(None, 0.0) is None and len(run.relocs) == 1 and run.held == []
+    assert run._lockstep_wait(None, 0.0) is None and len(run.scores.relocs) == 1 and run.held == []
 
 
 @pytest.mark.parametrize("body,needle", [
@@ -1485,17 +1535,17 @@ def test_projector_error_rigid_and_on_the_surface() -> None:
     T_true = transform.from_xyz_rpy([0.0, 0.0, 1.0], [-math.pi / 2, 0.0, 0.0])  # optical z along +y
     assert np.allclose(T_true[:3, 2], [0, 1, 0])
     e = scoring.projector_error(transform.from_xyz_rpy([0, 0.005, 0], [0, 0, 0]) @ T_true, T_true, items)
-    assert e["projector_err_mm_max"] == pytest.approx(5.0, abs=1e-9) and e["projector_err_mm_mean"] == pytest.approx(5.0)
+    assert e.err_mm_max == pytest.approx(5.0, abs=1e-9) and e.err_mm_mean == pytest.approx(5.0)
     # The estimate is 5 mm nearer the wall, so the light leaves 5 mm short of it: a corner's ray from the
     # true centre through p - 5 mm y meets the wall at its radial offset r times 3 / 2.995.
     r = math.hypot(s, s)
-    assert e["projector_surface_err_mm_max"] == pytest.approx(1000 * r * (3.0 / 2.995 - 1), rel=1e-6)
-    assert e["projector_items"][0]["points"] == 5
+    assert e.surface_err_mm_max == pytest.approx(1000 * r * (3.0 / 2.995 - 1), rel=1e-6)
+    assert e.items[0].points == 5
     e = scoring.projector_error(transform.from_xyz_rpy([0.005, 0, 0], [0, 0, 0]) @ T_true, T_true, items)
-    assert e["projector_surface_err_mm_max"] == pytest.approx(5.0, abs=1e-9)
+    assert e.surface_err_mm_max == pytest.approx(5.0, abs=1e-9)
     side = [("G", "item", outline, np.array([1.0, 0.0, 0.0]))]  # a base plane containing the projector's rays
-    assert scoring.projector_error(T_true, T_true, side)["projector_surface_err_mm_max"] == math.inf
-    assert scoring.projector_error(T_true, T_true, [])["projector_err_mm_max"] is None
+    assert scoring.projector_error(T_true, T_true, side).surface_err_mm_max == math.inf
+    assert scoring.projector_error(T_true, T_true, []).err_mm_max is None
 
 
 def test_relocalization_reports_the_body_motion_during_its_scan(lab: world.World, lab_ifc, tmp_path: Path) -> None:
@@ -1512,6 +1562,6 @@ def test_relocalization_reports_the_body_motion_during_its_scan(lab: world.World
     Tp = RELOC_STAND @ run.sc.T_base_projector
     want = scoring.projector_error(roll @ run.sc.T_base_projector, Tp,
                                    [(i.guid, i.name, lab.true_outline(i), i.normal) for i in lab.items
-                                    if i.base_guid == lab_ifc[2].walls["north"][0]])["projector_err_mm_max"]
-    assert 1.0 < want < 10.0  # 0.1 deg at a few metres
+                                    if i.base_guid == lab_ifc[2].walls["north"][0]]).err_mm_max
+    assert want is not None and 1.0 < want < 10.0  # 0.1 deg at a few metres
     assert e["true_motion_mm_max"] == pytest.approx(want, rel=1e-9) and e["projector_err_mm_max"] < 1e-6
