@@ -296,7 +296,7 @@ class ProjectorError:
     items: list[ProjectorItemError] = field(default_factory=list)
 
     def figures(self) -> dict[str, float | None]:
-        """report.json's projector_* figures (its projector_items: the items, as dicts)."""
+        """report.json's projector_* figures (its projector_items, the rows, come after true_motion_mm_max)."""
         return {"projector_err_mm_mean": self.err_mm_mean, "projector_err_mm_max": self.err_mm_max,
                 "projector_surface_err_mm_max": self.surface_err_mm_max}
 
