@@ -6,6 +6,8 @@
 #include <limits>
 #include <string>
 
+#include "geometry/tolerances.hpp"
+
 namespace bimproj {
 
 Error validate_polygon(const Polygon3& poly) {
@@ -36,6 +38,15 @@ Eigen::Vector3d newell_normal(const std::vector<Eigen::Vector3d>& v, size_t begi
   return n;
 }
 
+namespace {
+
+// A polygon's area counts as zero below kMinAreaM2, or below kMinAreaOfExtent2 of its extent
+// squared (a sliver of collinear vertices, at any scale).
+constexpr double kMinAreaM2 = 1e-12;
+constexpr double kMinAreaOfExtent2 = 1e-9;
+
+}  // namespace
+
 Error fit_polygon_plane(const Polygon3& poly, double tol, Plane* plane, double* area) {
   if (auto e = validate_polygon(poly)) return e;
   const Eigen::Vector3d n = newell_normal(poly.vertices, poly.ring_begin(0), poly.ring_end(0));
@@ -43,7 +54,7 @@ Error fit_polygon_plane(const Polygon3& poly, double tol, Plane* plane, double* 
   double extent = 0.0;
   const Eigen::Vector3d o = poly.vertices[0];
   for (const auto& v : poly.vertices) extent = std::max(extent, (v - o).norm());
-  if (!(a > 1e-12) || a < 1e-9 * extent * extent)
+  if (!(a > kMinAreaM2) || a < kMinAreaOfExtent2 * extent * extent)
     return make_error(BIMPROJ_E_GEOMETRY, "polygon has zero area (collinear or repeated vertices)");
   Plane p;
   p.normal = n / n.norm();
@@ -63,7 +74,8 @@ Error fit_polygon_plane(const Polygon3& poly, double tol, Plane* plane, double* 
 }
 
 void plane_basis(const Eigen::Vector3d& n, Eigen::Vector3d* u, Eigen::Vector3d* v) {
-  const Eigen::Vector3d ref = std::abs(n.z()) < 0.9 ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
+  const Eigen::Vector3d ref =
+      std::abs(n.z()) < kHelperAxisMaxAbsZ ? Eigen::Vector3d::UnitZ() : Eigen::Vector3d::UnitX();
   *u = ref.cross(n).normalized();
   *v = n.cross(*u);
 }
