@@ -24,7 +24,7 @@ struct GlState {
   GLuint vao_item = 0, vbo_item = 0, vao_mesh = 0, vbo_mesh = 0, ibo_mesh = 0;
   GLuint vao_warp = 0, vbo_warp = 0, ibo_warp = 0;
   GLsizei warp_indices = 0;
-  int cells_u = 0, cells_v = 0, step = 16;
+  int cells_u = 0, cells_v = 0, step = kRemapStepPx;
   std::vector<char> cell_valid, cell_used;
   std::vector<uint32_t> cell_indices;
   std::vector<Eigen::Vector3d> quad_corners;  // 4 per stroke quad, relative to origin (CPU cell culling)
@@ -58,6 +58,34 @@ namespace {
 // Per-vertex distortion: longest straight piece of a stroke and longest edge of an occluder
 // sub-triangle [ideal px] (a stroke piece is 13-20 px at the sim projector's 2.5-3.7 mm per pixel).
 constexpr double kStrokePiece = 0.05, kMeshPiecePx = 32.0;
+// Near and far planes of the projector's depth range [m]: closer than any focus distance,
+// farther than any room. A point nearer than kNearM has no pixel (the CPU culling and
+// clipping use the same plane as the GPU's).
+constexpr double kNearM = 0.05, kFarM = 500.0;
+// vertex_distort_radius: samples per side of the image border, margin on the largest r^2
+// (1.05^2: 5 % in radius), steps of the monotonicity check, and the smallest slope
+// d(r_d)/dr the lens may have inside the image before the vertex path is refused.
+constexpr int kBorderSamples = 32;
+constexpr double kR2Margin = 1.1025;
+constexpr int kMonotoneSteps = 1000;
+constexpr double kMinRadialSlope = 0.05;
+// A pixel coordinate beyond this is off any image [px] (and keeps the int conversions defined).
+constexpr double kOffImagePx = 1e6;
+// used_cells: quads sampled every kCellSamplePx ideal pixels, at most kMaxCellSamples per side;
+// every cell within kCellReachPx of a sample kept (half the spacing along a diagonal, 5.7,
+// plus the bilinear footprint).
+constexpr double kCellSamplePx = 8.0, kCellReachPx = 7.0;
+constexpr int kMaxCellSamples = 4096;
+// item_rects: beyond the widened half line, one pixel of anti-aliasing ramp and one of rounding [px].
+constexpr int kRectSlackPx = 2;
+// occluder_pieces: margin around an item rectangle [px], samples per side of its border, and
+// the cap on the splits per side of one occluder triangle.
+constexpr double kRectMarginPx = 2.0;
+constexpr int kRectBorderSamples = 8;
+constexpr int kMaxTriangleSplits = 256;
+// The occluder's depth pushed back (glPolygonOffset factor, units) so marks lying on the very
+// surface win the depth test.
+constexpr GLfloat kOccluderOffsetFactor = 1.0f, kOccluderOffsetUnits = 4.0f;
 
 std::string hex(unsigned v) {
   char b[16];
@@ -172,10 +200,13 @@ uniform float u_k3;
 uniform float u_r2max;
 uniform vec2 u_size;   // W H
 uniform vec2 u_depth;  // z_clip = u_depth.x * z + u_depth.y
+// Nearer than this [m] a vertex is projected as a pinhole: x / z would blow up, and the vertex
+// is clipped by the near plane anyway.
+const float kPinholeBelowZ = 1e-3;
 vec4 clip(vec3 p) {
   vec3 pc = (u_mv * vec4(p, 1.0)).xyz;
   vec2 U;  // pixel times depth
-  if (pc.z > 1e-3) {
+  if (pc.z > kPinholeBelowZ) {
     vec2 x = pc.xy / pc.z;
     float r2 = dot(x, x), sc = 1.0;
     if (r2 > u_r2max) {
@@ -208,6 +239,12 @@ uniform vec3 u_eye;
 uniform float u_lift;
 uniform vec2 u_half_viewport;
 uniform float u_min_half_px;
+// A screen-space half width below this has no direction to divide by [px].
+const float kMinHalfPx = 1e-6;
+// Widening and anti-aliasing room capped at this many half widths (a surface seen edge-on).
+const float kMaxWiden = 64.0;
+// The lift's 1/cos(incidence) capped at 1/kMinLiftCos = 20 (grazing surfaces).
+const float kMinLiftCos = 0.05;
 out float v_facing;
 out float v_s;    // across the stroke [widened half widths]: its edges at -1 and +1
 out float v_u;    // along it from the cap at a [half widths]: its caps at 0 and v_len
@@ -223,14 +260,14 @@ void main() {
     vec2 s0 = c0.xy / c0.w * u_half_viewport;
     vec2 ds = c1.xy / c1.w * u_half_viewport - s0, dt = c2.xy / c2.w * u_half_viewport - s0;
     float lt = length(dt), ls = length(ds), cr = abs(ds.x * dt.y - ds.y * dt.x);
-    float px = lt > 1e-6 ? cr / lt : ls;  // half width across, on screen [px]
-    float pa = ls > 1e-6 ? cr / ls : lt;  // half width along, normal to the cap on screen [px]
+    float px = lt > kMinHalfPx ? cr / lt : ls;  // half width across, on screen [px]
+    float pa = ls > kMinHalfPx ? cr / ls : lt;  // half width along, normal to the cap on screen [px]
     // Capped: a surface seen edge-on would otherwise smear the line across it.
-    if (u_min_half_px > 0.0 && px > 1e-6) k = clamp(u_min_half_px / px, 1.0, 64.0);
+    if (u_min_half_px > 0.0 && px > kMinHalfPx) k = clamp(u_min_half_px / px, 1.0, kMaxWiden);
     // Room beyond every edge for the coverage ramp of the fragment shader: a pixel whose centre
     // is more than half a pixel outside has no coverage, 0.75 px leaves room for rounding.
-    if (px > 1e-6) es = min(1.0 / px, 64.0);
-    if (pa > 1e-6) ea = min(1.0 / pa, 64.0);
+    if (px > kMinHalfPx) es = min(1.0 / px, kMaxWiden);
+    if (pa > kMinHalfPx) ea = min(1.0 / pa, kMaxWiden);
   }
   vec3 p = a_pos + a_side * (k + es) + a_along * (a_edge.y * ea);
   v_s = a_edge.x * (k + es) / k;
@@ -243,7 +280,7 @@ void main() {
   // along the normal shifted off-axis corners by ~0.5 px). Scaled by 1/cos(incidence) so
   // the distance from the surface is u_lift at every angle.
   vec3 ray = normalize(to_eye);
-  float c = max(dot(ray, a_normal), 0.05);
+  float c = max(dot(ray, a_normal), kMinLiftCos);
   gl_Position = clip(p + ray * (u_lift / c));
 })";
 // A mark on a surface turned away from the projector cannot be lit: drop it (the occluder
@@ -262,8 +299,10 @@ in float v_len;
 uniform float u_value;
 uniform float u_background;
 out vec4 o;
+// A coordinate gradient below this is no ramp: the pixel is in or out.
+const float kMinGradient = 1e-8;
 float cover(float x, float g, float lo, float hi) {
-  if (g < 1e-8) return (x >= lo && x <= hi) ? 1.0 : 0.0;
+  if (g < kMinGradient) return (x >= lo && x <= hi) ? 1.0 : 0.0;
   return clamp((min(x + 0.5 * g, hi) - max(x - 0.5 * g, lo)) / g, 0.0, 1.0);
 }
 void main() {
@@ -300,7 +339,7 @@ void main() { o = vec4(texture(u_img, v_uv).r, 0.0, 0.0, 1.0); })";
 // OpenCV camera (x right, y down, z forward) to GL clip space. Not flipped vertically: GL row
 // j holds image row v = j, so glReadPixels returns the top row first with no copy.
 Eigen::Matrix4d projection(double fx, double fy, double cx, double cy, int W, int H) {
-  const double n = 0.05, f = 500.0;  // [m]: closer than any focus distance, farther than any room
+  const double n = kNearM, f = kFarM;
   Eigen::Matrix4d P = Eigen::Matrix4d::Zero();
   P(0, 0) = 2.0 * fx / W;
   P(0, 2) = 2.0 * (cx + 0.5) / W - 1.0;  // +0.5: OpenCV pixel centres are integers, GL's half-integers
@@ -317,7 +356,7 @@ Eigen::Matrix4d projection(double fx, double fy, double cx, double cy, int W, in
 // inside the image). False: use the remap pass.
 bool vertex_distort_radius(const Lens& l, float* r2max) {
   double m = 0;
-  const int N = 32;
+  const int N = kBorderSamples;
   for (int i = 0; i <= N; ++i)
     for (int side = 0; side < 4; ++side) {
       const double f = static_cast<double>(i) / N;
@@ -327,11 +366,12 @@ bool vertex_distort_radius(const Lens& l, float* r2max) {
       if (!undistort(l, (u - l.cx) / l.fx, (v - l.cy) / l.fy, &x, &y)) return false;
       m = std::max(m, x * x + y * y);
     }
-  m *= 1.1025;
+  m *= kR2Margin;
   // Radial monotonicity up to the limit: d/dr (r (1 + k1 r^2 + k2 r^4 + k3 r^6)) > 0.
-  for (int i = 0; i <= 1000; ++i) {
-    const double r2 = m * i / 1000.0;
-    if (1 + 3 * l.dist[0] * r2 + 5 * l.dist[1] * r2 * r2 + 7 * l.dist[4] * r2 * r2 * r2 <= 0.05) return false;
+  for (int i = 0; i <= kMonotoneSteps; ++i) {
+    const double r2 = m * i / static_cast<double>(kMonotoneSteps);
+    if (1 + 3 * l.dist[0] * r2 + 5 * l.dist[1] * r2 * r2 + 7 * l.dist[4] * r2 * r2 * r2 <= kMinRadialSlope)
+      return false;
   }
   *r2max = static_cast<float>(m);
   return true;
@@ -339,7 +379,7 @@ bool vertex_distort_radius(const Lens& l, float* r2max) {
 
 void set_clip_uniforms(const GlState& s, const GLint* loc, const Lens& l, const Eigen::Matrix4f& mv) {
   if (!s.vertex_distort) return;
-  const double n = 0.05, f = 500.0;  // as projection()
+  const double n = kNearM, f = kFarM;  // as projection()
   glUniformMatrix4fv(loc[0], 1, GL_FALSE, mv.data());
   glUniform4f(loc[1], static_cast<float>(l.fx), static_cast<float>(l.fy), static_cast<float>(l.cx),
               static_cast<float>(l.cy));
@@ -353,7 +393,7 @@ void set_clip_uniforms(const GlState& s, const GLint* loc, const Lens& l, const 
 
 // Pixel of a projector-frame point: distorted when the renderer distorts per vertex.
 bool to_pixel(const GlState& s, const Lens& l, const Eigen::Vector3d& pc, double* u, double* v) {
-  if (pc.z() < 0.05) return false;
+  if (pc.z() < kNearM) return false;
   double x = pc.x() / pc.z(), y = pc.y() / pc.z();
   if (s.vertex_distort) {
     const double r2 = x * x + y * y;
@@ -417,19 +457,19 @@ void used_cells(const GlState& s, const Lens& lens, const Eigen::Isometry3d& T_p
   std::vector<char> used(static_cast<size_t>(cu) * cv, 0);
   bool all = false;
   auto mark = [&](const Eigen::Vector3d& pc) {
-    if (pc.z() < 0.05) {
+    if (pc.z() < kNearM) {
       all = true;
       return;
     }
     double xd, yd;
     distort(lens, pc.x() / pc.z(), pc.y() / pc.z(), &xd, &yd);
     const double u = lens.fx * xd + lens.cx, v = lens.fy * yd + lens.cy;
-    if (!(std::abs(u) < 1e6 && std::abs(v) < 1e6)) return;
+    if (!(std::abs(u) < kOffImagePx && std::abs(v) < kOffImagePx)) return;
     // +-7 px: half the sample spacing along a diagonal (5.7) plus the bilinear footprint.
-    const int i0 = std::max(0, static_cast<int>(std::floor((u + 0.5 - 7.0) / S)));
-    const int i1 = std::min(cu - 1, static_cast<int>(std::floor((u + 0.5 + 7.0) / S)));
-    const int j0 = std::max(0, static_cast<int>(std::floor((v + 0.5 - 7.0) / S)));
-    const int j1 = std::min(cv - 1, static_cast<int>(std::floor((v + 0.5 + 7.0) / S)));
+    const int i0 = std::max(0, static_cast<int>(std::floor((u + 0.5 - kCellReachPx) / S)));
+    const int i1 = std::min(cu - 1, static_cast<int>(std::floor((u + 0.5 + kCellReachPx) / S)));
+    const int j0 = std::max(0, static_cast<int>(std::floor((v + 0.5 - kCellReachPx) / S)));
+    const int j1 = std::min(cv - 1, static_cast<int>(std::floor((v + 0.5 + kCellReachPx) / S)));
     for (int b = j0; b <= j1; ++b)
       for (int a = i0; a <= i1; ++a) used[static_cast<size_t>(b) * cu + a] = 1;
   };
@@ -438,15 +478,15 @@ void used_cells(const GlState& s, const Lens& lens, const Eigen::Isometry3d& T_p
     Eigen::Vector3d c[4];
     for (int k = 0; k < 4; ++k) c[k] = T_proj_local * s.quad_corners[q + k];
     const double zmin = std::min({c[0].z(), c[1].z(), c[2].z(), c[3].z()});
-    if (zmin < 0.05) {
+    if (zmin < kNearM) {
       all = true;
       break;
     }
     // Corners 0,1 are one end, 3,2 the other (see stroke_quads); lengths in ideal pixels.
     const double len = std::max((c[3] - c[0]).norm(), (c[2] - c[1]).norm()) * px / zmin;
     const double wid = std::max((c[1] - c[0]).norm(), (c[2] - c[3]).norm()) * px / zmin;
-    const int na = std::min(4096, static_cast<int>(std::ceil(len / 8.0))),
-              nb = std::min(4096, static_cast<int>(std::ceil(wid / 8.0)));
+    const int na = std::min(kMaxCellSamples, static_cast<int>(std::ceil(len / kCellSamplePx))),
+              nb = std::min(kMaxCellSamples, static_cast<int>(std::ceil(wid / kCellSamplePx)));
     for (int a = 0; a <= na; ++a) {
       const double ta = na ? static_cast<double>(a) / na : 0.0;
       const Eigen::Vector3d e0 = c[0] + ta * (c[3] - c[0]), e1 = c[1] + ta * (c[2] - c[1]);
@@ -475,7 +515,7 @@ namespace {
 void item_rects(const GlState& s, const GlRenderer& r, const Eigen::Isometry3d& T_proj_local,
                 std::vector<std::array<int, 4>>* out) {
   out->clear();
-  const int margin = static_cast<int>(std::ceil(0.5 * r.min_line_px)) + 2;
+  const int margin = static_cast<int>(std::ceil(0.5 * r.min_line_px)) + kRectSlackPx;
   for (const auto& rg : s.ranges) {
     auto it = r.items.find(rg.item);
     if (it == r.items.end() || !it->second.visible || rg.count == 0) continue;
@@ -496,10 +536,10 @@ void item_rects(const GlState& s, const GlRenderer& r, const Eigen::Isometry3d& 
       return;
     }
     // Pixel centres at integers (OpenCV), so pixel k spans [k - 0.5, k + 0.5).
-    const int x0 = std::max(0, static_cast<int>(std::floor(std::max(u0, -1e6))) - margin);
-    const int y0 = std::max(0, static_cast<int>(std::floor(std::max(v0, -1e6))) - margin);
-    const int x1 = std::min(s.rw, static_cast<int>(std::ceil(std::min(u1, 1e6))) + margin + 1);
-    const int y1 = std::min(s.rh, static_cast<int>(std::ceil(std::min(v1, 1e6))) + margin + 1);
+    const int x0 = std::max(0, static_cast<int>(std::floor(std::max(u0, -kOffImagePx))) - margin);
+    const int y0 = std::max(0, static_cast<int>(std::floor(std::max(v0, -kOffImagePx))) - margin);
+    const int x1 = std::min(s.rw, static_cast<int>(std::ceil(std::min(u1, kOffImagePx))) + margin + 1);
+    const int y1 = std::min(s.rh, static_cast<int>(std::ceil(std::min(v1, kOffImagePx))) + margin + 1);
     if (x1 > x0 && y1 > y0) out->push_back({x0, y0, x1 - x0, y1 - y0});
   }
 }
@@ -519,12 +559,13 @@ void occluder_pieces(GlState& s, const Lens& l, const Eigen::Isometry3d& T_proj_
   const double fpx = std::max(l.fx, l.fy);
   for (size_t r = 0; r < s.rects.size(); ++r) {
     const auto& rc = s.rects[r];
-    // Undistorted bounds of the rectangle's border (2 px margin); a border point without a
-    // ray: the whole field (the frustum planes are then only the near plane).
+    // Undistorted bounds of the rectangle's border (kRectMarginPx beyond its pixels' edges); a
+    // border point without a ray: the whole field (the frustum planes are then only the near plane).
     double x0 = 1e300, x1 = -1e300, y0 = 1e300, y1 = -1e300;
     bool all = false;
-    const double u0 = rc[0] - 2.5, u1 = rc[0] + rc[2] + 1.5, v0 = rc[1] - 2.5, v1 = rc[1] + rc[3] + 1.5;
-    const int N = 8;
+    const double u0 = rc[0] - 0.5 - kRectMarginPx, u1 = rc[0] + rc[2] - 0.5 + kRectMarginPx,
+                 v0 = rc[1] - 0.5 - kRectMarginPx, v1 = rc[1] + rc[3] - 0.5 + kRectMarginPx;
+    const int N = kRectBorderSamples;
     for (int i = 0; i <= N && !all; ++i)
       for (int e = 0; e < 4; ++e) {
         const double f = static_cast<double>(i) / N;
@@ -538,7 +579,7 @@ void occluder_pieces(GlState& s, const Lens& l, const Eigen::Isometry3d& T_proj_
         x0 = std::min(x0, x), x1 = std::max(x1, x), y0 = std::min(y0, y), y1 = std::max(y1, y);
       }
     // Half-spaces a.p >= 0 (through the projector centre) and z >= near.
-    std::vector<Eigen::Vector4d> planes = {Eigen::Vector4d(0, 0, 1, -0.05)};
+    std::vector<Eigen::Vector4d> planes = {Eigen::Vector4d(0, 0, 1, -kNearM)};
     if (!all) {
       planes.emplace_back(1, 0, -x0, 0);
       planes.emplace_back(-1, 0, x1, 0);
@@ -571,7 +612,7 @@ void occluder_pieces(GlState& s, const Lens& l, const Eigen::Isometry3d& T_proj_
       for (size_t i = 1; i + 1 < poly.size(); ++i) {
         const Eigen::Vector3d &A = poly[0], &B = poly[i], &C = poly[i + 1];
         const double e = std::max({(px(B) - px(A)).norm(), (px(C) - px(A)).norm(), (px(C) - px(B)).norm()});
-        const int m = std::max(1, std::min(256, static_cast<int>(std::ceil(e / kMeshPiecePx))));
+        const int m = std::max(1, std::min(kMaxTriangleSplits, static_cast<int>(std::ceil(e / kMeshPiecePx))));
         auto G = [&](int a, int b) {
           return Eigen::Vector3d(A + (B - A) * (static_cast<double>(a) / m) + (C - A) * (static_cast<double>(b) / m));
         };
@@ -686,7 +727,7 @@ Error setup_programs(GlState& s, const Lens& lens) {
 // The ideal image's size and intrinsics: the remap's when it warps, else the lens's own.
 Error ideal_image(GlState& s, const Lens& lens, int max_size, Remap* rm) {
   if (s.distorted && !s.vertex_distort) {
-    if (auto e = compute_remap(lens, std::min(max_size, 8192), rm)) return e;
+    if (auto e = compute_remap(lens, std::min(max_size, kMaxImageSidePx), rm)) return e;
   } else {
     rm->width = lens.width;
     rm->height = lens.height;
@@ -907,7 +948,7 @@ void draw_occluder(GlState& s, const GlRenderer& r, const Lens& lens, const Eige
   glColorMask(GL_FALSE, GL_FALSE, GL_FALSE, GL_FALSE);
   glDepthFunc(GL_LESS);
   glEnable(GL_POLYGON_OFFSET_FILL);
-  glPolygonOffset(1.0f, 4.0f);
+  glPolygonOffset(kOccluderOffsetFactor, kOccluderOffsetUnits);
   glBindVertexArray(s.vao_mesh);
   // Depth matters only where marks are: the occluder is drawn once per visible item, scissored
   // to the item's screen rectangle (a full-frame depth pass was the largest cost of a frame).

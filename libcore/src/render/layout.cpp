@@ -13,13 +13,29 @@ namespace bimproj::render {
 
 namespace {
 
+// A normal or in-plane direction shorter than this is taken as zero (inputs are unit-scale).
+constexpr double kMinDirectionNorm = 1e-6;
+// Input limits of a mark (the error messages spell the values).
+constexpr double kMaxMarkSizeM = 100.0;
+constexpr size_t kMaxTextChars = 256;
+// Glyph proportions: stroke width as a fraction of the text height; lower case drawn at 70 %
+// height and 85 % width (case-sensitive IFC GUIDs stay readable, see the font below).
+constexpr double kGlyphStrokeOfHeight = 0.12;
+constexpr double kLowerCaseHeight = 0.7;
+constexpr double kLowerCaseWidth = 0.85;
+// A stroke shorter than this is a dot [m]; its axes are then any in-plane pair.
+constexpr double kMinStrokeLengthM = 1e-9;
+// Cap on the pieces one stroke is cut into for per-vertex distortion (a guard against a huge
+// stroke with a tiny max_piece, not a value any real layout reaches).
+constexpr int kMaxStrokePieces = 4096;
+
 bool finite3(const double* p) { return std::isfinite(p[0]) && std::isfinite(p[1]) && std::isfinite(p[2]); }
 
 Error unit_normal(const double* normal, Eigen::Vector3d* n) {
   if (!normal) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "normal is NULL");
   if (!finite3(normal)) return make_error(BIMPROJ_E_NOT_FINITE, "normal is NaN or infinite");
   Eigen::Vector3d v(normal[0], normal[1], normal[2]);
-  if (!(v.norm() > 1e-6)) return make_error(BIMPROJ_E_GEOMETRY, "normal has zero length");
+  if (!(v.norm() > kMinDirectionNorm)) return make_error(BIMPROJ_E_GEOMETRY, "normal has zero length");
   *n = v.normalized();
   return Error::ok();
 }
@@ -128,12 +144,14 @@ Error mark_strokes(int kind, const double* position, const double* direction, co
   if (!position || !direction) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "position or direction is NULL");
   if (!finite3(position) || !finite3(direction) || !std::isfinite(size))
     return make_error(BIMPROJ_E_NOT_FINITE, "mark position, direction or size is NaN or infinite");
-  if (!(size > 0.0 && size < 100.0)) return make_error(BIMPROJ_E_OUT_OF_RANGE, "mark size must be in (0, 100) m");
+  if (!(size > 0.0 && size < kMaxMarkSizeM))
+    return make_error(BIMPROJ_E_OUT_OF_RANGE, "mark size must be in (0, 100) m");
   Eigen::Vector3d n;
   if (auto e = unit_normal(normal, &n)) return e;
   Eigen::Vector3d d(direction[0], direction[1], direction[2]);
   d -= d.dot(n) * n;  // into the plane: a slightly off direction must not tilt the glyphs off the wall
-  if (!(d.norm() > 1e-6)) return make_error(BIMPROJ_E_GEOMETRY, "mark direction is (anti)parallel to the normal");
+  if (!(d.norm() > kMinDirectionNorm))
+    return make_error(BIMPROJ_E_GEOMETRY, "mark direction is (anti)parallel to the normal");
   d.normalize();
   const Eigen::Vector3d up = n.cross(d);
   const Eigen::Vector3d p(position[0], position[1], position[2]);
@@ -144,10 +162,10 @@ Error mark_strokes(int kind, const double* position, const double* direction, co
   }
   if (!text) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "text is NULL");
   const size_t len = std::strlen(text);
-  if (len > 256) return make_error(BIMPROJ_E_OUT_OF_RANGE, "text longer than 256 characters");
-  const double unit = size / 4.0;     // glyph grid step: 4 steps = text height
-  const double stroke = 0.12 * size;  // glyph stroke width on the surface
-  const double advance = 3.0 * unit;  // 2 steps of glyph + 1 of spacing
+  if (len > kMaxTextChars) return make_error(BIMPROJ_E_OUT_OF_RANGE, "text longer than 256 characters");
+  const double unit = size / 4.0;                     // glyph grid step: 4 steps = text height
+  const double stroke = kGlyphStrokeOfHeight * size;  // glyph stroke width on the surface
+  const double advance = 3.0 * unit;                  // 2 steps of glyph + 1 of spacing
   const double total = len > 0 ? (3.0 * len - 1.0) * unit : 0.0;
   // Labels stand on their anchor (it is above the outline), ids hang from it (below).
   const Eigen::Vector3d origin = p - 0.5 * total * d - (kind == 3 ? size : 0.0) * up;
@@ -156,12 +174,12 @@ Error mark_strokes(int kind, const double* position, const double* direction, co
     double scale = 1.0;
     if (std::islower(static_cast<unsigned char>(c))) {
       c = static_cast<char>(std::toupper(static_cast<unsigned char>(c)));
-      scale = 0.7;
+      scale = kLowerCaseHeight;
     }
     const char* g = glyph(c);
     const Eigen::Vector3d o = origin + static_cast<double>(i) * advance * d;
     auto pt = [&](const char* q) {
-      const double gx = (q[0] - '0') * unit * (scale < 1.0 ? 0.85 : 1.0), gy = (q[1] - '0') * unit * scale;
+      const double gx = (q[0] - '0') * unit * (scale < 1.0 ? kLowerCaseWidth : 1.0), gy = (q[1] - '0') * unit * scale;
       return Eigen::Vector3d(o + gx * d + gy * up);
     };
     for (const char* s = g; *s;) {
@@ -185,7 +203,7 @@ void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& 
   Eigen::Vector3d t = s.b - s.a;
   const double len = t.norm();
   Eigen::Vector3d side;
-  if (len > 1e-9) {
+  if (len > kMinStrokeLengthM) {
     t /= len;
     side = s.n.cross(t);
   } else {  // a dot: any in-plane pair of axes
@@ -195,7 +213,8 @@ void stroke_quads(const Stroke& s, double default_width, const Eigen::Vector3d& 
   // Square caps (extend by half the width) so that corners of outlines close without gaps.
   const Eigen::Vector3d a = s.a - h * t - origin, b = s.b + h * t - origin;
   const float len_h = static_cast<float>((len + w) / h);
-  const int n = max_piece > 0 ? std::max(1, std::min(4096, static_cast<int>(std::ceil((len + w) / max_piece)))) : 1;
+  const int n =
+      max_piece > 0 ? std::max(1, std::min(kMaxStrokePieces, static_cast<int>(std::ceil((len + w) / max_piece)))) : 1;
   for (int i = 0; i < n; ++i) {
     const double f0 = static_cast<double>(i) / n, f1 = static_cast<double>(i + 1) / n;
     const Eigen::Vector3d c0 = a + f0 * (b - a), c1 = a + f1 * (b - a);

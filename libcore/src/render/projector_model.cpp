@@ -7,8 +7,24 @@
 
 namespace bimproj::render {
 
+namespace {
+
+// undistort's Newton iteration: a step cap (it converges in a few where it converges at all),
+// the smallest Jacobian determinant taken as no fold-over, the normalised coordinate beyond
+// which it has diverged (a ray 1000 x off-axis), the step size that ends it, and the largest
+// residual a converged inverse may leave (normalised units; 1e-10 is ~1e-7 px at f = 1000 px).
+constexpr int kUndistortMaxIterations = 50;
+constexpr double kMinJacobianDet = 1e-9;
+constexpr double kMaxNormalisedCoord = 1e3;
+constexpr double kConvergedStep = 1e-13;
+constexpr double kMaxResidual = 1e-10;
+// Margin of the ideal image beyond every node's ray, so bilinear sampling never reads past its edge [px].
+constexpr double kRemapPadPx = 2.0;
+
+}  // namespace
+
 Error lens_from_arrays(int width, int height, const double* K, const double* dist, Lens* out) {
-  if (width < 1 || height < 1 || width > 8192 || height > 8192)
+  if (width < 1 || height < 1 || width > kMaxImageSidePx || height > kMaxImageSidePx)
     return make_error(BIMPROJ_E_OUT_OF_RANGE,
                       "image size " + std::to_string(width) + "x" + std::to_string(height) + " outside [1, 8192]");
   if (!K) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "K is NULL");
@@ -47,7 +63,7 @@ bool undistort(const Lens& l, double xd, double yd, double* x, double* y) {
   double u = *x, v = *y;
   // Newton rather than OpenCV's fixed-point loop: it converges to 1e-12 in a few steps even
   // at strongly distorted image corners, where the remap must be as exact as the test's 0.5 px.
-  for (int it = 0; it < 50; ++it) {
+  for (int it = 0; it < kUndistortMaxIterations; ++it) {
     double fu, fv;
     distort(l, u, v, &fu, &fv);
     const double ru = fu - xd, rv = fv - yd;
@@ -58,16 +74,18 @@ bool undistort(const Lens& l, double xd, double yd, double* x, double* y) {
     const double b = 2.0 * u * v * dr + 2.0 * p1 * u + 2.0 * p2 * v;
     const double d = radial + 2.0 * v * v * dr + 6.0 * p1 * v + 2.0 * p2 * u;
     const double det = a * d - b * b;
-    if (!(det > 1e-9)) return false;  // fold-over: no unique ray
+    if (!(det > kMinJacobianDet)) return false;  // fold-over: no unique ray
     const double du = (d * ru - b * rv) / det, dv = (a * rv - b * ru) / det;
     u -= du;
     v -= dv;
-    if (!std::isfinite(u) || !std::isfinite(v) || std::abs(u) > 1e3 || std::abs(v) > 1e3) return false;
-    if (std::abs(du) + std::abs(dv) < 1e-13) break;
+    if (!std::isfinite(u) || !std::isfinite(v) || std::abs(u) > kMaxNormalisedCoord ||
+        std::abs(v) > kMaxNormalisedCoord)
+      return false;
+    if (std::abs(du) + std::abs(dv) < kConvergedStep) break;
   }
   double fu, fv;
   distort(l, u, v, &fu, &fv);
-  if (std::abs(fu - xd) + std::abs(fv - yd) > 1e-10) return false;
+  if (std::abs(fu - xd) + std::abs(fv - yd) > kMaxResidual) return false;
   *x = u;
   *y = v;
   return true;
@@ -113,7 +131,7 @@ Error compute_remap(const Lens& l, int max_size, Remap* out) {
   // Ideal image at the output's focal length (same sampling density at the centre), covering
   // every node's ray (the grid includes the image border) plus a 2 px margin so bilinear
   // sampling never reads past the edge.
-  const double pad = 2.0;
+  const double pad = kRemapPadPx;
   double sc = 1.0;
   const double wx = (xmax - xmin) * l.fx + 2 * pad + 1, wy = (ymax - ymin) * l.fy + 2 * pad + 1;
   if (wx > max_size || wy > max_size) sc = std::min(max_size / wx, max_size / wy);

@@ -10,6 +10,13 @@
 
 namespace bimproj::render {
 
+/// Largest image side a lens may have, and the cap on the remap's ideal image [px]: beyond
+/// what a projector or a GLES 3 context's render buffers offer (lens_from_arrays' message
+/// spells the value).
+constexpr int kMaxImageSidePx = 8192;
+/// Cell of the remap's warp grid [px] (its accuracy is in Remap's comment).
+constexpr int kRemapStepPx = 16;
+
 struct Lens {
   int width = 0, height = 0;              ///< [px]
   double fx = 0, fy = 0, cx = 0, cy = 0;  ///< [px], OpenCV: pixel centres at integer coordinates
@@ -36,7 +43,7 @@ bool undistort(const Lens& l, double xd, double yd, double* x, double* y);
 struct Remap {
   int width = 0, height = 0;              ///< ideal image size [px]
   double fx = 0, fy = 0, cx = 0, cy = 0;  ///< ideal camera [px]
-  int step = 16;                          ///< grid cell [px]
+  int step = kRemapStepPx;                ///< grid cell [px]
   std::vector<float> nodes;               ///< per node: x_ndc, y_ndc, s, t (s = t = -1: no valid ray)
   int cells_u = 0, cells_v = 0;           ///< grid cells across and down
   std::vector<char> cell_valid;           ///< cells whose four nodes all have a ray
