@@ -11,6 +11,7 @@
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "geometry/tolerances.hpp"
 #include "geometry/transform.hpp"
 
 namespace bimproj::check {
@@ -43,10 +44,46 @@ std::vector<SettingEntry> CameraCheckSettings::table() {
   };
 }
 
+namespace {
+
+// Largest side of the camera image [px] (the error message spells the value).
+constexpr int kMaxCameraSidePx = 16384;
+// An outline normal shorter than this is zero (inputs are unit-scale).
+constexpr double kMinNormalNorm = 1e-9;
+// Largest distance of an outline vertex from the outline's mean plane [m] (the message says 1 mm).
+constexpr double kMaxOffPlaneM = 1e-3;
+// Twice the outer ring's area below this is no area [m^2] (collinear vertices).
+constexpr double kMinTwiceAreaM2 = 1e-8;
+// An outline edge shorter than this gets no samples [m].
+constexpr double kMinEdgeM = 1e-6;
+// The step along a sample's in-plane edge normal projected to find the image normal [m], and the
+// shortest image step that still gives it a direction [px].
+constexpr double kNormalProbeM = 1e-3;
+constexpr double kMinNormalProbePx = 1e-9;
+// Samples nearer the camera plane than this are out of the lens model's reach [m].
+constexpr double kCameraNearM = 0.05;
+// cv::undistortPoints iterated to convergence (step cap, epsilon) rather than OpenCV's default
+// 5 steps: a strong lens would leave a bias of a good fraction of a pixel at the image corners.
+constexpr int kUndistortMaxIterations = 50;
+constexpr double kUndistortEps = 1e-12;
+// fit_outline: rounds of fit and outlier gating at most; the smallest eigenvalue per sample of
+// the normal matrix (unit in-plane normals) below which the found edges are too nearly parallel;
+// the gate at kGateSigmas robust sigmas (MAD scaled by 1.4826, its ratio to sigma for Gaussian noise).
+constexpr int kOutlineFitRounds = 4;
+constexpr double kMinEigenPerSample = 0.02;
+constexpr double kGateSigmas = 3.0, kMadToSigma = 1.4826;
+// A projector ray closer than this to parallel with the outline's plane (|n . w|, unit vectors)
+// meets it nowhere useful: the sample is skipped in that linearisation.
+constexpr double kMinRayIncidence = 1e-9;
+// Gauss-Newton stops when a step moves the projector less than this [m] and turns it less [rad].
+constexpr double kConvergedStepM = 1e-7, kConvergedStepRad = 1e-8;
+
+}  // namespace
+
 Error camera_from_arrays(int width, int height, const double* K, const double* dist, const double* T_pc,
                          CameraModel* out) {
   if (!K || !T_pc) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "camera K or T_projector_camera is NULL");
-  if (width <= 0 || height <= 0 || width > 16384 || height > 16384)
+  if (width <= 0 || height <= 0 || width > kMaxCameraSidePx || height > kMaxCameraSidePx)
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "camera image size must be in [1, 16384] px");
   CameraModel c;
   c.width = width;
@@ -63,7 +100,7 @@ Error camera_from_arrays(int width, int height, const double* K, const double* d
       if (!std::isfinite(dist[i])) return make_error(BIMPROJ_E_NOT_FINITE, "camera distortion is NaN or infinite");
       c.dist[i] = dist[i];
     }
-  if (auto e = transform_from_array(T_pc, 1e-6, &c.T_projector_camera)) {
+  if (auto e = transform_from_array(T_pc, kRigidTol, &c.T_projector_camera)) {
     e.message = "T_projector_camera: " + e.message;
     return e;
   }
@@ -77,13 +114,13 @@ Error make_outline(uint32_t item, const char* guid, const double* normal, const 
   if (nv == 0) return make_error(BIMPROJ_E_GEOMETRY, "outline has no vertices");
   if (!v) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "outline vertices are NULL");
   if (num_rings > 0 && !ring_start) return make_error(BIMPROJ_E_INVALID_ARGUMENT, "ring_start is NULL");
-  if (nv > (size_t{1} << 24)) return make_error(BIMPROJ_E_OUT_OF_RANGE, "too many outline vertices");
+  if (nv > kMaxOutlineVertices) return make_error(BIMPROJ_E_OUT_OF_RANGE, "too many outline vertices");
   CheckOutline o;
   o.item = item;
   o.guid = guid ? guid : "";
   Eigen::Vector3d n(normal[0], normal[1], normal[2]);
   if (!n.allFinite()) return make_error(BIMPROJ_E_NOT_FINITE, "outline normal is NaN or infinite");
-  if (!(n.norm() > 1e-9)) return make_error(BIMPROJ_E_GEOMETRY, "outline normal is zero");
+  if (!(n.norm() > kMinNormalNorm)) return make_error(BIMPROJ_E_GEOMETRY, "outline normal is zero");
   o.normal = n.normalized();
   o.vertices.reserve(nv);
   for (size_t i = 0; i < nv; ++i) {
@@ -111,7 +148,7 @@ Error make_outline(uint32_t item, const char* guid, const double* normal, const 
   for (const auto& p : o.vertices) mean += o.normal.dot(p - p0);
   mean /= static_cast<double>(nv);
   for (size_t i = 0; i < nv; ++i)
-    if (std::fabs(o.normal.dot(o.vertices[i] - p0) - mean) > 1e-3)
+    if (std::fabs(o.normal.dot(o.vertices[i] - p0) - mean) > kMaxOffPlaneM)
       return make_error(BIMPROJ_E_GEOMETRY,
                         "outline vertex " + std::to_string(i) + " is more than 1 mm off the outline's plane");
   o.offset = o.normal.dot(p0) + mean;
@@ -122,16 +159,18 @@ Error make_outline(uint32_t item, const char* guid, const double* normal, const 
     for (size_t i = 0; i < e; ++i) acc += (o.vertices[i] - p0).cross(o.vertices[(i + 1) % e] - p0);
     area2 = std::fabs(acc.dot(o.normal));
   }
-  if (!(area2 > 1e-8)) return make_error(BIMPROJ_E_GEOMETRY, "outline's outer ring has no area (collinear vertices)");
+  if (!(area2 > kMinTwiceAreaM2))
+    return make_error(BIMPROJ_E_GEOMETRY, "outline's outer ring has no area (collinear vertices)");
   *out = std::move(o);
   return Error::ok();
 }
 
 namespace {
 
-// Walls: u horizontal (z x n), v up; floors and ceilings (|n_z| > 0.9): u along bim x, v = n x u.
+// Walls: u horizontal (z x n), v up; floors and ceilings (|n_z| > kHelperAxisMaxAbsZ): u along
+// bim x, v = n x u.
 void surface_basis(const Eigen::Vector3d& n, Eigen::Vector3d* u, Eigen::Vector3d* v) {
-  if (std::fabs(n.z()) > 0.9) *u = (Eigen::Vector3d::UnitX() - n.x() * n).normalized();
+  if (std::fabs(n.z()) > kHelperAxisMaxAbsZ) *u = (Eigen::Vector3d::UnitX() - n.x() * n).normalized();
   else *u = Eigen::Vector3d::UnitZ().cross(n).normalized();
   *v = n.cross(*u);
 }
@@ -161,7 +200,7 @@ void sample_outlines(const std::vector<CheckOutline>& outlines, const CameraChec
       for (size_t i = 0; i < n; ++i) {
         const Eigen::Vector3d a = V(i), c = V(i + 1);
         const double len = (c - a).norm();
-        if (!(len > 1e-6)) continue;
+        if (!(len > kMinEdgeM)) continue;
         const Eigen::Vector3d dir = (c - a) / len;
         const double m0 = sharp(i) ? s.corner_margin : 0.0, m1 = sharp(i + 1) ? s.corner_margin : 0.0;
         const double span = len - m0 - m1;
@@ -197,9 +236,9 @@ void find_stripes(const CameraModel& cam, const std::vector<CheckOutline>& outli
   for (size_t i = 0; i < samples->size(); ++i) {
     const Sample& x = (*samples)[i];
     const auto& n = outlines[x.outline].normal;
-    const Eigen::Vector3d a = T_cb * x.X, b = T_cb * (x.X + 1e-3 * x.m);
+    const Eigen::Vector3d a = T_cb * x.X, b = T_cb * (x.X + kNormalProbeM * x.m);
     // Seen from behind, or too close to the camera plane for the lens model: not in view.
-    if (n.dot(centre - x.X) <= 0.0 || a.z() < 0.05 || b.z() < 0.05) continue;
+    if (n.dot(centre - x.X) <= 0.0 || a.z() < kCameraNearM || b.z() < kCameraNearM) continue;
     pts.emplace_back(a.x(), a.y(), a.z());
     pts.emplace_back(b.x(), b.y(), b.z());
     idx.push_back(i);
@@ -213,7 +252,7 @@ void find_stripes(const CameraModel& cam, const std::vector<CheckOutline>& outli
   for (size_t j = 0; j < idx.size(); ++j) {
     Sample& x = (*samples)[idx[j]];
     const Eigen::Vector2d c(uv[2 * j].x, uv[2 * j].y), d(uv[2 * j + 1].x - c.x(), uv[2 * j + 1].y - c.y());
-    if (!(d.norm() > 1e-9)) continue;
+    if (!(d.norm() > kMinNormalProbePx)) continue;
     x.c_pred = c;
     x.g = d.normalized();
     const Eigen::Vector2d p0 = c - half * kStepPx * x.g, p1 = c + half * kStepPx * x.g;
@@ -282,10 +321,9 @@ void back_project(const CameraModel& cam, const std::vector<CheckOutline>& outli
   const cv::Matx33d K(cam.K(0, 0), 0, cam.K(0, 2), 0, cam.K(1, 1), cam.K(1, 2), 0, 0, 1);
   const cv::Mat dist(1, 5, CV_64F, const_cast<double*>(cam.dist));
   std::vector<cv::Point2d> xy;
-  // Iterated to convergence rather than OpenCV's default 5 steps: a strong lens would leave
-  // a bias of a good fraction of a pixel at the image corners.
-  cv::undistortPoints(px, xy, K, dist, cv::noArray(), cv::noArray(),
-                      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, 50, 1e-12));
+  cv::undistortPoints(
+      px, xy, K, dist, cv::noArray(), cv::noArray(),
+      cv::TermCriteria(cv::TermCriteria::COUNT | cv::TermCriteria::EPS, kUndistortMaxIterations, kUndistortEps));
   const Eigen::Vector3d o = T_bim_camera.translation();
   for (size_t j = 0; j < idx.size(); ++j) {
     Sample& x = (*samples)[idx[j]];
@@ -321,7 +359,7 @@ void fit_outline(const CheckOutline& o, const CameraCheckSettings& s, std::vecto
   rho = std::sqrt(rho / found.size());
   for (auto* x : found) x->inlier = true;
   Eigen::Vector3d sol = Eigen::Vector3d::Zero();
-  for (int round = 0; round < 4; ++round) {
+  for (int round = 0; round < kOutlineFitRounds; ++round) {
     Eigen::Matrix3d A = Eigen::Matrix3d::Zero();
     Eigen::Vector3d b = Eigen::Vector3d::Zero();
     size_t n = 0;
@@ -333,7 +371,7 @@ void fit_outline(const CheckOutline& o, const CameraCheckSettings& s, std::vecto
       ++n;
     }
     Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> es(A);
-    if (n < 3 || !(es.eigenvalues()[0] > 0.02 * static_cast<double>(n))) {
+    if (n < 3 || !(es.eigenvalues()[0] > kMinEigenPerSample * static_cast<double>(n))) {
       res->outcome = kCheckNotFound;
       res->reason = "the light's found edges are nearly parallel: its offset along them cannot be measured";
       return;
@@ -346,7 +384,7 @@ void fit_outline(const CheckOutline& o, const CameraCheckSettings& s, std::vecto
     }
     std::vector<double> tmp = dev;
     std::nth_element(tmp.begin(), tmp.begin() + tmp.size() / 2, tmp.end());
-    const double gate = std::max(3.0 * 1.4826 * tmp[tmp.size() / 2], s.outlier_mm * 1e-3);
+    const double gate = std::max(kGateSigmas * kMadToSigma * tmp[tmp.size() / 2], s.outlier_mm * 1e-3);
     bool changed = false;
     for (size_t i = 0; i < found.size(); ++i) {
       const bool in = dev[i] <= gate;
@@ -410,7 +448,7 @@ struct PoseFit {
       const Eigen::Vector3d& n = outlines[x.outline].normal;
       const Eigen::Vector3d w = R * dirs[i];
       const double nw = n.dot(w);
-      if (std::fabs(nw) < 1e-9) continue;
+      if (std::fabs(nw) < kMinRayIncidence) continue;
       const double sc = n.dot(x.X - t0 - t) / nw;
       const Eigen::Vector3d Y = t + sc * w;  // relative to t0
       const double e = x.m.dot(x.q - t0 - Y);
@@ -466,7 +504,7 @@ void gauss_newton_steps(const Eigen::Matrix<double, 6, Eigen::Dynamic>& V, int i
     f->t += d.head<3>();
     const Eigen::Vector3d w = d.tail<3>();
     if (w.norm() > 0) f->R = Eigen::AngleAxisd(w.norm(), w.normalized()).toRotationMatrix() * f->R;
-    if (d.head<3>().norm() < 1e-7 && w.norm() < 1e-8) break;
+    if (d.head<3>().norm() < kConvergedStepM && w.norm() < kConvergedStepRad) break;
   }
 }
 
