@@ -1,6 +1,8 @@
 // SPDX-License-Identifier: Apache-2.0
 #include "sitemap/hidden_faces.hpp"
 
+#include "geometry/tolerances.hpp"
+
 #include <algorithm>
 #include <cmath>
 #include <limits>
@@ -13,6 +15,14 @@ namespace {
 
 constexpr double kBoxSlack = 1e-9;  // as the Python reference's broad phase
 constexpr uint32_t kLeafSize = 2;
+// A face too thin for any grid probe is probed at its outer ring's vertices moved to this
+// fraction of their distance from the centroid (10 % inwards: inside the ring, not on its edge).
+constexpr double kSliverProbePull = 0.9;
+// |winding number| above this: inside the solid (it is 0 outside a closed mesh and 1 inside;
+// halfway leaves room for an imperfectly closed one).
+constexpr double kInsideWinding = 0.5;
+// Traversal stack of the solids' tree: median splits of <= 2^32 solids stay far below 64 levels.
+constexpr int kTreeStackDepth = 64;
 
 // sitemap_build._inside: crossing test, written term for term so that a probe on the same side
 // of an edge in Python is on the same side here.
@@ -40,7 +50,8 @@ std::vector<Eigen::Vector3d> face_probes(const Eigen::Vector3d& normal,
   std::vector<Eigen::Vector3d> out;
   if (rings.empty() || rings[0].empty() || n <= 0) return out;
   const Eigen::Vector3d o = mean_of(rings[0]);
-  const Eigen::Vector3d helper = std::abs(normal.z()) < 0.9 ? Eigen::Vector3d(0, 0, 1) : Eigen::Vector3d(1, 0, 0);
+  const Eigen::Vector3d helper =
+      std::abs(normal.z()) < kHelperAxisMaxAbsZ ? Eigen::Vector3d(0, 0, 1) : Eigen::Vector3d(1, 0, 0);
   Eigen::Vector3d u = helper.cross(normal);
   u /= u.norm();
   const Eigen::Vector3d w = normal.cross(u);
@@ -72,7 +83,7 @@ std::vector<Eigen::Vector3d> face_probes(const Eigen::Vector3d& normal,
     Eigen::Vector2d c = Eigen::Vector2d::Zero();
     for (const auto& p : r2[0]) c += p;
     c /= static_cast<double>(r2[0].size());
-    for (const auto& p : r2[0]) pts.push_back(c + 0.9 * (p - c));
+    for (const auto& p : r2[0]) pts.push_back(c + kSliverProbePull * (p - c));
   }
   out.reserve(pts.size());
   for (const auto& p : pts) out.push_back(o + p.x() * u + p.y() * w);
@@ -198,7 +209,7 @@ uint32_t Occluders::first_containing(const Eigen::Vector3d& q, uint32_t skip, st
   auto in_box = [&](const Eigen::Vector3d& lo, const Eigen::Vector3d& hi) {
     return (q.array() >= lo.array() - kBoxSlack).all() && (q.array() <= hi.array() + kBoxSlack).all();
   };
-  uint32_t stack[64];
+  uint32_t stack[kTreeStackDepth];
   int sp = 0;
   stack[sp++] = 0;
   while (sp > 0) {
@@ -212,7 +223,7 @@ uint32_t Occluders::first_containing(const Eigen::Vector3d& q, uint32_t skip, st
       }
       continue;
     }
-    stack[sp++] = n.first;  // median splits of <= 2^32 solids stay far below 64 levels
+    stack[sp++] = n.first;
     stack[sp++] = ni + 1;
   }
   // The reference walks the solids in order and credits the first that holds a probe: test the
@@ -220,7 +231,7 @@ uint32_t Occluders::first_containing(const Eigen::Vector3d& q, uint32_t skip, st
   std::sort(cand->begin(), cand->end());
   for (const uint32_t si : *cand) {
     const Solid& s = solids_[si];
-    if (winding_number(q, &tri_[9 * s.first], s.count) > 0.5) return si;
+    if (winding_number(q, &tri_[9 * s.first], s.count) > kInsideWinding) return si;
   }
   return kNoSolid;
 }

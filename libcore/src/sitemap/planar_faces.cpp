@@ -8,9 +8,22 @@
 #include <numeric>
 #include <unordered_map>
 
+#include "geometry/tolerances.hpp"
+
 namespace bimproj::sitemap {
 
 namespace {
+
+// A triangle whose doubled area is below this is degenerate (no normal) [m^2].
+constexpr double kMinTwiceAreaM2 = 1e-12;
+// A vertex splits an edge only strictly inside it: its parameter along the edge beyond this of either end.
+constexpr double kEdgeParamEps = 1e-9;
+// Boundary rings are traced and simplified at this multiple of the weld tolerance.
+constexpr int kRingTolOfWeld = 10;
+// A component's area as sitemap_build computed it, ported as it was: 0.5 * |sum of the triangles'
+// signed areas|, i.e. 0.25 * |sum of their doubled (shoelace) areas|. So half the component's
+// area is what is compared with min_area.
+constexpr double kComponentAreaOfShoelace = 0.25;
 
 using Vec2 = Eigen::Vector2d;
 using Ring2 = std::vector<Vec2>;
@@ -73,7 +86,7 @@ std::vector<Group> plane_groups(const std::vector<Eigen::Vector3d>& v, const std
     const Eigen::Vector3d &a = v[t[i][0]], &b = v[t[i][1]], &c = v[t[i][2]];
     const Eigen::Vector3d cr = (b - a).cross(c - a);
     area2[i] = cr.norm();
-    unassigned[i] = area2[i] > 1e-12;
+    unassigned[i] = area2[i] > kMinTwiceAreaM2;
     if (unassigned[i]) n[i] = cr / area2[i];
   }
   std::vector<uint32_t> order(m);
@@ -193,7 +206,7 @@ std::vector<std::vector<uint32_t>> boundary_loops(const std::vector<Vec2>& p2,
         const Vec2 rel = p2[i] - p2[p];
         const double tpar = rel.dot(d) / L2;
         const double perp = std::abs(rel.x() * d.y() - rel.y() * d.x()) / L;
-        if (tpar > 1e-9 && tpar < 1 - 1e-9 && perp <= tol) ids.emplace_back(rel.dot(d), i);
+        if (tpar > kEdgeParamEps && tpar < 1 - kEdgeParamEps && perp <= tol) ids.emplace_back(rel.dot(d), i);
       }
       if (ids.empty()) {
         split.emplace_back(p, q);
@@ -286,12 +299,13 @@ std::vector<PlanarFace> planar_faces(const double* vertices, size_t nv, const ui
   std::vector<std::array<uint32_t, 3>> t(nt);
   for (size_t i = 0; i < nt; ++i)
     for (int k = 0; k < 3; ++k) t[i][k] = inv[triangles[3 * i + k]];
-  const double ring_tol = s.weld_tol * 10;
+  const double ring_tol = s.weld_tol * kRingTolOfWeld;
   std::vector<Vec2> p2(v.size());
   for (const Group& g : plane_groups(v, t, s)) {
     // in-plane basis (u, w) with u x w = n, so CCW in 2-D is CCW about the normal
     const Eigen::Vector3d& nrm = g.normal;
-    const Eigen::Vector3d helper = std::abs(nrm.z()) < 0.9 ? Eigen::Vector3d(0, 0, 1) : Eigen::Vector3d(1, 0, 0);
+    const Eigen::Vector3d helper =
+        std::abs(nrm.z()) < kHelperAxisMaxAbsZ ? Eigen::Vector3d(0, 0, 1) : Eigen::Vector3d(1, 0, 0);
     Eigen::Vector3d u = helper.cross(nrm);
     u /= u.norm();
     const Eigen::Vector3d w = nrm.cross(u);
@@ -309,7 +323,7 @@ std::vector<PlanarFace> planar_faces(const double* vertices, size_t nv, const ui
         const Vec2 &a = p2[tr[0]], &b = p2[tr[1]], &c = p2[tr[2]];
         a2 += (a.x() * b.y() + b.x() * c.y() + c.x() * a.y()) - (b.x() * a.y() + c.x() * b.y() + a.x() * c.y());
       }
-      if (0.25 * std::abs(a2) < s.min_area) continue;
+      if (kComponentAreaOfShoelace * std::abs(a2) < s.min_area) continue;
       std::vector<Ring2> outers, holes;
       for (const auto& lp : boundary_loops(p2, tris, ring_tol)) {
         Ring2 r;

@@ -61,12 +61,19 @@ bool SiteMap::nearest_surface(const Eigen::Vector3d& p, uint32_t mask, size_t* i
   return true;
 }
 
+namespace {
+
+// 64-bit FNV-1a: its offset basis and prime (a stable hash, the same on every platform).
+constexpr uint64_t kFnvOffsetBasis = 1469598103934665603ull, kFnvPrime = 1099511628211ull;
+
+}  // namespace
+
 uint64_t SiteMap::content_hash() const {
   const std::string p = payload();
-  uint64_t h = 1469598103934665603ull;
+  uint64_t h = kFnvOffsetBasis;
   for (unsigned char c : p) {
     h ^= c;
-    h *= 1099511628211ull;
+    h *= kFnvPrime;
   }
   return h;
 }
