@@ -15,6 +15,12 @@ constexpr uint32_t kLeafSize = 4;
 constexpr size_t kMedianLevel = 40;  // below: depth <= 40 + log2(n) < kStack
 constexpr int kStack = 128;
 constexpr double kTraversalCost = 1.0, kTriangleCost = 1.0;
+// A node holding more triangles than this is split even when the SAH prefers a leaf (bounds a
+// leaf's linear scan).
+constexpr uint32_t kMaxLeafCount = 16;
+// Relative and absolute widening of a ray's t_max in the slab test, so that hits exactly on a
+// box face survive rounding.
+constexpr double kSlabSlack = 1e-12;
 
 struct Box {
   Eigen::Vector3d lo = Eigen::Vector3d::Constant(std::numeric_limits<double>::infinity());
@@ -124,14 +130,14 @@ struct Builder {
     const double split_cost = best_axis < 0 ? std::numeric_limits<double>::infinity()
                                             : kTraversalCost + kTriangleCost * best_cost / box.area();
     uint32_t mid;
-    if (best_axis >= 0 && (split_cost < leaf_cost || count > 16)) {
+    if (best_axis >= 0 && (split_cost < leaf_cost || count > kMaxLeafCount)) {
       const double c0 = cbox.lo[best_axis], scale = kBins / (cbox.hi[best_axis] - cbox.lo[best_axis]);
       auto* it = std::partition(order.data() + first, order.data() + first + count, [&](uint32_t i) {
         const int b = std::min(kBins - 1, static_cast<int>((prims[i].centroid[best_axis] - c0) * scale));
         return b <= best_split;
       });
       mid = static_cast<uint32_t>(it - order.data());
-    } else if (count > 16) {
+    } else if (count > kMaxLeafCount) {
       // All centroids coincide (or SAH found nothing): split in the middle to bound leaf size.
       mid = first + count / 2;
     } else {
@@ -249,7 +255,7 @@ bool TriangleBvh::intersect(const Eigen::Vector3d& o_in, const Eigen::Vector3d& 
   const Eigen::Vector3d inv(1.0 / d.x(), 1.0 / d.y(), 1.0 / d.z());
   // Slab test; t_max slightly widened (relative) so that hits exactly on a box face survive rounding.
   auto box_hit = [&](const Node& n, double tmax, double* tnear) {
-    double t0 = t_min, t1 = tmax * (1.0 + 1e-12) + 1e-12;
+    double t0 = t_min, t1 = tmax * (1.0 + kSlabSlack) + kSlabSlack;
     for (int k = 0; k < 3; ++k) {
       double a = (n.lo[k] - o[k]) * inv[k], b = (n.hi[k] - o[k]) * inv[k];
       if (a > b) std::swap(a, b);

@@ -8,6 +8,16 @@ namespace bimproj::sim {
 
 namespace {
 constexpr double kPi = 3.14159265358979323846;
+// Vertical field of view of the built-in Ouster OS1 profiles, beams spread uniformly over it [deg].
+constexpr double kOs1VerticalFovDeg = 45.0;
+// Input limits of a profile (the messages spell the values).
+constexpr size_t kMaxBeams = 1024;
+constexpr int kMinColumns = 16, kMaxColumns = 16384;
+constexpr double kMaxRateHz = 100.0;
+// Start and end poses of a scan this close (Eigen isApprox, relative) are one: no motion interpolation.
+constexpr double kSamePoseTol = 1e-15;
+// Intensity of a return: this times |cos incidence| (a 0..100 scale, no range falloff).
+constexpr double kIntensityScale = 100.0;
 
 std::vector<double> uniform_beams(int n, double fov_deg) {
   std::vector<double> e(n);
@@ -25,13 +35,13 @@ Error lidar_builtin_profile(const std::string& name, LidarProfile* out) {
   else return make_error(BIMPROJ_E_NOT_FOUND, "unknown LiDAR profile '" + name + "' (known: os1-32, os1-64, os1-128)");
   LidarProfile p;
   p.name = name;
-  p.elevation_rad = uniform_beams(beams, 45.0);
+  p.elevation_rad = uniform_beams(beams, kOs1VerticalFovDeg);
   *out = std::move(p);
   return Error::ok();
 }
 
 Error lidar_validate(const LidarProfile& p) {
-  if (p.elevation_rad.empty() || p.elevation_rad.size() > 1024)
+  if (p.elevation_rad.empty() || p.elevation_rad.size() > kMaxBeams)
     return make_error(BIMPROJ_E_INVALID_ARGUMENT, "a LiDAR needs 1..1024 beams");
   for (size_t i = 0; i < p.elevation_rad.size(); ++i) {
     const double e = p.elevation_rad[i];
@@ -43,8 +53,9 @@ Error lidar_validate(const LidarProfile& p) {
   if (!std::isfinite(p.rate_hz) || !std::isfinite(p.range_min) || !std::isfinite(p.range_max) ||
       !std::isfinite(p.range_noise_sigma) || !std::isfinite(p.dropout))
     return make_error(BIMPROJ_E_NOT_FINITE, "LiDAR settings must be finite numbers");
-  if (p.columns < 16 || p.columns > 16384) return make_error(BIMPROJ_E_OUT_OF_RANGE, "columns must be in [16, 16384]");
-  if (!std::isfinite(p.rate_hz) || !(p.rate_hz > 0.0) || p.rate_hz > 100.0)
+  if (p.columns < kMinColumns || p.columns > kMaxColumns)
+    return make_error(BIMPROJ_E_OUT_OF_RANGE, "columns must be in [16, 16384]");
+  if (!std::isfinite(p.rate_hz) || !(p.rate_hz > 0.0) || p.rate_hz > kMaxRateHz)
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "rate must be in (0, 100] Hz");
   if (!std::isfinite(p.range_min) || !std::isfinite(p.range_max) || !(p.range_min >= 0.0) ||
       !(p.range_max > p.range_min))
@@ -94,7 +105,7 @@ Error lidar_scan(const TriangleBvh& bvh, const LidarProfile& p, const Eigen::Iso
   std::mt19937_64 rng(seed);
   std::normal_distribution<double> noise(0.0, 1.0);
   std::uniform_real_distribution<double> uni(0.0, 1.0);
-  const bool moving = !T0.isApprox(T1, 1e-15);
+  const bool moving = !T0.isApprox(T1, kSamePoseTol);
   const double period = 1.0 / p.rate_hz;
   RayHit hit;
   for (int c = 0; c < p.columns; ++c) {
@@ -119,7 +130,7 @@ Error lidar_scan(const TriangleBvh& bvh, const LidarProfile& p, const Eigen::Iso
       s.ring.push_back(static_cast<int16_t>(b));
       s.time_offset_us.push_back(dt_us);
       s.range.push_back(static_cast<float>(r));
-      s.intensity.push_back(static_cast<float>(100.0 * std::abs(hit.normal.dot(d))));
+      s.intensity.push_back(static_cast<float>(kIntensityScale * std::abs(hit.normal.dot(d))));
       s.element.push_back(hit.element);
     }
   }

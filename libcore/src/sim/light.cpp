@@ -8,8 +8,23 @@
 
 namespace bimproj::sim {
 
+namespace {
+
+// Largest image side of the simulated projector and camera [px] (the message spells the value).
+constexpr int kMaxImageSidePx = 16384;
+// unproject_pixel's Newton iteration (as render::undistort's): a step cap, the smallest Jacobian
+// determinant taken as no fold-over, the normalised coordinate beyond which it has diverged,
+// the step size that ends it, and the largest residual a converged inverse may leave.
+constexpr int kUnprojectMaxIterations = 50;
+constexpr double kMinJacobianDet = 1e-9;
+constexpr double kMaxNormalisedCoord = 1e3;
+constexpr double kConvergedStep = 1e-14;
+constexpr double kMaxResidual = 1e-10;
+
+}  // namespace
+
 Error pinhole_validate(const Pinhole& p, bool allow_distortion) {
-  if (p.width <= 0 || p.height <= 0 || p.width > 16384 || p.height > 16384)
+  if (p.width <= 0 || p.height <= 0 || p.width > kMaxImageSidePx || p.height > kMaxImageSidePx)
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "image size must be in [1, 16384] px");
   if (!p.K.allFinite()) return make_error(BIMPROJ_E_NOT_FINITE, "intrinsics are NaN or infinite");
   if (!(p.K(0, 0) > 0.0) || !(p.K(1, 1) > 0.0) || p.K(1, 0) != 0.0 || p.K(2, 0) != 0.0 || p.K(2, 1) != 0.0 ||
@@ -50,7 +65,7 @@ bool unproject_pixel(const Pinhole& p, double u, double v, Eigen::Vector2d* xy) 
   const double* k = p.distortion;
   const double yd = (v - p.K(1, 2)) / p.K(1, 1), xd = (u - p.K(0, 2) - p.K(0, 1) * yd) / p.K(0, 0);
   double a = xd, b = yd;
-  for (int it = 0; it < 50; ++it) {
+  for (int it = 0; it < kUnprojectMaxIterations; ++it) {
     double fa, fb;
     distort_normalised(k, a, b, &fa, &fb);
     const double ra = fa - xd, rb = fb - yd;
@@ -61,16 +76,18 @@ bool unproject_pixel(const Pinhole& p, double u, double v, Eigen::Vector2d* xy) 
     const double j01 = 2.0 * a * b * dr + 2.0 * k[2] * a + 2.0 * k[3] * b;
     const double j11 = radial + 2.0 * b * b * dr + 6.0 * k[2] * b + 2.0 * k[3] * a;
     const double det = j00 * j11 - j01 * j01;
-    if (!(det > 1e-9)) return false;
+    if (!(det > kMinJacobianDet)) return false;
     const double da = (j11 * ra - j01 * rb) / det, db = (j00 * rb - j01 * ra) / det;
     a -= da;
     b -= db;
-    if (!std::isfinite(a) || !std::isfinite(b) || std::abs(a) > 1e3 || std::abs(b) > 1e3) return false;
-    if (std::abs(da) + std::abs(db) < 1e-14) break;
+    if (!std::isfinite(a) || !std::isfinite(b) || std::abs(a) > kMaxNormalisedCoord ||
+        std::abs(b) > kMaxNormalisedCoord)
+      return false;
+    if (std::abs(da) + std::abs(db) < kConvergedStep) break;
   }
   double fa, fb;
   distort_normalised(k, a, b, &fa, &fb);
-  if (std::abs(fa - xd) + std::abs(fb - yd) > 1e-10) return false;
+  if (std::abs(fa - xd) + std::abs(fb - yd) > kMaxResidual) return false;
   *xy << a, b;
   return true;
 }
@@ -127,7 +144,7 @@ Error check_light_inputs(const Pinhole& proj, const uint8_t* pimg, const Pinhole
     e.message = "camera: " + e.message;
     return e;
   }
-  if (st.supersample < 1 || st.supersample > 16)
+  if (st.supersample < 1 || st.supersample > kMaxSupersample)
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "supersample must be in [1, 16]");
   if (!std::isfinite(st.ambient) || !(st.ambient >= 0.0 && st.ambient <= 1.0))
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "ambient must be in [0, 1]");

@@ -20,6 +20,10 @@ struct Pinhole {
   double distortion[5] = {0, 0, 0, 0, 0};           ///< k1, k2, p1, p2, k3 (OpenCV)
 };
 
+/// Largest supersampling factor n (n x n rays per camera pixel): a guard on the cost of a frame,
+/// 256 rays a pixel (the messages spell the value).
+constexpr int kMaxSupersample = 16;
+
 struct LightSettings {
   int supersample = 3;       ///< n x n rays per camera pixel, averaged (a pixel integrates area) [1]
   double ambient = 0.05;     ///< camera value of an unlit surface [0, 1]

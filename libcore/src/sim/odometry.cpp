@@ -7,6 +7,15 @@
 
 namespace bimproj::sim {
 
+namespace {
+
+// Limits of the simulated drift (the messages spell them): a scale error of 50 % or a yaw drift
+// of 0.5 rad per metre is no odometry worth simulating.
+constexpr double kMaxScaleError = 0.5;
+constexpr double kMaxYawDriftRadPerM = 0.5;
+
+}  // namespace
+
 const Eigen::Isometry3d& OdometryIntegrator::update(const Eigen::Isometry3d& prev, const Eigen::Isometry3d& cur) {
   // The increment in the body frame is what legs and IMU measure; drift corrupts it there.
   Eigen::Isometry3d delta = prev.inverse() * cur;
@@ -22,9 +31,9 @@ const Eigen::Isometry3d& OdometryIntegrator::update(const Eigen::Isometry3d& pre
 Error odometry_validate(const OdometryDrift& d) {
   if (!std::isfinite(d.scale_error) || !std::isfinite(d.yaw_drift_per_m))
     return make_error(BIMPROJ_E_NOT_FINITE, "odometry drift is NaN or infinite");
-  if (!(d.scale_error > -0.5 && d.scale_error < 0.5))
+  if (!(d.scale_error > -kMaxScaleError && d.scale_error < kMaxScaleError))
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "odometry scale error must be in (-0.5, 0.5)");
-  if (!(std::abs(d.yaw_drift_per_m) < 0.5))
+  if (!(std::abs(d.yaw_drift_per_m) < kMaxYawDriftRadPerM))
     return make_error(BIMPROJ_E_OUT_OF_RANGE, "odometry yaw drift must be below 0.5 rad/m");
   return Error::ok();
 }
