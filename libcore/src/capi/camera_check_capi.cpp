@@ -6,6 +6,7 @@
 #include "bimproj/bimproj.h"
 #include "capi/handle.hpp"
 #include "check/camera_check.hpp"
+#include "geometry/tolerances.hpp"
 #include "geometry/transform.hpp"
 
 // The internal outcomes are passed out as the header's values: a drifting copy does not compile.
@@ -131,7 +132,7 @@ bimproj_status bimproj_camera_check_run(bimproj_camera_check* cc, const uint8_t*
     if (cc->outlines.empty()) return cc->fail(BIMPROJ_E_STATE, "no outlines added (bimproj_camera_check_add_outline)");
     if (!T_bim_projector) return cc->fail(BIMPROJ_E_INVALID_ARGUMENT, "T_bim_projector is NULL");
     Eigen::Isometry3d T;
-    if (auto e = bimproj::transform_from_array(T_bim_projector, 1e-6, &T))
+    if (auto e = bimproj::transform_from_array(T_bim_projector, bimproj::kRigidTol, &T))
       return cc->fail(e.status, "T_bim_projector: " + e.message);
     bimproj::check::CameraCheckResult r;
     if (auto e = bimproj::check::check_frame(cc->camera, cc->outlines, gray, width, height,

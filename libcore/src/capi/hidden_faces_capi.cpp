@@ -21,6 +21,9 @@ struct bimproj_occluders : bimproj::HandleBase {
 
 namespace {
 
+// Most probes per side of a face's grid (grid x grid probes; the message spells the value).
+constexpr int kMaxProbeGrid = 64;
+
 // Runs fn(i) for i in [0, n) on up to `threads` workers (0 = the machine's cores), the calling
 // thread among them; false when an item threw (only allocation can).
 template <class Fn>
@@ -81,7 +84,7 @@ bimproj_status bimproj_occluders_hidden_faces(bimproj_occluders* h, const double
     if (nf == 0) return BIMPROJ_OK;
     if (!normals || !face_key || !points || !ring_start || !face_ring || !probes || !inside || !by_solid)
       return h->fail(BIMPROJ_E_INVALID_ARGUMENT, "an input or output array is NULL");
-    if (grid < 1 || grid > 64)
+    if (grid < 1 || grid > kMaxProbeGrid)
       return h->fail(BIMPROJ_E_OUT_OF_RANGE, "grid must be 1..64, got " + std::to_string(grid));
     if (!std::isfinite(offset)) return h->fail(BIMPROJ_E_NOT_FINITE, "offset is NaN or infinite");
     for (size_t i = 0; i < 3 * np; ++i)

@@ -8,6 +8,7 @@
 #include "bimproj/bimproj.h"
 #include "capi/handle.hpp"
 #include "capi/site_map_handle.hpp"
+#include "geometry/tolerances.hpp"
 #include "geometry/transform.hpp"
 #include "perception/alignment.hpp"
 #include "perception/local_map.hpp"
@@ -60,6 +61,13 @@ struct bimproj_alignment : bimproj::HandleBase {
 using bimproj::guarded;
 
 namespace {
+
+// bimproj_plane_set_add: a normal shorter than this is zero, and a hull vertex farther than
+// kHullOffPlaneM from the plane through the centroid is refused [m].
+constexpr double kMinNormalNorm = 1e-9;
+constexpr double kHullOffPlaneM = 0.05;
+// Largest yaw tolerance of an alignment zone: pi, rounded up so that pi itself passes [rad].
+constexpr double kMaxYawToleranceRad = 3.15;
 
 template <class H>
 bimproj_status need(H* h, bool ok, const char* what) {
@@ -137,7 +145,7 @@ bimproj_status bimproj_local_map_set_extrinsics(bimproj_local_map* map, const do
   return guarded(map, [&] {
     if (auto s = need(map, T_base_lidar != nullptr, "T_base_lidar is NULL")) return s;
     Eigen::Isometry3d T;
-    if (auto e = bimproj::transform_from_array(T_base_lidar, 1e-6, &T)) return map->fail(e);
+    if (auto e = bimproj::transform_from_array(T_base_lidar, bimproj::kRigidTol, &T)) return map->fail(e);
     map->map.set_T_base_lidar(T);
     return BIMPROJ_OK;
   });
@@ -148,7 +156,7 @@ bimproj_status bimproj_local_map_add_odometry(bimproj_local_map* map, int64_t ut
   return guarded(map, [&] {
     if (auto s = need(map, T_map_base != nullptr, "T_map_base is NULL")) return s;
     Eigen::Isometry3d T;
-    if (auto e = bimproj::transform_from_array(T_map_base, 1e-6, &T)) {
+    if (auto e = bimproj::transform_from_array(T_map_base, bimproj::kRigidTol, &T)) {
       map->map.count_rejected_odometry();
       return map->fail(e);
     }
@@ -261,13 +269,13 @@ bimproj_status bimproj_plane_set_add(bimproj_plane_set* set, const double centro
     const Eigen::Vector3d nn(normal[0], normal[1], normal[2]);
     if (!p.centroid.allFinite() || !nn.allFinite())
       return set->fail(BIMPROJ_E_NOT_FINITE, "centroid or normal is NaN/Inf");
-    if (nn.norm() < 1e-9) return set->fail(BIMPROJ_E_GEOMETRY, "normal has zero length");
+    if (nn.norm() < kMinNormalNorm) return set->fail(BIMPROJ_E_GEOMETRY, "normal has zero length");
     p.normal = nn.normalized();
     p.offset = p.normal.dot(p.centroid);
     for (size_t k = 0; k < num_hull; ++k) {
       const Eigen::Vector3d v(hull[3 * k], hull[3 * k + 1], hull[3 * k + 2]);
       if (!v.allFinite()) return set->fail(BIMPROJ_E_NOT_FINITE, "hull vertex is NaN/Inf");
-      if (std::abs(p.normal.dot(v) - p.offset) > 0.05)
+      if (std::abs(p.normal.dot(v) - p.offset) > kHullOffPlaneM)
         return set->fail(BIMPROJ_E_GEOMETRY, "hull vertex " + std::to_string(k) + " is off the plane");
       p.hull.push_back(v);
     }
@@ -445,7 +453,7 @@ bimproj_status bimproj_alignment_set_robot(bimproj_alignment* al, const double r
 
 bimproj_status bimproj_alignment_zone_yaw(bimproj_alignment* al, double yaw, double tolerance) {
   if (!al) return BIMPROJ_E_INVALID_ARGUMENT;
-  if (!std::isfinite(yaw) || !std::isfinite(tolerance) || tolerance < 0 || tolerance > 3.15)
+  if (!std::isfinite(yaw) || !std::isfinite(tolerance) || tolerance < 0 || tolerance > kMaxYawToleranceRad)
     return al->fail(BIMPROJ_E_INVALID_ARGUMENT, "yaw hint and tolerance must be finite, tolerance in [0, pi]");
   al->zone.has_yaw = true;
   al->zone.yaw = yaw;

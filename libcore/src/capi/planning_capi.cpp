@@ -7,6 +7,7 @@
 
 #include "bimproj/bimproj.h"
 #include "capi/handle.hpp"
+#include "geometry/tolerances.hpp"
 #include "geometry/transform.hpp"
 #include "planning/bases.hpp"
 #include "planning/goals.hpp"
@@ -55,6 +56,9 @@ struct bimproj_scene : bimproj::HandleBase {
 };
 
 namespace {
+
+// Most triangles a stand area may have (the message spells the value: 2^26).
+constexpr size_t kMaxStandTriangles = size_t(1) << 26;
 
 const pl::PlanningSettings& defaults() {
   static const pl::PlanningSettings d;
@@ -185,7 +189,7 @@ bimproj_status bimproj_plan_settings_set_T_base_projector(bimproj_plan_settings*
   return guarded(st, [&] {
     if (auto s = need(st, T != nullptr, "T_base_projector is NULL")) return s;
     Eigen::Isometry3d iso;
-    if (auto e = bimproj::transform_from_array(T, 1e-6, &iso)) return st->fail(e);
+    if (auto e = bimproj::transform_from_array(T, bimproj::kRigidTol, &iso)) return st->fail(e);
     st->s.goals.T_base_projector = iso;
     return BIMPROJ_OK;
   });
@@ -290,7 +294,7 @@ bimproj_status bimproj_scene_origin(const bimproj_scene* sc, double origin[3]) {
 
 bimproj_status bimproj_scene_set_stand_area(bimproj_scene* sc, const double* xy, size_t num_triangles) {
   if (!sc) return BIMPROJ_E_INVALID_ARGUMENT;
-  if (num_triangles > (size_t(1) << 26))
+  if (num_triangles > kMaxStandTriangles)
     return sc->fail(BIMPROJ_E_OUT_OF_RANGE, "stand area: more than 2^26 triangles");
   return guarded(sc, [&]() -> bimproj_status {
     if (auto e = sc->scene.stand_area().set(xy, num_triangles)) return sc->fail(e);

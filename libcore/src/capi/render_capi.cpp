@@ -7,6 +7,7 @@
 #include "bimproj/bimproj.h"
 #include "capi/handle.hpp"
 #include "capi/site_map_handle.hpp"
+#include "geometry/tolerances.hpp"
 #include "geometry/transform.hpp"
 #include "render/gl_renderer.hpp"
 #include "render/layout.hpp"
@@ -19,6 +20,12 @@ struct bimproj_renderer : bimproj::HandleBase {
 using bimproj::guarded;
 
 namespace {
+
+// Input limits of the renderer's setters (the messages spell the values): line width [mm],
+// minimum line width [px], occluder triangles.
+constexpr double kMaxLineWidthMm = 1000.0;
+constexpr double kMaxMinLinePx = 16.0;
+constexpr size_t kMaxOccluderTriangles = size_t{1} << 28;
 
 bimproj_status need_open(bimproj_renderer* r) {
   if (!r->gl.is_open()) return r->fail(BIMPROJ_E_STATE, "renderer not open: call bimproj_renderer_open first");
@@ -84,7 +91,8 @@ bimproj_status bimproj_renderer_set_line_width_mm(bimproj_renderer* r, double mm
   if (!r) return BIMPROJ_E_INVALID_ARGUMENT;
   if (auto s = need_open(r)) return s;
   if (!std::isfinite(mm)) return r->fail(BIMPROJ_E_NOT_FINITE, "line width is NaN or infinite");
-  if (!(mm > 0.0 && mm <= 1000.0)) return r->fail(BIMPROJ_E_OUT_OF_RANGE, "line width must be in (0, 1000] mm");
+  if (!(mm > 0.0 && mm <= kMaxLineWidthMm))
+    return r->fail(BIMPROJ_E_OUT_OF_RANGE, "line width must be in (0, 1000] mm");
   r->gl.line_width = mm * 1e-3;
   r->gl.items_changed();
   return BIMPROJ_OK;
@@ -94,7 +102,8 @@ bimproj_status bimproj_renderer_set_min_line_px(bimproj_renderer* r, double px) 
   if (!r) return BIMPROJ_E_INVALID_ARGUMENT;
   if (auto s = need_open(r)) return s;
   if (std::isnan(px)) return r->fail(BIMPROJ_E_NOT_FINITE, "minimum line width is NaN");
-  if (!(px >= 0.0 && px <= 16.0)) return r->fail(BIMPROJ_E_OUT_OF_RANGE, "minimum line width must be in [0, 16] px");
+  if (!(px >= 0.0 && px <= kMaxMinLinePx))
+    return r->fail(BIMPROJ_E_OUT_OF_RANGE, "minimum line width must be in [0, 16] px");
   r->gl.min_line_px = px;
   return BIMPROJ_OK;
 }
@@ -115,7 +124,7 @@ bimproj_status bimproj_renderer_set_occluder(bimproj_renderer* r, const double* 
   return guarded(r, [&]() -> bimproj_status {
     if (auto s = need_open(r)) return s;
     if (nt > 0 && (!v || !t)) return r->fail(BIMPROJ_E_INVALID_ARGUMENT, "vertices or triangles is NULL");
-    if (nt > (size_t{1} << 28)) return r->fail(BIMPROJ_E_OUT_OF_RANGE, "too many triangles");
+    if (nt > kMaxOccluderTriangles) return r->fail(BIMPROJ_E_OUT_OF_RANGE, "too many triangles");
     if (nt == 0) {
       r->gl.set_occluder({}, {});
       return BIMPROJ_OK;
@@ -158,7 +167,7 @@ bimproj_status bimproj_renderer_add_outline(bimproj_renderer* r, uint32_t item, 
   if (!r) return BIMPROJ_E_INVALID_ARGUMENT;
   return guarded(r, [&]() -> bimproj_status {
     if (auto s = need_open(r)) return s;
-    if (nv > (size_t{1} << 24)) return r->fail(BIMPROJ_E_OUT_OF_RANGE, "too many outline vertices");
+    if (nv > bimproj::kMaxOutlineVertices) return r->fail(BIMPROJ_E_OUT_OF_RANGE, "too many outline vertices");
     std::vector<bimproj::render::Stroke> st;
     if (auto e = bimproj::render::outline_strokes(normal, vertices, nv, ring_start, num_rings, &st))
       return r->fail(e.status, "outline: " + e.message);
@@ -208,7 +217,7 @@ bimproj_status bimproj_renderer_render(bimproj_renderer* r, const double T_bim_p
     if (auto s = need_open(r)) return s;
     if (!T_bim_projector) return r->fail(BIMPROJ_E_INVALID_ARGUMENT, "T_bim_projector is NULL");
     Eigen::Isometry3d T;
-    if (auto e = bimproj::transform_from_array(T_bim_projector, 1e-6, &T))
+    if (auto e = bimproj::transform_from_array(T_bim_projector, bimproj::kRigidTol, &T))
       return r->fail(e.status, "T_bim_projector: " + e.message);
     return r->done(r->gl.render(T));
   });

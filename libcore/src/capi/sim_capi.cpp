@@ -7,6 +7,7 @@
 
 #include "bimproj/bimproj.h"
 #include "capi/handle.hpp"
+#include "geometry/tolerances.hpp"
 #include "geometry/transform.hpp"
 #include "sim/bvh.hpp"
 #include "sim/light.hpp"
@@ -34,7 +35,7 @@ using bimproj::guarded;
 
 namespace {
 
-constexpr double kRigidTol = 1e-6;
+using bimproj::kRigidTol;
 
 template <class H>
 bimproj_status need(H* h, bool ok, const char* what) {
@@ -407,7 +408,8 @@ bimproj_status bimproj_light_set_camera_distortion(bimproj_light* l, const doubl
 
 bimproj_status bimproj_light_set_supersample(bimproj_light* l, int n) {
   if (!l) return BIMPROJ_E_INVALID_ARGUMENT;
-  if (n < 1 || n > 16) return l->fail(BIMPROJ_E_OUT_OF_RANGE, "supersample must be in [1, 16]");
+  if (n < 1 || n > bimproj::sim::kMaxSupersample)
+    return l->fail(BIMPROJ_E_OUT_OF_RANGE, "supersample must be in [1, 16]");
   l->settings.supersample = n;
   return BIMPROJ_OK;
 }

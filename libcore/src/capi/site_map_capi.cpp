@@ -13,6 +13,9 @@ using bimproj::guarded;
 
 namespace {
 
+// A site map id: 16 hex digits of the content hash and the terminating NUL (the message spells it).
+constexpr size_t kIdBufferBytes = 17;
+
 const char* const kLabelNames[BIMPROJ_LABEL_COUNT] = {"other",  "wall",   "floor", "ceiling", "door",
                                                       "window", "column", "slab",  "covering"};
 
@@ -91,7 +94,7 @@ bimproj_status bimproj_site_map_id(const bimproj_site_map* map, char* buf, size_
   if (!map || !buf) return BIMPROJ_E_INVALID_ARGUMENT;
   auto* m = const_cast<bimproj_site_map*>(map);
   return guarded(m, [&] {
-    if (cap < 17) return m->fail(BIMPROJ_E_BUFFER_TOO_SMALL, "site map id needs a buffer of 17 bytes");
+    if (cap < kIdBufferBytes) return m->fail(BIMPROJ_E_BUFFER_TOO_SMALL, "site map id needs a buffer of 17 bytes");
     std::snprintf(buf, cap, "%016llx", static_cast<unsigned long long>(map->map.content_hash()));
     return BIMPROJ_OK;
   });

@@ -3,14 +3,17 @@
 #include <cmath>
 
 #include "bimproj/bimproj.h"
+#include "geometry/tolerances.hpp"
 #include "geometry/transform.hpp"
 
+using bimproj::kRigidTol;  // composing inputs: tolerate float round-off from other tools
 using bimproj::transform_from_array;
 using bimproj::transform_to_array;
 
 namespace {
-constexpr double kRigidTol = 1e-6;  // composing inputs: tolerate float round-off from other tools
-}
+// A quaternion shorter than this has no rotation to normalise to.
+constexpr double kMinQuaternionNorm = 1e-9;
+}  // namespace
 
 extern "C" {
 
@@ -27,7 +30,7 @@ bimproj_status bimproj_transform_from_quaternion(const double t[3], const double
   for (int i = 0; i < 4; ++i)
     if (!std::isfinite(q[i])) return BIMPROJ_E_NOT_FINITE;
   Eigen::Quaterniond qq(q[0], q[1], q[2], q[3]);
-  if (qq.norm() < 1e-9) return BIMPROJ_E_GEOMETRY;
+  if (qq.norm() < kMinQuaternionNorm) return BIMPROJ_E_GEOMETRY;
   Eigen::Isometry3d I = Eigen::Isometry3d::Identity();
   I.linear() = qq.normalized().toRotationMatrix();
   I.translation() = Eigen::Vector3d(t[0], t[1], t[2]);
