@@ -7,6 +7,13 @@
 
 namespace bimproj::segmentation {
 
+namespace {
+
+// Three RANSAC samples whose cross product is shorter than this are collinear (or repeated) [m^2].
+constexpr double kMinSampleCross = 1e-9;
+
+}  // namespace
+
 PlaneFit lsq_fit(const float* pts, const Eigen::Vector3d& o, const std::vector<uint32_t>& idx, double* rms) {
   Moments m;
   for (uint32_t i : idx) m.add(Eigen::Vector3d(pts[3 * i], pts[3 * i + 1], pts[3 * i + 2]) - o);
@@ -35,7 +42,7 @@ GroupPlanes fit_group_planes(const VoxelGrid& grid, const RegionGroups& groups, 
       const Eigen::Vector3d a = cells[g[pick(rng)]].own.mean(), b = cells[g[pick(rng)]].own.mean(),
                             c = cells[g[pick(rng)]].own.mean();
       Eigen::Vector3d nn = (b - a).cross(c - a);
-      if (nn.norm() < 1e-9) continue;
+      if (nn.norm() < kMinSampleCross) continue;
       nn.normalize();
       const double d = nn.dot(a);
       double score = 0;

@@ -9,6 +9,11 @@ namespace bimproj::segmentation {
 
 namespace {
 
+// Two touching regions merge when their normals agree within this share of the growing angle
+// and each one's centroid lies within this share of the distance gate of the other's plane:
+// stricter than growth itself.
+constexpr double kMergeGateShare = 0.5;
+
 int find_root(std::vector<int>& parent, int a) {
   while (parent[a] != a) a = parent[a] = parent[parent[a]];
   return a;
@@ -95,9 +100,9 @@ RegionGroups merge_coplanar_regions(const Regions& regions, size_t num_cells, co
   contacts.erase(std::unique(contacts.begin(), contacts.end()), contacts.end());
   for (const auto& [a, b] : contacts) {
     const PlaneFit &A = regions.plane[a], &B = regions.plane[b];
-    if (std::abs(A.n.dot(B.n)) < std::cos(0.5 * s.normal_angle)) continue;
-    if (std::abs(A.n.dot(B.c) - A.d) > 0.5 * s.distance_threshold ||
-        std::abs(B.n.dot(A.c) - B.d) > 0.5 * s.distance_threshold)
+    if (std::abs(A.n.dot(B.n)) < std::cos(kMergeGateShare * s.normal_angle)) continue;
+    if (std::abs(A.n.dot(B.c) - A.d) > kMergeGateShare * s.distance_threshold ||
+        std::abs(B.n.dot(A.c) - B.d) > kMergeGateShare * s.distance_threshold)
       continue;
     parent[find_root(parent, a)] = find_root(parent, b);
   }

@@ -7,11 +7,30 @@
 
 namespace bimproj {
 
+namespace {
+
+// Fewest points of a wall worth looking for openings in.
+constexpr size_t kMinWallPoints = 10;
+// A raster cell holds about this many points at the wall's density, so sparse sampling does not
+// read as voids (a far wall in a LiDAR map has a few hundred points per m^2).
+constexpr double kPointsPerCell = 6.0;
+// Smallest extent the density is computed over [m^2] (a degenerate wall, all points on a line).
+constexpr double kMinExtentM2 = 1e-6;
+// Raster limits: at least 3 cells a side (an opening needs wall around it), at most 4e6 cells
+// (a guard on memory and time for a huge, finely rastered wall).
+constexpr int kMinRasterCells = 3;
+constexpr double kMaxRasterCells = 4e6;
+// A void filling less than 1/kMinVoidFill of its bounding box is ragged gaps from occlusion,
+// not a rectangular opening (integer division: cells < box / 2).
+constexpr int kMinVoidFill = 2;
+
+}  // namespace
+
 void classify_openings(const float* pts, const std::vector<uint32_t>& idx, double floor_z,
                        const PlaneSegmentationSettings& s, DetectedPlane* plane) {
   plane->openings.clear();
   plane->opening_mask = 0;
-  if (idx.size() < 10) return;
+  if (idx.size() < kMinWallPoints) return;
   const Eigen::Vector3d c = plane->centroid;
   double umin = 1e300, umax = -1e300, vmin = 1e300, vmax = -1e300;
   std::vector<Eigen::Vector2d> uv(idx.size());
@@ -23,13 +42,11 @@ void classify_openings(const float* pts, const std::vector<uint32_t>& idx, doubl
     vmin = std::min(vmin, uv[k].y());
     vmax = std::max(vmax, uv[k].y());
   }
-  // Cells large enough to hold ~6 points at this plane's density, so sparse sampling
-  // does not read as voids (a far wall in a LiDAR map has a few hundred points per m^2).
-  const double density = double(idx.size()) / std::max(1e-6, (umax - umin) * (vmax - vmin));
-  const double cell = std::max(s.opening_cell, std::sqrt(6.0 / density));
+  const double density = double(idx.size()) / std::max(kMinExtentM2, (umax - umin) * (vmax - vmin));
+  const double cell = std::max(s.opening_cell, std::sqrt(kPointsPerCell / density));
   const int W = static_cast<int>(std::floor((umax - umin) / cell)) + 1;
   const int H = static_cast<int>(std::floor((vmax - vmin) / cell)) + 1;
-  if (W < 3 || H < 3 || double(W) * H > 4e6) return;
+  if (W < kMinRasterCells || H < kMinRasterCells || double(W) * H > kMaxRasterCells) return;
   std::vector<int> grid(size_t(W) * H, 0);  // 0 empty, 1 occupied, >1 component id + 2
   for (const auto& q : uv) {
     const int i = std::min(W - 1, static_cast<int>((q.x() - umin) / cell));
@@ -70,7 +87,7 @@ void classify_openings(const float* pts, const std::vector<uint32_t>& idx, doubl
       // not an opening; a door may (must) reach the bottom.
       if (side || top) continue;
       const int box = (i_hi - i_lo + 1) * (j_hi - j_lo + 1);
-      if (cells < box / 2) continue;  // ragged gaps from occlusion, not a rectangular opening
+      if (cells < box / kMinVoidFill) continue;
       Opening o;
       o.uv_min = {umin + i_lo * cell, vmin + j_lo * cell};
       o.uv_max = {umin + (i_hi + 1) * cell, vmin + (j_hi + 1) * cell};
