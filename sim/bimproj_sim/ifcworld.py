@@ -31,6 +31,7 @@ F = np.ndarray
 
 GLASS_CLASSES = ("IfcWindow",)
 BASE_LABELS = (Label.WALL, Label.FLOOR, Label.CEILING, Label.SLAB, Label.COLUMN, Label.COVERING)
+COS_10 = math.cos(math.radians(10.0))
 GENERATED = ("lab", "hall", "symmetric", "corridor", "stacked", "mirrored")
 
 
@@ -137,7 +138,7 @@ def from_ifc(path: Path, name: str, cache_dir: Path | None, day: dt.date | None 
     w.inward = _inward_normals(sm, centre)
     w.roles = _roles(model, centre)
     for e in selected:
-        w.items.extend(items_of(e, sm))
+        w.items.extend(items_of(e, sm, centre=centre))
     w.selected = [e.guid for e in selected]
     return w
 
@@ -207,41 +208,95 @@ def resolve(world: World, ref: dict[str, Any], where: str) -> str:
 
 # ----------------------------------------------------------------------------- layout items
 
-def items_of(e: Any, sm: Any, tol: float = 0.003) -> list[Item]:
-    """The true outline of element ``e`` on each base surface it sits on (paper eq. 2).
+def _outer_ring(s: Any) -> F:
+    return np.asarray(s.vertices[: (s.ring_start[1] if len(s.ring_start) > 1 else len(s.vertices))], float)
 
-    A base is a structural site-map surface whose plane the element touches (nearest vertex
-    within ``tol``) from the front side (no vertex behind it) with the element's footprint
-    centre inside the surface's outer ring. The outline is the convex hull of every vertex
-    projected onto that plane — the projected faces of a convex element merged.
+
+def _plane_2d(s: Any, pts: F) -> tuple[F, F, F, F, F]:
+    """``pts`` dropped onto surface ``s``'s plane, in its 2-D frame: (points 2-D, outer ring 2-D,
+    origin, u, w) with p = origin + x u + y w."""
+    n = np.asarray(s.normal, float)
+    u = np.cross(np.array([0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0]), n)
+    u /= np.linalg.norm(u)
+    w2 = np.cross(n, u)
+    ring = _outer_ring(s)
+    o = ring.mean(0)
+    return (np.stack([(pts - o) @ u, (pts - o) @ w2], -1), np.stack([(ring - o) @ u, (ring - o) @ w2], -1), o, u, w2)
+
+
+def _item_on(e: Any, s: Any, v: F) -> Item:
+    n, d = np.asarray(s.normal, float), float(s.offset)
+    p2, _, o, u, w2 = _plane_2d(s, v - (v @ n - d)[:, None] * n)
+    hull = _hull2(p2)
+    outline = o + hull[:, :1] * u + hull[:, 1:] * w2
+    outline = outline + (d - outline @ n)[:, None] * n  # exactly on the plane
+    if newell_normal(outline) @ n < 0:
+        outline = outline[::-1].copy()
+    return Item(e.guid, e.name, e.ifc_class, s.guid, outline, n)
+
+
+def opening_host(v: F, sm: Any, centre: F, tol: float = 0.003) -> Any:
+    """The site-map surface around the opening the element with vertices ``v`` fills (a window or
+    door in a wall), on the room side, or None.
+
+    The element's centre lies behind the surface, in front of the nearest parallel surface of the
+    same element facing the other way (so within the wall's thickness), and its projection onto
+    the plane falls outside the surface but inside its outer ring's convex hull (a hole, or a
+    notch at the wall's foot for a door). Of the wall's two faces the one looking towards
+    ``centre`` (the building's walls' centre: the inside of an outer wall) is the room side.
     """
-    v = np.asarray(e.vertices, float)
-    out: list[Item] = []
+    from .scoring import points_in_polygon
+
+    c = v.mean(0)
     for s in sm:
         if s.label not in BASE_LABELS:
             continue
         n, d = np.asarray(s.normal, float), float(s.offset)
+        if c @ n - d > -tol or n @ (centre - c) <= 0:
+            continue
+        backs = [-float(t.offset) for t in sm if t.guid == s.guid and np.asarray(t.normal, float) @ n < -0.999
+                 and -float(t.offset) < d]
+        if not backs or c @ n < max(backs):
+            continue
+        p2, r2, *_ = _plane_2d(s, c[None, :])
+        rings = [_plane_2d(s, np.asarray(s.vertices[a:b], float))[0]
+                 for a, b in zip(s.ring_start, [*s.ring_start[1:], len(s.vertices)], strict=True)]
+        if points_in_polygon(p2, rings)[0] or not points_in_polygon(p2, [_hull2(r2)])[0]:
+            continue
+        return s
+    return None
+
+
+def items_of(e: Any, sm: Any, tol: float = 0.003, centre: F | None = None) -> list[Item]:
+    """The true outline of element ``e`` on each base surface it sits on (paper eq. 2).
+
+    A base is a structural site-map surface whose plane the element touches (nearest vertex
+    within ``tol``) from the front side (no vertex behind it) with the element's footprint
+    centre inside the surface's outer ring. An element in an opening (:func:`opening_host`, given
+    ``centre``) is laid out on the wall's face around it instead of on the opening's reveals
+    (jambs, sill, soffit, and the floor under a door: the faces across the wall). The outline is the convex hull of every
+    vertex projected onto the plane — the projected faces of a convex element merged.
+    """
+    from .scoring import points_in_polygon
+
+    v = np.asarray(e.vertices, float)
+    out: list[Item] = []
+    host = opening_host(v, sm, centre, tol) if centre is not None else None
+    if host is not None:
+        out.append(_item_on(e, host, v))
+    for s in sm:
+        if s.label not in BASE_LABELS:
+            continue
+        n, d = np.asarray(s.normal, float), float(s.offset)
+        if host is not None and abs(n @ np.asarray(host.normal, float)) < COS_10:
+            continue  # across the host wall: a reveal of its opening, or the floor closing a door's opening
         h = v @ n - d
         if h.min() < -tol or h.min() > tol or h.max() <= tol:
             continue
-        proj = v - h[:, None] * n
-        ring = s.vertices[: (s.ring_start[1] if len(s.ring_start) > 1 else len(s.vertices))]
-        u = np.cross(np.array([0.0, 0.0, 1.0]) if abs(n[2]) < 0.9 else np.array([1.0, 0.0, 0.0]), n)
-        u /= np.linalg.norm(u)
-        w2 = np.cross(n, u)
-        o = ring.mean(0)
-        p2 = np.stack([(proj - o) @ u, (proj - o) @ w2], -1)
-        r2 = np.stack([(ring - o) @ u, (ring - o) @ w2], -1)
-        from .scoring import points_in_polygon
-
+        p2, r2, *_ = _plane_2d(s, v - h[:, None] * n)
         if not points_in_polygon(p2.mean(0, keepdims=True), [r2])[0]:
             continue
-        hull = _hull2(p2)
-        outline = o + hull[:, :1] * u + hull[:, 1:] * w2
-        outline = outline + (d - outline @ n)[:, None] * n  # exactly on the plane
-        if newell_normal(outline) @ n < 0:
-            outline = outline[::-1].copy()
-        out.append(Item(e.guid, e.name, e.ifc_class, s.guid, outline, n))
+        out.append(_item_on(e, s, v))
     return out
 
 

@@ -78,6 +78,117 @@ Marks make_marks(const Base& b, const ContactSettings& s, const Eigen::Vector3d&
   return m;
 }
 
+// Objects in an opening (a window or door filling a wall's opening, a hatch in a slab): they
+// touch only the opening's reveals (the jambs, the sill, the soffit under the lintel), and the
+// touching face with the largest covered area is the soffit, a strip the object's depth wide
+// (FZK-Haus: a 2.0 x 1.2 m window laid out on the 0.15 m^2 face under its lintel, lit at 1 % IoU).
+// A site crew marks such an object on the host's face around the opening: its outline
+// projected onto that plane (the rough opening on the wall). docs/plan.md "Objects in openings".
+constexpr double kOpeningProbe = 0.5;  // the room side is judged this far in front of the face [m]
+constexpr int kOpeningRays = 16;       // horizontal rays of that test (plus up and down)
+
+struct HostFace {
+  Face face;
+  Region2 outline;
+  double depth = 0.0;    // object centroid behind the face [m]
+  double overlap = 0.0;  // outline area inside the face's convex hull [m^2]
+};
+
+// The convex hull of a region's points (Andrew's monotone chain) as a region: the face with its
+// openings closed, also those at its edge (a door's opening is a notch in the wall's face).
+Region2 hull_region(const Region2& r) {
+  std::vector<Eigen::Vector2d> p = r.points;
+  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
+  });
+  if (p.size() < 3) return {};
+  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
+  };
+  std::vector<Eigen::Vector2d> h(2 * p.size());
+  size_t k = 0;
+  for (size_t i = 0; i < p.size(); ++i) {
+    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  for (size_t i = p.size() - 1, t = k + 1; i-- > 0;) {
+    while (k >= t && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
+    h[k++] = p[i];
+  }
+  h.resize(k - 1);
+  return union_polygons({h});
+}
+
+// Faces of `cand` that have the object in an opening: the object's centroid lies behind the face
+// and within the element (no deeper than the element reaches behind it), and its projection on
+// the face's plane falls mostly in a gap of the face (less than half on the face) inside the
+// face's convex hull (at least half). A jamb or soffit fails the first test (the object is in
+// front of it), a wall's top or end face the second (the projection lies on it).
+std::vector<HostFace> host_faces(const Scene& scene, size_t ci, const Element& obj, const Eigen::Vector3d& centroid,
+                                 const ContactSettings& s) {
+  const Element& cand = scene.element(ci);
+  std::vector<HostFace> out;
+  if (!cand.closed) return out;  // a sheet has no inside for an object to sit in
+  for (const Face& f : scene.faces(ci, s.coplanar_angle, s.coplanar_distance)) {
+    const double sc = f.normal.dot(centroid) - f.offset;
+    if (sc > -s.contact_tolerance) continue;
+    double reach = 0.0;
+    for (const auto& v : cand.vertices) reach = std::max(reach, f.offset - f.normal.dot(v));
+    if (-sc > reach) continue;
+    HostFace h;
+    h.outline = project_onto_face(obj, f);
+    const double a = h.outline.area();
+    if (!(a >= s.min_contact_area) || intersection_area(h.outline, f.polygon) >= 0.5 * a) continue;
+    h.overlap = intersection_area(h.outline, hull_region(f.polygon));
+    if (h.overlap < 0.5 * a) continue;
+    h.face = f;
+    h.depth = -sc;
+    out.push_back(std::move(h));
+  }
+  return out;
+}
+
+// How enclosed the space in front of a host face is: rays from a point kOpeningProbe in front of
+// the outline's centroid, horizontally all round and up and down, that hit an element. Rays back
+// towards the face are left out (they would pass through the opening). In a room nearly all hit
+// (walls, floor, ceiling); outdoors most escape: so of a wall's two faces around a window the
+// room side counts more, and the robot can stand there.
+int enclosure(const Scene& scene, const HostFace& h) {
+  constexpr double kPi = 3.14159265358979323846;
+  constexpr uint32_t kEverything = kRoleCandidate | kRoleObstacle;
+  const Eigen::Vector3d p = h.face.to3(h.outline.centroid()) + kOpeningProbe * h.face.normal;
+  const double reach = 2.0 * scene.bounds().diagonal().norm() + 1.0;
+  std::vector<Eigen::Vector3d> dirs{Eigen::Vector3d::UnitZ(), -Eigen::Vector3d::UnitZ()};
+  for (int k = 0; k < kOpeningRays; ++k)
+    dirs.emplace_back(std::cos(2 * kPi * k / kOpeningRays), std::sin(2 * kPi * k / kOpeningRays), 0.0);
+  int hits = 0;
+  for (const auto& d : dirs)
+    if (d.dot(h.face.normal) >= -0.5 && scene.raycast(p, d, reach, kEverything, nullptr, nullptr)) ++hits;
+  return hits;
+}
+
+// The base on the host's face (the room side of several, by enclosure, then the nearer face).
+bool opening_base(const Scene& scene, size_t ci, const Element& obj, const Eigen::Vector3d& centroid,
+                  const ContactSettings& s, Base* out) {
+  std::vector<HostFace> hosts = host_faces(scene, ci, obj, centroid, s);
+  if (hosts.empty()) return false;
+  size_t best = 0;
+  int best_enc = hosts.size() > 1 ? enclosure(scene, hosts[0]) : 0;
+  for (size_t k = 1; k < hosts.size(); ++k) {
+    const int e = enclosure(scene, hosts[k]);
+    if (e > best_enc || (e == best_enc && hosts[k].depth < hosts[best].depth)) {
+      best = k;
+      best_enc = e;
+    }
+  }
+  out->element = ci;
+  out->opening = true;
+  out->face = hosts[best].face;
+  out->overlap_area = hosts[best].overlap;
+  out->outline = std::move(hosts[best].outline);
+  return true;
+}
+
 }  // namespace
 
 Error find_bases(const Scene& scene, const ContactSettings& s, std::vector<ObjectBases>* out) {
@@ -129,6 +240,18 @@ Error find_bases(const Scene& scene, const ContactSettings& s, std::vector<Objec
         best.outline = std::move(outline);
         found = true;
       }
+      // In an opening: the host's face replaces the reveal, unless the object is carried on a
+      // face parallel to it (a radiator in a wall niche stands on the niche's back).
+      Base host;
+      if (opening_base(scene, ci, obj, centroid, s, &host)) {
+        const bool carried = found && std::abs(best.face.normal.dot(host.face.normal)) >= std::cos(10.0 * kDeg) &&
+                             best.overlap_area >= 0.5 * best.outline.area();
+        if (!carried) {
+          host.distance = dist;
+          best = std::move(host);
+          found = true;
+        }
+      }
       if (!found) continue;
       const Eigen::Vector3d& o = scene.origin();
       to_bim(best.outline, best.face, o, &best.outline_bim, &best.outline_rings);
@@ -137,6 +260,18 @@ Error find_bases(const Scene& scene, const ContactSettings& s, std::vector<Objec
       best.offset_bim = best.face.offset + best.face.normal.dot(o);
       best.marks = make_marks(best, s, o);
       ob.bases.push_back(std::move(best));
+    }
+    // Laid out on the wall around its opening, the object's other faces across that wall are
+    // the opening's too (the floor under a door closes its opening's foot, inside the wall's
+    // thickness and hidden by its jambs from most stands): they are not bases.
+    auto host = std::find_if(ob.bases.begin(), ob.bases.end(), [](const Base& b) { return b.opening; });
+    if (host != ob.bases.end()) {
+      const Eigen::Vector3d n = host->face.normal;
+      ob.bases.erase(std::remove_if(ob.bases.begin(), ob.bases.end(),
+                                    [&](const Base& b) {
+                                      return !b.opening && std::abs(b.face.normal.dot(n)) < std::cos(10.0 * kDeg);
+                                    }),
+                     ob.bases.end());
     }
     ob.status = ob.bases.empty() ? kObjectNoBase : kObjectOk;
     result.push_back(std::move(ob));

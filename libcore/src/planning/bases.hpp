@@ -34,6 +34,7 @@ struct Base {
   double distance = 0.0;      ///< FCL mesh distance object-base (0 when they intersect) [m]
   double overlap_area = 0.0;  ///< area of the outline inside the face [m^2]
   Region2 outline;            ///< eq. 2 projection, union of the projected triangles, face 2-D frame
+  bool opening = false;       ///< the face around the opening the object fills (bases.cpp)
   Marks marks;
   // bim-frame copies for the C API (xyz interleaved)
   std::vector<double> outline_bim, face_bim;
