@@ -11,6 +11,7 @@ shared FZK-Haus (ArchiCAD, two storeys)."""
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 from typing import Any
 
@@ -119,6 +120,29 @@ def test_window_door_and_niche_in_a_hand_made_room(tmp_path: Path, ocache: Path)
     assert d["outcome"] == "complete", d["rejected_objects"]
     for goal in d["goals"]:
         assert 0.0 < goal["x"] < W and 0.0 < goal["y"] < D, goal
+
+
+def test_the_sims_truth_puts_them_on_the_same_faces(tmp_path: Path, ocache: Path) -> None:
+    """The simulator's own truth (bimproj_sim.ifcworld.items_of, written apart from the planner):
+    the window and the door on their walls' room faces, the outline the planner's, no reveal."""
+    sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "sim"))
+    from bimproj_sim import ifcworld
+
+    path = tmp_path / "openings.ifc"
+    g = _room(path)
+    guids = (g["o-window"], g["o-door"])
+    w = ifcworld.from_ifc(path, "openings", ocache, guids=guids)
+    d = plan(PlanRequest(path, tmp_path / "plan", guids=guids, cache_dir=ocache, png=False)).data
+    by = {i["guid"]: i for i in d["items"]}
+    for guid, wall in ((g["o-window"], "o-wall-south"), (g["o-door"], "o-wall-north")):
+        (truth,) = [i for i in w.items if i.guid == guid]
+        (b,) = by[guid]["bases"]
+        assert truth.base_guid == b["guid"] == g[wall]
+        np.testing.assert_allclose(truth.normal, b["plane"]["normal"], atol=1e-9)
+        planned = np.asarray(by[guid]["outlines"][0]["polygon"])
+        # the same corners (the truth is the hull of the projected vertices, the plan their union)
+        np.testing.assert_allclose(np.unique(truth.outline.round(6), axis=0), np.unique(planned.round(6), axis=0),
+                                   atol=2e-6)
 
 
 def test_fzk_haus_windows_are_laid_out_on_the_wall_face(shared_ifc: Path, ocache: Path, tmp_path: Path) -> None:
