@@ -139,7 +139,6 @@ def test_the_product_names_nothing_beside_the_checkout() -> None:
 _LONG_LIBCORE = {
     # counted in clang-format's layout (.clang-format), which spreads the same code over more lines
     "Aligner::run": (300, "the alignment's stages (hypotheses, scoring, verdict) are still one function"),
-    "Planner::run": (300, "the goal search's later stages (view costs, per-target checks, set cover, reasons) are still one function"),
 }
 
 
