@@ -151,8 +151,10 @@ def test_no_function_over_100_lines_in_daemon_or_new_in_libcore() -> None:
     spec.loader.exec_module(fl)
     daemon = [f for f in fl.functions([ROOT / "daemon" / "src"]) if f[0] > 100]
     assert not daemon, f"daemon functions over 100 lines (split them into named steps): {daemon}"
-    libcore = [f for f in fl.functions([ROOT / "libcore"]) if f[0] > 100]
-    assert libcore, "tools/function_lengths.py found nothing in libcore: ctags output changed?"
+    found = fl.functions([ROOT / "libcore"])
+    # every function, not only the long ones: the list may shrink to nothing
+    assert len(found) > 100, f"tools/function_lengths.py found {len(found)} functions in libcore: ctags output changed?"
+    libcore = [f for f in found if f[0] > 100]
     bad = [(n, p, line, q) for n, p, line, q in libcore if q not in _LONG_LIBCORE or n > _LONG_LIBCORE[q][0]]
     assert not bad, f"libcore functions over 100 lines not on the list (or longer than listed): {bad}"
 
