@@ -136,9 +136,9 @@ def test_the_product_names_nothing_beside_the_checkout() -> None:
 
 # libcore's functions still over 100 lines, each with the reason it is not split yet (issue 15):
 # the list may only shrink. A new long function, or one of these growing past its bound, fails.
-_LONG_LIBCORE = {
+_LONG_LIBCORE: dict[str, tuple[int, str]] = {
     # counted in clang-format's layout (.clang-format), which spreads the same code over more lines
-    "Aligner::run": (300, "the alignment's stages (hypotheses, scoring, verdict) are still one function"),
+    # (Aligner::run and Planner::run were here: both are compositions of stage units now)
 }
 
 
