@@ -37,7 +37,11 @@ if(BIMPROJ_SANITIZE)
   # 23.2 s for 100,000 rays against 5.2 s at -O1 and 0.45 s in a plain -O2 build (medians of 3,
   # TriangleBvh::intersect on a 19,200-triangle room, the shared 2-core VM at load 10-13). Issue 13:
   # the sanitizer suite had not finished after 48 minutes.
-  add_compile_options(-O1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
+  # -g1 (line tables and function names: what a sanitizer's stack trace prints) rather than the
+  # Debug type's full -g: libcore/src/geometry/transform.cpp took 6.6 s of CPU to compile with -g1
+  # against 9.4 and 9.9 s with -g (these flags, gcc 12, the shared 2-core VM): the tree's build is
+  # the longest step of `make test SANITIZE=1` on this machine. (The last -g option wins.)
+  add_compile_options(-O1 -g1 -fsanitize=address,undefined -fno-omit-frame-pointer -fno-sanitize-recover=undefined)
   add_link_options(-fsanitize=address,undefined)
 endif()
 

@@ -11,6 +11,11 @@ CMAKE_FLAGS += -DBIMPROJ_SANITIZE=ON -DCMAKE_BUILD_TYPE=Debug
 else
 BUILD ?= build
 endif
+# A compiler cache when there is one: a second tree (build-asan, a fresh worktree) of unchanged
+# sources is then mostly cache hits instead of a full rebuild on a 2-core machine.
+ifneq ($(shell command -v ccache 2>/dev/null),)
+CMAKE_FLAGS += -DCMAKE_C_COMPILER_LAUNCHER=ccache -DCMAKE_CXX_COMPILER_LAUNCHER=ccache
+endif
 
 VENV := .venv
 BENCH_VENV := .venv-bench
@@ -68,7 +73,7 @@ build: setup $(BUILD)/build.ninja
 test: setup $(BUILD)/.deps-test-ok $(BUILD)/build.ninja
 	@cmake $(BUILD) >/dev/null
 	cmake --build $(BUILD) -j $(JOBS)
-	@BIMPROJ_BUILD_DIR=$(CURDIR)/$(BUILD) tools/run-tests.sh $(PY)
+	@BIMPROJ_BUILD_DIR=$(CURDIR)/$(BUILD) BIMPROJ_TEST_JOBS=$(JOBS) tools/run-tests.sh $(PY)
 
 SCENARIO ?= config/scenarios/lab.yaml
 demo: build

@@ -20,6 +20,12 @@ if grep -q 'BIMPROJ_SANITIZE:BOOL=ON' "$BUILD/CMakeCache.txt"; then
   export PYTEST_ADDOPTS
 fi
 rc=0
-(cd "$BUILD" && env -u LD_PRELOAD ctest --output-on-failure --no-tests=error -j "$(nproc)") || rc=1
+# Each half's wall time, so a slow suite (the sanitizer one above all) shows which half grew.
+t0=$SECONDS
+# CTest's parallelism is make's JOBS (default nproc): JOBS=1 on a machine others share.
+(cd "$BUILD" && env -u LD_PRELOAD ctest --output-on-failure --no-tests=error -j "${BIMPROJ_TEST_JOBS:-$(nproc)}") || rc=1
+t1=$SECONDS
 "$PY" -m pytest -q -ra "$root/tests/python" || rc=1
+t2=$SECONDS
+echo "run-tests: ctest $((t1 - t0)) s, pytest $((t2 - t1)) s"
 exit $rc
