@@ -73,6 +73,8 @@ class Daemon {
   // shedding the oldest waiting sweep when too many wait; handle_inputs() then gives the queued
   // messages to the handlers below in arrival order, at most one sweep per loop iteration.
   void enqueue(const lcm::ReceiveBuffer* rb, const std::string& channel);
+  // Moves what the LCM socket holds into inbox_ without blocking (the handlers only enqueue).
+  void read_bus();
   void handle_inputs();
   void count_shed_scan(const std::vector<uint8_t>* bytes, const char* rule);
   // message handlers (raw: checked before the generated decoders run)

@@ -56,6 +56,11 @@ void Daemon::enqueue(const lcm::ReceiveBuffer* rb, const std::string& channel) {
   if (inbox_.push(kind, rb->data, rb->data_size, &shed)) count_shed_scan(&shed.bytes, "input.max_queued_scans");
 }
 
+void Daemon::read_bus() {
+  // Bounded: a bus flooding faster than the loop copies must not keep it here forever.
+  for (int k = 0; k < 256 && lcm_->handleTimeout(0) > 0; ++k) {}
+}
+
 void Daemon::handle_inputs() {
   InputQueue::Item it;
   while (inbox_.pop(&it)) {

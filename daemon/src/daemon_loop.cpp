@@ -43,18 +43,22 @@ bool Daemon::loop_once() {
     return false;
   }
   if (p.readable(i_sig)) on_signals();
-  if (p.readable(i_lcm)) {
-    // Handle what is queued without blocking; one poll wake-up may carry many messages.
-    for (int k = 0; k < 256 && lcm_->handleTimeout(0) > 0; ++k) {}
-  }
+  if (p.readable(i_lcm)) read_bus();
   handle_inputs();
   if (p.readable(i_job)) on_job_done();
   serve_devices(p.readable(i_gpio), p.readable(i_cam));
-  // The gate is re-evaluated on every iteration, whatever woke us.
+  // The gate is re-evaluated on every iteration, whatever woke us, against everything the bus
+  // has delivered: a sweep can take the loop hundreds of ms to map on a loaded host, and the
+  // odometry that arrived meanwhile is still in the socket, not in the inbox the gate looks at
+  // (lab_faults.yaml under load: 2 frames lit with a pose 0.62 and 1.28 s behind the sim).
+  read_bus();
   update_gate();
   step_run();
   if (p.readable(i_frame)) {
     LoopFds::drain(fds_.frame_fd());
+    // Once more just before the light goes out: step_run and the render may have taken long too.
+    read_bus();
+    update_gate();
     show_frame();
   }
   maybe_check();

@@ -23,6 +23,7 @@ void Daemon::update_gate() {
   in.mono_now_us = mono_us();
   in.mono_pose_rx_us = odom_rx_mono_us_;
   in.odometry_waiting = inbox_.newest_waiting_odometry(&in.waiting_odometry_utime_us);
+  in.scan_waiting = inbox_.newest_waiting_scan(&in.waiting_scan_utime_us);
   in.reloc_ok = reloc_ok_;
   in.stationary = stationary();
   in.interlock_clear = gpio_ ? gpio_->interlock_clear() : false;

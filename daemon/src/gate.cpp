@@ -34,6 +34,12 @@ GateDecision ProjectorGate::evaluate(const GateInputs& in) const {
                   behind_us * 1e-6, s_.pose_max_age_s);
     return dark(b);
   }
+  const double scan_behind_us = static_cast<double>(in.waiting_scan_utime_us) - static_cast<double>(in.pose_utime_us);
+  if (in.scan_waiting && scan_behind_us > s_.pose_max_age_s * 1e6) {
+    std::snprintf(b, sizeof b, "pose stale: %.3f s behind the sweep waiting in the inbox (limit %.3f s)",
+                  scan_behind_us * 1e-6, s_.pose_max_age_s);
+    return dark(b);
+  }
   const int64_t rx_age_us = in.mono_now_us - in.mono_pose_rx_us;
   if (!odometry_fresh(in.mono_now_us, in.mono_pose_rx_us)) {
     std::snprintf(b, sizeof b, "no odometry for %.3f s (limit %.3f s)", rx_age_us * 1e-6, s_.odometry_timeout_s);

@@ -28,6 +28,10 @@ struct GateInputs {
   /// the newest utime among it. The pose is stale when this is more than pose_max_age_s newer.
   bool odometry_waiting = false;
   int64_t waiting_odometry_utime_us = 0;
+  /// The same for the sweeps waiting there (InputQueue::newest_waiting_scan): they advance "now"
+  /// once handled, so a pose more than pose_max_age_s older than one of them is stale already.
+  bool scan_waiting = false;
+  int64_t waiting_scan_utime_us = 0;
   bool reloc_ok = false;         ///< re-localisation passed at this stand
   bool stationary = false;       ///< from the odometry twist
   bool interlock_clear = false;  ///< GPIO interlock input

@@ -24,6 +24,7 @@ bool InputQueue::push(Input kind, const void* data, size_t size, Item* shed) {
   const auto* b = static_cast<const uint8_t*>(data);
   item.bytes.assign(b, b + size);
   if (kind == Input::kOdometry) item.has_odom_utime = peek_odometry_utime(data, size, &item.odom_utime);
+  if (kind == Input::kScan) item.has_scan_utime = peek_scan_utime(data, size, &item.scan_utime);
   q_.push_back(std::move(item));
   if (kind == Input::kScan) ++scans_;
   return shed_one;
@@ -42,6 +43,16 @@ bool InputQueue::newest_waiting_odometry(int64_t* utime) const {
   for (const Item& it : q_) {
     if (it.kind != Input::kOdometry || !it.has_odom_utime) continue;
     if (!any || it.odom_utime > *utime) *utime = it.odom_utime;
+    any = true;
+  }
+  return any;
+}
+
+bool InputQueue::newest_waiting_scan(int64_t* utime) const {
+  bool any = false;
+  for (const Item& it : q_) {
+    if (it.kind != Input::kScan || !it.has_scan_utime) continue;
+    if (!any || it.scan_utime > *utime) *utime = it.scan_utime;
     any = true;
   }
   return any;
@@ -66,6 +77,11 @@ bool peek_i64(const void* data, size_t size, int64_t hash, size_t off, int64_t* 
 bool peek_odometry_utime(const void* data, size_t size, int64_t* utime) {
   // odometry_t on the wire: 8-byte fingerprint, int64 utime (big-endian), ...
   return peek_i64(data, size, bimproj::odometry_t::getHash(), 8, utime);
+}
+
+bool peek_scan_utime(const void* data, size_t size, int64_t* utime) {
+  // lidar_scan_t on the wire: 8-byte fingerprint, int64 utime (big-endian), ...
+  return peek_i64(data, size, bimproj::lidar_scan_t::getHash(), 8, utime);
 }
 
 bool peek_scan_seq(const void* data, size_t size, int64_t* seq) {

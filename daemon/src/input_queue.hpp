@@ -27,6 +27,8 @@ class InputQueue {
     std::vector<uint8_t> bytes;
     int64_t odom_utime = 0;  ///< kOdometry: the utime read from the bytes (peek_odometry_utime), else 0
     bool has_odom_utime = false;
+    int64_t scan_utime = 0;  ///< kScan: the utime read from the bytes (peek_scan_utime), else 0
+    bool has_scan_utime = false;
   };
 
   explicit InputQueue(size_t max_scans) : max_scans_(max_scans < 1 ? 1 : max_scans) {}
@@ -47,6 +49,10 @@ class InputQueue {
   /// worked through its backlog (issue 13: lit with a pose 1.1 s behind the waiting odometry).
   /// Only messages still queued count, so a bad one stops counting once handled.
   bool newest_waiting_odometry(int64_t* utime) const;
+  /// The same for the sweeps still waiting (their utime: the sweep's first point). "Now" is the
+  /// newest sweep or odometry utime handled; a sweep waiting behind the backlog, during an
+  /// odometry gap above all, says time has moved on as much as a handled one would.
+  bool newest_waiting_scan(int64_t* utime) const;
 
  private:
   std::deque<Item> q_;
@@ -57,6 +63,9 @@ class InputQueue {
 /// The `seq` of an encoded lidar_scan_t without decoding it (the fingerprint is checked);
 /// false when the bytes are too short or of another type.
 bool peek_scan_seq(const void* data, size_t size, int64_t* seq);
+
+/// The `utime` of an encoded lidar_scan_t without decoding it (the fingerprint is checked).
+bool peek_scan_utime(const void* data, size_t size, int64_t* utime);
 
 /// The `utime` of an encoded odometry_t without decoding it (the fingerprint is checked);
 /// false when the bytes are too short or of another type.

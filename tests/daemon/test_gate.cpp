@@ -51,6 +51,12 @@ TEST(ProjectorGate, EachConditionAloneBlanks) {
          i.waiting_odometry_utime_us = i.pose_utime_us + 200'001;
        },
        "pose stale"},
+      {"sweep waiting, newer than the limit",
+       [](GateInputs& i) {
+         i.scan_waiting = true;
+         i.waiting_scan_utime_us = i.pose_utime_us + 200'001;
+       },
+       "pose stale"},
       {"odometry silent", [](GateInputs& i) { i.mono_pose_rx_us = i.mono_now_us - 500'001; }, "no odometry for"},
       {"moving", [](GateInputs& i) { i.stationary = false; }, "robot moving"},
       {"reloc", [](GateInputs& i) { i.reloc_ok = false; }, "re-localisation not passed"},
@@ -97,5 +103,25 @@ TEST(ProjectorGate, WaitingOdometryBeyondTheLimitDarkens) {
   EXPECT_FALSE(d.lit);
   EXPECT_NE(d.reason.find("waiting in the inbox"), std::string::npos) << d.reason;
   in.odometry_waiting = false;  // handled: only what still waits counts
+  EXPECT_TRUE(gate.evaluate(in).lit);
+}
+
+// An odometry gap behind a backlog: no odometry waits, but the sweeps that do say time has moved
+// on; once handled they would advance `now` and the pose-age rule would darken. They count while
+// they wait.
+TEST(ProjectorGate, WaitingSweepBeyondTheLimitDarkens) {
+  GateInputs in = all_clear();
+  in.scan_waiting = true;
+  in.waiting_scan_utime_us = in.pose_utime_us + 200'000;  // exactly the limit: still lit
+  EXPECT_TRUE(gate.evaluate(in).lit);
+  in.waiting_scan_utime_us = in.pose_utime_us - 3'000'000;  // an old sweep (reordered, clock step back)
+  EXPECT_TRUE(gate.evaluate(in).lit);
+  in.waiting_scan_utime_us = INT64_MIN;  // bytes nothing has checked yet: no overflow
+  EXPECT_TRUE(gate.evaluate(in).lit);
+  in.waiting_scan_utime_us = in.pose_utime_us + 650'000;
+  const auto d = gate.evaluate(in);
+  EXPECT_FALSE(d.lit);
+  EXPECT_NE(d.reason.find("sweep waiting in the inbox"), std::string::npos) << d.reason;
+  in.scan_waiting = false;  // handled (or shed): only what still waits counts
   EXPECT_TRUE(gate.evaluate(in).lit);
 }

@@ -155,3 +155,39 @@ TEST(InputQueue, NewestWaitingOdometry) {
   ASSERT_TRUE(q.pop(&out));
   EXPECT_FALSE(q.newest_waiting_odometry(&u));  // only the undecodable one waits
 }
+
+// The sweeps' side of the same (gate.hpp scan_waiting): the newest utime of the sweeps still
+// queued, read from their bytes; a shed sweep stops counting with the rest.
+TEST(InputQueue, NewestWaitingScan) {
+  InputQueue q(2);
+  InputQueue::Item shed, out;
+  int64_t u = 0;
+  EXPECT_FALSE(q.newest_waiting_scan(&u));
+  const std::vector<uint8_t> o1 = odometry_bytes(9'000'000), bad(40, 7);
+  q.push(Input::kOdometry, o1.data(), o1.size(), &shed);
+  EXPECT_FALSE(q.newest_waiting_scan(&u));                                // odometry is not a sweep
+  const auto s5 = scan_bytes(5), s3 = scan_bytes(3), s4 = scan_bytes(4);  // utime 1000 * seq
+  q.push(Input::kScan, s5.data(), s5.size(), &shed);
+  q.push(Input::kScan, s3.data(), s3.size(), &shed);  // overtaken
+  ASSERT_TRUE(q.newest_waiting_scan(&u));
+  EXPECT_EQ(u, 5000);
+  EXPECT_TRUE(q.push(Input::kScan, s4.data(), s4.size(), &shed));  // sheds the oldest: seq 5
+  ASSERT_TRUE(q.newest_waiting_scan(&u));
+  EXPECT_EQ(u, 4000);
+  ASSERT_TRUE(q.pop(&out));  // the odometry
+  ASSERT_TRUE(q.pop(&out));  // seq 3
+  ASSERT_TRUE(q.pop(&out));  // seq 4
+  EXPECT_FALSE(q.newest_waiting_scan(&u));
+  q.push(Input::kScan, bad.data(), bad.size(), &shed);  // not a lidar_scan_t: no utime
+  EXPECT_FALSE(q.newest_waiting_scan(&u));
+}
+
+TEST(InputQueue, PeekScanUtimeNeedsALidarScan) {
+  int64_t u = 0;
+  const auto scan = scan_bytes(42);
+  ASSERT_TRUE(bimprojd::peek_scan_utime(scan.data(), scan.size(), &u));
+  EXPECT_EQ(u, 42'000);
+  EXPECT_FALSE(bimprojd::peek_scan_utime(scan.data(), 15, &u));
+  const auto odo = odometry_bytes(1);
+  EXPECT_FALSE(bimprojd::peek_scan_utime(odo.data(), odo.size(), &u));  // another fingerprint
+}

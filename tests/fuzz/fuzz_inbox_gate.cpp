@@ -9,9 +9,9 @@
 // Invariants, each reported as a crash:
 //  - the gate is never lit while a waiting message that *decodes as a valid odometry* is more than
 //    safety.pose_max_age_s newer than the pose (found by decoding every waiting message, not by the
-//    inbox's own bookkeeping);
+//    inbox's own bookkeeping), nor while a waiting message that decodes as a lidar_scan_t is;
 //  - the inbox keeps arrival order, never holds more than max_scans sweeps, sheds only sweeps;
-//  - the peeked odometry utime and scan seq agree with the full decoder whenever it decodes.
+//  - the peeked odometry utime, scan utime and scan seq agree with the full decoder whenever it decodes.
 //
 // Input: byte 0 = max_scans (1..8), then records: [op][len lo][len hi][len bytes]. op % 4: 0 raw
 // odometry bytes, 1 an odometry_t built from the record (utime offset, pose, twist; any double,
@@ -109,6 +109,19 @@ void check_peeks(const std::vector<uint8_t>& b) {
   if (checked_decode(check_lidar_scan, b.data(), b.size(), limits, &s, &why) &&
       (!peek_scan_seq(b.data(), b.size(), &seq) || seq != s.seq))
     broken("peek_scan_seq disagrees with the decoder");
+  if (checked_decode(check_lidar_scan, b.data(), b.size(), limits, &s, &why) &&
+      (!peek_scan_utime(b.data(), b.size(), &u) || u != s.utime))
+    broken("peek_scan_utime disagrees with the decoder");
+}
+
+// What the scan handler decodes before it advances "now": the sweep's utime.
+bool decoded_scan(const std::vector<uint8_t>& b, int64_t* utime) {
+  static const InputLimits limits;
+  bimproj::lidar_scan_t s{};
+  std::string why;
+  if (!checked_decode(check_lidar_scan, b.data(), b.size(), limits, &s, &why)) return false;
+  *utime = s.utime;
+  return true;
 }
 
 struct Mirror {  // what the inbox must hold, in order: (kind, bytes)
@@ -185,12 +198,16 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
     in.pose_utime_us = pose_utime;
     in.mono_now_us = in.mono_pose_rx_us = 1;
     in.odometry_waiting = q.newest_waiting_odometry(&in.waiting_odometry_utime_us);
+    in.scan_waiting = q.newest_waiting_scan(&in.waiting_scan_utime_us);
     if (!gate.evaluate(in).lit) continue;
     for (const auto& it : mirror.items) {
       int64_t u = 0;
       if (it.kind == Input::kOdometry && valid_odometry(it.bytes, &u) &&
           static_cast<double>(u) - static_cast<double>(pose_utime) > gs.pose_max_age_s * 1e6)
         broken("lit with a pose older than the limit behind a waiting valid odometry");
+      if (it.kind == Input::kScan && decoded_scan(it.bytes, &u) &&
+          static_cast<double>(u) - static_cast<double>(pose_utime) > gs.pose_max_age_s * 1e6)
+        broken("lit with a pose older than the limit behind a waiting sweep");
     }
   }
   return 0;
