@@ -241,6 +241,13 @@ def main() -> int:
             else:
                 report[key] = value()
         report["load"] = _load_summary(nom, daemon["load_2x"], daemon["load_2x_heavy"])  # type: ignore[arg-type]
+        # bimprojd's own peak (VmHWM) over the load runs: the figure the "bounded RSS" is about.
+        d_rss = [float(r["peak_rss_mb"]) for r in (nom, daemon["load_2x"], daemon["load_2x_heavy"])  # type: ignore[union-attr]
+                 if isinstance(r, dict) and r.get("peak_rss_mb") is not None]
+        if d_rss:
+            report["peak_rss_mb"]["bimprojd"] = max(d_rss)  # type: ignore[index]
+        else:
+            not_measured["peak_rss_mb.bimprojd"] = "no load run reported the daemon's VmHWM"
         report["command_probe"] = probe
         report["sigkill"] = kill
         report["machine_load"] = os.getloadavg()
@@ -274,6 +281,8 @@ def main() -> int:
           f"| crashes | {report['crashes']} | fuzz findings + bad files that crashed or tracebacked |",
           f"| peak_rss_mb (fuzz) | {report['peak_rss_mb']['fuzz']} | libFuzzer rss |",  # type: ignore[index]
           f"| peak_rss_mb (bimproj plan) | {report['peak_rss_mb']['bimproj_plan']} | getrusage of the corpus runs |",  # type: ignore[index]
+          f"| peak_rss_mb (bimprojd) | {report['peak_rss_mb'].get('bimprojd', 'not measured')} | "  # type: ignore[union-attr]
+          "VmHWM of the daemon, highest of the load runs |",
           "", "| fuzz target | executions | findings | peak RSS [MB] |", "|---|---|---|---|"]
     for f in fuzz:
         md.append(f"| {f['target']} | {f.get('executions', 'skipped')} | {f.get('findings', '-')} | {f.get('peak_rss_mb', '-')} |")
