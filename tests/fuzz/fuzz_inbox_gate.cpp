@@ -214,7 +214,7 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
           static_cast<double>(u) - static_cast<double>(odom.utime()) > gs.pose_max_age_s * 1e6)
         broken("lit with a pose older than the limit behind a waiting valid odometry");
       if (it.kind == Input::kScan && decoded_scan(it.bytes, &u) &&
-          static_cast<double>(u) - static_cast<double>(pose_utime) > gs.pose_max_age_s * 1e6)
+          static_cast<double>(u) - static_cast<double>(odom.utime()) > gs.pose_max_age_s * 1e6)
         broken("lit with a pose older than the limit behind a waiting sweep");
     }
   }
