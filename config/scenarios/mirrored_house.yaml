@@ -31,24 +31,33 @@ time_limit_s: 300
 # Targets: the alignment claimed, in the right unit (no plane matched to a wrong surface), within
 # 3 cm where the robot mapped. The matched ratio is not a target here: the furniture, the people
 # and the recessed door leaf are planes on no BIM surface. With every wall up to 2 cm off its
-# drawn place no pose fits all the surfaces to the millimetre, so the re-localisation targets are
-# the as-built tolerance's, not lab.yaml's 2 mm: planes within 5 mm on average (10 mm worst) of
-# the real surfaces, the projector within 6 mm at the items.
-# Measured on the commit that landed these lines (lockstep, seed as above, `make scenarios`):
-# PASS. Aligned at 5.1 s in the east unit, 0 planes matched wrongly, 4.5 mm where the robot
-# mapped; two stands: dist mean 1.39 / 1.75 mm (max 3.15 / 2.74), projector error 4.27 / 2.60 mm;
-# IoU socket 92.4 %, grille 99.2 %.
+# drawn place no pose fits all the surfaces to the millimetre, and where the walls that fix an
+# axis moved the same way the room as built is that far from its drawing: no registration to the
+# BIM can see it. So the re-localisation and light targets are the as-built tolerance's (those of
+# rooms3_living.yaml, same jitter), not lab.yaml's 2 mm. Measured over seeds 1-5 before the
+# re-localisation took the pose between two opposite walls (issue 12; lockstep; seed 1 again on
+# main at 3d489fa: the same figures):
+# the room's shift as built (the translation that best fits the true offsets of the walls in the
+# stand's view, each wall once) was 7.2 / 2.8 / 4.4 / 15.0 / 8.6 mm, the stands' projector error
+# 19.8-20.8 (refused) and 17.7 / 2.7-3.7 / 3.8-8.5 / 19.8-20.3 / 11.9-12.5 mm: seed 4's walls
+# across y (at y 0 and 5 m) moved 17.4 and 18.9 mm the same way. Seed 1's 17.7 mm was the
+# re-localisation's: its walls across x are 19.0 and 16.6 mm outwards, it fitted one and flagged
+# the other 35 mm off (and refused g1: "2 poses 31 mm apart"); it now takes the pose between
+# them (docs/relocalization.md, "Two explanations").
+# The file's own seed 2 (earlier, `make scenarios`): aligned at 5.1 s in the east unit, 0 planes
+# matched wrongly, 4.5 mm where the robot mapped; two stands: dist mean 1.39 / 1.75 mm (max 3.15 /
+# 2.74), projector error 4.27 / 2.60 mm; IoU socket 92.4-94.2 %, grille 99.2-99.7 %.
 thresholds:
   alignment:
     accepted: {min: 1}
     map_centre_err_m: {max: 0.03}
     matched_wrong: {max: 0}
   relocalization:
-    dist_mean_m: {max: 0.005}
-    dist_max_m: {max: 0.010}
-    projector_err_mm_max: {max: 6.0}
-  # The light itself, judged by the camera, at the as-built tolerance: `make scenarios` on the
-  # commit that landed these lines measured socket 94.1 / 94.2 % (outline within 2.66 mm), grille 99.7 % in two runs.
+    dist_mean_m: {max: 0.012}
+    dist_max_m: {max: 0.025}
+    projector_err_mm_max: {max: 25.0}
+  # The light itself, judged by the camera: 25 mm outlines as the projector bound; the socket is
+  # small (IoU fell to 78.8 % at seed 4's 10.3 mm outline error), the grille larger.
   projection:
-    iou: {min: 0.90}
-    max_outline_err_mm: {max: 4.0}
+    iou: {min: 0.75}
+    max_outline_err_mm: {max: 25.0}

@@ -169,4 +169,76 @@ TEST(RelocalizerCapi, BoxRoomFromAPerturbedPrior) {
   bimproj_relocalizer_free(rl);
 }
 
+// As built, the south wall is 17 mm and the north wall 19 mm outside their drawn places (the
+// mirrored house's seed 1: walls jittered up to 2 cm); the robot stands nearer the south wall,
+// which gets three times the points. A pose that fits either wall leaves the other 36 mm off,
+// and the prior, halfway, cannot choose: the library before this test refused such a scan
+// ("as-built ambiguous: 2 poses 36 mm apart"), 15.5 mm off the truth. Halfway every surface is
+// within the as-built tolerance: that pose is taken, 1 mm from the truth along y.
+// The moved wall of the same room (north 5 cm out alone) is still named and not followed.
+std::vector<float> as_built_scan(double south_out, double north_out, double* T_bim_base) {
+  const double xyz[3] = {203, -48, 0}, rpy[3] = {0, 0, 0.3};
+  bimproj_transform_from_xyz_rpy(xyz, rpy, T_bim_base);
+  double T_base_bim[16];
+  bimproj_transform_inverse(T_bim_base, T_base_bim);
+  std::mt19937 rng(3);
+  std::uniform_real_distribution<double> u(0, 1);
+  std::normal_distribution<double> noise(0, 0.01);
+  std::vector<float> out;
+  for (int i = 0; i < 24000; ++i) {
+    double p[3];
+    const double a = u(rng), b = u(rng);
+    switch (i % 8) {
+      case 1: p[0] = 200 + 6 * a, p[1] = -46 + north_out + noise(rng), p[2] = 2.8 * b; break;
+      case 2: p[0] = 200 + noise(rng), p[1] = -50 + 4 * a, p[2] = 2.8 * b; break;
+      case 3: p[0] = 206 + noise(rng), p[1] = -50 + 4 * a, p[2] = 2.8 * b; break;
+      case 4: p[0] = 200 + 6 * a, p[1] = -50 + 4 * b, p[2] = noise(rng); break;
+      case 5: p[0] = 200 + 6 * a, p[1] = -50 + 4 * b, p[2] = 2.8 + noise(rng); break;
+      default: p[0] = 200 + 6 * a, p[1] = -50 - south_out + noise(rng), p[2] = 2.8 * b; break;
+    }
+    double q[3];
+    bimproj_transform_apply(T_base_bim, p, 1, q);
+    out.insert(out.end(), {float(q[0]), float(q[1]), float(q[2])});
+  }
+  return out;
+}
+
+TEST(RelocalizerCapi, TwoOppositeWallsBothOutTakesThePoseBetweenThem) {
+  bimproj_relocalizer* rl = nullptr;
+  bimproj_site_map* box = nullptr;
+  ASSERT_EQ(bimproj_relocalizer_new(&rl), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_site_map_new(&box), BIMPROJ_OK);
+  build_box(box);
+  ASSERT_EQ(bimproj_relocalizer_set_param(rl, "sensor_z", 0.4), BIMPROJ_OK);
+  ASSERT_EQ(bimproj_relocalizer_set_site_map(rl, box), BIMPROJ_OK);
+  struct Case {
+    double south, north, want_dy;
+    int flagged;
+  };
+  // Halfway the pose is (north - south) / 2 = 1 mm off along y; the moved wall's pose is exact.
+  for (const Case& c : {Case{0.017, 0.019, 0.001, 0}, Case{0.0, 0.05, 0.0, 1}}) {
+    double T_true[16];
+    const std::vector<float> pts = as_built_scan(c.south, c.north, T_true);
+    int outcome = -1;
+    ASSERT_EQ(bimproj_relocalizer_run(rl, pts.data(), pts.size() / 3, T_true, &outcome), BIMPROJ_OK);
+    const char* why = nullptr;
+    bimproj_relocalizer_verdict(rl, &outcome, &why);
+    ASSERT_EQ(outcome, BIMPROJ_RELOC_OK) << c.north << ": " << why;
+    double T[16];
+    ASSERT_EQ(bimproj_relocalizer_transform(rl, T), BIMPROJ_OK);
+    EXPECT_NEAR(T[7] - T_true[7], c.want_dy, 0.002) << c.north;  // row-major: [7] is y
+    size_t ns = 0;
+    ASSERT_EQ(bimproj_relocalizer_surface_count(rl, &ns), BIMPROJ_OK);
+    int flagged_total = 0;
+    for (size_t i = 0; i < ns; ++i) {
+      int flagged = 0;
+      ASSERT_EQ(bimproj_relocalizer_surface_get(rl, i, nullptr, nullptr, nullptr, nullptr, &flagged), BIMPROJ_OK);
+      flagged_total += flagged;
+    }
+    EXPECT_EQ(flagged_total, c.flagged) << c.north;
+  }
+  bimproj_site_map_free(box);
+  bimproj_relocalizer_free(rl);
+}
+
 }  // namespace

@@ -828,29 +828,86 @@ bool deviation_candidates(const SurfaceIndex& index, const Cloud& pts, const Clo
   return true;
 }
 
+// Elements (distinct GUIDs) with a flagged surface at pose T, counted from `evidence` points.
+size_t elements_off(const SurfaceIndex& index, const Cloud& pts, const RelocalizationSettings& s,
+                    const Eigen::Isometry3d& T, size_t evidence) {
+  RelocalizationResult tmp;
+  check_registration(index, pts, T, s, &tmp);
+  std::set<uint32_t> els;
+  for (const auto& r : tmp.surfaces)
+    if (r.flagged && r.points >= evidence) els.insert(index.element_of(r.local));
+  return els.size();
+}
+
+size_t evidence_points(const Cloud& pts, const RelocalizationSettings& s) {
+  return std::max(static_cast<size_t>(s.deviation_min_points), static_cast<size_t>(total_weight(pts) / 200));
+}
+
 // The better explanation has fewer elements off the BIM: a wall moved 5 cm disagrees alone,
 // while the pose that follows it puts the opposite wall and the door leaf set in it off
-// together. Keeps the candidates tied on that count (they go to the prior).
+// together. Keeps the candidates tied on that count (they go to the prior) and returns it.
 // Evidence counts from a smaller share than the candidates came from: a door leaf is a few
 // per cent of a scan.
-void keep_fewest_off(const SurfaceIndex& index, const Cloud& pts, const RelocalizationSettings& s,
-                     std::vector<Candidate>* cands) {
-  const size_t evidence =
-      std::max(static_cast<size_t>(s.deviation_min_points), static_cast<size_t>(total_weight(pts) / 200));
+size_t keep_fewest_off(const SurfaceIndex& index, const Cloud& pts, const RelocalizationSettings& s,
+                       std::vector<Candidate>* cands) {
+  const size_t evidence = evidence_points(pts, s);
   std::vector<size_t> off(cands->size());
-  for (size_t i = 0; i < cands->size(); ++i) {
-    RelocalizationResult tmp;
-    check_registration(index, pts, (*cands)[i].T, s, &tmp);
-    std::set<uint32_t> els;
-    for (const auto& r : tmp.surfaces)
-      if (r.flagged && r.points >= evidence) els.insert(index.element_of(r.local));
-    off[i] = els.size();
-  }
+  for (size_t i = 0; i < cands->size(); ++i) off[i] = elements_off(index, pts, s, (*cands)[i].T, evidence);
   const size_t fewest = *std::min_element(off.begin(), off.end());
   std::vector<Candidate> tied;
   for (size_t i = 0; i < cands->size(); ++i)
     if (off[i] == fewest) tied.push_back((*cands)[i]);
   cands->swap(tied);
+  return fewest;
+}
+
+// The pose between the explanations: as built every wall is a few centimetres from where it is
+// drawn, and two opposite walls that both moved outwards by 1.7-1.9 cm (the mirrored house,
+// seed 1) are 3.5 cm apart at either pose that fits one of them, so each candidate has one wall
+// "off" while the pose halfway has none. The biweight polish cannot settle there (the middle of
+// two walls 3.5 cm apart is its unstable point: it slid to the wall with more points), so the
+// middle is solved for directly: the translation, along the flagged surfaces' normals only, that
+// best fits every reported surface's mean residual, each surface counted once (each wall's
+// offset is its own; counted by points, the nearer wall would win again). False when it is no
+// new pose (within half the deviation of a candidate) or too few inliers support it. It is
+// taken only with strictly fewer elements off than every candidate: a wall moved 5 cm alone
+// stays off halfway too (its candidate, following the walls that did not move, is the answer).
+bool compromise_pose(const SurfaceIndex& index, const Cloud& pts, const RelocalizationSettings& s,
+                     const RelocalizationResult& at_first, const Eigen::Vector3d& at,
+                     const std::vector<Candidate>& cands, Eigen::Isometry3d* out) {
+  const size_t evidence = evidence_points(pts, s);
+  Eigen::Matrix3d F = Eigen::Matrix3d::Zero();  // flagged normals' scatter: its range is where t may go
+  for (const auto& r : at_first.surfaces)
+    if (r.flagged && r.points >= evidence)
+      F += index.planes()[r.local].normal * index.planes()[r.local].normal.transpose();
+  Eigen::SelfAdjointEigenSolver<Eigen::Matrix3d> fe(F);
+  std::vector<Eigen::Vector3d> basis;
+  for (int i = 0; i < 3; ++i)
+    if (fe.eigenvalues()[i] > 0.1) basis.push_back(fe.eigenvectors().col(i));
+  if (basis.empty()) return false;
+  const int k = static_cast<int>(basis.size());
+  Eigen::MatrixXd B(3, k);
+  for (int i = 0; i < k; ++i) B.col(i) = basis[i];
+  // Minimise sum over surfaces of (mean + n . B x)^2.
+  Eigen::MatrixXd H = Eigen::MatrixXd::Zero(k, k);
+  Eigen::VectorXd g = Eigen::VectorXd::Zero(k);
+  for (const auto& r : at_first.surfaces) {
+    if (r.points < evidence) continue;
+    const Eigen::VectorXd a = B.transpose() * index.planes()[r.local].normal;
+    H += a * a.transpose();
+    g += a * r.mean;
+  }
+  Eigen::SelfAdjointEigenSolver<Eigen::MatrixXd> he(H);
+  if (he.eigenvalues()(0) < 0.1) return false;
+  const Eigen::Vector3d t = B * Eigen::VectorXd(-H.ldlt().solve(g));
+  const Eigen::Isometry3d M = Eigen::Translation3d(t) * cands.front().T;
+  for (const auto& c : cands)
+    if (pose_gap(c.T, M, at) <= 0.5 * s.deviation) return false;
+  RelocalizationResult at_m;
+  check_registration(index, pts, M, s, &at_m);
+  if (at_m.inlier_ratio < s.min_inlier_ratio) return false;
+  *out = M;
+  return true;
 }
 
 // Several candidates tied: compare where each candidate and the prior put the scan's centre,
@@ -904,7 +961,10 @@ void resolve_deviations(const SurfaceIndex& index, const Cloud& pts, const Cloud
   std::vector<Candidate> cands{{*T, ""}};
   if (!deviation_candidates(index, pts, raw, sensor, s, at, out, &cands)) return;
   if (cands.size() == 1) return;
-  keep_fewest_off(index, pts, s, &cands);
+  Eigen::Isometry3d M;
+  const bool have_m = compromise_pose(index, pts, s, *out, at, cands, &M);
+  const size_t fewest = keep_fewest_off(index, pts, s, &cands);
+  if (have_m && elements_off(index, pts, s, M, evidence_points(pts, s)) < fewest) cands.assign(1, {M, "between"});
   if (cands.size() == 1) {
     if (cands[0].T.matrix() != T->matrix()) {
       *T = cands[0].T;
