@@ -211,13 +211,26 @@ _DEFAULT_T_PROJECTOR_CAMERA = {"xyz": [0.06, 0.0, 0.0], "rpy_deg": [0.0, 0.0, 0.
 _ENV_REF = re.compile(r"\$\{(\w+)\}|\$(\w+)")
 
 
+# The values `load` expands variables in (through _rel): the model's paths, nothing else. An IFC
+# GUID may hold a `$` (its alphabet is 0-9 A-Z a-z _ $): `guid: "3WyG$Pp7D4bOi78IL9mIS5"` names a
+# door, not the variable Pp7D4bOi78IL9mIS5.
+_PATH_KEYS = ("ifc", "cache_dir", "site_map")
+
+
 def unset_variables(scenario: Path) -> list[str]:
-    """The environment variables a scenario file's values name that are not set (comments aside), in
-    order of first use: such a scenario cannot load here. `make scenarios` reports it as SKIP and the
-    tests leave it out; `load` says which variable is missing."""
+    """The environment variables a scenario file's paths (`model.ifc`, `model.cache_dir`,
+    `model.site_map`) name that are not set, in order: such a scenario cannot load here. `make
+    scenarios` reports it as SKIP and the tests leave it out; `load` says which variable is
+    missing. A file that is not YAML names none here (`load` reports it)."""
+    try:
+        raw = yaml.safe_load(Path(scenario).read_text(errors="replace"))
+    except yaml.YAMLError:
+        return []
+    model = raw.get("model") if isinstance(raw, dict) else None
     names: list[str] = []
-    for line in Path(scenario).read_text(errors="replace").splitlines():
-        for a, b in _ENV_REF.findall(line.split("#", 1)[0]):
+    for k in _PATH_KEYS:
+        v = model.get(k) if isinstance(model, dict) else None
+        for a, b in _ENV_REF.findall(v) if isinstance(v, str) else []:
             if (a or b) not in os.environ and (a or b) not in names:
                 names.append(a or b)
     return names

@@ -772,6 +772,14 @@ def test_a_scenario_naming_an_unset_variable_is_skipped_by_make_scenarios(tmp_pa
     assert [x["skipped"] for x in rows] == ["needs $BIMPROJ_TEST_UNSET_DIR"]
     monkeypatch.setenv("BIMPROJ_TEST_UNSET_DIR", str(tmp_path))
     assert scenario.unset_variables(f) == []
+    # A GUID with a `$` in it (IFC's alphabet has one) is no variable: rooms3_bedroom_start.yaml
+    # opens the door 3WyG$Pp7D4bOi78IL9mIS5, and was skipped as "needs $Pp7D4bOi78IL9mIS5".
+    g = tmp_path / "door.yaml"
+    g.write_text("name: door\nmodel: {ifc: \"${BIMPROJ_TEST_UNSET_DIR}/a.ifc\"}\n"
+                 "deviations:\n  - {type: door, guid: \"3WyG$Pp7D4bOi78IL9mIS5\", state: open}\n")
+    assert scenario.unset_variables(g) == []
+    monkeypatch.delenv("BIMPROJ_TEST_UNSET_DIR")
+    assert scenario.unset_variables(g) == ["BIMPROJ_TEST_UNSET_DIR"]
 
 
 def test_fast_scan_encoder_is_byte_identical(lab: world.World) -> None:
