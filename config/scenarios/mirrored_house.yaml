@@ -43,7 +43,11 @@ time_limit_s: 300
 # across y (at y 0 and 5 m) moved 17.4 and 18.9 mm the same way. Seed 1's 17.7 mm was the
 # re-localisation's: its walls across x are 19.0 and 16.6 mm outwards, it fitted one and flagged
 # the other 35 mm off (and refused g1: "2 poses 31 mm apart"); it now takes the pose between
-# them (docs/relocalization.md, "Two explanations").
+# them (docs/relocalization.md, "Two explanations"). After it (this branch, `make scenarios
+# SEEDS="1 2 3 4 5"` through tools/run-scenarios.py, lockstep, load 20-36): PASS 5 of 5, 0
+# confident wrong; projector error 11.1 / 9.4 mm (seed 1, g1 no longer refused, nothing
+# flagged), 2.7 / 3.7, 8.5 / 3.8, 19.8 / 20.3 and 12.5 / 11.9 mm; IoU grille 93.3-99.8 %, socket
+# 78.7 % (seed 4) to 96.3 %, outlines within 18.7 mm.
 # The file's own seed 2 (earlier, `make scenarios`): aligned at 5.1 s in the east unit, 0 planes
 # matched wrongly, 4.5 mm where the robot mapped; two stands: dist mean 1.39 / 1.75 mm (max 3.15 /
 # 2.74), projector error 4.27 / 2.60 mm; IoU socket 92.4-94.2 %, grille 99.2-99.7 %.

@@ -70,7 +70,10 @@ thresholds:
     matched_wrong: {max: 0}
   # Re-localisation and light: mirrored_house.yaml's as-built bounds (the same walls, jittered up
   # to 2 cm: over seeds 1-5 the room as built is up to 15 mm from its drawing, seed 4, which
-  # failed the 10 mm projector bound this file had).
+  # failed the 10 mm projector bound this file had). Over seeds 2, 4, 5 on this branch: 7.1 / 5.5,
+  # 23.8 / 25.6 and 20.5 / 17.5 mm; seed 4 is over the bound by 0.6 mm at g2, where the walls in
+  # the 3 m view are 24.8 mm from their drawing as built (its pose error 25.6 mm): left over it,
+  # not widened to fit.
   relocalization:
     dist_mean_m: {max: 0.012}
     dist_max_m: {max: 0.025}
