@@ -46,7 +46,7 @@ time_limit_s: 300
 # them (docs/relocalization.md, "Two explanations"). After it (this branch, `make scenarios
 # SEEDS="1 2 3 4 5"` through tools/run-scenarios.py, lockstep, load 20-36): PASS 5 of 5, 0
 # confident wrong; projector error 11.1 / 9.4 mm (seed 1, g1 no longer refused, nothing
-# flagged), 2.7 / 3.7, 8.5 / 3.8, 19.8 / 20.3 and 12.5 / 11.9 mm; IoU grille 93.3-99.8 %, socket
+# flagged), 2.7 / 3.7, 8.5 / 3.8, 19.8 / 20.3 and 12.5 / 11.9 mm; IoU grille 91.2-99.8 %, socket
 # 78.7 % (seed 4) to 96.3 %, outlines within 18.7 mm.
 # The file's own seed 2 (earlier, `make scenarios`): aligned at 5.1 s in the east unit, 0 planes
 # matched wrongly, 4.5 mm where the robot mapped; two stands: dist mean 1.39 / 1.75 mm (max 3.15 /
