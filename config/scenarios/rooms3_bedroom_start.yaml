@@ -54,6 +54,11 @@ daemon:
 # 96.5-96.9 %, outlines within 18.8 mm. The open hall door's leaf (3WyG$Pp7D4bOi78IL9mIS5) is
 # flagged 28 mm off (it is not there) and rooms3_living's false flag of wall 1DMORw... (80-83 mm)
 # is back at the last two stands.
+# On this branch (its re-localisation change; `make scenarios SEEDS=...` through
+# tools/run-scenarios.py, lockstep, load 20-36, ~30 min wall a run): seed 1 PASS, the same
+# alignment, projector error 15.9-19.4 mm, IoU 96.3-99.3 %; seed 3 PASS, aligned at 5.1 s on
+# attempt 1, 11 of 11 matchable claimed, 0 wrong, 0.64 cm where mapped, projector error
+# 10.5-13.5 mm, IoU 97.6-99.1 %, outlines within 14.6 mm; the last stand reached at 60.5 / 61.5 s.
 thresholds:
   alignment:
     accepted: {min: 1}
