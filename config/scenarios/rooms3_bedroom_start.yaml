@@ -59,6 +59,10 @@ daemon:
 # alignment, projector error 15.9-19.4 mm, IoU 96.3-99.3 %; seed 3 PASS, aligned at 5.1 s on
 # attempt 1, 11 of 11 matchable claimed, 0 wrong, 0.64 cm where mapped, projector error
 # 10.5-13.5 mm, IoU 97.6-99.1 %, outlines within 14.6 mm; the last stand reached at 60.5 / 61.5 s.
+# Seed 2 PASS (0.80 cm where mapped, projector 2.1-14.3 mm, IoU 97.6-99.7 %); seed 4 PASS (1.78
+# cm, one stand refused once as poor_fit and re-localised at the next attempt, projector
+# 17.3-19.9 mm, IoU 96.4-99.5 %, outlines within 20.0 mm). Every seed aligned at 5.1 s on
+# attempt 1 in the bedroom, 11 of 11 matchable planes claimed, 0 wrong.
 thresholds:
   alignment:
     accepted: {min: 1}
