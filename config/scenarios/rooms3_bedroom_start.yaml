@@ -61,8 +61,9 @@ daemon:
 # 10.5-13.5 mm, IoU 97.6-99.1 %, outlines within 14.6 mm; the last stand reached at 60.5 / 61.5 s.
 # Seed 2 PASS (0.80 cm where mapped, projector 2.1-14.3 mm, IoU 97.6-99.7 %); seed 4 PASS (1.78
 # cm, one stand refused once as poor_fit and re-localised at the next attempt, projector
-# 17.3-19.9 mm, IoU 96.4-99.5 %, outlines within 20.0 mm). Every seed aligned at 5.1 s on
-# attempt 1 in the bedroom, 11 of 11 matchable planes claimed, 0 wrong.
+# 17.3-19.9 mm, IoU 96.4-99.5 %, outlines within 20.0 mm); seed 5 PASS (0.76 cm, projector
+# 9.7-20.1 mm, IoU 97.0-98.3 %, outlines within 21.2 mm; 138 s wall at load 2). Every seed
+# aligned at 5.1 s on attempt 1 in the bedroom, 11 of 11 matchable planes claimed, 0 wrong.
 thresholds:
   alignment:
     accepted: {min: 1}
