@@ -45,7 +45,7 @@ import numpy as np  # noqa: E402
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 import reloc_cases as rc  # noqa: E402
-from bench_venv import bench_venv_python  # noqa: E402
+from venv_python import bench_venv_python  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent

@@ -22,9 +22,9 @@ ROOT = Path(__file__).resolve().parents[2]
 HERE = Path(__file__).resolve().parent
 sys.path.insert(0, str(ROOT / "sim"))
 
-from bench_venv import bench_venv_python  # noqa: E402
 from bimproj import simcore, transform  # noqa: E402
 from bimproj_sim import ifcworld  # noqa: E402
+from venv_python import bench_venv_python  # noqa: E402
 
 # `--quick`: every measurement once (tests/python/test_bench_smoke.py keeps this script
 # runnable; the figures of a quick run mean nothing).

@@ -77,3 +77,13 @@ def test_bench_planning_cli_quick_measures_plans_beside_the_iterator() -> None:
         assert c["uncached_over_iterator"] == pytest.approx(c["uncached_median_s"] / c["iterator_median_s"])
         assert c["uncached_steps_median_s"]["site_map"] > 0
     assert d["multi_storey"]["storeys"] == 10 and isinstance(d["multi_storey"]["meets_target"], bool)
+
+
+def test_every_bench_script_is_a_benchmark() -> None:
+    """tools/run-bench.sh runs every tests/bench/bench_*.py as a benchmark and merges its stdout as
+    JSON: a helper module named bench_* printed nothing and broke the merge (`make bench` ended in
+    a JSONDecodeError). Helpers take another name; each bench_* script has a __main__ entry."""
+    scripts = sorted((ROOT / "tests" / "bench").glob("bench_*.py"))
+    assert scripts
+    not_benches = [p.name for p in scripts if '__name__ == "__main__"' not in p.read_text()]
+    assert not not_benches, f"not benchmarks, rename them (run-bench.sh runs every bench_*.py): {not_benches}"

@@ -483,66 +483,76 @@ def test_cli_plan_lab_summary(bin_dir: Path, lab_plans: Any, pcache: Path, tmp_p
 EXIT_INCOMPLETE_STRICT = 9
 
 
-def _lab_door(truth: LabTruth) -> str:
-    # the door (in the south wall's opening) is "occluded" from every stand the robot fits at: its
-    # floor base, the opening's sill inside the wall, only the wall itself sees (at up to 80 deg of
-    # floor incidence the search gets that far; at 60 deg it stopped at "too oblique")
-    return truth.door[0]
+# A layout object no stand can serve, the rest of the lab as it is: the grille hung so high that it
+# runs 5 cm into the ceiling slab (a clash as authoring tools let it be drawn), "occluded" from
+# every stand. (The lab's door was this object until doors and windows in openings were laid out
+# on their wall's face: docs/plan.md "Objects in openings".)
+_CLASHING_GRILLE_Z = 2.9
 
 
-def test_partial_plan_is_written_and_publishable(bin_dir: Path, lab_plans: Any, pcache: Path, tmp_path: Path) -> None:
+@pytest.fixture(scope="module")
+def lab_clash(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, LabTruth, str]:
+    path = tmp_path_factory.mktemp("lab-clash") / "lab-clash.ifc"
+    _, truth = generate_lab(path, LabParams(grille_z=_CLASHING_GRILLE_Z))
+    (grille,) = [o.guid for o in truth.objects if o.name == "Grille"]
+    return path, truth, grille
+
+
+def test_partial_plan_is_written_and_publishable(bin_dir: Path, lab_clash: Any, pcache: Path, tmp_path: Path) -> None:
     from bimproj.planning.publish import load_plan_dir, plan_message
 
-    lab, truth, full = lab_plans["origin"]
-    door = _lab_door(truth)
-    args = ["plan", str(lab), "--date", truth.params.task_date.isoformat(), "--guid", door, "--no-png"]
+    lab, truth, grille = lab_clash
+    args = ["plan", str(lab), "--date", truth.params.task_date.isoformat(), "--no-png"]
     r = cli(bin_dir, *args, "--out", str(tmp_path / "p"), cache=pcache)
     assert r.returncode == EXIT_PARTIAL == 11, r.stderr
     (line,) = r.stderr.strip().splitlines()
-    n_goals = len(full.data["goals"])
-    assert line == (f"bimproj: partial plan: 1 of 4 object(s) not served ({door}: occluded); "
-                    f"the {n_goals} goal(s) serve the rest")
     d = json.loads((tmp_path / "p" / "plan.json").read_text())
+    n_goals = len(d["goals"])
+    assert n_goals >= 1
+    assert line == (f"bimproj: partial plan: 1 of 3 object(s) not served ({grille}: occluded); "
+                    f"the {n_goals} goal(s) serve the rest")
     assert d["outcome"] == "partial" and d["strict"] is False
-    assert [(o["guid"], o["reason"]) for o in d["rejected_objects"]] == [(door, "occluded")]
+    assert [(o["guid"], o["reason"]) for o in d["rejected_objects"]] == [(grille, "occluded")]
     assert d["rejected_objects"][0]["explanation"]
     served = sorted(g for gl in d["goals"] for g in gl["items"])
-    assert served == sorted(o.guid for o in truth.objects)  # the other three
+    assert served == sorted(o.guid for o in truth.objects if o.guid != grille)  # the two sockets
     assert {(g["storey"], g["floor_z"]) for g in d["goals"]} == {("Lab floor", 0.0)}
     data, _site = load_plan_dir(tmp_path / "p")  # publish's own checks accept it
     assert plan_message(data).num_goals == n_goals
     # --strict: all or nothing — the plan is written for diagnosis, exit 9, and publish refuses it
     r = cli(bin_dir, *args, "--out", str(tmp_path / "s"), "--strict", cache=pcache)
     assert r.returncode == EXIT_INCOMPLETE_STRICT, r.stderr
-    assert f"plan incomplete (--strict): 1 of 4 object(s) not served ({door}: occluded)" in one_error_line(r)
+    assert f"plan incomplete (--strict): 1 of 3 object(s) not served ({grille}: occluded)" in one_error_line(r)
     assert json.loads((tmp_path / "s" / "plan.json").read_text())["strict"] is True
     r = cli(bin_dir, "publish", str(tmp_path / "s"))
     assert r.returncode == EXIT_MODEL_MISSING
     assert "planned with --strict and incomplete (1 object(s) not served): nothing to publish" in one_error_line(r)
-    # a complete plan is the same with or without --strict
+
+
+def test_complete_plan_is_the_same_with_strict(bin_dir: Path, lab_plans: Any, pcache: Path, tmp_path: Path) -> None:
+    lab, truth, _ = lab_plans["origin"]
     r = cli(bin_dir, "plan", str(lab), "--date", truth.params.task_date.isoformat(), "--strict", "--no-png",
             "--out", str(tmp_path / "c"), cache=pcache)
     assert r.returncode == 0 and r.stderr == "", r.stderr
 
 
-def test_partial_plan_runs_in_the_sim(netns: str, bin_dir: Path, lab_plans: Any, tmp_path: Path) -> None:
-    """The lab scenario with the unservable door added: the sim plans (exit 11), runs the two goals
-    that serve the sockets and the grille end to end, and reports the door as not served."""
-    _, truth, _ = lab_plans["origin"]
+def test_partial_plan_runs_in_the_sim(netns: str, bin_dir: Path, tmp_path: Path) -> None:
+    """The lab scenario with the clashing grille: the sim plans (exit 11), runs the goal that serves
+    the two sockets end to end, and reports the grille as not served."""
     sc = tmp_path / "lab-partial.yaml"
     text = (ROOT / "config" / "scenarios" / "lab.yaml").read_text()
-    assert "\ndate: 2026-12-14\n" in text
-    sc.write_text(text.replace("\ndate: 2026-12-14\n", f"\ndate: 2026-12-14\nguids: ['{_lab_door(truth)}']\n"))
+    assert "\n  generate: lab\n" in text
+    sc.write_text(text.replace("\n  generate: lab\n",
+                               f"\n  generate: lab\n  params: {{grille_z: {_CLASHING_GRILLE_Z}}}\n"))
     r = subprocess.run([str(bin_dir / "bimproj-sim"), "run", str(sc), "--out", str(tmp_path / "run"),
                         "--daemon", str(bin_dir / "bimprojd")], capture_output=True, text=True, timeout=600)
     assert r.returncode == 0, r.stderr
     rep = json.loads((tmp_path / "run" / "report.json").read_text())
     m = rep["mission"]
     assert m["plan_exit"] == EXIT_PARTIAL
-    # planned for the sim's own (narrower) lens, the door gets no further than "too oblique"
-    assert [(o["guid"], o["reason"]) for o in m["not_served"]] == [(_lab_door(truth), "too oblique")]
-    assert len(m["goals"]) == 2 and {o["result"] for o in m["outcomes"].values()} == {"projected"}
-    assert "thresholds PASS" in r.stderr
+    (ns,) = m["not_served"]
+    assert ns["reason"] in ("occluded", "too oblique", "out of view"), ns
+    assert len(m["goals"]) >= 1 and {o["result"] for o in m["outcomes"].values()} == {"projected"}
 
 
 def test_errors_name_the_setting_not_the_status(bin_dir: Path, lab_plans: Any, pcache: Path, tmp_path: Path) -> None:

@@ -1525,9 +1525,11 @@ def test_shipped_scenarios_carry_relocalization_thresholds() -> None:
         elif name == "mirrored_house_off_plan":  # walls 5-10 cm off in view: refuse rather than light off
             assert s.thresholds["relocalization"] == {"refused": "poor_fit"}
             assert s.thresholds["alignment"]["matched_wrong"] == {"max": 0}
-        elif name == "mirrored_house":  # every wall up to 2 cm off: the as-built tolerance's targets
-            assert s.thresholds["relocalization"] == {"dist_mean_m": {"max": 0.005}, "dist_max_m": {"max": 0.010},
-                                                      "projector_err_mm_max": {"max": 6.0}}
+        elif name == "mirrored_house":  # every wall up to 2 cm off: the as-built bounds of rooms3_living (a
+            # room built shifted from its drawing, both opposite walls out the same way, shifts every stand
+            # by as much: no registration to the BIM can see it; per-seed shifts in the file)
+            assert s.thresholds["relocalization"] == {"dist_mean_m": {"max": 0.012}, "dist_max_m": {"max": 0.025},
+                                                      "projector_err_mm_max": {"max": 25.0}}
             assert s.thresholds["alignment"]["matched_wrong"] == {"max": 0}
         else:
             assert set(s.thresholds["relocalization"]) >= {"dist_mean_m", "dist_max_m", "projector_err_mm_max"}, name
