@@ -758,6 +758,12 @@ class SimRun:
         seq = 0
         finish_at = None
         result = RunResult.TIMEOUT
+        # The pacing's reference: sim time runs at most time_scale x real time. After a stall (a
+        # loaded host, a lockstep wait) the sim goes on from where it is rather than catching up
+        # by running faster: a robot's clock never does, and in a catch-up a gap in its messages
+        # (odometry and scans both lost) lasts more sim time than the daemon's monotonic
+        # odometry timeout sees, which lit a frame 1.12 s old in message time (lab_faults, issue 13).
+        pace0 = wall0
         last_step = START_UTIME
         if self.lockstep:
             # Time starts once the daemon has the site map and the plan, whenever the publisher's
@@ -816,9 +822,11 @@ class SimRun:
                         self.errors.append(why)
                         return RunResult.DAEMON_DIED if self.mission.alive() else RunResult.INCOMPLETE
             if sc.time_scale > 0:
-                lag = (self.t_us - START_UTIME) * 1e-6 / sc.time_scale - (time.monotonic() - wall0)
+                lag = (self.t_us - START_UTIME) * 1e-6 / sc.time_scale - (time.monotonic() - pace0)
                 if lag > 0:
                     time.sleep(lag)
+                else:
+                    pace0 -= lag  # behind: no catching up (see pace0)
             if not self.answered() and self.sim_s() >= self.answer_timeout_s:
                 result = RunResult.NO_DAEMON
                 break
