@@ -39,31 +39,42 @@ void build_box(bimproj_site_map* m) {
 }
 
 // Points sampled on the box's faces, seen from the base at (203, -48) with yaw 0.3, base frame.
-std::vector<float> box_scan(double* T_bim_base) {
+// n points from point(i, a, b, noise, p): p in the BIM frame from two uniform draws a, b in [0, 1)
+// and noise() (1 cm sigma), returned in the frame of the base at (203, -48) with yaw 0.3
+// (T_bim_base). One seeded generator, drawn in the same order for every caller.
+template <class Point>
+std::vector<float> scan_from_base(int n, double* T_bim_base, Point point) {
   const double xyz[3] = {203, -48, 0}, rpy[3] = {0, 0, 0.3};
   bimproj_transform_from_xyz_rpy(xyz, rpy, T_bim_base);
   double T_base_bim[16];
   bimproj_transform_inverse(T_bim_base, T_base_bim);
   std::mt19937 rng(3);
   std::uniform_real_distribution<double> u(0, 1);
-  std::normal_distribution<double> noise(0, 0.01);
+  std::normal_distribution<double> noise_draw(0, 0.01);
+  const auto noise = [&] { return noise_draw(rng); };
   std::vector<float> out;
-  for (int i = 0; i < 20000; ++i) {
+  for (int i = 0; i < n; ++i) {
     double p[3];
     const double a = u(rng), b = u(rng);
-    switch (i % 6) {
-      case 0: p[0] = 200 + 6 * a, p[1] = -50 + noise(rng), p[2] = 2.8 * b; break;
-      case 1: p[0] = 200 + 6 * a, p[1] = -46 + noise(rng), p[2] = 2.8 * b; break;
-      case 2: p[0] = 200 + noise(rng), p[1] = -50 + 4 * a, p[2] = 2.8 * b; break;
-      case 3: p[0] = 206 + noise(rng), p[1] = -50 + 4 * a, p[2] = 2.8 * b; break;
-      case 4: p[0] = 200 + 6 * a, p[1] = -50 + 4 * b, p[2] = noise(rng); break;
-      default: p[0] = 200 + 6 * a, p[1] = -50 + 4 * b, p[2] = 2.8 + noise(rng); break;
-    }
+    point(i, a, b, noise, p);
     double q[3];
     bimproj_transform_apply(T_base_bim, p, 1, q);
     out.insert(out.end(), {float(q[0]), float(q[1]), float(q[2])});
   }
   return out;
+}
+
+std::vector<float> box_scan(double* T_bim_base) {
+  return scan_from_base(20000, T_bim_base, [](int i, double a, double b, auto noise, double* p) {
+    switch (i % 6) {
+      case 0: p[0] = 200 + 6 * a, p[1] = -50 + noise(), p[2] = 2.8 * b; break;
+      case 1: p[0] = 200 + 6 * a, p[1] = -46 + noise(), p[2] = 2.8 * b; break;
+      case 2: p[0] = 200 + noise(), p[1] = -50 + 4 * a, p[2] = 2.8 * b; break;
+      case 3: p[0] = 206 + noise(), p[1] = -50 + 4 * a, p[2] = 2.8 * b; break;
+      case 4: p[0] = 200 + 6 * a, p[1] = -50 + 4 * b, p[2] = noise(); break;
+      default: p[0] = 200 + 6 * a, p[1] = -50 + 4 * b, p[2] = 2.8 + noise(); break;
+    }
+  });
 }
 
 TEST(RelocalizerCapi, ErrorPaths) {
@@ -177,30 +188,16 @@ TEST(RelocalizerCapi, BoxRoomFromAPerturbedPrior) {
 // within the as-built tolerance: that pose is taken, 1 mm from the truth along y.
 // The moved wall of the same room (north 5 cm out alone) is still named and not followed.
 std::vector<float> as_built_scan(double south_out, double north_out, double* T_bim_base) {
-  const double xyz[3] = {203, -48, 0}, rpy[3] = {0, 0, 0.3};
-  bimproj_transform_from_xyz_rpy(xyz, rpy, T_bim_base);
-  double T_base_bim[16];
-  bimproj_transform_inverse(T_bim_base, T_base_bim);
-  std::mt19937 rng(3);
-  std::uniform_real_distribution<double> u(0, 1);
-  std::normal_distribution<double> noise(0, 0.01);
-  std::vector<float> out;
-  for (int i = 0; i < 24000; ++i) {
-    double p[3];
-    const double a = u(rng), b = u(rng);
+  return scan_from_base(24000, T_bim_base, [&](int i, double a, double b, auto noise, double* p) {
     switch (i % 8) {
-      case 1: p[0] = 200 + 6 * a, p[1] = -46 + north_out + noise(rng), p[2] = 2.8 * b; break;
-      case 2: p[0] = 200 + noise(rng), p[1] = -50 + 4 * a, p[2] = 2.8 * b; break;
-      case 3: p[0] = 206 + noise(rng), p[1] = -50 + 4 * a, p[2] = 2.8 * b; break;
-      case 4: p[0] = 200 + 6 * a, p[1] = -50 + 4 * b, p[2] = noise(rng); break;
-      case 5: p[0] = 200 + 6 * a, p[1] = -50 + 4 * b, p[2] = 2.8 + noise(rng); break;
-      default: p[0] = 200 + 6 * a, p[1] = -50 - south_out + noise(rng), p[2] = 2.8 * b; break;
+      case 1: p[0] = 200 + 6 * a, p[1] = -46 + north_out + noise(), p[2] = 2.8 * b; break;
+      case 2: p[0] = 200 + noise(), p[1] = -50 + 4 * a, p[2] = 2.8 * b; break;
+      case 3: p[0] = 206 + noise(), p[1] = -50 + 4 * a, p[2] = 2.8 * b; break;
+      case 4: p[0] = 200 + 6 * a, p[1] = -50 + 4 * b, p[2] = noise(); break;
+      case 5: p[0] = 200 + 6 * a, p[1] = -50 + 4 * b, p[2] = 2.8 + noise(); break;
+      default: p[0] = 200 + 6 * a, p[1] = -50 - south_out + noise(), p[2] = 2.8 * b; break;
     }
-    double q[3];
-    bimproj_transform_apply(T_base_bim, p, 1, q);
-    out.insert(out.end(), {float(q[0]), float(q[1]), float(q[2])});
-  }
-  return out;
+  });
 }
 
 TEST(RelocalizerCapi, TwoOppositeWallsBothOutTakesThePoseBetweenThem) {

@@ -9,6 +9,7 @@
 #include <cmath>
 #include <memory>
 #include <set>
+#include <utility>
 #include <vector>
 
 #include "planning/bases.hpp"
@@ -25,6 +26,7 @@
 #include "planning/travel.hpp"
 #include "planning/view_cost.hpp"
 #include "planning/visibility.hpp"
+#include "planning_room.hpp"
 #include "planning_scenes.hpp"
 
 namespace pl = bimproj::planning;
@@ -33,18 +35,10 @@ namespace {
 
 constexpr double kPi = 3.14159265358979323846;
 
-struct Room {
-  pl::Scene scene;
-  std::vector<pl::ObjectBases> objects;
+struct Room : planning_test::Room {
   std::vector<pl::Target> targets;
 
-  explicit Room(std::vector<planning_test::MeshData> meshes) {
-    for (const auto& m : meshes) {
-      const auto e =
-          scene.add_element(m.guid, m.label, m.role, m.v.data(), m.v.size() / 3, m.t.data(), m.t.size() / 3, nullptr);
-      EXPECT_FALSE(e) << e.message;
-    }
-    EXPECT_FALSE(pl::find_bases(scene, pl::ContactSettings{}, &objects));
+  explicit Room(std::vector<planning_test::MeshData> meshes) : planning_test::Room(std::move(meshes)) {
     targets = pl::make_targets(objects, 16);
   }
   // bim xy -> scene-local xy

@@ -13,25 +13,14 @@
 #include "planning/scene.hpp"
 #include "planning/stands.hpp"
 #include "planning/targets.hpp"
+#include "planning_room.hpp"
 #include "planning_scenes.hpp"
 
 namespace pl = bimproj::planning;
 
 namespace {
 
-struct Room {
-  pl::Scene scene;
-  std::vector<pl::ObjectBases> objects;
-
-  explicit Room(std::vector<planning_test::MeshData> meshes) {
-    for (const auto& m : meshes) {
-      const auto e =
-          scene.add_element(m.guid, m.label, m.role, m.v.data(), m.v.size() / 3, m.t.data(), m.t.size() / 3, nullptr);
-      EXPECT_FALSE(e) << e.message;
-    }
-    EXPECT_FALSE(pl::find_bases(scene, pl::ContactSettings{}, &objects));
-  }
-};
+using planning_test::Room;
 
 }  // namespace
 

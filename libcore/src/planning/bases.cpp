@@ -7,6 +7,8 @@
 
 #include <fcl/narrowphase/distance.h>
 
+#include "perception/plane_segmentation.hpp"  // convex_hull_2d
+
 namespace bimproj::planning {
 
 Region2 project_onto_face(const Element& object, const Face& face) {
@@ -94,28 +96,11 @@ struct HostFace {
   double overlap = 0.0;  // outline area inside the face's convex hull [m^2]
 };
 
-// The convex hull of a region's points (Andrew's monotone chain) as a region: the face with its
+// The convex hull of a region's points (the segmentation's convex_hull_2d) as a region: the face with its
 // openings closed, also those at its edge (a door's opening is a notch in the wall's face).
 Region2 hull_region(const Region2& r) {
-  std::vector<Eigen::Vector2d> p = r.points;
-  std::sort(p.begin(), p.end(), [](const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return a.x() < b.x() || (a.x() == b.x() && a.y() < b.y());
-  });
-  if (p.size() < 3) return {};
-  auto cross = [](const Eigen::Vector2d& o, const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
-    return (a - o).x() * (b - o).y() - (a - o).y() * (b - o).x();
-  };
-  std::vector<Eigen::Vector2d> h(2 * p.size());
-  size_t k = 0;
-  for (size_t i = 0; i < p.size(); ++i) {
-    while (k >= 2 && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
-    h[k++] = p[i];
-  }
-  for (size_t i = p.size() - 1, t = k + 1; i-- > 0;) {
-    while (k >= t && cross(h[k - 2], h[k - 1], p[i]) <= 0) --k;
-    h[k++] = p[i];
-  }
-  h.resize(k - 1);
+  const std::vector<Eigen::Vector2d> h = bimproj::convex_hull_2d(r.points);
+  if (h.size() < 3) return {};
   return union_polygons({h});
 }
 
